@@ -1,0 +1,16 @@
+"""husls_lib: reproduce *A Hierarchical Framework for Humanoid Locomotion with
+Supernumerary Limbs* (B. Zhi, 2025) -- Unitree H1 + two backpack-mounted Kinova Gen3 arms.
+
+Modules follow the thesis (see README for the public API): ``constants`` (model facts),
+``robot`` (composite model and variants), ``fast`` (the notebook fast-mode switch).
+"""
+import os as _os
+import sys as _sys
+
+# Headless Linux (CI, servers): render offscreen through EGL unless the user chose a backend.
+# Must happen before mujoco is imported anywhere.
+if _sys.platform.startswith("linux") and not _os.environ.get("DISPLAY"):
+    _os.environ.setdefault("MUJOCO_GL", "egl")
+    _os.environ.setdefault("PYOPENGL_PLATFORM", _os.environ["MUJOCO_GL"])
+
+__version__ = "0.1.0"

@@ -584,19 +584,33 @@ def render(robot: Robot, qpos: np.ndarray | None = None, view: str = "front",
     Offscreen; on a headless Linux machine set ``MUJOCO_GL=egl`` (husls_lib does when no
     display is present).
     """
+    q = robot.stand_qpos() if qpos is None else np.asarray(qpos)
+    return render_frames(robot, q[None], view, width, height, distance)[0]
+
+
+def render_frames(robot: Robot, qpos: np.ndarray, view: str = "side", width: int = 480,
+                  height: int = 360, distance: float = 3.0) -> np.ndarray:
+    """Frames (T, height, width, 3) uint8 of a configuration sequence ``qpos`` (T, nq), with
+    the camera following the robot's CoM (for videos: ``mediapy.show_video(frames, fps=...)``)."""
     if view not in VIEWS:
         raise ValueError(f"unknown view {view!r}; allowed: {list(VIEWS)}")
+    qpos = np.asarray(qpos)
+    if qpos.ndim != 2 or qpos.shape[1] != robot.model.nq:
+        raise ValueError(f"qpos must be (T, {robot.model.nq}), got {qpos.shape}")
     model = robot.model
     data = mujoco.MjData(model)
-    data.qpos[:] = robot.stand_qpos() if qpos is None else qpos
-    mujoco.mj_forward(model, data)
     cam = mujoco.MjvCamera()
-    cam.lookat[:] = data.subtree_com[robot.idx.pelvis_body]
     cam.distance = distance
     cam.azimuth, cam.elevation = VIEWS[view]
+    frames = np.empty((len(qpos), height, width, 3), dtype=np.uint8)
     with mujoco.Renderer(model, height, width) as renderer:
-        renderer.update_scene(data, camera=cam)
-        return renderer.render().copy()
+        for i, q in enumerate(qpos):
+            data.qpos[:] = q
+            mujoco.mj_forward(model, data)
+            cam.lookat[:] = data.subtree_com[robot.idx.pelvis_body]
+            renderer.update_scene(data, camera=cam)
+            frames[i] = renderer.render()
+    return frames
 
 
 # ---------------------------------------------------------------------- arm poses --

@@ -1,0 +1,96 @@
+"""The shipped reference: generate, write and load ``data/reference/``.
+
+Regenerate with ``python -m husls_lib.reference generate`` (writes ``h1_walk.csv``,
+``h1_walk_cycle.npz``, ``h1_walk.json``).
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+
+from husls_lib import constants as C
+from husls_lib import quat as Q
+from husls_lib.reference.generator import GaitConfig, GeneratedWalk, clip_from_qpos, generate_walk
+from husls_lib.reference.lafan import write_csv
+from husls_lib.reference.motion import Reference, build_reference
+from husls_lib.reference.validation import format_report, validate
+
+DATA_DIR = Path(__file__).resolve().parents[2] / "data" / "reference"
+CSV_NAME, CYCLE_NAME, META_NAME = "h1_walk.csv", "h1_walk_cycle.npz", "h1_walk.json"
+COMMAND = "python -m husls_lib.reference generate"
+
+
+def blend_seam(qpos: np.ndarray, shift: np.ndarray) -> np.ndarray:
+    """Make a cycle (N+1, 18) with closing frame exactly periodic: frame N := frame 0 + shift.
+
+    The small closure error is spread linearly over the cycle (joints and root position;
+    root orientation by a growing fraction of the residual rotation). Returns (N, 18).
+    """
+    q = qpos.copy()
+    n = len(q) - 1
+    a = (np.arange(n + 1) / n)[:, None]
+    q[:, :3] += a * (q[0, :3] + shift - q[n, :3])
+    q[:, 7:] += a * (q[0, 7:] - q[n, 7:])
+    resid = Q.to_axis_angle(Q.mul(Q.conj(q[n, 3:7]), q[0, 3:7]))
+    q[:, 3:7] = Q.normalize(Q.mul(q[:, 3:7], Q.from_axis_angle(a * resid)))
+    return q[:n]
+
+
+def make_references(walk: GeneratedWalk, dt: float = C.CONTROL_DT) -> tuple[Reference, Reference]:
+    """(periodic cycle, whole walk) as :class:`Reference` at ``1/dt`` Hz, from the generator frames."""
+    step = int(round(walk.config.rate * dt))
+    if abs(walk.config.rate * dt - step) > 1e-9:
+        raise ValueError(f"control dt {dt} s is not a multiple of the generator step")
+    s = walk.cycle_frames(closing=True)
+    cyc = blend_seam(walk.qpos[s], walk.cycle_shift)[::step]
+    cycle_clip = clip_from_qpos(cyc, 1.0 / dt)
+    contact = walk.plan.contact[s][:-1][::step]
+    cycle = build_reference(cycle_clip, dt, loop=True, cycle_shift=walk.cycle_shift,
+                            contact=contact, source=COMMAND + " (periodic cycle)")
+    full = build_reference(walk.clip(fps=1.0 / dt), dt, contact=walk.plan.contact[::step],
+                           source=COMMAND + " (whole walk)")
+    return cycle, full
+
+
+def _git_revision() -> str:
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                              text=True, cwd=Path(__file__).parent, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def generate_reference_files(out_dir=DATA_DIR, cfg: GaitConfig | None = None,
+                             replay_seconds: float = 10.0, progress: bool = True) -> dict:
+    """Generate, validate and write the reference files to ``out_dir``. Returns the report."""
+    cfg = cfg or GaitConfig()
+    out_dir = Path(out_dir)
+    t0 = time.time()
+    walk = generate_walk(cfg, progress=progress)
+    cycle, full = make_references(walk)
+    report = validate(walk, cycle, full, replay_seconds=replay_seconds)
+    write_csv(out_dir / CSV_NAME, walk.clip(fps=30.0))
+    cycle.save(out_dir / CYCLE_NAME)
+    meta = {"command": COMMAND, "git_revision": _git_revision(),
+            "generated_utc": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
+            "wall_time_s": round(time.time() - t0, 1), "gait_config": dataclasses.asdict(cfg),
+            "files": {CSV_NAME: "whole walk, LAFAN1-H1 CSV layout, 30 fps (H1 arm joints 0)",
+                      CYCLE_NAME: "one periodic gait cycle at the control rate (Reference.load)"},
+            "validation": report}
+    (out_dir / META_NAME).write_text(json.dumps(meta, indent=1))
+    if progress:
+        print(format_report(report))
+    return report
+
+
+def load_default(path=None) -> Reference:
+    """The shipped periodic walking cycle (``data/reference/h1_walk_cycle.npz``)."""
+    path = Path(path) if path else DATA_DIR / CYCLE_NAME
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} not found; regenerate it with `{COMMAND}`")
+    return Reference.load(path)

@@ -1,0 +1,101 @@
+"""Curriculum scheduler (thesis §2.2.3, Fig. control_framework): task T_i = (m_i, p_i^arm).
+
+Two parallel ramps over the global training steps: the SL mass (the backpack-system total,
+see :mod:`husls_lib.robot`) goes from negligible to the final range 19-30 kg (sampled per
+episode), and the arm pose moves through four phases from close-to-body to forward-reaching.
+The paper preset changes stage every 100 M steps over 500 M; other presets scale the
+boundaries with their total steps.
+
+Our reading of the thesis (which gives no per-stage numbers): 5 stages, pose phases 1-4
+in stages 1-4, stage 5 keeps the final mass range and samples among all named poses so the
+policy also meets the balancer's neutral pose and the static-payload pose.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from husls_lib import constants as C
+
+STAGE_POSES: tuple[tuple[str, ...], ...] = (
+    ("curriculum_1",), ("curriculum_2",), ("curriculum_3",), ("curriculum_4",),
+    ("neutral", "curriculum_1", "curriculum_2", "curriculum_3", "curriculum_4"),
+)
+STAGE_MASSES: tuple[tuple[float, float], ...] = (  # kg, uniform per episode
+    (0.0, 1.0), (0.0, 10.0), (5.0, 19.0), (12.0, 25.0), (19.0, 30.0))
+POSE_NAMES: tuple[str, ...] = ("neutral",) + C.CURRICULUM_POSES  # index order of pose ids
+
+
+@dataclasses.dataclass(frozen=True)
+class CurriculumConfig:
+    """Stage schedule over global env steps."""
+
+    total_steps: int = 500_000_000                      # env steps the schedule spans
+    stage_masses: tuple = STAGE_MASSES                  # kg, (low, high) per stage
+    stage_poses: tuple = STAGE_POSES                    # pose names sampled per stage
+
+    def validated(self) -> "CurriculumConfig":
+        if self.total_steps <= 0:
+            raise ValueError(f"total_steps {self.total_steps!r} must be > 0")
+        if len(self.stage_masses) != len(self.stage_poses):
+            raise ValueError("stage_masses and stage_poses need one entry per stage")
+        for lo, hi in self.stage_masses:
+            if not 0 <= lo <= hi <= C.SL_MASS_MAX:
+                raise ValueError(f"stage mass range ({lo}, {hi}) kg outside 0..{C.SL_MASS_MAX}")
+        for poses in self.stage_poses:
+            for p in poses:
+                if p not in POSE_NAMES:
+                    raise ValueError(f"unknown curriculum pose {p!r}; allowed: {list(POSE_NAMES)}")
+        return self
+
+    @property
+    def n_stages(self) -> int:
+        return len(self.stage_masses)
+
+    @property
+    def boundaries(self) -> np.ndarray:
+        """(n_stages - 1,) global steps where a new stage starts (paper: 100 M, 200 M, ...)."""
+        return np.arange(1, self.n_stages) * self.total_steps // self.n_stages
+
+    def tables(self):
+        """Arrays for :func:`sample_task`: mass ranges (n, 2) kg and pose masks (n, P)."""
+        masses = np.asarray(self.stage_masses, dtype=np.float32)
+        masks = np.array([[p in poses for p in POSE_NAMES] for poses in self.stage_poses],
+                         dtype=np.float32)
+        return masses, masks
+
+
+def stage_of(cfg: CurriculumConfig, global_steps, xp=np):
+    """Stage index (0-based) at ``global_steps`` env steps; traceable."""
+    return xp.searchsorted(xp.asarray(cfg.boundaries), global_steps, side="right")
+
+
+def sample_task(cfg: CurriculumConfig, global_steps, key):
+    """Sample (SL mass in kg, pose index into ``POSE_NAMES``) for a new episode, in JAX."""
+    import jax
+    import jax.numpy as jnp
+
+    masses, masks = cfg.tables()
+    stage = stage_of(cfg, global_steps, jnp)
+    lo, hi = jnp.asarray(masses)[stage]
+    k_mass, k_pose = jax.random.split(key)
+    mass = jax.random.uniform(k_mass, minval=lo, maxval=hi)
+    mask = jnp.asarray(masks)[stage]
+    pose = jax.random.categorical(k_pose, jnp.where(mask > 0, 0.0, -jnp.inf))
+    return mass, pose
+
+
+def pose_table() -> np.ndarray:
+    """(P, 14) rad: both arms' joint targets for each pose in ``POSE_NAMES``."""
+    from husls_lib.robot import arm_pose
+
+    return np.stack([arm_pose(p) for p in POSE_NAMES])
+
+
+def schedule_table(cfg: CurriculumConfig) -> list[dict]:
+    """One row per stage: step range, mass range (kg), poses (for printing)."""
+    edges = [0, *cfg.boundaries.tolist(), cfg.total_steps]
+    return [{"stage": i + 1, "from_step": edges[i], "to_step": edges[i + 1],
+             "mass_kg": f"{lo:g}-{hi:g}", "poses": ", ".join(p)}
+            for i, ((lo, hi), p) in enumerate(zip(cfg.stage_masses, cfg.stage_poses))]

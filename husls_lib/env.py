@@ -1,0 +1,355 @@
+"""The imitation-learning environment (thesis Fig. imitation_loop) for brax PPO.
+
+:class:`WalkEnv` implements brax's ``Env`` interface (``reset``/``step`` on a ``State``)
+with MJX physics. The policy controls H1's 10 leg joints and the torso through the
+model's position servos: ``target = q_ref(t+1) + action_scale * action`` (reference plus
+residual; gains are H1's, see README). In the ``sl`` variant the 14 arm servos hold the
+episode's curriculum pose; the SL mass and pose are per-environment task parameters
+T_i = (m_i, p_i) sampled at every reset from the curriculum, so a stage change never
+re-compiles anything.
+
+Episodes start at a random phase of the reference (Reference State Initialisation), last
+10 s (500 control steps), and end early on a fall: pelvis below ``fall_height`` or torso
+tilt above ``fall_tilt`` — optionally also on a root deviation from the reference path
+larger than ``max_root_deviation`` (DeepMimic-style).
+
+Observation, reward and termination read plain arrays (qpos, qvel, site positions and
+orientations) through :func:`readings`, never MJX internals, so another physics backend
+can share them.
+
+Observation blocks (baseline 56, sl 85 values):
+
+====================  ====  ==========================================================
+block                 size  content
+====================  ====  ==========================================================
+pelvis height            1  m
+gravity in pelvis        3  unit vector, pelvis frame
+pelvis lin. velocity     3  m/s, pelvis frame
+pelvis ang. velocity     3  rad/s, pelvis frame
+joint angles            11  rad, legs + torso
+joint velocities        11  rad/s
+reference error         11  rad, q_ref(t+1) - q
+phase                    2  sin, cos of the gait-cycle phase
+last action             11  policy output of the previous step
+SL arm angles           14  rad (sl only)
+SL arm velocities       14  rad/s (sl only)
+SL mass                  1  kg / 30 (sl only)
+====================  ====  ==========================================================
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from brax.envs.base import Env, State, Wrapper
+
+from husls_lib import constants as C
+from husls_lib import curriculum as CU
+from husls_lib import quat as Q
+from husls_lib import reward as RW
+from husls_lib.reference import SITE_KEYS, Reference, load_default, relative_site_features
+from husls_lib.robot import build_robot, check_sl_mass, import_mjx, sl_mass_arrays
+
+
+@dataclasses.dataclass(frozen=True)
+class EnvConfig:
+    """Environment settings. Units: s, m, rad, kg."""
+
+    variant: str = "sl"                  # "baseline" (H1 alone) or "sl" (H1 + SLs)
+    reference_path: str | None = None    # .npz Reference; None = shipped data/reference cycle
+    episode_length: int = 500            # control steps per episode (10 s at 50 Hz)
+    action_scale: float = 0.3            # rad per unit action (residual on the reference)
+    fall_height: float = 0.6             # m, pelvis height below which the robot has fallen
+    fall_tilt: float = 0.8               # rad, pelvis tilt from vertical counted as a fall
+    max_root_deviation: float | None = None  # m, end episode if root xy strays this far (None: off)
+    sl_mass: float = C.SL_BARE_MASS      # kg, fixed task mass when curriculum is None
+    pose: str = "neutral"                # fixed task pose when curriculum is None
+    curriculum: CU.CurriculumConfig | None = None  # per-episode task sampling (sl only)
+    num_envs: int = 1                    # parallel training envs (global steps = per-env steps x this)
+    start_step: int = 0                  # global env steps already trained (resume)
+    reward: RW.RewardConfig = RW.RewardConfig()
+
+    def validated(self) -> "EnvConfig":
+        if self.variant not in C.VARIANTS:
+            raise ValueError(f"unknown variant {self.variant!r}; allowed: {list(C.VARIANTS)}")
+        if self.curriculum is not None and self.variant != "sl":
+            raise ValueError("a curriculum needs variant 'sl' (the baseline has no SLs)")
+        if self.pose not in CU.POSE_NAMES:
+            raise ValueError(f"unknown pose {self.pose!r}; allowed: {list(CU.POSE_NAMES)}")
+        check_sl_mass(self.sl_mass)
+        if self.episode_length < 1 or self.num_envs < 1:
+            raise ValueError("episode_length and num_envs must be >= 1")
+        if self.curriculum is not None:
+            self.curriculum.validated()
+        return self
+
+
+def readings(data, site_bodies, xp=jnp) -> dict:
+    """Plain arrays every backend provides: qpos, qvel, site positions/orientations (world).
+
+    Our imitation sites have no rotation of their own, so a site's orientation is its body's.
+    """
+    return {"qpos": data.qpos, "qvel": data.qvel, "site_xpos": data.site_xpos,
+            "site_xquat": data.xquat[site_bodies]}
+
+
+class WalkEnv(Env):
+    """H1 (+ SLs) imitation walking on MJX; see the module docstring."""
+
+    def __init__(self, config: EnvConfig = EnvConfig(), reference: Reference | None = None):
+        self.config = config.validated()
+        self.robot = build_robot(config.variant, training=True,
+                                 pose=config.pose if config.variant == "sl" else "neutral")
+        self.reference = reference or (Reference.load(config.reference_path)
+                                       if config.reference_path else load_default())
+        if not self.reference.loop:
+            raise ValueError("the environment needs a looping reference (one gait cycle)")
+        self._mjx = import_mjx()
+        self._model = self._mjx.put_model(self.robot.model)
+        idx = self.robot.idx
+        self._substeps = int(round(C.CONTROL_DT / self.robot.model.opt.timestep))
+        self._site_ids = jnp.asarray([idx.sites[k] for k in SITE_KEYS])
+        self._site_bodies = jnp.asarray(self.robot.model.site_bodyid[np.asarray(self._site_ids)])
+        self._ref_site = SITE_KEYS.index("torso")
+        self._qadr = jnp.asarray(np.r_[0:7, idx.qpos_policy])
+        self._vadr = jnp.asarray(np.r_[0:6, idx.qvel_policy])
+        self._stand = jnp.asarray(self.robot.stand_qpos())
+        self._has_sl = config.variant == "sl"
+        self._poses = jnp.asarray(CU.pose_table())
+        self._layout = self.robot.sl_layout() if self._has_sl else None
+        self._ref = {k: jnp.asarray(v) for k, v in (
+            ("qpos", self.reference.qpos), ("qvel", self.reference.qvel),
+            ("site_pos", self.reference.site_pos), ("site_quat", self.reference.site_quat),
+            ("site_vel", self.reference.site_vel))}
+
+    # ------------------------------------------------------------------ brax API --
+    @property
+    def observation_size(self) -> int:
+        return 56 + (29 if self._has_sl else 0)
+
+    @property
+    def action_size(self) -> int:
+        return len(C.H1_POLICY_JOINTS)
+
+    @property
+    def backend(self) -> str:
+        return "mjx"
+
+    def ref_frame(self, i):
+        """Reference features at frame ``i`` (looping, root shifted one stride per cycle)."""
+        return self.reference.frame(i, xp=jnp)
+
+    def reset(self, rng: jax.Array) -> State:
+        return self.reset_with(rng, jnp.zeros((), jnp.float32))
+
+    def reset_with(self, rng: jax.Array, global_steps) -> State:
+        """Reset with the per-env step counter ``global_steps`` (drives the curriculum)."""
+        rng, k_phase, k_task = jax.random.split(rng, 3)
+        frame0 = jax.random.randint(k_phase, (), 0, self.reference.n_frames)  # RSI
+        info = {"rng": rng, "frame0": frame0, "t": jnp.zeros((), jnp.int32),
+                "global_steps": jnp.asarray(global_steps, jnp.float32),
+                "last_action": jnp.zeros(self.action_size)}
+        info.update(self._task(k_task, info["global_steps"]))
+        ref = self.ref_frame(frame0)
+        qpos = self._stand.at[self._qadr].set(ref["qpos"])
+        if self._has_sl:
+            qpos = qpos.at[self.robot.idx.qpos_arm].set(self._poses[info["pose"]])
+        qvel = jnp.zeros(self.robot.model.nv).at[self._vadr].set(ref["qvel"])
+        data = self._mjx.make_data(self._model).replace(qpos=qpos, qvel=qvel,
+                                                        ctrl=self._ctrl(ref["qpos"][7:], info, jnp.zeros(self.action_size)))
+        data = self._mjx.forward(self._task_model(info), data)
+        r = readings(data, self._site_bodies)
+        site_pos, _ = relative_site_features(r["site_xpos"][self._site_ids], r["site_xquat"], self._ref_site, jnp)
+        info["prev_site_pos"] = site_pos - ref["site_vel"] * C.CONTROL_DT
+        obs = self._obs(r, info)
+        zero = jnp.zeros(())
+        metrics = {k: zero for k in ("joint_pos", "joint_vel", "site_pos", "site_quat", "site_vel",
+                                     "survival", "fall")}
+        metrics.update(fell=zero, sl_mass=info["sl_mass"], stage=info["stage"])
+        return State(data, obs, zero, zero, metrics, info)
+
+    def step(self, state: State, action: jax.Array) -> State:
+        cfg = self.config
+        info = dict(state.info)
+        t = info["t"] + 1
+        ref = self.ref_frame(info["frame0"] + t)
+        ctrl = self._ctrl(ref["qpos"][7:], info, action)
+        model = self._task_model(info)
+        data = state.pipeline_state.replace(ctrl=ctrl)
+        data = jax.lax.fori_loop(0, self._substeps, lambda _, d: self._mjx.step(model, d), data)
+        r = readings(data, self._site_bodies)
+        sim = self.features(r, info["prev_site_pos"])
+        fell = self.fallen(r, ref)
+        terms = RW.reward_terms(sim, {"joint_pos": ref["qpos"][7:], "joint_vel": ref["qvel"][6:],
+                                      "site_pos": ref["site_pos"], "site_quat": ref["site_quat"],
+                                      "site_vel": ref["site_vel"]}, fell, cfg.reward, jnp)
+        info.update(t=t, last_action=action, prev_site_pos=sim["site_pos"],
+                    global_steps=info["global_steps"] + 1.0)
+        obs = self._obs(r, info)
+        reward = RW.total(terms)
+        bad = ~jnp.isfinite(obs).all()
+        obs = jnp.where(bad, 0.0, obs)
+        done = jnp.maximum(fell, bad.astype(jnp.float32))
+        metrics = dict(terms, fell=fell, sl_mass=info["sl_mass"], stage=info["stage"])
+        return state.replace(pipeline_state=data, obs=obs, reward=jnp.where(bad, 0.0, reward),
+                             done=done, metrics=metrics, info=info)
+
+    # ----------------------------------------------------------------- pieces --
+    def features(self, r: dict, prev_site_pos) -> dict:
+        """Imitation features of the simulated state (what the reward compares)."""
+        site_pos, site_quat = relative_site_features(r["site_xpos"][self._site_ids], r["site_xquat"],
+                                                     self._ref_site, jnp)
+        return {"joint_pos": r["qpos"][self._qadr[7:]], "joint_vel": r["qvel"][self._vadr[6:]],
+                "site_pos": site_pos, "site_quat": site_quat,
+                "site_vel": (site_pos - prev_site_pos) / C.CONTROL_DT}
+
+    def fallen(self, r: dict, ref: dict):
+        """1.0 if the robot has fallen (height, tilt, optional root deviation), else 0.0."""
+        cfg = self.config
+        up = Q.rotate(r["qpos"][3:7], jnp.array([0.0, 0.0, 1.0]), jnp)
+        fell = (r["qpos"][2] < cfg.fall_height) | (up[2] < jnp.cos(cfg.fall_tilt))
+        if cfg.max_root_deviation is not None:
+            dev = jnp.linalg.norm(r["qpos"][:2] - ref["qpos"][:2])
+            fell = fell | (dev > cfg.max_root_deviation)
+        return fell.astype(jnp.float32)
+
+    def _task(self, key, global_steps) -> dict:
+        cfg = self.config
+        if cfg.curriculum is not None:
+            steps = cfg.start_step + global_steps * cfg.num_envs
+            mass, pose = CU.sample_task(cfg.curriculum, steps, key)
+            stage = CU.stage_of(cfg.curriculum, steps, jnp).astype(jnp.float32)
+        else:
+            mass = jnp.asarray(cfg.sl_mass if self._has_sl else 0.0, jnp.float32)
+            pose = jnp.asarray(CU.POSE_NAMES.index(cfg.pose))
+            stage = jnp.zeros(())
+        return {"sl_mass": mass, "pose": pose, "stage": stage}
+
+    def _task_model(self, info):
+        if not self._has_sl:
+            return self._model
+        mass, inertia = sl_mass_arrays(self._layout, info["sl_mass"], xp=jnp)
+        return self._model.replace(body_mass=mass, body_inertia=inertia)
+
+    def _ctrl(self, q_ref, info, action):
+        ctrl = jnp.zeros(self.robot.model.nu)
+        ctrl = ctrl.at[self.robot.idx.ctrl_policy].set(q_ref + self.config.action_scale * action)
+        if self._has_sl:
+            ctrl = ctrl.at[self.robot.idx.ctrl_arm].set(self._poses[info["pose"]])
+        return ctrl
+
+    def _obs(self, r: dict, info) -> jax.Array:
+        qpos, qvel = r["qpos"], r["qvel"]
+        inv = Q.conj(qpos[3:7], jnp)
+        n = self.reference.n_frames
+        k = info["frame0"] + info["t"]
+        phase = 2 * jnp.pi * (k % n) / n
+        q_next = self.ref_frame(k + 1)["qpos"][7:]
+        parts = [qpos[2:3], Q.rotate(inv, jnp.array([0.0, 0.0, -1.0]), jnp),
+                 Q.rotate(inv, qvel[0:3], jnp), qvel[3:6],
+                 qpos[self._qadr[7:]], qvel[self._vadr[6:]], q_next - qpos[self._qadr[7:]],
+                 jnp.array([jnp.sin(phase), jnp.cos(phase)]), info["last_action"]]
+        if self._has_sl:
+            idx = self.robot.idx
+            parts += [qpos[idx.qpos_arm], qvel[idx.qvel_arm], jnp.atleast_1d(info["sl_mass"] / 30.0)]
+        return jnp.concatenate(parts)
+
+
+class TrainingWrapper(Wrapper):
+    """Batches a :class:`WalkEnv` for brax PPO (``wrap_env_fn``): vmap, episode length and
+    statistics (the ``info`` fields brax expects), and an auto-reset that *re-samples* — a
+    finished episode restarts from :meth:`WalkEnv.reset_with` with a fresh key (new
+    reference phase and curriculum task at the current global step), unlike brax's default,
+    which returns every env to its first state.
+    """
+
+    OWN = ("steps", "truncation", "episode_done", "episode_metrics")
+
+    def __init__(self, env: WalkEnv, episode_length: int, action_repeat: int = 1):
+        super().__init__(env)
+        if action_repeat != 1:
+            raise ValueError(f"action_repeat {action_repeat} is not supported (use 1)")
+        self.episode_length = int(episode_length)
+
+    def reset(self, rng: jax.Array) -> State:
+        state = jax.vmap(self.env.reset)(rng)
+        zeros = jnp.zeros(rng.shape[:-1])
+        state.info.update(steps=zeros, truncation=zeros, episode_done=zeros,
+                          episode_metrics={"sum_reward": zeros, "length": zeros,
+                                           **{k: zeros for k in state.metrics}})
+        return state
+
+    def step(self, state: State, action: jax.Array) -> State:
+        own = {k: state.info[k] for k in self.OWN}
+        inner = state.replace(info={k: v for k, v in state.info.items() if k not in self.OWN})
+        nstate = jax.vmap(self.env.step)(inner, action)
+        steps = own["steps"] + 1
+        timeout = (steps >= self.episode_length).astype(jnp.float32)
+        done = jnp.maximum(nstate.done, timeout)
+        prev = own["episode_done"]
+        em = {k: v * (1 - prev) for k, v in own["episode_metrics"].items()}
+        em["sum_reward"] += nstate.reward
+        em["length"] += 1
+        for k in nstate.metrics:
+            em[k] += nstate.metrics[k]
+        # Auto-reset with re-sampling.
+        keys = jax.vmap(lambda k: jax.random.split(k)[0])(nstate.info["rng"])
+        fresh = jax.vmap(self.env.reset_with)(keys, nstate.info["global_steps"])
+
+        def pick(new, old):
+            d = jnp.reshape(done, done.shape + (1,) * (old.ndim - done.ndim))
+            return jnp.where(d > 0, new, old)
+
+        info = jax.tree.map(pick, fresh.info, nstate.info)
+        info.update(steps=jnp.where(done > 0, 0.0, steps), truncation=timeout * (1 - nstate.done),
+                    episode_done=done, episode_metrics=em)
+        return nstate.replace(pipeline_state=jax.tree.map(pick, fresh.pipeline_state, nstate.pipeline_state),
+                              obs=pick(fresh.obs, nstate.obs), done=done, info=info)
+
+
+def wrap_for_training(env: WalkEnv, episode_length: int = 500, action_repeat: int = 1,
+                      randomization_fn=None) -> Env:
+    """``wrap_env_fn`` for brax PPO: :class:`TrainingWrapper` around ``env``."""
+    if randomization_fn is not None:
+        raise ValueError("randomization_fn is not supported: task parameters live in the env")
+    return TrainingWrapper(env, episode_length, action_repeat)
+
+
+def make_rollout(env: WalkEnv, policy, steps: int):
+    """A jitted ``key -> dict`` running ``policy`` (obs -> action) for ``steps`` control
+    steps from ``env.reset(key)``; see :func:`rollout`. Build once, call with many keys."""
+    if steps < 1:
+        raise ValueError(f"steps {steps!r} must be >= 1")
+
+    @jax.jit
+    def run(key):
+        state = env.reset(key)
+
+        def body(s, _):
+            nxt = env.step(s, policy(s.obs))
+            nxt = jax.tree.map(lambda a, b: jnp.where(s.done > 0, a, b), s, nxt)
+            return nxt, (nxt.pipeline_state.qpos, nxt.reward, nxt.done, nxt.metrics, nxt.obs)
+
+        _, (qpos, reward, done, metrics, obs) = jax.lax.scan(body, state, None, length=steps)
+        return state, qpos, reward, done, metrics, obs
+
+    def call(key) -> dict:
+        s0, qpos, reward, done, metrics, obs = run(key)
+        return {"qpos": np.concatenate([np.asarray(s0.pipeline_state.qpos)[None], np.asarray(qpos)]),
+                "reward": np.asarray(reward), "done": np.asarray(done),
+                "terms": {k: np.asarray(v) for k, v in metrics.items()},
+                "obs": np.concatenate([np.asarray(s0.obs)[None], np.asarray(obs)])}
+
+    return call
+
+
+def rollout(env: WalkEnv, policy, key: jax.Array, steps: int) -> dict:
+    """Run ``policy`` (obs -> action) for ``steps`` control steps from ``env.reset(key)``.
+
+    Once the episode is done the state is frozen (later entries repeat it). Returns numpy
+    arrays: ``qpos`` (T+1, nq), ``reward`` (T,), ``done`` (T,), ``terms`` (name -> (T,)),
+    ``obs`` (T+1, obs_size).
+    """
+    return make_rollout(env, policy, steps)(key)

@@ -1,0 +1,88 @@
+"""The imitation reward of thesis Table reward_weights, one pure function per term.
+
+``R_t = sum_k w_k exp(-alpha_k ||f_k(s_t) - f_k(s*_t)||^2)`` for the imitation terms, plus
+survival per step and a fall penalty (Eq. imitation reward, Fig. imitation_loop).
+
+The weights are the thesis's; the ``alpha_k`` are ours (the thesis does not give them):
+chosen so that a typical early-training error (0.1 rad per joint, 5 cm per site, ...) gives
+a term value near 0.5, i.e. the exponential still has slope there. All functions take
+``xp`` (``numpy`` or ``jax.numpy``).
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from husls_lib import quat as Q
+
+
+@dataclasses.dataclass(frozen=True)
+class RewardConfig:
+    """Weights (thesis Table reward_weights) and kernel widths alpha (ours)."""
+
+    w_joint_pos: float = 0.05     # joint position match
+    w_joint_vel: float = 0.01     # joint velocity match
+    w_site_pos: float = 0.1       # relative site position match
+    w_site_quat: float = 0.05     # relative site quaternion match
+    w_site_vel: float = 0.01      # relative site velocity match
+    w_survival: float = 5.0       # per step alive
+    w_fall: float = 4.0           # penalty on the step the robot falls
+    alpha_joint_pos: float = 5.0    # 1/rad^2   (11 joints x 0.1 rad -> 0.58)
+    alpha_joint_vel: float = 0.05   # s^2/rad^2 (11 joints x 1 rad/s -> 0.58)
+    alpha_site_pos: float = 40.0    # 1/m^2     (8 sites x 5 cm -> 0.45)
+    alpha_site_quat: float = 2.0    # 1/rad^2   (8 sites x 0.2 rad -> 0.73)
+    alpha_site_vel: float = 0.5     # s^2/m^2   (8 sites x 0.5 m/s -> 0.37)
+
+
+def kernel(sq_err, alpha, xp=np):
+    """exp(-alpha * squared error): 1 for perfect tracking."""
+    return xp.exp(-alpha * sq_err)
+
+
+def joint_pos_term(q, q_ref, alpha, xp=np):
+    """Joint-position match; q, q_ref (..., J) rad."""
+    return kernel(xp.sum((q - q_ref) ** 2, axis=-1), alpha, xp)
+
+
+def joint_vel_term(qd, qd_ref, alpha, xp=np):
+    """Joint-velocity match; (..., J) rad/s."""
+    return kernel(xp.sum((qd - qd_ref) ** 2, axis=-1), alpha, xp)
+
+
+def site_pos_term(p, p_ref, alpha, xp=np):
+    """Relative site-position match; (..., S, 3) m, relative to the torso site."""
+    return kernel(xp.sum((p - p_ref) ** 2, axis=(-2, -1)), alpha, xp)
+
+
+def site_quat_term(quat, quat_ref, alpha, xp=np):
+    """Relative site-orientation match; (..., S, 4); error = rotation angle (rad) per site."""
+    return kernel(xp.sum(Q.angle_between(quat, quat_ref, xp) ** 2, axis=-1), alpha, xp)
+
+
+def site_vel_term(v, v_ref, alpha, xp=np):
+    """Relative site-velocity match; (..., S, 3) m/s."""
+    return kernel(xp.sum((v - v_ref) ** 2, axis=(-2, -1)), alpha, xp)
+
+
+def reward_terms(sim: dict, ref: dict, fell, cfg: RewardConfig = RewardConfig(), xp=np) -> dict:
+    """Every weighted term (name -> value) of one step; their sum is the reward.
+
+    ``sim`` and ``ref`` hold ``joint_pos``, ``joint_vel``, ``site_pos``, ``site_quat``,
+    ``site_vel``; ``fell`` is 1.0 on the step the robot falls, else 0.0.
+    """
+    alive = 1.0 - fell
+    return {
+        "joint_pos": cfg.w_joint_pos * joint_pos_term(sim["joint_pos"], ref["joint_pos"], cfg.alpha_joint_pos, xp),
+        "joint_vel": cfg.w_joint_vel * joint_vel_term(sim["joint_vel"], ref["joint_vel"], cfg.alpha_joint_vel, xp),
+        "site_pos": cfg.w_site_pos * site_pos_term(sim["site_pos"], ref["site_pos"], cfg.alpha_site_pos, xp),
+        "site_quat": cfg.w_site_quat * site_quat_term(sim["site_quat"], ref["site_quat"], cfg.alpha_site_quat, xp),
+        "site_vel": cfg.w_site_vel * site_vel_term(sim["site_vel"], ref["site_vel"], cfg.alpha_site_vel, xp),
+        "survival": cfg.w_survival * alive,
+        "fall": -cfg.w_fall * fell,
+    }
+
+
+def total(terms: dict):
+    """R_t: the sum of the weighted terms."""
+    return sum(terms.values())

@@ -1,0 +1,303 @@
+"""PPO training of the walking policy (thesis §2.2.1, §3.1) with brax.
+
+Reads top to bottom: preset -> environment (with curriculum) -> brax PPO with the thesis
+network (policy MLP [1024, 512, 256], tanh; gamma = 0.99) -> CSV log, orbax checkpoints at
+every curriculum-stage boundary and at the end -> :func:`load_policy`.
+
+CLI::
+
+    python -m husls_lib.train --preset cpu --variant sl --out runs/NAME [--resume]
+
+Presets: ``smoke`` (CI, < 3 min including JIT), ``cpu`` (this laptop-class CPU, hours),
+``paper`` (500 M steps, for GPUs: brax spreads the envs over all local jax devices; for
+several hosts pass ``--distributed`` to call ``jax.distributed.initialize()`` first).
+
+Resuming restores the policy, value network and observation normaliser from the latest
+checkpoint and continues the curriculum at that step; the optimiser state (Adam moments)
+is not in brax's checkpoints and restarts.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import functools
+import json
+import platform
+import time
+from pathlib import Path
+
+import jax
+import numpy as np
+
+from husls_lib import curriculum as CU
+from husls_lib.env import EnvConfig, WalkEnv, wrap_for_training
+
+LOG_NAME, META_NAME, CKPT_DIR = "log.csv", "run.json", "checkpoints"
+NET_CONFIG = "ppo_network_config.json"  # written by brax next to each checkpoint
+TERMS = ("joint_pos", "joint_vel", "site_pos", "site_quat", "site_vel", "survival", "fall")
+LOG_COLUMNS = ("env_steps", "wall_time_s", "steps_per_s", "mean_episode_return",
+               "mean_episode_length", "curriculum_stage", "mean_sl_mass_kg",
+               *(f"term_{t}" for t in TERMS))
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainConfig:
+    """A training preset. Steps are env (control) steps."""
+
+    num_timesteps: int                 # total env steps
+    num_envs: int                      # parallel environments
+    policy_layers: tuple               # policy MLP hidden sizes (thesis: 1024, 512, 256)
+    value_layers: tuple                # value MLP hidden sizes
+    episode_length: int = 500          # control steps (10 s)
+    unroll_length: int = 20            # steps per PPO rollout segment
+    batch_size: int = 256              # minibatch size (segments)
+    num_minibatches: int = 8           # minibatches per update
+    num_updates_per_batch: int = 4     # epochs over each batch
+    learning_rate: float = 3e-4        # Adam
+    entropy_cost: float = 1e-3
+    discounting: float = 0.99          # gamma (thesis)
+    reward_scaling: float = 0.1        # rewards are ~5 per step
+    clipping_epsilon: float = 0.2
+    max_grad_norm: float = 1.0
+    num_checkpoints: int = 10          # evaluation points (checkpoints at stage boundaries + end)
+    log_every: int = 0                 # env steps between CSV rows (0: once per update)
+
+
+PRESETS: dict[str, TrainConfig] = {
+    "smoke": TrainConfig(num_timesteps=8_192, num_envs=16, policy_layers=(64, 64),
+                         value_layers=(64, 64), episode_length=100, unroll_length=8,
+                         batch_size=16, num_minibatches=4, num_updates_per_batch=1,
+                         num_checkpoints=1),  # one epoch: no second compile in CI
+    "cpu": TrainConfig(num_timesteps=30_000_000, num_envs=512, policy_layers=(512, 256, 128),
+                       value_layers=(512, 256, 128), batch_size=256, num_minibatches=8,
+                       num_checkpoints=20),
+    "paper": TrainConfig(num_timesteps=500_000_000, num_envs=8192, policy_layers=(1024, 512, 256),
+                         value_layers=(1024, 512, 256), batch_size=1024, num_minibatches=32,
+                         num_checkpoints=50),
+}
+
+
+def preset(name: str, num_timesteps: int | None = None) -> TrainConfig:
+    """A named preset, optionally with another step budget."""
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; allowed: {list(PRESETS)}")
+    cfg = PRESETS[name]
+    if num_timesteps is not None:
+        if num_timesteps <= 0:
+            raise ValueError(f"num_timesteps {num_timesteps!r} must be > 0")
+        cfg = dataclasses.replace(cfg, num_timesteps=int(num_timesteps))
+    return cfg
+
+
+def network_factory(cfg: TrainConfig):
+    """brax PPO networks with the thesis activation (tanh)."""
+    from brax.training.agents.ppo import networks as ppo_networks
+
+    return functools.partial(ppo_networks.make_ppo_networks,
+                             policy_hidden_layer_sizes=tuple(cfg.policy_layers),
+                             value_hidden_layer_sizes=tuple(cfg.value_layers),
+                             activation=jax.nn.tanh)
+
+
+def latest_checkpoint(run_dir) -> tuple[Path, int]:
+    """(path, env step) of the newest checkpoint in ``run_dir/checkpoints``."""
+    ckpts = Path(run_dir) / CKPT_DIR
+    steps = sorted(int(p.name) for p in ckpts.glob("[0-9]*") if p.is_dir()) if ckpts.is_dir() else []
+    if not steps:
+        raise FileNotFoundError(f"no checkpoint in {ckpts}; train first with "
+                                f"`python -m husls_lib.train --out {run_dir}`")
+    return ckpts / f"{steps[-1]:012d}", steps[-1]
+
+
+def _git_revision() -> str:
+    import subprocess
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                              cwd=Path(__file__).parent, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", resume: bool = False,
+          seed: int = 0, num_timesteps: int | None = None, progress: bool = True) -> dict:
+    """Train a walking policy; returns the run metadata (also written to ``out/run.json``).
+
+    ``variant="baseline"``: unladen H1 (no curriculum); ``"sl"``: H1 + SLs through the
+    mass/pose curriculum spanning the preset's steps.
+    """
+    from brax.training.agents.ppo import checkpoint as ppo_checkpoint
+    from brax.training.agents.ppo import train as ppo
+
+    cfg = preset(preset_name, num_timesteps)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    start_step, restore = 0, None
+    if resume:
+        path, start_step = latest_checkpoint(out)
+        restore = ppo_checkpoint.load(path)
+        if start_step >= cfg.num_timesteps:
+            raise ValueError(f"{out} already has {start_step} >= {cfg.num_timesteps} steps")
+    curriculum = CU.CurriculumConfig(total_steps=cfg.num_timesteps) if variant == "sl" else None
+    env_cfg = EnvConfig(variant=variant, curriculum=curriculum, num_envs=cfg.num_envs,
+                        start_step=start_step, episode_length=cfg.episode_length)
+    env = WalkEnv(env_cfg)
+    boundaries = list(curriculum.boundaries) if curriculum else []
+    factory = network_factory(cfg)
+    net_config = ppo_checkpoint.network_config(env.observation_size, env.action_size, True, factory)
+
+    # --- logging ----------------------------------------------------------------
+    log_path = out / LOG_NAME
+    new_log = not (resume and log_path.exists())
+    log_file = log_path.open("w" if new_log else "a", newline="")
+    writer = csv.DictWriter(log_file, fieldnames=LOG_COLUMNS)
+    if new_log:
+        writer.writeheader()
+    t0 = time.time()
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+        bar = tqdm(total=cfg.num_timesteps, initial=start_step, unit="step", desc=f"PPO {variant}")
+    state = {"last_step": start_step, "last_time": t0, "first_update_s": None, "saved": [],
+             "prev": start_step}
+
+    def progress_fn(step: int, metrics: dict) -> None:
+        if "episode/sum_reward" not in metrics:
+            return
+        g = start_step + int(step)
+        now = time.time()
+        if state["first_update_s"] is None:
+            state["first_update_s"] = now - t0
+        sps = (g - state["last_step"]) / max(now - state["last_time"], 1e-9)
+        state["last_step"], state["last_time"] = g, now
+        length = float(metrics["episode/length"])
+        row = {"env_steps": g, "wall_time_s": round(now - t0, 2), "steps_per_s": round(sps, 1),
+               "mean_episode_return": float(metrics["episode/sum_reward"]),
+               "mean_episode_length": length,
+               "curriculum_stage": int(CU.stage_of(curriculum, g)) + 1 if curriculum else 1,
+               "mean_sl_mass_kg": float(metrics.get("episode/sl_mass", 0.0)) / max(length, 1.0)}
+        for t in TERMS:  # per-step mean of each weighted term
+            row[f"term_{t}"] = float(metrics.get(f"episode/{t}", np.nan)) / max(length, 1.0)
+        writer.writerow(row)
+        log_file.flush()
+        if bar is not None:
+            bar.n = min(g, cfg.num_timesteps)
+            bar.set_postfix(ret=f"{row['mean_episode_return']:.1f}", len=f"{length:.0f}",
+                            sps=f"{sps:.0f}", stage=row["curriculum_stage"])
+            bar.refresh()
+
+    def save(step: int, params, keep: bool) -> None:
+        ppo_checkpoint.save(out / CKPT_DIR, step, params, net_config)
+        # A rolling "latest" checkpoint (for --resume) replaces the previous one unless that
+        # one marked a curriculum boundary or the end.
+        if state["saved"] and not state["saved"][-1][1]:
+            import shutil
+            shutil.rmtree(out / CKPT_DIR / f"{state['saved'][-1][0]:012d}", ignore_errors=True)
+            state["saved"].pop()
+        state["saved"].append((step, keep))
+
+    def policy_params_fn(step: int, make_policy, params) -> None:
+        g = start_step + int(step)
+        if step > 0:
+            crossed = any(state["prev"] < b <= g for b in boundaries)
+            save(g, params, keep=crossed or g >= cfg.num_timesteps)
+        state["prev"] = g
+
+    # --- PPO ----------------------------------------------------------------------
+    steps_per_update = cfg.batch_size * cfg.unroll_length * cfg.num_minibatches
+    make_policy, params, _ = ppo.train(
+        environment=env, num_timesteps=cfg.num_timesteps - start_step, wrap_env_fn=wrap_for_training,
+        episode_length=cfg.episode_length, num_envs=cfg.num_envs, learning_rate=cfg.learning_rate,
+        entropy_cost=cfg.entropy_cost, discounting=cfg.discounting, unroll_length=cfg.unroll_length,
+        batch_size=cfg.batch_size, num_minibatches=cfg.num_minibatches,
+        num_updates_per_batch=cfg.num_updates_per_batch, normalize_observations=True,
+        reward_scaling=cfg.reward_scaling, clipping_epsilon=cfg.clipping_epsilon,
+        max_grad_norm=cfg.max_grad_norm, network_factory=factory, seed=seed,
+        num_evals=cfg.num_checkpoints + 1, run_evals=False, log_training_metrics=True,
+        training_metrics_steps=cfg.log_every or steps_per_update,
+        progress_fn=progress_fn, policy_params_fn=policy_params_fn, restore_params=restore)
+    final_step = state["prev"]
+    if not state["saved"] or state["saved"][-1][0] != final_step:
+        save(final_step, params, keep=True)
+    if bar is not None:
+        bar.close()
+    log_file.close()
+    meta = {"preset": preset_name, "variant": variant, "seed": seed, "train_config": dataclasses.asdict(cfg),
+            "env_config": {k: (dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v)
+                           for k, v in dataclasses.asdict(env_cfg).items()},
+            "curriculum_boundaries": [int(b) for b in boundaries], "resumed_from": start_step,
+            "final_step": final_step, "checkpoints": [s for s, _ in state["saved"]],
+            "wall_time_s": round(time.time() - t0, 1), "time_to_first_update_s": state["first_update_s"],
+            "git_revision": _git_revision(), "machine": platform.platform(),
+            "jax_devices": [str(d) for d in jax.devices()], "command": (
+                f"python -m husls_lib.train --preset {preset_name} --variant {variant} --out {out}"
+                + (" --resume" if resume else ""))}
+    (out / META_NAME).write_text(json.dumps(meta, indent=1, default=str))
+    meta["params"] = params  # (normaliser, policy, value), for callers; not in run.json
+    return meta
+
+
+def load_policy(path):
+    """A jit-able ``obs (..., obs_size) -> action (..., 11)`` function (deterministic).
+
+    ``path`` is a run folder (its newest checkpoint is used) or one checkpoint folder
+    (orbax params + ``ppo_network_config.json``, as brax writes them).
+    Raises ``FileNotFoundError`` if nothing is there, ``ValueError`` if it is unreadable.
+    """
+    from brax.training.acme import running_statistics
+    from brax.training.agents.ppo import checkpoint as ppo_checkpoint
+    from brax.training.agents.ppo import networks as ppo_networks
+
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"policy path {str(path)!r} does not exist")
+    if not (path / NET_CONFIG).is_file():
+        path, _ = latest_checkpoint(path)
+    try:
+        cfg = json.loads((path / NET_CONFIG).read_text())
+        kw = cfg["network_factory_kwargs"]
+        network = ppo_networks.make_ppo_networks(
+            cfg["observation_size"], cfg["action_size"],
+            preprocess_observations_fn=(running_statistics.normalize if cfg["normalize_observations"]
+                                        else lambda x, _: x),
+            policy_hidden_layer_sizes=tuple(kw["policy_hidden_layer_sizes"]),
+            value_hidden_layer_sizes=tuple(kw["value_hidden_layer_sizes"]),
+            activation=jax.nn.tanh)
+        params = ppo_checkpoint.load(path)
+        inference = ppo_networks.make_inference_fn(network)(tuple(params), deterministic=True)
+    except Exception as err:  # orbax/json errors -> one clear message
+        raise ValueError(f"checkpoint {path} is unreadable or corrupt: {err!r}") from err
+    key = jax.random.PRNGKey(0)
+    return lambda obs: inference(obs, key)[0]
+
+
+def read_log(path) -> dict:
+    """A run's CSV log as arrays (column -> (N,) array)."""
+    path = Path(path)
+    path = path / LOG_NAME if path.is_dir() else path
+    if not path.is_file():
+        raise FileNotFoundError(f"training log {str(path)!r} does not exist")
+    with path.open() as fh:
+        rows = list(csv.DictReader(fh))
+    return {k: np.array([float(r[k]) for r in rows]) for k in LOG_COLUMNS}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(prog="python -m husls_lib.train", description=__doc__.split("\n")[0])
+    parser.add_argument("--preset", default="cpu", choices=list(PRESETS))
+    parser.add_argument("--variant", default="sl", choices=["baseline", "sl"])
+    parser.add_argument("--out", required=True, type=Path, help="run folder (log, checkpoints)")
+    parser.add_argument("--resume", action="store_true", help="continue from the newest checkpoint")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--steps", type=int, default=None, help="override the preset's total steps")
+    parser.add_argument("--distributed", action="store_true",
+                        help="call jax.distributed.initialize() first (multi-host GPU)")
+    args = parser.parse_args()
+    if args.distributed:
+        jax.distributed.initialize()
+    meta = train(args.preset, args.variant, args.out, args.resume, args.seed, args.steps)
+    print(json.dumps({k: meta[k] for k in ("final_step", "wall_time_s", "checkpoints")}))
+
+
+if __name__ == "__main__":
+    main()

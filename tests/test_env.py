@@ -1,0 +1,136 @@
+"""husls_lib.env: brax-compatible MJX environment, RSI, termination, curriculum tasks."""
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from husls_lib import constants as C
+from husls_lib import curriculum as CU
+from husls_lib import env as E
+
+N_ENVS = 4
+
+
+@pytest.fixture(scope="module")
+def sl():
+    cfg = E.EnvConfig(variant="sl", curriculum=CU.CurriculumConfig(total_steps=2_000),
+                      num_envs=N_ENVS)
+    env = E.WalkEnv(cfg)
+    wrapped = E.wrap_for_training(env, episode_length=60)
+    return env, wrapped, jax.jit(wrapped.reset), jax.jit(wrapped.step)
+
+
+@pytest.fixture(scope="module")
+def random_run(sl):
+    env, wrapped, reset, step = sl
+    state = reset(jax.random.split(jax.random.PRNGKey(0), N_ENVS))
+    first = state
+    key = jax.random.PRNGKey(1)
+    history = []
+    for _ in range(200):
+        key, k = jax.random.split(key)
+        state = step(state, jax.random.uniform(k, (N_ENVS, env.action_size), minval=-1, maxval=1))
+        history.append(state)
+    return first, history
+
+
+def test_reset_and_step_shapes(sl, random_run):
+    env, *_ = sl
+    first, history = random_run
+    assert env.observation_size == 85 and env.action_size == 11
+    assert first.obs.shape == (N_ENVS, 85)
+    last = history[-1]
+    assert last.obs.shape == (N_ENVS, 85) and last.reward.shape == (N_ENVS,)
+    assert set(last.metrics) >= {"joint_pos", "joint_vel", "site_pos", "site_quat", "site_vel",
+                                 "survival", "fall", "fell"}
+
+
+def test_no_nan_over_200_random_steps(random_run):
+    _, history = random_run
+    for s in history:
+        assert bool(jnp.isfinite(s.obs).all()) and bool(jnp.isfinite(s.reward).all())
+        assert bool(jnp.isfinite(s.pipeline_state.qpos).all())
+
+
+def test_reward_is_the_sum_of_its_terms(random_run):
+    _, history = random_run
+    s = history[10]
+    terms = sum(s.metrics[k] for k in ("joint_pos", "joint_vel", "site_pos", "site_quat",
+                                       "site_vel", "survival", "fall"))
+    np.testing.assert_allclose(np.asarray(terms), np.asarray(s.reward), rtol=1e-5)
+
+
+def test_episodes_end_and_restart_resampled(random_run):
+    _, history = random_run
+    dones = np.stack([np.asarray(s.done) for s in history])
+    assert dones.sum() > 0  # random actions fall or time out (episode 60 steps)
+    steps = np.stack([np.asarray(s.info["steps"]) for s in history])
+    assert steps.max() <= 60 and (steps[dones > 0] == 0).all()
+    frame0 = np.stack([np.asarray(s.info["frame0"]) for s in history])
+    assert len(np.unique(frame0)) > N_ENVS  # new RSI phases after resets
+    g = np.asarray(history[-1].info["global_steps"])
+    np.testing.assert_array_equal(g, 200)  # the curriculum clock survives resets
+
+
+def test_curriculum_advances_with_global_steps(random_run):
+    _, history = random_run
+    # 4 envs x 200 steps = 800 global steps; boundaries at 400, 800, ...: stage 1 then 2.
+    early = np.asarray(history[5].info["stage"])
+    assert (early == 0).all()
+    masses = np.concatenate([np.asarray(s.info["sl_mass"]) for s in history])
+    assert masses.min() >= 0.0 and masses.max() <= 10.0
+
+
+def test_arms_hold_the_episode_pose(sl, random_run):
+    env, *_ = sl
+    _, history = random_run
+    s = history[-1]
+    qarm = np.asarray(s.pipeline_state.qpos)[:, env.robot.idx.qpos_arm]
+    target = np.asarray(env._poses)[np.asarray(s.info["pose"])]
+    assert np.abs(qarm - target).max() < 0.3
+
+
+def test_task_mass_reaches_the_physics(sl):
+    env, *_ = sl
+    info = {"sl_mass": jnp.asarray(30.0)}
+    heavy = env._task_model(info).body_mass.sum()
+    info = {"sl_mass": jnp.asarray(1.0)}
+    light = env._task_model(info).body_mass.sum()
+    assert float(heavy - light) == pytest.approx(29.0, abs=1e-3)
+
+
+def test_fall_detection(sl):
+    env, *_ = sl
+    ref = env.ref_frame(0)
+    upright = {"qpos": ref["qpos"]}
+    assert float(env.fallen(upright, ref)) == 0.0
+    low = {"qpos": ref["qpos"].at[2].set(0.5)}
+    assert float(env.fallen(low, ref)) == 1.0
+    tilted = {"qpos": ref["qpos"].at[3:7].set(jnp.array([np.cos(0.5), np.sin(0.5), 0, 0]))}  # 1 rad
+    assert float(env.fallen(tilted, ref)) == 1.0
+    strict = E.WalkEnv(E.EnvConfig(variant="baseline", max_root_deviation=0.2),
+                       reference=env.reference)
+    off = {"qpos": ref["qpos"].at[1].add(0.3)}
+    assert float(strict.fallen(off, ref)) == 1.0 and float(env.fallen(off, ref)) == 0.0
+
+
+def test_baseline_env_and_rollout():
+    env = E.WalkEnv(E.EnvConfig(variant="baseline"))
+    assert env.observation_size == 56
+    run = E.make_rollout(env, lambda obs: jnp.zeros(env.action_size), 25)
+    out = run(jax.random.PRNGKey(3))
+    assert out["qpos"].shape == (26, env.robot.model.nq) and np.isfinite(out["qpos"]).all()
+    assert out["reward"][0] > 4.0  # alive + some imitation on the first step
+    np.testing.assert_array_equal(out["qpos"], run(jax.random.PRNGKey(3))["qpos"])  # deterministic
+    assert not np.array_equal(out["qpos"], run(jax.random.PRNGKey(4))["qpos"])  # RSI differs
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    ({"variant": "octopus"}, "unknown variant"),
+    ({"variant": "baseline", "curriculum": CU.CurriculumConfig()}, "needs variant 'sl'"),
+    ({"pose": "zero"}, "unknown pose 'zero'"),
+    ({"sl_mass": -2.0}, "SL mass -2.0"),
+])
+def test_bad_config(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        E.EnvConfig(**kwargs).validated()

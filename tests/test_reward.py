@@ -1,0 +1,61 @@
+"""husls_lib.reward: thesis weights, perfect tracking = maximum, analytic values."""
+import numpy as np
+import pytest
+
+from husls_lib import quat as Q
+from husls_lib import reward as RW
+
+CFG = RW.RewardConfig()
+
+
+def _features(rng, s=8, j=11):
+    return {"joint_pos": rng.normal(size=j), "joint_vel": rng.normal(size=j),
+            "site_pos": rng.normal(size=(s, 3)), "site_quat": Q.normalize(rng.normal(size=(s, 4))),
+            "site_vel": rng.normal(size=(s, 3))}
+
+
+def test_weights_are_the_thesis_table():
+    assert (CFG.w_joint_pos, CFG.w_joint_vel, CFG.w_site_pos, CFG.w_site_quat, CFG.w_site_vel,
+            CFG.w_survival, CFG.w_fall) == (0.05, 0.01, 0.1, 0.05, 0.01, 5.0, 4.0)
+
+
+def test_perfect_tracking_gives_each_maximum():
+    f = _features(np.random.default_rng(0))
+    terms = RW.reward_terms(f, f, fell=0.0)
+    assert terms["joint_pos"] == pytest.approx(0.05) and terms["joint_vel"] == pytest.approx(0.01)
+    assert terms["site_pos"] == pytest.approx(0.1) and terms["site_quat"] == pytest.approx(0.05)
+    assert terms["site_vel"] == pytest.approx(0.01)
+    assert terms["survival"] == 5.0 and terms["fall"] == 0.0
+    assert RW.total(terms) == pytest.approx(5.22)
+
+
+def test_known_deviation_gives_the_analytic_value():
+    rng = np.random.default_rng(1)
+    ref = _features(rng)
+    sim = dict(ref)
+    sim["joint_pos"] = ref["joint_pos"] + 0.1            # 11 joints x 0.1 rad
+    sim["site_pos"] = ref["site_pos"] + [0.05, 0.0, 0.0]  # 8 sites x 5 cm
+    sim["site_quat"] = Q.mul(ref["site_quat"], Q.from_axis_angle(np.array([0.2, 0.0, 0.0])))
+    terms = RW.reward_terms(sim, ref, fell=0.0)
+    assert terms["joint_pos"] == pytest.approx(0.05 * np.exp(-5.0 * 11 * 0.01))
+    assert terms["site_pos"] == pytest.approx(0.1 * np.exp(-40.0 * 8 * 0.0025))
+    assert terms["site_quat"] == pytest.approx(0.05 * np.exp(-2.0 * 8 * 0.04), rel=1e-6)
+    assert terms["joint_vel"] == pytest.approx(0.01)  # untouched terms stay at their maximum
+
+
+def test_fall_step_pays_the_penalty_and_no_survival():
+    f = _features(np.random.default_rng(2))
+    terms = RW.reward_terms(f, f, fell=1.0)
+    assert terms["survival"] == 0.0 and terms["fall"] == -4.0
+
+
+def test_terms_work_in_jax():
+    import jax
+    import jax.numpy as jnp
+
+    rng = np.random.default_rng(3)
+    sim, ref = _features(rng), _features(rng)
+    ours = jax.jit(lambda a, b: RW.reward_terms(a, b, 0.0, xp=jnp))(sim, ref)
+    theirs = RW.reward_terms(sim, ref, 0.0)
+    for k in theirs:
+        assert float(ours[k]) == pytest.approx(float(theirs[k]), rel=1e-5, abs=1e-7)

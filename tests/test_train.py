@@ -1,0 +1,78 @@
+"""husls_lib.train: smoke preset end to end, logs, checkpoints, resume, load_policy."""
+import json
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from husls_lib import train as T
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("smoke")
+    meta = T.train("smoke", "sl", out, seed=0, progress=False)
+    return out, meta
+
+
+def test_smoke_training_runs_end_to_end(smoke_run):
+    out, meta = smoke_run
+    assert meta["final_step"] >= T.PRESETS["smoke"].num_timesteps
+    log = T.read_log(out)
+    assert len(log["env_steps"]) >= 3 and np.all(np.diff(log["env_steps"]) > 0)
+    assert np.isfinite(log["mean_episode_return"]).all()
+    assert (log["mean_episode_length"] > 0).all()
+    assert set(log["curriculum_stage"]) <= {1, 2, 3, 4, 5} and log["curriculum_stage"][-1] == 5
+    assert log["term_survival"].max() <= 5.0 and log["term_fall"].min() >= -4.0
+    saved = json.loads((out / T.META_NAME).read_text())
+    assert saved["checkpoints"][-1] == saved["final_step"] and "git_revision" in saved
+
+
+def test_checkpoint_load_gives_identical_actions(smoke_run):
+    from brax.training.agents.ppo import networks as ppo_networks
+    from brax.training.acme import running_statistics
+
+    out, meta = smoke_run
+    policy = jax.jit(T.load_policy(out))
+    cfg = T.PRESETS["smoke"]
+    net = T.network_factory(cfg)(85, 11, preprocess_observations_fn=running_statistics.normalize)
+    direct = ppo_networks.make_inference_fn(net)(meta["params"], deterministic=True)
+    obs = jax.random.normal(jax.random.PRNGKey(0), (5, 85))
+    a = policy(obs)
+    np.testing.assert_allclose(np.asarray(a), np.asarray(direct(obs, jax.random.PRNGKey(1))[0]),
+                               atol=1e-6)
+    assert a.shape == (5, 11) and float(jnp.abs(a).max()) <= 1.0
+
+
+def test_resume_continues_the_run(smoke_run):
+    out, meta = smoke_run
+    more = T.train("smoke", "sl", out, resume=True, progress=False,
+                   num_timesteps=meta["final_step"] + 4096)
+    assert more["resumed_from"] == meta["final_step"] and more["final_step"] > meta["final_step"]
+    log = T.read_log(out)
+    assert log["env_steps"].max() > meta["final_step"]  # appended, not restarted
+    _, step = T.latest_checkpoint(out)
+    assert step == more["final_step"]
+
+
+def test_missing_and_corrupt_checkpoints(tmp_path):
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        T.load_policy(tmp_path / "nope")
+    with pytest.raises(FileNotFoundError, match="no checkpoint"):
+        T.load_policy(tmp_path)
+    bad = tmp_path / "checkpoints" / "000000000100"
+    bad.mkdir(parents=True)
+    (bad / T.NET_CONFIG).write_text("{not json")
+    with pytest.raises(ValueError, match="unreadable or corrupt"):
+        T.load_policy(tmp_path)
+
+
+def test_presets():
+    assert T.PRESETS["paper"].num_timesteps == 500_000_000
+    assert T.PRESETS["paper"].policy_layers == (1024, 512, 256)
+    assert all(p.discounting == 0.99 for p in T.PRESETS.values())
+    with pytest.raises(ValueError, match="unknown preset 'huge'"):
+        T.preset("huge")
+    with pytest.raises(ValueError, match="num_timesteps -5"):
+        T.preset("smoke", -5)

@@ -35,6 +35,7 @@ from husls_lib.env import EnvConfig, WalkEnv, wrap_for_training
 
 LOG_NAME, META_NAME, CKPT_DIR = "log.csv", "run.json", "checkpoints"
 NET_CONFIG = "ppo_network_config.json"  # written by brax next to each checkpoint
+POLICIES_DIR = Path(__file__).resolve().parent.parent / "data" / "policies"  # shipped policies
 TERMS = ("joint_pos", "joint_vel", "site_pos", "site_quat", "site_vel", "survival", "fall")
 LOG_COLUMNS = ("env_steps", "wall_time_s", "steps_per_s", "mean_episode_return",
                "mean_episode_length", "curriculum_stage", "mean_sl_mass_kg",

@@ -1,0 +1,103 @@
+"""Writes notebooks/03_train_walking.ipynb."""
+import nbformat as nbf
+
+md, code = nbf.v4.new_markdown_cell, nbf.v4.new_code_cell
+cells = [
+md("""# 03 · Training the walking policy
+
+Thesis §2.2: a PPO agent learns to walk by imitating the reference (Fig. imitation_loop), while a
+curriculum scheduler raises the SLs' mass and moves the arms forward (Fig. control_framework).
+
+* **Environment** `husls_lib.env.WalkEnv` — MJX physics behind brax's `Env` interface. The policy
+  outputs 11 numbers; the leg and torso servos track `q_ref(t+1) + 0.3 · action` (reference plus
+  residual). Episodes start at a random phase of the reference (RSI), last 10 s, and end early on a
+  fall (pelvis below 0.6 m or tilt above 0.8 rad).
+* **Reward** `husls_lib.reward` — the thesis's table; each term is logged separately.
+* **Curriculum** `husls_lib.curriculum` — task $T_i = (m_i, p_i^{arm})$ per episode, from the
+  global step count; no re-compilation at a stage change.
+* **PPO** `husls_lib.train` — brax PPO, policy MLP [1024, 512, 256] tanh and γ = 0.99 in the
+  `paper` preset; `cpu` for a laptop (hours); `smoke` for CI (minutes).
+
+This notebook runs the `smoke` preset live (the learning it shows is a few thousand steps, not a
+walking policy), then draws the thesis's training-curves figure from shipped training logs when
+they exist (`data/policies/*/log.csv`, made by `python -m husls_lib.train --preset cpu ...`)."""),
+code("""import husls_lib  # first: headless rendering on machines without a display
+import tempfile
+from pathlib import Path
+
+import jax
+import matplotlib.pyplot as plt
+import mediapy
+import numpy as np
+
+from husls_lib import curriculum as CU
+from husls_lib import env as E
+from husls_lib import figures
+from husls_lib import reward as RW
+from husls_lib import train as T
+from husls_lib.robot import format_table, render_frames
+from husls_lib.fast import fast_mode, pick
+
+VIDEO_SECONDS = pick(full=4.0, fast=1.0)
+VIDEO = pick(full=(480, 360), fast=(160, 120))
+print("fast mode:", fast_mode())"""),
+md("## 1 · Reward weights (thesis) and kernel widths (ours)"),
+code("""cfg = RW.RewardConfig()
+rows = [{"term": t, "weight": getattr(cfg, f"w_{t}"), "alpha": getattr(cfg, f"alpha_{t}", "-")}
+        for t in ("joint_pos", "joint_vel", "site_pos", "site_quat", "site_vel", "survival", "fall")]
+print(format_table(rows))"""),
+md("""## 2 · The curriculum
+
+Five stages over the run (paper: every 100 M of 500 M steps); the `cpu` and `smoke` presets
+scale the boundaries with their step budgets."""),
+code("""print(format_table(CU.schedule_table(CU.CurriculumConfig())))"""),
+md("""## 3 · One episode with zero policy action
+
+With `action = 0` the servos track the reference alone: the reward is almost all survival (5.0
+per step) until the robot falls — the open-loop reference cannot keep H1 up (notebook 02)."""),
+code("""env = E.WalkEnv(E.EnvConfig(variant="sl", sl_mass=25.0, pose="curriculum_4"))
+print("observation size", env.observation_size, "| action size", env.action_size)
+zero = E.rollout(env, lambda obs: jax.numpy.zeros(env.action_size), jax.random.PRNGKey(0), 100)
+steps = int(np.argmax(zero["done"])) + 1 if zero["done"].any() else len(zero["done"])
+fig, ax = plt.subplots(figsize=(9, 3))
+for name in ("joint_pos", "site_pos", "site_quat"):
+    ax.plot(zero["terms"][name][:steps], label=name)
+ax.set(xlabel="control step", ylabel="weighted term", title=f"zero action: fell after {steps} steps")
+ax.legend(); plt.show()"""),
+md("## 4 · Train the smoke preset (live)"),
+code("""run_dir = Path(tempfile.mkdtemp(prefix="husls_smoke_"))
+meta = T.train("smoke", "sl", run_dir, seed=0)
+log = T.read_log(run_dir)
+print(f"{meta['final_step']} steps in {meta['wall_time_s']:.0f} s "
+      f"(first update after {meta['time_to_first_update_s']:.0f} s, mostly JIT); "
+      f"checkpoints at {meta['checkpoints']}")"""),
+md("""## 5 · Training curves (thesis Fig. training_curves)
+
+Mean episode return and length against env steps, curriculum stage changes dashed. Drawn from the
+shipped logs of the trained policies when present, else from the smoke run above."""),
+code("""shipped = sorted(T.POLICIES_DIR.glob("*/log.csv"))
+if shipped:
+    logs = {p.parent.name: T.read_log(p) for p in shipped}
+    boundaries = CU.CurriculumConfig(total_steps=int(max(l["env_steps"].max() for l in logs.values()))).boundaries
+    source = "shipped logs: " + ", ".join(str(p) for p in shipped)
+else:
+    logs, boundaries = {"smoke run": log}, meta["curriculum_boundaries"]
+    source = "this notebook's smoke run (no shipped policies yet)"
+fig = figures.training_curves(logs, boundaries, title=source)
+plt.show()"""),
+md("## 6 · The trained policy, as a video"),
+code("""policy = T.load_policy(run_dir)
+walk = E.rollout(env, policy, jax.random.PRNGKey(1), int(VIDEO_SECONDS / 0.02))
+frames = render_frames(env.robot, walk["qpos"], view="three_quarter", width=VIDEO[0], height=VIDEO[1])
+mediapy.show_video(frames, fps=50)
+print("episode return over the clip:", float(walk["reward"].sum()))"""),
+md("## Check"),
+code("""assert len(log["env_steps"]) >= 3 and np.isfinite(log["mean_episode_return"]).all()
+assert log["curriculum_stage"][-1] == 5  # the smoke run went through every stage
+assert meta["checkpoints"][-1] == meta["final_step"]
+assert frames.shape[0] == len(walk["qpos"]) and np.isfinite(walk["qpos"]).all()
+assert zero["terms"]["survival"][0] == 5.0
+print("notebook 03 checks passed")"""),
+]
+nb = nbf.v4.new_notebook(cells=cells, metadata={"kernelspec": {"name": "python3", "display_name": "Python 3", "language": "python"}})
+nbf.write(nb, "notebooks/03_train_walking.ipynb")

@@ -1,0 +1,179 @@
+"""Evaluation metrics of thesis Ch. 3, on recorded arrays (numpy), testable on synthetic data.
+
+* DTW of CoM trajectories (§3.2);
+* CoM-CoS distance D(t), gait-cycle segmentation, GCSM (Eq. gcsm) and the averaged
+  time-normalised recovery cycle (§3.3);
+* GRF phase-plane PCA: major-axis angle, orientation error to the 135 deg anti-phase axis,
+  eigenvalue ratio (§3.4);
+* statistics across seeds: median, bootstrap CI, Mann-Whitney U (the thesis's "a more
+  rigorous statistical analysis would be required").
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from scipy import signal, stats
+
+
+# ------------------------------------------------------------------------------ DTW --
+@dataclasses.dataclass(frozen=True)
+class DTWResult:
+    """Exact DTW between two trajectories."""
+
+    distance: float        # sum of local costs along the optimal warping path (m)
+    path_length: int       # number of aligned pairs on that path
+    normalized: float      # distance / path_length (m per aligned pair)
+    path: np.ndarray       # (K, 2) index pairs
+
+
+def dtw(a: np.ndarray, b: np.ndarray) -> DTWResult:
+    """Exact dynamic time warping of ``a`` (N, d) and ``b`` (M, d).
+
+    Definition: local cost c(i, j) = ||a_i - b_j|| (Euclidean); recursion
+    D(i, j) = c(i, j) + min(D(i-1, j), D(i, j-1), D(i-1, j-1)) with D(0, 0) = c(0, 0)
+    (dtw-python's ``symmetric1`` step pattern); the result is the plain **sum** D(N-1, M-1)
+    along the optimal path, also reported per aligned pair so clips of different length
+    compare.
+    """
+    import dtw as dtw_python
+
+    a, b = _as_2d(a, "a"), _as_2d(b, "b")
+    if a.shape[1] != b.shape[1]:
+        raise ValueError(f"a has {a.shape[1]} dimensions, b has {b.shape[1]}")
+    al = dtw_python.dtw(a, b, dist_method="euclidean", step_pattern="symmetric1",
+                        keep_internals=False, distance_only=False)
+    path = np.stack([al.index1, al.index2], axis=1)
+    return DTWResult(float(al.distance), len(path), float(al.distance) / len(path), path)
+
+
+def _as_2d(x, name):
+    x = np.asarray(x, dtype=float)
+    if x.ndim == 1:
+        x = x[:, None]
+    if x.ndim != 2 or len(x) < 1:
+        raise ValueError(f"{name} must be (N, d) with N >= 1, got shape {x.shape}")
+    if not np.isfinite(x).all():
+        raise ValueError(f"{name} contains NaN or inf")
+    return x
+
+
+# ------------------------------------------------------------- CoM-CoS, GCSM --
+def com_cos_distance(com_xy: np.ndarray, cos_xy: np.ndarray) -> np.ndarray:
+    """D(t) = ||CoM_xy - CoS_xy|| (T,) in m from (T, 2) arrays."""
+    com_xy, cos_xy = np.asarray(com_xy, float), np.asarray(cos_xy, float)
+    if com_xy.shape != cos_xy.shape or com_xy.ndim != 2 or com_xy.shape[1] != 2:
+        raise ValueError(f"com_xy {com_xy.shape} and cos_xy {cos_xy.shape} must both be (T, 2)")
+    return np.linalg.norm(com_xy - cos_xy, axis=1)
+
+
+@dataclasses.dataclass(frozen=True)
+class CycleConfig:
+    """Gait-cycle segmentation of D(t). D jumps when the CoS switches feet, so peaks are
+    found on a low-pass-filtered copy; minima are taken on the raw signal."""
+
+    cutoff_hz: float = 6.0           # Butterworth low-pass (4th order, zero phase) for peak finding
+    min_period: float = 0.25         # s, least time between two peaks (about half a step)
+    prominence: float = 0.01         # m, least peak prominence on the filtered D
+
+
+def cycle_peaks(d: np.ndarray, dt: float, cfg: CycleConfig = CycleConfig()) -> np.ndarray:
+    """Indices of the peaks of D(t) (local maxima of instability) that bound the cycles."""
+    d = np.asarray(d, float)
+    if d.ndim != 1 or len(d) < 4:
+        raise ValueError(f"D(t) must be 1-D with at least 4 samples, got shape {d.shape}")
+    if not dt > 0:
+        raise ValueError(f"dt {dt!r} must be > 0")
+    nyq = 0.5 / dt
+    smooth = d
+    if cfg.cutoff_hz < nyq and len(d) > 15:
+        b, a = signal.butter(4, cfg.cutoff_hz / nyq)
+        smooth = signal.filtfilt(b, a, d)
+    peaks, _ = signal.find_peaks(smooth, distance=max(1, int(round(cfg.min_period / dt))),
+                                 prominence=cfg.prominence)
+    return peaks
+
+
+def gcsm(d: np.ndarray, peaks: np.ndarray) -> np.ndarray:
+    """GCSM_i = min D(t) for t_peak,i < t < t_peak,i+1 (Eq. gcsm); one value per cycle."""
+    d = np.asarray(d, float)
+    return np.array([d[p + 1:q].min() for p, q in zip(peaks[:-1], peaks[1:]) if q - p > 1])
+
+
+def recovery_cycles(d: np.ndarray, peaks: np.ndarray, n: int = 101) -> np.ndarray:
+    """Each peak-to-peak cycle of D resampled to ``n`` points on [0, 1]: (cycles, n)."""
+    d = np.asarray(d, float)
+    u = np.linspace(0.0, 1.0, n)
+    out = [np.interp(u, np.linspace(0.0, 1.0, q - p + 1), d[p:q + 1])
+           for p, q in zip(peaks[:-1], peaks[1:]) if q - p > 1]
+    return np.array(out).reshape(-1, n)
+
+
+# --------------------------------------------------------------------- GRF PCA --
+@dataclasses.dataclass(frozen=True)
+class GRFPCA:
+    """PCA ellipse of the (left, right) vertical-GRF phase plane."""
+
+    centre: np.ndarray          # (2,) mean (body weights)
+    axes: np.ndarray            # (2, 2) unit principal directions, major first (rows)
+    variances: np.ndarray       # (2,) eigenvalues, major first
+    angle_deg: float            # major-axis angle in [0, 180)
+    orientation_error_deg: float  # |angle - 135| folded into [0, 90]
+    eigen_ratio: float          # major / minor variance (near 1: the angle means little)
+
+
+def grf_pca(f_left: np.ndarray, f_right: np.ndarray, body_weight: float = 1.0) -> GRFPCA:
+    """PCA of the vertical GRFs (N), normalised by ``body_weight`` (N).
+
+    Perfect anti-phase loading lies on the 135 deg line (left up while right goes down).
+    """
+    x = np.stack([np.asarray(f_left, float), np.asarray(f_right, float)], axis=1)
+    if x.ndim != 2 or len(x) < 3:
+        raise ValueError(f"need at least 3 GRF samples per foot, got {x.shape}")
+    if not body_weight > 0:
+        raise ValueError(f"body_weight {body_weight!r} must be > 0")
+    x = x / body_weight
+    centre = x.mean(axis=0)
+    vals, vecs = np.linalg.eigh(np.cov((x - centre).T))
+    order = np.argsort(vals)[::-1]
+    vals, vecs = vals[order], vecs[:, order].T
+    angle = float(np.degrees(np.arctan2(vecs[0, 1], vecs[0, 0])) % 180.0)
+    err = abs(angle - 135.0) % 180.0
+    err = min(err, 180.0 - err)
+    ratio = float(vals[0] / vals[1]) if vals[1] > 0 else float("inf")
+    return GRFPCA(centre, vecs, vals, angle, float(err), ratio)
+
+
+# ------------------------------------------------------------------ statistics --
+@dataclasses.dataclass(frozen=True)
+class Summary:
+    """Median and bootstrap CI of one metric across seeds/cycles."""
+
+    n: int
+    median: float
+    mean: float
+    ci_low: float
+    ci_high: float
+
+
+def bootstrap_median_ci(x, level: float = 0.95, n_boot: int = 10_000, seed: int = 0) -> Summary:
+    """Median with a percentile-bootstrap CI (``level``) from ``n_boot`` resamples."""
+    x = np.asarray(x, float)
+    x = x[np.isfinite(x)]
+    if len(x) == 0:
+        raise ValueError("no finite samples")
+    if not 0 < level < 1:
+        raise ValueError(f"level {level!r} must be in (0, 1)")
+    rng = np.random.default_rng(seed)
+    meds = np.median(rng.choice(x, size=(n_boot, len(x)), replace=True), axis=1)
+    lo, hi = np.quantile(meds, [(1 - level) / 2, 1 - (1 - level) / 2])
+    return Summary(len(x), float(np.median(x)), float(np.mean(x)), float(lo), float(hi))
+
+
+def mann_whitney(a, b) -> tuple[float, float]:
+    """Two-sided Mann-Whitney U test: (U statistic of ``a``, p-value)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if len(a) < 1 or len(b) < 1:
+        raise ValueError("both samples need at least one value")
+    res = stats.mannwhitneyu(a, b, alternative="two-sided")
+    return float(res.statistic), float(res.pvalue)

@@ -1,0 +1,113 @@
+"""husls_lib.metrics on synthetic data with known answers."""
+import numpy as np
+import pytest
+from scipy import stats
+
+from husls_lib import metrics as M
+
+
+def brute_force_dtw(a, b):
+    n, m = len(a), len(b)
+    D = np.full((n, m), np.inf)
+    for i in range(n):
+        for j in range(m):
+            c = np.linalg.norm(a[i] - b[j])
+            if i == 0 and j == 0:
+                D[i, j] = c
+                continue
+            D[i, j] = c + min(D[i - 1, j] if i else np.inf, D[i, j - 1] if j else np.inf,
+                              D[i - 1, j - 1] if i and j else np.inf)
+    return D[-1, -1]
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_dtw_matches_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    a, b = rng.normal(size=(7 + seed, 3)), rng.normal(size=(5 + 2 * seed, 3))
+    res = M.dtw(a, b)
+    assert res.distance == pytest.approx(brute_force_dtw(a, b), rel=1e-12)
+    assert res.normalized == pytest.approx(res.distance / res.path_length)
+    assert tuple(res.path[0]) == (0, 0) and tuple(res.path[-1]) == (len(a) - 1, len(b) - 1)
+
+
+def test_dtw_of_a_time_warped_copy_is_zero():
+    t = np.linspace(0, 1, 50)
+    a = np.stack([t, np.sin(6 * t)], 1)
+    b = a[np.sort(np.r_[np.arange(50), [10, 10, 20, 30]])]  # repeated samples
+    assert M.dtw(a, b).distance == pytest.approx(0.0, abs=1e-12)
+    line = np.stack([t, np.zeros_like(t)], 1)  # parallel lines 0.1 m apart: diagonal is optimal
+    assert M.dtw(line, line + [0.0, 0.1]).distance == pytest.approx(5.0, rel=1e-9)
+
+
+def test_dtw_bad_input():
+    with pytest.raises(ValueError, match="dimensions"):
+        M.dtw(np.zeros((3, 2)), np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="NaN"):
+        M.dtw(np.array([[np.nan, 0.0]]), np.zeros((2, 2)))
+
+
+def test_gcsm_on_a_signal_with_known_minima():
+    dt = 0.01
+    t = np.arange(0, 3.75, dt)
+    minima = np.array([0.02, 0.05, 0.01, 0.04, 0.03, 0.06, 0.02, 0.03])
+    # one cycle per 0.5 s: peaks of 0.2 m at k * 0.5 s, minimum mid-cycle
+    d = np.zeros_like(t)
+    for k, m in enumerate(minima):
+        seg = (t >= k * 0.5) & (t < (k + 1) * 0.5)
+        u = (t[seg] - k * 0.5) / 0.5
+        d[seg] = m + (0.2 - m) * (2 * u - 1) ** 2
+    peaks = M.cycle_peaks(d, dt)
+    np.testing.assert_allclose(t[peaks], np.arange(1, 8) * 0.5, atol=0.021)
+    g = M.gcsm(d, peaks)
+    np.testing.assert_allclose(g, minima[1:7], atol=2e-3)
+    cycles = M.recovery_cycles(d, peaks, n=51)
+    assert cycles.shape == (len(peaks) - 1, 51)
+    assert cycles[:, 0] == pytest.approx(cycles[:, -1], abs=0.02)  # peak to peak
+    assert np.argmin(cycles.mean(0)) == pytest.approx(25, abs=2)
+
+
+def test_com_cos_distance():
+    d = M.com_cos_distance(np.array([[0.0, 0.0], [3.0, 4.0]]), np.zeros((2, 2)))
+    np.testing.assert_allclose(d, [0.0, 5.0])
+    with pytest.raises(ValueError, match="must both be"):
+        M.com_cos_distance(np.zeros((3, 2)), np.zeros((3, 3)))
+
+
+def _phase_plane(phase, n=2000, noise=0.02, seed=0):
+    rng = np.random.default_rng(seed)
+    s = np.sin(np.linspace(0, 20 * np.pi, n))
+    left = 0.5 + 0.4 * s + noise * rng.normal(size=n)
+    right = 0.5 + phase * 0.4 * s + noise * rng.normal(size=n)
+    return left, right
+
+
+def test_grf_pca_anti_phase_is_135_deg():
+    left, right = _phase_plane(-1.0)
+    res = M.grf_pca(left * 700, right * 700, body_weight=700)
+    assert res.angle_deg == pytest.approx(135.0, abs=1.0)
+    assert res.orientation_error_deg < 1.0 and res.eigen_ratio > 50
+    np.testing.assert_allclose(res.centre, [0.5, 0.5], atol=0.01)
+
+
+def test_grf_pca_in_phase_is_45_deg():
+    res = M.grf_pca(*_phase_plane(+1.0))
+    assert res.angle_deg == pytest.approx(45.0, abs=1.0)
+    assert res.orientation_error_deg == pytest.approx(90.0, abs=1.0)
+
+
+def test_grf_pca_round_cloud_has_ratio_near_one():
+    rng = np.random.default_rng(3)
+    res = M.grf_pca(rng.normal(size=5000), rng.normal(size=5000))
+    assert res.eigen_ratio < 1.2
+
+
+def test_statistics_helpers():
+    x = np.arange(1.0, 22.0)  # median 11
+    s = M.bootstrap_median_ci(x, seed=1)
+    assert s.median == 11.0 and s.mean == 11.0 and s.n == 21
+    assert s.ci_low < 11.0 < s.ci_high and s.ci_low >= 6 and s.ci_high <= 16
+    u, p = M.mann_whitney([1, 2, 3, 4], [5, 6, 7, 8])
+    assert u == 0.0 and p == pytest.approx(stats.mannwhitneyu([1, 2, 3, 4], [5, 6, 7, 8]).pvalue)
+    assert p < 0.05
+    with pytest.raises(ValueError, match="no finite samples"):
+        M.bootstrap_median_ci([np.nan])

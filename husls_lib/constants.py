@@ -42,8 +42,9 @@ H1_KD: dict[str, float] = {"hip_yaw": 2.0, "hip_roll": 2.0, "hip_pitch": 2.0,
 H1_TORQUE_LIMIT: dict[str, float] = {"hip_yaw": 200.0, "hip_roll": 200.0, "hip_pitch": 200.0,
                                      "knee": 300.0, "ankle": 40.0, "torso": 200.0}
 
-# Standing posture (rad) used for the "stand" keyframe: knees slightly bent.
-H1_STAND_POSE: dict[str, float] = {"hip_pitch": -0.4, "knee": 0.8, "ankle": -0.4}
+# Standing posture (rad) of the "stand" keyframe: knees bent, shins leaning forward so the
+# CoM sits over the middle of the feet (hip + knee + ankle = 0 keeps the pelvis upright).
+H1_STAND_POSE: dict[str, float] = {"hip_pitch": -0.3, "knee": 0.8, "ankle": -0.5}
 
 FEET_BODIES: tuple[str, str] = ("left_ankle_link", "right_ankle_link")  # (left, right)
 FOOT_GEOM_CLASSES: tuple[str, ...] = ("foot1", "foot2", "foot3")  # Menagerie foot capsules
@@ -68,10 +69,9 @@ IMITATION_SITES: dict[str, tuple[str, tuple[float, float, float]]] = {
     "right_foot": ("right_ankle_link", (0.05, 0.0, -0.07)),
 }
 SITE_PREFIX = "site_"  # model site name = SITE_PREFIX + key above
-# Half extents of each foot's contact area in its foot frame (m): x from heel to toe
-# capsule (-0.035 .. 0.14) and the toe capsule's width (+-0.03) -- used by the CoS estimator.
-FOOT_CONTACT_CENTRE = (0.0525, 0.0)  # m, in the foot (ankle link) frame
-FOOT_SOLE_Z = -0.07  # m, capsule bottom (-0.056 - 0.014) in the ankle link frame
+# The foot sites double as the centre of each foot's contact area (heel capsule end
+# x = -0.035 to toe bar x = 0.14 in the ankle frame, midpoint ~0.05) at sole height
+# (capsule bottom -0.056 - 0.014 = -0.07): the CoS estimator uses them in single support.
 
 # ----------------------------------------------------------------------------- SLs --
 SL_SIDES: tuple[str, str] = ("left", "right")

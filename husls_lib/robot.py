@@ -486,8 +486,11 @@ def hold_rollout(robot: Robot, duration: float = 2.0, ctrl: np.ndarray | None = 
     (default :meth:`Robot.stand_ctrl`), native MuJoCo at the model's timestep.
 
     Returns arrays: ``time`` (T,) s, ``qpos`` (T, nq), ``qvel`` (T, nv), ``actuator_force``
-    (T, nu) N m, ``ncon`` (T,). No policy acts, so the robot tips over after a while: H1's
-    ankle gain (40 N m/rad) is far below the m g h (~450 N m/rad) a stiff stand needs.
+    (T, nu) N m, ``ncon`` (T,), and ``unstable`` (bool): MuJoCo flagged a bad acceleration
+    (it then resets the state). No policy acts, so the robot tips over after a while: H1's
+    ankle gain (40 N m/rad) is far below the m g h (~450 N m/rad) a stiff stand needs. In the
+    training variant only the feet touch the floor, so a fallen body sinks through it: only
+    the time before the fall is meaningful there.
     """
     if not duration > 0:
         raise ValueError(f"duration {duration!r} s must be > 0")
@@ -506,6 +509,7 @@ def hold_rollout(robot: Robot, duration: float = 2.0, ctrl: np.ndarray | None = 
         out["qvel"][i] = data.qvel
         out["actuator_force"][i] = data.actuator_force
         out["ncon"][i] = data.ncon
+    out["unstable"] = bool(data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0)
     return out
 
 

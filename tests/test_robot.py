@@ -199,22 +199,31 @@ CASES = [("baseline", "neutral", None)] + [("sl", p, m) for p in
                                            for m in (0.0, None, 30.0)]
 
 
+@pytest.mark.parametrize("training", [False, True])
 @pytest.mark.parametrize("variant,pose,mass", CASES)
-def test_pd_hold_2s_stays_finite(variant, pose, mass):
-    """2 s at the training timestep (1 solver iteration) under the PD hold of the pose.
+def test_pd_hold_2s_stays_finite(variant, pose, mass, training):
+    """2 s at the training timestep under the PD hold of the pose.
 
     With H1's ankle gain (40 N m/rad, far below m g h) the stiff robot tips over, as it
     should; what must not happen is a numerical blow-up (the Kinova links have tiny
-    inertias: without armature this composite went NaN within 2.5 s).
+    inertias: without armature this composite went NaN within 2.5 s). The training variant
+    (feet-only contacts, 1 solver iteration) is checked until the fall (pelvis < 0.6 m, where
+    an episode ends): after that its body sinks through the floor, which no episode sees.
     """
-    robot = R.build_robot(variant, sl_mass=mass, pose=pose, training=True)
+    robot = R.build_robot(variant, sl_mass=mass, pose=pose, training=training)
     run = R.hold_rollout(robot, 2.0)
-    assert len(run["time"]) == 500 and run["time"][-1] == pytest.approx(2.0)
-    assert np.isfinite(run["qpos"]).all() and np.isfinite(run["qvel"]).all()
+    up = np.arange(len(run["time"])) < (np.argmax(run["qpos"][:, 2] < 0.6)
+                                        if (run["qpos"][:, 2] < 0.6).any() else len(run["time"]))
+    if not training:
+        assert not run["unstable"]
+        assert len(run["time"]) == 500 and run["time"][-1] == pytest.approx(2.0)
+    assert up.sum() >= 100  # it stays up at least 0.4 s
+    assert np.isfinite(run["qpos"][up]).all() and np.isfinite(run["qvel"][up]).all()
+    assert np.all(np.diff(run["time"][up]) > 0)  # no silent MuJoCo reset before the fall
     if robot.has_sl:  # no arm oscillation building up; the arms hold their pose
-        arm_peak = np.abs(run["qvel"][:, robot.idx.qvel_arm]).max()
+        arm_peak = np.abs(run["qvel"][up][:, robot.idx.qvel_arm]).max()
         assert arm_peak < 20.0, f"arm joint speed reached {arm_peak:.1f} rad/s"
-        err = run["qpos"][-1, robot.idx.qpos_arm] - R.arm_pose(pose)
+        err = run["qpos"][99, robot.idx.qpos_arm] - R.arm_pose(pose)  # at 0.4 s, still upright
         assert np.abs(err).max() < 0.5
 
 

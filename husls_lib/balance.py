@@ -1,0 +1,229 @@
+"""High-level balancing controller (thesis §2.3, Fig. balancing_logic).
+
+State estimation (§2.4.1): whole-body CoM, contact phase per foot from the contact force,
+per-foot CoP from the foot's ground-reaction wrench, and the centre of support (CoS).
+Controller (§2.4.2): ``q_target = q_base - K_p^arm d_xy`` with ``d_xy = CoM_xy - CoS_xy``,
+tracked by ``tau = K_p (q_target - q) - K_d qdot`` -- exactly the arm position servos of our
+model, so the balancer's output is the arms' ``ctrl``; legs and torso keep the policy's
+(control fusion).
+
+The estimator math is written once with ``xp`` (numpy for recorded arrays, ``jax.numpy``
+inside a jitted rollout). Wrench extraction from native MuJoCo contacts is
+:func:`foot_wrenches`.
+
+``K_p^arm`` is model-based: ``K_p^arm = g * pinv(J_xy)`` where ``J_xy`` (2, 14) is the
+whole-body CoM Jacobian with respect to the arm joints at the base pose, so a CoM-CoS error
+``d`` asks the arms for a CoM shift of ``-g d`` (``g`` dimensionless; the arms carry only
+part of the mass, so they realise a fraction of it). ``K_d`` is chosen for critical damping
+from the joint-space inertia at the base pose (the thesis tuned for critically damped arm
+motion).
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+
+from husls_lib import constants as C
+
+FLIGHT, LEFT, RIGHT, DOUBLE = 0, 1, 2, 3  # contact phases
+
+
+@dataclasses.dataclass(frozen=True)
+class BalanceConfig:
+    """Balancer settings. Units: m, rad, N m/rad, N m s/rad, fraction of body weight."""
+
+    gain: float = 0.5                 # g: requested CoM shift per unit CoM-CoS error (dimensionless)
+    contact_threshold: float = 0.05   # fraction of body weight above which a foot is in contact
+    kp_large: float = 500.0           # N m/rad, Gen3 joints 1-4 (the model's arm servos)
+    kp_small: float = 100.0           # N m/rad, Gen3 joints 5-7
+    damping_ratio: float = 1.0        # zeta for K_d (1 = critically damped)
+    max_offset: float = 0.5           # rad, largest |q_target - q_base| per joint
+
+
+# --------------------------------------------------------------------- estimation --
+def whole_body_com(body_mass, xipos, xp=np):
+    """Whole-body CoM (..., 3) in m: mass-weighted body CoMs ``xipos`` (..., nbody, 3)."""
+    m = xp.asarray(body_mass)
+    return xp.sum(m[..., None] * xipos, axis=-2) / xp.sum(m, axis=-1, keepdims=True)
+
+
+def contact_phase(fz_left, fz_right, body_weight, threshold: float = 0.05, xp=np):
+    """Phase per sample: 0 flight, 1 left stance, 2 right stance, 3 double support.
+
+    A foot is in contact when its vertical GRF exceeds ``threshold`` x body weight (N).
+    """
+    left = xp.asarray(fz_left) > threshold * body_weight
+    right = xp.asarray(fz_right) > threshold * body_weight
+    return left * 1 + right * 2
+
+
+def foot_cop(force, torque, origin, rot, xp=np):
+    """CoP (..., 3) in world of one foot from its wrench about the foot-sole frame.
+
+    ``force``, ``torque`` (..., 3) are the ground-reaction wrench expressed in the foot frame
+    (origin on the sole plane, z up); ``CoP_foot = [-T_y / F_z, T_x / F_z, 0]`` is mapped to
+    world with ``origin`` (..., 3) and ``rot`` (..., 3, 3). NaN where F_z <= 0.
+    """
+    fz = force[..., 2]
+    safe = xp.where(fz > 0, fz, 1.0)
+    local = xp.stack([-torque[..., 1] / safe, torque[..., 0] / safe, xp.zeros_like(fz)], axis=-1)
+    world = origin + xp.einsum("...ij,...j->...i", rot, local)
+    return xp.where((fz > 0)[..., None], world, xp.nan)
+
+
+def centre_of_support(phase, cop_left, cop_right, fz_left, fz_right, centre_left, centre_right,
+                      xp=np):
+    """CoS (..., 3) in m (thesis equation for CoS).
+
+    Single support: the centre of the stance foot's contact area (``centre_*``, world).
+    Double support: force-weighted mean of the two CoPs. Flight: NaN.
+    """
+    fz_left, fz_right = xp.asarray(fz_left), xp.asarray(fz_right)
+    total = xp.where(fz_left + fz_right > 0, fz_left + fz_right, 1.0)[..., None]
+    cl = xp.nan_to_num(cop_left)
+    cr = xp.nan_to_num(cop_right)
+    double = (fz_left[..., None] * cl + fz_right[..., None] * cr) / total
+    ph = xp.asarray(phase)[..., None]
+    return xp.where(ph == DOUBLE, double,
+                    xp.where(ph == LEFT, centre_left, xp.where(ph == RIGHT, centre_right, xp.nan)))
+
+
+def foot_wrenches(model: mujoco.MjModel, data: mujoco.MjData, idx) -> dict:
+    """Ground-reaction wrench of each foot from native MuJoCo contacts (current step).
+
+    Returns ``force`` and ``torque`` (2, 3) in each foot-sole frame (about the foot site),
+    the site ``origin`` (2, 3) and ``rot`` (2, 3, 3) in world, and the world ``centre`` of
+    each foot's contact area (2, 3). Left foot first.
+    """
+    sites = [idx.sites["left_foot"], idx.sites["right_foot"]]
+    origin = data.site_xpos[sites].copy()
+    rot = data.site_xmat[sites].reshape(2, 3, 3).copy()
+    force = np.zeros((2, 3))
+    torque = np.zeros((2, 3))
+    geoms = [set(idx.foot_geoms[0].tolist()), set(idx.foot_geoms[1].tolist())]
+    f6 = np.zeros(6)
+    for i in range(data.ncon):
+        con = data.contact[i]
+        for foot in (0, 1):
+            if con.geom1 in geoms[foot] or con.geom2 in geoms[foot]:
+                mujoco.mj_contactForce(model, data, i, f6)
+                frame = con.frame.reshape(3, 3)  # rows: contact normal, tangents (world)
+                f_world = frame.T @ f6[:3]        # force on geom2 from geom1
+                if con.geom2 not in geoms[foot]:  # we want the force on the foot
+                    f_world = -f_world
+                f_local = rot[foot].T @ f_world
+                r_local = rot[foot].T @ (con.pos - origin[foot])
+                force[foot] += f_local
+                torque[foot] += np.cross(r_local, f_local)
+    return {"force": force, "torque": torque, "origin": origin, "rot": rot, "centre": origin.copy()}
+
+
+@dataclasses.dataclass(frozen=True)
+class Estimate:
+    """One control step's balance state (averaged over its physics substeps)."""
+
+    com: np.ndarray        # (3,) m
+    cos: np.ndarray        # (3,) m (NaN in flight)
+    d_xy: np.ndarray       # (2,) m, CoM_xy - CoS_xy
+    phase: int             # contact phase at the last substep
+    fz: np.ndarray         # (2,) N, vertical GRF (left, right)
+    cop: np.ndarray        # (2, 3) m per-foot CoP (NaN without contact)
+
+
+def estimate(model, data, idx, body_weight: float, cfg: BalanceConfig = BalanceConfig()) -> dict:
+    """Estimator outputs for the current native-MuJoCo state (one physics substep)."""
+    w = foot_wrenches(model, data, idx)
+    world_force = np.einsum("fij,fj->fi", w["rot"], w["force"])
+    fz = world_force[:, 2]
+    phase = int(contact_phase(fz[0], fz[1], body_weight, cfg.contact_threshold))
+    cop = foot_cop(w["force"], w["torque"], w["origin"], w["rot"])
+    cos = centre_of_support(phase, cop[0], cop[1], fz[0], fz[1], w["centre"][0], w["centre"][1])
+    com = whole_body_com(model.body_mass, data.xipos)
+    return {"com": com, "cos": cos, "phase": phase, "fz": fz, "cop": cop}
+
+
+def average_estimates(samples: list[dict]) -> Estimate:
+    """Average the substep estimates of one control step (NaN-aware for CoS and CoP)."""
+    import warnings
+
+    com = np.mean([s["com"] for s in samples], axis=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN slices stay NaN
+        cos = np.nanmean([s["cos"] for s in samples], axis=0)
+        cop = np.nanmean([s["cop"] for s in samples], axis=0)
+    return Estimate(com, cos, com[:2] - cos[:2], int(samples[-1]["phase"]),
+                    np.mean([s["fz"] for s in samples], axis=0), cop)
+
+
+# --------------------------------------------------------------------- controller --
+@dataclasses.dataclass(frozen=True)
+class Balancer:
+    """Arm-target law and PD gains, made once from the model at the base pose."""
+
+    q_base: np.ndarray     # (14,) rad, neutral base pose (both arms)
+    K: np.ndarray          # (14, 2) rad/m, K_p^arm
+    kp: np.ndarray         # (14,) N m/rad
+    kd: np.ndarray         # (14,) N m s/rad (critically damped at the base pose)
+    max_offset: float      # rad
+
+    def targets(self, d_xy, xp=np):
+        """q_target (..., 14) = q_base - K_p^arm d_xy, offsets limited to +-max_offset.
+
+        A NaN error (no support, e.g. in flight) gives the base pose."""
+        d = xp.nan_to_num(xp.asarray(d_xy))
+        off = -xp.einsum("ij,...j->...i", xp.asarray(self.K), d)
+        return xp.asarray(self.q_base) + xp.clip(off, -self.max_offset, self.max_offset)
+
+    def torques(self, q_target, q, qdot, xp=np):
+        """tau = K_p (q_target - q) - K_d qdot (Eq. pd_control), (..., 14) N m."""
+        return xp.asarray(self.kp) * (q_target - q) - xp.asarray(self.kd) * qdot
+
+
+def com_jacobian_arms(model: mujoco.MjModel, qpos: np.ndarray, idx) -> np.ndarray:
+    """(3, 14) whole-body CoM Jacobian w.r.t. the 14 arm joints at ``qpos`` (m/rad)."""
+    data = mujoco.MjData(model)
+    data.qpos[:] = qpos
+    mujoco.mj_forward(model, data)
+    jac = np.zeros((3, model.nv))
+    mujoco.mj_jacSubtreeCom(model, data, jac, 0)  # body 0: the whole model
+    return jac[:, idx.qvel_arm]
+
+
+def make_balancer(robot, cfg: BalanceConfig = BalanceConfig(), base_pose: str = "neutral") -> Balancer:
+    """Build :class:`Balancer` for an ``sl`` robot: K_p^arm = gain * pinv(J_xy) at the base
+    pose, K_d = 2 zeta sqrt(K_p M_ii) with M_ii the arm joints' inertia (incl. armature)."""
+    from husls_lib.robot import arm_pose
+
+    if not robot.has_sl:
+        raise ValueError("the balancer needs the 'sl' variant (it moves the SL arms)")
+    if not cfg.gain >= 0:
+        raise ValueError(f"gain {cfg.gain!r} must be >= 0")
+    model = robot.model
+    qpos = robot.stand_qpos(base_pose)
+    jxy = com_jacobian_arms(model, qpos, robot.idx)[:2]
+    K = cfg.gain * np.linalg.pinv(jxy)
+    kp = np.array([cfg.kp_large] * 4 + [cfg.kp_small] * 3 + [cfg.kp_large] * 4 + [cfg.kp_small] * 3)
+    data = mujoco.MjData(model)
+    data.qpos[:] = qpos
+    mujoco.mj_forward(model, data)
+    M = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, M)
+    mii = np.diag(M)[robot.idx.qvel_arm]
+    kd = 2.0 * cfg.damping_ratio * np.sqrt(kp * mii)
+    return Balancer(arm_pose(base_pose), K, kp, kd, cfg.max_offset)
+
+
+def apply_gains(robot, balancer: Balancer) -> None:
+    """Set the arm position servos of ``robot.model`` to the balancer's K_p and K_d."""
+    m = robot.model
+    for k, a in enumerate(robot.idx.ctrl_arm):
+        m.actuator_gainprm[a, 0] = balancer.kp[k]
+        m.actuator_biasprm[a, 1] = -balancer.kp[k]
+        m.actuator_biasprm[a, 2] = -balancer.kd[k]
+
+
+def body_weight(model: mujoco.MjModel) -> float:
+    """Total weight in N (m g)."""
+    return float(model.body_mass.sum() * C.GRAVITY)

@@ -110,11 +110,11 @@ class WalkEnv(Env):
         self._model = self._mjx.put_model(self.robot.model)
         idx = self.robot.idx
         self._substeps = int(round(C.CONTROL_DT / self.robot.model.opt.timestep))
-        self._site_ids = jnp.asarray([idx.sites[k] for k in SITE_KEYS])
-        self._site_bodies = jnp.asarray(self.robot.model.site_bodyid[np.asarray(self._site_ids)])
+        self._site_ids = np.asarray([idx.sites[k] for k in SITE_KEYS])  # numpy: static indices
+        self._site_bodies = self.robot.model.site_bodyid[self._site_ids]
         self._ref_site = SITE_KEYS.index("torso")
-        self._qadr = jnp.asarray(np.r_[0:7, idx.qpos_policy])
-        self._vadr = jnp.asarray(np.r_[0:6, idx.qvel_policy])
+        self._qadr = np.r_[0:7, idx.qpos_policy]
+        self._vadr = np.r_[0:6, idx.qvel_policy]
         self._stand = jnp.asarray(self.robot.stand_qpos())
         self._has_sl = config.variant == "sl"
         self._poses = jnp.asarray(CU.pose_table())
@@ -205,15 +205,15 @@ class WalkEnv(Env):
                 "site_pos": site_pos, "site_quat": site_quat,
                 "site_vel": (site_pos - prev_site_pos) / C.CONTROL_DT}
 
-    def fallen(self, r: dict, ref: dict):
+    def fallen(self, r: dict, ref: dict, xp=jnp):
         """1.0 if the robot has fallen (height, tilt, optional root deviation), else 0.0."""
         cfg = self.config
-        up = Q.rotate(r["qpos"][3:7], jnp.array([0.0, 0.0, 1.0]), jnp)
-        fell = (r["qpos"][2] < cfg.fall_height) | (up[2] < jnp.cos(cfg.fall_tilt))
+        up = Q.rotate(r["qpos"][3:7], xp.asarray([0.0, 0.0, 1.0]), xp)
+        fell = (r["qpos"][2] < cfg.fall_height) | (up[2] < np.cos(cfg.fall_tilt))
         if cfg.max_root_deviation is not None:
-            dev = jnp.linalg.norm(r["qpos"][:2] - ref["qpos"][:2])
+            dev = xp.linalg.norm(r["qpos"][:2] - ref["qpos"][:2])
             fell = fell | (dev > cfg.max_root_deviation)
-        return fell.astype(jnp.float32)
+        return xp.asarray(fell).astype(xp.float32)
 
     def _task(self, key, global_steps) -> dict:
         cfg = self.config
@@ -241,20 +241,26 @@ class WalkEnv(Env):
         return ctrl
 
     def _obs(self, r: dict, info) -> jax.Array:
-        qpos, qvel = r["qpos"], r["qvel"]
-        inv = Q.conj(qpos[3:7], jnp)
-        n = self.reference.n_frames
-        k = info["frame0"] + info["t"]
-        phase = 2 * jnp.pi * (k % n) / n
-        q_next = self.ref_frame(k + 1)["qpos"][7:]
-        parts = [qpos[2:3], Q.rotate(inv, jnp.array([0.0, 0.0, -1.0]), jnp),
-                 Q.rotate(inv, qvel[0:3], jnp), qvel[3:6],
-                 qpos[self._qadr[7:]], qvel[self._vadr[6:]], q_next - qpos[self._qadr[7:]],
-                 jnp.array([jnp.sin(phase), jnp.cos(phase)]), info["last_action"]]
-        if self._has_sl:
-            idx = self.robot.idx
-            parts += [qpos[idx.qpos_arm], qvel[idx.qvel_arm], jnp.atleast_1d(info["sl_mass"] / 30.0)]
-        return jnp.concatenate(parts)
+        return observation(self, r, info["frame0"] + info["t"], info["last_action"],
+                           info["sl_mass"], jnp)
+
+
+def observation(env: WalkEnv, r: dict, k, last_action, sl_mass, xp=jnp):
+    """The policy's observation (see the module docstring) from plain ``readings`` ``r``,
+    the reference frame index ``k`` and the previous action; ``xp=numpy`` for native runs."""
+    qpos, qvel = r["qpos"], r["qvel"]
+    inv = Q.conj(qpos[3:7], xp)
+    n = env.reference.n_frames
+    phase = 2 * np.pi * (k % n) / n
+    q_next = env.reference.frame(k + 1, xp=xp)["qpos"][7:]
+    jq, jv = env._qadr[7:], env._vadr[6:]
+    parts = [qpos[2:3], Q.rotate(inv, xp.asarray([0.0, 0.0, -1.0]), xp),
+             Q.rotate(inv, qvel[0:3], xp), qvel[3:6], qpos[jq], qvel[jv], q_next - qpos[jq],
+             xp.stack([xp.sin(phase), xp.cos(phase)]), xp.asarray(last_action)]
+    if env._has_sl:
+        idx = env.robot.idx
+        parts += [qpos[idx.qpos_arm], qvel[idx.qvel_arm], xp.reshape(xp.asarray(sl_mass) / 30.0, (1,))]
+    return xp.concatenate(parts)
 
 
 class TrainingWrapper(Wrapper):

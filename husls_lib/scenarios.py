@@ -115,7 +115,6 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
            "base_quat": np.full((n, 4), nan), "sl_q": np.full((n, 14), nan),
            "sl_tau": np.full((n, 14), nan), "tau": np.full((n, model.nu), nan),
            "valid": np.zeros(n, bool)}
-    site_ids = np.asarray(env._site_ids)
     site_bodies = np.asarray(env._site_bodies)
     last_action = np.zeros(env.action_size)
     d_xy = np.zeros(2)

@@ -23,7 +23,6 @@ import csv
 import dataclasses
 import functools
 import json
-import platform
 import time
 from pathlib import Path
 
@@ -32,6 +31,7 @@ import numpy as np
 
 from husls_lib import curriculum as CU
 from husls_lib.env import EnvConfig, WalkEnv, wrap_for_training
+from husls_lib.provenance import git_revision, machine
 
 LOG_NAME, META_NAME, CKPT_DIR = "log.csv", "run.json", "checkpoints"
 NET_CONFIG = "ppo_network_config.json"  # written by brax next to each checkpoint
@@ -109,15 +109,6 @@ def latest_checkpoint(run_dir) -> tuple[Path, int]:
         raise FileNotFoundError(f"no checkpoint in {ckpts}; train first with "
                                 f"`python -m husls_lib.train --out {run_dir}`")
     return ckpts / f"{steps[-1]:012d}", steps[-1]
-
-
-def _git_revision() -> str:
-    import subprocess
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                              cwd=Path(__file__).parent, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
 
 
 def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", resume: bool = False,
@@ -229,7 +220,7 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
             "curriculum_boundaries": [int(b) for b in boundaries], "resumed_from": start_step,
             "final_step": final_step, "checkpoints": [s for s, _ in state["saved"]],
             "wall_time_s": round(time.time() - t0, 1), "time_to_first_update_s": state["first_update_s"],
-            "git_revision": _git_revision(), "machine": platform.platform(),
+            "git_revision": git_revision(), "machine": machine(),
             "jax_devices": [str(d) for d in jax.devices()], "command": (
                 f"python -m husls_lib.train --preset {preset_name} --variant {variant} --out {out}"
                 + (" --resume" if resume else ""))}

@@ -4,7 +4,6 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from husls_lib import constants as C
 from husls_lib import curriculum as CU
 from husls_lib import env as E
 

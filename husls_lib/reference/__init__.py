@@ -11,3 +11,8 @@ from husls_lib.reference.motion import (SITE_KEYS, Reference, build_reference,
 from husls_lib.reference.generator import GaitConfig, GeneratedWalk, generate_walk, plan_gait
 from husls_lib.reference.validation import BOUNDS, format_report, pd_replay, validate
 from husls_lib.reference.files import generate_reference_files, load_default, make_references
+
+__all__ = ["LAFAN_FPS", "LAFAN_H1_JOINTS", "Clip", "load_csv", "write_csv", "SITE_KEYS", "Reference",
+           "build_reference", "relative_site_features", "resample", "GaitConfig", "GeneratedWalk",
+           "generate_walk", "plan_gait", "BOUNDS", "format_report", "pd_replay", "validate",
+           "generate_reference_files", "load_default", "make_references"]

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import subprocess
 import time
 from pathlib import Path
 
@@ -15,6 +14,7 @@ import numpy as np
 
 from husls_lib import constants as C
 from husls_lib import quat as Q
+from husls_lib.provenance import git_revision
 from husls_lib.reference.generator import GaitConfig, GeneratedWalk, clip_from_qpos, generate_walk
 from husls_lib.reference.lafan import write_csv
 from husls_lib.reference.motion import Reference, build_reference
@@ -57,14 +57,6 @@ def make_references(walk: GeneratedWalk, dt: float = C.CONTROL_DT) -> tuple[Refe
     return cycle, full
 
 
-def _git_revision() -> str:
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                              text=True, cwd=Path(__file__).parent, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-
-
 def generate_reference_files(out_dir=DATA_DIR, cfg: GaitConfig | None = None,
                              replay_seconds: float = 10.0, progress: bool = True) -> dict:
     """Generate, validate and write the reference files to ``out_dir``. Returns the report."""
@@ -76,7 +68,7 @@ def generate_reference_files(out_dir=DATA_DIR, cfg: GaitConfig | None = None,
     report = validate(walk, cycle, full, replay_seconds=replay_seconds)
     write_csv(out_dir / CSV_NAME, walk.clip(fps=30.0))
     cycle.save(out_dir / CYCLE_NAME)
-    meta = {"command": COMMAND, "git_revision": _git_revision(),
+    meta = {"command": COMMAND, "git_revision": git_revision(),
             "generated_utc": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
             "wall_time_s": round(time.time() - t0, 1), "gait_config": dataclasses.asdict(cfg),
             "files": {CSV_NAME: "whole walk, LAFAN1-H1 CSV layout, 30 fps (H1 arm joints 0)",

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import dataclasses
 
-import mujoco
 import numpy as np
 from scipy.linalg import solve_discrete_are
 

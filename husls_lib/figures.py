@@ -1,7 +1,15 @@
 """Thesis figures, one function per figure, drawn from recorded arrays / shipped files only.
 
-So far: the training-curves figure (thesis Fig. training_curves). The results figures
-(CoM trajectories, CoM-CoS distance, GCSM, GRF phase plane) come with the metrics work.
+Figures take scenario results as written by :mod:`husls_lib.scenarios` (dicts of arrays,
+``load_results``) and call :mod:`husls_lib.metrics` for every number they show.
+
+* :func:`training_curves` -- Fig. training_curves
+* :func:`com_trajectories` -- Fig. com_trajectory_final (with DTW to the baseline)
+* :func:`com_cos_distance_time` -- Fig. com_cos_distance_time_final (double support shaded)
+* :func:`stability_analysis` -- Fig. stability_analysis_final (GCSM boxplot, recovery cycle)
+* :func:`grf_phase_plane` -- Fig. grf_analysis_final (PCA ellipses, orientation errors)
+* :func:`sl_joint_angles` -- beyond the thesis: SL joints over the gait cycle (its future work)
+* :func:`torque_demand` -- beyond the thesis: actuator torques against the motor limits
 """
 from __future__ import annotations
 
@@ -9,6 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
+from husls_lib import metrics as M
+
+COLOURS = {"baseline": "tab:blue", "static": "tab:red", "dynamic": "tab:green"}
+LABELS = {"baseline": "Baseline walking", "static": "Static payload", "dynamic": "Dynamic balancing"}
 FIGURES_DIR = Path(__file__).resolve().parent.parent / "figures"
 
 
@@ -50,3 +62,181 @@ def save(fig, path) -> list[Path]:
     for p in out:
         fig.savefig(p, dpi=150, bbox_inches="tight")
     return out
+
+
+def _plt():
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _check(results: dict, need=("baseline",)):
+    if not results:
+        raise ValueError("no scenario results given")
+    for name in need:
+        if name not in results:
+            raise ValueError(f"results lack scenario {name!r}; have {sorted(results)}")
+
+
+def com_trajectories(results: dict, seed_index: int = 0, path=None):
+    """Top view of each scenario's CoM path (one trial) with the DTW distance of its 3-D CoM
+    path to the baseline's (median over trials in the legend)."""
+    _check(results)
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(9, 4))
+    for name, res in results.items():
+        v = M.valid_slice(res, seed_index)
+        com = res["com"][seed_index][v]
+        label = LABELS.get(name, name)
+        if name != "baseline":
+            d = M.scenario_dtw(res, results["baseline"])
+            label += f" (DTW {np.nanmedian(d):.2f})"
+        ax.plot(com[:, 0], com[:, 1], color=COLOURS.get(name), label=label)
+    ax.set(xlabel="x (m)", ylabel="y (m)", title="CoM trajectories (DTW to baseline, median over trials)")
+    ax.axis("equal")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    if path is not None:
+        save(fig, path)
+    return fig
+
+
+def com_cos_distance_time(results: dict, seed_index: int = 0, path=None):
+    """D(t) over one trial per scenario; the baseline's double-support phases shaded."""
+    _check(results)
+    plt = _plt()
+    fig, axes = plt.subplots(len(results), 1, figsize=(10, 2.2 * len(results)), sharex=True, squeeze=False)
+    for ax, (name, res) in zip(axes[:, 0], results.items()):
+        v = M.valid_slice(res, seed_index)
+        t = res["time"][seed_index][v]
+        d = M.com_cos_distance(res["com"][seed_index][v][:, :2], res["cos"][seed_index][v][:, :2])
+        ax.plot(t, d, color=COLOURS.get(name))
+        if name == "baseline":
+            ds = res["phase"][seed_index][v] == 3
+            ax.fill_between(t, 0, np.nanmax(d), where=ds, color="0.85", label="double support")
+            ax.legend(fontsize=7, loc="upper right")
+        ax.set(ylabel="D (m)", title=LABELS.get(name, name))
+    axes[-1, 0].set_xlabel("time (s)")
+    fig.tight_layout()
+    if path is not None:
+        save(fig, path)
+    return fig
+
+
+def stability_analysis(results: dict, dt: float = 0.02, path=None):
+    """Left: GCSM boxplot per scenario (means as diamonds). Right: averaged time-normalised
+    recovery cycle (mean +- s.d.) from peak instability to peak."""
+    _check(results, need=())
+    plt = _plt()
+    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(11, 3.8))
+    names = list(results)
+    values = [M.scenario_gcsm(results[n], dt) for n in names]
+    ax0.boxplot(values, showfliers=False)
+    ax0.set_xticks(range(1, len(names) + 1), [LABELS.get(n, n) for n in names], fontsize=8)
+    for i, v in enumerate(values, start=1):
+        if len(v):
+            ax0.plot(i, np.mean(v), "D", color=COLOURS.get(names[i - 1], "k"))
+    ax0.set(ylabel="GCSM (m)", title="Gait Cycle Stability Minimum")
+    for name in names:
+        res = results[name]
+        cycles = [M.recovery_cycles(d, M.cycle_peaks(d, dt))
+                  for d in (M.trial_d(res, s) for s in range(len(res["valid"]))) if len(d) >= 4]
+        cycles = np.concatenate([c for c in cycles if len(c)]) if any(len(c) for c in cycles) else None
+        if cycles is None:
+            continue
+        u = np.linspace(0, 1, cycles.shape[1])
+        mean, sd = cycles.mean(0), cycles.std(0)
+        ax1.plot(u, mean, color=COLOURS.get(name), label=f"{LABELS.get(name, name)} (n={len(cycles)})")
+        ax1.fill_between(u, mean - sd, mean + sd, color=COLOURS.get(name), alpha=0.15)
+    ax1.set(xlabel="normalised recovery cycle", ylabel="D (m)", title="Average recovery cycle")
+    ax1.legend(fontsize=8)
+    fig.tight_layout()
+    if path is not None:
+        save(fig, path)
+    return fig
+
+
+def grf_phase_plane(results: dict, path=None):
+    """Left vs right vertical GRF (body weights) per scenario, PCA ellipse (2 s.d.), major
+    axis, and its orientation error to the 135 deg anti-phase axis."""
+    _check(results, need=())
+    from matplotlib.patches import Ellipse
+
+    plt = _plt()
+    fig, axes = plt.subplots(1, len(results), figsize=(4 * len(results), 4), squeeze=False)
+    for ax, (name, res) in zip(axes[0], results.items()):
+        pca = M.scenario_grf_pca(res)
+        grf = np.concatenate([res["grf_z"][s][M.valid_slice(res, s)] for s in range(len(res["valid"]))])
+        grf = grf / float(res["body_weight"])
+        ax.scatter(grf[:, 0], grf[:, 1], s=2, alpha=0.3, color=COLOURS.get(name))
+        w, h = 4 * np.sqrt(np.maximum(pca.variances, 0))
+        ax.add_patch(Ellipse(pca.centre, w, h, angle=pca.angle_deg, fill=False, color="k"))
+        ax.axline(pca.centre, slope=np.tan(np.radians(pca.angle_deg)), color="k", lw=0.8)
+        ax.axline((0, 1), slope=-1, color="0.6", ls="--", lw=0.8)
+        ax.set(xlabel="left GRF / BW", ylabel="right GRF / BW", aspect="equal",
+               title=f"{LABELS.get(name, name)}\nerror {pca.orientation_error_deg:.2f} deg, "
+                     f"ratio {pca.eigen_ratio:.1f}")
+    fig.tight_layout()
+    if path is not None:
+        save(fig, path)
+    return fig
+
+
+def sl_joint_angles(result: dict, dt: float = 0.02, joints=(1, 3, 8, 10), path=None):
+    """SL joint angles time-locked to the gait cycle (CoM-CoS peak to peak), mean +- s.d.
+    ``joints`` index the 14 SL joints (left arm 0-6, right arm 7-13)."""
+    from husls_lib import constants as C
+
+    plt = _plt()
+    if np.isnan(result["sl_q"]).all():
+        raise ValueError("this result has no SL joints (baseline scenario?)")
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    for j in joints:
+        cycles = []
+        for s in range(len(result["valid"])):
+            v = M.valid_slice(result, s)
+            d = M.com_cos_distance(result["com"][s][v][:, :2], result["cos"][s][v][:, :2])
+            ok = np.isfinite(d)
+            if ok.sum() < 4:
+                continue
+            peaks = M.cycle_peaks(np.where(ok, d, np.nanmean(d)), dt)
+            cycles.append(M.recovery_cycles(result["sl_q"][s][v][:, j], peaks))
+        cycles = [c for c in cycles if len(c)]
+        if not cycles:
+            continue
+        c = np.degrees(np.concatenate(cycles))
+        u = np.linspace(0, 1, c.shape[1])
+        ax.plot(u, c.mean(0), label=C.SL_ARM_JOINTS[j])
+        ax.fill_between(u, c.mean(0) - c.std(0), c.mean(0) + c.std(0), alpha=0.15)
+    ax.set(xlabel="gait cycle (peak to peak of D)", ylabel="joint angle (deg)",
+           title="SL joint angles over the gait cycle")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    if path is not None:
+        save(fig, path)
+    return fig
+
+
+def torque_demand(results: dict, limits: dict, path=None):
+    """99th-percentile |torque| per actuator against its motor limit (thesis limitation:
+    torques were not saturated). ``limits``: actuator name -> N m."""
+    _check(results, need=())
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(12, 3.8))
+    width = 0.8 / len(results)
+    names = None
+    for k, (name, res) in enumerate(results.items()):
+        acts = res["meta"]["actuators"] if "meta" in res else list(limits)
+        tau = np.concatenate([res["tau"][s][M.valid_slice(res, s)] for s in range(len(res["valid"]))])
+        p99 = np.percentile(np.abs(tau), 99, axis=0)
+        ratio = np.array([p99[i] / limits[a] for i, a in enumerate(acts)])
+        x = np.arange(len(acts))
+        ax.bar(x + k * width, ratio, width, color=COLOURS.get(name), label=LABELS.get(name, name))
+        names = acts if names is None or len(acts) > len(names) else names
+    ax.axhline(1.0, color="k", ls="--", lw=0.8, label="motor limit")
+    ax.set_xticks(np.arange(len(names)) + 0.4, names, rotation=90, fontsize=7)
+    ax.set(ylabel="99th pct |tau| / limit", title="Actuator torque demand")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    if path is not None:
+        save(fig, path)
+    return fig

@@ -177,3 +177,44 @@ def mann_whitney(a, b) -> tuple[float, float]:
         raise ValueError("both samples need at least one value")
     res = stats.mannwhitneyu(a, b, alternative="two-sided")
     return float(res.statistic), float(res.pvalue)
+
+
+# ------------------------------------------------------------ per-scenario helpers --
+def valid_slice(result: dict, seed_index: int) -> np.ndarray:
+    """Boolean mask (T,) of the recorded (pre-fall) control steps of one trial."""
+    return np.asarray(result["valid"][seed_index], bool)
+
+
+def trial_d(result: dict, seed_index: int) -> np.ndarray:
+    """D(t) of one trial (valid steps only; flight samples, where CoS is NaN, dropped)."""
+    v = valid_slice(result, seed_index)
+    d = com_cos_distance(result["com"][seed_index][v][:, :2], result["cos"][seed_index][v][:, :2])
+    return d[np.isfinite(d)]
+
+
+def scenario_gcsm(result: dict, dt: float, cfg: CycleConfig = CycleConfig()) -> np.ndarray:
+    """All GCSM values (m) of a scenario, pooled over its trials."""
+    out = []
+    for s in range(len(result["valid"])):
+        d = trial_d(result, s)
+        if len(d) >= 4:
+            out.append(gcsm(d, cycle_peaks(d, dt, cfg)))
+    return np.concatenate(out) if out else np.zeros(0)
+
+
+def scenario_grf_pca(result: dict, seed_index: int | None = None) -> GRFPCA:
+    """GRF-PCA of a scenario (all trials pooled, or one trial), valid in-contact samples."""
+    seeds = range(len(result["valid"])) if seed_index is None else [seed_index]
+    grf = np.concatenate([result["grf_z"][s][valid_slice(result, s)] for s in seeds])
+    grf = grf[np.isfinite(grf).all(axis=1)]
+    return grf_pca(grf[:, 0], grf[:, 1], float(result["body_weight"]))
+
+
+def scenario_dtw(result: dict, baseline: dict) -> np.ndarray:
+    """DTW (sum, m) of each trial's 3-D CoM path to the same seed's baseline path."""
+    out = []
+    for s in range(len(result["valid"])):
+        a = result["com"][s][valid_slice(result, s)]
+        b = baseline["com"][s][valid_slice(baseline, s)]
+        out.append(dtw(a, b).distance if len(a) and len(b) else np.nan)
+    return np.asarray(out)

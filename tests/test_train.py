@@ -45,6 +45,19 @@ def test_checkpoint_load_gives_identical_actions(smoke_run):
     assert a.shape == (5, 11) and float(jnp.abs(a).max()) <= 1.0
 
 
+def test_training_is_deterministic_for_a_seed(smoke_run, tmp_path):
+    out, meta = smoke_run
+    again = T.train("smoke", "sl", tmp_path, seed=0, progress=False)
+    first, second = T.read_log(out), T.read_log(tmp_path)
+    keep = first["env_steps"] <= meta["final_step"]  # the resume test may append rows later
+    for col in ("env_steps", "mean_episode_return", "mean_episode_length", "term_site_pos"):
+        np.testing.assert_array_equal(first[col][keep], second[col])
+    obs = jax.random.normal(jax.random.PRNGKey(2), (3, 85))
+    np.testing.assert_array_equal(np.asarray(T.load_policy(out)(obs)),
+                                  np.asarray(T.load_policy(tmp_path)(obs)))
+    assert again["final_step"] == meta["final_step"]
+
+
 def test_resume_continues_the_run(smoke_run):
     out, meta = smoke_run
     more = T.train("smoke", "sl", out, resume=True, progress=False,

@@ -112,11 +112,14 @@ def latest_checkpoint(run_dir) -> tuple[Path, int]:
 
 
 def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", resume: bool = False,
-          seed: int = 0, num_timesteps: int | None = None, progress: bool = True) -> dict:
+          seed: int = 0, num_timesteps: int | None = None, progress: bool = True,
+          max_root_deviation: float | None = None) -> dict:
     """Train a walking policy; returns the run metadata (also written to ``out/run.json``).
 
     ``variant="baseline"``: unladen H1 (no curriculum); ``"sl"``: H1 + SLs through the
-    mass/pose curriculum spanning the preset's steps.
+    mass/pose curriculum spanning the preset's steps. ``max_root_deviation`` (m) turns on
+    DeepMimic-style early termination when the root strays from the reference path (a
+    documented deviation from the thesis, off by default).
     """
     from brax.training.agents.ppo import checkpoint as ppo_checkpoint
     from brax.training.agents.ppo import train as ppo
@@ -132,7 +135,8 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
             raise ValueError(f"{out} already has {start_step} >= {cfg.num_timesteps} steps")
     curriculum = CU.CurriculumConfig(total_steps=cfg.num_timesteps) if variant == "sl" else None
     env_cfg = EnvConfig(variant=variant, curriculum=curriculum, num_envs=cfg.num_envs,
-                        start_step=start_step, episode_length=cfg.episode_length)
+                        start_step=start_step, episode_length=cfg.episode_length,
+                        max_root_deviation=max_root_deviation)
     env = WalkEnv(env_cfg)
     boundaries = list(curriculum.boundaries) if curriculum else []
     factory = network_factory(cfg)
@@ -223,6 +227,7 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
             "git_revision": git_revision(), "machine": machine(),
             "jax_devices": [str(d) for d in jax.devices()], "command": (
                 f"python -m husls_lib.train --preset {preset_name} --variant {variant} --out {out}"
+                + (f" --max-root-deviation {max_root_deviation}" if max_root_deviation else "")
                 + (" --resume" if resume else ""))}
     (out / META_NAME).write_text(json.dumps(meta, indent=1, default=str))
     meta["params"] = params  # (normaliser, policy, value), for callers; not in run.json
@@ -282,12 +287,15 @@ def main() -> None:
     parser.add_argument("--resume", action="store_true", help="continue from the newest checkpoint")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--steps", type=int, default=None, help="override the preset's total steps")
+    parser.add_argument("--max-root-deviation", type=float, default=None,
+                        help="m; end episodes whose root strays this far from the reference path")
     parser.add_argument("--distributed", action="store_true",
                         help="call jax.distributed.initialize() first (multi-host GPU)")
     args = parser.parse_args()
     if args.distributed:
         jax.distributed.initialize()
-    meta = train(args.preset, args.variant, args.out, args.resume, args.seed, args.steps)
+    meta = train(args.preset, args.variant, args.out, args.resume, args.seed, args.steps,
+                 max_root_deviation=args.max_root_deviation)
     print(json.dumps({k: meta[k] for k in ("final_step", "wall_time_s", "checkpoints")}))
 
 

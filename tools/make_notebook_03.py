@@ -22,6 +22,7 @@ This notebook runs the `smoke` preset live (the learning it shows is a few thous
 walking policy), then draws the thesis's training-curves figure from shipped training logs when
 they exist (`data/policies/*/log.csv`, made by `python -m husls_lib.train --preset cpu ...`)."""),
 code("""import husls_lib  # first: headless rendering on machines without a display
+import json
 import tempfile
 from pathlib import Path
 
@@ -75,11 +76,12 @@ md("""## 5 · Training curves (thesis Fig. training_curves)
 
 Mean episode return and length against env steps, curriculum stage changes dashed. Drawn from the
 shipped logs of the trained policies when present, else from the smoke run above."""),
-code("""shipped = sorted(T.POLICIES_DIR.glob("*/log.csv"))
-if shipped:
+code("""shipped = [p for p in sorted(T.POLICIES_DIR.glob("*/log.csv")) if len(T.read_log(p)["env_steps"]) >= 2]
+if shipped:  # the trained policies' own logs and curriculum boundaries (run.json)
     logs = {p.parent.name: T.read_log(p) for p in shipped}
-    boundaries = CU.CurriculumConfig(total_steps=int(max(l["env_steps"].max() for l in logs.values()))).boundaries
-    source = "shipped logs: " + ", ".join(str(p) for p in shipped)
+    boundaries = sorted({b for p in shipped if (p.parent / T.META_NAME).exists()
+                         for b in json.loads((p.parent / T.META_NAME).read_text())["curriculum_boundaries"]})
+    source = "shipped logs: " + ", ".join(p.parent.name for p in shipped)
 else:
     logs, boundaries = {"smoke run": log}, meta["curriculum_boundaries"]
     source = "this notebook's smoke run (no shipped policies yet)"

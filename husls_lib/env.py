@@ -167,7 +167,7 @@ class WalkEnv(Env):
         zero = jnp.zeros(())
         metrics = {k: zero for k in ("joint_pos", "joint_vel", "site_pos", "site_quat", "site_vel",
                                      "survival", "fall")}
-        metrics.update(fell=zero, sl_mass=info["sl_mass"], stage=info["stage"])
+        metrics.update(fell=zero, sl_mass=info["sl_mass"], stage=info["stage"], nonfinite=zero)
         return State(data, obs, zero, zero, metrics, info)
 
     def step(self, state: State, action: jax.Array) -> State:
@@ -188,13 +188,17 @@ class WalkEnv(Env):
         info.update(t=t, last_action=action, prev_site_pos=sim["site_pos"],
                     global_steps=info["global_steps"] + 1.0)
         obs = self._obs(r, info)
+        # A non-finite state (rare: a violent fall within one control step) ends the episode
+        # with zeroed observation, reward and terms, and is counted in the metrics.
+        bad = ~(jnp.isfinite(obs).all() & jnp.isfinite(RW.total(terms)))
+        terms = {k: jnp.where(bad, 0.0, v) for k, v in terms.items()}
         reward = RW.total(terms)
-        bad = ~jnp.isfinite(obs).all()
         obs = jnp.where(bad, 0.0, obs)
         done = jnp.maximum(fell, bad.astype(jnp.float32))
-        metrics = dict(terms, fell=fell, sl_mass=info["sl_mass"], stage=info["stage"])
-        return state.replace(pipeline_state=data, obs=obs, reward=jnp.where(bad, 0.0, reward),
-                             done=done, metrics=metrics, info=info)
+        metrics = dict(terms, fell=fell, sl_mass=info["sl_mass"], stage=info["stage"],
+                       nonfinite=bad.astype(jnp.float32))
+        return state.replace(pipeline_state=data, obs=obs, reward=reward, done=done,
+                             metrics=metrics, info=info)
 
     # ----------------------------------------------------------------- pieces --
     def features(self, r: dict, prev_site_pos) -> dict:

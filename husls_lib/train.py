@@ -39,7 +39,7 @@ POLICIES_DIR = Path(__file__).resolve().parent.parent / "data" / "policies"  # s
 TERMS = ("joint_pos", "joint_vel", "site_pos", "site_quat", "site_vel", "survival", "fall")
 LOG_COLUMNS = ("env_steps", "wall_time_s", "steps_per_s", "mean_episode_return",
                "mean_episode_length", "curriculum_stage", "mean_sl_mass_kg",
-               *(f"term_{t}" for t in TERMS))
+               *(f"term_{t}" for t in TERMS), "nonfinite_episodes")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -125,7 +125,7 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
     from brax.training.agents.ppo import train as ppo
 
     cfg = preset(preset_name, num_timesteps)
-    out = Path(out)
+    out = Path(out).resolve()  # orbax needs absolute checkpoint paths
     out.mkdir(parents=True, exist_ok=True)
     start_step, restore = 0, None
     if resume:
@@ -174,6 +174,8 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
                "mean_sl_mass_kg": float(metrics.get("episode/sl_mass", 0.0)) / max(length, 1.0)}
         for t in TERMS:  # per-step mean of each weighted term
             row[f"term_{t}"] = float(metrics.get(f"episode/{t}", np.nan)) / max(length, 1.0)
+        # fraction of finished episodes that ended on a non-finite physics state
+        row["nonfinite_episodes"] = float(metrics.get("episode/nonfinite", np.nan))
         writer.writerow(row)
         log_file.flush()
         if bar is not None:

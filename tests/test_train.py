@@ -25,6 +25,8 @@ def test_smoke_training_runs_end_to_end(smoke_run):
     assert (log["mean_episode_length"] > 0).all()
     assert set(log["curriculum_stage"]) <= {1, 2, 3, 4, 5} and log["curriculum_stage"][-1] == 5
     assert log["term_survival"].max() <= 5.0 and log["term_fall"].min() >= -4.0
+    assert np.isfinite(log["term_site_pos"]).all()  # no NaN leaks from a bad physics state
+    assert ((log["nonfinite_episodes"] >= 0) & (log["nonfinite_episodes"] <= 1)).all()
     saved = json.loads((out / T.META_NAME).read_text())
     assert saved["checkpoints"][-1] == saved["final_step"] and "git_revision" in saved
 
@@ -45,9 +47,11 @@ def test_checkpoint_load_gives_identical_actions(smoke_run):
     assert a.shape == (5, 11) and float(jnp.abs(a).max()) <= 1.0
 
 
-def test_training_is_deterministic_for_a_seed(smoke_run, tmp_path):
+def test_training_is_deterministic_for_a_seed(smoke_run, tmp_path, monkeypatch):
     out, meta = smoke_run
-    again = T.train("smoke", "sl", tmp_path, seed=0, progress=False)
+    monkeypatch.chdir(tmp_path)  # a relative run folder, as from the CLI
+    again = T.train("smoke", "sl", "again", seed=0, progress=False)
+    tmp_path = tmp_path / "again"
     first, second = T.read_log(out), T.read_log(tmp_path)
     keep = first["env_steps"] <= meta["final_step"]  # the resume test may append rows later
     for col in ("env_steps", "mean_episode_return", "mean_episode_length", "term_site_pos"):

@@ -28,6 +28,7 @@ import numpy as np
 from husls_lib import balance as B
 from husls_lib import constants as C
 from husls_lib.env import EnvConfig, WalkEnv, observation
+from husls_lib.robot import arm_pose, build_robot
 
 SCENARIOS: tuple[str, ...] = ("baseline", "static", "dynamic")
 RESULTS_DIR = Path(__file__).resolve().parent.parent / "data" / "results"
@@ -65,7 +66,6 @@ def _setup(scenario: str, cfg: ScenarioConfig):
                             pose=env_pose))
     robot = env.robot
     if cfg.accurate_contacts:  # same actuators and timestep, more faithful contact forces
-        from husls_lib.robot import build_robot
         robot = build_robot(variant, pose=pose if variant == "sl" else "neutral")
     if variant == "sl":
         robot.set_sl_mass(cfg.sl_mass)
@@ -100,7 +100,6 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
     data.qpos[np.r_[0:7, idx.qpos_policy]] = frame["qpos"]
     data.qvel[:] = 0
     data.qvel[np.r_[0:6, idx.qvel_policy]] = frame["qvel"]
-    from husls_lib.robot import arm_pose
     if robot.has_sl:
         data.qpos[idx.qpos_arm] = arm_pose(pose)
         data.ctrl[idx.ctrl_arm] = arm_pose(pose)

@@ -198,7 +198,7 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
         g = start_step + int(step)
         if step > 0:
             crossed = any(state["prev"] < b <= g for b in boundaries)
-            save(g, params, keep=crossed or g >= cfg.num_timesteps)
+            save(g, params, keep=crossed)  # the last one is never replaced, so it stays too
         state["prev"] = g
 
     # --- PPO ----------------------------------------------------------------------

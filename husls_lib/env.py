@@ -13,9 +13,11 @@ Episodes start at a random phase of the reference (Reference State Initialisatio
 tilt above ``fall_tilt`` — optionally also on a root deviation from the reference path
 larger than ``max_root_deviation`` (DeepMimic-style).
 
-Observation, reward and termination read plain arrays (qpos, qvel, site positions and
-orientations) through :func:`readings`, never MJX internals, so another physics backend
-can share them.
+Physics is one option (``EnvConfig.backend``, see :mod:`husls_lib.physics`): ``"native"``
+(MuJoCo on all CPU cores through ``jax.pure_callback``; the CPU default) or ``"mjx"`` (the
+GPU path). Observation, reward and termination read the backends' plain *readings*
+(qpos, qvel, imitation-site positions and orientations), never MJX internals, so both
+backends — and the native scenario runner — share them.
 
 Observation blocks (baseline 56, sl 85 values):
 
@@ -47,10 +49,11 @@ from brax.envs.base import Env, State, Wrapper
 
 from husls_lib import constants as C
 from husls_lib import curriculum as CU
+from husls_lib import physics as PH
 from husls_lib import quat as Q
 from husls_lib import reward as RW
 from husls_lib.reference import SITE_KEYS, Reference, load_default, relative_site_features
-from husls_lib.robot import build_robot, check_sl_mass, import_mjx, sl_mass_arrays
+from husls_lib.robot import build_robot, check_sl_mass
 
 
 @dataclasses.dataclass(frozen=True)
@@ -66,10 +69,14 @@ class EnvConfig:
     max_root_deviation: float | None = None  # m, end episode if root xy strays this far (None: off)
     sl_mass: float = C.SL_BARE_MASS      # kg, fixed task mass when curriculum is None
     pose: str = "neutral"                # fixed task pose when curriculum is None
+    sl_mass_range: tuple | None = None   # kg, (low, high): uniform task mass per episode instead
+                                         # of sl_mass when curriculum is None (evaluation)
     curriculum: CU.CurriculumConfig | None = None  # per-episode task sampling (sl only)
     num_envs: int = 1                    # parallel training envs (global steps = per-env steps x this)
     start_step: int = 0                  # global env steps already trained (resume)
     reward: RW.RewardConfig = RW.RewardConfig()
+    backend: str = "native"              # physics: "native" (CPU cores) or "mjx" (GPU path)
+    nthread: int | None = None           # native backend threads (None: all CPU cores)
 
     def validated(self) -> "EnvConfig":
         if self.variant not in C.VARIANTS:
@@ -79,46 +86,55 @@ class EnvConfig:
         if self.pose not in CU.POSE_NAMES:
             raise ValueError(f"unknown pose {self.pose!r}; allowed: {list(CU.POSE_NAMES)}")
         check_sl_mass(self.sl_mass)
+        PH.check_backend(self.backend)
         if self.episode_length < 1 or self.num_envs < 1:
             raise ValueError("episode_length and num_envs must be >= 1")
         if self.curriculum is not None:
             self.curriculum.validated()
+        if self.sl_mass_range is not None:
+            lo, hi = self.sl_mass_range
+            if self.variant != "sl" or self.curriculum is not None:
+                raise ValueError("sl_mass_range needs variant 'sl' and no curriculum")
+            if not 0 <= lo <= hi <= C.SL_MASS_MAX:
+                raise ValueError(f"sl_mass_range ({lo}, {hi}) kg outside 0..{C.SL_MASS_MAX}")
         return self
 
 
-def readings(data, site_bodies, xp=jnp) -> dict:
-    """Plain arrays every backend provides: qpos, qvel, site positions/orientations (world).
+def readings(model, data) -> dict:
+    """Readings of a native ``mujoco.MjData`` after ``mj_forward``/``mj_step`` (copies):
+    qpos (nq,), qvel (nv,), imitation-site world positions (n, 3) and orientations (n, 4),
+    sites in ``SITE_KEYS`` order — what both training backends return.
 
     Our imitation sites have no rotation of their own, so a site's orientation is its body's.
     """
-    return {"qpos": data.qpos, "qvel": data.qvel, "site_xpos": data.site_xpos,
-            "site_xquat": data.xquat[site_bodies]}
+    ids = np.asarray([model.site(C.SITE_PREFIX + k).id for k in SITE_KEYS])
+    return {"qpos": data.qpos.copy(), "qvel": data.qvel.copy(), "site_xpos": data.site_xpos[ids].copy(),
+            "site_xquat": data.xquat[model.site_bodyid[ids]].copy()}
 
 
 class WalkEnv(Env):
-    """H1 (+ SLs) imitation walking on MJX; see the module docstring."""
+    """H1 (+ SLs) imitation walking (native MuJoCo or MJX physics); see the module docstring."""
 
     def __init__(self, config: EnvConfig = EnvConfig(), reference: Reference | None = None):
         self.config = config.validated()
-        self.robot = build_robot(config.variant, training=True,
+        native = config.backend == "native"
+        self.robot = build_robot(config.variant, training=True, site_sensors=native,
                                  pose=config.pose if config.variant == "sl" else "neutral")
         self.reference = reference or (Reference.load(config.reference_path)
                                        if config.reference_path else load_default())
         if not self.reference.loop:
             raise ValueError("the environment needs a looping reference (one gait cycle)")
-        self._mjx = import_mjx()
-        self._model = self._mjx.put_model(self.robot.model)
         idx = self.robot.idx
         self._substeps = int(round(C.CONTROL_DT / self.robot.model.opt.timestep))
-        self._site_ids = np.asarray([idx.sites[k] for k in SITE_KEYS])  # numpy: static indices
-        self._site_bodies = self.robot.model.site_bodyid[self._site_ids]
+        site_ids = np.asarray([idx.sites[k] for k in SITE_KEYS])  # numpy: static indices
+        self.physics = (PH.NativePhysics(self.robot, self._substeps, config.nthread) if native
+                        else PH.MjxPhysics(self.robot, self._substeps, site_ids))
         self._ref_site = SITE_KEYS.index("torso")
         self._qadr = np.r_[0:7, idx.qpos_policy]
         self._vadr = np.r_[0:6, idx.qvel_policy]
         self._stand = jnp.asarray(self.robot.stand_qpos())
         self._has_sl = config.variant == "sl"
         self._poses = jnp.asarray(CU.pose_table())
-        self._layout = self.robot.sl_layout() if self._has_sl else None
         self._ref = {k: jnp.asarray(v) for k, v in (
             ("qpos", self.reference.qpos), ("qvel", self.reference.qvel),
             ("site_pos", self.reference.site_pos), ("site_quat", self.reference.site_quat),
@@ -135,7 +151,7 @@ class WalkEnv(Env):
 
     @property
     def backend(self) -> str:
-        return "mjx"
+        return self.config.backend
 
     def ref_frame(self, i):
         """Reference features at frame ``i`` (looping, root shifted one stride per cycle)."""
@@ -157,16 +173,13 @@ class WalkEnv(Env):
         if self._has_sl:
             qpos = qpos.at[self.robot.idx.qpos_arm].set(self._poses[info["pose"]])
         qvel = jnp.zeros(self.robot.model.nv).at[self._vadr].set(ref["qvel"])
-        data = self._mjx.make_data(self._model).replace(qpos=qpos, qvel=qvel,
-                                                        ctrl=self._ctrl(ref["qpos"][7:], info, jnp.zeros(self.action_size)))
-        data = self._mjx.forward(self._task_model(info), data)
-        r = readings(data, self._site_bodies)
-        site_pos, _ = relative_site_features(r["site_xpos"][self._site_ids], r["site_xquat"], self._ref_site, jnp)
-        info["prev_site_pos"] = site_pos - ref["site_vel"] * C.CONTROL_DT
-        obs = self._obs(r, info)
+        data = self.physics.init(qpos, qvel)
+        # The start state *is* the reference frame (H1 joints and root), so its relative site
+        # features are the reference's (tests/test_env.py checks this against FK).
+        info["prev_site_pos"] = ref["site_pos"] - ref["site_vel"] * C.CONTROL_DT
+        obs = self._obs({"qpos": qpos, "qvel": qvel}, info)
         zero = jnp.zeros(())
-        metrics = {k: zero for k in ("joint_pos", "joint_vel", "site_pos", "site_quat", "site_vel",
-                                     "survival", "fall")}
+        metrics = {k: zero for k in RW.TERMS}
         metrics.update(fell=zero, sl_mass=info["sl_mass"], stage=info["stage"], nonfinite=zero)
         return State(data, obs, zero, zero, metrics, info)
 
@@ -176,15 +189,10 @@ class WalkEnv(Env):
         t = info["t"] + 1
         ref = self.ref_frame(info["frame0"] + t)
         ctrl = self._ctrl(ref["qpos"][7:], info, action)
-        model = self._task_model(info)
-        data = state.pipeline_state.replace(ctrl=ctrl)
-        data = jax.lax.fori_loop(0, self._substeps, lambda _, d: self._mjx.step(model, d), data)
-        r = readings(data, self._site_bodies)
+        data, r = self.physics.step(state.pipeline_state, ctrl, info["sl_mass"])
         sim = self.features(r, info["prev_site_pos"])
         fell = self.fallen(r, ref)
-        terms = RW.reward_terms(sim, {"joint_pos": ref["qpos"][7:], "joint_vel": ref["qvel"][6:],
-                                      "site_pos": ref["site_pos"], "site_quat": ref["site_quat"],
-                                      "site_vel": ref["site_vel"]}, fell, cfg.reward, jnp)
+        terms = RW.reward_terms(sim, self.ref_features(ref), fell, cfg.reward, jnp)
         info.update(t=t, last_action=action, prev_site_pos=sim["site_pos"],
                     global_steps=info["global_steps"] + 1.0)
         obs = self._obs(r, info)
@@ -201,13 +209,21 @@ class WalkEnv(Env):
                              metrics=metrics, info=info)
 
     # ----------------------------------------------------------------- pieces --
-    def features(self, r: dict, prev_site_pos) -> dict:
+    def features(self, r: dict, prev_site_pos, xp=jnp) -> dict:
         """Imitation features of the simulated state (what the reward compares)."""
-        site_pos, site_quat = relative_site_features(r["site_xpos"][self._site_ids], r["site_xquat"],
-                                                     self._ref_site, jnp)
+        site_pos, site_quat = relative_site_features(r["site_xpos"], r["site_xquat"],
+                                                     self._ref_site, xp)
         return {"joint_pos": r["qpos"][self._qadr[7:]], "joint_vel": r["qvel"][self._vadr[6:]],
                 "site_pos": site_pos, "site_quat": site_quat,
-                "site_vel": (site_pos - prev_site_pos) / C.CONTROL_DT}
+                "site_vel": (site_pos - prev_site_pos) / C.CONTROL_DT,
+                "root_yaw": Q.to_euler_xyz(r["qpos"][3:7], xp)[2], "root_vel": r["qvel"][0:2]}
+
+    @staticmethod
+    def ref_features(ref: dict, xp=jnp) -> dict:
+        """The same features of a reference frame (``Reference.frame`` output)."""
+        return {"joint_pos": ref["qpos"][7:], "joint_vel": ref["qvel"][6:], "site_pos": ref["site_pos"],
+                "site_quat": ref["site_quat"], "site_vel": ref["site_vel"],
+                "root_yaw": Q.to_euler_xyz(ref["qpos"][3:7], xp)[2], "root_vel": ref["qvel"][0:2]}
 
     def fallen(self, r: dict, ref: dict, xp=jnp):
         """1.0 if the robot has fallen (height, tilt, optional root deviation), else 0.0."""
@@ -225,17 +241,15 @@ class WalkEnv(Env):
             steps = cfg.start_step + global_steps * cfg.num_envs
             mass, pose = CU.sample_task(cfg.curriculum, steps, key)
             stage = CU.stage_of(cfg.curriculum, steps, jnp).astype(jnp.float32)
+        elif cfg.sl_mass_range is not None:
+            mass = jax.random.uniform(key, (), jnp.float32, *cfg.sl_mass_range)
+            pose = jnp.asarray(CU.POSE_NAMES.index(cfg.pose))
+            stage = jnp.zeros(())
         else:
             mass = jnp.asarray(cfg.sl_mass if self._has_sl else 0.0, jnp.float32)
             pose = jnp.asarray(CU.POSE_NAMES.index(cfg.pose))
             stage = jnp.zeros(())
         return {"sl_mass": mass, "pose": pose, "stage": stage}
-
-    def _task_model(self, info):
-        if not self._has_sl:
-            return self._model
-        mass, inertia = sl_mass_arrays(self._layout, info["sl_mass"], xp=jnp)
-        return self._model.replace(body_mass=mass, body_inertia=inertia)
 
     def _ctrl(self, q_ref, info, action):
         ctrl = jnp.zeros(self.robot.model.nu)

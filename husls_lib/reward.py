@@ -3,6 +3,12 @@
 ``R_t = sum_k w_k exp(-alpha_k ||f_k(s_t) - f_k(s*_t)||^2)`` for the imitation terms, plus
 survival per step and a fall penalty (Eq. imitation reward, Fig. imitation_loop).
 
+One term is ours, not the thesis's, and is off by default (``w_root = 0``): a root
+tracking term on the pelvis's world-frame heading (yaw) and horizontal velocity. The
+thesis's relative-site terms do not see heading, and with its weights a policy learns to
+survive while turning away from the reference direction; ``w_root > 0`` (the ``heading``
+training option) is the named deviation that fixes this (see README, "Walking policies").
+
 The weights are the thesis's; the ``alpha_k`` are ours (the thesis does not give them):
 chosen so that a typical early-training error (0.1 rad per joint, 5 cm per site, ...) gives
 a term value near 0.5, i.e. the exponential still has slope there. All functions take
@@ -28,11 +34,18 @@ class RewardConfig:
     w_site_vel: float = 0.01      # relative site velocity match
     w_survival: float = 5.0       # per step alive
     w_fall: float = 4.0           # penalty on the step the robot falls
+    w_root: float = 0.0           # ours, off in the thesis: root heading + velocity match
     alpha_joint_pos: float = 5.0    # 1/rad^2   (11 joints x 0.1 rad -> 0.58)
     alpha_joint_vel: float = 0.05   # s^2/rad^2 (11 joints x 1 rad/s -> 0.58)
     alpha_site_pos: float = 40.0    # 1/m^2     (8 sites x 5 cm -> 0.45)
     alpha_site_quat: float = 2.0    # 1/rad^2   (8 sites x 0.2 rad -> 0.73)
     alpha_site_vel: float = 0.5     # s^2/m^2   (8 sites x 0.5 m/s -> 0.37)
+    alpha_root_yaw: float = 10.0    # 1/rad^2   (0.2 rad heading error -> 0.67)
+    alpha_root_vel: float = 2.0     # s^2/m^2   (0.3 m/s velocity error -> 0.84)
+
+
+TERMS: tuple[str, ...] = ("joint_pos", "joint_vel", "site_pos", "site_quat", "site_vel", "root",
+                          "survival", "fall")  # names of the weighted terms, log order
 
 
 def kernel(sq_err, alpha, xp=np):
@@ -65,14 +78,23 @@ def site_vel_term(v, v_ref, alpha, xp=np):
     return kernel(xp.sum((v - v_ref) ** 2, axis=(-2, -1)), alpha, xp)
 
 
+def root_term(yaw, yaw_ref, v_xy, v_xy_ref, alpha_yaw, alpha_vel, xp=np):
+    """Root tracking (ours): yaw (...,) rad, world horizontal velocity v_xy (..., 2) m/s."""
+    dyaw = xp.arctan2(xp.sin(yaw - yaw_ref), xp.cos(yaw - yaw_ref))  # wrapped to (-pi, pi]
+    return kernel(dyaw ** 2, alpha_yaw, xp) * kernel(xp.sum((v_xy - v_xy_ref) ** 2, axis=-1), alpha_vel, xp)
+
+
 def reward_terms(sim: dict, ref: dict, fell, cfg: RewardConfig = RewardConfig(), xp=np) -> dict:
     """Every weighted term (name -> value) of one step; their sum is the reward.
 
     ``sim`` and ``ref`` hold ``joint_pos``, ``joint_vel``, ``site_pos``, ``site_quat``,
-    ``site_vel``; ``fell`` is 1.0 on the step the robot falls, else 0.0.
+    ``site_vel``, ``root_yaw`` (rad) and ``root_vel`` (world xy, m/s); ``fell`` is 1.0 on
+    the step the robot falls, else 0.0.
     """
     alive = 1.0 - fell
     return {
+        "root": cfg.w_root * root_term(sim["root_yaw"], ref["root_yaw"], sim["root_vel"], ref["root_vel"],
+                                       cfg.alpha_root_yaw, cfg.alpha_root_vel, xp),
         "joint_pos": cfg.w_joint_pos * joint_pos_term(sim["joint_pos"], ref["joint_pos"], cfg.alpha_joint_pos, xp),
         "joint_vel": cfg.w_joint_vel * joint_vel_term(sim["joint_vel"], ref["joint_vel"], cfg.alpha_joint_vel, xp),
         "site_pos": cfg.w_site_pos * site_pos_term(sim["site_pos"], ref["site_pos"], cfg.alpha_site_pos, xp),

@@ -86,6 +86,7 @@ class RobotConfig:
     torque_limits: bool = False    # True: clamp torques to H1/Kinova limits (thesis: off)
     training: bool = False         # True: MJX training variant (foot-floor contacts only)
     timestep: float = C.TIMESTEP   # s, physics step
+    site_sensors: bool = False     # True: framepos/framequat sensors on the imitation sites
 
     def validated(self) -> "RobotConfig":
         """Return self after checking every field; ``ValueError`` names the bad value."""
@@ -231,9 +232,11 @@ def _configure_options(spec: mujoco.MjSpec, cfg: RobotConfig) -> None:
     opt.timestep = cfg.timestep
     opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     opt.solver = mujoco.mjtSolver.mjSOL_NEWTON
-    if cfg.training:  # MJX: few, fixed solver iterations (cost is per iteration on MJX)
-        opt.iterations = 1
-        opt.ls_iterations = 5
+    if cfg.training:  # few solver iterations (MJX's cost is per iteration); 3 keeps the
+        # native backend (no warm start across control steps) stable and within 1e-3 rad of
+        # MJX over 0.2 s of random actions (tests/test_physics.py)
+        opt.iterations = 3
+        opt.ls_iterations = 10
         opt.ccd_iterations = 5
     else:
         opt.iterations = 50
@@ -253,7 +256,40 @@ def build_spec(cfg: RobotConfig) -> mujoco.MjSpec:
     _add_scene(spec)
     _configure_contacts(spec, cfg.training)
     _configure_options(spec, cfg)
+    if cfg.training:
+        _drop_visual_meshes(spec)
+    if cfg.site_sensors:
+        _add_site_sensors(spec)
     return spec
+
+
+def _drop_visual_meshes(spec: mujoco.MjSpec) -> None:
+    """Training variant: remove H1's visual meshes (non-colliding; every body has explicit
+    inertia, so masses are unchanged). Keeps the model small to copy (one per env in the
+    native backend) and cheap to step; render with the full model (same qpos layout)."""
+    for geom in list(spec.geoms):
+        if geom.type == mujoco.mjtGeom.mjGEOM_MESH:
+            spec.delete(geom)
+    for mesh in list(spec.meshes):
+        spec.delete(mesh)
+
+
+def _add_site_sensors(spec: mujoco.MjSpec) -> None:
+    """World position (3 each) then orientation (4 each) of every imitation site, in
+    ``IMITATION_SITES`` order: what the native training backend reads back from
+    ``mujoco.rollout`` (see :func:`site_sensor_slices`)."""
+    for kind, stype in (("pos", mujoco.mjtSensor.mjSENS_FRAMEPOS),
+                        ("quat", mujoco.mjtSensor.mjSENS_FRAMEQUAT)):
+        for key in C.IMITATION_SITES:
+            spec.add_sensor(name=f"{kind}_{key}", type=stype, objtype=mujoco.mjtObj.mjOBJ_SITE,
+                            objname=C.SITE_PREFIX + key)
+
+
+def site_sensor_slices() -> tuple[slice, slice]:
+    """Slices of ``sensordata`` holding the site positions (n*3) and orientations (n*4)
+    written by ``build_robot(..., site_sensors=True)``."""
+    n = len(C.IMITATION_SITES)
+    return slice(0, 3 * n), slice(3 * n, 7 * n)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -446,7 +482,7 @@ def sl_mass_arrays(layout: SLMassLayout, mass, xp=np):
 
 def build_robot(variant: str = "sl", sl_mass: float | None = None, pose: str = "neutral",
                 torque_limits: bool = False, training: bool = False,
-                timestep: float = C.TIMESTEP) -> Robot:
+                timestep: float = C.TIMESTEP, site_sensors: bool = False) -> Robot:
     """Build and compile a variant of the composite robot.
 
     Args:
@@ -456,15 +492,19 @@ def build_robot(variant: str = "sl", sl_mass: float | None = None, pose: str = "
       pose: named arm pose for the ``stand`` keyframe and its ctrl (see ``ARM_POSES``).
       torque_limits: clamp actuator torques to the real H1 / Kinova limits (default off,
         as in the thesis).
-      training: MJX training variant (foot-floor contacts only, 1 solver iteration).
+      training: training variant (foot-floor contacts only, 3 solver iterations, no
+        visual meshes).
       timestep: s, physics step.
+      site_sensors: add framepos/framequat sensors on the imitation sites (native training
+        backend; see :func:`site_sensor_slices`).
     Returns:
       :class:`Robot` with ``model`` (``mujoco.MjModel``) and index groups ``idx``.
     Raises:
       ValueError: unknown variant/pose, negative or too large SL mass.
       FileNotFoundError: H1 assets not installed.
     """
-    cfg = RobotConfig(variant, sl_mass, pose, torque_limits, training, timestep).validated()
+    cfg = RobotConfig(variant, sl_mass, pose, torque_limits, training, timestep,
+                      site_sensors).validated()
     spec = build_spec(cfg)
     model = spec.compile()
     idx = RobotIndex.of(model)

@@ -27,7 +27,7 @@ import numpy as np
 
 from husls_lib import balance as B
 from husls_lib import constants as C
-from husls_lib.env import EnvConfig, WalkEnv, observation
+from husls_lib.env import EnvConfig, WalkEnv, observation, readings
 from husls_lib.robot import arm_pose, build_robot
 
 SCENARIOS: tuple[str, ...] = ("baseline", "static", "dynamic")
@@ -44,7 +44,7 @@ class ScenarioConfig:
     seeds: tuple = tuple(range(10))  # one trial per seed (same start phase in every scenario)
     sl_mass: float = 25.0           # kg, backpack-system mass in the static and dynamic trials
     accurate_contacts: bool = True  # full robot-floor contacts, 50 solver iterations (False:
-                                    # the training model, 1 iteration: noisier GRFs)
+                                    # the training model, 3 iterations: noisier GRFs)
     balance: B.BalanceConfig = B.BalanceConfig()
 
     def validated(self) -> "ScenarioConfig":
@@ -114,14 +114,12 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
            "base_quat": np.full((n, 4), nan), "sl_q": np.full((n, 14), nan),
            "sl_tau": np.full((n, 14), nan), "tau": np.full((n, model.nu), nan),
            "valid": np.zeros(n, bool)}
-    site_bodies = np.asarray(env._site_bodies)
     last_action = np.zeros(env.action_size)
     d_xy = np.zeros(2)
     fall_step = -1
     for i in range(n):
         k = k0 + i
-        r = {"qpos": data.qpos.copy(), "qvel": data.qvel.copy(),
-             "site_xpos": data.site_xpos.copy(), "site_xquat": data.xquat[site_bodies].copy()}
+        r = readings(model, data)
         obs = observation(env, r, k, last_action, cfg.sl_mass if robot.has_sl else 0.0, np)
         action = np.asarray(policy(obs), dtype=float)
         q_ref = ref.frame(k + 1)["qpos"][7:]

@@ -30,13 +30,14 @@ import jax
 import numpy as np
 
 from husls_lib import curriculum as CU
+from husls_lib import reward as RW
 from husls_lib.env import EnvConfig, WalkEnv, wrap_for_training
 from husls_lib.provenance import git_revision, machine
 
 LOG_NAME, META_NAME, CKPT_DIR = "log.csv", "run.json", "checkpoints"
 NET_CONFIG = "ppo_network_config.json"  # written by brax next to each checkpoint
 POLICIES_DIR = Path(__file__).resolve().parent.parent / "data" / "policies"  # shipped policies
-TERMS = ("joint_pos", "joint_vel", "site_pos", "site_quat", "site_vel", "survival", "fall")
+TERMS = RW.TERMS
 LOG_COLUMNS = ("env_steps", "wall_time_s", "steps_per_s", "mean_episode_return",
                "mean_episode_length", "curriculum_stage", "mean_sl_mass_kg",
                *(f"term_{t}" for t in TERMS), "nonfinite_episodes")
@@ -63,6 +64,7 @@ class TrainConfig:
     max_grad_norm: float = 1.0
     num_checkpoints: int = 10          # evaluation points (checkpoints at stage boundaries + end)
     log_every: int = 0                 # env steps between CSV rows (0: once per update)
+    backend: str = "native"            # physics: "native" (CPU cores) or "mjx" (GPUs)
 
 
 PRESETS: dict[str, TrainConfig] = {
@@ -75,7 +77,7 @@ PRESETS: dict[str, TrainConfig] = {
                        num_checkpoints=20),
     "paper": TrainConfig(num_timesteps=500_000_000, num_envs=8192, policy_layers=(1024, 512, 256),
                          value_layers=(1024, 512, 256), batch_size=1024, num_minibatches=32,
-                         num_checkpoints=50),
+                         num_checkpoints=50, backend="mjx"),
 }
 
 
@@ -113,18 +115,25 @@ def latest_checkpoint(run_dir) -> tuple[Path, int]:
 
 def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", resume: bool = False,
           seed: int = 0, num_timesteps: int | None = None, progress: bool = True,
-          max_root_deviation: float | None = None) -> dict:
+          max_root_deviation: float | None = None, root_weight: float = 0.0,
+          backend: str | None = None) -> dict:
     """Train a walking policy; returns the run metadata (also written to ``out/run.json``).
 
     ``variant="baseline"``: unladen H1 (no curriculum); ``"sl"``: H1 + SLs through the
     mass/pose curriculum spanning the preset's steps. ``max_root_deviation`` (m) turns on
     DeepMimic-style early termination when the root strays from the reference path (a
-    documented deviation from the thesis, off by default).
+    documented deviation from the thesis, off by default); ``root_weight`` > 0 adds our root
+    heading/velocity tracking term (``reward.RewardConfig.w_root``, off in the thesis).
+    ``backend`` overrides the preset's physics backend (``"native"`` or ``"mjx"``).
     """
     from brax.training.agents.ppo import checkpoint as ppo_checkpoint
     from brax.training.agents.ppo import train as ppo
 
     cfg = preset(preset_name, num_timesteps)
+    if backend is not None:
+        cfg = dataclasses.replace(cfg, backend=backend)
+    if root_weight < 0:
+        raise ValueError(f"root_weight {root_weight!r} must be >= 0")
     out = Path(out).resolve()  # orbax needs absolute checkpoint paths
     out.mkdir(parents=True, exist_ok=True)
     start_step, restore = 0, None
@@ -136,7 +145,8 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
     curriculum = CU.CurriculumConfig(total_steps=cfg.num_timesteps) if variant == "sl" else None
     env_cfg = EnvConfig(variant=variant, curriculum=curriculum, num_envs=cfg.num_envs,
                         start_step=start_step, episode_length=cfg.episode_length,
-                        max_root_deviation=max_root_deviation)
+                        max_root_deviation=max_root_deviation, backend=cfg.backend,
+                        reward=RW.RewardConfig(w_root=float(root_weight)))
     env = WalkEnv(env_cfg)
     boundaries = list(curriculum.boundaries) if curriculum else []
     factory = network_factory(cfg)
@@ -230,6 +240,8 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
             "jax_devices": [str(d) for d in jax.devices()], "command": (
                 f"python -m husls_lib.train --preset {preset_name} --variant {variant} --out {out}"
                 + (f" --max-root-deviation {max_root_deviation}" if max_root_deviation else "")
+                + (f" --root-weight {root_weight}" if root_weight else "")
+                + (f" --backend {backend}" if backend else "")
                 + (" --resume" if resume else ""))}
     (out / META_NAME).write_text(json.dumps(meta, indent=1, default=str))
     meta["params"] = params  # (normaliser, policy, value), for callers; not in run.json
@@ -291,13 +303,18 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=None, help="override the preset's total steps")
     parser.add_argument("--max-root-deviation", type=float, default=None,
                         help="m; end episodes whose root strays this far from the reference path")
+    parser.add_argument("--root-weight", type=float, default=0.0,
+                        help="weight of our root heading/velocity term (0: thesis reward)")
+    parser.add_argument("--backend", default=None, choices=["native", "mjx"],
+                        help="physics backend (default: the preset's; paper uses mjx)")
     parser.add_argument("--distributed", action="store_true",
                         help="call jax.distributed.initialize() first (multi-host GPU)")
     args = parser.parse_args()
     if args.distributed:
         jax.distributed.initialize()
     meta = train(args.preset, args.variant, args.out, args.resume, args.seed, args.steps,
-                 max_root_deviation=args.max_root_deviation)
+                 max_root_deviation=args.max_root_deviation, root_weight=args.root_weight,
+                 backend=args.backend)
     print(json.dumps({k: meta[k] for k in ("final_step", "wall_time_s", "checkpoints")}))
 
 

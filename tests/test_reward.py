@@ -11,7 +11,8 @@ CFG = RW.RewardConfig()
 def _features(rng, s=8, j=11):
     return {"joint_pos": rng.normal(size=j), "joint_vel": rng.normal(size=j),
             "site_pos": rng.normal(size=(s, 3)), "site_quat": Q.normalize(rng.normal(size=(s, 4))),
-            "site_vel": rng.normal(size=(s, 3))}
+            "site_vel": rng.normal(size=(s, 3)), "root_yaw": rng.uniform(-3, 3),
+            "root_vel": rng.normal(size=2)}
 
 
 def test_weights_are_the_thesis_table():
@@ -26,6 +27,7 @@ def test_perfect_tracking_gives_each_maximum():
     assert terms["site_pos"] == pytest.approx(0.1) and terms["site_quat"] == pytest.approx(0.05)
     assert terms["site_vel"] == pytest.approx(0.01)
     assert terms["survival"] == 5.0 and terms["fall"] == 0.0
+    assert terms["root"] == 0.0  # ours, off by default (thesis)
     assert RW.total(terms) == pytest.approx(5.22)
 
 
@@ -59,3 +61,13 @@ def test_terms_work_in_jax():
     theirs = RW.reward_terms(sim, ref, 0.0)
     for k in theirs:
         assert float(ours[k]) == pytest.approx(float(theirs[k]), rel=1e-5, abs=1e-7)
+
+
+def test_root_term_heading_wraps_and_velocity():
+    cfg = RW.RewardConfig(w_root=2.0)
+    f = _features(np.random.default_rng(3))
+    ref = dict(f, root_yaw=np.pi - 0.1)
+    sim = dict(f, root_yaw=-np.pi + 0.1, root_vel=f["root_vel"] + [0.3, 0.0])  # 0.2 rad across +-pi
+    expected = 2.0 * np.exp(-cfg.alpha_root_yaw * 0.04) * np.exp(-cfg.alpha_root_vel * 0.09)
+    assert RW.reward_terms(sim, ref, 0.0, cfg)["root"] == pytest.approx(expected)
+    assert RW.reward_terms(ref, ref, 0.0, cfg)["root"] == pytest.approx(2.0)

@@ -163,7 +163,7 @@ def test_training_variant_has_only_foot_floor_contacts():
     floor = m.geom(C.FLOOR_GEOM).id
     colliding = {g for g in range(m.ngeom) if m.geom_contype[g] or m.geom_conaffinity[g]}
     assert colliding == feet | {floor}
-    assert m.opt.iterations == 1 and m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    assert m.opt.iterations == 3 and m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
 
 
 def test_full_variant_collides_body_with_floor_not_itself(sl):
@@ -207,7 +207,7 @@ def test_pd_hold_2s_stays_finite(variant, pose, mass, training):
     With H1's ankle gain (40 N m/rad, far below m g h) the stiff robot tips over, as it
     should; what must not happen is a numerical blow-up (the Kinova links have tiny
     inertias: without armature this composite went NaN within 2.5 s). The training variant
-    (feet-only contacts, 1 solver iteration) is checked until the fall (pelvis < 0.6 m, where
+    (feet-only contacts, 3 solver iterations) is checked until the fall (pelvis < 0.6 m, where
     an episode ends): after that its body sinks through the floor, which no episode sees.
     """
     robot = R.build_robot(variant, sl_mass=mass, pose=pose, training=training)

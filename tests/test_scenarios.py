@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from husls_lib import scenarios as S
-from husls_lib.env import EnvConfig, WalkEnv, observation
+from husls_lib.env import EnvConfig, WalkEnv, observation, readings
 
 CFG = S.ScenarioConfig(duration=0.4, seeds=(0, 3))
 
@@ -76,7 +76,6 @@ def test_native_observation_equals_the_mjx_env():
     data = mujoco.MjData(env.robot.model)
     data.qpos[:], data.qvel[:] = np.asarray(d.qpos), np.asarray(d.qvel)
     mujoco.mj_forward(env.robot.model, data)
-    r = {"qpos": data.qpos, "qvel": data.qvel, "site_xpos": data.site_xpos,
-         "site_xquat": data.xquat[np.asarray(env._site_bodies)]}
+    r = readings(env.robot.model, data)
     ours = observation(env, r, int(state.info["frame0"]), np.zeros(11), float(state.info["sl_mass"]), np)
     np.testing.assert_allclose(ours, np.asarray(state.obs), atol=2e-5)

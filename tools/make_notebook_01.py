@@ -94,7 +94,7 @@ print(R.format_table(rows))"""),
 md("""## 6 · The MJX training variant
 
 For training on MJX the model keeps only foot–floor contacts (6 foot capsules vs the floor) and
-uses 1 Newton iteration at the 4 ms timestep with the `implicitfast` integrator. The Kinova
+uses 3 Newton iterations at the 4 ms timestep with the `implicitfast` integrator. The Kinova
 links are very light; the arm joints' **armature** (reflected rotor inertia of the harmonic
 drives) is what keeps this stable. Below: a PD hold of the standing pose, no policy. The arms
 hold their pose; the body tips over after a while because H1's ankle gain (40 N m/rad) is far

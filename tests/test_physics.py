@@ -1,0 +1,84 @@
+"""husls_lib.physics: native-MuJoCo and MJX backends agree; the native host side."""
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+import pytest
+
+from husls_lib import physics as PH
+from husls_lib.env import EnvConfig, WalkEnv, readings
+from husls_lib.reference import relative_site_features
+from husls_lib.robot import build_robot
+
+STEPS = 10  # control steps (0.2 s)
+QPOS_TOL = 2e-3  # rad / m: MJX (float32, warm-started solver) vs native (float64, cold start)
+
+
+def _run(backend):
+    env = WalkEnv(EnvConfig(variant="sl", sl_mass_range=(19.0, 30.0), backend=backend))
+    keys = jnp.stack([jax.random.PRNGKey(3), jax.random.PRNGKey(4)])
+    reset, step = jax.jit(jax.vmap(env.reset)), jax.jit(jax.vmap(env.step))
+    s = reset(keys)
+    actions = 0.5 * jax.random.uniform(jax.random.PRNGKey(0), (STEPS, 2, 11), minval=-1, maxval=1)
+    qpos, reward = [], []
+    for a in actions:
+        s = step(s, a)
+        qpos.append(np.asarray(s.pipeline_state.qpos))
+        reward.append(np.asarray(s.reward))
+    return np.asarray(s.info["sl_mass"]), np.array(qpos), np.array(reward)
+
+
+def test_backends_agree_over_random_actions():
+    mass_n, q_n, r_n = _run("native")
+    mass_m, q_m, r_m = _run("mjx")
+    np.testing.assert_array_equal(mass_n, mass_m)
+    assert abs(mass_n[0] - mass_n[1]) > 0.1  # two different per-env SL masses
+    assert np.abs(q_n - q_m).max() < QPOS_TOL
+    np.testing.assert_allclose(r_n, r_m, atol=1e-2)
+    assert np.abs(q_n[-1] - q_n[0]).max() > 0.05  # the robots did move
+
+
+def test_native_host_batched_equals_single_and_tracks_masses():
+    robot = build_robot("sl", training=True, site_sensors=True)
+    host = PH.NativeRollout(robot, substeps=5, nthread=2)
+    m = robot.model
+    q = np.tile(robot.stand_qpos(), (3, 1))
+    q[1, 7] += 0.2
+    v = np.zeros((3, m.nv))
+    ctrl = np.tile(robot.stand_ctrl(), (3, 1))
+    mass = np.array([10.0, 25.0, 30.0])
+    out = host(q, v, ctrl, mass)
+    assert [o.shape for o in out] == [(3, m.nq), (3, m.nv), (3, 8, 3), (3, 8, 4)]
+    np.testing.assert_allclose(host._masses[:3], mass)  # one model copy per env, at its mass
+    single = host(q[1], v[1], ctrl[1], mass[1])  # unbatched call: env slot 0 takes 25 kg
+    for a, b in zip(out, single):
+        np.testing.assert_allclose(a[1], b, atol=1e-6)
+    assert host.calls == 2
+    # the same step with native mj_step at that mass
+    robot.set_sl_mass(25.0)
+    data = mujoco.MjData(robot.model)
+    data.qpos[:], data.ctrl[:] = q[1], ctrl[1]
+    for _ in range(5):
+        mujoco.mj_step(robot.model, data)
+    np.testing.assert_allclose(out[0][1], data.qpos, atol=1e-4)
+
+
+def test_native_needs_site_sensors_and_known_backend():
+    with pytest.raises(ValueError, match="site_sensors"):
+        PH.NativeRollout(build_robot("baseline", training=True), 5)
+    with pytest.raises(ValueError, match="unknown physics backend 'cuda'"):
+        EnvConfig(backend="cuda").validated()
+
+
+def test_reset_site_features_are_the_reference_frames():
+    """Reset takes prev site features from the reference: check them against FK."""
+    env = WalkEnv(EnvConfig(variant="sl", pose="curriculum_4"))
+    for seed in range(3):
+        s = jax.jit(env.reset)(jax.random.PRNGKey(seed))
+        data = mujoco.MjData(env.robot.model)
+        data.qpos[:] = np.asarray(s.pipeline_state.qpos, dtype=float)
+        mujoco.mj_kinematics(env.robot.model, data)
+        r = readings(env.robot.model, data)
+        pos, _ = relative_site_features(r["site_xpos"], r["site_xquat"], env._ref_site, np)
+        ref = env.reference.frame(int(s.info["frame0"]))
+        np.testing.assert_allclose(pos, ref["site_pos"], atol=1e-4)

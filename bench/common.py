@@ -1,0 +1,47 @@
+"""Shared helpers of the benchmark scripts (not part of husls_lib)."""
+from __future__ import annotations
+
+import os
+import platform
+import resource
+import subprocess
+import time
+
+
+def peak_rss_gib() -> float:
+    """Peak resident memory of this process so far (GiB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2 ** 20
+
+
+def header(title: str) -> str:
+    cpu = "unknown CPU"
+    try:
+        cpu = next(l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    return (f"# {title}\n# {time.strftime('%Y-%m-%d %H:%M')} | {platform.node()} | {cpu} | "
+            f"{os.cpu_count()} cores | git {rev or 'unknown'}")
+
+
+class PPOTimer:
+    """``progress_fn`` for brax PPO that records (wall time, env steps) of every training log."""
+
+    def __init__(self):
+        self.t0 = time.time()
+        self.points: list[tuple[float, int]] = []
+
+    def __call__(self, step, metrics):
+        if "episode/sum_reward" in metrics or "training/sps" in metrics:
+            self.points.append((time.time() - self.t0, int(step)))
+
+    def first_update_s(self) -> float:
+        return self.points[0][0] if self.points else float("nan")
+
+    def steady_sps(self, skip: int = 2) -> float:
+        """Env steps/s between the ``skip``-th log and the last (after JIT and re-compiles)."""
+        pts = self.points[skip:] if len(self.points) > skip + 1 else self.points
+        if len(pts) < 2:
+            return float("nan")
+        (t0, s0), (t1, s1) = pts[0], pts[-1]
+        return (s1 - s0) / max(t1 - t0, 1e-9)

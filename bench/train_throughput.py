@@ -1,0 +1,101 @@
+"""Benches 2-4: PPO training throughput of our ``cpu`` preset, side by side with MuJoCo
+Playground's ``H1JoystickGaitTracking`` (brax PPO, MJX) in the same run, and as a fraction
+of the native-MuJoCo bound.
+
+    pip install -r bench/requirements.txt        # adds the `playground` package
+    python bench/train_throughput.py [--steps 1228800] [--variant baseline] [--skip-playground]
+
+Figures: time from ``train()`` start to the first update, steady env steps/s (after JIT and
+brax's re-compile at its second epoch), peak RSS. Playground runs with its own tuned PPO
+config, scaled to our batch (512 envs, same unroll/minibatch sizes) and a bounded step
+budget; its menagerie path points at the installed ``unitree_h1`` asset package (no network).
+"""
+import argparse
+import json
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from common import PPOTimer, header, peak_rss_gib
+
+
+def ours(variant: str, steps: int, backend: str) -> dict:
+    from husls_lib import train as T
+
+    with tempfile.TemporaryDirectory() as out:
+        t = time.time()
+        meta = T.train("cpu", variant, out, num_timesteps=steps, progress=False, backend=backend)
+        wall = time.time() - t
+        log = T.read_log(out)
+    sps = log["steps_per_s"][2:] if len(log["steps_per_s"]) > 3 else log["steps_per_s"]
+    return {"first_update_s": meta["time_to_first_update_s"], "sps": float(np.median(sps)),
+            "wall_s": wall, "rss_gib": peak_rss_gib()}
+
+
+def playground(steps: int, num_envs: int = 512) -> dict:
+    import functools
+
+    from brax.training.agents.ppo import networks as ppo_networks
+    from brax.training.agents.ppo import train as ppo
+    from mujoco_playground import locomotion, wrapper
+    from mujoco_playground._src import mjx_env
+    from mujoco_playground.config import locomotion_params
+
+    from husls_lib.robot import h1_asset_dir
+
+    menagerie = Path(tempfile.mkdtemp()) / "mujoco_menagerie"
+    menagerie.mkdir()
+    (menagerie / "unitree_h1").symlink_to(h1_asset_dir())
+    mjx_env.MENAGERIE_PATH = menagerie  # no download: the installed asset package
+    name = "H1JoystickGaitTracking"
+    env = locomotion.load(name)
+    cfg = locomotion_params.brax_ppo_config(name)
+    cfg.num_envs, cfg.num_timesteps, cfg.num_evals = num_envs, steps, 1
+    cfg.batch_size, cfg.num_minibatches, cfg.unroll_length = 256, 8, 20
+    net = cfg.pop("network_factory", None)
+    factory = functools.partial(ppo_networks.make_ppo_networks, **(net or {}))
+    kw = {k: v for k, v in cfg.items() if k not in ("num_resets_per_eval",)}
+    timer = PPOTimer()
+    ppo.train(environment=env, wrap_env_fn=wrapper.wrap_for_brax_training, network_factory=factory,
+              progress_fn=timer, run_evals=False, log_training_metrics=True,
+              training_metrics_steps=cfg.batch_size * cfg.unroll_length * cfg.num_minibatches,
+              seed=0, **kw)
+    return {"first_update_s": timer.first_update_s(), "sps": timer.steady_sps(),
+            "wall_s": time.time() - timer.t0, "rss_gib": peak_rss_gib(),
+            "substeps": int(round(env.dt / env.sim_dt))}
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("--steps", type=int, default=30 * 40960, help="env steps per run")
+    p.add_argument("--variant", default="baseline", choices=["baseline", "sl"])
+    p.add_argument("--backend", default="native", choices=["native", "mjx"])
+    p.add_argument("--skip-playground", action="store_true")
+    args = p.parse_args()
+    print(header(f"PPO training throughput: ours (cpu preset, {args.variant}, {args.backend}) "
+                 f"vs Playground H1JoystickGaitTracking"), flush=True)
+    rows = {"ours": ours(args.variant, args.steps, args.backend)}
+    print("ours", json.dumps(rows["ours"]), flush=True)
+    if not args.skip_playground:
+        rows["playground"] = playground(args.steps)
+        print("playground", json.dumps(rows["playground"]), flush=True)
+    from native_bound import bound
+
+    per_call, long = bound(args.variant, 512)
+    print(f"\n{'run':<11} {'first update s':>14} {'env steps/s':>12} {'peak RSS GiB':>13}")
+    for k, r in rows.items():
+        print(f"{k:<11} {r['first_update_s']:>14.1f} {r['sps']:>12.0f} {r['rss_gib']:>13.2f}")
+    print(f"native bound (rollout alone, 512 envs, {os.cpu_count()} threads): {per_call:.0f} env steps/s "
+          f"per control-step call, {long:.0f} in one long rollout")
+    o = rows["ours"]["sps"]
+    if "playground" in rows:
+        print(f"ours / Playground = {o / rows['playground']['sps']:.2f}x   (goal >= 6x)")
+    print(f"ours / native bound = {o / per_call:.0%}   (goal >= 75%)")
+    print(f"first update after {rows['ours']['first_update_s']:.1f} s   (goal <= 10 s)")
+
+
+if __name__ == "__main__":
+    main()

@@ -33,7 +33,7 @@ from husls_lib.robot import arm_pose, build_robot
 SCENARIOS: tuple[str, ...] = ("baseline", "static", "dynamic")
 RESULTS_DIR = Path(__file__).resolve().parent.parent / "data" / "results"
 FIELDS = ("time", "com", "cos", "d_xy", "phase", "contact", "grf_z", "base_pos", "base_quat",
-          "sl_q", "sl_tau", "tau", "valid")
+          "sl_q", "sl_tau", "tau", "qpos", "valid")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -87,7 +87,8 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
     Returns per-control-step arrays (T = duration / 20 ms): ``time`` (T,) s, ``com`` (T, 3),
     ``cos`` (T, 3), ``d_xy`` (T, 2) m, ``phase`` (T,) contact phase, ``contact`` (T, 2),
     ``grf_z`` (T, 2) N, ``base_pos`` (T, 3), ``base_quat`` (T, 4), ``sl_q`` / ``sl_tau``
-    (T, 14) rad / N m (NaN for baseline), ``tau`` (T, nu) N m, ``valid`` (T,), and ``fell``,
+    (T, 14) rad / N m (NaN for baseline), ``tau`` (T, nu) N m, ``qpos`` (T, nq) (for videos),
+    ``valid`` (T,), and ``fell``,
     ``fall_step`` (-1 if it did not fall).
     """
     cfg.validated()
@@ -113,6 +114,7 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
            "grf_z": np.full((n, 2), nan), "base_pos": np.full((n, 3), nan),
            "base_quat": np.full((n, 4), nan), "sl_q": np.full((n, 14), nan),
            "sl_tau": np.full((n, 14), nan), "tau": np.full((n, model.nu), nan),
+           "qpos": np.full((n, model.nq), nan),
            "valid": np.zeros(n, bool)}
     last_action = np.zeros(env.action_size)
     d_xy = np.zeros(2)
@@ -139,6 +141,7 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
         rec["grf_z"][i] = est.fz
         rec["base_pos"][i], rec["base_quat"][i] = data.qpos[:3], data.qpos[3:7]
         rec["tau"][i] = data.actuator_force
+        rec["qpos"][i] = data.qpos
         if robot.has_sl:
             rec["sl_q"][i] = data.qpos[idx.qpos_arm]
             rec["sl_tau"][i] = data.actuator_force[idx.ctrl_arm]
@@ -177,6 +180,38 @@ def run_scenario(scenario: str, policy, cfg: ScenarioConfig = ScenarioConfig(),
                        "gain": cfg.balance.gain, "kp": balancer.kp.tolist(), "kd": balancer.kd.tolist()},
                    "actuators": [robot.model.actuator(i).name for i in range(robot.model.nu)]}
     return out
+
+
+SWEEP_OBJECTIVE = ("mean CoM-CoS horizontal distance D(t) over all valid control steps of all "
+                   "trials (m; lower = CoM kept closer to its support); a gain whose trials fall "
+                   "is rejected")
+
+
+def gain_sweep(policy, gains=(0.0, 0.25, 0.5, 1.0, 2.0),
+               cfg: ScenarioConfig = ScenarioConfig(duration=5.0, seeds=(0, 1, 2)),
+               progress: bool = True) -> dict:
+    """Tune the balancer gain ``g`` (``BalanceConfig.gain``) on dynamic-balancing trials.
+
+    Objective: :data:`SWEEP_OBJECTIVE`. Returns ``{"rows": [{gain, falls, mean_d_m,
+    median_gcsm_m}], "best_gain": g or None (all rejected), "objective": text}``.
+    """
+    from husls_lib import metrics as M
+
+    gains = [float(g) for g in gains]
+    if not gains or min(gains) < 0:
+        raise ValueError(f"gains {gains!r} must be a non-empty list of values >= 0")
+    rows = []
+    for g in gains:
+        c = dataclasses.replace(cfg, balance=dataclasses.replace(cfg.balance, gain=g))
+        res = run_scenario("dynamic", policy, c, progress=progress)
+        d = np.concatenate([M.trial_d(res, s) for s in range(len(res["valid"]))])
+        gc = M.scenario_gcsm(res, C.CONTROL_DT)
+        rows.append({"gain": g, "falls": int(res["fell"].sum()), "trials": len(res["fell"]),
+                     "mean_d_m": float(np.mean(d)) if len(d) else float("nan"),
+                     "median_gcsm_m": float(np.median(gc)) if len(gc) else float("nan")})
+    ok = [r for r in rows if r["falls"] == 0 and np.isfinite(r["mean_d_m"])]
+    best = min(ok, key=lambda r: r["mean_d_m"])["gain"] if ok else None
+    return {"rows": rows, "best_gain": best, "objective": SWEEP_OBJECTIVE}
 
 
 def save_results(result: dict, path, **meta) -> Path:

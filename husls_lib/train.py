@@ -147,6 +147,18 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
                         start_step=start_step, episode_length=cfg.episode_length,
                         max_root_deviation=max_root_deviation, backend=cfg.backend,
                         reward=RW.RewardConfig(w_root=float(root_weight)))
+    if resume and (out / META_NAME).is_file():  # the same task, or the log would mix two runs
+        old = json.loads((out / META_NAME).read_text())
+        for key, new in (("variant", variant), ("max_root_deviation", max_root_deviation),
+                         ("w_root", float(root_weight))):
+            was = old["variant"] if key == "variant" else (
+                old["env_config"].get(key) if key != "w_root" else old["env_config"]["reward"].get(key, 0.0))
+            if was != new:
+                raise ValueError(f"--resume with {key}={new!r}, but {out} was trained with {was!r}")
+        if curriculum is not None and old["env_config"].get("curriculum"):
+            # keep the run's schedule; steps beyond it train on in the last stage
+            curriculum = CU.CurriculumConfig(total_steps=old["env_config"]["curriculum"]["total_steps"])
+            env_cfg = dataclasses.replace(env_cfg, curriculum=curriculum)
     env = WalkEnv(env_cfg)
     boundaries = list(curriculum.boundaries) if curriculum else []
     factory = network_factory(cfg)
@@ -259,7 +271,7 @@ def load_policy(path):
     from brax.training.agents.ppo import checkpoint as ppo_checkpoint
     from brax.training.agents.ppo import networks as ppo_networks
 
-    path = Path(path)
+    path = Path(path).resolve()  # orbax needs absolute paths
     if not path.exists():
         raise FileNotFoundError(f"policy path {str(path)!r} does not exist")
     if not (path / NET_CONFIG).is_file():

@@ -90,12 +90,17 @@ def test_arms_hold_the_episode_pose(sl, random_run):
 
 
 def test_task_mass_reaches_the_physics(sl):
+    """The per-env task mass is the mass the native physics steps with."""
     env, *_ = sl
-    info = {"sl_mass": jnp.asarray(30.0)}
-    heavy = env._task_model(info).body_mass.sum()
-    info = {"sl_mass": jnp.asarray(1.0)}
-    light = env._task_model(info).body_mass.sum()
-    assert float(heavy - light) == pytest.approx(29.0, abs=1e-3)
+    state = jax.jit(env.reset)(jax.random.PRNGKey(0))
+    totals = []
+    for mass in (30.0, 1.0):
+        s = state.replace(info=dict(state.info, sl_mass=jnp.asarray(mass)))
+        jax.block_until_ready(jax.jit(env.step)(s, jnp.zeros(env.action_size)).obs)
+        host = env.physics.host
+        assert host._masses[0] == pytest.approx(mass)
+        totals.append(host._models[0].body_mass.sum())
+    assert totals[0] - totals[1] == pytest.approx(29.0, abs=1e-3)
 
 
 def test_fall_detection(sl):

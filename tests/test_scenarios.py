@@ -79,3 +79,16 @@ def test_native_observation_equals_the_mjx_env():
     r = readings(env.robot.model, data)
     ours = observation(env, r, int(state.info["frame0"]), np.zeros(11), float(state.info["sl_mass"]), np)
     np.testing.assert_allclose(ours, np.asarray(state.obs), atol=2e-5)
+
+
+def test_gain_sweep_states_its_objective_and_picks_the_lowest_mean_d():
+    zero = lambda obs: np.zeros(11)  # noqa: E731
+    out = S.gain_sweep(zero, gains=(0.0, 1.0), cfg=S.ScenarioConfig(duration=0.3, seeds=(0,)),
+                       progress=False)
+    assert "CoM-CoS" in out["objective"] and [r["gain"] for r in out["rows"]] == [0.0, 1.0]
+    ok = [r for r in out["rows"] if r["falls"] == 0]
+    if ok:
+        assert out["best_gain"] == min(ok, key=lambda r: r["mean_d_m"])["gain"]
+    assert all(np.isfinite(r["mean_d_m"]) for r in out["rows"])
+    with pytest.raises(ValueError, match="gains"):
+        S.gain_sweep(zero, gains=(-1.0,))

@@ -73,6 +73,13 @@ def test_resume_continues_the_run(smoke_run):
     assert step == more["final_step"]
 
 
+def test_resume_refuses_another_task(smoke_run):
+    out, meta = smoke_run
+    with pytest.raises(ValueError, match="w_root=1.0"):
+        T.train("smoke", "sl", out, resume=True, progress=False, root_weight=1.0,
+                num_timesteps=meta["final_step"] + 100_000)
+
+
 def test_missing_and_corrupt_checkpoints(tmp_path):
     with pytest.raises(FileNotFoundError, match="does not exist"):
         T.load_policy(tmp_path / "nope")

@@ -8,11 +8,13 @@ md("""# 03 · Training the walking policy
 Thesis §2.2: a PPO agent learns to walk by imitating the reference (Fig. imitation_loop), while a
 curriculum scheduler raises the SLs' mass and moves the arms forward (Fig. control_framework).
 
-* **Environment** `husls_lib.env.WalkEnv` — MJX physics behind brax's `Env` interface. The policy
+* **Environment** `husls_lib.env.WalkEnv` — brax's `Env` interface over native MuJoCo on the CPU
+  cores (`backend="native"`, the default here) or MJX (`backend="mjx"`, for GPUs). The policy
   outputs 11 numbers; the leg and torso servos track `q_ref(t+1) + 0.3 · action` (reference plus
   residual). Episodes start at a random phase of the reference (RSI), last 10 s, and end early on a
   fall (pelvis below 0.6 m or tilt above 0.8 rad).
-* **Reward** `husls_lib.reward` — the thesis's table; each term is logged separately.
+* **Reward** `husls_lib.reward` — the thesis's table; each term is logged separately. One term is
+  ours and off by default: `root` (pelvis heading and velocity), see the README.
 * **Curriculum** `husls_lib.curriculum` — task $T_i = (m_i, p_i^{arm})$ per episode, from the
   global step count; no re-compilation at a stage change.
 * **PPO** `husls_lib.train` — brax PPO, policy MLP [1024, 512, 256] tanh and γ = 0.99 in the
@@ -36,7 +38,7 @@ from husls_lib import env as E
 from husls_lib import figures
 from husls_lib import reward as RW
 from husls_lib import train as T
-from husls_lib.robot import format_table, render_frames
+from husls_lib.robot import build_robot, format_table, render_frames
 from husls_lib.fast import fast_mode, pick
 
 VIDEO_SECONDS = pick(full=4.0, fast=1.0)
@@ -45,7 +47,7 @@ print("fast mode:", fast_mode())"""),
 md("## 1 · Reward weights (thesis) and kernel widths (ours)"),
 code("""cfg = RW.RewardConfig()
 rows = [{"term": t, "weight": getattr(cfg, f"w_{t}"), "alpha": getattr(cfg, f"alpha_{t}", "-")}
-        for t in ("joint_pos", "joint_vel", "site_pos", "site_quat", "site_vel", "survival", "fall")]
+        for t in RW.TERMS]
 print(format_table(rows))"""),
 md("""## 2 · The curriculum
 
@@ -87,10 +89,18 @@ else:
     source = "this notebook's smoke run (no shipped policies yet)"
 fig = figures.training_curves(logs, boundaries, title=source)
 plt.show()"""),
-md("## 6 · The trained policy, as a video"),
-code("""policy = T.load_policy(run_dir)
-walk = E.rollout(env, policy, jax.random.PRNGKey(1), int(VIDEO_SECONDS / 0.02))
-frames = render_frames(env.robot, walk["qpos"], view="three_quarter", width=VIDEO[0], height=VIDEO[1])
+md("""## 6 · A trained policy, as a video
+
+The shipped baseline policy (`data/policies/baseline`) walking unladen when it is there, else the
+smoke run's policy. Rendered with the full visual model (the training model has no meshes)."""),
+code("""shipped_baseline = T.POLICIES_DIR / "baseline"
+if (shipped_baseline / T.META_NAME).exists():
+    policy, video_env = T.load_policy(shipped_baseline), E.WalkEnv(E.EnvConfig(variant="baseline"))
+else:
+    policy, video_env = T.load_policy(run_dir), env
+walk = E.rollout(video_env, policy, jax.random.PRNGKey(1), int(VIDEO_SECONDS / 0.02))
+frames = render_frames(build_robot(video_env.config.variant), walk["qpos"], view="three_quarter",
+                       width=VIDEO[0], height=VIDEO[1])
 mediapy.show_video(frames, fps=50)
 print("episode return over the clip:", float(walk["reward"].sum()))"""),
 md("## Check"),

@@ -166,6 +166,8 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
 
     # --- logging ----------------------------------------------------------------
     log_path = out / LOG_NAME
+    if resume and log_path.exists():
+        truncate_log(log_path, start_step)  # rows past the checkpoint are trained again
     new_log = not (resume and log_path.exists())
     log_file = log_path.open("w" if new_log else "a", newline="")
     writer = csv.DictWriter(log_file, fieldnames=LOG_COLUMNS)
@@ -206,6 +208,38 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
                             sps=f"{sps:.0f}", stage=row["curriculum_stage"])
             bar.refresh()
 
+    # run.json: written now (status "running"), updated at every checkpoint and at the end,
+    # so an interrupted run still says what it is; resumed runs append a segment.
+    old_meta = json.loads((out / META_NAME).read_text()) if resume and (out / META_NAME).is_file() else {}
+    segment = {"from_step": start_step, "to_step": start_step, "wall_time_s": 0.0,
+               "git_revision": git_revision(), "machine": machine(),
+               "jax_devices": [str(d) for d in jax.devices()], "backend": cfg.backend}
+    meta = {"preset": preset_name, "variant": variant, "seed": seed, "status": "running",
+            "train_config": dataclasses.asdict(cfg),
+            "env_config": {k: (dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v)
+                           for k, v in dataclasses.asdict(env_cfg).items()},
+            "curriculum_boundaries": [int(b) for b in boundaries], "resumed_from": start_step,
+            "final_step": start_step, "checkpoints": [], "wall_time_s": 0.0,
+            "time_to_first_update_s": None, "git_revision": segment["git_revision"],
+            "machine": segment["machine"], "jax_devices": segment["jax_devices"],
+            "segments": old_meta.get("segments", []) + [segment], "command": (
+                f"python -m husls_lib.train --preset {preset_name} --variant {variant} --out {out}"
+                + (f" --max-root-deviation {max_root_deviation}" if max_root_deviation else "")
+                + (f" --root-weight {root_weight}" if root_weight else "")
+                + (f" --backend {backend}" if backend else "")
+                + (f" --steps {cfg.num_timesteps}" if num_timesteps else "")
+                + (" --resume" if resume else ""))}
+
+    def write_meta(final_step: int, status: str) -> None:
+        now = round(time.time() - t0, 1)
+        segment.update(to_step=int(final_step), wall_time_s=now)
+        meta.update(status=status, final_step=int(final_step), checkpoints=[s for s, _ in state["saved"]],
+                    wall_time_s=now, total_wall_time_s=round(sum(s["wall_time_s"] for s in meta["segments"]), 1),
+                    time_to_first_update_s=state["first_update_s"])
+        (out / META_NAME).write_text(json.dumps(meta, indent=1, default=str))
+
+    write_meta(start_step, "running")
+
     def save(step: int, params, keep: bool) -> None:
         ppo_checkpoint.save(out / CKPT_DIR, step, params, net_config)
         # A rolling "latest" checkpoint (for --resume) replaces the previous one unless that
@@ -215,6 +249,7 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
             shutil.rmtree(out / CKPT_DIR / f"{state['saved'][-1][0]:012d}", ignore_errors=True)
             state["saved"].pop()
         state["saved"].append((step, keep))
+        write_meta(step, "running")
 
     def policy_params_fn(step: int, make_policy, params) -> None:
         g = start_step + int(step)
@@ -242,22 +277,8 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
     if bar is not None:
         bar.close()
     log_file.close()
-    meta = {"preset": preset_name, "variant": variant, "seed": seed, "train_config": dataclasses.asdict(cfg),
-            "env_config": {k: (dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v)
-                           for k, v in dataclasses.asdict(env_cfg).items()},
-            "curriculum_boundaries": [int(b) for b in boundaries], "resumed_from": start_step,
-            "final_step": final_step, "checkpoints": [s for s, _ in state["saved"]],
-            "wall_time_s": round(time.time() - t0, 1), "time_to_first_update_s": state["first_update_s"],
-            "git_revision": git_revision(), "machine": machine(),
-            "jax_devices": [str(d) for d in jax.devices()], "command": (
-                f"python -m husls_lib.train --preset {preset_name} --variant {variant} --out {out}"
-                + (f" --max-root-deviation {max_root_deviation}" if max_root_deviation else "")
-                + (f" --root-weight {root_weight}" if root_weight else "")
-                + (f" --backend {backend}" if backend else "")
-                + (" --resume" if resume else ""))}
-    (out / META_NAME).write_text(json.dumps(meta, indent=1, default=str))
-    meta["params"] = params  # (normaliser, policy, value), for callers; not in run.json
-    return meta
+    write_meta(final_step, "finished")
+    return dict(meta, params=params)  # params: (normaliser, policy, value), not in run.json
 
 
 def load_policy(path):
@@ -292,6 +313,20 @@ def load_policy(path):
         raise ValueError(f"checkpoint {path} is unreadable or corrupt: {err!r}") from err
     key = jax.random.PRNGKey(0)
     return lambda obs: inference(obs, key)[0]
+
+
+def truncate_log(path, step: int) -> int:
+    """Drop the rows of a CSV log after env step ``step`` (in place); returns rows dropped."""
+    path = Path(path)
+    with path.open() as fh:
+        rows = list(csv.DictReader(fh))
+        fields = list(rows[0]) if rows else list(LOG_COLUMNS)
+    keep = [r for r in rows if float(r["env_steps"]) <= step]
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=fields)
+        w.writeheader()
+        w.writerows(keep)
+    return len(rows) - len(keep)
 
 
 def read_log(path) -> dict:

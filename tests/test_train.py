@@ -69,6 +69,10 @@ def test_resume_continues_the_run(smoke_run):
     assert more["resumed_from"] == meta["final_step"] and more["final_step"] > meta["final_step"]
     log = T.read_log(out)
     assert log["env_steps"].max() > meta["final_step"]  # appended, not restarted
+    assert np.all(np.diff(log["env_steps"]) > 0)
+    saved = json.loads((out / T.META_NAME).read_text())
+    assert [s["from_step"] for s in saved["segments"]] == [0, meta["final_step"]]
+    assert saved["status"] == "finished" and saved["total_wall_time_s"] >= saved["wall_time_s"]
     _, step = T.latest_checkpoint(out)
     assert step == more["final_step"]
 
@@ -78,6 +82,13 @@ def test_resume_refuses_another_task(smoke_run):
     with pytest.raises(ValueError, match="w_root=1.0"):
         T.train("smoke", "sl", out, resume=True, progress=False, root_weight=1.0,
                 num_timesteps=meta["final_step"] + 100_000)
+
+
+def test_truncate_log_drops_rows_past_a_checkpoint(tmp_path):
+    path = tmp_path / "log.csv"
+    path.write_text("env_steps,mean_episode_return\n10,1\n20,2\n30,3\n")
+    assert T.truncate_log(path, 20) == 1
+    assert path.read_text().splitlines() == ["env_steps,mean_episode_return", "10,1", "20,2"]
 
 
 def test_missing_and_corrupt_checkpoints(tmp_path):

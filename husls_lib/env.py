@@ -19,7 +19,7 @@ GPU path). Observation, reward and termination read the backends' plain *reading
 (qpos, qvel, imitation-site positions and orientations), never MJX internals, so both
 backends — and the native scenario runner — share them.
 
-Observation blocks (baseline 56, sl 85 values):
+Observation blocks (baseline 59, sl 88 values):
 
 ====================  ====  ==========================================================
 block                 size  content
@@ -31,6 +31,8 @@ pelvis ang. velocity     3  rad/s, pelvis frame
 joint angles            11  rad, legs + torso
 joint velocities        11  rad/s
 reference error         11  rad, q_ref(t+1) - q
+root reference error     3  m, m, rad: reference root minus root, x/y in the root's heading
+                            frame, and the heading (yaw) difference, wrapped
 phase                    2  sin, cos of the gait-cycle phase
 last action             11  policy output of the previous step
 SL arm angles           14  rad (sl only)
@@ -143,7 +145,7 @@ class WalkEnv(Env):
     # ------------------------------------------------------------------ brax API --
     @property
     def observation_size(self) -> int:
-        return 56 + (29 if self._has_sl else 0)
+        return 59 + (29 if self._has_sl else 0)
 
     @property
     def action_size(self) -> int:
@@ -271,9 +273,15 @@ def observation(env: WalkEnv, r: dict, k, last_action, sl_mass, xp=jnp):
     n = env.reference.n_frames
     phase = 2 * np.pi * (k % n) / n
     q_next = env.reference.frame(k + 1, xp=xp)["qpos"][7:]
+    ref_root = env.reference.frame(k, xp=xp)["qpos"][:7]
     jq, jv = env._qadr[7:], env._vadr[6:]
+    yaw = Q.to_euler_xyz(qpos[3:7], xp)[2]
+    dyaw = Q.to_euler_xyz(ref_root[3:7], xp)[2] - yaw
+    dx, dy = ref_root[0] - qpos[0], ref_root[1] - qpos[1]
+    root_err = xp.stack([xp.cos(yaw) * dx + xp.sin(yaw) * dy, -xp.sin(yaw) * dx + xp.cos(yaw) * dy,
+                         xp.arctan2(xp.sin(dyaw), xp.cos(dyaw))])
     parts = [qpos[2:3], Q.rotate(inv, xp.asarray([0.0, 0.0, -1.0]), xp),
-             Q.rotate(inv, qvel[0:3], xp), qvel[3:6], qpos[jq], qvel[jv], q_next - qpos[jq],
+             Q.rotate(inv, qvel[0:3], xp), qvel[3:6], qpos[jq], qvel[jv], q_next - qpos[jq], root_err,
              xp.stack([xp.sin(phase), xp.cos(phase)]), xp.asarray(last_action)]
     if env._has_sl:
         idx = env.robot.idx

@@ -330,14 +330,15 @@ def truncate_log(path, step: int) -> int:
 
 
 def read_log(path) -> dict:
-    """A run's CSV log as arrays (column -> (N,) array)."""
+    """A run's CSV log as arrays (column -> (N,) array); columns an older log lacks
+    (e.g. ``term_root``) are NaN."""
     path = Path(path)
     path = path / LOG_NAME if path.is_dir() else path
     if not path.is_file():
         raise FileNotFoundError(f"training log {str(path)!r} does not exist")
     with path.open() as fh:
         rows = list(csv.DictReader(fh))
-    return {k: np.array([float(r[k]) for r in rows]) for k in LOG_COLUMNS}
+    return {k: np.array([float(r.get(k) or "nan") for r in rows]) for k in LOG_COLUMNS}
 
 
 def main() -> None:

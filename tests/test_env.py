@@ -36,10 +36,10 @@ def random_run(sl):
 def test_reset_and_step_shapes(sl, random_run):
     env, *_ = sl
     first, history = random_run
-    assert env.observation_size == 85 and env.action_size == 11
-    assert first.obs.shape == (N_ENVS, 85)
+    assert env.observation_size == 88 and env.action_size == 11
+    assert first.obs.shape == (N_ENVS, 88)
     last = history[-1]
-    assert last.obs.shape == (N_ENVS, 85) and last.reward.shape == (N_ENVS,)
+    assert last.obs.shape == (N_ENVS, 88) and last.reward.shape == (N_ENVS,)
     assert set(last.metrics) >= {"joint_pos", "joint_vel", "site_pos", "site_quat", "site_vel",
                                  "survival", "fall", "fell"}
 
@@ -120,7 +120,7 @@ def test_fall_detection(sl):
 
 def test_baseline_env_and_rollout():
     env = E.WalkEnv(E.EnvConfig(variant="baseline"))
-    assert env.observation_size == 56
+    assert env.observation_size == 59
     run = E.make_rollout(env, lambda obs: jnp.zeros(env.action_size), 25)
     out = run(jax.random.PRNGKey(3))
     assert out["qpos"].shape == (26, env.robot.model.nq) and np.isfinite(out["qpos"]).all()

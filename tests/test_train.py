@@ -38,9 +38,9 @@ def test_checkpoint_load_gives_identical_actions(smoke_run):
     out, meta = smoke_run
     policy = jax.jit(T.load_policy(out))
     cfg = T.PRESETS["smoke"]
-    net = T.network_factory(cfg)(85, 11, preprocess_observations_fn=running_statistics.normalize)
+    net = T.network_factory(cfg)(88, 11, preprocess_observations_fn=running_statistics.normalize)
     direct = ppo_networks.make_inference_fn(net)(meta["params"], deterministic=True)
-    obs = jax.random.normal(jax.random.PRNGKey(0), (5, 85))
+    obs = jax.random.normal(jax.random.PRNGKey(0), (5, 88))
     a = policy(obs)
     np.testing.assert_allclose(np.asarray(a), np.asarray(direct(obs, jax.random.PRNGKey(1))[0]),
                                atol=1e-6)
@@ -56,7 +56,7 @@ def test_training_is_deterministic_for_a_seed(smoke_run, tmp_path, monkeypatch):
     keep = first["env_steps"] <= meta["final_step"]  # the resume test may append rows later
     for col in ("env_steps", "mean_episode_return", "mean_episode_length", "term_site_pos"):
         np.testing.assert_array_equal(first[col][keep], second[col])
-    obs = jax.random.normal(jax.random.PRNGKey(2), (3, 85))
+    obs = jax.random.normal(jax.random.PRNGKey(2), (3, 88))
     np.testing.assert_array_equal(np.asarray(T.load_policy(out)(obs)),
                                   np.asarray(T.load_policy(tmp_path)(obs)))
     assert again["final_step"] == meta["final_step"]

@@ -2,7 +2,7 @@
 
     python tools/ship_policy.py runs/NAME <name>
 
-Keeps log.csv and run.json (its "checkpoints" list then names the one shipped checkpoint;
+Keeps log.csv (rows past that checkpoint dropped) and run.json (its "checkpoints" list then names the one shipped checkpoint;
 "shipped_from" records the run folder), so the folder stays small (< 20 MB) and
 `python -m husls_lib.train ... --out data/policies/<name> --resume` continues it.
 """
@@ -11,7 +11,7 @@ import shutil
 import sys
 from pathlib import Path
 
-from husls_lib.train import CKPT_DIR, LOG_NAME, META_NAME, POLICIES_DIR, latest_checkpoint
+from husls_lib.train import CKPT_DIR, LOG_NAME, META_NAME, POLICIES_DIR, latest_checkpoint, truncate_log
 
 
 def ship(run: Path, name: str) -> Path:
@@ -25,8 +25,12 @@ def ship(run: Path, name: str) -> Path:
     dest.mkdir(parents=True, exist_ok=True)
     shutil.copytree(ckpt, dest / CKPT_DIR / ckpt.name)
     shutil.copy(run / LOG_NAME, dest / LOG_NAME)
+    dropped = truncate_log(dest / LOG_NAME, step)  # rows past the shipped checkpoint
     meta = json.loads((run / META_NAME).read_text())
-    meta.update(checkpoints=[step], shipped_from=str(run), shipped_step=step)
+    if meta.get("status") == "running":  # the run was stopped (or is still going) past this point
+        meta["status"] = "stopped"
+    meta.update(checkpoints=[step], shipped_from=str(run), shipped_step=step,
+                log_rows_dropped_past_checkpoint=dropped)
     (dest / META_NAME).write_text(json.dumps(meta, indent=1))
     size = sum(p.stat().st_size for p in dest.rglob("*") if p.is_file()) / 2 ** 20
     print(f"shipped {run} step {step} -> {dest} ({size:.1f} MB)")

@@ -52,35 +52,49 @@ def playground(steps: int, num_envs: int = 512) -> dict:
     mjx_env.MENAGERIE_PATH = menagerie  # no download: the installed asset package
     name = "H1JoystickGaitTracking"
     env = locomotion.load(name)
-    cfg = locomotion_params.brax_ppo_config(name)
-    cfg.num_envs, cfg.num_timesteps, cfg.num_evals = num_envs, steps, 1
-    cfg.batch_size, cfg.num_minibatches, cfg.unroll_length = 256, 8, 20
-    net = cfg.pop("network_factory", None)
-    factory = functools.partial(ppo_networks.make_ppo_networks, **(net or {}))
-    kw = {k: v for k, v in cfg.items() if k not in ("num_resets_per_eval",)}
+    kw = locomotion_params.brax_ppo_config(name).to_dict()
+    kw.update(num_envs=num_envs, num_timesteps=steps, num_evals=1, batch_size=256, num_minibatches=8,
+              unroll_length=20)
+    factory = functools.partial(ppo_networks.make_ppo_networks, **kw.pop("network_factory", {}))
+    kw.pop("num_resets_per_eval", None)
     timer = PPOTimer()
     ppo.train(environment=env, wrap_env_fn=wrapper.wrap_for_brax_training, network_factory=factory,
               progress_fn=timer, run_evals=False, log_training_metrics=True,
-              training_metrics_steps=cfg.batch_size * cfg.unroll_length * cfg.num_minibatches,
-              seed=0, **kw)
+              training_metrics_steps=256 * 20 * 8, seed=0, **kw)
     return {"first_update_s": timer.first_update_s(), "sps": timer.steady_sps(),
             "wall_s": time.time() - timer.t0, "rss_gib": peak_rss_gib(),
             "substeps": int(round(env.dt / env.sim_dt))}
 
 
+def _one(which: str, args) -> dict:
+    """Run one side in a fresh process (so peak RSS and JIT caches are its own)."""
+    import subprocess
+    import sys
+
+    cmd = [sys.executable, __file__, "--one", which, "--steps", str(args.steps), "--variant", args.variant,
+           "--backend", args.backend]
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
 def main():
     p = argparse.ArgumentParser()
-    p.add_argument("--steps", type=int, default=30 * 40960, help="env steps per run")
+    p.add_argument("--steps", type=int, default=10 * 40960, help="env steps per run")
     p.add_argument("--variant", default="baseline", choices=["baseline", "sl"])
     p.add_argument("--backend", default="native", choices=["native", "mjx"])
     p.add_argument("--skip-playground", action="store_true")
+    p.add_argument("--one", choices=["ours", "playground"], help=argparse.SUPPRESS)
     args = p.parse_args()
+    if args.one:
+        r = ours(args.variant, args.steps, args.backend) if args.one == "ours" else playground(args.steps)
+        print(json.dumps(r))
+        return
     print(header(f"PPO training throughput: ours (cpu preset, {args.variant}, {args.backend}) "
-                 f"vs Playground H1JoystickGaitTracking"), flush=True)
-    rows = {"ours": ours(args.variant, args.steps, args.backend)}
+                 f"vs Playground H1JoystickGaitTracking; {args.steps} env steps each"), flush=True)
+    rows = {"ours": _one("ours", args)}
     print("ours", json.dumps(rows["ours"]), flush=True)
     if not args.skip_playground:
-        rows["playground"] = playground(args.steps)
+        rows["playground"] = _one("playground", args)
         print("playground", json.dumps(rows["playground"]), flush=True)
     from native_bound import bound
 
@@ -88,8 +102,8 @@ def main():
     print(f"\n{'run':<11} {'first update s':>14} {'env steps/s':>12} {'peak RSS GiB':>13}")
     for k, r in rows.items():
         print(f"{k:<11} {r['first_update_s']:>14.1f} {r['sps']:>12.0f} {r['rss_gib']:>13.2f}")
-    print(f"native bound (rollout alone, 512 envs, {os.cpu_count()} threads): {per_call:.0f} env steps/s "
-          f"per control-step call, {long:.0f} in one long rollout")
+    print(f"native bound (rollout alone, {args.variant}, 512 envs, {os.cpu_count()} threads): {per_call:.0f} "
+          f"env steps/s per control-step call, {long:.0f} in one long rollout")
     o = rows["ours"]["sps"]
     if "playground" in rows:
         print(f"ours / Playground = {o / rows['playground']['sps']:.2f}x   (goal >= 6x)")

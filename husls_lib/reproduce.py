@@ -234,7 +234,9 @@ def reproduce(cfg: ReproduceConfig = ReproduceConfig(), results_dir=RESULTS_DIR,
     rows = results_table(results, alpha=cfg.alpha)
     note = (f"Made by `python -m husls_lib.reproduce --seeds {cfg.seeds} --duration {cfg.duration}` "
             f"({cfg.seeds} trials of {cfg.duration} s per scenario). DTW sums depend on sampling "
-            "rate (here 50 Hz) and duration, so compare its relative change, not the absolute value.")
+            "rate (here 50 Hz) and duration, so compare its relative change, not the absolute value. "
+            "Trials that fell enter every metric with their recorded (pre-fall) part; the last rows "
+            "count them.")
     write_table(rows, figures_dir, note)
     figs = make_figures(results, figures_dir, policies_dir)
     return {"rows": rows, "figures": figs, "results": results}

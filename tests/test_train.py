@@ -42,8 +42,9 @@ def test_checkpoint_load_gives_identical_actions(smoke_run):
     direct = ppo_networks.make_inference_fn(net)(meta["params"], deterministic=True)
     obs = jax.random.normal(jax.random.PRNGKey(0), (5, 88))
     a = policy(obs)
+    # float32; jit vs eager fusion differs in the last digits
     np.testing.assert_allclose(np.asarray(a), np.asarray(direct(obs, jax.random.PRNGKey(1))[0]),
-                               atol=1e-6)
+                               atol=2e-5)
     assert a.shape == (5, 11) and float(jnp.abs(a).max()) <= 1.0
 
 

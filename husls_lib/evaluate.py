@@ -95,9 +95,9 @@ def run_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig()) -> dict
             nxt = jax.vmap(env.step)(s, policy(s.obs))
             alive = (s.done == 0) & (nxt.done == 0)
             nxt = nxt.replace(done=jnp.maximum(s.done, nxt.done))
-            return nxt, (nxt.pipeline_state.qpos, alive, nxt.info["t"])
+            return nxt, (nxt.pipeline_state.qpos, alive)
 
-        _, (qpos, alive, t) = jax.lax.scan(body, s0, None, length=steps)
+        _, (qpos, alive) = jax.lax.scan(body, s0, None, length=steps)
         return s0, qpos, alive
 
     s0, qpos, alive = run(keys)
@@ -210,7 +210,7 @@ def evaluate(policy_dir, cfg: EvalConfig = EvalConfig(), video: bool = True,
             print(f"evaluating {policy_dir.name}: {cond}, {cfg.episodes} episodes of {cfg.duration} s ...",
                   flush=True)
         run = run_episodes(policy, cond, cfg)
-        first = first or run
+        first = run if first is None else first
         rows.append(summarize(episode_stats(run), cond, cfg))
     result = {"policy": str(policy_dir), "variant": variant, "config": dataclasses.asdict(cfg),
               "conditions": rows, "meets_bar": all(r["meets_bar"] for r in rows),

@@ -243,12 +243,10 @@ class WalkEnv(Env):
             steps = cfg.start_step + global_steps * cfg.num_envs
             mass, pose = CU.sample_task(cfg.curriculum, steps, key)
             stage = CU.stage_of(cfg.curriculum, steps, jnp).astype(jnp.float32)
-        elif cfg.sl_mass_range is not None:
-            mass = jax.random.uniform(key, (), jnp.float32, *cfg.sl_mass_range)
-            pose = jnp.asarray(CU.POSE_NAMES.index(cfg.pose))
-            stage = jnp.zeros(())
         else:
-            mass = jnp.asarray(cfg.sl_mass if self._has_sl else 0.0, jnp.float32)
+            mass = (jax.random.uniform(key, (), jnp.float32, *cfg.sl_mass_range)
+                    if cfg.sl_mass_range is not None
+                    else jnp.asarray(cfg.sl_mass if self._has_sl else 0.0, jnp.float32))
             pose = jnp.asarray(CU.POSE_NAMES.index(cfg.pose))
             stage = jnp.zeros(())
         return {"sl_mass": mass, "pose": pose, "stage": stage}

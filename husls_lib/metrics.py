@@ -210,11 +210,17 @@ def scenario_grf_pca(result: dict, seed_index: int | None = None) -> GRFPCA:
     return grf_pca(grf[:, 0], grf[:, 1], float(result["body_weight"]))
 
 
-def scenario_dtw(result: dict, baseline: dict) -> np.ndarray:
-    """DTW (sum, m) of each trial's 3-D CoM path to the same seed's baseline path."""
+def scenario_dtw_results(result: dict, baseline: dict) -> list:
+    """DTW of each trial's 3-D CoM path to the same seed's baseline path (``DTWResult`` or
+    None where a path is empty)."""
     out = []
     for s in range(len(result["valid"])):
         a = result["com"][s][valid_slice(result, s)]
         b = baseline["com"][s][valid_slice(baseline, s)]
-        out.append(dtw(a, b).distance if len(a) and len(b) else np.nan)
-    return np.asarray(out)
+        out.append(dtw(a, b) if len(a) and len(b) else None)
+    return out
+
+
+def scenario_dtw(result: dict, baseline: dict) -> np.ndarray:
+    """DTW (sum, m) of each trial's CoM path to the same seed's baseline path (NaN if empty)."""
+    return np.asarray([np.nan if r is None else r.distance for r in scenario_dtw_results(result, baseline)])

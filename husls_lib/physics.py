@@ -20,6 +20,7 @@ body masses are updated only when they change (at resets).
 """
 from __future__ import annotations
 
+import copy
 import os
 
 import jax
@@ -113,7 +114,7 @@ class NativeRollout:
             return self.model
         n = len(sl_mass)
         while len(self._models) < n:
-            self._models.append(_copy_model(self.model))
+            self._models.append(copy.copy(self.model))
             self._masses = np.append(self._masses, np.nan)
         changed = np.flatnonzero(self._masses[:n] != sl_mass)
         for i in changed:
@@ -148,12 +149,6 @@ class NativeRollout:
 
     def close(self) -> None:
         self._runner.close()
-
-
-def _copy_model(model: mujoco.MjModel) -> mujoco.MjModel:
-    import copy
-
-    return copy.copy(model)
 
 
 class NativePhysics:

@@ -91,10 +91,9 @@ def results_table(results: dict, dt: float = 0.02, alpha: float = 0.05) -> list[
     if missing:
         raise ValueError(f"results lack scenarios {sorted(missing)}")
     rows = []
-    dtw = {s: M.scenario_dtw(results[s], results["baseline"]) for s in ("static", "dynamic")}
-    dtw_norm = {s: np.asarray([M.dtw(results[s]["com"][i][M.valid_slice(results[s], i)],
-                                     results["baseline"]["com"][i][M.valid_slice(results["baseline"], i)]).normalized
-                               for i in range(len(results[s]["valid"]))]) for s in ("static", "dynamic")}
+    aligned = {s: M.scenario_dtw_results(results[s], results["baseline"]) for s in ("static", "dynamic")}
+    dtw = {s: np.asarray([np.nan if r is None else r.distance for r in a]) for s, a in aligned.items()}
+    dtw_norm = {s: np.asarray([np.nan if r is None else r.normalized for r in a]) for s, a in aligned.items()}
     verdict, p = _verdict(dtw["dynamic"], dtw["static"], True, alpha)
     change = 100 * (np.nanmedian(dtw["dynamic"]) / np.nanmedian(dtw["static"]) - 1)
     thesis_change = 100 * (THESIS["dtw"]["dynamic"] / THESIS["dtw"]["static"] - 1)

@@ -147,8 +147,9 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
                         start_step=start_step, episode_length=cfg.episode_length,
                         max_root_deviation=max_root_deviation, backend=cfg.backend,
                         reward=RW.RewardConfig(w_root=float(root_weight)))
-    if resume and (out / META_NAME).is_file():  # the same task, or the log would mix two runs
-        old = json.loads((out / META_NAME).read_text())
+    old_meta = json.loads((out / META_NAME).read_text()) if resume and (out / META_NAME).is_file() else {}
+    if old_meta:  # the same task, or the log would mix two runs
+        old = old_meta
         for key, new in (("variant", variant), ("max_root_deviation", max_root_deviation),
                          ("w_root", float(root_weight))):
             was = old["variant"] if key == "variant" else (
@@ -210,7 +211,6 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
 
     # run.json: written now (status "running"), updated at every checkpoint and at the end,
     # so an interrupted run still says what it is; resumed runs append a segment.
-    old_meta = json.loads((out / META_NAME).read_text()) if resume and (out / META_NAME).is_file() else {}
     segment = {"from_step": start_step, "to_step": start_step, "wall_time_s": 0.0,
                "git_revision": git_revision(), "machine": machine(),
                "jax_devices": [str(d) for d in jax.devices()], "backend": cfg.backend}

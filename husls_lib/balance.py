@@ -94,8 +94,8 @@ def foot_wrenches(model: mujoco.MjModel, data: mujoco.MjData, idx) -> dict:
     """Ground-reaction wrench of each foot from native MuJoCo contacts (current step).
 
     Returns ``force`` and ``torque`` (2, 3) in each foot-sole frame (about the foot site),
-    the site ``origin`` (2, 3) and ``rot`` (2, 3, 3) in world, and the world ``centre`` of
-    each foot's contact area (2, 3). Left foot first.
+    and the foot site's ``origin`` (2, 3) and ``rot`` (2, 3, 3) in world. Left foot first.
+    The foot site is the centre of the foot's contact area (see ``constants``).
     """
     sites = [idx.sites["left_foot"], idx.sites["right_foot"]]
     origin = data.site_xpos[sites].copy()
@@ -117,7 +117,7 @@ def foot_wrenches(model: mujoco.MjModel, data: mujoco.MjData, idx) -> dict:
                 r_local = rot[foot].T @ (con.pos - origin[foot])
                 force[foot] += f_local
                 torque[foot] += np.cross(r_local, f_local)
-    return {"force": force, "torque": torque, "origin": origin, "rot": rot, "centre": origin.copy()}
+    return {"force": force, "torque": torque, "origin": origin, "rot": rot}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -139,7 +139,8 @@ def estimate(model, data, idx, body_weight: float, cfg: BalanceConfig = BalanceC
     fz = world_force[:, 2]
     phase = int(contact_phase(fz[0], fz[1], body_weight, cfg.contact_threshold))
     cop = foot_cop(w["force"], w["torque"], w["origin"], w["rot"])
-    cos = centre_of_support(phase, cop[0], cop[1], fz[0], fz[1], w["centre"][0], w["centre"][1])
+    centre = w["origin"]  # the foot sites mark each foot's contact-area centre
+    cos = centre_of_support(phase, cop[0], cop[1], fz[0], fz[1], centre[0], centre[1])
     com = whole_body_com(model.body_mass, data.xipos)
     return {"com": com, "cos": cos, "phase": phase, "fz": fz, "cop": cop}
 

@@ -102,14 +102,20 @@ class EnvConfig:
         return self
 
 
-def readings(model, data) -> dict:
+def imitation_site_ids(model) -> np.ndarray:
+    """(n,) int: ids of the imitation sites in ``SITE_KEYS`` order (looked up by name once)."""
+    return np.asarray([model.site(C.SITE_PREFIX + k).id for k in SITE_KEYS])
+
+
+def readings(model, data, site_ids=None) -> dict:
     """Readings of a native ``mujoco.MjData`` after ``mj_forward``/``mj_step`` (copies):
     qpos (nq,), qvel (nv,), imitation-site world positions (n, 3) and orientations (n, 4),
     sites in ``SITE_KEYS`` order — what both training backends return.
 
+    ``site_ids``: from :func:`imitation_site_ids` (pass it in loops; looked up if None).
     Our imitation sites have no rotation of their own, so a site's orientation is its body's.
     """
-    ids = np.asarray([model.site(C.SITE_PREFIX + k).id for k in SITE_KEYS])
+    ids = imitation_site_ids(model) if site_ids is None else site_ids
     return {"qpos": data.qpos.copy(), "qvel": data.qvel.copy(), "site_xpos": data.site_xpos[ids].copy(),
             "site_xquat": data.xquat[model.site_bodyid[ids]].copy()}
 
@@ -128,7 +134,7 @@ class WalkEnv(Env):
             raise ValueError("the environment needs a looping reference (one gait cycle)")
         idx = self.robot.idx
         self._substeps = int(round(C.CONTROL_DT / self.robot.model.opt.timestep))
-        site_ids = np.asarray([idx.sites[k] for k in SITE_KEYS])  # numpy: static indices
+        site_ids = imitation_site_ids(self.robot.model)  # numpy: static indices
         self.physics = (PH.NativePhysics(self.robot, self._substeps, config.nthread) if native
                         else PH.MjxPhysics(self.robot, self._substeps, site_ids))
         self._ref_site = SITE_KEYS.index("torso")

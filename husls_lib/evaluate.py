@@ -106,8 +106,7 @@ def run_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig()) -> dict
     alive = np.concatenate([np.ones((cfg.episodes, 1), bool), np.asarray(alive).T], axis=1)
     alive = np.logical_and.accumulate(alive, axis=1)
     frame0 = np.asarray(s0.info["frame0"])
-    ref = np.stack([np.stack([env.reference.frame(int(f0) + t)["qpos"] for t in range(steps + 1)])
-                    for f0 in frame0])
+    ref = env.reference.qpos_at(np.asarray(frame0, dtype=int)[:, None] + np.arange(steps + 1))
     return {"qpos": qpos, "alive": alive, "ref_qpos": ref, "sl_mass": np.asarray(s0.info["sl_mass"]),
             "qadr": env._qadr, "frame0": frame0}
 

@@ -603,6 +603,29 @@ def mass_table(robot: Robot) -> list[dict]:
     return out
 
 
+def pose_grip_table(robot: Robot, poses=None, side: str = "right") -> list[dict]:
+    """One row per named arm pose: the ``side`` grip site's target and actual position (m) in
+    the torso_link frame, standing (error NaN for a pose without a target). ``poses``
+    defaults to every name in ``constants.ARM_POSE_TARGETS``; needs the ``sl`` variant."""
+    if not robot.has_sl:
+        raise ValueError("pose_grip_table needs variant 'sl' (baseline has no SLs)")
+    if side not in C.SL_SIDES:
+        raise ValueError(f"unknown side {side!r}; allowed: {list(C.SL_SIDES)}")
+    poses = list(C.ARM_POSE_TARGETS) if poses is None else list(poses)
+    data = mujoco.MjData(robot.model)
+    rows = []
+    for pose in poses:
+        data.qpos[:] = robot.stand_qpos(pose)  # arm_pose raises on unknown names
+        mujoco.mj_kinematics(robot.model, data)
+        grip = grip_in_torso(robot.model, data, side)
+        target = np.asarray(C.ARM_POSE_TARGETS.get(pose, (np.nan,) * 3))  # "zero" has none
+        if side == "left":  # targets are given for the right arm; the left mirrors y
+            target = target * np.array([1.0, -1.0, 1.0])
+        rows.append({"pose": pose, **{f"grip {a} (m)": round(float(g), 3) for a, g in zip("xyz", grip)},
+                     "error to target (m)": round(float(np.linalg.norm(grip - target)), 4)})
+    return rows
+
+
 def format_table(rows: list[dict]) -> str:
     """Plain-text table of a list of equal-keyed dicts (for printing in notebooks/CLI)."""
     if not rows:

@@ -27,7 +27,7 @@ import numpy as np
 
 from husls_lib import balance as B
 from husls_lib import constants as C
-from husls_lib.env import EnvConfig, WalkEnv, observation, readings
+from husls_lib.env import EnvConfig, WalkEnv, imitation_site_ids, observation, readings
 from husls_lib.robot import arm_pose, build_robot
 
 SCENARIOS: tuple[str, ...] = ("baseline", "static", "dynamic")
@@ -119,9 +119,10 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
     last_action = np.zeros(env.action_size)
     d_xy = np.zeros(2)
     fall_step = -1
+    site_ids = imitation_site_ids(model)
     for i in range(n):
         k = k0 + i
-        r = readings(model, data)
+        r = readings(model, data, site_ids)
         obs = observation(env, r, k, last_action, cfg.sl_mass if robot.has_sl else 0.0, np)
         action = np.asarray(policy(obs), dtype=float)
         q_ref = ref.frame(k + 1)["qpos"][7:]

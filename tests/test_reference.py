@@ -188,6 +188,16 @@ def test_frame_lookup_in_jax(shipped):
     assert int(shipped.frame_index(0.5)) == 20 and int(shipped.frame_index(1.25)) == 10
 
 
+def test_qpos_at_matches_frame_lookup(shipped):
+    frames = np.array([[0, 13, 41], [95, 200, -7]])
+    got = shipped.qpos_at(frames)
+    assert got.shape == (2, 3, 18)
+    for idx in np.ndindex(frames.shape):
+        np.testing.assert_allclose(got[idx], shipped.frame(int(frames[idx]))["qpos"], atol=1e-12)
+    with pytest.raises(ValueError, match="integers"):
+        shipped.qpos_at(np.array([0.5]))
+
+
 def test_reference_save_load(tmp_path, shipped):
     path = shipped.save(tmp_path / "r.npz")
     back = ref.Reference.load(path)

@@ -119,6 +119,23 @@ def test_sl_mass_per_env_in_jax(sl):
 
 
 # -------------------------------------------------------------------------- poses --
+def test_pose_grip_table(sl, baseline):
+    rows = R.pose_grip_table(sl, ["neutral", "curriculum_4", "zero"])
+    assert [r["pose"] for r in rows] == ["neutral", "curriculum_4", "zero"]
+    for r in rows[:2]:
+        target = C.ARM_POSE_TARGETS[r["pose"]]
+        assert r["error to target (m)"] < 5e-3
+        assert abs(r["grip x (m)"] - target[0]) < 5e-3
+    assert np.isnan(rows[2]["error to target (m)"])
+    left = R.pose_grip_table(sl, ["neutral"], side="left")[0]
+    assert left["grip y (m)"] == pytest.approx(-rows[0]["grip y (m)"], abs=1e-3)
+    with pytest.raises(ValueError, match="baseline"):
+        R.pose_grip_table(baseline)
+    with pytest.raises(ValueError, match="unknown side"):
+        R.pose_grip_table(sl, side="middle")
+
+
+
 @pytest.mark.parametrize("pose", sorted(C.ARM_POSES))
 def test_every_pose_builds_and_is_symmetric(pose):
     robot = R.build_robot("sl", pose=pose)

@@ -20,7 +20,6 @@ from husls_lib.fast import fast_mode, pick
 
 import matplotlib.pyplot as plt
 import mediapy
-import mujoco
 import numpy as np
 
 SIZE = pick(full=480, fast=160)        # rendered image side, px
@@ -79,16 +78,10 @@ md("""## 5 · Arm poses
 Each pose was solved for a grip-site target in the torso frame (`constants.ARM_POSE_TARGETS`);
 the table shows where the grip actually is."""),
 code("""poses = ["neutral", *C.CURRICULUM_POSES, "static_reach"]
-images, rows = {}, []
-for pose in poses:
-    robot = R.build_robot("sl", pose=pose)
-    images[pose] = R.render(robot, view="side", width=SIZE, height=SIZE)
-    data = mujoco.MjData(robot.model)
-    data.qpos[:] = robot.stand_qpos()
-    mujoco.mj_kinematics(robot.model, data)
-    grip = R.grip_in_torso(robot.model, data, "right")
-    rows.append({"pose": pose, "grip x (m)": round(float(grip[0]), 3),
-                 "grip y (m)": round(float(grip[1]), 3), "grip z (m)": round(float(grip[2]), 3)})
+robot = R.build_robot("sl")
+images = {pose: R.render(robot, qpos=robot.stand_qpos(pose), view="side", width=SIZE, height=SIZE)
+          for pose in poses}
+rows = R.pose_grip_table(robot, poses)
 mediapy.show_images(images, height=SIZE, columns=3)
 print(R.format_table(rows))"""),
 md("""## 6 · The MJX training variant
@@ -119,6 +112,7 @@ m = {r["subsystem"]: r["mass_kg"] for r in masses}
 assert abs(m["left Gen3 arm"] - 8.19) < 0.01 and abs(m["right 2F-85 gripper"] - 0.9) < 0.01
 assert abs(m["SL system total"] - C.SL_BARE_MASS) < 1e-3 and 18.5 < m["SL system total"] < 19.5
 assert rows[0]["pose"] == "neutral" and rows[4]["grip x (m)"] > rows[1]["grip x (m)"]  # reach grows
+assert max(r["error to target (m)"] for r in rows) < 0.01  # every pose reaches its target
 assert np.isfinite(run["qpos"]).all() and np.abs(arm_err).max() < 0.5
 print("notebook 01 checks passed")"""),
 ]

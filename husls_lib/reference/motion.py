@@ -128,6 +128,21 @@ class Reference:
                 "site_vel": xp.asarray(self.site_vel)[j], "com": xp.asarray(self.com)[j] + shift,
                 "contact": xp.asarray(self.contact)[j]}
 
+    def qpos_at(self, frames) -> np.ndarray:
+        """(..., 18) reference qpos at integer frame indices ``frames`` (any shape, numpy);
+        the same values as ``frame(i)["qpos"]`` for each entry, without a Python loop."""
+        frames = np.asarray(frames)
+        if not np.issubdtype(frames.dtype, np.integer):
+            raise ValueError(f"frames must be integers, got dtype {frames.dtype}")
+        n = self.n_frames
+        if self.loop:
+            k = np.floor_divide(frames, n)
+            qpos = self.qpos[frames - k * n].copy()
+            qpos[..., :3] += k[..., None] * self.cycle_shift
+        else:
+            qpos = self.qpos[np.clip(frames, 0, n - 1)].copy()
+        return qpos
+
     # ------------------------------------------------------------------- files --
     def save(self, path) -> Path:
         """Write ``.npz`` (arrays, readable with ``allow_pickle=False``) with JSON metadata."""

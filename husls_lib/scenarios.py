@@ -188,7 +188,7 @@ SWEEP_OBJECTIVE = ("mean CoM-CoS horizontal distance D(t) over all valid control
                    "is rejected")
 
 
-def gain_sweep(policy, gains=(0.0, 0.25, 0.5, 1.0, 2.0),
+def gain_sweep(policy, gains=(0.0, 0.02, 0.05, 0.1, 0.25, 0.5),
                cfg: ScenarioConfig = ScenarioConfig(duration=5.0, seeds=(0, 1, 2)),
                progress: bool = True) -> dict:
     """Tune the balancer gain ``g`` (``BalanceConfig.gain``) on dynamic-balancing trials.
@@ -213,6 +213,31 @@ def gain_sweep(policy, gains=(0.0, 0.25, 0.5, 1.0, 2.0),
     ok = [r for r in rows if r["falls"] == 0 and np.isfinite(r["mean_d_m"])]
     best = min(ok, key=lambda r: r["mean_d_m"])["gain"] if ok else None
     return {"rows": rows, "best_gain": best, "objective": SWEEP_OBJECTIVE}
+
+
+SWEEP_FILE = "gain_sweep.json"
+
+
+def write_gain_sweep(policy, gains, cfg: ScenarioConfig, path, policy_path: str = "",
+                     progress: bool = True) -> dict:
+    """Run :func:`gain_sweep` and write it as JSON (rows, best gain, objective, trial config,
+    the policy's folder ``policy_path``, git revision, wall time; NaN metrics as null);
+    returns what was written."""
+    from husls_lib.provenance import git_revision
+
+    t0 = time.time()
+    out = gain_sweep(policy, gains, cfg, progress=progress)
+    out.update(seeds=list(cfg.seeds), duration_s=cfg.duration, default_gain=cfg.balance.gain,
+               git_revision=git_revision(), wall_time_s=round(time.time() - t0, 1),
+               command=(f"python -m husls_lib.scenarios --sweep --seeds {len(cfg.seeds)} "
+                        f"--duration {cfg.duration:g} --gains {' '.join(f'{g:g}' for g in gains)}"), policy=str(policy_path))
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    # strict JSON: a metric without data (NaN) is written as null
+    out["rows"] = [{k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in r.items()}
+                   for r in out["rows"]]
+    path.write_text(json.dumps(out, indent=1, allow_nan=False))
+    return out
 
 
 def save_results(result: dict, path, **meta) -> Path:
@@ -250,8 +275,20 @@ def main() -> None:
     parser.add_argument("--curriculum-policy", type=Path, default=POLICIES_DIR / "curriculum")
     parser.add_argument("--out", type=Path, default=RESULTS_DIR)
     parser.add_argument("--scenarios", nargs="+", default=list(SCENARIOS), choices=SCENARIOS)
+    parser.add_argument("--sweep", action="store_true",
+                        help="instead: tune the balancer gain (gain_sweep) and write gain_sweep.json")
+    parser.add_argument("--gains", type=float, nargs="+", default=[0.0, 0.02, 0.05, 0.1, 0.25, 0.5])
     args = parser.parse_args()
+    if args.seeds < 1 or not args.duration > 0:
+        parser.error(f"--seeds {args.seeds} must be >= 1 and --duration {args.duration} > 0")
     cfg = ScenarioConfig(duration=args.duration, seeds=tuple(range(args.seeds)))
+    if args.sweep:
+        out = write_gain_sweep(load_policy(args.curriculum_policy), args.gains, cfg,
+                               args.out / SWEEP_FILE, policy_path=str(args.curriculum_policy))
+        for r in out["rows"]:
+            print(f"gain {r['gain']:g}: {r['falls']}/{r['trials']} fell, mean D {r['mean_d_m']} m")
+        print(f"best gain {out['best_gain']} (config default {out['default_gain']}) -> {args.out / SWEEP_FILE}")
+        return
     for name in args.scenarios:
         pol_path = args.baseline_policy if name == "baseline" else args.curriculum_policy
         policy = load_policy(pol_path)

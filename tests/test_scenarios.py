@@ -92,3 +92,15 @@ def test_gain_sweep_states_its_objective_and_picks_the_lowest_mean_d():
     assert all(np.isfinite(r["mean_d_m"]) for r in out["rows"])
     with pytest.raises(ValueError, match="gains"):
         S.gain_sweep(zero, gains=(-1.0,))
+
+
+def test_write_gain_sweep_json(tmp_path):
+    import json
+
+    zero = lambda obs: np.zeros(11)  # noqa: E731
+    cfg = S.ScenarioConfig(duration=0.2, seeds=(0,))
+    out = S.write_gain_sweep(zero, (0.0, 0.5), cfg, tmp_path / S.SWEEP_FILE, policy_path="zero", progress=False)
+    back = json.loads((tmp_path / S.SWEEP_FILE).read_text())
+    assert back["rows"] == out["rows"] and back["policy"] == "zero" and back["seeds"] == [0]
+    assert back["command"].startswith("python -m husls_lib.scenarios --sweep") and "--gains 0 0.5" in back["command"]
+    assert back["default_gain"] == cfg.balance.gain and back["best_gain"] in (0.0, 0.5, None)

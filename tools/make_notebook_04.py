@@ -35,7 +35,7 @@ from husls_lib.robot import build_robot, format_table, render_frames
 from husls_lib.train import POLICIES_DIR, load_policy
 
 TRIAL_SECONDS = pick(full=10.0, fast=2.0)
-SWEEP_GAINS = pick(full=(0.0, 0.25, 0.5, 1.0, 2.0), fast=(0.0, 0.5))
+SWEEP_GAINS = pick(full=(0.0, 0.02, 0.05, 0.1, 0.25, 0.5), fast=(0.0, 0.05))
 SWEEP_SEEDS = pick(full=(0, 1, 2), fast=(0,))
 SWEEP_SECONDS = pick(full=5.0, fast=1.0)
 VIDEO = pick(full=(480, 360), fast=(160, 120))
@@ -88,9 +88,17 @@ code("""sweep = S.gain_sweep(policy, SWEEP_GAINS, S.ScenarioConfig(duration=SWEE
 print("objective:", sweep["objective"])
 print(format_table([{k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()} for r in sweep["rows"]]))
 print("best gain:", sweep["best_gain"], "| default:", B.BalanceConfig().gain)"""),
+md("""The full-size sweep shipped with the package (`data/results/gain_sweep.json`; the command
+that wrote it is printed with it):"""),
+code("""import json
+
+shipped = json.loads((S.RESULTS_DIR / S.SWEEP_FILE).read_text())
+print(shipped["command"], "| policy:", shipped["policy"], "| git", shipped["git_revision"])
+print(format_table([{k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()} for r in shipped["rows"]]))
+print("best gain:", shipped["best_gain"], "| default:", B.BalanceConfig().gain)"""),
 md("## Check"),
 code("""assert v[0] and np.isfinite(trial["com"][v]).all() and np.isfinite(trial["sl_tau"][v]).all()
-assert len(sweep["rows"]) == len(SWEEP_GAINS)
+assert len(sweep["rows"]) == len(SWEEP_GAINS) and shipped["objective"] == S.SWEEP_OBJECTIVE
 assert frames.ndim == 4 and frames.shape[0] >= 1
 assert np.all(np.abs(trial["sl_q"][v] - trial["sl_q"][v][0]).max(0) < 0.5 + 0.2)  # offsets capped (+ tracking)
 print("notebook 04 checks passed")"""),

@@ -34,7 +34,8 @@ FLIGHT, LEFT, RIGHT, DOUBLE = 0, 1, 2, 3  # contact phases
 class BalanceConfig:
     """Balancer settings. Units: m, rad, N m/rad, N m s/rad, fraction of body weight."""
 
-    gain: float = 0.5                 # g: requested CoM shift per unit CoM-CoS error (dimensionless)
+    gain: float = 0.05                # g: requested CoM shift per unit CoM-CoS error (dimensionless);
+                                      # best of data/results/gain_sweep.json (`scenarios --sweep`)
     contact_threshold: float = 0.05   # fraction of body weight above which a foot is in contact
     kp_large: float = 500.0           # N m/rad, Gen3 joints 1-4 (the model's arm servos)
     kp_small: float = 100.0           # N m/rad, Gen3 joints 5-7

@@ -82,8 +82,9 @@ mediapy.show_video(frames, fps=25)"""),
 md("""## 4 · Tuning the gain g
 
 A small sweep over $g$ on dynamic-balancing trials, same seeds for every gain; the objective is
-printed below (`husls_lib.scenarios.SWEEP_OBJECTIVE`). The shipped scenarios use the default
-`BalanceConfig.gain`; at full size this sweep says whether that choice is the best one."""),
+printed below (`husls_lib.scenarios.SWEEP_OBJECTIVE`). As in the thesis, start from low values:
+a policy trained with still arms is thrown by large arm swings. The default `BalanceConfig.gain`
+is the best gain of the shipped full-size sweep shown after this one."""),
 code("""sweep = S.gain_sweep(policy, SWEEP_GAINS, S.ScenarioConfig(duration=SWEEP_SECONDS, seeds=SWEEP_SEEDS))
 print("objective:", sweep["objective"])
 print(format_table([{k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()} for r in sweep["rows"]]))

@@ -71,6 +71,13 @@ code("""rows = RP.results_table(results)
 RP.write_table(rows, OUT, note="From the shipped data/results files (see their metadata).")
 made = RP.make_figures(results, OUT)
 display(Markdown(RP.format_markdown(rows)))"""),
+md("""**Reading of the shipped files** (curriculum policy 40.14 M steps, balancer gain 0.05, no trial
+fell): the thesis's balancing claims are *not* reproduced. Dynamic balancing moves the CoM path
+further from baseline walking than the static payload does (DTW up, the thesis found −47 %), and
+its GCSM is the highest, not the lowest. Its GRF orientation error is lower than the static
+payload's (significant), as in the thesis, but both are far from anti-phase (~70–80° against the
+thesis's 2–6°). The gain had to stay small for the policy (trained with still arms) to keep
+walking, so dynamic vs static here is mostly neutral vs forward-reaching arms; see notebook 04."""),
 md("## Check"),
 code("""assert len(made) == 7 and all(p.stat().st_size > 1000 for p in made)
 assert {r["scenario"] for r in rows} == set(S.SCENARIOS)

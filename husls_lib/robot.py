@@ -604,8 +604,8 @@ def mass_table(robot: Robot) -> list[dict]:
 
 
 def pose_grip_table(robot: Robot, poses=None, side: str = "right") -> list[dict]:
-    """One row per named arm pose: the ``side`` grip site's target and actual position (m) in
-    the torso_link frame, standing (error NaN for a pose without a target). ``poses``
+    """One row per named arm pose: the ``side`` grip site's position (m) in the torso_link
+    frame, standing, and its distance to the pose's target (NaN for a pose without one). ``poses``
     defaults to every name in ``constants.ARM_POSE_TARGETS``; needs the ``sl`` variant."""
     if not robot.has_sl:
         raise ValueError("pose_grip_table needs variant 'sl' (baseline has no SLs)")

@@ -24,6 +24,15 @@ def header(title: str) -> str:
             f"{os.cpu_count()} cores | git {rev or 'unknown'}")
 
 
+def steady_log_sps(log: dict) -> float:
+    """Median env steps/s of a ``husls_lib.train.read_log`` log, skipping the first two rows
+    (JIT and brax's second-epoch re-compile) when there are enough."""
+    import numpy as np
+
+    sps = log["steps_per_s"][2:] if len(log["steps_per_s"]) > 3 else log["steps_per_s"]
+    return float(np.median(sps))
+
+
 class PPOTimer:
     """``progress_fn`` for brax PPO that records (wall time, env steps) of every training log."""
 

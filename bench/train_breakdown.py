@@ -18,9 +18,7 @@ import subprocess
 import sys
 import tempfile
 
-import numpy as np
-
-from common import header
+from common import header, steady_log_sps
 
 RUNS = {  # name -> TrainConfig overrides
     "preset (4 epochs)": {},
@@ -29,7 +27,6 @@ RUNS = {  # name -> TrainConfig overrides
                                "value_layers": (64, 64)},
 }
 
-
 def one(name: str, variant: str, steps: int) -> dict:
     from husls_lib import train as T
 
@@ -37,9 +34,7 @@ def one(name: str, variant: str, steps: int) -> dict:
     with tempfile.TemporaryDirectory() as out:
         meta = T.train("bench", variant, out, num_timesteps=steps, progress=False)
         log = T.read_log(out)
-    sps = log["steps_per_s"][2:] if len(log["steps_per_s"]) > 3 else log["steps_per_s"]
-    return {"sps": float(np.median(sps)), "first_update_s": meta["time_to_first_update_s"]}
-
+    return {"sps": steady_log_sps(log), "first_update_s": meta["time_to_first_update_s"]}
 
 def main():
     p = argparse.ArgumentParser()
@@ -86,7 +81,6 @@ def main():
           f"  an upper limit that needs idle cores; here both already use all {os.cpu_count()})")
     print(f"learning cost nothing        {per_update / t_act:>6.0f} env steps/s = "
           f"{per_update / t_act / per_call:.0%} of the bound")
-
 
 if __name__ == "__main__":
     main()

@@ -17,9 +17,8 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
 
-from common import PPOTimer, header, peak_rss_gib
+from common import PPOTimer, header, peak_rss_gib, steady_log_sps
 
 
 def ours(variant: str, steps: int, backend: str) -> dict:
@@ -30,8 +29,7 @@ def ours(variant: str, steps: int, backend: str) -> dict:
         meta = T.train("cpu", variant, out, num_timesteps=steps, progress=False, backend=backend)
         wall = time.time() - t
         log = T.read_log(out)
-    sps = log["steps_per_s"][2:] if len(log["steps_per_s"]) > 3 else log["steps_per_s"]
-    return {"first_update_s": meta["time_to_first_update_s"], "sps": float(np.median(sps)),
+    return {"first_update_s": meta["time_to_first_update_s"], "sps": steady_log_sps(log),
             "wall_s": wall, "rss_gib": peak_rss_gib()}
 
 

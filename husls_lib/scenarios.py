@@ -188,7 +188,10 @@ SWEEP_OBJECTIVE = ("mean CoM-CoS horizontal distance D(t) over all valid control
                    "is rejected")
 
 
-def gain_sweep(policy, gains=(0.0, 0.02, 0.05, 0.1, 0.25, 0.5),
+SWEEP_GAINS: tuple[float, ...] = (0.0, 0.02, 0.05, 0.1, 0.25, 0.5)  # low values first, as in the thesis
+
+
+def gain_sweep(policy, gains=SWEEP_GAINS,
                cfg: ScenarioConfig = ScenarioConfig(duration=5.0, seeds=(0, 1, 2)),
                progress: bool = True) -> dict:
     """Tune the balancer gain ``g`` (``BalanceConfig.gain``) on dynamic-balancing trials.
@@ -277,7 +280,7 @@ def main() -> None:
     parser.add_argument("--scenarios", nargs="+", default=list(SCENARIOS), choices=SCENARIOS)
     parser.add_argument("--sweep", action="store_true",
                         help="instead: tune the balancer gain (gain_sweep) and write gain_sweep.json")
-    parser.add_argument("--gains", type=float, nargs="+", default=[0.0, 0.02, 0.05, 0.1, 0.25, 0.5])
+    parser.add_argument("--gains", type=float, nargs="+", default=list(SWEEP_GAINS))
     args = parser.parse_args()
     if args.seeds < 1 or not args.duration > 0:
         parser.error(f"--seeds {args.seeds} must be >= 1 and --duration {args.duration} > 0")

@@ -149,16 +149,15 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
                         reward=RW.RewardConfig(w_root=float(root_weight)))
     old_meta = json.loads((out / META_NAME).read_text()) if resume and (out / META_NAME).is_file() else {}
     if old_meta:  # the same task, or the log would mix two runs
-        old = old_meta
         for key, new in (("variant", variant), ("max_root_deviation", max_root_deviation),
                          ("w_root", float(root_weight))):
-            was = old["variant"] if key == "variant" else (
-                old["env_config"].get(key) if key != "w_root" else old["env_config"]["reward"].get(key, 0.0))
+            was = old_meta["variant"] if key == "variant" else (
+                old_meta["env_config"].get(key) if key != "w_root" else old_meta["env_config"]["reward"].get(key, 0.0))
             if was != new:
                 raise ValueError(f"--resume with {key}={new!r}, but {out} was trained with {was!r}")
-        if curriculum is not None and old["env_config"].get("curriculum"):
+        if curriculum is not None and old_meta["env_config"].get("curriculum"):
             # keep the run's schedule; steps beyond it train on in the last stage
-            curriculum = CU.CurriculumConfig(total_steps=old["env_config"]["curriculum"]["total_steps"])
+            curriculum = CU.CurriculumConfig(total_steps=old_meta["env_config"]["curriculum"]["total_steps"])
             env_cfg = dataclasses.replace(env_cfg, curriculum=curriculum)
     env = WalkEnv(env_cfg)
     boundaries = list(curriculum.boundaries) if curriculum else []

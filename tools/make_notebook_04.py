@@ -35,7 +35,7 @@ from husls_lib.robot import build_robot, format_table, render_frames
 from husls_lib.train import POLICIES_DIR, load_policy
 
 TRIAL_SECONDS = pick(full=10.0, fast=2.0)
-SWEEP_GAINS = pick(full=(0.0, 0.02, 0.05, 0.1, 0.25, 0.5), fast=(0.0, 0.05))
+SWEEP_GAINS = pick(full=S.SWEEP_GAINS, fast=(0.0, 0.05))
 SWEEP_SEEDS = pick(full=(0, 1, 2), fast=(0,))
 SWEEP_SECONDS = pick(full=5.0, fast=1.0)
 VIDEO = pick(full=(480, 360), fast=(160, 120))

@@ -24,6 +24,39 @@ def header(title: str) -> str:
             f"{os.cpu_count()} cores | git {rev or 'unknown'}")
 
 
+def _cpu_times() -> list[int]:
+    with open("/proc/stat") as fh:  # user nice system idle iowait irq softirq steal ...
+        return [int(v) for v in fh.readline().split()[1:]]
+
+
+class StealMeter:
+    """Share of CPU time the hypervisor took from this VM ("steal") since construction:
+    on a shared host it slows every figure a bench prints, so benches print it too."""
+
+    def __init__(self):
+        self.start = _cpu_times()
+
+    def share(self) -> float:
+        d = [b - a for a, b in zip(self.start, _cpu_times())]
+        return d[7] / max(sum(d[:8]), 1) if len(d) > 7 else float("nan")
+
+    def line(self) -> str:
+        return f"CPU time stolen by the hypervisor during this bench: {self.share():.0%}"
+
+
+def bench_preset(**overrides):
+    """Register ``husls_lib.train.PRESETS["bench"]``: the ``cpu`` preset with one checkpoint (at
+    the end) plus ``overrides``, in this process only. A 30 M-step ``cpu`` run saves every 1.5 M
+    steps; a bench run of a few updates with the preset's 20 checkpoints would save after every
+    update and count the saves as training time."""
+    import dataclasses
+
+    from husls_lib import train as T
+
+    T.PRESETS["bench"] = dataclasses.replace(T.PRESETS["cpu"], num_checkpoints=1, **overrides)
+    return "bench"
+
+
 def steady_log_sps(log: dict) -> float:
     """Median env steps/s of a ``husls_lib.train.read_log`` log, skipping the first two rows
     (JIT and brax's second-epoch re-compile) when there are enough."""

@@ -10,7 +10,7 @@ import tempfile
 
 import numpy as np
 
-from common import header
+from common import StealMeter, header
 
 from husls_lib import train as T
 
@@ -21,6 +21,7 @@ def main():
     p.add_argument("--variant", default="baseline", choices=["baseline", "sl"])
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
     args = p.parse_args()
+    steal = StealMeter()
     print(header(f"learning equivalence: native vs MJX, cpu preset, {args.variant}, {args.steps} steps"))
     logs = {}
     for backend in ("native", "mjx"):
@@ -41,6 +42,7 @@ def main():
     seed_spread = max(abs(last["native", a] - last["native", b]) for a in args.seeds for b in args.seeds)
     backend_gap = np.mean([abs(last["native", s] - last["mjx", s]) for s in args.seeds])
     print(f"\nfinal return: mean |native - mjx| per seed {backend_gap:.1f}; native seed spread {seed_spread:.1f}")
+    print(steal.line())
 
 
 if __name__ == "__main__":

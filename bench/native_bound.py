@@ -14,7 +14,7 @@ import mujoco
 import mujoco.rollout as mj_rollout
 import numpy as np
 
-from common import header
+from common import StealMeter, header
 
 from husls_lib.robot import build_robot
 
@@ -53,11 +53,13 @@ def main():
     p.add_argument("--variant", default="sl", choices=["baseline", "sl"])
     p.add_argument("--calls", type=int, default=40)
     args = p.parse_args()
+    steal = StealMeter()
     print(header(f"native bound: mujoco.rollout, {args.variant} training model, batch {args.batch}"))
     per_call, long = bound(args.variant, args.batch, args.calls)
     print(f"threads {os.cpu_count()}")
     print(f"(a) per control step : {per_call:>9.0f} env steps/s  ({5 * per_call:.0f} physics steps/s)")
     print(f"(b) one long rollout : {long:>9.0f} env steps/s  ({5 * long:.0f} physics steps/s)")
+    print(steal.line())
 
 
 if __name__ == "__main__":

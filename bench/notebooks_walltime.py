@@ -8,12 +8,13 @@ import sys
 import time
 from pathlib import Path
 
-from common import header
+from common import StealMeter, header
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
 def main():
+    steal = StealMeter()
     print(header("notebook series, fast mode"))
     env = dict(os.environ, HUSLS_FAST="1", MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
     total = 0.0
@@ -25,6 +26,7 @@ def main():
         total += dt
         print(f"{nb.name:<28} {dt:>7.1f} s  {'ok' if rc == 0 else f'FAILED (rc {rc})'}", flush=True)
     print(f"{'total':<28} {total:>7.1f} s")
+    print(steal.line())
 
 
 if __name__ == "__main__":

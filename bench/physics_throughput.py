@@ -11,7 +11,7 @@ import time
 import jax
 import jax.numpy as jnp
 
-from common import header
+from common import StealMeter, header
 
 from husls_lib.env import EnvConfig, WalkEnv, wrap_for_training
 
@@ -42,6 +42,7 @@ def main():
     p.add_argument("--variants", nargs="+", default=["baseline", "sl"])
     p.add_argument("--steps", type=int, default=40, help="timed env steps per batch")
     args = p.parse_args()
+    steal = StealMeter()
     print(header("physics throughput of the training env"))
     print(f"{'variant':<9} {'backend':<7} {'batch':>6} {'JIT s':>6} {'env steps/s':>12} {'physics steps/s':>16}")
     for variant in args.variants:
@@ -49,6 +50,7 @@ def main():
             for n in args.batches:
                 jit, sps, phys = measure(variant, backend, n, args.steps)
                 print(f"{variant:<9} {backend:<7} {n:>6} {jit:>6.1f} {sps:>12.0f} {phys:>16.0f}", flush=True)
+    print(steal.line())
 
 
 if __name__ == "__main__":

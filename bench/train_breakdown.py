@@ -11,14 +11,13 @@ acting and learning overlapped perfectly on their own cores, and if learning cos
 next to the native bound.
 """
 import argparse
-import dataclasses
 import json
 import os
 import subprocess
 import sys
 import tempfile
 
-from common import header, steady_log_sps
+from common import StealMeter, bench_preset, header, steady_log_sps
 
 RUNS = {  # name -> TrainConfig overrides
     "preset (4 epochs)": {},
@@ -30,9 +29,8 @@ RUNS = {  # name -> TrainConfig overrides
 def one(name: str, variant: str, steps: int) -> dict:
     from husls_lib import train as T
 
-    T.PRESETS["bench"] = dataclasses.replace(T.PRESETS["cpu"], **RUNS[name])  # this process only
     with tempfile.TemporaryDirectory() as out:
-        meta = T.train("bench", variant, out, num_timesteps=steps, progress=False)
+        meta = T.train(bench_preset(**RUNS[name]), variant, out, num_timesteps=steps, progress=False)
         log = T.read_log(out)
     return {"sps": steady_log_sps(log), "first_update_s": meta["time_to_first_update_s"]}
 
@@ -45,12 +43,16 @@ def main():
     if args.one:
         print(json.dumps(one(args.one, args.variant, args.steps)))
         return
+    steal = StealMeter()
     print(header(f"PPO update breakdown: cpu preset, {args.variant}, {args.steps} env steps per run"),
           flush=True)
     from husls_lib import train as T
 
     cfg = T.PRESETS["cpu"]
     per_update = cfg.batch_size * cfg.unroll_length * cfg.num_minibatches  # env steps
+    from native_bound import bound
+
+    before, _ = bound(args.variant, cfg.num_envs)  # the host's speed drifts: measure around the runs
     res = {}
     for name in RUNS:
         cmd = [sys.executable, __file__, "--one", name, "--variant", args.variant, "--steps", str(args.steps)]
@@ -62,9 +64,8 @@ def main():
     epochs = cfg.num_updates_per_batch
     t_epoch = (t4 - t1) / (epochs - 1)
     t_act = t1 - t_epoch
-    from native_bound import bound
-
-    per_call, _ = bound(args.variant, cfg.num_envs)
+    after, _ = bound(args.variant, cfg.num_envs)
+    per_call = (before + after) / 2
     t_phys = per_update / per_call
     print(f"\nper update of {per_update} env steps (preset: {epochs} epochs x {cfg.num_minibatches} minibatches):")
     print(f"  total            {t4:6.2f} s")
@@ -72,7 +73,8 @@ def main():
           f"the rest is policy inference, observation/reward/reset in JAX, host-call overhead)")
     print(f"  learning         {epochs * t_epoch:6.2f} s  ({t_epoch:.2f} s per epoch)")
     print(f"  1 epoch, (64, 64) nets: {t1s:.2f} s per update")
-    print(f"\nnative bound {per_call:.0f} env steps/s ({os.cpu_count()} threads)")
+    print(f"\nnative bound {per_call:.0f} env steps/s ({os.cpu_count()} threads; mean of {before:.0f} before "
+          f"and {after:.0f} after the runs)")
     print(f"preset                      {res['preset (4 epochs)']['sps']:>6.0f} env steps/s = "
           f"{res['preset (4 epochs)']['sps'] / per_call:.0%} of the bound")
     best = per_update / max(t_act, epochs * t_epoch)
@@ -81,6 +83,8 @@ def main():
           f"  an upper limit that needs idle cores; here both already use all {os.cpu_count()})")
     print(f"learning cost nothing        {per_update / t_act:>6.0f} env steps/s = "
           f"{per_update / t_act / per_call:.0%} of the bound")
+    print(steal.line())
+
 
 if __name__ == "__main__":
     main()

@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 
-from common import PPOTimer, header, peak_rss_gib, steady_log_sps
+from common import PPOTimer, StealMeter, bench_preset, header, peak_rss_gib, steady_log_sps
 
 
 def ours(variant: str, steps: int, backend: str) -> dict:
@@ -26,7 +26,7 @@ def ours(variant: str, steps: int, backend: str) -> dict:
 
     with tempfile.TemporaryDirectory() as out:
         t = time.time()
-        meta = T.train("cpu", variant, out, num_timesteps=steps, progress=False, backend=backend)
+        meta = T.train(bench_preset(), variant, out, num_timesteps=steps, progress=False, backend=backend)
         wall = time.time() - t
         log = T.read_log(out)
     return {"first_update_s": meta["time_to_first_update_s"], "sps": steady_log_sps(log),
@@ -87,26 +87,31 @@ def main():
         r = ours(args.variant, args.steps, args.backend) if args.one == "ours" else playground(args.steps)
         print(json.dumps(r))
         return
+    steal = StealMeter()
     print(header(f"PPO training throughput: ours (cpu preset, {args.variant}, {args.backend}) "
                  f"vs Playground H1JoystickGaitTracking; {args.steps} env steps each"), flush=True)
+    from native_bound import bound
+
+    before, _ = bound(args.variant, 512)  # the host's speed drifts: measure the bound around ours
     rows = {"ours": _one("ours", args)}
+    after, long = bound(args.variant, 512)
+    per_call = (before + after) / 2
     print("ours", json.dumps(rows["ours"]), flush=True)
     if not args.skip_playground:
         rows["playground"] = _one("playground", args)
         print("playground", json.dumps(rows["playground"]), flush=True)
-    from native_bound import bound
-
-    per_call, long = bound(args.variant, 512)
     print(f"\n{'run':<11} {'first update s':>14} {'env steps/s':>12} {'peak RSS GiB':>13}")
     for k, r in rows.items():
         print(f"{k:<11} {r['first_update_s']:>14.1f} {r['sps']:>12.0f} {r['rss_gib']:>13.2f}")
     print(f"native bound (rollout alone, {args.variant}, 512 envs, {os.cpu_count()} threads): {per_call:.0f} "
-          f"env steps/s per control-step call, {long:.0f} in one long rollout")
+          f"env steps/s per control-step call "
+          f"(mean of {before:.0f} before and {after:.0f} after ours), {long:.0f} in one long rollout")
     o = rows["ours"]["sps"]
     if "playground" in rows:
         print(f"ours / Playground = {o / rows['playground']['sps']:.2f}x   (goal >= 6x)")
     print(f"ours / native bound = {o / per_call:.0%}   (goal >= 75%)")
     print(f"first update after {rows['ours']['first_update_s']:.1f} s   (goal <= 10 s)")
+    print(steal.line())
 
 
 if __name__ == "__main__":

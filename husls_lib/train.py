@@ -72,8 +72,10 @@ PRESETS: dict[str, TrainConfig] = {
                          value_layers=(64, 64), episode_length=100, unroll_length=8,
                          batch_size=16, num_minibatches=4, num_updates_per_batch=1,
                          num_checkpoints=1),  # one epoch: no second compile in CI
-    "cpu": TrainConfig(num_timesteps=30_000_000, num_envs=512, policy_layers=(512, 256, 128),
-                       value_layers=(512, 256, 128), batch_size=256, num_minibatches=8,
+    # cpu: (256, 128) nets learn per sample like (512, 256, 128) on the baseline (both meet the
+    # bar at 6.39 M steps, data/experiments/baseline_layers_256_128) at ~1.8x the env steps/s
+    "cpu": TrainConfig(num_timesteps=30_000_000, num_envs=512, policy_layers=(256, 128),
+                       value_layers=(256, 128), batch_size=256, num_minibatches=8,
                        num_checkpoints=20),
     "paper": TrainConfig(num_timesteps=500_000_000, num_envs=8192, policy_layers=(1024, 512, 256),
                          value_layers=(1024, 512, 256), batch_size=1024, num_minibatches=32,
@@ -81,8 +83,10 @@ PRESETS: dict[str, TrainConfig] = {
 }
 
 
-def preset(name: str, num_timesteps: int | None = None) -> TrainConfig:
-    """A named preset, optionally with another step budget."""
+def preset(name: str, num_timesteps: int | None = None, layers: tuple | None = None,
+           epochs: int | None = None) -> TrainConfig:
+    """A named preset, optionally with another step budget, hidden-layer sizes (both the
+    policy and the value MLP) or number of SGD epochs per batch."""
     if name not in PRESETS:
         raise ValueError(f"unknown preset {name!r}; allowed: {list(PRESETS)}")
     cfg = PRESETS[name]
@@ -90,6 +94,15 @@ def preset(name: str, num_timesteps: int | None = None) -> TrainConfig:
         if num_timesteps <= 0:
             raise ValueError(f"num_timesteps {num_timesteps!r} must be > 0")
         cfg = dataclasses.replace(cfg, num_timesteps=int(num_timesteps))
+    if layers is not None:
+        if not layers or any(int(h) != h or h <= 0 for h in layers):
+            raise ValueError(f"layers {layers!r} must be one or more positive integers")
+        cfg = dataclasses.replace(cfg, policy_layers=tuple(int(h) for h in layers),
+                                  value_layers=tuple(int(h) for h in layers))
+    if epochs is not None:
+        if int(epochs) != epochs or epochs <= 0:
+            raise ValueError(f"epochs {epochs!r} must be a positive integer")
+        cfg = dataclasses.replace(cfg, num_updates_per_batch=int(epochs))
     return cfg
 
 
@@ -101,6 +114,17 @@ def network_factory(cfg: TrainConfig):
                              policy_hidden_layer_sizes=tuple(cfg.policy_layers),
                              value_hidden_layer_sizes=tuple(cfg.value_layers),
                              activation=jax.nn.tanh)
+
+
+def jit_init(factory):
+    """``factory`` whose networks' ``init`` functions are jitted: brax runs them eagerly, one
+    XLA compile per operation (~2 s of the time to the first update on a CPU)."""
+    def make(*args, **kwargs):
+        nets = factory(*args, **kwargs)
+        return nets.replace(**{k: dataclasses.replace(n, init=jax.jit(n.init)) for k, n in
+                               (("policy_network", nets.policy_network),
+                                ("value_network", nets.value_network))})
+    return make
 
 
 def latest_checkpoint(run_dir) -> tuple[Path, int]:
@@ -116,7 +140,8 @@ def latest_checkpoint(run_dir) -> tuple[Path, int]:
 def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", resume: bool = False,
           seed: int = 0, num_timesteps: int | None = None, progress: bool = True,
           max_root_deviation: float | None = None, root_weight: float = 0.0,
-          backend: str | None = None) -> dict:
+          backend: str | None = None, layers: tuple | None = None,
+          epochs: int | None = None) -> dict:
     """Train a walking policy; returns the run metadata (also written to ``out/run.json``).
 
     ``variant="baseline"``: unladen H1 (no curriculum); ``"sl"``: H1 + SLs through the
@@ -124,12 +149,13 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
     DeepMimic-style early termination when the root strays from the reference path (a
     documented deviation from the thesis, off by default); ``root_weight`` > 0 adds our root
     heading/velocity tracking term (``reward.RewardConfig.w_root``, off in the thesis).
-    ``backend`` overrides the preset's physics backend (``"native"`` or ``"mjx"``).
+    ``backend`` overrides the preset's physics backend (``"native"`` or ``"mjx"``);
+    ``layers`` the hidden sizes of both MLPs, ``epochs`` the SGD epochs per batch.
     """
     from brax.training.agents.ppo import checkpoint as ppo_checkpoint
     from brax.training.agents.ppo import train as ppo
 
-    cfg = preset(preset_name, num_timesteps)
+    cfg = preset(preset_name, num_timesteps, layers, epochs)
     if backend is not None:
         cfg = dataclasses.replace(cfg, backend=backend)
     if root_weight < 0:
@@ -155,6 +181,10 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
                 old_meta["env_config"].get(key) if key != "w_root" else old_meta["env_config"]["reward"].get(key, 0.0))
             if was != new:
                 raise ValueError(f"--resume with {key}={new!r}, but {out} was trained with {was!r}")
+        for key in ("policy_layers", "value_layers"):  # the checkpoint's shapes
+            if tuple(old_meta["train_config"][key]) != tuple(getattr(cfg, key)):
+                raise ValueError(f"--resume with {key}={getattr(cfg, key)!r}, but {out} was trained "
+                                 f"with {tuple(old_meta['train_config'][key])!r}")
         if curriculum is not None and old_meta["env_config"].get("curriculum"):
             # keep the run's schedule; steps beyond it train on in the last stage
             curriculum = CU.CurriculumConfig(total_steps=old_meta["env_config"]["curriculum"]["total_steps"])
@@ -226,6 +256,8 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
                 + (f" --max-root-deviation {max_root_deviation}" if max_root_deviation else "")
                 + (f" --root-weight {root_weight}" if root_weight else "")
                 + (f" --backend {backend}" if backend else "")
+                + (" --layers " + " ".join(str(h) for h in cfg.policy_layers) if layers else "")
+                + (f" --epochs {cfg.num_updates_per_batch}" if epochs else "")
                 + (f" --steps {cfg.num_timesteps}" if num_timesteps else "")
                 + (" --resume" if resume else ""))}
 
@@ -266,7 +298,7 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
         batch_size=cfg.batch_size, num_minibatches=cfg.num_minibatches,
         num_updates_per_batch=cfg.num_updates_per_batch, normalize_observations=True,
         reward_scaling=cfg.reward_scaling, clipping_epsilon=cfg.clipping_epsilon,
-        max_grad_norm=cfg.max_grad_norm, network_factory=factory, seed=seed,
+        max_grad_norm=cfg.max_grad_norm, network_factory=jit_init(factory), seed=seed,
         num_evals=cfg.num_checkpoints + 1, run_evals=False, log_training_metrics=True,
         training_metrics_steps=cfg.log_every or steps_per_update,
         progress_fn=progress_fn, policy_params_fn=policy_params_fn, restore_params=restore)
@@ -354,6 +386,10 @@ def main() -> None:
                         help="weight of our root heading/velocity term (0: thesis reward)")
     parser.add_argument("--backend", default=None, choices=["native", "mjx"],
                         help="physics backend (default: the preset's; paper uses mjx)")
+    parser.add_argument("--layers", type=int, nargs="+", default=None,
+                        help="hidden sizes of the policy and value MLPs (default: the preset's)")
+    parser.add_argument("--epochs", type=int, default=None,
+                        help="SGD epochs per batch (default: the preset's)")
     parser.add_argument("--distributed", action="store_true",
                         help="call jax.distributed.initialize() first (multi-host GPU)")
     args = parser.parse_args()
@@ -361,7 +397,7 @@ def main() -> None:
         jax.distributed.initialize()
     meta = train(args.preset, args.variant, args.out, args.resume, args.seed, args.steps,
                  max_root_deviation=args.max_root_deviation, root_weight=args.root_weight,
-                 backend=args.backend)
+                 backend=args.backend, layers=args.layers, epochs=args.epochs)
     print(json.dumps({k: meta[k] for k in ("final_step", "wall_time_s", "checkpoints")}))
 
 

@@ -83,6 +83,9 @@ def test_resume_refuses_another_task(smoke_run):
     with pytest.raises(ValueError, match="w_root=1.0"):
         T.train("smoke", "sl", out, resume=True, progress=False, root_weight=1.0,
                 num_timesteps=meta["final_step"] + 100_000)
+    with pytest.raises(ValueError, match=r"policy_layers=\(32,\)"):  # checkpoint shapes differ
+        T.train("smoke", "sl", out, resume=True, progress=False, layers=(32,),
+                num_timesteps=meta["final_step"] + 100_000)
 
 
 def test_truncate_log_drops_rows_past_a_checkpoint(tmp_path):
@@ -112,3 +115,21 @@ def test_presets():
         T.preset("huge")
     with pytest.raises(ValueError, match="num_timesteps -5"):
         T.preset("smoke", -5)
+    small = T.preset("cpu", layers=(32, 16), epochs=2)
+    assert small.policy_layers == small.value_layers == (32, 16) and small.num_updates_per_batch == 2
+    assert small.num_envs == T.PRESETS["cpu"].num_envs  # nothing else changes
+    with pytest.raises(ValueError, match=r"layers \(0,\)"):
+        T.preset("cpu", layers=(0,))
+    with pytest.raises(ValueError, match="epochs 0"):
+        T.preset("cpu", epochs=0)
+
+
+def test_jit_init_builds_the_same_networks():
+    factory = T.network_factory(T.PRESETS["smoke"])
+    plain, fast = factory(10, 3), T.jit_init(factory)(10, 3)
+    key = jax.random.PRNGKey(3)
+    for name in ("policy_network", "value_network"):
+        a, b = getattr(plain, name).init(key), getattr(fast, name).init(key)
+        assert jax.tree.structure(a) == jax.tree.structure(b)
+        for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b)):
+            np.testing.assert_allclose(np.asarray(x), np.asarray(y), rtol=1e-6, atol=1e-7)

@@ -10,7 +10,7 @@ import tempfile
 
 import numpy as np
 
-from common import StealMeter, header
+from common import StealMeter, bench_preset, header
 
 from husls_lib import train as T
 
@@ -27,7 +27,7 @@ def main():
     for backend in ("native", "mjx"):
         for seed in args.seeds:
             with tempfile.TemporaryDirectory() as out:
-                T.train("cpu", args.variant, out, seed=seed, num_timesteps=args.steps, progress=False,
+                T.train(bench_preset(), args.variant, out, seed=seed, num_timesteps=args.steps, progress=False,
                         backend=backend)
                 logs[backend, seed] = T.read_log(out)
             print(f"{backend} seed {seed}: final return {logs[backend, seed]['mean_episode_return'][-1]:.1f}",

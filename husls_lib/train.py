@@ -150,7 +150,8 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
     documented deviation from the thesis, off by default); ``root_weight`` > 0 adds our root
     heading/velocity tracking term (``reward.RewardConfig.w_root``, off in the thesis).
     ``backend`` overrides the preset's physics backend (``"native"`` or ``"mjx"``);
-    ``layers`` the hidden sizes of both MLPs, ``epochs`` the SGD epochs per batch.
+    ``layers`` the hidden sizes of both MLPs (on ``resume``: default the run's own), ``epochs``
+    the SGD epochs per batch.
     """
     from brax.training.agents.ppo import checkpoint as ppo_checkpoint
     from brax.training.agents.ppo import train as ppo
@@ -181,10 +182,13 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
                 old_meta["env_config"].get(key) if key != "w_root" else old_meta["env_config"]["reward"].get(key, 0.0))
             if was != new:
                 raise ValueError(f"--resume with {key}={new!r}, but {out} was trained with {was!r}")
-        for key in ("policy_layers", "value_layers"):  # the checkpoint's shapes
-            if tuple(old_meta["train_config"][key]) != tuple(getattr(cfg, key)):
+        was_layers = {k: tuple(old_meta["train_config"][k]) for k in ("policy_layers", "value_layers")}
+        if layers is None:  # the checkpoint's shapes, whatever the preset says today
+            cfg = dataclasses.replace(cfg, **was_layers)
+        for key, was in was_layers.items():
+            if was != tuple(getattr(cfg, key)):
                 raise ValueError(f"--resume with {key}={getattr(cfg, key)!r}, but {out} was trained "
-                                 f"with {tuple(old_meta['train_config'][key])!r}")
+                                 f"with {was!r}")
         if curriculum is not None and old_meta["env_config"].get("curriculum"):
             # keep the run's schedule; steps beyond it train on in the last stage
             curriculum = CU.CurriculumConfig(total_steps=old_meta["env_config"]["curriculum"]["total_steps"])

@@ -1,4 +1,5 @@
 """husls_lib.train: smoke preset end to end, logs, checkpoints, resume, load_policy."""
+import dataclasses
 import json
 
 import jax
@@ -63,8 +64,11 @@ def test_training_is_deterministic_for_a_seed(smoke_run, tmp_path, monkeypatch):
     assert again["final_step"] == meta["final_step"]
 
 
-def test_resume_continues_the_run(smoke_run):
+def test_resume_continues_the_run(smoke_run, monkeypatch):
     out, meta = smoke_run
+    # the preset's nets changed since the run started: resume keeps the run's own
+    monkeypatch.setitem(T.PRESETS, "smoke", dataclasses.replace(T.PRESETS["smoke"], policy_layers=(8,),
+                                                                value_layers=(8,)))
     more = T.train("smoke", "sl", out, resume=True, progress=False,
                    num_timesteps=meta["final_step"] + 4096)
     assert more["resumed_from"] == meta["final_step"] and more["final_step"] > meta["final_step"]
@@ -74,6 +78,7 @@ def test_resume_continues_the_run(smoke_run):
     saved = json.loads((out / T.META_NAME).read_text())
     assert [s["from_step"] for s in saved["segments"]] == [0, meta["final_step"]]
     assert saved["status"] == "finished" and saved["total_wall_time_s"] >= saved["wall_time_s"]
+    assert saved["train_config"]["policy_layers"] == list(meta["train_config"]["policy_layers"]) == [64, 64]
     _, step = T.latest_checkpoint(out)
     assert step == more["final_step"]
 

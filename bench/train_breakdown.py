@@ -2,10 +2,12 @@
 
     python bench/train_breakdown.py [--steps 327680] [--variant baseline]
 
-Runs our ``cpu`` preset three times in fresh processes, changing only what the learning
-costs: 4 epochs per batch (the preset), 1 epoch, and 1 epoch with small networks (64, 64).
-With ``T(update) = T_act + epochs * T_epoch`` the first two give the acting time per update
-and the time of one SGD epoch; the third shows how much of ``T_act`` is the policy network.
+Runs our ``cpu`` preset four times in fresh processes, changing only what the learning
+costs: 4 epochs per batch (the preset), 1 epoch, 1 epoch with small networks (64, 64), and the
+preset with the networks it had before, (512, 256, 128). With ``T(update) = T_act + epochs *
+T_epoch`` the first two give the acting time per update and the time of one SGD epoch; the
+third shows how much of ``T_act`` is the policy network; the fourth, what the smaller preset
+networks gained.
 Prints each run's steady env steps/s, the split, and the throughput that would follow if
 acting and learning overlapped perfectly on their own cores, and if learning cost nothing —
 next to the native bound.
@@ -24,6 +26,8 @@ RUNS = {  # name -> TrainConfig overrides
     "1 epoch": {"num_updates_per_batch": 1},
     "1 epoch, nets (64, 64)": {"num_updates_per_batch": 1, "policy_layers": (64, 64),
                                "value_layers": (64, 64)},
+    "nets (512, 256, 128), the old preset": {"policy_layers": (512, 256, 128),
+                                             "value_layers": (512, 256, 128)},
 }
 
 def one(name: str, variant: str, steps: int) -> dict:
@@ -60,7 +64,7 @@ def main():
         res[name] = json.loads(out.strip().splitlines()[-1])
         print(f"{name:<24} {res[name]['sps']:>8.0f} env steps/s  first update {res[name]['first_update_s']:.1f} s",
               flush=True)
-    t4, t1, t1s = (per_update / res[n]["sps"] for n in RUNS)
+    t4, t1, t1s = (per_update / res[n]["sps"] for n in list(RUNS)[:3])
     epochs = cfg.num_updates_per_batch
     t_epoch = (t4 - t1) / (epochs - 1)
     t_act = t1 - t_epoch
@@ -81,6 +85,8 @@ def main():
     print(f"overlapped, each on its own cores {best:>6.0f} env steps/s = {best / per_call:.0%} of the bound "
           f"(acting and learning run side by side, each as fast as it runs alone on all cores:\n"
           f"  an upper limit that needs idle cores; here both already use all {os.cpu_count()})")
+    old = res["nets (512, 256, 128), the old preset"]["sps"]
+    print(f"preset / old preset nets (512, 256, 128): {res['preset (4 epochs)']['sps'] / old:.2f}x")
     print(f"learning cost nothing        {per_update / t_act:>6.0f} env steps/s = "
           f"{per_update / t_act / per_call:.0%} of the bound")
     print(steal.line())

@@ -1,7 +1,8 @@
 """PPO training of the walking policy (thesis §2.2.1, §3.1) with brax.
 
-Reads top to bottom: preset -> environment (with curriculum) -> brax PPO with the thesis
-network (policy MLP [1024, 512, 256], tanh; gamma = 0.99) -> CSV log, orbax checkpoints at
+Reads top to bottom: preset -> environment (with curriculum) -> brax PPO with tanh MLPs
+(thesis: policy [1024, 512, 256], the ``paper`` preset; ``cpu``: [256, 128]; gamma = 0.99)
+-> CSV log, orbax checkpoints at
 every curriculum-stage boundary and at the end -> :func:`load_policy`.
 
 CLI::
@@ -73,7 +74,7 @@ PRESETS: dict[str, TrainConfig] = {
                          batch_size=16, num_minibatches=4, num_updates_per_batch=1,
                          num_checkpoints=1),  # one epoch: no second compile in CI
     # cpu: (256, 128) nets learn per sample like (512, 256, 128) on the baseline (both meet the
-    # bar at 6.39 M steps, data/experiments/baseline_layers_256_128) at ~1.8x the env steps/s
+    # bar at 6.39 M steps, data/experiments/baseline_layers_256_128) at ~1.6-1.8x the env steps/s
     "cpu": TrainConfig(num_timesteps=30_000_000, num_envs=512, policy_layers=(256, 128),
                        value_layers=(256, 128), batch_size=256, num_minibatches=8,
                        num_checkpoints=20),
@@ -118,7 +119,7 @@ def network_factory(cfg: TrainConfig):
 
 def jit_init(factory):
     """``factory`` whose networks' ``init`` functions are jitted: brax runs them eagerly, one
-    XLA compile per operation (~2 s of the time to the first update on a CPU)."""
+    XLA compile per operation (0.7-2.7 s of the time to the first update, bench/README.md)."""
     def make(*args, **kwargs):
         nets = factory(*args, **kwargs)
         return nets.replace(**{k: dataclasses.replace(n, init=jax.jit(n.init)) for k, n in

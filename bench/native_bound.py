@@ -47,6 +47,15 @@ def bound(variant: str = "sl", batch: int = 512, calls: int = 40) -> tuple[float
     return per_call, long
 
 
+def bound_around(run, variant: str = "sl", batch: int = 512):
+    """``run()`` between two measurements of the bound (the host's speed drifts by up to ~20 %
+    within minutes). Returns (run's result, mean per-call bound, before, after, long rollout)."""
+    before, _ = bound(variant, batch)
+    result = run()
+    after, long = bound(variant, batch)
+    return result, (before + after) / 2, before, after, long
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--batch", type=int, default=512)

@@ -54,22 +54,23 @@ def main():
 
     cfg = T.PRESETS["cpu"]
     per_update = cfg.batch_size * cfg.unroll_length * cfg.num_minibatches  # env steps
-    from native_bound import bound
+    from native_bound import bound_around
 
-    before, _ = bound(args.variant, cfg.num_envs)  # the host's speed drifts: measure around the runs
-    res = {}
-    for name in RUNS:
-        cmd = [sys.executable, __file__, "--one", name, "--variant", args.variant, "--steps", str(args.steps)]
-        out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
-        res[name] = json.loads(out.strip().splitlines()[-1])
-        print(f"{name:<24} {res[name]['sps']:>8.0f} env steps/s  first update {res[name]['first_update_s']:.1f} s",
-              flush=True)
+    def runs() -> dict:
+        res = {}
+        for name in RUNS:
+            cmd = [sys.executable, __file__, "--one", name, "--variant", args.variant, "--steps", str(args.steps)]
+            out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
+            res[name] = json.loads(out.strip().splitlines()[-1])
+            print(f"{name:<24} {res[name]['sps']:>8.0f} env steps/s  first update "
+                  f"{res[name]['first_update_s']:.1f} s", flush=True)
+        return res
+
+    res, per_call, before, after, _ = bound_around(runs, args.variant, cfg.num_envs)
     t4, t1, t1s = (per_update / res[n]["sps"] for n in list(RUNS)[:3])
     epochs = cfg.num_updates_per_batch
     t_epoch = (t4 - t1) / (epochs - 1)
     t_act = t1 - t_epoch
-    after, _ = bound(args.variant, cfg.num_envs)
-    per_call = (before + after) / 2
     t_phys = per_update / per_call
     print(f"\nper update of {per_update} env steps (preset: {epochs} epochs x {cfg.num_minibatches} minibatches):")
     print(f"  total            {t4:6.2f} s")

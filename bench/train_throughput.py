@@ -90,12 +90,10 @@ def main():
     steal = StealMeter()
     print(header(f"PPO training throughput: ours (cpu preset, {args.variant}, {args.backend}) "
                  f"vs Playground H1JoystickGaitTracking; {args.steps} env steps each"), flush=True)
-    from native_bound import bound
+    from native_bound import bound_around
 
-    before, _ = bound(args.variant, 512)  # the host's speed drifts: measure the bound around ours
-    rows = {"ours": _one("ours", args)}
-    after, long = bound(args.variant, 512)
-    per_call = (before + after) / 2
+    mine, per_call, before, after, long = bound_around(lambda: _one("ours", args), args.variant, 512)
+    rows = {"ours": mine}
     print("ours", json.dumps(rows["ours"]), flush=True)
     if not args.skip_playground:
         rows["playground"] = _one("playground", args)

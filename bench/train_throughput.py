@@ -6,7 +6,9 @@ of the native-MuJoCo bound.
     python bench/train_throughput.py [--steps 1228800] [--variant baseline] [--skip-playground]
 
 Figures: time from ``train()`` start to the first update, steady env steps/s (after JIT and
-brax's re-compile at its second epoch), peak RSS. Playground runs with its own tuned PPO
+brax's re-compile at its second epoch), peak RSS. A third run, ``floor``, is brax PPO with our
+preset's settings on a trivial env of our observation/action sizes (no physics): brax's own
+time to the first update on this machine, and its learning-only throughput. Playground runs with its own tuned PPO
 config, scaled to our batch (512 envs, same unroll/minibatch sizes) and a bounded step
 budget; its menagerie path points at the installed ``unitree_h1`` asset package (no network).
 """
@@ -64,6 +66,45 @@ def playground(steps: int, num_envs: int = 512) -> dict:
             "substeps": int(round(env.dt / env.sim_dt))}
 
 
+def floor(variant: str, steps: int) -> dict:
+    """brax PPO, our preset, on a trivial env (a few operations per step; episodes of 20 steps,
+    so that brax logs episode metrics after every update as it does for ours)."""
+    import jax
+    import jax.numpy as jnp
+    from brax.envs.base import Env, State
+    from brax.training.agents.ppo import train as ppo
+
+    from husls_lib import train as T
+
+    class Trivial(Env):
+        observation_size = 59 if variant == "baseline" else 88
+        action_size, backend = 11, "none"
+
+        def reset(self, rng):
+            zero = jnp.zeros(())
+            return State(zero, jnp.zeros(self.observation_size), zero, zero, {}, {})
+
+        def step(self, state, action):
+            obs = state.obs.at[:11].add(action) * 0.9
+            t = state.pipeline_state + 1.0
+            return state.replace(pipeline_state=t, obs=obs, reward=-jnp.sum(action ** 2),
+                                 done=(t % 20 == 0).astype(jnp.float32))
+
+    cfg = T.preset(bench_preset(), steps)
+    timer = PPOTimer()
+    ppo.train(environment=Trivial(), num_timesteps=steps, episode_length=cfg.episode_length,
+              num_envs=cfg.num_envs, learning_rate=cfg.learning_rate, entropy_cost=cfg.entropy_cost,
+              discounting=cfg.discounting, unroll_length=cfg.unroll_length, batch_size=cfg.batch_size,
+              num_minibatches=cfg.num_minibatches, num_updates_per_batch=cfg.num_updates_per_batch,
+              normalize_observations=True, reward_scaling=cfg.reward_scaling,
+              clipping_epsilon=cfg.clipping_epsilon, max_grad_norm=cfg.max_grad_norm,
+              network_factory=T.jit_init(T.network_factory(cfg)), num_evals=2, run_evals=False,
+              log_training_metrics=True, progress_fn=timer,
+              training_metrics_steps=cfg.batch_size * cfg.unroll_length * cfg.num_minibatches)
+    return {"first_update_s": timer.first_update_s(), "sps": timer.steady_sps(),
+            "wall_s": time.time() - timer.t0, "rss_gib": peak_rss_gib(), "jax": jax.__version__}
+
+
 def _one(which: str, args) -> dict:
     """Run one side in a fresh process (so peak RSS and JIT caches are its own)."""
     import subprocess
@@ -81,10 +122,13 @@ def main():
     p.add_argument("--variant", default="baseline", choices=["baseline", "sl"])
     p.add_argument("--backend", default="native", choices=["native", "mjx"])
     p.add_argument("--skip-playground", action="store_true")
-    p.add_argument("--one", choices=["ours", "playground"], help=argparse.SUPPRESS)
+    p.add_argument("--skip-floor", action="store_true")
+    p.add_argument("--one", choices=["ours", "playground", "floor"], help=argparse.SUPPRESS)
     args = p.parse_args()
     if args.one:
-        r = ours(args.variant, args.steps, args.backend) if args.one == "ours" else playground(args.steps)
+        r = {"ours": lambda: ours(args.variant, args.steps, args.backend),
+             "playground": lambda: playground(args.steps),
+             "floor": lambda: floor(args.variant, args.steps)}[args.one]()
         print(json.dumps(r))
         return
     steal = StealMeter()
@@ -98,6 +142,9 @@ def main():
     if not args.skip_playground:
         rows["playground"] = _one("playground", args)
         print("playground", json.dumps(rows["playground"]), flush=True)
+    if not args.skip_floor:
+        rows["floor"] = _one("floor", args)
+        print("floor", json.dumps(rows["floor"]), flush=True)
     print(f"\n{'run':<11} {'first update s':>14} {'env steps/s':>12} {'peak RSS GiB':>13}")
     for k, r in rows.items():
         print(f"{k:<11} {r['first_update_s']:>14.1f} {r['sps']:>12.0f} {r['rss_gib']:>13.2f}")
@@ -109,6 +156,11 @@ def main():
         print(f"ours / Playground = {o / rows['playground']['sps']:.2f}x   (goal >= 6x)")
     print(f"ours / native bound = {o / per_call:.0%}   (goal >= 75%)")
     print(f"first update after {rows['ours']['first_update_s']:.1f} s   (goal <= 10 s)")
+    if "floor" in rows:
+        f = rows["floor"]
+        print(f"brax PPO floor (same preset, trivial env): first update after {f['first_update_s']:.1f} s, "
+              f"{f['sps']:.0f} env steps/s with learning alone; ours - floor = "
+              f"{rows['ours']['first_update_s'] - f['first_update_s']:.1f} s")
     print(steal.line())
 
 

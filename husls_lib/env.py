@@ -102,6 +102,15 @@ class EnvConfig:
         return self
 
 
+def static_index(ids: np.ndarray):
+    """``slice(first, last + 1)`` for contiguous indices ``ids`` (int array), else ``ids``:
+    in JAX a slice lowers to slicing ops, an index array to gathers/scatters."""
+    ids = np.asarray(ids)
+    if ids.ndim == 1 and len(ids) > 0 and (np.diff(ids) == 1).all():
+        return slice(int(ids[0]), int(ids[-1]) + 1)
+    return ids
+
+
 def imitation_site_ids(model) -> np.ndarray:
     """(n,) int: ids of the imitation sites in ``SITE_KEYS`` order (looked up by name once)."""
     return np.asarray([model.site(C.SITE_PREFIX + k).id for k in SITE_KEYS])
@@ -140,13 +149,14 @@ class WalkEnv(Env):
         self._ref_site = SITE_KEYS.index("torso")
         self._qadr = np.r_[0:7, idx.qpos_policy]
         self._vadr = np.r_[0:6, idx.qvel_policy]
+        # the same index groups as slices where contiguous (fewer, cheaper XLA ops)
+        self._ix = {k: static_index(v) for k, v in (
+            ("q", self._qadr), ("v", self._vadr), ("jq", self._qadr[7:]), ("jv", self._vadr[6:]),
+            ("q_arm", idx.qpos_arm), ("v_arm", idx.qvel_arm), ("c_policy", idx.ctrl_policy),
+            ("c_arm", idx.ctrl_arm))}
         self._stand = jnp.asarray(self.robot.stand_qpos())
         self._has_sl = config.variant == "sl"
         self._poses = jnp.asarray(CU.pose_table())
-        self._ref = {k: jnp.asarray(v) for k, v in (
-            ("qpos", self.reference.qpos), ("qvel", self.reference.qvel),
-            ("site_pos", self.reference.site_pos), ("site_quat", self.reference.site_quat),
-            ("site_vel", self.reference.site_vel))}
 
     # ------------------------------------------------------------------ brax API --
     @property
@@ -170,6 +180,15 @@ class WalkEnv(Env):
 
     def reset_with(self, rng: jax.Array, global_steps) -> State:
         """Reset with the per-env step counter ``global_steps`` (drives the curriculum)."""
+        data, r, info = self.start(rng, global_steps)
+        zero = jnp.zeros(())
+        metrics = {k: zero for k in RW.TERMS}
+        metrics.update(fell=zero, sl_mass=info["sl_mass"], stage=info["stage"], nonfinite=zero)
+        return State(data, self.observe(r, info), zero, zero, metrics, info)
+
+    def start(self, rng: jax.Array, global_steps) -> tuple:
+        """A new episode's (pipeline state, readings {qpos, qvel}, info), without its
+        observation (:meth:`observe`); :meth:`reset_with` is this plus the observation."""
         rng, k_phase, k_task = jax.random.split(rng, 3)
         frame0 = jax.random.randint(k_phase, (), 0, self.reference.n_frames)  # RSI
         info = {"rng": rng, "frame0": frame0, "t": jnp.zeros((), jnp.int32),
@@ -177,21 +196,27 @@ class WalkEnv(Env):
                 "last_action": jnp.zeros(self.action_size)}
         info.update(self._task(k_task, info["global_steps"]))
         ref = self.ref_frame(frame0)
-        qpos = self._stand.at[self._qadr].set(ref["qpos"])
+        ix = self._ix
+        qpos = self._stand.at[ix["q"]].set(ref["qpos"])
         if self._has_sl:
-            qpos = qpos.at[self.robot.idx.qpos_arm].set(self._poses[info["pose"]])
-        qvel = jnp.zeros(self.robot.model.nv).at[self._vadr].set(ref["qvel"])
-        data = self.physics.init(qpos, qvel)
+            qpos = qpos.at[ix["q_arm"]].set(self._poses[info["pose"]])
+        qvel = jnp.zeros(self.robot.model.nv).at[ix["v"]].set(ref["qvel"])
         # The start state *is* the reference frame (H1 joints and root), so its relative site
         # features are the reference's (tests/test_env.py checks this against FK).
         info["prev_site_pos"] = ref["site_pos"] - ref["site_vel"] * C.CONTROL_DT
-        obs = self._obs({"qpos": qpos, "qvel": qvel}, info)
-        zero = jnp.zeros(())
-        metrics = {k: zero for k in RW.TERMS}
-        metrics.update(fell=zero, sl_mass=info["sl_mass"], stage=info["stage"], nonfinite=zero)
-        return State(data, obs, zero, zero, metrics, info)
+        return self.physics.init(qpos, qvel), {"qpos": qpos, "qvel": qvel}, info
 
     def step(self, state: State, action: jax.Array) -> State:
+        nstate, r = self.advance(state, action)
+        # A non-finite state (rare: a violent fall within one control step) ends the episode
+        # with zeroed observation, reward and terms, and is counted in the metrics.
+        obs = jnp.where(nstate.metrics["nonfinite"] > 0, 0.0, self.observe(r, nstate.info))
+        return nstate.replace(obs=obs)
+
+    def advance(self, state: State, action: jax.Array) -> tuple:
+        """One control step without the new observation: (state with the *old* ``obs``,
+        readings); :meth:`step` is this plus :meth:`observe`. The training wrapper observes
+        once, after its auto-reset, instead of observing both the step and the reset."""
         cfg = self.config
         info = dict(state.info)
         t = info["t"] + 1
@@ -203,25 +228,28 @@ class WalkEnv(Env):
         terms = RW.reward_terms(sim, self.ref_features(ref), fell, cfg.reward, jnp)
         info.update(t=t, last_action=action, prev_site_pos=sim["site_pos"],
                     global_steps=info["global_steps"] + 1.0)
-        obs = self._obs(r, info)
-        # A non-finite state (rare: a violent fall within one control step) ends the episode
-        # with zeroed observation, reward and terms, and is counted in the metrics.
-        bad = ~(jnp.isfinite(obs).all() & jnp.isfinite(RW.total(terms)))
+        # finite readings, action and reward <=> a finite observation and reward
+        bad = ~(jnp.isfinite(r["qpos"]).all() & jnp.isfinite(r["qvel"]).all()
+                & jnp.isfinite(action).all() & jnp.isfinite(RW.total(terms)))
         terms = {k: jnp.where(bad, 0.0, v) for k, v in terms.items()}
-        reward = RW.total(terms)
-        obs = jnp.where(bad, 0.0, obs)
         done = jnp.maximum(fell, bad.astype(jnp.float32))
         metrics = dict(terms, fell=fell, sl_mass=info["sl_mass"], stage=info["stage"],
                        nonfinite=bad.astype(jnp.float32))
-        return state.replace(pipeline_state=data, obs=obs, reward=reward, done=done,
-                             metrics=metrics, info=info)
+        return state.replace(pipeline_state=data, reward=RW.total(terms), done=done,
+                             metrics=metrics, info=info), r
+
+    def observe(self, r: dict, info: dict) -> jax.Array:
+        """The observation of readings ``r`` (qpos, qvel) with ``info`` (frame0, t,
+        last_action, sl_mass): :func:`observation` at frame ``frame0 + t``."""
+        return observation(self, r, info["frame0"] + info["t"], info["last_action"],
+                           info["sl_mass"], jnp)
 
     # ----------------------------------------------------------------- pieces --
     def features(self, r: dict, prev_site_pos, xp=jnp) -> dict:
         """Imitation features of the simulated state (what the reward compares)."""
         site_pos, site_quat = relative_site_features(r["site_xpos"], r["site_xquat"],
                                                      self._ref_site, xp)
-        return {"joint_pos": r["qpos"][self._qadr[7:]], "joint_vel": r["qvel"][self._vadr[6:]],
+        return {"joint_pos": r["qpos"][self._ix["jq"]], "joint_vel": r["qvel"][self._ix["jv"]],
                 "site_pos": site_pos, "site_quat": site_quat,
                 "site_vel": (site_pos - prev_site_pos) / C.CONTROL_DT,
                 "root_yaw": Q.to_euler_xyz(r["qpos"][3:7], xp)[2], "root_vel": r["qvel"][0:2]}
@@ -259,14 +287,10 @@ class WalkEnv(Env):
 
     def _ctrl(self, q_ref, info, action):
         ctrl = jnp.zeros(self.robot.model.nu)
-        ctrl = ctrl.at[self.robot.idx.ctrl_policy].set(q_ref + self.config.action_scale * action)
+        ctrl = ctrl.at[self._ix["c_policy"]].set(q_ref + self.config.action_scale * action)
         if self._has_sl:
-            ctrl = ctrl.at[self.robot.idx.ctrl_arm].set(self._poses[info["pose"]])
+            ctrl = ctrl.at[self._ix["c_arm"]].set(self._poses[info["pose"]])
         return ctrl
-
-    def _obs(self, r: dict, info) -> jax.Array:
-        return observation(self, r, info["frame0"] + info["t"], info["last_action"],
-                           info["sl_mass"], jnp)
 
 
 def observation(env: WalkEnv, r: dict, k, last_action, sl_mass, xp=jnp):
@@ -278,7 +302,7 @@ def observation(env: WalkEnv, r: dict, k, last_action, sl_mass, xp=jnp):
     phase = 2 * np.pi * (k % n) / n
     q_next = env.reference.frame(k + 1, xp=xp)["qpos"][7:]
     ref_root = env.reference.frame(k, xp=xp)["qpos"][:7]
-    jq, jv = env._qadr[7:], env._vadr[6:]
+    jq, jv = env._ix["jq"], env._ix["jv"]
     yaw = Q.to_euler_xyz(qpos[3:7], xp)[2]
     dyaw = Q.to_euler_xyz(ref_root[3:7], xp)[2] - yaw
     dx, dy = ref_root[0] - qpos[0], ref_root[1] - qpos[1]
@@ -288,8 +312,7 @@ def observation(env: WalkEnv, r: dict, k, last_action, sl_mass, xp=jnp):
              Q.rotate(inv, qvel[0:3], xp), qvel[3:6], qpos[jq], qvel[jv], q_next - qpos[jq], root_err,
              xp.stack([xp.sin(phase), xp.cos(phase)]), xp.asarray(last_action)]
     if env._has_sl:
-        idx = env.robot.idx
-        parts += [qpos[idx.qpos_arm], qvel[idx.qvel_arm], xp.reshape(xp.asarray(sl_mass) / 30.0, (1,))]
+        parts += [qpos[env._ix["q_arm"]], qvel[env._ix["v_arm"]], xp.reshape(xp.asarray(sl_mass) / 30.0, (1,))]
     return xp.concatenate(parts)
 
 
@@ -320,7 +343,7 @@ class TrainingWrapper(Wrapper):
     def step(self, state: State, action: jax.Array) -> State:
         own = {k: state.info[k] for k in self.OWN}
         inner = state.replace(info={k: v for k, v in state.info.items() if k not in self.OWN})
-        nstate = jax.vmap(self.env.step)(inner, action)
+        nstate, r = jax.vmap(self.env.advance)(inner, action)
         steps = own["steps"] + 1
         timeout = (steps >= self.episode_length).astype(jnp.float32)
         done = jnp.maximum(nstate.done, timeout)
@@ -330,19 +353,22 @@ class TrainingWrapper(Wrapper):
         em["length"] += 1
         for k in nstate.metrics:
             em[k] += nstate.metrics[k]
-        # Auto-reset with re-sampling.
+        # Auto-reset with re-sampling; the observation is computed once, after the pick
+        # (a non-finite state is always done, so it is never observed).
         keys = jax.vmap(lambda k: jax.random.split(k)[0])(nstate.info["rng"])
-        fresh = jax.vmap(self.env.reset_with)(keys, nstate.info["global_steps"])
+        f_data, f_r, f_info = jax.vmap(self.env.start)(keys, nstate.info["global_steps"])
 
         def pick(new, old):
             d = jnp.reshape(done, done.shape + (1,) * (old.ndim - done.ndim))
             return jnp.where(d > 0, new, old)
 
-        info = jax.tree.map(pick, fresh.info, nstate.info)
+        info = jax.tree.map(pick, f_info, nstate.info)
+        r = {k: pick(f_r[k], r[k]) for k in f_r}
+        obs = jax.vmap(self.env.observe)(r, info)
         info.update(steps=jnp.where(done > 0, 0.0, steps), truncation=timeout * (1 - nstate.done),
                     episode_done=done, episode_metrics=em)
-        return nstate.replace(pipeline_state=jax.tree.map(pick, fresh.pipeline_state, nstate.pipeline_state),
-                              obs=pick(fresh.obs, nstate.obs), done=done, info=info)
+        return nstate.replace(pipeline_state=jax.tree.map(pick, f_data, nstate.pipeline_state),
+                              obs=obs, done=done, info=info)
 
 
 def wrap_for_training(env: WalkEnv, episode_length: int = 500, action_repeat: int = 1,

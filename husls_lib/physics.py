@@ -15,7 +15,9 @@ a rollout (one target held for the 5 physics steps) is exact; the state carried 
 control steps is ``qpos``/``qvel`` (the model has no activations, mocap bodies or
 time-dependent parts), so the solver's warm start restarts every control step; the site
 readings are framepos/framequat sensors, evaluated (as MJX's ``site_xpos``) in the forward
-pass of the last physics step. Per-env SL masses use one ``MjModel`` copy per env whose
+pass of the last physics step. MuJoCo silently resets a diverged state to the model's defaults;
+the native backend returns NaN for such an env instead (as MJX's state would be), so the
+environment ends its episode and counts it as non-finite. Per-env SL masses use one ``MjModel`` copy per env whose
 body masses are updated only when they change (at resets).
 """
 from __future__ import annotations
@@ -33,6 +35,8 @@ from husls_lib import constants as C
 from husls_lib.robot import Robot, import_mjx, site_sensor_slices, sl_mass_arrays
 
 BACKENDS: tuple[str, ...] = ("native", "mjx")
+START_TIME = 1.0  # s, simulation time each native rollout starts at (nothing depends on time);
+                  # a MuJoCo reset of a diverged state restarts it from 0, which marks that env
 
 
 @struct.dataclass
@@ -137,11 +141,16 @@ class NativeRollout:
         ctrl = np.asarray(ctrl, np.float64).reshape(-1, 1, m.nu)
         sl_mass = np.broadcast_to(np.asarray(sl_mass, np.float64), lead).reshape(-1)
         state0 = np.tile(self._template, (len(qpos), 1))
+        state0[:, 0] = START_TIME
         state0[:, 1:1 + m.nq] = qpos
         state0[:, 1 + m.nq:1 + m.nq + m.nv] = qvel
         state, sens = self._runner.rollout(self._models_for(sl_mass), self._datas, state0, ctrl,
                                            nstep=self.substeps)
         last, s = state[:, -1], sens[:, -1]
+        # MuJoCo resets a diverged state (NaN or huge qpos/qvel/qacc) to the model's defaults,
+        # time included: report those envs as non-finite, as MJX would, so the episode ends.
+        last = last.copy()
+        last[last[:, 0] < START_TIME, 1:] = np.nan
         n = len(C.IMITATION_SITES)
         out = (last[:, 1:1 + m.nq], last[:, 1 + m.nq:1 + m.nq + m.nv],
                s[:, self._pos_slice].reshape(-1, n, 3), s[:, self._quat_slice].reshape(-1, n, 4))

@@ -128,6 +128,25 @@ def jit_init(factory):
     return make
 
 
+class NoEvalEnv:
+    """Stand-in for brax PPO's evaluation env. Training runs with ``run_evals=False`` (the
+    policy check is :mod:`husls_lib.evaluate`), yet brax's ``Evaluator`` still compiles a
+    batched reset of its env at start-up: ~1 s of the time to the first update with our
+    env, ~0 with this one. Its ``step`` is never called."""
+
+    def __init__(self, observation_size: int, action_size: int):
+        self.observation_size, self.action_size, self.backend = observation_size, action_size, "none"
+
+    def reset(self, rng):
+        from brax.envs.base import State
+
+        zero = jax.numpy.zeros(())
+        return State(zero, jax.numpy.zeros(self.observation_size), zero, zero, {}, {})
+
+    def step(self, state, action):
+        raise NotImplementedError("evaluation inside ppo.train is off; use husls_lib.evaluate")
+
+
 def latest_checkpoint(run_dir) -> tuple[Path, int]:
     """(path, env step) of the newest checkpoint in ``run_dir/checkpoints``."""
     ckpts = Path(run_dir) / CKPT_DIR
@@ -154,6 +173,7 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
     ``layers`` the hidden sizes of both MLPs (on ``resume``: default the run's own), ``epochs``
     the SGD epochs per batch.
     """
+    t0 = time.time()  # wall times (and the time to the first update) count from here
     from brax.training.agents.ppo import checkpoint as ppo_checkpoint
     from brax.training.agents.ppo import train as ppo
 
@@ -208,7 +228,6 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
     writer = csv.DictWriter(log_file, fieldnames=LOG_COLUMNS)
     if new_log:
         writer.writeheader()
-    t0 = time.time()
     bar = None
     if progress:
         from tqdm.auto import tqdm
@@ -304,6 +323,7 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
         num_updates_per_batch=cfg.num_updates_per_batch, normalize_observations=True,
         reward_scaling=cfg.reward_scaling, clipping_epsilon=cfg.clipping_epsilon,
         max_grad_norm=cfg.max_grad_norm, network_factory=jit_init(factory), seed=seed,
+        eval_env=NoEvalEnv(env.observation_size, env.action_size),
         num_evals=cfg.num_checkpoints + 1, run_evals=False, log_training_metrics=True,
         training_metrics_steps=cfg.log_every or steps_per_update,
         progress_fn=progress_fn, policy_params_fn=policy_params_fn, restore_params=restore)

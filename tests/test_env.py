@@ -71,6 +71,49 @@ def test_episodes_end_and_restart_resampled(random_run):
     np.testing.assert_array_equal(g, 200)  # the curriculum clock survives resets
 
 
+def test_wrapper_observes_the_step_or_the_fresh_episode(sl):
+    """The wrapper observes once, after its auto-reset: a running env's observation is the one
+    ``WalkEnv.step`` gives, a finished env's the one ``WalkEnv.reset_with`` gives its new episode."""
+    env, wrapped, reset, step = sl
+    state = reset(jax.random.split(jax.random.PRNGKey(5), N_ENVS))
+    key = jax.random.PRNGKey(6)
+    for _ in range(200):
+        key, k = jax.random.split(key)
+        action = jax.random.uniform(k, (N_ENVS, env.action_size), minval=-1, maxval=1)
+        nxt = step(state, action)
+        done = np.asarray(nxt.done) > 0
+        if done.any() and not done.all():
+            break
+        state = nxt
+    assert done.any() and not done.all()
+    inner = state.replace(info={k: v for k, v in state.info.items() if k not in wrapped.OWN})
+    stepped = jax.vmap(env.step)(inner, action)
+    keys = jax.vmap(lambda k: jax.random.split(k)[0])(inner.info["rng"])
+    fresh = jax.vmap(env.reset_with)(keys, inner.info["global_steps"] + 1.0)
+    obs = np.asarray(nxt.obs)
+    np.testing.assert_allclose(obs[~done], np.asarray(stepped.obs)[~done], rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(obs[done], np.asarray(fresh.obs)[done], rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(np.asarray(nxt.reward), np.asarray(stepped.reward), rtol=1e-5)
+
+
+def test_non_finite_state_ends_the_episode_with_zeros(sl):
+    env, *_ = sl
+    state = jax.jit(env.reset)(jax.random.PRNGKey(0))
+    bad = state.replace(pipeline_state=state.pipeline_state.replace(
+        qvel=state.pipeline_state.qvel.at[0].set(jnp.nan)))
+    out = jax.jit(env.step)(bad, jnp.zeros(env.action_size))
+    assert float(out.done) == 1.0 and float(out.metrics["nonfinite"]) == 1.0
+    assert float(out.reward) == 0.0 and not np.asarray(out.obs).any()
+
+
+def test_static_index():
+    assert E.static_index(np.array([3, 4, 5])) == slice(3, 6)
+    np.testing.assert_array_equal(E.static_index(np.array([3, 5])), [3, 5])
+    x = jnp.arange(10.0)
+    ids = np.array([2, 3, 4])
+    np.testing.assert_array_equal(x[E.static_index(ids)], x[ids])
+
+
 def test_curriculum_advances_with_global_steps(random_run):
     _, history = random_run
     # 4 envs x 200 steps = 800 global steps; boundaries at 400, 800, ...: stage 1 then 2.

@@ -161,6 +161,10 @@ def main():
         print(f"brax PPO floor (same preset, trivial env): first update after {f['first_update_s']:.1f} s, "
               f"{f['sps']:.0f} env steps/s with learning alone; ours - floor = "
               f"{rows['ours']['first_update_s'] - f['first_update_s']:.1f} s")
+        # acting (at best the bound) and learning (at best the floor) take turns on the cores
+        serial = 1.0 / (1.0 / per_call + 1.0 / f["sps"])
+        print(f"serial ceiling 1/(1/bound + 1/floor) = {serial:.0f} env steps/s = {serial / per_call:.0%} "
+              f"of the bound; ours = {o / serial:.0%} of it")
     print(steal.line())
 
 

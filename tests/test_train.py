@@ -138,3 +138,11 @@ def test_jit_init_builds_the_same_networks():
         assert jax.tree.structure(a) == jax.tree.structure(b)
         for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b)):
             np.testing.assert_allclose(np.asarray(x), np.asarray(y), rtol=1e-6, atol=1e-7)
+
+
+def test_no_eval_env_is_a_trivial_stand_in():
+    env = T.NoEvalEnv(59, 11)
+    state = env.reset(jax.random.PRNGKey(0))
+    assert state.obs.shape == (59,) and env.action_size == 11
+    with pytest.raises(NotImplementedError, match="husls_lib.evaluate"):
+        env.step(state, jax.numpy.zeros(11))

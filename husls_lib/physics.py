@@ -47,6 +47,16 @@ class NativeState:
     qvel: jax.Array  # (nv,)
 
 
+DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                       mujoco.mjtWarning.mjWARN_BADQACC)
+
+
+def diverged(data: mujoco.MjData) -> bool:
+    """True once MuJoCo has met a NaN/huge qpos, qvel or qacc in ``data`` (it then resets the
+    state to the model's defaults and goes on, so the state alone does not show it)."""
+    return any(data.warning[int(w)].number > 0 for w in DIVERGENCE_WARNINGS)
+
+
 def check_backend(name: str) -> str:
     if name not in BACKENDS:
         raise ValueError(f"unknown physics backend {name!r}; allowed: {list(BACKENDS)}")
@@ -149,8 +159,9 @@ class NativeRollout:
         last, s = state[:, -1], sens[:, -1]
         # MuJoCo resets a diverged state (NaN or huge qpos/qvel/qacc) to the model's defaults,
         # time included: report those envs as non-finite, as MJX would, so the episode ends.
-        last = last.copy()
-        last[last[:, 0] < START_TIME, 1:] = np.nan
+        bad = last[:, 0] < START_TIME
+        last, s = last.copy(), s.copy()
+        last[bad, 1:], s[bad] = np.nan, np.nan
         n = len(C.IMITATION_SITES)
         out = (last[:, 1:1 + m.nq], last[:, 1 + m.nq:1 + m.nq + m.nv],
                s[:, self._pos_slice].reshape(-1, n, 3), s[:, self._quat_slice].reshape(-1, n, 4))

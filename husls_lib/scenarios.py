@@ -27,6 +27,7 @@ import numpy as np
 
 from husls_lib import balance as B
 from husls_lib import constants as C
+from husls_lib import physics as PH
 from husls_lib.env import EnvConfig, WalkEnv, imitation_site_ids, observation, readings
 from husls_lib.robot import arm_pose, build_robot
 
@@ -133,6 +134,9 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
         for _ in range(substeps):
             mujoco.mj_step(model, data)
             samples.append(B.estimate(model, data, idx, bw, cfg.balance))
+        if PH.diverged(data):  # MuJoCo reset a NaN/huge state: the trial ends here, like a fall
+            fall_step = i
+            break
         est = B.average_estimates(samples)
         d_xy = est.d_xy
         rec["time"][i] = data.time
@@ -149,7 +153,7 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
         rec["valid"][i] = True
         last_action = action
         r = {"qpos": data.qpos}
-        if float(env.fallen(r, ref.frame(k + 1), xp=np)) > 0 or not np.isfinite(data.qpos).all():
+        if float(env.fallen(r, ref.frame(k + 1), xp=np)) > 0:
             fall_step = i
             break
     rec["fell"] = fall_step >= 0

@@ -82,3 +82,24 @@ def test_reset_site_features_are_the_reference_frames():
         pos, _ = relative_site_features(r["site_xpos"], r["site_xquat"], env._ref_site, np)
         ref = env.reference.frame(int(s.info["frame0"]))
         np.testing.assert_allclose(pos, ref["site_pos"], atol=1e-4)
+
+
+def test_a_diverged_state_is_reported_not_reset():
+    """MuJoCo resets a NaN/huge state to the model defaults and goes on; the native backend
+    returns NaN for that env instead, and ``diverged`` flags such an ``MjData``."""
+    robot = build_robot("baseline", training=True, site_sensors=True)
+    m = robot.model
+    host = PH.NativeRollout(robot, substeps=5, nthread=2)
+    q = np.tile(robot.stand_qpos(), (2, 1))
+    v = np.zeros((2, m.nv))
+    v[1, 0] = np.nan
+    qpos, qvel, xpos, _ = host(q, v, np.tile(robot.stand_ctrl(), (2, 1)), np.zeros(2))
+    assert np.isfinite(qpos[0]).all() and np.isfinite(qvel[0]).all()
+    assert np.isnan(qpos[1]).all() and np.isnan(qvel[1]).all() and np.isnan(xpos[1]).all()
+    assert np.isfinite(xpos[0]).all()
+    data = mujoco.MjData(m)
+    mujoco.mj_step(m, data)
+    assert not PH.diverged(data)
+    data.qvel[0] = np.nan
+    mujoco.mj_step(m, data)
+    assert np.isfinite(data.qvel).all() and PH.diverged(data)  # reset, but flagged

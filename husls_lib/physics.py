@@ -15,10 +15,10 @@ a rollout (one target held for the 5 physics steps) is exact; the state carried 
 control steps is ``qpos``/``qvel`` (the model has no activations, mocap bodies or
 time-dependent parts), so the solver's warm start restarts every control step; the site
 readings are framepos/framequat sensors, evaluated (as MJX's ``site_xpos``) in the forward
-pass of the last physics step. MuJoCo silently resets a diverged state to the model's defaults;
-the native backend returns NaN for such an env instead (as MJX's state would be), so the
-environment ends its episode and counts it as non-finite. Per-env SL masses use one ``MjModel`` copy per env whose
-body masses are updated only when they change (at resets).
+pass of the last physics step. MuJoCo silently resets a diverged state to the model's
+defaults; the native backend returns NaN for such an env instead (as MJX's state would be), so
+the environment ends its episode and counts it as non-finite. Per-env SL masses use one
+``MjModel`` copy per env whose body masses are updated only when they change (at resets).
 """
 from __future__ import annotations
 

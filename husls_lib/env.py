@@ -312,7 +312,8 @@ def observation(env: WalkEnv, r: dict, k, last_action, sl_mass, xp=jnp):
              Q.rotate(inv, qvel[0:3], xp), qvel[3:6], qpos[jq], qvel[jv], q_next - qpos[jq], root_err,
              xp.stack([xp.sin(phase), xp.cos(phase)]), xp.asarray(last_action)]
     if env._has_sl:
-        parts += [qpos[env._ix["q_arm"]], qvel[env._ix["v_arm"]], xp.reshape(xp.asarray(sl_mass) / 30.0, (1,))]
+        parts += [qpos[env._ix["q_arm"]], qvel[env._ix["v_arm"]],
+                  xp.reshape(xp.asarray(sl_mass) / 30.0, (1,))]
     return xp.concatenate(parts)
 
 

@@ -74,7 +74,9 @@ PRESETS: dict[str, TrainConfig] = {
                          batch_size=16, num_minibatches=4, num_updates_per_batch=1,
                          num_checkpoints=1),  # one epoch: no second compile in CI
     # cpu: (256, 128) nets learn per sample like (512, 256, 128) on the baseline (both meet the
-    # bar at 6.39 M steps, data/experiments/baseline_layers_256_128) at ~1.5-1.8x the env steps/s
+    # bar at 6.39 M steps, data/experiments/baseline_layers_256_128) at ~1.5-1.8x the env steps/s;
+    # a curriculum policy with them tolerates the balancer's arm motion less (README "Walking
+    # policies"): for the dynamic scenario train with --layers 512 256 128, as the shipped one
     "cpu": TrainConfig(num_timesteps=30_000_000, num_envs=512, policy_layers=(256, 128),
                        value_layers=(256, 128), batch_size=256, num_minibatches=8,
                        num_checkpoints=20),

@@ -22,7 +22,7 @@ curriculum scheduler raises the SLs' mass and moves the arms forward (Fig. contr
 
 This notebook runs the `smoke` preset live (the learning it shows is a few thousand steps, not a
 walking policy), then draws the thesis's training-curves figure from shipped training logs when
-they exist (`data/policies/*/log.csv`, made by `python -m husls_lib.train --preset cpu ...`)."""),
+they exist (`data/policies/*/log.csv`, made by `python -m husls_lib.train --preset cpu --layers 512 256 128 ...`; each folder's `run.json` has the full command)."""),
 code("""import husls_lib  # first: headless rendering on machines without a display
 import json
 import tempfile

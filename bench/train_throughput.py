@@ -71,19 +71,11 @@ def floor(variant: str, steps: int) -> dict:
     so that brax logs episode metrics after every update as it does for ours)."""
     import jax
     import jax.numpy as jnp
-    from brax.envs.base import Env, State
     from brax.training.agents.ppo import train as ppo
 
     from husls_lib import train as T
 
-    class Trivial(Env):
-        observation_size = 59 if variant == "baseline" else 88
-        action_size, backend = 11, "none"
-
-        def reset(self, rng):
-            zero = jnp.zeros(())
-            return State(zero, jnp.zeros(self.observation_size), zero, zero, {}, {})
-
+    class Trivial(T.NoEvalEnv):  # its reset, plus a step
         def step(self, state, action):
             obs = state.obs.at[:11].add(action) * 0.9
             t = state.pipeline_state + 1.0
@@ -92,14 +84,9 @@ def floor(variant: str, steps: int) -> dict:
 
     cfg = T.preset(bench_preset(), steps)
     timer = PPOTimer()
-    ppo.train(environment=Trivial(), num_timesteps=steps, episode_length=cfg.episode_length,
-              num_envs=cfg.num_envs, learning_rate=cfg.learning_rate, entropy_cost=cfg.entropy_cost,
-              discounting=cfg.discounting, unroll_length=cfg.unroll_length, batch_size=cfg.batch_size,
-              num_minibatches=cfg.num_minibatches, num_updates_per_batch=cfg.num_updates_per_batch,
-              normalize_observations=True, reward_scaling=cfg.reward_scaling,
-              clipping_epsilon=cfg.clipping_epsilon, max_grad_norm=cfg.max_grad_norm,
-              network_factory=T.jit_init(T.network_factory(cfg)), num_evals=2, run_evals=False,
-              log_training_metrics=True, progress_fn=timer,
+    ppo.train(environment=Trivial(59 if variant == "baseline" else 88, 11), num_timesteps=steps,
+              **T.ppo_settings(cfg), num_evals=2, run_evals=False, log_training_metrics=True,
+              progress_fn=timer,
               training_metrics_steps=cfg.batch_size * cfg.unroll_length * cfg.num_minibatches)
     return {"first_update_s": timer.first_update_s(), "sps": timer.steady_sps(),
             "wall_s": time.time() - timer.t0, "rss_gib": peak_rss_gib(), "jax": jax.__version__}

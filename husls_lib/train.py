@@ -130,6 +130,18 @@ def jit_init(factory):
     return make
 
 
+def ppo_settings(cfg: TrainConfig) -> dict:
+    """brax ``ppo.train`` keyword arguments for the PPO hyper-parameters of preset ``cfg``
+    (batch shape, optimiser, loss, networks; not the env, step budget or callbacks)."""
+    return dict(episode_length=cfg.episode_length, num_envs=cfg.num_envs,
+                learning_rate=cfg.learning_rate, entropy_cost=cfg.entropy_cost,
+                discounting=cfg.discounting, unroll_length=cfg.unroll_length,
+                batch_size=cfg.batch_size, num_minibatches=cfg.num_minibatches,
+                num_updates_per_batch=cfg.num_updates_per_batch, normalize_observations=True,
+                reward_scaling=cfg.reward_scaling, clipping_epsilon=cfg.clipping_epsilon,
+                max_grad_norm=cfg.max_grad_norm, network_factory=jit_init(network_factory(cfg)))
+
+
 class NoEvalEnv:
     """Stand-in for brax PPO's evaluation env. Training runs with ``run_evals=False`` (the
     policy check is :mod:`husls_lib.evaluate`), yet brax's ``Evaluator`` still compiles a
@@ -319,13 +331,7 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
     steps_per_update = cfg.batch_size * cfg.unroll_length * cfg.num_minibatches
     make_policy, params, _ = ppo.train(
         environment=env, num_timesteps=cfg.num_timesteps - start_step, wrap_env_fn=wrap_for_training,
-        episode_length=cfg.episode_length, num_envs=cfg.num_envs, learning_rate=cfg.learning_rate,
-        entropy_cost=cfg.entropy_cost, discounting=cfg.discounting, unroll_length=cfg.unroll_length,
-        batch_size=cfg.batch_size, num_minibatches=cfg.num_minibatches,
-        num_updates_per_batch=cfg.num_updates_per_batch, normalize_observations=True,
-        reward_scaling=cfg.reward_scaling, clipping_epsilon=cfg.clipping_epsilon,
-        max_grad_norm=cfg.max_grad_norm, network_factory=jit_init(factory), seed=seed,
-        eval_env=NoEvalEnv(env.observation_size, env.action_size),
+        **ppo_settings(cfg), seed=seed, eval_env=NoEvalEnv(env.observation_size, env.action_size),
         num_evals=cfg.num_checkpoints + 1, run_evals=False, log_training_metrics=True,
         training_metrics_steps=cfg.log_every or steps_per_update,
         progress_fn=progress_fn, policy_params_fn=policy_params_fn, restore_params=restore)

@@ -146,3 +146,11 @@ def test_no_eval_env_is_a_trivial_stand_in():
     assert state.obs.shape == (59,) and env.action_size == 11
     with pytest.raises(NotImplementedError, match="husls_lib.evaluate"):
         env.step(state, jax.numpy.zeros(11))
+
+
+def test_ppo_settings_carry_the_preset():
+    cfg = T.preset("cpu", epochs=2)
+    kw = T.ppo_settings(cfg)
+    assert kw["num_updates_per_batch"] == 2 and kw["num_envs"] == 512 and kw["unroll_length"] == 20
+    assert kw["discounting"] == 0.99 and kw["normalize_observations"] is True
+    assert callable(kw["network_factory"])

@@ -99,3 +99,50 @@ def schedule_table(cfg: CurriculumConfig) -> list[dict]:
     return [{"stage": i + 1, "from_step": edges[i], "to_step": edges[i + 1],
              "mass_kg": f"{lo:g}-{hi:g}", "poses": ", ".join(p)}
             for i, ((lo, hi), p) in enumerate(zip(cfg.stage_masses, cfg.stage_poses))]
+
+
+# ----------------------------------------------------------------- dynamic poses --
+@dataclasses.dataclass(frozen=True)
+class ArmMotionConfig:
+    """Smooth random SL arm motion around the episode's pose: the thesis's "dynamic poses of
+    the SLs" (our reading; the thesis trains on static poses only). Each of the 14 arm joints
+    gets its own sine per episode, so the two arms move differently (asymmetric):
+    ``offset_j(t) = a_j sin(2 pi f_j t + phi_j)``, a_j ~ U(0, max_amplitude),
+    f_j ~ U(freq_range), phi_j ~ U(0, 2 pi)."""
+
+    max_amplitude: float = 0.3          # rad, largest per-joint sine amplitude
+    freq_range: tuple = (0.5, 3.0)      # Hz, (low, high) per-joint frequency
+    from_stage: int = 3                 # 1-based curriculum stage from which arms move (1: always)
+    probability: float = 0.8            # fraction of episodes with moving arms once active
+
+    def validated(self) -> "ArmMotionConfig":
+        lo, hi = self.freq_range
+        if not (np.isfinite(self.max_amplitude) and 0 <= self.max_amplitude <= 1.0):
+            raise ValueError(f"max_amplitude {self.max_amplitude!r} rad must be in 0..1")
+        if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo <= hi <= 10.0):
+            raise ValueError(f"freq_range {self.freq_range!r} Hz must satisfy 0 < low <= high <= 10")
+        if int(self.from_stage) != self.from_stage or self.from_stage < 1:
+            raise ValueError(f"from_stage {self.from_stage!r} must be an integer >= 1")
+        if not 0 <= self.probability <= 1:
+            raise ValueError(f"probability {self.probability!r} must be in 0..1")
+        return self
+
+
+def sample_arm_motion(cfg: ArmMotionConfig, stage, key, n_joints: int = 14) -> dict:
+    """Per-episode sine parameters (JAX): ``arm_amp`` (n,) rad, ``arm_freq`` (n,) Hz,
+    ``arm_phase`` (n,) rad; amplitudes are 0 before ``cfg.from_stage`` (0-based ``stage``)
+    and in the ``1 - probability`` share of episodes without motion."""
+    import jax
+    import jax.numpy as jnp
+
+    k_on, k_a, k_f, k_p = jax.random.split(key, 4)
+    on = (stage + 1 >= cfg.from_stage) & (jax.random.uniform(k_on) < cfg.probability)
+    amp = jax.random.uniform(k_a, (n_joints,), maxval=cfg.max_amplitude) * on
+    freq = jax.random.uniform(k_f, (n_joints,), minval=cfg.freq_range[0], maxval=cfg.freq_range[1])
+    phase = jax.random.uniform(k_p, (n_joints,), maxval=2 * np.pi)
+    return {"arm_amp": amp, "arm_freq": freq, "arm_phase": phase}
+
+
+def arm_offset(amp, freq, phase, t_s, xp=np):
+    """Arm-target offset (n,) rad at time ``t_s`` (s) of the episode."""
+    return amp * xp.sin(2 * np.pi * freq * t_s + phase)

@@ -69,6 +69,9 @@ class EnvConfig:
     fall_height: float = 0.6             # m, pelvis height below which the robot has fallen
     fall_tilt: float = 0.8               # rad, pelvis tilt from vertical counted as a fall
     max_root_deviation: float | None = None  # m, end episode if root xy strays this far (None: off)
+    max_site_deviation: float | None = None  # m, end episode if the mean relative-site position
+                                             # error exceeds this (DeepMimic-style; None: off)
+    arm_motion: CU.ArmMotionConfig | None = None  # smooth random SL arm motion (sl only; None: static)
     sl_mass: float = C.SL_BARE_MASS      # kg, fixed task mass when curriculum is None
     pose: str = "neutral"                # fixed task pose when curriculum is None
     sl_mass_range: tuple | None = None   # kg, (low, high): uniform task mass per episode instead
@@ -89,10 +92,19 @@ class EnvConfig:
             raise ValueError(f"unknown pose {self.pose!r}; allowed: {list(CU.POSE_NAMES)}")
         check_sl_mass(self.sl_mass)
         PH.check_backend(self.backend)
+        self.reward.validated()
         if self.episode_length < 1 or self.num_envs < 1:
             raise ValueError("episode_length and num_envs must be >= 1")
         if self.curriculum is not None:
             self.curriculum.validated()
+        for name in ("max_root_deviation", "max_site_deviation"):
+            v = getattr(self, name)
+            if v is not None and not (np.isfinite(v) and v > 0):
+                raise ValueError(f"{name} {v!r} m must be a finite number > 0 (or None: off)")
+        if self.arm_motion is not None:
+            if self.variant != "sl":
+                raise ValueError("arm_motion needs variant 'sl' (the baseline has no SLs)")
+            self.arm_motion.validated()
         if self.sl_mass_range is not None:
             lo, hi = self.sl_mass_range
             if self.variant != "sl" or self.curriculum is not None:
@@ -195,6 +207,9 @@ class WalkEnv(Env):
                 "global_steps": jnp.asarray(global_steps, jnp.float32),
                 "last_action": jnp.zeros(self.action_size)}
         info.update(self._task(k_task, info["global_steps"]))
+        if self.config.arm_motion is not None:
+            info.update(CU.sample_arm_motion(self.config.arm_motion, info["stage"],
+                                             jax.random.fold_in(k_task, 1), len(C.SL_ARM_JOINTS)))
         ref = self.ref_frame(frame0)
         ix = self._ix
         qpos = self._stand.at[ix["q"]].set(ref["qpos"])
@@ -221,11 +236,11 @@ class WalkEnv(Env):
         info = dict(state.info)
         t = info["t"] + 1
         ref = self.ref_frame(info["frame0"] + t)
-        ctrl = self._ctrl(ref["qpos"][7:], info, action)
+        ctrl = self.control(ref["qpos"][7:], info, action)
         data, r = self.physics.step(state.pipeline_state, ctrl, info["sl_mass"])
-        sim = self.features(r, info["prev_site_pos"])
-        fell = self.fallen(r, ref)
-        terms = RW.reward_terms(sim, self.ref_features(ref), fell, cfg.reward, jnp)
+        sim, ref_f = self.features(r, info["prev_site_pos"]), self.ref_features(ref)
+        fell = self.fallen(r, ref, sim=sim, ref_features=ref_f)
+        terms = RW.reward_terms(sim, ref_f, fell, cfg.reward, jnp)
         info.update(t=t, last_action=action, prev_site_pos=sim["site_pos"],
                     global_steps=info["global_steps"] + 1.0)
         # finite readings, action and reward <=> a finite observation and reward
@@ -261,14 +276,21 @@ class WalkEnv(Env):
                 "site_quat": ref["site_quat"], "site_vel": ref["site_vel"],
                 "root_yaw": Q.to_euler_xyz(ref["qpos"][3:7], xp)[2], "root_vel": ref["qvel"][0:2]}
 
-    def fallen(self, r: dict, ref: dict, xp=jnp):
-        """1.0 if the robot has fallen (height, tilt, optional root deviation), else 0.0."""
+    def fallen(self, r: dict, ref: dict, xp=jnp, sim: dict | None = None,
+               ref_features: dict | None = None):
+        """1.0 if the robot has fallen (height, tilt; optional root deviation, and optional
+        mean relative-site deviation, which needs ``sim``/``ref_features``), else 0.0."""
         cfg = self.config
         up = Q.rotate(r["qpos"][3:7], xp.asarray([0.0, 0.0, 1.0]), xp)
         fell = (r["qpos"][2] < cfg.fall_height) | (up[2] < np.cos(cfg.fall_tilt))
         if cfg.max_root_deviation is not None:
             dev = xp.linalg.norm(r["qpos"][:2] - ref["qpos"][:2])
             fell = fell | (dev > cfg.max_root_deviation)
+        if cfg.max_site_deviation is not None:
+            if sim is None or ref_features is None:
+                raise ValueError("max_site_deviation needs the sim and reference features")
+            dev = site_deviation(sim["site_pos"], ref_features["site_pos"], xp)
+            fell = fell | (dev > cfg.max_site_deviation)
         return xp.asarray(fell).astype(xp.float32)
 
     def _task(self, key, global_steps) -> dict:
@@ -285,12 +307,28 @@ class WalkEnv(Env):
             stage = jnp.zeros(())
         return {"sl_mass": mass, "pose": pose, "stage": stage}
 
-    def _ctrl(self, q_ref, info, action):
+    def arm_targets(self, info) -> jax.Array:
+        """SL arm servo targets (14,) rad at step ``info["t"]``: the episode's pose, plus the
+        episode's random arm motion when ``arm_motion`` is on."""
+        q = self._poses[info["pose"]]
+        if self.config.arm_motion is not None:
+            q = q + CU.arm_offset(info["arm_amp"], info["arm_freq"], info["arm_phase"],
+                                  info["t"] * C.CONTROL_DT, jnp)
+        return q
+
+    def control(self, q_ref, info, action):
+        """Actuator targets (nu,) rad: ``q_ref + action_scale * action`` for legs and torso
+        (``q_ref`` (11,) the next reference frame), :meth:`arm_targets` for the SL arms."""
         ctrl = jnp.zeros(self.robot.model.nu)
         ctrl = ctrl.at[self._ix["c_policy"]].set(q_ref + self.config.action_scale * action)
         if self._has_sl:
-            ctrl = ctrl.at[self._ix["c_arm"]].set(self._poses[info["pose"]])
+            ctrl = ctrl.at[self._ix["c_arm"]].set(self.arm_targets(info))
         return ctrl
+
+
+def site_deviation(site_pos, site_pos_ref, xp=np):
+    """Mean over imitation sites of the relative-site position error (m); (..., S, 3) in."""
+    return xp.mean(xp.linalg.norm(site_pos - site_pos_ref, axis=-1), axis=-1)
 
 
 def observation(env: WalkEnv, r: dict, k, last_action, sl_mass, xp=jnp):

@@ -1,66 +1,123 @@
-"""Quality bar of a trained walking policy: survival, speed, heading, drift, tracking error.
+"""The walking bar: does a trained policy walk the reference's gait, and keep it under moving arms?
 
 ``python -m husls_lib.evaluate --policy data/policies/<name>`` runs 100 episodes of 10 s
-from random reference phases (fixed seeds) per condition, on the training environment's
-native-MuJoCo physics with the fall check only (no root-deviation termination), prints a
-table, writes ``evaluation.json`` and a short video ``walk.mp4`` into the policy folder.
+from random reference phases (fixed seeds) per condition, prints a table and writes
+``evaluation.json`` and a short video ``walk.mp4`` into ``--out`` (default
+``runs/eval/<name>``; name the policy folder itself to update a shipped evaluation).
 
-Conditions: a ``baseline`` policy walks unladen; a ``sl`` (curriculum) policy walks with the
-SLs locked in the static forward-reaching pose (``curriculum_4`` = ``static_reach``) and in
-the neutral base pose, SL mass uniform in 19-30 kg per episode.
+Conditions (:data:`CONDITIONS`): a ``baseline`` policy walks unladen. An ``sl`` (curriculum)
+policy walks with the SLs (mass uniform in 19-30 kg per episode) locked in the static
+forward-reaching pose (``static_reach``) and in the neutral base pose; with the arms moving
+randomly around the neutral pose (``random_arms``: per-joint sines, 0.5-3 Hz, up to 0.3 rad,
+asymmetric); and with the balancer in the loop at the scenario's default gain and at 4x it
+(``balancer``, ``balancer_4x``; the scenario runner, full contacts, 25 kg). The first four run
+on the training environment's native-MuJoCo physics with the fall check only.
 
-Per completed episode (no fall in 10 s), from the pelvis (root) path:
-- speed: mean velocity along the reference direction (m/s), vs the reference's;
-- heading change: |yaw(end) - yaw(start)| (deg), reference yaw is constant;
-- lateral drift: |displacement perpendicular to the reference direction| (m);
-- leg joint RMS error to the reference (rad, legs + torso, whole episode).
+Per condition, over completed episodes (no fall in 10 s): speed along the reference
+direction vs the reference's, heading change, lateral drift, leg joint RMS error to the
+reference; over all recorded steps, from the vertical ground-reaction forces (a foot is
+loaded above 5 % of body weight): flight fraction (neither foot loaded), double-support
+fraction, touchdowns per foot per second vs the reference's, the GRF phase-plane orientation
+error on contact samples (thesis §3.4), and the mean of each weighted imitation reward term.
 """
 from __future__ import annotations
 
 import argparse
+import copy
 import dataclasses
 import json
 from pathlib import Path
 
-import jax
-import jax.numpy as jnp
+import mujoco
 import numpy as np
 
 from husls_lib import constants as C
+from husls_lib import curriculum as CU
+from husls_lib import metrics as M
+from husls_lib import paths as P
 from husls_lib import quat as Q
-from husls_lib.env import EnvConfig, WalkEnv
+from husls_lib import reward as RW
 from husls_lib.fast import pick
 
 EVAL_NAME, VIDEO_NAME = "evaluation.json", "walk.mp4"
+IMITATION_TERMS = ("joint_pos", "joint_vel", "site_pos", "site_quat", "site_vel")
+# Leg joint RMS error (rad) of the shipped baseline policy over 100 x 10 s episodes
+# (data/policies/baseline/evaluation.json, `python -m husls_lib.evaluate --policy
+# data/policies/baseline`); the bar allows 1.5x it. tests/test_evaluate.py checks the file.
+BASELINE_POLICY_JOINT_RMS = 0.1581
 
 
 @dataclasses.dataclass(frozen=True)
 class EvalConfig:
-    """What to run and the bar to check. Units: s, kg, deg, m."""
+    """What to run and the bar to check. Units: s, kg, deg, m, rad."""
 
     episodes: int = 100                 # episodes per condition (fixed seeds 0..episodes-1)
     duration: float = 10.0              # s per episode
-    sl_mass_range: tuple = (19.0, 30.0)  # kg, SL mass per episode (sl policies)
-    survival_bar: dict = dataclasses.field(default_factory=lambda: {
-        "baseline": 0.98, "static_reach": 0.95, "neutral": 0.95})  # fraction completed
+    sl_mass_range: tuple = (19.0, 30.0)  # kg, SL mass per episode (sl policies, env conditions)
+    balancer_sl_mass: float = 25.0      # kg, SL mass in the balancer conditions (the scenario's)
+    balancer_gains: tuple = (1.0, 4.0)  # x the balancer's default gain, one condition each
+    arm_motion: CU.ArmMotionConfig = CU.ArmMotionConfig(from_stage=1, probability=1.0)
+    survival_bar: float = 0.95          # fraction completed (sl conditions)
+    baseline_survival_bar: float = 0.98  # fraction completed (baseline condition)
     speed_tolerance: float = 0.10        # relative error of mean speed vs the reference
     max_heading_change: float = 15.0     # deg over the episode
     max_lateral_drift: float = 1.0       # m over the episode
+    max_flight_fraction: float = 0.02    # of recorded control steps with neither foot loaded
+    touchdown_tolerance: float = 0.25    # relative error of touchdowns/foot/s vs the reference's
+    max_grf_error: float = 15.0          # deg, GRF phase-plane orientation error
+    max_joint_rms: float = 1.5 * BASELINE_POLICY_JOINT_RMS  # rad, leg RMS error
+    contact_threshold: float = 0.05      # fraction of body weight: a foot is loaded above it
     seed: int = 0                        # base seed (episode i uses seed + i)
 
     def validated(self) -> "EvalConfig":
-        if self.episodes < 1:
-            raise ValueError(f"episodes {self.episodes!r} must be >= 1")
-        if self.duration < C.CONTROL_DT:
-            raise ValueError(f"duration {self.duration!r} s must be >= {C.CONTROL_DT}")
+        if int(self.episodes) != self.episodes or self.episodes < 1:
+            raise ValueError(f"episodes {self.episodes!r} must be an integer >= 1")
+        if not (np.isfinite(self.duration) and C.CONTROL_DT <= self.duration <= 3600):
+            raise ValueError(f"duration {self.duration!r} s must be finite, in {C.CONTROL_DT}..3600")
+        lo, hi = self.sl_mass_range
+        if not 0 <= lo <= hi <= C.SL_MASS_MAX:
+            raise ValueError(f"sl_mass_range {self.sl_mass_range!r} kg outside 0..{C.SL_MASS_MAX}")
+        self.arm_motion.validated()
         return self
 
+    @property
+    def full_size(self) -> bool:
+        """True at the bar's full size (100 episodes of 10 s): only those may update a
+        shipped ``evaluation.json``."""
+        return self.episodes >= 100 and self.duration >= 10.0
 
-CONDITIONS = {  # condition -> (variant, pose)
-    "baseline": ("baseline", "neutral"),
-    "static_reach": ("sl", "curriculum_4"),
-    "neutral": ("sl", "neutral"),
+
+# condition -> (variant, pose, arms): arms None (held), "random" or a balancer gain factor
+CONDITIONS: dict[str, tuple] = {
+    "baseline": ("baseline", "neutral", None),
+    "static_reach": ("sl", "curriculum_4", None),
+    "neutral": ("sl", "neutral", None),
+    "random_arms": ("sl", "neutral", "random"),
+    "balancer": ("sl", "neutral", 1.0),
+    "balancer_4x": ("sl", "neutral", 4.0),
 }
+
+
+def conditions_for(variant: str, cfg: EvalConfig = EvalConfig()) -> list[str]:
+    """The conditions a policy of ``variant`` is evaluated in."""
+    if variant == "baseline":
+        return ["baseline"]
+    names = {1.0: "balancer", 4.0: "balancer_4x"}
+    return ["static_reach", "neutral", "random_arms"] + [
+        names.get(float(g), f"balancer_{g:g}x") for g in cfg.balancer_gains]
+
+
+def condition_spec(condition: str) -> tuple:
+    """(variant, pose, arms) of ``condition``; ``balancer_<k>x`` is the balancer at k x gain."""
+    if condition in CONDITIONS:
+        return CONDITIONS[condition]
+    if condition.startswith("balancer_") and condition.endswith("x"):
+        try:
+            return ("sl", "neutral", float(condition[len("balancer_"):-1]))
+        except ValueError:
+            pass
+    raise ValueError(f"unknown condition {condition!r}; allowed: {list(CONDITIONS)} "
+                     "or balancer_<k>x")
 
 
 def policy_variant(policy_dir) -> str:
@@ -72,45 +129,175 @@ def policy_variant(policy_dir) -> str:
     return json.loads(meta.read_text())["variant"]
 
 
-def run_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig()) -> dict:
-    """Run ``cfg.episodes`` episodes of ``policy`` (obs -> action) in one condition.
+# ------------------------------------------------------------------- env conditions --
+def foot_grf(robot, qpos, qvel, ctrl, sl_mass=None) -> np.ndarray:
+    """Vertical GRF (T, 2) N of each foot (left, right) at recorded states of ``robot``'s
+    model: qpos (T, nq), qvel (T, nv), ctrl (T, nu) the targets held over the step that
+    ended there, ``sl_mass`` kg (sl). NaN rows stay NaN. One ``mj_forward`` per sample."""
+    from husls_lib.balance import foot_wrenches
+    from husls_lib.robot import sl_mass_arrays
 
-    Returns arrays: ``qpos`` (E, T+1, nq), ``alive`` (E, T+1) bool (False after a fall),
-    ``ref_qpos`` (E, T+1, 7 + 11) reference root + legs/torso, ``sl_mass`` (E,) kg.
-    """
-    if condition not in CONDITIONS:
-        raise ValueError(f"unknown condition {condition!r}; allowed: {list(CONDITIONS)}")
+    model = robot.model
+    if robot.has_sl and sl_mass is not None:  # a copy at the episode's SL mass
+        model = copy.copy(robot.model)
+        model.body_mass[:], model.body_inertia[:] = sl_mass_arrays(robot.sl_layout(), float(sl_mass))
+    data = mujoco.MjData(model)
+    out = np.full((len(qpos), 2), np.nan)
+    for t in range(len(qpos)):
+        if not (np.isfinite(qpos[t]).all() and np.isfinite(qvel[t]).all()):
+            continue
+        data.qpos[:], data.qvel[:], data.ctrl[:] = qpos[t], qvel[t], ctrl[t]
+        mujoco.mj_forward(model, data)
+        w = foot_wrenches(model, data, robot.idx)
+        out[t] = np.einsum("fij,fj->fi", w["rot"], w["force"])[:, 2]
+    return out
+
+
+def run_env_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig(),
+                     batch: int = 25, progress: bool = False) -> dict:
+    """``cfg.episodes`` episodes of ``policy`` (obs -> action) in an env condition, in jitted
+    batches of ``batch`` episodes. Returns the arrays of :func:`episode_stats` and
+    :func:`gait_stats`: ``qpos`` (E, T+1, nq), ``alive`` (E, T+1), ``ref_qpos`` (E, T+1, 18),
+    ``grf_z`` (E, T, 2) N after each step, ``terms`` (name -> (E, T)), ``sl_mass`` (E,)."""
+    import jax
+    import jax.numpy as jnp
+
+    from husls_lib.env import EnvConfig, WalkEnv
+
     cfg = cfg.validated()
-    variant, pose = CONDITIONS[condition]
+    variant, pose, arms = condition_spec(condition)
+    if arms not in (None, "random"):
+        raise ValueError(f"condition {condition!r} runs on the scenario runner, not the env")
     env = WalkEnv(EnvConfig(variant=variant, pose=pose, backend="native",
-                            sl_mass_range=cfg.sl_mass_range if variant == "sl" else None))
+                            sl_mass_range=cfg.sl_mass_range if variant == "sl" else None,
+                            arm_motion=cfg.arm_motion if arms == "random" else None))
     steps = int(round(cfg.duration / C.CONTROL_DT))
-    keys = jnp.stack([jax.random.PRNGKey(cfg.seed + i) for i in range(cfg.episodes)])
 
     @jax.jit
     def run(keys):
         s0 = jax.vmap(env.reset)(keys)
 
         def body(s, _):
-            nxt = jax.vmap(env.step)(s, policy(s.obs))
+            action = policy(s.obs)
+            ctrl = jax.vmap(lambda info, a: env.control(
+                env.ref_frame(info["frame0"] + info["t"] + 1)["qpos"][7:], info, a))(s.info, action)
+            nxt = jax.vmap(env.step)(s, action)
             alive = (s.done == 0) & (nxt.done == 0)
             nxt = nxt.replace(done=jnp.maximum(s.done, nxt.done))
-            return nxt, (nxt.pipeline_state.qpos, alive)
+            terms = {k: nxt.metrics[k] for k in IMITATION_TERMS}
+            return nxt, (nxt.pipeline_state.qpos, nxt.pipeline_state.qvel, ctrl, alive, terms)
 
-        _, (qpos, alive) = jax.lax.scan(body, s0, None, length=steps)
-        return s0, qpos, alive
+        _, out = jax.lax.scan(body, s0, None, length=steps)
+        return s0, out
 
-    s0, qpos, alive = run(keys)
-    qpos = np.concatenate([np.asarray(s0.pipeline_state.qpos)[:, None],
-                           np.swapaxes(np.asarray(qpos), 0, 1)], axis=1)
-    alive = np.concatenate([np.ones((cfg.episodes, 1), bool), np.asarray(alive).T], axis=1)
-    alive = np.logical_and.accumulate(alive, axis=1)
-    frame0 = np.asarray(s0.info["frame0"])
-    ref = env.reference.qpos_at(np.asarray(frame0, dtype=int)[:, None] + np.arange(steps + 1))
-    return {"qpos": qpos, "alive": alive, "ref_qpos": ref, "sl_mass": np.asarray(s0.info["sl_mass"]),
-            "qadr": env._qadr, "frame0": frame0}
+    chunks = range(0, cfg.episodes, batch)
+    if progress:
+        from tqdm.auto import tqdm
+        chunks = tqdm(chunks, desc=f"{condition}", unit=f"x{batch} ep", leave=False)
+    parts = []
+    for i0 in chunks:
+        n = min(batch, cfg.episodes - i0)
+        keys = jnp.stack([jax.random.PRNGKey(cfg.seed + i) for i in range(i0, i0 + batch)])
+        s0, (qpos, qvel, ctrl, alive, terms) = run(keys)  # a full batch: one compile
+        sw = lambda x: np.swapaxes(np.asarray(x), 0, 1)[:n]  # noqa: E731  (T, B, ...) -> (n, T, ...)
+        parts.append({"q0": np.asarray(s0.pipeline_state.qpos)[:n], "qpos": sw(qpos), "qvel": sw(qvel),
+                      "ctrl": sw(ctrl), "alive": sw(alive), "terms": {k: sw(v) for k, v in terms.items()},
+                      "frame0": np.asarray(s0.info["frame0"])[:n], "sl_mass": np.asarray(s0.info["sl_mass"])[:n]})
+    cat = lambda k: np.concatenate([p[k] for p in parts])  # noqa: E731
+    qpos_steps, qvel, ctrl, alive_steps = cat("qpos"), cat("qvel"), cat("ctrl"), cat("alive")
+    alive_steps = np.logical_and.accumulate(alive_steps, axis=1)
+    frame0, sl_mass = cat("frame0"), cat("sl_mass")
+    grf = np.stack([foot_grf(env.robot, qpos_steps[e], qvel[e], ctrl[e],
+                             sl_mass[e] if variant == "sl" else None) for e in range(len(frame0))])
+    qpos = np.concatenate([cat("q0")[:, None], qpos_steps], axis=1)
+    alive = np.concatenate([np.ones((len(frame0), 1), bool), alive_steps], axis=1)
+    ref = env.reference.qpos_at(frame0.astype(int)[:, None] + np.arange(steps + 1))
+    return {"qpos": qpos, "alive": alive, "ref_qpos": ref, "qadr": np.r_[0:7, env.robot.idx.qpos_policy],
+            "grf_z": grf, "gait_alive": alive_steps, "body_weight": _body_weight(env.robot, sl_mass),
+            "terms": {k: np.concatenate([p["terms"][k] for p in parts]) for k in IMITATION_TERMS},
+            "sl_mass": sl_mass, "frame0": frame0, "reference": env.reference, "variant": variant}
 
 
+def _body_weight(robot, sl_mass) -> np.ndarray:
+    """(E,) N: each episode's total weight (the SL system at its episode mass ``sl_mass`` (E,))."""
+    from husls_lib.robot import sl_mass_arrays
+
+    if not robot.has_sl:
+        return np.full(len(sl_mass), float(robot.model.body_mass.sum()) * C.GRAVITY)
+    layout = robot.sl_layout()
+    return np.array([float(sl_mass_arrays(layout, float(m))[0].sum()) * C.GRAVITY for m in sl_mass])
+
+
+# -------------------------------------------------------------- balancer conditions --
+def run_balancer_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig(),
+                          progress: bool = False) -> dict:
+    """``cfg.episodes`` dynamic-balancing trials (scenario runner: balancer in the loop at
+    the condition's gain factor x the default gain, ``cfg.balancer_sl_mass``), as the arrays
+    of :func:`run_env_episodes` (the imitation terms recomputed from the recorded states)."""
+    from husls_lib import scenarios as S
+    from husls_lib.balance import BalanceConfig
+
+    cfg = cfg.validated()
+    _, _, factor = condition_spec(condition)
+    if not isinstance(factor, float):
+        raise ValueError(f"condition {condition!r} is not a balancer condition")
+    bal = BalanceConfig(gain=BalanceConfig().gain * factor)
+    scfg = S.ScenarioConfig(duration=cfg.duration, seeds=tuple(range(cfg.seed, cfg.seed + cfg.episodes)),
+                            sl_mass=cfg.balancer_sl_mass, balance=bal)
+    built = S.setup("dynamic", scfg)
+    res = S.run_scenario("dynamic", policy, scfg, progress=progress, built=built)
+    env, robot = built[0], built[1]
+    ref = env.reference
+    T = res["qpos"].shape[1]
+    frames = res["start_frame"][:, None] + 1 + np.arange(T)
+    valid = np.asarray(res["valid"], bool)
+    terms = {k: np.full(valid.shape, np.nan) for k in IMITATION_TERMS}
+    for e in range(len(valid)):
+        te = recorded_terms(env, robot.model, res["qpos"][e], res["qvel"][e], frames[e], valid[e])
+        for k in IMITATION_TERMS:
+            terms[k][e] = te[k]
+    return {"qpos": res["qpos"], "alive": valid, "ref_qpos": ref.qpos_at(frames),
+            "qadr": np.r_[0:7, robot.idx.qpos_policy], "grf_z": res["grf_z"], "gait_alive": valid,
+            "body_weight": np.full(len(valid), float(res["body_weight"])), "terms": terms,
+            "sl_mass": np.full(len(valid), cfg.balancer_sl_mass), "frame0": res["start_frame"],
+            "reference": ref, "variant": "sl"}
+
+
+def recorded_terms(env, model, qpos, qvel, frames, valid) -> dict:
+    """The weighted imitation terms (name -> (T,)) of recorded states qpos (T, nq), qvel
+    (T, nv) at reference frames (T,); NaN where not ``valid`` and at the first sample (its
+    site velocity needs the previous one)."""
+    from husls_lib.env import imitation_site_ids, readings
+
+    data = mujoco.MjData(model)
+    ids = imitation_site_ids(model)
+    out = {k: np.full(len(qpos), np.nan) for k in IMITATION_TERMS}
+    prev = None
+    for t in range(len(qpos)):
+        if not valid[t]:
+            break
+        data.qpos[:], data.qvel[:] = qpos[t], qvel[t]
+        mujoco.mj_kinematics(model, data)
+        r = readings(model, data, ids)
+        sim = env.features(r, prev if prev is not None else 0.0, xp=np)
+        if prev is not None:
+            ref = env.ref_features(env.reference.frame(int(frames[t]), xp=np), xp=np)
+            terms = RW.reward_terms(sim, ref, 0.0, env.config.reward, np)
+            for k in IMITATION_TERMS:
+                out[k][t] = terms[k]
+        prev = sim["site_pos"]
+    return out
+
+
+def run_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig(), progress: bool = False) -> dict:
+    """Run one condition (env or balancer) of the bar; see :func:`run_env_episodes`."""
+    arms = condition_spec(condition)[2]
+    if isinstance(arms, float):
+        return run_balancer_episodes(policy, condition, cfg, progress)
+    return run_env_episodes(policy, condition, cfg, progress=progress)
+
+
+# ------------------------------------------------------------------------- figures --
 def episode_stats(run: dict) -> dict:
     """Per-episode numbers (arrays over episodes; NaN for episodes that fell)."""
     qpos, ref, alive = run["qpos"], run["ref_qpos"], run["alive"]
@@ -119,14 +306,15 @@ def episode_stats(run: dict) -> dict:
     d_ref = ref[:, -1, :2] - ref[:, 0, :2]
     ref_speed = np.linalg.norm(d_ref, axis=1) / duration
     u = d_ref / np.linalg.norm(d_ref, axis=1, keepdims=True)      # reference direction
-    disp = qpos[:, -1, :2] - qpos[:, 0, :2]
+    q = np.where(alive[..., None], qpos, qpos[:, :1])             # fallen samples -> start (unused)
+    disp = q[:, -1, :2] - q[:, 0, :2]
     along = np.sum(disp * u, axis=1)
     lateral = np.abs(disp[:, 0] * u[:, 1] - disp[:, 1] * u[:, 0])
-    yaw = Q.to_euler_xyz(qpos[:, :, 3:7])[2]
+    yaw = Q.to_euler_xyz(q[:, :, 3:7])[2]
     dyaw = np.unwrap(yaw, axis=1)
     heading = np.degrees(np.abs(dyaw[:, -1] - dyaw[:, 0]))
     legs = run["qadr"][7:]
-    err = qpos[:, :, legs] - ref[:, :, 7:]
+    err = q[:, :, legs] - ref[:, :, 7:]
     rms = np.sqrt(np.mean(err ** 2, axis=(1, 2)))
     nan = np.where(done, 1.0, np.nan)
     fall_time = np.where(done, np.nan, np.argmin(alive, axis=1) * C.CONTROL_DT)
@@ -135,103 +323,211 @@ def episode_stats(run: dict) -> dict:
             "joint_rms_rad": rms * nan, "fall_time_s": fall_time}
 
 
-def summarize(stats: dict, condition: str, cfg: EvalConfig = EvalConfig()) -> dict:
-    """Condition summary (medians / maxima over completed episodes) and pass/fail per bar."""
+def reference_touchdown_rate(reference) -> float:
+    """Touchdowns per foot per second of the reference's stance labels (one cycle, looped)."""
+    return M.touchdown_rate(reference.contact, reference.dt, periodic=reference.loop)
+
+
+def gait_stats(run: dict, threshold: float = 0.05) -> dict:
+    """Gait figures over all recorded (alive) steps of a condition, from ``grf_z``."""
+    alive = np.asarray(run["gait_alive"], bool)
+    grf, bw = np.asarray(run["grf_z"], float), np.asarray(run["body_weight"], float)
+    contacts = [M.foot_contact(grf[e][alive[e]], bw[e], threshold) for e in range(len(alive))]
+    pooled = np.concatenate(contacts) if contacts else np.zeros((0, 2), bool)
+    n_td = sum(int(M.touchdowns(c).sum()) for c in contacts)
+    t_alive = float(alive.sum()) * C.CONTROL_DT
+    samples = np.concatenate([grf[e][alive[e]] / bw[e] for e in range(len(alive))])
+    out = {"recorded_steps": int(alive.sum()),
+           "flight_fraction": M.flight_fraction(pooled) if len(pooled) else float("nan"),
+           "double_support_fraction": M.double_support_fraction(pooled) if len(pooled) else float("nan"),
+           "touchdown_rate_hz": n_td / 2 / t_alive if t_alive > 0 else float("nan"),
+           "reference_touchdown_rate_hz": reference_touchdown_rate(run["reference"])}
+    try:  # normalised per episode, so episodes of other masses pool: body weight 1
+        pca, dropped = M.grf_pca_contact(samples, 1.0, threshold)
+        out.update(grf_orientation_error_deg=pca.orientation_error_deg, grf_samples_dropped=dropped,
+                   grf_eigen_ratio=pca.eigen_ratio)
+    except ValueError:
+        out.update(grf_orientation_error_deg=float("nan"), grf_samples_dropped=int(len(samples)),
+                   grf_eigen_ratio=float("nan"))
+    alive_terms = {k: np.asarray(v)[alive] for k, v in run["terms"].items()}
+    out["term_means"] = {k: float(np.nanmean(v)) if np.isfinite(v).any() else float("nan")
+                         for k, v in alive_terms.items()}
+    return out
+
+
+def summarize(stats: dict, condition: str, cfg: EvalConfig = EvalConfig(), gait: dict | None = None) -> dict:
+    """Condition summary (means / maxima over completed episodes, gait figures) and pass/fail
+    per criterion."""
     done = stats["completed"]
-    ok = done.any()
-    speed = float(np.nanmean(stats["speed"])) if ok else float("nan")
+    ok = bool(done.any())
+    nanf = float("nan")
+    speed = float(np.nanmean(stats["speed"])) if ok else nanf
     ref_speed = float(np.mean(stats["ref_speed"]))
     out = {
         "condition": condition, "episodes": int(done.size), "completed": int(done.sum()),
         "completed_fraction": float(done.mean()),
         "mean_speed_m_s": speed, "reference_speed_m_s": ref_speed,
-        "speed_error": abs(speed - ref_speed) / ref_speed if ok else float("nan"),
-        "max_heading_change_deg": float(np.nanmax(stats["heading_change_deg"])) if ok else float("nan"),
-        "median_heading_change_deg": float(np.nanmedian(stats["heading_change_deg"])) if ok else float("nan"),
-        "max_lateral_drift_m": float(np.nanmax(stats["lateral_drift_m"])) if ok else float("nan"),
-        "median_lateral_drift_m": float(np.nanmedian(stats["lateral_drift_m"])) if ok else float("nan"),
-        "joint_rms_rad": float(np.nanmean(stats["joint_rms_rad"])) if ok else float("nan"),
+        "speed_error": abs(speed - ref_speed) / ref_speed if ok else nanf,
+        "max_heading_change_deg": float(np.nanmax(stats["heading_change_deg"])) if ok else nanf,
+        "median_heading_change_deg": float(np.nanmedian(stats["heading_change_deg"])) if ok else nanf,
+        "max_lateral_drift_m": float(np.nanmax(stats["lateral_drift_m"])) if ok else nanf,
+        "median_lateral_drift_m": float(np.nanmedian(stats["lateral_drift_m"])) if ok else nanf,
+        "joint_rms_rad": float(np.nanmean(stats["joint_rms_rad"])) if ok else nanf,
     }
+    bar = cfg.baseline_survival_bar if condition == "baseline" else cfg.survival_bar
     out["pass"] = {
-        "survival": out["completed_fraction"] >= cfg.survival_bar[condition],
+        "survival": out["completed_fraction"] >= bar,
         "speed": bool(out["speed_error"] <= cfg.speed_tolerance),
         "heading": bool(out["max_heading_change_deg"] <= cfg.max_heading_change),
         "drift": bool(out["max_lateral_drift_m"] <= cfg.max_lateral_drift),
+        "joint_rms": bool(out["joint_rms_rad"] <= cfg.max_joint_rms),
     }
+    if gait is not None:
+        out.update(gait)
+        rate_err = abs(gait["touchdown_rate_hz"] / gait["reference_touchdown_rate_hz"] - 1.0)
+        out["touchdown_rate_error"] = rate_err
+        out["pass"].update(flight=bool(gait["flight_fraction"] <= cfg.max_flight_fraction),
+                           touchdowns=bool(rate_err <= cfg.touchdown_tolerance),
+                           grf=bool(gait["grf_orientation_error_deg"] <= cfg.max_grf_error))
     out["meets_bar"] = all(out["pass"].values())
     return out
 
 
 def format_table(rows: list[dict], cfg: EvalConfig = EvalConfig()) -> str:
-    """The printed quality-bar table (one row per condition)."""
-    head = (f"{'condition':<13} {'done':>9} {'speed m/s':>10} {'ref':>5} {'|dyaw| max':>10} "
-            f"{'drift max':>9} {'RMS rad':>7}  bar")
+    """The printed walking-bar table (one row per condition), then the criteria."""
+    cols = [("condition", 13, "{}"), ("done", 9, None), ("speed", 6, "{:.3f}"), ("|dyaw|max", 9, "{:.1f}"),
+            ("drift", 6, "{:.2f}"), ("RMS", 6, "{:.3f}"), ("flight", 7, "{:.3f}"), ("double", 7, "{:.3f}"),
+            ("td/s", 5, "{:.2f}"), ("GRF°", 5, "{:.1f}")]
+    keys = {"speed": "mean_speed_m_s", "|dyaw|max": "max_heading_change_deg", "drift": "max_lateral_drift_m",
+            "RMS": "joint_rms_rad", "flight": "flight_fraction", "double": "double_support_fraction",
+            "td/s": "touchdown_rate_hz", "GRF°": "grf_orientation_error_deg", "condition": "condition"}
+    head = " ".join(f"{n:<{w}}" if n == "condition" else f"{n:>{w}}" for n, w, _ in cols) + "  bar"
     lines = [head, "-" * len(head)]
     for r in rows:
-        lines.append(
-            f"{r['condition']:<13} {r['completed']:>4}/{r['episodes']:<4} {r['mean_speed_m_s']:>10.3f} "
-            f"{r['reference_speed_m_s']:>5.2f} {r['max_heading_change_deg']:>9.1f}° "
-            f"{r['max_lateral_drift_m']:>8.2f}m {r['joint_rms_rad']:>7.3f}  "
-            + ("PASS" if r["meets_bar"] else "fail: " + ", ".join(k for k, v in r["pass"].items() if not v)))
-    lines.append(f"bar: completed >= {cfg.survival_bar}, speed within {cfg.speed_tolerance:.0%}, "
-                 f"heading change <= {cfg.max_heading_change}°, drift <= {cfg.max_lateral_drift} m "
-                 "(completed episodes)")
+        cells = []
+        for n, w, fmt in cols:
+            if n == "done":
+                cells.append(f"{r['completed']:>4}/{r['episodes']:<4}")
+            elif n == "condition":
+                cells.append(f"{r['condition']:<{w}}")
+            else:
+                v = r.get(keys[n], float("nan"))
+                cells.append(f"{fmt.format(v):>{w}}")
+        verdict = "PASS" if r["meets_bar"] else "fail: " + ", ".join(k for k, v in r["pass"].items() if not v)
+        lines.append(" ".join(cells) + "  " + verdict)
+    ref = next((r["reference_touchdown_rate_hz"] for r in rows if "reference_touchdown_rate_hz" in r), float("nan"))
+    lines.append(
+        f"bar: completed >= {cfg.survival_bar:.0%} ({cfg.baseline_survival_bar:.0%} baseline); over completed "
+        f"episodes speed within {cfg.speed_tolerance:.0%} of the reference's, heading change <= "
+        f"{cfg.max_heading_change:g}°, drift <= {cfg.max_lateral_drift:g} m, leg RMS <= {cfg.max_joint_rms:.3f} rad; "
+        f"flight <= {cfg.max_flight_fraction:.0%} of steps, touchdowns within {cfg.touchdown_tolerance:.0%} of "
+        f"the reference's {ref:.2f}/foot/s, GRF orientation error <= {cfg.max_grf_error:g}°")
     return "\n".join(lines)
 
 
 def write_video(run: dict, variant: str, path, seconds: float = 6.0, episode: int = 0) -> Path:
     """A side-view mp4 of one episode (full visual model; 25 fps)."""
-    import mediapy
-
     from husls_lib.robot import build_robot, render_frames
+    from husls_lib.video import write_mp4
 
     robot = build_robot(variant)
     n = min(int(round(seconds / C.CONTROL_DT)) + 1, run["qpos"].shape[1])
     alive = run["alive"][episode, :n]
     frames = render_frames(robot, run["qpos"][episode, :n][alive][::2], view="side")
-    mediapy.write_video(str(path), frames, fps=int(round(1 / (2 * C.CONTROL_DT))))
-    return Path(path)
+    return write_mp4(path, frames, fps=int(round(1 / (2 * C.CONTROL_DT))))
+
+
+def _json_safe(x):
+    """NaN/inf -> None, numpy scalars -> Python, recursively (strict JSON)."""
+    if isinstance(x, dict):
+        return {k: _json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_json_safe(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        return float(x) if np.isfinite(x) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
 
 
 def evaluate(policy_dir, cfg: EvalConfig = EvalConfig(), video: bool = True,
-             progress: bool = True) -> dict:
-    """Evaluate a policy folder on its conditions; writes ``evaluation.json`` (+ ``walk.mp4``)."""
+             progress: bool = True, out=None, conditions: list | None = None) -> dict:
+    """Evaluate a policy folder on its conditions; writes ``evaluation.json`` (+ ``walk.mp4``)
+    into ``out`` (default ``runs/eval/<policy name>``). A shipped folder (``data/``) is written
+    only at full size (:attr:`EvalConfig.full_size`) and outside fast mode."""
     from husls_lib.provenance import git_revision, machine
     from husls_lib.train import load_policy
 
+    cfg = cfg.validated()
     policy_dir = Path(policy_dir)
     variant = policy_variant(policy_dir)
-    policy = load_policy(policy_dir)
-    conditions = ["baseline"] if variant == "baseline" else ["static_reach", "neutral"]
-    rows, first = [], None
+    out = P.check_output(P.RUNS_DIR / "eval" / policy_dir.name if out is None else out,
+                         quick=not cfg.full_size)
+    conditions = conditions or conditions_for(variant, cfg)
     for cond in conditions:
-        if progress:
-            print(f"evaluating {policy_dir.name}: {cond}, {cfg.episodes} episodes of {cfg.duration} s ...",
-                  flush=True)
-        run = run_episodes(policy, cond, cfg)
+        if condition_spec(cond)[0] != variant:
+            raise ValueError(f"condition {cond!r} needs a {condition_spec(cond)[0]!r} policy; "
+                             f"{policy_dir} is {variant!r}")
+    policy = load_policy(policy_dir)
+    rows, first = [], None
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+        bar = tqdm(conditions, desc=f"evaluating {policy_dir.name} ({cfg.episodes} x {cfg.duration:g} s)",
+                   unit="condition")
+    for cond in (bar if bar is not None else conditions):
+        if bar is not None:
+            bar.set_postfix_str(cond)
+        run = run_episodes(policy, cond, cfg, progress=progress)
         first = run if first is None else first
-        rows.append(summarize(episode_stats(run), cond, cfg))
-    result = {"policy": str(policy_dir), "variant": variant, "config": dataclasses.asdict(cfg),
-              "conditions": rows, "meets_bar": all(r["meets_bar"] for r in rows),
+        rows.append(summarize(episode_stats(run), cond, cfg, gait_stats(run, cfg.contact_threshold)))
+    result = {"policy": P.repo_relative(policy_dir), "variant": variant,
+              "config": dataclasses.asdict(cfg), "conditions": rows,
+              "meets_bar": all(r["meets_bar"] for r in rows),
               "git_revision": git_revision(), "machine": machine(),
-              "command": f"python -m husls_lib.evaluate --policy {policy_dir}"}
-    (policy_dir / EVAL_NAME).write_text(json.dumps(result, indent=1))
+              "command": f"python -m husls_lib.evaluate --policy {P.repo_relative(policy_dir)}"
+                         + (f" --episodes {cfg.episodes}" if cfg.episodes != 100 else "")
+                         + (f" --duration {cfg.duration:g}" if cfg.duration != 10.0 else "")
+                         + f" --out {P.repo_relative(out)}"}
+    out.mkdir(parents=True, exist_ok=True)
+    (out / EVAL_NAME).write_text(json.dumps(_json_safe(result), indent=1, allow_nan=False))
+    result["out"] = str(out)
     if video:
-        write_video(first, variant, policy_dir / VIDEO_NAME)
+        try:
+            write_video(first, variant, out / VIDEO_NAME)
+        except (RuntimeError, OSError) as err:
+            print(f"no video written ({err}); the evaluation is in {out / EVAL_NAME}")
     return result
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(prog="python -m husls_lib.evaluate", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m husls_lib.evaluate", description=__doc__.split("\n")[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--policy", required=True, type=Path, help="policy folder (data/policies/<name>)")
-    parser.add_argument("--episodes", type=int, default=pick(100, 8))
+    parser.add_argument("--episodes", type=int, default=pick(100, 8), help="episodes per condition")
     parser.add_argument("--duration", type=float, default=pick(10.0, 2.0), help="s per episode")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="folder for evaluation.json and walk.mp4 (default runs/eval/<policy name>; "
+                             "the policy folder itself updates a shipped evaluation, full size only)")
+    parser.add_argument("--conditions", nargs="+", default=None,
+                        help=f"subset of the policy's conditions ({', '.join(CONDITIONS)})")
     parser.add_argument("--no-video", action="store_true")
     args = parser.parse_args()
-    cfg = EvalConfig(episodes=args.episodes, duration=args.duration)
-    result = evaluate(args.policy, cfg, video=not args.no_video)
+    if not args.policy.is_dir():
+        parser.error(f"--policy {str(args.policy)!r} is not a folder")
+    try:
+        cfg = EvalConfig(episodes=args.episodes, duration=args.duration).validated()
+        for c in args.conditions or []:
+            condition_spec(c)
+        out = P.check_output(args.out if args.out is not None else P.RUNS_DIR / "eval" / args.policy.name,
+                             quick=not cfg.full_size)
+        result = evaluate(args.policy, cfg, video=not args.no_video, out=out, conditions=args.conditions)
+    except (ValueError, FileNotFoundError) as err:
+        parser.error(str(err))
     print(format_table(result["conditions"], cfg))
-    print("meets the bar" if result["meets_bar"] else "does NOT meet the bar")
+    print(("meets the bar" if result["meets_bar"] else "does NOT meet the bar") + f" -> {result['out']}")
 
 
 if __name__ == "__main__":

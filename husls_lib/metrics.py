@@ -5,6 +5,8 @@
   time-normalised recovery cycle (§3.3);
 * GRF phase-plane PCA: major-axis angle, orientation error to the 135 deg anti-phase axis,
   eigenvalue ratio (§3.4);
+* gait figures of the walking bar (:mod:`husls_lib.evaluate`): flight and double-support
+  fractions, touchdowns per foot per second, from foot contact derived from vertical GRFs;
 * statistics across seeds: median, bootstrap CI, Mann-Whitney U (the thesis's "a more
   rigorous statistical analysis would be required").
 """
@@ -144,6 +146,73 @@ def grf_pca(f_left: np.ndarray, f_right: np.ndarray, body_weight: float = 1.0) -
     return GRFPCA(centre, vecs, vals, angle, float(err), ratio)
 
 
+def contact_samples(grf_z: np.ndarray, body_weight: float, threshold: float = 0.05) -> np.ndarray:
+    """(N,) bool: samples of ``grf_z`` (N, 2) N with at least one foot loaded above
+    ``threshold`` x ``body_weight`` (the GRF PCA's "contact samples"; flight and NaN dropped)."""
+    grf = np.asarray(grf_z, float)
+    return np.isfinite(grf).all(axis=1) & (grf > threshold * body_weight).any(axis=1)
+
+
+def grf_pca_contact(grf_z: np.ndarray, body_weight: float, threshold: float = 0.05) -> tuple:
+    """(:class:`GRFPCA` of the contact samples of ``grf_z`` (N, 2) N, samples dropped): flight
+    samples sit at (0, 0) and would pull the ellipse along the in-phase diagonal."""
+    keep = contact_samples(grf_z, body_weight, threshold)
+    grf = np.asarray(grf_z, float)[keep]
+    return grf_pca(grf[:, 0], grf[:, 1], body_weight), int((~keep).sum())
+
+
+# ------------------------------------------------------------------------ gait --
+def foot_contact(grf_z: np.ndarray, body_weight: float, threshold: float = 0.05) -> np.ndarray:
+    """(..., 2) bool: a foot is in contact when its vertical GRF (..., 2) N exceeds
+    ``threshold`` x ``body_weight`` (N); NaN counts as no contact."""
+    g = np.nan_to_num(np.asarray(grf_z, float), nan=0.0)
+    return g > threshold * body_weight
+
+
+def flight_fraction(contact: np.ndarray) -> float:
+    """Fraction of samples of ``contact`` (T, 2) bool with neither foot in contact."""
+    c = np.asarray(contact, bool)
+    return float(np.mean(~c[:, 0] & ~c[:, 1])) if len(c) else float("nan")
+
+
+def double_support_fraction(contact: np.ndarray) -> float:
+    """Fraction of samples of ``contact`` (T, 2) bool with both feet in contact."""
+    c = np.asarray(contact, bool)
+    return float(np.mean(c[:, 0] & c[:, 1])) if len(c) else float("nan")
+
+
+def touchdowns(contact: np.ndarray, periodic: bool = False, min_off: int = 2) -> np.ndarray:
+    """(2,) int: touchdowns per foot in ``contact`` (T, 2) bool: landings after the foot was
+    unloaded for at least ``min_off`` samples (shorter dropouts are contact chatter, not a
+    step); ``periodic``: the sequence loops (its last sample precedes its first)."""
+    c = np.asarray(contact, bool)
+    if min_off < 1:
+        raise ValueError(f"min_off {min_off!r} must be >= 1")
+    out = np.zeros(2, int)
+    for f in range(2):
+        x = np.concatenate([c[:, f], c[:, f]]) if periodic else c[:, f]
+        off, n = (0 if x[0] else min_off), 0   # a sequence starting unloaded may land at once
+        first = len(c) if periodic else 0      # periodic: count landings in the second copy
+        for t, on in enumerate(x):
+            if on:
+                if off >= min_off and t >= first:
+                    n += 1
+                off = 0
+            else:
+                off += 1
+        out[f] = n
+    return out
+
+
+def touchdown_rate(contact: np.ndarray, dt: float, periodic: bool = False, min_off: int = 2) -> float:
+    """Touchdowns per foot per second (mean of the two feet) in ``contact`` (T, 2) sampled
+    every ``dt`` s (:func:`touchdowns`). A walk at cycle period P has 1/P; a hop adds more."""
+    c = np.asarray(contact, bool)
+    if len(c) < 2 or not dt > 0:
+        raise ValueError(f"need >= 2 samples and dt > 0, got {len(c)} samples, dt={dt!r}")
+    return float(np.mean(touchdowns(c, periodic, min_off)) / (len(c) * dt))
+
+
 # ------------------------------------------------------------------ statistics --
 @dataclasses.dataclass(frozen=True)
 class Summary:
@@ -203,11 +272,16 @@ def scenario_gcsm(result: dict, dt: float, cfg: CycleConfig = CycleConfig()) -> 
 
 
 def scenario_grf_pca(result: dict, seed_index: int | None = None) -> GRFPCA:
-    """GRF-PCA of a scenario (all trials pooled, or one trial), valid in-contact samples."""
+    """GRF-PCA of a scenario (all trials pooled, or one trial) on valid contact samples
+    (flight samples dropped: :func:`scenario_grf_pca_dropped` counts them)."""
+    return scenario_grf_pca_dropped(result, seed_index)[0]
+
+
+def scenario_grf_pca_dropped(result: dict, seed_index: int | None = None) -> tuple:
+    """(:class:`GRFPCA`, number of valid samples dropped as flight) of a scenario."""
     seeds = range(len(result["valid"])) if seed_index is None else [seed_index]
     grf = np.concatenate([result["grf_z"][s][valid_slice(result, s)] for s in seeds])
-    grf = grf[np.isfinite(grf).all(axis=1)]
-    return grf_pca(grf[:, 0], grf[:, 1], float(result["body_weight"]))
+    return grf_pca_contact(grf, float(result["body_weight"]))
 
 
 def scenario_dtw_results(result: dict, baseline: dict) -> list:

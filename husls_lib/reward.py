@@ -42,6 +42,31 @@ class RewardConfig:
     alpha_site_vel: float = 0.5     # s^2/m^2   (8 sites x 0.5 m/s -> 0.37)
     alpha_root_yaw: float = 10.0    # 1/rad^2   (0.2 rad heading error -> 0.67)
     alpha_root_vel: float = 2.0     # s^2/m^2   (0.3 m/s velocity error -> 0.84)
+    kernel: str = "sum"             # "sum": exp(-alpha * sum of squared errors) (ours);
+                                    # "mean": exp(-alpha * mean of squared errors) (LocoMuJoCo's
+                                    # MimicReward; use with :func:`locomujoco_config`'s alphas)
+
+    def validated(self) -> "RewardConfig":
+        if self.kernel not in KERNELS:
+            raise ValueError(f"unknown reward kernel {self.kernel!r}; allowed: {list(KERNELS)}")
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if f.name != "kernel" and not (np.isfinite(v) and v >= 0):
+                raise ValueError(f"reward {f.name} {v!r} must be a finite number >= 0")
+        return self
+
+
+KERNELS: tuple[str, ...] = ("sum", "mean")
+# LocoMuJoCo v1 MimicReward kernel widths (qpos, qvel, relative site pos/quat/vel).
+LOCOMUJOCO_ALPHAS = {"alpha_joint_pos": 10.0, "alpha_joint_vel": 2.0, "alpha_site_pos": 100.0,
+                     "alpha_site_quat": 10.0, "alpha_site_vel": 0.1}
+
+
+def locomujoco_config(**overrides) -> RewardConfig:
+    """The thesis's weights with LocoMuJoCo's kernel: ``w exp(-alpha mean(squared error))``,
+    alpha = 10 (qpos), 2 (qvel), 100 (site pos), 10 (site quat angle), 0.1 (site vel; ours
+    is linear velocity only, LocoMuJoCo's also angular)."""
+    return RewardConfig(kernel="mean", **{**LOCOMUJOCO_ALPHAS, **overrides}).validated()
 
 
 TERMS: tuple[str, ...] = ("joint_pos", "joint_vel", "site_pos", "site_quat", "site_vel", "root",
@@ -53,29 +78,34 @@ def kernel(sq_err, alpha, xp=np):
     return xp.exp(-alpha * sq_err)
 
 
-def joint_pos_term(q, q_ref, alpha, xp=np):
+def reduce_sq(sq, axis, how: str = "sum", xp=np):
+    """Squared errors reduced over ``axis``: their sum (ours) or mean (LocoMuJoCo)."""
+    return xp.sum(sq, axis=axis) if how == "sum" else xp.mean(sq, axis=axis)
+
+
+def joint_pos_term(q, q_ref, alpha, xp=np, how: str = "sum"):
     """Joint-position match; q, q_ref (..., J) rad."""
-    return kernel(xp.sum((q - q_ref) ** 2, axis=-1), alpha, xp)
+    return kernel(reduce_sq((q - q_ref) ** 2, -1, how, xp), alpha, xp)
 
 
-def joint_vel_term(qd, qd_ref, alpha, xp=np):
+def joint_vel_term(qd, qd_ref, alpha, xp=np, how: str = "sum"):
     """Joint-velocity match; (..., J) rad/s."""
-    return kernel(xp.sum((qd - qd_ref) ** 2, axis=-1), alpha, xp)
+    return kernel(reduce_sq((qd - qd_ref) ** 2, -1, how, xp), alpha, xp)
 
 
-def site_pos_term(p, p_ref, alpha, xp=np):
+def site_pos_term(p, p_ref, alpha, xp=np, how: str = "sum"):
     """Relative site-position match; (..., S, 3) m, relative to the torso site."""
-    return kernel(xp.sum((p - p_ref) ** 2, axis=(-2, -1)), alpha, xp)
+    return kernel(reduce_sq((p - p_ref) ** 2, (-2, -1), how, xp), alpha, xp)
 
 
-def site_quat_term(quat, quat_ref, alpha, xp=np):
+def site_quat_term(quat, quat_ref, alpha, xp=np, how: str = "sum"):
     """Relative site-orientation match; (..., S, 4); error = rotation angle (rad) per site."""
-    return kernel(xp.sum(Q.angle_between(quat, quat_ref, xp) ** 2, axis=-1), alpha, xp)
+    return kernel(reduce_sq(Q.angle_between(quat, quat_ref, xp) ** 2, -1, how, xp), alpha, xp)
 
 
-def site_vel_term(v, v_ref, alpha, xp=np):
+def site_vel_term(v, v_ref, alpha, xp=np, how: str = "sum"):
     """Relative site-velocity match; (..., S, 3) m/s."""
-    return kernel(xp.sum((v - v_ref) ** 2, axis=(-2, -1)), alpha, xp)
+    return kernel(reduce_sq((v - v_ref) ** 2, (-2, -1), how, xp), alpha, xp)
 
 
 def root_term(yaw, yaw_ref, v_xy, v_xy_ref, alpha_yaw, alpha_vel, xp=np):
@@ -92,14 +122,15 @@ def reward_terms(sim: dict, ref: dict, fell, cfg: RewardConfig = RewardConfig(),
     the step the robot falls, else 0.0.
     """
     alive = 1.0 - fell
+    k = cfg.kernel
     return {
         "root": cfg.w_root * root_term(sim["root_yaw"], ref["root_yaw"], sim["root_vel"], ref["root_vel"],
                                        cfg.alpha_root_yaw, cfg.alpha_root_vel, xp),
-        "joint_pos": cfg.w_joint_pos * joint_pos_term(sim["joint_pos"], ref["joint_pos"], cfg.alpha_joint_pos, xp),
-        "joint_vel": cfg.w_joint_vel * joint_vel_term(sim["joint_vel"], ref["joint_vel"], cfg.alpha_joint_vel, xp),
-        "site_pos": cfg.w_site_pos * site_pos_term(sim["site_pos"], ref["site_pos"], cfg.alpha_site_pos, xp),
-        "site_quat": cfg.w_site_quat * site_quat_term(sim["site_quat"], ref["site_quat"], cfg.alpha_site_quat, xp),
-        "site_vel": cfg.w_site_vel * site_vel_term(sim["site_vel"], ref["site_vel"], cfg.alpha_site_vel, xp),
+        "joint_pos": cfg.w_joint_pos * joint_pos_term(sim["joint_pos"], ref["joint_pos"], cfg.alpha_joint_pos, xp, k),
+        "joint_vel": cfg.w_joint_vel * joint_vel_term(sim["joint_vel"], ref["joint_vel"], cfg.alpha_joint_vel, xp, k),
+        "site_pos": cfg.w_site_pos * site_pos_term(sim["site_pos"], ref["site_pos"], cfg.alpha_site_pos, xp, k),
+        "site_quat": cfg.w_site_quat * site_quat_term(sim["site_quat"], ref["site_quat"], cfg.alpha_site_quat, xp, k),
+        "site_vel": cfg.w_site_vel * site_vel_term(sim["site_vel"], ref["site_vel"], cfg.alpha_site_vel, xp, k),
         "survival": cfg.w_survival * alive,
         "fall": -cfg.w_fall * fell,
     }

@@ -664,6 +664,9 @@ def render_frames(robot: Robot, qpos: np.ndarray, view: str = "side", width: int
     qpos = np.asarray(qpos)
     if qpos.ndim != 2 or qpos.shape[1] != robot.model.nq:
         raise ValueError(f"qpos must be (T, {robot.model.nq}), got {qpos.shape}")
+    from husls_lib.video import ensure_ffmpeg
+
+    ensure_ffmpeg()  # frames are usually shown or written as a video next
     model = robot.model
     data = mujoco.MjData(model)
     cam = mujoco.MjvCamera()

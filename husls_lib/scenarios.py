@@ -35,6 +35,7 @@ SCENARIOS: tuple[str, ...] = ("baseline", "static", "dynamic")
 RESULTS_DIR = Path(__file__).resolve().parent.parent / "data" / "results"
 FIELDS = ("time", "com", "cos", "d_xy", "phase", "contact", "grf_z", "base_pos", "base_quat",
           "sl_q", "sl_tau", "tau", "qpos", "valid")
+OPTIONAL_FIELDS = ("qvel",)  # recorded since 2026-12-15; older result files lack them
 
 
 @dataclasses.dataclass(frozen=True)
@@ -56,7 +57,10 @@ class ScenarioConfig:
         return self
 
 
-def _setup(scenario: str, cfg: ScenarioConfig):
+def setup(scenario: str, cfg: ScenarioConfig):
+    """(env, robot, pose, balancer) of a scenario: the training env (reference, observation),
+    the trial robot (full contacts by default) at the scenario's SL mass, the arm pose name
+    and the balancer (None when off); build once, pass to :func:`run_trial`/:func:`run_scenario`."""
     if scenario not in SCENARIOS:
         raise ValueError(f"unknown scenario {scenario!r}; allowed: {list(SCENARIOS)}")
     variant = "baseline" if scenario == "baseline" else "sl"
@@ -93,7 +97,7 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
     ``fall_step`` (-1 if it did not fall).
     """
     cfg.validated()
-    env, robot, pose, balancer = _setup_cache or _setup(scenario, cfg)
+    env, robot, pose, balancer = _setup_cache or setup(scenario, cfg)
     model, idx, ref = robot.model, robot.idx, env.reference
     data = mujoco.MjData(model)
     k0 = start_frame(seed, ref.n_frames)
@@ -115,7 +119,7 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
            "grf_z": np.full((n, 2), nan), "base_pos": np.full((n, 3), nan),
            "base_quat": np.full((n, 4), nan), "sl_q": np.full((n, 14), nan),
            "sl_tau": np.full((n, 14), nan), "tau": np.full((n, model.nu), nan),
-           "qpos": np.full((n, model.nq), nan),
+           "qpos": np.full((n, model.nq), nan), "qvel": np.full((n, model.nv), nan),
            "valid": np.zeros(n, bool)}
     last_action = np.zeros(env.action_size)
     d_xy = np.zeros(2)
@@ -126,6 +130,9 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
         r = readings(model, data, site_ids)
         obs = observation(env, r, k, last_action, cfg.sl_mass if robot.has_sl else 0.0, np)
         action = np.asarray(policy(obs), dtype=float)
+        if not np.isfinite(action).all():  # a NaN control would be zeroed silently by MuJoCo
+            fall_step = i
+            break
         q_ref = ref.frame(k + 1)["qpos"][7:]
         data.ctrl[idx.ctrl_policy] = q_ref + env.config.action_scale * action
         if balancer is not None:  # control fusion: arms from the balancer
@@ -146,7 +153,7 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
         rec["grf_z"][i] = est.fz
         rec["base_pos"][i], rec["base_quat"][i] = data.qpos[:3], data.qpos[3:7]
         rec["tau"][i] = data.actuator_force
-        rec["qpos"][i] = data.qpos
+        rec["qpos"][i], rec["qvel"][i] = data.qpos, data.qvel
         if robot.has_sl:
             rec["sl_q"][i] = data.qpos[idx.qpos_arm]
             rec["sl_tau"][i] = data.actuator_force[idx.ctrl_arm]
@@ -163,20 +170,21 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
 
 
 def run_scenario(scenario: str, policy, cfg: ScenarioConfig = ScenarioConfig(),
-                 progress: bool = True) -> dict:
-    """All seeds of one scenario, stacked: every field gets a leading (seeds,) axis."""
-    setup = _setup(scenario, cfg)
+                 progress: bool = True, built=None) -> dict:
+    """All seeds of one scenario, stacked: every field gets a leading (seeds,) axis.
+    ``built``: :func:`setup`'s output for this scenario and ``cfg`` (built here if None)."""
+    built = built or setup(scenario, cfg)
     seeds = cfg.seeds
     if progress:
         from tqdm.auto import tqdm
         seeds = tqdm(seeds, desc=f"{scenario} trials", unit="trial")
-    trials = [run_trial(scenario, policy, s, cfg, _setup_cache=setup) for s in seeds]
-    out = {k: np.stack([t[k] for t in trials]) for k in FIELDS}
+    trials = [run_trial(scenario, policy, s, cfg, _setup_cache=built) for s in seeds]
+    out = {k: np.stack([t[k] for t in trials]) for k in FIELDS + OPTIONAL_FIELDS}
     out["fell"] = np.array([t["fell"] for t in trials])
     out["fall_step"] = np.array([t["fall_step"] for t in trials])
     out["start_frame"] = np.array([t["start_frame"] for t in trials])
     out["seeds"] = np.asarray(cfg.seeds)
-    env, robot, pose, balancer = setup
+    env, robot, pose, balancer = built
     out["body_weight"] = np.asarray(B.body_weight(robot.model))
     out["meta"] = {"scenario": scenario, "pose": pose, "duration_s": cfg.duration,
                    "sl_mass_kg": cfg.sl_mass if robot.has_sl else 0.0,

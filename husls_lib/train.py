@@ -175,7 +175,9 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
           seed: int = 0, num_timesteps: int | None = None, progress: bool = True,
           max_root_deviation: float | None = None, root_weight: float = 0.0,
           backend: str | None = None, layers: tuple | None = None,
-          epochs: int | None = None) -> dict:
+          epochs: int | None = None, max_site_deviation: float | None = None,
+          arm_motion: CU.ArmMotionConfig | None = None, reward_kernel: str = "sum",
+          init_from=None) -> dict:
     """Train a walking policy; returns the run metadata (also written to ``out/run.json``).
 
     ``variant="baseline"``: unladen H1 (no curriculum); ``"sl"``: H1 + SLs through the
@@ -185,7 +187,12 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
     heading/velocity tracking term (``reward.RewardConfig.w_root``, off in the thesis).
     ``backend`` overrides the preset's physics backend (``"native"`` or ``"mjx"``);
     ``layers`` the hidden sizes of both MLPs (on ``resume``: default the run's own), ``epochs``
-    the SGD epochs per batch.
+    the SGD epochs per batch. Named deviations from the thesis (README, deviations table):
+    ``max_site_deviation`` (m) ends episodes whose mean relative-site error exceeds it;
+    ``arm_motion`` moves the SL arms (:class:`husls_lib.curriculum.ArmMotionConfig`) from its
+    stage on; ``reward_kernel="mean"`` uses LocoMuJoCo's kernel and alphas
+    (:func:`husls_lib.reward.locomujoco_config`); ``init_from`` (a policy folder) warm-starts
+    the networks and observation normaliser from another policy (:func:`warm_start_params`).
     """
     t0 = time.time()  # wall times (and the time to the first update) count from here
     from brax.training.agents.ppo import checkpoint as ppo_checkpoint
@@ -194,8 +201,10 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
     cfg = preset(preset_name, num_timesteps, layers, epochs)
     if backend is not None:
         cfg = dataclasses.replace(cfg, backend=backend)
-    if root_weight < 0:
-        raise ValueError(f"root_weight {root_weight!r} must be >= 0")
+    if not (np.isfinite(root_weight) and root_weight >= 0):
+        raise ValueError(f"root_weight {root_weight!r} must be a finite number >= 0")
+    reward_cfg = (RW.locomujoco_config(w_root=float(root_weight)) if reward_kernel == "mean"
+                  else RW.RewardConfig(w_root=float(root_weight), kernel=reward_kernel)).validated()
     out = Path(out).resolve()  # orbax needs absolute checkpoint paths
     out.mkdir(parents=True, exist_ok=True)
     start_step, restore = 0, None
@@ -208,14 +217,27 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
     env_cfg = EnvConfig(variant=variant, curriculum=curriculum, num_envs=cfg.num_envs,
                         start_step=start_step, episode_length=cfg.episode_length,
                         max_root_deviation=max_root_deviation, backend=cfg.backend,
-                        reward=RW.RewardConfig(w_root=float(root_weight)))
+                        max_site_deviation=max_site_deviation, arm_motion=arm_motion,
+                        reward=reward_cfg).validated()
+    if resume and init_from is not None:
+        raise ValueError("init_from starts a new run; it cannot be combined with resume")
     old_meta = json.loads((out / META_NAME).read_text()) if resume and (out / META_NAME).is_file() else {}
     if old_meta:  # the same task, or the log would mix two runs
-        for key, new in (("variant", variant), ("max_root_deviation", max_root_deviation),
-                         ("w_root", float(root_weight))):
-            was = old_meta["variant"] if key == "variant" else (
-                old_meta["env_config"].get(key) if key != "w_root" else old_meta["env_config"]["reward"].get(key, 0.0))
+        if old_meta["variant"] != variant:
+            raise ValueError(f"--resume with variant={variant!r}, but {out} was trained with "
+                             f"{old_meta['variant']!r}")
+        task_now = _as_json(env_cfg)
+        defaults = _as_json(EnvConfig(variant=variant))  # fields older runs did not record
+        for key in TASK_FIELDS:
+            was, new = old_meta["env_config"].get(key, defaults[key]), task_now[key]
+            if key == "reward":
+                was = {**defaults["reward"], **was}
             if was != new:
+                if isinstance(was, dict) and isinstance(new, dict):  # name the fields that differ
+                    diff = sorted(k for k in new if was.get(k) != new.get(k))
+                    raise ValueError("--resume with " + ", ".join(f"{k}={new[k]!r}" for k in diff)
+                                     + f", but {out} was trained with "
+                                     + ", ".join(f"{k}={was.get(k)!r}" for k in diff))
                 raise ValueError(f"--resume with {key}={new!r}, but {out} was trained with {was!r}")
         was_layers = {k: tuple(old_meta["train_config"][k]) for k in ("policy_layers", "value_layers")}
         if layers is None:  # the checkpoint's shapes, whatever the preset says today
@@ -229,6 +251,8 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
             curriculum = CU.CurriculumConfig(total_steps=old_meta["env_config"]["curriculum"]["total_steps"])
             env_cfg = dataclasses.replace(env_cfg, curriculum=curriculum)
     env = WalkEnv(env_cfg)
+    if init_from is not None:
+        restore = warm_start_params(init_from, env.observation_size)
     boundaries = list(curriculum.boundaries) if curriculum else []
     factory = network_factory(cfg)
     net_config = ppo_checkpoint.network_config(env.observation_size, env.action_size, True, factory)
@@ -283,8 +307,8 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
                "jax_devices": [str(d) for d in jax.devices()], "backend": cfg.backend}
     meta = {"preset": preset_name, "variant": variant, "seed": seed, "status": "running",
             "train_config": dataclasses.asdict(cfg),
-            "env_config": {k: (dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v)
-                           for k, v in dataclasses.asdict(env_cfg).items()},
+            "env_config": _as_json(env_cfg),
+            "init_from": str(init_from) if init_from is not None else old_meta.get("init_from"),
             "curriculum_boundaries": [int(b) for b in boundaries], "resumed_from": start_step,
             "final_step": start_step, "checkpoints": [], "wall_time_s": 0.0,
             "time_to_first_update_s": None, "git_revision": segment["git_revision"],
@@ -297,6 +321,11 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
                 + (" --layers " + " ".join(str(h) for h in cfg.policy_layers) if layers else "")
                 + (f" --epochs {cfg.num_updates_per_batch}" if epochs else "")
                 + (f" --steps {cfg.num_timesteps}" if num_timesteps else "")
+                + (f" --max-site-deviation {max_site_deviation}" if max_site_deviation else "")
+                + (f" --arm-motion {arm_motion.max_amplitude} --arm-motion-from-stage "
+                   f"{arm_motion.from_stage}" if arm_motion else "")
+                + (f" --reward-kernel {reward_kernel}" if reward_kernel != "sum" else "")
+                + (f" --init-from {init_from}" if init_from is not None else "")
                 + (" --resume" if resume else ""))}
 
     def write_meta(final_step: int, status: str) -> None:
@@ -343,6 +372,49 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
     log_file.close()
     write_meta(final_step, "finished")
     return dict(meta, params=params)  # params: (normaliser, policy, value), not in run.json
+
+
+TASK_FIELDS = ("max_root_deviation", "max_site_deviation", "arm_motion", "reward", "episode_length",
+               "action_scale", "fall_height", "fall_tilt")  # must match on --resume
+
+
+def _as_json(env_cfg: EnvConfig) -> dict:
+    """``env_cfg`` as plain JSON values (nested configs as dicts, tuples as lists)."""
+    return json.loads(json.dumps(dataclasses.asdict(env_cfg)))
+
+
+def warm_start_params(policy_dir, observation_size: int):
+    """(normaliser, policy, value) params of the policy in ``policy_dir`` for a network with
+    ``observation_size`` inputs: a baseline policy (59 inputs) warm-starts an ``sl`` one
+    (88: the same 59 first, then the SL block) with zero first-layer weights and a unit
+    normaliser (mean 0, std 1) for the new inputs, so the warm-started ``sl`` policy acts
+    exactly like the baseline one at the start. ``ValueError`` if sizes cannot be matched."""
+    from brax.training.agents.ppo import checkpoint as ppo_checkpoint
+
+    path = Path(policy_dir).resolve()
+    if not path.exists():
+        raise FileNotFoundError(f"init_from policy {str(path)!r} does not exist")
+    if not (path / NET_CONFIG).is_file():
+        path, _ = latest_checkpoint(path)
+    norm, policy, value = ppo_checkpoint.load(path)
+    n_old = int(norm.mean.shape[-1])
+    if n_old > observation_size:
+        raise ValueError(f"init_from policy has {n_old} inputs, more than the env's {observation_size}")
+    pad = observation_size - n_old
+    if pad == 0:
+        return norm, policy, value
+    count = float(norm.count.hi) * 2.0 ** 32 + float(norm.count.lo)
+    norm = norm.replace(mean=jax.numpy.concatenate([norm.mean, jax.numpy.zeros(pad)]),
+                        std=jax.numpy.concatenate([norm.std, jax.numpy.ones(pad)]),
+                        summed_variance=jax.numpy.concatenate(
+                            [norm.summed_variance, jax.numpy.full(pad, count)]))
+
+    def widen(net):
+        k = net["params"]["hidden_0"]["kernel"]
+        wide = jax.numpy.concatenate([k, jax.numpy.zeros((pad, k.shape[1]), k.dtype)])
+        return {"params": {**net["params"], "hidden_0": {**net["params"]["hidden_0"], "kernel": wide}}}
+
+    return norm, widen(policy), widen(value)
 
 
 def load_policy(path):
@@ -423,6 +495,16 @@ def main() -> None:
                         help="hidden sizes of the policy and value MLPs (default: the preset's)")
     parser.add_argument("--epochs", type=int, default=None,
                         help="SGD epochs per batch (default: the preset's)")
+    parser.add_argument("--max-site-deviation", type=float, default=None,
+                        help="m; end episodes whose mean relative-site error exceeds this (off)")
+    parser.add_argument("--arm-motion", type=float, default=None, metavar="RAD",
+                        help="move the SL arms randomly (sines, 0.5-3 Hz) up to RAD per joint (off)")
+    parser.add_argument("--arm-motion-from-stage", type=int, default=3,
+                        help="1-based curriculum stage from which the arms move (default 3)")
+    parser.add_argument("--reward-kernel", default="sum", choices=list(RW.KERNELS),
+                        help="sum: ours; mean: LocoMuJoCo's MimicReward kernel and alphas")
+    parser.add_argument("--init-from", type=Path, default=None,
+                        help="warm-start from this policy folder (e.g. data/policies/baseline)")
     parser.add_argument("--distributed", action="store_true",
                         help="call jax.distributed.initialize() first (multi-host GPU)")
     args = parser.parse_args()
@@ -430,7 +512,12 @@ def main() -> None:
         jax.distributed.initialize()
     meta = train(args.preset, args.variant, args.out, args.resume, args.seed, args.steps,
                  max_root_deviation=args.max_root_deviation, root_weight=args.root_weight,
-                 backend=args.backend, layers=args.layers, epochs=args.epochs)
+                 backend=args.backend, layers=args.layers, epochs=args.epochs,
+                 max_site_deviation=args.max_site_deviation,
+                 arm_motion=(CU.ArmMotionConfig(max_amplitude=args.arm_motion,
+                                                from_stage=args.arm_motion_from_stage)
+                             if args.arm_motion else None),
+                 reward_kernel=args.reward_kernel, init_from=args.init_from)
     print(json.dumps({k: meta[k] for k in ("final_step", "wall_time_s", "checkpoints")}))
 
 

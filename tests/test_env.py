@@ -177,7 +177,46 @@ def test_baseline_env_and_rollout():
     ({"variant": "baseline", "curriculum": CU.CurriculumConfig()}, "needs variant 'sl'"),
     ({"pose": "zero"}, "unknown pose 'zero'"),
     ({"sl_mass": -2.0}, "SL mass -2.0"),
+    ({"max_root_deviation": 0.0}, "max_root_deviation 0.0"),
+    ({"max_site_deviation": float("nan")}, "max_site_deviation nan"),
+    ({"variant": "baseline", "arm_motion": CU.ArmMotionConfig()}, "arm_motion needs variant 'sl'"),
+    ({"arm_motion": CU.ArmMotionConfig(max_amplitude=2.0)}, "max_amplitude 2.0"),
 ])
 def test_bad_config(kwargs, match):
     with pytest.raises(ValueError, match=match):
         E.EnvConfig(**kwargs).validated()
+
+
+def test_arm_motion_moves_the_arm_targets_smoothly_and_asymmetrically(sl):
+    env, *_ = sl
+    moving = E.WalkEnv(E.EnvConfig(variant="sl", arm_motion=CU.ArmMotionConfig(from_stage=1, probability=1.0)),
+                       reference=env.reference)
+    _, _, info = moving.start(jax.random.PRNGKey(2), 0.0)
+    amp = np.asarray(info["arm_amp"])
+    assert (amp > 0).all() and amp.max() <= 0.3
+    targets = np.stack([np.asarray(moving.arm_targets(dict(info, t=jnp.asarray(t)))) for t in range(100)])
+    base = np.asarray(moving._poses)[int(info["pose"])]
+    off = targets - base
+    assert np.abs(off).max() <= 0.3 + 1e-6 and np.abs(off).max() > 0.05
+    assert np.abs(np.diff(off, axis=0)).max() <= 2 * np.pi * 3.0 * 0.3 * 0.02 + 1e-6  # <= 3 Hz sines
+    assert not np.allclose(off[:, :7], off[:, 7:])  # the two arms move differently
+    # before its stage (or without the option) the arms hold the pose
+    late = CU.sample_arm_motion(CU.ArmMotionConfig(from_stage=3), jnp.asarray(1.0), jax.random.PRNGKey(0))
+    assert float(jnp.abs(late["arm_amp"]).max()) == 0.0
+    _, _, still = env.start(jax.random.PRNGKey(2), 0.0)
+    np.testing.assert_array_equal(np.asarray(env.arm_targets(still)), np.asarray(env._poses)[int(still["pose"])])
+
+
+def test_site_deviation_ends_the_episode(sl):
+    env, *_ = sl
+    ref = env.ref_frame(0)
+    strict = E.WalkEnv(E.EnvConfig(variant="sl", max_site_deviation=0.1), reference=env.reference)
+    rf = strict.ref_features(ref)
+    near = dict(rf, site_pos=rf["site_pos"] + 0.05)   # |error| = 0.087 m per site
+    far = dict(rf, site_pos=rf["site_pos"] + 0.06)    # 0.104 m
+    upright = {"qpos": ref["qpos"]}
+    assert float(strict.fallen(upright, ref, sim=near, ref_features=rf)) == 0.0
+    assert float(strict.fallen(upright, ref, sim=far, ref_features=rf)) == 1.0
+    assert float(E.site_deviation(far["site_pos"], rf["site_pos"], jnp)) == pytest.approx(0.06 * np.sqrt(3), rel=1e-5)
+    with pytest.raises(ValueError, match="needs the sim"):
+        strict.fallen(upright, ref)

@@ -71,9 +71,54 @@ def test_zero_policy_episodes_have_the_right_shapes():
 
 def test_evaluate_end_to_end_on_a_smoke_policy(tmp_path):
     T.train("smoke", "baseline", tmp_path, progress=False)
-    result = EV.evaluate(tmp_path, CFG, progress=False)
-    saved = json.loads((tmp_path / EV.EVAL_NAME).read_text())
+    result = EV.evaluate(tmp_path, CFG, progress=False, out=tmp_path / "ev")
+    saved = json.loads((tmp_path / "ev" / EV.EVAL_NAME).read_text())
     assert saved["variant"] == "baseline" and [r["condition"] for r in saved["conditions"]] == ["baseline"]
-    assert 0 <= result["conditions"][0]["completed_fraction"] <= 1
-    assert (tmp_path / EV.VIDEO_NAME).stat().st_size > 1000
+    row = result["conditions"][0]
+    assert 0 <= row["completed_fraction"] <= 1
+    for k in ("flight_fraction", "double_support_fraction", "touchdown_rate_hz", "term_means"):
+        assert k in saved["conditions"][0]
+    assert set(row["pass"]) >= {"survival", "flight", "touchdowns", "grf", "joint_rms"}
+    assert (tmp_path / "ev" / EV.VIDEO_NAME).stat().st_size > 1000
     assert "baseline" in EV.format_table(result["conditions"])
+    with pytest.raises(ValueError, match="shipped folder"):  # a quick look never writes data/
+        EV.evaluate(tmp_path, CFG, progress=False, out=EV.P.POLICIES_DIR / "baseline")
+    with pytest.raises(ValueError, match="needs a 'sl' policy"):
+        EV.evaluate(tmp_path, CFG, progress=False, out=tmp_path / "ev", conditions=["neutral"])
+
+
+def test_baseline_rms_constant_is_the_shipped_baseline_evaluation():
+    saved = json.loads((EV.P.POLICIES_DIR / "baseline" / EV.EVAL_NAME).read_text())
+    rms = next(r["joint_rms_rad"] for r in saved["conditions"] if r["condition"] == "baseline")
+    assert EV.BASELINE_POLICY_JOINT_RMS == pytest.approx(rms, abs=5e-4)
+
+
+def _gait(kind, seconds):
+    """Contact (T, 2) at 50 Hz: a walk (0.8 s cycle, 60 % stance, feet half a cycle apart) or
+    a hop (both feet together, 0.4 s cycle, half airborne)."""
+    i = np.arange(int(round(seconds / C.CONTROL_DT)))
+    if kind == "walk":
+        return np.stack([i % 40 < 24, (i + 20) % 40 < 24], axis=1)
+    return np.stack([i % 20 < 10, i % 20 < 10], axis=1)
+
+
+def _gait_run(kind, n_eps=3, bw=1000.0):
+    """A synthetic recorded condition: GRFs from the synthetic contact of test_metrics."""
+    c = _gait(kind, seconds=10.0)  # as long as an episode: the window edges cost < 5 %
+    grf = np.where(c, 0.6 * bw, 0.0)[None].repeat(n_eps, 0)
+    ref = type("Ref", (), {"contact": _gait("walk", seconds=0.8), "dt": C.CONTROL_DT, "loop": True})()
+    return {"grf_z": grf, "gait_alive": np.ones(grf.shape[:2], bool), "body_weight": np.full(n_eps, bw),
+            "terms": {"joint_pos": np.full(grf.shape[:2], 0.04)}, "reference": ref}
+
+
+def test_gait_bar_passes_a_walk_and_fails_a_hop():
+    walk, hop = EV.gait_stats(_gait_run("walk")), EV.gait_stats(_gait_run("hop"))
+    assert walk["reference_touchdown_rate_hz"] == pytest.approx(1.25)
+    assert walk["flight_fraction"] == 0.0 and walk["touchdown_rate_hz"] == pytest.approx(1.25, rel=0.05)
+    assert hop["flight_fraction"] == pytest.approx(0.5) and hop["grf_samples_dropped"] > 0
+    assert walk["term_means"]["joint_pos"] == pytest.approx(0.04)
+    s = EV.episode_stats(_path())
+    ok, bad = EV.summarize(s, "baseline", gait=walk), EV.summarize(s, "baseline", gait=hop)
+    assert ok["pass"]["flight"] and ok["pass"]["touchdowns"]
+    assert not bad["pass"]["flight"] and not bad["pass"]["touchdowns"] and not bad["meets_bar"]
+

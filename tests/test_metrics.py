@@ -111,3 +111,61 @@ def test_statistics_helpers():
     assert p < 0.05
     with pytest.raises(ValueError, match="no finite samples"):
         M.bootstrap_median_ci([np.nan])
+
+
+# ------------------------------------------------------------------------ gait --
+def _gait(kind: str, seconds: float = 8.0, dt: float = 0.02) -> np.ndarray:
+    """Synthetic foot contact (T, 2): a walk (0.8 s cycle, 60 % stance per foot, feet half a
+    cycle apart), a hop (both feet together, 0.4 s cycle, half of it airborne), a shuffle
+    (both feet always loaded)."""
+    i = np.arange(int(round(seconds / dt)))          # samples; 40 per 0.8 s cycle at 50 Hz
+    if kind == "walk":
+        return np.stack([i % 40 < 24, (i + 20) % 40 < 24], axis=1)
+    if kind == "hop":
+        on = i % 20 < 10
+        return np.stack([on, on], axis=1)
+    if kind == "shuffle":
+        return np.ones((len(i), 2), bool)
+    raise ValueError(kind)
+
+
+@pytest.mark.parametrize("kind, flight, double, rate", [
+    ("walk", 0.0, 0.2, 1.25), ("hop", 0.5, 0.5, 2.5), ("shuffle", 0.0, 1.0, 0.0)])
+def test_gait_figures_on_synthetic_contact(kind, flight, double, rate):
+    c = _gait(kind)
+    assert M.flight_fraction(c) == pytest.approx(flight, abs=1e-9)
+    assert M.double_support_fraction(c) == pytest.approx(double, abs=1e-9)
+    assert M.touchdown_rate(c, 0.02, periodic=True) == pytest.approx(rate, abs=1e-9)
+
+
+def test_touchdowns_ignore_one_sample_chatter_but_count_short_hops():
+    c = _gait("walk")
+    chatter = c.copy()
+    chatter[np.flatnonzero(c[:, 0])[5::24], 0] = False  # a one-sample dropout in each stance
+    assert M.touchdown_rate(chatter, 0.02) == pytest.approx(M.touchdown_rate(c, 0.02))
+    hop = c.copy()
+    first = np.flatnonzero(c[:, 0])[5::24]
+    hop[first, 0] = hop[first + 1, 0] = False      # a 40 ms lift: a landing of its own
+    assert M.touchdowns(hop)[0] > M.touchdowns(c)[0]
+    with pytest.raises(ValueError, match="min_off"):
+        M.touchdowns(c, min_off=0)
+
+
+def test_foot_contact_threshold_and_nan():
+    c = M.foot_contact(np.array([[10.0, 100.0], [np.nan, 60.0]]), body_weight=1000.0)
+    np.testing.assert_array_equal(c, [[False, True], [False, True]])
+
+
+def test_grf_pca_drops_flight_samples():
+    """Anti-phase loads plus flight samples at (0, 0): kept, they tilt the ellipse toward
+    the in-phase diagonal; dropped, the 135 deg axis is found (the old behaviour kept them)."""
+    s = np.linspace(0, 1, 400)
+    loads = np.stack([s, 1 - s], axis=1) * 700 + np.random.default_rng(0).normal(0, 5, (400, 2))
+    grf = np.vstack([loads, np.zeros((300, 2))])
+    kept = M.grf_pca(grf[:, 0], grf[:, 1], 700.0)
+    pca, dropped = M.grf_pca_contact(grf, 700.0)
+    assert dropped == 300
+    assert pca.orientation_error_deg < 2.0 < 20.0 < kept.orientation_error_deg
+    result = {"valid": np.ones((1, 700), bool), "grf_z": grf[None], "body_weight": np.asarray(700.0)}
+    assert M.scenario_grf_pca(result).orientation_error_deg == pytest.approx(pca.orientation_error_deg)
+    assert M.scenario_grf_pca_dropped(result)[1] == 300

@@ -71,3 +71,32 @@ def test_root_term_heading_wraps_and_velocity():
     expected = 2.0 * np.exp(-cfg.alpha_root_yaw * 0.04) * np.exp(-cfg.alpha_root_vel * 0.09)
     assert RW.reward_terms(sim, ref, 0.0, cfg)["root"] == pytest.approx(expected)
     assert RW.reward_terms(ref, ref, 0.0, cfg)["root"] == pytest.approx(2.0)
+
+
+def test_locomujoco_kernel_term_by_term_on_hand_computed_errors():
+    """LocoMuJoCo's MimicReward: w exp(-alpha mean(squared error)) with alpha 10/2/100/10/0.1."""
+    cfg = RW.locomujoco_config()
+    assert cfg.kernel == "mean" and (cfg.w_joint_pos, cfg.w_site_pos) == (0.05, 0.1)
+    ref = _features(np.random.default_rng(1))
+    sim = {k: np.array(v, dtype=float, copy=True) for k, v in ref.items()}
+    sim["joint_pos"] = ref["joint_pos"] + 0.1                    # mean sq err 0.01
+    sim["joint_vel"] = ref["joint_vel"] + np.r_[np.ones(1), np.zeros(10)]  # mean 1/11
+    sim["site_pos"] = ref["site_pos"] + np.r_[0.05, 0.0, 0.0]    # mean over 24 values: 0.0025/3
+    sim["site_vel"] = ref["site_vel"] + 1.0                      # mean 1
+    turn = Q.from_axis_angle(np.array([0.2, 0.0, 0.0]))          # 0.2 rad about x per site
+    sim["site_quat"] = Q.mul(ref["site_quat"], np.broadcast_to(turn, ref["site_quat"].shape))
+    t = RW.reward_terms(sim, ref, 0.0, cfg)
+    assert t["joint_pos"] == pytest.approx(0.05 * np.exp(-10 * 0.01))
+    assert t["joint_vel"] == pytest.approx(0.01 * np.exp(-2 * 1 / 11))
+    assert t["site_pos"] == pytest.approx(0.1 * np.exp(-100 * 0.0025 / 3))
+    assert t["site_quat"] == pytest.approx(0.05 * np.exp(-10 * 0.04), rel=1e-6)
+    assert t["site_vel"] == pytest.approx(0.01 * np.exp(-0.1 * 1.0))
+    ours = RW.reward_terms(sim, ref, 0.0, CFG)  # sum kernel: the same errors summed
+    assert ours["joint_pos"] == pytest.approx(0.05 * np.exp(-CFG.alpha_joint_pos * 11 * 0.01))
+
+
+def test_reward_config_validation():
+    with pytest.raises(ValueError, match="unknown reward kernel 'max'"):
+        RW.RewardConfig(kernel="max").validated()
+    with pytest.raises(ValueError, match="w_root nan"):
+        RW.RewardConfig(w_root=float("nan")).validated()

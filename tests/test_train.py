@@ -154,3 +154,29 @@ def test_ppo_settings_carry_the_preset():
     assert kw["num_updates_per_batch"] == 2 and kw["num_envs"] == 512 and kw["unroll_length"] == 20
     assert kw["discounting"] == 0.99 and kw["normalize_observations"] is True
     assert callable(kw["network_factory"])
+
+
+def test_warm_start_from_a_baseline_policy_acts_like_it(tmp_path):
+    """A baseline (59-input) policy widened to the sl observation (88) gives the same actions
+    on observations whose first 59 entries are the baseline's, whatever the SL block holds."""
+    from brax.training.acme import running_statistics
+    from brax.training.agents.ppo import networks as ppo_networks
+
+    T.train("smoke", "baseline", tmp_path / "b", progress=False)
+    base = T.load_policy(tmp_path / "b")
+    norm, pol, val = T.warm_start_params(tmp_path / "b", 88)
+    assert norm.mean.shape == (88,) and pol["params"]["hidden_0"]["kernel"].shape[0] == 88
+    net = ppo_networks.make_ppo_networks(88, 11, preprocess_observations_fn=running_statistics.normalize,
+                                         policy_hidden_layer_sizes=(64, 64), value_hidden_layer_sizes=(64, 64),
+                                         activation=jax.nn.tanh)
+    wide = ppo_networks.make_inference_fn(net)((norm, pol), deterministic=True)
+    obs = jax.random.normal(jax.random.PRNGKey(0), (16, 88))
+    np.testing.assert_allclose(np.asarray(wide(obs, jax.random.PRNGKey(0))[0]),
+                               np.asarray(base(obs[:, :59])), atol=1e-5)
+    with pytest.raises(ValueError, match="more than the env's 40"):
+        T.warm_start_params(tmp_path / "b", 40)
+    meta = T.train("smoke", "sl", tmp_path / "s", progress=False, init_from=tmp_path / "b",
+                   max_site_deviation=0.15, layers=(64, 64))
+    assert meta["init_from"] == str(tmp_path / "b") and meta["env_config"]["max_site_deviation"] == 0.15
+    with pytest.raises(ValueError, match="max_site_deviation"):
+        T.train("smoke", "sl", tmp_path / "s", resume=True, progress=False, num_timesteps=20_000)

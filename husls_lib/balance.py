@@ -41,6 +41,52 @@ class BalanceConfig:
     kp_small: float = 100.0           # N m/rad, Gen3 joints 5-7
     damping_ratio: float = 1.0        # zeta for K_d (1 = critically damped)
     max_offset: float = 0.5           # rad, largest |q_target - q_base| per joint
+    # Variants (ours; the defaults are the thesis's law, q_target = q_base - K_p^arm d_xy):
+    filter_tau: float = 0.0           # s, first-order low-pass on the error before the law (0: off)
+    axes: str = "xy"                  # error components used: "xy" (thesis), "x" (sagittal only:
+                                      # world x, the walking direction), "y" (lateral only)
+    error: str = "com"                # "com": d = CoM - CoS (thesis); "capture_point": the
+                                      # instantaneous capture point CoM + v/omega0 - CoS (LIPM)
+
+    def validated(self) -> "BalanceConfig":
+        if not (np.isfinite(self.gain) and self.gain >= 0):
+            raise ValueError(f"gain {self.gain!r} must be a finite number >= 0")
+        if not (np.isfinite(self.filter_tau) and self.filter_tau >= 0):
+            raise ValueError(f"filter_tau {self.filter_tau!r} s must be a finite number >= 0")
+        if self.axes not in AXIS_MASKS:
+            raise ValueError(f"unknown axes {self.axes!r}; allowed: {list(AXIS_MASKS)}")
+        if self.error not in ERRORS:
+            raise ValueError(f"unknown error {self.error!r}; allowed: {list(ERRORS)}")
+        return self
+
+
+AXIS_MASKS: dict[str, tuple[float, float]] = {"xy": (1.0, 1.0), "x": (1.0, 0.0), "y": (0.0, 1.0)}
+ERRORS: tuple[str, ...] = ("com", "capture_point")
+
+
+def balance_error(com, com_vel, cos, error: str = "com", xp=np):
+    """The stability indicator (..., 2) m the law acts on: ``CoM_xy - CoS_xy`` (thesis) or
+    the capture-point error ``CoM_xy + v_xy / omega0 - CoS_xy`` with omega0 = sqrt(g / z_CoM)
+    (com, com_vel, cos (..., 3) in m, m/s). NaN where the CoS is (flight)."""
+    if error == "com":
+        return com[..., :2] - cos[..., :2]
+    omega0 = xp.sqrt(C.GRAVITY / com[..., 2:3])
+    return com[..., :2] + com_vel[..., :2] / omega0 - cos[..., :2]
+
+
+def command_error(cfg: BalanceConfig, d_raw, d_prev, dt: float, xp=np):
+    """The error (2,) m the law uses this control step, from this step's raw error ``d_raw``
+    and the previous command ``d_prev``: masked to ``cfg.axes`` and, with ``filter_tau`` > 0,
+    low-passed (d += dt / (tau + dt) (d_raw - d)). A NaN error (flight) holds the previous
+    command when filtering, else gives 0 (the base pose, as the thesis's law on no support)."""
+    mask = xp.asarray(AXIS_MASKS[cfg.axes])
+    finite = xp.isfinite(d_raw)
+    if cfg.filter_tau > 0:
+        target = xp.where(finite, d_raw, d_prev)
+        d = d_prev + dt / (cfg.filter_tau + dt) * (target - d_prev)
+    else:
+        d = xp.where(finite, d_raw, 0.0)
+    return d * mask
 
 
 # --------------------------------------------------------------------- estimation --
@@ -200,8 +246,7 @@ def make_balancer(robot, cfg: BalanceConfig = BalanceConfig(), base_pose: str = 
 
     if not robot.has_sl:
         raise ValueError("the balancer needs the 'sl' variant (it moves the SL arms)")
-    if not cfg.gain >= 0:
-        raise ValueError(f"gain {cfg.gain!r} must be >= 0")
+    cfg.validated()
     model = robot.model
     qpos = robot.stand_qpos(base_pose)
     jxy = com_jacobian_arms(model, qpos, robot.idx)[:2]

@@ -100,22 +100,24 @@ ARM_POSES: dict[str, tuple[float, ...]] = {
     "curriculum_1": (0.7233, 0.4427, 0.5432, 1.8573, 0.1522, 1.0239, 0.0000),
     "curriculum_2": (0.4885, 0.4538, 0.3530, 1.7421, 0.0922, 1.0129, 0.0000),
     "curriculum_3": (0.2975, 0.6449, 0.1680, 1.4756, 0.0370, 0.8585, 0.0000),
-    "curriculum_4": (0.1598, 0.9675, 0.0553, 1.0830, 0.0112, 0.5825, 0.0000),
+    # the curriculum's fourth and final phase *is* the static-payload scenario's pose
+    "static_reach": (0.1598, 0.9675, 0.0553, 1.0830, 0.0112, 0.5825, 0.0000),
 }
-ARM_POSES["static_reach"] = ARM_POSES["curriculum_4"]  # the curriculum's final pose
 ARM_POSE_TARGETS: dict[str, tuple[float, float, float]] = {
     # balancer's neutral base pose: arms slightly forward and down
     "neutral": (0.25, -0.32, 0.05),
-    # curriculum poses, close-to-body -> forward-reaching
+    # curriculum poses, close-to-body -> forward-reaching; the last is the static-payload
+    # scenario's pose: grip 0.60 m ahead of the torso and 0.25 m *up* (it raises the whole-body
+    # CoM by ~3 cm over neutral, unlike the thesis's "sloping downward" description)
     "curriculum_1": (-0.10, -0.33, 0.05),
     "curriculum_2": (0.10, -0.33, 0.08),
     "curriculum_3": (0.35, -0.30, 0.15),
-    "curriculum_4": (0.60, -0.25, 0.25),
-    # static-payload scenario: forward-reaching, sloping downward
     "static_reach": (0.60, -0.25, 0.25),
 }
 CURRICULUM_POSES: tuple[str, ...] = ("curriculum_1", "curriculum_2", "curriculum_3",
-                                     "curriculum_4")
+                                     "static_reach")  # phases 1-4; phase 4 = the static pose
+POSE_NAMES: tuple[str, ...] = ("neutral",) + CURRICULUM_POSES  # the task poses (env, curriculum,
+                                                               # scenarios, evaluation)
 VARIANTS: tuple[str, ...] = ("baseline", "sl")
 
 # ----------------------------------------------------------------------------- sim --

@@ -19,12 +19,12 @@ import numpy as np
 from husls_lib import constants as C
 
 STAGE_POSES: tuple[tuple[str, ...], ...] = (
-    ("curriculum_1",), ("curriculum_2",), ("curriculum_3",), ("curriculum_4",),
-    ("neutral", "curriculum_1", "curriculum_2", "curriculum_3", "curriculum_4"),
+    ("curriculum_1",), ("curriculum_2",), ("curriculum_3",), ("static_reach",),
+    ("neutral", "curriculum_1", "curriculum_2", "curriculum_3", "static_reach"),
 )
 STAGE_MASSES: tuple[tuple[float, float], ...] = (  # kg, uniform per episode
     (0.0, 1.0), (0.0, 10.0), (5.0, 19.0), (12.0, 25.0), (19.0, 30.0))
-POSE_NAMES: tuple[str, ...] = ("neutral",) + C.CURRICULUM_POSES  # index order of pose ids
+POSE_NAMES: tuple[str, ...] = C.POSE_NAMES  # index order of the env's pose ids
 
 
 @dataclasses.dataclass(frozen=True)

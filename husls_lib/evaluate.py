@@ -90,7 +90,7 @@ class EvalConfig:
 # condition -> (variant, pose, arms): arms None (held), "random" or a balancer gain factor
 CONDITIONS: dict[str, tuple] = {
     "baseline": ("baseline", "neutral", None),
-    "static_reach": ("sl", "curriculum_4", None),
+    "static_reach": ("sl", "static_reach", None),
     "neutral": ("sl", "neutral", None),
     "random_arms": ("sl", "neutral", "random"),
     "balancer": ("sl", "neutral", 1.0),
@@ -244,8 +244,8 @@ def run_balancer_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig()
     bal = BalanceConfig(gain=BalanceConfig().gain * factor)
     scfg = S.ScenarioConfig(duration=cfg.duration, seeds=tuple(range(cfg.seed, cfg.seed + cfg.episodes)),
                             sl_mass=cfg.balancer_sl_mass, balance=bal)
-    built = S.setup("dynamic", scfg)
-    res = S.run_scenario("dynamic", policy, scfg, progress=progress, built=built)
+    built = S.setup("neutral_balanced", scfg)
+    res = S.run_scenario("neutral_balanced", policy, scfg, progress=progress, built=built)
     env, robot = built[0], built[1]
     ref = env.reference
     T = res["qpos"].shape[1]

@@ -10,6 +10,8 @@ Figures take scenario results as written by :mod:`husls_lib.scenarios` (dicts of
 * :func:`grf_phase_plane` -- Fig. grf_analysis_final (PCA ellipses, orientation errors)
 * :func:`sl_joint_angles` -- beyond the thesis: SL joints over the gait cycle (its future work)
 * :func:`torque_demand` -- beyond the thesis: actuator torques against the motor limits
+* :func:`factorial` -- beyond the thesis: the pose x balancer study at a glance (per-trial
+  medians with bootstrap CIs per cell)
 """
 from __future__ import annotations
 
@@ -19,8 +21,12 @@ import numpy as np
 
 from husls_lib import metrics as M
 
-COLOURS = {"baseline": "tab:blue", "static": "tab:red", "dynamic": "tab:green"}
-LABELS = {"baseline": "Baseline walking", "static": "Static payload", "dynamic": "Dynamic balancing"}
+COLOURS = {"baseline": "tab:blue", "static_reach": "tab:red", "static_reach_balanced": "tab:orange",
+           "neutral": "tab:purple", "neutral_balanced": "tab:green"}
+# plot labels of the scenario cells (husls_lib.scenarios.SCENARIO_TABLE; the thesis's names in brackets)
+LABELS = {"baseline": "Baseline walking", "static_reach": "Reach, balancer off (static)",
+          "static_reach_balanced": "Reach, balancer on", "neutral": "Neutral, balancer off",
+          "neutral_balanced": "Neutral, balancer on (dynamic)"}
 FIGURES_DIR = Path(__file__).resolve().parent.parent / "figures"
 
 
@@ -164,17 +170,25 @@ def grf_phase_plane(results: dict, path=None):
     plt = _plt()
     fig, axes = plt.subplots(1, len(results), figsize=(4 * len(results), 4), squeeze=False)
     for ax, (name, res) in zip(axes[0], results.items()):
-        pca = M.scenario_grf_pca(res)
+        pca, dropped = M.scenario_grf_pca_dropped(res)
         grf = np.concatenate([res["grf_z"][s][M.valid_slice(res, s)] for s in range(len(res["valid"]))])
+        keep = M.contact_samples(grf, float(res["body_weight"]))
         grf = grf / float(res["body_weight"])
-        ax.scatter(grf[:, 0], grf[:, 1], s=2, alpha=0.3, color=COLOURS.get(name))
+        ax.scatter(grf[keep, 0], grf[keep, 1], s=2, alpha=0.3, color=COLOURS.get(name), label="contact samples")
+        if dropped:
+            ax.scatter([0], [0], s=25, marker="x", color="k",
+                       label=f"flight: {dropped} samples ({dropped / len(grf):.0%}), not fitted")
         w, h = 4 * np.sqrt(np.maximum(pca.variances, 0))
         ax.add_patch(Ellipse(pca.centre, w, h, angle=pca.angle_deg, fill=False, color="k"))
         ax.axline(pca.centre, slope=np.tan(np.radians(pca.angle_deg)), color="k", lw=0.8)
-        ax.axline((0, 1), slope=-1, color="0.6", ls="--", lw=0.8)
+        ax.axline((0, 1), slope=-1, color="0.6", ls="--", lw=0.8, label="135° anti-phase axis")
         ax.set(xlabel="left GRF / BW", ylabel="right GRF / BW", aspect="equal",
-               title=f"{LABELS.get(name, name)}\nerror {pca.orientation_error_deg:.2f} deg, "
-                     f"ratio {pca.eigen_ratio:.1f}")
+               title=f"{LABELS.get(name, name)}\norientation error {pca.orientation_error_deg:.2f}°, "
+                     f"variance ratio {pca.eigen_ratio:.1f}")
+        ax.legend(fontsize=6, loc="upper right")
+    fig.text(0.5, -0.02, "Ellipse: 2 s.d. of the PCA fit on contact samples; solid line: its major axis; "
+             "variance ratio = major / minor variance (near 1: the axis angle means little).",
+             ha="center", fontsize=8)
     fig.tight_layout()
     if path is not None:
         save(fig, path)
@@ -236,6 +250,36 @@ def torque_demand(results: dict, limits: dict, path=None):
     ax.set_xticks(np.arange(len(names)) + 0.4, names, rotation=90, fontsize=7)
     ax.set(ylabel="99th pct |tau| / limit", title="Actuator torque demand")
     ax.legend(fontsize=8)
+    fig.tight_layout()
+    if path is not None:
+        save(fig, path)
+    return fig
+
+
+def factorial(table: dict, metrics=None, path=None):
+    """The pose x balancer study at a glance: for each metric one panel, each scenario cell's
+    median of per-trial values with its 95 % bootstrap CI (error bar). ``table``:
+    ``{metric: {cell: Summary-like dict with median, ci_low, ci_high}}`` (what
+    :func:`husls_lib.reproduce.cell_summaries` returns); ``metrics`` picks and orders them."""
+    plt = _plt()
+    metrics = list(metrics or table)
+    if not metrics:
+        raise ValueError("factorial needs at least one metric")
+    fig, axes = plt.subplots(1, len(metrics), figsize=(3.6 * len(metrics), 3.6), squeeze=False)
+    for ax, metric in zip(axes[0], metrics):
+        cells = [c for c in LABELS if c in table[metric]]
+        for i, c in enumerate(cells):
+            r = table[metric][c]
+            med, lo, hi = r["median"], r["ci_low"], r["ci_high"]
+            if not np.isfinite(med):
+                continue
+            err = [[med - lo], [hi - med]] if np.isfinite(lo) else None
+            ax.errorbar(i, med, yerr=err, fmt="o", color=COLOURS.get(c), capsize=4)
+        ax.set_xticks(range(len(cells)), [LABELS[c].replace(" (", "\n(").replace(", ", ",\n") for c in cells],
+                      fontsize=6)
+        ax.set(title=metric, xlim=(-0.5, len(cells) - 0.5))
+        ax.grid(alpha=0.3, axis="y")
+    fig.suptitle("Pose x balancer: per-trial medians, 95 % bootstrap CI", fontsize=10)
     fig.tight_layout()
     if path is not None:
         save(fig, path)

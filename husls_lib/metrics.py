@@ -60,6 +60,19 @@ def _as_2d(x, name):
     return x
 
 
+def detrend_linear(x: np.ndarray) -> np.ndarray:
+    """``x`` (N, d) minus its least-squares straight line in time, per column: what is left
+    of a CoM path once its average velocity (walking speed and steady drift) is removed."""
+    x = _as_2d(x, "x")
+    return signal.detrend(x, axis=0, type="linear") if len(x) > 1 else x - x
+
+
+def lateral_drift(com: np.ndarray) -> float:
+    """End minus start of a CoM path (N, 3) along world y (m; the walk goes along +x)."""
+    c = _as_2d(com, "com")
+    return float(c[-1, 1] - c[0, 1])
+
+
 # ------------------------------------------------------------- CoM-CoS, GCSM --
 def com_cos_distance(com_xy: np.ndarray, cos_xy: np.ndarray) -> np.ndarray:
     """D(t) = ||CoM_xy - CoS_xy|| (T,) in m from (T, 2) arrays."""
@@ -239,6 +252,22 @@ def bootstrap_median_ci(x, level: float = 0.95, n_boot: int = 10_000, seed: int 
     return Summary(len(x), float(np.median(x)), float(np.mean(x)), float(lo), float(hi))
 
 
+def wilcoxon_paired(a, b) -> tuple[float, float, int]:
+    """Two-sided Wilcoxon signed-rank test of paired samples (same seeds): (statistic,
+    p-value, pairs used); pairs with a NaN are dropped. p = 1 when every difference is 0."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if a.shape != b.shape:
+        raise ValueError(f"paired samples need equal shapes, got {a.shape} and {b.shape}")
+    ok = np.isfinite(a) & np.isfinite(b)
+    a, b = a[ok], b[ok]
+    if len(a) < 2:
+        raise ValueError(f"need >= 2 finite pairs, got {len(a)}")
+    if np.all(a == b):
+        return 0.0, 1.0, len(a)
+    res = stats.wilcoxon(a, b, alternative="two-sided")
+    return float(res.statistic), float(res.pvalue), len(a)
+
+
 def mann_whitney(a, b) -> tuple[float, float]:
     """Two-sided Mann-Whitney U test: (U statistic of ``a``, p-value)."""
     a, b = np.asarray(a, float), np.asarray(b, float)
@@ -261,14 +290,27 @@ def trial_d(result: dict, seed_index: int) -> np.ndarray:
     return d[np.isfinite(d)]
 
 
+def trial_gcsm(result: dict, seed_index: int, dt: float, cfg: CycleConfig = CycleConfig()) -> np.ndarray:
+    """GCSM values (m) of one trial's cycles (empty if too short)."""
+    d = trial_d(result, seed_index)
+    return gcsm(d, cycle_peaks(d, dt, cfg)) if len(d) >= 4 else np.zeros(0)
+
+
 def scenario_gcsm(result: dict, dt: float, cfg: CycleConfig = CycleConfig()) -> np.ndarray:
-    """All GCSM values (m) of a scenario, pooled over its trials."""
+    """All GCSM values (m) of a scenario, pooled over its trials (for plots; cycles of one
+    trial are not independent: test on :func:`scenario_gcsm_per_trial`)."""
+    out = [trial_gcsm(result, s, dt, cfg) for s in range(len(result["valid"]))]
+    return np.concatenate(out) if out else np.zeros(0)
+
+
+def scenario_gcsm_per_trial(result: dict, dt: float, cfg: CycleConfig = CycleConfig()) -> np.ndarray:
+    """(trials,) median GCSM (m) of each trial (NaN for a trial without a cycle): the unit
+    for tests across scenarios."""
     out = []
     for s in range(len(result["valid"])):
-        d = trial_d(result, s)
-        if len(d) >= 4:
-            out.append(gcsm(d, cycle_peaks(d, dt, cfg)))
-    return np.concatenate(out) if out else np.zeros(0)
+        g = trial_gcsm(result, s, dt, cfg)
+        out.append(float(np.median(g)) if len(g) else np.nan)
+    return np.asarray(out)
 
 
 def scenario_grf_pca(result: dict, seed_index: int | None = None) -> GRFPCA:
@@ -293,6 +335,26 @@ def scenario_dtw_results(result: dict, baseline: dict) -> list:
         b = baseline["com"][s][valid_slice(baseline, s)]
         out.append(dtw(a, b) if len(a) and len(b) else None)
     return out
+
+
+def scenario_dtw_detrended(result: dict, baseline: dict) -> np.ndarray:
+    """(trials,) DTW (sum, m) of each trial's linearly detrended CoM path to the same seed's
+    detrended baseline path (:func:`detrend_linear`): gait shape without drift (NaN if empty)."""
+    out = []
+    for s in range(len(result["valid"])):
+        a = result["com"][s][valid_slice(result, s)]
+        b = baseline["com"][s][valid_slice(baseline, s)]
+        out.append(dtw(detrend_linear(a), detrend_linear(b)).distance if len(a) > 1 and len(b) > 1 else np.nan)
+    return np.asarray(out)
+
+
+def scenario_lateral_drift(result: dict) -> np.ndarray:
+    """(trials,) lateral CoM drift (m, world y end minus start) of each trial's valid part."""
+    out = []
+    for s in range(len(result["valid"])):
+        c = result["com"][s][valid_slice(result, s)]
+        out.append(lateral_drift(c) if len(c) > 1 else np.nan)
+    return np.asarray(out)
 
 
 def scenario_dtw(result: dict, baseline: dict) -> np.ndarray:

@@ -1,13 +1,19 @@
-"""One command for the thesis's results: scenarios -> metrics -> figures + results table.
+"""One command for the study: scenarios -> metrics -> figures + results table.
 
-    python -m husls_lib.reproduce [--fast] [--reuse]
+    python -m husls_lib.reproduce [--seeds 10] [--duration 10] [--reuse]
+                                  [--out runs/results] [--figures runs/figures]
 
-Runs the three scenarios (baseline walking with the baseline policy; static payload and
-dynamic balancing with the curriculum policy) on CPU with the shipped policies in
-``data/policies/``, writes ``data/results/<scenario>.npz``, every results figure (PNG + PDF)
-under ``figures/`` and the results table ``figures/results.md`` / ``results.csv`` next to
-the thesis's numbers. ``--fast``: 2 seeds of 4 s (a quick look, not the thesis's numbers);
-``--reuse``: skip the simulation where a results file exists.
+Runs every cell of :data:`husls_lib.scenarios.SCENARIO_TABLE` (the unladen baseline and the
+2 x 2 factorial pose x balancer) with the shipped policies in ``data/policies/``, writes one
+``<scenario>.npz`` per cell into ``--out``, every results figure (PNG + PDF) and the results
+table ``results.md`` / ``results.csv`` into ``--figures``. The shipped files are replaced only
+when named (``--out data/results --figures figures``) and only at full size (>= 10 trials of
+>= 10 s). ``--reuse`` skips the simulation where a file exists, and refuses one whose trial
+settings differ from this run's.
+
+The metrics are declared before the run (:data:`DECLARED_METRICS`); every test across cells
+is on per-trial values: a paired Wilcoxon signed-rank test (cells share each seed's start
+phase), Mann-Whitney U where the seeds differ.
 """
 from __future__ import annotations
 
@@ -21,19 +27,29 @@ from pathlib import Path
 import numpy as np
 
 from husls_lib import metrics as M
+from husls_lib import paths as P
 from husls_lib.fast import pick
 
-ROOT = Path(__file__).resolve().parent.parent
-RESULTS_DIR = ROOT / "data" / "results"
-FIGURES_DIR = ROOT / "figures"
-SCENARIO_POLICY = {"baseline": "baseline", "static": "curriculum", "dynamic": "curriculum"}
+RESULTS_DIR = P.RESULTS_DIR      # shipped
+FIGURES_DIR = P.FIGURES_DIR      # shipped
+DEFAULT_OUT = P.RUNS_DIR / "results"
+DEFAULT_FIGURES = P.RUNS_DIR / "figures"
 
-# The thesis's reported numbers (Results chapter). DTW is a sum over aligned samples, so its
-# absolute value depends on the sampling rate and duration: compare the relative change.
+# The thesis's reported numbers (Results chapter), quoted exactly, by the thesis's scenario
+# names. DTW is a sum over aligned samples: its absolute value depends on the sampling rate and
+# duration, so compare the relative change.
 THESIS = {
     "dtw": {"static": 123.71, "dynamic": 65.54},                      # CoM path vs baseline
-    "grf_orientation_error_deg": {"baseline": 8.37, "static": 5.59, "dynamic": 1.95},
-    "gcsm_claim": "dynamic balancing has the lowest GCSM",
+    "grf_error": {"baseline": 8.37, "static": 5.59, "dynamic": 1.95},  # deg
+}
+
+# metric -> (description with unit, the function giving its per-trial values)
+DECLARED_METRICS: dict[str, str] = {
+    "dtw": "DTW of the absolute 3-D CoM path to the same seed's baseline path (sum, m)",
+    "dtw_detrended": "DTW of the linearly detrended CoM path to the detrended baseline path (sum, m)",
+    "lateral_drift": "lateral CoM drift over the trial, world y end minus start (m)",
+    "gcsm": "median over the trial's gait cycles of the GCSM, Eq. (gcsm) (m)",
+    "grf_error": "GRF phase-plane orientation error to 135 deg, contact samples of the trial (deg)",
 }
 
 
@@ -41,18 +57,29 @@ THESIS = {
 class ReproduceConfig:
     """Sizes of the reproduction run. Units: s."""
 
-    seeds: int = 10              # trials per scenario
+    seeds: int = 10              # trials per scenario (seeds 0..seeds-1)
     duration: float = 10.0       # s per trial
-    alpha: float = 0.05          # significance level of the Mann-Whitney tests
+    alpha: float = 0.05          # significance level of the tests
 
     def validated(self) -> "ReproduceConfig":
-        if self.seeds < 1 or self.duration <= 0:
-            raise ValueError(f"seeds {self.seeds!r} must be >= 1 and duration {self.duration!r} s > 0")
+        if int(self.seeds) != self.seeds or not 1 <= self.seeds <= 1000:
+            raise ValueError(f"seeds {self.seeds!r} must be an integer in 1..1000")
+        if not (np.isfinite(self.duration) and 0 < self.duration <= 3600):
+            raise ValueError(f"duration {self.duration!r} s must be finite, in (0, 3600]")
+        if not 0 < self.alpha < 1:
+            raise ValueError(f"alpha {self.alpha!r} must be in (0, 1)")
         return self
 
+    @property
+    def full_size(self) -> bool:
+        """True at the study's size (>= 10 trials of >= 10 s): may replace shipped files."""
+        return self.seeds >= 10 and self.duration >= 10.0
 
+
+# --------------------------------------------------------------------- per trial --
 def per_trial_grf_error(result: dict) -> np.ndarray:
-    """GRF-PCA orientation error (deg) of each trial (NaN where a trial has too few samples)."""
+    """GRF-PCA orientation error (deg) of each trial on its contact samples (NaN where a
+    trial has too few)."""
     out = []
     for s in range(len(result["valid"])):
         try:
@@ -60,6 +87,22 @@ def per_trial_grf_error(result: dict) -> np.ndarray:
         except ValueError:
             out.append(np.nan)
     return np.asarray(out)
+
+
+def per_trial_metrics(results: dict, dt: float = 0.02) -> dict:
+    """{metric: {cell: (trials,) values}} for :data:`DECLARED_METRICS` (DTW needs the baseline)."""
+    if "baseline" not in results:
+        raise ValueError(f"results lack the baseline scenario; have {sorted(results)}")
+    base = results["baseline"]
+    out = {k: {} for k in DECLARED_METRICS}
+    for name, res in results.items():
+        if name != "baseline":
+            out["dtw"][name] = M.scenario_dtw(res, base)
+            out["dtw_detrended"][name] = M.scenario_dtw_detrended(res, base)
+        out["lateral_drift"][name] = M.scenario_lateral_drift(res)
+        out["gcsm"][name] = M.scenario_gcsm_per_trial(res, dt)
+        out["grf_error"][name] = per_trial_grf_error(res)
+    return out
 
 
 def _summary(x) -> dict:
@@ -70,87 +113,167 @@ def _summary(x) -> dict:
     return {"n": s.n, "median": s.median, "ci_low": s.ci_low, "ci_high": s.ci_high}
 
 
-def _verdict(a, b, expect_less: bool, alpha: float) -> tuple[str, float]:
-    """Is sample ``a`` below ``b`` (``expect_less``) as the thesis says? (text, p-value)."""
+def cell_summaries(per_trial: dict) -> dict:
+    """{metric: {cell: {n, median, ci_low, ci_high}}}: median of per-trial values, 95 %
+    percentile-bootstrap CI."""
+    return {m: {c: _summary(v) for c, v in cells.items()} for m, cells in per_trial.items()}
+
+
+def compare(a, b, seeds_a=None, seeds_b=None) -> dict:
+    """Test per-trial values ``a`` against ``b``: paired Wilcoxon when both come from the same
+    seeds (start phases), Mann-Whitney U otherwise. Returns {test, n, median_a, median_b,
+    median_diff (paired: median of a - b), p}."""
     a, b = np.asarray(a, float), np.asarray(b, float)
-    a, b = a[np.isfinite(a)], b[np.isfinite(b)]
-    if len(a) < 2 or len(b) < 2:
-        return "too few samples", np.nan
-    _, p = M.mann_whitney(a, b)
-    same_direction = (np.median(a) < np.median(b)) == expect_less
-    if same_direction and p < alpha:
-        return "agrees (significant)", p
-    if same_direction:
-        return "same direction, not significant", p
-    return ("differs (significant)" if p < alpha else "differs, not significant"), p
-
-
-def results_table(results: dict, dt: float = 0.02, alpha: float = 0.05) -> list[dict]:
-    """Rows (metric, scenario, ours: median [95 % CI] and n, thesis value, verdict)."""
-    missing = {"baseline", "static", "dynamic"} - set(results)
-    if missing:
-        raise ValueError(f"results lack scenarios {sorted(missing)}")
-    rows = []
-    aligned = {s: M.scenario_dtw_results(results[s], results["baseline"]) for s in ("static", "dynamic")}
-    dtw = {s: np.asarray([np.nan if r is None else r.distance for r in a]) for s, a in aligned.items()}
-    dtw_norm = {s: np.asarray([np.nan if r is None else r.normalized for r in a]) for s, a in aligned.items()}
-    verdict, p = _verdict(dtw["dynamic"], dtw["static"], True, alpha)
-    change = 100 * (np.nanmedian(dtw["dynamic"]) / np.nanmedian(dtw["static"]) - 1)
-    thesis_change = 100 * (THESIS["dtw"]["dynamic"] / THESIS["dtw"]["static"] - 1)
-    for s in ("static", "dynamic"):
-        rows.append({"metric": "DTW of CoM path to baseline (sum, m)", "scenario": s, **_summary(dtw[s]),
-                     "thesis": THESIS["dtw"][s], "verdict": "" if s == "static" else
-                     f"{verdict} (p={p:.3g}); change {change:+.0f} % vs thesis {thesis_change:+.0f} %"})
-        rows.append({"metric": "DTW per aligned pair (m)", "scenario": s, **_summary(dtw_norm[s]),
-                     "thesis": np.nan, "verdict": ""})
-    gcsm = {s: M.scenario_gcsm(results[s], dt) for s in results}
-    for s in ("baseline", "static", "dynamic"):
-        verdict = ""
-        if s != "dynamic":
-            v, p = _verdict(gcsm["dynamic"], gcsm[s], True, alpha)
-            verdict = f"dynamic < {s}: {v} (p={p:.3g})"
-        rows.append({"metric": "GCSM (m, all cycles)", "scenario": s, **_summary(gcsm[s]),
-                     "thesis": np.nan, "verdict": verdict or THESIS["gcsm_claim"] + " (thesis)"})
-    grf = {s: per_trial_grf_error(results[s]) for s in results}
-    for s in ("baseline", "static", "dynamic"):
-        pooled = M.scenario_grf_pca(results[s])
-        verdict = ""
-        if s != "dynamic":
-            v, p = _verdict(grf["dynamic"], grf[s], True, alpha)
-            verdict = f"dynamic < {s}: {v} (p={p:.3g}); pooled {pooled.orientation_error_deg:.2f} deg, " \
-                      f"eigen ratio {pooled.eigen_ratio:.1f}"
+    paired = (seeds_a is None or seeds_b is None or np.array_equal(seeds_a, seeds_b)) and a.shape == b.shape
+    out = {"median_a": float(np.nanmedian(a)) if np.isfinite(a).any() else np.nan,
+           "median_b": float(np.nanmedian(b)) if np.isfinite(b).any() else np.nan}
+    try:
+        if paired:
+            _, p, n = M.wilcoxon_paired(a, b)
+            ok = np.isfinite(a) & np.isfinite(b)
+            out.update(test="Wilcoxon (paired)", n=n, p=p, median_diff=float(np.median(a[ok] - b[ok])))
         else:
-            verdict = f"pooled {pooled.orientation_error_deg:.2f} deg, eigen ratio {pooled.eigen_ratio:.1f}"
-        rows.append({"metric": "GRF orientation error (deg, per trial)", "scenario": s, **_summary(grf[s]),
-                     "thesis": THESIS["grf_orientation_error_deg"][s], "verdict": verdict})
-    falls = {s: int(np.sum(results[s]["fell"])) for s in results}
-    for s in ("baseline", "static", "dynamic"):
-        rows.append({"metric": "trials that fell", "scenario": s, "n": len(results[s]["fell"]),
-                     "median": falls[s], "ci_low": np.nan, "ci_high": np.nan, "thesis": np.nan,
-                     "verdict": ""})
+            fa, fb = a[np.isfinite(a)], b[np.isfinite(b)]
+            _, p = M.mann_whitney(fa, fb)
+            out.update(test="Mann-Whitney", n=min(len(fa), len(fb)), p=p,
+                       median_diff=out["median_a"] - out["median_b"])
+    except ValueError:
+        out.update(test="too few trials", n=0, p=np.nan, median_diff=np.nan)
+    return out
+
+
+# ---------------------------------------------------------------- the thesis claims --
+# claim -> (metric, cell expected lower, cell expected higher, the thesis's words)
+CLAIMS: dict[str, tuple[str, str, str, str]] = {
+    "dtw": ("dtw", "neutral_balanced", "static_reach",
+            "dynamic balancing preserves the baseline CoM pattern better than the static payload "
+            "(DTW 65.54 vs 123.71, -47 %)"),
+    "gcsm": ("gcsm", "neutral_balanced", "static_reach",
+             "dynamic balancing has the lowest GCSM (vs static payload)"),
+    "gcsm_baseline": ("gcsm", "neutral_balanced", "baseline",
+                      "dynamic balancing has the lowest GCSM (vs baseline)"),
+    "grf_static": ("grf_error", "static_reach", "baseline",
+                   "the static payload lowers the GRF orientation error (5.59 vs 8.37 deg)"),
+    "grf_dynamic": ("grf_error", "neutral_balanced", "static_reach",
+                    "dynamic balancing lowers it further (1.95 vs 5.59 deg)"),
+}
+# the factorial's contrasts: name -> (cell a, cell b); a claim between the two thesis cells
+# is split into the pose effect (balancer off) and the balancer effect (neutral pose)
+CONTRASTS: dict[str, tuple[str, str]] = {
+    "thesis: dynamic vs static": ("neutral_balanced", "static_reach"),
+    "pose (balancer off): neutral vs reach": ("neutral", "static_reach"),
+    "balancer at neutral: on vs off": ("neutral_balanced", "neutral"),
+    "balancer at reach: on vs off": ("static_reach_balanced", "static_reach"),
+}
+
+
+def _lower(c: dict, alpha: float) -> bool:
+    return bool(np.isfinite(c["p"]) and c["p"] < alpha and c["median_diff"] < 0)
+
+
+def verdict(per_trial: dict, claim: str, seeds: dict, alpha: float = 0.05) -> dict:
+    """The verdict on one thesis claim (:data:`CLAIMS`): "reproduced", "reproduced but explained
+    by the pose" (the pose contrast carries it, the balancer contrast does not), "reproduced;
+    neither factor alone is significant", or "not reproduced"; with the tests behind it."""
+    metric, low, high, words = CLAIMS[claim]
+    v = per_trial[metric]
+    if low not in v or high not in v:
+        return {"claim": claim, "thesis": words, "verdict": "not run", "tests": {}}
+    main = compare(v[low], v[high], seeds.get(low), seeds.get(high))
+    tests = {f"{low} < {high}": main}
+    if not _lower(main, alpha):
+        word = "not reproduced"
+    elif {low, high} == {"neutral_balanced", "static_reach"} and {"neutral"} <= set(v):
+        pose = compare(v["neutral"], v["static_reach"], seeds.get("neutral"), seeds.get("static_reach"))
+        bal = compare(v["neutral_balanced"], v["neutral"], seeds.get("neutral_balanced"), seeds.get("neutral"))
+        tests.update({"pose: neutral < static_reach": pose, "balancer: neutral_balanced < neutral": bal})
+        word = ("reproduced" if _lower(bal, alpha) else
+                "reproduced but explained by the pose" if _lower(pose, alpha) else
+                "reproduced; neither factor alone is significant")
+    else:
+        word = "reproduced"
+    return {"claim": claim, "thesis": words, "verdict": word, "tests": tests}
+
+
+# ------------------------------------------------------------------------ tables --
+def _num(x) -> str:
+    return "" if x is None or (isinstance(x, float) and not np.isfinite(x)) else f"{x:.4g}"
+
+
+def results_tables(results: dict, dt: float = 0.02, alpha: float = 0.05) -> dict:
+    """Everything the results table shows: per-cell summaries, contrasts, verdicts, pooled GRF
+    fits with their dropped flight samples, falls."""
+    from husls_lib.scenarios import SCENARIO_TABLE
+
+    per = per_trial_metrics(results, dt)
+    seeds = {c: np.asarray(r.get("seeds", np.arange(len(r["valid"])))) for c, r in results.items()}
+    contrasts = []
+    for metric, cells in per.items():
+        for name, (a, b) in CONTRASTS.items():
+            if a in cells and b in cells:
+                contrasts.append({"metric": metric, "contrast": name, "a": a, "b": b,
+                                  **compare(cells[a], cells[b], seeds[a], seeds[b])})
+    pooled = {}
+    for c, r in results.items():
+        pca, dropped = M.scenario_grf_pca_dropped(r)
+        total = int(sum(M.valid_slice(r, s).sum() for s in range(len(r["valid"]))))
+        pooled[c] = {"orientation_error_deg": pca.orientation_error_deg, "eigen_ratio": pca.eigen_ratio,
+                     "dropped": dropped, "samples": total}
+    thesis_name = {c: SCENARIO_TABLE[c].thesis for c in results if c in SCENARIO_TABLE}
+    return {"summaries": cell_summaries(per), "per_trial": per, "contrasts": contrasts,
+            "verdicts": [verdict(per, k, seeds, alpha) for k in CLAIMS], "pooled_grf": pooled,
+            "falls": {c: (int(np.sum(r["fell"])), len(r["fell"])) for c, r in results.items()},
+            "thesis_name": thesis_name}
+
+
+def results_rows(tables: dict) -> list[dict]:
+    """Flat rows (metric, scenario, thesis name, median [CI], n, thesis value) for the CSV."""
+    rows = []
+    for metric, cells in tables["summaries"].items():
+        for c, s in cells.items():
+            tn = tables["thesis_name"].get(c)
+            rows.append({"metric": metric, "scenario": c, "thesis_name": tn or "", **s,
+                         "thesis": THESIS.get(metric, {}).get(tn, np.nan) if tn else np.nan})
     return rows
 
 
-def format_markdown(rows: list[dict], note: str = "") -> str:
-    """The results table as Markdown."""
-    def num(x):
-        return "" if x is None or (isinstance(x, float) and not np.isfinite(x)) else f"{x:.4g}"
+def format_markdown(tables: dict, note: str = "") -> str:
+    """The results as Markdown: declared metrics, per-cell values, contrasts, verdicts."""
+    L = ["## Declared metrics (per trial; fixed before the run)", ""]
+    L += [f"* `{k}`: {v}" for k, v in DECLARED_METRICS.items()]
+    L += ["", "## Per scenario cell: median of per-trial values [95 % bootstrap CI]", "",
+          "| metric | scenario (thesis name) | ours: median [95 % CI] | n | thesis |", "|---|---|---|---|---|"]
+    for r in results_rows(tables):
+        ci = f" [{_num(r['ci_low'])}, {_num(r['ci_high'])}]" if np.isfinite(r["ci_low"]) else ""
+        thesis = "" if not np.isfinite(r["thesis"]) else f"{r['thesis']:g}"
+        tn = f" ({r['thesis_name']})" if r["thesis_name"] else ""
+        L.append(f"| {r['metric']} | {r['scenario']}{tn} | {_num(r['median'])}{ci} | {r['n']} | {thesis} |")
+    L += ["", "## Contrasts (a vs b, per-trial values)", "",
+          "| metric | contrast | test | n | median a | median b | median a - b | p |", "|---|---|---|---|---|---|---|---|"]
+    for c in tables["contrasts"]:
+        L.append(f"| {c['metric']} | {c['contrast']} | {c['test']} | {c['n']} | {_num(c['median_a'])} | "
+                 f"{_num(c['median_b'])} | {_num(c['median_diff'])} | {_num(c['p'])} |")
+    L += ["", "## The thesis's claims", "", "| claim (thesis) | verdict | tests (p) |", "|---|---|---|"]
+    for v in tables["verdicts"]:
+        tests = "; ".join(f"{k}: {t['test']}, p={_num(t['p'])}" for k, t in v["tests"].items())
+        L.append(f"| {v['thesis']} | **{v['verdict']}** | {tests} |")
+    L += ["", "## Pooled GRF phase-plane fits and falls", "",
+          "| scenario | orientation error (deg) | variance ratio | flight samples dropped | trials fell |",
+          "|---|---|---|---|---|"]
+    for c, g in tables["pooled_grf"].items():
+        f, n = tables["falls"][c]
+        L.append(f"| {c} | {_num(g['orientation_error_deg'])} | {_num(g['eigen_ratio'])} | "
+                 f"{g['dropped']} of {g['samples']} | {f} of {n} |")
+    return "\n".join(L) + ("\n\n" + note if note else "") + "\n"
 
-    lines = ["| metric | scenario | ours: median [95 % CI] | n | thesis | verdict |",
-             "|---|---|---|---|---|---|"]
-    for r in rows:
-        ci = f" [{num(r['ci_low'])}, {num(r['ci_high'])}]" if np.isfinite(r["ci_low"]) else ""
-        lines.append(f"| {r['metric']} | {r['scenario']} | {num(r['median'])}{ci} | {r['n']} | "
-                     f"{num(r['thesis'])} | {r['verdict']} |")
-    return "\n".join(lines) + ("\n\n" + note if note else "") + "\n"
 
-
-def write_table(rows: list[dict], out_dir, note: str = "") -> tuple[Path, Path]:
+def write_table(tables: dict, out_dir, note: str = "") -> tuple[Path, Path]:
     """Write ``results.md`` and ``results.csv`` into ``out_dir``."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     md = out_dir / "results.md"
-    md.write_text(format_markdown(rows, note))
+    md.write_text(format_markdown(tables, note))
+    rows = results_rows(tables)
     path = out_dir / "results.csv"
     with path.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
@@ -167,7 +290,7 @@ def torque_limits(variant: str = "sl") -> dict:
     return {m.actuator(i).name: float(m.actuator_forcerange[i, 1]) for i in range(m.nu)}
 
 
-def make_figures(results: dict, out_dir, policies_dir=None) -> list[Path]:
+def make_figures(results: dict, out_dir, policies_dir=None, tables: dict | None = None) -> list[Path]:
     """Every results figure from ``results`` and the shipped training logs, saved under
     ``out_dir`` (PNG + PDF); returns the PNG paths."""
     import matplotlib
@@ -176,10 +299,10 @@ def make_figures(results: dict, out_dir, policies_dir=None) -> list[Path]:
     import matplotlib.pyplot as plt
 
     from husls_lib import figures as F
-    from husls_lib.train import POLICIES_DIR, read_log
+    from husls_lib.train import read_log
 
     out_dir = Path(out_dir)
-    policies_dir = Path(policies_dir or POLICIES_DIR)
+    policies_dir = Path(policies_dir or P.POLICIES_DIR)
     made = []
 
     def keep(fig, name):
@@ -199,62 +322,110 @@ def make_figures(results: dict, out_dir, policies_dir=None) -> list[Path]:
     keep(F.com_cos_distance_time(results), "com_cos_distance_time")
     keep(F.stability_analysis(results), "stability_analysis")
     keep(F.grf_phase_plane(results), "grf_phase_plane")
-    keep(F.sl_joint_angles(results["dynamic"]), "sl_joint_angles")
-    keep(F.torque_demand(results, torque_limits("sl")), "torque_demand")
+    balanced = next((c for c in ("neutral_balanced", "static_reach_balanced") if c in results), None)
+    if balanced:
+        keep(F.sl_joint_angles(results[balanced]), "sl_joint_angles")
+    if any(c != "baseline" for c in results):
+        keep(F.torque_demand(results, torque_limits("sl")), "torque_demand")
+    tables = tables or results_tables(results)
+    keep(F.factorial(tables["summaries"], ["dtw", "dtw_detrended", "gcsm", "grf_error"]), "factorial")
     return made
 
 
-def reproduce(cfg: ReproduceConfig = ReproduceConfig(), results_dir=RESULTS_DIR, figures_dir=FIGURES_DIR,
-              policies_dir=None, reuse: bool = False, progress: bool = True) -> dict:
-    """Scenarios (or ``reuse`` saved ones) -> figures + table; returns {"rows", "figures", "results"}."""
+# ------------------------------------------------------------------------- the run --
+def trial_settings(result_meta: dict) -> dict:
+    """The settings that must agree for results to be combined (from a file's metadata)."""
+    return {k: result_meta.get(k) for k in ("duration_s", "seeds", "sl_mass_kg", "accurate_contacts", "balancer")}
+
+
+def expected_settings(name: str, scfg) -> dict:
+    """:func:`trial_settings` that a run of scenario ``name`` with ``scfg`` would write."""
     from husls_lib import scenarios as S
-    from husls_lib.train import POLICIES_DIR, load_policy
+
+    sc = S.get_scenario(name)
+    return {"duration_s": scfg.duration, "seeds": list(scfg.seeds), "sl_mass_kg": scfg.mass_of(sc),
+            "accurate_contacts": scfg.accurate_contacts,
+            "balancer": dataclasses.asdict(scfg.balance) if sc.balancer else None}
+
+
+def _same(a: dict, b: dict) -> bool:
+    """Equal settings (the balancer's saved kp/kd are extra, not compared)."""
+    def strip(x):
+        x = dict(x)
+        if isinstance(x.get("balancer"), dict):
+            x["balancer"] = {k: v for k, v in x["balancer"].items() if k not in ("kp", "kd")}
+        return json.loads(json.dumps(x))
+    return strip(a) == strip(b)
+
+
+def reproduce(cfg: ReproduceConfig = ReproduceConfig(), results_dir=DEFAULT_OUT, figures_dir=DEFAULT_FIGURES,
+              policies_dir=None, reuse: bool = False, progress: bool = True, scenarios=None) -> dict:
+    """Scenarios (or ``reuse`` saved ones) -> figures + table; returns {"tables", "figures",
+    "results"}. Shipped folders are written only at full size and outside fast mode."""
+    from husls_lib import scenarios as S
+    from husls_lib.train import load_policy
 
     cfg = cfg.validated()
-    policies_dir = Path(policies_dir or POLICIES_DIR)
-    results_dir = Path(results_dir)
+    names = list(scenarios or S.SCENARIOS)
+    for n in names:
+        S.get_scenario(n)
+    results_dir = P.check_output(results_dir, quick=not cfg.full_size, flag="--out")
+    figures_dir = P.check_output(figures_dir, quick=not cfg.full_size, flag="--figures")
+    policies_dir = Path(policies_dir or P.POLICIES_DIR)
     scfg = S.ScenarioConfig(duration=cfg.duration, seeds=tuple(range(cfg.seeds)))
+    command = f"python -m husls_lib.reproduce --seeds {cfg.seeds} --duration {cfg.duration:g}"
     results, policies = {}, {}
-    for name in S.SCENARIOS:
+    for name in names:
         path = results_dir / f"{name}.npz"
         if reuse and path.is_file():
-            results[name] = S.load_results(path)
+            res = S.load_results(path)
+            want, have = expected_settings(name, scfg), trial_settings(res["meta"])
+            if not _same(want, have):
+                raise ValueError(f"--reuse: {path} was made with {have}, this run needs {want}; "
+                                 "rerun without --reuse or match --seeds/--duration")
+            results[name] = res
             continue
-        pol = policies_dir / SCENARIO_POLICY[name]
+        pol = policies_dir / S.get_scenario(name).policy
         if not (pol / "run.json").is_file():
             raise FileNotFoundError(f"policy {pol} not found: train it with `python -m husls_lib.train "
-                                    f"--variant {'baseline' if name == 'baseline' else 'sl'} --out {pol}`")
+                                    f"--variant {S.get_scenario(name).variant} --out {pol}`")
         policies.setdefault(pol, load_policy(pol))
         t0 = time.time()
         res = S.run_scenario(name, policies[pol], scfg, progress=progress)
-        S.save_results(res, path, policy=str(pol), wall_time_s=round(time.time() - t0, 1),
-                       command=f"python -m husls_lib.reproduce --seeds {cfg.seeds} --duration {cfg.duration}")
+        S.save_results(res, path, policy=P.repo_relative(pol), wall_time_s=round(time.time() - t0, 1),
+                       command=command + f" --out {P.repo_relative(results_dir)}")
         results[name] = S.load_results(path)
-    rows = results_table(results, alpha=cfg.alpha)
-    note = (f"Made by `python -m husls_lib.reproduce --seeds {cfg.seeds} --duration {cfg.duration}` "
-            f"({cfg.seeds} trials of {cfg.duration} s per scenario). DTW sums depend on sampling "
-            "rate (here 50 Hz) and duration, so compare its relative change, not the absolute value. "
-            "Trials that fell enter every metric with their recorded (pre-fall) part; the last rows "
-            "count them.")
-    write_table(rows, figures_dir, note)
-    figs = make_figures(results, figures_dir, policies_dir)
-    return {"rows": rows, "figures": figs, "results": results}
+    tables = results_tables(results, alpha=cfg.alpha)
+    made_by = sorted({(r["meta"].get("command", "?"), r["meta"]["duration_s"], len(r["meta"]["seeds"]),
+                       r["meta"].get("policy", "?")) for r in results.values()})
+    note = ("Made from these result files (their own metadata): "
+            + "; ".join(f"`{c}` ({n} trials of {d:g} s, policy `{p}`)" for c, d, n, p in made_by)
+            + ". DTW sums depend on sampling rate (here 50 Hz) and duration, so compare relative "
+            "changes. Trials that fell enter every metric with their recorded (pre-fall) part.")
+    write_table(tables, figures_dir, note)
+    figs = make_figures(results, figures_dir, policies_dir, tables)
+    return {"tables": tables, "figures": figs, "results": results}
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(prog="python -m husls_lib.reproduce", description=__doc__.split("\n")[0])
-    parser.add_argument("--fast", action="store_true", help="2 seeds of 4 s (a quick look)")
-    parser.add_argument("--seeds", type=int, default=None)
-    parser.add_argument("--duration", type=float, default=None, help="s per trial")
-    parser.add_argument("--reuse", action="store_true", help="reuse data/results/*.npz if present")
-    parser.add_argument("--results", type=Path, default=RESULTS_DIR)
-    parser.add_argument("--figures", type=Path, default=FIGURES_DIR)
+    parser = argparse.ArgumentParser(prog="python -m husls_lib.reproduce", description=__doc__.split("\n")[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("--seeds", type=int, default=pick(10, 2), help="trials per scenario")
+    parser.add_argument("--duration", type=float, default=pick(10.0, 4.0), help="s per trial")
+    parser.add_argument("--reuse", action="store_true",
+                        help="reuse <out>/<scenario>.npz where present (refused if its settings differ)")
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
+                        help="folder for the .npz results (data/results: the shipped ones, full size only)")
+    parser.add_argument("--figures", type=Path, default=DEFAULT_FIGURES,
+                        help="folder for figures and results.md (figures: the shipped ones, full size only)")
+    parser.add_argument("--scenarios", nargs="+", default=None, help="subset of the scenario cells")
     args = parser.parse_args()
-    fast = args.fast
-    cfg = ReproduceConfig(seeds=args.seeds or (2 if fast else pick(10, 2)),
-                          duration=args.duration or (4.0 if fast else pick(10.0, 4.0)))
-    out = reproduce(cfg, args.results, args.figures, reuse=args.reuse)
-    print(format_markdown(out["rows"]))
+    try:
+        cfg = ReproduceConfig(seeds=args.seeds, duration=args.duration).validated()
+        out = reproduce(cfg, args.out, args.figures, reuse=args.reuse, scenarios=args.scenarios)
+    except (ValueError, FileNotFoundError) as err:
+        parser.error(str(err))
+    print(format_markdown(out["tables"]))
     print("figures:", ", ".join(str(p) for p in out["figures"]))
 
 

@@ -1,18 +1,22 @@
-"""The three experimental scenarios of thesis §2.4, run and recorded.
+"""The thesis's experiment (§2.4) as a controlled study: one scenario table, run and recorded.
 
-1. ``baseline``: H1 without SLs, baseline policy.
-2. ``static``: SLs locked in the forward-reaching pose (``static_reach``), curriculum
-   policy, balancer off.
-3. ``dynamic``: curriculum policy + balancer around the neutral base pose.
+The thesis compares three scenarios, but its "static payload" holds the arms in the
+forward-reaching pose with the balancer off, and its "dynamic balancing" holds the neutral
+pose with the balancer on: two things change at once. :data:`SCENARIO_TABLE` adds the cells
+that separate them, a 2 x 2 factorial {``static_reach``, ``neutral``} x {balancer off, on}
+beside the unladen ``baseline``; the thesis's names map onto two cells
+(:data:`THESIS_SCENARIOS`: ``static`` = ``static_reach``, ``dynamic`` = ``neutral_balanced``).
 
 Trials run on native MuJoCo (4 ms physics, 5 substeps per 20 ms control step, the training
 env's actuators and observation code; by default with full robot-floor contacts and 50
 solver iterations for faithful ground-reaction forces, ``accurate_contacts``); the balancer's
 estimator runs at every physics substep and is averaged per control step. Every trial of a
-seed starts at the same reference phase in all three scenarios. A trial that falls stops,
-is kept, and is flagged (``fell``, ``fall_step``); later samples are NaN (``valid`` mask).
+seed starts at the same reference phase in every scenario (so trials pair across cells). A
+trial that falls stops, is kept, and is flagged (``fell``, ``fall_step``); later samples are
+NaN (``valid`` mask). A non-finite policy output ends a trial like a fall.
 
-CLI: ``python -m husls_lib.scenarios --seeds 10`` writes ``data/results/<scenario>.npz``.
+CLI: ``python -m husls_lib.scenarios --seeds 10`` writes ``runs/results/<scenario>.npz``
+(``--out data/results`` to replace the shipped files).
 """
 from __future__ import annotations
 
@@ -27,15 +31,53 @@ import numpy as np
 
 from husls_lib import balance as B
 from husls_lib import constants as C
+from husls_lib import paths as P
 from husls_lib import physics as PH
 from husls_lib.env import EnvConfig, WalkEnv, imitation_site_ids, observation, readings
 from husls_lib.robot import arm_pose, build_robot
 
-SCENARIOS: tuple[str, ...] = ("baseline", "static", "dynamic")
-RESULTS_DIR = Path(__file__).resolve().parent.parent / "data" / "results"
+
+@dataclasses.dataclass(frozen=True)
+class Scenario:
+    """One cell of the study."""
+
+    variant: str            # "baseline" (H1 alone) or "sl"
+    pose: str               # SL arm pose (constants.POSE_NAMES); the balancer's base pose when on
+    policy: str             # shipped policy folder under data/policies
+    balancer: bool          # the high-level balancer drives the arms (ScenarioConfig.balance)
+    sl_mass: float          # kg, backpack-system mass (0: no SLs)
+    thesis: str | None      # the thesis's name for this cell (None: a control cell we add)
+    label: str              # plot label
+
+
+SCENARIO_TABLE: dict[str, Scenario] = {
+    "baseline": Scenario("baseline", "neutral", "baseline", False, 0.0, "baseline", "Baseline walking"),
+    "static_reach": Scenario("sl", "static_reach", "curriculum", False, 25.0, "static",
+                             "Reach, balancer off (thesis: static payload)"),
+    "static_reach_balanced": Scenario("sl", "static_reach", "curriculum", True, 25.0, None,
+                                      "Reach, balancer on"),
+    "neutral": Scenario("sl", "neutral", "curriculum", False, 25.0, None, "Neutral, balancer off"),
+    "neutral_balanced": Scenario("sl", "neutral", "curriculum", True, 25.0, "dynamic",
+                                 "Neutral, balancer on (thesis: dynamic balancing)"),
+}
+SCENARIOS: tuple[str, ...] = tuple(SCENARIO_TABLE)
+THESIS_SCENARIOS: dict[str, str] = {s.thesis: k for k, s in SCENARIO_TABLE.items() if s.thesis}
+RESULTS_DIR = P.RESULTS_DIR        # shipped results
+RUNS_RESULTS_DIR = P.RUNS_DIR / "results"  # default output
+
+
+def get_scenario(name: str) -> Scenario:
+    """The table row of ``name``; ``ValueError`` naming the allowed names (the thesis's
+    ``static``/``dynamic`` are cells ``static_reach``/``neutral_balanced``)."""
+    if name not in SCENARIO_TABLE:
+        hint = f" (the thesis's {name!r} is {THESIS_SCENARIOS[name]!r})" if name in THESIS_SCENARIOS else ""
+        raise ValueError(f"unknown scenario {name!r}{hint}; allowed: {list(SCENARIOS)}")
+    return SCENARIO_TABLE[name]
+
+
 FIELDS = ("time", "com", "cos", "d_xy", "phase", "contact", "grf_z", "base_pos", "base_quat",
           "sl_q", "sl_tau", "tau", "qpos", "valid")
-OPTIONAL_FIELDS = ("qvel",)  # recorded since 2026-12-15; older result files lack them
+OPTIONAL_FIELDS = ("qvel", "d_cmd", "sl_target")  # recorded since 2026-12-15; older result files lack them
 
 
 @dataclasses.dataclass(frozen=True)
@@ -44,40 +86,43 @@ class ScenarioConfig:
 
     duration: float = 10.0          # s per trial
     seeds: tuple = tuple(range(10))  # one trial per seed (same start phase in every scenario)
-    sl_mass: float = 25.0           # kg, backpack-system mass in the static and dynamic trials
+    sl_mass: float | None = None    # kg, overrides the table's SL mass in sl scenarios (None: table)
     accurate_contacts: bool = True  # full robot-floor contacts, 50 solver iterations (False:
                                     # the training model, 3 iterations: noisier GRFs)
     balance: B.BalanceConfig = B.BalanceConfig()
 
     def validated(self) -> "ScenarioConfig":
-        if not self.duration > 0:
-            raise ValueError(f"duration {self.duration!r} s must be > 0")
+        if not (np.isfinite(self.duration) and 0 < self.duration <= 3600):
+            raise ValueError(f"duration {self.duration!r} s must be finite, in (0, 3600]")
         if len(self.seeds) < 1:
             raise ValueError("need at least one seed")
+        if self.sl_mass is not None and not (np.isfinite(self.sl_mass) and 0 <= self.sl_mass <= C.SL_MASS_MAX):
+            raise ValueError(f"sl_mass {self.sl_mass!r} kg must be in 0..{C.SL_MASS_MAX}")
+        self.balance.validated()
         return self
 
+    def mass_of(self, sc: Scenario) -> float:
+        """kg: the SL mass a trial of scenario ``sc`` runs with."""
+        return 0.0 if sc.variant != "sl" else float(sc.sl_mass if self.sl_mass is None else self.sl_mass)
 
-def setup(scenario: str, cfg: ScenarioConfig):
+
+def setup(scenario_name: str, cfg: ScenarioConfig):
     """(env, robot, pose, balancer) of a scenario: the training env (reference, observation),
     the trial robot (full contacts by default) at the scenario's SL mass, the arm pose name
     and the balancer (None when off); build once, pass to :func:`run_trial`/:func:`run_scenario`."""
-    if scenario not in SCENARIOS:
-        raise ValueError(f"unknown scenario {scenario!r}; allowed: {list(SCENARIOS)}")
-    variant = "baseline" if scenario == "baseline" else "sl"
-    pose = "static_reach" if scenario == "static" else "neutral"
-    # The env's pose ids are the curriculum's; static_reach is the curriculum's final pose.
-    env_pose = "curriculum_4" if pose == "static_reach" else pose
-    env = WalkEnv(EnvConfig(variant=variant, sl_mass=cfg.sl_mass if variant == "sl" else C.SL_BARE_MASS,
-                            pose=env_pose))
+    sc = get_scenario(scenario_name)
+    mass = cfg.mass_of(sc)
+    env = WalkEnv(EnvConfig(variant=sc.variant, sl_mass=mass if sc.variant == "sl" else C.SL_BARE_MASS,
+                            pose=sc.pose))
     robot = env.robot
     if cfg.accurate_contacts:  # same actuators and timestep, more faithful contact forces
-        robot = build_robot(variant, pose=pose if variant == "sl" else "neutral")
-    if variant == "sl":
-        robot.set_sl_mass(cfg.sl_mass)
-    balancer = B.make_balancer(robot, cfg.balance) if scenario == "dynamic" else None
+        robot = build_robot(sc.variant, pose=sc.pose)
+    if sc.variant == "sl":
+        robot.set_sl_mass(mass)
+    balancer = B.make_balancer(robot, cfg.balance, base_pose=sc.pose) if sc.balancer else None
     if balancer is not None:
         B.apply_gains(robot, balancer)
-    return env, robot, pose, balancer
+    return env, robot, sc.pose, balancer
 
 
 def start_frame(seed: int, n_frames: int) -> int:
@@ -120,23 +165,26 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
            "base_quat": np.full((n, 4), nan), "sl_q": np.full((n, 14), nan),
            "sl_tau": np.full((n, 14), nan), "tau": np.full((n, model.nu), nan),
            "qpos": np.full((n, model.nq), nan), "qvel": np.full((n, model.nv), nan),
+           "d_cmd": np.full((n, 2), nan), "sl_target": np.full((n, 14), nan),
            "valid": np.zeros(n, bool)}
     last_action = np.zeros(env.action_size)
-    d_xy = np.zeros(2)
+    mass = cfg.mass_of(get_scenario(scenario))
+    d_cmd = np.zeros(2)  # the error the balancer acts on (after its mask / filter)
+    prev_com = None
     fall_step = -1
     site_ids = imitation_site_ids(model)
     for i in range(n):
         k = k0 + i
         r = readings(model, data, site_ids)
-        obs = observation(env, r, k, last_action, cfg.sl_mass if robot.has_sl else 0.0, np)
+        obs = observation(env, r, k, last_action, mass, np)
         action = np.asarray(policy(obs), dtype=float)
         if not np.isfinite(action).all():  # a NaN control would be zeroed silently by MuJoCo
             fall_step = i
             break
         q_ref = ref.frame(k + 1)["qpos"][7:]
         data.ctrl[idx.ctrl_policy] = q_ref + env.config.action_scale * action
-        if balancer is not None:  # control fusion: arms from the balancer
-            data.ctrl[idx.ctrl_arm] = balancer.targets(d_xy)
+        if balancer is not None:  # control fusion: arms from the balancer, legs from the policy
+            data.ctrl[idx.ctrl_arm] = balancer.targets(d_cmd)
         samples = []
         for _ in range(substeps):
             mujoco.mj_step(model, data)
@@ -145,7 +193,13 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
             fall_step = i
             break
         est = B.average_estimates(samples)
-        d_xy = est.d_xy
+        com_vel = np.zeros(3) if prev_com is None else (est.com - prev_com) / C.CONTROL_DT
+        prev_com = est.com
+        d_raw = B.balance_error(est.com, com_vel, est.cos, cfg.balance.error)
+        d_cmd = B.command_error(cfg.balance, d_raw, d_cmd, C.CONTROL_DT)
+        rec["d_cmd"][i] = d_cmd
+        if robot.has_sl:
+            rec["sl_target"][i] = data.ctrl[idx.ctrl_arm]
         rec["time"][i] = data.time
         rec["com"][i], rec["cos"][i], rec["d_xy"][i] = est.com, est.cos, est.d_xy
         rec["phase"][i] = est.phase
@@ -186,73 +240,133 @@ def run_scenario(scenario: str, policy, cfg: ScenarioConfig = ScenarioConfig(),
     out["seeds"] = np.asarray(cfg.seeds)
     env, robot, pose, balancer = built
     out["body_weight"] = np.asarray(B.body_weight(robot.model))
-    out["meta"] = {"scenario": scenario, "pose": pose, "duration_s": cfg.duration,
-                   "sl_mass_kg": cfg.sl_mass if robot.has_sl else 0.0,
+    sc = get_scenario(scenario)
+    out["meta"] = {"scenario": scenario, "pose": pose, "thesis_name": sc.thesis, "duration_s": cfg.duration,
+                   "sl_mass_kg": cfg.mass_of(sc), "accurate_contacts": cfg.accurate_contacts,
                    "control_dt_s": C.CONTROL_DT, "seeds": list(cfg.seeds),
                    "balancer": None if balancer is None else {
-                       "gain": cfg.balance.gain, "kp": balancer.kp.tolist(), "kd": balancer.kd.tolist()},
+                       **dataclasses.asdict(cfg.balance), "kp": balancer.kp.tolist(), "kd": balancer.kd.tolist()},
                    "actuators": [robot.model.actuator(i).name for i in range(robot.model.nu)]}
     return out
 
 
-SWEEP_OBJECTIVE = ("mean CoM-CoS horizontal distance D(t) over all valid control steps of all "
-                   "trials (m; lower = CoM kept closer to its support); a gain whose trials fall "
-                   "is rejected")
+SWEEP_OBJECTIVE = (
+    "stated before the sweep: the per-trial median GCSM (m; lower = more complete re-stabilisation, "
+    "the thesis's own metric) on neutral_balanced trials of the tuning seeds 100-109 (disjoint from "
+    "the study's seeds 0-9); a setting with any fall is rejected; the setting with the lowest median "
+    "of per-trial values is chosen, and it counts as helping only if a paired Wilcoxon test against "
+    "the balancer off (same seeds) gives p < 0.05")
+SWEEP_SEEDS: tuple[int, ...] = tuple(range(100, 110))  # tuning set; the study uses 0..9
+SWEEP_GAINS: tuple[float, ...] = (0.02, 0.05, 0.1, 0.2, 0.5)  # low values first, as in the thesis
+SWEEP_VARIANTS: dict[str, dict] = {  # name -> BalanceConfig fields (besides the gain)
+    "thesis": {},                              # q_target = q_base - K d, d = CoM - CoS
+    "lowpass_0.8s": {"filter_tau": 0.8},       # d low-passed, tau 0.8 s (about one gait cycle)
+    "sagittal": {"axes": "x"},                 # walking-direction error only
+    "lateral": {"axes": "y"},                  # sideways error only
+    "capture_point": {"error": "capture_point"},  # LIPM capture point instead of the CoM (ours)
+}
 
 
-SWEEP_GAINS: tuple[float, ...] = (0.0, 0.02, 0.05, 0.1, 0.25, 0.5)  # low values first, as in the thesis
+def sweep_settings(variants=None, gains=SWEEP_GAINS) -> list[tuple[str, float, B.BalanceConfig]]:
+    """(variant, gain, BalanceConfig) for every variant x gain, after the balancer-off control
+    ("off", 0.0). ``ValueError`` for unknown variants or negative gains."""
+    variants = list(variants or SWEEP_VARIANTS)
+    unknown = [v for v in variants if v not in SWEEP_VARIANTS]
+    if unknown:
+        raise ValueError(f"unknown balancer variants {unknown}; allowed: {list(SWEEP_VARIANTS)}")
+    gains = [float(g) for g in gains]
+    if not gains or not all(np.isfinite(g) and g > 0 for g in gains):
+        raise ValueError(f"gains {gains!r} must be a non-empty list of finite values > 0")
+    out = [("off", 0.0, B.BalanceConfig(gain=0.0))]
+    for v in variants:
+        for g in gains:
+            out.append((v, g, B.BalanceConfig(gain=g, **SWEEP_VARIANTS[v]).validated()))
+    return out
 
 
-def gain_sweep(policy, gains=SWEEP_GAINS,
-               cfg: ScenarioConfig = ScenarioConfig(duration=5.0, seeds=(0, 1, 2)),
-               progress: bool = True) -> dict:
-    """Tune the balancer gain ``g`` (``BalanceConfig.gain``) on dynamic-balancing trials.
+def gain_sweep(policy, variants=None, gains=SWEEP_GAINS,
+               cfg: ScenarioConfig = ScenarioConfig(seeds=SWEEP_SEEDS),
+               progress: bool = True, cell: str = "neutral_balanced") -> dict:
+    """Tune the balancer (variant x gain) on ``cell`` trials; objective :data:`SWEEP_OBJECTIVE`.
 
-    Objective: :data:`SWEEP_OBJECTIVE`. Returns ``{"rows": [{gain, falls, mean_d_m,
-    median_gcsm_m}], "best_gain": g or None (all rejected), "objective": text}``.
+    Returns ``{"rows": [{variant, gain, falls, trials, gcsm_per_trial, median_gcsm_m, mean_d_m,
+    p_vs_off}], "best": {variant, gain, p_vs_off, helps} or None, "objective": text}``.
     """
     from husls_lib import metrics as M
 
-    gains = [float(g) for g in gains]
-    if not gains or min(gains) < 0:
-        raise ValueError(f"gains {gains!r} must be a non-empty list of values >= 0")
-    rows = []
-    for g in gains:
-        c = dataclasses.replace(cfg, balance=dataclasses.replace(cfg.balance, gain=g))
-        res = run_scenario("dynamic", policy, c, progress=progress)
+    if not get_scenario(cell).balancer:
+        raise ValueError(f"scenario {cell!r} has no balancer to tune")
+    settings = sweep_settings(variants, gains)
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+        bar = tqdm(total=len(settings), desc="balancer sweep", unit="setting")
+    rows, off = [], None
+    for variant, g, bal in settings:
+        c = dataclasses.replace(cfg, balance=bal)
+        res = run_scenario(cell, policy, c, progress=False)
         d = np.concatenate([M.trial_d(res, s) for s in range(len(res["valid"]))])
-        gc = M.scenario_gcsm(res, C.CONTROL_DT)
-        rows.append({"gain": g, "falls": int(res["fell"].sum()), "trials": len(res["fell"]),
-                     "mean_d_m": float(np.mean(d)) if len(d) else float("nan"),
-                     "median_gcsm_m": float(np.median(gc)) if len(gc) else float("nan")})
-    ok = [r for r in rows if r["falls"] == 0 and np.isfinite(r["mean_d_m"])]
-    best = min(ok, key=lambda r: r["mean_d_m"])["gain"] if ok else None
-    return {"rows": rows, "best_gain": best, "objective": SWEEP_OBJECTIVE}
+        per = M.scenario_gcsm_per_trial(res, C.CONTROL_DT)
+        row = {"variant": variant, "gain": g, "falls": int(res["fell"].sum()), "trials": len(res["fell"]),
+               "gcsm_per_trial": per.tolist(),
+               "median_gcsm_m": float(np.nanmedian(per)) if np.isfinite(per).any() else float("nan"),
+               "mean_d_m": float(np.mean(d)) if len(d) else float("nan")}
+        if off is None:
+            off = per
+            row["p_vs_off"] = float("nan")
+        else:
+            try:
+                row["p_vs_off"] = M.wilcoxon_paired(per, off)[1]
+            except ValueError:
+                row["p_vs_off"] = float("nan")
+        rows.append(row)
+        if bar is not None:
+            bar.update()
+            bar.set_postfix_str(f"{variant} g={g:g}: {row['falls']} falls, GCSM {row['median_gcsm_m']:.4f}")
+    if bar is not None:
+        bar.close()
+    ok = [r for r in rows[1:] if r["falls"] == 0 and np.isfinite(r["median_gcsm_m"])]
+    best = None
+    if ok:
+        b = min(ok, key=lambda r: r["median_gcsm_m"])
+        helps = bool(np.isfinite(b["p_vs_off"]) and b["p_vs_off"] < 0.05 and b["median_gcsm_m"] < rows[0]["median_gcsm_m"])
+        best = {"variant": b["variant"], "gain": b["gain"], "p_vs_off": b["p_vs_off"], "helps": helps}
+    return {"rows": rows, "best": best, "objective": SWEEP_OBJECTIVE}
 
 
 SWEEP_FILE = "gain_sweep.json"
 
 
-def write_gain_sweep(policy, gains, cfg: ScenarioConfig, path, policy_path: str = "",
+def write_gain_sweep(policy, variants, gains, cfg: ScenarioConfig, path, policy_path: str = "",
                      progress: bool = True) -> dict:
-    """Run :func:`gain_sweep` and write it as JSON (rows, best gain, objective, trial config,
-    the policy's folder ``policy_path``, git revision, wall time; NaN metrics as null);
-    returns what was written."""
+    """Run :func:`gain_sweep` and write it as strict JSON (rows, best setting, objective, trial
+    config, the policy's folder, git revision, wall time; NaN as null); returns what was written."""
     from husls_lib.provenance import git_revision
 
     t0 = time.time()
-    out = gain_sweep(policy, gains, cfg, progress=progress)
-    out.update(seeds=list(cfg.seeds), duration_s=cfg.duration, default_gain=cfg.balance.gain,
+    out = gain_sweep(policy, variants, gains, cfg, progress=progress)
+    out.update(seeds=list(cfg.seeds), duration_s=cfg.duration, default_gain=B.BalanceConfig().gain,
                git_revision=git_revision(), wall_time_s=round(time.time() - t0, 1),
                command=(f"python -m husls_lib.scenarios --sweep --seeds {len(cfg.seeds)} "
-                        f"--duration {cfg.duration:g} --gains {' '.join(f'{g:g}' for g in gains)}"), policy=str(policy_path))
+                        f"--duration {cfg.duration:g} --gains {' '.join(f'{g:g}' for g in gains)}"
+                        + (f" --variants {' '.join(variants)}" if variants else "")
+                        + f" --out {P.repo_relative(Path(path).parent)}"),
+               policy=P.repo_relative(policy_path))
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    # strict JSON: a metric without data (NaN) is written as null
-    out["rows"] = [{k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in r.items()}
-                   for r in out["rows"]]
-    path.write_text(json.dumps(out, indent=1, allow_nan=False))
+    path.write_text(json.dumps(_strict(out), indent=1, allow_nan=False))
     return out
+
+
+def _strict(x):
+    """NaN/inf -> None, recursively (strict JSON)."""
+    if isinstance(x, dict):
+        return {k: _strict(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_strict(v) for v in x]
+    if isinstance(x, float) and not np.isfinite(x):
+        return None
+    return x
 
 
 def save_results(result: dict, path, **meta) -> Path:
@@ -281,36 +395,52 @@ def load_results(path) -> dict:
 
 
 def main() -> None:
-    from husls_lib.train import POLICIES_DIR, load_policy
+    from husls_lib.train import load_policy
 
-    parser = argparse.ArgumentParser(prog="python -m husls_lib.scenarios", description=__doc__.split("\n")[0])
-    parser.add_argument("--seeds", type=int, default=10, help="trials per scenario")
+    parser = argparse.ArgumentParser(prog="python -m husls_lib.scenarios", description=__doc__.split("\n")[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("--seeds", type=int, default=10, help="trials per scenario (seeds 0..N-1; "
+                        "the sweep uses 100..100+N-1)")
     parser.add_argument("--duration", type=float, default=10.0, help="s per trial")
-    parser.add_argument("--baseline-policy", type=Path, default=POLICIES_DIR / "baseline")
-    parser.add_argument("--curriculum-policy", type=Path, default=POLICIES_DIR / "curriculum")
-    parser.add_argument("--out", type=Path, default=RESULTS_DIR)
+    parser.add_argument("--baseline-policy", type=Path, default=P.POLICIES_DIR / "baseline")
+    parser.add_argument("--curriculum-policy", type=Path, default=P.POLICIES_DIR / "curriculum")
+    parser.add_argument("--out", type=Path, default=RUNS_RESULTS_DIR,
+                        help="output folder (data/results: the shipped files, full size only)")
     parser.add_argument("--scenarios", nargs="+", default=list(SCENARIOS), choices=SCENARIOS)
     parser.add_argument("--sweep", action="store_true",
-                        help="instead: tune the balancer gain (gain_sweep) and write gain_sweep.json")
+                        help="instead: tune the balancer (variant x gain) and write gain_sweep.json")
     parser.add_argument("--gains", type=float, nargs="+", default=list(SWEEP_GAINS))
+    parser.add_argument("--variants", nargs="+", default=None, choices=list(SWEEP_VARIANTS))
     args = parser.parse_args()
-    if args.seeds < 1 or not args.duration > 0:
-        parser.error(f"--seeds {args.seeds} must be >= 1 and --duration {args.duration} > 0")
-    cfg = ScenarioConfig(duration=args.duration, seeds=tuple(range(args.seeds)))
+    try:
+        if int(args.seeds) < 1:
+            raise ValueError(f"--seeds {args.seeds} must be >= 1")
+        first = SWEEP_SEEDS[0] if args.sweep else 0
+        cfg = ScenarioConfig(duration=args.duration, seeds=tuple(range(first, first + args.seeds))).validated()
+        out_dir = P.check_output(args.out, quick=args.seeds < 10 or args.duration < 10.0)
+        if args.sweep:
+            sweep_settings(args.variants, args.gains)
+        for pol in (args.baseline_policy, args.curriculum_policy):
+            if not (pol / "run.json").is_file():
+                raise FileNotFoundError(f"policy folder {str(pol)!r} has no run.json")
+    except (ValueError, FileNotFoundError) as err:
+        parser.error(str(err))
     if args.sweep:
-        out = write_gain_sweep(load_policy(args.curriculum_policy), args.gains, cfg,
-                               args.out / SWEEP_FILE, policy_path=str(args.curriculum_policy))
+        out = write_gain_sweep(load_policy(args.curriculum_policy), args.variants, args.gains, cfg,
+                               out_dir / SWEEP_FILE, policy_path=args.curriculum_policy)
         for r in out["rows"]:
-            print(f"gain {r['gain']:g}: {r['falls']}/{r['trials']} fell, mean D {r['mean_d_m']} m")
-        print(f"best gain {out['best_gain']} (config default {out['default_gain']}) -> {args.out / SWEEP_FILE}")
+            print(f"{r['variant']:>14} g={r['gain']:<5g} {r['falls']}/{r['trials']} fell, median GCSM "
+                  f"{r['median_gcsm_m']:.4f} m, p vs off {r['p_vs_off']:.3g}")
+        print(f"best {out['best']} -> {out_dir / SWEEP_FILE}")
         return
     for name in args.scenarios:
-        pol_path = args.baseline_policy if name == "baseline" else args.curriculum_policy
+        pol_path = args.baseline_policy if get_scenario(name).policy == "baseline" else args.curriculum_policy
         policy = load_policy(pol_path)
         t0 = time.time()
         res = run_scenario(name, policy, cfg)
-        path = save_results(res, args.out / f"{name}.npz", policy=str(pol_path),
-                            command=f"python -m husls_lib.scenarios --seeds {args.seeds}",
+        path = save_results(res, out_dir / f"{name}.npz", policy=P.repo_relative(pol_path),
+                            command=f"python -m husls_lib.scenarios --seeds {args.seeds} --duration "
+                                    f"{args.duration:g} --out {P.repo_relative(out_dir)}",
                             wall_time_s=round(time.time() - t0, 1))
         print(f"{name}: {int(res['fell'].sum())}/{len(res['fell'])} trials fell -> {path}")
 

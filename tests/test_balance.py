@@ -117,3 +117,30 @@ def test_balancer_torques_finite_and_critically_damped():
     assert robot.model.actuator_biasprm[a, 2] == pytest.approx(-bal.kd[0])
     with pytest.raises(ValueError, match="needs the 'sl' variant"):
         B.make_balancer(build_robot("baseline"))
+
+
+def test_balancer_variants_mask_filter_and_capture_point():
+    from husls_lib import balance as BB
+
+    d = np.array([0.1, -0.2])
+    np.testing.assert_allclose(BB.command_error(BB.BalanceConfig(), d, np.zeros(2), 0.02), d)
+    np.testing.assert_allclose(BB.command_error(BB.BalanceConfig(axes="x"), d, np.zeros(2), 0.02), [0.1, 0.0])
+    np.testing.assert_allclose(BB.command_error(BB.BalanceConfig(axes="y"), d, np.zeros(2), 0.02), [0.0, -0.2])
+    lp = BB.BalanceConfig(filter_tau=0.8)
+    one = BB.command_error(lp, d, np.zeros(2), 0.02)
+    np.testing.assert_allclose(one, d * 0.02 / 0.82)          # first-order step response
+    x = np.zeros(2)
+    for _ in range(2000):                                   # converges to a constant error
+        x = BB.command_error(lp, d, x, 0.02)
+    np.testing.assert_allclose(x, d, atol=1e-6)
+    held = BB.command_error(lp, np.array([np.nan, np.nan]), one, 0.02)
+    np.testing.assert_allclose(held, one)                   # flight holds the filtered command
+    np.testing.assert_allclose(BB.command_error(BB.BalanceConfig(), np.array([np.nan, 0.1]), d, 0.02), [0.0, 0.1])
+    com, vel, cos = np.array([0.1, 0.0, 0.981]), np.array([0.5, 0.0, 0.0]), np.zeros(3)
+    np.testing.assert_allclose(BB.balance_error(com, vel, cos), [0.1, 0.0])
+    np.testing.assert_allclose(BB.balance_error(com, vel, cos, "capture_point"), [0.1 + 0.5 / np.sqrt(10.0), 0.0],
+                               rtol=1e-6)
+    for bad, match in (({"axes": "z"}, "unknown axes"), ({"error": "zmp"}, "unknown error"),
+                       ({"filter_tau": -1.0}, "filter_tau"), ({"gain": float("nan")}, "gain")):
+        with pytest.raises(ValueError, match=match):
+            BB.BalanceConfig(**bad).validated()

@@ -28,7 +28,7 @@ def synthetic_result(name: str, seeds: int = 2, seconds: float = 4.0, dt: float 
     t = np.arange(1, n + 1) * dt
     bw = 700.0
     out = {k: [] for k in ("time", "com", "cos", "d_xy", "phase", "contact", "grf_z", "base_pos",
-                           "base_quat", "sl_q", "sl_tau", "tau", "valid")}
+                           "base_quat", "sl_q", "sl_tau", "tau", "qpos", "valid")}
     for s in range(seeds):
         step = np.floor(t / 0.4).astype(int)
         side = np.where(step % 2 == 0, 1.0, -1.0)
@@ -51,6 +51,7 @@ def synthetic_result(name: str, seeds: int = 2, seconds: float = 4.0, dt: float 
         out["sl_q"].append(sl)
         out["sl_tau"].append(sl * 10)
         out["tau"].append(rng.normal(0, 20, (n, 3)))
+        out["qpos"].append(np.zeros((n, 4)))
         out["valid"].append(np.ones(n, bool))
     res = {k: np.stack(v) for k, v in out.items()}
     res.update(body_weight=np.asarray(bw), fell=np.zeros(seeds, bool),
@@ -61,8 +62,8 @@ def synthetic_result(name: str, seeds: int = 2, seconds: float = 4.0, dt: float 
 @pytest.fixture(scope="module")
 def results():
     return {"baseline": synthetic_result("baseline"),
-            "static": synthetic_result("static", wobble=0.02, grf_phase=-0.8, seed=1),
-            "dynamic": synthetic_result("dynamic", wobble=0.005, grf_phase=-0.95, seed=2)}
+            "static_reach": synthetic_result("static_reach", wobble=0.02, grf_phase=-0.8, seed=1),
+            "neutral_balanced": synthetic_result("neutral_balanced", wobble=0.005, grf_phase=-0.95, seed=2)}
 
 
 def test_com_trajectories_show_dtw(results, tmp_path):
@@ -84,13 +85,13 @@ def test_com_cos_and_stability_figures(results, tmp_path):
 def test_grf_phase_plane_titles_the_orientation_error(results):
     fig = figures.grf_phase_plane(results)
     titles = [ax.get_title() for ax in fig.axes]
-    errors = [float(t.split("error ")[1].split(" deg")[0]) for t in titles]
+    errors = [float(t.split("error ")[1].split("°")[0]) for t in titles]
     assert errors[0] < 1.0  # perfect anti-phase baseline
     assert errors[1] > errors[2]  # less anti-phase, larger error
 
 
 def test_sl_joints_and_torque_demand(results):
-    fig = figures.sl_joint_angles(results["dynamic"])
+    fig = figures.sl_joint_angles(results["neutral_balanced"])
     assert len(fig.axes[0].lines) == 4
     with pytest.raises(ValueError, match="no SL joints"):
         figures.sl_joint_angles(results["baseline"])
@@ -98,4 +99,16 @@ def test_sl_joints_and_torque_demand(results):
     heights = [p.get_height() for p in fig.axes[0].patches]
     assert len(heights) == 9 and max(heights) > 1.0  # the 32 N m Kinova joint exceeds its limit
     with pytest.raises(ValueError, match="lack scenario 'baseline'"):
-        figures.com_trajectories({"static": results["static"]})
+        figures.com_trajectories({"static_reach": results["static_reach"]})
+
+
+def test_factorial_figure_draws_each_cell_with_its_ci(tmp_path):
+    table = {"dtw": {"static_reach": {"median": 2.0, "ci_low": 1.5, "ci_high": 2.5},
+                     "neutral": {"median": 1.0, "ci_low": 0.8, "ci_high": 1.3}},
+             "gcsm": {"baseline": {"median": 0.03, "ci_low": float("nan"), "ci_high": float("nan")}}}
+    fig = figures.factorial(table, path=tmp_path / "fac")
+    assert (tmp_path / "fac.png").stat().st_size > 1000
+    ys = [c.lines[0].get_ydata()[0] for c in fig.axes[0].containers]
+    assert sorted(ys) == [1.0, 2.0]
+    with pytest.raises(ValueError, match="at least one metric"):
+        figures.factorial({})

@@ -72,7 +72,7 @@ def test_native_needs_site_sensors_and_known_backend():
 
 def test_reset_site_features_are_the_reference_frames():
     """Reset takes prev site features from the reference: check them against FK."""
-    env = WalkEnv(EnvConfig(variant="sl", pose="curriculum_4"))
+    env = WalkEnv(EnvConfig(variant="sl", pose="static_reach"))
     for seed in range(3):
         s = jax.jit(env.reset)(jax.random.PRNGKey(seed))
         data = mujoco.MjData(env.robot.model)

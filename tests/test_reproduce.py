@@ -11,49 +11,85 @@ from test_figures import synthetic_result  # noqa: E402
 
 @pytest.fixture(scope="module")
 def results():
-    return {"baseline": synthetic_result("baseline", seeds=4),
-            "static": synthetic_result("static", seeds=4, wobble=0.02, grf_phase=-0.6, seed=1),
-            "dynamic": synthetic_result("dynamic", seeds=4, wobble=0.003, grf_phase=-0.95, seed=2)}
+    """The factorial in synthetic recordings: the reach pose wobbles the CoM and skews the GRFs;
+    the balancer changes nothing (so the thesis's DTW claim holds, explained by the pose)."""
+    return {"baseline": synthetic_result("baseline", seeds=8),
+            "static_reach": synthetic_result("static_reach", seeds=8, wobble=0.03, grf_phase=-0.6, seed=1),
+            "static_reach_balanced": synthetic_result("static_reach_balanced", seeds=8, wobble=0.03,
+                                                      grf_phase=-0.6, seed=3),
+            "neutral": synthetic_result("neutral", seeds=8, wobble=0.003, grf_phase=-0.95, seed=2),
+            "neutral_balanced": synthetic_result("neutral_balanced", seeds=8, wobble=0.003,
+                                                 grf_phase=-0.95, seed=4)}
 
 
-def test_table_has_every_metric_and_the_thesis_numbers(results, tmp_path):
-    rows = RP.results_table(results)
-    metrics = {r["metric"] for r in rows}
-    assert {"DTW of CoM path to baseline (sum, m)", "GCSM (m, all cycles)",
-            "GRF orientation error (deg, per trial)", "trials that fell"} <= metrics
-    dtw = {r["scenario"]: r for r in rows if r["metric"].startswith("DTW of")}
-    assert dtw["static"]["thesis"] == 123.71 and dtw["dynamic"]["thesis"] == 65.54
-    assert dtw["static"]["median"] > dtw["dynamic"]["median"] > 0  # more wobble, larger DTW
-    assert dtw["dynamic"]["verdict"].startswith("agrees (significant)")
-    grf = {r["scenario"]: r for r in rows if r["metric"].startswith("GRF")}
-    assert grf["static"]["median"] > grf["dynamic"]["median"]
-    assert grf["static"]["ci_low"] <= grf["static"]["median"] <= grf["static"]["ci_high"]
-    md, csv_path = RP.write_table(rows, tmp_path, note="synthetic")
+def test_tables_have_every_declared_metric_cell_and_thesis_number(results, tmp_path):
+    t = RP.results_tables(results)
+    assert set(t["summaries"]) == set(RP.DECLARED_METRICS)
+    assert set(t["summaries"]["gcsm"]) == set(results) and "baseline" not in t["summaries"]["dtw"]
+    rows = {(r["metric"], r["scenario"]): r for r in RP.results_rows(t)}
+    assert rows[("dtw", "static_reach")]["thesis"] == 123.71 and rows[("dtw", "neutral_balanced")]["thesis"] == 65.54
+    assert rows[("grf_error", "baseline")]["thesis"] == 8.37
+    assert rows[("dtw", "static_reach")]["median"] > rows[("dtw", "neutral_balanced")]["median"] > 0
+    md, csv_path = RP.write_table(t, tmp_path, note="synthetic")
     text = md.read_text()
-    assert "| DTW of CoM path to baseline (sum, m) | static |" in text and "synthetic" in text
-    assert len(csv_path.read_text().splitlines()) == len(rows) + 1
+    assert "| 123.71 |" in text and "| 65.54 |" in text and "| 1.95 |" in text  # quoted exactly
+    assert "static_reach (static)" in text and "synthetic" in text and "Declared metrics" in text
+    assert len(csv_path.read_text().splitlines()) == len(RP.results_rows(t)) + 1
 
 
-def test_verdict_says_when_a_claim_is_not_supported():
+def test_verdict_splits_pose_from_balancer(results):
+    t = RP.results_tables(results)
+    v = {x["claim"]: x for x in t["verdicts"]}
+    assert v["dtw"]["verdict"] == "reproduced but explained by the pose"
+    assert v["dtw"]["tests"]["neutral_balanced < static_reach"]["test"] == "Wilcoxon (paired)"
+
+
+def test_verdict_words():
     rng = np.random.default_rng(0)
-    a, b = rng.normal(1.0, 0.1, 20), rng.normal(2.0, 0.1, 20)
-    assert RP._verdict(a, b, True, 0.05)[0] == "agrees (significant)"
-    assert RP._verdict(b, a, True, 0.05)[0] == "differs (significant)"
-    assert RP._verdict(a, a + 0.001, True, 0.05)[0] == "same direction, not significant"
-    assert RP._verdict(a[:1], b, True, 0.05)[0] == "too few samples"
+    lo, hi = rng.normal(1.0, 0.1, 12), rng.normal(2.0, 0.1, 12)
+    seeds = {c: np.arange(12) for c in ("neutral_balanced", "static_reach", "neutral")}
+    per = {"dtw": {"neutral_balanced": lo, "static_reach": hi, "neutral": hi}}
+    assert RP.verdict(per, "dtw", seeds)["verdict"] == "reproduced"   # the balancer carries it
+    per = {"dtw": {"neutral_balanced": hi, "static_reach": lo, "neutral": hi}}
+    assert RP.verdict(per, "dtw", seeds)["verdict"] == "not reproduced"
+
+
+def test_tests_use_trials_not_pooled_cycles():
+    """Cycles of one trial are not independent: two scenarios with no effect, 10 trials x 24
+    cycles each, pooled as independent give a 'significant' p; one median per trial does not
+    (the old table pooled the cycles)."""
+    from husls_lib import metrics as M
+
+    rng = np.random.default_rng(0)
+    a, b = rng.normal(0, 1, 10), rng.normal(0, 1, 10)          # trial effects, same distribution
+    pooled_a = np.repeat(a, 24) + rng.normal(0, 0.05, 240)     # cycles share their trial's effect
+    pooled_b = np.repeat(b, 24) + rng.normal(0, 0.05, 240)
+    assert M.mann_whitney(pooled_a, pooled_b)[1] < 1e-6
+    c = RP.compare(a, b, seeds_a=np.arange(10), seeds_b=np.arange(10, 20))
+    assert c["test"] == "Mann-Whitney" and c["n"] == 10 and c["p"] > 0.05
 
 
 def test_figures_from_results(results, tmp_path):
     made = RP.make_figures(results, tmp_path, policies_dir=tmp_path / "no_policies")
     names = {p.stem for p in made}
     assert names == {"com_trajectories", "com_cos_distance_time", "stability_analysis",
-                     "grf_phase_plane", "sl_joint_angles", "torque_demand"}
+                     "grf_phase_plane", "sl_joint_angles", "torque_demand", "factorial"}
     assert all(p.stat().st_size > 1000 for p in made)
 
 
-def test_missing_scenarios_and_policies_raise(results, tmp_path):
-    with pytest.raises(ValueError, match="lack scenarios"):
-        RP.results_table({"baseline": results["baseline"]})
+def test_missing_scenarios_policies_and_mixed_files_raise(results, tmp_path):
+    from husls_lib import scenarios as S
+
+    with pytest.raises(ValueError, match="lack the baseline"):
+        RP.results_tables({"neutral": results["neutral"]})
     with pytest.raises(FileNotFoundError, match="husls_lib.train"):
         RP.reproduce(RP.ReproduceConfig(seeds=1, duration=0.1), tmp_path / "r", tmp_path / "f",
                      policies_dir=tmp_path / "none", progress=False)
+    short = dict(results["baseline"], meta={**results["baseline"]["meta"], "duration_s": 0.5, "seeds": [0],
+                                             "sl_mass_kg": 0.0, "accurate_contacts": True, "balancer": None})
+    S.save_results(short, tmp_path / "r" / "baseline.npz")
+    with pytest.raises(ValueError, match="--reuse"):
+        RP.reproduce(RP.ReproduceConfig(seeds=2, duration=1.0), tmp_path / "r", tmp_path / "f",
+                     reuse=True, progress=False, scenarios=["baseline"])
+    with pytest.raises(ValueError, match="shipped folder"):
+        RP.reproduce(RP.ReproduceConfig(seeds=2, duration=1.0), RP.RESULTS_DIR, tmp_path / "f", progress=False)

@@ -120,8 +120,8 @@ def test_sl_mass_per_env_in_jax(sl):
 
 # -------------------------------------------------------------------------- poses --
 def test_pose_grip_table(sl, baseline):
-    rows = R.pose_grip_table(sl, ["neutral", "curriculum_4", "zero"])
-    assert [r["pose"] for r in rows] == ["neutral", "curriculum_4", "zero"]
+    rows = R.pose_grip_table(sl, ["neutral", "static_reach", "zero"])
+    assert [r["pose"] for r in rows] == ["neutral", "static_reach", "zero"]
     for r in rows[:2]:
         target = C.ARM_POSE_TARGETS[r["pose"]]
         assert r["error to target (m)"] < 5e-3

@@ -41,17 +41,17 @@ def test_same_start_phase_per_seed_across_scenarios(results):
 
 
 def test_grf_supports_the_robot_at_the_start(results):
-    res = results["static"]
+    res = results["static_reach"]
     early = res["grf_z"][:, 2:12].sum(-1) / res["body_weight"]  # 40-240 ms, still upright
     assert np.all(early.mean(1) > 0.6) and np.all(early.mean(1) < 1.4)
 
 
 def test_save_and_load(tmp_path, results):
-    path = S.save_results(results["dynamic"], tmp_path / "dynamic.npz", policy="zero-action")
+    path = S.save_results(results["neutral_balanced"], tmp_path / "nb.npz", policy="zero-action")
     back = S.load_results(path)
-    assert back["meta"]["scenario"] == "dynamic" and back["meta"]["policy"] == "zero-action"
-    assert back["meta"]["balancer"]["gain"] == CFG.balance.gain
-    np.testing.assert_array_equal(back["d_xy"], results["dynamic"]["d_xy"])
+    assert back["meta"]["scenario"] == "neutral_balanced" and back["meta"]["policy"] == "zero-action"
+    assert back["meta"]["thesis_name"] == "dynamic" and back["meta"]["balancer"]["gain"] == CFG.balance.gain
+    np.testing.assert_array_equal(back["d_xy"], results["neutral_balanced"]["d_xy"])
     with np.load(path, allow_pickle=False) as z:
         assert "meta" in z.files
     np.savez(tmp_path / "bad.npz", x=np.zeros(2))
@@ -64,6 +64,8 @@ def test_save_and_load(tmp_path, results):
 def test_bad_scenario():
     with pytest.raises(ValueError, match="unknown scenario 'flying'"):
         S.run_trial("flying", lambda o: np.zeros(11), 0, CFG)
+    with pytest.raises(ValueError, match="the thesis's 'dynamic' is 'neutral_balanced'"):
+        S.get_scenario("dynamic")
     with pytest.raises(ValueError, match="duration"):
         S.ScenarioConfig(duration=0).validated()
 
@@ -81,26 +83,50 @@ def test_native_observation_equals_the_mjx_env():
     np.testing.assert_allclose(ours, np.asarray(state.obs), atol=2e-5)
 
 
-def test_gain_sweep_states_its_objective_and_picks_the_lowest_mean_d():
+def test_table_is_a_factorial_with_the_thesis_cells():
+    t = S.SCENARIO_TABLE
+    assert S.THESIS_SCENARIOS == {"baseline": "baseline", "static": "static_reach", "dynamic": "neutral_balanced"}
+    cells = {(t[c].pose, t[c].balancer) for c in S.SCENARIOS if t[c].variant == "sl"}
+    assert cells == {("static_reach", False), ("static_reach", True), ("neutral", False), ("neutral", True)}
+    assert all(t[c].policy == "curriculum" for c in S.SCENARIOS if t[c].variant == "sl")
+
+
+def test_balancer_only_in_balanced_cells_and_around_their_pose(results):
+    for name, res in results.items():
+        moved = np.nanmax(np.abs(res["sl_target"] - res["sl_target"][:, :1]), initial=0.0)
+        if S.SCENARIO_TABLE[name].balancer:
+            assert res["meta"]["balancer"] is not None
+        else:
+            assert res["meta"]["balancer"] is None and (name == "baseline" or moved == 0.0)
+
+
+def test_nan_policy_output_ends_the_trial_like_a_fall():
+    out = S.run_trial("neutral", lambda obs: np.full(11, np.nan), 0, CFG)
+    assert out["fell"] and out["fall_step"] == 0 and not out["valid"].any()
+
+
+def test_sweep_states_its_objective_and_tests_against_off():
     zero = lambda obs: np.zeros(11)  # noqa: E731
-    out = S.gain_sweep(zero, gains=(0.0, 1.0), cfg=S.ScenarioConfig(duration=0.3, seeds=(0,)),
-                       progress=False)
-    assert "CoM-CoS" in out["objective"] and [r["gain"] for r in out["rows"]] == [0.0, 1.0]
-    ok = [r for r in out["rows"] if r["falls"] == 0]
-    if ok:
-        assert out["best_gain"] == min(ok, key=lambda r: r["mean_d_m"])["gain"]
-    assert all(np.isfinite(r["mean_d_m"]) for r in out["rows"])
+    out = S.gain_sweep(zero, variants=["thesis", "lateral"], gains=(1.0,),
+                       cfg=S.ScenarioConfig(duration=0.6, seeds=(100, 101)), progress=False)
+    assert "stated before the sweep" in out["objective"] and "Wilcoxon" in out["objective"]
+    assert [(r["variant"], r["gain"]) for r in out["rows"]] == [("off", 0.0), ("thesis", 1.0), ("lateral", 1.0)]
+    assert all(len(r["gcsm_per_trial"]) == 2 for r in out["rows"])
+    if out["best"] is not None:
+        assert out["best"]["helps"] in (True, False)
     with pytest.raises(ValueError, match="gains"):
-        S.gain_sweep(zero, gains=(-1.0,))
+        S.sweep_settings(gains=(-1.0,))
+    with pytest.raises(ValueError, match="unknown balancer variants"):
+        S.sweep_settings(["magic"])
 
 
 def test_write_gain_sweep_json(tmp_path):
     import json
 
     zero = lambda obs: np.zeros(11)  # noqa: E731
-    cfg = S.ScenarioConfig(duration=0.2, seeds=(0,))
-    out = S.write_gain_sweep(zero, (0.0, 0.5), cfg, tmp_path / S.SWEEP_FILE, policy_path="zero", progress=False)
+    cfg = S.ScenarioConfig(duration=0.2, seeds=(100,))
+    out = S.write_gain_sweep(zero, ["thesis"], (0.5,), cfg, tmp_path / S.SWEEP_FILE, policy_path="zero",
+                             progress=False)
     back = json.loads((tmp_path / S.SWEEP_FILE).read_text())
-    assert back["rows"] == out["rows"] and back["policy"] == "zero" and back["seeds"] == [0]
-    assert back["command"].startswith("python -m husls_lib.scenarios --sweep") and "--gains 0 0.5" in back["command"]
-    assert back["default_gain"] == cfg.balance.gain and back["best_gain"] in (0.0, 0.5, None)
+    assert len(back["rows"]) == len(out["rows"]) == 2 and back["policy"] == "zero" and back["seeds"] == [100]
+    assert back["command"].startswith("python -m husls_lib.scenarios --sweep") and "--gains 0.5" in back["command"]

@@ -215,6 +215,7 @@ class Balancer:
     kp: np.ndarray         # (14,) N m/rad
     kd: np.ndarray         # (14,) N m s/rad (critically damped at the base pose)
     max_offset: float      # rad
+    J_xy: np.ndarray | None = None  # (2, 14) m/rad, CoM Jacobian w.r.t. the arm joints at the base pose
 
     def targets(self, d_xy, xp=np):
         """q_target (..., 14) = q_base - K_p^arm d_xy, offsets limited to +-max_offset.
@@ -259,7 +260,7 @@ def make_balancer(robot, cfg: BalanceConfig = BalanceConfig(), base_pose: str = 
     mujoco.mj_fullM(model, data, M)
     mii = np.diag(M)[robot.idx.qvel_arm]
     kd = 2.0 * cfg.damping_ratio * np.sqrt(kp * mii)
-    return Balancer(arm_pose(base_pose), K, kp, kd, cfg.max_offset)
+    return Balancer(arm_pose(base_pose), K, kp, kd, cfg.max_offset, jxy)
 
 
 def apply_gains(robot, balancer: Balancer) -> None:
@@ -274,3 +275,73 @@ def apply_gains(robot, balancer: Balancer) -> None:
 def body_weight(model: mujoco.MjModel) -> float:
     """Total weight in N (m g)."""
     return float(model.body_mass.sum() * C.GRAVITY)
+
+
+# ------------------------------------------------------------------- authority --
+def com_xy(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
+    """Whole-body CoM_xy (2,) in m at configuration ``qpos`` (kinematics only)."""
+    data = mujoco.MjData(model)
+    data.qpos[:] = qpos
+    mujoco.mj_kinematics(model, data)
+    return whole_body_com(model.body_mass, data.xipos)[:2]
+
+
+def requested_shift(balancer: Balancer, sl_target: np.ndarray) -> np.ndarray:
+    """CoM_xy shift (..., 2) m the arm targets ``sl_target`` (..., 14) ask for, to first order:
+    ``J_xy (q_target - q_base)`` (= -g d while no offset is clipped)."""
+    if balancer.J_xy is None:
+        raise ValueError("this Balancer has no J_xy (made before it was stored)")
+    return np.einsum("ij,...j->...i", balancer.J_xy, np.asarray(sl_target) - balancer.q_base)
+
+
+def realised_shift(model: mujoco.MjModel, qpos: np.ndarray, arm_qpos_adr, q_base: np.ndarray) -> np.ndarray:
+    """CoM_xy shift (T, 2) m the arms actually produce at recorded ``qpos`` (T, nq): the CoM
+    minus the CoM with the arms put back at ``q_base`` (exact kinematics, NaN rows kept)."""
+    out = np.full((len(qpos), 2), np.nan)
+    for t, q in enumerate(np.asarray(qpos)):
+        if not np.isfinite(q).all():
+            continue
+        home = q.copy()
+        home[arm_qpos_adr] = q_base
+        out[t] = com_xy(model, q) - com_xy(model, home)
+    return out
+
+
+def reachable_shift(robot, base_pose: str = "neutral", max_offset: float = 0.5) -> dict:
+    """The largest CoM_xy shift (m) the arms can make from ``base_pose`` per direction
+    (+x, -x, +y, -y) with every arm joint within +-``max_offset`` of the pose and inside its
+    limits: each joint moved to the bound that the CoM Jacobian favours (the linear optimum
+    over the box), then the shift measured with exact kinematics."""
+    from husls_lib.robot import arm_pose
+
+    model, idx = robot.model, robot.idx
+    qpos = robot.stand_qpos(base_pose)
+    J = com_jacobian_arms(model, qpos, idx)[:2]
+    jids = model.dof_jntid[idx.qvel_arm]
+    lo = np.where(model.jnt_limited[jids], model.jnt_range[jids, 0], -np.inf)
+    hi = np.where(model.jnt_limited[jids], model.jnt_range[jids, 1], np.inf)
+    q0 = arm_pose(base_pose)
+    base = com_xy(model, qpos)
+    out = {}
+    for name, u in (("+x", (1, 0)), ("-x", (-1, 0)), ("+y", (0, 1)), ("-y", (0, -1))):
+        g = np.asarray(u, float) @ J
+        q = np.clip(q0 + np.sign(g) * max_offset, lo, hi)
+        moved = qpos.copy()
+        moved[idx.qpos_arm] = q
+        out[name] = float(np.asarray(u, float) @ (com_xy(model, moved) - base))
+    return out
+
+
+def d_by_phase(result: dict, seed_index: int | None = None) -> dict:
+    """Mean |d_x| (sagittal) and |d_y| (lateral) of the recorded CoM-CoS error (m) per contact
+    phase ("left", "right", "double"), over the valid steps of a scenario result."""
+    seeds = range(len(result["valid"])) if seed_index is None else [seed_index]
+    d = np.concatenate([result["d_xy"][s][np.asarray(result["valid"][s], bool)] for s in seeds])
+    ph = np.concatenate([result["phase"][s][np.asarray(result["valid"][s], bool)] for s in seeds])
+    out = {}
+    for name, code in (("left", LEFT), ("right", RIGHT), ("double", DOUBLE)):
+        m = (ph == code) & np.isfinite(d).all(axis=1)
+        out[name] = {"steps": int(m.sum()),
+                     "sagittal_m": float(np.mean(np.abs(d[m, 0]))) if m.any() else float("nan"),
+                     "lateral_m": float(np.mean(np.abs(d[m, 1]))) if m.any() else float("nan")}
+    return out

@@ -130,23 +130,13 @@ def start_frame(seed: int, n_frames: int) -> int:
     return int(np.random.default_rng(seed).integers(n_frames))
 
 
-def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioConfig(),
-              _setup_cache=None) -> dict:
-    """One trial. ``policy``: obs -> action (e.g. ``husls_lib.train.load_policy``).
-
-    Returns per-control-step arrays (T = duration / 20 ms): ``time`` (T,) s, ``com`` (T, 3),
-    ``cos`` (T, 3), ``d_xy`` (T, 2) m, ``phase`` (T,) contact phase, ``contact`` (T, 2),
-    ``grf_z`` (T, 2) N, ``base_pos`` (T, 3), ``base_quat`` (T, 4), ``sl_q`` / ``sl_tau``
-    (T, 14) rad / N m (NaN for baseline), ``tau`` (T, nu) N m, ``qpos`` (T, nq) (for videos),
-    ``valid`` (T,), and ``fell``,
-    ``fall_step`` (-1 if it did not fall).
-    """
-    cfg.validated()
-    env, robot, pose, balancer = _setup_cache or setup(scenario, cfg)
-    model, idx, ref = robot.model, robot.idx, env.reference
+def trial_start(robot, reference, seed: int, pose: str) -> tuple:
+    """(MjData, start frame k0) of a trial: the reference frame of ``seed``'s phase on the
+    standing keyframe, the SL arms (sl) at ``pose`` and their servos holding it."""
+    model, idx = robot.model, robot.idx
     data = mujoco.MjData(model)
-    k0 = start_frame(seed, ref.n_frames)
-    frame = ref.frame(k0)
+    k0 = start_frame(seed, reference.n_frames)
+    frame = reference.frame(k0)
     mujoco.mj_resetDataKeyframe(model, data, model.key("stand").id)
     data.qpos[np.r_[0:7, idx.qpos_policy]] = frame["qpos"]
     data.qvel[:] = 0
@@ -155,71 +145,94 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
         data.qpos[idx.qpos_arm] = arm_pose(pose)
         data.ctrl[idx.ctrl_arm] = arm_pose(pose)
     mujoco.mj_forward(model, data)
-    bw = B.body_weight(model)
-    substeps = int(round(C.CONTROL_DT / model.opt.timestep))
-    n = int(round(cfg.duration / C.CONTROL_DT))
+    return data, k0
+
+
+def step_and_estimate(robot, data, body_weight: float, cfg: B.BalanceConfig):
+    """One control step of physics (the held ``data.ctrl``, 5 substeps) with the balancer's
+    estimator at every substep, averaged (:class:`husls_lib.balance.Estimate`); None if
+    MuJoCo met a diverged state (it resets such a state silently)."""
+    substeps = int(round(C.CONTROL_DT / robot.model.opt.timestep))
+    samples = []
+    for _ in range(substeps):
+        mujoco.mj_step(robot.model, data)
+        samples.append(B.estimate(robot.model, data, robot.idx, body_weight, cfg))
+    return None if PH.diverged(data) else B.average_estimates(samples)
+
+
+def _empty_record(n: int, model) -> dict:
     nan = np.nan
-    rec = {"time": np.full(n, nan), "com": np.full((n, 3), nan), "cos": np.full((n, 3), nan),
-           "d_xy": np.full((n, 2), nan), "phase": np.full(n, -1), "contact": np.zeros((n, 2), bool),
-           "grf_z": np.full((n, 2), nan), "base_pos": np.full((n, 3), nan),
-           "base_quat": np.full((n, 4), nan), "sl_q": np.full((n, 14), nan),
-           "sl_tau": np.full((n, 14), nan), "tau": np.full((n, model.nu), nan),
-           "qpos": np.full((n, model.nq), nan), "qvel": np.full((n, model.nv), nan),
-           "d_cmd": np.full((n, 2), nan), "sl_target": np.full((n, 14), nan),
-           "valid": np.zeros(n, bool)}
-    last_action = np.zeros(env.action_size)
-    mass = cfg.mass_of(get_scenario(scenario))
-    d_cmd = np.zeros(2)  # the error the balancer acts on (after its mask / filter)
-    prev_com = None
-    fall_step = -1
-    site_ids = imitation_site_ids(model)
+    return {"time": np.full(n, nan), "com": np.full((n, 3), nan), "cos": np.full((n, 3), nan),
+            "d_xy": np.full((n, 2), nan), "phase": np.full(n, -1), "contact": np.zeros((n, 2), bool),
+            "grf_z": np.full((n, 2), nan), "base_pos": np.full((n, 3), nan),
+            "base_quat": np.full((n, 4), nan), "sl_q": np.full((n, 14), nan),
+            "sl_tau": np.full((n, 14), nan), "tau": np.full((n, model.nu), nan),
+            "qpos": np.full((n, model.nq), nan), "qvel": np.full((n, model.nv), nan),
+            "d_cmd": np.full((n, 2), nan), "sl_target": np.full((n, 14), nan),
+            "valid": np.zeros(n, bool)}
+
+
+def _record(rec: dict, i: int, robot, data, est, d_cmd) -> None:
+    idx = robot.idx
+    rec["time"][i] = data.time
+    rec["com"][i], rec["cos"][i], rec["d_xy"][i] = est.com, est.cos, est.d_xy
+    rec["phase"][i] = est.phase
+    rec["contact"][i] = [est.phase in (B.LEFT, B.DOUBLE), est.phase in (B.RIGHT, B.DOUBLE)]
+    rec["grf_z"][i] = est.fz
+    rec["base_pos"][i], rec["base_quat"][i] = data.qpos[:3], data.qpos[3:7]
+    rec["tau"][i] = data.actuator_force
+    rec["qpos"][i], rec["qvel"][i] = data.qpos, data.qvel
+    rec["d_cmd"][i] = d_cmd
+    if robot.has_sl:
+        rec["sl_q"][i] = data.qpos[idx.qpos_arm]
+        rec["sl_tau"][i] = data.actuator_force[idx.ctrl_arm]
+        rec["sl_target"][i] = data.ctrl[idx.ctrl_arm]
+    rec["valid"][i] = True
+
+
+def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioConfig(),
+              _setup_cache=None) -> dict:
+    """One trial. ``policy``: obs -> action (e.g. ``husls_lib.train.load_policy``).
+
+    Returns per-control-step arrays (T = duration / 20 ms): ``time`` (T,) s, ``com`` (T, 3),
+    ``cos`` (T, 3), ``d_xy`` (T, 2) m, ``phase`` (T,) contact phase, ``contact`` (T, 2),
+    ``grf_z`` (T, 2) N, ``base_pos`` (T, 3), ``base_quat`` (T, 4), ``sl_q`` / ``sl_tau`` /
+    ``sl_target`` (T, 14) rad / N m / rad (NaN for baseline), ``d_cmd`` (T, 2) m the error the
+    balancer acted on next, ``tau`` (T, nu) N m, ``qpos`` (T, nq), ``qvel`` (T, nv),
+    ``valid`` (T,), and ``fell``, ``fall_step`` (-1 if it did not fall), ``start_frame``.
+    """
+    cfg.validated()
+    env, robot, pose, balancer = _setup_cache or setup(scenario, cfg)
+    model, idx, ref = robot.model, robot.idx, env.reference
+    data, k0 = trial_start(robot, ref, seed, pose)
+    bw, mass, site_ids = B.body_weight(model), cfg.mass_of(get_scenario(scenario)), imitation_site_ids(model)
+    n = int(round(cfg.duration / C.CONTROL_DT))
+    rec = _empty_record(n, model)
+    last_action, d_cmd, prev_com, fall_step = np.zeros(env.action_size), np.zeros(2), None, -1
     for i in range(n):
         k = k0 + i
-        r = readings(model, data, site_ids)
-        obs = observation(env, r, k, last_action, mass, np)
+        obs = observation(env, readings(model, data, site_ids), k, last_action, mass, np)
         action = np.asarray(policy(obs), dtype=float)
         if not np.isfinite(action).all():  # a NaN control would be zeroed silently by MuJoCo
             fall_step = i
             break
-        q_ref = ref.frame(k + 1)["qpos"][7:]
-        data.ctrl[idx.ctrl_policy] = q_ref + env.config.action_scale * action
+        data.ctrl[idx.ctrl_policy] = ref.frame(k + 1)["qpos"][7:] + env.config.action_scale * action
         if balancer is not None:  # control fusion: arms from the balancer, legs from the policy
             data.ctrl[idx.ctrl_arm] = balancer.targets(d_cmd)
-        samples = []
-        for _ in range(substeps):
-            mujoco.mj_step(model, data)
-            samples.append(B.estimate(model, data, idx, bw, cfg.balance))
-        if PH.diverged(data):  # MuJoCo reset a NaN/huge state: the trial ends here, like a fall
+        est = step_and_estimate(robot, data, bw, cfg.balance)
+        if est is None:  # diverged: the trial ends here, like a fall
             fall_step = i
             break
-        est = B.average_estimates(samples)
         com_vel = np.zeros(3) if prev_com is None else (est.com - prev_com) / C.CONTROL_DT
         prev_com = est.com
-        d_raw = B.balance_error(est.com, com_vel, est.cos, cfg.balance.error)
-        d_cmd = B.command_error(cfg.balance, d_raw, d_cmd, C.CONTROL_DT)
-        rec["d_cmd"][i] = d_cmd
-        if robot.has_sl:
-            rec["sl_target"][i] = data.ctrl[idx.ctrl_arm]
-        rec["time"][i] = data.time
-        rec["com"][i], rec["cos"][i], rec["d_xy"][i] = est.com, est.cos, est.d_xy
-        rec["phase"][i] = est.phase
-        rec["contact"][i] = [est.phase in (B.LEFT, B.DOUBLE), est.phase in (B.RIGHT, B.DOUBLE)]
-        rec["grf_z"][i] = est.fz
-        rec["base_pos"][i], rec["base_quat"][i] = data.qpos[:3], data.qpos[3:7]
-        rec["tau"][i] = data.actuator_force
-        rec["qpos"][i], rec["qvel"][i] = data.qpos, data.qvel
-        if robot.has_sl:
-            rec["sl_q"][i] = data.qpos[idx.qpos_arm]
-            rec["sl_tau"][i] = data.actuator_force[idx.ctrl_arm]
-        rec["valid"][i] = True
+        d_cmd = B.command_error(cfg.balance, B.balance_error(est.com, com_vel, est.cos, cfg.balance.error),
+                                d_cmd, C.CONTROL_DT)
+        _record(rec, i, robot, data, est, d_cmd)
         last_action = action
-        r = {"qpos": data.qpos}
-        if float(env.fallen(r, ref.frame(k + 1), xp=np)) > 0:
+        if float(env.fallen({"qpos": data.qpos}, ref.frame(k + 1), xp=np)) > 0:
             fall_step = i
             break
-    rec["fell"] = fall_step >= 0
-    rec["fall_step"] = fall_step
-    rec["start_frame"] = k0
+    rec.update(fell=fall_step >= 0, fall_step=fall_step, start_frame=k0)
     return rec
 
 

@@ -37,8 +37,6 @@
 # %%
 import husls_lib  # first: headless rendering on machines without a display
 import json
-import tempfile
-from pathlib import Path
 
 import jax
 import matplotlib.pyplot as plt
@@ -48,23 +46,47 @@ import numpy as np
 from husls_lib import curriculum as CU
 from husls_lib import env as E
 from husls_lib import figures
+from husls_lib import quat as Q
 from husls_lib import reward as RW
 from husls_lib import train as T
 from husls_lib.robot import build_robot, format_table, render_frames
 from husls_lib.fast import fast_mode, pick
+from husls_lib.paths import RUNS_DIR
 
 VIDEO_SECONDS = pick(full=4.0, fast=1.0)
 VIDEO = pick(full=(480, 360), fast=(160, 120))
 print("fast mode:", fast_mode())
 
 # %% [markdown]
-# ## 1 · Reward weights (thesis) and kernel widths (ours)
+# ## 1 · The reward of one state, term by term
+#
+# Thesis Table reward_weights gives the weights; the kernel widths $\alpha_k$ are ours (the thesis
+# gives none) — or LocoMuJoCo's (`RW.locomujoco_config()`: $w\,e^{-\alpha\,\mathrm{mean}(err^2)}$,
+# α = 10, 2, 100, 10, 0.1), the framework the thesis's code appears to build on. Below, one simulated
+# state after a zero-action step, each imitation term computed by hand next to the library's value:
 
 # %%
 cfg = RW.RewardConfig()
-rows = [{"term": t, "weight": getattr(cfg, f"w_{t}"), "alpha": getattr(cfg, f"alpha_{t}", "-")}
-        for t in RW.TERMS]
-print(format_table(rows))
+print(format_table([{"term": t, "weight": getattr(cfg, f"w_{t}"), "alpha (ours)": getattr(cfg, f"alpha_{t}", "-"),
+                     "alpha (LocoMuJoCo)": RW.LOCOMUJOCO_ALPHAS.get(f"alpha_{t}", "-")} for t in RW.TERMS]))
+env = E.WalkEnv(E.EnvConfig(variant="sl", sl_mass=25.0, pose="static_reach"))
+s0 = jax.jit(env.reset)(jax.random.PRNGKey(0))
+s1, r = jax.jit(env.advance)(s0, jax.numpy.zeros(env.action_size))
+sim = env.features(r, s0.info["prev_site_pos"])
+ref = env.ref_features(env.ref_frame(s1.info["frame0"] + s1.info["t"]))
+err = {k: np.asarray(sim[k]) - np.asarray(ref[k]) for k in ("joint_pos", "joint_vel", "site_pos", "site_vel")}
+angle = np.asarray(Q.angle_between(sim["site_quat"], ref["site_quat"], jax.numpy))
+by_hand = {"joint_pos": cfg.w_joint_pos * np.exp(-cfg.alpha_joint_pos * np.sum(err["joint_pos"] ** 2)),
+           "joint_vel": cfg.w_joint_vel * np.exp(-cfg.alpha_joint_vel * np.sum(err["joint_vel"] ** 2)),
+           "site_pos": cfg.w_site_pos * np.exp(-cfg.alpha_site_pos * np.sum(err["site_pos"] ** 2)),
+           "site_quat": cfg.w_site_quat * np.exp(-cfg.alpha_site_quat * np.sum(angle ** 2)),
+           "site_vel": cfg.w_site_vel * np.exp(-cfg.alpha_site_vel * np.sum(err["site_vel"] ** 2))}
+library = RW.reward_terms(sim, ref, 0.0, cfg, jax.numpy)
+loco = RW.reward_terms(sim, ref, 0.0, RW.locomujoco_config(), jax.numpy)
+print(format_table([{"term": k, "by hand": round(float(v), 5), "library": round(float(library[k]), 5),
+                     "LocoMuJoCo kernel": round(float(loco[k]), 5)} for k, v in by_hand.items()]))
+print(f"survival {float(library['survival'])} per step: {float(library['survival']) / sum(by_hand.values()):.0f}x "
+      "all imitation terms together -- the policy is paid mostly for staying up")
 
 # %% [markdown]
 # ## 2 · The curriculum
@@ -82,7 +104,6 @@ print(format_table(CU.schedule_table(CU.CurriculumConfig())))
 # per step) until the robot falls — the open-loop reference cannot keep H1 up (notebook 02).
 
 # %%
-env = E.WalkEnv(E.EnvConfig(variant="sl", sl_mass=25.0, pose="static_reach"))
 print("observation size", env.observation_size, "| action size", env.action_size)
 zero = E.rollout(env, lambda obs: jax.numpy.zeros(env.action_size), jax.random.PRNGKey(0), 100)
 steps = int(np.argmax(zero["done"])) + 1 if zero["done"].any() else len(zero["done"])
@@ -93,60 +114,93 @@ ax.set(xlabel="control step", ylabel="weighted term", title=f"zero action: fell 
 ax.legend(); plt.show()
 
 # %% [markdown]
-# ## 4 · Train the smoke preset (live)
+# ## 4 · PPO, in the open (smoke preset, live)
+#
+# `husls_lib.train.train` is this brax call plus a CSV log, a progress bar, checkpoints and
+# `run.json`. The PPO hyper-parameters of a preset are one dictionary, `T.ppo_settings(cfg)`:
 
 # %%
-run_dir = Path(tempfile.mkdtemp(prefix="husls_smoke_"))
-meta = T.train("smoke", "sl", run_dir, seed=0)
-log = T.read_log(run_dir)
-print(f"{meta['final_step']} steps in {meta['wall_time_s']:.0f} s "
-      f"(first update after {meta['time_to_first_update_s']:.0f} s, mostly JIT); "
-      f"checkpoints at {meta['checkpoints']}")
+from brax.training.agents.ppo import train as ppo
+
+tcfg = T.preset("smoke")
+print({k: v for k, v in T.ppo_settings(tcfg).items() if k != "network_factory"})
+train_env = E.WalkEnv(E.EnvConfig(variant="sl", curriculum=CU.CurriculumConfig(total_steps=tcfg.num_timesteps),
+                                  num_envs=tcfg.num_envs, episode_length=tcfg.episode_length))
+curve = []
+make_policy, params, _ = ppo.train(
+    environment=train_env, num_timesteps=tcfg.num_timesteps, wrap_env_fn=E.wrap_for_training,
+    **T.ppo_settings(tcfg), seed=0, eval_env=T.NoEvalEnv(train_env.observation_size, train_env.action_size),
+    num_evals=2, run_evals=False, log_training_metrics=True,
+    training_metrics_steps=tcfg.batch_size * tcfg.unroll_length * tcfg.num_minibatches,
+    progress_fn=lambda step, m: curve.append((step, float(m.get("episode/sum_reward", np.nan)),
+                                              float(m.get("episode/stage", np.nan)) / max(float(m.get("episode/length", 1)), 1))))
+curve = [c for c in curve if np.isfinite(c[1])]
+print(f"{len(curve)} logged updates; last mean episode return {curve[-1][1]:.1f}")
+smoke_policy = make_policy(params, deterministic=True)
 
 # %% [markdown]
 # ## 5 · Training curves (thesis Fig. training_curves)
 #
-# Mean episode return and length against env steps, curriculum stage changes dashed. Drawn from the
-# shipped logs of the trained policies when present, else from the smoke run above.
+# Mean episode return and length against env steps of the shipped policies (their `log.csv`,
+# written by `python -m husls_lib.train`; the full command is in each `run.json`), curriculum stage
+# changes dashed. Per-term curves show what the policy was paid for: survival dominates.
+#
+# ![shipped training curves](../figures/training_curves.png)
 
 # %%
-shipped = [p for p in sorted(T.POLICIES_DIR.glob("*/log.csv")) if len(T.read_log(p)["env_steps"]) >= 2]
-if shipped:  # the trained policies' own logs and curriculum boundaries (run.json)
-    logs = {p.parent.name: T.read_log(p) for p in shipped}
-    boundaries = sorted({b for p in shipped if (p.parent / T.META_NAME).exists()
-                         for b in json.loads((p.parent / T.META_NAME).read_text())["curriculum_boundaries"]})
-    source = "shipped logs: " + ", ".join(p.parent.name for p in shipped)
-else:
-    logs, boundaries = {"smoke run": log}, meta["curriculum_boundaries"]
-    source = "this notebook's smoke run (no shipped policies yet)"
-fig = figures.training_curves(logs, boundaries, title=source)
+logs = {n: T.read_log(T.POLICIES_DIR / n) for n in ("baseline", "curriculum")}
+boundaries = json.loads((T.POLICIES_DIR / "curriculum" / T.META_NAME).read_text())["curriculum_boundaries"]
+fig = figures.training_curves(logs, boundaries, title="shipped logs")
 plt.show()
+fig, ax = plt.subplots(figsize=(9, 3))
+for t in ("joint_pos", "site_pos", "site_quat"):
+    ax.plot(logs["curriculum"]["env_steps"], logs["curriculum"][f"term_{t}"], label=t)
+ax.set(xlabel="env steps", ylabel="per-step weighted term", title="curriculum policy: imitation terms")
+ax.legend(); plt.show()
 
 # %% [markdown]
-# ## 6 · A trained policy, as a video
+# ## 6 · Does the shipped policy walk? The walking bar on a short run
 #
-# The shipped baseline policy (`data/policies/baseline`) walking unladen when it is there, else the
-# smoke run's policy. Rendered with the full visual model (the training model has no meshes).
+# `husls_lib.evaluate` checks survival, speed, heading and drift, and — from the simulated contact
+# forces — the gait: flight (neither foot loaded), touchdowns per foot per second against the
+# reference's, the GRF phase-plane angle, and the leg tracking error. A policy that hops passes the
+# first four and fails the gait. Here a short run of each shipped policy (the full bar: 100 × 10 s,
+# `python -m husls_lib.evaluate --policy data/policies/<name>`; its result is the folder's
+# `evaluation.json`).
 
 # %%
-shipped_baseline = T.POLICIES_DIR / "baseline"
-if (shipped_baseline / T.META_NAME).exists():
-    policy, video_env = T.load_policy(shipped_baseline), E.WalkEnv(E.EnvConfig(variant="baseline"))
-else:
-    policy, video_env = T.load_policy(run_dir), env
-walk = E.rollout(video_env, policy, jax.random.PRNGKey(1), int(VIDEO_SECONDS / 0.02))
-frames = render_frames(build_robot(video_env.config.variant), walk["qpos"], view="three_quarter",
-                       width=VIDEO[0], height=VIDEO[1])
+from husls_lib import evaluate as EV
+
+short = EV.EvalConfig(episodes=pick(full=20, fast=4), duration=pick(full=10.0, fast=3.0))
+bar = {}
+for name, conds in (("baseline", ["baseline"]), ("curriculum", ["neutral", "random_arms"])):
+    res = EV.evaluate(T.POLICIES_DIR / name, short, video=False, progress=False,
+                      out=RUNS_DIR / "notebook_03" / name, conditions=conds)
+    bar.update({r["condition"]: r for r in res["conditions"]})
+print(EV.format_table(list(bar.values()), short))
+walk = E.rollout(E.WalkEnv(E.EnvConfig(variant="baseline")), T.load_policy(T.POLICIES_DIR / "baseline"),
+                 jax.random.PRNGKey(1), int(VIDEO_SECONDS / 0.02))
+frames = render_frames(build_robot("baseline"), walk["qpos"], view="three_quarter", width=VIDEO[0], height=VIDEO[1])
 mediapy.show_video(frames, fps=50)
-print("episode return over the clip:", float(walk["reward"].sum()))
+
+# %% [markdown]
+# ## Try this
+#
+# * **A kernel width:** `RW.RewardConfig(alpha_site_pos=400.0)` in section 1 makes the site-position
+#   term 10x stricter; with the zero-action state above, expect it to drop toward 0 while the
+#   others stay.
 
 # %% [markdown]
 # ## Check
 
 # %%
-assert len(log["env_steps"]) >= 3 and np.isfinite(log["mean_episode_return"]).all()
-assert log["curriculum_stage"][-1] == 5  # the smoke run went through every stage
-assert meta["checkpoints"][-1] == meta["final_step"]
-assert frames.shape[0] == len(walk["qpos"]) and np.isfinite(walk["qpos"]).all()
+for k, v in by_hand.items():                                     # by hand = library
+    assert abs(v - float(library[k])) < 1e-6, k
 assert zero["terms"]["survival"][0] == 5.0
+assert len(curve) >= 2 and np.isfinite([c[1] for c in curve]).all()
+assert np.isfinite(np.asarray(smoke_policy(train_env.reset(jax.random.PRNGKey(0)).obs, jax.random.PRNGKey(0))[0])).all()
+for cond in ("baseline", "neutral"):                             # the shipped policies walk, not hop
+    r = bar[cond]
+    assert r["pass"]["survival"] and r["pass"]["flight"] and r["pass"]["grf"], (cond, r["pass"])
+assert frames.shape[0] == len(walk["qpos"]) and np.isfinite(walk["qpos"]).all()
 print("notebook 03 checks passed")

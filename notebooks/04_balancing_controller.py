@@ -24,62 +24,124 @@
 #   the CoS is the stance foot's contact-area centre in single support and the force-weighted mean
 #   of the CoPs in double support — averaged over the 5 physics steps of a control step.
 # * **Control**: $q_{target} = q_{base} - K_p^{arm} d_{xy}$, $d_{xy} = CoM_{xy} - CoS_{xy}$, tracked by
-#   the arm servos $\tau = K_p (q_{target} - q) - K_d \dot q$; $K_p^{arm} = g\,\mathrm{pinv}(J_{xy})$ from
-#   the CoM Jacobian of the arm joints, $K_d$ critically damped.
+#   the arm servos $\tau = K_p (q_{target} - q) - K_d \dot q$.
 #
-# This notebook runs one dynamic-balancing trial with the shipped curriculum policy
-# (`data/policies/curriculum`, made by `python -m husls_lib.train --variant sl ...`), shows what the
-# estimator and the controller do in it, and tunes the gain $g$ with a small sweep whose objective
-# is stated.
+# This notebook derives the gain matrix, writes the control-fusion loop out for one trial (and
+# checks it against the library's `run_trial`), measures **how much the arms can actually move the
+# CoM** (the balancer's authority), and shows the variant × gain sweep behind the default gain.
+# Policy: the shipped curriculum policy (`data/policies/curriculum`, see its `run.json` for the
+# command that trained it).
+#
+# ![the shipped dynamic-balancing SL joint angles](../figures/sl_joint_angles.png)
 
 # %%
 import husls_lib  # first: headless rendering on machines without a display
+import json
+
 import matplotlib.pyplot as plt
 import mediapy
+import mujoco
 import numpy as np
 
 from husls_lib import balance as B
 from husls_lib import constants as C
 from husls_lib import metrics as M
 from husls_lib import scenarios as S
+from husls_lib.env import imitation_site_ids, observation, readings
 from husls_lib.fast import fast_mode, pick
-from husls_lib.robot import build_robot, format_table, render_frames
-from husls_lib.train import POLICIES_DIR, load_policy
+from husls_lib.paths import POLICIES_DIR, RESULTS_DIR
+from husls_lib.robot import format_table, render_frames
+from husls_lib.train import load_policy
 
 TRIAL_SECONDS = pick(full=10.0, fast=2.0)
-SWEEP_GAINS = pick(full=S.SWEEP_GAINS, fast=(0.0, 0.05))
-SWEEP_SEEDS = pick(full=(0, 1, 2), fast=(0,))
+SWEEP_GAINS = pick(full=(0.05, 0.2), fast=(0.05,))
+SWEEP_SEEDS = pick(full=(100, 101, 102), fast=(100,))
 SWEEP_SECONDS = pick(full=5.0, fast=1.0)
 VIDEO = pick(full=(480, 360), fast=(160, 120))
 print("fast mode:", fast_mode())
 policy = load_policy(POLICIES_DIR / "curriculum")
 
 # %% [markdown]
-# ## 1 · The controller's gains
+# ## 1 · The gain matrix, derived
 #
-# $K_p^{arm}$ (14 × 2, rad per m of CoM–CoS error) at the neutral base pose, and the servo gains.
-
-# %%
-robot = build_robot("sl", pose="neutral")
-robot.set_sl_mass(25.0)
-bal = B.make_balancer(robot, B.BalanceConfig())
-rows = [{"joint": C.SL_ARM_JOINTS[j], "K_arm x (rad/m)": round(float(bal.K[j, 0]), 3),
-         "K_arm y (rad/m)": round(float(bal.K[j, 1]), 3), "K_p": float(bal.kp[j]),
-         "K_d": round(float(bal.kd[j]), 2)} for j in range(14)]
-print(format_table(rows))
-
-# %% [markdown]
-# ## 2 · One dynamic-balancing trial
+# The arms should shift the whole-body CoM by $-g\,d_{xy}$. To first order a change $\delta q$ of the
+# 14 arm joints moves the CoM by $J_{xy}\,\delta q$, with $J_{xy}$ (2 × 14) the CoM Jacobian of the arm
+# joints at the base pose. The smallest joint motion that asks for $-g\,d$ is
+# $\delta q = -g\,J_{xy}^{+} d$, so $K_p^{arm} = g\,J_{xy}^{+}$. MuJoCo gives $J$ directly
+# (`mj_jacSubtreeCom` of the world body); the servo damping is chosen critically damped,
+# $K_d = 2\zeta\sqrt{K_p M_{ii}}$, from the joint-space inertia:
 
 # %%
 cfg = S.ScenarioConfig(duration=TRIAL_SECONDS, seeds=(0,))
-trial = S.run_trial("dynamic", policy, 0, cfg)
+built = S.setup("neutral_balanced", cfg)        # env, robot (25 kg), pose, balancer
+env, robot, pose, bal = built
+model, idx = robot.model, robot.idx
+g = cfg.balance.gain
+
+data = mujoco.MjData(model)
+data.qpos[:] = robot.stand_qpos(pose)
+mujoco.mj_forward(model, data)
+jac = np.zeros((3, model.nv))
+mujoco.mj_jacSubtreeCom(model, data, jac, 0)    # body 0: the CoM of the whole model
+J_xy = jac[:2, idx.qvel_arm]                    # (2, 14) m/rad
+K = g * np.linalg.pinv(J_xy)                    # (14, 2) rad/m
+M_full = np.zeros((model.nv, model.nv))
+mujoco.mj_fullM(model, data, M_full)
+kd = 2.0 * cfg.balance.damping_ratio * np.sqrt(bal.kp * np.diag(M_full)[idx.qvel_arm])
+
+print("largest |K| entries (rad per m of error):", np.round(np.abs(K).max(0), 2), "for (x, y)")
+print("library agrees:", np.allclose(K, bal.K), np.allclose(kd, bal.kd))
+rows = [{"joint": C.SL_ARM_JOINTS[j], "K x (rad/m)": round(float(K[j, 0]), 3), "K y (rad/m)": round(float(K[j, 1]), 3),
+         "K_p": float(bal.kp[j]), "K_d": round(float(kd[j]), 2)} for j in range(14)]
+print(format_table(rows))
+
+# %% [markdown]
+# **Sign check.** A CoM ahead of and left of the support ($d = (+5, +2)$ cm) must ask the arms for a
+# shift back and right:
+
+# %%
+d_test = np.array([0.05, 0.02])
+asked = B.requested_shift(bal, bal.targets(d_test))
+print("requested CoM shift (m):", np.round(asked, 4), "= -g d:", np.round(-g * d_test, 4))
+
+# %% [markdown]
+# ## 2 · The control-fusion loop, written out
+#
+# Each 20 ms: the policy sees the native-MuJoCo observation and sets the legs' targets (reference plus
+# residual); the balancer overrides the arm targets from the last error; physics runs 5 substeps with
+# the estimator at each; the new error is masked / filtered by the balancer's settings. This is
+# `husls_lib.scenarios.run_trial` without the bookkeeping:
+
+# %%
+data, k0 = S.trial_start(robot, env.reference, seed=0, pose=pose)
+bw, ids = B.body_weight(model), imitation_site_ids(model)
+last_action, d_cmd, prev_com, coms = np.zeros(env.action_size), np.zeros(2), None, []
+for i in range(int(round(TRIAL_SECONDS / C.CONTROL_DT))):
+    k = k0 + i
+    obs = observation(env, readings(model, data, ids), k, last_action, cfg.mass_of(S.get_scenario("neutral_balanced")), np)
+    action = np.asarray(policy(obs), dtype=float)
+    data.ctrl[idx.ctrl_policy] = env.reference.frame(k + 1)["qpos"][7:] + env.config.action_scale * action  # legs: policy
+    data.ctrl[idx.ctrl_arm] = bal.targets(d_cmd)                                                          # arms: balancer
+    est = S.step_and_estimate(robot, data, bw, cfg.balance)                   # 5 physics substeps + estimator
+    com_vel = np.zeros(3) if prev_com is None else (est.com - prev_com) / C.CONTROL_DT
+    prev_com = est.com
+    d_cmd = B.command_error(cfg.balance, B.balance_error(est.com, com_vel, est.cos), d_cmd, C.CONTROL_DT)
+    last_action = action
+    coms.append(est.com)
+    if env.fallen({"qpos": data.qpos}, env.reference.frame(k + 1), xp=np) > 0:
+        break
+coms = np.array(coms)
+
+trial = S.run_trial("neutral_balanced", policy, 0, cfg, _setup_cache=built)
 v = trial["valid"]
+print(f"{len(coms)} steps written out, {v.sum()} from run_trial; same CoM path:",
+      np.allclose(coms[: v.sum()], trial["com"][v], atol=1e-9))
+
+# %%
 t = trial["time"][v]
-print(f"{v.sum()} control steps recorded, fell: {trial['fell']}")
 fig, ax = plt.subplots(3, 1, figsize=(10, 7), sharex=True)
 ax[0].plot(t, trial["com"][v, 1], label="CoM y"); ax[0].plot(t, trial["cos"][v, 1], label="CoS y")
-ax[0].set(ylabel="m", title="lateral CoM and CoS"); ax[0].legend()
+ax[0].set(ylabel="m", title="lateral CoM and CoS (the CoS jumps at every contact switch)"); ax[0].legend()
 ax[1].plot(t, trial["grf_z"][v, 0] / 1e3, label="left"); ax[1].plot(t, trial["grf_z"][v, 1] / 1e3, label="right")
 ds = trial["phase"][v] == B.DOUBLE
 ax[1].fill_between(t, 0, 1, where=ds, transform=ax[1].get_xaxis_transform(), alpha=0.15, color="k",
@@ -92,54 +154,77 @@ ax[2].set(xlabel="time (s)", ylabel="deg from start", title="arm response"); ax[
 plt.tight_layout(); plt.show()
 
 # %% [markdown]
-# The CoS jumps from foot to foot at every contact switch; the CoM moves smoothly between them.
-# $D(t) = \lVert CoM_{xy} - CoS_{xy} \rVert$ and its per-cycle minimum (GCSM, thesis Eq. gcsm):
+# ## 3 · How much can the arms move the CoM? (the balancer's authority)
+#
+# Requested shift $J_{xy}(q_{target} - q_{base})$ against the shift the arms actually make (the CoM
+# minus the CoM with the arms put back at $q_{base}$, exact kinematics), and the largest shift the arms
+# can reach per direction within the ±0.5 rad offset cap. Then $d$ split into its sagittal and lateral
+# parts per contact phase: in single support most of $d$ is the normal sideways offset of the stance
+# foot, which the thesis's law answers by swinging the arms sideways at every step.
 
 # %%
-d = M.com_cos_distance(trial["com"][v][:, :2], trial["cos"][v][:, :2])
-ok = np.isfinite(d)
-peaks = M.cycle_peaks(d[ok], C.CONTROL_DT)
-print("cycles:", max(len(peaks) - 1, 0), "| GCSM (m):", np.round(M.gcsm(d[ok], peaks), 3))
+req = B.requested_shift(bal, trial["sl_target"][v])
+real = B.realised_shift(model, trial["qpos"][v], idx.qpos_arm, bal.q_base)
+reach = B.reachable_shift(robot, pose, bal.max_offset)
+D = M.com_cos_distance(trial["com"][v][:, :2], trial["cos"][v][:, :2])
+print(f"requested |shift| mean {np.nanmean(np.linalg.norm(req, axis=1)) * 1e3:.1f} mm, realised mean "
+      f"{np.nanmean(np.linalg.norm(real, axis=1)) * 1e3:.1f} mm (max {np.nanmax(np.linalg.norm(real, axis=1)) * 1e3:.1f}); "
+      f"CoM-CoS distance D mean {np.nanmean(D) * 1e3:.0f} mm")
+print("reachable CoM shift at 25 kg (mm):", {k: round(v_ * 1e3, 1) for k, v_ in reach.items()})
+print(format_table([{"phase": ph, **{k: (round(x, 3) if isinstance(x, float) else x) for k, x in r.items()}}
+                    for ph, r in B.d_by_phase({k: trial[k][None] for k in ("d_xy", "phase", "valid")}).items()]))
+fig, ax = plt.subplots(1, 2, figsize=(11, 3.2), sharey=True)
+for a, axis in zip(ax, "xy"):
+    j = "xy".index(axis)
+    a.plot(t, req[:, j] * 1e3, label="requested"); a.plot(t, real[:, j] * 1e3, label="realised")
+    a.set(xlabel="time (s)", title=f"CoM shift by the arms, {axis}", ylabel="mm"); a.legend(fontsize=8)
+plt.tight_layout(); plt.show()
 
 # %% [markdown]
-# ## 3 · Video
+# ## 4 · Video
 
 # %%
 frames = render_frames(robot, trial["qpos"][v][::2], view="three_quarter", width=VIDEO[0], height=VIDEO[1])
 mediapy.show_video(frames, fps=25)
 
 # %% [markdown]
-# ## 4 · Tuning the gain g
+# ## 5 · Choosing the balancer: variant × gain, objective stated first
 #
-# A small sweep over $g$ on dynamic-balancing trials, same seeds for every gain; the objective is
-# printed below (`husls_lib.scenarios.SWEEP_OBJECTIVE`). As in the thesis, start from low values:
-# a policy trained with still arms is thrown by large arm swings. The default `BalanceConfig.gain`
-# is the best gain of the shipped full-size sweep shown after this one.
+# `husls_lib.scenarios.gain_sweep` runs the balancer-off control and every variant × gain on the
+# tuning seeds (100…, disjoint from the study's seeds 0…9), rejects any setting with a fall, and keeps
+# the best only if a paired test says it beats the balancer off. Below a small sweep; then the shipped
+# full-size one (`data/results/gain_sweep.json`, its command printed with it).
 
 # %%
-sweep = S.gain_sweep(policy, SWEEP_GAINS, S.ScenarioConfig(duration=SWEEP_SECONDS, seeds=SWEEP_SEEDS))
+sweep = S.gain_sweep(policy, ["thesis", "lowpass_0.8s"], SWEEP_GAINS,
+                     S.ScenarioConfig(duration=SWEEP_SECONDS, seeds=SWEEP_SEEDS), progress=False)
 print("objective:", sweep["objective"])
-print(format_table([{k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()} for r in sweep["rows"]]))
-print("best gain:", sweep["best_gain"], "| default:", B.BalanceConfig().gain)
+table = lambda rows: format_table([{k: (round(x, 4) if isinstance(x, float) else x) for k, x in r.items()  # noqa: E731
+                                    if k != "gcsm_per_trial"} for r in rows])
+print(table(sweep["rows"]))
+shipped = json.loads((RESULTS_DIR / S.SWEEP_FILE).read_text())
+print("\nshipped:", shipped["command"], "| policy:", shipped["policy"], "| git", shipped["git_revision"])
+print(table(shipped["rows"]))
+print("best:", shipped["best"], "| BalanceConfig default gain:", B.BalanceConfig().gain)
 
 # %% [markdown]
-# The full-size sweep shipped with the package (`data/results/gain_sweep.json`; the command
-# that wrote it is printed with it):
-
-# %%
-import json
-
-shipped = json.loads((S.RESULTS_DIR / S.SWEEP_FILE).read_text())
-print(shipped["command"], "| policy:", shipped["policy"], "| git", shipped["git_revision"])
-print(format_table([{k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()} for r in shipped["rows"]]))
-print("best gain:", shipped["best_gain"], "| default:", B.BalanceConfig().gain)
+# ## Try this
+#
+# * **Gain:** `S.ScenarioConfig(balance=B.BalanceConfig(gain=0.2))` in section 2 — four times the
+#   default. Expect larger arm swings (section 3's requested shift grows 4×; the realised one less,
+#   as offsets hit the ±0.5 rad cap) and, with a policy trained without moving arms, falls.
+# * **Axes:** `B.BalanceConfig(axes="x")` keeps only the sagittal error: the arms stop swinging
+#   sideways at every step.
 
 # %% [markdown]
 # ## Check
 
 # %%
+assert np.allclose(K, bal.K) and np.allclose(kd, bal.kd)                      # derivation = library
+assert np.allclose(asked, -g * d_test, atol=1e-9) and asked[0] < 0 and asked[1] < 0  # the sign reduces d
+assert np.allclose(coms[: v.sum()], trial["com"][v], atol=1e-9)                # loop = run_trial
 assert v[0] and np.isfinite(trial["com"][v]).all() and np.isfinite(trial["sl_tau"][v]).all()
-assert len(sweep["rows"]) == len(SWEEP_GAINS) and shipped["objective"] == S.SWEEP_OBJECTIVE
+assert np.nanmax(np.linalg.norm(real, axis=1)) <= max(reach.values()) + 0.01  # within what is reachable
+assert shipped["objective"] == S.SWEEP_OBJECTIVE and sweep["rows"][0]["variant"] == "off"
 assert frames.ndim == 4 and frames.shape[0] >= 1
-assert np.all(np.abs(trial["sl_q"][v] - trial["sl_q"][v][0]).max(0) < 0.5 + 0.2)  # offsets capped (+ tracking)
 print("notebook 04 checks passed")

@@ -13,39 +13,39 @@
 # ---
 
 # %% [markdown]
-# # 06 · The thesis's figures and the results table
+# # 06 · The thesis's figures, the study's results, and what they say
 #
-# Every results figure of thesis Ch. 3, drawn from the shipped files only: the training logs
-# (`data/policies/*/log.csv`, made by `python -m husls_lib.train`) and the scenario recordings
-# (`data/results/*.npz`, made by `python -m husls_lib.reproduce` — 10 trials of 10 s per scenario).
-# The one command `python -m husls_lib.reproduce` regenerates all of it; this notebook explains each
-# figure next to the thesis's claim. Fast mode draws the same figures from the same files.
+# Every results figure of thesis Ch. 3 plus the factorial of notebook 05, drawn from the shipped files
+# only: the training logs (`data/policies/*/log.csv`, made by `python -m husls_lib.train`) and the
+# scenario recordings (`data/results/<cell>.npz`, made by `python -m husls_lib.reproduce --out
+# data/results --figures figures`, 10 trials of 10 s per cell). The reading at the end is built from
+# those files, so it cannot go stale; figures drawn here go to `runs/`.
+#
+# ![the factorial at a glance](../figures/factorial.png)
 
 # %%
 import husls_lib  # first: headless rendering on machines without a display
 import json
-import tempfile
-from pathlib import Path
 
 import matplotlib.pyplot as plt
+import numpy as np
 from IPython.display import Markdown, display
 
 from husls_lib import figures as F
+from husls_lib import metrics as M
 from husls_lib import reproduce as RP
 from husls_lib import scenarios as S
-from husls_lib.fast import fast_mode
-from husls_lib.train import POLICIES_DIR, read_log
+from husls_lib.paths import POLICIES_DIR, RESULTS_DIR, RUNS_DIR
+from husls_lib.train import read_log
 
-results = {name: S.load_results(S.RESULTS_DIR / f"{name}.npz") for name in S.SCENARIOS}
-meta = {name: r["meta"] for name, r in results.items()}
-print({n: (m.get("command"), m.get("seeds")) for n, m in meta.items()})
-OUT = RP.FIGURES_DIR if not fast_mode() else Path(tempfile.mkdtemp(prefix="husls_figures_"))
+results = {name: S.load_results(RESULTS_DIR / f"{name}.npz") for name in S.SCENARIOS}
+print({n: (r["meta"].get("command"), len(r["meta"]["seeds"]), r["meta"]["duration_s"]) for n, r in results.items()})
+OUT = RUNS_DIR / "notebook_06"
 
 # %% [markdown]
 # ## Training curves (thesis Fig. training_curves)
 #
-# Mean episode return and length of the two shipped policies; curriculum stage changes dashed. The
-# thesis shows return and length climbing with dips at stage changes as the payload grows.
+# Mean episode return and length of the two shipped policies; dashed: curriculum stage changes.
 
 # %%
 logs = {n: read_log(POLICIES_DIR / n) for n in ("baseline", "curriculum")}
@@ -55,8 +55,9 @@ fig = F.training_curves(logs, bounds, "shipped training logs"); plt.show()
 # %% [markdown]
 # ## CoM trajectories (thesis Fig. com_trajectory_final)
 #
-# Thesis: the static payload's CoM path departs most from baseline walking (DTW 123.71), dynamic
-# balancing brings it back towards it (65.54, −47 %).
+# Top view of seed 0's CoM path per cell; the legend gives the median DTW to the baseline's path.
+# Thesis: static payload 123.71, dynamic balancing 65.54 (−47 %). Absolute-path DTW also counts
+# sideways drift of the whole path, hence the detrended DTW and the lateral-drift row below.
 
 # %%
 fig = F.com_trajectories(results); plt.show()
@@ -65,7 +66,8 @@ fig = F.com_trajectories(results); plt.show()
 # ## CoM–CoS distance over a trial (thesis Fig. com_cos_distance_time_final)
 #
 # D(t) peaks at every contact switch (the CoS jumps to the new stance foot) and falls as the CoM
-# travels over the support; double support shaded.
+# travels over the support; grey bands: the baseline's double support. **Gaps** in a trace are steps
+# with no foot loaded above 5 % of body weight (flight): there the CoS, and so D, is undefined.
 
 # %%
 fig = F.com_cos_distance_time(results); plt.show()
@@ -73,59 +75,102 @@ fig = F.com_cos_distance_time(results); plt.show()
 # %% [markdown]
 # ## Stability (thesis Fig. stability_analysis_final)
 #
-# GCSM per gait cycle (lower = the CoM came closer to its support); thesis: dynamic balancing has the
-# lowest GCSM. Right: the averaged, time-normalised recovery cycle.
+# Left: GCSM per gait cycle (box: quartiles; whiskers: 1.5 IQR; **diamond: mean**). Cycles of one trial
+# are not independent, so the tests below use one median per trial. Right: the averaged,
+# time-normalised recovery cycle (shaded: ± 1 s.d.).
 
 # %%
 fig = F.stability_analysis(results); plt.show()
 
 # %% [markdown]
-# ## GRF phase plane (thesis Fig. grf_analysis_final)
+# ## GRF phase plane (thesis Fig. grf_analysis_final), and the angle by hand
 #
-# Left vs right vertical GRF; anti-phase loading lies along 135°. Thesis orientation errors:
-# baseline 8.37°, static 5.59°, dynamic 1.95°. The eigenvalue ratio says how elongated the cloud is
-# (near 1, the angle means little).
+# Left vs right vertical GRF per cell, in body weights. Perfect anti-phase loading lies on the dashed
+# **135° line**; the ellipse is the PCA fit (2 s.d.) on *contact* samples — flight samples sit at (0, 0)
+# and would tilt it toward the in-phase diagonal, so they are dropped and counted. "Variance ratio" =
+# major / minor variance: near 1 the cloud is round and its angle means little. The angle is the first
+# principal component's direction; computed here by hand for the baseline, next to the library's value:
 
 # %%
 fig = F.grf_phase_plane(results); plt.show()
+r = results["baseline"]
+grf = np.concatenate([r["grf_z"][s][r["valid"][s]] for s in range(len(r["valid"]))]) / float(r["body_weight"])
+grf = grf[(grf > 0.05).any(axis=1) & np.isfinite(grf).all(axis=1)]        # contact samples
+vals, vecs = np.linalg.eigh(np.cov((grf - grf.mean(0)).T))
+major = vecs[:, np.argmax(vals)]
+angle = np.degrees(np.arctan2(major[1], major[0])) % 180.0
+by_hand = min(abs(angle - 135.0) % 180.0, 180.0 - abs(angle - 135.0) % 180.0)
+library = M.scenario_grf_pca(r).orientation_error_deg
+print(f"baseline orientation error: by hand {by_hand:.3f}°, library {library:.3f}°")
 
 # %% [markdown]
 # ## Beyond the thesis: SL joints over the gait cycle, and torque demand
 #
-# The thesis's future work asks how the arms move within a gait cycle; its main limitation is that
-# torques were not limited in simulation — the second figure shows the 99th-percentile demand of
-# each actuator against its real motor limit.
+# First: SL joint angles time-locked to the gait cycle in the balanced neutral cell (**shaded bands:
+# ± 1 s.d. over cycles**). Second: each actuator's 99th-percentile |torque| over its real motor limit
+# (dashed line = the limit). The Gen3's joint 7 (wrist) carries almost no load, so its bars are near
+# zero. The thesis does not limit torques in simulation (its first limitation); the figure shows by
+# how much the demand exceeds real motors.
 
 # %%
-fig = F.sl_joint_angles(results["dynamic"]); plt.show()
-fig = F.torque_demand(results, RP.torque_limits("sl")); plt.show()
+fig = F.sl_joint_angles(results["neutral_balanced"]); plt.show()
+limits = RP.torque_limits("sl")
+fig = F.torque_demand(results, limits); plt.show()
+worst = {}
+for name, res in results.items():
+    tau = np.concatenate([res["tau"][s][res["valid"][s]] for s in range(len(res["valid"]))])
+    p99 = np.percentile(np.abs(tau), 99, axis=0)
+    for a, x in zip(res["meta"]["actuators"], p99):
+        worst[a] = max(worst.get(a, 0.0), x / limits[a])
+top = max(worst, key=worst.get)
+print(f"largest demand: {top} at {worst[top]:.1f}x its motor limit")
 
 # %% [markdown]
 # ## The results table
 #
-# Our median and bootstrap 95 % CI per scenario next to the thesis's numbers, with a Mann–Whitney
-# test of each claimed ordering.
+# Declared metrics, per-cell medians with bootstrap CIs, the factorial's contrasts (paired Wilcoxon
+# on per-trial values), and a verdict per thesis claim.
 
 # %%
-rows = RP.results_table(results)
-RP.write_table(rows, OUT, note="From the shipped data/results files (see their metadata).")
-made = RP.make_figures(results, OUT)
-display(Markdown(RP.format_markdown(rows)))
+tables = RP.results_tables(results)
+RP.write_table(tables, OUT, note="From the shipped data/results files (see their metadata).")
+made = RP.make_figures(results, OUT, tables=tables)
+display(Markdown(RP.format_markdown(tables)))
 
 # %% [markdown]
-# **Reading of the shipped files** (curriculum policy 40.14 M steps, balancer gain 0.05, no trial
-# fell): the thesis's balancing claims are *not* reproduced. Dynamic balancing moves the CoM path
-# further from baseline walking than the static payload does (DTW up, the thesis found −47 %), and
-# its GCSM is the highest, not the lowest. Its GRF orientation error is lower than the static
-# payload's (significant), as in the thesis, but both are far from anti-phase (~70–80° against the
-# thesis's 2–6°). The gain had to stay small for the policy (trained with still arms) to keep
-# walking, so dynamic vs static here is mostly neutral vs forward-reaching arms; see notebook 04.
+# ## Reading of the shipped files (built from them)
+
+# %%
+def reading(tables: dict) -> str:
+    s = tables["summaries"]
+    lines = [f"* {v['thesis']}: **{v['verdict']}**" for v in tables["verdicts"]]
+    lines.append(f"* DTW (absolute) static_reach {s['dtw']['static_reach']['median']:.1f} vs neutral_balanced "
+                 f"{s['dtw']['neutral_balanced']['median']:.1f} (thesis 123.71 vs 65.54); detrended "
+                 f"{s['dtw_detrended']['static_reach']['median']:.1f} vs {s['dtw_detrended']['neutral_balanced']['median']:.1f}.")
+    f = tables["falls"]
+    lines.append("* trials that fell: " + ", ".join(f"{c} {n}/{k}" for c, (n, k) in f.items()) + ".")
+    lines.append(f"* the largest torque demand is {top} at {worst[top]:.1f}x its motor limit.")
+    return "\n".join(lines)
+
+
+text = reading(tables)
+display(Markdown(text))
+
+# %% [markdown]
+# ## Try this
+#
+# * **DTW coordinates:** `M.dtw(res["com"][0][:, :2], base["com"][0][:, :2])` uses only x, y; compare with
+#   y alone (`[:, 1:2]`) to see how much of the thesis's DTW is sideways motion.
 
 # %% [markdown]
 # ## Check
 
 # %%
-assert len(made) == 7 and all(p.stat().st_size > 1000 for p in made)
-assert {r["scenario"] for r in rows} == set(S.SCENARIOS)
-assert (OUT / "results.md").exists() and (OUT / "results.csv").exists()
+assert abs(by_hand - library) < 1e-6                                          # by hand = library
+shipped = (RESULTS_DIR.parent.parent / "figures" / "results.md").read_text()
+for v in tables["verdicts"]:                                                   # prose = shipped table
+    assert f"**{v['verdict']}**" in shipped, v["claim"]
+assert f"{tables['summaries']['dtw']['static_reach']['median']:.4g}" in shipped
+assert len(made) == 8 and all(p.stat().st_size > 1000 for p in made)
+assert set(tables["summaries"]["gcsm"]) == set(S.SCENARIOS)
 print("notebook 06 checks passed")

@@ -144,3 +144,24 @@ def test_balancer_variants_mask_filter_and_capture_point():
                        ({"filter_tau": -1.0}, "filter_tau"), ({"gain": float("nan")}, "gain")):
         with pytest.raises(ValueError, match=match):
             BB.BalanceConfig(**bad).validated()
+
+
+def test_authority_requested_realised_reachable():
+    from husls_lib import balance as BB
+
+    robot = build_robot("sl", pose="neutral")
+    bal = BB.make_balancer(robot, BB.BalanceConfig(gain=0.1))
+    d = np.array([0.05, -0.02])
+    target = bal.targets(d)
+    np.testing.assert_allclose(BB.requested_shift(bal, target), -0.1 * d, atol=1e-9)  # -g d, no clipping
+    q = robot.stand_qpos("neutral")
+    q[robot.idx.qpos_arm] = target
+    real = BB.realised_shift(robot.model, q[None], robot.idx.qpos_arm, bal.q_base)[0]
+    np.testing.assert_allclose(real, -0.1 * d, atol=2e-3)  # first order holds for small shifts
+    reach = BB.reachable_shift(robot, "neutral", 0.5)
+    assert set(reach) == {"+x", "-x", "+y", "-y"} and all(0.0 < v < 0.2 for v in reach.values())
+    res = {"d_xy": np.array([[[0.1, 0.2], [0.0, -0.1], [np.nan, np.nan]]]),
+           "phase": np.array([[B.LEFT, B.DOUBLE, B.FLIGHT]]), "valid": np.ones((1, 3), bool)}
+    split = BB.d_by_phase(res)
+    assert split["left"] == {"steps": 1, "sagittal_m": 0.1, "lateral_m": 0.2}
+    assert split["double"]["lateral_m"] == pytest.approx(0.1) and split["right"]["steps"] == 0

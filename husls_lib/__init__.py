@@ -14,3 +14,17 @@ if _sys.platform.startswith("linux") and not _os.environ.get("DISPLAY"):
     _os.environ.setdefault("PYOPENGL_PLATFORM", _os.environ["MUJOCO_GL"])
 
 __version__ = "0.1.0"
+
+
+def quiet_mjx_import() -> None:
+    """Import ``mujoco.mjx`` once without its "Failed to import warp" lines (brax imports MJX;
+    we never use its optional Warp backend). Anything else it prints is passed on."""
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        import mujoco.mjx  # noqa: F401
+    for line in buf.getvalue().splitlines():
+        if not line.startswith(("Failed to import warp", "Failed to import mujoco_warp")):
+            print(line)

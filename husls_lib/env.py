@@ -47,7 +47,11 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 import numpy as np
-from brax.envs.base import Env, State, Wrapper
+
+import husls_lib
+
+husls_lib.quiet_mjx_import()  # before brax, which imports MJX
+from brax.envs.base import Env, State, Wrapper  # noqa: E402
 
 from husls_lib import constants as C
 from husls_lib import curriculum as CU

@@ -31,13 +31,14 @@ import jax
 import numpy as np
 
 from husls_lib import curriculum as CU
+from husls_lib import paths as P
 from husls_lib import reward as RW
 from husls_lib.env import EnvConfig, WalkEnv, wrap_for_training
 from husls_lib.provenance import git_revision, machine
 
 LOG_NAME, META_NAME, CKPT_DIR = "log.csv", "run.json", "checkpoints"
 NET_CONFIG = "ppo_network_config.json"  # written by brax next to each checkpoint
-POLICIES_DIR = Path(__file__).resolve().parent.parent / "data" / "policies"  # shipped policies
+POLICIES_DIR = P.POLICIES_DIR  # shipped policies
 TERMS = RW.TERMS
 LOG_COLUMNS = ("env_steps", "wall_time_s", "steps_per_s", "mean_episode_return",
                "mean_episode_length", "curriculum_stage", "mean_sl_mass_kg",
@@ -161,14 +162,51 @@ class NoEvalEnv:
         raise NotImplementedError("evaluation inside ppo.train is off; use husls_lib.evaluate")
 
 
-def latest_checkpoint(run_dir) -> tuple[Path, int]:
-    """(path, env step) of the newest checkpoint in ``run_dir/checkpoints``."""
+def complete_checkpoints(run_dir) -> list[tuple[int, Path]]:
+    """(env step, path) of every *complete* checkpoint in ``run_dir/checkpoints``, oldest first:
+    a folder named by its step holding brax's network config and orbax's metadata. Leftovers of
+    an interrupted save (``NNN.orbax-checkpoint-tmp``, an empty or half-written folder) are skipped."""
     ckpts = Path(run_dir) / CKPT_DIR
-    steps = sorted(int(p.name) for p in ckpts.glob("[0-9]*") if p.is_dir()) if ckpts.is_dir() else []
-    if not steps:
-        raise FileNotFoundError(f"no checkpoint in {ckpts}; train first with "
-                                f"`python -m husls_lib.train --out {run_dir}`")
-    return ckpts / f"{steps[-1]:012d}", steps[-1]
+    out = []
+    if ckpts.is_dir():
+        for p in ckpts.iterdir():
+            if p.is_dir() and p.name.isdigit() and (p / NET_CONFIG).is_file() and (p / "_METADATA").is_file():
+                out.append((int(p.name), p))
+    return sorted(out)
+
+
+def latest_checkpoint(run_dir) -> tuple[Path, int]:
+    """(path, env step) of the newest complete checkpoint in ``run_dir/checkpoints``
+    (:func:`complete_checkpoints`)."""
+    done = complete_checkpoints(run_dir)
+    if not done:
+        ckpts = Path(run_dir) / CKPT_DIR
+        partial = sorted(p.name for p in ckpts.iterdir()) if ckpts.is_dir() else []
+        raise FileNotFoundError(f"no complete checkpoint in {ckpts}"
+                                + (f" (incomplete: {partial})" if partial else "")
+                                + f"; train first with `python -m husls_lib.train --out {run_dir}`")
+    step, path = done[-1]
+    return path, step
+
+
+def checkpoint_digest(path) -> str:
+    """sha256 over a checkpoint folder's files (relative names and contents; orbax's
+    ``commit_success.txt`` marker excluded): stored in ``run.json``, checked by :func:`load_policy`."""
+    import hashlib
+
+    path = Path(path)
+    h = hashlib.sha256()
+    for f in sorted(p for p in path.rglob("*") if p.is_file() and p.name != "commit_success.txt"):
+        h.update(f.relative_to(path).as_posix().encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def _relative_commit_marker(ckpt: Path) -> None:
+    """orbax writes this machine's absolute path into ``commit_success.txt``: keep it relative."""
+    marker = ckpt / "commit_success.txt"
+    if marker.is_file():
+        marker.write_text(f"Checkpoint commit was successful to {P.repo_relative(ckpt)}")
 
 
 def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", resume: bool = False,
@@ -177,7 +215,7 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
           backend: str | None = None, layers: tuple | None = None,
           epochs: int | None = None, max_site_deviation: float | None = None,
           arm_motion: CU.ArmMotionConfig | None = None, reward_kernel: str = "sum",
-          init_from=None) -> dict:
+          init_from=None, overwrite: bool = False) -> dict:
     """Train a walking policy; returns the run metadata (also written to ``out/run.json``).
 
     ``variant="baseline"``: unladen H1 (no curriculum); ``"sl"``: H1 + SLs through the
@@ -206,6 +244,17 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
     reward_cfg = (RW.locomujoco_config(w_root=float(root_weight)) if reward_kernel == "mean"
                   else RW.RewardConfig(w_root=float(root_weight), kernel=reward_kernel)).validated()
     out = Path(out).resolve()  # orbax needs absolute checkpoint paths
+    holds_run = (out / META_NAME).exists() or (out / CKPT_DIR).exists() or (out / LOG_NAME).exists()
+    if holds_run and not resume:
+        if not overwrite:
+            raise ValueError(f"{out} already holds a training run: pass resume=True (--resume) to continue "
+                             "it or overwrite=True (--overwrite) to replace it")
+        import shutil
+        shutil.rmtree(out / CKPT_DIR, ignore_errors=True)
+        for name in (META_NAME, LOG_NAME):
+            (out / name).unlink(missing_ok=True)
+    if resume and overwrite:
+        raise ValueError("resume and overwrite exclude each other")
     out.mkdir(parents=True, exist_ok=True)
     start_step, restore = 0, None
     if resume:
@@ -251,6 +300,13 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
             curriculum = CU.CurriculumConfig(total_steps=old_meta["env_config"]["curriculum"]["total_steps"])
             env_cfg = dataclasses.replace(env_cfg, curriculum=curriculum)
     env = WalkEnv(env_cfg)
+    if resume:  # the checkpoint must fit this env before anything is written
+        if not old_meta:
+            raise FileNotFoundError(f"--resume: {out / META_NAME} is missing, so the run's settings are unknown")
+        ck_obs = json.loads((path / NET_CONFIG).read_text())["observation_size"]
+        if ck_obs != env.observation_size:
+            raise ValueError(f"--resume: the checkpoint in {out} takes {ck_obs} observations, the "
+                             f"{variant!r} env gives {env.observation_size}")
     if init_from is not None:
         restore = warm_start_params(init_from, env.observation_size)
     boundaries = list(curriculum.boundaries) if curriculum else []
@@ -308,13 +364,14 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
     meta = {"preset": preset_name, "variant": variant, "seed": seed, "status": "running",
             "train_config": dataclasses.asdict(cfg),
             "env_config": _as_json(env_cfg),
-            "init_from": str(init_from) if init_from is not None else old_meta.get("init_from"),
+            "init_from": P.repo_relative(init_from) if init_from is not None else old_meta.get("init_from"),
+            "checkpoint_sha256": old_meta.get("checkpoint_sha256", {}),
             "curriculum_boundaries": [int(b) for b in boundaries], "resumed_from": start_step,
             "final_step": start_step, "checkpoints": [], "wall_time_s": 0.0,
             "time_to_first_update_s": None, "git_revision": segment["git_revision"],
             "machine": segment["machine"], "jax_devices": segment["jax_devices"],
             "segments": old_meta.get("segments", []) + [segment], "command": (
-                f"python -m husls_lib.train --preset {preset_name} --variant {variant} --out {out}"
+                f"python -m husls_lib.train --preset {preset_name} --variant {variant} --out {P.repo_relative(out)}"
                 + (f" --max-root-deviation {max_root_deviation}" if max_root_deviation else "")
                 + (f" --root-weight {root_weight}" if root_weight else "")
                 + (f" --backend {backend}" if backend else "")
@@ -325,7 +382,7 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
                 + (f" --arm-motion {arm_motion.max_amplitude} --arm-motion-from-stage "
                    f"{arm_motion.from_stage}" if arm_motion else "")
                 + (f" --reward-kernel {reward_kernel}" if reward_kernel != "sum" else "")
-                + (f" --init-from {init_from}" if init_from is not None else "")
+                + (f" --init-from {P.repo_relative(init_from)}" if init_from is not None else "")
                 + (" --resume" if resume else ""))}
 
     def write_meta(final_step: int, status: str) -> None:
@@ -334,17 +391,21 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
         meta.update(status=status, final_step=int(final_step), checkpoints=[s for s, _ in state["saved"]],
                     wall_time_s=now, total_wall_time_s=round(sum(s["wall_time_s"] for s in meta["segments"]), 1),
                     time_to_first_update_s=state["first_update_s"])
-        (out / META_NAME).write_text(json.dumps(meta, indent=1, default=str))
+        (out / META_NAME).write_text(json.dumps(meta, indent=1, default=str, allow_nan=False))
 
     write_meta(start_step, "running")
 
     def save(step: int, params, keep: bool) -> None:
         ppo_checkpoint.save(out / CKPT_DIR, step, params, net_config)
+        ckpt = out / CKPT_DIR / f"{step:012d}"
+        _relative_commit_marker(ckpt)
+        meta["checkpoint_sha256"][str(step)] = checkpoint_digest(ckpt)
         # A rolling "latest" checkpoint (for --resume) replaces the previous one unless that
         # one marked a curriculum boundary or the end.
         if state["saved"] and not state["saved"][-1][1]:
             import shutil
             shutil.rmtree(out / CKPT_DIR / f"{state['saved'][-1][0]:012d}", ignore_errors=True)
+            meta["checkpoint_sha256"].pop(str(state["saved"][-1][0]), None)
             state["saved"].pop()
         state["saved"].append((step, keep))
         write_meta(step, "running")
@@ -433,6 +494,12 @@ def load_policy(path):
         raise FileNotFoundError(f"policy path {str(path)!r} does not exist")
     if not (path / NET_CONFIG).is_file():
         path, _ = latest_checkpoint(path)
+    meta_file = path.parent.parent / META_NAME  # run folder / checkpoints / <step>
+    if meta_file.is_file():
+        want = json.loads(meta_file.read_text()).get("checkpoint_sha256", {}).get(str(int(path.name)))
+        if want is not None and checkpoint_digest(path) != want:
+            raise ValueError(f"checkpoint {path} does not match the sha256 recorded in {meta_file}: "
+                             "it was changed or corrupted after training")
     try:
         cfg = json.loads((path / NET_CONFIG).read_text())
         kw = cfg["network_factory_kwargs"]
@@ -448,6 +515,9 @@ def load_policy(path):
     except Exception as err:  # orbax/json errors -> one clear message
         raise ValueError(f"checkpoint {path} is unreadable or corrupt: {err!r}") from err
     key = jax.random.PRNGKey(0)
+    probe = inference(jax.numpy.zeros(cfg["observation_size"]), key)[0]  # one test call
+    if probe.shape != (cfg["action_size"],) or not bool(jax.numpy.isfinite(probe).all()):
+        raise ValueError(f"checkpoint {path} gives a non-finite or misshaped action {probe}")
     return lambda obs: inference(obs, key)[0]
 
 
@@ -478,11 +548,14 @@ def read_log(path) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(prog="python -m husls_lib.train", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m husls_lib.train", description=__doc__.split("\n")[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--preset", default="cpu", choices=list(PRESETS))
     parser.add_argument("--variant", default="sl", choices=["baseline", "sl"])
     parser.add_argument("--out", required=True, type=Path, help="run folder (log, checkpoints)")
     parser.add_argument("--resume", action="store_true", help="continue from the newest checkpoint")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace a run already in --out (its checkpoints, log and run.json)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--steps", type=int, default=None, help="override the preset's total steps")
     parser.add_argument("--max-root-deviation", type=float, default=None,
@@ -508,6 +581,21 @@ def main() -> None:
     parser.add_argument("--distributed", action="store_true",
                         help="call jax.distributed.initialize() first (multi-host GPU)")
     args = parser.parse_args()
+    try:  # every value checked before any work starts
+        preset(args.preset, args.steps, args.layers, args.epochs)
+        if not (np.isfinite(args.root_weight) and args.root_weight >= 0):
+            raise ValueError(f"--root-weight {args.root_weight!r} must be a finite number >= 0")
+        EnvConfig(variant=args.variant, max_root_deviation=args.max_root_deviation,
+                  max_site_deviation=args.max_site_deviation,
+                  arm_motion=(CU.ArmMotionConfig(max_amplitude=args.arm_motion, from_stage=args.arm_motion_from_stage)
+                              if args.arm_motion else None)).validated()
+        P.check_output(args.out, quick=args.preset == "smoke" or (args.steps is not None and args.steps < 1_000_000))
+        if args.init_from is not None and not args.init_from.is_dir():
+            raise FileNotFoundError(f"--init-from {str(args.init_from)!r} is not a policy folder")
+        if args.resume and not (args.out / META_NAME).is_file():
+            raise FileNotFoundError(f"--resume: {args.out / META_NAME} is missing")
+    except (ValueError, FileNotFoundError) as err:
+        parser.error(str(err))
     if args.distributed:
         jax.distributed.initialize()
     meta = train(args.preset, args.variant, args.out, args.resume, args.seed, args.steps,
@@ -517,7 +605,7 @@ def main() -> None:
                  arm_motion=(CU.ArmMotionConfig(max_amplitude=args.arm_motion,
                                                 from_stage=args.arm_motion_from_stage)
                              if args.arm_motion else None),
-                 reward_kernel=args.reward_kernel, init_from=args.init_from)
+                 reward_kernel=args.reward_kernel, init_from=args.init_from, overwrite=args.overwrite)
     print(json.dumps({k: meta[k] for k in ("final_step", "wall_time_s", "checkpoints")}))
 
 

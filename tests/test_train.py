@@ -103,13 +103,61 @@ def test_truncate_log_drops_rows_past_a_checkpoint(tmp_path):
 def test_missing_and_corrupt_checkpoints(tmp_path):
     with pytest.raises(FileNotFoundError, match="does not exist"):
         T.load_policy(tmp_path / "nope")
-    with pytest.raises(FileNotFoundError, match="no checkpoint"):
+    with pytest.raises(FileNotFoundError, match="no complete checkpoint"):
         T.load_policy(tmp_path)
     bad = tmp_path / "checkpoints" / "000000000100"
     bad.mkdir(parents=True)
     (bad / T.NET_CONFIG).write_text("{not json")
+    with pytest.raises(FileNotFoundError, match="incomplete"):  # no orbax metadata: skipped
+        T.load_policy(tmp_path)
+    (bad / "_METADATA").write_text("{}")
     with pytest.raises(ValueError, match="unreadable or corrupt"):
         T.load_policy(tmp_path)
+
+
+def test_interrupted_saves_and_tampered_checkpoints(smoke_run, tmp_path):
+    import shutil
+
+    out, meta = smoke_run
+    run = tmp_path / "run"
+    shutil.copytree(out, run)
+    ckpt, step = T.latest_checkpoint(run)
+    (run / "checkpoints" / f"{step + 512:012d}.orbax-checkpoint-tmp").mkdir()  # a kill during a save
+    (run / "checkpoints" / f"{step + 1024:012d}").mkdir()                       # an empty newest folder
+    assert T.latest_checkpoint(run) == (ckpt, step)                             # falls back to the complete one
+    assert str(step) in json.loads((run / T.META_NAME).read_text())["checkpoint_sha256"]
+    T.load_policy(run)                                                         # verifies the digest
+    cfg_file = ckpt / T.NET_CONFIG
+    cfg = json.loads(cfg_file.read_text())
+    cfg["normalize_observations"] = not cfg["normalize_observations"]
+    cfg_file.write_text(json.dumps(cfg))
+    with pytest.raises(ValueError, match="does not match the sha256"):
+        T.load_policy(run)
+    shutil.rmtree(run / "checkpoints")
+    shutil.copytree(out / "checkpoints", run / "checkpoints")
+    data = sorted((ckpt / "d").rglob("*")) if (ckpt / "d").exists() else []
+    blob = next(p for p in data if p.is_file())
+    raw = bytearray(blob.read_bytes())
+    raw[len(raw) // 2] ^= 1                                                    # one flipped bit
+    blob.write_bytes(bytes(raw))
+    with pytest.raises(ValueError, match="sha256"):
+        T.load_policy(run)
+
+
+def test_training_into_a_finished_run_needs_resume_or_overwrite(smoke_run, tmp_path):
+    import shutil
+
+    out, _ = smoke_run
+    run = tmp_path / "run"
+    shutil.copytree(out, run)
+    with pytest.raises(ValueError, match="already holds a training run"):
+        T.train("smoke", "sl", run, progress=False)
+    with pytest.raises(ValueError, match="exclude each other"):
+        T.train("smoke", "sl", run, progress=False, resume=True, overwrite=True)
+    (run / T.META_NAME).unlink()
+    with pytest.raises(FileNotFoundError, match="run.json is missing"):
+        T.train("smoke", "baseline", run, progress=False, resume=True, num_timesteps=20_000)
+    assert not (run / T.META_NAME).exists()  # nothing rewritten before the refusal
 
 
 def test_presets():

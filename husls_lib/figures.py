@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from husls_lib import metrics as M
+from husls_lib import paths as P
 
 COLOURS = {"baseline": "tab:blue", "static_reach": "tab:red", "static_reach_balanced": "tab:orange",
            "neutral": "tab:purple", "neutral_balanced": "tab:green"}
@@ -27,7 +28,7 @@ COLOURS = {"baseline": "tab:blue", "static_reach": "tab:red", "static_reach_bala
 LABELS = {"baseline": "Baseline walking", "static_reach": "Reach, balancer off (static)",
           "static_reach_balanced": "Reach, balancer on", "neutral": "Neutral, balancer off",
           "neutral_balanced": "Neutral, balancer on (dynamic)"}
-FIGURES_DIR = Path(__file__).resolve().parent.parent / "figures"
+FIGURES_DIR = P.FIGURES_DIR
 
 
 def training_curves(logs: dict, boundaries=(), title: str = "", path=None):

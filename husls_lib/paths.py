@@ -9,11 +9,16 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent  # the repository checkout
+PACKAGE_DIR = Path(__file__).resolve().parent
+ROOT = PACKAGE_DIR.parent  # the repository checkout (for an installed wheel: site-packages)
+BUNDLED_DIR = PACKAGE_DIR / "_bundled"  # in a wheel: copies of assets/ and data/reference/ (setup.py)
 DATA_DIR = ROOT / "data"
 POLICIES_DIR = DATA_DIR / "policies"
 RESULTS_DIR = DATA_DIR / "results"
-REFERENCE_DIR = DATA_DIR / "reference"
+# model files and the shipped reference: the checkout's, else the wheel's bundled copies
+ASSETS_DIR = ROOT / "assets" if (ROOT / "assets" / "sl_backpack.xml").is_file() else BUNDLED_DIR / "assets"
+REFERENCE_DIR = (DATA_DIR / "reference" if (DATA_DIR / "reference").is_dir()
+                 else BUNDLED_DIR / "reference")
 FIGURES_DIR = ROOT / "figures"
 RUNS_DIR = ROOT / "runs"  # default output of every CLI (git-ignored)
 SHIPPED_DIRS = (DATA_DIR, FIGURES_DIR)

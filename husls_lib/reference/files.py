@@ -18,9 +18,10 @@ from husls_lib.provenance import git_revision
 from husls_lib.reference.generator import GaitConfig, GeneratedWalk, clip_from_qpos, generate_walk
 from husls_lib.reference.lafan import write_csv
 from husls_lib.reference.motion import Reference, build_reference
+from husls_lib.paths import REFERENCE_DIR
 from husls_lib.reference.validation import format_report, validate
 
-DATA_DIR = Path(__file__).resolve().parents[2] / "data" / "reference"
+DATA_DIR = REFERENCE_DIR  # the shipped reference files (husls_lib.paths)
 CSV_NAME, CYCLE_NAME, META_NAME = "h1_walk.csv", "h1_walk_cycle.npz", "h1_walk.json"
 COMMAND = "python -m husls_lib.reference generate"
 

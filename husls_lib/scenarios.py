@@ -190,6 +190,61 @@ def _record(rec: dict, i: int, robot, data, est, d_cmd) -> None:
     rec["valid"][i] = True
 
 
+class Trial:
+    """One trial advanced a control step at a time: what :func:`run_trial` loops over, and
+    what the interactive viewer (:mod:`husls_lib.view`) steps while drawing.
+
+    Each :meth:`step`: the policy sees the native-MuJoCo observation and sets the legs' targets
+    (reference plus residual); the balancer (if on) overrides the arm targets from the last
+    error (control fusion); physics runs 5 substeps with the estimator at each; the new error
+    is masked / filtered by the balancer's settings; a fall, a diverged state or a non-finite
+    action ends the trial (``done``, ``fall_step``).
+    """
+
+    def __init__(self, scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioConfig(), built=None):
+        self.cfg = cfg.validated()
+        self.env, self.robot, self.pose, self.balancer = built or setup(scenario, cfg)
+        self.policy, self.scenario, self.seed = policy, scenario, seed
+        self.mass = cfg.mass_of(get_scenario(scenario))
+        self.body_weight = B.body_weight(self.robot.model)
+        self.site_ids = imitation_site_ids(self.robot.model)
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to the seed's start state."""
+        self.data, self.k0 = trial_start(self.robot, self.env.reference, self.seed, self.pose)
+        self.i, self.done, self.fall_step = 0, False, -1
+        self.last_action, self.d_cmd, self.prev_com = np.zeros(self.env.action_size), np.zeros(2), None
+
+    def step(self):
+        """One control step; returns its :class:`husls_lib.balance.Estimate`, or None once the
+        trial has ended (then ``fall_step`` says where)."""
+        if self.done:
+            return None
+        env, data, idx, ref, k = self.env, self.data, self.robot.idx, self.env.reference, self.k0 + self.i
+        obs = observation(env, readings(self.robot.model, data, self.site_ids), k, self.last_action, self.mass, np)
+        action = np.asarray(self.policy(obs), dtype=float)
+        est = None
+        if np.isfinite(action).all():  # a NaN control would be zeroed silently by MuJoCo
+            data.ctrl[idx.ctrl_policy] = ref.frame(k + 1)["qpos"][7:] + env.config.action_scale * action
+            if self.balancer is not None:  # control fusion: arms from the balancer, legs from the policy
+                data.ctrl[idx.ctrl_arm] = self.balancer.targets(self.d_cmd)
+            est = step_and_estimate(self.robot, data, self.body_weight, self.cfg.balance)  # None: diverged
+        if est is None:
+            self.done, self.fall_step = True, self.i
+            return None
+        bal = self.cfg.balance
+        com_vel = np.zeros(3) if self.prev_com is None else (est.com - self.prev_com) / C.CONTROL_DT
+        self.prev_com = est.com
+        self.d_cmd = B.command_error(bal, B.balance_error(est.com, com_vel, est.cos, bal.error), self.d_cmd,
+                                     C.CONTROL_DT)
+        self.last_action = action
+        if float(env.fallen({"qpos": data.qpos}, ref.frame(k + 1), xp=np)) > 0:
+            self.done, self.fall_step = True, self.i
+        self.i += 1
+        return est
+
+
 def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioConfig(),
               _setup_cache=None) -> dict:
     """One trial. ``policy``: obs -> action (e.g. ``husls_lib.train.load_policy``).
@@ -201,38 +256,17 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
     balancer acted on next, ``tau`` (T, nu) N m, ``qpos`` (T, nq), ``qvel`` (T, nv),
     ``valid`` (T,), and ``fell``, ``fall_step`` (-1 if it did not fall), ``start_frame``.
     """
-    cfg.validated()
-    env, robot, pose, balancer = _setup_cache or setup(scenario, cfg)
-    model, idx, ref = robot.model, robot.idx, env.reference
-    data, k0 = trial_start(robot, ref, seed, pose)
-    bw, mass, site_ids = B.body_weight(model), cfg.mass_of(get_scenario(scenario)), imitation_site_ids(model)
+    trial = Trial(scenario, policy, seed, cfg, _setup_cache)
     n = int(round(cfg.duration / C.CONTROL_DT))
-    rec = _empty_record(n, model)
-    last_action, d_cmd, prev_com, fall_step = np.zeros(env.action_size), np.zeros(2), None, -1
+    rec = _empty_record(n, trial.robot.model)
     for i in range(n):
-        k = k0 + i
-        obs = observation(env, readings(model, data, site_ids), k, last_action, mass, np)
-        action = np.asarray(policy(obs), dtype=float)
-        if not np.isfinite(action).all():  # a NaN control would be zeroed silently by MuJoCo
-            fall_step = i
+        est = trial.step()
+        if est is None:
             break
-        data.ctrl[idx.ctrl_policy] = ref.frame(k + 1)["qpos"][7:] + env.config.action_scale * action
-        if balancer is not None:  # control fusion: arms from the balancer, legs from the policy
-            data.ctrl[idx.ctrl_arm] = balancer.targets(d_cmd)
-        est = step_and_estimate(robot, data, bw, cfg.balance)
-        if est is None:  # diverged: the trial ends here, like a fall
-            fall_step = i
+        _record(rec, i, trial.robot, trial.data, est, trial.d_cmd)
+        if trial.done:  # fell on this step: recorded, then stop
             break
-        com_vel = np.zeros(3) if prev_com is None else (est.com - prev_com) / C.CONTROL_DT
-        prev_com = est.com
-        d_cmd = B.command_error(cfg.balance, B.balance_error(est.com, com_vel, est.cos, cfg.balance.error),
-                                d_cmd, C.CONTROL_DT)
-        _record(rec, i, robot, data, est, d_cmd)
-        last_action = action
-        if float(env.fallen({"qpos": data.qpos}, ref.frame(k + 1), xp=np)) > 0:
-            fall_step = i
-            break
-    rec.update(fell=fall_step >= 0, fall_step=fall_step, start_frame=k0)
+    rec.update(fell=trial.fall_step >= 0, fall_step=trial.fall_step, start_frame=trial.k0)
     return rec
 
 

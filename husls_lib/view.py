@@ -1,0 +1,217 @@
+"""Watch a policy walk in a scenario and record what you choose, as the thesis's own tools did.
+
+    python -m husls_lib.view --policy data/policies/curriculum --scenario neutral_balanced
+    python -m husls_lib.view --policy data/policies/baseline --scenario baseline --headless \\
+        --seconds 10 --out runs/view/baseline.npz [--record C T F D]
+
+Keys in the viewer (the thesis's ``exp_info.py`` set, plus two):
+
+==== ===================================================================
+C    record the CoM trajectory on/off
+T    record all joint torques on/off
+F    record each foot's vertical GRF on/off
+D    record the CoM-CoS distance (CoM, CoS, d) on/off
+A    record everything on/off
+R    reset the trial to its start (keeps what was recorded)
+P    pause / resume (space is the MuJoCo viewer's own pause)
+==== ===================================================================
+
+The recording is the scenario runner's ``.npz`` (:func:`husls_lib.scenarios.save_results`,
+one trial), so :mod:`husls_lib.metrics` and :mod:`husls_lib.figures` read it; streams that were
+off at a step are NaN there. It is written when the window closes (or after ``--seconds``
+headless). On a machine with no display the window cannot open: use ``--headless``.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from husls_lib import paths as P
+
+# key -> stream names it toggles; "A" toggles all
+STREAMS: dict[str, tuple[str, ...]] = {
+    "C": ("com",),
+    "T": ("tau", "sl_tau"),
+    "F": ("grf_z", "contact", "phase"),
+    "D": ("com", "cos", "d_xy"),
+}
+KEY_NAMES = {"C": "CoM trajectory", "T": "joint torques", "F": "foot GRF", "D": "CoM-CoS distance"}
+ALWAYS = ("time", "base_pos", "base_quat", "qpos", "qvel", "sl_q", "sl_target", "d_cmd", "valid")
+
+
+@dataclasses.dataclass
+class Recorder:
+    """Which streams record (keys C/T/F/D/A toggle them) and what was recorded, per control step."""
+
+    on: set = dataclasses.field(default_factory=set)   # keys of the streams recording now
+    rows: list = dataclasses.field(default_factory=list)
+    paused: bool = False
+    reset_requested: bool = False
+
+    def key(self, keycode: int) -> str | None:
+        """Handle one key (GLFW key code = the upper-case ASCII code); returns what it did."""
+        k = chr(keycode).upper() if 0 < keycode < 256 else ""
+        if k in STREAMS:
+            self.on ^= {k}
+            return f"{KEY_NAMES[k]} {'on' if k in self.on else 'off'}"
+        if k == "A":
+            self.on = set() if self.on == set(STREAMS) else set(STREAMS)
+            return "everything " + ("on" if self.on else "off")
+        if k == "R":
+            self.reset_requested = True
+            return "reset"
+        if k == "P":
+            self.paused = not self.paused
+            return "paused" if self.paused else "running"
+        return None
+
+    def status(self) -> str:
+        """The viewer's status line: what is recording."""
+        rec = ", ".join(KEY_NAMES[k] for k in STREAMS if k in self.on) or "nothing"
+        return f"recording: {rec} | {len(self.rows)} steps" + (" | PAUSED" if self.paused else "")
+
+    def add(self, step: dict) -> None:
+        """Keep one control step (a :func:`husls_lib.scenarios.run_trial`-style row); streams
+        that are off are stored as NaN (``contact`` as False, ``phase`` as -1)."""
+        keep = set(ALWAYS) | {f for k in self.on for f in STREAMS[k]}
+        row = {}
+        for name, v in step.items():
+            v = np.asarray(v)
+            if name in keep:
+                row[name] = v
+            elif v.dtype == bool:
+                row[name] = np.zeros_like(v)
+            elif np.issubdtype(v.dtype, np.integer):
+                row[name] = np.full_like(v, -1)
+            else:
+                row[name] = np.full(v.shape, np.nan)
+        self.rows.append(row)
+
+    def result(self, trial) -> dict:
+        """The recording as a scenario-runner result with one trial (seeds axis of length 1)."""
+        from husls_lib import balance as B
+        from husls_lib import scenarios as S
+
+        if not self.rows:
+            raise ValueError("nothing was recorded")
+        out = {k: np.stack([r[k] for r in self.rows])[None] for k in self.rows[0]}
+        out.update(fell=np.array([trial.fall_step >= 0]), fall_step=np.array([trial.fall_step]),
+                   start_frame=np.array([trial.k0]), seeds=np.array([trial.seed]),
+                   body_weight=np.asarray(B.body_weight(trial.robot.model)))
+        sc = S.get_scenario(trial.scenario)
+        out["meta"] = {"scenario": trial.scenario, "pose": trial.pose, "thesis_name": sc.thesis,
+                       "duration_s": len(self.rows) * 0.02, "sl_mass_kg": trial.mass, "control_dt_s": 0.02,
+                       "seeds": [trial.seed], "recorded_streams": sorted(self.on),
+                       "balancer": None if trial.balancer is None else dataclasses.asdict(trial.cfg.balance),
+                       "actuators": [trial.robot.model.actuator(i).name for i in range(trial.robot.model.nu)]}
+        return out
+
+
+def step_row(trial, est) -> dict:
+    """One recorded control step of ``trial`` (the fields of :func:`husls_lib.scenarios.run_trial`)."""
+    from husls_lib import scenarios as S
+
+    rec = S._empty_record(1, trial.robot.model)
+    S._record(rec, 0, trial.robot, trial.data, est, trial.d_cmd)
+    return {k: v[0] for k, v in rec.items()}
+
+
+def record_headless(trial, recorder: Recorder, seconds: float) -> dict:
+    """Step ``trial`` for ``seconds`` (or until it ends) recording into ``recorder``."""
+    for _ in range(int(round(seconds / 0.02))):
+        est = trial.step()
+        if est is None:
+            break
+        recorder.add(step_row(trial, est))
+        if trial.done:
+            break
+    return recorder.result(trial)
+
+
+def has_display() -> bool:
+    """True where a window can open (not a headless Linux machine)."""
+    return not sys.platform.startswith("linux") or bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def run_viewer(trial, recorder: Recorder, out: Path) -> None:
+    """The interactive window (``mujoco.viewer.launch_passive``) in real time; keys as in the
+    module docstring; writes the recording to ``out`` when the window closes."""
+    import mujoco.viewer
+
+    from husls_lib import scenarios as S
+
+    def on_key(keycode):
+        said = recorder.key(keycode)
+        if said:
+            print(said, flush=True)
+
+    with mujoco.viewer.launch_passive(trial.robot.model, trial.data, key_callback=on_key) as viewer:
+        while viewer.is_running():
+            t0 = time.time()
+            if recorder.reset_requested:
+                trial.reset()
+                recorder.reset_requested = False
+                viewer.cam.lookat[:] = trial.data.qpos[:3]
+            if not recorder.paused and not trial.done:
+                est = trial.step()
+                if est is not None and recorder.on:
+                    recorder.add(step_row(trial, est))
+            if hasattr(viewer, "set_texts"):
+                viewer.set_texts((None, None, recorder.status(), "C T F D A: record  R: reset  P: pause"))
+            viewer.sync()
+            time.sleep(max(0.0, 0.02 - (time.time() - t0)))
+    if recorder.rows:
+        S.save_results(recorder.result(trial), out)
+        print(f"recording ({len(recorder.rows)} steps) -> {out}")
+
+
+def main() -> None:
+    from husls_lib import scenarios as S
+    from husls_lib.train import load_policy
+
+    parser = argparse.ArgumentParser(prog="python -m husls_lib.view", description=__doc__.split("\n")[0],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    parser.add_argument("--policy", required=True, type=Path, help="policy folder (data/policies/<name>)")
+    parser.add_argument("--scenario", default="baseline", help=f"one of {list(S.SCENARIOS)}")
+    parser.add_argument("--seed", type=int, default=0, help="start phase (as in the scenario runner)")
+    parser.add_argument("--headless", action="store_true", help="no window: record --seconds and exit")
+    parser.add_argument("--seconds", type=float, default=10.0, help="headless: s to record")
+    parser.add_argument("--record", nargs="*", default=None, choices=sorted(STREAMS),
+                        help="streams recording from the start (headless default: all)")
+    parser.add_argument("--out", type=Path, default=None, help="recording .npz (default runs/view/<scenario>.npz)")
+    args = parser.parse_args()
+    try:
+        sc = S.get_scenario(args.scenario)
+        if not (np.isfinite(args.seconds) and 0 < args.seconds <= 3600):
+            raise ValueError(f"--seconds {args.seconds!r} must be in (0, 3600]")
+        run = Path(args.policy) / "run.json"
+        if not run.is_file():
+            raise FileNotFoundError(f"--policy {str(args.policy)!r} is not a policy folder (no run.json)")
+        import json
+        variant = json.loads(run.read_text())["variant"]
+        if variant != sc.variant:
+            raise ValueError(f"scenario {args.scenario!r} needs a {sc.variant!r} policy; {args.policy} is {variant!r}")
+        out = args.out or P.RUNS_DIR / "view" / f"{args.scenario}.npz"
+        P.check_output(out.parent, quick=True)
+    except (ValueError, FileNotFoundError) as err:
+        parser.error(str(err))
+    if not args.headless and not has_display():
+        print("no display here: use --headless --seconds S --out PATH to record without a window")
+        sys.exit(2)
+    trial = S.Trial(args.scenario, load_policy(args.policy), args.seed, S.ScenarioConfig(seeds=(args.seed,)))
+    recorder = Recorder(on=set(args.record) if args.record is not None else (set(STREAMS) if args.headless else set()))
+    if args.headless:
+        S.save_results(record_headless(trial, recorder, args.seconds), out)
+        print(f"recorded {len(recorder.rows)} steps ({recorder.status()}) -> {out}")
+    else:
+        run_viewer(trial, recorder, out)
+
+
+if __name__ == "__main__":
+    main()

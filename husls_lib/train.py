@@ -215,7 +215,7 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
           backend: str | None = None, layers: tuple | None = None,
           epochs: int | None = None, max_site_deviation: float | None = None,
           arm_motion: CU.ArmMotionConfig | None = None, reward_kernel: str = "sum",
-          init_from=None, overwrite: bool = False) -> dict:
+          init_from=None, overwrite: bool = False, tensorboard: bool = False) -> dict:
     """Train a walking policy; returns the run metadata (also written to ``out/run.json``).
 
     ``variant="baseline"``: unladen H1 (no curriculum); ``"sl"``: H1 + SLs through the
@@ -243,19 +243,7 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
         raise ValueError(f"root_weight {root_weight!r} must be a finite number >= 0")
     reward_cfg = (RW.locomujoco_config(w_root=float(root_weight)) if reward_kernel == "mean"
                   else RW.RewardConfig(w_root=float(root_weight), kernel=reward_kernel)).validated()
-    out = Path(out).resolve()  # orbax needs absolute checkpoint paths
-    holds_run = (out / META_NAME).exists() or (out / CKPT_DIR).exists() or (out / LOG_NAME).exists()
-    if holds_run and not resume:
-        if not overwrite:
-            raise ValueError(f"{out} already holds a training run: pass resume=True (--resume) to continue "
-                             "it or overwrite=True (--overwrite) to replace it")
-        import shutil
-        shutil.rmtree(out / CKPT_DIR, ignore_errors=True)
-        for name in (META_NAME, LOG_NAME):
-            (out / name).unlink(missing_ok=True)
-    if resume and overwrite:
-        raise ValueError("resume and overwrite exclude each other")
-    out.mkdir(parents=True, exist_ok=True)
+    out = prepare_out(out, resume, overwrite)
     start_step, restore = 0, None
     if resume:
         path, start_step = latest_checkpoint(out)
@@ -272,33 +260,8 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
         raise ValueError("init_from starts a new run; it cannot be combined with resume")
     old_meta = json.loads((out / META_NAME).read_text()) if resume and (out / META_NAME).is_file() else {}
     if old_meta:  # the same task, or the log would mix two runs
-        if old_meta["variant"] != variant:
-            raise ValueError(f"--resume with variant={variant!r}, but {out} was trained with "
-                             f"{old_meta['variant']!r}")
-        task_now = _as_json(env_cfg)
-        defaults = _as_json(EnvConfig(variant=variant))  # fields older runs did not record
-        for key in TASK_FIELDS:
-            was, new = old_meta["env_config"].get(key, defaults[key]), task_now[key]
-            if key == "reward":
-                was = {**defaults["reward"], **was}
-            if was != new:
-                if isinstance(was, dict) and isinstance(new, dict):  # name the fields that differ
-                    diff = sorted(k for k in new if was.get(k) != new.get(k))
-                    raise ValueError("--resume with " + ", ".join(f"{k}={new[k]!r}" for k in diff)
-                                     + f", but {out} was trained with "
-                                     + ", ".join(f"{k}={was.get(k)!r}" for k in diff))
-                raise ValueError(f"--resume with {key}={new!r}, but {out} was trained with {was!r}")
-        was_layers = {k: tuple(old_meta["train_config"][k]) for k in ("policy_layers", "value_layers")}
-        if layers is None:  # the checkpoint's shapes, whatever the preset says today
-            cfg = dataclasses.replace(cfg, **was_layers)
-        for key, was in was_layers.items():
-            if was != tuple(getattr(cfg, key)):
-                raise ValueError(f"--resume with {key}={getattr(cfg, key)!r}, but {out} was trained "
-                                 f"with {was!r}")
-        if curriculum is not None and old_meta["env_config"].get("curriculum"):
-            # keep the run's schedule; steps beyond it train on in the last stage
-            curriculum = CU.CurriculumConfig(total_steps=old_meta["env_config"]["curriculum"]["total_steps"])
-            env_cfg = dataclasses.replace(env_cfg, curriculum=curriculum)
+        cfg, env_cfg = check_resume(old_meta, out, variant, env_cfg, cfg, layers)
+        curriculum = env_cfg.curriculum
     env = WalkEnv(env_cfg)
     if resume:  # the checkpoint must fit this env before anything is written
         if not old_meta:
@@ -313,109 +276,19 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
     factory = network_factory(cfg)
     net_config = ppo_checkpoint.network_config(env.observation_size, env.action_size, True, factory)
 
-    # --- logging ----------------------------------------------------------------
-    log_path = out / LOG_NAME
-    if resume and log_path.exists():
-        truncate_log(log_path, start_step)  # rows past the checkpoint are trained again
-    new_log = not (resume and log_path.exists())
-    log_file = log_path.open("w" if new_log else "a", newline="")
-    writer = csv.DictWriter(log_file, fieldnames=LOG_COLUMNS)
-    if new_log:
-        writer.writeheader()
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-        bar = tqdm(total=cfg.num_timesteps, initial=start_step, unit="step", desc=f"PPO {variant}")
-    state = {"last_step": start_step, "last_time": t0, "first_update_s": None, "saved": [],
-             "prev": start_step}
-
-    def progress_fn(step: int, metrics: dict) -> None:
-        if "episode/sum_reward" not in metrics:
-            return
-        g = start_step + int(step)
-        now = time.time()
-        if state["first_update_s"] is None:
-            state["first_update_s"] = now - t0
-        sps = (g - state["last_step"]) / max(now - state["last_time"], 1e-9)
-        state["last_step"], state["last_time"] = g, now
-        length = float(metrics["episode/length"])
-        row = {"env_steps": g, "wall_time_s": round(now - t0, 2), "steps_per_s": round(sps, 1),
-               "mean_episode_return": float(metrics["episode/sum_reward"]),
-               "mean_episode_length": length,
-               "curriculum_stage": int(CU.stage_of(curriculum, g)) + 1 if curriculum else 1,
-               "mean_sl_mass_kg": float(metrics.get("episode/sl_mass", 0.0)) / max(length, 1.0)}
-        for t in TERMS:  # per-step mean of each weighted term
-            row[f"term_{t}"] = float(metrics.get(f"episode/{t}", np.nan)) / max(length, 1.0)
-        # fraction of finished episodes that ended on a non-finite physics state
-        row["nonfinite_episodes"] = float(metrics.get("episode/nonfinite", np.nan))
-        writer.writerow(row)
-        log_file.flush()
-        if bar is not None:
-            bar.n = min(g, cfg.num_timesteps)
-            bar.set_postfix(ret=f"{row['mean_episode_return']:.1f}", len=f"{length:.0f}",
-                            sps=f"{sps:.0f}", stage=row["curriculum_stage"])
-            bar.refresh()
-
-    # run.json: written now (status "running"), updated at every checkpoint and at the end,
-    # so an interrupted run still says what it is; resumed runs append a segment.
-    segment = {"from_step": start_step, "to_step": start_step, "wall_time_s": 0.0,
-               "git_revision": git_revision(), "machine": machine(),
-               "jax_devices": [str(d) for d in jax.devices()], "backend": cfg.backend}
-    meta = {"preset": preset_name, "variant": variant, "seed": seed, "status": "running",
-            "train_config": dataclasses.asdict(cfg),
-            "env_config": _as_json(env_cfg),
-            "init_from": P.repo_relative(init_from) if init_from is not None else old_meta.get("init_from"),
-            "checkpoint_sha256": old_meta.get("checkpoint_sha256", {}),
-            "curriculum_boundaries": [int(b) for b in boundaries], "resumed_from": start_step,
-            "final_step": start_step, "checkpoints": [], "wall_time_s": 0.0,
-            "time_to_first_update_s": None, "git_revision": segment["git_revision"],
-            "machine": segment["machine"], "jax_devices": segment["jax_devices"],
-            "segments": old_meta.get("segments", []) + [segment], "command": (
-                f"python -m husls_lib.train --preset {preset_name} --variant {variant} --out {P.repo_relative(out)}"
-                + (f" --max-root-deviation {max_root_deviation}" if max_root_deviation else "")
-                + (f" --root-weight {root_weight}" if root_weight else "")
-                + (f" --backend {backend}" if backend else "")
-                + (" --layers " + " ".join(str(h) for h in cfg.policy_layers) if layers else "")
-                + (f" --epochs {cfg.num_updates_per_batch}" if epochs else "")
-                + (f" --steps {cfg.num_timesteps}" if num_timesteps else "")
-                + (f" --max-site-deviation {max_site_deviation}" if max_site_deviation else "")
-                + (f" --arm-motion {arm_motion.max_amplitude} --arm-motion-from-stage "
-                   f"{arm_motion.from_stage}" if arm_motion else "")
-                + (f" --reward-kernel {reward_kernel}" if reward_kernel != "sum" else "")
-                + (f" --init-from {P.repo_relative(init_from)}" if init_from is not None else "")
-                + (" --resume" if resume else ""))}
-
-    def write_meta(final_step: int, status: str) -> None:
-        now = round(time.time() - t0, 1)
-        segment.update(to_step=int(final_step), wall_time_s=now)
-        meta.update(status=status, final_step=int(final_step), checkpoints=[s for s, _ in state["saved"]],
-                    wall_time_s=now, total_wall_time_s=round(sum(s["wall_time_s"] for s in meta["segments"]), 1),
-                    time_to_first_update_s=state["first_update_s"])
-        (out / META_NAME).write_text(json.dumps(meta, indent=1, default=str, allow_nan=False))
-
-    write_meta(start_step, "running")
-
-    def save(step: int, params, keep: bool) -> None:
-        ppo_checkpoint.save(out / CKPT_DIR, step, params, net_config)
-        ckpt = out / CKPT_DIR / f"{step:012d}"
-        _relative_commit_marker(ckpt)
-        meta["checkpoint_sha256"][str(step)] = checkpoint_digest(ckpt)
-        # A rolling "latest" checkpoint (for --resume) replaces the previous one unless that
-        # one marked a curriculum boundary or the end.
-        if state["saved"] and not state["saved"][-1][1]:
-            import shutil
-            shutil.rmtree(out / CKPT_DIR / f"{state['saved'][-1][0]:012d}", ignore_errors=True)
-            meta["checkpoint_sha256"].pop(str(state["saved"][-1][0]), None)
-            state["saved"].pop()
-        state["saved"].append((step, keep))
-        write_meta(step, "running")
-
-    def policy_params_fn(step: int, make_policy, params) -> None:
-        g = start_step + int(step)
-        if step > 0:
-            crossed = any(state["prev"] < b <= g for b in boundaries)
-            save(g, params, keep=crossed)  # the last one is never replaced, so it stays too
-        state["prev"] = g
+    # --- run.json, log, checkpoints -------------------------------------------------
+    flags = dict(max_root_deviation=max_root_deviation, root_weight=root_weight, backend=backend,
+                 layers=cfg.policy_layers if layers else None, epochs=cfg.num_updates_per_batch if epochs else None,
+                 steps=cfg.num_timesteps if num_timesteps else None, max_site_deviation=max_site_deviation,
+                 arm_motion=arm_motion.max_amplitude if arm_motion else None,
+                 arm_motion_from_stage=arm_motion.from_stage if arm_motion else None,
+                 reward_kernel=reward_kernel if reward_kernel != "sum" else None,
+                 init_from=P.repo_relative(init_from) if init_from is not None else None, tensorboard=tensorboard)
+    meta = RunMeta(out, t0, old_meta, preset=preset_name, variant=variant, seed=seed, cfg=cfg, env_cfg=env_cfg,
+                   boundaries=boundaries, start_step=start_step, init_from=flags["init_from"],
+                   command=command_line(preset_name, variant, out, resume, flags))
+    log = RunLog(out, t0, start_step, cfg.num_timesteps, curriculum, resume, progress, tensorboard, f"PPO {variant}")
+    ckpts = Checkpointer(out, net_config, boundaries, start_step, meta)
 
     # --- PPO ----------------------------------------------------------------------
     steps_per_update = cfg.batch_size * cfg.unroll_length * cfg.num_minibatches
@@ -424,15 +297,208 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
         **ppo_settings(cfg), seed=seed, eval_env=NoEvalEnv(env.observation_size, env.action_size),
         num_evals=cfg.num_checkpoints + 1, run_evals=False, log_training_metrics=True,
         training_metrics_steps=cfg.log_every or steps_per_update,
-        progress_fn=progress_fn, policy_params_fn=policy_params_fn, restore_params=restore)
-    final_step = state["prev"]
-    if not state["saved"] or state["saved"][-1][0] != final_step:
-        save(final_step, params, keep=True)
-    if bar is not None:
-        bar.close()
-    log_file.close()
-    write_meta(final_step, "finished")
-    return dict(meta, params=params)  # params: (normaliser, policy, value), not in run.json
+        progress_fn=log, policy_params_fn=ckpts, restore_params=restore)
+    ckpts.final(params)
+    log.close()
+    meta.write(ckpts.prev, "finished", log.first_update_s)
+    return dict(meta.data, params=params)  # params: (normaliser, policy, value), not in run.json
+
+
+def prepare_out(out, resume: bool, overwrite: bool) -> Path:
+    """The run folder as an absolute path (orbax needs one), created: a folder that holds a run
+    needs ``resume`` (continue it) or ``overwrite`` (its checkpoints, log and run.json removed)."""
+    out = Path(out).resolve()
+    if resume and overwrite:
+        raise ValueError("resume and overwrite exclude each other")
+    holds_run = (out / META_NAME).exists() or (out / CKPT_DIR).exists() or (out / LOG_NAME).exists()
+    if holds_run and not resume:
+        if not overwrite:
+            raise ValueError(f"{out} already holds a training run: pass resume=True (--resume) to continue "
+                             "it or overwrite=True (--overwrite) to replace it")
+        import shutil
+        shutil.rmtree(out / CKPT_DIR, ignore_errors=True)
+        for name in (META_NAME, LOG_NAME):
+            (out / name).unlink(missing_ok=True)
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def command_line(preset_name: str, variant: str, out, resume: bool, flags: dict) -> str:
+    """The ``python -m husls_lib.train`` command that repeats a run (``flags``: option -> value;
+    None/False/0 left out)."""
+    cmd = f"python -m husls_lib.train --preset {preset_name} --variant {variant} --out {P.repo_relative(out)}"
+    for k, v in flags.items():
+        if v is None or v is False or (k == "root_weight" and not v):
+            continue
+        opt = "--" + k.replace("_", "-")
+        cmd += f" {opt}" if v is True else f" {opt} " + (" ".join(map(str, v)) if isinstance(v, (tuple, list)) else str(v))
+    return cmd + (" --resume" if resume else "")
+
+
+def check_resume(old_meta: dict, out, variant: str, env_cfg: EnvConfig, cfg: TrainConfig, layers) -> tuple:
+    """(train config, env config) to resume a run with ``old_meta``: ``ValueError`` if the task
+    or the network shapes differ; the run's own layers (when ``layers`` is None) and schedule."""
+    if old_meta["variant"] != variant:
+        raise ValueError(f"--resume with variant={variant!r}, but {out} was trained with {old_meta['variant']!r}")
+    task_now, defaults = _as_json(env_cfg), _as_json(EnvConfig(variant=variant))  # defaults: older runs
+    for key in TASK_FIELDS:
+        was, new = old_meta["env_config"].get(key, defaults[key]), task_now[key]
+        if key == "reward":
+            was = {**defaults["reward"], **was}
+        if was != new:
+            if isinstance(was, dict) and isinstance(new, dict):  # name the fields that differ
+                diff = sorted(k for k in new if was.get(k) != new.get(k))
+                raise ValueError("--resume with " + ", ".join(f"{k}={new[k]!r}" for k in diff)
+                                 + f", but {out} was trained with " + ", ".join(f"{k}={was.get(k)!r}" for k in diff))
+            raise ValueError(f"--resume with {key}={new!r}, but {out} was trained with {was!r}")
+    was_layers = {k: tuple(old_meta["train_config"][k]) for k in ("policy_layers", "value_layers")}
+    if layers is None:  # the checkpoint's shapes, whatever the preset says today
+        cfg = dataclasses.replace(cfg, **was_layers)
+    for key, was in was_layers.items():
+        if was != tuple(getattr(cfg, key)):
+            raise ValueError(f"--resume with {key}={getattr(cfg, key)!r}, but {out} was trained with {was!r}")
+    if env_cfg.curriculum is not None and old_meta["env_config"].get("curriculum"):
+        # keep the run's schedule; steps beyond it train on in the last stage
+        env_cfg = dataclasses.replace(env_cfg, curriculum=CU.CurriculumConfig(
+            total_steps=old_meta["env_config"]["curriculum"]["total_steps"]))
+    return cfg, env_cfg
+
+
+class RunMeta:
+    """``run.json``: written at the start (status "running"), at every checkpoint and at the
+    end, so an interrupted run still says what it is; a resumed run appends a segment."""
+
+    def __init__(self, out, t0, old_meta, *, preset, variant, seed, cfg, env_cfg, boundaries, start_step,
+                 init_from, command):
+        self.path, self.t0 = Path(out) / META_NAME, t0
+        self.segment = {"from_step": start_step, "to_step": start_step, "wall_time_s": 0.0,
+                        "git_revision": git_revision(), "machine": machine(),
+                        "jax_devices": [str(d) for d in jax.devices()], "backend": cfg.backend}
+        self.data = {"preset": preset, "variant": variant, "seed": seed, "status": "running",
+                     "train_config": dataclasses.asdict(cfg), "env_config": _as_json(env_cfg),
+                     "init_from": init_from or old_meta.get("init_from"),
+                     "checkpoint_sha256": old_meta.get("checkpoint_sha256", {}),
+                     "curriculum_boundaries": [int(b) for b in boundaries], "resumed_from": start_step,
+                     "final_step": start_step, "checkpoints": [], "wall_time_s": 0.0,
+                     "time_to_first_update_s": None, "git_revision": self.segment["git_revision"],
+                     "machine": self.segment["machine"], "jax_devices": self.segment["jax_devices"],
+                     "segments": old_meta.get("segments", []) + [self.segment], "command": command}
+        self.write(start_step, "running", None)
+
+    def write(self, final_step: int, status: str, first_update_s, checkpoints=None) -> None:
+        now = round(time.time() - self.t0, 1)
+        self.segment.update(to_step=int(final_step), wall_time_s=now)
+        d = self.data
+        d.update(status=status, final_step=int(final_step), wall_time_s=now,
+                 total_wall_time_s=round(sum(s["wall_time_s"] for s in d["segments"]), 1))
+        if first_update_s is not None:
+            d["time_to_first_update_s"] = first_update_s
+        if checkpoints is not None:
+            d["checkpoints"] = checkpoints
+        self.path.write_text(json.dumps(d, indent=1, default=str, allow_nan=False))
+
+
+class RunLog:
+    """brax's ``progress_fn``: one CSV row per PPO update (:data:`LOG_COLUMNS`), a progress bar,
+    and optionally the same scalars in TensorBoard (``<out>/tensorboard``, tensorboardX)."""
+
+    def __init__(self, out, t0, start_step: int, total: int, curriculum, resume: bool, progress: bool,
+                 tensorboard: bool, desc: str):
+        out = Path(out)
+        path = out / LOG_NAME
+        if resume and path.exists():
+            truncate_log(path, start_step)  # rows past the checkpoint are trained again
+        new = not (resume and path.exists())
+        self._file = path.open("w" if new else "a", newline="")
+        self._csv = csv.DictWriter(self._file, fieldnames=LOG_COLUMNS)
+        if new:
+            self._csv.writeheader()
+        self.t0, self.start, self.total, self.curriculum = t0, start_step, total, curriculum
+        self.last_step, self.last_time, self.first_update_s = start_step, t0, None
+        self.bar = None
+        if progress:
+            from tqdm.auto import tqdm
+            self.bar = tqdm(total=total, initial=start_step, unit="step", desc=desc)
+        self.tb = None
+        if tensorboard:
+            from tensorboardX import SummaryWriter
+            self.tb = SummaryWriter(str(out / "tensorboard"))
+
+    def __call__(self, step: int, metrics: dict) -> None:
+        if "episode/sum_reward" not in metrics:
+            return
+        g, now = self.start + int(step), time.time()
+        if self.first_update_s is None:
+            self.first_update_s = now - self.t0
+        sps = (g - self.last_step) / max(now - self.last_time, 1e-9)
+        self.last_step, self.last_time = g, now
+        length = float(metrics["episode/length"])
+        row = {"env_steps": g, "wall_time_s": round(now - self.t0, 2), "steps_per_s": round(sps, 1),
+               "mean_episode_return": float(metrics["episode/sum_reward"]), "mean_episode_length": length,
+               "curriculum_stage": int(CU.stage_of(self.curriculum, g)) + 1 if self.curriculum else 1,
+               "mean_sl_mass_kg": float(metrics.get("episode/sl_mass", 0.0)) / max(length, 1.0)}
+        for t in TERMS:  # per-step mean of each weighted term
+            row[f"term_{t}"] = float(metrics.get(f"episode/{t}", np.nan)) / max(length, 1.0)
+        # fraction of finished episodes that ended on a non-finite physics state
+        row["nonfinite_episodes"] = float(metrics.get("episode/nonfinite", np.nan))
+        self._csv.writerow(row)
+        self._file.flush()
+        if self.tb is not None:
+            for k, v in row.items():
+                if k != "env_steps":
+                    group = "terms" if k.startswith("term_") else "curriculum" if k in (
+                        "curriculum_stage", "mean_sl_mass_kg") else "train"
+                    self.tb.add_scalar(f"{group}/{k}", v, g)
+            self.tb.flush()
+        if self.bar is not None:
+            self.bar.n = min(g, self.total)
+            self.bar.set_postfix(ret=f"{row['mean_episode_return']:.1f}", len=f"{length:.0f}", sps=f"{sps:.0f}",
+                                 stage=row["curriculum_stage"])
+            self.bar.refresh()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+        if self.tb is not None:
+            self.tb.close()
+        self._file.close()
+
+
+class Checkpointer:
+    """brax's ``policy_params_fn``: an orbax checkpoint (+ its sha256 in ``run.json``) at every
+    evaluation point; a rolling "latest" one (for ``--resume``) replaces the previous one unless
+    that marked a curriculum boundary; the last one stays."""
+
+    def __init__(self, out, net_config, boundaries, start_step: int, meta: RunMeta):
+        self.dir, self.net_config, self.boundaries, self.meta = Path(out) / CKPT_DIR, net_config, boundaries, meta
+        self.prev, self.saved = start_step, []   # saved: [(step, keep)]
+
+    def __call__(self, step: int, make_policy, params) -> None:
+        g = self.meta.data["resumed_from"] + int(step)
+        if step > 0:
+            self.save(g, params, keep=any(self.prev < b <= g for b in self.boundaries))
+        self.prev = g
+
+    def save(self, step: int, params, keep: bool) -> None:
+        from brax.training.agents.ppo import checkpoint as ppo_checkpoint
+
+        ppo_checkpoint.save(self.dir, step, params, self.net_config)
+        ckpt = self.dir / f"{step:012d}"
+        _relative_commit_marker(ckpt)
+        digests = self.meta.data["checkpoint_sha256"]
+        digests[str(step)] = checkpoint_digest(ckpt)
+        if self.saved and not self.saved[-1][1]:
+            import shutil
+            shutil.rmtree(self.dir / f"{self.saved[-1][0]:012d}", ignore_errors=True)
+            digests.pop(str(self.saved[-1][0]), None)
+            self.saved.pop()
+        self.saved.append((step, keep))
+        self.meta.write(step, "running", None, [s for s, _ in self.saved])
+
+    def final(self, params) -> None:
+        """The end of the run is always a checkpoint."""
+        if not self.saved or self.saved[-1][0] != self.prev:
+            self.save(self.prev, params, keep=True)
 
 
 TASK_FIELDS = ("max_root_deviation", "max_site_deviation", "arm_motion", "reward", "episode_length",
@@ -578,6 +644,8 @@ def main() -> None:
                         help="sum: ours; mean: LocoMuJoCo's MimicReward kernel and alphas")
     parser.add_argument("--init-from", type=Path, default=None,
                         help="warm-start from this policy folder (e.g. data/policies/baseline)")
+    parser.add_argument("--tensorboard", action="store_true",
+                        help="also log the CSV's scalars to <out>/tensorboard (tensorboardX)")
     parser.add_argument("--distributed", action="store_true",
                         help="call jax.distributed.initialize() first (multi-host GPU)")
     args = parser.parse_args()
@@ -605,7 +673,8 @@ def main() -> None:
                  arm_motion=(CU.ArmMotionConfig(max_amplitude=args.arm_motion,
                                                 from_stage=args.arm_motion_from_stage)
                              if args.arm_motion else None),
-                 reward_kernel=args.reward_kernel, init_from=args.init_from, overwrite=args.overwrite)
+                 reward_kernel=args.reward_kernel, init_from=args.init_from, overwrite=args.overwrite,
+                 tensorboard=args.tensorboard)
     print(json.dumps({k: meta[k] for k in ("final_step", "wall_time_s", "checkpoints")}))
 
 

@@ -228,3 +228,31 @@ def test_warm_start_from_a_baseline_policy_acts_like_it(tmp_path):
     assert meta["init_from"] == str(tmp_path / "b") and meta["env_config"]["max_site_deviation"] == 0.15
     with pytest.raises(ValueError, match="max_site_deviation"):
         T.train("smoke", "sl", tmp_path / "s", resume=True, progress=False, num_timesteps=20_000)
+
+
+def _tb_tags(folder):
+    """Scalar tags in a TensorBoard event folder (TFRecord framing parsed by hand)."""
+    import struct
+
+    from tensorboardX.proto import event_pb2
+
+    tags = set()
+    for f in folder.glob("events.out.tfevents.*"):
+        raw = f.read_bytes()
+        i = 0
+        while i < len(raw):
+            (n,) = struct.unpack("<Q", raw[i:i + 8])
+            ev = event_pb2.Event.FromString(raw[i + 12:i + 12 + n])
+            tags |= {v.tag for v in ev.summary.value}
+            i += 12 + n + 4
+    return tags
+
+
+def test_tensorboard_gets_the_csv_scalars(tmp_path):
+    meta = T.train("smoke", "sl", tmp_path, progress=False, tensorboard=True)
+    tags = _tb_tags(tmp_path / "tensorboard")
+    assert {"train/mean_episode_return", "curriculum/curriculum_stage", "terms/term_site_pos"} <= tags
+    assert len(tags) == len(T.LOG_COLUMNS) - 1  # every CSV column but the step
+    assert "--tensorboard" in meta["command"]
+    assert T.command_line("cpu", "sl", "runs/x", True, {"layers": (512, 256), "root_weight": 0.0}) == \
+        "python -m husls_lib.train --preset cpu --variant sl --out runs/x --layers 512 256 --resume"

@@ -657,9 +657,15 @@ def render(robot: Robot, qpos: np.ndarray | None = None, view: str = "front",
 
 
 def render_frames(robot: Robot, qpos: np.ndarray, view: str = "side", width: int = 480,
-                  height: int = 360, distance: float = 3.0) -> np.ndarray:
+                  height: int = 360, distance: float = 3.0, fast: bool | None = None,
+                  progress: bool | None = None) -> np.ndarray:
     """Frames (T, height, width, 3) uint8 of a configuration sequence ``qpos`` (T, nq), with
-    the camera following the robot's CoM (for videos: ``mediapy.show_video(frames, fps=...)``)."""
+    the camera following the robot's CoM (for videos: ``mediapy.show_video(frames, fps=...)``).
+
+    ``fast`` (default: for more than one frame) turns shadows, reflections and multisampling
+    off: on a CPU renderer (Mesa llvmpipe) they cost ~95 % of a frame (1 -> ~20 frames/s at
+    480 x 360, ``bench/render_speed.py``).
+    ``progress`` (default: above 50 frames) shows a progress bar."""
     if view not in VIEWS:
         raise ValueError(f"unknown view {view!r}; allowed: {list(VIEWS)}")
     qpos = np.asarray(qpos)
@@ -673,13 +679,28 @@ def render_frames(robot: Robot, qpos: np.ndarray, view: str = "side", width: int
     cam = mujoco.MjvCamera()
     cam.distance = distance
     cam.azimuth, cam.elevation = VIEWS[view]
+    fast = len(qpos) > 1 if fast is None else fast
+    rows = range(len(qpos))
+    if (len(qpos) > 50 if progress is None else progress):
+        from tqdm.auto import tqdm
+        rows = tqdm(rows, desc="rendering", unit="frame", leave=False)
     frames = np.empty((len(qpos), height, width, 3), dtype=np.uint8)
-    with mujoco.Renderer(model, height, width) as renderer:
-        for i, q in enumerate(qpos):
-            data.qpos[:] = q
+    samples = model.vis.quality.offsamples
+    if fast:  # no multisampling either (the context is made with the model's setting)
+        model.vis.quality.offsamples = 0
+    try:
+        renderer = mujoco.Renderer(model, height, width)
+    finally:
+        model.vis.quality.offsamples = samples
+    with renderer:
+        for i in rows:
+            data.qpos[:] = qpos[i]
             mujoco.mj_forward(model, data)
             cam.lookat[:] = data.subtree_com[robot.idx.pelvis_body]
             renderer.update_scene(data, camera=cam)
+            if fast:
+                renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+                renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
             frames[i] = renderer.render()
     return frames
 

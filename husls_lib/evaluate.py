@@ -503,6 +503,7 @@ def evaluate(policy_dir, cfg: EvalConfig = EvalConfig(), video: bool = True,
 
 
 def main() -> None:
+    """The command line: ``python -m husls_lib.evaluate --help``."""
     parser = argparse.ArgumentParser(prog="python -m husls_lib.evaluate", description=__doc__.split("\n")[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--policy", required=True, type=Path, help="policy folder (data/policies/<name>)")

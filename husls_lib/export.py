@@ -64,6 +64,7 @@ def observation_blocks(variant: str) -> list:
 
 
 def main() -> None:
+    """The command line: ``python -m husls_lib.export --help``."""
     parser = argparse.ArgumentParser(prog="python -m husls_lib.export", description=__doc__.split("\n")[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--policy", required=True, type=Path, help="policy folder (data/policies/<name>)")

@@ -58,6 +58,7 @@ def diverged(data: mujoco.MjData) -> bool:
 
 
 def check_backend(name: str) -> str:
+    """``name`` if it is a backend (:data:`BACKENDS`), else ``ValueError`` naming them."""
     if name not in BACKENDS:
         raise ValueError(f"unknown physics backend {name!r}; allowed: {list(BACKENDS)}")
     return name

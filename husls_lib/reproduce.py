@@ -408,6 +408,7 @@ def reproduce(cfg: ReproduceConfig = ReproduceConfig(), results_dir=DEFAULT_OUT,
 
 
 def main() -> None:
+    """The command line: ``python -m husls_lib.reproduce --help``."""
     parser = argparse.ArgumentParser(prog="python -m husls_lib.reproduce", description=__doc__.split("\n")[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--seeds", type=int, default=pick(10, 2), help="trials per scenario")

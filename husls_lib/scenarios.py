@@ -442,6 +442,7 @@ def load_results(path) -> dict:
 
 
 def main() -> None:
+    """The command line: ``python -m husls_lib.scenarios --help``."""
     from husls_lib.train import load_policy
 
     parser = argparse.ArgumentParser(prog="python -m husls_lib.scenarios", description=__doc__.split("\n")[0],

@@ -614,6 +614,7 @@ def read_log(path) -> dict:
 
 
 def main() -> None:
+    """The command line: ``python -m husls_lib.train --help``."""
     parser = argparse.ArgumentParser(prog="python -m husls_lib.train", description=__doc__.split("\n")[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--preset", default="cpu", choices=list(PRESETS))

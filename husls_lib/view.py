@@ -172,6 +172,7 @@ def run_viewer(trial, recorder: Recorder, out: Path) -> None:
 
 
 def main() -> None:
+    """The command line: ``python -m husls_lib.view --help``."""
     from husls_lib import scenarios as S
     from husls_lib.train import load_policy
 

@@ -239,6 +239,7 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
     cfg = preset(preset_name, num_timesteps, layers, epochs)
     if backend is not None:
         cfg = dataclasses.replace(cfg, backend=backend)
+    check_devices(cfg)
     if not (np.isfinite(root_weight) and root_weight >= 0):
         raise ValueError(f"root_weight {root_weight!r} must be a finite number >= 0")
     reward_cfg = (RW.locomujoco_config(w_root=float(root_weight)) if reward_kernel == "mean"
@@ -302,6 +303,21 @@ def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", res
     log.close()
     meta.write(ckpts.prev, "finished", log.first_update_s)
     return dict(meta.data, params=params)  # params: (normaliser, policy, value), not in run.json
+
+
+def check_devices(cfg: TrainConfig) -> int:
+    """The number of local jax devices brax PPO will spread the envs over; ``ValueError`` where
+    that cannot work: the native backend steps every env on the host's CPU cores from one
+    callback, so it takes one device (use ``backend="mjx"``, as the ``paper`` preset does, for
+    several), and ``num_envs`` must split evenly over the devices."""
+    n = jax.local_device_count()
+    if n > 1 and cfg.backend == "native":
+        raise ValueError(f"the native backend runs on one jax device, this process has {n}: use "
+                         "--backend mjx (the paper preset's) for several devices, or hide the others "
+                         "(CUDA_VISIBLE_DEVICES / XLA_FLAGS)")
+    if cfg.num_envs % n:
+        raise ValueError(f"num_envs {cfg.num_envs} does not split over {n} jax devices")
+    return n
 
 
 def prepare_out(out, resume: bool, overwrite: bool) -> Path:
@@ -584,7 +600,7 @@ def load_policy(path):
     probe = inference(jax.numpy.zeros(cfg["observation_size"]), key)[0]  # one test call
     if probe.shape != (cfg["action_size"],) or not bool(jax.numpy.isfinite(probe).all()):
         raise ValueError(f"checkpoint {path} gives a non-finite or misshaped action {probe}")
-    return lambda obs: inference(obs, key)[0]
+    return jax.jit(lambda obs: inference(obs, key)[0])  # jitted: fast in eager loops too (scenarios)
 
 
 def truncate_log(path, step: int) -> int:

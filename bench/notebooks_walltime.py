@@ -1,6 +1,7 @@
-"""Bench 5: wall time of the whole notebook series in fast mode (``HUSLS_FAST=1``).
+"""Bench 5: wall time of the whole notebook series in fast mode (``HUSLS_FAST=1``), or at full
+size (``--full``: ``HUSLS_FAST=0``, what reproduces the thesis; also checks that full mode works).
 
-    python bench/notebooks_walltime.py
+    python bench/notebooks_walltime.py [--full]
 """
 import os
 import subprocess
@@ -15,12 +16,14 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def main():
     steal = StealMeter()
-    print(header("notebook series, fast mode"))
-    env = dict(os.environ, HUSLS_FAST="1", MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
+    full = "--full" in sys.argv
+    print(header(f"notebook series, {'full size' if full else 'fast mode'}"))
+    env = dict(os.environ, HUSLS_FAST="0" if full else "1", MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
     total = 0.0
     for nb in sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb")):
         t = time.time()
-        rc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(nb)],
+        rc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                             "--nbmake-timeout=3600", str(nb)],
                             cwd=ROOT, env=env, capture_output=True).returncode
         dt = time.time() - t
         total += dt

@@ -85,6 +85,8 @@ class EnvConfig:
     start_step: int = 0                  # global env steps already trained (resume)
     reward: RW.RewardConfig = RW.RewardConfig()
     backend: str = "native"              # physics: "native" (CPU cores) or "mjx" (GPU path)
+    full_contacts: bool = False          # True: the scenario model (all robot-floor contacts, 50
+                                         # solver iterations) instead of the training model (native only)
     nthread: int | None = None           # native backend threads (None: all CPU cores)
 
     def validated(self) -> "EnvConfig":
@@ -97,6 +99,8 @@ class EnvConfig:
         check_sl_mass(self.sl_mass)
         PH.check_backend(self.backend)
         self.reward.validated()
+        if self.full_contacts and self.backend != "native":
+            raise ValueError("full_contacts needs the native backend (MJX runs the training model)")
         if self.episode_length < 1 or self.num_envs < 1:
             raise ValueError("episode_length and num_envs must be >= 1")
         if self.curriculum is not None:
@@ -151,7 +155,7 @@ class WalkEnv(Env):
     def __init__(self, config: EnvConfig = EnvConfig(), reference: Reference | None = None):
         self.config = config.validated()
         native = config.backend == "native"
-        self.robot = build_robot(config.variant, training=True, site_sensors=native,
+        self.robot = build_robot(config.variant, training=not config.full_contacts, site_sensors=native,
                                  pose=config.pose if config.variant == "sl" else "neutral")
         self.reference = reference or (Reference.load(config.reference_path)
                                        if config.reference_path else load_default())

@@ -68,6 +68,9 @@ class EvalConfig:
     max_joint_rms: float = 1.5 * BASELINE_POLICY_JOINT_RMS  # rad, leg RMS error
     contact_threshold: float = 0.05      # fraction of body weight: a foot is loaded above it
     seed: int = 0                        # base seed (episode i uses seed + i)
+    cross_physics: tuple = ("mjx", "full_contact")  # extra physics the held-pose conditions are
+                                         # reported on (not part of the bar): MJX on the training
+                                         # model, native on the scenario model (full contacts)
 
     def validated(self) -> "EvalConfig":
         if int(self.episodes) != self.episodes or self.episodes < 1:
@@ -78,6 +81,9 @@ class EvalConfig:
         if not 0 <= lo <= hi <= C.SL_MASS_MAX:
             raise ValueError(f"sl_mass_range {self.sl_mass_range!r} kg outside 0..{C.SL_MASS_MAX}")
         self.arm_motion.validated()
+        unknown = set(self.cross_physics) - set(PHYSICS)
+        if unknown:
+            raise ValueError(f"unknown physics {sorted(unknown)}; allowed: {list(PHYSICS)}")
         return self
 
     @property
@@ -87,6 +93,9 @@ class EvalConfig:
         return self.episodes >= 100 and self.duration >= 10.0
 
 
+# physics -> (env backend, full contacts): "training" is the bar's; the others are reported
+PHYSICS: dict[str, tuple[str, bool]] = {"training": ("native", False), "mjx": ("mjx", False),
+                                        "full_contact": ("native", True)}
 # condition -> (variant, pose, arms): arms None (held), "random" or a balancer gain factor
 CONDITIONS: dict[str, tuple] = {
     "baseline": ("baseline", "neutral", None),
@@ -154,7 +163,7 @@ def foot_grf(robot, qpos, qvel, ctrl, sl_mass=None) -> np.ndarray:
 
 
 def run_env_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig(),
-                     batch: int = 25, progress: bool = False) -> dict:
+                     batch: int = 25, progress: bool = False, physics: str = "training") -> dict:
     """``cfg.episodes`` episodes of ``policy`` (obs -> action) in an env condition, in jitted
     batches of ``batch`` episodes. Returns the arrays of :func:`episode_stats` and
     :func:`gait_stats`: ``qpos`` (E, T+1, nq), ``alive`` (E, T+1), ``ref_qpos`` (E, T+1, 18),
@@ -168,7 +177,10 @@ def run_env_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig(),
     variant, pose, arms = condition_spec(condition)
     if arms not in (None, "random"):
         raise ValueError(f"condition {condition!r} runs on the scenario runner, not the env")
-    env = WalkEnv(EnvConfig(variant=variant, pose=pose, backend="native",
+    if physics not in PHYSICS:
+        raise ValueError(f"unknown physics {physics!r}; allowed: {list(PHYSICS)}")
+    backend, full = PHYSICS[physics]
+    env = WalkEnv(EnvConfig(variant=variant, pose=pose, backend=backend, full_contacts=full,
                             sl_mass_range=cfg.sl_mass_range if variant == "sl" else None,
                             arm_motion=cfg.arm_motion if arms == "random" else None))
     steps = int(round(cfg.duration / C.CONTROL_DT))
@@ -395,21 +407,22 @@ def summarize(stats: dict, condition: str, cfg: EvalConfig = EvalConfig(), gait:
 
 def format_table(rows: list[dict], cfg: EvalConfig = EvalConfig()) -> str:
     """The printed walking-bar table (one row per condition), then the criteria."""
-    cols = [("condition", 13, "{}"), ("done", 9, None), ("speed", 6, "{:.3f}"), ("|dyaw|max", 9, "{:.1f}"),
+    cols = [("condition", 13, "{}"), ("physics", 12, "{}"), ("done", 9, None), ("speed", 6, "{:.3f}"), ("|dyaw|max", 9, "{:.1f}"),
             ("drift", 6, "{:.2f}"), ("RMS", 6, "{:.3f}"), ("flight", 7, "{:.3f}"), ("double", 7, "{:.3f}"),
             ("td/s", 5, "{:.2f}"), ("GRF°", 5, "{:.1f}")]
     keys = {"speed": "mean_speed_m_s", "|dyaw|max": "max_heading_change_deg", "drift": "max_lateral_drift_m",
             "RMS": "joint_rms_rad", "flight": "flight_fraction", "double": "double_support_fraction",
-            "td/s": "touchdown_rate_hz", "GRF°": "grf_orientation_error_deg", "condition": "condition"}
-    head = " ".join(f"{n:<{w}}" if n == "condition" else f"{n:>{w}}" for n, w, _ in cols) + "  bar"
+            "td/s": "touchdown_rate_hz", "GRF°": "grf_orientation_error_deg", "condition": "condition",
+            "physics": "physics"}
+    head = " ".join(f"{n:<{w}}" if n in ("condition", "physics") else f"{n:>{w}}" for n, w, _ in cols) + "  bar"
     lines = [head, "-" * len(head)]
     for r in rows:
         cells = []
         for n, w, fmt in cols:
             if n == "done":
                 cells.append(f"{r['completed']:>4}/{r['episodes']:<4}")
-            elif n == "condition":
-                cells.append(f"{r['condition']:<{w}}")
+            elif n in ("condition", "physics"):
+                cells.append(f"{str(r.get(n, 'training')):<{w}}")
             else:
                 v = r.get(keys[n], float("nan"))
                 cells.append(f"{fmt.format(v):>{w}}")
@@ -482,9 +495,16 @@ def evaluate(policy_dir, cfg: EvalConfig = EvalConfig(), video: bool = True,
             bar.set_postfix_str(cond)
         run = run_episodes(policy, cond, cfg, progress=progress)
         first = run if first is None else first
-        rows.append(summarize(episode_stats(run), cond, cfg, gait_stats(run, cfg.contact_threshold)))
+        row = summarize(episode_stats(run), cond, cfg, gait_stats(run, cfg.contact_threshold))
+        rows.append(dict(row, physics="full_contact" if isinstance(condition_spec(cond)[2], float) else "training"))
+    cross = []
+    for cond in [c for c in conditions if condition_spec(c)[2] is None]:
+        for phys in cfg.cross_physics:
+            run = run_env_episodes(policy, cond, cfg, progress=progress, physics=phys)
+            row = summarize(episode_stats(run), cond, cfg, gait_stats(run, cfg.contact_threshold))
+            cross.append(dict(row, physics=phys))
     result = {"policy": P.repo_relative(policy_dir), "variant": variant,
-              "config": dataclasses.asdict(cfg), "conditions": rows,
+              "config": dataclasses.asdict(cfg), "conditions": rows, "cross_physics": cross,
               "meets_bar": all(r["meets_bar"] for r in rows),
               "git_revision": git_revision(), "machine": machine(),
               "command": f"python -m husls_lib.evaluate --policy {P.repo_relative(policy_dir)}"
@@ -515,11 +535,14 @@ def main() -> None:
     parser.add_argument("--conditions", nargs="+", default=None,
                         help=f"subset of the policy's conditions ({', '.join(CONDITIONS)})")
     parser.add_argument("--no-video", action="store_true")
+    parser.add_argument("--no-cross-physics", action="store_true",
+                        help="skip the MJX / full-contact rows (reported beside the bar)")
     args = parser.parse_args()
     if not args.policy.is_dir():
         parser.error(f"--policy {str(args.policy)!r} is not a folder")
     try:
-        cfg = EvalConfig(episodes=args.episodes, duration=args.duration).validated()
+        cfg = EvalConfig(episodes=args.episodes, duration=args.duration,
+                         cross_physics=() if args.no_cross_physics else EvalConfig().cross_physics).validated()
         for c in args.conditions or []:
             condition_spec(c)
         out = P.check_output(args.out if args.out is not None else P.RUNS_DIR / "eval" / args.policy.name,
@@ -528,6 +551,9 @@ def main() -> None:
     except (ValueError, FileNotFoundError) as err:
         parser.error(str(err))
     print(format_table(result["conditions"], cfg))
+    if result["cross_physics"]:
+        print("\nother physics (reported, not part of the bar):")
+        print(format_table(result["cross_physics"], cfg).rsplit("\n", 1)[0])
     print(("meets the bar" if result["meets_bar"] else "does NOT meet the bar") + f" -> {result['out']}")
 
 

@@ -138,11 +138,19 @@ mjx_model = train.mjx_model()
 print("MJX model on", mjx_model.body_mass.devices())
 run = R.hold_rollout(train, HOLD_SECONDS)
 arm_err = run["qpos"][:, train.idx.qpos_arm] - R.arm_pose("static_reach")
+# Only the feet collide in this model, so once the body tips over it sinks through the floor:
+# only the part before the pelvis drops below 0.6 m (the training env's fall height) means anything.
+upright = np.logical_and.accumulate(run["qpos"][:, 2] > 0.6)
 fig, ax = plt.subplots(1, 2, figsize=(10, 3))
+for a in ax:
+    a.axvspan(run["time"][upright][-1], run["time"][-1], color="0.85", label="fallen (not meaningful)")
 ax[0].plot(run["time"], run["qpos"][:, 2]); ax[0].set(xlabel="time (s)", ylabel="pelvis height (m)")
+ax[0].legend(fontsize=8)
 ax[1].plot(run["time"], np.degrees(np.abs(arm_err).max(1)))
 ax[1].set(xlabel="time (s)", ylabel="max arm tracking error (deg)")
 fig.suptitle("PD hold, SL mass 30 kg, static_reach pose"); plt.tight_layout(); plt.show()
+print(f"upright for {run['time'][upright][-1]:.2f} s; largest arm error while upright "
+      f"{np.degrees(np.abs(arm_err[upright]).max()):.1f} deg")
 
 # %% [markdown]
 # ## Check
@@ -155,5 +163,6 @@ assert abs(m["left Gen3 arm"] - 8.19) < 0.01 and abs(m["right 2F-85 gripper"] - 
 assert abs(m["SL system total"] - C.SL_BARE_MASS) < 1e-3 and 18.5 < m["SL system total"] < 19.5
 assert rows[0]["pose"] == "neutral" and rows[4]["grip x (m)"] > rows[1]["grip x (m)"]  # reach grows
 assert max(r["error to target (m)"] for r in rows) < 0.01  # every pose reaches its target
-assert np.isfinite(run["qpos"]).all() and np.abs(arm_err).max() < 0.5
+assert np.isfinite(run["qpos"]).all() and upright.sum() * train.model.opt.timestep > 0.3
+assert np.abs(arm_err[upright]).max() < 0.2  # the arm servos hold 30 kg while the body stands
 print("notebook 01 checks passed")

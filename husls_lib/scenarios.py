@@ -160,7 +160,8 @@ def step_and_estimate(robot, data, body_weight: float, cfg: B.BalanceConfig):
     return None if PH.diverged(data) else B.average_estimates(samples)
 
 
-def _empty_record(n: int, model) -> dict:
+def empty_record(n: int, model) -> dict:
+    """The per-step arrays of :func:`run_trial` for ``n`` control steps, all NaN / unset."""
     nan = np.nan
     return {"time": np.full(n, nan), "com": np.full((n, 3), nan), "cos": np.full((n, 3), nan),
             "d_xy": np.full((n, 2), nan), "phase": np.full(n, -1), "contact": np.zeros((n, 2), bool),
@@ -172,7 +173,9 @@ def _empty_record(n: int, model) -> dict:
             "valid": np.zeros(n, bool)}
 
 
-def _record(rec: dict, i: int, robot, data, est, d_cmd) -> None:
+def record_step(rec: dict, i: int, robot, data, est, d_cmd) -> None:
+    """Store control step ``i`` (state ``data``, :class:`husls_lib.balance.Estimate` ``est``, the
+    balancer's next error ``d_cmd``) into ``rec`` (:func:`empty_record`)."""
     idx = robot.idx
     rec["time"][i] = data.time
     rec["com"][i], rec["cos"][i], rec["d_xy"][i] = est.com, est.cos, est.d_xy
@@ -258,12 +261,12 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
     """
     trial = Trial(scenario, policy, seed, cfg, _setup_cache)
     n = int(round(cfg.duration / C.CONTROL_DT))
-    rec = _empty_record(n, trial.robot.model)
+    rec = empty_record(n, trial.robot.model)
     for i in range(n):
         est = trial.step()
         if est is None:
             break
-        _record(rec, i, trial.robot, trial.data, est, trial.d_cmd)
+        record_step(rec, i, trial.robot, trial.data, est, trial.d_cmd)
         if trial.done:  # fell on this step: recorded, then stop
             break
     rec.update(fell=trial.fall_step >= 0, fall_step=trial.fall_step, start_frame=trial.k0)

@@ -202,7 +202,7 @@ def checkpoint_digest(path) -> str:
     return h.hexdigest()
 
 
-def _relative_commit_marker(ckpt: Path) -> None:
+def relative_commit_marker(ckpt: Path) -> None:
     """orbax writes this machine's absolute path into ``commit_success.txt``: keep it relative."""
     marker = ckpt / "commit_success.txt"
     if marker.is_file():
@@ -500,7 +500,7 @@ class Checkpointer:
 
         ppo_checkpoint.save(self.dir, step, params, self.net_config)
         ckpt = self.dir / f"{step:012d}"
-        _relative_commit_marker(ckpt)
+        relative_commit_marker(ckpt)
         digests = self.meta.data["checkpoint_sha256"]
         digests[str(step)] = checkpoint_digest(ckpt)
         if self.saved and not self.saved[-1][1]:

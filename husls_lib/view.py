@@ -117,8 +117,8 @@ def step_row(trial, est) -> dict:
     """One recorded control step of ``trial`` (the fields of :func:`husls_lib.scenarios.run_trial`)."""
     from husls_lib import scenarios as S
 
-    rec = S._empty_record(1, trial.robot.model)
-    S._record(rec, 0, trial.robot, trial.data, est, trial.d_cmd)
+    rec = S.empty_record(1, trial.robot.model)
+    S.record_step(rec, 0, trial.robot, trial.data, est, trial.d_cmd)
     return {k: v[0] for k, v in rec.items()}
 
 

@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 
 from husls_lib import paths as P
-from husls_lib.train import (CKPT_DIR, LOG_NAME, META_NAME, POLICIES_DIR, _relative_commit_marker,
+from husls_lib.train import (CKPT_DIR, LOG_NAME, META_NAME, POLICIES_DIR, relative_commit_marker,
                              checkpoint_digest, complete_checkpoints, latest_checkpoint, truncate_log)
 
 
@@ -39,7 +39,7 @@ def refresh(folder: Path) -> None:
     meta = relativize(json.loads(meta_file.read_text()))
     digests = {}
     for step, ckpt in complete_checkpoints(folder):
-        _relative_commit_marker(ckpt)
+        relative_commit_marker(ckpt)
         digests[str(step)] = checkpoint_digest(ckpt)
     meta["checkpoint_sha256"] = digests
     meta_file.write_text(json.dumps(meta, indent=1, allow_nan=False))

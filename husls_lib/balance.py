@@ -34,8 +34,10 @@ FLIGHT, LEFT, RIGHT, DOUBLE = 0, 1, 2, 3  # contact phases
 class BalanceConfig:
     """Balancer settings. Units: m, rad, N m/rad, N m s/rad, fraction of body weight."""
 
-    gain: float = 0.05                # g: requested CoM shift per unit CoM-CoS error (dimensionless);
-                                      # best of data/results/gain_sweep.json (`scenarios --sweep`)
+    gain: float = 0.02                # g: requested CoM shift per unit CoM-CoS error (dimensionless);
+                                      # the thesis law's best gain in data/results/gain_sweep.json
+                                      # (`scenarios --sweep`: median GCSM 0.0157 vs 0.0180 m off,
+                                      # paired Wilcoxon p = 0.020, 10 tuning seeds, no fall)
     contact_threshold: float = 0.05   # fraction of body weight above which a foot is in contact
     kp_large: float = 500.0           # N m/rad, Gen3 joints 1-4 (the model's arm servos)
     kp_small: float = 100.0           # N m/rad, Gen3 joints 5-7

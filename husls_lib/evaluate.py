@@ -268,7 +268,7 @@ def run_balancer_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig()
         te = recorded_terms(env, robot.model, res["qpos"][e], res["qvel"][e], frames[e], valid[e])
         for k in IMITATION_TERMS:
             terms[k][e] = te[k]
-    return {"qpos": res["qpos"], "alive": valid, "ref_qpos": ref.qpos_at(frames),
+    return {"balancer_gain": bal.gain, "qpos": res["qpos"], "alive": valid, "ref_qpos": ref.qpos_at(frames),
             "qadr": np.r_[0:7, robot.idx.qpos_policy], "grf_z": res["grf_z"], "gait_alive": valid,
             "body_weight": np.full(len(valid), float(res["body_weight"])), "terms": terms,
             "sl_mass": np.full(len(valid), cfg.balancer_sl_mass), "frame0": res["start_frame"],
@@ -496,6 +496,8 @@ def evaluate(policy_dir, cfg: EvalConfig = EvalConfig(), video: bool = True,
         run = run_episodes(policy, cond, cfg, progress=progress)
         first = run if first is None else first
         row = summarize(episode_stats(run), cond, cfg, gait_stats(run, cfg.contact_threshold))
+        if "balancer_gain" in run:
+            row["balancer_gain"] = run["balancer_gain"]
         rows.append(dict(row, physics="full_contact" if isinstance(condition_spec(cond)[2], float) else "training"))
     cross = []
     for cond in [c for c in conditions if condition_spec(c)[2] is None]:

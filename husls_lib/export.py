@@ -19,10 +19,10 @@ from husls_lib import paths as P
 
 def export(policy_dir, out) -> Path:
     """Write ``policy.npz`` + ``policy.json`` for the newest checkpoint of ``policy_dir``."""
-    from brax.training.agents.ppo import checkpoint as ppo_checkpoint
-
-    from husls_lib import train as T
+    from husls_lib import train as T  # first: imports MJX quietly, before brax does
     from husls_lib.env import EnvConfig, WalkEnv
+
+    from brax.training.agents.ppo import checkpoint as ppo_checkpoint  # noqa: I001
 
     policy_dir = Path(policy_dir)
     ckpt, step = T.latest_checkpoint(policy_dir)

@@ -91,7 +91,7 @@ def test_estimator_on_a_standing_robot(standing):
 
 def test_balancer_sign_moves_the_com_back():
     robot = build_robot("sl")
-    bal = B.make_balancer(robot)
+    bal = B.make_balancer(robot, B.BalanceConfig(gain=0.05))  # asks for a 2.5 mm shift back
     ahead = np.array([0.05, 0.0])  # CoM 5 cm ahead of the CoS
     q_t = bal.targets(ahead)
     data = mujoco.MjData(robot.model)

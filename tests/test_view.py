@@ -27,7 +27,7 @@ def test_keys_toggle_streams_reset_and_pause():
     assert r.key(ord("Z")) is None and r.key(265) is None  # an arrow key
 
 
-@pytest.mark.parametrize("scenario, policy", [("baseline", "baseline"), ("neutral_balanced", "curriculum")])
+@pytest.mark.parametrize("scenario, policy", [(name, sc.policy) for name, sc in S.SCENARIO_TABLE.items()])
 def test_headless_recording_is_a_scenario_result_figures_draw(scenario, policy, tmp_path):
     trial = S.Trial(scenario, load_policy(POLICIES_DIR / policy), 0, S.ScenarioConfig(seeds=(0,)))
     res = V.record_headless(trial, V.Recorder(on=set(V.STREAMS)), seconds=1.0)

@@ -450,27 +450,12 @@ def write_video(run: dict, variant: str, path, seconds: float = 6.0, episode: in
     return write_mp4(path, frames, fps=int(round(1 / (2 * C.CONTROL_DT))))
 
 
-def _json_safe(x):
-    """NaN/inf -> None, numpy scalars -> Python, recursively (strict JSON)."""
-    if isinstance(x, dict):
-        return {k: _json_safe(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_json_safe(v) for v in x]
-    if isinstance(x, (np.floating, float)):
-        return float(x) if np.isfinite(x) else None
-    if isinstance(x, np.integer):
-        return int(x)
-    if isinstance(x, np.bool_):
-        return bool(x)
-    return x
-
-
 def evaluate(policy_dir, cfg: EvalConfig = EvalConfig(), video: bool = True,
              progress: bool = True, out=None, conditions: list | None = None) -> dict:
     """Evaluate a policy folder on its conditions; writes ``evaluation.json`` (+ ``walk.mp4``)
     into ``out`` (default ``runs/eval/<policy name>``). A shipped folder (``data/``) is written
     only at full size (:attr:`EvalConfig.full_size`) and outside fast mode."""
-    from husls_lib.provenance import git_revision, machine
+    from husls_lib.provenance import git_revision, machine, strict_json
     from husls_lib.train import load_policy
 
     cfg = cfg.validated()
@@ -514,7 +499,7 @@ def evaluate(policy_dir, cfg: EvalConfig = EvalConfig(), video: bool = True,
                          + (f" --duration {cfg.duration:g}" if cfg.duration != 10.0 else "")
                          + f" --out {P.repo_relative(out)}"}
     out.mkdir(parents=True, exist_ok=True)
-    (out / EVAL_NAME).write_text(json.dumps(_json_safe(result), indent=1, allow_nan=False))
+    (out / EVAL_NAME).write_text(json.dumps(strict_json(result), indent=1, allow_nan=False))
     result["out"] = str(out)
     if video:
         try:

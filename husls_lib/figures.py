@@ -231,6 +231,15 @@ def sl_joint_angles(result: dict, dt: float = 0.02, joints=(1, 3, 8, 10), path=N
     return fig
 
 
+def torque_ratios(result: dict, limits: dict) -> dict:
+    """Actuator name -> 99th-percentile |torque| over its motor limit (``limits``: name -> N m)
+    across the valid steps of a scenario result."""
+    acts = result["meta"]["actuators"] if "meta" in result else list(limits)
+    tau = np.concatenate([result["tau"][s][M.valid_slice(result, s)] for s in range(len(result["valid"]))])
+    p99 = np.percentile(np.abs(tau), 99, axis=0)
+    return {a: float(p99[i] / limits[a]) for i, a in enumerate(acts)}
+
+
 def torque_demand(results: dict, limits: dict, path=None):
     """99th-percentile |torque| per actuator against its motor limit (thesis limitation:
     torques were not saturated). ``limits``: actuator name -> N m."""
@@ -240,10 +249,8 @@ def torque_demand(results: dict, limits: dict, path=None):
     width = 0.8 / len(results)
     names = None
     for k, (name, res) in enumerate(results.items()):
-        acts = res["meta"]["actuators"] if "meta" in res else list(limits)
-        tau = np.concatenate([res["tau"][s][M.valid_slice(res, s)] for s in range(len(res["valid"]))])
-        p99 = np.percentile(np.abs(tau), 99, axis=0)
-        ratio = np.array([p99[i] / limits[a] for i, a in enumerate(acts)])
+        demand = torque_ratios(res, limits)
+        acts, ratio = list(demand), np.array(list(demand.values()))
         x = np.arange(len(acts))
         ax.bar(x + k * width, ratio, width, color=COLOURS.get(name), label=LABELS.get(name, name))
         names = acts if names is None or len(acts) > len(names) else names

@@ -18,3 +18,21 @@ def git_revision() -> str:
 def machine() -> str:
     """One line describing this machine (OS, CPU architecture, Python)."""
     return f"{platform.platform()} ({platform.machine()}, Python {platform.python_version()})"
+
+
+def strict_json(x):
+    """``x`` with NaN/inf as None and numpy scalars as Python values, recursively: writable by
+    ``json.dumps(..., allow_nan=False)`` (strict JSON for every file we write)."""
+    import numpy as np
+
+    if isinstance(x, dict):
+        return {k: strict_json(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [strict_json(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        return float(x) if np.isfinite(x) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x

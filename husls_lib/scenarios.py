@@ -391,7 +391,7 @@ def write_gain_sweep(policy, variants, gains, cfg: ScenarioConfig, path, policy_
                      progress: bool = True) -> dict:
     """Run :func:`gain_sweep` and write it as strict JSON (rows, best setting, objective, trial
     config, the policy's folder, git revision, wall time; NaN as null); returns what was written."""
-    from husls_lib.provenance import git_revision
+    from husls_lib.provenance import git_revision, strict_json
 
     t0 = time.time()
     out = gain_sweep(policy, variants, gains, cfg, progress=progress)
@@ -404,19 +404,8 @@ def write_gain_sweep(policy, variants, gains, cfg: ScenarioConfig, path, policy_
                policy=P.repo_relative(policy_path))
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(_strict(out), indent=1, allow_nan=False))
+    path.write_text(json.dumps(strict_json(out), indent=1, allow_nan=False))
     return out
-
-
-def _strict(x):
-    """NaN/inf -> None, recursively (strict JSON)."""
-    if isinstance(x, dict):
-        return {k: _strict(v) for k, v in x.items()}
-    if isinstance(x, list):
-        return [_strict(v) for v in x]
-    if isinstance(x, float) and not np.isfinite(x):
-        return None
-    return x
 
 
 def save_results(result: dict, path, **meta) -> Path:

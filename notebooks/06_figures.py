@@ -117,11 +117,9 @@ fig = F.sl_joint_angles(results["neutral_balanced"]); plt.show()
 limits = RP.torque_limits("sl")
 fig = F.torque_demand(results, limits); plt.show()
 worst = {}
-for name, res in results.items():
-    tau = np.concatenate([res["tau"][s][res["valid"][s]] for s in range(len(res["valid"]))])
-    p99 = np.percentile(np.abs(tau), 99, axis=0)
-    for a, x in zip(res["meta"]["actuators"], p99):
-        worst[a] = max(worst.get(a, 0.0), x / limits[a])
+for res in results.values():
+    for a, r in F.torque_ratios(res, limits).items():
+        worst[a] = max(worst.get(a, 0.0), r)
 top = max(worst, key=worst.get)
 print(f"largest demand: {top} at {worst[top]:.1f}x its motor limit")
 

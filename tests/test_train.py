@@ -115,12 +115,20 @@ def test_missing_and_corrupt_checkpoints(tmp_path):
         T.load_policy(tmp_path)
 
 
+def _copy_of(smoke_run, tmp_path):
+    """A copy of the module's smoke run to spoil."""
+    import shutil
+
+    run = tmp_path / "run"
+    shutil.copytree(smoke_run[0], run)
+    return run
+
+
 def test_interrupted_saves_and_tampered_checkpoints(smoke_run, tmp_path):
     import shutil
 
-    out, meta = smoke_run
-    run = tmp_path / "run"
-    shutil.copytree(out, run)
+    out = smoke_run[0]
+    run = _copy_of(smoke_run, tmp_path)
     ckpt, step = T.latest_checkpoint(run)
     (run / "checkpoints" / f"{step + 512:012d}.orbax-checkpoint-tmp").mkdir()  # a kill during a save
     (run / "checkpoints" / f"{step + 1024:012d}").mkdir()                       # an empty newest folder
@@ -145,11 +153,7 @@ def test_interrupted_saves_and_tampered_checkpoints(smoke_run, tmp_path):
 
 
 def test_training_into_a_finished_run_needs_resume_or_overwrite(smoke_run, tmp_path):
-    import shutil
-
-    out, _ = smoke_run
-    run = tmp_path / "run"
-    shutil.copytree(out, run)
+    run = _copy_of(smoke_run, tmp_path)
     with pytest.raises(ValueError, match="already holds a training run"):
         T.train("smoke", "sl", run, progress=False)
     with pytest.raises(ValueError, match="exclude each other"):

@@ -19,26 +19,9 @@ GPU path). Observation, reward and termination read the backends' plain *reading
 (qpos, qvel, imitation-site positions and orientations), never MJX internals, so both
 backends — and the native scenario runner — share them.
 
-Observation blocks (baseline 59, sl 88 values):
-
-====================  ====  ==========================================================
-block                 size  content
-====================  ====  ==========================================================
-pelvis height            1  m
-gravity in pelvis        3  unit vector, pelvis frame
-pelvis lin. velocity     3  m/s, pelvis frame
-pelvis ang. velocity     3  rad/s, pelvis frame
-joint angles            11  rad, legs + torso
-joint velocities        11  rad/s
-reference error         11  rad, q_ref(t+1) - q
-root reference error     3  m, m, rad: reference root minus root, x/y in the root's heading
-                            frame, and the heading (yaw) difference, wrapped
-phase                    2  sin, cos of the gait-cycle phase
-last action             11  policy output of the previous step
-SL arm angles           14  rad (sl only)
-SL arm velocities       14  rad/s (sl only)
-SL mass                  1  kg / 30 (sl only)
-====================  ====  ==========================================================
+The observation, the control law and the fall check are the walking task's
+(:class:`husls_lib.task.WalkTask`, its block table :data:`husls_lib.task.OBSERVATION_BLOCKS`),
+shared with the evaluation episodes and the scenario trials.
 """
 from __future__ import annotations
 
@@ -56,10 +39,10 @@ from brax.envs.base import Env, State, Wrapper  # noqa: E402
 from husls_lib import constants as C
 from husls_lib import curriculum as CU
 from husls_lib import physics as PH
-from husls_lib import quat as Q
 from husls_lib import reward as RW
-from husls_lib.reference import SITE_KEYS, Reference, load_default, relative_site_features
+from husls_lib.reference import SITE_KEYS, Reference, load_default
 from husls_lib.robot import build_robot, check_sl_mass
+from husls_lib.task import WalkTask, site_deviation, static_index  # noqa: F401  (re-exported)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -122,15 +105,6 @@ class EnvConfig:
         return self
 
 
-def static_index(ids: np.ndarray):
-    """``slice(first, last + 1)`` for contiguous indices ``ids`` (int array), else ``ids``:
-    in JAX a slice lowers to slicing ops, an index array to gathers/scatters."""
-    ids = np.asarray(ids)
-    if ids.ndim == 1 and len(ids) > 0 and (np.diff(ids) == 1).all():
-        return slice(int(ids[0]), int(ids[-1]) + 1)
-    return ids
-
-
 def imitation_site_ids(model) -> np.ndarray:
     """(n,) int: ids of the imitation sites in ``SITE_KEYS`` order (looked up by name once)."""
     return np.asarray([model.site(C.SITE_PREFIX + k).id for k in SITE_KEYS])
@@ -159,33 +133,22 @@ class WalkEnv(Env):
                                  pose=config.pose if config.variant == "sl" else "neutral")
         self.reference = reference or (Reference.load(config.reference_path)
                                        if config.reference_path else load_default())
-        if not self.reference.loop:
-            raise ValueError("the environment needs a looping reference (one gait cycle)")
-        idx = self.robot.idx
+        self.task = WalkTask(self.robot, self.reference, config.action_scale, config.fall_height,
+                             config.fall_tilt, config.max_root_deviation, config.max_site_deviation)
         self._substeps = int(round(C.CONTROL_DT / self.robot.model.opt.timestep))
         site_ids = imitation_site_ids(self.robot.model)  # numpy: static indices
         self.physics = (PH.NativePhysics(self.robot, self._substeps, config.nthread) if native
                         else PH.MjxPhysics(self.robot, self._substeps, site_ids))
-        self._ref_site = SITE_KEYS.index("torso")
-        self._qadr = np.r_[0:7, idx.qpos_policy]
-        self._vadr = np.r_[0:6, idx.qvel_policy]
-        # the same index groups as slices where contiguous (fewer, cheaper XLA ops)
-        self._ix = {k: static_index(v) for k, v in (
-            ("q", self._qadr), ("v", self._vadr), ("jq", self._qadr[7:]), ("jv", self._vadr[6:]),
-            ("q_arm", idx.qpos_arm), ("v_arm", idx.qvel_arm), ("c_policy", idx.ctrl_policy),
-            ("c_arm", idx.ctrl_arm))}
-        self._stand = jnp.asarray(self.robot.stand_qpos())
-        self._has_sl = config.variant == "sl"
-        self._poses = jnp.asarray(CU.pose_table())
+        self.poses = jnp.asarray(CU.pose_table())  # (n_poses, 14) rad, CU.POSE_NAMES order
 
     # ------------------------------------------------------------------ brax API --
     @property
     def observation_size(self) -> int:
-        return 59 + (29 if self._has_sl else 0)
+        return self.task.observation_size
 
     @property
     def action_size(self) -> int:
-        return len(C.H1_POLICY_JOINTS)
+        return self.task.action_size
 
     @property
     def backend(self) -> str:
@@ -219,11 +182,7 @@ class WalkEnv(Env):
             info.update(CU.sample_arm_motion(self.config.arm_motion, info["stage"],
                                              jax.random.fold_in(k_task, 1), len(C.SL_ARM_JOINTS)))
         ref = self.ref_frame(frame0)
-        ix = self._ix
-        qpos = self._stand.at[ix["q"]].set(ref["qpos"])
-        if self._has_sl:
-            qpos = qpos.at[ix["q_arm"]].set(self._poses[info["pose"]])
-        qvel = jnp.zeros(self.robot.model.nv).at[ix["v"]].set(ref["qvel"])
+        qpos, qvel = self.task.initial_state(frame0, self.poses[info["pose"]], jnp)
         # The start state *is* the reference frame (H1 joints and root), so its relative site
         # features are the reference's (tests/test_env.py checks this against FK).
         info["prev_site_pos"] = ref["site_pos"] - ref["site_vel"] * C.CONTROL_DT
@@ -244,7 +203,7 @@ class WalkEnv(Env):
         info = dict(state.info)
         t = info["t"] + 1
         ref = self.ref_frame(info["frame0"] + t)
-        ctrl = self.control(ref["qpos"][7:], info, action)
+        ctrl = self.control(info, action)
         data, r = self.physics.step(state.pipeline_state, ctrl, info["sl_mass"])
         sim, ref_f = self.features(r, info["prev_site_pos"]), self.ref_features(ref)
         fell = self.fallen(r, ref, sim=sim, ref_features=ref_f)
@@ -263,43 +222,23 @@ class WalkEnv(Env):
 
     def observe(self, r: dict, info: dict) -> jax.Array:
         """The observation of readings ``r`` (qpos, qvel) with ``info`` (frame0, t,
-        last_action, sl_mass): :func:`observation` at frame ``frame0 + t``."""
-        return observation(self, r, info["frame0"] + info["t"], info["last_action"],
-                           info["sl_mass"], jnp)
+        last_action, sl_mass): :meth:`WalkTask.observe` at frame ``frame0 + t``."""
+        return self.task.observe(r, info["frame0"] + info["t"], info["last_action"], info["sl_mass"], jnp)
 
     # ----------------------------------------------------------------- pieces --
     def features(self, r: dict, prev_site_pos, xp=jnp) -> dict:
         """Imitation features of the simulated state (what the reward compares)."""
-        site_pos, site_quat = relative_site_features(r["site_xpos"], r["site_xquat"],
-                                                     self._ref_site, xp)
-        return {"joint_pos": r["qpos"][self._ix["jq"]], "joint_vel": r["qvel"][self._ix["jv"]],
-                "site_pos": site_pos, "site_quat": site_quat,
-                "site_vel": (site_pos - prev_site_pos) / C.CONTROL_DT,
-                "root_yaw": Q.to_euler_xyz(r["qpos"][3:7], xp)[2], "root_vel": r["qvel"][0:2]}
+        return self.task.features(r, prev_site_pos, xp)
 
     @staticmethod
     def ref_features(ref: dict, xp=jnp) -> dict:
         """The same features of a reference frame (``Reference.frame`` output)."""
-        return {"joint_pos": ref["qpos"][7:], "joint_vel": ref["qvel"][6:], "site_pos": ref["site_pos"],
-                "site_quat": ref["site_quat"], "site_vel": ref["site_vel"],
-                "root_yaw": Q.to_euler_xyz(ref["qpos"][3:7], xp)[2], "root_vel": ref["qvel"][0:2]}
+        return WalkTask.ref_features(ref, xp)
 
     def fallen(self, r: dict, ref: dict, xp=jnp, sim: dict | None = None,
                ref_features: dict | None = None):
-        """1.0 if the robot has fallen (height, tilt; optional root deviation, and optional
-        mean relative-site deviation, which needs ``sim``/``ref_features``), else 0.0."""
-        cfg = self.config
-        up = Q.rotate(r["qpos"][3:7], xp.asarray([0.0, 0.0, 1.0]), xp)
-        fell = (r["qpos"][2] < cfg.fall_height) | (up[2] < np.cos(cfg.fall_tilt))
-        if cfg.max_root_deviation is not None:
-            dev = xp.linalg.norm(r["qpos"][:2] - ref["qpos"][:2])
-            fell = fell | (dev > cfg.max_root_deviation)
-        if cfg.max_site_deviation is not None:
-            if sim is None or ref_features is None:
-                raise ValueError("max_site_deviation needs the sim and reference features")
-            dev = site_deviation(sim["site_pos"], ref_features["site_pos"], xp)
-            fell = fell | (dev > cfg.max_site_deviation)
-        return xp.asarray(fell).astype(xp.float32)
+        """:meth:`WalkTask.fallen` (1.0 if the robot has fallen, else 0.0)."""
+        return self.task.fallen(r, ref, xp, sim, ref_features)
 
     def _task(self, key, global_steps) -> dict:
         cfg = self.config
@@ -310,7 +249,7 @@ class WalkEnv(Env):
         else:
             mass = (jax.random.uniform(key, (), jnp.float32, *cfg.sl_mass_range)
                     if cfg.sl_mass_range is not None
-                    else jnp.asarray(cfg.sl_mass if self._has_sl else 0.0, jnp.float32))
+                    else jnp.asarray(cfg.sl_mass if self.task.has_sl else 0.0, jnp.float32))
             pose = jnp.asarray(CU.POSE_NAMES.index(cfg.pose))
             stage = jnp.zeros(())
         return {"sl_mass": mass, "pose": pose, "stage": stage}
@@ -318,49 +257,17 @@ class WalkEnv(Env):
     def arm_targets(self, info) -> jax.Array:
         """SL arm servo targets (14,) rad at step ``info["t"]``: the episode's pose, plus the
         episode's random arm motion when ``arm_motion`` is on."""
-        q = self._poses[info["pose"]]
+        q = self.poses[info["pose"]]
         if self.config.arm_motion is not None:
             q = q + CU.arm_offset(info["arm_amp"], info["arm_freq"], info["arm_phase"],
                                   info["t"] * C.CONTROL_DT, jnp)
         return q
 
-    def control(self, q_ref, info, action):
-        """Actuator targets (nu,) rad: ``q_ref + action_scale * action`` for legs and torso
-        (``q_ref`` (11,) the next reference frame), :meth:`arm_targets` for the SL arms."""
-        ctrl = jnp.zeros(self.robot.model.nu)
-        ctrl = ctrl.at[self._ix["c_policy"]].set(q_ref + self.config.action_scale * action)
-        if self._has_sl:
-            ctrl = ctrl.at[self._ix["c_arm"]].set(self.arm_targets(info))
-        return ctrl
-
-
-def site_deviation(site_pos, site_pos_ref, xp=np):
-    """Mean over imitation sites of the relative-site position error (m); (..., S, 3) in."""
-    return xp.mean(xp.linalg.norm(site_pos - site_pos_ref, axis=-1), axis=-1)
-
-
-def observation(env: WalkEnv, r: dict, k, last_action, sl_mass, xp=jnp):
-    """The policy's observation (see the module docstring) from plain ``readings`` ``r``,
-    the reference frame index ``k`` and the previous action; ``xp=numpy`` for native runs."""
-    qpos, qvel = r["qpos"], r["qvel"]
-    inv = Q.conj(qpos[3:7], xp)
-    n = env.reference.n_frames
-    phase = 2 * np.pi * (k % n) / n
-    q_next = env.reference.frame(k + 1, xp=xp)["qpos"][7:]
-    ref_root = env.reference.frame(k, xp=xp)["qpos"][:7]
-    jq, jv = env._ix["jq"], env._ix["jv"]
-    yaw = Q.to_euler_xyz(qpos[3:7], xp)[2]
-    dyaw = Q.to_euler_xyz(ref_root[3:7], xp)[2] - yaw
-    dx, dy = ref_root[0] - qpos[0], ref_root[1] - qpos[1]
-    root_err = xp.stack([xp.cos(yaw) * dx + xp.sin(yaw) * dy, -xp.sin(yaw) * dx + xp.cos(yaw) * dy,
-                         xp.arctan2(xp.sin(dyaw), xp.cos(dyaw))])
-    parts = [qpos[2:3], Q.rotate(inv, xp.asarray([0.0, 0.0, -1.0]), xp),
-             Q.rotate(inv, qvel[0:3], xp), qvel[3:6], qpos[jq], qvel[jv], q_next - qpos[jq], root_err,
-             xp.stack([xp.sin(phase), xp.cos(phase)]), xp.asarray(last_action)]
-    if env._has_sl:
-        parts += [qpos[env._ix["q_arm"]], qvel[env._ix["v_arm"]],
-                  xp.reshape(xp.asarray(sl_mass) / 30.0, (1,))]
-    return xp.concatenate(parts)
+    def control(self, info, action):
+        """Actuator targets (nu,) rad of the step from ``info``'s frame (``frame0 + t``):
+        :meth:`WalkTask.ctrl` with the SL arms at :meth:`arm_targets`."""
+        arm_q = self.arm_targets(info) if self.task.has_sl else None
+        return self.task.ctrl(info["frame0"] + info["t"], action, arm_q, jnp)
 
 
 class TrainingWrapper(Wrapper):
@@ -426,30 +333,57 @@ def wrap_for_training(env: WalkEnv, episode_length: int = 500, action_repeat: in
     return TrainingWrapper(env, episode_length, action_repeat)
 
 
-def make_rollout(env: WalkEnv, policy, steps: int):
-    """A jitted ``key -> dict`` running ``policy`` (obs -> action) for ``steps`` control
-    steps from ``env.reset(key)``; see :func:`rollout`. Build once, call with many keys."""
+def make_batched_rollout(env: WalkEnv, policy, steps: int):
+    """The one rollout loop of the jitted env: a function ``keys (B, 2) -> dict`` running
+    ``policy`` (obs (obs_size,) -> action (11,), vmapped here) for ``steps`` control steps from ``env.reset`` of each
+    key. Build once (one compile per batch size), call with many key batches.
+
+    Once an episode is done its state is frozen (later entries repeat it). Returns numpy:
+    ``qpos`` (B, T+1, nq), ``qvel`` (B, T+1, nv), ``obs`` (B, T+1, obs_size), ``ctrl``
+    (B, T, nu) the targets of each step, ``reward``/``done`` (B, T), ``alive`` (B, T) True
+    while the episode runs after the step, ``terms`` (name -> (B, T)), ``frame0``/``sl_mass`` (B,).
+    """
     if steps < 1:
         raise ValueError(f"steps {steps!r} must be >= 1")
 
     @jax.jit
-    def run(key):
-        state = env.reset(key)
+    def run(keys):
+        s0 = jax.vmap(env.reset)(keys)
 
         def body(s, _):
-            nxt = env.step(s, policy(s.obs))
-            nxt = jax.tree.map(lambda a, b: jnp.where(s.done > 0, a, b), s, nxt)
-            return nxt, (nxt.pipeline_state.qpos, nxt.reward, nxt.done, nxt.metrics, nxt.obs)
+            action = jax.vmap(policy)(s.obs)
+            ctrl = jax.vmap(env.control)(s.info, action)
+            nxt = jax.vmap(env.step)(s, action)
+            alive = (s.done == 0) & (nxt.done == 0)
+            frozen = lambda a, b: jnp.where(jnp.reshape(s.done > 0, s.done.shape + (1,) * (a.ndim - 1)), a, b)  # noqa: E731
+            nxt = jax.tree.map(frozen, s, nxt)
+            ps = nxt.pipeline_state
+            return nxt, (ps.qpos, ps.qvel, nxt.obs, ctrl, nxt.reward, nxt.done, alive, nxt.metrics)
 
-        _, (qpos, reward, done, metrics, obs) = jax.lax.scan(body, state, None, length=steps)
-        return state, qpos, reward, done, metrics, obs
+        _, out = jax.lax.scan(body, s0, None, length=steps)
+        return s0, out
+
+    def call(keys) -> dict:
+        s0, (qpos, qvel, obs, ctrl, reward, done, alive, metrics) = run(keys)
+        sw = lambda x: np.swapaxes(np.asarray(x), 0, 1)  # noqa: E731  (T, B, ...) -> (B, T, ...)
+        first = lambda x0, x: np.concatenate([np.asarray(x0)[:, None], sw(x)], axis=1)  # noqa: E731
+        ps = s0.pipeline_state
+        return {"qpos": first(ps.qpos, qpos), "qvel": first(ps.qvel, qvel), "obs": first(s0.obs, obs),
+                "ctrl": sw(ctrl), "reward": sw(reward), "done": sw(done), "alive": sw(alive),
+                "terms": {k: sw(v) for k, v in metrics.items()},
+                "frame0": np.asarray(s0.info["frame0"]), "sl_mass": np.asarray(s0.info["sl_mass"])}
+
+    return call
+
+
+def make_rollout(env: WalkEnv, policy, steps: int):
+    """A function ``key -> dict``: :func:`make_batched_rollout` for one episode (batch axis
+    dropped); see :func:`rollout`. Build once, call with many keys."""
+    batched = make_batched_rollout(env, policy, steps)
 
     def call(key) -> dict:
-        s0, qpos, reward, done, metrics, obs = run(key)
-        return {"qpos": np.concatenate([np.asarray(s0.pipeline_state.qpos)[None], np.asarray(qpos)]),
-                "reward": np.asarray(reward), "done": np.asarray(done),
-                "terms": {k: np.asarray(v) for k, v in metrics.items()},
-                "obs": np.concatenate([np.asarray(s0.obs)[None], np.asarray(obs)])}
+        r = batched(jnp.asarray(key)[None])
+        return {k: ({n: a[0] for n, a in v.items()} if isinstance(v, dict) else v[0]) for k, v in r.items()}
 
     return call
 
@@ -458,7 +392,7 @@ def rollout(env: WalkEnv, policy, key: jax.Array, steps: int) -> dict:
     """Run ``policy`` (obs -> action) for ``steps`` control steps from ``env.reset(key)``.
 
     Once the episode is done the state is frozen (later entries repeat it). Returns numpy
-    arrays: ``qpos`` (T+1, nq), ``reward`` (T,), ``done`` (T,), ``terms`` (name -> (T,)),
-    ``obs`` (T+1, obs_size).
+    arrays: ``qpos`` (T+1, nq), ``qvel`` (T+1, nv), ``obs`` (T+1, obs_size), ``ctrl`` (T, nu),
+    ``reward`` (T,), ``done`` (T,), ``alive`` (T,), ``terms`` (name -> (T,)).
     """
     return make_rollout(env, policy, steps)(key)

@@ -171,7 +171,7 @@ def run_env_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig(),
     import jax
     import jax.numpy as jnp
 
-    from husls_lib.env import EnvConfig, WalkEnv
+    from husls_lib.env import EnvConfig, WalkEnv, make_batched_rollout
 
     cfg = cfg.validated()
     variant, pose, arms = condition_spec(condition)
@@ -184,24 +184,7 @@ def run_env_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig(),
                             sl_mass_range=cfg.sl_mass_range if variant == "sl" else None,
                             arm_motion=cfg.arm_motion if arms == "random" else None))
     steps = int(round(cfg.duration / C.CONTROL_DT))
-
-    @jax.jit
-    def run(keys):
-        s0 = jax.vmap(env.reset)(keys)
-
-        def body(s, _):
-            action = policy(s.obs)
-            ctrl = jax.vmap(lambda info, a: env.control(
-                env.ref_frame(info["frame0"] + info["t"] + 1)["qpos"][7:], info, a))(s.info, action)
-            nxt = jax.vmap(env.step)(s, action)
-            alive = (s.done == 0) & (nxt.done == 0)
-            nxt = nxt.replace(done=jnp.maximum(s.done, nxt.done))
-            terms = {k: nxt.metrics[k] for k in IMITATION_TERMS}
-            return nxt, (nxt.pipeline_state.qpos, nxt.pipeline_state.qvel, ctrl, alive, terms)
-
-        _, out = jax.lax.scan(body, s0, None, length=steps)
-        return s0, out
-
+    run = make_batched_rollout(env, policy, steps)
     chunks = range(0, cfg.episodes, batch)
     if progress:
         from tqdm.auto import tqdm
@@ -210,11 +193,11 @@ def run_env_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig(),
     for i0 in chunks:
         n = min(batch, cfg.episodes - i0)
         keys = jnp.stack([jax.random.PRNGKey(cfg.seed + i) for i in range(i0, i0 + batch)])
-        s0, (qpos, qvel, ctrl, alive, terms) = run(keys)  # a full batch: one compile
-        sw = lambda x: np.swapaxes(np.asarray(x), 0, 1)[:n]  # noqa: E731  (T, B, ...) -> (n, T, ...)
-        parts.append({"q0": np.asarray(s0.pipeline_state.qpos)[:n], "qpos": sw(qpos), "qvel": sw(qvel),
-                      "ctrl": sw(ctrl), "alive": sw(alive), "terms": {k: sw(v) for k, v in terms.items()},
-                      "frame0": np.asarray(s0.info["frame0"])[:n], "sl_mass": np.asarray(s0.info["sl_mass"])[:n]})
+        r = run(keys)  # a full batch: one compile
+        parts.append({"q0": r["qpos"][:n, 0], "qpos": r["qpos"][:n, 1:], "qvel": r["qvel"][:n, 1:],
+                      "ctrl": r["ctrl"][:n], "alive": r["alive"][:n],
+                      "terms": {k: r["terms"][k][:n] for k in IMITATION_TERMS},
+                      "frame0": r["frame0"][:n], "sl_mass": r["sl_mass"][:n]})
     cat = lambda k: np.concatenate([p[k] for p in parts])  # noqa: E731
     qpos_steps, qvel, ctrl, alive_steps = cat("qpos"), cat("qvel"), cat("ctrl"), cat("alive")
     alive_steps = np.logical_and.accumulate(alive_steps, axis=1)
@@ -258,14 +241,14 @@ def run_balancer_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig()
                             sl_mass=cfg.balancer_sl_mass, balance=bal)
     built = S.setup("neutral_balanced", scfg)
     res = S.run_scenario("neutral_balanced", policy, scfg, progress=progress, built=built)
-    env, robot = built[0], built[1]
-    ref = env.reference
+    task, robot = built[0], built[1]
+    ref = task.reference
     T = res["qpos"].shape[1]
     frames = res["start_frame"][:, None] + 1 + np.arange(T)
     valid = np.asarray(res["valid"], bool)
     terms = {k: np.full(valid.shape, np.nan) for k in IMITATION_TERMS}
     for e in range(len(valid)):
-        te = recorded_terms(env, robot.model, res["qpos"][e], res["qvel"][e], frames[e], valid[e])
+        te = recorded_terms(task, robot.model, res["qpos"][e], res["qvel"][e], frames[e], valid[e])
         for k in IMITATION_TERMS:
             terms[k][e] = te[k]
     return {"balancer_gain": bal.gain, "qpos": res["qpos"], "alive": valid, "ref_qpos": ref.qpos_at(frames),
@@ -275,12 +258,14 @@ def run_balancer_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig()
             "reference": ref, "variant": "sl"}
 
 
-def recorded_terms(env, model, qpos, qvel, frames, valid) -> dict:
+def recorded_terms(task, model, qpos, qvel, frames, valid, reward=None) -> dict:
     """The weighted imitation terms (name -> (T,)) of recorded states qpos (T, nq), qvel
-    (T, nv) at reference frames (T,); NaN where not ``valid`` and at the first sample (its
-    site velocity needs the previous one)."""
+    (T, nv) at reference frames (T,) of ``task`` (:class:`husls_lib.task.WalkTask`), with the
+    ``reward`` config (default: the training env's); NaN where not ``valid`` and at the first
+    sample (its site velocity needs the previous one)."""
     from husls_lib.env import imitation_site_ids, readings
 
+    reward = RW.RewardConfig() if reward is None else reward
     data = mujoco.MjData(model)
     ids = imitation_site_ids(model)
     out = {k: np.full(len(qpos), np.nan) for k in IMITATION_TERMS}
@@ -291,10 +276,10 @@ def recorded_terms(env, model, qpos, qvel, frames, valid) -> dict:
         data.qpos[:], data.qvel[:] = qpos[t], qvel[t]
         mujoco.mj_kinematics(model, data)
         r = readings(model, data, ids)
-        sim = env.features(r, prev if prev is not None else 0.0, xp=np)
+        sim = task.features(r, prev if prev is not None else 0.0, np)
         if prev is not None:
-            ref = env.ref_features(env.reference.frame(int(frames[t]), xp=np), xp=np)
-            terms = RW.reward_terms(sim, ref, 0.0, env.config.reward, np)
+            ref = task.ref_features(task.reference.frame(int(frames[t]), xp=np), np)
+            terms = RW.reward_terms(sim, ref, 0.0, reward, np)
             for k in IMITATION_TERMS:
                 out[k][t] = terms[k]
         prev = sim["site_pos"]

@@ -20,7 +20,7 @@ from husls_lib import paths as P
 def export(policy_dir, out) -> Path:
     """Write ``policy.npz`` + ``policy.json`` for the newest checkpoint of ``policy_dir``."""
     from husls_lib import train as T  # first: imports MJX quietly, before brax does
-    from husls_lib.env import EnvConfig, WalkEnv
+    from husls_lib.env import EnvConfig
 
     from brax.training.agents.ppo import checkpoint as ppo_checkpoint  # noqa: I001
 
@@ -37,10 +37,9 @@ def export(policy_dir, out) -> Path:
     for i, name in enumerate(hidden):
         arrays[f"W{i}"], arrays[f"b{i}"] = np.asarray(params[name]["kernel"]), np.asarray(params[name]["bias"])
     run = json.loads((policy_dir / T.META_NAME).read_text())
-    env = WalkEnv(EnvConfig(variant=run["variant"]))
     meta = {"observation_size": cfg["observation_size"], "action_size": cfg["action_size"],
             "observation_blocks": observation_blocks(run["variant"]),
-            "action_scale": env.config.action_scale, "action": "ctrl = q_ref(t+1) + action_scale * action",
+            "action_scale": EnvConfig().action_scale, "action": "ctrl = q_ref(t+1) + action_scale * action",
             "variant": run["variant"], "activation": "tanh", "hidden_layers": [int(arrays[f"b{i}"].shape[0])
                                                                                for i in range(len(hidden) - 1)],
             "source": P.repo_relative(policy_dir), "checkpoint_step": step,
@@ -54,13 +53,10 @@ def export(policy_dir, out) -> Path:
 
 
 def observation_blocks(variant: str) -> list:
-    """(name, size) of the observation's blocks, in order (see :mod:`husls_lib.env`)."""
-    blocks = [("pelvis height", 1), ("gravity in pelvis", 3), ("pelvis linear velocity", 3),
-              ("pelvis angular velocity", 3), ("joint angles", 11), ("joint velocities", 11),
-              ("reference error", 11), ("root reference error", 3), ("phase", 2), ("last action", 11)]
-    if variant == "sl":
-        blocks += [("SL arm angles", 14), ("SL arm velocities", 14), ("SL mass", 1)]
-    return [list(b) for b in blocks]
+    """[name, size] of the observation's blocks, in order (:data:`husls_lib.task.OBSERVATION_BLOCKS`)."""
+    from husls_lib.task import observation_blocks as blocks
+
+    return [[b.name, b.size] for b in blocks(variant)]
 
 
 def main() -> None:

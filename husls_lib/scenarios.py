@@ -33,8 +33,10 @@ from husls_lib import balance as B
 from husls_lib import constants as C
 from husls_lib import paths as P
 from husls_lib import physics as PH
-from husls_lib.env import EnvConfig, WalkEnv, imitation_site_ids, observation, readings
+from husls_lib.env import EnvConfig, imitation_site_ids, readings
+from husls_lib.reference import load_default
 from husls_lib.robot import arm_pose, build_robot
+from husls_lib.task import WalkTask
 
 
 @dataclasses.dataclass(frozen=True)
@@ -106,23 +108,28 @@ class ScenarioConfig:
         return 0.0 if sc.variant != "sl" else float(sc.sl_mass if self.sl_mass is None else self.sl_mass)
 
 
+def trial_task(robot, reference=None) -> WalkTask:
+    """The training env's walking task on ``robot`` (its action scale and fall thresholds,
+    :class:`husls_lib.env.EnvConfig` defaults; no early terminations besides falls)."""
+    env = EnvConfig()
+    return WalkTask(robot, reference or load_default(), env.action_scale, env.fall_height, env.fall_tilt)
+
+
 def setup(scenario_name: str, cfg: ScenarioConfig):
-    """(env, robot, pose, balancer) of a scenario: the training env (reference, observation),
-    the trial robot (full contacts by default) at the scenario's SL mass, the arm pose name
-    and the balancer (None when off); build once, pass to :func:`run_trial`/:func:`run_scenario`."""
+    """(task, robot, pose, balancer) of a scenario: the walking task (reference, observation,
+    control law, fall check), the trial robot (full contacts by default) at the scenario's SL
+    mass, the arm pose name and the balancer (None when off); build once, pass to
+    :func:`run_trial`/:func:`run_scenario`."""
     sc = get_scenario(scenario_name)
     mass = cfg.mass_of(sc)
-    env = WalkEnv(EnvConfig(variant=sc.variant, sl_mass=mass if sc.variant == "sl" else C.SL_BARE_MASS,
-                            pose=sc.pose))
-    robot = env.robot
-    if cfg.accurate_contacts:  # same actuators and timestep, more faithful contact forces
-        robot = build_robot(sc.variant, pose=sc.pose)
+    # accurate contacts: the training model's actuators and timestep, more faithful contact forces
+    robot = build_robot(sc.variant, pose=sc.pose, training=not cfg.accurate_contacts)
     if sc.variant == "sl":
         robot.set_sl_mass(mass)
     balancer = B.make_balancer(robot, cfg.balance, base_pose=sc.pose) if sc.balancer else None
     if balancer is not None:
         B.apply_gains(robot, balancer)
-    return env, robot, sc.pose, balancer
+    return trial_task(robot), robot, sc.pose, balancer
 
 
 def start_frame(seed: int, n_frames: int) -> int:
@@ -130,22 +137,25 @@ def start_frame(seed: int, n_frames: int) -> int:
     return int(np.random.default_rng(seed).integers(n_frames))
 
 
-def trial_start(robot, reference, seed: int, pose: str) -> tuple:
-    """(MjData, start frame k0) of a trial: the reference frame of ``seed``'s phase on the
-    standing keyframe, the SL arms (sl) at ``pose`` and their servos holding it."""
+def trial_start(robot, task: WalkTask, seed: int, pose: str) -> tuple:
+    """(MjData, start frame k0) of a trial: :meth:`WalkTask.initial_state` at ``seed``'s
+    reference phase, the SL arms (sl) at ``pose`` and their servos holding it."""
     model, idx = robot.model, robot.idx
     data = mujoco.MjData(model)
-    k0 = start_frame(seed, reference.n_frames)
-    frame = reference.frame(k0)
+    k0 = start_frame(seed, task.reference.n_frames)
     mujoco.mj_resetDataKeyframe(model, data, model.key("stand").id)
-    data.qpos[np.r_[0:7, idx.qpos_policy]] = frame["qpos"]
-    data.qvel[:] = 0
-    data.qvel[np.r_[0:6, idx.qvel_policy]] = frame["qvel"]
+    arm_q = arm_pose(pose) if robot.has_sl else None
+    data.qpos[:], data.qvel[:] = task.initial_state(k0, arm_q, np)
     if robot.has_sl:
-        data.qpos[idx.qpos_arm] = arm_pose(pose)
-        data.ctrl[idx.ctrl_arm] = arm_pose(pose)
+        data.ctrl[idx.ctrl_arm] = arm_q
     mujoco.mj_forward(model, data)
     return data, k0
+
+
+def balancer_hook(trial: "Trial") -> np.ndarray:
+    """The arm-target hook of the dynamic-balancing cells (control fusion): the balancer's
+    targets (14,) rad from the trial's last balance error ``d_cmd``."""
+    return trial.balancer.targets(trial.d_cmd)
 
 
 def step_and_estimate(robot, data, body_weight: float, cfg: B.BalanceConfig):
@@ -197,17 +207,20 @@ class Trial:
     """One trial advanced a control step at a time: what :func:`run_trial` loops over, and
     what the interactive viewer (:mod:`husls_lib.view`) steps while drawing.
 
-    Each :meth:`step`: the policy sees the native-MuJoCo observation and sets the legs' targets
-    (reference plus residual); the balancer (if on) overrides the arm targets from the last
-    error (control fusion); physics runs 5 substeps with the estimator at each; the new error
-    is masked / filtered by the balancer's settings; a fall, a diverged state or a non-finite
-    action ends the trial (``done``, ``fall_step``).
+    Each :meth:`step`: the policy sees the walking task's observation and sets the legs'
+    targets (:meth:`WalkTask.ctrl`: reference plus residual); an arm hook (``arm_hook(trial)
+    -> (14,) rad``, or None: hold; the balancer's :func:`balancer_hook` when the scenario has
+    it on) sets the arms'; physics runs 5 substeps with the estimator at each; the new balance
+    error is masked / filtered by the balancer's settings; a fall, a diverged state or a
+    non-finite action ends the trial (``done``, ``fall_step``).
     """
 
-    def __init__(self, scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioConfig(), built=None):
+    def __init__(self, scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioConfig(), built=None,
+                 arm_hook=None):
         self.cfg = cfg.validated()
-        self.env, self.robot, self.pose, self.balancer = built or setup(scenario, cfg)
+        self.task, self.robot, self.pose, self.balancer = built or setup(scenario, cfg)
         self.policy, self.scenario, self.seed = policy, scenario, seed
+        self.arm_hook = arm_hook or (balancer_hook if self.balancer is not None else None)
         self.mass = cfg.mass_of(get_scenario(scenario))
         self.body_weight = B.body_weight(self.robot.model)
         self.site_ids = imitation_site_ids(self.robot.model)
@@ -215,23 +228,22 @@ class Trial:
 
     def reset(self) -> None:
         """Back to the seed's start state."""
-        self.data, self.k0 = trial_start(self.robot, self.env.reference, self.seed, self.pose)
+        self.data, self.k0 = trial_start(self.robot, self.task, self.seed, self.pose)
         self.i, self.done, self.fall_step = 0, False, -1
-        self.last_action, self.d_cmd, self.prev_com = np.zeros(self.env.action_size), np.zeros(2), None
+        self.last_action, self.d_cmd, self.prev_com = np.zeros(self.task.action_size), np.zeros(2), None
 
     def step(self):
         """One control step; returns its :class:`husls_lib.balance.Estimate`, or None once the
         trial has ended (then ``fall_step`` says where)."""
         if self.done:
             return None
-        env, data, idx, ref, k = self.env, self.data, self.robot.idx, self.env.reference, self.k0 + self.i
-        obs = observation(env, readings(self.robot.model, data, self.site_ids), k, self.last_action, self.mass, np)
+        task, data, k = self.task, self.data, self.k0 + self.i
+        obs = task.observe(readings(self.robot.model, data, self.site_ids), k, self.last_action, self.mass, np)
         action = np.asarray(self.policy(obs), dtype=float)
         est = None
         if np.isfinite(action).all():  # a NaN control would be zeroed silently by MuJoCo
-            data.ctrl[idx.ctrl_policy] = ref.frame(k + 1)["qpos"][7:] + env.config.action_scale * action
-            if self.balancer is not None:  # control fusion: arms from the balancer, legs from the policy
-                data.ctrl[idx.ctrl_arm] = self.balancer.targets(self.d_cmd)
+            arm_q = self.arm_hook(self) if self.arm_hook is not None else data.ctrl[self.robot.idx.ctrl_arm]
+            data.ctrl[:] = task.ctrl(k, action, arm_q, np)
             est = step_and_estimate(self.robot, data, self.body_weight, self.cfg.balance)  # None: diverged
         if est is None:
             self.done, self.fall_step = True, self.i
@@ -242,7 +254,7 @@ class Trial:
         self.d_cmd = B.command_error(bal, B.balance_error(est.com, com_vel, est.cos, bal.error), self.d_cmd,
                                      C.CONTROL_DT)
         self.last_action = action
-        if float(env.fallen({"qpos": data.qpos}, ref.frame(k + 1), xp=np)) > 0:
+        if float(task.fallen({"qpos": data.qpos}, task.reference.frame(k + 1), np)) > 0:
             self.done, self.fall_step = True, self.i
         self.i += 1
         return est
@@ -288,7 +300,7 @@ def run_scenario(scenario: str, policy, cfg: ScenarioConfig = ScenarioConfig(),
     out["fall_step"] = np.array([t["fall_step"] for t in trials])
     out["start_frame"] = np.array([t["start_frame"] for t in trials])
     out["seeds"] = np.asarray(cfg.seeds)
-    env, robot, pose, balancer = built
+    _, robot, pose, balancer = built
     out["body_weight"] = np.asarray(B.body_weight(robot.model))
     sc = get_scenario(scenario)
     out["meta"] = {"scenario": scenario, "pose": pose, "thesis_name": sc.thesis, "duration_s": cfg.duration,

@@ -47,7 +47,7 @@ from husls_lib import balance as B
 from husls_lib import constants as C
 from husls_lib import metrics as M
 from husls_lib import scenarios as S
-from husls_lib.env import imitation_site_ids, observation, readings
+from husls_lib.env import imitation_site_ids, readings
 from husls_lib.fast import fast_mode, pick
 from husls_lib.paths import POLICIES_DIR, RESULTS_DIR
 from husls_lib.robot import format_table, render_frames
@@ -73,8 +73,8 @@ policy = load_policy(POLICIES_DIR / "curriculum")
 
 # %%
 cfg = S.ScenarioConfig(duration=TRIAL_SECONDS, seeds=(0,))
-built = S.setup("neutral_balanced", cfg)        # env, robot (25 kg), pose, balancer
-env, robot, pose, bal = built
+built = S.setup("neutral_balanced", cfg)        # task, robot (25 kg), pose, balancer
+task, robot, pose, bal = built
 model, idx = robot.model, robot.idx
 g = cfg.balance.gain
 
@@ -113,22 +113,22 @@ print("requested CoM shift (m):", np.round(asked, 4), "= -g d:", np.round(-g * d
 # `husls_lib.scenarios.run_trial` without the bookkeeping:
 
 # %%
-data, k0 = S.trial_start(robot, env.reference, seed=0, pose=pose)
+data, k0 = S.trial_start(robot, task, seed=0, pose=pose)
 bw, ids = B.body_weight(model), imitation_site_ids(model)
-last_action, d_cmd, prev_com, coms = np.zeros(env.action_size), np.zeros(2), None, []
+last_action, d_cmd, prev_com, coms = np.zeros(task.action_size), np.zeros(2), None, []
 for i in range(int(round(TRIAL_SECONDS / C.CONTROL_DT))):
     k = k0 + i
-    obs = observation(env, readings(model, data, ids), k, last_action, cfg.mass_of(S.get_scenario("neutral_balanced")), np)
+    obs = task.observe(readings(model, data, ids), k, last_action, cfg.mass_of(S.get_scenario("neutral_balanced")), np)
     action = np.asarray(policy(obs), dtype=float)
-    data.ctrl[idx.ctrl_policy] = env.reference.frame(k + 1)["qpos"][7:] + env.config.action_scale * action  # legs: policy
-    data.ctrl[idx.ctrl_arm] = bal.targets(d_cmd)                                                          # arms: balancer
+    data.ctrl[idx.ctrl_policy] = task.reference.frame(k + 1)["qpos"][7:] + task.action_scale * action  # legs: policy
+    data.ctrl[idx.ctrl_arm] = bal.targets(d_cmd)                                                      # arms: balancer
     est = S.step_and_estimate(robot, data, bw, cfg.balance)                   # 5 physics substeps + estimator
     com_vel = np.zeros(3) if prev_com is None else (est.com - prev_com) / C.CONTROL_DT
     prev_com = est.com
     d_cmd = B.command_error(cfg.balance, B.balance_error(est.com, com_vel, est.cos), d_cmd, C.CONTROL_DT)
     last_action = action
     coms.append(est.com)
-    if env.fallen({"qpos": data.qpos}, env.reference.frame(k + 1), xp=np) > 0:
+    if task.fallen({"qpos": data.qpos}, task.reference.frame(k + 1), np) > 0:
         break
 coms = np.array(coms)
 

@@ -128,7 +128,7 @@ def test_arms_hold_the_episode_pose(sl, random_run):
     _, history = random_run
     s = history[-1]
     qarm = np.asarray(s.pipeline_state.qpos)[:, env.robot.idx.qpos_arm]
-    target = np.asarray(env._poses)[np.asarray(s.info["pose"])]
+    target = np.asarray(env.poses)[np.asarray(s.info["pose"])]
     assert np.abs(qarm - target).max() < 0.3
 
 
@@ -195,7 +195,7 @@ def test_arm_motion_moves_the_arm_targets_smoothly_and_asymmetrically(sl):
     amp = np.asarray(info["arm_amp"])
     assert (amp > 0).all() and amp.max() <= 0.3
     targets = np.stack([np.asarray(moving.arm_targets(dict(info, t=jnp.asarray(t)))) for t in range(100)])
-    base = np.asarray(moving._poses)[int(info["pose"])]
+    base = np.asarray(moving.poses)[int(info["pose"])]
     off = targets - base
     assert np.abs(off).max() <= 0.3 + 1e-6 and np.abs(off).max() > 0.05
     assert np.abs(np.diff(off, axis=0)).max() <= 2 * np.pi * 3.0 * 0.3 * 0.02 + 1e-6  # <= 3 Hz sines
@@ -204,7 +204,7 @@ def test_arm_motion_moves_the_arm_targets_smoothly_and_asymmetrically(sl):
     late = CU.sample_arm_motion(CU.ArmMotionConfig(from_stage=3), jnp.asarray(1.0), jax.random.PRNGKey(0))
     assert float(jnp.abs(late["arm_amp"]).max()) == 0.0
     _, _, still = env.start(jax.random.PRNGKey(2), 0.0)
-    np.testing.assert_array_equal(np.asarray(env.arm_targets(still)), np.asarray(env._poses)[int(still["pose"])])
+    np.testing.assert_array_equal(np.asarray(env.arm_targets(still)), np.asarray(env.poses)[int(still["pose"])])
 
 
 def test_site_deviation_ends_the_episode(sl):

@@ -79,7 +79,7 @@ def test_reset_site_features_are_the_reference_frames():
         data.qpos[:] = np.asarray(s.pipeline_state.qpos, dtype=float)
         mujoco.mj_kinematics(env.robot.model, data)
         r = readings(env.robot.model, data)
-        pos, _ = relative_site_features(r["site_xpos"], r["site_xquat"], env._ref_site, np)
+        pos, _ = relative_site_features(r["site_xpos"], r["site_xquat"], env.task.ref_site, np)
         ref = env.reference.frame(int(s.info["frame0"]))
         np.testing.assert_allclose(pos, ref["site_pos"], atol=1e-4)
 

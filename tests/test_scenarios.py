@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from husls_lib import scenarios as S
-from husls_lib.env import EnvConfig, WalkEnv, observation, readings
+from husls_lib.env import EnvConfig, WalkEnv, readings
 
 CFG = S.ScenarioConfig(duration=0.4, seeds=(0, 3))
 
@@ -79,7 +79,7 @@ def test_native_observation_equals_the_mjx_env():
     data.qpos[:], data.qvel[:] = np.asarray(d.qpos), np.asarray(d.qvel)
     mujoco.mj_forward(env.robot.model, data)
     r = readings(env.robot.model, data)
-    ours = observation(env, r, int(state.info["frame0"]), np.zeros(11), float(state.info["sl_mass"]), np)
+    ours = env.task.observe(r, int(state.info["frame0"]), np.zeros(11), float(state.info["sl_mass"]), np)
     np.testing.assert_allclose(ours, np.asarray(state.obs), atol=2e-5)
 
 

@@ -44,17 +44,16 @@ class StealMeter:
         return f"CPU time stolen by the hypervisor during this bench: {self.share():.0%}"
 
 
-def bench_preset(**overrides):
-    """Register ``husls_lib.train.PRESETS["bench"]``: the ``cpu`` preset with one checkpoint (at
-    the end) plus ``overrides``, in this process only. A 30 M-step ``cpu`` run saves every 1.5 M
-    steps; a bench run of a few updates with the preset's 20 checkpoints would save after every
-    update and count the saves as training time."""
+def bench_config(**overrides):
+    """The ``cpu`` preset with one checkpoint (at the end) plus ``overrides``, for
+    ``husls_lib.train.RunConfig(train_config=...)``. A 30 M-step ``cpu`` run saves every
+    1.5 M steps; a bench run of a few updates with the preset's 20 checkpoints would save
+    after every update and count the saves as training time."""
     import dataclasses
 
     from husls_lib import train as T
 
-    T.PRESETS["bench"] = dataclasses.replace(T.PRESETS["cpu"], num_checkpoints=1, **overrides)
-    return "bench"
+    return dataclasses.replace(T.PRESETS["cpu"], num_checkpoints=1, **overrides)
 
 
 def steady_log_sps(log: dict) -> float:

@@ -10,7 +10,7 @@ import tempfile
 
 import numpy as np
 
-from common import StealMeter, bench_preset, header
+from common import StealMeter, bench_config, header
 
 from husls_lib import train as T
 
@@ -27,8 +27,7 @@ def main():
     for backend in ("native", "mjx"):
         for seed in args.seeds:
             with tempfile.TemporaryDirectory() as out:
-                T.train(bench_preset(), args.variant, out, seed=seed, num_timesteps=args.steps, progress=False,
-                        backend=backend)
+                T.train(T.RunConfig(preset="cpu", train_config=bench_config(), variant=args.variant, out=str(out), seed=seed, steps=args.steps, backend=backend), progress=False)
                 logs[backend, seed] = T.read_log(out)
             print(f"{backend} seed {seed}: final return {logs[backend, seed]['mean_episode_return'][-1]:.1f}",
                   flush=True)

@@ -19,7 +19,7 @@ import subprocess
 import sys
 import tempfile
 
-from common import StealMeter, bench_preset, header, steady_log_sps
+from common import StealMeter, bench_config, header, steady_log_sps
 
 RUNS = {  # name -> TrainConfig overrides
     "preset (4 epochs)": {},
@@ -34,7 +34,7 @@ def one(name: str, variant: str, steps: int) -> dict:
     from husls_lib import train as T
 
     with tempfile.TemporaryDirectory() as out:
-        meta = T.train(bench_preset(**RUNS[name]), variant, out, num_timesteps=steps, progress=False)
+        meta = T.train(T.RunConfig(preset="cpu", train_config=bench_config(**RUNS[name]), variant=variant, out=str(out), steps=steps), progress=False)
         log = T.read_log(out)
     return {"sps": steady_log_sps(log), "first_update_s": meta["time_to_first_update_s"]}
 

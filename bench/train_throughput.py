@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 
 
-from common import PPOTimer, StealMeter, bench_preset, header, peak_rss_gib, steady_log_sps
+from common import PPOTimer, StealMeter, bench_config, header, peak_rss_gib, steady_log_sps
 
 
 def ours(variant: str, steps: int, backend: str) -> dict:
@@ -28,7 +28,7 @@ def ours(variant: str, steps: int, backend: str) -> dict:
 
     with tempfile.TemporaryDirectory() as out:
         t = time.time()
-        meta = T.train(bench_preset(), variant, out, num_timesteps=steps, progress=False, backend=backend)
+        meta = T.train(T.RunConfig(preset="cpu", train_config=bench_config(), variant=variant, out=str(out), steps=steps, backend=backend), progress=False)
         wall = time.time() - t
         log = T.read_log(out)
     return {"first_update_s": meta["time_to_first_update_s"], "sps": steady_log_sps(log),
@@ -82,7 +82,7 @@ def floor(variant: str, steps: int) -> dict:
             return state.replace(pipeline_state=t, obs=obs, reward=-jnp.sum(action ** 2),
                                  done=(t % 20 == 0).astype(jnp.float32))
 
-    cfg = T.preset(bench_preset(), steps)
+    cfg = bench_config(num_timesteps=steps)
     timer = PPOTimer()
     ppo.train(environment=Trivial(59 if variant == "baseline" else 88, 11), num_timesteps=steps,
               **T.ppo_settings(cfg), num_evals=2, run_evals=False, log_training_metrics=True,

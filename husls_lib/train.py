@@ -93,7 +93,10 @@ def preset(name: str, num_timesteps: int | None = None, layers: tuple | None = N
     policy and the value MLP) or number of SGD epochs per batch."""
     if name not in PRESETS:
         raise ValueError(f"unknown preset {name!r}; allowed: {list(PRESETS)}")
-    cfg = PRESETS[name]
+    return _overridden(PRESETS[name], num_timesteps, layers, epochs)
+
+
+def _overridden(cfg: TrainConfig, num_timesteps, layers, epochs) -> TrainConfig:
     if num_timesteps is not None:
         if num_timesteps <= 0:
             raise ValueError(f"num_timesteps {num_timesteps!r} must be > 0")
@@ -108,6 +111,136 @@ def preset(name: str, num_timesteps: int | None = None, layers: tuple | None = N
             raise ValueError(f"epochs {epochs!r} must be a positive integer")
         cfg = dataclasses.replace(cfg, num_updates_per_batch=int(epochs))
     return cfg
+
+
+def _opt(default, help: str, cli: bool = True, **argparse_kw):
+    """A :class:`RunConfig` field: its default, its ``--help`` line and extra argparse settings."""
+    return dataclasses.field(default=default, metadata={"help": help, "cli": cli, "argparse": argparse_kw})
+
+
+@dataclasses.dataclass(frozen=True)
+class RunConfig:
+    """One training run: everything ``python -m husls_lib.train`` takes (the CLI is derived
+    from these fields, ``run.json`` stores them, ``--resume`` compares them)."""
+
+    out: str = _opt(None, "run folder (log.csv, checkpoints/, run.json)", required=True)
+    preset: str = _opt("cpu", "training preset", choices=list(PRESETS))
+    variant: str = _opt("sl", "baseline (H1 alone) or sl (H1 + SLs, curriculum)", choices=["baseline", "sl"])
+    seed: int = _opt(0, "PPO seed")
+    steps: int | None = _opt(None, "env steps in total (None: the preset's)")
+    layers: tuple | None = _opt(None, "hidden sizes of the policy and value MLPs (None: the preset's)",
+                                nargs="+", type=int)
+    epochs: int | None = _opt(None, "SGD epochs per batch (None: the preset's)")
+    backend: str | None = _opt(None, "physics backend (None: the preset's; paper uses mjx)",
+                               choices=["native", "mjx"])
+    max_root_deviation: float | None = _opt(None, "m; end episodes whose root strays this far from the "
+                                            "reference path (off)")
+    root_weight: float = _opt(0.0, "weight of our root heading/velocity term (0: thesis reward)")
+    max_site_deviation: float | None = _opt(None, "m; end episodes whose mean relative-site error exceeds "
+                                            "this (off)")
+    arm_motion: float | None = _opt(None, "rad; move the SL arms randomly (sines, 0.5-3 Hz) up to this "
+                                    "per joint (off)", metavar="RAD")
+    arm_motion_from_stage: int = _opt(3, "1-based curriculum stage from which the arms move")
+    reward_kernel: str = _opt("sum", "sum: ours; mean: LocoMuJoCo's MimicReward kernel and alphas",
+                              choices=list(RW.KERNELS))
+    init_from: str | None = _opt(None, "warm-start from this policy folder (e.g. data/policies/baseline)")
+    resume: bool = _opt(False, "continue the run in --out from its newest checkpoint")
+    overwrite: bool = _opt(False, "replace a run already in --out (its checkpoints, log and run.json)")
+    tensorboard: bool = _opt(False, "also log the CSV's scalars to <out>/tensorboard (tensorboardX)")
+    train_config: TrainConfig | None = _opt(None, "a TrainConfig instead of the preset (benches, tests; "
+                                            "steps/layers/epochs still apply)", cli=False)
+
+    def training(self) -> TrainConfig:
+        """The PPO settings: the preset (or ``train_config``) with this run's overrides."""
+        base = self.train_config or preset(self.preset)
+        cfg = _overridden(base, self.steps, self.layers, self.epochs)
+        return dataclasses.replace(cfg, backend=self.backend) if self.backend else cfg
+
+    def arm_motion_config(self) -> CU.ArmMotionConfig | None:
+        return (None if self.arm_motion is None else
+                CU.ArmMotionConfig(max_amplitude=self.arm_motion, from_stage=self.arm_motion_from_stage))
+
+    def reward(self) -> RW.RewardConfig:
+        w = float(self.root_weight)
+        return (RW.locomujoco_config(w_root=w) if self.reward_kernel == "mean"
+                else RW.RewardConfig(w_root=w, kernel=self.reward_kernel)).validated()
+
+    def env(self, cfg: TrainConfig, start_step: int = 0) -> EnvConfig:
+        """The training env of this run at ``start_step`` (the curriculum spans ``cfg``'s steps)."""
+        curriculum = CU.CurriculumConfig(total_steps=cfg.num_timesteps) if self.variant == "sl" else None
+        return EnvConfig(variant=self.variant, curriculum=curriculum, num_envs=cfg.num_envs, start_step=start_step,
+                         episode_length=cfg.episode_length, max_root_deviation=self.max_root_deviation,
+                         backend=cfg.backend, max_site_deviation=self.max_site_deviation,
+                         arm_motion=self.arm_motion_config(), reward=self.reward()).validated()
+
+    def validated(self) -> "RunConfig":
+        """``ValueError``/``FileNotFoundError`` naming the bad value; nothing is written."""
+        if self.out is None:
+            raise ValueError("out (the run folder) is required")
+        if self.preset not in PRESETS:
+            raise ValueError(f"unknown preset {self.preset!r}; allowed: {list(PRESETS)}")
+        if not (np.isfinite(self.root_weight) and self.root_weight >= 0):
+            raise ValueError(f"root_weight {self.root_weight!r} must be a finite number >= 0")
+        if self.resume and self.overwrite:
+            raise ValueError("resume and overwrite exclude each other")
+        if self.resume and self.init_from is not None:
+            raise ValueError("init_from starts a new run; it cannot be combined with resume")
+        if self.init_from is not None and not Path(self.init_from).is_dir():
+            raise FileNotFoundError(f"init_from {str(self.init_from)!r} is not a policy folder")
+        if self.resume and not (Path(self.out) / META_NAME).is_file():
+            raise FileNotFoundError(f"--resume: {Path(self.out) / META_NAME} is missing, so the run's "
+                                    "settings are unknown")
+        self.env(self.training())  # env, curriculum and reward values
+        return self
+
+    def quick(self) -> bool:
+        """A quick look (may not write a shipped folder): the smoke preset or < 1 M steps."""
+        return self.preset == "smoke" or (self.steps is not None and self.steps < 1_000_000)
+
+    def command(self) -> str:
+        """The ``python -m husls_lib.train`` line that repeats this run (defaults left out)."""
+        cmd = "python -m husls_lib.train"
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if not f.metadata["cli"] or (v == f.default and f.name not in ("preset", "variant", "out")):
+                continue
+            if f.name in ("out", "init_from"):
+                v = P.repo_relative(v)
+            opt = "--" + f.name.replace("_", "-")
+            cmd += f" {opt}" if v is True else f" {opt} " + (" ".join(map(str, v)) if isinstance(v, (tuple, list)) else str(v))
+        return cmd + (" (train_config given in code)" if self.train_config is not None else "")
+
+    def as_json(self) -> dict:
+        """The fields as plain JSON values (paths relative to the repository)."""
+        d = json.loads(json.dumps(dataclasses.asdict(self), default=str))
+        d.update(out=P.repo_relative(self.out), init_from=P.repo_relative(self.init_from) if self.init_from else None)
+        return d
+
+
+def add_run_arguments(parser: argparse.ArgumentParser) -> None:
+    """One ``--option`` per CLI field of :class:`RunConfig` (type, default, help, choices)."""
+    import typing
+
+    hints = typing.get_type_hints(RunConfig)
+    for f in dataclasses.fields(RunConfig):
+        if not f.metadata["cli"]:
+            continue
+        kw = dict(f.metadata["argparse"], help=f.metadata["help"])
+        if hints[f.name] is bool:
+            kw["action"] = "store_true"
+        else:
+            kw.setdefault("type", next(t for t in typing.get_args(hints[f.name]) or (hints[f.name],)
+                                       if t is not type(None)))
+            kw.setdefault("default", f.default)
+        parser.add_argument("--" + f.name.replace("_", "-"), **kw)
+
+
+def run_from_args(args: argparse.Namespace) -> RunConfig:
+    """The :class:`RunConfig` of parsed :func:`add_run_arguments` options."""
+    kw = {f.name: getattr(args, f.name) for f in dataclasses.fields(RunConfig) if f.metadata["cli"]}
+    kw["layers"] = tuple(kw["layers"]) if kw["layers"] else None
+    kw["out"] = str(kw["out"])
+    return RunConfig(**kw)
 
 
 def network_factory(cfg: TrainConfig):
@@ -209,100 +342,67 @@ def relative_commit_marker(ckpt: Path) -> None:
         marker.write_text(f"Checkpoint commit was successful to {P.repo_relative(ckpt)}")
 
 
-def train(preset_name: str = "smoke", variant: str = "sl", out="runs/smoke", resume: bool = False,
-          seed: int = 0, num_timesteps: int | None = None, progress: bool = True,
-          max_root_deviation: float | None = None, root_weight: float = 0.0,
-          backend: str | None = None, layers: tuple | None = None,
-          epochs: int | None = None, max_site_deviation: float | None = None,
-          arm_motion: CU.ArmMotionConfig | None = None, reward_kernel: str = "sum",
-          init_from=None, overwrite: bool = False, tensorboard: bool = False) -> dict:
-    """Train a walking policy; returns the run metadata (also written to ``out/run.json``).
+def train(run: RunConfig, progress: bool = True) -> dict:
+    """Train a walking policy (:class:`RunConfig` ``run``); returns the run metadata (also
+    written to ``<out>/run.json``) plus the final ``params`` (normaliser, policy, value).
 
     ``variant="baseline"``: unladen H1 (no curriculum); ``"sl"``: H1 + SLs through the
-    mass/pose curriculum spanning the preset's steps. ``max_root_deviation`` (m) turns on
-    DeepMimic-style early termination when the root strays from the reference path (a
-    documented deviation from the thesis, off by default); ``root_weight`` > 0 adds our root
-    heading/velocity tracking term (``reward.RewardConfig.w_root``, off in the thesis).
-    ``backend`` overrides the preset's physics backend (``"native"`` or ``"mjx"``);
-    ``layers`` the hidden sizes of both MLPs (on ``resume``: default the run's own), ``epochs``
-    the SGD epochs per batch. Named deviations from the thesis (README, deviations table):
-    ``max_site_deviation`` (m) ends episodes whose mean relative-site error exceeds it;
-    ``arm_motion`` moves the SL arms (:class:`husls_lib.curriculum.ArmMotionConfig`) from its
-    stage on; ``reward_kernel="mean"`` uses LocoMuJoCo's kernel and alphas
-    (:func:`husls_lib.reward.locomujoco_config`); ``init_from`` (a policy folder) warm-starts
-    the networks and observation normaliser from another policy (:func:`warm_start_params`).
+    mass/pose curriculum spanning the run's steps. The options that deviate from the thesis
+    (root/site termination, root term, arm motion, LocoMuJoCo kernel, warm start) are named
+    in the README's deviations table.
     """
     t0 = time.time()  # wall times (and the time to the first update) count from here
     from brax.training.agents.ppo import checkpoint as ppo_checkpoint
     from brax.training.agents.ppo import train as ppo
 
-    cfg = preset(preset_name, num_timesteps, layers, epochs)
-    if backend is not None:
-        cfg = dataclasses.replace(cfg, backend=backend)
+    run = run.validated()
+    cfg = run.training()
     check_devices(cfg)
-    if not (np.isfinite(root_weight) and root_weight >= 0):
-        raise ValueError(f"root_weight {root_weight!r} must be a finite number >= 0")
-    reward_cfg = (RW.locomujoco_config(w_root=float(root_weight)) if reward_kernel == "mean"
-                  else RW.RewardConfig(w_root=float(root_weight), kernel=reward_kernel)).validated()
-    out = prepare_out(out, resume, overwrite)
-    start_step, restore = 0, None
-    if resume:
+    out = prepare_out(run.out, run.resume, run.overwrite)
+    start_step, restore, old_meta = 0, None, {}
+    if run.resume:  # the run's own settings and the newest complete checkpoint
+        old_meta = json.loads((out / META_NAME).read_text())
         path, start_step = latest_checkpoint(out)
-        restore = ppo_checkpoint.load(path)
         if start_step >= cfg.num_timesteps:
             raise ValueError(f"{out} already has {start_step} >= {cfg.num_timesteps} steps")
-    curriculum = CU.CurriculumConfig(total_steps=cfg.num_timesteps) if variant == "sl" else None
-    env_cfg = EnvConfig(variant=variant, curriculum=curriculum, num_envs=cfg.num_envs,
-                        start_step=start_step, episode_length=cfg.episode_length,
-                        max_root_deviation=max_root_deviation, backend=cfg.backend,
-                        max_site_deviation=max_site_deviation, arm_motion=arm_motion,
-                        reward=reward_cfg).validated()
-    if resume and init_from is not None:
-        raise ValueError("init_from starts a new run; it cannot be combined with resume")
-    old_meta = json.loads((out / META_NAME).read_text()) if resume and (out / META_NAME).is_file() else {}
-    if old_meta:  # the same task, or the log would mix two runs
-        cfg, env_cfg = check_resume(old_meta, out, variant, env_cfg, cfg, layers)
-        curriculum = env_cfg.curriculum
+        cfg, env_cfg = check_resume(old_meta, out, run.variant, run.env(cfg, start_step), cfg, run.layers)
+        restore = ppo_checkpoint.load(path)
+    else:
+        env_cfg = run.env(cfg)
     env = WalkEnv(env_cfg)
-    if resume:  # the checkpoint must fit this env before anything is written
-        if not old_meta:
-            raise FileNotFoundError(f"--resume: {out / META_NAME} is missing, so the run's settings are unknown")
-        ck_obs = json.loads((path / NET_CONFIG).read_text())["observation_size"]
-        if ck_obs != env.observation_size:
-            raise ValueError(f"--resume: the checkpoint in {out} takes {ck_obs} observations, the "
-                             f"{variant!r} env gives {env.observation_size}")
-    if init_from is not None:
-        restore = warm_start_params(init_from, env.observation_size)
-    boundaries = list(curriculum.boundaries) if curriculum else []
-    factory = network_factory(cfg)
-    net_config = ppo_checkpoint.network_config(env.observation_size, env.action_size, True, factory)
+    if run.resume:  # the checkpoint must fit this env before anything is written
+        check_observation_size(path, env.observation_size, out, run.variant)
+    if run.init_from is not None:
+        restore = warm_start_params(run.init_from, env.observation_size)
+    boundaries = list(env_cfg.curriculum.boundaries) if env_cfg.curriculum else []
+    net_config = ppo_checkpoint.network_config(env.observation_size, env.action_size, True, network_factory(cfg))
 
     # --- run.json, log, checkpoints -------------------------------------------------
-    flags = dict(max_root_deviation=max_root_deviation, root_weight=root_weight, backend=backend,
-                 layers=cfg.policy_layers if layers else None, epochs=cfg.num_updates_per_batch if epochs else None,
-                 steps=cfg.num_timesteps if num_timesteps else None, max_site_deviation=max_site_deviation,
-                 arm_motion=arm_motion.max_amplitude if arm_motion else None,
-                 arm_motion_from_stage=arm_motion.from_stage if arm_motion else None,
-                 reward_kernel=reward_kernel if reward_kernel != "sum" else None,
-                 init_from=P.repo_relative(init_from) if init_from is not None else None, tensorboard=tensorboard)
-    meta = RunMeta(out, t0, old_meta, preset=preset_name, variant=variant, seed=seed, cfg=cfg, env_cfg=env_cfg,
-                   boundaries=boundaries, start_step=start_step, init_from=flags["init_from"],
-                   command=command_line(preset_name, variant, out, resume, flags))
-    log = RunLog(out, t0, start_step, cfg.num_timesteps, curriculum, resume, progress, tensorboard, f"PPO {variant}")
+    meta = RunMeta(out, t0, old_meta, run, cfg, env_cfg, boundaries, start_step)
+    log = RunLog(out, t0, start_step, cfg.num_timesteps, env_cfg.curriculum, run.resume, progress,
+                 run.tensorboard, f"PPO {run.variant}")
     ckpts = Checkpointer(out, net_config, boundaries, start_step, meta)
 
     # --- PPO ----------------------------------------------------------------------
     steps_per_update = cfg.batch_size * cfg.unroll_length * cfg.num_minibatches
     make_policy, params, _ = ppo.train(
         environment=env, num_timesteps=cfg.num_timesteps - start_step, wrap_env_fn=wrap_for_training,
-        **ppo_settings(cfg), seed=seed, eval_env=NoEvalEnv(env.observation_size, env.action_size),
+        **ppo_settings(cfg), seed=run.seed, eval_env=NoEvalEnv(env.observation_size, env.action_size),
         num_evals=cfg.num_checkpoints + 1, run_evals=False, log_training_metrics=True,
         training_metrics_steps=cfg.log_every or steps_per_update,
         progress_fn=log, policy_params_fn=ckpts, restore_params=restore)
     ckpts.final(params)
     log.close()
     meta.write(ckpts.prev, "finished", log.first_update_s)
-    return dict(meta.data, params=params)  # params: (normaliser, policy, value), not in run.json
+    return dict(meta.data, params=params)
+
+
+def check_observation_size(ckpt: Path, observation_size: int, out, variant: str) -> None:
+    """``ValueError`` if checkpoint ``ckpt`` takes another observation size than the env's."""
+    ck_obs = json.loads((ckpt / NET_CONFIG).read_text())["observation_size"]
+    if ck_obs != observation_size:
+        raise ValueError(f"--resume: the checkpoint in {out} takes {ck_obs} observations, the "
+                         f"{variant!r} env gives {observation_size}")
 
 
 def check_devices(cfg: TrainConfig) -> int:
@@ -339,18 +439,6 @@ def prepare_out(out, resume: bool, overwrite: bool) -> Path:
     return out
 
 
-def command_line(preset_name: str, variant: str, out, resume: bool, flags: dict) -> str:
-    """The ``python -m husls_lib.train`` command that repeats a run (``flags``: option -> value;
-    None/False/0 left out)."""
-    cmd = f"python -m husls_lib.train --preset {preset_name} --variant {variant} --out {P.repo_relative(out)}"
-    for k, v in flags.items():
-        if v is None or v is False or (k == "root_weight" and not v):
-            continue
-        opt = "--" + k.replace("_", "-")
-        cmd += f" {opt}" if v is True else f" {opt} " + (" ".join(map(str, v)) if isinstance(v, (tuple, list)) else str(v))
-    return cmd + (" --resume" if resume else "")
-
-
 def check_resume(old_meta: dict, out, variant: str, env_cfg: EnvConfig, cfg: TrainConfig, layers) -> tuple:
     """(train config, env config) to resume a run with ``old_meta``: ``ValueError`` if the task
     or the network shapes differ; the run's own layers (when ``layers`` is None) and schedule."""
@@ -384,13 +472,15 @@ class RunMeta:
     """``run.json``: written at the start (status "running"), at every checkpoint and at the
     end, so an interrupted run still says what it is; a resumed run appends a segment."""
 
-    def __init__(self, out, t0, old_meta, *, preset, variant, seed, cfg, env_cfg, boundaries, start_step,
-                 init_from, command):
+    def __init__(self, out, t0, old_meta: dict, run: RunConfig, cfg: TrainConfig, env_cfg: EnvConfig,
+                 boundaries, start_step: int):
         self.path, self.t0 = Path(out) / META_NAME, t0
+        init_from = P.repo_relative(run.init_from) if run.init_from is not None else None
         self.segment = {"from_step": start_step, "to_step": start_step, "wall_time_s": 0.0,
                         "git_revision": git_revision(), "machine": machine(),
                         "jax_devices": [str(d) for d in jax.devices()], "backend": cfg.backend}
-        self.data = {"preset": preset, "variant": variant, "seed": seed, "status": "running",
+        self.data = {"preset": run.preset, "variant": run.variant, "seed": run.seed, "status": "running",
+                     "run_config": run.as_json(),
                      "train_config": dataclasses.asdict(cfg), "env_config": _as_json(env_cfg),
                      "init_from": init_from or old_meta.get("init_from"),
                      "checkpoint_sha256": old_meta.get("checkpoint_sha256", {}),
@@ -398,7 +488,7 @@ class RunMeta:
                      "final_step": start_step, "checkpoints": [], "wall_time_s": 0.0,
                      "time_to_first_update_s": None, "git_revision": self.segment["git_revision"],
                      "machine": self.segment["machine"], "jax_devices": self.segment["jax_devices"],
-                     "segments": old_meta.get("segments", []) + [self.segment], "command": command}
+                     "segments": old_meta.get("segments", []) + [self.segment], "command": run.command()}
         self.write(start_step, "running", None)
 
     def write(self, final_step: int, status: str, first_update_s, checkpoints=None) -> None:
@@ -630,68 +720,21 @@ def read_log(path) -> dict:
 
 
 def main() -> None:
-    """The command line: ``python -m husls_lib.train --help``."""
+    """The command line (derived from :class:`RunConfig`): ``python -m husls_lib.train --help``."""
     parser = argparse.ArgumentParser(prog="python -m husls_lib.train", description=__doc__.split("\n")[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("--preset", default="cpu", choices=list(PRESETS))
-    parser.add_argument("--variant", default="sl", choices=["baseline", "sl"])
-    parser.add_argument("--out", required=True, type=Path, help="run folder (log, checkpoints)")
-    parser.add_argument("--resume", action="store_true", help="continue from the newest checkpoint")
-    parser.add_argument("--overwrite", action="store_true",
-                        help="replace a run already in --out (its checkpoints, log and run.json)")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--steps", type=int, default=None, help="override the preset's total steps")
-    parser.add_argument("--max-root-deviation", type=float, default=None,
-                        help="m; end episodes whose root strays this far from the reference path")
-    parser.add_argument("--root-weight", type=float, default=0.0,
-                        help="weight of our root heading/velocity term (0: thesis reward)")
-    parser.add_argument("--backend", default=None, choices=["native", "mjx"],
-                        help="physics backend (default: the preset's; paper uses mjx)")
-    parser.add_argument("--layers", type=int, nargs="+", default=None,
-                        help="hidden sizes of the policy and value MLPs (default: the preset's)")
-    parser.add_argument("--epochs", type=int, default=None,
-                        help="SGD epochs per batch (default: the preset's)")
-    parser.add_argument("--max-site-deviation", type=float, default=None,
-                        help="m; end episodes whose mean relative-site error exceeds this (off)")
-    parser.add_argument("--arm-motion", type=float, default=None, metavar="RAD",
-                        help="move the SL arms randomly (sines, 0.5-3 Hz) up to RAD per joint (off)")
-    parser.add_argument("--arm-motion-from-stage", type=int, default=3,
-                        help="1-based curriculum stage from which the arms move (default 3)")
-    parser.add_argument("--reward-kernel", default="sum", choices=list(RW.KERNELS),
-                        help="sum: ours; mean: LocoMuJoCo's MimicReward kernel and alphas")
-    parser.add_argument("--init-from", type=Path, default=None,
-                        help="warm-start from this policy folder (e.g. data/policies/baseline)")
-    parser.add_argument("--tensorboard", action="store_true",
-                        help="also log the CSV's scalars to <out>/tensorboard (tensorboardX)")
+    add_run_arguments(parser)
     parser.add_argument("--distributed", action="store_true",
                         help="call jax.distributed.initialize() first (multi-host GPU)")
     args = parser.parse_args()
     try:  # every value checked before any work starts
-        preset(args.preset, args.steps, args.layers, args.epochs)
-        if not (np.isfinite(args.root_weight) and args.root_weight >= 0):
-            raise ValueError(f"--root-weight {args.root_weight!r} must be a finite number >= 0")
-        EnvConfig(variant=args.variant, max_root_deviation=args.max_root_deviation,
-                  max_site_deviation=args.max_site_deviation,
-                  arm_motion=(CU.ArmMotionConfig(max_amplitude=args.arm_motion, from_stage=args.arm_motion_from_stage)
-                              if args.arm_motion else None)).validated()
-        P.check_output(args.out, quick=args.preset == "smoke" or (args.steps is not None and args.steps < 1_000_000))
-        if args.init_from is not None and not args.init_from.is_dir():
-            raise FileNotFoundError(f"--init-from {str(args.init_from)!r} is not a policy folder")
-        if args.resume and not (args.out / META_NAME).is_file():
-            raise FileNotFoundError(f"--resume: {args.out / META_NAME} is missing")
+        run = run_from_args(args).validated()
+        P.check_output(run.out, quick=run.quick())
     except (ValueError, FileNotFoundError) as err:
         parser.error(str(err))
     if args.distributed:
         jax.distributed.initialize()
-    meta = train(args.preset, args.variant, args.out, args.resume, args.seed, args.steps,
-                 max_root_deviation=args.max_root_deviation, root_weight=args.root_weight,
-                 backend=args.backend, layers=args.layers, epochs=args.epochs,
-                 max_site_deviation=args.max_site_deviation,
-                 arm_motion=(CU.ArmMotionConfig(max_amplitude=args.arm_motion,
-                                                from_stage=args.arm_motion_from_stage)
-                             if args.arm_motion else None),
-                 reward_kernel=args.reward_kernel, init_from=args.init_from, overwrite=args.overwrite,
-                 tensorboard=args.tensorboard)
+    meta = train(run)
     print(json.dumps({k: meta[k] for k in ("final_step", "wall_time_s", "checkpoints")}))
 
 

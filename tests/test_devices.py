@@ -18,11 +18,11 @@ import jax
 from husls_lib import train as T
 assert jax.local_device_count() == 2, jax.devices()
 try:
-    T.train("smoke", "baseline", sys.argv[1] + "/native", progress=False)
+    T.train(T.RunConfig(preset="smoke", variant="baseline", out=str(sys.argv[1] + "/native")), progress=False)
     print(json.dumps({"native": "trained"}))
 except ValueError as err:
     native = str(err)
-meta = T.train("smoke", "baseline", sys.argv[1] + "/mjx", progress=False, backend="mjx", num_timesteps=2048)
+meta = T.train(T.RunConfig(preset="smoke", variant="baseline", out=str(sys.argv[1] + "/mjx"), backend="mjx", steps=2048), progress=False)
 print(json.dumps({"native": native, "devices": meta["jax_devices"], "final_step": meta["final_step"]}))
 """
 

@@ -70,7 +70,7 @@ def test_zero_policy_episodes_have_the_right_shapes():
 
 
 def test_evaluate_end_to_end_on_a_smoke_policy(tmp_path):
-    T.train("smoke", "baseline", tmp_path, progress=False)
+    T.train(T.RunConfig(preset="smoke", variant="baseline", out=str(tmp_path)), progress=False)
     result = EV.evaluate(tmp_path, CFG, progress=False, out=tmp_path / "ev")
     saved = json.loads((tmp_path / "ev" / EV.EVAL_NAME).read_text())
     assert saved["variant"] == "baseline" and [r["condition"] for r in saved["conditions"]] == ["baseline"]

@@ -13,19 +13,17 @@ def test_no_module_touches_another_modules_private_names():
     for f in LIB.rglob("*.py"):
         for n, line in enumerate(f.read_text().splitlines(), 1):
             for m in PRIVATE.finditer(line.split("#")[0]):
-                own = f.name == "env.py" and m.group(1) == "env"  # env.observation reads its own class
-                if not own:
-                    hits.append(f"{f.relative_to(LIB)}:{n}: {line.strip()}")
+                hits.append(f"{f.relative_to(LIB)}:{n}: {line.strip()}")
     assert not hits, hits
 
 
 def test_functions_stay_short_in_the_loop_modules():
     long = []
-    for name in ("train.py", "env.py", "scenarios.py", "evaluate.py"):
+    for name in ("train.py", "env.py", "scenarios.py", "evaluate.py", "task.py"):
         tree = ast.parse((LIB / name).read_text())
         for node in ast.walk(tree):
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
                 n = node.end_lineno - node.lineno + 1
-                if n > 100:  # train() is the longest: ~75 lines of code under a 20-line docstring
+                if n > 80:
                     long.append(f"{name}:{node.name} ({n} lines)")
     assert not long, long

@@ -13,7 +13,7 @@ from husls_lib import train as T
 @pytest.fixture(scope="module")
 def smoke_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("smoke")
-    meta = T.train("smoke", "sl", out, seed=0, progress=False)
+    meta = T.train(T.RunConfig(preset="smoke", variant="sl", out=str(out), seed=0), progress=False)
     return out, meta
 
 
@@ -52,7 +52,7 @@ def test_checkpoint_load_gives_identical_actions(smoke_run):
 def test_training_is_deterministic_for_a_seed(smoke_run, tmp_path, monkeypatch):
     out, meta = smoke_run
     monkeypatch.chdir(tmp_path)  # a relative run folder, as from the CLI
-    again = T.train("smoke", "sl", "again", seed=0, progress=False)
+    again = T.train(T.RunConfig(preset="smoke", variant="sl", out=str("again"), seed=0), progress=False)
     tmp_path = tmp_path / "again"
     first, second = T.read_log(out), T.read_log(tmp_path)
     keep = first["env_steps"] <= meta["final_step"]  # the resume test may append rows later
@@ -64,13 +64,12 @@ def test_training_is_deterministic_for_a_seed(smoke_run, tmp_path, monkeypatch):
     assert again["final_step"] == meta["final_step"]
 
 
-def test_resume_continues_the_run(smoke_run, monkeypatch):
+def test_resume_continues_the_run(smoke_run):
     out, meta = smoke_run
     # the preset's nets changed since the run started: resume keeps the run's own
-    monkeypatch.setitem(T.PRESETS, "smoke", dataclasses.replace(T.PRESETS["smoke"], policy_layers=(8,),
-                                                                value_layers=(8,)))
-    more = T.train("smoke", "sl", out, resume=True, progress=False,
-                   num_timesteps=meta["final_step"] + 4096)
+    changed = dataclasses.replace(T.PRESETS["smoke"], policy_layers=(8,), value_layers=(8,))
+    more = T.train(T.RunConfig(preset="smoke", variant="sl", out=str(out), resume=True, train_config=changed,
+                               steps=meta["final_step"] + 4096), progress=False)
     assert more["resumed_from"] == meta["final_step"] and more["final_step"] > meta["final_step"]
     log = T.read_log(out)
     assert log["env_steps"].max() > meta["final_step"]  # appended, not restarted
@@ -86,11 +85,9 @@ def test_resume_continues_the_run(smoke_run, monkeypatch):
 def test_resume_refuses_another_task(smoke_run):
     out, meta = smoke_run
     with pytest.raises(ValueError, match="w_root=1.0"):
-        T.train("smoke", "sl", out, resume=True, progress=False, root_weight=1.0,
-                num_timesteps=meta["final_step"] + 100_000)
+        T.train(T.RunConfig(preset="smoke", variant="sl", out=str(out), resume=True, root_weight=1.0, steps=meta["final_step"] + 100_000), progress=False)
     with pytest.raises(ValueError, match=r"policy_layers=\(32,\)"):  # checkpoint shapes differ
-        T.train("smoke", "sl", out, resume=True, progress=False, layers=(32,),
-                num_timesteps=meta["final_step"] + 100_000)
+        T.train(T.RunConfig(preset="smoke", variant="sl", out=str(out), resume=True, layers=(32,), steps=meta["final_step"] + 100_000), progress=False)
 
 
 def test_truncate_log_drops_rows_past_a_checkpoint(tmp_path):
@@ -155,12 +152,12 @@ def test_interrupted_saves_and_tampered_checkpoints(smoke_run, tmp_path):
 def test_training_into_a_finished_run_needs_resume_or_overwrite(smoke_run, tmp_path):
     run = _copy_of(smoke_run, tmp_path)
     with pytest.raises(ValueError, match="already holds a training run"):
-        T.train("smoke", "sl", run, progress=False)
+        T.train(T.RunConfig(preset="smoke", variant="sl", out=str(run)), progress=False)
     with pytest.raises(ValueError, match="exclude each other"):
-        T.train("smoke", "sl", run, progress=False, resume=True, overwrite=True)
+        T.train(T.RunConfig(preset="smoke", variant="sl", out=str(run), resume=True, overwrite=True), progress=False)
     (run / T.META_NAME).unlink()
     with pytest.raises(FileNotFoundError, match="run.json is missing"):
-        T.train("smoke", "baseline", run, progress=False, resume=True, num_timesteps=20_000)
+        T.train(T.RunConfig(preset="smoke", variant="baseline", out=str(run), resume=True, steps=20_000), progress=False)
     assert not (run / T.META_NAME).exists()  # nothing rewritten before the refusal
 
 
@@ -214,7 +211,7 @@ def test_warm_start_from_a_baseline_policy_acts_like_it(tmp_path):
     from brax.training.acme import running_statistics
     from brax.training.agents.ppo import networks as ppo_networks
 
-    T.train("smoke", "baseline", tmp_path / "b", progress=False)
+    T.train(T.RunConfig(preset="smoke", variant="baseline", out=str(tmp_path / "b")), progress=False)
     base = T.load_policy(tmp_path / "b")
     norm, pol, val = T.warm_start_params(tmp_path / "b", 88)
     assert norm.mean.shape == (88,) and pol["params"]["hidden_0"]["kernel"].shape[0] == 88
@@ -227,11 +224,10 @@ def test_warm_start_from_a_baseline_policy_acts_like_it(tmp_path):
                                np.asarray(base(obs[:, :59])), atol=1e-5)
     with pytest.raises(ValueError, match="more than the env's 40"):
         T.warm_start_params(tmp_path / "b", 40)
-    meta = T.train("smoke", "sl", tmp_path / "s", progress=False, init_from=tmp_path / "b",
-                   max_site_deviation=0.15, layers=(64, 64))
+    meta = T.train(T.RunConfig(preset="smoke", variant="sl", out=str(tmp_path / "s"), init_from=tmp_path / "b", max_site_deviation=0.15, layers=(64, 64)), progress=False)
     assert meta["init_from"] == str(tmp_path / "b") and meta["env_config"]["max_site_deviation"] == 0.15
     with pytest.raises(ValueError, match="max_site_deviation"):
-        T.train("smoke", "sl", tmp_path / "s", resume=True, progress=False, num_timesteps=20_000)
+        T.train(T.RunConfig(preset="smoke", variant="sl", out=str(tmp_path / "s"), resume=True, steps=20_000), progress=False)
 
 
 def _tb_tags(folder):
@@ -253,10 +249,31 @@ def _tb_tags(folder):
 
 
 def test_tensorboard_gets_the_csv_scalars(tmp_path):
-    meta = T.train("smoke", "sl", tmp_path, progress=False, tensorboard=True)
+    meta = T.train(T.RunConfig(preset="smoke", variant="sl", out=str(tmp_path), tensorboard=True), progress=False)
     tags = _tb_tags(tmp_path / "tensorboard")
     assert {"train/mean_episode_return", "curriculum/curriculum_stage", "terms/term_site_pos"} <= tags
     assert len(tags) == len(T.LOG_COLUMNS) - 1  # every CSV column but the step
     assert "--tensorboard" in meta["command"]
-    assert T.command_line("cpu", "sl", "runs/x", True, {"layers": (512, 256), "root_weight": 0.0}) == \
-        "python -m husls_lib.train --preset cpu --variant sl --out runs/x --layers 512 256 --resume"
+    assert T.RunConfig(out="runs/x", layers=(512, 256), root_weight=0.0, resume=True).command() == \
+        "python -m husls_lib.train --out runs/x --preset cpu --variant sl --layers 512 256 --resume"
+
+
+def test_the_cli_is_derived_from_the_run_config():
+    """Every CLI field of RunConfig is an option with its default; parsing gives the config back."""
+    import argparse
+
+    parser = argparse.ArgumentParser()
+    T.add_run_arguments(parser)
+    args = parser.parse_args(["--out", "runs/x", "--layers", "32", "16", "--arm-motion", "0.3", "--resume"])
+    run = T.run_from_args(args)
+    assert run == T.RunConfig(out="runs/x", layers=(32, 16), arm_motion=0.3, resume=True)
+    assert run.arm_motion_config().max_amplitude == 0.3 and run.training().policy_layers == (32, 16)
+    # the generated command line parses back to the same run
+    again = T.run_from_args(parser.parse_args(run.command().split()[3:]))
+    assert again == run
+    cli = {f.name for f in dataclasses.fields(T.RunConfig) if f.metadata["cli"]}
+    assert cli == {a.dest for a in parser._actions} - {"help"}
+    with pytest.raises(ValueError, match="root_weight nan"):
+        T.RunConfig(out="runs/x", root_weight=float("nan")).validated()
+    with pytest.raises(ValueError, match="max_root_deviation 0"):
+        T.RunConfig(out="runs/x", max_root_deviation=0.0).validated()

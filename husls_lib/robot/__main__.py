@@ -1,0 +1,34 @@
+"""The command line: ``python -m husls_lib.robot --help``."""
+from __future__ import annotations
+
+import argparse
+
+from husls_lib import constants as C
+from husls_lib.robot import build_robot, dof_table, format_table, mass_table, solve_arm_pose
+
+
+def main() -> None:
+    """Solve the arm poses or print the DoF and mass tables."""
+    parser = argparse.ArgumentParser(prog="python -m husls_lib.robot", description="husls_lib.robot utilities: "
+                                     "arm-pose IK and the robot's tables (prints to stdout)",
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("--solve-poses", action="store_true",
+                        help="solve constants.ARM_POSE_TARGETS and print ARM_POSES")
+    parser.add_argument("--table", action="store_true", help="print DoF and mass tables")
+    args = parser.parse_args()
+    if not (args.solve_poses or args.table):
+        parser.print_help()
+        return
+    if args.solve_poses:
+        for name, target in C.ARM_POSE_TARGETS.items():
+            q, err = solve_arm_pose(target)
+            print(f"    {name!r}: ({', '.join(f'{v:.4f}' for v in q)}),  # err {err * 1000:.1f} mm")
+    if args.table:
+        robot = build_robot()
+        print(format_table(dof_table(robot)))
+        print()
+        print(format_table(mass_table(robot)))
+
+
+if __name__ == "__main__":
+    main()

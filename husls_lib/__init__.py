@@ -16,6 +16,23 @@ if _sys.platform.startswith("linux") and not _os.environ.get("DISPLAY"):
 __version__ = "0.1.0"
 
 
+def _mujoco_warnings_to_console_only() -> None:
+    """MuJoCo's warnings (e.g. "Nan, Inf or huge value in QVEL": a diverged trial, which our
+    loops detect and record) go to the console only, not to a ``MUJOCO_LOG.TXT`` in the
+    current folder (the repository root, for the tests and notebooks)."""
+    try:
+        import mujoco
+    except ImportError:  # the package is being inspected without its dependencies
+        return
+    if hasattr(mujoco, "MjLogConfig"):
+        cfg = mujoco.MjLogConfig.get()
+        cfg.logto_file = False
+        cfg.set()
+
+
+_mujoco_warnings_to_console_only()
+
+
 def quiet_mjx_import() -> None:
     """Import ``mujoco.mjx`` once without its "Failed to import warp" lines (brax imports MJX;
     we never use its optional Warp backend). Anything else it prints is passed on."""

@@ -6,6 +6,7 @@ quick look (fewer episodes/seeds or shorter runs than the full size).
 """
 from __future__ import annotations
 
+import contextlib
 import os
 from pathlib import Path
 
@@ -57,3 +58,22 @@ def repo_relative(path) -> str:
         return p.relative_to(ROOT).as_posix()
     except ValueError:
         return str(path)
+
+
+@contextlib.contextmanager
+def staged_writes(out_dir):
+    """``with staged_writes(out) as stage:`` write files into ``stage``; they replace the files
+    of the same names in ``out`` only when the block finishes without an error, so a run that
+    fails half-way leaves ``out`` as it was. The staging folder is always removed."""
+    import shutil
+    import tempfile
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
+    try:
+        yield stage
+        for f in sorted(stage.iterdir()):
+            f.replace(out / f.name)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)

@@ -358,12 +358,35 @@ def _same(a: dict, b: dict) -> bool:
     return strip(a) == strip(b)
 
 
+def _cell_result(name, path, stage, scfg, reuse, policies_dir, policies, progress, command) -> dict:
+    """One cell's results: ``path`` reused (``reuse``, settings checked) or run and written to ``stage``."""
+    from husls_lib import scenarios as S
+    from husls_lib.train import load_policy
+
+    if reuse and path.is_file():
+        res = S.load_results(path)
+        want, have = expected_settings(name, scfg), trial_settings(res["meta"])
+        if not _same(want, have):
+            raise ValueError(f"--reuse: {path} was made with {have}, this run needs {want}; "
+                             "rerun without --reuse or match --seeds/--duration")
+        return res
+    pol = policies_dir / S.get_scenario(name).policy
+    if not (pol / "run.json").is_file():
+        raise FileNotFoundError(f"policy {pol} not found: train it with `python -m husls_lib.train "
+                                f"--variant {S.get_scenario(name).variant} --out {pol}`")
+    policies.setdefault(pol, load_policy(pol))
+    t0 = time.time()
+    res = S.run_scenario(name, policies[pol], scfg, progress=progress)
+    S.save_results(res, stage / path.name, policy=P.repo_relative(pol), wall_time_s=round(time.time() - t0, 1),
+                   command=command)
+    return S.load_results(stage / path.name)
+
+
 def reproduce(cfg: ReproduceConfig = ReproduceConfig(), results_dir=DEFAULT_OUT, figures_dir=DEFAULT_FIGURES,
               policies_dir=None, reuse: bool = False, progress: bool = True, scenarios=None) -> dict:
     """Scenarios (or ``reuse`` saved ones) -> figures + table; returns {"tables", "figures",
     "results"}. Shipped folders are written only at full size and outside fast mode."""
     from husls_lib import scenarios as S
-    from husls_lib.train import load_policy
 
     cfg = cfg.validated()
     names = list(scenarios or S.SCENARIOS)
@@ -375,26 +398,10 @@ def reproduce(cfg: ReproduceConfig = ReproduceConfig(), results_dir=DEFAULT_OUT,
     scfg = S.ScenarioConfig(duration=cfg.duration, seeds=tuple(range(cfg.seeds)))
     command = f"python -m husls_lib.reproduce --seeds {cfg.seeds} --duration {cfg.duration:g}"
     results, policies = {}, {}
-    for name in names:
-        path = results_dir / f"{name}.npz"
-        if reuse and path.is_file():
-            res = S.load_results(path)
-            want, have = expected_settings(name, scfg), trial_settings(res["meta"])
-            if not _same(want, have):
-                raise ValueError(f"--reuse: {path} was made with {have}, this run needs {want}; "
-                                 "rerun without --reuse or match --seeds/--duration")
-            results[name] = res
-            continue
-        pol = policies_dir / S.get_scenario(name).policy
-        if not (pol / "run.json").is_file():
-            raise FileNotFoundError(f"policy {pol} not found: train it with `python -m husls_lib.train "
-                                    f"--variant {S.get_scenario(name).variant} --out {pol}`")
-        policies.setdefault(pol, load_policy(pol))
-        t0 = time.time()
-        res = S.run_scenario(name, policies[pol], scfg, progress=progress)
-        S.save_results(res, path, policy=P.repo_relative(pol), wall_time_s=round(time.time() - t0, 1),
-                       command=command + f" --out {P.repo_relative(results_dir)}")
-        results[name] = S.load_results(path)
+    with P.staged_writes(results_dir) as stage:  # result files replaced only once every cell has run
+        for name in names:
+            results[name] = _cell_result(name, results_dir / f"{name}.npz", stage, scfg, reuse, policies_dir,
+                                         policies, progress, command + f" --out {P.repo_relative(results_dir)}")
     tables = results_tables(results, alpha=cfg.alpha)
     made_by = sorted({(r["meta"].get("command", "?"), r["meta"]["duration_s"], len(r["meta"]["seeds"]),
                        r["meta"].get("policy", "?")) for r in results.values()})

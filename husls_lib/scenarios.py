@@ -152,6 +152,20 @@ def trial_start(robot, task: WalkTask, seed: int, pose: str) -> tuple:
     return data, k0
 
 
+def check_policy(policy, task: WalkTask):
+    """``policy`` if it maps ``task``'s observation (obs_size,) to an action (11,); else a
+    ``ValueError`` naming the mismatch (e.g. a baseline policy in an sl scenario)."""
+    n = task.observation_size
+    try:
+        action = np.asarray(policy(np.zeros(n, np.float32)))
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"the policy does not take the {task.variant!r} observation ({n} values; was it "
+                         f"trained on the other variant?): {str(err).splitlines()[0]}") from None
+    if action.shape != (task.action_size,):
+        raise ValueError(f"the policy gives actions of shape {action.shape}, the task needs ({task.action_size},)")
+    return policy
+
+
 def balancer_hook(trial: "Trial") -> np.ndarray:
     """The arm-target hook of the dynamic-balancing cells (control fusion): the balancer's
     targets (14,) rad from the trial's last balance error ``d_cmd``."""
@@ -219,7 +233,7 @@ class Trial:
                  arm_hook=None):
         self.cfg = cfg.validated()
         self.task, self.robot, self.pose, self.balancer = built or setup(scenario, cfg)
-        self.policy, self.scenario, self.seed = policy, scenario, seed
+        self.policy, self.scenario, self.seed = check_policy(policy, self.task), scenario, seed
         self.arm_hook = arm_hook or (balancer_hook if self.balancer is not None else None)
         self.mass = cfg.mass_of(get_scenario(scenario))
         self.body_weight = B.body_weight(self.robot.model)
@@ -472,9 +486,12 @@ def main() -> None:
         out_dir = P.check_output(args.out, quick=args.seeds < 10 or args.duration < 10.0)
         if args.sweep:
             sweep_settings(args.variants, args.gains)
-        for pol in (args.baseline_policy, args.curriculum_policy):
-            if not (pol / "run.json").is_file():
-                raise FileNotFoundError(f"policy folder {str(pol)!r} has no run.json")
+        from husls_lib.evaluate import policy_variant
+
+        for pol, variant in ((args.baseline_policy, "baseline"), (args.curriculum_policy, "sl")):
+            if policy_variant(pol) != variant:
+                raise ValueError(f"policy folder {str(pol)!r} was trained on variant {policy_variant(pol)!r}; "
+                                 f"its scenarios need {variant!r}")
     except (ValueError, FileNotFoundError) as err:
         parser.error(str(err))
     if args.sweep:
@@ -485,16 +502,27 @@ def main() -> None:
                   f"{r['median_gcsm_m']:.4f} m, p vs off {r['p_vs_off']:.3g}")
         print(f"best {out['best']} -> {out_dir / SWEEP_FILE}")
         return
-    for name in args.scenarios:
-        pol_path = args.baseline_policy if get_scenario(name).policy == "baseline" else args.curriculum_policy
-        policy = load_policy(pol_path)
-        t0 = time.time()
-        res = run_scenario(name, policy, cfg)
-        path = save_results(res, out_dir / f"{name}.npz", policy=P.repo_relative(pol_path),
-                            command=f"python -m husls_lib.scenarios --seeds {args.seeds} --duration "
-                                    f"{args.duration:g} --out {P.repo_relative(out_dir)}",
-                            wall_time_s=round(time.time() - t0, 1))
-        print(f"{name}: {int(res['fell'].sum())}/{len(res['fell'])} trials fell -> {path}")
+    run_scenarios(args.scenarios, args, cfg, out_dir)
+
+
+def run_scenarios(names, args, cfg: ScenarioConfig, out_dir: Path) -> None:
+    """Run ``names`` and write ``<out_dir>/<name>.npz``, all at the end
+    (:func:`husls_lib.paths.staged_writes`): a failing later scenario leaves the earlier files as they were."""
+    from husls_lib.train import load_policy
+
+    done = []
+    with P.staged_writes(out_dir) as stage:
+        for name in names:
+            pol_path = args.baseline_policy if get_scenario(name).policy == "baseline" else args.curriculum_policy
+            t0 = time.time()
+            res = run_scenario(name, load_policy(pol_path), cfg)
+            save_results(res, stage / f"{name}.npz", policy=P.repo_relative(pol_path),
+                         command=f"python -m husls_lib.scenarios --seeds {args.seeds} --duration "
+                                 f"{args.duration:g} --out {P.repo_relative(out_dir)}",
+                         wall_time_s=round(time.time() - t0, 1))
+            done.append((name, int(res["fell"].sum()), len(res["fell"])))
+    for name, fell, n in done:
+        print(f"{name}: {fell}/{n} trials fell -> {out_dir / f'{name}.npz'}")
 
 
 if __name__ == "__main__":

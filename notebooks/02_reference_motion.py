@@ -25,7 +25,7 @@
 #   pendulum with ZMP preview control (Kajita et al. 2003) → swing feet with toe-off → whole-body
 #   inverse kinematics (mink) → one periodic gait cycle, validated.
 #
-# The shipped files in `data/reference/` were written by `python -m husls_lib.reference generate`.
+# The shipped files in `data/reference/` were written by `python -m husls_lib.reference generate --out data/reference`.
 # Generating takes ~10 s, so fast mode generates the same walk; it shortens the PD replay and the
 # video.
 
@@ -115,7 +115,8 @@ report = ref.validate(walk, cycle, full, replay_seconds=REPLAY_SECONDS)
 print(ref.format_report(report))
 shipped_meta = json.loads((files.DATA_DIR / files.META_NAME).read_text())
 print("\nshipped file made by:", shipped_meta["command"], "at git", shipped_meta["git_revision"],
-      "\nits PD replay stayed up", shipped_meta["validation"]["pd_replay_seconds"], "s")
+      "\nits PD replay stayed up", shipped_meta["validation"]["pd_replay_seconds"], "s",
+      f"(this notebook's replay is capped at {REPLAY_SECONDS:g} s; below the cap both are the same run)")
 
 # %% [markdown]
 # ## 5 · Kinematic replay (video)
@@ -149,6 +150,7 @@ print("shipped cycle:", shipped_cycle.n_frames, "frames, source:", shipped_cycle
 assert all(report["passed"].values()), [k for k, ok in report["passed"].items() if not ok]
 assert report["max_joint_rate_rad_s"] <= 10 and report["stance_slip_m"] < 0.005
 assert report["pd_replay_steps"] >= 10
+assert report["pd_replay_seconds"] == min(shipped_meta["validation"]["pd_replay_seconds"], REPLAY_SECONDS)
 assert shipped_cycle.loop and shipped_cycle.n_frames == 40
 np.testing.assert_allclose(cycle.qpos, shipped_cycle.qpos, atol=1e-6)  # same as shipped
 n = min(loaded.n_frames, full.n_frames)

@@ -281,3 +281,33 @@ def test_loader_round_trips_the_generated_csv(generated):
     # the swing knee), and far smaller on average.
     assert err.max() < 0.06 and err.mean() < 0.005
     assert np.abs(loaded.qpos[:n, :3] - full.qpos[:n, :3]).max() < 0.005
+
+
+def test_shipped_validation_is_what_the_command_reports(generated):
+    """Every number h1_walk.json (and so the README and `reference report`) quotes is what
+    `python -m husls_lib.reference generate` computes today."""
+    import json
+
+    walk, cycle, full = generated
+    shipped = json.loads((files.DATA_DIR / files.META_NAME).read_text())
+    now = validation.validate(walk, cycle, full, replay_seconds=10.0)
+    assert shipped["command"] == files.COMMAND + " --out data/reference"
+    for key, value in now.items():
+        if isinstance(value, dict):
+            for k, v in value.items():
+                assert shipped["validation"][key][k] == pytest.approx(v, rel=1e-3, abs=1e-6), (key, k)
+        else:
+            assert shipped["validation"][key] == pytest.approx(value, rel=1e-3, abs=1e-6), key
+    assert shipped["validation"]["pd_replay_seconds"] == now["pd_replay_seconds"]  # exact: whole steps
+
+
+def test_matching_data_files_are_kept(generated, tmp_path):
+    walk, cycle, _ = generated
+    clip = walk.clip(fps=30.0)
+    assert files.difference_to_files(tmp_path, ref.lafan.clip_rows(clip), cycle) is None  # nothing there
+    ref.lafan.write_csv(tmp_path / files.CSV_NAME, clip)
+    cycle.save(tmp_path / files.CYCLE_NAME)
+    rows = np.round(ref.lafan.clip_rows(clip), 8)
+    assert files.difference_to_files(tmp_path, rows, cycle) <= files.KEEP_TOLERANCE
+    rows[3, 8] += 0.01  # one joint angle off by 0.01 rad: rewritten, not kept
+    assert files.difference_to_files(tmp_path, rows, cycle) == pytest.approx(0.01, rel=1e-4)

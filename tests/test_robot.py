@@ -308,3 +308,15 @@ def test_render_shows_the_robot(sl):
     img = R.render(sl, view="front", width=96, height=96)
     assert img.shape == (96, 96, 3) and img.dtype == np.uint8
     assert img.std() > 5  # not a blank frame
+
+
+def test_mujoco_warnings_leave_no_log_file(tmp_path, monkeypatch):
+    """A diverging simulation warns on the console; no MUJOCO_LOG.TXT lands in the cwd."""
+    monkeypatch.chdir(tmp_path)
+    model = mujoco.MjModel.from_xml_string('<mujoco><worldbody><body><freejoint/><geom size=".1"/>'
+                                           '</body></worldbody></mujoco>')
+    data = mujoco.MjData(model)
+    data.qvel[0] = np.nan
+    mujoco.mj_step(model, data)
+    assert data.warning[mujoco.mjtWarning.mjWARN_BADQVEL].number > 0  # it did warn
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()

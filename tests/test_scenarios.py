@@ -130,3 +130,39 @@ def test_write_gain_sweep_json(tmp_path):
     back = json.loads((tmp_path / S.SWEEP_FILE).read_text())
     assert len(back["rows"]) == len(out["rows"]) == 2 and back["policy"] == "zero" and back["seeds"] == [100]
     assert back["command"].startswith("python -m husls_lib.scenarios --sweep") and "--gains 0.5" in back["command"]
+
+
+def test_a_policy_of_the_other_variant_is_named():
+    from husls_lib.train import load_policy
+
+    baseline = load_policy(S.P.POLICIES_DIR / "baseline")
+    with pytest.raises(ValueError, match="does not take the 'sl' observation \\(88 values"):
+        S.Trial("neutral", baseline, 0, S.ScenarioConfig(duration=0.1))
+    with pytest.raises(ValueError, match="actions of shape \\(3,\\)"):
+        S.Trial("baseline", lambda obs: np.zeros(3), 0, S.ScenarioConfig(duration=0.1))
+
+
+def test_a_failing_later_scenario_leaves_earlier_files_alone(tmp_path, monkeypatch):
+    import argparse
+
+    (tmp_path / "baseline.npz").write_bytes(b"old")
+    calls = []
+
+    def fake_run(name, policy, cfg, **kw):
+        calls.append(name)
+        if len(calls) == 2:
+            raise RuntimeError("the second scenario fails")
+        return {"fell": np.zeros(1, bool), "meta": {}}
+
+    monkeypatch.setattr(S, "run_scenario", fake_run)
+    monkeypatch.setattr("husls_lib.train.load_policy", lambda path: None)
+    args = argparse.Namespace(seeds=1, duration=0.2, baseline_policy=S.P.POLICIES_DIR / "baseline",
+                              curriculum_policy=S.P.POLICIES_DIR / "curriculum")
+    with pytest.raises(RuntimeError, match="second scenario"):
+        S.run_scenarios(["baseline", "neutral"], args, S.ScenarioConfig(duration=0.2, seeds=(0,)), tmp_path)
+    assert (tmp_path / "baseline.npz").read_bytes() == b"old"  # not replaced by the half-finished run
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["baseline.npz"]  # no staging folder left
+    monkeypatch.setattr(S, "run_scenario", lambda name, policy, cfg, **kw: {"fell": np.zeros(1, bool), "meta": {}})
+    S.run_scenarios(["baseline", "neutral"], args, S.ScenarioConfig(duration=0.2, seeds=(0,)), tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["baseline.npz", "neutral.npz"]
+    assert (tmp_path / "baseline.npz").read_bytes() != b"old"

@@ -1,35 +1,45 @@
 """CLI: ``python -m husls_lib.reference generate [--out DIR] [--cycles N]`` and
-``python -m husls_lib.reference report [FILE.json]``."""
+``python -m husls_lib.reference report [FILE.json]`` (``--help`` for defaults)."""
 import argparse
 import dataclasses
 import json
 from pathlib import Path
 
+from husls_lib import paths as P
 from husls_lib.reference.files import DATA_DIR, META_NAME, generate_reference_files
 from husls_lib.reference.generator import GaitConfig
 from husls_lib.reference.validation import format_report
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(prog="python -m husls_lib.reference",
+    fmt = argparse.ArgumentDefaultsHelpFormatter
+    parser = argparse.ArgumentParser(prog="python -m husls_lib.reference", formatter_class=fmt,
                                      description="H1 walking reference: generate and validate")
     sub = parser.add_subparsers(dest="cmd", required=True)
-    gen = sub.add_parser("generate", help="generate, validate and write data/reference/")
-    gen.add_argument("--out", type=Path, default=DATA_DIR, help="output folder")
+    gen = sub.add_parser("generate", formatter_class=fmt, help="generate, validate and write the reference files")
+    gen.add_argument("--out", type=Path, default=P.RUNS_DIR / "reference",
+                     help="output folder (data/reference: the shipped files, full size only)")
     gen.add_argument("--cycles", type=int, default=GaitConfig.n_cycles,
                      help="steady gait cycles to walk (>= 2)")
     gen.add_argument("--replay-seconds", type=float, default=10.0,
                      help="length of the PD replay check (s)")
-    rep = sub.add_parser("report", help="print the validation report of a generated reference")
+    rep = sub.add_parser("report", formatter_class=fmt, help="print the validation report of a generated reference")
     rep.add_argument("file", type=Path, nargs="?", default=DATA_DIR / META_NAME)
     args = parser.parse_args()
     if args.cmd == "generate":
+        try:
+            if args.cycles < 2 or not (args.replay_seconds > 0 and args.replay_seconds < 1e4):
+                raise ValueError(f"--cycles {args.cycles} must be >= 2 and --replay-seconds "
+                                 f"{args.replay_seconds} in (0, 1e4)")
+            P.check_output(args.out, quick=args.cycles != GaitConfig.n_cycles or args.replay_seconds < 10.0)
+        except (ValueError, FileNotFoundError) as err:
+            gen.error(str(err))
         cfg = dataclasses.replace(GaitConfig(), n_cycles=args.cycles)
         generate_reference_files(args.out, cfg, replay_seconds=args.replay_seconds)
         print(f"wrote {args.out}")
     else:
         if not args.file.is_file():
-            raise SystemExit(f"{args.file} not found; run `python -m husls_lib.reference generate`")
+            raise SystemExit(f"{args.file} not found; run `python -m husls_lib.reference generate --out {args.file.parent}`")
         print(format_report(json.loads(args.file.read_text())["validation"]))
 
 

@@ -1,7 +1,10 @@
 """The shipped reference: generate, write and load ``data/reference/``.
 
-Regenerate with ``python -m husls_lib.reference generate`` (writes ``h1_walk.csv``,
-``h1_walk_cycle.npz``, ``h1_walk.json``).
+Regenerate with ``python -m husls_lib.reference generate --out data/reference`` (writes
+``h1_walk.csv``, ``h1_walk_cycle.npz``, ``h1_walk.json``; the default ``--out`` is
+``runs/reference``). Data files already there that the regenerated arrays match to within
+:data:`KEEP_TOLERANCE` are kept byte for byte (the shipped policies were trained on them), and
+only ``h1_walk.json`` (validation, provenance) is rewritten; ``h1_walk.json`` says which.
 """
 from __future__ import annotations
 
@@ -24,6 +27,7 @@ from husls_lib.reference.validation import format_report, validate
 DATA_DIR = REFERENCE_DIR  # the shipped reference files (husls_lib.paths)
 CSV_NAME, CYCLE_NAME, META_NAME = "h1_walk.csv", "h1_walk_cycle.npz", "h1_walk.json"
 COMMAND = "python -m husls_lib.reference generate"
+KEEP_TOLERANCE = 1e-5  # m / rad: existing data files this close to the regenerated arrays are kept
 
 
 def blend_seam(qpos: np.ndarray, shift: np.ndarray) -> np.ndarray:
@@ -58,22 +62,48 @@ def make_references(walk: GeneratedWalk, dt: float = C.CONTROL_DT) -> tuple[Refe
     return cycle, full
 
 
+def difference_to_files(out_dir, clip_csv: np.ndarray, cycle: Reference) -> float | None:
+    """Largest absolute difference between regenerated arrays (the CSV's rows ``clip_csv``,
+    the cycle's arrays) and the files already in ``out_dir``; None if either file is missing."""
+    csv, npz = Path(out_dir) / CSV_NAME, Path(out_dir) / CYCLE_NAME
+    if not (csv.is_file() and npz.is_file()):
+        return None
+    old_csv, old = np.loadtxt(csv, delimiter=","), Reference.load(npz)
+    if old_csv.shape != clip_csv.shape or old.qpos.shape != cycle.qpos.shape:
+        return float("inf")
+    diffs = [np.abs(old_csv - clip_csv).max()] + [
+        np.abs(getattr(old, k) - getattr(cycle, k)).max()
+        for k in ("qpos", "qvel", "site_pos", "site_quat", "site_vel", "com", "cycle_shift")]
+    return float(max(diffs))
+
+
 def generate_reference_files(out_dir=DATA_DIR, cfg: GaitConfig | None = None,
                              replay_seconds: float = 10.0, progress: bool = True) -> dict:
-    """Generate, validate and write the reference files to ``out_dir``. Returns the report."""
+    """Generate, validate and write the reference files to ``out_dir`` (existing data files
+    kept when they match, see the module docstring). Returns the validation report."""
+    from husls_lib.paths import repo_relative
+    from husls_lib.reference.lafan import clip_rows
+
     cfg = cfg or GaitConfig()
     out_dir = Path(out_dir)
     t0 = time.time()
     walk = generate_walk(cfg, progress=progress)
     cycle, full = make_references(walk)
     report = validate(walk, cycle, full, replay_seconds=replay_seconds)
-    write_csv(out_dir / CSV_NAME, walk.clip(fps=30.0))
-    cycle.save(out_dir / CYCLE_NAME)
-    meta = {"command": COMMAND, "git_revision": git_revision(),
+    clip = walk.clip(fps=30.0)
+    diff = difference_to_files(out_dir, np.round(clip_rows(clip), 8), cycle)
+    kept = diff is not None and diff <= KEEP_TOLERANCE
+    if not kept:
+        write_csv(out_dir / CSV_NAME, clip)
+        cycle.save(out_dir / CYCLE_NAME)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    meta = {"command": f"{COMMAND} --out {repo_relative(out_dir)}", "git_revision": git_revision(),
             "generated_utc": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
             "wall_time_s": round(time.time() - t0, 1), "gait_config": dataclasses.asdict(cfg),
             "files": {CSV_NAME: "whole walk, LAFAN1-H1 CSV layout, 30 fps (H1 arm joints 0)",
                       CYCLE_NAME: "one periodic gait cycle at the control rate (Reference.load)"},
+            "data_files": (f"kept: the regenerated arrays match them to {diff:.1e} (<= {KEEP_TOLERANCE:g})"
+                           if kept else "written by this command"),
             "validation": report}
     (out_dir / META_NAME).write_text(json.dumps(meta, indent=1))
     if progress:

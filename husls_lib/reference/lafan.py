@@ -94,11 +94,14 @@ def _is_float(text: str) -> bool:
     return True
 
 
+def clip_rows(clip: Clip) -> np.ndarray:
+    """(T, 7 + joints) rows of ``clip`` in the LAFAN1-H1 layout (root xyz, quaternion x y z w, joints)."""
+    return np.concatenate([clip.root_pos, clip.root_quat[:, [1, 2, 3, 0]], clip.joint_pos], axis=1)
+
+
 def write_csv(path, clip: Clip) -> Path:
     """Write ``clip`` in the LAFAN1-H1 layout (quaternion back to x y z w). Returns the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    quat_xyzw = clip.root_quat[:, [1, 2, 3, 0]]
-    data = np.concatenate([clip.root_pos, quat_xyzw, clip.joint_pos], axis=1)
-    np.savetxt(path, data, delimiter=",", fmt="%.8f")
+    np.savetxt(path, clip_rows(clip), delimiter=",", fmt="%.8f")
     return path

@@ -1,0 +1,169 @@
+"""Every number the README quotes from a shipped file equals that file's value.
+
+Each quote is built here from the shipped file (written by the command named in it: the
+reference by ``python -m husls_lib.reference generate --out data/reference``, whose own values
+``tests/test_reference.py`` recomputes; the study by ``python -m husls_lib.reproduce --out
+data/results --figures figures``, which ``tests/test_reproduce.py`` recomputes; the walking
+bar by ``python -m husls_lib.evaluate --out data/policies/<name>``; training by ``python -m
+husls_lib.train``) and must appear in README.md verbatim. When a shipped file is regenerated,
+this test names every README number that went stale.
+"""
+import csv
+import json
+import re
+
+import pytest
+
+from husls_lib import paths as P
+
+README = (P.ROOT / "README.md").read_text()
+MINUS = "\u2212"  # the README writes negative numbers with a minus sign
+
+
+def _json(rel: str) -> dict:
+    return json.loads((P.ROOT / rel).read_text())
+
+
+def signed(x: float, fmt: str) -> str:
+    return format(x, "+" + fmt).replace("-", MINUS)
+
+
+def pct(x: float, digits: int = 0) -> str:
+    return f"{100 * x:.{digits}f} %"
+
+
+# ------------------------------------------------------------------ the reference --
+def reference_quotes() -> list[str]:
+    v = _json("data/reference/h1_walk.json")["validation"]
+    return [f"max joint rate {v['max_joint_rate_rad_s']:.1f} rad/s",
+            f"touchdown jump {v['touchdown_jump_rad']:.2f} rad",
+            f"slip {1000 * v['stance_slip_m']:.1f} mm",
+            f"of the cycle falls after {v['pd_replay_seconds']:.2f} s, of the whole walk after "
+            f"{v['pd_replay_walk_seconds']:.2f} s"]
+
+
+# ----------------------------------------------------------------------- the study --
+STUDY_ROWS = {  # README row label -> (metric in results.csv, number format)
+    "DTW of the CoM path (sum, m)": ("dtw", ".1f"),
+    "DTW, detrended paths (sum, m)": ("dtw_detrended", ".1f"),
+    "lateral drift (m)": ("lateral_drift", "+.2f"),
+    "GCSM (m, per-trial median)": ("gcsm", ".3f"),
+    "GRF orientation error (°)": ("grf_error", ".1f"),
+}
+CELLS = ("baseline", "static_reach", "static_reach_balanced", "neutral", "neutral_balanced")
+
+
+def study_medians() -> dict:
+    with (P.ROOT / "figures" / "results.csv").open() as f:
+        return {(r["metric"], r["scenario"]): float(r["median"]) for r in csv.DictReader(f)}
+
+
+def contrast_p(metric: str, contrast: str) -> float:
+    """p of a contrast row of figures/results.md."""
+    for line in (P.ROOT / "figures" / "results.md").read_text().splitlines():
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if len(cells) == 8 and cells[0] == metric and cells[1] == contrast:
+            return float(cells[7])
+    raise AssertionError(f"figures/results.md has no contrast {metric} / {contrast}")
+
+
+def study_quotes() -> list[str]:
+    med = study_medians()
+    out = []
+    for label, (metric, fmt) in STUDY_ROWS.items():
+        cells = []
+        for c in CELLS:
+            v = med.get((metric, c))
+            cells.append("—" if v is None else signed(v, fmt[1:]) if fmt.startswith("+") else format(v, fmt))
+        out.append(f"| {label} | " + " | ".join(cells) + " |")
+    p = lambda m, c: f"{contrast_p(m, c):.2g}"  # noqa: E731
+    change = med[("dtw", "neutral_balanced")] / med[("dtw", "static_reach")] - 1
+    out += [f"{signed(100 * change, '.0f')} %, all of it from the pose (neutral vs reach, "
+            f"p = {p('dtw', 'pose (balancer off): neutral vs reach')}); the balancer changes nothing "
+            f"(p = {p('dtw', 'balancer at neutral: on vs off')})",
+            f"same: pose p = {p('dtw_detrended', 'pose (balancer off): neutral vs reach')}, balancer "
+            f"p = {p('dtw_detrended', 'balancer at neutral: on vs off')}",
+            f"(p = {p('gcsm', 'thesis: dynamic vs static')}; balancer at neutral "
+            f"p = {p('gcsm', 'balancer at neutral: on vs off')})",
+            f"dynamic vs static p = {p('grf_error', 'thesis: dynamic vs static')}"]
+    return out
+
+
+def sweep_quotes() -> list[str]:
+    sweep = _json("data/results/gain_sweep.json")
+    rows = {(r["variant"], r["gain"]): r for r in sweep["rows"]}
+    off, best = rows[("off", 0.0)], rows[(sweep["best"]["variant"], sweep["best"]["gain"])]
+    law = [r for r in sweep["rows"] if r["variant"] == "thesis" and r["falls"] == 0]
+    default = min(law, key=lambda r: r["median_gcsm_m"])  # the thesis law's best gain: the default since
+    from husls_lib.balance import BalanceConfig
+
+    assert default["gain"] == BalanceConfig().gain
+    return [f"g = {default['gain']:g} lowered the median GCSM\nfrom {off['median_gcsm_m']:.4f} to "
+            f"{default['median_gcsm_m']:.4f} m, p = {default['p_vs_off']:.3f}",
+            f"**{sweep['best']['variant']}-only** variant at g = {sweep['best']['gain']:g} brought it\nto "
+            f"{best['median_gcsm_m']:.4f} m (p = {best['p_vs_off']:.3f})"]
+
+
+def torque_quote() -> list[str]:
+    from husls_lib import figures as F
+    from husls_lib import reproduce as RP
+    from husls_lib import scenarios as S
+
+    res = S.load_results(P.RESULTS_DIR / "static_reach.npz")
+    ratios = F.torque_ratios(res, RP.torque_limits("sl"))
+    joint1 = max(r for a, r in ratios.items() if a.startswith("sl_") and a.endswith("joint_1"))
+    return [f"joint 1 needs up to {joint1:.1f}× Kinova's 32 N m (99th percentile, reach\npose"]
+
+
+# ------------------------------------------------------------- the walking bar --
+EVAL_ROWS = {  # (policy, condition) -> README row label
+    ("baseline", "baseline"): "| `baseline` · unladen | training |",
+    ("curriculum", "static_reach"): "| `curriculum` · `static_reach` | training |",
+    ("curriculum", "neutral"): "| `curriculum` · `neutral` | training |",
+    ("curriculum", "random_arms"): "| `curriculum` · `random_arms` | training |",
+    ("curriculum", "balancer"): "| `curriculum` · `balancer` (g = 0.02, the default) | full contact |",
+    ("curriculum", "balancer_4x"): "| `curriculum` · `balancer_4x` (g = 0.08) | full contact |",
+}
+
+
+def eval_row(r: dict) -> str:
+    td = f"{r['touchdown_rate_hz']:.2f}"
+    rel = r["touchdown_rate_hz"] / r["reference_touchdown_rate_hz"] - 1
+    if abs(rel) >= 0.2:  # the README marks deviations near the bar's 25 % tolerance
+        td += f" ({signed(100 * rel, '.0f')} %)".replace(MINUS, "-" if rel >= 0 else MINUS)
+    return (f" {r['completed']}/{r['episodes']} | {r['mean_speed_m_s']:.3f} | {r['max_heading_change_deg']:.1f}° | "
+            f"{r['max_lateral_drift_m']:.2f} m | {r['joint_rms_rad']:.3f} | {pct(r['flight_fraction'], 1)} | "
+            f"{pct(r['double_support_fraction'])} | {td} | {r['grf_orientation_error_deg']:.1f}° |")
+
+
+def eval_quotes() -> list[str]:
+    out = []
+    for (policy, condition), label in EVAL_ROWS.items():
+        rows = {r["condition"]: r for r in _json(f"data/policies/{policy}/evaluation.json")["conditions"]}
+        out.append(label + eval_row(rows[condition]))
+    return out
+
+
+def training_quotes() -> list[str]:
+    cur, base = _json("data/policies/curriculum/run.json"), _json("data/policies/baseline/run.json")
+    steps = lambda m: f"{m['final_step'] / 1e6:.2f} M steps"  # noqa: E731
+    return [f"it met the bar at {steps(cur)}, {cur['total_wall_time_s'] / 60:.0f} min of training",
+            f"(shipped `baseline`, {steps(base)})"]
+
+
+QUOTES = {"reference": reference_quotes, "study": study_quotes, "sweep": sweep_quotes,
+          "torque": torque_quote, "walking bar": eval_quotes, "training": training_quotes}
+
+
+@pytest.mark.parametrize("source", list(QUOTES))
+def test_readme_quotes_the_shipped_files(source):
+    text = re.sub(r"[ \t]+\n", "\n", README)
+    missing = [q for q in QUOTES[source]() if q not in text]
+    assert not missing, "README.md is stale; it should say:\n" + "\n".join(missing)
+
+
+def test_the_quotes_would_catch_a_changed_number():
+    """The check is not vacuous: a quote built from a changed value is not in the README."""
+    q = eval_row({**_json("data/policies/baseline/evaluation.json")["conditions"][0], "mean_speed_m_s": 0.5})
+    assert q not in README
+    assert signed(-0.25, ".2f") == MINUS + "0.25" and pct(0.4889) == "49 %"

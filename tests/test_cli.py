@@ -17,6 +17,10 @@ RUNS = [  # (args, what its output must mention)
      "runs/figures"),
     (["husls_lib.export", "--policy", "data/policies/baseline"], "runs/bundles/baseline"),
     (["husls_lib.view", "--policy", "data/policies/baseline", "--headless", "--seconds", "0.2"], "runs/view"),
+    (["husls_lib.reference", "generate", "--replay-seconds", "1"], "runs/reference"),
+    (["husls_lib.robot", "--table"], "SL system total"),
+    (["husls_lib.train", "--preset", "smoke", "--variant", "baseline", "--out", "runs/cli_smoke", "--overwrite",
+      "--steps", "2048"], "final_step"),
 ]
 
 
@@ -45,6 +49,9 @@ def test_every_cli_runs_small_and_leaves_shipped_files_alone():
     (["husls_lib.train", "--out", "runs/x", "--max-root-deviation", "0"], "max_root_deviation 0.0"),
     (["husls_lib.train", "--out", "runs/x", "--root-weight", "nan"], "root_weight nan"),
     (["husls_lib.evaluate", "--policy", "data/policies/baseline", "--conditions", "moon"], "unknown condition"),
+    (["husls_lib.reference", "generate", "--cycles", "3", "--out", "data/reference"], "shipped folder"),
+    (["husls_lib.reference", "generate", "--cycles", "1"], "--cycles 1"),
+    (["husls_lib.scenarios", "--seeds", "1", "--baseline-policy", "data/policies/curriculum"], "trained on variant 'sl'"),
 ])
 def test_bad_values_are_refused_at_the_door(args, error):
     r = subprocess.run([sys.executable, "-m", *args], cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=300)

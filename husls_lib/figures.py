@@ -292,3 +292,59 @@ def factorial(table: dict, metrics=None, path=None):
     if path is not None:
         save(fig, path)
     return fig
+
+
+def robot_overview(path=None, size: int = 360):
+    """The composite robot (``sl`` variant) from the front, side and back, and its arm poses
+    from the side: what notebook 01 builds, as one figure (``python -m husls_lib.robot
+    --render figures/robot``). ``size``: px per image."""
+    import husls_lib.constants as C
+    from husls_lib.robot import build_robot, render
+
+    plt = _plt()
+    sl = build_robot("sl", pose="neutral")
+    views = [(f"{v} (neutral pose)", render(sl, view=v, width=size, height=size)) for v in ("front", "side", "back")]
+    poses = [(f"{p} (side)", render(sl, qpos=sl.stand_qpos(p), view="side", width=size, height=size))
+             for p in C.POSE_NAMES[1:]]
+    images = views + poses
+    cols = 4
+    rows = -(-len(images) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3 * cols, 3 * rows))
+    for ax in axes.ravel():
+        ax.axis("off")
+    for ax, (title, img) in zip(axes.ravel(), images):
+        ax.imshow(img)
+        ax.set_title(title, fontsize=8)
+    fig.suptitle("H1 + SL backpack (2 x Kinova Gen3 + 2F-85): views and the curriculum's arm poses")
+    fig.tight_layout()
+    if path is not None:
+        save(fig, path)
+    return fig
+
+
+def reference_cycle(ref, path=None):
+    """One gait cycle of a walking reference (:class:`husls_lib.reference.Reference`): leg joint
+    angles over the phase with the double-support phases shaded, and the CoM's lateral sway."""
+    import husls_lib.constants as C
+
+    plt = _plt()
+    phase = np.arange(ref.n_frames) / ref.n_frames
+    double = ref.contact.all(axis=1)
+    fig, axes = plt.subplots(1, 4, figsize=(14, 3.0))
+    for ax, joint in zip(axes[:3], ("hip_pitch", "knee", "ankle")):
+        for side, style in (("left", "-"), ("right", "--")):
+            ax.plot(phase, np.degrees(ref.joint_pos[:, C.H1_POLICY_JOINTS.index(f"{side}_{joint}")]), style,
+                    label=side)
+        ax.set(title=joint, xlabel="gait phase", ylabel="deg")
+    axes[3].plot(phase, ref.com[:, 1] * 100, color="tab:blue")
+    axes[3].set(title="CoM lateral sway", xlabel="gait phase", ylabel="y (cm)")
+    for ax in axes:
+        ax.fill_between(phase, 0, 1, where=double, step="mid", transform=ax.get_xaxis_transform(), color="0.9", lw=0,
+                        label="double support")
+    axes[0].legend(fontsize=7)
+    fig.suptitle(f"Walking reference: one {ref.duration:.2f} s gait cycle at {1 / ref.dt:.0f} Hz "
+                 "(shaded: double support)", fontsize=10)
+    fig.tight_layout()
+    if path is not None:
+        save(fig, path)
+    return fig

@@ -23,6 +23,10 @@ def main() -> None:
                      help="steady gait cycles to walk (>= 2)")
     gen.add_argument("--replay-seconds", type=float, default=10.0,
                      help="length of the PD replay check (s)")
+    plot = sub.add_parser("plot", formatter_class=fmt, help="draw one gait cycle (joint angles, CoM sway)")
+    plot.add_argument("--cycle", type=Path, default=DATA_DIR / "h1_walk_cycle.npz", help="reference cycle (.npz)")
+    plot.add_argument("--out", type=Path, default=P.RUNS_DIR / "reference" / "reference_cycle",
+                      help="figure path without suffix (.png + .pdf; figures/reference_cycle: the shipped one)")
     rep = sub.add_parser("report", formatter_class=fmt, help="print the validation report of a generated reference")
     rep.add_argument("file", type=Path, nargs="?", default=DATA_DIR / META_NAME)
     args = parser.parse_args()
@@ -37,6 +41,16 @@ def main() -> None:
         cfg = dataclasses.replace(GaitConfig(), n_cycles=args.cycles)
         generate_reference_files(args.out, cfg, replay_seconds=args.replay_seconds)
         print(f"wrote {args.out}")
+    elif args.cmd == "plot":
+        from husls_lib.figures import reference_cycle, save
+        from husls_lib.reference.motion import Reference
+
+        try:
+            P.check_output(args.out.parent, quick=False)
+            cycle = Reference.load(args.cycle)
+        except (ValueError, FileNotFoundError) as err:
+            plot.error(str(err))
+        print("figure ->", ", ".join(str(p) for p in save(reference_cycle(cycle), args.out)))
     else:
         if not args.file.is_file():
             raise SystemExit(f"{args.file} not found; run `python -m husls_lib.reference generate --out {args.file.parent}`")

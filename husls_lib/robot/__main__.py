@@ -2,8 +2,10 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from husls_lib import constants as C
+from husls_lib import paths as P
 from husls_lib.robot import build_robot, dof_table, format_table, mass_table, solve_arm_pose
 
 
@@ -15,8 +17,19 @@ def main() -> None:
     parser.add_argument("--solve-poses", action="store_true",
                         help="solve constants.ARM_POSE_TARGETS and print ARM_POSES")
     parser.add_argument("--table", action="store_true", help="print DoF and mass tables")
+    parser.add_argument("--render", type=Path, default=None, metavar="PATH",
+                        help="write the overview figure (views + arm poses) as PATH.png/.pdf "
+                             "(figures/robot: the shipped one)")
     args = parser.parse_args()
-    if not (args.solve_poses or args.table):
+    if args.render is not None:
+        try:
+            P.check_output(args.render.parent, quick=False, flag="--render")
+        except ValueError as err:
+            parser.error(str(err))
+        from husls_lib.figures import robot_overview, save
+
+        print("figure ->", ", ".join(str(p) for p in save(robot_overview(), args.render)))
+    if not (args.solve_poses or args.table or args.render):
         parser.print_help()
         return
     if args.solve_poses:

@@ -22,7 +22,9 @@
 # scenario.
 #
 # Run it top to bottom. With `HUSLS_FAST=1` (the test run sets it) images are smaller and the
-# simulation shorter; nothing else changes.
+# simulation shorter; nothing else changes. Full size takes about half a minute on a 2-core CPU.
+#
+# ![the composite robot and its arm poses (figures/robot.png, `python -m husls_lib.robot --render figures/robot`)](../figures/robot.png)
 
 # %%
 import husls_lib  # first: picks a headless renderer (EGL) when there is no display
@@ -53,13 +55,45 @@ baseline = R.build_robot("baseline")
 print(R.format_table(R.dof_table(baseline)))
 
 # %% [markdown]
-# ## 2 · Backpack, two Gen3 arms and 2F-85 grippers
+# ## 2 · The assembly, step by step (MjSpec)
 #
 # Our own MJCF (`assets/kinova_gen3_2f85.xml`, `assets/sl_backpack.xml`) uses primitive geometry
-# with the published Gen3 link frames, masses and inertias. The left arm is the exact mirror image
-# of the right one, so the same joint angles give a symmetric pose. Every actuator is a position
-# servo (`ctrl` = target angle); torques are **not** saturated unless `torque_limits=True`
-# (the thesis's setting and its main stated limitation).
+# with the published Gen3 link frames, masses and inertias. `mujoco.MjSpec` edits and combines
+# models before compiling; these are the steps `husls_lib.robot.build_robot` takes (it adds the
+# imitation sites, the scene and the solver options on top):
+
+# %%
+import mujoco
+
+spec = mujoco.MjSpec.from_file(str(R.h1_asset_dir() / "h1.xml"))
+for name in C.H1_WELDED_ARM_JOINTS:     # 1. weld H1's arms: no joint, no actuator; bodies and mass stay
+    spec.delete(spec.actuator(name))
+    spec.delete(spec.joint(name))
+for name in C.H1_POLICY_JOINTS:         # 2. legs + torso: position servos with H1's PD gains
+    key = R.joint_key(name)
+    spec.actuator(name).set_to_position(kp=C.H1_KP[key], kv=C.H1_KD[key])
+pack = mujoco.MjSpec.from_file(str(R.ASSETS_DIR / "sl_backpack.xml"))
+spec.attach(pack, prefix="sl_", frame=spec.body(C.TORSO_BODY).add_frame())  # 3. backpack on the torso
+for side in C.SL_SIDES:                 # 4. a Gen3 + 2F-85 on each mount; the left one is the mirror image
+    arm = mujoco.MjSpec.from_file(str(R.ASSETS_DIR / "kinova_gen3_2f85.xml"))
+    if side == "left":
+        R.mirror_spec(arm)              #    y -> -y, rotations and hinge axes reflected
+    spec.attach(arm, prefix=C.SL_PREFIX[side], site=spec.site(f"sl_mount_{side}"))
+spec.worldbody.add_geom(name=C.FLOOR_GEOM, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05])
+load_geoms = {C.SL_LOAD_BODIES[s] for s in C.SL_SIDES}
+for g in spec.geoms:                    # 5. contacts: the floor against the robot, no self-collision
+    robot_part = g.group == 3 or (g.name.startswith("sl_") and g.name not in load_geoms)
+    g.contype, g.conaffinity = (1, 0) if g.name == C.FLOOR_GEOM else (0, int(robot_part))
+ours = spec.compile()
+
+lib = R.build_robot("sl").model
+print(f"ours: {ours.nbody} bodies, {ours.nq} qpos, {ours.nu} actuators, {ours.body_mass.sum():.2f} kg | "
+      f"build_robot: {lib.nbody}, {lib.nq}, {lib.nu}, {lib.body_mass.sum():.2f} kg")
+
+# %% [markdown]
+# Every actuator is a position servo (`ctrl` = target angle); torques are **not** saturated
+# unless `torque_limits=True` (the thesis's setting and its main stated limitation). The table
+# lists the 25 actuated joints of the result:
 
 # %%
 sl = R.build_robot("sl", pose="neutral")
@@ -153,9 +187,23 @@ print(f"upright for {run['time'][upright][-1]:.2f} s; largest arm error while up
       f"{np.degrees(np.abs(arm_err[upright]).max()):.1f} deg")
 
 # %% [markdown]
+# ## Try this
+#
+# * **Payload mass.** Rerun section 6 with `sl_mass=10.0` or `sl_mass=C.SL_MASS_MAX`: the held load
+#   changes (section 3's table), and so does the largest arm tracking error while upright — the
+#   arm servos' gains are fixed, so a heavier load sags further.
+# * **Mirroring.** In section 2, attach the left arm without `R.mirror_spec(arm)`: the "left" arm
+#   then bends the same way as the right one, and the same joint angles no longer give a
+#   symmetric pose (render it with `R.render`).
+
+# %% [markdown]
 # ## Check
 
 # %%
+assert (ours.nbody, ours.nq, ours.nu) == (lib.nbody, lib.nq, lib.nu)  # the steps above = build_robot
+np.testing.assert_allclose(ours.body_mass, lib.body_mass)
+np.testing.assert_allclose(ours.actuator_gainprm[:, 0], lib.actuator_gainprm[:, 0])
+assert [ours.joint(i).name for i in range(ours.njnt)] == [lib.joint(i).name for i in range(lib.njnt)]
 assert len(dof) == 25 and sum(r["group"].startswith("SL") for r in dof) == 14
 assert baseline.model.nu == 11 and sl.model.nu == 25
 m = {r["subsystem"]: r["mass_kg"] for r in masses}

@@ -27,7 +27,9 @@
 #
 # The shipped files in `data/reference/` were written by `python -m husls_lib.reference generate --out data/reference`.
 # Generating takes ~10 s, so fast mode generates the same walk; it shortens the PD replay and the
-# video.
+# video. Full size takes about a minute on a 2-core CPU.
+#
+# ![one gait cycle of the shipped reference (figures/reference_cycle.png, `python -m husls_lib.reference plot --out figures/reference_cycle`)](../figures/reference_cycle.png)
 
 # %%
 import husls_lib  # first: headless rendering on machines without a display
@@ -64,6 +66,69 @@ print(f"walk: {full.duration:.1f} s, {full.n_frames} frames at {1 / full.dt:.0f}
       f"cycle: {cycle.n_frames} frames = {cycle.duration:.2f} s, stride {cycle.cycle_shift[0]:.2f} m")
 
 # %% [markdown]
+# ## 1b · The method, written out: ZMP preview control and one IK solve
+#
+# The CoM comes from the **cart-table model** (Kajita et al. 2003): state $x = [c, \dot c, \ddot c]$
+# per horizontal axis, jerk input $u$, ZMP output $p = c - \tfrac{z_c}{g}\ddot c$. Preview control
+# picks the jerk from the integrated ZMP error, the state and the *future* ZMP reference over a
+# horizon (1.6 s here). `preview_gains` solves the Riccati equation for the gains; the loop is:
+
+# %%
+from husls_lib.reference import generator as G
+
+dt, zc, horizon = 1.0 / cfg.rate, cfg.com_height, int(round(cfg.preview * cfg.rate))
+Gi, Gx, Gd = G.preview_gains(dt, zc, horizon, cfg.qe, cfg.r)
+A = np.array([[1, dt, dt ** 2 / 2], [0, 1, dt], [0, 0, 1]])   # cart-table dynamics, per axis
+B = np.array([dt ** 3 / 6, dt ** 2 / 2, dt])
+Cz = np.array([1, 0, -zc / C.GRAVITY])                         # ZMP = c - zc/g c''
+p_ref = walk.plan.zmp                                          # (N, 2) footstep ZMP reference
+future = np.concatenate([p_ref, np.repeat(p_ref[-1:], horizon, axis=0)])
+x, err, com_xy = np.zeros((3, 2)), np.zeros(2), []
+x[0] = p_ref[0]
+for k in range(len(p_ref)):
+    com_xy.append(x[0].copy())
+    err += Cz @ x - p_ref[k]                                   # integrated ZMP error
+    u = -Gi * err - Gx @ x - Gd @ future[k + 1:k + 1 + horizon]  # jerk: error, state, preview
+    x = A @ x + np.outer(B, u)
+com_xy = np.array(com_xy)
+print("largest difference to the generator's CoM:", np.abs(com_xy - walk.com_xy).max(), "m")
+
+# %% [markdown]
+# Whole-body IK (mink) then turns feet and CoM targets into joint angles, frame by frame. One
+# solve, for the first frame, from the standing pose: both feet at their targets (flat, heading
+# +x), the CoM over the preview CoM at 0.92 m, pelvis pitch and yaw level (roll free: H1 has no
+# ankle roll, so lateral sway needs it), a weak posture prior; joint limits hard.
+
+# %%
+import mink
+
+robot = build_robot("baseline")
+config = mink.Configuration(robot.model)
+config.update(robot.stand_qpos())
+feet_tasks = [mink.FrameTask(C.SITE_PREFIX + f"{s}_foot", "site", position_cost=10.0, orientation_cost=10.0)
+              for s in ("left", "right")]
+com_task = mink.ComTask(cost=10.0)
+pelvis = mink.FrameTask(C.PELVIS_BODY, "body", position_cost=0.0, orientation_cost=[0.0, 1.0, 1.0])
+pelvis.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.identity(), np.zeros(3)))
+prior = np.zeros(robot.model.nv)
+prior[robot.idx.qvel_policy] = 1e-3
+prior[robot.idx.qvel_policy[C.H1_POLICY_JOINTS.index("torso")]] = 1.0
+posture = mink.PostureTask(robot.model, cost=prior)
+posture.set_target(robot.stand_qpos())
+for i, task in enumerate(feet_tasks):
+    task.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.from_y_radians(walk.plan.pitch[0, i]),
+                                                           walk.plan.feet[0, i]))
+com_task.set_target(np.array([*com_xy[0], cfg.com_height]))
+for _ in range(20 * cfg.ik_iterations):
+    v = mink.solve_ik(config, [*feet_tasks, com_task, pelvis, posture], 1.0, solver="daqp", damping=1e-6,
+                      limits=[mink.ConfigurationLimit(robot.model)])
+    config.integrate_inplace(v, 1.0)
+    if np.linalg.norm(np.concatenate([t.compute_error(config) for t in (*feet_tasks, com_task)])) < cfg.ik_tol:
+        break
+q0 = config.q[np.r_[0:7, robot.idx.qpos_policy]]
+print("first frame, largest difference to the generator's IK:", np.abs(q0 - walk.qpos[0]).max(), "rad")
+
+# %% [markdown]
 # ## 2 · Top view: footsteps, ZMP and CoM
 
 # %%
@@ -91,8 +156,6 @@ for ax, joint in zip(axes, ("hip_pitch", "knee", "ankle")):
     ax.set(title=joint, xlabel="gait phase", ylabel="deg")
 axes[0].legend(); plt.tight_layout(); plt.show()
 
-feet = [ref.SITE_KEYS.index("left_foot"), ref.SITE_KEYS.index("right_foot")]
-robot = build_robot("baseline")
 fig, ax = plt.subplots(figsize=(11, 2.6))
 t = np.arange(walk.qpos.shape[0]) / cfg.rate
 ax.plot(t, walk.plan.feet[:, 0, 2], label="left foot target")
@@ -144,9 +207,21 @@ shipped_cycle = files.load_default()
 print("shipped cycle:", shipped_cycle.n_frames, "frames, source:", shipped_cycle.source)
 
 # %% [markdown]
+# ## Try this
+#
+# * **Footstep timing.** `ref.GaitConfig(cycle=0.7)` (or `double_support=0.25`) and rerun sections
+#   1–4: a shorter cycle raises the joint rates (`max_joint_rate_rad_s`, bound 10 rad/s); more
+#   double support shrinks the CoM's lateral sway in section 2's top view.
+# * **Preview horizon.** Set `horizon = int(0.4 * cfg.rate)` in section 1b: with too short a
+#   preview the CoM starts moving too late and the cart-table ZMP (`Cz @ x`) overshoots the footstep
+#   reference.
+
+# %% [markdown]
 # ## Check
 
 # %%
+assert np.abs(com_xy - walk.com_xy).max() < 1e-9    # the loop above is the generator's preview control
+assert np.abs(q0 - walk.qpos[0]).max() < 1e-6       # and the one IK solve its first frame
 assert all(report["passed"].values()), [k for k, ok in report["passed"].items() if not ok]
 assert report["max_joint_rate_rad_s"] <= 10 and report["stance_slip_m"] < 0.005
 assert report["pd_replay_steps"] >= 10

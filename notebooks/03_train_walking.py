@@ -146,6 +146,10 @@ smoke_policy = make_policy(params, deterministic=True)
 # changes dashed. Per-term curves show what the policy was paid for: survival dominates.
 #
 # ![shipped training curves](../figures/training_curves.png)
+#
+# Videos of the shipped policies (side view, the first evaluation episode; written by `python -m
+# husls_lib.evaluate --policy data/policies/<name> --out data/policies/<name>`):
+# [baseline](../data/policies/baseline/walk.mp4), [curriculum](../data/policies/curriculum/walk.mp4).
 
 # %%
 logs = {n: T.read_log(T.POLICIES_DIR / n) for n in ("baseline", "curriculum")}

@@ -151,15 +151,27 @@ def training_quotes() -> list[str]:
             f"(shipped `baseline`, {steps(base)})"]
 
 
-QUOTES = {"reference": reference_quotes, "study": study_quotes, "sweep": sweep_quotes,
-          "torque": torque_quote, "walking bar": eval_quotes, "training": training_quotes}
+def policies_readme_quotes() -> list[str]:
+    cur, base = _json("data/policies/curriculum/run.json"), _json("data/policies/baseline/run.json")
+    spaced = lambda n: f"{n:,}".replace(",", " ")  # noqa: E731
+    return [f"stopped at the {spaced(base['final_step'])}-step checkpoint",
+            f"its checkpoint at {spaced(cur['final_step'])} steps ({cur['total_wall_time_s'] / 60:.0f} min of training"]
+
+
+QUOTES = {  # name -> (file that quotes, quotes built from the shipped files)
+    "reference": ("README.md", reference_quotes), "study": ("README.md", study_quotes),
+    "sweep": ("README.md", sweep_quotes), "torque": ("README.md", torque_quote),
+    "walking bar": ("README.md", eval_quotes), "training": ("README.md", training_quotes),
+    "policies": ("data/policies/README.md", policies_readme_quotes),
+}
 
 
 @pytest.mark.parametrize("source", list(QUOTES))
 def test_readme_quotes_the_shipped_files(source):
-    text = re.sub(r"[ \t]+\n", "\n", README)
-    missing = [q for q in QUOTES[source]() if q not in text]
-    assert not missing, "README.md is stale; it should say:\n" + "\n".join(missing)
+    where, quotes = QUOTES[source]
+    text = re.sub(r"[ \t]+\n", "\n", (P.ROOT / where).read_text())
+    missing = [q for q in quotes() if q not in text]
+    assert not missing, f"{where} is stale; it should say:\n" + "\n".join(missing)
 
 
 def test_the_quotes_would_catch_a_changed_number():

@@ -2,7 +2,9 @@
 Supernumerary Limbs* (B. Zhi, 2025) -- Unitree H1 + two backpack-mounted Kinova Gen3 arms.
 
 Modules follow the thesis (see README for the public API): ``constants`` (model facts),
-``robot`` (composite model and variants), ``fast`` (the notebook fast-mode switch).
+``robot`` (composite model and variants), ``reference``, ``task`` (the walking task),
+``reward``, ``curriculum``, ``env``, ``train``, ``evaluate``, ``balance``, ``scenarios``,
+``metrics``, ``reproduce``, ``figures``; ``fast`` (the notebook fast-mode switch).
 """
 import os as _os
 import sys as _sys

@@ -75,7 +75,8 @@ def observation_table() -> str:
     return "\n".join(rows + [rule])
 
 
-__doc__ = __doc__.format(table=observation_table())
+if __doc__:  # (None under python -OO)
+    __doc__ = __doc__.format(table=observation_table())
 
 
 def static_index(ids: np.ndarray):

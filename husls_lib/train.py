@@ -1,13 +1,14 @@
 """PPO training of the walking policy (thesis §2.2.1, §3.1) with brax.
 
-Reads top to bottom: preset -> environment (with curriculum) -> brax PPO with tanh MLPs
-(thesis: policy [1024, 512, 256], the ``paper`` preset; ``cpu``: [256, 128]; gamma = 0.99)
--> CSV log, orbax checkpoints at
-every curriculum-stage boundary and at the end -> :func:`load_policy`.
-
-CLI::
+:func:`train` reads top to bottom: run config -> preset -> environment (with curriculum) ->
+brax PPO with tanh MLPs (thesis: policy [1024, 512, 256], the ``paper`` preset; ``cpu``:
+[256, 128]; gamma = 0.99) -> CSV log, orbax checkpoints at every curriculum-stage boundary
+and at the end -> :func:`load_policy`. A run is one frozen :class:`RunConfig`; the CLI is
+derived from its fields::
 
     python -m husls_lib.train --preset cpu --variant sl --out runs/NAME [--resume]
+
+or in Python ``train(RunConfig(out="runs/NAME", preset="cpu", variant="sl"))``.
 
 Presets: ``smoke`` (CI, < 3 min including JIT), ``cpu`` (this laptop-class CPU, hours),
 ``paper`` (500 M steps, for GPUs: brax spreads the envs over all local jax devices; for

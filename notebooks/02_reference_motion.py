@@ -27,9 +27,11 @@
 #
 # The shipped files in `data/reference/` were written by `python -m husls_lib.reference generate --out data/reference`.
 # Generating takes ~10 s, so fast mode generates the same walk; it shortens the PD replay and the
-# video. Full size takes about a minute on a 2-core CPU.
+# video.
 #
 # ![one gait cycle of the shipped reference (figures/reference_cycle.png, `python -m husls_lib.reference plot --out figures/reference_cycle`)](../figures/reference_cycle.png)
+#
+# *Run time on a 2-core laptop-class CPU: 22 s at full size (`HUSLS_FAST=0`), less in fast mode (bench/README.md).*
 
 # %%
 import husls_lib  # first: headless rendering on machines without a display

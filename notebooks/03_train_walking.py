@@ -33,6 +33,8 @@
 # This notebook runs the `smoke` preset live (the learning it shows is a few thousand steps, not a
 # walking policy), then draws the thesis's training-curves figure from shipped training logs when
 # they exist (`data/policies/*/log.csv`, made by `python -m husls_lib.train --preset cpu --layers 512 256 128 ...`; each folder's `run.json` has the full command).
+#
+# *Run time on a 2-core laptop-class CPU: about 2 minutes at full size (`HUSLS_FAST=0`), less in fast mode (bench/README.md).*
 
 # %%
 import husls_lib  # first: headless rendering on machines without a display

@@ -33,6 +33,8 @@
 # command that trained it).
 #
 # ![the shipped dynamic-balancing SL joint angles](../figures/sl_joint_angles.png)
+#
+# *Run time on a 2-core laptop-class CPU: 35 s at full size (`HUSLS_FAST=0`), less in fast mode (bench/README.md).*
 
 # %%
 import husls_lib  # first: headless rendering on machines without a display

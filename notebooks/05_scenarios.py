@@ -35,6 +35,8 @@
 # the shipped files alone.
 #
 # ![CoM paths of the shipped results](../figures/com_trajectories.png)
+#
+# *Run time on a 2-core laptop-class CPU: about 1 minute at full size (`HUSLS_FAST=0`), less in fast mode (bench/README.md).*
 
 # %%
 import husls_lib  # first: headless rendering on machines without a display
@@ -113,6 +115,7 @@ for name, res in results.items():
     assert np.isfinite(res["com"][res["valid"]]).all()
     assert (res["fell"] == (res["fall_step"] >= 0)).all()
     assert (res["meta"]["balancer"] is not None) == S.SCENARIO_TABLE[name].balancer
+    assert not res["fell"].any(), (name, res["fall_step"])  # the shipped policies walk every cell (0/10 fell at full size)
 starts = {name: tuple(res["start_frame"]) for name, res in results.items()}
 assert len(set(starts.values())) == 1, starts  # same initial phase per seed in every cell
 for name, r in one.items():                    # run_scenario's first trial is run_trial's

@@ -22,6 +22,8 @@
 # those files, so it cannot go stale; figures drawn here go to `runs/`.
 #
 # ![the factorial at a glance](../figures/factorial.png)
+#
+# *Run time on a 2-core laptop-class CPU: 16 s at full size (`HUSLS_FAST=0`), less in fast mode (bench/README.md).*
 
 # %%
 import husls_lib  # first: headless rendering on machines without a display

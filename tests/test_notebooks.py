@@ -38,3 +38,19 @@ def test_every_notebook_is_executed_by_pytest():
     for name, why in UNTESTED.items():
         assert (NB / name).exists() and why
     assert {p.name for p in NB.glob("*.ipynb")} - set(UNTESTED) == {p.with_suffix(".ipynb").name for p in SOURCES}
+
+
+@pytest.mark.parametrize("src", SOURCES, ids=lambda p: p.stem)
+def test_each_notebook_shows_figures_teaches_and_checks(src):
+    """Static view: shipped figures as markdown images (files that exist), a "Try this" cell,
+    its full-size run time, and a final check cell that asserts."""
+    import re
+
+    text = src.read_text()
+    images = re.findall(r"!\[[^\]]*\]\((\.\./[^)]+\.png)\)", text)
+    assert images, f"{src.name} shows no shipped figure"
+    for rel in images:
+        assert (src.parent / rel).resolve().is_file(), f"{src.name}: {rel} does not exist"
+    assert "## Try this" in text and "Run time on a 2-core" in text
+    last = jupytext.read(src).cells[-1]
+    assert last.cell_type == "code" and "assert" in last.source and "checks passed" in last.source

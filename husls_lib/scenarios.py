@@ -368,8 +368,6 @@ def gain_sweep(policy, variants=None, gains=SWEEP_GAINS,
     Returns ``{"rows": [{variant, gain, falls, trials, gcsm_per_trial, median_gcsm_m, mean_d_m,
     p_vs_off}], "best": {variant, gain, p_vs_off, helps} or None, "objective": text}``.
     """
-    from husls_lib import metrics as M
-
     if not get_scenario(cell).balancer:
         raise ValueError(f"scenario {cell!r} has no balancer to tune")
     settings = sweep_settings(variants, gains)
@@ -380,21 +378,8 @@ def gain_sweep(policy, variants=None, gains=SWEEP_GAINS,
     rows, off = [], None
     for variant, g, bal in settings:
         c = dataclasses.replace(cfg, balance=bal)
-        res = run_scenario(cell, policy, c, progress=False)
-        d = np.concatenate([M.trial_d(res, s) for s in range(len(res["valid"]))])
-        per = M.scenario_gcsm_per_trial(res, C.CONTROL_DT)
-        row = {"variant": variant, "gain": g, "falls": int(res["fell"].sum()), "trials": len(res["fell"]),
-               "gcsm_per_trial": per.tolist(),
-               "median_gcsm_m": float(np.nanmedian(per)) if np.isfinite(per).any() else float("nan"),
-               "mean_d_m": float(np.mean(d)) if len(d) else float("nan")}
-        if off is None:
-            off = per
-            row["p_vs_off"] = float("nan")
-        else:
-            try:
-                row["p_vs_off"] = M.wilcoxon_paired(per, off)[1]
-            except ValueError:
-                row["p_vs_off"] = float("nan")
+        row = {"variant": variant, "gain": g, **gcsm_row(run_scenario(cell, policy, c, progress=False), off)}
+        off = np.asarray(row["gcsm_per_trial"]) if off is None else off
         rows.append(row)
         if bar is not None:
             bar.update()
@@ -408,6 +393,25 @@ def gain_sweep(policy, variants=None, gains=SWEEP_GAINS,
         helps = bool(np.isfinite(b["p_vs_off"]) and b["p_vs_off"] < 0.05 and b["median_gcsm_m"] < rows[0]["median_gcsm_m"])
         best = {"variant": b["variant"], "gain": b["gain"], "p_vs_off": b["p_vs_off"], "helps": helps}
     return {"rows": rows, "best": best, "objective": SWEEP_OBJECTIVE}
+
+
+def gcsm_row(res: dict, off=None) -> dict:
+    """The sweep's objective on one scenario result (:data:`SWEEP_OBJECTIVE`): falls, trials,
+    per-trial GCSM (m), their median, the mean CoM-CoS distance (m) and, given the balancer-off
+    per-trial GCSM ``off`` (same seeds), the paired Wilcoxon p (NaN without ``off``)."""
+    from husls_lib import metrics as M
+
+    d = np.concatenate([M.trial_d(res, s) for s in range(len(res["valid"]))])
+    per = M.scenario_gcsm_per_trial(res, C.CONTROL_DT)
+    row = {"falls": int(res["fell"].sum()), "trials": len(res["fell"]), "gcsm_per_trial": per.tolist(),
+           "median_gcsm_m": float(np.nanmedian(per)) if np.isfinite(per).any() else float("nan"),
+           "mean_d_m": float(np.mean(d)) if len(d) else float("nan"), "p_vs_off": float("nan")}
+    if off is not None:
+        try:
+            row["p_vs_off"] = M.wilcoxon_paired(per, np.asarray(off))[1]
+        except ValueError:
+            pass
+    return row
 
 
 SWEEP_FILE = "gain_sweep.json"
@@ -477,12 +481,19 @@ def main() -> None:
                         help="instead: tune the balancer (variant x gain) and write gain_sweep.json")
     parser.add_argument("--gains", type=float, nargs="+", default=list(SWEEP_GAINS))
     parser.add_argument("--variants", nargs="+", default=None, choices=list(SWEEP_VARIANTS))
+    parser.add_argument("--balancer", default="thesis", choices=list(SWEEP_VARIANTS),
+                        help="balancer variant of the balanced cells (a confirmatory run of a sweep's pick)")
+    parser.add_argument("--gain", type=float, default=B.BalanceConfig().gain, help="balancer gain g (m -> m)")
     args = parser.parse_args()
     try:
         if int(args.seeds) < 1:
             raise ValueError(f"--seeds {args.seeds} must be >= 1")
         first = SWEEP_SEEDS[0] if args.sweep else 0
-        cfg = ScenarioConfig(duration=args.duration, seeds=tuple(range(first, first + args.seeds))).validated()
+        if not (np.isfinite(args.gain) and args.gain >= 0):
+            raise ValueError(f"--gain {args.gain!r} must be a finite number >= 0")
+        balance = B.BalanceConfig(gain=args.gain, **SWEEP_VARIANTS[args.balancer])
+        cfg = ScenarioConfig(duration=args.duration, seeds=tuple(range(first, first + args.seeds)),
+                             balance=balance).validated()
         out_dir = P.check_output(args.out, quick=args.seeds < 10 or args.duration < 10.0)
         if args.sweep:
             sweep_settings(args.variants, args.gains)
@@ -505,6 +516,13 @@ def main() -> None:
     run_scenarios(args.scenarios, args, cfg, out_dir)
 
 
+def _balancer_flags(args) -> str:
+    """The ``--balancer``/``--gain`` part of a repeat command (empty at the defaults)."""
+    default = B.BalanceConfig().gain
+    return ((f" --balancer {args.balancer}" if getattr(args, "balancer", "thesis") != "thesis" else "")
+            + (f" --gain {args.gain:g}" if getattr(args, "gain", default) != default else ""))
+
+
 def run_scenarios(names, args, cfg: ScenarioConfig, out_dir: Path) -> None:
     """Run ``names`` and write ``<out_dir>/<name>.npz``, all at the end
     (:func:`husls_lib.paths.staged_writes`): a failing later scenario leaves the earlier files as they were."""
@@ -518,7 +536,8 @@ def run_scenarios(names, args, cfg: ScenarioConfig, out_dir: Path) -> None:
             res = run_scenario(name, load_policy(pol_path), cfg)
             save_results(res, stage / f"{name}.npz", policy=P.repo_relative(pol_path),
                          command=f"python -m husls_lib.scenarios --seeds {args.seeds} --duration "
-                                 f"{args.duration:g} --out {P.repo_relative(out_dir)}",
+                                 f"{args.duration:g} --scenarios {name}" + _balancer_flags(args)
+                                 + f" --out {P.repo_relative(out_dir)}",
                          wall_time_s=round(time.time() - t0, 1))
             done.append((name, int(res["fell"].sum()), len(res["fell"])))
     for name, fell, n in done:

@@ -210,6 +210,20 @@ print(table(shipped["rows"]))
 print("best:", shipped["best"], "| BalanceConfig default gain:", B.BalanceConfig().gain)
 
 # %% [markdown]
+# The sweep's pick, tested on the study's seeds (independent of the tuning seeds it was picked on):
+# the shipped confirmatory run `data/experiments/sagittal_g0.2_study_seeds` (its command printed)
+# against the shipped balancer-off cell `data/results/neutral.npz`, by the same objective.
+
+# %%
+confirm = S.load_results(RESULTS_DIR.parent / "experiments" / "sagittal_g0.2_study_seeds" / "neutral_balanced.npz")
+off_row = S.gcsm_row(S.load_results(RESULTS_DIR / "neutral.npz"))
+on_row = S.gcsm_row(confirm, off_row["gcsm_per_trial"])
+print(confirm["meta"]["command"])
+print(f"median GCSM {on_row['median_gcsm_m']:.4f} m (sagittal, g = {confirm['meta']['balancer']['gain']:g}) vs "
+      f"{off_row['median_gcsm_m']:.4f} m (off); paired Wilcoxon p = {on_row['p_vs_off']:.3g}; "
+      f"falls {on_row['falls']}/{on_row['trials']}")
+
+# %% [markdown]
 # ## Try this
 #
 # * **Gain:** `S.ScenarioConfig(balance=B.BalanceConfig(gain=0.2))` in section 2 — four times the
@@ -228,5 +242,6 @@ assert np.allclose(coms[: v.sum()], trial["com"][v], atol=1e-9)                #
 assert v[0] and np.isfinite(trial["com"][v]).all() and np.isfinite(trial["sl_tau"][v]).all()
 assert np.nanmax(np.linalg.norm(real, axis=1)) <= max(reach.values()) + 0.01  # within what is reachable
 assert shipped["objective"] == S.SWEEP_OBJECTIVE and sweep["rows"][0]["variant"] == "off"
+assert confirm["meta"]["seeds"] == list(range(10)) and on_row["trials"] == off_row["trials"] == 10
 assert frames.ndim == 4 and frames.shape[0] >= 1
 print("notebook 04 checks passed")

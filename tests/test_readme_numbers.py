@@ -104,6 +104,27 @@ def sweep_quotes() -> list[str]:
             f"{best['median_gcsm_m']:.4f} m (p = {best['p_vs_off']:.3f})"]
 
 
+def confirmation_quotes() -> list[str]:
+    """The sagittal balancer on the study's seeds (data/experiments/sagittal_g0.2_study_seeds)."""
+    from husls_lib import reproduce as RP
+    from husls_lib import scenarios as S
+
+    on = S.load_results(P.ROOT / "data/experiments/sagittal_g0.2_study_seeds/neutral_balanced.npz")
+    off = S.load_results(P.RESULTS_DIR / "neutral.npz")
+    assert on["meta"]["seeds"] == off["meta"]["seeds"] == list(range(10))
+    assert on["meta"]["balancer"]["axes"] == "x" and on["meta"]["balancer"]["gain"] == 0.2
+    r_off = S.gcsm_row(off)
+    r_on = S.gcsm_row(on, r_off["gcsm_per_trial"])
+    cells = {n: S.load_results(P.RESULTS_DIR / f"{n}.npz") for n in S.SCENARIOS}
+    con = {c["metric"]: c for c in RP.results_tables({**cells, "neutral_balanced": on})["contrasts"]
+           if c["contrast"] == "balancer at neutral: on vs off"}
+    return [f"median GCSM {r_on['median_gcsm_m']:.4f} m against {r_off['median_gcsm_m']:.4f} m with the balancer\n"
+            f"off, p = {r_on['p_vs_off']:.1g}, {r_on['falls']}/{r_on['trials']} falls",
+            f"DTW {con['dtw']['median_a']:.1f} against {con['dtw']['median_b']:.1f} (p = {con['dtw']['p']:.2g})",
+            f"rises to {con['grf_error']['median_a']:.1f}° from {con['grf_error']['median_b']:.1f}° "
+            f"(p = {con['grf_error']['p']:.1g})"]
+
+
 def torque_quote() -> list[str]:
     from husls_lib import figures as F
     from husls_lib import reproduce as RP
@@ -161,6 +182,7 @@ def policies_readme_quotes() -> list[str]:
 QUOTES = {  # name -> (file that quotes, quotes built from the shipped files)
     "reference": ("README.md", reference_quotes), "study": ("README.md", study_quotes),
     "sweep": ("README.md", sweep_quotes), "torque": ("README.md", torque_quote),
+    "confirmation": ("README.md", confirmation_quotes),
     "walking bar": ("README.md", eval_quotes), "training": ("README.md", training_quotes),
     "policies": ("data/policies/README.md", policies_readme_quotes),
 }

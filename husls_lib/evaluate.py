@@ -33,6 +33,7 @@ import numpy as np
 
 from husls_lib import constants as C
 from husls_lib import curriculum as CU
+from husls_lib.balance import BalanceConfig
 from husls_lib import metrics as M
 from husls_lib import paths as P
 from husls_lib import quat as Q
@@ -55,7 +56,8 @@ class EvalConfig:
     duration: float = 10.0              # s per episode
     sl_mass_range: tuple = (19.0, 30.0)  # kg, SL mass per episode (sl policies, env conditions)
     balancer_sl_mass: float = 25.0      # kg, SL mass in the balancer conditions (the scenario's)
-    balancer_gains: tuple = (1.0, 4.0)  # x the balancer's default gain, one condition each
+    balancer_gains: tuple = (1.0, 4.0)  # x the balancer's gain, one condition each
+    balancer: BalanceConfig = BalanceConfig()  # the balancer of those conditions (variant, base gain)
     arm_motion: CU.ArmMotionConfig = CU.ArmMotionConfig(from_stage=1, probability=1.0)
     survival_bar: float = 0.95          # fraction completed (sl conditions)
     baseline_survival_bar: float = 0.98  # fraction completed (baseline condition)
@@ -230,13 +232,12 @@ def run_balancer_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig()
     the condition's gain factor x the default gain, ``cfg.balancer_sl_mass``), as the arrays
     of :func:`run_env_episodes` (the imitation terms recomputed from the recorded states)."""
     from husls_lib import scenarios as S
-    from husls_lib.balance import BalanceConfig
 
     cfg = cfg.validated()
     _, _, factor = condition_spec(condition)
     if not isinstance(factor, float):
         raise ValueError(f"condition {condition!r} is not a balancer condition")
-    bal = BalanceConfig(gain=BalanceConfig().gain * factor)
+    bal = dataclasses.replace(cfg.balancer, gain=cfg.balancer.gain * factor)
     scfg = S.ScenarioConfig(duration=cfg.duration, seeds=tuple(range(cfg.seed, cfg.seed + cfg.episodes)),
                             sl_mass=cfg.balancer_sl_mass, balance=bal)
     built = S.setup("neutral_balanced", scfg)
@@ -448,6 +449,7 @@ def evaluate(policy_dir, cfg: EvalConfig = EvalConfig(), video: bool = True,
     variant = policy_variant(policy_dir)
     out = P.check_output(P.RUNS_DIR / "eval" / policy_dir.name if out is None else out,
                          quick=not cfg.full_size)
+    command = eval_command(policy_dir, cfg, out, conditions)
     conditions = conditions or conditions_for(variant, cfg)
     for cond in conditions:
         if condition_spec(cond)[0] != variant:
@@ -479,10 +481,7 @@ def evaluate(policy_dir, cfg: EvalConfig = EvalConfig(), video: bool = True,
               "config": dataclasses.asdict(cfg), "conditions": rows, "cross_physics": cross,
               "meets_bar": all(r["meets_bar"] for r in rows),
               "git_revision": git_revision(), "machine": machine(),
-              "command": f"python -m husls_lib.evaluate --policy {P.repo_relative(policy_dir)}"
-                         + (f" --episodes {cfg.episodes}" if cfg.episodes != 100 else "")
-                         + (f" --duration {cfg.duration:g}" if cfg.duration != 10.0 else "")
-                         + f" --out {P.repo_relative(out)}"}
+              "command": command}
     out.mkdir(parents=True, exist_ok=True)
     (out / EVAL_NAME).write_text(json.dumps(strict_json(result), indent=1, allow_nan=False))
     result["out"] = str(out)
@@ -492,6 +491,23 @@ def evaluate(policy_dir, cfg: EvalConfig = EvalConfig(), video: bool = True,
         except (RuntimeError, OSError) as err:
             print(f"no video written ({err}); the evaluation is in {out / EVAL_NAME}")
     return result
+
+
+def eval_command(policy_dir, cfg: EvalConfig, out, conditions=None) -> str:
+    """The ``python -m husls_lib.evaluate`` line that repeats an evaluation (defaults left out)."""
+    from husls_lib.scenarios import SWEEP_VARIANTS
+
+    bal = dataclasses.asdict(cfg.balancer)
+    variant = next((v for v, f in SWEEP_VARIANTS.items()
+                    if dataclasses.asdict(BalanceConfig(gain=cfg.balancer.gain, **f)) == bal), None)
+    return (f"python -m husls_lib.evaluate --policy {P.repo_relative(policy_dir)}"
+            + (f" --episodes {cfg.episodes}" if cfg.episodes != 100 else "")
+            + (f" --duration {cfg.duration:g}" if cfg.duration != 10.0 else "")
+            + (f" --conditions {' '.join(conditions)}" if conditions else "")
+            + (" --no-cross-physics" if not cfg.cross_physics else "")
+            + (f" --balancer {variant or '(custom: see config.balancer)'}" if variant != "thesis" else "")
+            + (f" --balancer-gain {cfg.balancer.gain:g}" if cfg.balancer.gain != BalanceConfig().gain else "")
+            + f" --out {P.repo_relative(out)}")
 
 
 def main() -> None:
@@ -509,12 +525,21 @@ def main() -> None:
     parser.add_argument("--no-video", action="store_true")
     parser.add_argument("--no-cross-physics", action="store_true",
                         help="skip the MJX / full-contact rows (reported beside the bar)")
+    from husls_lib.scenarios import SWEEP_VARIANTS
+
+    parser.add_argument("--balancer", default="thesis", choices=list(SWEEP_VARIANTS),
+                        help="balancer variant of the balancer conditions")
+    parser.add_argument("--balancer-gain", type=float, default=BalanceConfig().gain,
+                        help="its gain g at 1x (the conditions balancer / balancer_4x use 1x / 4x)")
     args = parser.parse_args()
     if not args.policy.is_dir():
         parser.error(f"--policy {str(args.policy)!r} is not a folder")
     try:
+        if not (np.isfinite(args.balancer_gain) and args.balancer_gain >= 0):
+            raise ValueError(f"--balancer-gain {args.balancer_gain!r} must be a finite number >= 0")
         cfg = EvalConfig(episodes=args.episodes, duration=args.duration,
-                         cross_physics=() if args.no_cross_physics else EvalConfig().cross_physics).validated()
+                         cross_physics=() if args.no_cross_physics else EvalConfig().cross_physics,
+                         balancer=BalanceConfig(gain=args.balancer_gain, **SWEEP_VARIANTS[args.balancer])).validated()
         for c in args.conditions or []:
             condition_spec(c)
         out = P.check_output(args.out if args.out is not None else P.RUNS_DIR / "eval" / args.policy.name,

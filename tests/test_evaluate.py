@@ -6,6 +6,7 @@ import pytest
 
 from husls_lib import constants as C
 from husls_lib import evaluate as EV
+from husls_lib import paths as P
 from husls_lib import quat as Q
 from husls_lib import train as T
 
@@ -122,3 +123,17 @@ def test_gait_bar_passes_a_walk_and_fails_a_hop():
     assert ok["pass"]["flight"] and ok["pass"]["touchdowns"]
     assert not bad["pass"]["flight"] and not bad["pass"]["touchdowns"] and not bad["meets_bar"]
 
+
+
+def test_balancer_conditions_use_the_configured_balancer():
+    """``EvalConfig.balancer`` sets the variant and base gain of the balancer conditions (here the
+    sweep's sagittal pick), and the repeat command names them."""
+    from husls_lib.balance import BalanceConfig
+
+    sag = BalanceConfig(gain=0.2, axes="x")
+    cfg = EV.EvalConfig(episodes=1, duration=0.2, balancer=sag, cross_physics=())
+    run = EV.run_balancer_episodes(T.load_policy(P.POLICIES_DIR / "curriculum"), "balancer_4x", cfg)
+    assert run["balancer_gain"] == pytest.approx(0.8)
+    cmd = EV.eval_command("data/policies/curriculum", cfg, "runs/x", ["balancer_4x"])
+    assert "--balancer sagittal --balancer-gain 0.2" in cmd and "--conditions balancer_4x" in cmd
+    assert "--balancer" not in EV.eval_command("data/policies/curriculum", EV.EvalConfig(), "runs/x")

@@ -118,7 +118,12 @@ def confirmation_quotes() -> list[str]:
     cells = {n: S.load_results(P.RESULTS_DIR / f"{n}.npz") for n in S.SCENARIOS}
     con = {c["metric"]: c for c in RP.results_tables({**cells, "neutral_balanced": on})["contrasts"]
            if c["contrast"] == "balancer at neutral: on vs off"}
-    return [f"median GCSM {r_on['median_gcsm_m']:.4f} m against {r_off['median_gcsm_m']:.4f} m with the balancer\n"
+    ev = {r["condition"]: r for r in _json("data/experiments/sagittal_g0.2_study_seeds/evaluation.json")["conditions"]}
+    assert ev["balancer"]["balancer_gain"] == 0.2 and ev["balancer"]["meets_bar"]
+    return [f"walks with it at g = 0.2 ({ev['balancer']['completed']}/{ev['balancer']['episodes']} completed, GRF "
+            f"error {ev['balancer']['grf_orientation_error_deg']:.1f}°), but\nat 4× that gain only "
+            f"{ev['balancer_4x']['completed']}/{ev['balancer_4x']['episodes']} complete",
+            f"median GCSM {r_on['median_gcsm_m']:.4f} m against {r_off['median_gcsm_m']:.4f} m with the balancer\n"
             f"off, p = {r_on['p_vs_off']:.1g}, {r_on['falls']}/{r_on['trials']} falls",
             f"DTW {con['dtw']['median_a']:.1f} against {con['dtw']['median_b']:.1f} (p = {con['dtw']['p']:.2g})",
             f"rises to {con['grf_error']['median_a']:.1f}° from {con['grf_error']['median_b']:.1f}° "

@@ -41,7 +41,6 @@ import mediapy
 import numpy as np
 
 from husls_lib import constants as C
-from husls_lib import figures
 from husls_lib import reference as ref
 from husls_lib.reference import files
 from husls_lib.robot import build_robot, render_frames
@@ -150,7 +149,14 @@ ax.legend(loc="upper left", fontsize=7, ncol=3); plt.tight_layout(); plt.show()
 # ## 3 · Joint angles over one gait cycle, and foot heights
 
 # %%
-fig = figures.reference_cycle(cycle); plt.show()  # the shipped figure's function, on this cycle
+phase = np.arange(cycle.n_frames) / cycle.n_frames
+fig, axes = plt.subplots(1, 3, figsize=(13, 3.2), sharex=True)
+for ax, joint in zip(axes, ("hip_pitch", "knee", "ankle")):
+    for side, style in (("left", "-"), ("right", "--")):
+        j = C.H1_POLICY_JOINTS.index(f"{side}_{joint}")
+        ax.plot(phase, np.degrees(cycle.joint_pos[:, j]), style, label=side)
+    ax.set(title=joint, xlabel="gait phase", ylabel="deg")
+axes[0].legend(); plt.tight_layout(); plt.show()
 
 fig, ax = plt.subplots(figsize=(11, 2.6))
 t = np.arange(walk.qpos.shape[0]) / cfg.rate

@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 from husls_lib import paths as P
-from husls_lib.reference.files import CYCLE_NAME, DATA_DIR, META_NAME, generate_reference_files
+from husls_lib.reference.files import DATA_DIR, META_NAME, generate_reference_files
 from husls_lib.reference.generator import GaitConfig
 from husls_lib.reference.validation import format_report
 
@@ -24,7 +24,7 @@ def main() -> None:
     gen.add_argument("--replay-seconds", type=float, default=10.0,
                      help="length of the PD replay check (s)")
     plot = sub.add_parser("plot", formatter_class=fmt, help="draw one gait cycle (joint angles, CoM sway)")
-    plot.add_argument("--cycle", type=Path, default=DATA_DIR / CYCLE_NAME, help="reference cycle (.npz)")
+    plot.add_argument("--cycle", type=Path, default=DATA_DIR / "h1_walk_cycle.npz", help="reference cycle (.npz)")
     plot.add_argument("--out", type=Path, default=P.RUNS_DIR / "reference" / "reference_cycle",
                       help="figure path without suffix (.png + .pdf; figures/reference_cycle: the shipped one)")
     rep = sub.add_parser("report", formatter_class=fmt, help="print the validation report of a generated reference")

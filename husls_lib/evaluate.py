@@ -495,14 +495,18 @@ def evaluate(policy_dir, cfg: EvalConfig = EvalConfig(), video: bool = True,
 
 def eval_command(policy_dir, cfg: EvalConfig, out, conditions=None) -> str:
     """The ``python -m husls_lib.evaluate`` line that repeats an evaluation (defaults left out)."""
-    from husls_lib.scenarios import balancer_flags
+    from husls_lib.scenarios import SWEEP_VARIANTS
 
+    bal = dataclasses.asdict(cfg.balancer)
+    variant = next((v for v, f in SWEEP_VARIANTS.items()
+                    if dataclasses.asdict(BalanceConfig(gain=cfg.balancer.gain, **f)) == bal), None)
     return (f"python -m husls_lib.evaluate --policy {P.repo_relative(policy_dir)}"
             + (f" --episodes {cfg.episodes}" if cfg.episodes != 100 else "")
             + (f" --duration {cfg.duration:g}" if cfg.duration != 10.0 else "")
             + (f" --conditions {' '.join(conditions)}" if conditions else "")
             + (" --no-cross-physics" if not cfg.cross_physics else "")
-            + balancer_flags(cfg.balancer, gain_option="--balancer-gain")
+            + (f" --balancer {variant or '(custom: see config.balancer)'}" if variant != "thesis" else "")
+            + (f" --balancer-gain {cfg.balancer.gain:g}" if cfg.balancer.gain != BalanceConfig().gain else "")
             + f" --out {P.repo_relative(out)}")
 
 

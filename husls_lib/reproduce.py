@@ -21,6 +21,7 @@ import argparse
 import csv
 import dataclasses
 import json
+import time
 from pathlib import Path
 
 import numpy as np
@@ -374,7 +375,11 @@ def _cell_result(name, path, stage, scfg, reuse, policies_dir, policies, progres
         raise FileNotFoundError(f"policy {pol} not found: train it with `python -m husls_lib.train "
                                 f"--variant {S.get_scenario(name).variant} --out {pol}`")
     policies.setdefault(pol, load_policy(pol))
-    return S.run_and_save(name, policies[pol], pol, scfg, stage / path.name, command, progress=progress)
+    t0 = time.time()
+    res = S.run_scenario(name, policies[pol], scfg, progress=progress)
+    S.save_results(res, stage / path.name, policy=P.repo_relative(pol), wall_time_s=round(time.time() - t0, 1),
+                   command=command)
+    return S.load_results(stage / path.name)
 
 
 def reproduce(cfg: ReproduceConfig = ReproduceConfig(), results_dir=DEFAULT_OUT, figures_dir=DEFAULT_FIGURES,

@@ -513,45 +513,32 @@ def main() -> None:
                   f"{r['median_gcsm_m']:.4f} m, p vs off {r['p_vs_off']:.3g}")
         print(f"best {out['best']} -> {out_dir / SWEEP_FILE}")
         return
-    run_scenarios(args.scenarios, {"baseline": args.baseline_policy, "curriculum": args.curriculum_policy}, cfg,
-                  out_dir, f"python -m husls_lib.scenarios --seeds {args.seeds} --duration {args.duration:g}"
-                  + balancer_flags(cfg.balance))
+    run_scenarios(args.scenarios, args, cfg, out_dir)
 
 
-def balancer_flags(bal: B.BalanceConfig, variant_option: str = "--balancer", gain_option: str = "--gain") -> str:
-    """The balancer part of a repeat command (empty at the defaults): the :data:`SWEEP_VARIANTS`
-    name whose settings ``bal`` has, and its gain."""
-    default = B.BalanceConfig()
-    same = lambda v: dataclasses.replace(bal, gain=default.gain) == B.BalanceConfig(**SWEEP_VARIANTS[v])  # noqa: E731
-    variant = next((v for v in SWEEP_VARIANTS if same(v)), "(custom: see the balancer settings)")
-    return ((f" {variant_option} {variant}" if variant != "thesis" else "")
-            + (f" {gain_option} {bal.gain:g}" if bal.gain != default.gain else ""))
+def _balancer_flags(args) -> str:
+    """The ``--balancer``/``--gain`` part of a repeat command (empty at the defaults)."""
+    default = B.BalanceConfig().gain
+    return ((f" --balancer {args.balancer}" if getattr(args, "balancer", "thesis") != "thesis" else "")
+            + (f" --gain {args.gain:g}" if getattr(args, "gain", default) != default else ""))
 
 
-def run_and_save(name: str, policy, policy_path, cfg: ScenarioConfig, path, command: str,
-                 progress: bool = True) -> dict:
-    """Run scenario ``name`` (:func:`run_scenario`), write it to ``path`` with the policy folder,
-    the repeat ``command`` and the wall time, and return it as written (:func:`load_results`)."""
-    t0 = time.time()
-    res = run_scenario(name, policy, cfg, progress=progress)
-    save_results(res, path, policy=P.repo_relative(policy_path), command=command,
-                 wall_time_s=round(time.time() - t0, 1))
-    return load_results(path)
-
-
-def run_scenarios(names, policy_paths: dict, cfg: ScenarioConfig, out_dir: Path, command: str) -> None:
-    """Run ``names`` with the policy folders ``policy_paths`` (table policy name -> folder) and
-    write ``<out_dir>/<name>.npz``, all at the end (:func:`husls_lib.paths.staged_writes`): a
-    failing later scenario leaves the earlier files as they were. ``command``: the repeat line
-    without ``--scenarios``/``--out``."""
+def run_scenarios(names, args, cfg: ScenarioConfig, out_dir: Path) -> None:
+    """Run ``names`` and write ``<out_dir>/<name>.npz``, all at the end
+    (:func:`husls_lib.paths.staged_writes`): a failing later scenario leaves the earlier files as they were."""
     from husls_lib.train import load_policy
 
     done = []
     with P.staged_writes(out_dir) as stage:
         for name in names:
-            pol_path = policy_paths[get_scenario(name).policy]
-            res = run_and_save(name, load_policy(pol_path), pol_path, cfg, stage / f"{name}.npz",
-                               f"{command} --scenarios {name} --out {P.repo_relative(out_dir)}")
+            pol_path = args.baseline_policy if get_scenario(name).policy == "baseline" else args.curriculum_policy
+            t0 = time.time()
+            res = run_scenario(name, load_policy(pol_path), cfg)
+            save_results(res, stage / f"{name}.npz", policy=P.repo_relative(pol_path),
+                         command=f"python -m husls_lib.scenarios --seeds {args.seeds} --duration "
+                                 f"{args.duration:g} --scenarios {name}" + _balancer_flags(args)
+                                 + f" --out {P.repo_relative(out_dir)}",
+                         wall_time_s=round(time.time() - t0, 1))
             done.append((name, int(res["fell"].sum()), len(res["fell"])))
     for name, fell, n in done:
         print(f"{name}: {fell}/{n} trials fell -> {out_dir / f'{name}.npz'}")

@@ -143,6 +143,8 @@ def test_a_policy_of_the_other_variant_is_named():
 
 
 def test_a_failing_later_scenario_leaves_earlier_files_alone(tmp_path, monkeypatch):
+    import argparse
+
     (tmp_path / "baseline.npz").write_bytes(b"old")
     calls = []
 
@@ -150,20 +152,17 @@ def test_a_failing_later_scenario_leaves_earlier_files_alone(tmp_path, monkeypat
         calls.append(name)
         if len(calls) == 2:
             raise RuntimeError("the second scenario fails")
-        return fake_result()
-
-    def fake_result():
-        return {**{k: np.zeros(1) for k in S.FIELDS}, "fell": np.zeros(1, bool), "meta": {}}
+        return {"fell": np.zeros(1, bool), "meta": {}}
 
     monkeypatch.setattr(S, "run_scenario", fake_run)
     monkeypatch.setattr("husls_lib.train.load_policy", lambda path: None)
-    args = ({"baseline": S.P.POLICIES_DIR / "baseline", "curriculum": S.P.POLICIES_DIR / "curriculum"},
-            S.ScenarioConfig(duration=0.2, seeds=(0,)), tmp_path, "python -m husls_lib.scenarios")
+    args = argparse.Namespace(seeds=1, duration=0.2, baseline_policy=S.P.POLICIES_DIR / "baseline",
+                              curriculum_policy=S.P.POLICIES_DIR / "curriculum")
     with pytest.raises(RuntimeError, match="second scenario"):
-        S.run_scenarios(["baseline", "neutral"], *args)
+        S.run_scenarios(["baseline", "neutral"], args, S.ScenarioConfig(duration=0.2, seeds=(0,)), tmp_path)
     assert (tmp_path / "baseline.npz").read_bytes() == b"old"  # not replaced by the half-finished run
     assert sorted(p.name for p in tmp_path.iterdir()) == ["baseline.npz"]  # no staging folder left
-    monkeypatch.setattr(S, "run_scenario", lambda name, policy, cfg, **kw: fake_result())
-    S.run_scenarios(["baseline", "neutral"], *args)
+    monkeypatch.setattr(S, "run_scenario", lambda name, policy, cfg, **kw: {"fell": np.zeros(1, bool), "meta": {}})
+    S.run_scenarios(["baseline", "neutral"], args, S.ScenarioConfig(duration=0.2, seeds=(0,)), tmp_path)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["baseline.npz", "neutral.npz"]
     assert (tmp_path / "baseline.npz").read_bytes() != b"old"

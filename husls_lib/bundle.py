@@ -17,23 +17,75 @@ import numpy as np
 NPZ, META = "policy.npz", "policy.json"
 
 
+def expected_shapes(meta: dict) -> dict:
+    """Array name -> shape a bundle with ``meta`` (observation/action size, hidden layers) holds."""
+    n_obs, n_act = int(meta["observation_size"]), int(meta["action_size"])
+    sizes = [n_obs, *(int(h) for h in meta["hidden_layers"]), 2 * n_act]
+    shapes = {"obs_mean": (n_obs,), "obs_std": (n_obs,)}
+    for i, (a, b) in enumerate(zip(sizes[:-1], sizes[1:])):
+        shapes[f"W{i}"], shapes[f"b{i}"] = (a, b), (b,)
+    return shapes
+
+
+def _headers(path) -> dict:
+    """Array name -> (shape, dtype) from the npz's headers, without reading any array data."""
+    import zipfile
+
+    out = {}
+    with zipfile.ZipFile(path) as zf:
+        for info in zf.infolist():
+            if not info.filename.endswith(".npy"):
+                raise ValueError(f"{path}: member {info.filename!r} is not an array")
+            with zf.open(info) as fh:
+                version = np.lib.format.read_magic(fh)
+                read = {(1, 0): np.lib.format.read_array_header_1_0,
+                        (2, 0): np.lib.format.read_array_header_2_0}.get(version)
+                if read is None:
+                    raise ValueError(f"member {info.filename!r}: npy format {version} is not supported")
+                shape, _, dtype = read(fh)
+            out[info.filename[:-4]] = (tuple(shape), dtype)
+    return out
+
+
 def load(folder):
-    """``obs -> action`` (numpy, float64) of the bundle in ``folder``; ``FileNotFoundError`` if
-    it is not a bundle, ``ValueError`` if its arrays do not fit its metadata."""
+    """``obs -> action`` (numpy, float64) of the bundle in ``folder``. Validated at load, every
+    error one line naming the file: ``FileNotFoundError`` if it is not a bundle; ``ValueError``
+    if ``policy.json`` is unreadable or unsupported, an array's shape (read from the npz headers
+    before any data) differs from what ``policy.json`` implies, a weight is not finite, or an
+    ``obs_std`` is not > 0."""
+    import zipfile
+
     folder = Path(folder)
     if not (folder / NPZ).is_file() or not (folder / META).is_file():
         raise FileNotFoundError(f"{folder} holds no policy bundle ({NPZ} + {META}); make one with "
                                 "`python -m husls_lib.export --policy <folder> --out <dir>`")
-    meta = json.loads((folder / META).read_text())
-    with np.load(folder / NPZ, allow_pickle=False) as z:
-        mean, std = z["obs_mean"].astype(np.float64), z["obs_std"].astype(np.float64)
-        n = sum(1 for k in z.files if k.startswith("W"))
-        layers = [(z[f"W{i}"].astype(np.float64), z[f"b{i}"].astype(np.float64)) for i in range(n)]
-    if meta.get("activation") != "tanh":
-        raise ValueError(f"unsupported activation {meta.get('activation')!r} (bundles use tanh)")
-    n_obs, n_act = int(meta["observation_size"]), int(meta["action_size"])
-    if mean.shape != (n_obs,) or layers[0][0].shape[0] != n_obs or layers[-1][0].shape[1] != 2 * n_act:
-        raise ValueError(f"bundle {folder}: arrays do not match observation_size {n_obs} / action_size {n_act}")
+    try:
+        meta = json.loads((folder / META).read_text())
+        if meta.get("activation") != "tanh":
+            raise ValueError(f"unsupported activation {meta.get('activation')!r} (bundles use tanh)")
+        shapes = expected_shapes(meta)
+    except (json.JSONDecodeError, UnicodeDecodeError, KeyError, TypeError, ValueError) as err:
+        raise ValueError(f"bundle {folder / META}: {type(err).__name__}: {err}") from None
+    n_obs, n_act = shapes["obs_mean"][0], int(meta["action_size"])
+    npz = folder / NPZ
+    try:
+        headers = _headers(npz)
+    except (zipfile.BadZipFile, OSError, ValueError, EOFError) as err:
+        raise ValueError(f"bundle {npz} is unreadable: {err}") from None
+    if set(headers) != set(shapes):
+        raise ValueError(f"bundle {npz} holds arrays {sorted(headers)}, {META} implies {sorted(shapes)}")
+    for k, want in shapes.items():
+        if headers[k][0] != want or headers[k][1].kind != "f":
+            raise ValueError(f"bundle {npz}: {k} is {headers[k][1]} {headers[k][0]}, {META} implies float {want}")
+    with np.load(npz, allow_pickle=False) as z:
+        arrays = {k: z[k].astype(np.float64) for k in shapes}
+    bad = [k for k, v in arrays.items() if not np.isfinite(v).all()]
+    if bad:
+        raise ValueError(f"bundle {npz}: non-finite values in {bad}")
+    if not (arrays["obs_std"] > 0).all():
+        raise ValueError(f"bundle {npz}: obs_std has {int((arrays['obs_std'] <= 0).sum())} values <= 0")
+    mean, std = arrays["obs_mean"], arrays["obs_std"]
+    layers = [(arrays[f"W{i}"], arrays[f"b{i}"]) for i in range(len(shapes) // 2 - 1)]
 
     def policy(obs):
         x = np.asarray(obs, np.float64)

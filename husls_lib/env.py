@@ -42,7 +42,9 @@ from husls_lib import physics as PH
 from husls_lib import reward as RW
 from husls_lib.reference import SITE_KEYS, Reference, load_default
 from husls_lib.robot import build_robot, check_sl_mass
-from husls_lib.task import WalkTask, site_deviation, static_index  # noqa: F401  (re-exported)
+from husls_lib.native import imitation_site_ids, readings  # noqa: F401  (re-exported)
+from husls_lib.task import (ACTION_SCALE, FALL_HEIGHT, FALL_TILT, WalkTask, site_deviation,  # noqa: F401
+                            static_index)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -52,9 +54,9 @@ class EnvConfig:
     variant: str = "sl"                  # "baseline" (H1 alone) or "sl" (H1 + SLs)
     reference_path: str | None = None    # .npz Reference; None = shipped data/reference cycle
     episode_length: int = 500            # control steps per episode (10 s at 50 Hz)
-    action_scale: float = 0.3            # rad per unit action (residual on the reference)
-    fall_height: float = 0.6             # m, pelvis height below which the robot has fallen
-    fall_tilt: float = 0.8               # rad, pelvis tilt from vertical counted as a fall
+    action_scale: float = ACTION_SCALE   # rad per unit action (residual on the reference)
+    fall_height: float = FALL_HEIGHT     # m, pelvis height below which the robot has fallen
+    fall_tilt: float = FALL_TILT         # rad, pelvis tilt from vertical counted as a fall
     max_root_deviation: float | None = None  # m, end episode if root xy strays this far (None: off)
     max_site_deviation: float | None = None  # m, end episode if the mean relative-site position
                                              # error exceeds this (DeepMimic-style; None: off)
@@ -86,6 +88,14 @@ class EnvConfig:
             raise ValueError("full_contacts needs the native backend (MJX runs the training model)")
         if self.episode_length < 1 or self.num_envs < 1:
             raise ValueError("episode_length and num_envs must be >= 1")
+        for name, hi in (("action_scale", np.pi), ("fall_height", 2.0), ("fall_tilt", np.pi)):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and np.isfinite(v) and 0 < v <= hi):
+                raise ValueError(f"{name} {v!r} must be a finite number in (0, {hi:.4g}]")
+        if int(self.start_step) != self.start_step or self.start_step < 0:
+            raise ValueError(f"start_step {self.start_step!r} must be an integer >= 0")
+        if self.nthread is not None and (int(self.nthread) != self.nthread or self.nthread < 1):
+            raise ValueError(f"nthread {self.nthread!r} must be an integer >= 1 (or None: all cores)")
         if self.curriculum is not None:
             self.curriculum.validated()
         for name in ("max_root_deviation", "max_site_deviation"):
@@ -103,24 +113,6 @@ class EnvConfig:
             if not 0 <= lo <= hi <= C.SL_MASS_MAX:
                 raise ValueError(f"sl_mass_range ({lo}, {hi}) kg outside 0..{C.SL_MASS_MAX}")
         return self
-
-
-def imitation_site_ids(model) -> np.ndarray:
-    """(n,) int: ids of the imitation sites in ``SITE_KEYS`` order (looked up by name once)."""
-    return np.asarray([model.site(C.SITE_PREFIX + k).id for k in SITE_KEYS])
-
-
-def readings(model, data, site_ids=None) -> dict:
-    """Readings of a native ``mujoco.MjData`` after ``mj_forward``/``mj_step`` (copies):
-    qpos (nq,), qvel (nv,), imitation-site world positions (n, 3) and orientations (n, 4),
-    sites in ``SITE_KEYS`` order — what both training backends return.
-
-    ``site_ids``: from :func:`imitation_site_ids` (pass it in loops; looked up if None).
-    Our imitation sites have no rotation of their own, so a site's orientation is its body's.
-    """
-    ids = imitation_site_ids(model) if site_ids is None else site_ids
-    return {"qpos": data.qpos.copy(), "qvel": data.qvel.copy(), "site_xpos": data.site_xpos[ids].copy(),
-            "site_xquat": data.xquat[model.site_bodyid[ids]].copy()}
 
 
 class WalkEnv(Env):

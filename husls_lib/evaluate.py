@@ -36,8 +36,11 @@ from husls_lib import curriculum as CU
 from husls_lib.balance import BalanceConfig
 from husls_lib import metrics as M
 from husls_lib import paths as P
+from husls_lib import policy_files as PF
 from husls_lib import quat as Q
 from husls_lib import reward as RW
+from husls_lib import writes as W
+from husls_lib.cli import run_main
 from husls_lib.fast import pick
 
 EVAL_NAME, VIDEO_NAME = "evaluation.json", "walk.mp4"
@@ -131,13 +134,7 @@ def condition_spec(condition: str) -> tuple:
                      "or balancer_<k>x")
 
 
-def policy_variant(policy_dir) -> str:
-    """The variant (``baseline``/``sl``) a policy folder was trained on (its ``run.json``)."""
-    meta = Path(policy_dir) / "run.json"
-    if not meta.is_file():
-        raise FileNotFoundError(f"{meta} not found: is {policy_dir} a policy folder written by "
-                                "`python -m husls_lib.train`?")
-    return json.loads(meta.read_text())["variant"]
+policy_variant = PF.policy_variant  # (the policy files module's; importable from here too)
 
 
 # ------------------------------------------------------------------- env conditions --
@@ -439,23 +436,29 @@ def write_video(run: dict, variant: str, path, seconds: float = 6.0, episode: in
 def evaluate(policy_dir, cfg: EvalConfig = EvalConfig(), video: bool = True,
              progress: bool = True, out=None, conditions: list | None = None) -> dict:
     """Evaluate a policy folder on its conditions; writes ``evaluation.json`` (+ ``walk.mp4``)
-    into ``out`` (default ``runs/eval/<policy name>``). A shipped folder (``data/``) is written
-    only at full size (:attr:`EvalConfig.full_size`) and outside fast mode."""
-    from husls_lib.provenance import git_revision, machine, strict_json
-    from husls_lib.train import load_policy
-
+    into ``out`` (default ``runs/eval/<policy name>``; never a shipped folder: a full-size
+    evaluation is published with ``python -m husls_lib.ship evaluation``)."""
     cfg = cfg.validated()
     policy_dir = Path(policy_dir)
     variant = policy_variant(policy_dir)
-    out = P.check_output(P.RUNS_DIR / "eval" / policy_dir.name if out is None else out,
-                         quick=not cfg.full_size)
+    out = P.check_output(P.RUNS_DIR / "eval" / policy_dir.name if out is None else out)
+    with W.folder_lock(out):
+        return _evaluate(policy_dir, variant, cfg, video, progress, out, conditions)
+
+
+def _evaluate(policy_dir: Path, variant: str, cfg: EvalConfig, video: bool, progress: bool, out: Path,
+              conditions) -> dict:
+    """:func:`evaluate` once ``out`` is locked."""
+    from husls_lib.provenance import git_revision, machine, strict_json
+
     command = eval_command(policy_dir, cfg, out, conditions)
     conditions = conditions or conditions_for(variant, cfg)
     for cond in conditions:
         if condition_spec(cond)[0] != variant:
             raise ValueError(f"condition {cond!r} needs a {condition_spec(cond)[0]!r} policy; "
                              f"{policy_dir} is {variant!r}")
-    policy = load_policy(policy_dir)
+    ckpt, _ = PF.listed_checkpoint(policy_dir)
+    policy = PF.load_policy(policy_dir)
     rows, first = [], None
     bar = None
     if progress:
@@ -478,12 +481,12 @@ def evaluate(policy_dir, cfg: EvalConfig = EvalConfig(), video: bool = True,
             row = summarize(episode_stats(run), cond, cfg, gait_stats(run, cfg.contact_threshold))
             cross.append(dict(row, physics=phys))
     result = {"policy": P.repo_relative(policy_dir), "variant": variant,
+              "checkpoint_sha256": PF.checkpoint_digest(ckpt),
               "config": dataclasses.asdict(cfg), "conditions": rows, "cross_physics": cross,
               "meets_bar": all(r["meets_bar"] for r in rows),
               "git_revision": git_revision(), "machine": machine(),
               "command": command}
-    out.mkdir(parents=True, exist_ok=True)
-    (out / EVAL_NAME).write_text(json.dumps(strict_json(result), indent=1, allow_nan=False))
+    W.write_json(out / EVAL_NAME, strict_json(result))
     result["out"] = str(out)
     if video:
         try:
@@ -519,7 +522,7 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=pick(10.0, 2.0), help="s per episode")
     parser.add_argument("--out", type=Path, default=None,
                         help="folder for evaluation.json and walk.mp4 (default runs/eval/<policy name>; "
-                             "the policy folder itself updates a shipped evaluation, full size only)")
+                             "publish a full one with `python -m husls_lib.ship evaluation`)")
     parser.add_argument("--conditions", nargs="+", default=None,
                         help=f"subset of the policy's conditions ({', '.join(CONDITIONS)})")
     parser.add_argument("--no-video", action="store_true")
@@ -531,22 +534,24 @@ def main() -> None:
                         help="balancer variant of the balancer conditions")
     parser.add_argument("--balancer-gain", type=float, default=BalanceConfig().gain,
                         help="its gain g at 1x (the conditions balancer / balancer_4x use 1x / 4x)")
-    args = parser.parse_args()
+    run_main(parser, _main)
+
+
+def _main(args) -> None:
+    """The CLI's work: every value checked before any work starts."""
+    from husls_lib.scenarios import SWEEP_VARIANTS
+
     if not args.policy.is_dir():
-        parser.error(f"--policy {str(args.policy)!r} is not a folder")
-    try:
-        if not (np.isfinite(args.balancer_gain) and args.balancer_gain >= 0):
-            raise ValueError(f"--balancer-gain {args.balancer_gain!r} must be a finite number >= 0")
-        cfg = EvalConfig(episodes=args.episodes, duration=args.duration,
-                         cross_physics=() if args.no_cross_physics else EvalConfig().cross_physics,
-                         balancer=BalanceConfig(gain=args.balancer_gain, **SWEEP_VARIANTS[args.balancer])).validated()
-        for c in args.conditions or []:
-            condition_spec(c)
-        out = P.check_output(args.out if args.out is not None else P.RUNS_DIR / "eval" / args.policy.name,
-                             quick=not cfg.full_size)
-        result = evaluate(args.policy, cfg, video=not args.no_video, out=out, conditions=args.conditions)
-    except (ValueError, FileNotFoundError) as err:
-        parser.error(str(err))
+        raise FileNotFoundError(f"--policy {str(args.policy)!r} is not a folder")
+    if not (np.isfinite(args.balancer_gain) and args.balancer_gain >= 0):
+        raise ValueError(f"--balancer-gain {args.balancer_gain!r} must be a finite number >= 0")
+    cfg = EvalConfig(episodes=args.episodes, duration=args.duration,
+                     cross_physics=() if args.no_cross_physics else EvalConfig().cross_physics,
+                     balancer=BalanceConfig(gain=args.balancer_gain, **SWEEP_VARIANTS[args.balancer])).validated()
+    for c in args.conditions or []:
+        condition_spec(c)
+    out = P.check_output(args.out if args.out is not None else P.RUNS_DIR / "eval" / args.policy.name)
+    result = evaluate(args.policy, cfg, video=not args.no_video, out=out, conditions=args.conditions)
     print(format_table(result["conditions"], cfg))
     if result["cross_physics"]:
         print("\nother physics (reported, not part of the bar):")

@@ -3,7 +3,8 @@
     python -m husls_lib.export --policy data/policies/<name> [--out DIR]
 
 Default ``--out``: ``runs/bundles/<name>``; the shipped bundle of a policy lives in its
-folder's ``bundle/`` (``--out data/policies/<name>/bundle``).
+folder's ``bundle/`` (published with ``python -m husls_lib.ship bundle runs/bundles/<name>
+data/policies/<name>``).
 """
 from __future__ import annotations
 
@@ -18,16 +19,23 @@ from husls_lib import paths as P
 
 
 def export(policy_dir, out) -> Path:
-    """Write ``policy.npz`` + ``policy.json`` for the newest checkpoint of ``policy_dir``."""
-    from husls_lib import train as T  # first: imports MJX quietly, before brax does
-    from husls_lib.env import EnvConfig
+    """Write ``policy.npz`` + ``policy.json`` for the newest listed checkpoint of ``policy_dir``
+    (both replaced together); ``ValueError`` if its run.json and checkpoint disagree."""
+    from husls_lib import policy_files as PF
+    from husls_lib.env import EnvConfig  # first: imports MJX quietly, before brax does
+    from husls_lib.task import observation_size
 
     from brax.training.agents.ppo import checkpoint as ppo_checkpoint  # noqa: I001
 
     policy_dir = Path(policy_dir)
-    ckpt, step = T.latest_checkpoint(policy_dir)
-    T.load_policy(policy_dir)  # verifies the checkpoint's digest and runs a test call
-    cfg = json.loads((ckpt / T.NET_CONFIG).read_text())
+    run = PF.read_run(policy_dir)
+    ckpt, step = PF.listed_checkpoint(policy_dir)
+    PF.load_policy(policy_dir)  # verifies the checkpoint's digest and runs a test call
+    cfg = json.loads((ckpt / PF.NET_CONFIG).read_text())
+    if cfg["observation_size"] != observation_size(run["variant"]):
+        raise ValueError(f"{policy_dir}: run.json says variant {run['variant']!r} "
+                         f"({observation_size(run['variant'])} observations), its checkpoint takes "
+                         f"{cfg['observation_size']}: the folder contradicts itself")
     norm, pol, _ = ppo_checkpoint.load(ckpt.resolve())
     params = pol["params"]
     hidden = sorted(params, key=lambda k: int(k.split("_")[1]))
@@ -36,19 +44,19 @@ def export(policy_dir, out) -> Path:
         arrays = {"obs_mean": np.zeros_like(arrays["obs_mean"]), "obs_std": np.ones_like(arrays["obs_std"])}
     for i, name in enumerate(hidden):
         arrays[f"W{i}"], arrays[f"b{i}"] = np.asarray(params[name]["kernel"]), np.asarray(params[name]["bias"])
-    run = json.loads((policy_dir / T.META_NAME).read_text())
     meta = {"observation_size": cfg["observation_size"], "action_size": cfg["action_size"],
             "observation_blocks": observation_blocks(run["variant"]),
             "action_scale": EnvConfig().action_scale, "action": "ctrl = q_ref(t+1) + action_scale * action",
             "variant": run["variant"], "activation": "tanh", "hidden_layers": [int(arrays[f"b{i}"].shape[0])
                                                                                for i in range(len(hidden) - 1)],
             "source": P.repo_relative(policy_dir), "checkpoint_step": step,
-            "checkpoint_sha256": T.checkpoint_digest(ckpt),
+            "checkpoint_sha256": PF.checkpoint_digest(ckpt),
             "command": f"python -m husls_lib.export --policy {P.repo_relative(policy_dir)} --out {P.repo_relative(out)}"}
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    np.savez(out / BU.NPZ, **arrays)
-    (out / BU.META).write_text(json.dumps(meta, indent=1))
+    with P.staged_writes(out) as stage:
+        np.savez(stage / BU.NPZ, **arrays)
+        (stage / BU.META).write_text(json.dumps(meta, indent=1))
+    BU.load(out)  # what was written loads and validates
     return out
 
 
@@ -65,15 +73,19 @@ def main() -> None:
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--policy", required=True, type=Path, help="policy folder (data/policies/<name>)")
     parser.add_argument("--out", type=Path, default=None, help="bundle folder (default runs/bundles/<name>)")
-    args = parser.parse_args()
-    if not (args.policy / "run.json").is_file():
-        parser.error(f"--policy {str(args.policy)!r} is not a policy folder (no run.json)")
-    out = args.out or P.RUNS_DIR / "bundles" / args.policy.name
-    try:
-        P.check_output(out, quick=False)
-        print("bundle ->", export(args.policy, out))
-    except (ValueError, FileNotFoundError) as err:
-        parser.error(str(err))
+
+    def act(args):
+        from husls_lib.policy_files import read_run
+        from husls_lib.writes import folder_lock
+
+        read_run(args.policy)
+        out = P.check_output(args.out or P.RUNS_DIR / "bundles" / args.policy.name)
+        with folder_lock(out):
+            print("bundle ->", export(args.policy, out))
+
+    from husls_lib.cli import run_main
+
+    run_main(parser, act)
 
 
 if __name__ == "__main__":

@@ -63,11 +63,14 @@ def training_curves(logs: dict, boundaries=(), title: str = "", path=None):
 
 def save(fig, path) -> list[Path]:
     """Save ``fig`` as PNG and PDF (``path`` without or with either suffix)."""
-    path = Path(path).with_suffix("")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    out = [path.with_suffix(".png"), path.with_suffix(".pdf")]
+    from husls_lib.writes import atomic_path
+
+    path = Path(path)
+    path = path.with_suffix("") if path.suffix in (".png", ".pdf") else path
+    out = [path.with_name(path.name + ".png"), path.with_name(path.name + ".pdf")]
     for p in out:
-        fig.savefig(p, dpi=150, bbox_inches="tight")
+        with atomic_path(p) as tmp:  # a killed run leaves the old figure, not a 0-byte one
+            fig.savefig(tmp, dpi=150, bbox_inches="tight", format=p.suffix[1:])
     return out
 
 
@@ -297,7 +300,7 @@ def factorial(table: dict, metrics=None, path=None):
 def robot_overview(path=None, size: int = 360):
     """The composite robot (``sl`` variant) from the front, side and back, and its arm poses
     from the side: what notebook 01 builds, as one figure (``python -m husls_lib.robot
-    --render figures/robot``). ``size``: px per image."""
+    --render runs/robot`` and ``python -m husls_lib.ship figure runs/robot robot``). ``size``: px per image."""
     import husls_lib.constants as C
     from husls_lib.robot import build_robot, render
 

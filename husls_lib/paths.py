@@ -1,8 +1,9 @@
-"""Repository paths in one place, and the guard that keeps quick looks out of shipped folders.
+"""Repository paths in one place, and the guard that keeps every command out of shipped folders.
 
-Shipped folders (``data/``, ``figures/``) are written only on purpose: a command writes
-there only when the user names the folder (``--out``), and never in fast mode or for a
-quick look (fewer episodes/seeds or shorter runs than the full size).
+Shipped folders (``data/``, ``figures/``) have one door: ``python -m husls_lib.ship``, which
+publishes a *complete* run (:mod:`husls_lib.ship`). Every other command writes under ``runs/``
+(or any folder the user names outside ``data/`` and ``figures/``); :func:`check_output` refuses
+a shipped folder, whatever the run's size.
 """
 from __future__ import annotations
 
@@ -13,15 +14,20 @@ from pathlib import Path
 PACKAGE_DIR = Path(__file__).resolve().parent
 ROOT = PACKAGE_DIR.parent  # the repository checkout (for an installed wheel: site-packages)
 BUNDLED_DIR = PACKAGE_DIR / "_bundled"  # in a wheel: copies of assets/ and data/reference/ (setup.py)
+IN_CHECKOUT = (ROOT / "setup.py").is_file() and (ROOT / "husls_lib").is_dir()  # False in a wheel
 DATA_DIR = ROOT / "data"
-POLICIES_DIR = DATA_DIR / "policies"
+# shipped policies: the checkout's, else the wheel's bundled copies (run.json, log.csv, bundle/)
+POLICIES_DIR = (DATA_DIR / "policies" if (DATA_DIR / "policies").is_dir() or IN_CHECKOUT
+                else BUNDLED_DIR / "policies")
 RESULTS_DIR = DATA_DIR / "results"
 # model files and the shipped reference: the checkout's, else the wheel's bundled copies
 ASSETS_DIR = ROOT / "assets" if (ROOT / "assets" / "sl_backpack.xml").is_file() else BUNDLED_DIR / "assets"
 REFERENCE_DIR = (DATA_DIR / "reference" if (DATA_DIR / "reference").is_dir()
                  else BUNDLED_DIR / "reference")
 FIGURES_DIR = ROOT / "figures"
-RUNS_DIR = ROOT / "runs"  # default output of every CLI (git-ignored)
+# default output of every CLI: the checkout's runs/ (git-ignored); installed, ./runs of the
+# working directory the process started in
+RUNS_DIR = ROOT / "runs" if IN_CHECKOUT else Path.cwd().resolve() / "runs"
 SHIPPED_DIRS = (DATA_DIR, FIGURES_DIR)
 
 
@@ -31,15 +37,13 @@ def is_shipped(path) -> bool:
     return any(p == d or d in p.parents for d in SHIPPED_DIRS)
 
 
-def check_output(path, quick: bool, flag: str = "--out") -> Path:
-    """``path`` as a folder that can be written: ``ValueError`` if it is shipped and this is
-    a quick look (fast mode or reduced size), or if it exists as a file or is not writable."""
-    from husls_lib.fast import fast_mode
-
+def check_output(path, flag: str = "--out") -> Path:
+    """``path`` as a folder that can be written: ``ValueError`` if it lies in a shipped folder
+    (those are written by ``python -m husls_lib.ship`` alone), exists as a file or is not writable."""
     p = Path(path)
-    if is_shipped(p) and (quick or fast_mode()):
-        raise ValueError(f"{flag} {str(p)!r} is a shipped folder, and this run is a quick look "
-                         "(fast mode or reduced size): write it elsewhere (the default is runs/)")
+    if is_shipped(p):
+        raise ValueError(f"{flag} {str(p)!r} is a shipped folder: write under runs/ (the default) and "
+                         "publish a complete run with `python -m husls_lib.ship`")
     if p.exists() and not p.is_dir():
         raise ValueError(f"{flag} {str(p)!r} exists and is not a folder")
     probe = p
@@ -68,9 +72,11 @@ def staged_writes(out_dir):
     import shutil
     import tempfile
 
+    from husls_lib.writes import STAGING_PREFIX
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
+    stage = Path(tempfile.mkdtemp(prefix=STAGING_PREFIX, dir=out))
     try:
         yield stage
         for f in sorted(stage.iterdir()):

@@ -32,6 +32,7 @@ import numpy as np
 from flax import struct
 
 from husls_lib import constants as C
+from husls_lib.native import DIVERGENCE_WARNINGS, diverged  # noqa: F401  (re-exported)
 from husls_lib.robot import Robot, import_mjx, site_sensor_slices, sl_mass_arrays
 
 BACKENDS: tuple[str, ...] = ("native", "mjx")
@@ -45,16 +46,6 @@ class NativeState:
 
     qpos: jax.Array  # (nq,)
     qvel: jax.Array  # (nv,)
-
-
-DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
-                       mujoco.mjtWarning.mjWARN_BADQACC)
-
-
-def diverged(data: mujoco.MjData) -> bool:
-    """True once MuJoCo has met a NaN/huge qpos, qvel or qacc in ``data`` (it then resets the
-    state to the model's defaults and goes on, so the state alone does not show it)."""
-    return any(data.warning[int(w)].number > 0 for w in DIVERGENCE_WARNINGS)
 
 
 def check_backend(name: str) -> str:

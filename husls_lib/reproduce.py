@@ -6,10 +6,11 @@
 Runs every cell of :data:`husls_lib.scenarios.SCENARIO_TABLE` (the unladen baseline and the
 2 x 2 factorial pose x balancer) with the shipped policies in ``data/policies/``, writes one
 ``<scenario>.npz`` per cell into ``--out``, every results figure (PNG + PDF) and the results
-table ``results.md`` / ``results.csv`` into ``--figures``. The shipped files are replaced only
-when named (``--out data/results --figures figures``) and only at full size (>= 10 trials of
->= 10 s). ``--reuse`` skips the simulation where a file exists, and refuses one whose trial
-settings differ from this run's.
+table ``results.md`` / ``results.csv`` (with the sha256 of every input file) into ``--figures``.
+Both default to ``runs/``; a complete full-size run is published into ``data/results`` and
+``figures/`` with ``python -m husls_lib.ship results runs/results runs/figures``. ``--reuse``
+skips the simulation where a file exists, and refuses one that is not that cell's or whose trial
+settings differ from this run's (naming the file and the field).
 
 The metrics are declared before the run (:data:`DECLARED_METRICS`); every test across cells
 is on per-trial values: a paired Wilcoxon signed-rank test (cells share each seed's start
@@ -28,6 +29,7 @@ import numpy as np
 
 from husls_lib import metrics as M
 from husls_lib import paths as P
+from husls_lib import writes as W
 from husls_lib.fast import pick
 
 RESULTS_DIR = P.RESULTS_DIR      # shipped
@@ -42,6 +44,10 @@ THESIS = {
     "dtw": {"static": 123.71, "dynamic": 65.54},                      # CoM path vs baseline
     "grf_error": {"baseline": 8.37, "static": 5.59, "dynamic": 1.95},  # deg
 }
+
+# every figure of a full study (make_figures), PNG + PDF each: what `ship results` requires
+FIGURE_NAMES = ("training_curves", "com_trajectories", "com_cos_distance_time", "stability_analysis",
+                "grf_phase_plane", "sl_joint_angles", "torque_demand", "factorial")
 
 # metric -> (description with unit, the function giving its per-trial values)
 DECLARED_METRICS: dict[str, str] = {
@@ -264,18 +270,36 @@ def format_markdown(tables: dict, note: str = "") -> str:
         f, n = tables["falls"][c]
         L.append(f"| {c} | {_num(g['orientation_error_deg'])} | {_num(g['eigen_ratio'])} | "
                  f"{g['dropped']} of {g['samples']} | {f} of {n} |")
+    if tables.get("inputs"):
+        L += ["", "## Input files (sha256)", ""]
+        L += [f"* `{name}` sha256 `{digest}`" for name, digest in sorted(tables["inputs"].items())]
     return "\n".join(L) + ("\n\n" + note if note else "") + "\n"
 
 
+def input_digests(paths) -> dict:
+    """File name -> sha256 of each result file (recorded in ``results.md``)."""
+    import hashlib
+
+    return {Path(p).name: hashlib.sha256(Path(p).read_bytes()).hexdigest() for p in paths}
+
+
+def recorded_digests(md_path) -> dict:
+    """The input digests a ``results.md`` records ({} if it records none)."""
+    import re
+
+    md_path = Path(md_path)
+    if not md_path.is_file():
+        raise FileNotFoundError(f"{md_path} does not exist")
+    return dict(re.findall(r"^\* `([^`]+\.npz)` sha256 `([0-9a-f]{64})`$", md_path.read_text(), re.M))
+
+
 def write_table(tables: dict, out_dir, note: str = "") -> tuple[Path, Path]:
-    """Write ``results.md`` and ``results.csv`` into ``out_dir``."""
+    """Write ``results.md`` and ``results.csv`` into ``out_dir`` (atomically)."""
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    md = out_dir / "results.md"
-    md.write_text(format_markdown(tables, note))
+    md = W.write_text(out_dir / "results.md", format_markdown(tables, note))
     rows = results_rows(tables)
     path = out_dir / "results.csv"
-    with path.open("w", newline="") as fh:
+    with W.atomic_path(path) as tmp, tmp.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
@@ -299,7 +323,7 @@ def make_figures(results: dict, out_dir, policies_dir=None, tables: dict | None 
     import matplotlib.pyplot as plt
 
     from husls_lib import figures as F
-    from husls_lib.train import read_log
+    from husls_lib.policy_files import read_log
 
     out_dir = Path(out_dir)
     policies_dir = Path(policies_dir or P.POLICIES_DIR)
@@ -348,33 +372,39 @@ def expected_settings(name: str, scfg) -> dict:
             "balancer": dataclasses.asdict(scfg.balance) if sc.balancer else None}
 
 
-def _same(a: dict, b: dict) -> bool:
-    """Equal settings (the balancer's saved kp/kd are extra, not compared)."""
+def settings_difference(want: dict, have: dict) -> list[str]:
+    """The settings fields that differ (the balancer's saved kp/kd are extra, not compared)."""
     def strip(x):
         x = dict(x)
         if isinstance(x.get("balancer"), dict):
             x["balancer"] = {k: v for k, v in x["balancer"].items() if k not in ("kp", "kd")}
         return json.loads(json.dumps(x))
-    return strip(a) == strip(b)
+    a, b = strip(want), strip(have)
+    return [k for k in a if a[k] != b.get(k)]
 
 
 def _cell_result(name, path, stage, scfg, reuse, policies_dir, policies, progress, command) -> dict:
     """One cell's results: ``path`` reused (``reuse``, settings checked) or run and written to ``stage``."""
     from husls_lib import scenarios as S
-    from husls_lib.train import load_policy
+    from husls_lib.policy_files import has_policy, load_any
 
     if reuse and path.is_file():
-        res = S.load_results(path)
+        try:
+            res = S.load_results(path, cell=name)  # that cell's, arrays agreeing with its metadata
+        except ValueError as err:
+            raise ValueError(f"--reuse: {err}") from None
         want, have = expected_settings(name, scfg), trial_settings(res["meta"])
-        if not _same(want, have):
-            raise ValueError(f"--reuse: {path} was made with {have}, this run needs {want}; "
-                             "rerun without --reuse or match --seeds/--duration")
+        diff = settings_difference(want, have)
+        if diff:
+            raise ValueError(f"--reuse: {path} has " + ", ".join(f"{k}={have.get(k)!r}" for k in diff)
+                             + ", this run needs " + ", ".join(f"{k}={want[k]!r}" for k in diff)
+                             + "; rerun without --reuse or match --seeds/--duration")
         return res
     pol = policies_dir / S.get_scenario(name).policy
-    if not (pol / "run.json").is_file():
+    if not (pol / "run.json").is_file() or not has_policy(pol):
         raise FileNotFoundError(f"policy {pol} not found: train it with `python -m husls_lib.train "
                                 f"--variant {S.get_scenario(name).variant} --out {pol}`")
-    policies.setdefault(pol, load_policy(pol))
+    policies.setdefault(pol, load_any(pol))
     t0 = time.time()
     res = S.run_scenario(name, policies[pol], scfg, progress=progress)
     S.save_results(res, stage / path.name, policy=P.repo_relative(pol), wall_time_s=round(time.time() - t0, 1),
@@ -385,16 +415,30 @@ def _cell_result(name, path, stage, scfg, reuse, policies_dir, policies, progres
 def reproduce(cfg: ReproduceConfig = ReproduceConfig(), results_dir=DEFAULT_OUT, figures_dir=DEFAULT_FIGURES,
               policies_dir=None, reuse: bool = False, progress: bool = True, scenarios=None) -> dict:
     """Scenarios (or ``reuse`` saved ones) -> figures + table; returns {"tables", "figures",
-    "results"}. Shipped folders are written only at full size and outside fast mode."""
+    "results"}. Never into a shipped folder (publish with ``python -m husls_lib.ship results``);
+    each folder is locked while written, and its files are replaced only when all are made."""
     from husls_lib import scenarios as S
 
     cfg = cfg.validated()
     names = list(scenarios or S.SCENARIOS)
     for n in names:
         S.get_scenario(n)
-    results_dir = P.check_output(results_dir, quick=not cfg.full_size, flag="--out")
-    figures_dir = P.check_output(figures_dir, quick=not cfg.full_size, flag="--figures")
+    results_dir = P.check_output(results_dir, flag="--out")
+    figures_dir = P.check_output(figures_dir, flag="--figures")
     policies_dir = Path(policies_dir or P.POLICIES_DIR)
+    import contextlib
+
+    with contextlib.ExitStack() as locks:
+        for folder in dict.fromkeys([results_dir.resolve(), figures_dir.resolve()]):  # one lock per folder
+            locks.enter_context(W.folder_lock(folder))
+        return _reproduce(cfg, names, results_dir, figures_dir, policies_dir, reuse, progress)
+
+
+def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path, policies_dir: Path,
+               reuse: bool, progress: bool) -> dict:
+    """:func:`reproduce` once both folders are locked."""
+    from husls_lib import scenarios as S
+
     scfg = S.ScenarioConfig(duration=cfg.duration, seeds=tuple(range(cfg.seeds)))
     command = f"python -m husls_lib.reproduce --seeds {cfg.seeds} --duration {cfg.duration:g}"
     results, policies = {}, {}
@@ -403,14 +447,16 @@ def reproduce(cfg: ReproduceConfig = ReproduceConfig(), results_dir=DEFAULT_OUT,
             results[name] = _cell_result(name, results_dir / f"{name}.npz", stage, scfg, reuse, policies_dir,
                                          policies, progress, command + f" --out {P.repo_relative(results_dir)}")
     tables = results_tables(results, alpha=cfg.alpha)
+    tables["inputs"] = input_digests(results_dir / f"{n}.npz" for n in names)
     made_by = sorted({(r["meta"].get("command", "?"), r["meta"]["duration_s"], len(r["meta"]["seeds"]),
                        r["meta"].get("policy", "?")) for r in results.values()})
     note = ("Made from these result files (their own metadata): "
             + "; ".join(f"`{c}` ({n} trials of {d:g} s, policy `{p}`)" for c, d, n, p in made_by)
             + ". DTW sums depend on sampling rate (here 50 Hz) and duration, so compare relative "
             "changes. Trials that fell enter every metric with their recorded (pre-fall) part.")
-    write_table(tables, figures_dir, note)
-    figs = make_figures(results, figures_dir, policies_dir, tables)
+    with P.staged_writes(figures_dir) as stage:  # table and figures replaced together at the end
+        write_table(tables, stage, note)
+        figs = [figures_dir / p.name for p in make_figures(results, stage, policies_dir, tables)]
     return {"tables": tables, "figures": figs, "results": results}
 
 
@@ -422,20 +468,21 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=pick(10.0, 4.0), help="s per trial")
     parser.add_argument("--reuse", action="store_true",
                         help="reuse <out>/<scenario>.npz where present (refused if its settings differ)")
-    parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
-                        help="folder for the .npz results (data/results: the shipped ones, full size only)")
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="folder for the .npz results")
     parser.add_argument("--figures", type=Path, default=DEFAULT_FIGURES,
-                        help="folder for figures and results.md (figures: the shipped ones, full size only)")
-    parser.add_argument("--scenarios", nargs="+", default=None, help="subset of the scenario cells")
-    args = parser.parse_args()
-    try:
+                        help="folder for figures and results.md (publish a full study into data/results "
+                             "and figures/ with `python -m husls_lib.ship results OUT FIGURES`)")
+    parser.add_argument("--scenarios", nargs="+", default=None, help="subset of the scenario cells (None: all)")
+
+    def act(args):
         cfg = ReproduceConfig(seeds=args.seeds, duration=args.duration).validated()
         out = reproduce(cfg, args.out, args.figures, reuse=args.reuse, scenarios=args.scenarios)
-    except (ValueError, FileNotFoundError) as err:
-        parser.error(str(err))
-    print(format_markdown(out["tables"]))
-    print("figures:", ", ".join(str(p) for p in out["figures"]))
+        print(format_markdown(out["tables"]))
+        print("figures:", ", ".join(str(p) for p in out["figures"]))
 
+    from husls_lib.cli import run_main
+
+    run_main(parser, act)
 
 if __name__ == "__main__":
     main()

@@ -16,7 +16,7 @@ trial that falls stops, is kept, and is flagged (``fell``, ``fall_step``); later
 NaN (``valid`` mask). A non-finite policy output ends a trial like a fall.
 
 CLI: ``python -m husls_lib.scenarios --seeds 10`` writes ``runs/results/<scenario>.npz``
-(``--out data/results`` to replace the shipped files).
+(publish a complete study with ``python -m husls_lib.ship results``).
 """
 from __future__ import annotations
 
@@ -24,6 +24,7 @@ import argparse
 import dataclasses
 import json
 import time
+import zipfile
 from pathlib import Path
 
 import mujoco
@@ -32,8 +33,9 @@ import numpy as np
 from husls_lib import balance as B
 from husls_lib import constants as C
 from husls_lib import paths as P
-from husls_lib import physics as PH
-from husls_lib.env import EnvConfig, imitation_site_ids, readings
+from husls_lib import policy_files as PF
+from husls_lib import writes as W
+from husls_lib.native import diverged, imitation_site_ids, readings
 from husls_lib.reference import load_default
 from husls_lib.robot import arm_pose, build_robot
 from husls_lib.task import WalkTask
@@ -109,10 +111,11 @@ class ScenarioConfig:
 
 
 def trial_task(robot, reference=None) -> WalkTask:
-    """The training env's walking task on ``robot`` (its action scale and fall thresholds,
-    :class:`husls_lib.env.EnvConfig` defaults; no early terminations besides falls)."""
-    env = EnvConfig()
-    return WalkTask(robot, reference or load_default(), env.action_scale, env.fall_height, env.fall_tilt)
+    """The training env's walking task on ``robot`` (its default action scale and fall
+    thresholds, :mod:`husls_lib.task`; no early terminations besides falls)."""
+    from husls_lib.task import ACTION_SCALE, FALL_HEIGHT, FALL_TILT
+
+    return WalkTask(robot, reference or load_default(), ACTION_SCALE, FALL_HEIGHT, FALL_TILT)
 
 
 def setup(scenario_name: str, cfg: ScenarioConfig):
@@ -181,7 +184,7 @@ def step_and_estimate(robot, data, body_weight: float, cfg: B.BalanceConfig):
     for _ in range(substeps):
         mujoco.mj_step(robot.model, data)
         samples.append(B.estimate(robot.model, data, robot.idx, body_weight, cfg))
-    return None if PH.diverged(data) else B.average_estimates(samples)
+    return None if diverged(data) else B.average_estimates(samples)
 
 
 def empty_record(n: int, model) -> dict:
@@ -432,81 +435,115 @@ def write_gain_sweep(policy, variants, gains, cfg: ScenarioConfig, path, policy_
                         + (f" --variants {' '.join(variants)}" if variants else "")
                         + f" --out {P.repo_relative(Path(path).parent)}"),
                policy=P.repo_relative(policy_path))
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(strict_json(out), indent=1, allow_nan=False))
+    W.write_json(path, strict_json(out))
     return out
 
 
 def save_results(result: dict, path, **meta) -> Path:
-    """Write a scenario result as ``.npz`` (plain arrays; metadata as a JSON string)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    """Write a scenario result as ``.npz`` (plain arrays; metadata as a JSON string naming its
+    cell and settings), atomically."""
     arrays = {k: v for k, v in result.items() if k != "meta"}
     info = dict(result["meta"], **meta)
-    np.savez_compressed(path, meta=np.asarray(json.dumps(info)), **arrays)
-    return path
+    return W.savez(path, meta=np.asarray(json.dumps(info)), **arrays)
 
 
-def load_results(path) -> dict:
-    """Read a file from :func:`save_results` (``allow_pickle=False``); meta as a dict."""
+def load_results(path, cell: str | None = None) -> dict:
+    """Read a file from :func:`save_results` (``allow_pickle=False``); meta as a dict. The file
+    must agree with itself (:func:`check_results`) and, given ``cell``, be that cell's."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"results file {str(path)!r} does not exist; run "
                                 "`python -m husls_lib.scenarios`")
-    with np.load(path, allow_pickle=False) as z:
-        missing = set(FIELDS) - set(z.files)
-        if missing:
-            raise ValueError(f"{path} lacks fields {sorted(missing)}")
-        out = {k: z[k] for k in z.files if k != "meta"}
-        out["meta"] = json.loads(str(z["meta"]))
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            out = {k: z[k] for k in z.files}
+    except (OSError, EOFError, zipfile.BadZipFile, ValueError) as err:  # not an npz of ours
+        raise ValueError(f"results file {path} is unreadable ({type(err).__name__}: {err})") from None
+    missing = ({"meta", *FIELDS}) - set(out)
+    if missing:
+        raise ValueError(f"{path} lacks fields {sorted(missing)}")
+    try:
+        out["meta"] = json.loads(str(out["meta"]))
+    except json.JSONDecodeError as err:
+        raise ValueError(f"results file {path}: meta is not JSON ({err})") from None
+    check_results(out, path, cell)
     return out
+
+
+def check_results(res: dict, path, cell: str | None = None) -> None:
+    """``ValueError`` naming ``path`` and the field unless the result identifies itself: its
+    metadata names ``cell`` (when given) and its arrays hold one row per listed seed, the same
+    number of steps each."""
+    meta = res["meta"]
+    if cell is not None and meta.get("scenario") != cell:
+        raise ValueError(f"{path}: meta.scenario is {meta.get('scenario')!r}, the file should hold cell {cell!r}")
+    seeds = meta.get("seeds")
+    if not isinstance(seeds, list):
+        raise ValueError(f"{path}: meta.seeds is missing")
+    n = len(seeds)
+    for k in ("fell", "seeds", *FIELDS):
+        if k in res and (res[k].ndim == 0 or res[k].shape[0] != n):
+            raise ValueError(f"{path}: {k} has {res[k].shape[0] if res[k].ndim else 0} trials, "
+                             f"meta.seeds lists {n}")
+    if "seeds" in res and list(res["seeds"]) != list(seeds):
+        raise ValueError(f"{path}: the seeds array {list(res['seeds'])} differs from meta.seeds {seeds}")
+    steps = {res[k].shape[1] for k in FIELDS if res[k].ndim >= 2}
+    if len(steps) > 1:
+        raise ValueError(f"{path}: the recorded arrays have different numbers of steps {sorted(steps)}")
 
 
 def main() -> None:
     """The command line: ``python -m husls_lib.scenarios --help``."""
-    from husls_lib.train import load_policy
+    from husls_lib.cli import run_main
 
     parser = argparse.ArgumentParser(prog="python -m husls_lib.scenarios", description=__doc__.split("\n")[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--seeds", type=int, default=10, help="trials per scenario (seeds 0..N-1; "
                         "the sweep uses 100..100+N-1)")
     parser.add_argument("--duration", type=float, default=10.0, help="s per trial")
-    parser.add_argument("--baseline-policy", type=Path, default=P.POLICIES_DIR / "baseline")
-    parser.add_argument("--curriculum-policy", type=Path, default=P.POLICIES_DIR / "curriculum")
+    parser.add_argument("--baseline-policy", type=Path, default=P.POLICIES_DIR / "baseline",
+                        help="policy folder of the baseline cell")
+    parser.add_argument("--curriculum-policy", type=Path, default=P.POLICIES_DIR / "curriculum",
+                        help="policy folder of the laden cells")
     parser.add_argument("--out", type=Path, default=RUNS_RESULTS_DIR,
-                        help="output folder (data/results: the shipped files, full size only)")
-    parser.add_argument("--scenarios", nargs="+", default=list(SCENARIOS), choices=SCENARIOS)
+                        help="output folder (publish a full study or sweep with `python -m husls_lib.ship`)")
+    parser.add_argument("--scenarios", nargs="+", default=list(SCENARIOS), choices=SCENARIOS,
+                        help="the cells to run")
     parser.add_argument("--sweep", action="store_true",
                         help="instead: tune the balancer (variant x gain) and write gain_sweep.json")
-    parser.add_argument("--gains", type=float, nargs="+", default=list(SWEEP_GAINS))
-    parser.add_argument("--variants", nargs="+", default=None, choices=list(SWEEP_VARIANTS))
+    parser.add_argument("--gains", type=float, nargs="+", default=list(SWEEP_GAINS), help="the sweep's gains")
+    parser.add_argument("--variants", nargs="+", default=None, choices=list(SWEEP_VARIANTS),
+                        help="the sweep's balancer variants (None: all)")
     parser.add_argument("--balancer", default="thesis", choices=list(SWEEP_VARIANTS),
                         help="balancer variant of the balanced cells (a confirmatory run of a sweep's pick)")
     parser.add_argument("--gain", type=float, default=B.BalanceConfig().gain, help="balancer gain g (m -> m)")
-    args = parser.parse_args()
-    try:
-        if int(args.seeds) < 1:
-            raise ValueError(f"--seeds {args.seeds} must be >= 1")
-        first = SWEEP_SEEDS[0] if args.sweep else 0
-        if not (np.isfinite(args.gain) and args.gain >= 0):
-            raise ValueError(f"--gain {args.gain!r} must be a finite number >= 0")
-        balance = B.BalanceConfig(gain=args.gain, **SWEEP_VARIANTS[args.balancer])
-        cfg = ScenarioConfig(duration=args.duration, seeds=tuple(range(first, first + args.seeds)),
-                             balance=balance).validated()
-        out_dir = P.check_output(args.out, quick=args.seeds < 10 or args.duration < 10.0)
-        if args.sweep:
-            sweep_settings(args.variants, args.gains)
-        from husls_lib.evaluate import policy_variant
+    run_main(parser, _main)
 
-        for pol, variant in ((args.baseline_policy, "baseline"), (args.curriculum_policy, "sl")):
-            if policy_variant(pol) != variant:
-                raise ValueError(f"policy folder {str(pol)!r} was trained on variant {policy_variant(pol)!r}; "
-                                 f"its scenarios need {variant!r}")
-    except (ValueError, FileNotFoundError) as err:
-        parser.error(str(err))
+
+def _main(args) -> None:
+    """The CLI's work: every value checked before a trial runs."""
+    if int(args.seeds) < 1:
+        raise ValueError(f"--seeds {args.seeds} must be >= 1")
+    first = SWEEP_SEEDS[0] if args.sweep else 0
+    if not (np.isfinite(args.gain) and args.gain >= 0):
+        raise ValueError(f"--gain {args.gain!r} must be a finite number >= 0")
+    balance = B.BalanceConfig(gain=args.gain, **SWEEP_VARIANTS[args.balancer])
+    cfg = ScenarioConfig(duration=args.duration, seeds=tuple(range(first, first + args.seeds)),
+                         balance=balance).validated()
+    out_dir = P.check_output(args.out)
     if args.sweep:
-        out = write_gain_sweep(load_policy(args.curriculum_policy), args.variants, args.gains, cfg,
+        sweep_settings(args.variants, args.gains)
+    for pol, variant in ((args.baseline_policy, "baseline"), (args.curriculum_policy, "sl")):
+        if PF.policy_variant(pol) != variant:
+            raise ValueError(f"policy folder {str(pol)!r} was trained on variant {PF.policy_variant(pol)!r}; "
+                             f"its scenarios need {variant!r}")
+    with W.folder_lock(out_dir):
+        _run_cli(args, cfg, out_dir)
+
+
+def _run_cli(args, cfg: "ScenarioConfig", out_dir: Path) -> None:
+    if args.sweep:
+        out = write_gain_sweep(PF.load_any(args.curriculum_policy), args.variants, args.gains, cfg,
                                out_dir / SWEEP_FILE, policy_path=args.curriculum_policy)
         for r in out["rows"]:
             print(f"{r['variant']:>14} g={r['gain']:<5g} {r['falls']}/{r['trials']} fell, median GCSM "
@@ -526,14 +563,12 @@ def _balancer_flags(args) -> str:
 def run_scenarios(names, args, cfg: ScenarioConfig, out_dir: Path) -> None:
     """Run ``names`` and write ``<out_dir>/<name>.npz``, all at the end
     (:func:`husls_lib.paths.staged_writes`): a failing later scenario leaves the earlier files as they were."""
-    from husls_lib.train import load_policy
-
     done = []
     with P.staged_writes(out_dir) as stage:
         for name in names:
             pol_path = args.baseline_policy if get_scenario(name).policy == "baseline" else args.curriculum_policy
             t0 = time.time()
-            res = run_scenario(name, load_policy(pol_path), cfg)
+            res = run_scenario(name, PF.load_any(pol_path), cfg)
             save_results(res, stage / f"{name}.npz", policy=P.repo_relative(pol_path),
                          command=f"python -m husls_lib.scenarios --seeds {args.seeds} --duration "
                                  f"{args.duration:g} --scenarios {name}" + _balancer_flags(args)

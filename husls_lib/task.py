@@ -24,6 +24,10 @@ from husls_lib import quat as Q
 from husls_lib.reference import SITE_KEYS, Reference, relative_site_features
 
 
+ACTION_SCALE = 0.3  # rad per unit action (residual on the reference)
+FALL_HEIGHT = 0.6   # m, pelvis height below which the robot has fallen
+FALL_TILT = 0.8     # rad, pelvis tilt from vertical counted as a fall
+
 @dataclasses.dataclass(frozen=True)
 class ObsBlock:
     """One block of the observation vector."""

@@ -34,16 +34,18 @@ import numpy as np
 from husls_lib import curriculum as CU
 from husls_lib import paths as P
 from husls_lib import reward as RW
+from husls_lib import writes as W
+from husls_lib.cli import run_main
 from husls_lib.env import EnvConfig, WalkEnv, wrap_for_training
+# the policy files live in their own module; their names stay importable from here
+from husls_lib.policy_files import (CKPT_DIR, LOG_NAME, META_NAME, NET_CONFIG, POLICIES_DIR,  # noqa: F401
+                                    checkpoint_digest, complete_checkpoints, latest_checkpoint,
+                                    listed_checkpoint, load_policy, log_columns, read_log,
+                                    relative_commit_marker, truncate_log, warm_start_params)
 from husls_lib.provenance import git_revision, machine
 
-LOG_NAME, META_NAME, CKPT_DIR = "log.csv", "run.json", "checkpoints"
-NET_CONFIG = "ppo_network_config.json"  # written by brax next to each checkpoint
-POLICIES_DIR = P.POLICIES_DIR  # shipped policies
 TERMS = RW.TERMS
-LOG_COLUMNS = ("env_steps", "wall_time_s", "steps_per_s", "mean_episode_return",
-               "mean_episode_length", "curriculum_stage", "mean_sl_mass_kg",
-               *(f"term_{t}" for t in TERMS), "nonfinite_episodes")
+LOG_COLUMNS = log_columns()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -191,12 +193,13 @@ class RunConfig:
         if self.resume and not (Path(self.out) / META_NAME).is_file():
             raise FileNotFoundError(f"--resume: {Path(self.out) / META_NAME} is missing, so the run's "
                                     "settings are unknown")
+        n_stages = CU.CurriculumConfig(total_steps=1).n_stages
+        if self.arm_motion is None and self.arm_motion_from_stage != RunConfig.arm_motion_from_stage:
+            raise ValueError(f"arm_motion_from_stage {self.arm_motion_from_stage} has no effect without arm_motion")
+        if self.arm_motion is not None and not 1 <= self.arm_motion_from_stage <= n_stages:
+            raise ValueError(f"arm_motion_from_stage {self.arm_motion_from_stage} must be a stage in 1..{n_stages}")
         self.env(self.training())  # env, curriculum and reward values
         return self
-
-    def quick(self) -> bool:
-        """A quick look (may not write a shipped folder): the smoke preset or < 1 M steps."""
-        return self.preset == "smoke" or (self.steps is not None and self.steps < 1_000_000)
 
     def command(self) -> str:
         """The ``python -m husls_lib.train`` line that repeats this run (defaults left out)."""
@@ -296,53 +299,6 @@ class NoEvalEnv:
         raise NotImplementedError("evaluation inside ppo.train is off; use husls_lib.evaluate")
 
 
-def complete_checkpoints(run_dir) -> list[tuple[int, Path]]:
-    """(env step, path) of every *complete* checkpoint in ``run_dir/checkpoints``, oldest first:
-    a folder named by its step holding brax's network config and orbax's metadata. Leftovers of
-    an interrupted save (``NNN.orbax-checkpoint-tmp``, an empty or half-written folder) are skipped."""
-    ckpts = Path(run_dir) / CKPT_DIR
-    out = []
-    if ckpts.is_dir():
-        for p in ckpts.iterdir():
-            if p.is_dir() and p.name.isdigit() and (p / NET_CONFIG).is_file() and (p / "_METADATA").is_file():
-                out.append((int(p.name), p))
-    return sorted(out)
-
-
-def latest_checkpoint(run_dir) -> tuple[Path, int]:
-    """(path, env step) of the newest complete checkpoint in ``run_dir/checkpoints``
-    (:func:`complete_checkpoints`)."""
-    done = complete_checkpoints(run_dir)
-    if not done:
-        ckpts = Path(run_dir) / CKPT_DIR
-        partial = sorted(p.name for p in ckpts.iterdir()) if ckpts.is_dir() else []
-        raise FileNotFoundError(f"no complete checkpoint in {ckpts}"
-                                + (f" (incomplete: {partial})" if partial else "")
-                                + f"; train first with `python -m husls_lib.train --out {run_dir}`")
-    step, path = done[-1]
-    return path, step
-
-
-def checkpoint_digest(path) -> str:
-    """sha256 over a checkpoint folder's files (relative names and contents; orbax's
-    ``commit_success.txt`` marker excluded): stored in ``run.json``, checked by :func:`load_policy`."""
-    import hashlib
-
-    path = Path(path)
-    h = hashlib.sha256()
-    for f in sorted(p for p in path.rglob("*") if p.is_file() and p.name != "commit_success.txt"):
-        h.update(f.relative_to(path).as_posix().encode())
-        h.update(f.read_bytes())
-    return h.hexdigest()
-
-
-def relative_commit_marker(ckpt: Path) -> None:
-    """orbax writes this machine's absolute path into ``commit_success.txt``: keep it relative."""
-    marker = ckpt / "commit_success.txt"
-    if marker.is_file():
-        marker.write_text(f"Checkpoint commit was successful to {P.repo_relative(ckpt)}")
-
-
 def train(run: RunConfig, progress: bool = True) -> dict:
     """Train a walking policy (:class:`RunConfig` ``run``); returns the run metadata (also
     written to ``<out>/run.json``) plus the final ``params`` (normaliser, policy, value).
@@ -353,16 +309,31 @@ def train(run: RunConfig, progress: bool = True) -> dict:
     in the README's deviations table.
     """
     t0 = time.time()  # wall times (and the time to the first update) count from here
-    from brax.training.agents.ppo import checkpoint as ppo_checkpoint
-    from brax.training.agents.ppo import train as ppo
-
     run = run.validated()
     cfg = run.training()
     check_devices(cfg)
-    out = prepare_out(run.out, run.resume, run.overwrite)
+    out = P.check_output(run.out).resolve()  # orbax needs absolute paths
+    created = not out.exists()
+    try:
+        with W.folder_lock(out):  # a second writer of this folder is refused (--overwrite too)
+            return _train_locked(run, cfg, out, t0, progress)
+    except Exception:
+        if created and not (out / META_NAME).exists():  # refused before anything was written
+            import shutil
+            shutil.rmtree(out, ignore_errors=True)
+        raise
+
+
+def _train_locked(run: RunConfig, cfg: TrainConfig, out: Path, t0: float, progress: bool) -> dict:
+    """:func:`train` once ``out`` is locked: every check before the first file is written."""
+    from brax.training.agents.ppo import checkpoint as ppo_checkpoint
+    from brax.training.agents.ppo import train as ppo
+
+    from husls_lib.policy_files import read_run
+
     start_step, restore, old_meta = 0, None, {}
     if run.resume:  # the run's own settings and the newest complete checkpoint
-        old_meta = json.loads((out / META_NAME).read_text())
+        old_meta = read_run(out)
         path, start_step = latest_checkpoint(out)
         if start_step >= cfg.num_timesteps:
             raise ValueError(f"{out} already has {start_step} >= {cfg.num_timesteps} steps")
@@ -375,6 +346,7 @@ def train(run: RunConfig, progress: bool = True) -> dict:
         check_observation_size(path, env.observation_size, out, run.variant)
     if run.init_from is not None:
         restore = warm_start_params(run.init_from, env.observation_size)
+    prepare_out(out, run.resume, run.overwrite)
     boundaries = list(env_cfg.curriculum.boundaries) if env_cfg.curriculum else []
     net_config = ppo_checkpoint.network_config(env.observation_size, env.action_size, True, network_factory(cfg))
 
@@ -386,12 +358,18 @@ def train(run: RunConfig, progress: bool = True) -> dict:
 
     # --- PPO ----------------------------------------------------------------------
     steps_per_update = cfg.batch_size * cfg.unroll_length * cfg.num_minibatches
-    make_policy, params, _ = ppo.train(
-        environment=env, num_timesteps=cfg.num_timesteps - start_step, wrap_env_fn=wrap_for_training,
-        **ppo_settings(cfg), seed=run.seed, eval_env=NoEvalEnv(env.observation_size, env.action_size),
-        num_evals=cfg.num_checkpoints + 1, run_evals=False, log_training_metrics=True,
-        training_metrics_steps=cfg.log_every or steps_per_update,
-        progress_fn=log, policy_params_fn=ckpts, restore_params=restore)
+    try:
+        make_policy, params, _ = ppo.train(
+            environment=env, num_timesteps=cfg.num_timesteps - start_step, wrap_env_fn=wrap_for_training,
+            **ppo_settings(cfg), seed=run.seed, eval_env=NoEvalEnv(env.observation_size, env.action_size),
+            num_evals=cfg.num_checkpoints + 1, run_evals=False, log_training_metrics=True,
+            training_metrics_steps=cfg.log_every or steps_per_update,
+            progress_fn=log, policy_params_fn=ckpts, restore_params=restore)
+    except BaseException as err:  # run.json says how the run ended (Ctrl-C: "interrupted")
+        log.close()
+        meta.write(ckpts.prev, "interrupted" if isinstance(err, KeyboardInterrupt) else "failed",
+                   log.first_update_s)
+        raise
     ckpts.final(params)
     log.close()
     meta.write(ckpts.prev, "finished", log.first_update_s)
@@ -486,7 +464,8 @@ class RunMeta:
                      "init_from": init_from or old_meta.get("init_from"),
                      "checkpoint_sha256": old_meta.get("checkpoint_sha256", {}),
                      "curriculum_boundaries": [int(b) for b in boundaries], "resumed_from": start_step,
-                     "final_step": start_step, "checkpoints": [], "wall_time_s": 0.0,
+                     "final_step": start_step, "checkpoints": list(old_meta.get("checkpoints", [])),
+                     "wall_time_s": 0.0,
                      "time_to_first_update_s": None, "git_revision": self.segment["git_revision"],
                      "machine": self.segment["machine"], "jax_devices": self.segment["jax_devices"],
                      "segments": old_meta.get("segments", []) + [self.segment], "command": run.command()}
@@ -502,7 +481,7 @@ class RunMeta:
             d["time_to_first_update_s"] = first_update_s
         if checkpoints is not None:
             d["checkpoints"] = checkpoints
-        self.path.write_text(json.dumps(d, indent=1, default=str, allow_nan=False))
+        W.write_text(self.path, json.dumps(d, indent=1, default=str, allow_nan=False))
 
 
 class RunLog:
@@ -578,7 +557,8 @@ class Checkpointer:
 
     def __init__(self, out, net_config, boundaries, start_step: int, meta: RunMeta):
         self.dir, self.net_config, self.boundaries, self.meta = Path(out) / CKPT_DIR, net_config, boundaries, meta
-        self.prev, self.saved = start_step, []   # saved: [(step, keep)]
+        self.prev, self.saved = start_step, []   # saved: [(step, keep)] of this segment
+        self.earlier = [s for s in meta.data["checkpoints"] if s <= start_step]  # earlier segments' (kept)
 
     def __call__(self, step: int, make_policy, params) -> None:
         g = self.meta.data["resumed_from"] + int(step)
@@ -600,7 +580,7 @@ class Checkpointer:
             digests.pop(str(self.saved[-1][0]), None)
             self.saved.pop()
         self.saved.append((step, keep))
-        self.meta.write(step, "running", None, [s for s, _ in self.saved])
+        self.meta.write(step, "running", None, self.earlier + [s for s, _ in self.saved])
 
     def final(self, params) -> None:
         """The end of the run is always a checkpoint."""
@@ -617,107 +597,12 @@ def _as_json(env_cfg: EnvConfig) -> dict:
     return json.loads(json.dumps(dataclasses.asdict(env_cfg)))
 
 
-def warm_start_params(policy_dir, observation_size: int):
-    """(normaliser, policy, value) params of the policy in ``policy_dir`` for a network with
-    ``observation_size`` inputs: a baseline policy (59 inputs) warm-starts an ``sl`` one
-    (88: the same 59 first, then the SL block) with zero first-layer weights and a unit
-    normaliser (mean 0, std 1) for the new inputs, so the warm-started ``sl`` policy acts
-    exactly like the baseline one at the start. ``ValueError`` if sizes cannot be matched."""
-    from brax.training.agents.ppo import checkpoint as ppo_checkpoint
-
-    path = Path(policy_dir).resolve()
-    if not path.exists():
-        raise FileNotFoundError(f"init_from policy {str(path)!r} does not exist")
-    if not (path / NET_CONFIG).is_file():
-        path, _ = latest_checkpoint(path)
-    norm, policy, value = ppo_checkpoint.load(path)
-    n_old = int(norm.mean.shape[-1])
-    if n_old > observation_size:
-        raise ValueError(f"init_from policy has {n_old} inputs, more than the env's {observation_size}")
-    pad = observation_size - n_old
-    if pad == 0:
-        return norm, policy, value
-    count = float(norm.count.hi) * 2.0 ** 32 + float(norm.count.lo)
-    norm = norm.replace(mean=jax.numpy.concatenate([norm.mean, jax.numpy.zeros(pad)]),
-                        std=jax.numpy.concatenate([norm.std, jax.numpy.ones(pad)]),
-                        summed_variance=jax.numpy.concatenate(
-                            [norm.summed_variance, jax.numpy.full(pad, count)]))
-
-    def widen(net):
-        k = net["params"]["hidden_0"]["kernel"]
-        wide = jax.numpy.concatenate([k, jax.numpy.zeros((pad, k.shape[1]), k.dtype)])
-        return {"params": {**net["params"], "hidden_0": {**net["params"]["hidden_0"], "kernel": wide}}}
-
-    return norm, widen(policy), widen(value)
 
 
-def load_policy(path):
-    """A jit-able ``obs (..., obs_size) -> action (..., 11)`` function (deterministic).
-
-    ``path`` is a run folder (its newest checkpoint is used) or one checkpoint folder
-    (orbax params + ``ppo_network_config.json``, as brax writes them).
-    Raises ``FileNotFoundError`` if nothing is there, ``ValueError`` if it is unreadable.
-    """
-    from brax.training.acme import running_statistics
-    from brax.training.agents.ppo import checkpoint as ppo_checkpoint
-    from brax.training.agents.ppo import networks as ppo_networks
-
-    path = Path(path).resolve()  # orbax needs absolute paths
-    if not path.exists():
-        raise FileNotFoundError(f"policy path {str(path)!r} does not exist")
-    if not (path / NET_CONFIG).is_file():
-        path, _ = latest_checkpoint(path)
-    meta_file = path.parent.parent / META_NAME  # run folder / checkpoints / <step>
-    if meta_file.is_file():
-        want = json.loads(meta_file.read_text()).get("checkpoint_sha256", {}).get(str(int(path.name)))
-        if want is not None and checkpoint_digest(path) != want:
-            raise ValueError(f"checkpoint {path} does not match the sha256 recorded in {meta_file}: "
-                             "it was changed or corrupted after training")
-    try:
-        cfg = json.loads((path / NET_CONFIG).read_text())
-        kw = cfg["network_factory_kwargs"]
-        network = ppo_networks.make_ppo_networks(
-            cfg["observation_size"], cfg["action_size"],
-            preprocess_observations_fn=(running_statistics.normalize if cfg["normalize_observations"]
-                                        else lambda x, _: x),
-            policy_hidden_layer_sizes=tuple(kw["policy_hidden_layer_sizes"]),
-            value_hidden_layer_sizes=tuple(kw["value_hidden_layer_sizes"]),
-            activation=jax.nn.tanh)
-        params = ppo_checkpoint.load(path)
-        inference = ppo_networks.make_inference_fn(network)(tuple(params), deterministic=True)
-    except Exception as err:  # orbax/json errors -> one clear message
-        raise ValueError(f"checkpoint {path} is unreadable or corrupt: {err!r}") from err
-    key = jax.random.PRNGKey(0)
-    probe = inference(jax.numpy.zeros(cfg["observation_size"]), key)[0]  # one test call
-    if probe.shape != (cfg["action_size"],) or not bool(jax.numpy.isfinite(probe).all()):
-        raise ValueError(f"checkpoint {path} gives a non-finite or misshaped action {probe}")
-    return jax.jit(lambda obs: inference(obs, key)[0])  # jitted: fast in eager loops too (scenarios)
 
 
-def truncate_log(path, step: int) -> int:
-    """Drop the rows of a CSV log after env step ``step`` (in place); returns rows dropped."""
-    path = Path(path)
-    with path.open() as fh:
-        rows = list(csv.DictReader(fh))
-        fields = list(rows[0]) if rows else list(LOG_COLUMNS)
-    keep = [r for r in rows if float(r["env_steps"]) <= step]
-    with path.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=fields)
-        w.writeheader()
-        w.writerows(keep)
-    return len(rows) - len(keep)
 
 
-def read_log(path) -> dict:
-    """A run's CSV log as arrays (column -> (N,) array); columns an older log lacks
-    (e.g. ``term_root``) are NaN."""
-    path = Path(path)
-    path = path / LOG_NAME if path.is_dir() else path
-    if not path.is_file():
-        raise FileNotFoundError(f"training log {str(path)!r} does not exist")
-    with path.open() as fh:
-        rows = list(csv.DictReader(fh))
-    return {k: np.array([float(r.get(k) or "nan") for r in rows]) for k in LOG_COLUMNS}
 
 
 def main() -> None:
@@ -727,16 +612,16 @@ def main() -> None:
     add_run_arguments(parser)
     parser.add_argument("--distributed", action="store_true",
                         help="call jax.distributed.initialize() first (multi-host GPU)")
-    args = parser.parse_args()
-    try:  # every value checked before any work starts
-        run = run_from_args(args).validated()
-        P.check_output(run.out, quick=run.quick())
-    except (ValueError, FileNotFoundError) as err:
-        parser.error(str(err))
-    if args.distributed:
-        jax.distributed.initialize()
-    meta = train(run)
-    print(json.dumps({k: meta[k] for k in ("final_step", "wall_time_s", "checkpoints")}))
+
+    def act(args):
+        run = run_from_args(args).validated()  # every value checked before any work starts
+        P.check_output(run.out)
+        if args.distributed:
+            jax.distributed.initialize()
+        meta = train(run)
+        print(json.dumps({k: meta[k] for k in ("final_step", "wall_time_s", "checkpoints")}))
+
+    run_main(parser, act)
 
 
 if __name__ == "__main__":

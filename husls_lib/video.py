@@ -37,7 +37,9 @@ def write_mp4(path, frames: np.ndarray, fps: int) -> Path:
     if frames.ndim != 4 or frames.shape[-1] != 3 or len(frames) == 0:
         raise ValueError(f"frames must be (T>0, H, W, 3), got {frames.shape}")
     ensure_ffmpeg()
+    from husls_lib.writes import atomic_path
+
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    mediapy.write_video(str(path), frames, fps=int(fps))
+    with atomic_path(path) as tmp:  # a killed or failed encode leaves no truncated video
+        mediapy.write_video(str(tmp), frames, fps=int(fps))
     return path

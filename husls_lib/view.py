@@ -171,48 +171,61 @@ def run_viewer(trial, recorder: Recorder, out: Path) -> None:
         print(f"recording ({len(recorder.rows)} steps) -> {out}")
 
 
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """--help with each option's default and the module docstring as written."""
+
+
+def recording_path(out, scenario: str) -> Path:
+    """Where a recording goes: ``out`` if it names an ``.npz`` file, else ``out/<scenario>.npz``
+    (``None``: ``runs/view/<scenario>.npz``)."""
+    if out is None:
+        return P.RUNS_DIR / "view" / f"{scenario}.npz"
+    out = Path(out)
+    return out if out.suffix == ".npz" else out / f"{scenario}.npz"
+
+
 def main() -> None:
     """The command line: ``python -m husls_lib.view --help``."""
     from husls_lib import scenarios as S
-    from husls_lib.train import load_policy
+    from husls_lib.cli import run_main
 
     parser = argparse.ArgumentParser(prog="python -m husls_lib.view", description=__doc__.split("\n")[0],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+                                     formatter_class=_HelpFormatter, epilog=__doc__)
     parser.add_argument("--policy", required=True, type=Path, help="policy folder (data/policies/<name>)")
     parser.add_argument("--scenario", default="baseline", help=f"one of {list(S.SCENARIOS)}")
     parser.add_argument("--seed", type=int, default=0, help="start phase (as in the scenario runner)")
     parser.add_argument("--headless", action="store_true", help="no window: record --seconds and exit")
     parser.add_argument("--seconds", type=float, default=10.0, help="headless: s to record")
     parser.add_argument("--record", nargs="*", default=None, choices=sorted(STREAMS),
-                        help="streams recording from the start (headless default: all)")
-    parser.add_argument("--out", type=Path, default=None, help="recording .npz (default runs/view/<scenario>.npz)")
-    args = parser.parse_args()
-    try:
-        sc = S.get_scenario(args.scenario)
-        if not (np.isfinite(args.seconds) and 0 < args.seconds <= 3600):
-            raise ValueError(f"--seconds {args.seconds!r} must be in (0, 3600]")
-        run = Path(args.policy) / "run.json"
-        if not run.is_file():
-            raise FileNotFoundError(f"--policy {str(args.policy)!r} is not a policy folder (no run.json)")
-        import json
-        variant = json.loads(run.read_text())["variant"]
-        if variant != sc.variant:
-            raise ValueError(f"scenario {args.scenario!r} needs a {sc.variant!r} policy; {args.policy} is {variant!r}")
-        out = args.out or P.RUNS_DIR / "view" / f"{args.scenario}.npz"
-        P.check_output(out.parent, quick=True)
-    except (ValueError, FileNotFoundError) as err:
-        parser.error(str(err))
+                        help="streams recording from the start (None: headless all, window none)")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="recording .npz, or a folder for <scenario>.npz (None: runs/view/<scenario>.npz)")
+    run_main(parser, _main)
+
+
+def _main(args) -> None:
+    """The CLI's work: every value checked before the trial starts."""
+    from husls_lib import policy_files as PF
+    from husls_lib import scenarios as S
+
+    sc = S.get_scenario(args.scenario)
+    if not (np.isfinite(args.seconds) and 0 < args.seconds <= 3600):
+        raise ValueError(f"--seconds {args.seconds!r} must be in (0, 3600]")
+    variant = PF.policy_variant(args.policy)
+    if variant != sc.variant:
+        raise ValueError(f"scenario {args.scenario!r} needs a {sc.variant!r} policy; {args.policy} is {variant!r}")
+    out = recording_path(args.out, args.scenario)
+    P.check_output(out.parent)
     if not args.headless and not has_display():
         print("no display here: use --headless --seconds S --out PATH to record without a window")
         sys.exit(2)
-    trial = S.Trial(args.scenario, load_policy(args.policy), args.seed, S.ScenarioConfig(seeds=(args.seed,)))
+    trial = S.Trial(args.scenario, PF.load_any(args.policy), args.seed, S.ScenarioConfig(seeds=(args.seed,)))
     recorder = Recorder(on=set(args.record) if args.record is not None else (set(STREAMS) if args.headless else set()))
     if args.headless:
         S.save_results(record_headless(trial, recorder, args.seconds), out)
         print(f"recorded {len(recorder.rows)} steps ({recorder.status()}) -> {out}")
     else:
         run_viewer(trial, recorder, out)
-
 
 if __name__ == "__main__":
     main()

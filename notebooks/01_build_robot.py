@@ -24,7 +24,7 @@
 # Run it top to bottom. With `HUSLS_FAST=1` (the test run sets it) images are smaller and the
 # simulation shorter; nothing else changes.
 #
-# ![the composite robot and its arm poses (figures/robot.png, `python -m husls_lib.robot --render figures/robot`)](../figures/robot.png)
+# ![the composite robot and its arm poses (figures/robot.png, `python -m husls_lib.robot --render runs/robot`, published with `python -m husls_lib.ship figure runs/robot robot`)](../figures/robot.png)
 #
 # *Run time on a 2-core laptop-class CPU: 14 s at full size (`HUSLS_FAST=0`), less in fast mode (bench/README.md).*
 

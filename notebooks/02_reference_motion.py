@@ -25,11 +25,11 @@
 #   pendulum with ZMP preview control (Kajita et al. 2003) → swing feet with toe-off → whole-body
 #   inverse kinematics (mink) → one periodic gait cycle, validated.
 #
-# The shipped files in `data/reference/` were written by `python -m husls_lib.reference generate --out data/reference`.
+# The shipped files in `data/reference/` were written by `python -m husls_lib.reference generate` (into `runs/reference`) and published with `python -m husls_lib.ship reference runs/reference`.
 # Generating takes ~10 s, so fast mode generates the same walk; it shortens the PD replay and the
 # video.
 #
-# ![one gait cycle of the shipped reference (figures/reference_cycle.png, `python -m husls_lib.reference plot --out figures/reference_cycle`)](../figures/reference_cycle.png)
+# ![one gait cycle of the shipped reference (figures/reference_cycle.png, `python -m husls_lib.reference plot`, published with `python -m husls_lib.ship figure runs/reference/reference_cycle reference_cycle`)](../figures/reference_cycle.png)
 #
 # *Run time on a 2-core laptop-class CPU: 22 s at full size (`HUSLS_FAST=0`), less in fast mode (bench/README.md).*
 

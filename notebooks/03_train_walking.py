@@ -150,7 +150,7 @@ smoke_policy = make_policy(params, deterministic=True)
 # ![shipped training curves](../figures/training_curves.png)
 #
 # Videos of the shipped policies (side view, the first evaluation episode; written by `python -m
-# husls_lib.evaluate --policy data/policies/<name> --out data/policies/<name>`):
+# husls_lib.evaluate --policy data/policies/<name>` and `python -m husls_lib.ship evaluation runs/eval/<name> data/policies/<name>`):
 # [baseline](../data/policies/baseline/walk.mp4), [curriculum](../data/policies/curriculum/walk.mp4).
 
 # %%

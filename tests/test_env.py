@@ -181,6 +181,9 @@ def test_baseline_env_and_rollout():
     ({"max_site_deviation": float("nan")}, "max_site_deviation nan"),
     ({"variant": "baseline", "arm_motion": CU.ArmMotionConfig()}, "arm_motion needs variant 'sl'"),
     ({"arm_motion": CU.ArmMotionConfig(max_amplitude=2.0)}, "max_amplitude 2.0"),
+    ({"action_scale": float("nan")}, "action_scale nan"),
+    ({"fall_height": -1.0}, "fall_height -1.0"),
+    ({"nthread": 0}, "nthread 0"),
 ])
 def test_bad_config(kwargs, match):
     with pytest.raises(ValueError, match=match):

@@ -30,6 +30,10 @@ def test_wheel_holds_every_subpackage_and_the_assets_and_works_outside_the_repo(
     src = tmp_path / "src"  # a copy, so the build leaves nothing in the checkout
     for name in ("husls_lib", "assets", "data/reference"):
         shutil.copytree(ROOT / name, src / name, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+    for pol in ("baseline", "curriculum"):  # what the wheel takes of a policy: bundle, run.json, log.csv
+        shutil.copytree(ROOT / "data" / "policies" / pol / "bundle", src / "data" / "policies" / pol / "bundle")
+        for f in ("run.json", "log.csv"):
+            shutil.copy(ROOT / "data" / "policies" / pol / f, src / "data" / "policies" / pol / f)
     for name in ("setup.py", "pyproject.toml", "README.md"):
         shutil.copy(ROOT / name, src / name)
     wheels = tmp_path / "wheels"
@@ -50,3 +54,22 @@ def test_wheel_holds_every_subpackage_and_the_assets_and_works_outside_the_repo(
                          capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr[-3000:]
     assert out.stdout.strip().startswith("ok")
+    assert "husls_lib/_bundled/policies/curriculum/bundle/policy.npz" in names
+    # the study runs from the wheel: numpy-bundle policies, outputs under ./runs of the working dir
+    study = subprocess.run([sys.executable, "-c", STUDY, str(site)], cwd=outside, env=env,
+                           capture_output=True, text=True, timeout=600)
+    assert study.returncode == 0, study.stderr[-3000:]
+    assert study.stdout.strip() == "ok", study.stdout[-2000:]
+    assert (outside / "runs" / "figures" / "results.md").is_file()
+    assert (outside / "runs" / "results" / "neutral.npz").is_file()
+
+
+STUDY = """
+import sys
+from husls_lib import reproduce as R, paths
+assert paths.POLICIES_DIR.is_relative_to(paths.BUNDLED_DIR), paths.POLICIES_DIR
+out = R.reproduce(R.ReproduceConfig(seeds=1, duration=0.4), progress=False, scenarios=["baseline", "neutral"])
+assert out["figures"] and all(p.is_file() for p in out["figures"])
+assert not {"jax", "brax", "flax"} & set(sys.modules), sorted(m for m in sys.modules if "jax" in m)
+print("ok")
+"""

@@ -27,8 +27,8 @@ def _write(tmp_path, rows, name="clip.csv"):
 def test_load_csv_converts_quaternion_and_joint_order(tmp_path):
     joints = np.arange(19) / 100.0
     s = np.sin(0.25)
-    path = _write(tmp_path, [_row((1, 2, 3), (0, 0, s, np.cos(0.25)), joints),
-                             _row((1.1, 2, 3), (0, 0, s, np.cos(0.25)), joints)])
+    path = _write(tmp_path, [_row((1, 2, 1.03), (0, 0, s, np.cos(0.25)), joints),
+                             _row((1.1, 2, 1.03), (0, 0, s, np.cos(0.25)), joints)])
     clip = ref.load_csv(path)
     assert clip.n_frames == 2 and clip.fps == 30.0
     np.testing.assert_allclose(clip.root_quat[0], [np.cos(0.25), 0, 0, s])  # w x y z
@@ -45,12 +45,26 @@ def test_load_csv_converts_quaternion_and_joint_order(tmp_path):
     (_row().replace("0,0,1,", "0,nan,1,", 1), r"row 2, column 2 is not finite"),
     (_row().replace("0,0,1,", "inf,0,1,", 1), r"row 2, column 1 is not finite"),
     (_row(quat_xyzw=(0, 0, 0, 0)), r"row 2 has a zero root quaternion"),
+    (_row(quat_xyzw=(0, 0, 0, 2)), r"row 2 has a root quaternion of norm 2"),
+    (_row(root=(0, 0, 5)), r"row 2 has root height 5 m"),
+    (_row(joints=np.r_[0, 0, 0, 100.0, np.zeros(15)]), r"row 2, joint left_knee = 100 rad is outside"),
 ])
 def test_load_csv_rejects_malformed_rows(tmp_path, bad_row, match):
     path = _write(tmp_path, [_row(), bad_row, _row()])
     with pytest.raises(ValueError, match=match) as err:
         ref.load_csv(path)
     assert str(path) in str(err.value)
+
+
+def test_load_csv_refuses_binary_files_and_bad_fps(tmp_path):
+    path = tmp_path / "bin.csv"
+    path.write_bytes(bytes(range(256)) * 4)
+    with pytest.raises(ValueError, match="bin.csv is not a UTF-8 text CSV"):
+        ref.load_csv(path)
+    good = _write(tmp_path, [_row(), _row()])
+    for fps in (float("inf"), 0.0, float("nan"), -30.0):
+        with pytest.raises(ValueError, match="fps .* must be a finite number > 0"):
+            ref.load_csv(good, fps=fps)
 
 
 def test_load_csv_needs_two_frames_and_a_file(tmp_path):
@@ -62,8 +76,9 @@ def test_load_csv_needs_two_frames_and_a_file(tmp_path):
 
 def test_write_then_load_round_trips(tmp_path):
     rng = np.random.default_rng(0)
-    clip = ref.Clip(30.0, rng.normal(size=(5, 3)), Q.normalize(rng.normal(size=(5, 4))),
-                    rng.normal(size=(5, 19)))
+    lim = ref.lafan.joint_limits()  # a plausible clip: root near 1 m, joints inside their ranges
+    clip = ref.Clip(30.0, rng.normal(size=(5, 3)) * 0.1 + [0, 0, 1], Q.normalize(rng.normal(size=(5, 4))),
+                    rng.uniform(lim[:, 0], lim[:, 1], size=(5, 19)))
     back = ref.load_csv(ref.write_csv(tmp_path / "c.csv", clip))
     np.testing.assert_allclose(back.root_pos, clip.root_pos, atol=1e-7)
     np.testing.assert_allclose(np.abs(np.sum(back.root_quat * clip.root_quat, 1)), 1, atol=1e-7)

@@ -27,3 +27,56 @@ def test_functions_stay_short_in_the_loop_modules():
                 if n > 80:
                     long.append(f"{name}:{node.name} ({n} lines)")
     assert not long, long
+
+
+def _module_name(f: Path) -> str:
+    rel = f.relative_to(LIB.parent).with_suffix("")
+    parts = rel.parts[:-1] if rel.name == "__init__" else rel.parts
+    return ".".join(parts)
+
+
+def module_imports() -> dict:
+    """husls_lib module -> the husls_lib modules it imports at module level (function-local
+    imports excluded: they run later and cannot form an import-time cycle)."""
+    names = {_module_name(f): f for f in LIB.rglob("*.py")}
+    graph = {}
+    for name, f in names.items():
+        deps = set()
+        pkg = name if f.name == "__init__.py" else name.rsplit(".", 1)[0]
+        for node in ast.parse(f.read_text()).body:
+            if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+                continue  # annotations only: never imported at run time
+            stmts = [node] + ([n for n in ast.walk(node)] if isinstance(node, (ast.If, ast.Try)) else [])
+            for st in stmts:
+                if isinstance(st, ast.Import):
+                    deps |= {a.name for a in st.names if a.name.startswith("husls_lib")}
+                elif isinstance(st, ast.ImportFrom):
+                    mod = st.module or ""
+                    if st.level:
+                        mod = ".".join(pkg.split(".")[: len(pkg.split(".")) - st.level + 1] + ([mod] if mod else []))
+                    if mod.startswith("husls_lib"):
+                        for a in st.names:  # `from husls_lib import balance` imports the module
+                            deps.add(f"{mod}.{a.name}" if f"{mod}.{a.name}" in names else mod)
+        graph[name] = {d for d in deps if d in names and d != name}
+    return graph
+
+
+def test_no_import_cycles():
+    graph = module_imports()
+    cycles, state = [], {}
+
+    def visit(n, path):
+        state[n] = "open"
+        for d in sorted(graph[n]):
+            if d.startswith(n + "."):  # a package importing its own submodules is not a cycle
+                continue
+            if state.get(d) == "open":
+                cycles.append(" -> ".join(path[path.index(d):] + [d]) if d in path else f"{n} -> {d}")
+            elif d not in state:
+                visit(d, path + [d])
+        state[n] = "done"
+
+    for n in sorted(graph):
+        if n not in state:
+            visit(n, [n])
+    assert not cycles, cycles

@@ -80,6 +80,46 @@ def test_resume_continues_the_run(smoke_run):
     assert saved["train_config"]["policy_layers"] == list(meta["train_config"]["policy_layers"]) == [64, 64]
     _, step = T.latest_checkpoint(out)
     assert step == more["final_step"]
+    # every segment's checkpoints stay listed (and loadable) after a resume
+    assert set(meta["checkpoints"]) < set(saved["checkpoints"]) and saved["checkpoints"][-1] == step
+    for s in saved["checkpoints"]:
+        T.listed_checkpoint(out / T.CKPT_DIR / f"{s:012d}")
+
+
+def test_ctrl_c_records_interrupted(tmp_path, monkeypatch):
+    from brax.training.agents.ppo import train as ppo
+
+    def interrupted(**kw):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(ppo, "train", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        T.train(T.RunConfig(preset="smoke", variant="baseline", out=str(tmp_path / "r")), progress=False)
+    assert json.loads((tmp_path / "r" / T.META_NAME).read_text())["status"] == "interrupted"
+
+
+def test_a_refused_warm_start_leaves_no_folder(tmp_path):
+    with pytest.raises(ValueError, match="more than the env"):  # an sl policy cannot warm-start a baseline
+        T.train(T.RunConfig(preset="smoke", variant="baseline", out=str(tmp_path / "new"),
+                            init_from=str(T.POLICIES_DIR / "curriculum")), progress=False)
+    assert not (tmp_path / "new").exists()
+
+
+def test_cli_refusals_are_one_line(smoke_run, tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    run = _copy_of(smoke_run, tmp_path)
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "empty" / T.META_NAME).write_text("")
+    for args, says in ((["--preset", "smoke", "--out", str(run)], "already holds a training run"),
+                       (["--preset", "smoke", "--out", str(tmp_path / "empty"), "--resume"], "not valid JSON"),
+                       (["--preset", "smoke", "--variant", "baseline", "--out", str(tmp_path / "w"),
+                         "--init-from", str(T.POLICIES_DIR / "curriculum")], "more than the env")):
+        r = subprocess.run([sys.executable, "-m", "husls_lib.train", *args], capture_output=True, text=True,
+                           timeout=300, env=dict(os.environ, HUSLS_FAST="1"))
+        assert r.returncode == 2 and says in r.stderr and "Traceback" not in r.stderr, r.stderr[-1500:]
+    assert not (tmp_path / "w").exists()
 
 
 def test_resume_refuses_another_task(smoke_run):
@@ -108,8 +148,10 @@ def test_missing_and_corrupt_checkpoints(tmp_path):
     with pytest.raises(FileNotFoundError, match="incomplete"):  # no orbax metadata: skipped
         T.load_policy(tmp_path)
     (bad / "_METADATA").write_text("{}")
-    with pytest.raises(ValueError, match="unreadable or corrupt"):
+    with pytest.raises(ValueError, match="not listed with a sha256"):  # no run.json lists it
         T.load_policy(tmp_path)
+    with pytest.raises(ValueError, match="unreadable or corrupt"):
+        T.load_policy(tmp_path, allow_unlisted=True)
 
 
 def _copy_of(smoke_run, tmp_path):

@@ -1,10 +1,11 @@
 """The shipped reference: generate, write and load ``data/reference/``.
 
-Regenerate with ``python -m husls_lib.reference generate --out data/reference`` (writes
-``h1_walk.csv``, ``h1_walk_cycle.npz``, ``h1_walk.json``; the default ``--out`` is
-``runs/reference``). Data files already there that the regenerated arrays match to within
-:data:`KEEP_TOLERANCE` are kept byte for byte (the shipped policies were trained on them), and
-only ``h1_walk.json`` (validation, provenance) is rewritten; ``h1_walk.json`` says which.
+Regenerate with ``python -m husls_lib.reference generate`` (writes ``h1_walk.csv``,
+``h1_walk_cycle.npz``, ``h1_walk.json`` into ``runs/reference``) and publish with ``python -m
+husls_lib.ship reference runs/reference``. Data files (already in ``--out``, else the shipped
+ones) that the regenerated arrays match to within :data:`KEEP_TOLERANCE` are kept byte for byte
+(the shipped policies were trained on them), and only ``h1_walk.json`` (validation, provenance)
+is new; ``h1_walk.json`` says which.
 """
 from __future__ import annotations
 
@@ -22,6 +23,7 @@ from husls_lib.reference.generator import GaitConfig, GeneratedWalk, clip_from_q
 from husls_lib.reference.lafan import write_csv
 from husls_lib.reference.motion import Reference, build_reference
 from husls_lib.paths import REFERENCE_DIR
+from husls_lib.writes import copy_file, write_json
 from husls_lib.reference.validation import format_report, validate
 
 DATA_DIR = REFERENCE_DIR  # the shipped reference files (husls_lib.paths)
@@ -91,11 +93,17 @@ def generate_reference_files(out_dir=DATA_DIR, cfg: GaitConfig | None = None,
     cycle, full = make_references(walk)
     report = validate(walk, cycle, full, replay_seconds=replay_seconds)
     clip = walk.clip(fps=30.0)
-    diff = difference_to_files(out_dir, np.round(clip_rows(clip), 8), cycle)
+    # the data files the policies were trained on are kept byte for byte when the arrays match:
+    # those in out_dir, else the shipped ones (copied into out_dir, so `ship reference` keeps them)
+    against = out_dir if (out_dir / CYCLE_NAME).is_file() else DATA_DIR
+    diff = difference_to_files(against, np.round(clip_rows(clip), 8), cycle)
     kept = diff is not None and diff <= KEEP_TOLERANCE
     if not kept:
         write_csv(out_dir / CSV_NAME, clip)
         cycle.save(out_dir / CYCLE_NAME)
+    elif against != out_dir:
+        for name in (CSV_NAME, CYCLE_NAME):
+            copy_file(against / name, out_dir / name)
     out_dir.mkdir(parents=True, exist_ok=True)
     meta = {"command": f"{COMMAND} --out {repo_relative(out_dir)}", "git_revision": git_revision(),
             "generated_utc": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
@@ -105,7 +113,7 @@ def generate_reference_files(out_dir=DATA_DIR, cfg: GaitConfig | None = None,
             "data_files": (f"kept: the regenerated arrays match them to {diff:.1e} (<= {KEEP_TOLERANCE:g})"
                            if kept else "written by this command"),
             "validation": report}
-    (out_dir / META_NAME).write_text(json.dumps(meta, indent=1))
+    write_json(out_dir / META_NAME, meta)
     if progress:
         print(format_report(report))
     return report

@@ -146,12 +146,13 @@ class Reference:
     # ------------------------------------------------------------------- files --
     def save(self, path) -> Path:
         """Write ``.npz`` (arrays, readable with ``allow_pickle=False``) with JSON metadata."""
+        from husls_lib.writes import savez
+
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         meta = {"dt": self.dt, "loop": self.loop, "source": self.source,
                 "joints": list(C.H1_POLICY_JOINTS), "sites": list(SITE_KEYS),
                 "ref_site": REF_SITE}
-        np.savez_compressed(path, qpos=self.qpos, qvel=self.qvel, site_pos=self.site_pos,
+        savez(path, qpos=self.qpos, qvel=self.qvel, site_pos=self.site_pos,
                             site_quat=self.site_quat, site_vel=self.site_vel, com=self.com,
                             contact=self.contact, cycle_shift=self.cycle_shift,
                             meta=np.asarray(json.dumps(meta)))

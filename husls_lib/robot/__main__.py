@@ -18,14 +18,16 @@ def main() -> None:
                         help="solve constants.ARM_POSE_TARGETS and print ARM_POSES")
     parser.add_argument("--table", action="store_true", help="print DoF and mass tables")
     parser.add_argument("--render", type=Path, default=None, metavar="PATH",
-                        help="write the overview figure (views + arm poses) as PATH.png/.pdf "
-                             "(figures/robot: the shipped one)")
-    args = parser.parse_args()
+                        help="write the overview figure (views + arm poses) as PATH.png/.pdf (publish "
+                             "it as figures/robot with `python -m husls_lib.ship figure PATH robot`)")
+    from husls_lib.cli import run_main
+
+    run_main(parser, lambda args: _main(parser, args))
+
+
+def _main(parser, args) -> None:
     if args.render is not None:
-        try:
-            P.check_output(args.render.parent, quick=False, flag="--render")
-        except ValueError as err:
-            parser.error(str(err))
+        P.check_output(args.render.parent, flag="--render")
         from husls_lib.figures import robot_overview, save
 
         print("figure ->", ", ".join(str(p) for p in save(robot_overview(), args.render)))

@@ -1,0 +1,385 @@
+"""The one door into the shipped folders (``data/``, ``figures/``).
+
+Every command writes under ``runs/`` (its default; a shipped folder as ``--out`` is refused).
+This command publishes a finished run: it checks that the run is *complete* (every study cell,
+every evaluation condition and cross-physics row, the whole sweep grid, a training run that
+finished), copies it beside the shipped folder and swaps it in with ``os.replace``::
+
+    python -m husls_lib.ship policy runs/NAME NAME [--experiment] [--stopped]
+    python -m husls_lib.ship evaluation runs/eval/NAME data/policies/NAME
+    python -m husls_lib.ship bundle runs/bundles/NAME data/policies/NAME
+    python -m husls_lib.ship results runs/results runs/figures
+    python -m husls_lib.ship sweep runs/results/gain_sweep.json
+    python -m husls_lib.ship reference runs/reference
+    python -m husls_lib.ship figure runs/robot robot            # or reference_cycle
+    python -m husls_lib.ship refresh data/policies/NAME          # relative paths, digests
+
+A source folder that another process is writing (its lock is held) is refused.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import tempfile
+from pathlib import Path
+
+from husls_lib import paths as P
+from husls_lib import writes as W
+
+SKIP = (W.LOCK_NAME,)  # never shipped
+
+
+def _read_json(path) -> dict:
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} does not exist")
+    try:
+        return json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise ValueError(f"{path} is not valid JSON ({err})") from None
+
+
+def _source(path, what: str) -> Path:
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"{what} {str(p)!r} does not exist")
+    folder = p if p.is_dir() else p.parent
+    if W.is_locked(folder):
+        raise ValueError(f"{folder} is being written by another process: ship it when that run ends")
+    return p
+
+
+def swap_folder(src_files: dict, dest) -> Path:
+    """Make folder ``dest`` hold exactly ``src_files`` (relative name -> source path): built in
+    a staging folder beside it, then swapped in by two renames (the old folder is removed after)."""
+    dest = Path(dest)
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=W.STAGING_PREFIX + dest.name + "-", dir=dest.parent))
+    try:
+        for rel, src in src_files.items():
+            (stage / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(src, stage / rel)
+        old = None
+        if dest.exists():
+            old = dest.parent / f"{W.STAGING_PREFIX}old-{dest.name}-{stage.name[-8:]}"
+            dest.rename(old)
+        stage.rename(dest)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    finally:
+        if stage.exists():
+            shutil.rmtree(stage, ignore_errors=True)
+    return dest
+
+
+def replace_files(src_files: dict, dest_dir) -> list[Path]:
+    """Copy ``src_files`` (name -> source) into ``dest_dir``: each copied beside its target
+    first, then every target replaced (``os.replace``) once all copies exist."""
+    dest_dir = Path(dest_dir)
+    dest_dir.mkdir(parents=True, exist_ok=True)
+    staged = []
+    try:
+        for name, src in src_files.items():
+            tmp = dest_dir / f"{W.TMP_PREFIX}{name}"
+            shutil.copyfile(src, tmp)
+            staged.append((tmp, dest_dir / name))
+        for tmp, target in staged:
+            tmp.replace(target)
+    finally:
+        for tmp, _ in staged:
+            tmp.unlink(missing_ok=True)
+    return [t for _, t in staged]
+
+
+# ----------------------------------------------------------------------------- kinds --
+def ship_policy(run, name: str, experiment: bool = False, stopped: bool = False) -> Path:
+    """A training run -> ``data/policies/<name>`` (or ``data/experiments/<name>``) with its newest
+    listed checkpoint (digest checked), its log up to that step and its run.json. The run must
+    have finished (``stopped``: or have been stopped / interrupted)."""
+    from husls_lib import policy_files as PF
+
+    run = _source(run, "training run").resolve()
+    if P.is_shipped(run):
+        raise ValueError(f"{run} is already shipped; ship a run from runs/")
+    meta = _read_json(run / PF.META_NAME)
+    allowed = ("finished", "stopped", "interrupted", "running") if stopped else ("finished",)
+    if meta.get("status") not in allowed:
+        raise ValueError(f"{run}: status {meta.get('status')!r}; only a finished run is shipped "
+                         "(--stopped also takes one that was stopped or interrupted)")
+    if not name or "/" in name or name.startswith("."):
+        raise ValueError(f"name {name!r} must be a plain folder name")
+    ckpt, step = PF.listed_checkpoint(run)
+    dest = (P.DATA_DIR / "experiments" if experiment else P.POLICIES_DIR) / name
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        shutil.copy(run / PF.LOG_NAME, tmp / PF.LOG_NAME)
+        dropped = PF.truncate_log(tmp / PF.LOG_NAME, step)
+        if meta["status"] != "finished":
+            meta["status"] = "stopped"
+        meta.update(checkpoints=[step], shipped_from=P.repo_relative(run), shipped_step=step,
+                    log_rows_dropped_past_checkpoint=dropped,
+                    checkpoint_sha256={str(step): meta["checkpoint_sha256"][str(step)]})
+        (tmp / PF.META_NAME).write_text(json.dumps(relativize(meta), indent=1, allow_nan=False))
+        files = {PF.LOG_NAME: tmp / PF.LOG_NAME, PF.META_NAME: tmp / PF.META_NAME}
+        for f in sorted(p for p in ckpt.rglob("*") if p.is_file()):
+            files[f"{PF.CKPT_DIR}/{ckpt.name}/{f.relative_to(ckpt).as_posix()}"] = f
+        swap_folder(files, dest)
+    PF.relative_commit_marker(dest / PF.CKPT_DIR / ckpt.name)
+    PF.listed_checkpoint(dest)  # the shipped copy verifies
+    return dest
+
+
+def ship_evaluation(eval_dir, policy_dir, name: str | None = None) -> Path:
+    """``evaluation.json`` (+ ``walk.mp4``) of a full-size evaluation with every condition of the
+    policy's variant and every cross-physics row -> the shipped policy folder it evaluated (the
+    checkpoint's digest must match). ``name``: another file name (e.g. an extra gain)."""
+    from husls_lib import evaluate as EV
+    from husls_lib import policy_files as PF
+
+    eval_dir, policy_dir = _source(eval_dir, "evaluation folder"), Path(policy_dir)
+    if not P.is_shipped(policy_dir) or not (policy_dir / PF.META_NAME).is_file():
+        raise ValueError(f"{policy_dir} is not a shipped policy folder (data/policies/<name>)")
+    result = _read_json(eval_dir / EV.EVAL_NAME)
+    check_evaluation(result, eval_dir / EV.EVAL_NAME)
+    _, step = PF.listed_checkpoint(policy_dir)
+    want = _read_json(policy_dir / PF.META_NAME)["checkpoint_sha256"][str(step)]
+    if result.get("checkpoint_sha256") != want:
+        raise ValueError(f"{eval_dir / EV.EVAL_NAME} evaluated checkpoint {result.get('checkpoint_sha256')!r}, "
+                         f"{policy_dir} ships {want!r}: evaluate the shipped policy")
+    result.update(shipped_from=P.repo_relative(eval_dir), policy=P.repo_relative(policy_dir))
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / EV.EVAL_NAME
+        out.write_text(json.dumps(result, indent=1, allow_nan=False))
+        files = {name or EV.EVAL_NAME: out}
+        if name is None and (eval_dir / EV.VIDEO_NAME).is_file():
+            files[EV.VIDEO_NAME] = eval_dir / EV.VIDEO_NAME
+        replace_files(files, policy_dir)
+    return policy_dir / (name or EV.EVAL_NAME)
+
+
+def check_evaluation(result: dict, path) -> None:
+    """``ValueError`` naming ``path`` unless ``result`` is a full-size evaluation with every
+    condition of its variant and every cross-physics row of its config."""
+    import dataclasses
+
+    from husls_lib import evaluate as EV
+
+    try:
+        cfg = EV.EvalConfig(**{k: v for k, v in result["config"].items()
+                               if k in {f.name for f in dataclasses.fields(EV.EvalConfig)}
+                               and k not in ("balancer", "arm_motion")})
+        variant = result["variant"]
+        have = [r["condition"] for r in result["conditions"]]
+        cross = {(r["condition"], r["physics"]) for r in result["cross_physics"]}
+    except (KeyError, TypeError) as err:
+        raise ValueError(f"{path} is not an evaluation file (missing {err})") from None
+    if not cfg.full_size:
+        raise ValueError(f"{path}: {cfg.episodes} episodes of {cfg.duration:g} s is a quick look; "
+                         "the shipped evaluation has 100 of 10 s")
+    want = EV.conditions_for(variant, cfg)
+    if sorted(have) != sorted(want):
+        raise ValueError(f"{path}: conditions {have}, a shipped evaluation has {want}")
+    held = [c for c in want if EV.condition_spec(c)[2] is None]
+    missing = [(c, p) for c in held for p in EV.EvalConfig().cross_physics if (c, p) not in cross]
+    if missing:
+        raise ValueError(f"{path}: cross-physics rows missing: {missing}")
+
+
+def ship_bundle(bundle_dir, policy_dir) -> Path:
+    """A numpy bundle (validated by :func:`husls_lib.bundle.load`) of the shipped policy's own
+    checkpoint -> ``<policy_dir>/bundle``."""
+    from husls_lib import bundle as BU
+    from husls_lib import policy_files as PF
+
+    bundle_dir = _source(bundle_dir, "bundle folder")
+    BU.load(bundle_dir)
+    meta = _read_json(bundle_dir / BU.META)
+    _, step = PF.listed_checkpoint(policy_dir)
+    want = _read_json(Path(policy_dir) / PF.META_NAME)["checkpoint_sha256"][str(step)]
+    if meta.get("checkpoint_sha256") != want:
+        raise ValueError(f"{bundle_dir / BU.META} was exported from checkpoint {meta.get('checkpoint_sha256')!r}, "
+                         f"{policy_dir} ships {want!r}")
+    return swap_folder({BU.NPZ: bundle_dir / BU.NPZ, BU.META: bundle_dir / BU.META}, Path(policy_dir) / "bundle")
+
+
+def ship_results(results_dir, figures_dir) -> list[Path]:
+    """Every study cell's ``<cell>.npz`` (self-consistent, one trial setting, full size) ->
+    ``data/results``; ``results.md``/``.csv`` (whose recorded input digests match those files)
+    and every results figure -> ``figures/``."""
+    from husls_lib import reproduce as R
+    from husls_lib import scenarios as S
+
+    results_dir, figures_dir = _source(results_dir, "results folder"), _source(figures_dir, "figures folder")
+    npz = {f"{c}.npz": results_dir / f"{c}.npz" for c in S.SCENARIOS}
+    missing = [n for n, p in npz.items() if not p.is_file()]
+    if missing:
+        raise ValueError(f"{results_dir}: study cells missing: {missing}; run `python -m husls_lib.reproduce`")
+    settings = set()
+    for name, path in npz.items():
+        res = S.load_results(path, cell=name[:-4])
+        settings.add((res["meta"]["duration_s"], tuple(res["meta"]["seeds"])))
+    if len(settings) != 1:
+        raise ValueError(f"{results_dir}: the cells were run with different trial settings {sorted(settings)}")
+    (duration, seeds), = settings
+    if not R.ReproduceConfig(seeds=len(seeds), duration=duration).full_size:
+        raise ValueError(f"{results_dir}: {len(seeds)} trials of {duration:g} s is a quick look, below the study's size")
+    digests = R.input_digests(npz.values())
+    recorded = R.recorded_digests(figures_dir / "results.md")
+    if recorded != digests:
+        raise ValueError(f"{figures_dir / 'results.md'} was made from other result files than {results_dir} "
+                         f"(recorded {recorded}, found {digests})")
+    figs = {f"{n}.{ext}": figures_dir / f"{n}.{ext}" for n in R.FIGURE_NAMES for ext in ("png", "pdf")}
+    figs.update({n: figures_dir / n for n in ("results.md", "results.csv")})
+    missing = [n for n, p in figs.items() if not p.is_file()]
+    if missing:
+        raise ValueError(f"{figures_dir}: files missing: {missing}")
+    return replace_files(npz, P.RESULTS_DIR) + replace_files(figs, P.FIGURES_DIR)
+
+
+def ship_sweep(path) -> Path:
+    """A gain sweep with the whole grid (off + every variant x every default gain) on the full
+    tuning set -> ``data/results/gain_sweep.json``."""
+    from husls_lib import scenarios as S
+
+    path = _source(path, "sweep file")
+    sweep = _read_json(path)
+    try:
+        cells = {(r["variant"], float(r["gain"])) for r in sweep["rows"]}
+        seeds, duration = list(sweep["seeds"]), float(sweep["duration_s"])
+    except (KeyError, TypeError) as err:
+        raise ValueError(f"{path} is not a sweep file (missing {err})") from None
+    want = {(v, float(g)) for v in S.SWEEP_VARIANTS for g in S.SWEEP_GAINS}
+    if not want <= cells or len(sweep["rows"]) != len(want) + 1:
+        raise ValueError(f"{path}: {len(sweep['rows'])} rows; the shipped sweep is off + {len(S.SWEEP_VARIANTS)} "
+                         f"variants x {len(S.SWEEP_GAINS)} gains (missing {sorted(want - cells)})")
+    if seeds != list(S.SWEEP_SEEDS) or duration < 10.0:
+        raise ValueError(f"{path}: seeds {seeds}, {duration:g} s; the shipped sweep uses {list(S.SWEEP_SEEDS)} of >= 10 s")
+    return replace_files({S.SWEEP_FILE: path}, P.RESULTS_DIR)[0]
+
+
+def ship_reference(folder) -> list[Path]:
+    """A reference generated at the default gait size whose validation passed -> ``data/reference``."""
+    from husls_lib.reference.files import CSV_NAME, CYCLE_NAME, META_NAME
+    from husls_lib.reference.generator import GaitConfig
+
+    folder = _source(folder, "reference folder")
+    meta = _read_json(folder / META_NAME)
+    files = {n: folder / n for n in (CSV_NAME, CYCLE_NAME, META_NAME)}
+    missing = [n for n, p in files.items() if not p.is_file()]
+    if missing:
+        raise ValueError(f"{folder}: files missing: {missing}")
+    if meta.get("gait_config", {}).get("n_cycles") != GaitConfig.n_cycles:
+        raise ValueError(f"{folder / META_NAME}: {meta.get('gait_config', {}).get('n_cycles')} cycles; "
+                         f"the shipped reference walks {GaitConfig.n_cycles}")
+    return replace_files(files, P.REFERENCE_DIR)
+
+
+SHIPPED_FIGURES = ("robot", "reference_cycle")  # the figures not made by reproduce
+
+
+def ship_figure(stem, name: str) -> list[Path]:
+    """``<stem>.png`` + ``<stem>.pdf`` -> ``figures/<name>.*`` (``name`` in :data:`SHIPPED_FIGURES`)."""
+    if name not in SHIPPED_FIGURES:
+        raise ValueError(f"figure {name!r}: allowed {list(SHIPPED_FIGURES)} (the results figures ship with "
+                         "`ship results`)")
+    stem = Path(stem)
+    files = {f"{name}{ext}": stem.with_suffix(ext) for ext in (".png", ".pdf")}
+    missing = [str(p) for p in files.values() if not p.is_file()]
+    if missing:
+        raise FileNotFoundError(f"figure files missing: {missing}")
+    _source(stem.with_suffix(".png"), "figure")
+    return replace_files(files, P.FIGURES_DIR)
+
+
+# ------------------------------------------------------------------- shipped metadata --
+def relativize(x, roots=(str(P.ROOT) + "/", "/work/main/")):
+    """Strings with an absolute path under the repository (or the machine's old checkout
+    ``/work/main``) made relative, recursively."""
+    if isinstance(x, dict):
+        return {k: relativize(v, roots) for k, v in x.items()}
+    if isinstance(x, list):
+        return [relativize(v, roots) for v in x]
+    if isinstance(x, str):
+        for r in roots:
+            x = x.replace(r, "")
+    return x
+
+
+def refresh(folder) -> None:
+    """Relative paths, checkpoint digests and relative orbax markers for a shipped run folder."""
+    from husls_lib import policy_files as PF
+
+    folder = Path(folder)
+    meta = relativize(_read_json(folder / PF.META_NAME))
+    digests = {}
+    for step, ckpt in PF.complete_checkpoints(folder):
+        PF.relative_commit_marker(ckpt)
+        digests[str(step)] = PF.checkpoint_digest(ckpt)
+    meta["checkpoint_sha256"] = digests
+    meta["checkpoints"] = sorted(int(s) for s in digests)
+    W.write_json(folder / PF.META_NAME, meta)
+    f = folder / "evaluation.json"
+    if f.is_file():
+        W.write_json(f, relativize(_read_json(f)))
+
+
+def main(argv=None) -> None:
+    """The command line: ``python -m husls_lib.ship --help``."""
+    from husls_lib.cli import run_main
+
+    parser = argparse.ArgumentParser(prog="python -m husls_lib.ship", description=__doc__.split("\n")[0],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    sub = parser.add_subparsers(dest="kind", required=True)
+    p = sub.add_parser("policy", help="a finished training run -> data/policies/NAME")
+    p.add_argument("run", type=Path)
+    p.add_argument("name")
+    p.add_argument("--experiment", action="store_true", help="to data/experiments/NAME instead")
+    p.add_argument("--stopped", action="store_true", help="also a run that was stopped or interrupted")
+    p = sub.add_parser("evaluation", help="a full evaluation -> the shipped policy folder it evaluated")
+    p.add_argument("eval_dir", type=Path)
+    p.add_argument("policy_dir", type=Path)
+    p.add_argument("--as", dest="name", default=None, help="file name (default evaluation.json)")
+    p = sub.add_parser("bundle", help="a numpy bundle -> <policy_dir>/bundle")
+    p.add_argument("bundle_dir", type=Path)
+    p.add_argument("policy_dir", type=Path)
+    p = sub.add_parser("results", help="every study cell + figures + results.md -> data/results, figures")
+    p.add_argument("results_dir", type=Path)
+    p.add_argument("figures_dir", type=Path)
+    p = sub.add_parser("sweep", help="the whole gain sweep -> data/results/gain_sweep.json")
+    p.add_argument("path", type=Path)
+    p = sub.add_parser("reference", help="a generated reference -> data/reference")
+    p.add_argument("folder", type=Path)
+    p = sub.add_parser("figure", help=f"one of {list(SHIPPED_FIGURES)} -> figures/")
+    p.add_argument("stem", type=Path, help="path without suffix (.png + .pdf)")
+    p.add_argument("name", choices=SHIPPED_FIGURES)
+    p = sub.add_parser("refresh", help="fix a shipped run folder's metadata (relative paths, digests)")
+    p.add_argument("folders", type=Path, nargs="+")
+
+    def act(a):
+        if a.kind == "policy":
+            done = [ship_policy(a.run, a.name, a.experiment, a.stopped)]
+        elif a.kind == "evaluation":
+            done = [ship_evaluation(a.eval_dir, a.policy_dir, a.name)]
+        elif a.kind == "bundle":
+            done = [ship_bundle(a.bundle_dir, a.policy_dir)]
+        elif a.kind == "results":
+            done = ship_results(a.results_dir, a.figures_dir)
+        elif a.kind == "sweep":
+            done = [ship_sweep(a.path)]
+        elif a.kind == "reference":
+            done = ship_reference(a.folder)
+        elif a.kind == "figure":
+            done = ship_figure(a.stem, a.name)
+        else:
+            for f in a.folders:
+                refresh(f)
+            done = a.folders
+        for d in done:
+            print("shipped ->", P.repo_relative(d))
+
+    run_main(parser, act, argv)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,142 @@
+"""Writes that cannot leave a half-made file, and a lock per output folder.
+
+Every file the package writes (JSON, Markdown/CSV, PNG/PDF, npz, mp4, checkpoint markers) goes
+through :func:`atomic_path`: the bytes go to a temporary file beside the target, which replaces
+the target with ``os.replace`` only once it is complete. A process killed mid-write (or a full
+disk) leaves the old file, never a 0-byte or truncated one. :func:`folder_lock` keeps a second
+process from writing a folder that one is writing (``train --overwrite`` included).
+"""
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+LOCK_NAME = ".husls.lock"       # in a folder being written (held with flock while the process lives)
+STAGING_PREFIX = ".staging-"    # folders of staged writes (paths.staged_writes)
+TMP_PREFIX = ".tmp-"            # temporary files of atomic_path
+
+
+@contextlib.contextmanager
+def atomic_path(path):
+    """``with atomic_path(p) as tmp:`` write the file ``tmp`` (same folder, same suffix); it
+    replaces ``p`` when the block ends without an error, else it is removed and ``p`` is as it
+    was. The folder is created."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=TMP_PREFIX + path.stem + "-", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    tmp = Path(tmp)
+    try:
+        yield tmp
+        with open(tmp, "rb+") as fh:  # on disk before the rename
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def write_text(path, text: str) -> Path:
+    """``path`` holds ``text`` (UTF-8), written atomically."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    return Path(path)
+
+
+def write_json(path, obj, **kw) -> Path:
+    """``obj`` as strict JSON (no NaN: ``ValueError``), indented, written atomically."""
+    kw.setdefault("indent", 1)
+    return write_text(path, json.dumps(obj, allow_nan=False, **kw))
+
+
+def savez(path, compressed: bool = True, **arrays) -> Path:
+    """``np.savez(_compressed)`` of ``arrays`` to ``path`` (must end in .npz), written atomically."""
+    import numpy as np
+
+    path = Path(path)
+    if path.suffix != ".npz":
+        raise ValueError(f"{path}: an npz file must end in .npz")
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            (np.savez_compressed if compressed else np.savez)(fh, **arrays)
+    return path
+
+
+def copy_file(src, dest) -> Path:
+    """Copy ``src`` to ``dest`` atomically (a reader never sees a part of it)."""
+    with atomic_path(dest) as tmp:
+        shutil.copyfile(src, tmp)
+    return Path(dest)
+
+
+def remove_stale(folder) -> list[str]:
+    """Remove leftovers of killed runs in ``folder`` (staging folders, temporary files); returns
+    their names. Call it while holding the folder's lock."""
+    folder = Path(folder)
+    gone = []
+    if folder.is_dir():
+        for p in folder.iterdir():
+            if p.name.startswith(STAGING_PREFIX) and p.is_dir():
+                shutil.rmtree(p, ignore_errors=True)
+                gone.append(p.name)
+            elif p.name.startswith(TMP_PREFIX) and p.is_file():
+                p.unlink(missing_ok=True)
+                gone.append(p.name)
+    return gone
+
+
+@contextlib.contextmanager
+def folder_lock(folder):
+    """``with folder_lock(out):`` this process alone writes ``out`` (created): an exclusive
+    ``flock`` on ``out/.husls.lock``, released when the block ends or the process dies.
+    ``ValueError`` naming the folder (and the holder's pid) if another process holds it. Stale
+    staging folders and temporary files of killed runs are removed once the lock is held; a
+    folder this call created that holds nothing else at the end is removed again."""
+    import fcntl
+
+    folder = Path(folder)
+    created = not folder.exists()
+    folder.mkdir(parents=True, exist_ok=True)
+    fh = open(folder / LOCK_NAME, "a+")
+    try:
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        fh.seek(0)
+        holder = fh.read().strip() or "?"
+        fh.close()
+        raise ValueError(f"{folder} is being written by another process (pid {holder}); wait for it "
+                         "to finish or write elsewhere") from None
+    try:
+        fh.seek(0)
+        fh.truncate()
+        fh.write(str(os.getpid()))
+        fh.flush()
+        remove_stale(folder)
+        yield folder
+    finally:
+        with contextlib.suppress(OSError):
+            fh.truncate(0)
+        if created and [p.name for p in folder.iterdir()] == [LOCK_NAME]:  # refused or failed before
+            with contextlib.suppress(OSError):                           # writing: no empty folder
+                (folder / LOCK_NAME).unlink()
+                folder.rmdir()
+        fh.close()  # closing releases the flock
+
+
+def is_locked(folder) -> bool:
+    """True if another process holds :func:`folder_lock` on ``folder`` now."""
+    import fcntl
+
+    lock = Path(folder) / LOCK_NAME
+    if not lock.is_file():
+        return False
+    with open(lock, "a+") as fh:
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return True
+        fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
+    return False

@@ -1,0 +1,324 @@
+"""husls_lib.ship / writes: one door into the shipped folders, results files that identify
+themselves, atomic writes, locked folders, listed checkpoints, validated bundles.
+
+Each test is one of the attacks of the artefact-safety issue: it fails on the code before it."""
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from husls_lib import bundle as BU
+from husls_lib import paths as P
+from husls_lib import policy_files as PF
+from husls_lib import scenarios as S
+from husls_lib import ship as SH
+from husls_lib import writes as W
+
+ROOT = Path(__file__).resolve().parent.parent
+ENV = dict(os.environ, HUSLS_FAST="1")
+
+
+def _cli(*args, timeout=300):
+    return subprocess.run([sys.executable, "-m", *args], cwd=ROOT, env=ENV, capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def _shipped_status() -> str:
+    return subprocess.run(["git", "status", "--porcelain", "data", "figures"], cwd=ROOT, capture_output=True,
+                          text=True).stdout
+
+
+# ----------------------------------------------------------------------- the door --
+@pytest.mark.parametrize("args", [
+    # full-size subsets that replaced shipped files before
+    ["husls_lib.reproduce", "--seeds", "10", "--duration", "10", "--reuse", "--out", "data/results",
+     "--figures", "figures", "--scenarios", "baseline"],
+    ["husls_lib.evaluate", "--policy", "data/policies/curriculum", "--episodes", "100", "--duration", "10",
+     "--conditions", "neutral", "--no-cross-physics", "--out", "data/policies/curriculum"],
+    ["husls_lib.scenarios", "--sweep", "--variants", "thesis", "--gains", "0.5", "--seeds", "10",
+     "--out", "data/results"],
+    ["husls_lib.scenarios", "--seeds", "10", "--scenarios", "neutral_balanced", "--balancer", "sagittal",
+     "--gain", "0.2", "--out", "data/results"],
+    ["husls_lib.train", "--steps", "1000000", "--variant", "baseline", "--overwrite", "--out",
+     "data/policies/baseline"],
+    ["husls_lib.export", "--policy", "data/policies/baseline", "--out", "data/policies/baseline/bundle"],
+    ["husls_lib.robot", "--render", "figures/robot"],
+    ["husls_lib.reference", "plot", "--out", "figures/reference_cycle"],
+])
+def test_no_command_but_ship_writes_a_shipped_folder(args):
+    before = _shipped_status()
+    r = _cli(*args)
+    assert r.returncode == 2 and "shipped folder" in r.stderr and "Traceback" not in r.stderr, r.stderr[-1500:]
+    assert _shipped_status() == before
+    assert (P.POLICIES_DIR / "baseline" / "checkpoints").is_dir()
+
+
+def test_check_output_refuses_shipped_folders_at_any_size(tmp_path):
+    for p in (P.DATA_DIR, P.RESULTS_DIR, P.POLICIES_DIR / "x", P.FIGURES_DIR / "sub"):
+        with pytest.raises(ValueError, match="shipped folder"):
+            P.check_output(p)
+    assert P.check_output(tmp_path / "new") == tmp_path / "new"
+
+
+# ------------------------------------------------------------ results identify themselves --
+def test_results_files_identify_themselves(tmp_path):
+    src = P.RESULTS_DIR / "neutral.npz"
+    shutil.copy(src, tmp_path / "static_reach.npz")  # a cell copied over another
+    with pytest.raises(ValueError, match=r"static_reach.npz: meta.scenario is 'neutral'"):
+        S.load_results(tmp_path / "static_reach.npz", cell="static_reach")
+    res = S.load_results(src, cell="neutral")
+    cut = {k: (v[:3] if isinstance(v, np.ndarray) and v.ndim and v.shape[0] == 10 else v) for k, v in res.items()}
+    S.save_results(cut, tmp_path / "neutral.npz")  # 3 trials under metadata that claims 10
+    with pytest.raises(ValueError, match="has 3 trials, meta.seeds lists 10"):
+        S.load_results(tmp_path / "neutral.npz")
+    (tmp_path / "junk.npz").write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match="junk.npz is unreadable"):
+        S.load_results(tmp_path / "junk.npz")
+
+
+def test_reuse_refuses_a_file_of_another_cell(tmp_path):
+    from husls_lib import reproduce as RP
+
+    (tmp_path / "r").mkdir()
+    shutil.copy(P.RESULTS_DIR / "neutral.npz", tmp_path / "r" / "static_reach.npz")
+    with pytest.raises(ValueError, match="--reuse: .*static_reach.npz: meta.scenario"):
+        RP.reproduce(RP.ReproduceConfig(seeds=10, duration=10.0), tmp_path / "r", tmp_path / "f", reuse=True,
+                     progress=False, scenarios=["static_reach"])
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    """The shipped study recomputed from copies of its files (--reuse: no simulation)."""
+    from husls_lib import reproduce as RP
+
+    tmp = tmp_path_factory.mktemp("study")
+    (tmp / "results").mkdir()
+    for c in S.SCENARIOS:
+        shutil.copy(P.RESULTS_DIR / f"{c}.npz", tmp / "results" / f"{c}.npz")
+    out = RP.reproduce(RP.ReproduceConfig(seeds=10, duration=10.0), tmp / "results", tmp / "figures",
+                       reuse=True, progress=False)
+    return tmp, out
+
+
+def test_results_md_records_its_inputs_and_ship_checks_them(study, tmp_path, monkeypatch):
+    from husls_lib import reproduce as RP
+
+    tmp, out = study
+    rec = RP.recorded_digests(tmp / "figures" / "results.md")
+    assert set(rec) == {f"{c}.npz" for c in S.SCENARIOS}
+    assert rec == RP.input_digests(tmp / "results" / f"{c}.npz" for c in S.SCENARIOS)
+    assert not list((tmp / "figures").glob(".staging-*")) and not list((tmp / "results").glob(".staging-*"))
+    dest_r, dest_f = tmp_path / "data_results", tmp_path / "figs"
+    monkeypatch.setattr(P, "RESULTS_DIR", dest_r)
+    monkeypatch.setattr(P, "FIGURES_DIR", dest_f)
+    done = SH.ship_results(tmp / "results", tmp / "figures")
+    assert {p.name for p in done} >= {"baseline.npz", "results.md", "factorial.png", "torque_demand.pdf"}
+    assert (dest_r / "neutral.npz").read_bytes() == (tmp / "results" / "neutral.npz").read_bytes()
+    # a subset, or result files that are not the ones the table was made from, are refused
+    sub = tmp_path / "subset"
+    shutil.copytree(tmp / "results", sub)
+    (sub / "neutral_balanced.npz").unlink()
+    with pytest.raises(ValueError, match=r"study cells missing: \['neutral_balanced.npz'\]"):
+        SH.ship_results(sub, tmp / "figures")
+    shutil.copy(tmp / "results" / "neutral_balanced.npz", sub / "neutral_balanced.npz")
+    res = S.load_results(sub / "neutral.npz")
+    S.save_results(dict(res, meta={**res["meta"], "wall_time_s": 0.0}), sub / "neutral.npz")  # other bytes
+    with pytest.raises(ValueError, match="made from other result files"):
+        SH.ship_results(sub, tmp / "figures")
+
+
+def test_ship_refuses_incomplete_sweeps_evaluations_and_running_runs(tmp_path):
+    sweep = json.loads((P.RESULTS_DIR / S.SWEEP_FILE).read_text())
+    part = dict(sweep, rows=sweep["rows"][:2])
+    (tmp_path / "gain_sweep.json").write_text(json.dumps(part))
+    with pytest.raises(ValueError, match="2 rows"):
+        SH.ship_sweep(tmp_path / "gain_sweep.json")
+    ev = json.loads((P.POLICIES_DIR / "curriculum" / "evaluation.json").read_text())
+    one = dict(ev, conditions=ev["conditions"][:1])
+    (tmp_path / "ev").mkdir()
+    (tmp_path / "ev" / "evaluation.json").write_text(json.dumps(one))
+    with pytest.raises(ValueError, match="conditions"):
+        SH.ship_evaluation(tmp_path / "ev", P.POLICIES_DIR / "curriculum")
+    (tmp_path / "ev" / "evaluation.json").write_text(json.dumps(dict(ev, cross_physics=[])))
+    with pytest.raises(ValueError, match="cross-physics rows missing"):
+        SH.ship_evaluation(tmp_path / "ev", P.POLICIES_DIR / "curriculum")
+    (tmp_path / "ev" / "evaluation.json").write_text(json.dumps(dict(ev, checkpoint_sha256="0" * 64)))
+    with pytest.raises(ValueError, match="evaluate the shipped policy"):
+        SH.ship_evaluation(tmp_path / "ev", P.POLICIES_DIR / "curriculum")
+    run = tmp_path / "run"
+    shutil.copytree(P.POLICIES_DIR / "baseline", run, ignore=shutil.ignore_patterns("bundle", "*.mp4"))
+    meta = json.loads((run / "run.json").read_text())
+    (run / "run.json").write_text(json.dumps(dict(meta, status="running")))
+    with pytest.raises(ValueError, match="only a finished run is shipped"):
+        SH.ship_policy(run, "x")
+
+
+def test_ship_policy_swaps_in_a_verified_copy(tmp_path, monkeypatch):
+    data = tmp_path / "data"
+    monkeypatch.setattr(P, "POLICIES_DIR", data / "policies")
+    monkeypatch.setattr(P, "DATA_DIR", data)
+    monkeypatch.setattr(P, "SHIPPED_DIRS", (data,))
+    run = tmp_path / "runs_copy"
+    shutil.copytree(P.ROOT / "data" / "policies" / "baseline", run, ignore=shutil.ignore_patterns("bundle", "*.mp4"))
+    meta = json.loads((run / "run.json").read_text())
+    (run / "run.json").write_text(json.dumps(dict(meta, status="finished")))
+    (data / "policies" / "b").mkdir(parents=True)
+    (data / "policies" / "b" / "stale.txt").write_text("old")
+    dest = SH.ship_policy(run, "b")
+    assert not (dest / "stale.txt").exists() and PF.listed_checkpoint(dest)[1] == meta["checkpoints"][-1]
+    assert json.loads((dest / "run.json").read_text())["shipped_from"]
+    assert not [p for p in dest.parent.iterdir() if p.name.startswith(".staging-")]
+
+
+# ------------------------------------------------------------------ atomic writes, locks --
+def test_a_failed_write_leaves_the_old_file(tmp_path):
+    f = tmp_path / "run.json"
+    W.write_json(f, {"a": 1})
+    with pytest.raises(ValueError):
+        W.write_json(f, {"a": float("nan")})  # refused before a byte is written
+    with pytest.raises(OSError):
+        with W.atomic_path(f) as tmp:
+            tmp.write_text("{half")
+            raise OSError(28, "No space left on device")  # a full disk mid-write
+    assert json.loads(f.read_text()) == {"a": 1} and [p.name for p in tmp_path.iterdir()] == ["run.json"]
+
+
+def test_a_killed_writer_leaves_no_partial_figure(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from husls_lib import figures as F
+
+    fig = plt.figure()
+    F.save(fig, tmp_path / "a")
+    old = (tmp_path / "a.png").read_bytes()
+    code = ("import os, signal, matplotlib; matplotlib.use('Agg'); import matplotlib.pyplot as plt; "
+            "from husls_lib import figures as F; fig = plt.figure(); "
+            "fig.savefig = lambda p, **k: (open(p, 'wb').write(b'x'), os.kill(os.getpid(), signal.SIGKILL)); "
+            f"F.save(fig, {str(tmp_path / 'a')!r})")
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, timeout=120)
+    assert r.returncode == -9
+    assert (tmp_path / "a.png").read_bytes() == old  # not a 0-byte or 1-byte PNG
+    with W.folder_lock(tmp_path):  # the next writer clears the killed one's temporary file
+        assert not [p for p in tmp_path.iterdir() if p.name.startswith(W.TMP_PREFIX)]
+
+
+def test_stale_staging_folders_go_at_the_next_start(tmp_path):
+    (tmp_path / ".staging-abc").mkdir()
+    (tmp_path / ".staging-abc" / "x.npz").write_bytes(b"1")
+    with W.folder_lock(tmp_path):
+        assert not (tmp_path / ".staging-abc").exists()
+
+
+def _hold_lock(folder, seconds=60):
+    code = (f"import time; from husls_lib import writes as W\nwith W.folder_lock({str(folder)!r}):\n"
+            f"    print('held', flush=True); time.sleep({seconds})")
+    proc = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "held"
+    return proc
+
+
+def test_a_second_writer_is_refused(tmp_path):
+    from husls_lib import train as T
+
+    run = tmp_path / "run"
+    shutil.copytree(P.POLICIES_DIR / "baseline", run, ignore=shutil.ignore_patterns("bundle", "*.mp4"))
+    before = sorted(p.relative_to(run) for p in run.rglob("*"))
+    proc = _hold_lock(run)
+    try:
+        assert W.is_locked(run)
+        with pytest.raises(ValueError, match=r"being written by another process \(pid \d+\)"):
+            T.train(T.RunConfig(preset="smoke", variant="baseline", out=str(run), overwrite=True), progress=False)
+        with pytest.raises(ValueError, match="being written by another process"):
+            SH.ship_policy(run, "x")
+    finally:
+        proc.kill()
+        proc.wait()
+    after = sorted(p.relative_to(run) for p in run.rglob("*") if p.name != W.LOCK_NAME)
+    assert after == before  # nothing deleted
+    time.sleep(0.1)
+    assert not W.is_locked(run)  # a dead holder releases it
+
+
+# ----------------------------------------------------------------- listed checkpoints --
+def test_only_listed_checkpoints_load(tmp_path):
+    run = tmp_path / "baseline"
+    shutil.copytree(P.POLICIES_DIR / "baseline", run, ignore=shutil.ignore_patterns("bundle", "*.mp4"))
+    ckpt, step = PF.latest_checkpoint(run)
+    shutil.copytree(ckpt, run / "checkpoints" / f"{step + 1:012d}")  # a complete, unlisted newer one
+    with pytest.raises(ValueError, match="is not listed with a sha256"):
+        PF.load_policy(run)
+    assert PF.listed_checkpoint(run, allow_unlisted=True)[1] == step + 1
+    shutil.rmtree(run / "checkpoints" / f"{step + 1:012d}")
+    meta = json.loads((run / "run.json").read_text())
+    (run / "run.json").write_text(json.dumps(dict(meta, variant="sl")))  # run.json and checkpoint disagree
+    with pytest.raises(ValueError, match="contradicts itself"):
+        PF.load_policy(run)
+    from husls_lib import export as EX
+
+    with pytest.raises(ValueError, match="contradicts itself"):
+        EX.export(run, tmp_path / "bundle")
+    (run / "run.json").write_text("")  # a 0-byte run.json (full disk)
+    with pytest.raises(ValueError, match="run.json is not valid JSON"):
+        PF.policy_variant(run)
+
+
+# -------------------------------------------------------------------- bundle validation --
+def _spoiled_bundle(tmp_path, **changes):
+    out = tmp_path / "b"
+    shutil.copytree(P.POLICIES_DIR / "baseline" / "bundle", out, dirs_exist_ok=True)
+    with np.load(out / BU.NPZ) as z:
+        arrays = {k: z[k] for k in z.files}
+    for k, v in changes.items():
+        arrays[k] = v(arrays[k]) if callable(v) else v
+    np.savez(out / BU.NPZ, **arrays)
+    return out
+
+
+def test_bundle_validates_at_load(tmp_path, monkeypatch):
+    nan = _spoiled_bundle(tmp_path, W1=lambda w: np.where(np.arange(w.size).reshape(w.shape) == 5, np.nan, w))
+    with pytest.raises(ValueError, match=r"b/policy.npz: non-finite values in \['W1'\]"):
+        BU.load(nan)
+    with pytest.raises(ValueError, match="obs_std has 1 values <= 0"):
+        BU.load(_spoiled_bundle(tmp_path, obs_std=lambda s: np.where(np.arange(s.size) == 0, 0.0, s)))
+    with pytest.raises(ValueError, match=r"W1 is float\d+ \(256, 7\)"):  # a middle layer, refused at load
+        BU.load(_spoiled_bundle(tmp_path, W1=np.zeros((256, 7))))
+    big = _spoiled_bundle(tmp_path, W0=np.zeros((59, 256)))
+    with np.load(big / BU.NPZ) as z:
+        arrays = {k: z[k] for k in z.files}
+    arrays["W0"] = np.zeros((4000, 256), np.float32)  # far larger than the header's expected shape
+    np.savez_compressed(big / BU.NPZ, **arrays)
+    read = []
+    monkeypatch.setattr(np, "load", lambda *a, **k: read.append(a) or pytest.fail("array data read"))
+    with pytest.raises(ValueError, match=r"W0 is float32 \(4000, 256\)"):
+        BU.load(big)
+    assert not read
+
+
+def test_every_shipped_json_is_strict():
+    def refuse(c):
+        raise ValueError(f"bare {c}")
+    for f in sorted(list(P.DATA_DIR.rglob("*.json")) + list(P.FIGURES_DIR.rglob("*.json"))):
+        try:
+            json.loads(f.read_text(), parse_constant=refuse)
+        except ValueError as err:
+            pytest.fail(f"{f.relative_to(P.ROOT)}: {err}")
+
+
+def test_a_refused_command_leaves_no_folder(tmp_path):
+    with pytest.raises(ValueError, match="boom"):
+        with W.folder_lock(tmp_path / "new"):
+            raise ValueError("boom")
+    assert not (tmp_path / "new").exists()
+    r = _cli("husls_lib.evaluate", "--policy", "data/policies/baseline", "--conditions", "neutral",
+             "--out", str(tmp_path / "ev"))  # neutral needs an sl policy: refused inside evaluate()
+    assert r.returncode == 2 and "needs a 'sl' policy" in r.stderr and "Traceback" not in r.stderr, r.stderr[-800:]
+    assert not (tmp_path / "ev").exists()

@@ -134,14 +134,16 @@ def com_cos_distance_time(results: dict, seed_index: int = 0, path=None):
 
 def stability_analysis(results: dict, dt: float = 0.02, path=None):
     """Left: GCSM boxplot per scenario (means as diamonds). Right: averaged time-normalised
-    recovery cycle (mean +- s.d.) from peak instability to peak."""
+    recovery cycle (mean +- s.d.) from peak instability to peak. The caption under the axes
+    says what each mark is."""
     _check(results, need=())
     plt = _plt()
-    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(11, 3.8))
+    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(11, 4.4))
     names = list(results)
     values = [M.scenario_gcsm(results[n], dt) for n in names]
     ax0.boxplot(values, showfliers=False)
-    ax0.set_xticks(range(1, len(names) + 1), [LABELS.get(n, n) for n in names], fontsize=8)
+    ax0.set_xticks(range(1, len(names) + 1), [LABELS.get(n, n) for n in names], fontsize=8,
+                   rotation=25, ha="right")  # long cell names: slanted so they do not overlap
     for i, v in enumerate(values, start=1):
         if len(v):
             ax0.plot(i, np.mean(v), "D", color=COLOURS.get(names[i - 1], "k"))
@@ -159,7 +161,11 @@ def stability_analysis(results: dict, dt: float = 0.02, path=None):
         ax1.fill_between(u, mean - sd, mean + sd, color=COLOURS.get(name), alpha=0.15)
     ax1.set(xlabel="normalised recovery cycle", ylabel="D (m)", title="Average recovery cycle")
     ax1.legend(fontsize=8)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    fig.text(0.01, 0.01, "Left: GCSM of every gait cycle of every trial per cell; box = quartiles with the "
+             "median line, whiskers = 1.5 IQR (outliers not drawn), diamond = mean. Right: D = |CoM - CoS| "
+             "over a recovery cycle (peak to peak, time-normalised), line = mean, band = ±1 s.d. "
+             "across cycles; n = cycles.", fontsize=7, wrap=True, va="bottom")
     if path is not None:
         save(fig, path)
     return fig

@@ -359,7 +359,8 @@ def make_figures(results: dict, out_dir, policies_dir=None, tables: dict | None 
 # ------------------------------------------------------------------------- the run --
 def trial_settings(result_meta: dict) -> dict:
     """The settings that must agree for results to be combined (from a file's metadata)."""
-    return {k: result_meta.get(k) for k in ("duration_s", "seeds", "sl_mass_kg", "accurate_contacts", "balancer")}
+    return {k: result_meta.get(k) for k in ("duration_s", "seeds", "sl_mass_kg", "accurate_contacts", "balancer",
+                                            "servo_gains")}
 
 
 def expected_settings(name: str, scfg) -> dict:
@@ -369,7 +370,8 @@ def expected_settings(name: str, scfg) -> dict:
     sc = S.get_scenario(name)
     return {"duration_s": scfg.duration, "seeds": list(scfg.seeds), "sl_mass_kg": scfg.mass_of(sc),
             "accurate_contacts": scfg.accurate_contacts,
-            "balancer": dataclasses.asdict(scfg.balance) if sc.balancer else None}
+            "balancer": dataclasses.asdict(scfg.balance) if sc.balancer else None,
+            "servo_gains": scfg.servo_gains if sc.variant == "sl" else None}
 
 
 def settings_difference(want: dict, have: dict) -> list[str]:

@@ -6,6 +6,8 @@ pose with the balancer on: two things change at once. :data:`SCENARIO_TABLE` add
 that separate them, a 2 x 2 factorial {``static_reach``, ``neutral``} x {balancer off, on}
 beside the unladen ``baseline``; the thesis's names map onto two cells
 (:data:`THESIS_SCENARIOS`: ``static`` = ``static_reach``, ``dynamic`` = ``neutral_balanced``).
+The arm servos are the same in every laden cell (``ScenarioConfig.servo_gains``), so a
+balanced cell differs from its unbalanced twin in the law alone.
 
 Trials run on native MuJoCo (4 ms physics, 5 substeps per 20 ms control step, the training
 env's actuators and observation code; by default with full robot-floor contacts and 50
@@ -82,6 +84,7 @@ def get_scenario(name: str) -> Scenario:
 FIELDS = ("time", "com", "cos", "d_xy", "phase", "contact", "grf_z", "base_pos", "base_quat",
           "sl_q", "sl_tau", "tau", "qpos", "valid")
 OPTIONAL_FIELDS = ("qvel", "d_cmd", "sl_target")  # recorded since 2026-12-15; older result files lack them
+SERVO_GAINS = ("critical", "model")  # ScenarioConfig.servo_gains: the same in every laden cell
 
 
 @dataclasses.dataclass(frozen=True)
@@ -94,6 +97,11 @@ class ScenarioConfig:
     accurate_contacts: bool = True  # full robot-floor contacts, 50 solver iterations (False:
                                     # the training model, 3 iterations: noisier GRFs)
     balance: B.BalanceConfig = B.BalanceConfig()
+    servo_gains: str = "critical"   # arm position servos of *every* laden cell, balanced or not:
+                                    # "critical" (K_p of the model, K_d critically damped at the
+                                    # cell's pose, the thesis's balancer design) or "model" (the
+                                    # model's kv 50/10, as in training); one value for all cells,
+                                    # so "balancer off" differs from "on" in the law alone
 
     def validated(self) -> "ScenarioConfig":
         if not (np.isfinite(self.duration) and 0 < self.duration <= 3600):
@@ -103,6 +111,8 @@ class ScenarioConfig:
         if self.sl_mass is not None and not (np.isfinite(self.sl_mass) and 0 <= self.sl_mass <= C.SL_MASS_MAX):
             raise ValueError(f"sl_mass {self.sl_mass!r} kg must be in 0..{C.SL_MASS_MAX}")
         self.balance.validated()
+        if self.servo_gains not in SERVO_GAINS:
+            raise ValueError(f"servo_gains {self.servo_gains!r}; allowed: {list(SERVO_GAINS)}")
         return self
 
     def mass_of(self, sc: Scenario) -> float:
@@ -129,9 +139,12 @@ def setup(scenario_name: str, cfg: ScenarioConfig):
     robot = build_robot(sc.variant, pose=sc.pose, training=not cfg.accurate_contacts)
     if sc.variant == "sl":
         robot.set_sl_mass(mass)
-    balancer = B.make_balancer(robot, cfg.balance, base_pose=sc.pose) if sc.balancer else None
-    if balancer is not None:
-        B.apply_gains(robot, balancer)
+    # the arm servos are set alike in every laden cell (cfg.servo_gains), so a balanced cell
+    # differs from its unbalanced twin in the law alone (at g = 0 the trajectories are identical)
+    servo = B.make_balancer(robot, cfg.balance, base_pose=sc.pose) if sc.variant == "sl" else None
+    if servo is not None and cfg.servo_gains == "critical":
+        B.apply_gains(robot, servo)
+    balancer = servo if sc.balancer else None
     return trial_task(robot), robot, sc.pose, balancer
 
 
@@ -325,6 +338,10 @@ def run_scenario(scenario: str, policy, cfg: ScenarioConfig = ScenarioConfig(),
                    "control_dt_s": C.CONTROL_DT, "seeds": list(cfg.seeds),
                    "balancer": None if balancer is None else {
                        **dataclasses.asdict(cfg.balance), "kp": balancer.kp.tolist(), "kd": balancer.kd.tolist()},
+                   "servo_gains": cfg.servo_gains if sc.variant == "sl" else None,
+                   "arm_servo_kp_kd": None if sc.variant != "sl" else [
+                       robot.model.actuator_gainprm[robot.idx.ctrl_arm, 0].tolist(),
+                       (-robot.model.actuator_biasprm[robot.idx.ctrl_arm, 2]).tolist()],
                    "actuators": [robot.model.actuator(i).name for i in range(robot.model.nu)]}
     return out
 

@@ -1,11 +1,10 @@
 """Every number the README quotes from a shipped file equals that file's value.
 
 Each quote is built here from the shipped file (written by the command named in it: the
-reference by ``python -m husls_lib.reference generate --out data/reference``, whose own values
-``tests/test_reference.py`` recomputes; the study by ``python -m husls_lib.reproduce --out
-data/results --figures figures``, which ``tests/test_reproduce.py`` recomputes; the walking
-bar by ``python -m husls_lib.evaluate --out data/policies/<name>``; training by ``python -m
-husls_lib.train``) and must appear in README.md verbatim. When a shipped file is regenerated,
+reference by ``python -m husls_lib.reference generate``, whose own values
+``tests/test_reference.py`` recomputes; the study by ``python -m husls_lib.reproduce``, which
+``tests/test_reproduce.py`` recomputes; the walking bar by ``python -m husls_lib.evaluate``;
+training by ``python -m husls_lib.train``; each published with ``python -m husls_lib.ship``) and must appear in README.md verbatim. When a shipped file is regenerated,
 this test names every README number that went stale.
 """
 import csv
@@ -130,6 +129,22 @@ def confirmation_quotes() -> list[str]:
             f"(p = {con['grf_error']['p']:.1g})"]
 
 
+def distance_quotes() -> list[str]:
+    """Mean CoM-CoS distance D of the study's cells (data/results)."""
+    import numpy as np
+
+    from husls_lib import metrics as M
+    from husls_lib import scenarios as S
+
+    def mean_d(cell):
+        r = S.load_results(P.RESULTS_DIR / f"{cell}.npz")
+        return float(np.concatenate([M.trial_d(r, s) for s in range(len(r["valid"]))]).mean())
+    laden = [mean_d(c) for c in S.SCENARIOS if c != "baseline"]
+    span = f"{min(laden):.2f}–{max(laden):.2f} m"
+    return [f"mean CoM–CoS distance D of {span} in the\nladen cells ({mean_d('baseline'):.2f} m unladen",
+            f"while D is {span}, most of it"]
+
+
 def torque_quote() -> list[str]:
     from husls_lib import figures as F
     from husls_lib import reproduce as RP
@@ -187,7 +202,7 @@ def policies_readme_quotes() -> list[str]:
 QUOTES = {  # name -> (file that quotes, quotes built from the shipped files)
     "reference": ("README.md", reference_quotes), "study": ("README.md", study_quotes),
     "sweep": ("README.md", sweep_quotes), "torque": ("README.md", torque_quote),
-    "confirmation": ("README.md", confirmation_quotes),
+    "confirmation": ("README.md", confirmation_quotes), "distance": ("README.md", distance_quotes),
     "walking bar": ("README.md", eval_quotes), "training": ("README.md", training_quotes),
     "policies": ("data/policies/README.md", policies_readme_quotes),
 }

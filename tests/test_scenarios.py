@@ -166,3 +166,29 @@ def test_a_failing_later_scenario_leaves_earlier_files_alone(tmp_path, monkeypat
     S.run_scenarios(["baseline", "neutral"], args, S.ScenarioConfig(duration=0.2, seeds=(0,)), tmp_path)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["baseline.npz", "neutral.npz"]
     assert (tmp_path / "baseline.npz").read_bytes() != b"old"
+
+
+@pytest.mark.parametrize("servo", S.SERVO_GAINS)
+def test_balancer_at_zero_gain_is_balancer_off(servo):
+    """A contrast changes one thing: every laden cell has the same arm servos, so the balanced
+    cell at g = 0 gives the unbalanced cell's trajectories exactly (the shipped curriculum policy)."""
+    import dataclasses
+
+    from husls_lib.policy_files import POLICIES_DIR, load_policy
+
+    policy = load_policy(POLICIES_DIR / "curriculum")
+    cfg = S.ScenarioConfig(duration=1.0, seeds=(0, 5), servo_gains=servo)
+    zero = dataclasses.replace(cfg, balance=dataclasses.replace(cfg.balance, gain=0.0))
+    for pose in ("neutral", "static_reach"):
+        off = S.run_scenario(pose, policy, cfg, progress=False)
+        on0 = S.run_scenario(f"{pose}_balanced", policy, zero, progress=False)
+        for k in ("com", "qpos", "tau", "sl_q", "grf_z"):
+            np.testing.assert_array_equal(on0[k], off[k], err_msg=f"{pose} {k} ({servo})")
+        assert off["meta"]["arm_servo_kp_kd"] == on0["meta"]["arm_servo_kp_kd"]
+        assert off["meta"]["servo_gains"] == on0["meta"]["servo_gains"] == servo
+        on = S.run_scenario(f"{pose}_balanced", policy, cfg, progress=False)  # the law does act
+        assert not np.array_equal(on["sl_q"], off["sl_q"])
+    kd = np.asarray(off["meta"]["arm_servo_kp_kd"][1])
+    assert (np.allclose(kd[:4], 50.0) if servo == "model" else not np.allclose(kd[:4], 50.0))
+    with pytest.raises(ValueError, match="servo_gains 'soft'"):
+        S.ScenarioConfig(servo_gains="soft").validated()

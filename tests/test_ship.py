@@ -322,3 +322,12 @@ def test_a_refused_command_leaves_no_folder(tmp_path):
              "--out", str(tmp_path / "ev"))  # neutral needs an sl policy: refused inside evaluate()
     assert r.returncode == 2 and "needs a 'sl' policy" in r.stderr and "Traceback" not in r.stderr, r.stderr[-800:]
     assert not (tmp_path / "ev").exists()
+
+
+def test_a_run_json_without_variant_is_named(tmp_path):
+    (tmp_path / "run.json").write_text(json.dumps({"status": "finished"}))
+    with pytest.raises(ValueError, match="run.json names no variant"):
+        PF.policy_variant(tmp_path)
+    r = _cli("husls_lib.view", "--policy", str(tmp_path), "--headless", "--seconds", "0.2",
+             "--out", str(tmp_path / "x.npz"))
+    assert r.returncode == 2 and "names no variant" in r.stderr and "Traceback" not in r.stderr, r.stderr[-800:]

@@ -55,3 +55,11 @@ def test_cli_without_a_display_says_so():
     r = subprocess.run([sys.executable, "-m", "husls_lib.view", "--policy", str(POLICIES_DIR / "baseline"),
                         "--scenario", "neutral"], capture_output=True, text=True, env=env, timeout=300)
     assert r.returncode == 2 and "needs a 'sl' policy" in r.stderr
+
+
+def test_recording_path_names_the_file_it_writes(tmp_path):
+    from husls_lib import view as V
+
+    assert V.recording_path(tmp_path / "rec.npz", "neutral") == tmp_path / "rec.npz"
+    assert V.recording_path(tmp_path / "folder", "neutral") == tmp_path / "folder" / "neutral.npz"
+    assert V.recording_path(None, "baseline").name == "baseline.npz"

@@ -277,6 +277,67 @@ def mann_whitney(a, b) -> tuple[float, float]:
     return float(res.statistic), float(res.pvalue)
 
 
+def signed_rank_null(n: int) -> np.ndarray:
+    """(n(n+1)/2 + 1,) exact null distribution of the Wilcoxon signed-rank statistic T+ for n
+    pairs without ties: P(T+ = t), by counting the subsets of ranks {1..n} that sum to t."""
+    if n < 1:
+        raise ValueError(f"n {n!r} must be >= 1")
+    counts = np.zeros(n * (n + 1) // 2 + 1)
+    counts[0] = 1.0
+    for r in range(1, n + 1):
+        counts[r:] = counts[r:] + counts[:-r].copy()
+    return counts / 2.0 ** n
+
+
+def hodges_lehmann_paired(a, b, level: float = 0.95) -> tuple[float, float, float, int]:
+    """Paired effect of ``a`` over ``b`` (same seeds): (estimate, CI low, CI high, pairs). The
+    Hodges-Lehmann estimate is the median of the Walsh averages (d_i + d_j)/2, i <= j, of the
+    differences d = a - b; the CI is the exact distribution-free one that inverts the signed-rank
+    test (Hollander & Wolfe): [W_(C+1), W_(M-C)] of the M sorted Walsh averages, C the largest
+    count with P(T+ <= C) <= (1 - level)/2. Pairs with a NaN are dropped; ``ValueError`` below
+    2 pairs or when no CI of that level exists (too few pairs: 6 for 95 %)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if a.shape != b.shape:
+        raise ValueError(f"paired samples need equal shapes, got {a.shape} and {b.shape}")
+    d = (a - b)[np.isfinite(a) & np.isfinite(b)]
+    n = len(d)
+    if n < 2:
+        raise ValueError(f"need >= 2 finite pairs, got {n}")
+    i, j = np.triu_indices(n)
+    walsh = np.sort((d[i] + d[j]) / 2.0)
+    cdf = np.cumsum(signed_rank_null(n))
+    c = int(np.searchsorted(cdf, (1.0 - level) / 2.0, side="right"))  # P(T+ <= c - 1) <= alpha/2
+    if c < 1:
+        raise ValueError(f"{n} pairs cannot give a {level:.0%} signed-rank CI")
+    return float(np.median(walsh)), float(walsh[c - 1]), float(walsh[len(walsh) - c]), n
+
+
+def holm(pvalues) -> np.ndarray:
+    """Holm-Bonferroni adjusted p-values (same order as ``pvalues``; NaN stays NaN): the k-th
+    smallest of m is multiplied by (m - k + 1), made monotone, capped at 1."""
+    p = np.asarray(pvalues, float)
+    out = np.full(p.shape, np.nan)
+    ok = np.flatnonzero(np.isfinite(p))
+    if not len(ok):
+        return out
+    order = ok[np.argsort(p[ok], kind="stable")]
+    m = len(order)
+    adj = np.minimum(1.0, np.maximum.accumulate(p[order] * (m - np.arange(m))))
+    out[order] = adj
+    return out
+
+
+def paired_sample_size(sd_diff: float, effect: float, alpha: float = 0.05, power: float = 0.8) -> int:
+    """Pairs a two-sided paired test needs to detect a mean difference ``effect`` given the
+    s.d. of the paired differences ``sd_diff``, with ``power``: the normal approximation
+    n = ((z_(1-alpha/2) + z_power) sd / effect)^2, divided by the Wilcoxon test's asymptotic
+    relative efficiency against the t-test for normal data (3/pi), rounded up."""
+    if not (np.isfinite(sd_diff) and sd_diff >= 0 and np.isfinite(effect) and effect != 0):
+        raise ValueError(f"sd_diff {sd_diff!r} must be >= 0 and effect {effect!r} finite and non-zero")
+    z = stats.norm.ppf(1 - alpha / 2) + stats.norm.ppf(power)
+    return int(np.ceil((z * sd_diff / abs(effect)) ** 2 / (3 / np.pi)))
+
+
 # ------------------------------------------------------------ per-scenario helpers --
 def valid_slice(result: dict, seed_index: int) -> np.ndarray:
     """Boolean mask (T,) of the recorded (pre-fall) control steps of one trial."""
@@ -360,3 +421,49 @@ def scenario_lateral_drift(result: dict) -> np.ndarray:
 def scenario_dtw(result: dict, baseline: dict) -> np.ndarray:
     """DTW (sum, m) of each trial's CoM path to the same seed's baseline path (NaN if empty)."""
     return np.asarray([np.nan if r is None else r.distance for r in scenario_dtw_results(result, baseline)])
+
+
+def scenario_dtw_height_removed(result: dict, baseline: dict) -> np.ndarray:
+    """(trials,) DTW (sum, m) of each trial's CoM path to the same seed's baseline path after
+    removing the mean height offset between them (the laden CoM sits higher): the path's z
+    shifted by mean(baseline z) - mean(path z) (NaN if empty)."""
+    out = []
+    for s in range(len(result["valid"])):
+        a = result["com"][s][valid_slice(result, s)].copy()
+        b = baseline["com"][s][valid_slice(baseline, s)]
+        if len(a) and len(b):
+            a[:, 2] += b[:, 2].mean() - a[:, 2].mean()
+            out.append(dtw(a, b).distance)
+        else:
+            out.append(np.nan)
+    return np.asarray(out)
+
+
+def scenario_height_offset(result: dict, baseline: dict) -> np.ndarray:
+    """(trials,) m: mean CoM height of each trial minus the same seed's baseline trial's."""
+    out = []
+    for s in range(len(result["valid"])):
+        a = result["com"][s][valid_slice(result, s)]
+        b = baseline["com"][s][valid_slice(baseline, s)]
+        out.append(a[:, 2].mean() - b[:, 2].mean() if len(a) and len(b) else np.nan)
+    return np.asarray(out)
+
+
+def grf_asymmetry(grf_z: np.ndarray, body_weight: float, threshold: float = 0.05) -> tuple[float, float]:
+    """(right-foot load share, variance asymmetry) of (T, 2) vertical GRFs [left, right] on the
+    contact samples (:func:`contact_samples`): mean F_R / mean (F_L + F_R), and
+    (var F_R - var F_L) / (var F_R + var F_L) (0: both feet vary alike; > 0: the right more)."""
+    g = np.asarray(grf_z, float)
+    g = g[contact_samples(g, body_weight, threshold)]
+    if len(g) < 2:
+        return np.nan, np.nan
+    share = g[:, 1].mean() / g.sum(1).mean()
+    vl, vr = g[:, 0].var(), g[:, 1].var()
+    return float(share), float((vr - vl) / (vr + vl)) if vr + vl > 0 else np.nan
+
+
+def scenario_grf_asymmetry(result: dict) -> tuple[np.ndarray, np.ndarray]:
+    """((trials,), (trials,)) :func:`grf_asymmetry` of each trial's valid part."""
+    rows = [grf_asymmetry(result["grf_z"][s][valid_slice(result, s)], float(result["body_weight"]))
+            for s in range(len(result["valid"]))]
+    return np.asarray([r[0] for r in rows]), np.asarray([r[1] for r in rows])

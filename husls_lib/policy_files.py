@@ -18,6 +18,7 @@ from husls_lib import paths as P
 from husls_lib import writes as W
 
 LOG_NAME, META_NAME, CKPT_DIR = "log.csv", "run.json", "checkpoints"
+PATCH_DIR = "provenance"  # <run>/provenance/segment_<k>_<step>.patch: a dirty tree's diff to its commit
 NET_CONFIG = "ppo_network_config.json"  # written by brax next to each checkpoint
 POLICIES_DIR = P.POLICIES_DIR  # shipped policies
 LOG_COLUMNS_BASE = ("env_steps", "wall_time_s", "steps_per_s", "mean_episode_return",

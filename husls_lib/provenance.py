@@ -15,6 +15,34 @@ def git_revision() -> str:
         return "unknown"
 
 
+def git_state(repo=None) -> dict:
+    """Where the code that runs now lives in git: ``{"commit": full sha, "dirty": bool,
+    "diff_sha256": sha256 of the patch or None, "patch": the patch text or ""}`` for the
+    checkout of ``repo`` (default: husls_lib's). The patch is ``git diff HEAD --binary`` plus
+    every untracked, not ignored file as an addition, so a dirty tree's exact code can be
+    recovered from the commit and the patch. Outside git: commit "unknown", dirty None."""
+    import hashlib
+
+    cwd = Path(repo) if repo is not None else Path(__file__).parent
+
+    def git(*args, check=True):
+        return subprocess.run(["git", *args], capture_output=True, text=True, cwd=cwd, check=check).stdout
+
+    try:
+        commit = git("rev-parse", "HEAD").strip()
+        top = Path(git("rev-parse", "--show-toplevel").strip())
+        patch = git("diff", "HEAD", "--binary")
+        for f in git("ls-files", "--others", "--exclude-standard", "-z").split("\0"):
+            if f:  # untracked files as additions (exit status 1 = "differs", not an error)
+                patch += subprocess.run(["git", "diff", "--no-index", "--binary", "/dev/null", f],
+                                        capture_output=True, text=True, cwd=top).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return {"commit": "unknown", "dirty": None, "diff_sha256": None, "patch": ""}
+    dirty = bool(patch)
+    return {"commit": commit, "dirty": dirty,
+            "diff_sha256": hashlib.sha256(patch.encode()).hexdigest() if dirty else None, "patch": patch}
+
+
 def machine() -> str:
     """One line describing this machine (OS, CPU architecture, Python)."""
     return f"{platform.platform()} ({platform.machine()}, Python {platform.python_version()})"

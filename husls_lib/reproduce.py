@@ -1,6 +1,6 @@
 """One command for the study: scenarios -> metrics -> figures + results table.
 
-    python -m husls_lib.reproduce [--seeds 10] [--duration 10] [--reuse]
+    python -m husls_lib.reproduce [--seeds 30] [--duration 10] [--reuse]
                                   [--out runs/results] [--figures runs/figures]
 
 Runs every cell of :data:`husls_lib.scenarios.SCENARIO_TABLE` (the unladen baseline and the
@@ -53,17 +53,33 @@ FIGURE_NAMES = ("training_curves", "com_trajectories", "com_cos_distance_time", 
 DECLARED_METRICS: dict[str, str] = {
     "dtw": "DTW of the absolute 3-D CoM path to the same seed's baseline path (sum, m)",
     "dtw_detrended": "DTW of the linearly detrended CoM path to the detrended baseline path (sum, m)",
+    "dtw_height_removed": "DTW of the CoM path to the baseline path after removing their mean height "
+                          "offset (sum, m)",
+    "com_height_offset": "mean CoM height minus the same seed's baseline trial's (m): the laden CoM sits higher",
     "lateral_drift": "lateral CoM drift over the trial, world y end minus start (m)",
     "gcsm": "median over the trial's gait cycles of the GCSM, Eq. (gcsm) (m)",
     "grf_error": "GRF phase-plane orientation error to 135 deg, contact samples of the trial (deg)",
+    "grf_right_share": "right foot's share of the vertical load, contact samples (0.5: even)",
+    "grf_variance_asymmetry": "(var F_R - var F_L) / (var F_R + var F_L) of the vertical GRFs, contact "
+                              "samples (0: both feet vary alike); the orientation error tracks it",
 }
+
+
+# Trials per cell, chosen by power before the 30-trial run (2026-12-16) from the 10-trial pilot
+# (the shipped study of that day, servos alike in every cell): the s.d. of the paired differences
+# and the smallest effects of SMALLEST_EFFECTS give, for 80 % power at alpha / m (Bonferroni, the
+# bound Holm's first step uses; m = 14 tests), DTW -47 %: 1 pair; GCSM 2 mm: 29; GRF 1 deg: 166
+# (93 at alpha = 0.05) -- above the <= 10 min budget of `reproduce` on 2 cores, so the GRF claims
+# are powered for their direction only. `results.md` recomputes the table from each run's data.
+DESIGN_TRIALS = 30
+POWER = 0.8
 
 
 @dataclasses.dataclass(frozen=True)
 class ReproduceConfig:
     """Sizes of the reproduction run. Units: s."""
 
-    seeds: int = 10              # trials per scenario (seeds 0..seeds-1)
+    seeds: int = DESIGN_TRIALS   # trials per scenario (seeds 0..seeds-1), chosen by power
     duration: float = 10.0       # s per trial
     alpha: float = 0.05          # significance level of the tests
 
@@ -78,8 +94,8 @@ class ReproduceConfig:
 
     @property
     def full_size(self) -> bool:
-        """True at the study's size (>= 10 trials of >= 10 s): may replace shipped files."""
-        return self.seeds >= 10 and self.duration >= 10.0
+        """True at the study's size (>= DESIGN_TRIALS trials of >= 10 s): what ``ship results`` takes."""
+        return self.seeds >= DESIGN_TRIALS and self.duration >= 10.0
 
 
 # --------------------------------------------------------------------- per trial --
@@ -105,9 +121,12 @@ def per_trial_metrics(results: dict, dt: float = 0.02) -> dict:
         if name != "baseline":
             out["dtw"][name] = M.scenario_dtw(res, base)
             out["dtw_detrended"][name] = M.scenario_dtw_detrended(res, base)
+            out["dtw_height_removed"][name] = M.scenario_dtw_height_removed(res, base)
+            out["com_height_offset"][name] = M.scenario_height_offset(res, base)
         out["lateral_drift"][name] = M.scenario_lateral_drift(res)
         out["gcsm"][name] = M.scenario_gcsm_per_trial(res, dt)
         out["grf_error"][name] = per_trial_grf_error(res)
+        out["grf_right_share"][name], out["grf_variance_asymmetry"][name] = M.scenario_grf_asymmetry(res)
     return out
 
 
@@ -125,24 +144,31 @@ def cell_summaries(per_trial: dict) -> dict:
     return {m: {c: _summary(v) for c, v in cells.items()} for m, cells in per_trial.items()}
 
 
-def compare(a, b, seeds_a=None, seeds_b=None) -> dict:
-    """Test per-trial values ``a`` against ``b``: paired Wilcoxon when both come from the same
-    seeds (start phases), Mann-Whitney U otherwise. Returns {test, n, median_a, median_b,
-    median_diff (paired: median of a - b), p}."""
+def compare(a, b, seeds_a=None, seeds_b=None, level: float = 0.95) -> dict:
+    """Effect first, then the test, of per-trial values ``a`` against ``b``: paired (same seeds,
+    i.e. start phases) the Hodges-Lehmann estimate of a - b with its exact signed-rank CI and the
+    Wilcoxon signed-rank test; unpaired the difference of medians and Mann-Whitney U. Returns
+    {test, n, median_a, median_b, median_diff, effect, effect_low, effect_high, p}."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     paired = (seeds_a is None or seeds_b is None or np.array_equal(seeds_a, seeds_b)) and a.shape == b.shape
     out = {"median_a": float(np.nanmedian(a)) if np.isfinite(a).any() else np.nan,
-           "median_b": float(np.nanmedian(b)) if np.isfinite(b).any() else np.nan}
+           "median_b": float(np.nanmedian(b)) if np.isfinite(b).any() else np.nan,
+           "effect": np.nan, "effect_low": np.nan, "effect_high": np.nan}
     try:
         if paired:
             _, p, n = M.wilcoxon_paired(a, b)
             ok = np.isfinite(a) & np.isfinite(b)
             out.update(test="Wilcoxon (paired)", n=n, p=p, median_diff=float(np.median(a[ok] - b[ok])))
+            try:
+                est, lo, hi, _ = M.hodges_lehmann_paired(a, b, level)
+                out.update(effect=est, effect_low=lo, effect_high=hi)
+            except ValueError:  # too few pairs for a CI of this level
+                pass
         else:
             fa, fb = a[np.isfinite(a)], b[np.isfinite(b)]
             _, p = M.mann_whitney(fa, fb)
             out.update(test="Mann-Whitney", n=min(len(fa), len(fb)), p=p,
-                       median_diff=out["median_a"] - out["median_b"])
+                       median_diff=out["median_a"] - out["median_b"], effect=out["median_a"] - out["median_b"])
     except ValueError:
         out.update(test="too few trials", n=0, p=np.nan, median_diff=np.nan)
     return out
@@ -163,6 +189,14 @@ CLAIMS: dict[str, tuple[str, str, str, str]] = {
     "grf_dynamic": ("grf_error", "neutral_balanced", "static_reach",
                     "dynamic balancing lowers it further (1.95 vs 5.59 deg)"),
 }
+# The smallest effect each claim needs (low - high, in the metric's unit), stated before the run:
+# DTW the thesis's own -47 % of the higher cell's median; GCSM 2 mm; GRF orientation error 1 deg.
+# A claim whose CI excludes it (and is not significant) is "not detected"; one whose CI holds both
+# it and 0 is "inconclusive".
+SMALLEST_EFFECTS: dict[str, tuple[str, float]] = {  # claim -> ("relative" | "absolute", value)
+    "dtw": ("relative", -0.47), "gcsm": ("absolute", -0.002), "gcsm_baseline": ("absolute", -0.002),
+    "grf_static": ("absolute", -1.0), "grf_dynamic": ("absolute", -1.0),
+}
 # the factorial's contrasts: name -> (cell a, cell b); a claim between the two thesis cells
 # is split into the pose effect (balancer off) and the balancer effect (neutral pose)
 CONTRASTS: dict[str, tuple[str, str]] = {
@@ -171,39 +205,142 @@ CONTRASTS: dict[str, tuple[str, str]] = {
     "balancer at neutral: on vs off": ("neutral_balanced", "neutral"),
     "balancer at reach: on vs off": ("static_reach_balanced", "static_reach"),
 }
+# the 2 x 2 factorial's per-seed contrasts (cells: n = neutral, nb = neutral_balanced,
+# r = static_reach, rb = static_reach_balanced), each tested against 0 (signed rank)
+FACTORIAL: dict[str, dict[str, float]] = {
+    "pose main effect (neutral - reach)": {"neutral": 0.5, "neutral_balanced": 0.5,
+                                           "static_reach": -0.5, "static_reach_balanced": -0.5},
+    "balancer main effect (on - off)": {"neutral_balanced": 0.5, "static_reach_balanced": 0.5,
+                                        "neutral": -0.5, "static_reach": -0.5},
+    "interaction (balancer at neutral - at reach)": {"neutral_balanced": 1.0, "neutral": -1.0,
+                                                     "static_reach_balanced": -1.0, "static_reach": 1.0},
+}
+FACTORIAL_METRICS = ("dtw", "gcsm", "grf_error")  # the metrics of the claims between the thesis cells
+VERDICTS = ("reproduced", "reproduced but explained by the pose", "reproduced but explained by the payload",
+            "reproduced; neither factor alone is significant", "contradicted", "not detected", "inconclusive",
+            "not run")
 
 
-def _lower(c: dict, alpha: float) -> bool:
-    return bool(np.isfinite(c["p"]) and c["p"] < alpha and c["median_diff"] < 0)
+def trials_by_power(per_trial: dict, family: int, alpha: float = 0.05, power: float = POWER) -> list[dict]:
+    """Per claim: the s.d. of its paired differences in this run, its smallest effect, and the
+    pairs a paired test needs for ``power`` at ``alpha`` and at ``alpha / family``
+    (:func:`husls_lib.metrics.paired_sample_size`), beside the pairs this run has."""
+    out = []
+    for claim, (metric, low, high, _) in CLAIMS.items():
+        v = per_trial.get(metric, {})
+        if low not in v or high not in v:
+            continue
+        d = np.asarray(v[low], float) - np.asarray(v[high], float)
+        d = d[np.isfinite(d)]
+        sd, eff = float(np.std(d, ddof=1)) if len(d) > 1 else np.nan, smallest_effect(claim, per_trial)
+        need = [M.paired_sample_size(sd, eff, a, power) if np.isfinite(sd) else None for a in (alpha, alpha / family)]
+        out.append({"claim": claim, "metric": metric, "sd_diff": sd, "smallest_effect": eff, "n": len(d),
+                    "n_needed": need[0], "n_needed_family": need[1]})
+    return out
+
+
+def factorial_tests(per_trial: dict, level: float = 0.95) -> list[dict]:
+    """The factorial's main effects and interaction per metric of :data:`FACTORIAL_METRICS`:
+    the per-seed contrast (weights of :data:`FACTORIAL`) against 0, as :func:`compare`."""
+    out = []
+    for metric in FACTORIAL_METRICS:
+        cells = per_trial.get(metric, {})
+        for name, w in FACTORIAL.items():
+            if not set(w) <= set(cells):
+                continue
+            x = sum(wt * np.asarray(cells[c], float) for c, wt in w.items())
+            out.append({"metric": metric, "contrast": name, **compare(x, np.zeros_like(x), level=level)})
+    return out
+
+
+def smallest_effect(claim: str, per_trial: dict) -> float:
+    """The claim's smallest effect (low - high) in the metric's unit (:data:`SMALLEST_EFFECTS`)."""
+    kind, value = SMALLEST_EFFECTS[claim]
+    if kind == "absolute":
+        return value
+    metric, _, high, _ = CLAIMS[claim]
+    return value * float(np.nanmedian(per_trial[metric][high]))
+
+
+def classify(effect: float, low: float, high: float, p_adjusted: float, smallest: float,
+             alpha: float = 0.05) -> str:
+    """A claim's verdict from its effect (low cell - high cell, the claim predicts < 0), the
+    effect's CI, its multiplicity-adjusted p and the smallest effect the claim needs (< 0):
+    significant and negative "reproduced"; significant and positive "contradicted"; otherwise
+    "not detected" when the CI excludes the smallest effect (lies above it), else "inconclusive"
+    (the CI holds both it and 0)."""
+    if np.isfinite(p_adjusted) and p_adjusted < alpha and np.isfinite(effect) and effect != 0:
+        return "reproduced" if effect < 0 else "contradicted"
+    if np.isfinite(low) and low > smallest:
+        return "not detected"
+    return "inconclusive"
+
+
+def verdicts(per_trial: dict, seeds: dict, alpha: float = 0.05, level: float = 0.95) -> tuple[list, list, int]:
+    """(verdict per thesis claim, factorial tests, size of the test family). The claim tests and the factorial's main
+    effects and interaction form one family, Holm-corrected (``p_holm``); each claim's verdict
+    comes from :func:`classify`, refined for a reproduced claim between the two thesis cells by
+    the factorial (the balancer main effect carries it: "reproduced"; only the pose: "explained
+    by the pose"; neither: "neither factor alone") and, for a claim against the baseline, by the
+    unbalanced laden cell (as low as well: "explained by the payload")."""
+    mains = {}
+    for claim, (metric, low, high, _) in CLAIMS.items():
+        v = per_trial.get(metric, {})
+        if low in v and high in v:
+            mains[claim] = compare(v[low], v[high], seeds.get(low), seeds.get(high), level)
+    payload = {}  # claims against the baseline: the static (unbalanced laden) cell against it
+    for claim, (metric, low, high, _) in CLAIMS.items():
+        v = per_trial.get(metric, {})
+        if claim in mains and high == "baseline" and low != "static_reach" and "static_reach" in v:
+            payload[claim] = compare(v["static_reach"], v["baseline"], seeds.get("static_reach"), seeds.get("baseline"), level)
+    fact = factorial_tests(per_trial, level)
+    family = [*mains.values(), *payload.values(), *fact]
+    for t, p in zip(family, M.holm([t["p"] for t in family])):
+        t["p_holm"] = float(p)
+    out = []
+    for claim, (metric, low, high, words) in CLAIMS.items():
+        if claim not in mains:
+            out.append({"claim": claim, "thesis": words, "verdict": "not run", "tests": {}})
+            continue
+        m = mains[claim]
+        small = smallest_effect(claim, per_trial)
+        word = classify(m["effect"], m["effect_low"], m["effect_high"], m["p_holm"], small, alpha)
+        tests = {f"{low} < {high}": m}
+        if word == "reproduced" and {low, high} == {"neutral_balanced", "static_reach"}:
+            f = {t["contrast"]: t for t in fact if t["metric"] == metric}
+            bal, pose = f.get("balancer main effect (on - off)"), f.get("pose main effect (neutral - reach)")
+            sig = lambda t: t is not None and t["p_holm"] < alpha and t["effect"] < 0  # noqa: E731
+            if bal is not None and pose is not None:
+                tests.update({"pose main effect": pose, "balancer main effect": bal})
+                word = ("reproduced" if sig(bal) else "reproduced but explained by the pose" if sig(pose)
+                        else "reproduced; neither factor alone is significant")
+        if word == "reproduced" and claim in payload:
+            tests["static_reach < baseline (payload alone)"] = payload[claim]
+            if payload[claim]["p_holm"] < alpha and payload[claim]["effect"] < 0:
+                word = "reproduced but explained by the payload"
+        out.append({"claim": claim, "thesis": words, "verdict": word, "tests": tests, "smallest_effect": small,
+                    "effect": m["effect"], "effect_low": m["effect_low"], "effect_high": m["effect_high"],
+                    "p": m["p"], "p_holm": m["p_holm"]})
+    return out, fact, len(family)
 
 
 def verdict(per_trial: dict, claim: str, seeds: dict, alpha: float = 0.05) -> dict:
-    """The verdict on one thesis claim (:data:`CLAIMS`): "reproduced", "reproduced but explained
-    by the pose" (the pose contrast carries it, the balancer contrast does not), "reproduced;
-    neither factor alone is significant", or "not reproduced"; with the tests behind it."""
-    metric, low, high, words = CLAIMS[claim]
-    v = per_trial[metric]
-    if low not in v or high not in v:
-        return {"claim": claim, "thesis": words, "verdict": "not run", "tests": {}}
-    main = compare(v[low], v[high], seeds.get(low), seeds.get(high))
-    tests = {f"{low} < {high}": main}
-    if not _lower(main, alpha):
-        word = "not reproduced"
-    elif {low, high} == {"neutral_balanced", "static_reach"} and {"neutral"} <= set(v):
-        pose = compare(v["neutral"], v["static_reach"], seeds.get("neutral"), seeds.get("static_reach"))
-        bal = compare(v["neutral_balanced"], v["neutral"], seeds.get("neutral_balanced"), seeds.get("neutral"))
-        tests.update({"pose: neutral < static_reach": pose, "balancer: neutral_balanced < neutral": bal})
-        word = ("reproduced" if _lower(bal, alpha) else
-                "reproduced but explained by the pose" if _lower(pose, alpha) else
-                "reproduced; neither factor alone is significant")
-    else:
-        word = "reproduced"
-    return {"claim": claim, "thesis": words, "verdict": word, "tests": tests}
+    """The verdict on one thesis claim (:data:`CLAIMS`; the whole family's Holm correction
+    applies, :func:`verdicts`)."""
+    return next(v for v in verdicts(per_trial, seeds, alpha)[0] if v["claim"] == claim)
 
 
 # ------------------------------------------------------------------------ tables --
 def _num(x) -> str:
     return "" if x is None or (isinstance(x, float) and not np.isfinite(x)) else f"{x:.4g}"
+
+
+def _effect(c: dict) -> str:
+    """``estimate [low, high]`` of a test's effect (empty where there is none)."""
+    if not np.isfinite(c.get("effect", np.nan)):
+        return ""
+    ci = f" [{_num(c['effect_low'])}, {_num(c['effect_high'])}]" if np.isfinite(c.get("effect_low", np.nan)) else ""
+    return _num(c["effect"]) + ci
 
 
 def results_tables(results: dict, dt: float = 0.02, alpha: float = 0.05) -> dict:
@@ -226,8 +363,10 @@ def results_tables(results: dict, dt: float = 0.02, alpha: float = 0.05) -> dict
         pooled[c] = {"orientation_error_deg": pca.orientation_error_deg, "eigen_ratio": pca.eigen_ratio,
                      "dropped": dropped, "samples": total}
     thesis_name = {c: SCENARIO_TABLE[c].thesis for c in results if c in SCENARIO_TABLE}
+    claims, fact, family = verdicts(per, seeds, alpha)
     return {"summaries": cell_summaries(per), "per_trial": per, "contrasts": contrasts,
-            "verdicts": [verdict(per, k, seeds, alpha) for k in CLAIMS], "pooled_grf": pooled,
+            "verdicts": claims, "factorial": fact, "power": trials_by_power(per, max(family, 1), alpha),
+            "family_size": family, "pooled_grf": pooled,
             "falls": {c: (int(np.sum(r["fell"])), len(r["fell"])) for c, r in results.items()},
             "thesis_name": thesis_name}
 
@@ -254,15 +393,40 @@ def format_markdown(tables: dict, note: str = "") -> str:
         thesis = "" if not np.isfinite(r["thesis"]) else f"{r['thesis']:g}"
         tn = f" ({r['thesis_name']})" if r["thesis_name"] else ""
         L.append(f"| {r['metric']} | {r['scenario']}{tn} | {_num(r['median'])}{ci} | {r['n']} | {thesis} |")
-    L += ["", "## Contrasts (a vs b, per-trial values)", "",
-          "| metric | contrast | test | n | median a | median b | median a - b | p |", "|---|---|---|---|---|---|---|---|"]
+    L += ["", "## Contrasts (a vs b, per-trial values): effect first", "",
+          "Effect: Hodges-Lehmann estimate of a - b (paired by seed) with its exact 95 % signed-rank CI;",
+          "then the Wilcoxon signed-rank test (p uncorrected; the claims' family is Holm-corrected below).", "",
+          "| metric | contrast | effect a - b [95 % CI] | test | n | median a | median b | p |",
+          "|---|---|---|---|---|---|---|---|"]
     for c in tables["contrasts"]:
-        L.append(f"| {c['metric']} | {c['contrast']} | {c['test']} | {c['n']} | {_num(c['median_a'])} | "
-                 f"{_num(c['median_b'])} | {_num(c['median_diff'])} | {_num(c['p'])} |")
-    L += ["", "## The thesis's claims", "", "| claim (thesis) | verdict | tests (p) |", "|---|---|---|"]
+        L.append(f"| {c['metric']} | {c['contrast']} | {_effect(c)} | {c['test']} | {c['n']} | "
+                 f"{_num(c['median_a'])} | {_num(c['median_b'])} | {_num(c['p'])} |")
+    if tables.get("factorial"):
+        L += ["", "## The 2 x 2 factorial: main effects and interaction (per-seed contrasts vs 0)", "",
+              "| metric | contrast | effect [95 % CI] | n | p | p (Holm) |", "|---|---|---|---|---|---|"]
+        for c in tables["factorial"]:
+            L.append(f"| {c['metric']} | {c['contrast']} | {_effect(c)} | {c['n']} | {_num(c['p'])} | "
+                     f"{_num(c['p_holm'])} |")
+    L += ["", "## The thesis's claims", "",
+          "Verdicts (computed from the effects and the Holm-corrected tests of one family: the claims, the",
+          "payload-alone test and the factorial's main effects and interaction): reproduced (significant,",
+          "the thesis's direction; \"explained by\" the factor that carries it); contradicted (significant,",
+          "the opposite direction); not detected (the CI excludes the smallest effect the claim needs);",
+          "inconclusive (the CI holds both that effect and 0). Smallest effects, stated before the run:",
+          "DTW -47 % of the higher cell, GCSM 2 mm, GRF orientation error 1 deg.", "",
+          "| claim (thesis) | verdict | effect low - high [95 % CI] | smallest effect | p | p (Holm) | tests (p) |",
+          "|---|---|---|---|---|---|---|"]
     for v in tables["verdicts"]:
         tests = "; ".join(f"{k}: {t['test']}, p={_num(t['p'])}" for k, t in v["tests"].items())
-        L.append(f"| {v['thesis']} | **{v['verdict']}** | {tests} |")
+        L.append(f"| {v['thesis']} | **{v['verdict']}** | {_effect(v)} | {_num(v.get('smallest_effect'))} | "
+                 f"{_num(v.get('p'))} | {_num(v.get('p_holm'))} | {tests} |")
+    if tables.get("power"):
+        L += ["", f"## Trials by power (80 %; from this run's spread; family of {tables['family_size']} tests)", "",
+              "| claim | metric | s.d. of paired differences | smallest effect | pairs needed (alpha 0.05) | "
+              "pairs needed (alpha / family) | pairs here |", "|---|---|---|---|---|---|---|"]
+        for r in tables["power"]:
+            L.append(f"| {r['claim']} | {r['metric']} | {_num(r['sd_diff'])} | {_num(r['smallest_effect'])} | "
+                     f"{r['n_needed']} | {r['n_needed_family']} | {r['n']} |")
     L += ["", "## Pooled GRF phase-plane fits and falls", "",
           "| scenario | orientation error (deg) | variance ratio | flight samples dropped | trials fell |",
           "|---|---|---|---|---|"]
@@ -466,7 +630,8 @@ def main() -> None:
     """The command line: ``python -m husls_lib.reproduce --help``."""
     parser = argparse.ArgumentParser(prog="python -m husls_lib.reproduce", description=__doc__.split("\n")[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("--seeds", type=int, default=pick(10, 2), help="trials per scenario")
+    parser.add_argument("--seeds", type=int, default=pick(DESIGN_TRIALS, 2),
+                        help="trials per scenario (the design's, chosen by power: DESIGN_TRIALS)")
     parser.add_argument("--duration", type=float, default=pick(10.0, 4.0), help="s per trial")
     parser.add_argument("--reuse", action="store_true",
                         help="reuse <out>/<scenario>.npz where present (refused if its settings differ)")

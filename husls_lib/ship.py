@@ -12,6 +12,7 @@ finished), copies it beside the shipped folder and swaps it in with ``os.replace
     python -m husls_lib.ship sweep runs/results/gain_sweep.json
     python -m husls_lib.ship reference runs/reference
     python -m husls_lib.ship figure runs/robot robot            # or reference_cycle
+    python -m husls_lib.ship experiment runs/NAME NAME          # scenario results -> data/experiments
     python -m husls_lib.ship refresh data/policies/NAME          # relative paths, digests
 
 A source folder that another process is writing (its lock is held) is refused.
@@ -124,6 +125,8 @@ def ship_policy(run, name: str, experiment: bool = False, stopped: bool = False)
         files = {PF.LOG_NAME: tmp / PF.LOG_NAME, PF.META_NAME: tmp / PF.META_NAME}
         for f in sorted(p for p in ckpt.rglob("*") if p.is_file()):
             files[f"{PF.CKPT_DIR}/{ckpt.name}/{f.relative_to(ckpt).as_posix()}"] = f
+        for f in sorted((run / PF.PATCH_DIR).glob("*.patch")):  # a dirty tree's code, per segment
+            files[f"{PF.PATCH_DIR}/{f.name}"] = f
         swap_folder(files, dest)
     PF.relative_commit_marker(dest / PF.CKPT_DIR / ckpt.name)
     PF.listed_checkpoint(dest)  # the shipped copy verifies
@@ -275,6 +278,33 @@ def ship_reference(folder) -> list[Path]:
     return replace_files(files, P.REFERENCE_DIR)
 
 
+def ship_experiment(folder, name: str) -> Path:
+    """A folder of scenario results (``*.npz``, each self-consistent) with its JSON files ->
+    ``data/experiments/<name>`` (swapped in whole; an existing ``evaluation.json`` there is kept
+    only if the source has none)."""
+    from husls_lib import scenarios as S
+
+    folder = _source(folder, "results folder")
+    if not name or "/" in name or name.startswith("."):
+        raise ValueError(f"name {name!r} must be a plain folder name")
+    npz = sorted(folder.glob("*.npz"))
+    if not npz:
+        raise ValueError(f"{folder} holds no scenario results (*.npz)")
+    for f in npz:
+        S.load_results(f, cell=f.stem)
+    files = {f.name: f for f in [*npz, *sorted(folder.glob("*.json"))]}
+    dest = P.DATA_DIR / "experiments" / name
+    for keep in ("evaluation.json", "README.md"):
+        if keep not in files and (dest / keep).is_file():
+            files[keep] = dest / keep
+    with tempfile.TemporaryDirectory() as tmp:  # copies first: dest is swapped away below
+        local = {}
+        for n, f in files.items():
+            local[n] = Path(tmp) / n
+            shutil.copyfile(f, local[n])
+        return swap_folder(local, dest)
+
+
 SHIPPED_FIGURES = ("robot", "reference_cycle")  # the figures not made by reproduce
 
 
@@ -353,6 +383,9 @@ def main(argv=None) -> None:
     p = sub.add_parser("figure", help=f"one of {list(SHIPPED_FIGURES)} -> figures/")
     p.add_argument("stem", type=Path, help="path without suffix (.png + .pdf)")
     p.add_argument("name", choices=SHIPPED_FIGURES)
+    p = sub.add_parser("experiment", help="a folder of scenario results -> data/experiments/NAME")
+    p.add_argument("folder", type=Path)
+    p.add_argument("name")
     p = sub.add_parser("refresh", help="fix a shipped run folder's metadata (relative paths, digests)")
     p.add_argument("folders", type=Path, nargs="+")
 
@@ -371,6 +404,8 @@ def main(argv=None) -> None:
             done = ship_reference(a.folder)
         elif a.kind == "figure":
             done = ship_figure(a.stem, a.name)
+        elif a.kind == "experiment":
+            done = [ship_experiment(a.folder, a.name)]
         else:
             for f in a.folders:
                 refresh(f)

@@ -38,11 +38,11 @@ from husls_lib import writes as W
 from husls_lib.cli import run_main
 from husls_lib.env import EnvConfig, WalkEnv, wrap_for_training
 # the policy files live in their own module; their names stay importable from here
-from husls_lib.policy_files import (CKPT_DIR, LOG_NAME, META_NAME, NET_CONFIG, POLICIES_DIR,  # noqa: F401
+from husls_lib.policy_files import (CKPT_DIR, LOG_NAME, META_NAME, NET_CONFIG, PATCH_DIR, POLICIES_DIR,  # noqa: F401
                                     checkpoint_digest, complete_checkpoints, latest_checkpoint,
                                     listed_checkpoint, load_policy, log_columns, read_log,
                                     relative_commit_marker, truncate_log, warm_start_params)
-from husls_lib.provenance import git_revision, machine
+from husls_lib.provenance import git_revision, git_state, machine
 
 TERMS = RW.TERMS
 LOG_COLUMNS = log_columns()
@@ -455,8 +455,11 @@ class RunMeta:
                  boundaries, start_step: int):
         self.path, self.t0 = Path(out) / META_NAME, t0
         init_from = P.repo_relative(run.init_from) if run.init_from is not None else None
+        state = git_state()
         self.segment = {"from_step": start_step, "to_step": start_step, "wall_time_s": 0.0,
-                        "git_revision": git_revision(), "machine": machine(),
+                        "git_revision": git_revision(), "git_commit": state["commit"],
+                        "git_dirty": state["dirty"], "git_diff_sha256": state["diff_sha256"],
+                        "git_diff": None, "machine": machine(),
                         "jax_devices": [str(d) for d in jax.devices()], "backend": cfg.backend}
         self.data = {"preset": run.preset, "variant": run.variant, "seed": run.seed, "status": "running",
                      "run_config": run.as_json(),
@@ -469,6 +472,10 @@ class RunMeta:
                      "time_to_first_update_s": None, "git_revision": self.segment["git_revision"],
                      "machine": self.segment["machine"], "jax_devices": self.segment["jax_devices"],
                      "segments": old_meta.get("segments", []) + [self.segment], "command": run.command()}
+        if state["dirty"]:  # the exact code of this segment: its commit + this patch
+            patch = Path(out) / PATCH_DIR / f"segment_{len(self.data['segments']) - 1}_{start_step}.patch"
+            W.write_text(patch, state["patch"])
+            self.segment["git_diff"] = patch.relative_to(Path(out)).as_posix()  # relative to the run folder
         self.write(start_step, "running", None)
 
     def write(self, final_step: int, status: str, first_update_s, checkpoints=None) -> None:

@@ -193,7 +193,7 @@ mediapy.show_video(frames, fps=25)
 # ## 5 · Choosing the balancer: variant × gain, objective stated first
 #
 # `husls_lib.scenarios.gain_sweep` runs the balancer-off control and every variant × gain on the
-# tuning seeds (100…, disjoint from the study's seeds 0…9), rejects any setting with a fall, and keeps
+# tuning seeds (100…, disjoint from the study's seeds 0…29), rejects any setting with a fall, and keeps
 # the best only if a paired test says it beats the balancer off. Below a small sweep; then the shipped
 # full-size one (`data/results/gain_sweep.json`, its command printed with it).
 
@@ -242,6 +242,6 @@ assert np.allclose(coms[: v.sum()], trial["com"][v], atol=1e-9)                #
 assert v[0] and np.isfinite(trial["com"][v]).all() and np.isfinite(trial["sl_tau"][v]).all()
 assert np.nanmax(np.linalg.norm(real, axis=1)) <= max(reach.values()) + 0.01  # within what is reachable
 assert shipped["objective"] == S.SWEEP_OBJECTIVE and sweep["rows"][0]["variant"] == "off"
-assert confirm["meta"]["seeds"] == list(range(10)) and on_row["trials"] == off_row["trials"] == 10
+assert confirm["meta"]["seeds"] == list(range(30)) and on_row["trials"] == off_row["trials"] == 30
 assert frames.ndim == 4 and frames.shape[0] >= 1
 print("notebook 04 checks passed")

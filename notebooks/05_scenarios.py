@@ -30,7 +30,7 @@
 #
 # Every seed starts at the same reference phase in every cell, so trials pair across cells. Trials run
 # on native MuJoCo with full robot–floor contacts and 50 solver iterations (faithful GRFs). The
-# shipped results (`data/results/*.npz`, 10 seeds × 10 s) come from `python -m husls_lib.reproduce`,
+# shipped results (`data/results/*.npz`, 30 seeds × 10 s, the trial count chosen by power) come from `python -m husls_lib.reproduce`,
 # published with `python -m husls_lib.ship results runs/results runs/figures`; this notebook runs a small version into `runs/` and leaves
 # the shipped files alone.
 #
@@ -115,7 +115,7 @@ for name, res in results.items():
     assert np.isfinite(res["com"][res["valid"]]).all()
     assert (res["fell"] == (res["fall_step"] >= 0)).all()
     assert (res["meta"]["balancer"] is not None) == S.SCENARIO_TABLE[name].balancer
-    assert not res["fell"].any(), (name, res["fall_step"])  # the shipped policies walk every cell (0/10 fell at full size)
+    assert not res["fell"].any(), (name, res["fall_step"])  # the shipped policies walk every cell (none of 30 fell at full size)
 starts = {name: tuple(res["start_frame"]) for name, res in results.items()}
 assert len(set(starts.values())) == 1, starts  # same initial phase per seed in every cell
 for name, r in one.items():                    # run_scenario's first trial is run_trial's

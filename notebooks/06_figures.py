@@ -18,7 +18,7 @@
 # Every results figure of thesis Ch. 3 plus the factorial of notebook 05, drawn from the shipped files
 # only: the training logs (`data/policies/*/log.csv`, made by `python -m husls_lib.train`) and the
 # scenario recordings (`data/results/<cell>.npz`, made by `python -m husls_lib.reproduce` and
-# published with `python -m husls_lib.ship results runs/results runs/figures`, 10 trials of 10 s per cell). The reading at the end is built from
+# published with `python -m husls_lib.ship results runs/results runs/figures`, 30 trials of 10 s per cell). The reading at the end is built from
 # those files, so it cannot go stale; figures drawn here go to `runs/`.
 #
 # ![the factorial at a glance](../figures/factorial.png)

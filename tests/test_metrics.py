@@ -169,3 +169,30 @@ def test_grf_pca_drops_flight_samples():
     result = {"valid": np.ones((1, 700), bool), "grf_z": grf[None], "body_weight": np.asarray(700.0)}
     assert M.scenario_grf_pca(result).orientation_error_deg == pytest.approx(pca.orientation_error_deg)
     assert M.scenario_grf_pca_dropped(result)[1] == 300
+
+
+def test_hodges_lehmann_ci_inverts_the_signed_rank_test():
+    from scipy import stats
+
+    d = np.arange(1.0, 11.0)
+    est, lo, hi, n = M.hodges_lehmann_paired(d, np.zeros(10))
+    i, j = np.triu_indices(10)
+    walsh = np.sort((d[i] + d[j]) / 2)
+    assert n == 10 and est == np.median(walsh) and (lo, hi) == (walsh[8], walsh[46])  # C = 8 for n = 10
+    rng = np.random.default_rng(0)
+    for _ in range(40):  # the CI excludes 0 exactly when the exact two-sided test rejects at 5 %
+        a, b = rng.normal(0.5, 1, 10), rng.normal(0, 1, 10)
+        est, lo, hi, _ = M.hodges_lehmann_paired(a, b)
+        p = stats.wilcoxon(a, b, method="exact").pvalue
+        assert (lo > 0 or hi < 0) == (p < 0.05) and lo <= est <= hi
+    assert np.isclose(M.signed_rank_null(10).sum(), 1) and np.isclose(np.cumsum(M.signed_rank_null(10))[8], 25 / 1024)
+    with pytest.raises(ValueError, match="cannot give a 95% signed-rank CI"):
+        M.hodges_lehmann_paired([1.0, 2, 3], [0.0, 0, 0])
+
+
+def test_holm_and_sample_size():
+    np.testing.assert_allclose(M.holm([0.01, 0.04, 0.03, np.nan, 0.2]), [0.04, 0.09, 0.09, np.nan, 0.2])
+    assert M.holm([0.5])[0] == 0.5 and np.isnan(M.holm([np.nan])).all()
+    assert M.paired_sample_size(1.0, 1.0) == 9 and M.paired_sample_size(1.0, 0.5) > 30
+    with pytest.raises(ValueError, match="effect 0"):
+        M.paired_sample_size(1.0, 0)

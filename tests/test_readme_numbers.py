@@ -44,11 +44,16 @@ def reference_quotes() -> list[str]:
 # ----------------------------------------------------------------------- the study --
 STUDY_ROWS = {  # README row label -> (metric in results.csv, number format)
     "DTW of the CoM path (sum, m)": ("dtw", ".1f"),
+    "DTW, mean height offset removed (sum, m)": ("dtw_height_removed", ".1f"),
+    "CoM height above the baseline's (m)": ("com_height_offset", "+.3f"),
     "DTW, detrended paths (sum, m)": ("dtw_detrended", ".1f"),
     "lateral drift (m)": ("lateral_drift", "+.2f"),
     "GCSM (m, per-trial median)": ("gcsm", ".3f"),
     "GRF orientation error (°)": ("grf_error", ".1f"),
+    "right foot's load share": ("grf_right_share", ".3f"),
+    "GRF variance asymmetry (R − L)/(R + L)": ("grf_variance_asymmetry", "+.3f"),
 }
+CLAIM_UNITS = {"dtw": ("{:.1f}", ""), "gcsm": ("{:.1f}", " mm"), "grf_error": ("{:.1f}", "°")}
 CELLS = ("baseline", "static_reach", "static_reach_balanced", "neutral", "neutral_balanced")
 
 
@@ -75,17 +80,35 @@ def study_quotes() -> list[str]:
             v = med.get((metric, c))
             cells.append("—" if v is None else signed(v, fmt[1:]) if fmt.startswith("+") else format(v, fmt))
         out.append(f"| {label} | " + " | ".join(cells) + " |")
-    p = lambda m, c: f"{contrast_p(m, c):.2g}"  # noqa: E731
-    change = med[("dtw", "neutral_balanced")] / med[("dtw", "static_reach")] - 1
-    out += [f"{signed(100 * change, '.0f')} %, all of it from the pose (neutral vs reach, "
-            f"p = {p('dtw', 'pose (balancer off): neutral vs reach')}); the balancer changes nothing "
-            f"(p = {p('dtw', 'balancer at neutral: on vs off')})",
-            f"same: pose p = {p('dtw_detrended', 'pose (balancer off): neutral vs reach')}, balancer "
-            f"p = {p('dtw_detrended', 'balancer at neutral: on vs off')}",
-            f"(p = {p('gcsm', 'thesis: dynamic vs static')}; balancer at neutral "
-            f"p = {p('gcsm', 'balancer at neutral: on vs off')})",
-            f"dynamic vs static p = {p('grf_error', 'thesis: dynamic vs static')}"]
+    out += claim_rows()
     return out
+
+
+def claim_rows() -> list[str]:
+    """The README's claims table, one row per claim of figures/results.md (its verdict, effect
+    [95 % CI] and Holm-corrected p), in the README's units."""
+    rows = []
+    for line in (P.ROOT / "figures" / "results.md").read_text().splitlines():
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if len(cells) == 7 and cells[1].startswith("**"):
+            words, verdict, effect, smallest, _, p_holm, _ = cells
+            from husls_lib.reproduce import CLAIMS
+
+            metric = next(m for m, _, _, w in CLAIMS.values() if w == words)
+            fmt, unit = CLAIM_UNITS[metric]
+            scale = 1000.0 if metric == "gcsm" else 1.0
+            est, lo, hi = (float(x) * scale for x in re.findall(r"-?[\d.]+(?:e-?\d+)?", effect))
+            num = lambda x: fmt.format(x).replace("-", MINUS)  # noqa: E731
+            rows.append(f"| {words} | {verdict} | {num(est)} [{num(lo)}, {num(hi)}]{unit} | "
+                        f"{num(float(smallest) * scale)}{unit} | {float(p_holm):.2g} |")
+    assert len(rows) == 5, rows
+    fact = {}
+    for line in (P.ROOT / "figures" / "results.md").read_text().splitlines():
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if len(cells) == 6 and cells[0] == "gcsm" and cells[1].startswith("balancer main effect"):
+            fact = dict(zip(("est", "lo", "hi"), (-1000 * float(x) for x in re.findall(r"-?[\d.]+(?:e-?\d+)?", cells[2]))))
+    rows.append(f"lowers the\nGCSM by {fact['est']:.1f} mm [{fact['hi']:.1f}, {fact['lo']:.1f}] at both poses")
+    return rows
 
 
 def sweep_quotes() -> list[str]:
@@ -110,7 +133,7 @@ def confirmation_quotes() -> list[str]:
 
     on = S.load_results(P.ROOT / "data/experiments/sagittal_g0.2_study_seeds/neutral_balanced.npz")
     off = S.load_results(P.RESULTS_DIR / "neutral.npz")
-    assert on["meta"]["seeds"] == off["meta"]["seeds"] == list(range(10))
+    assert on["meta"]["seeds"] == off["meta"]["seeds"] and len(on["meta"]["seeds"]) >= 30
     assert on["meta"]["balancer"]["axes"] == "x" and on["meta"]["balancer"]["gain"] == 0.2
     r_off = S.gcsm_row(off)
     r_on = S.gcsm_row(on, r_off["gcsm_per_trial"])

@@ -13,12 +13,12 @@ from test_figures import synthetic_result  # noqa: E402
 def results():
     """The factorial in synthetic recordings: the reach pose wobbles the CoM and skews the GRFs;
     the balancer changes nothing (so the thesis's DTW claim holds, explained by the pose)."""
-    return {"baseline": synthetic_result("baseline", seeds=8),
-            "static_reach": synthetic_result("static_reach", seeds=8, wobble=0.03, grf_phase=-0.6, seed=1),
-            "static_reach_balanced": synthetic_result("static_reach_balanced", seeds=8, wobble=0.03,
+    return {"baseline": synthetic_result("baseline", seeds=12),
+            "static_reach": synthetic_result("static_reach", seeds=12, wobble=0.03, grf_phase=-0.6, seed=1),
+            "static_reach_balanced": synthetic_result("static_reach_balanced", seeds=12, wobble=0.03,
                                                       grf_phase=-0.6, seed=3),
-            "neutral": synthetic_result("neutral", seeds=8, wobble=0.003, grf_phase=-0.95, seed=2),
-            "neutral_balanced": synthetic_result("neutral_balanced", seeds=8, wobble=0.003,
+            "neutral": synthetic_result("neutral", seeds=12, wobble=0.003, grf_phase=-0.95, seed=2),
+            "neutral_balanced": synthetic_result("neutral_balanced", seeds=12, wobble=0.003,
                                                  grf_phase=-0.95, seed=4)}
 
 
@@ -44,14 +44,57 @@ def test_verdict_splits_pose_from_balancer(results):
     assert v["dtw"]["tests"]["neutral_balanced < static_reach"]["test"] == "Wilcoxon (paired)"
 
 
-def test_verdict_words():
-    rng = np.random.default_rng(0)
-    lo, hi = rng.normal(1.0, 0.1, 12), rng.normal(2.0, 0.1, 12)
-    seeds = {c: np.arange(12) for c in ("neutral_balanced", "static_reach", "neutral")}
-    per = {"dtw": {"neutral_balanced": lo, "static_reach": hi, "neutral": hi}}
-    assert RP.verdict(per, "dtw", seeds)["verdict"] == "reproduced"   # the balancer carries it
-    per = {"dtw": {"neutral_balanced": hi, "static_reach": lo, "neutral": hi}}
-    assert RP.verdict(per, "dtw", seeds)["verdict"] == "not reproduced"
+def _cells(rng, n=12, **means):
+    """Per-trial values of the factorial's cells: a shared per-seed term plus a cell mean."""
+    seed_term = rng.normal(0, 0.05, n)
+    cells = {c: seed_term + means.get(c, 2.0) + rng.normal(0, 0.02, n)
+             for c in ("baseline", "static_reach", "static_reach_balanced", "neutral", "neutral_balanced")}
+    return cells, {c: np.arange(n) for c in cells}
+
+
+@pytest.mark.parametrize("means, claim, word", [
+    # the balancer carries it (balancer main effect), the pose does not
+    ({"neutral_balanced": 1.0, "static_reach_balanced": 1.0}, "dtw", "reproduced"),
+    # the pose carries it
+    ({"neutral": 1.0, "neutral_balanced": 1.0}, "dtw", "reproduced but explained by the pose"),
+    # only the combination: neither main effect alone
+    ({}, "gcsm", "reproduced; neither factor alone is significant"),
+    # lower than the baseline, but so is the unbalanced laden cell: the payload
+    ({"baseline": 3.0}, "gcsm_baseline", "reproduced but explained by the payload"),
+    # significantly the other way
+    ({"static_reach": 3.0}, "grf_static", "contradicted"),
+])
+def test_every_verdict_branch(means, claim, word):
+    cells, seeds = _cells(np.random.default_rng(1), **means)
+    metric = RP.CLAIMS[claim][0]
+    per = {metric: cells}
+    if claim == "gcsm":  # the pair differs by -1 on every seed; the main effects split it noisily
+        x = np.random.default_rng(3).normal(0, 5, 12)   # pose main = x - 0.5, balancer main = -x - 0.5
+        cells.update(static_reach=np.zeros(12), neutral_balanced=-np.ones(12), static_reach_balanced=np.zeros(12),
+                     neutral=2 * x)
+    v = RP.verdict(per, claim, seeds)
+    assert v["verdict"] == word, (v["verdict"], {k: (t["effect"], t["p_holm"]) for k, t in v["tests"].items()})
+    assert word in RP.VERDICTS
+
+
+def test_not_detected_and_inconclusive():
+    rng = np.random.default_rng(2)
+    tight = rng.normal(0, 0.0002, 30)                   # GCSM: no effect, CI far inside +-2 mm
+    cells = {"neutral_balanced": 0.02 + tight, "static_reach": 0.02 + tight[::-1] * 0.5, "neutral": 0.02 + tight}
+    seeds = {c: np.arange(30) for c in cells}
+    v = RP.verdict({"gcsm": cells}, "gcsm", seeds)
+    assert v["verdict"] == "not detected" and v["effect_low"] > -0.002
+    wide = {"neutral_balanced": 0.02 + rng.normal(0, 0.01, 8), "static_reach": 0.02 + rng.normal(0, 0.01, 8)}
+    v = RP.verdict({"gcsm": wide}, "gcsm", {c: np.arange(8) for c in wide})
+    assert v["verdict"] == "inconclusive" and v["effect_low"] < -0.002 < 0 < v["effect_high"]
+
+
+def test_classify_branches():
+    assert RP.classify(-1.0, -2.0, -0.5, 0.01, -0.5) == "reproduced"
+    assert RP.classify(+1.0, 0.5, 2.0, 0.01, -0.5) == "contradicted"
+    assert RP.classify(0.0, -0.1, 0.1, 0.6, -0.5) == "not detected"
+    assert RP.classify(-0.2, -0.9, 0.4, 0.3, -0.5) == "inconclusive"
+    assert RP.classify(-1.0, -2.0, -0.5, 0.06, -0.5) == "inconclusive"  # Holm took its significance
 
 
 def test_tests_use_trials_not_pooled_cycles():

@@ -73,9 +73,10 @@ def test_results_files_identify_themselves(tmp_path):
     with pytest.raises(ValueError, match=r"static_reach.npz: meta.scenario is 'neutral'"):
         S.load_results(tmp_path / "static_reach.npz", cell="static_reach")
     res = S.load_results(src, cell="neutral")
-    cut = {k: (v[:3] if isinstance(v, np.ndarray) and v.ndim and v.shape[0] == 10 else v) for k, v in res.items()}
-    S.save_results(cut, tmp_path / "neutral.npz")  # 3 trials under metadata that claims 10
-    with pytest.raises(ValueError, match="has 3 trials, meta.seeds lists 10"):
+    n = len(res["meta"]["seeds"])
+    cut = {k: (v[:3] if isinstance(v, np.ndarray) and v.ndim and v.shape[0] == n else v) for k, v in res.items()}
+    S.save_results(cut, tmp_path / "neutral.npz")  # 3 trials under metadata that claims n
+    with pytest.raises(ValueError, match=f"has 3 trials, meta.seeds lists {n}"):
         S.load_results(tmp_path / "neutral.npz")
     (tmp_path / "junk.npz").write_bytes(b"not a zip")
     with pytest.raises(ValueError, match="junk.npz is unreadable"):
@@ -101,8 +102,9 @@ def study(tmp_path_factory):
     (tmp / "results").mkdir()
     for c in S.SCENARIOS:
         shutil.copy(P.RESULTS_DIR / f"{c}.npz", tmp / "results" / f"{c}.npz")
-    out = RP.reproduce(RP.ReproduceConfig(seeds=10, duration=10.0), tmp / "results", tmp / "figures",
-                       reuse=True, progress=False)
+    meta = S.load_results(P.RESULTS_DIR / "baseline.npz")["meta"]
+    out = RP.reproduce(RP.ReproduceConfig(seeds=len(meta["seeds"]), duration=meta["duration_s"]), tmp / "results",
+                       tmp / "figures", reuse=True, progress=False)
     return tmp, out
 
 

@@ -319,3 +319,46 @@ def test_the_cli_is_derived_from_the_run_config():
         T.RunConfig(out="runs/x", root_weight=float("nan")).validated()
     with pytest.raises(ValueError, match="max_root_deviation 0"):
         T.RunConfig(out="runs/x", max_root_deviation=0.0).validated()
+
+
+def test_git_state_sees_a_dirty_tree_and_its_untracked_files(tmp_path):
+    import subprocess
+
+    from husls_lib import provenance as PV
+
+    def git(*a):
+        subprocess.run(["git", *a], cwd=tmp_path, check=True, capture_output=True)
+    git("init", "-q")
+    (tmp_path / "a.py").write_text("x = 1\n")
+    git("add", "a.py")
+    git("-c", "user.email=t@t", "-c", "user.name=t", "commit", "-qm", "a")
+    clean = PV.git_state(tmp_path)
+    assert clean["dirty"] is False and clean["diff_sha256"] is None and len(clean["commit"]) == 40
+    (tmp_path / "a.py").write_text("x = 2\n")
+    (tmp_path / "new.py").write_text("y = 3\n")
+    dirty = PV.git_state(tmp_path)
+    assert dirty["dirty"] and "+x = 2" in dirty["patch"] and "+y = 3" in dirty["patch"]
+    assert dirty["commit"] == clean["commit"] and len(dirty["diff_sha256"]) == 64
+
+
+def test_a_dirty_tree_is_recorded_with_its_patch(tmp_path, monkeypatch):
+    import hashlib
+
+    from brax.training.agents.ppo import train as ppo
+
+    from husls_lib import provenance as PV
+
+    patch = "diff --git a/x b/x\n+changed\n"
+    monkeypatch.setattr(T, "git_state", lambda: {"commit": "c" * 40, "dirty": True, "patch": patch,
+                                                 "diff_sha256": hashlib.sha256(patch.encode()).hexdigest()})
+
+    def stop(**kw):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(ppo, "train", stop)
+    with pytest.raises(KeyboardInterrupt):
+        T.train(T.RunConfig(preset="smoke", variant="baseline", out=str(tmp_path / "r")), progress=False)
+    seg = json.loads((tmp_path / "r" / T.META_NAME).read_text())["segments"][-1]
+    assert seg["git_dirty"] is True and seg["git_commit"] == "c" * 40
+    saved = (tmp_path / "r" / seg["git_diff"]).read_text()
+    assert saved == patch and hashlib.sha256(saved.encode()).hexdigest() == seg["git_diff_sha256"]
+    assert PV.git_state()["commit"] != "unknown"  # this checkout is a git tree

@@ -303,6 +303,33 @@ def factorial(table: dict, metrics=None, path=None):
     return fig
 
 
+def mass_effect(rows: list, path=None):
+    """The balancer's effect (on - off) per SL mass, one panel per metric: the Hodges-Lehmann
+    estimate with its 95 % CI (error bar) and the zero line. ``rows``: what
+    :func:`husls_lib.reproduce.mass_effects` returns (mass_kg, metric, effect, effect_low/high)."""
+    plt = _plt()
+    metrics = list(dict.fromkeys(r["metric"] for r in rows))
+    if not metrics:
+        raise ValueError("mass_effect needs at least one row")
+    scale = {"gcsm": (1000.0, "GCSM (mm)"), "grf_error": (1.0, "GRF orientation error (deg)"),
+             "dtw": (1.0, "DTW to the baseline (sum, m)")}
+    fig, axes = plt.subplots(1, len(metrics), figsize=(3.8 * len(metrics), 3.4), squeeze=False)
+    for ax, metric in zip(axes[0], metrics):
+        k, label = scale.get(metric, (1.0, metric))
+        rs = sorted((r for r in rows if r["metric"] == metric), key=lambda r: r["mass_kg"])
+        m = np.array([r["mass_kg"] for r in rs])
+        e, lo, hi = (np.array([r[f] for r in rs]) * k for f in ("effect", "effect_low", "effect_high"))
+        ax.errorbar(m, e, yerr=[e - lo, hi - e], fmt="o-", color=COLOURS.get("neutral_balanced", "k"), capsize=4)
+        ax.axhline(0.0, color="0.5", lw=0.8)
+        ax.set(xlabel="SL payload mass (kg)", ylabel="balancer on - off", title=label, xticks=m)
+        ax.grid(alpha=0.3)
+    fig.suptitle("The balancer's effect per payload mass (neutral pose; Hodges-Lehmann, 95 % CI)", fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.94))
+    if path is not None:
+        save(fig, path)
+    return fig
+
+
 def robot_overview(path=None, size: int = 360):
     """The composite robot (``sl`` variant) from the front, side and back, and its arm poses
     from the side: what notebook 01 builds, as one figure (``python -m husls_lib.robot

@@ -47,7 +47,7 @@ THESIS = {
 
 # every figure of a full study (make_figures), PNG + PDF each: what `ship results` requires
 FIGURE_NAMES = ("training_curves", "com_trajectories", "com_cos_distance_time", "stability_analysis",
-                "grf_phase_plane", "sl_joint_angles", "torque_demand", "factorial")
+                "grf_phase_plane", "sl_joint_angles", "torque_demand", "factorial", "mass_effect")
 
 # metric -> (description with unit, the function giving its per-trial values)
 DECLARED_METRICS: dict[str, str] = {
@@ -73,6 +73,37 @@ DECLARED_METRICS: dict[str, str] = {
 # are powered for their direction only. `results.md` recomputes the table from each run's data.
 DESIGN_TRIALS = 30
 POWER = 0.8
+# Payload mass as a factor of the balancer contrast: the balanced and unbalanced neutral cells are
+# also run at these SL masses (kg; the curriculum's range is 19-30 kg, the table's cells use 25)
+MASS_LEVELS: tuple = (19.0, 30.0)
+MASS_CELLS = ("neutral", "neutral_balanced")
+MASS_METRICS = ("gcsm", "grf_error", "dtw")
+
+
+def mass_file(cell: str, mass: float) -> str:
+    """File name of ``cell`` run at SL mass ``mass`` kg (the table's own mass: ``<cell>.npz``)."""
+    return f"{cell}_{mass:g}kg.npz"
+
+
+def mass_effects(results: dict, mass_results: dict, dt: float = 0.02, level: float = 0.95) -> list[dict]:
+    """The balancer's effect (neutral_balanced - neutral, Hodges-Lehmann [CI], Wilcoxon) on
+    :data:`MASS_METRICS` per SL mass: the table's cells at their mass and ``mass_results``
+    ({mass: {cell: result}}) at the others. DTW is against the same seed's baseline. Exploratory:
+    outside the claims' Holm family."""
+    base = results["baseline"]
+    levels = {float(results["neutral"]["meta"]["sl_mass_kg"]): results, **mass_results}
+    rows = []
+    for mass in sorted(levels):
+        cells = levels[mass]
+        if not set(MASS_CELLS) <= set(cells):
+            continue
+        off, on = cells["neutral"], cells["neutral_balanced"]
+        for metric in MASS_METRICS:
+            a, b = ((M.scenario_gcsm_per_trial(on, dt), M.scenario_gcsm_per_trial(off, dt)) if metric == "gcsm" else
+                    (per_trial_grf_error(on), per_trial_grf_error(off)) if metric == "grf_error" else
+                    (M.scenario_dtw(on, base), M.scenario_dtw(off, base)))
+            rows.append({"mass_kg": mass, "metric": metric, **compare(a, b, on.get("seeds"), off.get("seeds"), level)})
+    return rows
 
 
 @dataclasses.dataclass(frozen=True)
@@ -80,6 +111,8 @@ class ReproduceConfig:
     """Sizes of the reproduction run. Units: s."""
 
     seeds: int = DESIGN_TRIALS   # trials per scenario (seeds 0..seeds-1), chosen by power
+    masses: tuple = MASS_LEVELS  # kg, payload masses besides the table's 25 kg at which the balancer
+                                 # contrast (MASS_CELLS) is run too; () skips them
     duration: float = 10.0       # s per trial
     alpha: float = 0.05          # significance level of the tests
 
@@ -90,6 +123,11 @@ class ReproduceConfig:
             raise ValueError(f"duration {self.duration!r} s must be finite, in (0, 3600]")
         if not 0 < self.alpha < 1:
             raise ValueError(f"alpha {self.alpha!r} must be in (0, 1)")
+        from husls_lib.constants import SL_MASS_MAX
+
+        for m in self.masses:
+            if not (isinstance(m, (int, float)) and np.isfinite(m) and 0 <= m <= SL_MASS_MAX):
+                raise ValueError(f"masses: {m!r} kg must be in 0..{SL_MASS_MAX}")
         return self
 
     @property
@@ -420,6 +458,14 @@ def format_markdown(tables: dict, note: str = "") -> str:
         tests = "; ".join(f"{k}: {t['test']}, p={_num(t['p'])}" for k, t in v["tests"].items())
         L.append(f"| {v['thesis']} | **{v['verdict']}** | {_effect(v)} | {_num(v.get('smallest_effect'))} | "
                  f"{_num(v.get('p'))} | {_num(v.get('p_holm'))} | {tests} |")
+    if tables.get("mass"):
+        L += ["", "## Payload mass as a factor: the balancer's effect (on - off, neutral pose) per SL mass", "",
+              "Exploratory (outside the claims' family): Hodges-Lehmann effect [95 % CI], paired Wilcoxon.", "",
+              "| SL mass (kg) | metric | effect on - off [95 % CI] | n | median on | median off | p |",
+              "|---|---|---|---|---|---|---|"]
+        for r in tables["mass"]:
+            L.append(f"| {r['mass_kg']:g} | {r['metric']} | {_effect(r)} | {r['n']} | {_num(r['median_a'])} | "
+                     f"{_num(r['median_b'])} | {_num(r['p'])} |")
     if tables.get("power"):
         L += ["", f"## Trials by power (80 %; from this run's spread; family of {tables['family_size']} tests)", "",
               "| claim | metric | s.d. of paired differences | smallest effect | pairs needed (alpha 0.05) | "
@@ -517,6 +563,8 @@ def make_figures(results: dict, out_dir, policies_dir=None, tables: dict | None 
         keep(F.torque_demand(results, torque_limits("sl")), "torque_demand")
     tables = tables or results_tables(results)
     keep(F.factorial(tables["summaries"], ["dtw", "dtw_detrended", "gcsm", "grf_error"]), "factorial")
+    if tables.get("mass"):
+        keep(F.mass_effect(tables["mass"]), "mass_effect")
     return made
 
 
@@ -607,13 +655,23 @@ def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path
 
     scfg = S.ScenarioConfig(duration=cfg.duration, seeds=tuple(range(cfg.seeds)))
     command = f"python -m husls_lib.reproduce --seeds {cfg.seeds} --duration {cfg.duration:g}"
-    results, policies = {}, {}
+    results, policies, mass_results = {}, {}, {}
+    masses = [m for m in cfg.masses if set(MASS_CELLS) <= set(names) and "baseline" in names]
+    files = [f"{n}.npz" for n in names] + [mass_file(c, m) for m in masses for c in MASS_CELLS]
+    command += "" if tuple(cfg.masses) == MASS_LEVELS else " --masses " + " ".join(f"{m:g}" for m in cfg.masses)
     with P.staged_writes(results_dir) as stage:  # result files replaced only once every cell has run
         for name in names:
             results[name] = _cell_result(name, results_dir / f"{name}.npz", stage, scfg, reuse, policies_dir,
                                          policies, progress, command + f" --out {P.repo_relative(results_dir)}")
+        for m in masses:
+            for c in MASS_CELLS:
+                mass_results.setdefault(float(m), {})[c] = _cell_result(
+                    c, results_dir / mass_file(c, m), stage, dataclasses.replace(scfg, sl_mass=float(m)), reuse,
+                    policies_dir, policies, progress, command + f" --out {P.repo_relative(results_dir)}")
     tables = results_tables(results, alpha=cfg.alpha)
-    tables["inputs"] = input_digests(results_dir / f"{n}.npz" for n in names)
+    if mass_results:
+        tables["mass"] = mass_effects(results, mass_results)
+    tables["inputs"] = input_digests(results_dir / f for f in files)
     made_by = sorted({(r["meta"].get("command", "?"), r["meta"]["duration_s"], len(r["meta"]["seeds"]),
                        r["meta"].get("policy", "?")) for r in results.values()})
     note = ("Made from these result files (their own metadata): "
@@ -640,9 +698,11 @@ def main() -> None:
                         help="folder for figures and results.md (publish a full study into data/results "
                              "and figures/ with `python -m husls_lib.ship results OUT FIGURES`)")
     parser.add_argument("--scenarios", nargs="+", default=None, help="subset of the scenario cells (None: all)")
+    parser.add_argument("--masses", type=float, nargs="*", default=list(MASS_LEVELS),
+                        help="kg: SL masses at which the balancer contrast runs too (none: skip)")
 
     def act(args):
-        cfg = ReproduceConfig(seeds=args.seeds, duration=args.duration).validated()
+        cfg = ReproduceConfig(seeds=args.seeds, duration=args.duration, masses=tuple(args.masses)).validated()
         out = reproduce(cfg, args.out, args.figures, reuse=args.reuse, scenarios=args.scenarios)
         print(format_markdown(out["tables"]))
         print("figures:", ", ".join(str(p) for p in out["figures"]))

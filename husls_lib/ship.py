@@ -214,13 +214,15 @@ def ship_results(results_dir, figures_dir) -> list[Path]:
     from husls_lib import scenarios as S
 
     results_dir, figures_dir = _source(results_dir, "results folder"), _source(figures_dir, "figures folder")
-    npz = {f"{c}.npz": results_dir / f"{c}.npz" for c in S.SCENARIOS}
+    cell_of = {f"{c}.npz": c for c in S.SCENARIOS}  # file -> the cell it must hold (mass runs too)
+    cell_of.update({R.mass_file(c, m): c for m in R.MASS_LEVELS for c in R.MASS_CELLS})
+    npz = {name: results_dir / name for name in cell_of}
     missing = [n for n, p in npz.items() if not p.is_file()]
     if missing:
         raise ValueError(f"{results_dir}: study cells missing: {missing}; run `python -m husls_lib.reproduce`")
     settings = set()
     for name, path in npz.items():
-        res = S.load_results(path, cell=name[:-4])
+        res = S.load_results(path, cell=cell_of[name])
         settings.add((res["meta"]["duration_s"], tuple(res["meta"]["seeds"])))
     if len(settings) != 1:
         raise ValueError(f"{results_dir}: the cells were run with different trial settings {sorted(settings)}")

@@ -106,6 +106,20 @@ library = M.scenario_grf_pca(r).orientation_error_deg
 print(f"baseline orientation error: by hand {by_hand:.3f}°, library {library:.3f}°")
 
 # %% [markdown]
+# **What the orientation error measures.** With perfect anti-phase loading the cloud's major axis
+# lies on the 135° line only if both feet carry the same share and vary alike. Our policy leans on
+# its right foot (a little over half the load) and that foot's force varies more, which tilts the
+# axis away from 135° whatever the arms do. The error tracks that left/right asymmetry, not
+# balance: read the two asymmetry metrics beside it, per cell (medians of per-trial values):
+
+# %%
+share, asym = zip(*(M.scenario_grf_asymmetry(results[c]) for c in S.SCENARIOS))
+err = [np.nanmedian(RP.per_trial_grf_error(results[c])) for c in S.SCENARIOS]
+for c, a_, v_, e_ in zip(S.SCENARIOS, share, asym, err):
+    print(f"{c:>22}: right-foot share {np.nanmedian(a_):.3f}, variance asymmetry {np.nanmedian(v_):+.3f}, "
+          f"orientation error {e_:.1f}°")
+
+# %% [markdown]
 # ## Beyond the thesis: SL joints over the gait cycle, and torque demand
 #
 # First: SL joint angles time-locked to the gait cycle in the balanced neutral cell (**shaded bands:
@@ -173,4 +187,5 @@ for v in tables["verdicts"]:                                                   #
 assert f"{tables['summaries']['dtw']['static_reach']['median']:.4g}" in shipped
 assert len(made) == 8 and all(p.stat().st_size > 1000 for p in made)
 assert set(tables["summaries"]["gcsm"]) == set(S.SCENARIOS)
+assert all(0.5 < np.nanmedian(a_) < 0.6 for a_ in share)                        # the right foot leans
 print("notebook 06 checks passed")

@@ -111,6 +111,24 @@ def claim_rows() -> list[str]:
     return rows
 
 
+def mass_rows() -> list[str]:
+    """The README's payload-mass table: the balancer's effect per SL mass (figures/results.md)."""
+    eff = {}
+    for line in (P.ROOT / "figures" / "results.md").read_text().splitlines():
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if len(cells) == 7 and cells[1] in ("gcsm", "grf_error", "dtw") and re.fullmatch(r"\d+", cells[0]):
+            scale = 1000.0 if cells[1] == "gcsm" else 1.0
+            eff[(int(cells[0]), cells[1])] = [scale * float(x) for x in re.findall(r"-?[\d.]+(?:e-?\d+)?", cells[2])]
+    fmt = lambda v: signed(v, ".1f")  # noqa: E731
+    rows = []
+    for mass in sorted({m for m, _ in eff}):
+        parts = [f"{fmt(e)} [{fmt(lo)}, {fmt(hi)}]{u}" for (e, lo, hi), u in
+                 ((eff[(mass, "gcsm")], " mm"), (eff[(mass, "grf_error")], "°"), (eff[(mass, "dtw")], ""))]
+        rows.append(f"| {mass} kg | " + " | ".join(parts) + " |")
+    assert len(rows) == 3, rows
+    return rows
+
+
 def sweep_quotes() -> list[str]:
     sweep = _json("data/results/gain_sweep.json")
     rows = {(r["variant"], r["gain"]): r for r in sweep["rows"]}
@@ -226,6 +244,7 @@ QUOTES = {  # name -> (file that quotes, quotes built from the shipped files)
     "reference": ("README.md", reference_quotes), "study": ("README.md", study_quotes),
     "sweep": ("README.md", sweep_quotes), "torque": ("README.md", torque_quote),
     "confirmation": ("README.md", confirmation_quotes), "distance": ("README.md", distance_quotes),
+    "mass": ("README.md", mass_rows),
     "walking bar": ("README.md", eval_quotes), "training": ("README.md", training_quotes),
     "policies": ("data/policies/README.md", policies_readme_quotes),
 }

@@ -136,3 +136,31 @@ def test_missing_scenarios_policies_and_mixed_files_raise(results, tmp_path):
                      reuse=True, progress=False, scenarios=["baseline"])
     with pytest.raises(ValueError, match="shipped folder"):
         RP.reproduce(RP.ReproduceConfig(seeds=2, duration=1.0), RP.RESULTS_DIR, tmp_path / "f", progress=False)
+
+
+def test_payload_mass_is_a_factor_of_the_balancer_contrast(results, tmp_path):
+    """The balancer contrast per SL mass: one row per mass and metric, its effect with a CI, a
+    table section and a figure (synthetic: the balancer lowers the GCSM at 19 kg only)."""
+    from husls_lib import metrics as M
+
+    res = {c: dict(r, meta={**r["meta"], "sl_mass_kg": 25.0}) for c, r in results.items()}
+    light_off = synthetic_result("neutral", seeds=12, wobble=0.003, grf_phase=-0.95, seed=7)
+    light_on = synthetic_result("neutral_balanced", seeds=12, wobble=0.0005, grf_phase=-0.95, seed=8)
+    heavy = {c: synthetic_result(c, seeds=12, wobble=0.003, grf_phase=-0.95, seed=9) for c in RP.MASS_CELLS}
+    rows = RP.mass_effects(res, {19.0: {"neutral": light_off, "neutral_balanced": light_on}, 30.0: heavy})
+    assert sorted({r["mass_kg"] for r in rows}) == [19.0, 25.0, 30.0]
+    assert {r["metric"] for r in rows} == set(RP.MASS_METRICS) and len(rows) == 9
+    g = {r["mass_kg"]: r for r in rows if r["metric"] == "gcsm"}
+    want = np.median(M.scenario_gcsm_per_trial(light_on, 0.02) - M.scenario_gcsm_per_trial(light_off, 0.02))
+    assert g[19.0]["effect_low"] <= g[19.0]["effect"] <= g[19.0]["effect_high"]
+    assert np.sign(g[19.0]["effect"]) == np.sign(want) and g[30.0]["effect"] == 0.0  # identical cells: no effect
+    tables = RP.results_tables(res)
+    tables["mass"] = rows
+    text = RP.format_markdown(tables)
+    assert "## Payload mass as a factor" in text and "| 19 | gcsm |" in text and "| 30 | dtw |" in text
+    from husls_lib import figures as F
+
+    F.save(F.mass_effect(rows), tmp_path / "m")
+    assert (tmp_path / "m.png").stat().st_size > 1000
+    with pytest.raises(ValueError, match="masses: 80"):
+        RP.ReproduceConfig(masses=(80.0,)).validated()

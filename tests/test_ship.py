@@ -93,6 +93,15 @@ def test_reuse_refuses_a_file_of_another_cell(tmp_path):
                      progress=False, scenarios=["static_reach"])
 
 
+def _study_files():
+    from husls_lib import reproduce as RP
+
+    return [f"{c}.npz" for c in S.SCENARIOS] + [RP.mass_file(c, m) for m in RP.MASS_LEVELS for c in RP.MASS_CELLS]
+
+
+STUDY_FILES = _study_files()  # every file of the shipped study (the cells and the mass cells)
+
+
 @pytest.fixture(scope="module")
 def study(tmp_path_factory):
     """The shipped study recomputed from copies of its files (--reuse: no simulation)."""
@@ -100,8 +109,8 @@ def study(tmp_path_factory):
 
     tmp = tmp_path_factory.mktemp("study")
     (tmp / "results").mkdir()
-    for c in S.SCENARIOS:
-        shutil.copy(P.RESULTS_DIR / f"{c}.npz", tmp / "results" / f"{c}.npz")
+    for f in STUDY_FILES:
+        shutil.copy(P.RESULTS_DIR / f, tmp / "results" / f)
     meta = S.load_results(P.RESULTS_DIR / "baseline.npz")["meta"]
     out = RP.reproduce(RP.ReproduceConfig(seeds=len(meta["seeds"]), duration=meta["duration_s"]), tmp / "results",
                        tmp / "figures", reuse=True, progress=False)
@@ -113,8 +122,8 @@ def test_results_md_records_its_inputs_and_ship_checks_them(study, tmp_path, mon
 
     tmp, out = study
     rec = RP.recorded_digests(tmp / "figures" / "results.md")
-    assert set(rec) == {f"{c}.npz" for c in S.SCENARIOS}
-    assert rec == RP.input_digests(tmp / "results" / f"{c}.npz" for c in S.SCENARIOS)
+    assert set(rec) == set(STUDY_FILES)
+    assert rec == RP.input_digests(tmp / "results" / f for f in STUDY_FILES)
     assert not list((tmp / "figures").glob(".staging-*")) and not list((tmp / "results").glob(".staging-*"))
     dest_r, dest_f = tmp_path / "data_results", tmp_path / "figs"
     monkeypatch.setattr(P, "RESULTS_DIR", dest_r)

@@ -373,6 +373,13 @@ def _num(x) -> str:
     return "" if x is None or (isinstance(x, float) and not np.isfinite(x)) else f"{x:.4g}"
 
 
+def _md_section(title: str, intro: list, columns: list, rows: list) -> list:
+    """Markdown lines of one results section: a heading, intro lines, a table."""
+    head = ["", f"## {title}", ""] + (intro + [""] if intro else [])
+    return head + ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)] + [
+        "| " + " | ".join(str(x) for x in r) + " |" for r in rows]
+
+
 def _effect(c: dict) -> str:
     """``estimate [low, high]`` of a test's effect (empty where there is none)."""
     if not np.isfinite(c.get("effect", np.nan)):
@@ -440,11 +447,10 @@ def format_markdown(tables: dict, note: str = "") -> str:
         L.append(f"| {c['metric']} | {c['contrast']} | {_effect(c)} | {c['test']} | {c['n']} | "
                  f"{_num(c['median_a'])} | {_num(c['median_b'])} | {_num(c['p'])} |")
     if tables.get("factorial"):
-        L += ["", "## The 2 x 2 factorial: main effects and interaction (per-seed contrasts vs 0)", "",
-              "| metric | contrast | effect [95 % CI] | n | p | p (Holm) |", "|---|---|---|---|---|---|"]
-        for c in tables["factorial"]:
-            L.append(f"| {c['metric']} | {c['contrast']} | {_effect(c)} | {c['n']} | {_num(c['p'])} | "
-                     f"{_num(c['p_holm'])} |")
+        L += _md_section("The 2 x 2 factorial: main effects and interaction (per-seed contrasts vs 0)", [],
+                         ["metric", "contrast", "effect [95 % CI]", "n", "p", "p (Holm)"],
+                         [[c["metric"], c["contrast"], _effect(c), c["n"], _num(c["p"]), _num(c["p_holm"])]
+                          for c in tables["factorial"]])
     L += ["", "## The thesis's claims", "",
           "Verdicts (computed from the effects and the Holm-corrected tests of one family: the claims, the",
           "payload-alone test and the factorial's main effects and interaction): reproduced (significant,",
@@ -459,20 +465,17 @@ def format_markdown(tables: dict, note: str = "") -> str:
         L.append(f"| {v['thesis']} | **{v['verdict']}** | {_effect(v)} | {_num(v.get('smallest_effect'))} | "
                  f"{_num(v.get('p'))} | {_num(v.get('p_holm'))} | {tests} |")
     if tables.get("mass"):
-        L += ["", "## Payload mass as a factor: the balancer's effect (on - off, neutral pose) per SL mass", "",
-              "Exploratory (outside the claims' family): Hodges-Lehmann effect [95 % CI], paired Wilcoxon.", "",
-              "| SL mass (kg) | metric | effect on - off [95 % CI] | n | median on | median off | p |",
-              "|---|---|---|---|---|---|---|"]
-        for r in tables["mass"]:
-            L.append(f"| {r['mass_kg']:g} | {r['metric']} | {_effect(r)} | {r['n']} | {_num(r['median_a'])} | "
-                     f"{_num(r['median_b'])} | {_num(r['p'])} |")
+        L += _md_section("Payload mass as a factor: the balancer's effect (on - off, neutral pose) per SL mass",
+                         ["Exploratory (outside the claims' family): Hodges-Lehmann effect [95 % CI], paired Wilcoxon."],
+                         ["SL mass (kg)", "metric", "effect on - off [95 % CI]", "n", "median on", "median off", "p"],
+                         [[f"{r['mass_kg']:g}", r["metric"], _effect(r), r["n"], _num(r["median_a"]),
+                           _num(r["median_b"]), _num(r["p"])] for r in tables["mass"]])
     if tables.get("power"):
-        L += ["", f"## Trials by power (80 %; from this run's spread; family of {tables['family_size']} tests)", "",
-              "| claim | metric | s.d. of paired differences | smallest effect | pairs needed (alpha 0.05) | "
-              "pairs needed (alpha / family) | pairs here |", "|---|---|---|---|---|---|---|"]
-        for r in tables["power"]:
-            L.append(f"| {r['claim']} | {r['metric']} | {_num(r['sd_diff'])} | {_num(r['smallest_effect'])} | "
-                     f"{r['n_needed']} | {r['n_needed_family']} | {r['n']} |")
+        L += _md_section(f"Trials by power (80 %; from this run's spread; family of {tables['family_size']} tests)", [],
+                         ["claim", "metric", "s.d. of paired differences", "smallest effect",
+                          "pairs needed (alpha 0.05)", "pairs needed (alpha / family)", "pairs here"],
+                         [[r["claim"], r["metric"], _num(r["sd_diff"]), _num(r["smallest_effect"]), r["n_needed"],
+                           r["n_needed_family"], r["n"]] for r in tables["power"]])
     L += ["", "## Pooled GRF phase-plane fits and falls", "",
           "| scenario | orientation error (deg) | variance ratio | flight samples dropped | trials fell |",
           "|---|---|---|---|---|"]

@@ -1,0 +1,233 @@
+"""Push recovery: a pelvis impulse during walking, swept to failure (issue: balance where the
+arms have authority).
+
+A push is a constant horizontal force on the pelvis, ``impulse / duration`` N for ``duration``
+s, in a world direction (+-x: the walking direction, +-y: sideways), starting at the first
+control step after ``earliest`` s at which the gait is in the chosen contact phase (left or
+right single support, double support). The trial then runs to its end; it *survives* if it does
+not fall. A sweep runs every impulse level on the same seeds (so balancers pair); the **maximum
+recoverable impulse** is the 50 % survival point of a logistic fit, with a bootstrap CI::
+
+    python -m husls_lib.push --scenario neutral --direction +y --phase left --impulses 0 30 60 90 --seeds 20
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from husls_lib import balance as B
+from husls_lib import constants as C
+from husls_lib import paths as P
+from husls_lib import scenarios as S
+
+DIRECTIONS: dict[str, tuple[float, float]] = {"+x": (1.0, 0.0), "-x": (-1.0, 0.0), "+y": (0.0, 1.0), "-y": (0.0, -1.0)}
+PHASES: dict[str, int] = {"left": B.LEFT, "right": B.RIGHT, "double": B.DOUBLE}  # contact phase at the push
+
+
+@dataclasses.dataclass(frozen=True)
+class PushConfig:
+    """One push. Units: N s, s."""
+
+    impulse: float = 60.0        # N s (force x duration)
+    direction: str = "+y"        # world direction, one of DIRECTIONS
+    phase: str = "left"          # contact phase the push starts in, one of PHASES
+    duration: float = 0.2        # s the force acts
+    earliest: float = 3.0        # s into the trial before which no push starts
+
+    def validated(self) -> "PushConfig":
+        if not (np.isfinite(self.impulse) and 0 <= self.impulse <= 1000):
+            raise ValueError(f"impulse {self.impulse!r} N s must be in 0..1000")
+        if self.direction not in DIRECTIONS:
+            raise ValueError(f"direction {self.direction!r}; allowed: {list(DIRECTIONS)}")
+        if self.phase not in PHASES:
+            raise ValueError(f"phase {self.phase!r}; allowed: {list(PHASES)}")
+        if not (np.isfinite(self.duration) and C.CONTROL_DT <= self.duration <= 2.0):
+            raise ValueError(f"duration {self.duration!r} s must be in {C.CONTROL_DT}..2")
+        if not (np.isfinite(self.earliest) and self.earliest >= 0):
+            raise ValueError(f"earliest {self.earliest!r} s must be >= 0")
+        return self
+
+    def force(self) -> np.ndarray:
+        """(3,) N: the world force while the push acts."""
+        dx, dy = DIRECTIONS[self.direction]
+        return np.array([dx, dy, 0.0]) * self.impulse / self.duration
+
+
+def run_push_trial(scenario: str, policy, seed: int, push: PushConfig, cfg: S.ScenarioConfig = S.ScenarioConfig(),
+                   built=None) -> dict:
+    """One pushed trial: {survived, fell, fall_step, push_step (-1: the phase never came),
+    impulse_applied (N s)}. The pelvis force is set in ``data.xfrc_applied`` for the push's
+    control steps (held over their physics substeps) and cleared after."""
+    push = push.validated()
+    trial = S.Trial(scenario, policy, seed, cfg, built=built)
+    pelvis = trial.robot.model.body(C.PELVIS_BODY).id
+    n_steps = int(round(cfg.duration / C.CONTROL_DT))
+    n_push = int(round(push.duration / C.CONTROL_DT))
+    first = int(np.ceil(push.earliest / C.CONTROL_DT))
+    start, phase, applied = -1, None, 0.0
+    for i in range(n_steps):
+        if start < 0 and i >= first and phase == PHASES[push.phase]:
+            start = i
+        on = start >= 0 and i < start + n_push
+        trial.data.xfrc_applied[pelvis, :3] = push.force() if on else 0.0
+        est = trial.step()
+        if est is None:
+            break
+        applied += push.impulse / n_push if on else 0.0
+        phase = est.phase
+    trial.data.xfrc_applied[pelvis] = 0.0
+    fell = trial.fall_step >= 0
+    return {"survived": not fell, "fell": fell, "fall_step": trial.fall_step, "push_step": start,
+            "impulse_applied": applied}
+
+
+def push_sweep(scenario: str, policy, impulses, push: PushConfig, cfg: S.ScenarioConfig = S.ScenarioConfig(),
+               progress: bool = True) -> dict:
+    """Every impulse level on every seed of ``cfg``: {impulses (L,), survived (L, seeds) bool,
+    push_step (L, seeds), seeds}. The same seeds at every level (pairs across balancers)."""
+    impulses = [float(x) for x in impulses]
+    if not impulses:
+        raise ValueError("impulses: give at least one level")
+    built = S.setup(scenario, cfg)
+    survived = np.zeros((len(impulses), len(cfg.seeds)), bool)
+    steps = np.full(survived.shape, -1)
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+        bar = tqdm(total=survived.size, desc=f"{scenario} pushes {push.direction} in {push.phase}", unit="trial")
+    for a, imp in enumerate(impulses):
+        for b, seed in enumerate(cfg.seeds):
+            r = run_push_trial(scenario, policy, seed, dataclasses.replace(push, impulse=imp), cfg, built=built)
+            survived[a, b], steps[a, b] = r["survived"], r["push_step"]
+            if bar is not None:
+                bar.update()
+    if bar is not None:
+        bar.close()
+    return {"impulses": np.asarray(impulses), "survived": survived, "push_step": steps, "seeds": np.asarray(cfg.seeds)}
+
+
+def logistic_fit(impulses, survived) -> tuple[float, float]:
+    """(I50 in N s, slope per N s) of P(survive | I) = 1 / (1 + exp(slope (I - I50))) by
+    maximum likelihood on per-trial outcomes; ``impulses`` (L,), ``survived`` (L, n) bool.
+    ``ValueError`` when the data hold no crossing (all survive or all fail at every level)."""
+    from scipy import optimize
+
+    x = np.repeat(np.asarray(impulses, float), np.asarray(survived).shape[1])
+    y = np.asarray(survived, float).ravel()
+    if y.min() == y.max():
+        raise ValueError("every trial " + ("survived" if y.max() else "fell") + ": no 50 % point in this range")
+    lo, hi = separation(impulses, survived)
+    if lo is not None:
+        raise ValueError(f"complete separation: every trial survived up to {lo:g} N s and fell from {hi:g} N s "
+                         "(no maximum-likelihood fit; add levels in between)")
+    scale = max(np.ptp(x), 1.0)
+
+    def nll(p):
+        i50, log_k = p
+        z = np.exp(log_k) / scale * (x - i50)
+        return float(np.sum(np.logaddexp(0.0, z) - (1 - y) * z))  # -log L, P(survive) = sigmoid(-z)
+
+    best = optimize.minimize(nll, x0=[float(np.median(x)), np.log(4.0)], method="Nelder-Mead",
+                             options={"xatol": 1e-6, "fatol": 1e-9, "maxiter": 4000})
+    return float(best.x[0]), float(np.exp(best.x[1]) / scale)
+
+
+def separation(impulses, survived) -> tuple:
+    """(highest impulse with a survivor, lowest with a fall) if every survivor was pushed less
+    than every trial that fell (complete separation: the logistic MLE does not exist), else
+    (None, None)."""
+    x = np.repeat(np.asarray(impulses, float), np.asarray(survived).shape[1])
+    y = np.asarray(survived, bool).ravel()
+    if y.all() or not y.any() or x[y].max() >= x[~y].min():
+        return None, None
+    return float(x[y].max()), float(x[~y].min())
+
+
+def max_recoverable_impulse(impulses, survived, n_boot: int = 1000, level: float = 0.95, seed: int = 0) -> dict:
+    """The 50 % survival impulse (N s) of :func:`logistic_fit` with a percentile-bootstrap CI
+    (trials resampled within each level; resamples with no crossing are skipped and counted).
+    Under complete separation (:func:`separation`) the 50 % point is only bracketed: ``i50`` is
+    the bracket's middle, the CI the bracket itself, ``separated`` True."""
+    survived = np.asarray(survived, bool)
+    lo, hi = separation(impulses, survived)
+    if lo is not None:
+        return {"i50": (lo + hi) / 2, "slope": float("inf"), "ci_low": lo, "ci_high": hi, "boot_skipped": 0,
+                "separated": True}
+    i50, slope = logistic_fit(impulses, survived)
+    rng = np.random.default_rng(seed)
+    boots, skipped = [], 0
+    for _ in range(n_boot):
+        pick = survived[:, rng.integers(survived.shape[1], size=survived.shape[1])]
+        try:
+            boots.append(logistic_fit(impulses, pick)[0])
+        except ValueError:
+            skipped += 1
+    lo, hi = (np.quantile(boots, [(1 - level) / 2, (1 + level) / 2]) if boots else (np.nan, np.nan))
+    return {"i50": i50, "slope": slope, "ci_low": float(lo), "ci_high": float(hi), "boot_skipped": skipped,
+            "separated": False}
+
+
+def main() -> None:
+    """The command line: ``python -m husls_lib.push --help``."""
+    from husls_lib.cli import run_main
+
+    parser = argparse.ArgumentParser(prog="python -m husls_lib.push", description=__doc__.split("\n")[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("--scenario", default="neutral", help=f"the cell pushed, one of {list(S.SCENARIOS)}")
+    parser.add_argument("--policy", type=Path, default=None, help="policy folder (None: the cell's shipped one)")
+    parser.add_argument("--direction", default="+y", choices=list(DIRECTIONS), help="world push direction")
+    parser.add_argument("--phase", default="left", choices=list(PHASES), help="contact phase at the push")
+    parser.add_argument("--impulses", type=float, nargs="+", default=[0.0, 30.0, 60.0, 90.0], help="N s levels")
+    parser.add_argument("--duration", type=float, default=0.2, help="s the force acts")
+    parser.add_argument("--seeds", type=int, default=20, help="trials per level (seeds 0..N-1)")
+    parser.add_argument("--trial-seconds", type=float, default=6.0, help="s per trial")
+    parser.add_argument("--out", type=Path, default=P.RUNS_DIR / "push", help="output folder (push_sweep.json)")
+
+    def act(args):
+        from husls_lib import policy_files as PF
+        from husls_lib import writes as W
+
+        sc = S.get_scenario(args.scenario)
+        push = PushConfig(direction=args.direction, phase=args.phase, duration=args.duration).validated()
+        for imp in args.impulses:
+            dataclasses.replace(push, impulse=imp).validated()
+        if args.seeds < 1:
+            raise ValueError(f"--seeds {args.seeds} must be >= 1")
+        cfg = S.ScenarioConfig(duration=args.trial_seconds, seeds=tuple(range(args.seeds))).validated()
+        if args.trial_seconds <= push.earliest + push.duration:
+            raise ValueError(f"--trial-seconds {args.trial_seconds:g} must exceed the push's start {push.earliest:g} s "
+                             f"+ {push.duration:g} s")
+        pol_dir = args.policy or P.POLICIES_DIR / sc.policy
+        if PF.policy_variant(pol_dir) != sc.variant:
+            raise ValueError(f"{pol_dir} is not a {sc.variant!r} policy")
+        out = P.check_output(args.out)
+        t0 = time.time()
+        with W.folder_lock(out):
+            res = push_sweep(args.scenario, PF.load_any(pol_dir), args.impulses, push, cfg)
+            try:
+                fit = max_recoverable_impulse(res["impulses"], res["survived"])
+            except ValueError as err:
+                fit = {"i50": None, "note": str(err)}
+            rows = [{"impulse_n_s": float(i), "survived": int(s.sum()), "trials": len(s)}
+                    for i, s in zip(res["impulses"], res["survived"])]
+            from husls_lib.provenance import git_revision, strict_json
+
+            W.write_json(out / "push_sweep.json", strict_json({
+                "scenario": args.scenario, "policy": P.repo_relative(pol_dir), "push": dataclasses.asdict(push),
+                "levels": rows, "max_recoverable_impulse": fit, "seeds": list(cfg.seeds),
+                "trial_seconds": cfg.duration, "push_step": res["push_step"].tolist(),
+                "git_revision": git_revision(), "wall_time_s": round(time.time() - t0, 1)}))
+        for r in rows:
+            print(f"{r['impulse_n_s']:7.1f} N s: {r['survived']}/{r['trials']} survived")
+        print("maximum recoverable impulse:", fit, "->", out / "push_sweep.json")
+
+    run_main(parser, act)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,76 @@
+"""husls_lib.push: a pelvis impulse during walking, its sweep and the maximum recoverable impulse."""
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from husls_lib import push as PU
+from husls_lib import scenarios as S
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(scope="module")
+def policy():
+    from husls_lib.policy_files import POLICIES_DIR, load_any
+
+    return load_any(POLICIES_DIR / "curriculum")
+
+
+def test_a_large_push_topples_the_walker_that_survives_without_it(policy):
+    cfg = S.ScenarioConfig(duration=4.0, seeds=(0,))
+    built = S.setup("neutral", cfg)
+    calm = PU.run_push_trial("neutral", policy, 0, PU.PushConfig(impulse=0.0, earliest=2.0), cfg, built=built)
+    hard = PU.run_push_trial("neutral", policy, 0, PU.PushConfig(impulse=200.0, earliest=2.0), cfg, built=built)
+    assert calm["survived"] and calm["push_step"] >= 100
+    assert not hard["survived"] and hard["fall_step"] > hard["push_step"] == calm["push_step"]
+    assert hard["impulse_applied"] == pytest.approx(200.0)
+    side = PU.run_push_trial("neutral", policy, 0, PU.PushConfig(impulse=0.0, earliest=2.0, phase="double"), cfg,
+                             built=built)
+    assert side["push_step"] >= 100 and side["push_step"] != calm["push_step"]  # another phase, another step
+
+
+def test_logistic_fit_recovers_the_50_percent_point():
+    rng = np.random.default_rng(0)
+    levels = np.arange(0.0, 101.0, 10.0)
+    p = 1.0 / (1.0 + np.exp(0.1 * (levels - 50.0)))
+    survived = rng.random((len(levels), 200)) < p[:, None]
+    fit = PU.max_recoverable_impulse(levels, survived, n_boot=200)
+    assert abs(fit["i50"] - 50.0) < 3.0 and abs(fit["slope"] - 0.1) < 0.03
+    assert fit["ci_low"] < 50.0 < fit["ci_high"] and fit["ci_high"] - fit["ci_low"] < 8.0
+    with pytest.raises(ValueError, match="every trial survived"):
+        PU.logistic_fit(levels, np.ones((len(levels), 5), bool))
+
+
+@pytest.mark.parametrize("kw, match", [({"direction": "up"}, "direction 'up'"), ({"impulse": float("nan")}, "impulse nan"),
+                                       ({"phase": "flight"}, "phase 'flight'"), ({"duration": 0.0}, "duration 0.0")])
+def test_bad_pushes_are_refused(kw, match):
+    with pytest.raises(ValueError, match=match):
+        PU.PushConfig(**kw).validated()
+
+
+def test_push_cli(tmp_path):
+    env = dict(os.environ, HUSLS_FAST="1")
+    r = subprocess.run([sys.executable, "-m", "husls_lib.push", "--impulses", "0", "150", "--seeds", "1",
+                        "--trial-seconds", "4", "--out", str(tmp_path / "p")], cwd=ROOT, env=env,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-1500:]
+    out = json.loads((tmp_path / "p" / "push_sweep.json").read_text())
+    assert [lv["survived"] for lv in out["levels"]] == [1, 0] and out["push"]["direction"] == "+y"
+    r = subprocess.run([sys.executable, "-m", "husls_lib.push", "--impulses", "0", "--out", "data/results"],
+                       cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2 and "shipped folder" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_complete_separation_is_bracketed_not_fitted():
+    levels = np.array([0.0, 40.0, 60.0, 80.0, 100.0])
+    survived = np.array([[1] * 5, [1] * 5, [1] * 5, [0] * 5, [0] * 5], bool)
+    assert PU.separation(levels, survived) == (60.0, 80.0)
+    with pytest.raises(ValueError, match="complete separation"):
+        PU.logistic_fit(levels, survived)
+    fit = PU.max_recoverable_impulse(levels, survived)
+    assert fit["separated"] and (fit["ci_low"], fit["i50"], fit["ci_high"]) == (60.0, 70.0, 80.0)

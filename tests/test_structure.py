@@ -35,18 +35,18 @@ def _module_name(f: Path) -> str:
     return ".".join(parts)
 
 
-def module_imports() -> dict:
-    """husls_lib module -> the husls_lib modules it imports at module level (function-local
-    imports excluded: they run later and cannot form an import-time cycle)."""
+def module_imports(function_local: bool = True) -> dict:
+    """husls_lib module -> the husls_lib modules it imports (with ``function_local``, those
+    inside functions too: a module that imports another, even late, sits above it)."""
     names = {_module_name(f): f for f in LIB.rglob("*.py")}
     graph = {}
     for name, f in names.items():
         deps = set()
         pkg = name if f.name == "__init__.py" else name.rsplit(".", 1)[0]
-        for node in ast.parse(f.read_text()).body:
-            if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
-                continue  # annotations only: never imported at run time
-            stmts = [node] + ([n for n in ast.walk(node)] if isinstance(node, (ast.If, ast.Try)) else [])
+        tree = ast.parse(f.read_text())
+        for node in (tree.body if not function_local else [tree]):
+            stmts = [node] + ([n for n in ast.walk(node)] if function_local or isinstance(node, (ast.If, ast.Try))
+                              else [])
             for st in stmts:
                 if isinstance(st, ast.Import):
                     deps |= {a.name for a in st.names if a.name.startswith("husls_lib")}

@@ -14,7 +14,7 @@ import numpy as np
 
 from husls_lib import constants as C
 from husls_lib import paths as P
-from husls_lib.robot.model import Robot, RobotIndex, arm_pose, check_sl_mass, joint_key, stand_qpos_of
+from husls_lib.robot.model import Robot, RobotConfig, RobotIndex, arm_pose, joint_key, stand_qpos_of
 
 ASSETS_DIR = P.ASSETS_DIR  # the SL backpack and the Gen3 + 2F-85 arm (MJCF)
 H1_DIR_ENV = "HUSLS_H1_DIR"
@@ -48,35 +48,6 @@ def h1_asset_dir() -> Path:
     if not (path / "h1.xml").is_file():
         raise FileNotFoundError(f"{path} has no h1.xml. {_H1_INSTALL_HINT}")
     return path
-
-
-
-# --------------------------------------------------------------------------- config --
-@dataclasses.dataclass(frozen=True)
-class RobotConfig:
-    """What to build. Units: kg, rad, s."""
-
-    variant: str = "sl"            # "baseline" (H1 alone) or "sl" (H1 + SL backpack)
-    sl_mass: float | None = None   # kg, total backpack-system mass; None = bare (~19.2 kg)
-    pose: str = "neutral"          # named SL arm pose (constants.ARM_POSES)
-    torque_limits: bool = False    # True: clamp torques to H1/Kinova limits (thesis: off)
-    training: bool = False         # True: MJX training variant (foot-floor contacts only)
-    timestep: float = C.TIMESTEP   # s, physics step
-    site_sensors: bool = False     # True: framepos/framequat sensors on the imitation sites
-
-    def validated(self) -> "RobotConfig":
-        """Return self after checking every field; ``ValueError`` names the bad value."""
-        if self.variant not in C.VARIANTS:
-            raise ValueError(f"unknown variant {self.variant!r}; allowed: {list(C.VARIANTS)}")
-        if self.pose not in C.ARM_POSES:
-            raise ValueError(f"unknown arm pose {self.pose!r}; allowed: {sorted(C.ARM_POSES)}")
-        if self.sl_mass is not None:
-            check_sl_mass(self.sl_mass)
-            if self.variant == "baseline":
-                raise ValueError("sl_mass is only allowed for variant 'sl' (baseline has no SLs)")
-        if not 0 < self.timestep <= 0.01:
-            raise ValueError(f"timestep {self.timestep!r} s outside (0, 0.01]")
-        return self
 
 
 

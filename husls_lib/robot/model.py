@@ -11,15 +11,12 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import io
-from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
 from husls_lib import constants as C
 
-if TYPE_CHECKING:
-    from husls_lib.robot.assembly import RobotConfig
 
 def import_mjx():
     """Import ``mujoco.mjx`` without its optional-backend chatter on stdout."""
@@ -38,6 +35,33 @@ def check_sl_mass(mass: float) -> float:
         raise ValueError(f"SL mass {mass!r} kg is above the supported maximum {C.SL_MASS_MAX} kg")
     return m
 
+
+
+@dataclasses.dataclass(frozen=True)
+class RobotConfig:
+    """What to build. Units: kg, rad, s."""
+
+    variant: str = "sl"            # "baseline" (H1 alone) or "sl" (H1 + SL backpack)
+    sl_mass: float | None = None   # kg, total backpack-system mass; None = bare (~19.2 kg)
+    pose: str = "neutral"          # named SL arm pose (constants.ARM_POSES)
+    torque_limits: bool = False    # True: clamp torques to H1/Kinova limits (thesis: off)
+    training: bool = False         # True: MJX training variant (foot-floor contacts only)
+    timestep: float = C.TIMESTEP   # s, physics step
+    site_sensors: bool = False     # True: framepos/framequat sensors on the imitation sites
+
+    def validated(self) -> "RobotConfig":
+        """Return self after checking every field; ``ValueError`` names the bad value."""
+        if self.variant not in C.VARIANTS:
+            raise ValueError(f"unknown variant {self.variant!r}; allowed: {list(C.VARIANTS)}")
+        if self.pose not in C.ARM_POSES:
+            raise ValueError(f"unknown arm pose {self.pose!r}; allowed: {sorted(C.ARM_POSES)}")
+        if self.sl_mass is not None:
+            check_sl_mass(self.sl_mass)
+            if self.variant == "baseline":
+                raise ValueError("sl_mass is only allowed for variant 'sl' (baseline has no SLs)")
+        if not 0 < self.timestep <= 0.01:
+            raise ValueError(f"timestep {self.timestep!r} s outside (0, 0.01]")
+        return self
 
 
 def joint_key(name: str) -> str:

@@ -1,7 +1,7 @@
 """husls_lib: reproduce *A Hierarchical Framework for Humanoid Locomotion with
 Supernumerary Limbs* (B. Zhi, 2025) -- Unitree H1 + two backpack-mounted Kinova Gen3 arms.
 
-Modules follow the thesis (see README for the public API): ``constants`` (model facts),
+Modules follow the thesis (see docs/api.md for the public API): ``constants`` (model facts),
 ``robot`` (composite model and variants), ``reference``, ``task`` (the walking task),
 ``reward``, ``curriculum``, ``env``, ``train``, ``evaluate``, ``balance``, ``scenarios``,
 ``metrics``, ``reproduce``, ``figures``; ``fast`` (the notebook fast-mode switch).

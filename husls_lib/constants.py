@@ -13,7 +13,7 @@ The ``baseline`` variant has no SL block. H1's own 8 arm joints (shoulder pitch/
 elbow, per side) are *welded* at 0 rad: the bodies and their 7.4 kg stay, the joints and
 their actuators are removed.  The thesis's "12 DoF" for H1's legs and torso cannot be
 matched by Menagerie's H1, whose legs have 5 joints each (no ankle roll): the composite
-has 11 + 14 = 25 actuated joints (the thesis states 26).  See README, "The robot".
+has 11 + 14 = 25 actuated joints (the thesis states 26).  See docs/methods.md, "The robot".
 """
 from __future__ import annotations
 

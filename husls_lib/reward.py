@@ -7,7 +7,7 @@ One term is ours, not the thesis's, and is off by default (``w_root = 0``): a ro
 tracking term on the pelvis's world-frame heading (yaw) and horizontal velocity. The
 thesis's relative-site terms do not see heading, and with its weights a policy learns to
 survive while turning away from the reference direction; ``w_root > 0`` (the ``heading``
-training option) is the named deviation that fixes this (see README, "Walking policies").
+training option) is the named deviation that fixes this (see docs/results.md, "Walking policies").
 
 The weights are the thesis's; the ``alpha_k`` are ours (the thesis does not give them):
 chosen so that a typical early-training error (0.1 rad per joint, 5 cm per site, ...) gives

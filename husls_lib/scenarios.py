@@ -291,8 +291,10 @@ class Trial:
 
 
 def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioConfig(),
-              _setup_cache=None) -> dict:
-    """One trial. ``policy``: obs -> action (e.g. ``husls_lib.train.load_policy``).
+              _setup_cache=None, arm_hook=None) -> dict:
+    """One trial. ``policy``: obs -> action (e.g. ``husls_lib.train.load_policy``);
+    ``arm_hook(trial) -> (14,) rad``: the arms' targets at each control step (None: the cell's
+    own, i.e. hold, or the balancer in the balanced cells; see :class:`Trial`).
 
     Returns per-control-step arrays (T = duration / 20 ms): ``time`` (T,) s, ``com`` (T, 3),
     ``cos`` (T, 3), ``d_xy`` (T, 2) m, ``phase`` (T,) contact phase, ``contact`` (T, 2),
@@ -301,7 +303,7 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
     balancer acted on next, ``tau`` (T, nu) N m, ``qpos`` (T, nq), ``qvel`` (T, nv),
     ``valid`` (T,), and ``fell``, ``fall_step`` (-1 if it did not fall), ``start_frame``.
     """
-    trial = Trial(scenario, policy, seed, cfg, _setup_cache)
+    trial = Trial(scenario, policy, seed, cfg, _setup_cache, arm_hook)
     n = int(round(cfg.duration / C.CONTROL_DT))
     rec = empty_record(n, trial.robot.model)
     for i in range(n):
@@ -316,15 +318,17 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
 
 
 def run_scenario(scenario: str, policy, cfg: ScenarioConfig = ScenarioConfig(),
-                 progress: bool = True, built=None) -> dict:
+                 progress: bool = True, built=None, arm_hook=None) -> dict:
     """All seeds of one scenario, stacked: every field gets a leading (seeds,) axis.
-    ``built``: :func:`setup`'s output for this scenario and ``cfg`` (built here if None)."""
+    ``built``: :func:`setup`'s output for this scenario and ``cfg`` (built here if None);
+    ``arm_hook``: the arms' targets per step (:func:`run_trial`). The metadata records only
+    the cell's own balancer: name a custom hook where you save the result."""
     built = built or setup(scenario, cfg)
     seeds = cfg.seeds
     if progress:
         from tqdm.auto import tqdm
         seeds = tqdm(seeds, desc=f"{scenario} trials", unit="trial")
-    trials = [run_trial(scenario, policy, s, cfg, _setup_cache=built) for s in seeds]
+    trials = [run_trial(scenario, policy, s, cfg, _setup_cache=built, arm_hook=arm_hook) for s in seeds]
     out = {k: np.stack([t[k] for t in trials]) for k in FIELDS + OPTIONAL_FIELDS}
     out["fell"] = np.array([t["fell"] for t in trials])
     out["fall_step"] = np.array([t["fall_step"] for t in trials])

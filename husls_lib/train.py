@@ -79,7 +79,7 @@ PRESETS: dict[str, TrainConfig] = {
                          num_checkpoints=1),  # one epoch: no second compile in CI
     # cpu: (256, 128) nets learn per sample like (512, 256, 128) on the baseline (both meet the
     # bar at 6.39 M steps, data/experiments/baseline_layers_256_128) at ~1.5-1.8x the env steps/s;
-    # a curriculum policy with them tolerates the balancer's arm motion less (README "Walking
+    # a curriculum policy with them tolerates the balancer's arm motion less (docs/results.md "Walking
     # policies"): for the dynamic scenario train with --layers 512 256 128, as the shipped one
     "cpu": TrainConfig(num_timesteps=30_000_000, num_envs=512, policy_layers=(256, 128),
                        value_layers=(256, 128), batch_size=256, num_minibatches=8,
@@ -306,7 +306,7 @@ def train(run: RunConfig, progress: bool = True) -> dict:
     ``variant="baseline"``: unladen H1 (no curriculum); ``"sl"``: H1 + SLs through the
     mass/pose curriculum spanning the run's steps. The options that deviate from the thesis
     (root/site termination, root term, arm motion, LocoMuJoCo kernel, warm start) are named
-    in the README's deviations table.
+    in the deviations table of docs/results.md ("Walking policies").
     """
     t0 = time.time()  # wall times (and the time to the first update) count from here
     run = run.validated()

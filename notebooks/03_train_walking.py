@@ -24,7 +24,7 @@
 #   residual). Episodes start at a random phase of the reference (RSI), last 10 s, and end early on a
 #   fall (pelvis below 0.6 m or tilt above 0.8 rad).
 # * **Reward** `husls_lib.reward` — the thesis's table; each term is logged separately. One term is
-#   ours and off by default: `root` (pelvis heading and velocity), see the README.
+#   ours and off by default: `root` (pelvis heading and velocity), see docs/methods.md.
 # * **Curriculum** `husls_lib.curriculum` — task $T_i = (m_i, p_i^{arm})$ per episode, from the
 #   global step count; no re-compilation at a stage change.
 # * **PPO** `husls_lib.train` — brax PPO, policy MLP [1024, 512, 256] tanh and γ = 0.99 in the

@@ -1,4 +1,4 @@
-"""README's Public API table is the one generated from the modules."""
+"""docs/api.md's Public API table is the one generated from the modules."""
 import importlib.util
 from pathlib import Path
 
@@ -14,7 +14,7 @@ def _tool():
 
 def test_readme_api_table_is_current():
     tool = _tool()
-    text = (ROOT / "README.md").read_text()
+    text = (ROOT / "docs" / "api.md").read_text()
     assert tool.with_table(text, tool.api_table()) == text, "run `python tools/api_table.py --write`"
 
 

@@ -1,4 +1,4 @@
-"""Every number the README quotes from a shipped file equals that file's value.
+"""Every number the README and docs/ quote from a shipped file equals that file's value.
 
 Each quote is built here from the shipped file (written by the command named in it: the
 reference by ``python -m husls_lib.reference generate``, whose own values
@@ -15,7 +15,7 @@ import pytest
 
 from husls_lib import paths as P
 
-README = (P.ROOT / "README.md").read_text()
+README = "\n".join((P.ROOT / f).read_text() for f in ("README.md", "docs/results.md", "docs/methods.md"))
 MINUS = "\u2212"  # the README writes negative numbers with a minus sign
 
 
@@ -240,20 +240,22 @@ def policies_readme_quotes() -> list[str]:
             f"its checkpoint at {spaced(cur['final_step'])} steps ({cur['total_wall_time_s'] / 60:.0f} min of training"]
 
 
-QUOTES = {  # name -> (file that quotes, quotes built from the shipped files)
-    "reference": ("README.md", reference_quotes), "study": ("README.md", study_quotes),
-    "sweep": ("README.md", sweep_quotes), "torque": ("README.md", torque_quote),
-    "confirmation": ("README.md", confirmation_quotes), "distance": ("README.md", distance_quotes),
-    "mass": ("README.md", mass_rows),
-    "walking bar": ("README.md", eval_quotes), "training": ("README.md", training_quotes),
-    "policies": ("data/policies/README.md", policies_readme_quotes),
+DOCS = ("README.md", "docs/results.md", "docs/methods.md")  # the user guide and the docs it points to
+QUOTES = {  # name -> (files that quote, quotes built from the shipped files)
+    "reference": (DOCS, reference_quotes), "study": (DOCS, study_quotes),
+    "sweep": (DOCS, sweep_quotes), "torque": (DOCS, torque_quote),
+    "confirmation": (DOCS, confirmation_quotes), "distance": (DOCS, distance_quotes),
+    "mass": (DOCS, mass_rows),
+    "walking bar": (DOCS, eval_quotes), "training": (DOCS, training_quotes),
+    "policies": (("data/policies/README.md",), policies_readme_quotes),
 }
 
 
 @pytest.mark.parametrize("source", list(QUOTES))
 def test_readme_quotes_the_shipped_files(source):
-    where, quotes = QUOTES[source]
-    text = re.sub(r"[ \t]+\n", "\n", (P.ROOT / where).read_text())
+    files, quotes = QUOTES[source]
+    where = " + ".join(files)
+    text = re.sub(r"[ \t]+\n", "\n", "\n".join((P.ROOT / f).read_text() for f in files))
     missing = [q for q in quotes() if q not in text]
     assert not missing, f"{where} is stale; it should say:\n" + "\n".join(missing)
 

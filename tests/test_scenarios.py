@@ -192,3 +192,24 @@ def test_balancer_at_zero_gain_is_balancer_off(servo):
     assert (np.allclose(kd[:4], 50.0) if servo == "model" else not np.allclose(kd[:4], 50.0))
     with pytest.raises(ValueError, match="servo_gains 'soft'"):
         S.ScenarioConfig(servo_gains="soft").validated()
+
+
+def test_an_arm_hook_is_public_api():
+    """A custom arm motion through run_scenario: holding the arms in the balanced cell gives the
+    unbalanced cell exactly (the same servos); another hook moves them."""
+    from husls_lib.policy_files import POLICIES_DIR, load_policy
+
+    policy = load_policy(POLICIES_DIR / "curriculum")
+    cfg = S.ScenarioConfig(duration=0.6, seeds=(1,))
+    off = S.run_scenario("neutral", policy, cfg, progress=False)
+
+    def hold(trial):
+        return trial.data.ctrl[trial.robot.idx.ctrl_arm].copy()
+    held = S.run_scenario("neutral_balanced", policy, cfg, progress=False, arm_hook=hold)
+    np.testing.assert_array_equal(held["sl_q"], off["sl_q"])
+    np.testing.assert_array_equal(held["com"], off["com"])
+
+    def wave(trial):
+        return hold(trial) + 0.05 * np.sin(trial.i * 0.2)
+    moved = S.run_trial("neutral", policy, 1, cfg, arm_hook=wave)
+    assert not np.allclose(moved["sl_q"][moved["valid"]], off["sl_q"][0][off["valid"][0]])

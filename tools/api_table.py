@@ -1,10 +1,10 @@
-"""The README's "Public API" table, generated from the modules (so it cannot drift).
+"""The "Public API" table of docs/api.md, generated from the modules (so it cannot drift).
 
     python tools/api_table.py          # prints the table
-    python tools/api_table.py --write  # replaces it in README.md
+    python tools/api_table.py --write  # replaces it in docs/api.md
 
 One row per module of ``husls_lib``: the public functions and classes defined there (not
-imported), in source order. ``tests/test_api_table.py`` checks README.md against it.
+imported), in source order. ``tests/test_api_table.py`` checks docs/api.md against it.
 """
 import importlib
 import inspect
@@ -15,7 +15,7 @@ from pathlib import Path
 
 import husls_lib
 
-README = Path(__file__).resolve().parent.parent / "README.md"
+README = Path(__file__).resolve().parent.parent / "docs" / "api.md"  # the file holding the table
 START, END = "<!-- api-table:start -->", "<!-- api-table:end -->"
 
 
@@ -47,7 +47,7 @@ def api_table() -> str:
 def with_table(text: str, table: str) -> str:
     pattern = re.compile(re.escape(START) + ".*?" + re.escape(END), re.S)
     if not pattern.search(text):
-        raise ValueError(f"README has no {START} ... {END} block")
+        raise ValueError(f"{README.name} has no {START} ... {END} block")
     return pattern.sub(START + "\n" + table + "\n" + END, text)
 
 
@@ -55,6 +55,6 @@ if __name__ == "__main__":
     table = api_table()
     if "--write" in sys.argv:
         README.write_text(with_table(README.read_text(), table))
-        print("README.md: API table updated")
+        print("docs/api.md: API table updated")
     else:
         print(table)

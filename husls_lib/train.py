@@ -313,15 +313,10 @@ def train(run: RunConfig, progress: bool = True) -> dict:
     cfg = run.training()
     check_devices(cfg)
     out = P.check_output(run.out).resolve()  # orbax needs absolute paths
-    created = not out.exists()
-    try:
-        with W.folder_lock(out):  # a second writer of this folder is refused (--overwrite too)
-            return _train_locked(run, cfg, out, t0, progress)
-    except Exception:
-        if created and not (out / META_NAME).exists():  # refused before anything was written
-            import shutil
-            shutil.rmtree(out, ignore_errors=True)
-        raise
+    # a second writer of this folder is refused (--overwrite too); a new folder that a refusal
+    # left empty is removed again (writes.folder_lock)
+    with W.folder_lock(out):
+        return _train_locked(run, cfg, out, t0, progress)
 
 
 def _train_locked(run: RunConfig, cfg: TrainConfig, out: Path, t0: float, progress: bool) -> dict:

@@ -66,6 +66,15 @@ class CurriculumConfig:
         return masses, masks
 
 
+def single_stage(total_steps: int, stage: int) -> CurriculumConfig:
+    """A curriculum that holds stage ``stage`` (1-based) of the default one for all
+    ``total_steps`` (fine-tuning a trained policy on the final task)."""
+    if int(stage) != stage or not 1 <= stage <= len(STAGE_MASSES):
+        raise ValueError(f"curriculum stage {stage!r} must be in 1..{len(STAGE_MASSES)}")
+    return CurriculumConfig(total_steps=total_steps, stage_masses=(STAGE_MASSES[stage - 1],),
+                            stage_poses=(STAGE_POSES[stage - 1],)).validated()
+
+
 def stage_of(cfg: CurriculumConfig, global_steps, xp=np):
     """Stage index (0-based) at ``global_steps`` env steps; traceable."""
     return xp.searchsorted(xp.asarray(cfg.boundaries), global_steps, side="right")
@@ -114,6 +123,8 @@ class ArmMotionConfig:
     freq_range: tuple = (0.5, 3.0)      # Hz, (low, high) per-joint frequency
     from_stage: int = 3                 # 1-based curriculum stage from which arms move (1: always)
     probability: float = 0.8            # fraction of episodes with moving arms once active
+    corner_share: float = 0.0           # fraction of moving episodes with every joint at
+                                        # max_amplitude (the all-joints-large corner)
 
     def validated(self) -> "ArmMotionConfig":
         lo, hi = self.freq_range
@@ -125,19 +136,26 @@ class ArmMotionConfig:
             raise ValueError(f"from_stage {self.from_stage!r} must be an integer >= 1")
         if not 0 <= self.probability <= 1:
             raise ValueError(f"probability {self.probability!r} must be in 0..1")
+        if not 0 <= self.corner_share <= 1:
+            raise ValueError(f"corner_share {self.corner_share!r} must be in 0..1")
         return self
 
 
 def sample_arm_motion(cfg: ArmMotionConfig, stage, key, n_joints: int = 14) -> dict:
     """Per-episode sine parameters (JAX): ``arm_amp`` (n,) rad, ``arm_freq`` (n,) Hz,
     ``arm_phase`` (n,) rad; amplitudes are 0 before ``cfg.from_stage`` (0-based ``stage``)
-    and in the ``1 - probability`` share of episodes without motion."""
+    and in the ``1 - probability`` share of episodes without motion; in the ``corner_share`` of
+    moving episodes every joint swings at ``max_amplitude``."""
     import jax
     import jax.numpy as jnp
 
     k_on, k_a, k_f, k_p = jax.random.split(key, 4)
     on = (stage + 1 >= cfg.from_stage) & (jax.random.uniform(k_on) < cfg.probability)
-    amp = jax.random.uniform(k_a, (n_joints,), maxval=cfg.max_amplitude) * on
+    amp = jax.random.uniform(k_a, (n_joints,), maxval=cfg.max_amplitude)
+    if cfg.corner_share > 0:  # a fresh key: runs without the corner draw what they drew before
+        corner = jax.random.uniform(jax.random.fold_in(k_on, 7)) < cfg.corner_share
+        amp = jnp.where(corner, cfg.max_amplitude, amp)
+    amp = amp * on
     freq = jax.random.uniform(k_f, (n_joints,), minval=cfg.freq_range[0], maxval=cfg.freq_range[1])
     phase = jax.random.uniform(k_p, (n_joints,), maxval=2 * np.pi)
     return {"arm_amp": amp, "arm_freq": freq, "arm_phase": phase}
@@ -146,3 +164,64 @@ def sample_arm_motion(cfg: ArmMotionConfig, stage, key, n_joints: int = 14) -> d
 def arm_offset(amp, freq, phase, t_s, xp=np):
     """Arm-target offset (n,) rad at time ``t_s`` (s) of the episode."""
     return amp * xp.sin(2 * np.pi * freq * t_s + phase)
+
+
+# ------------------------------------------------------------------------ pushes --
+@dataclasses.dataclass(frozen=True)
+class PushRandomization:
+    """Pelvis pushes during training episodes (domain randomisation; the push-recovery issue):
+    in a ``probability`` share of episodes a horizontal force of ``impulse / duration`` N acts on
+    the pelvis for ``duration`` s, starting at t ~ U(window) s, with impulse ~ U(impulse_range)
+    N s, in a direction drawn from ``directions`` ("any": uniform angle; "lateral": +-y).
+    Evaluation uses it with a fixed impulse (``impulse_range=(60, 60)``)."""
+
+    impulse_range: tuple = (0.0, 80.0)  # N s, (low, high) uniform per episode
+    duration: float = 0.2               # s the force acts
+    window: tuple = (1.0, 8.0)          # s, (earliest, latest) push start in the episode
+    directions: str = "any"             # "any" (uniform angle) or "lateral" (+-y, 50/50)
+    probability: float = 0.5            # fraction of episodes with a push
+
+    def validated(self) -> "PushRandomization":
+        lo, hi = self.impulse_range
+        if not (np.isfinite(lo) and np.isfinite(hi) and 0 <= lo <= hi <= 500):
+            raise ValueError(f"impulse_range {self.impulse_range!r} N s must satisfy 0 <= low <= high <= 500")
+        if not (np.isfinite(self.duration) and C.CONTROL_DT <= self.duration <= 1.0):
+            raise ValueError(f"duration {self.duration!r} s must be in {C.CONTROL_DT}..1")
+        a, b = self.window
+        if not (np.isfinite(a) and np.isfinite(b) and 0 <= a <= b):
+            raise ValueError(f"window {self.window!r} s must satisfy 0 <= earliest <= latest")
+        if self.directions not in ("any", "lateral"):
+            raise ValueError(f"directions {self.directions!r}; allowed: ['any', 'lateral']")
+        if not 0 <= self.probability <= 1:
+            raise ValueError(f"probability {self.probability!r} must be in 0..1")
+        return self
+
+    @property
+    def steps(self) -> int:
+        """Control steps the force acts."""
+        return int(round(self.duration / C.CONTROL_DT))
+
+
+def sample_push(cfg: PushRandomization, key) -> dict:
+    """Per-episode push (JAX): ``push_start`` (control step the force starts; -1: no push this
+    episode) and ``push_force`` (3,) N, the world force while it acts."""
+    import jax
+    import jax.numpy as jnp
+
+    k_on, k_t, k_i, k_d = jax.random.split(key, 4)
+    on = jax.random.uniform(k_on) < cfg.probability
+    t0 = jax.random.uniform(k_t, minval=cfg.window[0], maxval=cfg.window[1])
+    start = jnp.where(on, jnp.round(t0 / C.CONTROL_DT), -1).astype(jnp.int32)
+    impulse = jax.random.uniform(k_i, minval=cfg.impulse_range[0], maxval=cfg.impulse_range[1])
+    if cfg.directions == "lateral":
+        angle = jnp.where(jax.random.uniform(k_d) < 0.5, np.pi / 2, -np.pi / 2)
+    else:
+        angle = jax.random.uniform(k_d, maxval=2 * np.pi)
+    force = impulse / cfg.duration * jnp.stack([jnp.cos(angle), jnp.sin(angle), 0.0])
+    return {"push_start": start, "push_force": force.astype(jnp.float32)}
+
+
+def push_force(cfg: PushRandomization, start, force, t, xp=np):
+    """(3,) N: the pelvis force at control step ``t`` (``force`` while start <= t < start + steps)."""
+    on = (start >= 0) & (t >= start) & (t < start + cfg.steps)
+    return xp.where(on, force, 0.0 * force)

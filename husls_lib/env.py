@@ -61,6 +61,7 @@ class EnvConfig:
     max_site_deviation: float | None = None  # m, end episode if the mean relative-site position
                                              # error exceeds this (DeepMimic-style; None: off)
     arm_motion: CU.ArmMotionConfig | None = None  # smooth random SL arm motion (sl only; None: static)
+    push: CU.PushRandomization | None = None  # random pelvis pushes per episode (None: none)
     sl_mass: float = C.SL_BARE_MASS      # kg, fixed task mass when curriculum is None
     pose: str = "neutral"                # fixed task pose when curriculum is None
     sl_mass_range: tuple | None = None   # kg, (low, high): uniform task mass per episode instead
@@ -106,6 +107,8 @@ class EnvConfig:
             if self.variant != "sl":
                 raise ValueError("arm_motion needs variant 'sl' (the baseline has no SLs)")
             self.arm_motion.validated()
+        if self.push is not None:
+            self.push.validated()
         if self.sl_mass_range is not None:
             lo, hi = self.sl_mass_range
             if self.variant != "sl" or self.curriculum is not None:
@@ -129,8 +132,8 @@ class WalkEnv(Env):
                              config.fall_tilt, config.max_root_deviation, config.max_site_deviation)
         self._substeps = int(round(C.CONTROL_DT / self.robot.model.opt.timestep))
         site_ids = imitation_site_ids(self.robot.model)  # numpy: static indices
-        self.physics = (PH.NativePhysics(self.robot, self._substeps, config.nthread) if native
-                        else PH.MjxPhysics(self.robot, self._substeps, site_ids))
+        self.physics = (PH.NativePhysics(self.robot, self._substeps, config.nthread, config.push is not None)
+                        if native else PH.MjxPhysics(self.robot, self._substeps, site_ids))
         self.poses = jnp.asarray(CU.pose_table())  # (n_poses, 14) rad, CU.POSE_NAMES order
 
     # ------------------------------------------------------------------ brax API --
@@ -173,6 +176,8 @@ class WalkEnv(Env):
         if self.config.arm_motion is not None:
             info.update(CU.sample_arm_motion(self.config.arm_motion, info["stage"],
                                              jax.random.fold_in(k_task, 1), len(C.SL_ARM_JOINTS)))
+        if self.config.push is not None:
+            info.update(CU.sample_push(self.config.push, jax.random.fold_in(k_task, 2)))
         ref = self.ref_frame(frame0)
         qpos, qvel = self.task.initial_state(frame0, self.poses[info["pose"]], jnp)
         # The start state *is* the reference frame (H1 joints and root), so its relative site
@@ -196,7 +201,7 @@ class WalkEnv(Env):
         t = info["t"] + 1
         ref = self.ref_frame(info["frame0"] + t)
         ctrl = self.control(info, action)
-        data, r = self.physics.step(state.pipeline_state, ctrl, info["sl_mass"])
+        data, r = self.physics.step(state.pipeline_state, ctrl, info["sl_mass"], *self.pelvis_force(info))
         sim, ref_f = self.features(r, info["prev_site_pos"]), self.ref_features(ref)
         fell = self.fallen(r, ref, sim=sim, ref_features=ref_f)
         terms = RW.reward_terms(sim, ref_f, fell, cfg.reward, jnp)
@@ -245,6 +250,13 @@ class WalkEnv(Env):
             pose = jnp.asarray(CU.POSE_NAMES.index(cfg.pose))
             stage = jnp.zeros(())
         return {"sl_mass": mass, "pose": pose, "stage": stage}
+
+    def pelvis_force(self, info) -> tuple:
+        """``()`` without pushes, else ``(force (3,) N,)`` on the pelvis during step ``info["t"]``."""
+        p = self.config.push
+        if p is None:
+            return ()
+        return (CU.push_force(p, info["push_start"], info["push_force"], info["t"], jnp),)
 
     def arm_targets(self, info) -> jax.Array:
         """SL arm servo targets (14,) rad at step ``info["t"]``: the episode's pose, plus the

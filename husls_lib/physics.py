@@ -67,18 +67,22 @@ class MjxPhysics:
         self._substeps = substeps
         self._site_ids = site_ids
         self._site_bodies = robot.model.site_bodyid[site_ids]
+        self._pelvis = robot.model.body(C.PELVIS_BODY).id
 
     def init(self, qpos, qvel):
         """Pipeline state at (qpos (nq,), qvel (nv,))."""
         return self._mjx.make_data(self._model).replace(qpos=qpos, qvel=qvel)
 
-    def step(self, pipeline, ctrl, sl_mass):
-        """One control step holding ``ctrl`` (nu,); returns (pipeline, readings)."""
+    def step(self, pipeline, ctrl, sl_mass, pelvis_force=None):
+        """One control step holding ``ctrl`` (nu,) and, if given, the world force
+        ``pelvis_force`` (3,) N on the pelvis; returns (pipeline, readings)."""
         model = self._model
         if self._layout is not None:
             mass, inertia = sl_mass_arrays(self._layout, sl_mass, xp=jnp)
             model = model.replace(body_mass=mass, body_inertia=inertia)
         data = pipeline.replace(ctrl=ctrl)
+        if pelvis_force is not None:
+            data = data.replace(xfrc_applied=data.xfrc_applied.at[self._pelvis, :3].set(pelvis_force))
         data = jax.lax.fori_loop(0, self._substeps, lambda _, d: self._mjx.step(model, d), data)
         return data, {"qpos": data.qpos, "qvel": data.qvel,
                       "site_xpos": data.site_xpos[self._site_ids],
@@ -89,10 +93,11 @@ class NativeRollout:
     """Host side of the native backend: steps a batch with ``mujoco.rollout``.
 
     ``model`` must carry the site sensors (``build_robot(..., site_sensors=True)``).
-    Not thread-safe; one instance per environment object.
+    Not thread-safe; one instance per environment object. With ``pushes`` the control of a
+    rollout also carries ``xfrc_applied`` (a world force on the pelvis, held over the substeps).
     """
 
-    def __init__(self, robot: Robot, substeps: int, nthread: int | None = None):
+    def __init__(self, robot: Robot, substeps: int, nthread: int | None = None, pushes: bool = False):
         import mujoco.rollout as mj_rollout
 
         model = robot.model
@@ -106,6 +111,9 @@ class NativeRollout:
         self._runner = mj_rollout.Rollout(nthread=self.nthread)
         self._datas = [mujoco.MjData(model) for _ in range(self.nthread)]
         self._spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        self.pushes, self._pelvis = bool(pushes), model.body(C.PELVIS_BODY).id
+        self._control_spec = int(mujoco.mjtState.mjSTATE_CTRL) | (
+            int(mujoco.mjtState.mjSTATE_XFRC_APPLIED) if pushes else 0)
         template = np.empty(mujoco.mj_stateSize(model, self._spec))
         mujoco.mj_getState(model, mujoco.MjData(model), template, self._spec)
         self._template = template
@@ -130,8 +138,9 @@ class NativeRollout:
             self._masses[i] = sl_mass[i]
         return self._models[:n]
 
-    def __call__(self, qpos, qvel, ctrl, sl_mass):
-        """Step a batch: qpos (..., nq), qvel (..., nv), ctrl (..., nu), sl_mass (...,) kg.
+    def __call__(self, qpos, qvel, ctrl, sl_mass, pelvis_force=None):
+        """Step a batch: qpos (..., nq), qvel (..., nv), ctrl (..., nu), sl_mass (...,) kg,
+        and (with ``pushes``) pelvis_force (..., 3) N.
 
         Returns float32 (qpos, qvel, site_xpos (..., n, 3), site_xquat (..., n, 4)).
         """
@@ -146,8 +155,12 @@ class NativeRollout:
         state0[:, 0] = START_TIME
         state0[:, 1:1 + m.nq] = qpos
         state0[:, 1 + m.nq:1 + m.nq + m.nv] = qvel
+        if self.pushes:  # control = [ctrl, xfrc_applied (nbody x 6)], the pelvis force set
+            xfrc = np.zeros((len(qpos), 1, m.nbody, 6))
+            xfrc[:, 0, self._pelvis, :3] = np.asarray(pelvis_force, np.float64).reshape(-1, 3)
+            ctrl = np.concatenate([ctrl, xfrc.reshape(len(qpos), 1, -1)], axis=-1)
         state, sens = self._runner.rollout(self._models_for(sl_mass), self._datas, state0, ctrl,
-                                           nstep=self.substeps)
+                                           control_spec=self._control_spec, nstep=self.substeps)
         last, s = state[:, -1], sens[:, -1]
         # MuJoCo resets a diverged state (NaN or huge qpos/qvel/qacc) to the model's defaults,
         # time included: report those envs as non-finite, as MJX would, so the episode ends.
@@ -169,20 +182,25 @@ class NativePhysics:
 
     name = "native"
 
-    def __init__(self, robot: Robot, substeps: int, nthread: int | None = None):
-        self.host = NativeRollout(robot, substeps, nthread)
+    def __init__(self, robot: Robot, substeps: int, nthread: int | None = None, pushes: bool = False):
+        self.host = NativeRollout(robot, substeps, nthread, pushes)
         self._n = len(C.IMITATION_SITES)
 
     def init(self, qpos, qvel):
         return NativeState(qpos=jnp.asarray(qpos, jnp.float32), qvel=jnp.asarray(qvel, jnp.float32))
 
-    def step(self, pipeline: NativeState, ctrl, sl_mass):
+    def step(self, pipeline: NativeState, ctrl, sl_mass, pelvis_force=None):
+        """One control step (see :class:`NativeRollout`); ``pelvis_force`` (3,) N needs ``pushes``."""
+        if (pelvis_force is not None) != self.host.pushes:
+            raise ValueError("pelvis_force is given exactly when the backend was built with pushes=True")
         m = self.host.model
         shapes = (jax.ShapeDtypeStruct((m.nq,), jnp.float32), jax.ShapeDtypeStruct((m.nv,), jnp.float32),
                   jax.ShapeDtypeStruct((self._n, 3), jnp.float32),
                   jax.ShapeDtypeStruct((self._n, 4), jnp.float32))
         qpos, qvel, xpos, xquat = jax.pure_callback(
             self.host, shapes, pipeline.qpos, pipeline.qvel, jnp.asarray(ctrl, jnp.float32),
-            jnp.asarray(sl_mass, jnp.float32), vmap_method="broadcast_all")
+            jnp.asarray(sl_mass, jnp.float32),
+            *(() if pelvis_force is None else (jnp.asarray(pelvis_force, jnp.float32),)),
+            vmap_method="broadcast_all")
         return NativeState(qpos=qpos, qvel=qvel), {"qpos": qpos, "qvel": qvel, "site_xpos": xpos,
                                                    "site_xquat": xquat}

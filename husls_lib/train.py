@@ -144,6 +144,12 @@ class RunConfig:
     arm_motion: float | None = _opt(None, "rad; move the SL arms randomly (sines, 0.5-3 Hz) up to this "
                                     "per joint (off)", metavar="RAD")
     arm_motion_from_stage: int = _opt(3, "1-based curriculum stage from which the arms move")
+    arm_corner: float = _opt(0.0, "share of moving-arm episodes with every joint at --arm-motion (the "
+                             "all-joints-large corner)", metavar="SHARE")
+    push_impulse: float | None = _opt(None, "N s; push the pelvis in half the episodes, impulse U(0, this), "
+                                      "any horizontal direction, 0.2 s, at t ~ U(1, 8) s (off)", metavar="NS")
+    curriculum_stage: int | None = _opt(None, "hold this 1-based curriculum stage for the whole run "
+                                        "(fine-tuning on the final task; None: the full schedule)")
     reward_kernel: str = _opt("sum", "sum: ours; mean: LocoMuJoCo's MimicReward kernel and alphas",
                               choices=list(RW.KERNELS))
     init_from: str | None = _opt(None, "warm-start from this policy folder (e.g. data/policies/baseline)")
@@ -161,7 +167,18 @@ class RunConfig:
 
     def arm_motion_config(self) -> CU.ArmMotionConfig | None:
         return (None if self.arm_motion is None else
-                CU.ArmMotionConfig(max_amplitude=self.arm_motion, from_stage=self.arm_motion_from_stage))
+                CU.ArmMotionConfig(max_amplitude=self.arm_motion, from_stage=self.arm_motion_from_stage,
+                                   corner_share=self.arm_corner))
+
+    def push_config(self) -> CU.PushRandomization | None:
+        return None if self.push_impulse is None else CU.PushRandomization(impulse_range=(0.0, self.push_impulse))
+
+    def curriculum(self, total_steps: int) -> CU.CurriculumConfig | None:
+        if self.variant != "sl":
+            return None
+        if self.curriculum_stage is not None:
+            return CU.single_stage(total_steps, self.curriculum_stage)
+        return CU.CurriculumConfig(total_steps=total_steps)
 
     def reward(self) -> RW.RewardConfig:
         w = float(self.root_weight)
@@ -170,11 +187,11 @@ class RunConfig:
 
     def env(self, cfg: TrainConfig, start_step: int = 0) -> EnvConfig:
         """The training env of this run at ``start_step`` (the curriculum spans ``cfg``'s steps)."""
-        curriculum = CU.CurriculumConfig(total_steps=cfg.num_timesteps) if self.variant == "sl" else None
-        return EnvConfig(variant=self.variant, curriculum=curriculum, num_envs=cfg.num_envs, start_step=start_step,
-                         episode_length=cfg.episode_length, max_root_deviation=self.max_root_deviation,
-                         backend=cfg.backend, max_site_deviation=self.max_site_deviation,
-                         arm_motion=self.arm_motion_config(), reward=self.reward()).validated()
+        return EnvConfig(variant=self.variant, curriculum=self.curriculum(cfg.num_timesteps), num_envs=cfg.num_envs,
+                         start_step=start_step, episode_length=cfg.episode_length,
+                         max_root_deviation=self.max_root_deviation, backend=cfg.backend,
+                         max_site_deviation=self.max_site_deviation, arm_motion=self.arm_motion_config(),
+                         push=self.push_config(), reward=self.reward()).validated()
 
     def validated(self) -> "RunConfig":
         """``ValueError``/``FileNotFoundError`` naming the bad value; nothing is written."""
@@ -194,8 +211,17 @@ class RunConfig:
             raise FileNotFoundError(f"--resume: {Path(self.out) / META_NAME} is missing, so the run's "
                                     "settings are unknown")
         n_stages = CU.CurriculumConfig(total_steps=1).n_stages
+        if self.curriculum_stage is not None:
+            if self.variant != "sl":
+                raise ValueError("curriculum_stage needs variant 'sl' (the baseline has no curriculum)")
+            CU.single_stage(1, self.curriculum_stage)
+            n_stages = 1  # the held stage is the run's only one
         if self.arm_motion is None and self.arm_motion_from_stage != RunConfig.arm_motion_from_stage:
             raise ValueError(f"arm_motion_from_stage {self.arm_motion_from_stage} has no effect without arm_motion")
+        if self.arm_motion is None and self.arm_corner:
+            raise ValueError(f"arm_corner {self.arm_corner} has no effect without arm_motion")
+        if self.push_impulse is not None and not (np.isfinite(self.push_impulse) and 0 < self.push_impulse <= 500):
+            raise ValueError(f"push_impulse {self.push_impulse!r} N s must be in (0, 500]")
         if self.arm_motion is not None and not 1 <= self.arm_motion_from_stage <= n_stages:
             raise ValueError(f"arm_motion_from_stage {self.arm_motion_from_stage} must be a stage in 1..{n_stages}")
         self.env(self.training())  # env, curriculum and reward values
@@ -421,8 +447,8 @@ def check_resume(old_meta: dict, out, variant: str, env_cfg: EnvConfig, cfg: Tra
     task_now, defaults = _as_json(env_cfg), _as_json(EnvConfig(variant=variant))  # defaults: older runs
     for key in TASK_FIELDS:
         was, new = old_meta["env_config"].get(key, defaults[key]), task_now[key]
-        if key == "reward":
-            was = {**defaults["reward"], **was}
+        if isinstance(was, dict) and key in NESTED_DEFAULTS:
+            was = {**json.loads(json.dumps(dataclasses.asdict(NESTED_DEFAULTS[key]))), **was}
         if was != new:
             if isinstance(was, dict) and isinstance(new, dict):  # name the fields that differ
                 diff = sorted(k for k in new if was.get(k) != new.get(k))
@@ -435,10 +461,16 @@ def check_resume(old_meta: dict, out, variant: str, env_cfg: EnvConfig, cfg: Tra
     for key, was in was_layers.items():
         if was != tuple(getattr(cfg, key)):
             raise ValueError(f"--resume with {key}={getattr(cfg, key)!r}, but {out} was trained with {was!r}")
-    if env_cfg.curriculum is not None and old_meta["env_config"].get("curriculum"):
+    old_cur = old_meta["env_config"].get("curriculum")
+    if env_cfg.curriculum is not None and old_cur:
+        new_cur = _as_json(env_cfg)["curriculum"]
+        for key in ("stage_masses", "stage_poses"):  # older run.json files: the default stages
+            if key in old_cur and old_cur[key] != new_cur[key]:
+                raise ValueError(f"--resume with curriculum {key}={new_cur[key]!r}, but {out} was trained "
+                                 f"with {old_cur[key]!r} (check --curriculum-stage)")
         # keep the run's schedule; steps beyond it train on in the last stage
-        env_cfg = dataclasses.replace(env_cfg, curriculum=CU.CurriculumConfig(
-            total_steps=old_meta["env_config"]["curriculum"]["total_steps"]))
+        env_cfg = dataclasses.replace(env_cfg, curriculum=dataclasses.replace(
+            env_cfg.curriculum, total_steps=old_cur["total_steps"]))
     return cfg, env_cfg
 
 
@@ -590,8 +622,10 @@ class Checkpointer:
             self.save(self.prev, params, keep=True)
 
 
-TASK_FIELDS = ("max_root_deviation", "max_site_deviation", "arm_motion", "reward", "episode_length",
+TASK_FIELDS = ("max_root_deviation", "max_site_deviation", "arm_motion", "push", "reward", "episode_length",
                "action_scale", "fall_height", "fall_tilt")  # must match on --resume
+NESTED_DEFAULTS = {"reward": RW.RewardConfig(), "arm_motion": CU.ArmMotionConfig(),
+                   "push": CU.PushRandomization()}  # fields older run.json files lack take these
 
 
 def _as_json(env_cfg: EnvConfig) -> dict:

@@ -46,3 +46,35 @@ def test_final_stage_reaches_19_to_30_kg_and_forward_pose():
 def test_bad_config(kwargs, match):
     with pytest.raises(ValueError, match=match):
         CU.CurriculumConfig(**kwargs).validated()
+
+
+def test_arm_corner_and_push_sampling():
+    import jax
+
+    corner = CU.ArmMotionConfig(max_amplitude=0.5, from_stage=1, probability=1.0, corner_share=1.0)
+    amp = CU.sample_arm_motion(corner, 0, jax.random.PRNGKey(0))["arm_amp"]
+    np.testing.assert_allclose(np.asarray(amp), 0.5)  # every joint at the corner
+    plain = CU.ArmMotionConfig(max_amplitude=0.5, from_stage=1, probability=1.0)
+    amp = np.asarray(CU.sample_arm_motion(plain, 0, jax.random.PRNGKey(0))["arm_amp"])
+    assert amp.min() < 0.4 and amp.max() <= 0.5
+    push = CU.PushRandomization(impulse_range=(10.0, 20.0), window=(1.0, 2.0), probability=1.0)
+    draws = [CU.sample_push(push, jax.random.PRNGKey(i)) for i in range(50)]
+    starts = np.array([int(d["push_start"]) for d in draws])
+    impulse = np.array([np.linalg.norm(np.asarray(d["push_force"])) * push.duration for d in draws])
+    assert starts.min() >= 50 and starts.max() <= 100
+    assert impulse.min() >= 10 - 1e-3 and impulse.max() <= 20 + 1e-3
+    assert int(CU.sample_push(CU.PushRandomization(probability=0.0), jax.random.PRNGKey(0))["push_start"]) == -1
+    f = np.array([0.0, 50.0, 0.0])
+    assert CU.push_force(push, 60, f, 59)[1] == 0 and CU.push_force(push, 60, f, 60)[1] == 50
+    assert CU.push_force(push, 60, f, 60 + push.steps)[1] == 0
+    with pytest.raises(ValueError, match="impulse_range"):
+        CU.PushRandomization(impulse_range=(5.0, 1.0)).validated()
+    with pytest.raises(ValueError, match="corner_share"):
+        CU.ArmMotionConfig(corner_share=2.0).validated()
+
+
+def test_single_stage_holds_the_final_task():
+    cur = CU.single_stage(1000, 5)
+    assert cur.n_stages == 1 and cur.stage_masses == (CU.STAGE_MASSES[-1],)
+    with pytest.raises(ValueError, match="curriculum stage 6"):
+        CU.single_stage(1000, 6)

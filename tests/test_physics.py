@@ -103,3 +103,42 @@ def test_a_diverged_state_is_reported_not_reset():
     data.qvel[0] = np.nan
     mujoco.mj_step(m, data)
     assert np.isfinite(data.qvel).all() and PH.diverged(data)  # reset, but flagged
+
+
+def test_native_push_is_the_pelvis_force_of_mj_step_and_zero_changes_nothing():
+    robot = build_robot("sl", training=True, site_sensors=True)
+    m = robot.model
+    plain, pushed = PH.NativeRollout(robot, 5, 1), PH.NativeRollout(robot, 5, 1, pushes=True)
+    q, v, ctrl = robot.stand_qpos(), np.zeros(m.nv), robot.stand_ctrl()
+    for a, b in zip(plain(q, v, ctrl, 25.0), pushed(q, v, ctrl, 25.0, np.zeros(3))):
+        np.testing.assert_array_equal(a, b)  # a zero push is no push
+    force = np.array([0.0, 300.0, 0.0])  # N, sideways
+    out = pushed(q, v, ctrl, 25.0, force)
+    robot.set_sl_mass(25.0)
+    data = mujoco.MjData(m)
+    data.qpos[:], data.ctrl[:] = q, ctrl
+    data.xfrc_applied[m.body("pelvis").id, :3] = force
+    for _ in range(5):
+        mujoco.mj_step(m, data)
+    np.testing.assert_allclose(out[1], data.qvel, atol=1e-3)
+    assert out[1][1] > 0.05  # the pelvis was pushed toward +y
+    with pytest.raises(ValueError, match="pelvis_force"):
+        PH.NativePhysics(robot, 5, 1).step(PH.NativeState(qpos=q, qvel=v), ctrl, 25.0, np.zeros(3))
+
+
+def test_env_pushes_move_the_robot_on_both_backends():
+    from husls_lib import curriculum as CU
+
+    push = CU.PushRandomization(impulse_range=(60.0, 60.0), window=(0.1, 0.1), probability=1.0,
+                                directions="lateral")
+    vy = {}
+    for backend in ("native", "mjx"):
+        env = WalkEnv(EnvConfig(variant="sl", push=push, backend=backend))
+        s = env.reset(jax.random.PRNGKey(1))
+        assert int(s.info["push_start"]) == 5 and abs(float(s.info["push_force"][1])) == pytest.approx(300.0)
+        step = jax.jit(env.step)
+        for _ in range(15):
+            s = step(s, jnp.zeros(env.action_size))
+        vy[backend] = float(s.pipeline_state.qvel[1]) * np.sign(float(s.info["push_force"][1]))
+    assert vy["native"] > 0.3 and vy["mjx"] > 0.3  # ~60 N s / ~72 kg, less friction
+    assert abs(vy["native"] - vy["mjx"]) < 0.1

@@ -128,6 +128,12 @@ def test_resume_refuses_another_task(smoke_run):
         T.train(T.RunConfig(preset="smoke", variant="sl", out=str(out), resume=True, root_weight=1.0, steps=meta["final_step"] + 100_000), progress=False)
     with pytest.raises(ValueError, match=r"policy_layers=\(32,\)"):  # checkpoint shapes differ
         T.train(T.RunConfig(preset="smoke", variant="sl", out=str(out), resume=True, layers=(32,), steps=meta["final_step"] + 100_000), progress=False)
+    with pytest.raises(ValueError, match="impulse_range"):  # pushes are part of the task
+        T.train(T.RunConfig(preset="smoke", variant="sl", out=str(out), resume=True, push_impulse=50.0,
+                            steps=meta["final_step"] + 100_000), progress=False)
+    with pytest.raises(ValueError, match="stage_masses"):  # so is the curriculum's stage table
+        T.train(T.RunConfig(preset="smoke", variant="sl", out=str(out), resume=True, curriculum_stage=5,
+                            steps=meta["final_step"] + 100_000), progress=False)
 
 
 def test_truncate_log_drops_rows_past_a_checkpoint(tmp_path):
@@ -319,6 +325,18 @@ def test_the_cli_is_derived_from_the_run_config():
         T.RunConfig(out="runs/x", root_weight=float("nan")).validated()
     with pytest.raises(ValueError, match="max_root_deviation 0"):
         T.RunConfig(out="runs/x", max_root_deviation=0.0).validated()
+    # the envelope options: arm corner, pushes, one held curriculum stage
+    run = T.RunConfig(out="runs/x", arm_motion=0.5, arm_corner=0.3, arm_motion_from_stage=1, push_impulse=80.0,
+                      curriculum_stage=5).validated()
+    env = run.env(run.training())
+    assert env.arm_motion.corner_share == 0.3 and env.push.impulse_range == (0.0, 80.0)
+    assert env.curriculum.n_stages == 1 and env.curriculum.stage_masses == ((19.0, 30.0),)
+    assert T.run_from_args(parser.parse_args(run.command().split()[3:])) == run
+    for bad, says in ((dict(arm_corner=0.3), "arm_corner"), (dict(push_impulse=-1.0), "push_impulse"),
+                      (dict(curriculum_stage=9), "curriculum stage 9"),
+                      (dict(curriculum_stage=5, arm_motion=0.3), "arm_motion_from_stage 3")):
+        with pytest.raises(ValueError, match=says):
+            T.RunConfig(out="runs/x", **bad).validated()
 
 
 def test_git_state_sees_a_dirty_tree_and_its_untracked_files(tmp_path):

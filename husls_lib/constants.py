@@ -83,6 +83,10 @@ SL_BACKPACK_BODY = "sl_backpack"
 SL_GRIPPER_BODIES: dict[str, str] = {s: SL_PREFIX[s] + "gripper" for s in SL_SIDES}
 SL_LOAD_BODIES: dict[str, str] = {s: SL_PREFIX[s] + "load" for s in SL_SIDES}
 SL_GRIP_SITES: dict[str, str] = {s: SL_PREFIX[s] + "grip" for s in SL_SIDES}
+# Gen3 joint limits (hardware-limit option of the scenarios): torques as the model's actuator
+# forcerange carries them (32 N m joints 1-4, 13 N m joints 5-7, Kinova's continuous figures; the
+# kortex_description URDF lists peak efforts 39 / 9), speeds from kortex_description's gen3 URDF
+GEN3_SPEED_LIMITS = (1.3963,) * 4 + (1.2218,) * 3  # rad/s, joints 1-7 (80 / 70 deg/s)
 GEN3_ARM_MASS = 8.1879  # kg, sum of Gen3 link masses in assets/kinova_gen3_2f85.xml
 GRIPPER_MASS = 0.897    # kg, 2F-85 base + two fingers
 BACKPACK_MASS = 1.0     # kg, assets/sl_backpack.xml

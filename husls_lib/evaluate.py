@@ -11,7 +11,10 @@ forward-reaching pose (``static_reach``) and in the neutral base pose; with the 
 randomly around the neutral pose (``random_arms``: per-joint sines, 0.5-3 Hz, up to 0.3 rad,
 asymmetric); and with the balancer in the loop at the scenario's default gain and at 4x it
 (``balancer``, ``balancer_4x``; the scenario runner, full contacts, 25 kg). The first four run
-on the training environment's native-MuJoCo physics with the fall check only.
+on the training environment's native-MuJoCo physics with the fall check only. Two envelope
+conditions (the push-recovery issue) ask for survival only (>= 90 %; gait reported, not judged):
+``arm_corner`` (every arm joint swinging at 0.5 rad, 0.5-3 Hz) and ``push_lateral`` (a 60 N s
+pelvis push, +y or -y, 0.2 s at t = 1.5 s).
 
 Per condition, over completed episodes (no fall in 10 s): speed along the reference
 direction vs the reference's, heading change, lateral drift, leg joint RMS error to the
@@ -62,6 +65,11 @@ class EvalConfig:
     balancer_gains: tuple = (1.0, 4.0)  # x the balancer's gain, one condition each
     balancer: BalanceConfig = BalanceConfig()  # the balancer of those conditions (variant, base gain)
     arm_motion: CU.ArmMotionConfig = CU.ArmMotionConfig(from_stage=1, probability=1.0)
+    arm_corner: CU.ArmMotionConfig = CU.ArmMotionConfig(max_amplitude=0.5, from_stage=1, probability=1.0,
+                                                        corner_share=1.0)  # the arm_corner condition
+    push: CU.PushRandomization = CU.PushRandomization(impulse_range=(60.0, 60.0), window=(1.5, 1.5),
+                                                      directions="lateral", probability=1.0)  # push_lateral
+    envelope_survival_bar: float = 0.90  # fraction completed (arm_corner, push_lateral)
     survival_bar: float = 0.95          # fraction completed (sl conditions)
     baseline_survival_bar: float = 0.98  # fraction completed (baseline condition)
     speed_tolerance: float = 0.10        # relative error of mean speed vs the reference
@@ -86,6 +94,8 @@ class EvalConfig:
         if not 0 <= lo <= hi <= C.SL_MASS_MAX:
             raise ValueError(f"sl_mass_range {self.sl_mass_range!r} kg outside 0..{C.SL_MASS_MAX}")
         self.arm_motion.validated()
+        self.arm_corner.validated()
+        self.push.validated()
         unknown = set(self.cross_physics) - set(PHYSICS)
         if unknown:
             raise ValueError(f"unknown physics {sorted(unknown)}; allowed: {list(PHYSICS)}")
@@ -101,7 +111,8 @@ class EvalConfig:
 # physics -> (env backend, full contacts): "training" is the bar's; the others are reported
 PHYSICS: dict[str, tuple[str, bool]] = {"training": ("native", False), "mjx": ("mjx", False),
                                         "full_contact": ("native", True)}
-# condition -> (variant, pose, arms): arms None (held), "random" or a balancer gain factor
+# condition -> (variant, pose, arms): arms None (held), "random" (EvalConfig.arm_motion),
+# "corner" (EvalConfig.arm_corner), "push" (held arms, EvalConfig.push) or a balancer gain factor
 CONDITIONS: dict[str, tuple] = {
     "baseline": ("baseline", "neutral", None),
     "static_reach": ("sl", "static_reach", None),
@@ -109,7 +120,10 @@ CONDITIONS: dict[str, tuple] = {
     "random_arms": ("sl", "neutral", "random"),
     "balancer": ("sl", "neutral", 1.0),
     "balancer_4x": ("sl", "neutral", 4.0),
+    "arm_corner": ("sl", "neutral", "corner"),
+    "push_lateral": ("sl", "neutral", "push"),
 }
+ENVELOPE = ("arm_corner", "push_lateral")  # judged on survival only (EvalConfig.envelope_survival_bar)
 
 
 def conditions_for(variant: str, cfg: EvalConfig = EvalConfig()) -> list[str]:
@@ -118,7 +132,7 @@ def conditions_for(variant: str, cfg: EvalConfig = EvalConfig()) -> list[str]:
         return ["baseline"]
     names = {1.0: "balancer", 4.0: "balancer_4x"}
     return ["static_reach", "neutral", "random_arms"] + [
-        names.get(float(g), f"balancer_{g:g}x") for g in cfg.balancer_gains]
+        names.get(float(g), f"balancer_{g:g}x") for g in cfg.balancer_gains] + list(ENVELOPE)
 
 
 def condition_spec(condition: str) -> tuple:
@@ -174,14 +188,18 @@ def run_env_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig(),
 
     cfg = cfg.validated()
     variant, pose, arms = condition_spec(condition)
-    if arms not in (None, "random"):
+    if arms not in (None, "random", "corner", "push"):
         raise ValueError(f"condition {condition!r} runs on the scenario runner, not the env")
     if physics not in PHYSICS:
         raise ValueError(f"unknown physics {physics!r}; allowed: {list(PHYSICS)}")
+    if arms == "push" and cfg.push.window[1] + cfg.push.duration > cfg.duration:
+        raise ValueError(f"the {condition} push (t = {cfg.push.window[1]:g} s + {cfg.push.duration:g} s) "
+                         f"does not fit in episodes of {cfg.duration:g} s")
     backend, full = PHYSICS[physics]
     env = WalkEnv(EnvConfig(variant=variant, pose=pose, backend=backend, full_contacts=full,
                             sl_mass_range=cfg.sl_mass_range if variant == "sl" else None,
-                            arm_motion=cfg.arm_motion if arms == "random" else None))
+                            arm_motion={"random": cfg.arm_motion, "corner": cfg.arm_corner}.get(arms),
+                            push=cfg.push if arms == "push" else None))
     steps = int(round(cfg.duration / C.CONTROL_DT))
     run = make_batched_rollout(env, policy, steps)
     chunks = range(0, cfg.episodes, batch)
@@ -369,6 +387,12 @@ def summarize(stats: dict, condition: str, cfg: EvalConfig = EvalConfig(), gait:
         "median_lateral_drift_m": float(np.nanmedian(stats["lateral_drift_m"])) if ok else nanf,
         "joint_rms_rad": float(np.nanmean(stats["joint_rms_rad"])) if ok else nanf,
     }
+    if condition in ENVELOPE:  # survival only; the rest is reported
+        out["pass"] = {"survival": out["completed_fraction"] >= cfg.envelope_survival_bar}
+        if gait is not None:
+            out.update(gait)
+        out["meets_bar"] = all(out["pass"].values())
+        return out
     bar = cfg.baseline_survival_bar if condition == "baseline" else cfg.survival_bar
     out["pass"] = {
         "survival": out["completed_fraction"] >= bar,
@@ -417,7 +441,8 @@ def format_table(rows: list[dict], cfg: EvalConfig = EvalConfig()) -> str:
         f"episodes speed within {cfg.speed_tolerance:.0%} of the reference's, heading change <= "
         f"{cfg.max_heading_change:g}°, drift <= {cfg.max_lateral_drift:g} m, leg RMS <= {cfg.max_joint_rms:.3f} rad; "
         f"flight <= {cfg.max_flight_fraction:.0%} of steps, touchdowns within {cfg.touchdown_tolerance:.0%} of "
-        f"the reference's {ref:.2f}/foot/s, GRF orientation error <= {cfg.max_grf_error:g}°")
+        f"the reference's {ref:.2f}/foot/s, GRF orientation error <= {cfg.max_grf_error:g}°; "
+        f"{' and '.join(ENVELOPE)}: completed >= {cfg.envelope_survival_bar:.0%} only")
     return "\n".join(lines)
 
 

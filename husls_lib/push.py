@@ -111,6 +111,75 @@ def push_sweep(scenario: str, policy, impulses, push: PushConfig, cfg: S.Scenari
     return {"impulses": np.asarray(impulses), "survived": survived, "push_step": steps, "seeds": np.asarray(cfg.seeds)}
 
 
+OFF = "off"  # the unbalanced twin cell: the same servos, no controller (= every law at zero gain)
+
+
+def controller_cell(controller: str, scenario_pose: str = "neutral") -> tuple[str, S.ScenarioConfig]:
+    """(cell, ScenarioConfig fields) that run ``controller`` (a balancers.CONTROLLERS name, or
+    ``off``) at a pose: ``off`` is the unbalanced cell, the others its balanced twin."""
+    from husls_lib import balancers as BL
+
+    if controller != OFF and controller not in BL.CONTROLLERS:
+        raise ValueError(f"unknown controller {controller!r}; allowed: {[OFF, *BL.CONTROLLERS]}")
+    cell = {"neutral": "neutral", "static_reach": "static_reach"}[scenario_pose]
+    return (cell, {}) if controller == OFF else (cell + "_balanced", {"controller": BL.ArmControlConfig(controller)})
+
+
+def compare_controllers(policy, controllers, directions, impulses, push: PushConfig,
+                        cfg: S.ScenarioConfig = S.ScenarioConfig(), progress: bool = True, n_boot: int = 1000) -> dict:
+    """The push table: for every controller x direction, :func:`push_sweep` on the same seeds and
+    phase, the maximum recoverable impulse with its CI, and (controllers other than ``off``) the
+    paired difference to ``off`` with a bootstrap CI that resamples *seeds* jointly (pairs kept).
+    Returns {rows: [...], sweeps: {(controller, direction): sweep}}."""
+    rows, sweeps = [], {}
+    for direction in directions:
+        for name in controllers:
+            cell, extra = controller_cell(name)
+            sweeps[name, direction] = push_sweep(
+                cell, policy, impulses, dataclasses.replace(push, direction=direction),
+                dataclasses.replace(cfg, **extra), progress=progress)
+        for name in controllers:
+            sv = sweeps[name, direction]["survived"]
+            row = {"controller": name, "direction": direction, "hardware_limits": cfg.hardware_limits,
+                   "survived": sv.sum(axis=1).tolist(), "trials": sv.shape[1], **_i50(impulses, sv, n_boot)}
+            if name != OFF and OFF in controllers:
+                row.update(paired_difference(impulses, sv, sweeps[OFF, direction]["survived"], n_boot))
+            rows.append(row)
+    return {"rows": rows, "sweeps": sweeps}
+
+
+def _i50(impulses, survived, n_boot) -> dict:
+    try:
+        return max_recoverable_impulse(impulses, survived, n_boot=n_boot)
+    except ValueError as err:
+        return {"i50": None, "note": str(err)}
+
+
+def paired_difference(impulses, survived_a, survived_b, n_boot: int = 1000, level: float = 0.95, seed: int = 0) -> dict:
+    """I50(a) - I50(b) in N s with a percentile-bootstrap CI over seeds resampled jointly
+    (``survived_*`` (L, n) on the same seeds); resamples without a fit for either are skipped."""
+    def i50(sv):
+        lo, hi = separation(impulses, sv)
+        return (lo + hi) / 2 if lo is not None else logistic_fit(impulses, sv)[0]
+
+    try:
+        diff = i50(survived_a) - i50(survived_b)
+    except ValueError as err:
+        return {"diff_n_s": None, "diff_note": str(err)}
+    rng = np.random.default_rng(seed)
+    boots = []
+    n = survived_a.shape[1]
+    for _ in range(n_boot):
+        k = rng.integers(n, size=n)
+        try:
+            boots.append(i50(survived_a[:, k]) - i50(survived_b[:, k]))
+        except ValueError:
+            pass
+    lo, hi = np.quantile(boots, [(1 - level) / 2, (1 + level) / 2]) if boots else (np.nan, np.nan)
+    return {"diff_n_s": float(diff), "diff_ci_low": float(lo), "diff_ci_high": float(hi),
+            "diff_boot_used": len(boots)}
+
+
 def logistic_fit(impulses, survived) -> tuple[float, float]:
     """(I50 in N s, slope per N s) of P(survive | I) = 1 / (1 + exp(slope (I - I50))) by
     maximum likelihood on per-trial outcomes; ``impulses`` (L,), ``survived`` (L, n) bool.
@@ -186,7 +255,15 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=0.2, help="s the force acts")
     parser.add_argument("--seeds", type=int, default=20, help="trials per level (seeds 0..N-1)")
     parser.add_argument("--trial-seconds", type=float, default=6.0, help="s per trial")
-    parser.add_argument("--out", type=Path, default=P.RUNS_DIR / "push", help="output folder (push_sweep.json)")
+    parser.add_argument("--out", type=Path, default=P.RUNS_DIR / "push",
+                        help="output folder (push_sweep.json; with --controllers push_table.json)")
+    parser.add_argument("--controllers", nargs="+", default=None,
+                        help="compare these arm controllers (off and balancers.CONTROLLERS names) on the "
+                             "neutral cell, paired on the same seeds, instead of sweeping --scenario")
+    parser.add_argument("--directions", nargs="+", default=None, choices=list(DIRECTIONS),
+                        help="with --controllers: the push directions (default: --direction)")
+    parser.add_argument("--hardware-limits", action="store_true",
+                        help="clip every actuator torque to its limit (Gen3 32 / 13 N m, H1's motors)")
 
     def act(args):
         from husls_lib import policy_files as PF
@@ -198,7 +275,10 @@ def main() -> None:
             dataclasses.replace(push, impulse=imp).validated()
         if args.seeds < 1:
             raise ValueError(f"--seeds {args.seeds} must be >= 1")
-        cfg = S.ScenarioConfig(duration=args.trial_seconds, seeds=tuple(range(args.seeds))).validated()
+        cfg = S.ScenarioConfig(duration=args.trial_seconds, seeds=tuple(range(args.seeds)),
+                               hardware_limits=args.hardware_limits).validated()
+        for c in args.controllers or []:
+            controller_cell(c)
         if args.trial_seconds <= push.earliest + push.duration:
             raise ValueError(f"--trial-seconds {args.trial_seconds:g} must exceed the push's start {push.earliest:g} s "
                              f"+ {push.duration:g} s")
@@ -207,6 +287,9 @@ def main() -> None:
             raise ValueError(f"{pol_dir} is not a {sc.variant!r} policy")
         out = P.check_output(args.out)
         t0 = time.time()
+        if args.controllers:
+            with W.folder_lock(out):
+                return _write_table(args, PF.load_any(pol_dir), pol_dir, push, cfg, out, t0)
         with W.folder_lock(out):
             res = push_sweep(args.scenario, PF.load_any(pol_dir), args.impulses, push, cfg)
             try:
@@ -227,6 +310,42 @@ def main() -> None:
         print("maximum recoverable impulse:", fit, "->", out / "push_sweep.json")
 
     run_main(parser, act)
+
+
+def _write_table(args, policy, pol_dir, push: PushConfig, cfg: S.ScenarioConfig, out: Path, t0: float) -> None:
+    """The ``--controllers`` mode: :func:`compare_controllers` -> ``push_table.json`` and a printed table."""
+    from husls_lib import writes as W
+    from husls_lib.provenance import git_revision, strict_json
+
+    directions = args.directions or [args.direction]
+    res = compare_controllers(policy, args.controllers, directions, args.impulses, push, cfg)
+    command = (f"python -m husls_lib.push --controllers {' '.join(args.controllers)} --directions "
+               f"{' '.join(directions)} --phase {args.phase} --impulses {' '.join(f'{i:g}' for i in args.impulses)} "
+               f"--seeds {args.seeds} --trial-seconds {args.trial_seconds:g}"
+               + (" --hardware-limits" if args.hardware_limits else "")
+               + (f" --policy {P.repo_relative(pol_dir)}" if args.policy else "") + f" --out {P.repo_relative(out)}")
+    W.write_json(out / "push_table.json", strict_json({
+        "rows": res["rows"], "impulses": [float(i) for i in args.impulses], "push": dataclasses.asdict(push),
+        "seeds": list(cfg.seeds), "trial_seconds": cfg.duration, "policy": P.repo_relative(pol_dir),
+        "hardware_limits": cfg.hardware_limits, "command": command, "git_revision": git_revision(),
+        "wall_time_s": round(time.time() - t0, 1)}))
+    print(format_push_table(res["rows"]))
+    print("->", out / "push_table.json")
+
+
+def format_push_table(rows: list[dict]) -> str:
+    """The printed push table: one row per controller x direction."""
+    def num(v):
+        return "  n/a" if v is None else f"{v:5.1f}"
+
+    lines = [f"{'controller':<12} {'dir':>3} {'limits':>6}  {'I50 N s [95% CI]':<24} {'vs off N s [95% CI]':<24} survived/level"]
+    for r in rows:
+        i50 = f"{num(r.get('i50'))} [{num(r.get('ci_low'))}, {num(r.get('ci_high'))}]"
+        diff = (f"{num(r.get('diff_n_s'))} [{num(r.get('diff_ci_low'))}, {num(r.get('diff_ci_high'))}]"
+                if "diff_n_s" in r else "")
+        lines.append(f"{r['controller']:<12} {r['direction']:>3} {'on' if r['hardware_limits'] else 'off':>6}  "
+                     f"{i50:<24} {diff:<24} {'/'.join(map(str, r['survived']))} of {r['trials']}")
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

@@ -32,7 +32,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from typing import NamedTuple
+
 from husls_lib import balance as B
+from husls_lib import balancers as BL
 from husls_lib import constants as C
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
@@ -97,6 +100,10 @@ class ScenarioConfig:
     accurate_contacts: bool = True  # full robot-floor contacts, 50 solver iterations (False:
                                     # the training model, 3 iterations: noisier GRFs)
     balance: B.BalanceConfig = B.BalanceConfig()
+    controller: BL.ArmControlConfig = BL.ArmControlConfig()  # the balanced cells' arm controller
+                                    # (balancers.CONTROLLERS; the thesis law by default)
+    hardware_limits: bool = False   # clip every actuator's torque to its forcerange (Gen3 32 / 13 N m,
+                                    # H1's motors); violations are counted either way (limit_report)
     servo_gains: str = "critical"   # arm position servos of *every* laden cell, balanced or not:
                                     # "critical" (K_p of the model, K_d critically damped at the
                                     # cell's pose, the thesis's balancer design) or "model" (the
@@ -111,6 +118,7 @@ class ScenarioConfig:
         if self.sl_mass is not None and not (np.isfinite(self.sl_mass) and 0 <= self.sl_mass <= C.SL_MASS_MAX):
             raise ValueError(f"sl_mass {self.sl_mass!r} kg must be in 0..{C.SL_MASS_MAX}")
         self.balance.validated()
+        self.controller.validated()
         if self.servo_gains not in SERVO_GAINS:
             raise ValueError(f"servo_gains {self.servo_gains!r}; allowed: {list(SERVO_GAINS)}")
         return self
@@ -128,11 +136,18 @@ def trial_task(robot, reference=None) -> WalkTask:
     return WalkTask(robot, reference or load_default(), ACTION_SCALE, FALL_HEIGHT, FALL_TILT)
 
 
-def setup(scenario_name: str, cfg: ScenarioConfig):
-    """(task, robot, pose, balancer) of a scenario: the walking task (reference, observation,
-    control law, fall check), the trial robot (full contacts by default) at the scenario's SL
-    mass, the arm pose name and the balancer (None when off); build once, pass to
-    :func:`run_trial`/:func:`run_scenario`."""
+class Cell(NamedTuple):
+    """A scenario cell built for trials (:func:`setup`)."""
+
+    task: WalkTask                 # the walking task: reference, observation, control law, fall check
+    robot: object                  # the trial robot (husls_lib.robot.Robot) at the cell's SL mass
+    pose: str                      # the SL arm pose (the balancer's base pose)
+    balancer: B.Balancer | None    # the thesis law's gains (None: the cell has no balancer)
+    controller: BL.ArmController | None = None  # the arm controller of a balanced cell
+
+
+def setup(scenario_name: str, cfg: ScenarioConfig) -> Cell:
+    """The :class:`Cell` of a scenario: build once, pass to :func:`run_trial`/:func:`run_scenario`."""
     sc = get_scenario(scenario_name)
     mass = cfg.mass_of(sc)
     # accurate contacts: the training model's actuators and timestep, more faithful contact forces
@@ -144,8 +159,11 @@ def setup(scenario_name: str, cfg: ScenarioConfig):
     servo = B.make_balancer(robot, cfg.balance, base_pose=sc.pose) if sc.variant == "sl" else None
     if servo is not None and cfg.servo_gains == "critical":
         B.apply_gains(robot, servo)
+    if cfg.hardware_limits:
+        robot.model.actuator_forcelimited[:] = True  # torques clipped to the model's forcerange
     balancer = servo if sc.balancer else None
-    return trial_task(robot), robot, sc.pose, balancer
+    controller = BL.make_controller(robot, cfg.balance, cfg.controller, sc.pose) if sc.balancer else None
+    return Cell(trial_task(robot), robot, sc.pose, balancer, controller)
 
 
 def start_frame(seed: int, n_frames: int) -> int:
@@ -183,9 +201,9 @@ def check_policy(policy, task: WalkTask):
 
 
 def balancer_hook(trial: "Trial") -> np.ndarray:
-    """The arm-target hook of the dynamic-balancing cells (control fusion): the balancer's
-    targets (14,) rad from the trial's last balance error ``d_cmd``."""
-    return trial.balancer.targets(trial.d_cmd)
+    """The arm-target hook of the balanced cells (control fusion): the cell's arm controller
+    (:mod:`husls_lib.balancers`; the thesis law by default) at the trial's state."""
+    return trial.controller.targets(BL.state_of(trial))
 
 
 def step_and_estimate(robot, data, body_weight: float, cfg: B.BalanceConfig):
@@ -198,6 +216,37 @@ def step_and_estimate(robot, data, body_weight: float, cfg: B.BalanceConfig):
         mujoco.mj_step(robot.model, data)
         samples.append(B.estimate(robot.model, data, robot.idx, body_weight, cfg))
     return None if diverged(data) else B.average_estimates(samples)
+
+
+LIMIT_FIELDS = ("torque_ratio_peak", "torque_violation_steps", "speed_ratio_peak", "speed_violation_steps")
+
+
+class LimitMonitor:
+    """Per-trial hardware-limit report: every actuator's *requested* servo torque (before any
+    clipping: ``K_p ctrl - K_p q - K_d qdot``) against its forcerange (Gen3 32 / 13 N m, H1's
+    motors), and the SL arm joint speeds against Gen3's (constants.GEN3_SPEED_LIMITS); peak ratios
+    (1 = at the limit) and the number of control steps above 1 (checked at the step's end)."""
+
+    def __init__(self, robot):
+        m = robot.model
+        self.model, self.arm = m, robot.idx.qvel_arm
+        self.torque_limit = np.abs(m.actuator_forcerange[:, 1])
+        self.speed_limit = np.tile(np.asarray(C.GEN3_SPEED_LIMITS), len(self.arm) // 7)
+        self.report = {"torque_ratio_peak": np.zeros(m.nu), "torque_violation_steps": np.zeros(m.nu, int),
+                       "speed_ratio_peak": np.zeros(len(self.arm)),
+                       "speed_violation_steps": np.zeros(len(self.arm), int)}
+
+    def update(self, data) -> None:
+        m, r = self.model, self.report
+        request = (m.actuator_gainprm[:, 0] * data.ctrl + m.actuator_biasprm[:, 1] * data.actuator_length
+                   + m.actuator_biasprm[:, 2] * data.actuator_velocity)
+        tr = np.abs(request) / self.torque_limit
+        r["torque_ratio_peak"] = np.maximum(r["torque_ratio_peak"], tr)
+        r["torque_violation_steps"] += tr > 1
+        if len(self.arm):
+            sr = np.abs(data.qvel[self.arm]) / self.speed_limit
+            r["speed_ratio_peak"] = np.maximum(r["speed_ratio_peak"], sr)
+            r["speed_violation_steps"] += sr > 1
 
 
 def empty_record(n: int, model) -> dict:
@@ -248,12 +297,16 @@ class Trial:
     def __init__(self, scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioConfig(), built=None,
                  arm_hook=None):
         self.cfg = cfg.validated()
-        self.task, self.robot, self.pose, self.balancer = built or setup(scenario, cfg)
+        cell = built or setup(scenario, cfg)
+        self.task, self.robot, self.pose, self.balancer = cell[:4]
+        self.controller = cell.controller if isinstance(cell, Cell) else (
+            None if self.balancer is None else BL.ThesisLaw(self.balancer))
         self.policy, self.scenario, self.seed = check_policy(policy, self.task), scenario, seed
-        self.arm_hook = arm_hook or (balancer_hook if self.balancer is not None else None)
+        self.arm_hook = arm_hook or (balancer_hook if self.controller is not None else None)
         self.mass = cfg.mass_of(get_scenario(scenario))
         self.body_weight = B.body_weight(self.robot.model)
         self.site_ids = imitation_site_ids(self.robot.model)
+        self.limits = None
         self.reset()
 
     def reset(self) -> None:
@@ -261,6 +314,10 @@ class Trial:
         self.data, self.k0 = trial_start(self.robot, self.task, self.seed, self.pose)
         self.i, self.done, self.fall_step = 0, False, -1
         self.last_action, self.d_cmd, self.prev_com = np.zeros(self.task.action_size), np.zeros(2), None
+        self.last_estimate, self.com_vel = None, np.zeros(3)
+        self.limits = LimitMonitor(self.robot)
+        if self.controller is not None:
+            self.controller.reset()
 
     def step(self):
         """One control step; returns its :class:`husls_lib.balance.Estimate`, or None once the
@@ -280,7 +337,8 @@ class Trial:
             return None
         bal = self.cfg.balance
         com_vel = np.zeros(3) if self.prev_com is None else (est.com - self.prev_com) / C.CONTROL_DT
-        self.prev_com = est.com
+        self.prev_com, self.last_estimate, self.com_vel = est.com, est, com_vel
+        self.limits.update(data)
         self.d_cmd = B.command_error(bal, B.balance_error(est.com, com_vel, est.cos, bal.error), self.d_cmd,
                                      C.CONTROL_DT)
         self.last_action = action
@@ -301,7 +359,8 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
     ``grf_z`` (T, 2) N, ``base_pos`` (T, 3), ``base_quat`` (T, 4), ``sl_q`` / ``sl_tau`` /
     ``sl_target`` (T, 14) rad / N m / rad (NaN for baseline), ``d_cmd`` (T, 2) m the error the
     balancer acted on next, ``tau`` (T, nu) N m, ``qpos`` (T, nq), ``qvel`` (T, nv),
-    ``valid`` (T,), and ``fell``, ``fall_step`` (-1 if it did not fall), ``start_frame``.
+    ``valid`` (T,), and ``fell``, ``fall_step`` (-1 if it did not fall), ``start_frame``, and the
+    hardware-limit report (:class:`LimitMonitor`, :data:`LIMIT_FIELDS`).
     """
     trial = Trial(scenario, policy, seed, cfg, _setup_cache, arm_hook)
     n = int(round(cfg.duration / C.CONTROL_DT))
@@ -313,7 +372,7 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
         record_step(rec, i, trial.robot, trial.data, est, trial.d_cmd)
         if trial.done:  # fell on this step: recorded, then stop
             break
-    rec.update(fell=trial.fall_step >= 0, fall_step=trial.fall_step, start_frame=trial.k0)
+    rec.update(fell=trial.fall_step >= 0, fall_step=trial.fall_step, start_frame=trial.k0, **trial.limits.report)
     return rec
 
 
@@ -333,8 +392,9 @@ def run_scenario(scenario: str, policy, cfg: ScenarioConfig = ScenarioConfig(),
     out["fell"] = np.array([t["fell"] for t in trials])
     out["fall_step"] = np.array([t["fall_step"] for t in trials])
     out["start_frame"] = np.array([t["start_frame"] for t in trials])
+    out.update({k: np.stack([t[k] for t in trials]) for k in LIMIT_FIELDS})  # (seeds, nu) / (seeds, 14)
     out["seeds"] = np.asarray(cfg.seeds)
-    _, robot, pose, balancer = built
+    robot, pose, balancer = built[1], built[2], built[3]
     out["body_weight"] = np.asarray(B.body_weight(robot.model))
     sc = get_scenario(scenario)
     out["meta"] = {"scenario": scenario, "pose": pose, "thesis_name": sc.thesis, "duration_s": cfg.duration,
@@ -342,6 +402,9 @@ def run_scenario(scenario: str, policy, cfg: ScenarioConfig = ScenarioConfig(),
                    "control_dt_s": C.CONTROL_DT, "seeds": list(cfg.seeds),
                    "balancer": None if balancer is None else {
                        **dataclasses.asdict(cfg.balance), "kp": balancer.kp.tolist(), "kd": balancer.kd.tolist()},
+                   **({"controller": dataclasses.asdict(cfg.controller)} if balancer is not None
+                      and cfg.controller != BL.ArmControlConfig() else {}),
+                   **({"hardware_limits": True} if cfg.hardware_limits else {}),
                    "servo_gains": cfg.servo_gains if sc.variant == "sl" else None,
                    "arm_servo_kp_kd": None if sc.variant != "sl" else [
                        robot.model.actuator_gainprm[robot.idx.ctrl_arm, 0].tolist(),

@@ -137,3 +137,19 @@ def test_balancer_conditions_use_the_configured_balancer():
     cmd = EV.eval_command("data/policies/curriculum", cfg, "runs/x", ["balancer_4x"])
     assert "--balancer sagittal --balancer-gain 0.2" in cmd and "--conditions balancer_4x" in cmd
     assert "--balancer" not in EV.eval_command("data/policies/curriculum", EV.EvalConfig(), "runs/x")
+
+
+def test_envelope_conditions_ask_for_survival_only():
+    assert set(EV.ENVELOPE) <= set(EV.conditions_for("sl")) and not set(EV.ENVELOPE) & set(EV.conditions_for("baseline"))
+    n = 10
+    stats = {"completed": np.array([True] * 9 + [False]), "speed": np.full(n, 5.0), "ref_speed": np.ones(n),
+             "heading_change_deg": np.full(n, 90.0), "lateral_drift_m": np.full(n, 3.0),
+             "joint_rms_rad": np.full(n, 1.0), "fall_time_s": np.full(n, np.nan)}
+    row = EV.summarize(stats, "push_lateral", EV.EvalConfig())
+    assert row["pass"] == {"survival": True} and row["meets_bar"]  # 9/10, the gait far off: still passes
+    stats["completed"][0] = False
+    assert not EV.summarize(stats, "arm_corner", EV.EvalConfig())["meets_bar"]  # 8/10
+    assert not EV.summarize(stats, "neutral", EV.EvalConfig())["meets_bar"]
+    cfg = EV.EvalConfig(episodes=1, duration=1.0)
+    with pytest.raises(ValueError, match="does not fit in episodes of 1 s"):
+        EV.run_env_episodes(lambda o: np.zeros(11), "push_lateral", cfg)

@@ -74,3 +74,24 @@ def test_complete_separation_is_bracketed_not_fitted():
         PU.logistic_fit(levels, survived)
     fit = PU.max_recoverable_impulse(levels, survived)
     assert fit["separated"] and (fit["ci_low"], fit["i50"], fit["ci_high"]) == (60.0, 70.0, 80.0)
+
+
+def test_controllers_are_compared_on_the_same_seeds(policy, tmp_path):
+    cfg = S.ScenarioConfig(duration=3.2, seeds=(0, 1))
+    push = PU.PushConfig(earliest=2.0)
+    res = PU.compare_controllers(policy, ["off", "momentum"], ["+y"], [0.0, 200.0], push, cfg,
+                                 progress=False, n_boot=20)
+    off, mom = res["sweeps"]["off", "+y"], res["sweeps"]["momentum", "+y"]
+    np.testing.assert_array_equal(off["seeds"], mom["seeds"])
+    assert off["survived"][0].all() and not off["survived"][1].any()  # 0 N s walks on, 200 N s topples
+    rows = {r["controller"]: r for r in res["rows"]}
+    assert rows["momentum"]["diff_n_s"] is not None and "diff_n_s" not in rows["off"]
+    assert "momentum" in PU.format_push_table(res["rows"])
+    with pytest.raises(ValueError, match="unknown controller 'pid'"):
+        PU.controller_cell("pid")
+
+
+def test_paired_difference_is_zero_for_identical_outcomes():
+    sv = np.array([[True] * 10, [True] * 6 + [False] * 4, [False] * 10])
+    d = PU.paired_difference([0.0, 50.0, 100.0], sv, sv, n_boot=50)
+    assert d["diff_n_s"] == pytest.approx(0.0) and d["diff_ci_low"] == pytest.approx(0.0)

@@ -22,6 +22,7 @@ import argparse
 import csv
 import dataclasses
 import json
+import os
 import time
 from pathlib import Path
 
@@ -115,6 +116,8 @@ class ReproduceConfig:
                                  # contrast (MASS_CELLS) is run too; () skips them
     duration: float = 10.0       # s per trial
     alpha: float = 0.05          # significance level of the tests
+    workers: int = 1             # trial processes; any count gives the same numbers (each trial
+                                 # depends on its seed alone, tests/test_scenarios.py)
 
     def validated(self) -> "ReproduceConfig":
         if int(self.seeds) != self.seeds or not 1 <= self.seeds <= 1000:
@@ -123,6 +126,8 @@ class ReproduceConfig:
             raise ValueError(f"duration {self.duration!r} s must be finite, in (0, 3600]")
         if not 0 < self.alpha < 1:
             raise ValueError(f"alpha {self.alpha!r} must be in (0, 1)")
+        if int(self.workers) != self.workers or not 1 <= self.workers <= 256:
+            raise ValueError(f"workers {self.workers!r} must be an integer in 1..256")
         from husls_lib.constants import SL_MASS_MAX
 
         for m in self.masses:
@@ -600,7 +605,7 @@ def settings_difference(want: dict, have: dict) -> list[str]:
     return [k for k in a if a[k] != b.get(k)]
 
 
-def _cell_result(name, path, stage, scfg, reuse, policies_dir, policies, progress, command) -> dict:
+def _cell_result(name, path, stage, scfg, reuse, policies_dir, policies, progress, command, workers: int = 1) -> dict:
     """One cell's results: ``path`` reused (``reuse``, settings checked) or run and written to ``stage``."""
     from husls_lib import scenarios as S
     from husls_lib.policy_files import has_policy, load_any
@@ -621,9 +626,12 @@ def _cell_result(name, path, stage, scfg, reuse, policies_dir, policies, progres
     if not (pol / "run.json").is_file() or not has_policy(pol):
         raise FileNotFoundError(f"policy {pol} not found: train it with `python -m husls_lib.train "
                                 f"--variant {S.get_scenario(name).variant} --out {pol}`")
-    policies.setdefault(pol, load_any(pol))
     t0 = time.time()
-    res = S.run_scenario(name, policies[pol], scfg, progress=progress)
+    if workers > 1:  # each worker process loads the policy folder itself
+        res = S.run_scenario(name, pol, scfg, progress=progress, workers=workers)
+    else:
+        policies.setdefault(pol, load_any(pol))
+        res = S.run_scenario(name, policies[pol], scfg, progress=progress)
     S.save_results(res, stage / path.name, policy=P.repo_relative(pol), wall_time_s=round(time.time() - t0, 1),
                    command=command)
     return S.load_results(stage / path.name)
@@ -665,12 +673,14 @@ def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path
     with P.staged_writes(results_dir) as stage:  # result files replaced only once every cell has run
         for name in names:
             results[name] = _cell_result(name, results_dir / f"{name}.npz", stage, scfg, reuse, policies_dir,
-                                         policies, progress, command + f" --out {P.repo_relative(results_dir)}")
+                                         policies, progress, command + f" --out {P.repo_relative(results_dir)}",
+                                         cfg.workers)
         for m in masses:
             for c in MASS_CELLS:
                 mass_results.setdefault(float(m), {})[c] = _cell_result(
                     c, results_dir / mass_file(c, m), stage, dataclasses.replace(scfg, sl_mass=float(m)), reuse,
-                    policies_dir, policies, progress, command + f" --out {P.repo_relative(results_dir)}")
+                    policies_dir, policies, progress, command + f" --out {P.repo_relative(results_dir)}",
+                    cfg.workers)
     tables = results_tables(results, alpha=cfg.alpha)
     if mass_results:
         tables["mass"] = mass_effects(results, mass_results)
@@ -703,9 +713,12 @@ def main() -> None:
     parser.add_argument("--scenarios", nargs="+", default=None, help="subset of the scenario cells (None: all)")
     parser.add_argument("--masses", type=float, nargs="*", default=list(MASS_LEVELS),
                         help="kg: SL masses at which the balancer contrast runs too (none: skip)")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                        help="trial processes (the numbers are the same for any count)")
 
     def act(args):
-        cfg = ReproduceConfig(seeds=args.seeds, duration=args.duration, masses=tuple(args.masses)).validated()
+        cfg = ReproduceConfig(seeds=args.seeds, duration=args.duration, masses=tuple(args.masses),
+                              workers=args.workers).validated()
         out = reproduce(cfg, args.out, args.figures, reuse=args.reuse, scenarios=args.scenarios)
         print(format_markdown(out["tables"]))
         print("figures:", ", ".join(str(p) for p in out["figures"]))

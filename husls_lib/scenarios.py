@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import time
 import zipfile
 from pathlib import Path
@@ -377,17 +378,33 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
 
 
 def run_scenario(scenario: str, policy, cfg: ScenarioConfig = ScenarioConfig(),
-                 progress: bool = True, built=None, arm_hook=None) -> dict:
+                 progress: bool = True, built=None, arm_hook=None, workers: int = 1) -> dict:
     """All seeds of one scenario, stacked: every field gets a leading (seeds,) axis.
+    ``policy``: obs -> action, or a policy folder (loaded with ``policy_files.load_any``);
     ``built``: :func:`setup`'s output for this scenario and ``cfg`` (built here if None);
     ``arm_hook``: the arms' targets per step (:func:`run_trial`). The metadata records only
-    the cell's own balancer: name a custom hook where you save the result."""
+    the cell's own balancer: name a custom hook where you save the result.
+    ``workers`` > 1: the trials run in that many worker processes (a policy folder is needed, and
+    no hook); each trial depends on its seed alone, so the numbers are the same for any count."""
+    if isinstance(policy, (str, Path)):
+        policy_dir, policy = Path(policy), None
+    else:
+        policy_dir = None
+    if int(workers) != workers or workers < 1:
+        raise ValueError(f"workers {workers!r} must be an integer >= 1")
+    if workers > 1 and (policy_dir is None or arm_hook is not None or built is not None):
+        raise ValueError("workers > 1 needs the policy as a folder path, and no arm_hook or built cell "
+                         "(each worker process builds its own)")
     built = built or setup(scenario, cfg)
-    seeds = cfg.seeds
-    if progress:
-        from tqdm.auto import tqdm
-        seeds = tqdm(seeds, desc=f"{scenario} trials", unit="trial")
-    trials = [run_trial(scenario, policy, s, cfg, _setup_cache=built, arm_hook=arm_hook) for s in seeds]
+    if workers > 1:
+        trials = _parallel_trials(scenario, policy_dir, cfg, int(workers), progress)
+    else:
+        policy = policy if policy is not None else PF.load_any(policy_dir)
+        seeds = cfg.seeds
+        if progress:
+            from tqdm.auto import tqdm
+            seeds = tqdm(seeds, desc=f"{scenario} trials", unit="trial")
+        trials = [run_trial(scenario, policy, s, cfg, _setup_cache=built, arm_hook=arm_hook) for s in seeds]
     out = {k: np.stack([t[k] for t in trials]) for k in FIELDS + OPTIONAL_FIELDS}
     out["fell"] = np.array([t["fell"] for t in trials])
     out["fall_step"] = np.array([t["fall_step"] for t in trials])
@@ -411,6 +428,34 @@ def run_scenario(scenario: str, policy, cfg: ScenarioConfig = ScenarioConfig(),
                        (-robot.model.actuator_biasprm[robot.idx.ctrl_arm, 2]).tolist()],
                    "actuators": [robot.model.actuator(i).name for i in range(robot.model.nu)]}
     return out
+
+
+_WORKER: dict = {}  # per worker process: (scenario, policy folder, cfg) -> (policy, cell)
+
+
+def _worker_trial(scenario: str, policy_dir: str, cfg: ScenarioConfig, seed: int) -> dict:
+    """One trial in a worker process; the policy and cell are built once per process."""
+    key = (scenario, policy_dir, cfg)
+    if key not in _WORKER:
+        _WORKER.clear()
+        _WORKER[key] = (PF.load_any(policy_dir), setup(scenario, cfg))
+    policy, cell = _WORKER[key]
+    return run_trial(scenario, policy, seed, cfg, _setup_cache=cell)
+
+
+def _parallel_trials(scenario: str, policy_dir: Path, cfg: ScenarioConfig, workers: int, progress: bool) -> list:
+    """:func:`run_trial` for every seed of ``cfg`` in ``workers`` spawned processes, in seed order."""
+    import concurrent.futures as cf
+    import multiprocessing as mp
+
+    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+        futures = [pool.submit(_worker_trial, scenario, str(policy_dir), cfg, s) for s in cfg.seeds]
+        if progress:
+            from tqdm.auto import tqdm
+            for _ in tqdm(cf.as_completed(futures), total=len(futures), desc=f"{scenario} trials (x{workers})",
+                          unit="trial"):
+                pass
+        return [f.result() for f in futures]
 
 
 SWEEP_OBJECTIVE = (
@@ -601,6 +646,12 @@ def main() -> None:
     parser.add_argument("--balancer", default="thesis", choices=list(SWEEP_VARIANTS),
                         help="balancer variant of the balanced cells (a confirmatory run of a sweep's pick)")
     parser.add_argument("--gain", type=float, default=B.BalanceConfig().gain, help="balancer gain g (m -> m)")
+    parser.add_argument("--controller", default="thesis", choices=list(BL.CONTROLLERS),
+                        help="arm controller of the balanced cells (husls_lib.balancers)")
+    parser.add_argument("--hardware-limits", action="store_true",
+                        help="clip every actuator torque to its limit (Gen3 32 / 13 N m, H1's motors)")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                        help="trial processes (the numbers are the same for any count)")
     run_main(parser, _main)
 
 
@@ -613,7 +664,10 @@ def _main(args) -> None:
         raise ValueError(f"--gain {args.gain!r} must be a finite number >= 0")
     balance = B.BalanceConfig(gain=args.gain, **SWEEP_VARIANTS[args.balancer])
     cfg = ScenarioConfig(duration=args.duration, seeds=tuple(range(first, first + args.seeds)),
-                         balance=balance).validated()
+                         balance=balance, controller=BL.ArmControlConfig(args.controller),
+                         hardware_limits=args.hardware_limits).validated()
+    if int(args.workers) < 1:
+        raise ValueError(f"--workers {args.workers} must be >= 1")
     out_dir = P.check_output(args.out)
     if args.sweep:
         sweep_settings(args.variants, args.gains)
@@ -641,7 +695,9 @@ def _balancer_flags(args) -> str:
     """The ``--balancer``/``--gain`` part of a repeat command (empty at the defaults)."""
     default = B.BalanceConfig().gain
     return ((f" --balancer {args.balancer}" if getattr(args, "balancer", "thesis") != "thesis" else "")
-            + (f" --gain {args.gain:g}" if getattr(args, "gain", default) != default else ""))
+            + (f" --gain {args.gain:g}" if getattr(args, "gain", default) != default else "")
+            + (f" --controller {args.controller}" if getattr(args, "controller", "thesis") != "thesis" else "")
+            + (" --hardware-limits" if getattr(args, "hardware_limits", False) else ""))
 
 
 def run_scenarios(names, args, cfg: ScenarioConfig, out_dir: Path) -> None:
@@ -652,7 +708,8 @@ def run_scenarios(names, args, cfg: ScenarioConfig, out_dir: Path) -> None:
         for name in names:
             pol_path = args.baseline_policy if get_scenario(name).policy == "baseline" else args.curriculum_policy
             t0 = time.time()
-            res = run_scenario(name, PF.load_any(pol_path), cfg)
+            workers = getattr(args, "workers", 1)
+            res = run_scenario(name, pol_path if workers > 1 else PF.load_any(pol_path), cfg, workers=workers)
             save_results(res, stage / f"{name}.npz", policy=P.repo_relative(pol_path),
                          command=f"python -m husls_lib.scenarios --seeds {args.seeds} --duration "
                                  f"{args.duration:g} --scenarios {name}" + _balancer_flags(args)

@@ -213,3 +213,16 @@ def test_an_arm_hook_is_public_api():
         return hold(trial) + 0.05 * np.sin(trial.i * 0.2)
     moved = S.run_trial("neutral", policy, 1, cfg, arm_hook=wave)
     assert not np.allclose(moved["sl_q"][moved["valid"]], off["sl_q"][0][off["valid"][0]])
+
+
+def test_trials_in_worker_processes_give_the_same_numbers():
+    from husls_lib.policy_files import POLICIES_DIR
+
+    cfg = S.ScenarioConfig(duration=0.4, seeds=(0, 1, 2))
+    one = S.run_scenario("neutral", POLICIES_DIR / "curriculum", cfg, progress=False)
+    two = S.run_scenario("neutral", POLICIES_DIR / "curriculum", cfg, progress=False, workers=2)
+    for k in S.FIELDS + S.OPTIONAL_FIELDS + S.LIMIT_FIELDS + ("fell", "start_frame"):
+        np.testing.assert_array_equal(one[k], two[k], err_msg=k)
+    assert one["meta"] == two["meta"]
+    with pytest.raises(ValueError, match="workers > 1 needs the policy as a folder"):
+        S.run_scenario("neutral", lambda o: o, cfg, workers=2)

@@ -191,12 +191,18 @@ print(f"upright for {run['time'][upright][-1]:.2f} s; largest arm error while up
 # %% [markdown]
 # ## Try this
 #
-# * **Payload mass.** Rerun section 6 with `sl_mass=10.0` or `sl_mass=C.SL_MASS_MAX`: the held load
-#   changes (section 3's table), and so does the largest arm tracking error while upright — the
-#   arm servos' gains are fixed, so a heavier load sags further.
-# * **Mirroring.** In section 2, attach the left arm without `R.mirror_spec(arm)`: the "left" arm
-#   then bends the same way as the right one, and the same joint angles no longer give a
-#   symmetric pose (render it with `R.render`).
+# **Payload mass.** Section 6 again at 10 kg and at the maximum: the arm servos' gains are fixed, so
+# a heavier load sags further (the largest arm tracking error while upright grows). Also try
+# attaching the left arm in section 2 without `R.mirror_spec(arm)`: it then bends the same way as
+# the right one, and the same joint angles no longer give a symmetric pose.
+
+# %%
+sag = {}
+for mass in (10.0, C.SL_MASS_MAX):
+    held = R.hold_rollout(R.build_robot("sl", sl_mass=mass, pose="static_reach", training=True), HOLD_SECONDS)
+    up = np.logical_and.accumulate(held["qpos"][:, 2] > 0.6)
+    sag[mass] = np.degrees(np.abs(held["qpos"][up][:, train.idx.qpos_arm] - R.arm_pose("static_reach")).max())
+    print(f"SL mass {mass:g} kg: largest arm tracking error while upright {sag[mass]:.2f} deg")
 
 # %% [markdown]
 # ## Check
@@ -215,4 +221,5 @@ assert rows[0]["pose"] == "neutral" and rows[4]["grip x (m)"] > rows[1]["grip x 
 assert max(r["error to target (m)"] for r in rows) < 0.01  # every pose reaches its target
 assert np.isfinite(run["qpos"]).all() and upright.sum() * train.model.opt.timestep > 0.3
 assert np.abs(arm_err[upright]).max() < 0.2  # the arm servos hold 30 kg while the body stands
+assert sag[C.SL_MASS_MAX] > sag[10.0]                                          # heavier load, larger sag
 print("notebook 01 checks passed")

@@ -211,12 +211,27 @@ print("shipped cycle:", shipped_cycle.n_frames, "frames, source:", shipped_cycle
 # %% [markdown]
 # ## Try this
 #
-# * **Footstep timing.** `ref.GaitConfig(cycle=0.7)` (or `double_support=0.25`) and rerun sections
-#   1–4: a shorter cycle raises the joint rates (`max_joint_rate_rad_s`, bound 10 rad/s); more
-#   double support shrinks the CoM's lateral sway in section 2's top view.
-# * **Preview horizon.** Set `horizon = int(0.4 * cfg.rate)` in section 1b: with too short a
-#   preview the CoM starts moving too late and the cart-table ZMP (`Cz @ x`) overshoots the footstep
-#   reference.
+# **Preview horizon.** Section 1b's loop with a 0.4 s preview instead of the full one: the CoM starts
+# moving too late and the cart-table ZMP (`Cz @ x`) strays further from the footstep reference. Also
+# try `ref.GaitConfig(cycle=0.7)` (or `double_support=0.25`) and rerun sections 1–4: a shorter cycle
+# raises the joint rates; more double support shrinks the CoM's lateral sway.
+
+# %%
+def zmp_error(n_preview: int) -> float:
+    """Largest |ZMP - reference| (m) of section 1b's preview loop with ``n_preview`` frames."""
+    gi, gx, gd = G.preview_gains(dt, zc, n_preview, cfg.qe, cfg.r)
+    ahead = np.concatenate([p_ref, np.repeat(p_ref[-1:], n_preview, axis=0)])
+    xs, e, worst = np.zeros((3, 2)), np.zeros(2), 0.0
+    xs[0] = p_ref[0]
+    for k in range(len(p_ref)):
+        zmp = Cz @ xs
+        worst, e = max(worst, float(np.abs(zmp - p_ref[k]).max())), e + zmp - p_ref[k]
+        xs = A @ xs + np.outer(B, -gi * e - gx @ xs - gd @ ahead[k + 1:k + 1 + n_preview])
+    return worst
+
+
+short_err, full_err = zmp_error(int(round(0.4 * cfg.rate))), zmp_error(horizon)
+print(f"largest ZMP error: {short_err * 100:.1f} cm with a 0.4 s preview, {full_err * 100:.1f} cm with {cfg.preview:g} s")
 
 # %% [markdown]
 # ## Check
@@ -232,4 +247,5 @@ assert shipped_cycle.loop and shipped_cycle.n_frames == 40
 np.testing.assert_allclose(cycle.qpos, shipped_cycle.qpos, atol=1e-6)  # same as shipped
 n = min(loaded.n_frames, full.n_frames)
 assert np.abs(loaded.joint_pos[:n] - full.joint_pos[:n]).max() < 0.06  # 30 fps interpolation
+assert short_err > full_err                                                    # a short preview tracks worse
 print("notebook 02 checks passed")

@@ -192,9 +192,14 @@ mediapy.show_video(frames, fps=50)
 # %% [markdown]
 # ## Try this
 #
-# * **A kernel width:** `RW.RewardConfig(alpha_site_pos=400.0)` in section 1 makes the site-position
-#   term 10x stricter; with the zero-action state above, expect it to drop toward 0 while the
-#   others stay.
+# **A kernel width.** Section 1's state with the site-position kernel 10x stricter
+# (`alpha_site_pos` x 10): that term drops toward 0 while the others stay.
+
+# %%
+strict = RW.RewardConfig(alpha_site_pos=10 * cfg.alpha_site_pos)
+strict_terms = RW.reward_terms(sim, ref, 0.0, strict, jax.numpy)
+print(format_table([{"term": k, "default": round(float(library[k]), 5), "site_pos 10x stricter": round(float(strict_terms[k]), 5)}
+                    for k in by_hand]))
 
 # %% [markdown]
 # ## Check
@@ -209,4 +214,6 @@ for cond in ("baseline", "neutral"):                             # the shipped p
     r = bar[cond]
     assert r["pass"]["survival"] and r["pass"]["flight"] and r["pass"]["grf"], (cond, r["pass"])
 assert frames.shape[0] == len(walk["qpos"]) and np.isfinite(walk["qpos"]).all()
+assert float(strict_terms["site_pos"]) < float(library["site_pos"])             # stricter kernel, lower term
+assert all(float(strict_terms[k]) == float(library[k]) for k in by_hand if k != "site_pos")
 print("notebook 03 checks passed")

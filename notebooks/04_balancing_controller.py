@@ -75,8 +75,8 @@ policy = load_policy(POLICIES_DIR / "curriculum")
 
 # %%
 cfg = S.ScenarioConfig(duration=TRIAL_SECONDS, seeds=(0,))
-built = S.setup("neutral_balanced", cfg)        # task, robot (25 kg), pose, balancer
-task, robot, pose, bal = built
+built = S.setup("neutral_balanced", cfg)        # a Cell: task, robot (25 kg), pose, balancer, controller
+task, robot, pose, bal = built.task, built.robot, built.pose, built.balancer
 model, idx = robot.model, robot.idx
 g = cfg.balance.gain
 
@@ -224,13 +224,82 @@ print(f"median GCSM {on_row['median_gcsm_m']:.4f} m (sagittal, g = {confirm['met
       f"falls {on_row['falls']}/{on_row['trials']}")
 
 # %% [markdown]
+# ## 6 · Where the arms have authority: momentum, and other controllers behind one interface
+#
+# Section 3 showed the thesis's law asks for millimetres of CoM shift. Arms are better used as
+# *reaction masses*: their angular momentum about the CoM is $h = A_{xy}(q)\,\dot q$ with $A_{xy}$
+# (2 × 14) the centroidal angular-momentum matrix of the arm joints. The momentum law
+# (`balancers.MomentumLaw`) makes the arms' momentum follow the trunk's roll/pitch rate $\omega$,
+# $h = k\,\omega$, through position targets on a washed-out tilt $\theta$:
+#
+# $$q = q_b + k\,A_{xy}^+\,\theta, \qquad \dot\theta = \omega - \theta/\tau_w,$$
+#
+# so $\frac{d}{dt}(I\omega + k\omega) = \tau_{ext}$: the trunk's effective inertia grows by $k$ and a
+# push turns it less. Every controller (`thesis`, `momentum`, a slow CoM `trim`, `thesis+trim`, a
+# mink `qp` with CoM and posture tasks under position and Gen3 speed limits) implements
+# `reset()` / `targets(state)` and is one row of `balancers.CONTROLLERS`. First $A_{xy}$ by hand,
+# then the **momentum budget**: what the two arms can hold at Gen3's top joint speeds (every joint
+# at its limit, signs aligned). At the neutral pose, with the arms folded in, it is a few N m s:
+# a small fraction of what a 60 N s push brings, so even as reaction masses the arms can only
+# trim a push, not absorb it.
+
+# %%
+from husls_lib import balancers as BL
+
+q_b = robot.stand_qpos()
+q_b[idx.qpos_arm] = bal.q_base
+data_b = mujoco.MjData(model)
+data_b.qpos[:] = q_b
+mujoco.mj_forward(model, data_b)
+c = data_b.subtree_com[0]
+A = np.zeros((3, model.nv))
+jp, jr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+for b in range(1, model.nbody):                 # L = sum_b m_b (r_b - c) x v_b + I_b w_b
+    mujoco.mj_jacBodyCom(model, data_b, jp, jr, b)
+    R_b = data_b.ximat[b].reshape(3, 3)
+    A += model.body_mass[b] * np.cross(data_b.xipos[b] - c, jp.T).T + R_b @ np.diag(model.body_inertia[b]) @ R_b.T @ jr
+A_arm = A[:, idx.qvel_arm]
+speed = np.tile(C.GEN3_SPEED_LIMITS, 2)         # rad/s
+budget = np.abs(A_arm[:2]) @ speed              # N m s, every joint at top speed, signs aligned per axis
+push_l = 60.0 * data_b.xpos[model.body(C.PELVIS_BODY).id][2]    # N m s: a 60 N s push at pelvis height
+print(f"arm momentum budget at top speed, neutral pose: roll {budget[0]:.1f}, pitch {budget[1]:.1f} N m s; "
+      f"a 60 N s lateral push at the pelvis brings {push_l:.0f} N m s about the feet")
+ctl = {name: BL.make_controller(robot, cfg.balance, BL.ArmControlConfig(name), pose) for name in BL.CONTROLLERS}
+print(format_table([{"controller": n, "law": BL.CONTROLLERS[n][1]} for n in ctl]))
+
+# %% [markdown]
+# Each controller in the balanced cell, one trial each (the same seed); the arm motion it makes and
+# its hardware-limit report (requested torque / Gen3 limit, joint speed / Gen3 limit). The push
+# protocol that compares them where they could matter is `python -m husls_lib.push --controllers off
+# thesis momentum qp` (docs/results.md).
+
+# %%
+rows = []
+for name in BL.CONTROLLERS:
+    c_cfg = S.ScenarioConfig(duration=TRIAL_SECONDS, seeds=(0,), controller=BL.ArmControlConfig(name))
+    tr = S.run_trial("neutral_balanced", policy, 0, c_cfg)
+    vv = tr["valid"]
+    rows.append({"controller": name, "fell": bool(tr["fell"]),
+                 "max |q - q_b| (rad)": round(float(np.nanmax(np.abs(tr["sl_target"][vv] - bal.q_base))), 3),
+                 "peak torque / limit": round(float(tr["torque_ratio_peak"][idx.ctrl_arm].max()), 2),
+                 "peak speed / limit": round(float(tr["speed_ratio_peak"].max()), 2)})
+print(format_table(rows))
+
+# %% [markdown]
 # ## Try this
 #
-# * **Gain:** `S.ScenarioConfig(balance=B.BalanceConfig(gain=0.2))` in section 2 — four times the
-#   default. Expect larger arm swings (section 3's requested shift grows 4×; the realised one less,
-#   as offsets hit the ±0.5 rad cap) and, with a policy trained without moving arms, falls.
-# * **Axes:** `B.BalanceConfig(axes="x")` keeps only the sagittal error: the arms stop swinging
-#   sideways at every step.
+# Four times the default gain (section 2's trial again): the requested shift grows 4×, the realised one
+# less, as offsets approach the ±0.5 rad cap; then the sagittal error alone (`axes="x"`): the arms stop
+# swinging sideways.
+
+# %%
+for label, bcfg in (("gain 4x", B.BalanceConfig(gain=4 * g)), ("sagittal only", B.BalanceConfig(axes="x"))):
+    t_cfg = S.ScenarioConfig(duration=TRIAL_SECONDS, seeds=(0,), balance=bcfg)
+    t_cell = S.setup("neutral_balanced", t_cfg)
+    tr = S.run_trial("neutral_balanced", policy, 0, t_cfg, _setup_cache=t_cell)
+    rq = B.requested_shift(t_cell.balancer, tr["sl_target"][tr["valid"]])
+    print(f"{label}: fell {bool(tr['fell'])}, requested shift rms x {np.sqrt(np.mean(rq[:, 0] ** 2)) * 1e3:.2f} mm, "
+          f"y {np.sqrt(np.mean(rq[:, 1] ** 2)) * 1e3:.2f} mm")
 
 # %% [markdown]
 # ## Check
@@ -244,4 +313,9 @@ assert np.nanmax(np.linalg.norm(real, axis=1)) <= max(reach.values()) + 0.01  # 
 assert shipped["objective"] == S.SWEEP_OBJECTIVE and sweep["rows"][0]["variant"] == "off"
 assert confirm["meta"]["seeds"] == list(range(30)) and on_row["trials"] == off_row["trials"] == 30
 assert frames.ndim == 4 and frames.shape[0] >= 1
+assert np.allclose(A_arm, BL.centroidal_arm_momentum_matrix(model, q_b, idx), atol=1e-9)  # by hand = library
+assert np.allclose(ctl["thesis"].targets(BL.ArmState(0.0, d_test, c, np.zeros(3), B.DOUBLE, model, data_b)),
+                   bal.targets(d_test))                                        # interface = the law
+assert 1 < budget.min() < 60 and len(rows) == len(BL.CONTROLLERS)         # real, and far below a 60 N s push
+assert all(np.isfinite(r["peak torque / limit"]) and r["peak speed / limit"] > 0 for r in rows)
 print("notebook 04 checks passed")

@@ -101,10 +101,63 @@ for name, res in results.items():
 ax.set(xlabel="x (m)", ylabel="y (m)", title="seed 0 CoM path", aspect="equal"); ax.legend(fontsize=7); plt.show()
 
 # %% [markdown]
+# ## The two headline metrics, written out
+#
+# **DTW** (thesis §3.2) aligns two CoM paths of different timing: with the local cost
+# $c(i,j) = \lVert a_i - b_j \rVert$,
+#
+# $$D(i,j) = c(i,j) + \min\{D(i-1,j),\ D(i,j-1),\ D(i-1,j-1)\},\qquad D(0,0) = c(0,0),$$
+#
+# and the distance is $D(N-1, M-1)$, the summed cost along the best alignment. Seed 0's reach cell
+# against the baseline, by hand, next to `metrics.dtw` (dtw-python):
+
+# %%
+from husls_lib import metrics as M
+
+a = results["static_reach"]["com"][0][results["static_reach"]["valid"][0]]
+b = results["baseline"]["com"][0][results["baseline"]["valid"][0]]
+cost = np.linalg.norm(a[:, None, :] - b[None, :, :], axis=2)      # (N, M) local costs
+D = np.full((len(a) + 1, len(b) + 1), np.inf)
+D[0, 0] = 0.0
+for i in range(1, len(a) + 1):
+    for j in range(1, len(b) + 1):
+        D[i, j] = cost[i - 1, j - 1] + min(D[i - 1, j], D[i, j - 1], D[i - 1, j - 1])
+dtw_by_hand = D[-1, -1]
+print(f"DTW static_reach vs baseline, seed 0: by hand {dtw_by_hand:.4f}, library {M.dtw(a, b).distance:.4f}")
+
+# %% [markdown]
+# **GCSM** (thesis Eq. gcsm): the CoM–CoS distance $D(t) = \lVert \mathrm{CoM}_{xy} - \mathrm{CoS}_{xy} \rVert$
+# peaks at every contact switch; the peaks split the trial into cycles, and each cycle's minimum,
+# $\mathrm{GCSM}_i = \min_{t_{p,i} < t < t_{p,i+1}} D(t)$, says how far the robot re-stabilised. The
+# peaks are found on a low-pass copy of $D$ (the CoS jumps between feet), the minima on $D$ itself:
+
+# %%
+from scipy import signal
+
+bal_res = results["neutral_balanced"]
+v = bal_res["valid"][0]
+d_t = np.linalg.norm(bal_res["com"][0][v][:, :2] - bal_res["cos"][0][v][:, :2], axis=1)
+d_t = d_t[np.isfinite(d_t)]                                          # flight: no CoS, no D
+cc = M.CycleConfig()
+b_lp, a_lp = signal.butter(4, cc.cutoff_hz / (0.5 / 0.02))
+peaks, _ = signal.find_peaks(signal.filtfilt(b_lp, a_lp, d_t), distance=int(round(cc.min_period / 0.02)),
+                             prominence=cc.prominence)
+gcsm_by_hand = np.array([d_t[p + 1:q].min() for p, q in zip(peaks[:-1], peaks[1:]) if q - p > 1])
+print(f"{len(peaks)} peaks, GCSM per cycle (mm):", np.round(gcsm_by_hand * 1e3, 1))
+print("library:", np.round(M.trial_gcsm(bal_res, 0, 0.02) * 1e3, 1))
+
+# %% [markdown]
 # ## Try this
 #
-# * **Payload mass:** `S.ScenarioConfig(duration=DURATION, seeds=SEEDS, sl_mass=35.0)` — above the
-#   curriculum's 30 kg. Expect more falls in the reach cells first (the reach pose moves the CoM forward).
+# The payload at the curriculum's top mass, 30 kg instead of 25 kg, in the reach cell (the reach pose
+# moves the CoM forward, so it is the first to suffer): falls and the median GCSM per trial.
+
+# %%
+heavy = S.ScenarioConfig(duration=DURATION, seeds=SEEDS, sl_mass=30.0)
+res30 = S.run_scenario("static_reach", policies["curriculum"], heavy, progress=False)
+print(f"static_reach at 30 kg: {int(res30['fell'].sum())}/{len(res30['fell'])} fell; median GCSM per trial "
+      f"{np.round(M.scenario_gcsm_per_trial(res30, 0.02) * 1e3, 1)} mm vs 25 kg "
+      f"{np.round(M.scenario_gcsm_per_trial(results['static_reach'], 0.02) * 1e3, 1)} mm")
 
 # %% [markdown]
 # ## Check
@@ -120,4 +173,7 @@ starts = {name: tuple(res["start_frame"]) for name, res in results.items()}
 assert len(set(starts.values())) == 1, starts  # same initial phase per seed in every cell
 for name, r in one.items():                    # run_scenario's first trial is run_trial's
     np.testing.assert_allclose(results[name]["com"][0][r["valid"]], r["com"][r["valid"]], atol=1e-9)
+assert abs(dtw_by_hand - M.dtw(a, b).distance) < 1e-6 * dtw_by_hand        # DTW by hand = library
+np.testing.assert_allclose(gcsm_by_hand, M.trial_gcsm(bal_res, 0, 0.02))           # GCSM by hand = library
+assert res30["meta"]["sl_mass_kg"] == 30.0
 print("notebook 05 checks passed")

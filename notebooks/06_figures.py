@@ -171,10 +171,48 @@ text = reading(tables)
 display(Markdown(text))
 
 # %% [markdown]
+# ## One paired test, written out
+#
+# Trials pair across cells (same seed, same start phase), so a contrast is tested on the per-seed
+# differences $d_i$ of per-trial medians: the **Wilcoxon signed-rank** statistic $T^+$ is the sum of
+# the ranks of $|d_i|$ over the positive $d_i$. Under "no effect" each sign is a coin flip: without
+# tied $|d_i|$ the exact null of $T^+$ counts the subsets of ranks $\{1..n\}$ with each sum
+# (`metrics.signed_rank_null`); with ties (as here) the normal approximation with the tie-corrected
+# variance $\sigma^2 = n(n+1)(2n+1)/24 - \sum_k (t_k^3 - t_k)/48$ and $z = (T^+ - n(n+1)/4)/\sigma$,
+# two-sided $p = 2\,\Phi(-|z|)$ — scipy's rule. The balancer's effect on GCSM at the neutral pose, by
+# hand, next to the library's test:
+
+# %%
+from scipy import stats as st
+
+on = M.scenario_gcsm_per_trial(results["neutral_balanced"], 0.02)
+off = M.scenario_gcsm_per_trial(results["neutral"], 0.02)
+d = (on - off)[np.isfinite(on - off) & (on != off)]
+n = len(d)
+ranks = st.rankdata(np.abs(d))
+t_plus = ranks[d > 0].sum()
+_, ties = np.unique(np.abs(d), return_counts=True)
+if (ties > 1).any():                                               # normal approximation, tie-corrected
+    sigma = np.sqrt(n * (n + 1) * (2 * n + 1) / 24 - np.sum(ties ** 3 - ties) / 48)
+    p_by_hand = 2 * st.norm.sf(abs(t_plus - n * (n + 1) / 4) / sigma)
+else:                                                              # exact: P(T+ = t), t = 0..n(n+1)/2
+    null = M.signed_rank_null(n)
+    p_by_hand = min(1.0, 2 * min(null[: int(t_plus) + 1].sum(), null[int(t_plus):].sum()))
+_, p_library, n_pairs = M.wilcoxon_paired(on, off)
+print(f"n = {n_pairs} pairs ({'ties' if (ties > 1).any() else 'no ties'}), T+ = {t_plus:g}, median difference "
+      f"{np.median(d) * 1e3:+.2f} mm; p by hand {p_by_hand:.3g}, library {p_library:.3g}")
+
+# %% [markdown]
 # ## Try this
 #
-# * **DTW coordinates:** `M.dtw(res["com"][0][:, :2], base["com"][0][:, :2])` uses only x, y; compare with
-#   y alone (`[:, 1:2]`) to see how much of the thesis's DTW is sideways motion.
+# How much of the thesis's DTW is sideways motion? Seed 0's reach cell against the baseline with x, y
+# and with y alone:
+
+# %%
+res, base = results["static_reach"], results["baseline"]
+path = lambda r, cols: r["com"][0][r["valid"][0]][:, cols]  # noqa: E731
+xy, y_only = M.dtw(path(res, slice(0, 2)), path(base, slice(0, 2))), M.dtw(path(res, slice(1, 2)), path(base, slice(1, 2)))
+print(f"seed 0 DTW: x and y {xy.distance:.1f}, y alone {y_only.distance:.1f} ({y_only.distance / xy.distance:.0%})")
 
 # %% [markdown]
 # ## Check
@@ -188,4 +226,6 @@ assert f"{tables['summaries']['dtw']['static_reach']['median']:.4g}" in shipped
 assert len(made) == 8 and all(p.stat().st_size > 1000 for p in made)
 assert set(tables["summaries"]["gcsm"]) == set(S.SCENARIOS)
 assert all(0.5 < np.nanmedian(a_) < 0.6 for a_ in share)                        # the right foot leans
+assert abs(p_by_hand - p_library) <= 1e-9 + 1e-6 * p_library and n_pairs == n              # the test by hand = library
+assert 0 < y_only.distance <= xy.distance
 print("notebook 06 checks passed")

@@ -54,3 +54,13 @@ def test_each_notebook_shows_figures_teaches_and_checks(src):
     assert "## Try this" in text and "Run time on a 2-core" in text
     last = jupytext.read(src).cells[-1]
     assert last.cell_type == "code" and "assert" in last.source and "checks passed" in last.source
+
+
+@pytest.mark.parametrize("src", SOURCES, ids=lambda p: p.stem)
+def test_try_this_is_code_that_the_run_executes(src):
+    """Each "Try this" section holds code cells (run by nbmake with the rest), not only prose."""
+    cells = jupytext.read(src).cells
+    start = next(i for i, c in enumerate(cells) if c.cell_type == "markdown" and "## Try this" in c.source)
+    end = next(i for i, c in enumerate(cells) if c.cell_type == "markdown" and "## Check" in c.source)
+    code = [c for c in cells[start + 1:end] if c.cell_type == "code" and c.source.strip()]
+    assert code, f"{src.name}: the Try this section has no code cell"

@@ -8,7 +8,7 @@ right single support, double support). The trial then runs to its end; it *survi
 not fall. A sweep runs every impulse level on the same seeds (so balancers pair); the **maximum
 recoverable impulse** is the 50 % survival point of a logistic fit, with a bootstrap CI::
 
-    python -m husls_lib.push --scenario neutral --direction +y --phase left --impulses 0 30 60 90 --seeds 20
+    python -m husls_lib.push --scenario neutral --direction y+ --phase left --impulses 0 30 60 90 --seeds 20
 """
 from __future__ import annotations
 
@@ -21,11 +21,14 @@ from pathlib import Path
 import numpy as np
 
 from husls_lib import balance as B
+from husls_lib import commands as CM
 from husls_lib import constants as C
 from husls_lib import paths as P
 from husls_lib import scenarios as S
 
-DIRECTIONS: dict[str, tuple[float, float]] = {"+x": (1.0, 0.0), "-x": (-1.0, 0.0), "+y": (0.0, 1.0), "-y": (0.0, -1.0)}
+# world push directions (x: the walking direction), spelt "y-" rather than "-y" so that a CLI value
+# never reads as a flag
+DIRECTIONS: dict[str, tuple[float, float]] = {"x+": (1.0, 0.0), "x-": (-1.0, 0.0), "y+": (0.0, 1.0), "y-": (0.0, -1.0)}
 PHASES: dict[str, int] = {"left": B.LEFT, "right": B.RIGHT, "double": B.DOUBLE}  # contact phase at the push
 
 
@@ -34,7 +37,7 @@ class PushConfig:
     """One push. Units: N s, s."""
 
     impulse: float = 60.0        # N s (force x duration)
-    direction: str = "+y"        # world direction, one of DIRECTIONS
+    direction: str = "y+"        # world direction, one of DIRECTIONS
     phase: str = "left"          # contact phase the push starts in, one of PHASES
     duration: float = 0.2        # s the force acts
     earliest: float = 3.0        # s into the trial before which no push starts
@@ -241,96 +244,120 @@ def max_recoverable_impulse(impulses, survived, n_boot: int = 1000, level: float
             "separated": False}
 
 
+@dataclasses.dataclass(frozen=True)
+class PushCommand:
+    """Everything ``python -m husls_lib.push`` takes (the CLI and its repeat line derive from it)."""
+
+    scenario: str = CM.option("neutral", "the cell pushed", choices=list(S.SCENARIOS))
+    policy: str | None = CM.option(None, "policy folder (None: the cell's shipped one)", path=True)
+    direction: str = CM.option("y+", "world push direction", choices=list(DIRECTIONS))
+    phase: str = CM.option("left", "contact phase at the push", choices=list(PHASES))
+    impulses: tuple = CM.option((0.0, 30.0, 60.0, 90.0), "N s levels", type=float)
+    duration: float = CM.option(0.2, "s the force acts")
+    seeds: int = CM.option(20, "trials per level (seeds 0..N-1)")
+    trial_seconds: float = CM.option(6.0, "s per trial")
+    out: str = CM.option(str(P.RUNS_DIR / "push"), "output folder (push_sweep.json; with --controllers "
+                         "push_table.json)", path=True, always=True)
+    controllers: tuple | None = CM.option(None, "compare these arm controllers (off and balancers.CONTROLLERS "
+                                          "names) on the neutral cell, paired on the same seeds, instead of "
+                                          "sweeping --scenario")
+    directions: tuple | None = CM.option(None, "with --controllers: the push directions (default: --direction)",
+                                         choices=list(DIRECTIONS))
+    hardware_limits: bool = CM.option(False, "clip every actuator torque to its limit (Gen3 32 / 13 N m, H1's motors)")
+
+    def push(self) -> PushConfig:
+        return PushConfig(direction=self.direction, phase=self.phase, duration=self.duration).validated()
+
+    def scenario_config(self) -> S.ScenarioConfig:
+        return S.ScenarioConfig(duration=self.trial_seconds, seeds=tuple(range(self.seeds)),
+                                hardware_limits=self.hardware_limits).validated()
+
+    def policy_dir(self) -> Path:
+        return Path(self.policy) if self.policy else P.POLICIES_DIR / S.get_scenario(self.scenario).policy
+
+    def validated(self) -> "PushCommand":
+        """``ValueError`` naming the bad value; nothing runs."""
+        S.get_scenario(self.scenario)
+        push = self.push()
+        for imp in self.impulses:
+            dataclasses.replace(push, impulse=imp).validated()
+        if not self.impulses:
+            raise ValueError("impulses: give at least one level")
+        if int(self.seeds) != self.seeds or self.seeds < 1:
+            raise ValueError(f"seeds {self.seeds} must be an integer >= 1")
+        self.scenario_config()
+        if self.trial_seconds <= push.earliest + push.duration:
+            raise ValueError(f"trial_seconds {self.trial_seconds:g} must exceed the push's start {push.earliest:g} s "
+                             f"+ {push.duration:g} s")
+        for c in self.controllers or ():
+            controller_cell(c)
+        if self.directions and not self.controllers:
+            raise ValueError("directions needs controllers (a single sweep pushes in --direction)")
+        return self
+
+    def command(self) -> str:
+        return CM.command("python -m husls_lib.push", self)
+
+
 def main() -> None:
     """The command line: ``python -m husls_lib.push --help``."""
     from husls_lib.cli import run_main
 
     parser = argparse.ArgumentParser(prog="python -m husls_lib.push", description=__doc__.split("\n")[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("--scenario", default="neutral", help=f"the cell pushed, one of {list(S.SCENARIOS)}")
-    parser.add_argument("--policy", type=Path, default=None, help="policy folder (None: the cell's shipped one)")
-    parser.add_argument("--direction", default="+y", choices=list(DIRECTIONS), help="world push direction")
-    parser.add_argument("--phase", default="left", choices=list(PHASES), help="contact phase at the push")
-    parser.add_argument("--impulses", type=float, nargs="+", default=[0.0, 30.0, 60.0, 90.0], help="N s levels")
-    parser.add_argument("--duration", type=float, default=0.2, help="s the force acts")
-    parser.add_argument("--seeds", type=int, default=20, help="trials per level (seeds 0..N-1)")
-    parser.add_argument("--trial-seconds", type=float, default=6.0, help="s per trial")
-    parser.add_argument("--out", type=Path, default=P.RUNS_DIR / "push",
-                        help="output folder (push_sweep.json; with --controllers push_table.json)")
-    parser.add_argument("--controllers", nargs="+", default=None,
-                        help="compare these arm controllers (off and balancers.CONTROLLERS names) on the "
-                             "neutral cell, paired on the same seeds, instead of sweeping --scenario")
-    parser.add_argument("--directions", nargs="+", default=None, choices=list(DIRECTIONS),
-                        help="with --controllers: the push directions (default: --direction)")
-    parser.add_argument("--hardware-limits", action="store_true",
-                        help="clip every actuator torque to its limit (Gen3 32 / 13 N m, H1's motors)")
-
-    def act(args):
-        from husls_lib import policy_files as PF
-        from husls_lib import writes as W
-
-        sc = S.get_scenario(args.scenario)
-        push = PushConfig(direction=args.direction, phase=args.phase, duration=args.duration).validated()
-        for imp in args.impulses:
-            dataclasses.replace(push, impulse=imp).validated()
-        if args.seeds < 1:
-            raise ValueError(f"--seeds {args.seeds} must be >= 1")
-        cfg = S.ScenarioConfig(duration=args.trial_seconds, seeds=tuple(range(args.seeds)),
-                               hardware_limits=args.hardware_limits).validated()
-        for c in args.controllers or []:
-            controller_cell(c)
-        if args.trial_seconds <= push.earliest + push.duration:
-            raise ValueError(f"--trial-seconds {args.trial_seconds:g} must exceed the push's start {push.earliest:g} s "
-                             f"+ {push.duration:g} s")
-        pol_dir = args.policy or P.POLICIES_DIR / sc.policy
-        if PF.policy_variant(pol_dir) != sc.variant:
-            raise ValueError(f"{pol_dir} is not a {sc.variant!r} policy")
-        out = P.check_output(args.out)
-        t0 = time.time()
-        if args.controllers:
-            with W.folder_lock(out):
-                return _write_table(args, PF.load_any(pol_dir), pol_dir, push, cfg, out, t0)
-        with W.folder_lock(out):
-            res = push_sweep(args.scenario, PF.load_any(pol_dir), args.impulses, push, cfg)
-            try:
-                fit = max_recoverable_impulse(res["impulses"], res["survived"])
-            except ValueError as err:
-                fit = {"i50": None, "note": str(err)}
-            rows = [{"impulse_n_s": float(i), "survived": int(s.sum()), "trials": len(s)}
-                    for i, s in zip(res["impulses"], res["survived"])]
-            from husls_lib.provenance import git_revision, strict_json
-
-            W.write_json(out / "push_sweep.json", strict_json({
-                "scenario": args.scenario, "policy": P.repo_relative(pol_dir), "push": dataclasses.asdict(push),
-                "levels": rows, "max_recoverable_impulse": fit, "seeds": list(cfg.seeds),
-                "trial_seconds": cfg.duration, "push_step": res["push_step"].tolist(),
-                "git_revision": git_revision(), "wall_time_s": round(time.time() - t0, 1)}))
-        for r in rows:
-            print(f"{r['impulse_n_s']:7.1f} N s: {r['survived']}/{r['trials']} survived")
-        print("maximum recoverable impulse:", fit, "->", out / "push_sweep.json")
-
-    run_main(parser, act)
+    CM.add_arguments(parser, PushCommand)
+    run_main(parser, lambda args: run_command(CM.from_args(PushCommand, args)))
 
 
-def _write_table(args, policy, pol_dir, push: PushConfig, cfg: S.ScenarioConfig, out: Path, t0: float) -> None:
+def run_command(cmd: PushCommand) -> dict:
+    """Run a :class:`PushCommand`: a sweep (push_sweep.json) or the controllers' table (push_table.json)."""
+    from husls_lib import policy_files as PF
+    from husls_lib import writes as W
+    from husls_lib.provenance import git_revision, strict_json
+
+    cmd = cmd.validated()
+    sc, push, cfg, pol_dir = S.get_scenario(cmd.scenario), cmd.push(), cmd.scenario_config(), cmd.policy_dir()
+    if PF.policy_variant(pol_dir) != sc.variant:
+        raise ValueError(f"{pol_dir} is not a {sc.variant!r} policy")
+    out = P.check_output(cmd.out)
+    t0 = time.time()
+    with W.folder_lock(out):
+        if cmd.controllers:
+            return _write_table(cmd, PF.load_any(pol_dir), pol_dir, push, cfg, out, t0)
+        res = push_sweep(cmd.scenario, PF.load_any(pol_dir), cmd.impulses, push, cfg)
+        try:
+            fit = max_recoverable_impulse(res["impulses"], res["survived"])
+        except ValueError as err:
+            fit = {"i50": None, "note": str(err)}
+        rows = [{"impulse_n_s": float(i), "survived": int(s.sum()), "trials": len(s)}
+                for i, s in zip(res["impulses"], res["survived"])]
+        record = {"scenario": cmd.scenario, "policy": P.repo_relative(pol_dir), "push": dataclasses.asdict(push),
+                  "levels": rows, "max_recoverable_impulse": fit, "seeds": list(cfg.seeds),
+                  "trial_seconds": cfg.duration, "push_step": res["push_step"].tolist(), "command": cmd.command(),
+                  "git_revision": git_revision(), "wall_time_s": round(time.time() - t0, 1)}
+        W.write_json(out / "push_sweep.json", strict_json(record))
+    for r in rows:
+        print(f"{r['impulse_n_s']:7.1f} N s: {r['survived']}/{r['trials']} survived")
+    print("maximum recoverable impulse:", fit, "->", out / "push_sweep.json")
+    return record
+
+
+def _write_table(cmd: PushCommand, policy, pol_dir, push: PushConfig, cfg: S.ScenarioConfig, out: Path,
+                 t0: float) -> dict:
     """The ``--controllers`` mode: :func:`compare_controllers` -> ``push_table.json`` and a printed table."""
     from husls_lib import writes as W
     from husls_lib.provenance import git_revision, strict_json
 
-    directions = args.directions or [args.direction]
-    res = compare_controllers(policy, args.controllers, directions, args.impulses, push, cfg)
-    command = (f"python -m husls_lib.push --controllers {' '.join(args.controllers)} --directions "
-               f"{' '.join(directions)} --phase {args.phase} --impulses {' '.join(f'{i:g}' for i in args.impulses)} "
-               f"--seeds {args.seeds} --trial-seconds {args.trial_seconds:g}"
-               + (" --hardware-limits" if args.hardware_limits else "")
-               + (f" --policy {P.repo_relative(pol_dir)}" if args.policy else "") + f" --out {P.repo_relative(out)}")
-    W.write_json(out / "push_table.json", strict_json({
-        "rows": res["rows"], "impulses": [float(i) for i in args.impulses], "push": dataclasses.asdict(push),
-        "seeds": list(cfg.seeds), "trial_seconds": cfg.duration, "policy": P.repo_relative(pol_dir),
-        "hardware_limits": cfg.hardware_limits, "command": command, "git_revision": git_revision(),
-        "wall_time_s": round(time.time() - t0, 1)}))
+    directions = cmd.directions or (cmd.direction,)
+    res = compare_controllers(policy, cmd.controllers, directions, cmd.impulses, push, cfg)
+    record = {"rows": res["rows"], "impulses": [float(i) for i in cmd.impulses], "push": dataclasses.asdict(push),
+              "seeds": list(cfg.seeds), "trial_seconds": cfg.duration, "policy": P.repo_relative(pol_dir),
+              "hardware_limits": cfg.hardware_limits, "command": cmd.command(), "git_revision": git_revision(),
+              "wall_time_s": round(time.time() - t0, 1)}
+    W.write_json(out / "push_table.json", strict_json(record))
     print(format_push_table(res["rows"]))
     print("->", out / "push_table.json")
+    return record
 
 
 def format_push_table(rows: list[dict]) -> str:

@@ -31,6 +31,7 @@ from pathlib import Path
 import jax
 import numpy as np
 
+from husls_lib import commands as CM
 from husls_lib import curriculum as CU
 from husls_lib import paths as P
 from husls_lib import reward as RW
@@ -117,8 +118,8 @@ def _overridden(cfg: TrainConfig, num_timesteps, layers, epochs) -> TrainConfig:
 
 
 def _opt(default, help: str, cli: bool = True, **argparse_kw):
-    """A :class:`RunConfig` field: its default, its ``--help`` line and extra argparse settings."""
-    return dataclasses.field(default=default, metadata={"help": help, "cli": cli, "argparse": argparse_kw})
+    """A :class:`RunConfig` field (:func:`husls_lib.commands.option`)."""
+    return CM.option(default, help, cli=cli, **argparse_kw)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -126,9 +127,10 @@ class RunConfig:
     """One training run: everything ``python -m husls_lib.train`` takes (the CLI is derived
     from these fields, ``run.json`` stores them, ``--resume`` compares them)."""
 
-    out: str = _opt(None, "run folder (log.csv, checkpoints/, run.json)", required=True)
-    preset: str = _opt("cpu", "training preset", choices=list(PRESETS))
-    variant: str = _opt("sl", "baseline (H1 alone) or sl (H1 + SLs, curriculum)", choices=["baseline", "sl"])
+    out: str = CM.option(None, "run folder (log.csv, checkpoints/, run.json)", path=True, always=True, required=True)
+    preset: str = CM.option("cpu", "training preset", always=True, choices=list(PRESETS))
+    variant: str = CM.option("sl", "baseline (H1 alone) or sl (H1 + SLs, curriculum)", always=True,
+                             choices=["baseline", "sl"])
     seed: int = _opt(0, "PPO seed")
     steps: int | None = _opt(None, "env steps in total (None: the preset's)")
     layers: tuple | None = _opt(None, "hidden sizes of the policy and value MLPs (None: the preset's)",
@@ -152,7 +154,8 @@ class RunConfig:
                                         "(fine-tuning on the final task; None: the full schedule)")
     reward_kernel: str = _opt("sum", "sum: ours; mean: LocoMuJoCo's MimicReward kernel and alphas",
                               choices=list(RW.KERNELS))
-    init_from: str | None = _opt(None, "warm-start from this policy folder (e.g. data/policies/baseline)")
+    init_from: str | None = CM.option(None, "warm-start from this policy folder (e.g. data/policies/baseline)",
+                                      path=True)
     resume: bool = _opt(False, "continue the run in --out from its newest checkpoint")
     overwrite: bool = _opt(False, "replace a run already in --out (its checkpoints, log and run.json)")
     tensorboard: bool = _opt(False, "also log the CSV's scalars to <out>/tensorboard (tensorboardX)")
@@ -229,16 +232,8 @@ class RunConfig:
 
     def command(self) -> str:
         """The ``python -m husls_lib.train`` line that repeats this run (defaults left out)."""
-        cmd = "python -m husls_lib.train"
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            if not f.metadata["cli"] or (v == f.default and f.name not in ("preset", "variant", "out")):
-                continue
-            if f.name in ("out", "init_from"):
-                v = P.repo_relative(v)
-            opt = "--" + f.name.replace("_", "-")
-            cmd += f" {opt}" if v is True else f" {opt} " + (" ".join(map(str, v)) if isinstance(v, (tuple, list)) else str(v))
-        return cmd + (" (train_config given in code)" if self.train_config is not None else "")
+        return CM.command("python -m husls_lib.train", self) + (
+            " (train_config given in code)" if self.train_config is not None else "")
 
     def as_json(self) -> dict:
         """The fields as plain JSON values (paths relative to the repository)."""
@@ -248,29 +243,13 @@ class RunConfig:
 
 
 def add_run_arguments(parser: argparse.ArgumentParser) -> None:
-    """One ``--option`` per CLI field of :class:`RunConfig` (type, default, help, choices)."""
-    import typing
-
-    hints = typing.get_type_hints(RunConfig)
-    for f in dataclasses.fields(RunConfig):
-        if not f.metadata["cli"]:
-            continue
-        kw = dict(f.metadata["argparse"], help=f.metadata["help"])
-        if hints[f.name] is bool:
-            kw["action"] = "store_true"
-        else:
-            kw.setdefault("type", next(t for t in typing.get_args(hints[f.name]) or (hints[f.name],)
-                                       if t is not type(None)))
-            kw.setdefault("default", f.default)
-        parser.add_argument("--" + f.name.replace("_", "-"), **kw)
+    """One ``--option`` per CLI field of :class:`RunConfig` (:func:`husls_lib.commands.add_arguments`)."""
+    CM.add_arguments(parser, RunConfig)
 
 
 def run_from_args(args: argparse.Namespace) -> RunConfig:
     """The :class:`RunConfig` of parsed :func:`add_run_arguments` options."""
-    kw = {f.name: getattr(args, f.name) for f in dataclasses.fields(RunConfig) if f.metadata["cli"]}
-    kw["layers"] = tuple(kw["layers"]) if kw["layers"] else None
-    kw["out"] = str(kw["out"])
-    return RunConfig(**kw)
+    return CM.from_args(RunConfig, args)
 
 
 def network_factory(cfg: TrainConfig):

@@ -60,7 +60,7 @@ def test_push_cli(tmp_path):
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-1500:]
     out = json.loads((tmp_path / "p" / "push_sweep.json").read_text())
-    assert [lv["survived"] for lv in out["levels"]] == [1, 0] and out["push"]["direction"] == "+y"
+    assert [lv["survived"] for lv in out["levels"]] == [1, 0] and out["push"]["direction"] == "y+"
     r = subprocess.run([sys.executable, "-m", "husls_lib.push", "--impulses", "0", "--out", "data/results"],
                        cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
     assert r.returncode == 2 and "shipped folder" in r.stderr and "Traceback" not in r.stderr
@@ -79,9 +79,9 @@ def test_complete_separation_is_bracketed_not_fitted():
 def test_controllers_are_compared_on_the_same_seeds(policy, tmp_path):
     cfg = S.ScenarioConfig(duration=3.2, seeds=(0, 1))
     push = PU.PushConfig(earliest=2.0)
-    res = PU.compare_controllers(policy, ["off", "momentum"], ["+y"], [0.0, 200.0], push, cfg,
+    res = PU.compare_controllers(policy, ["off", "momentum"], ["y+"], [0.0, 200.0], push, cfg,
                                  progress=False, n_boot=20)
-    off, mom = res["sweeps"]["off", "+y"], res["sweeps"]["momentum", "+y"]
+    off, mom = res["sweeps"]["off", "y+"], res["sweeps"]["momentum", "y+"]
     np.testing.assert_array_equal(off["seeds"], mom["seeds"])
     assert off["survived"][0].all() and not off["survived"][1].any()  # 0 N s walks on, 200 N s topples
     rows = {r["controller"]: r for r in res["rows"]}
@@ -95,3 +95,18 @@ def test_paired_difference_is_zero_for_identical_outcomes():
     sv = np.array([[True] * 10, [True] * 6 + [False] * 4, [False] * 10])
     d = PU.paired_difference([0.0, 50.0, 100.0], sv, sv, n_boot=50)
     assert d["diff_n_s"] == pytest.approx(0.0) and d["diff_ci_low"] == pytest.approx(0.0)
+
+
+def test_the_push_command_round_trips_and_checks_its_values():
+    from husls_lib import commands as CM
+
+    cmd = PU.PushCommand(impulses=(0.0, 45.5, 90.0), seeds=5, controllers=("off", "momentum"),
+                         directions=("y+", "y-"), hardware_limits=True, out="runs/push_x").validated()
+    line = cmd.command()
+    assert line.startswith("python -m husls_lib.push") and "--hardware-limits" in line
+    assert CM.parse_command(PU.PushCommand, line) == cmd
+    for bad, says in ((dict(seeds=0), "seeds 0"), (dict(impulses=(-1.0,)), "impulse -1"),
+                      (dict(controllers=("pid",)), "unknown controller"), (dict(directions=("y+",)), "needs controllers"),
+                      (dict(trial_seconds=2.0), "trial_seconds 2")):
+        with pytest.raises(ValueError, match=says):
+            PU.PushCommand(**bad).validated()

@@ -1,0 +1,105 @@
+"""One pattern for every command: a frozen config dataclass whose fields *are* the CLI.
+
+A field made with :func:`option` carries its ``--help`` line and argparse settings; from the
+class, :func:`add_arguments` builds the parser, :func:`from_args` the config of parsed options,
+and :func:`command` the line that repeats a config (defaults left out, paths relative to the
+repository). ``python -m husls_lib.X`` parses, validates the config, then works::
+
+    @dataclasses.dataclass(frozen=True)
+    class PushCommand:
+        impulses: tuple = option((0.0, 30.0), "N s levels", type=float)
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import typing
+from pathlib import Path
+
+from husls_lib import paths as P
+
+
+def option(default, help: str, cli: bool = True, path: bool = False, always: bool = False, **argparse_kw):
+    """A config field: its default, its ``--help`` line, ``path`` (written repo-relative in the
+    repeat line), ``always`` (written even at its default) and extra argparse settings; ``cli=False``
+    keeps it out of the CLI (set from code)."""
+    return dataclasses.field(default=default, metadata={"help": help, "cli": cli, "path": path, "always": always,
+                                                        "argparse": argparse_kw})
+
+
+def cli_fields(cls) -> list:
+    """The CLI fields of config class ``cls``."""
+    return [f for f in dataclasses.fields(cls) if f.metadata.get("cli", False)]
+
+
+def _flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
+
+
+def add_arguments(parser: argparse.ArgumentParser, cls) -> None:
+    """One ``--option`` per CLI field of ``cls`` (type from the annotation, default, help, choices);
+    ``bool`` fields are switches, ``tuple`` fields take one or more values."""
+    hints = typing.get_type_hints(cls)
+    for f in cli_fields(cls):
+        kw = dict(f.metadata["argparse"], help=f.metadata["help"])
+        hint = hints[f.name]
+        if hint is bool:
+            kw["action"] = "store_true"
+        else:
+            base = next((t for t in typing.get_args(hint) or (hint,) if t is not type(None)), str)
+            if base is tuple:
+                kw.setdefault("nargs", "+")
+                kw.setdefault("type", str)
+            else:
+                kw.setdefault("type", base)
+            kw.setdefault("default", f.default)
+        parser.add_argument(_flag(f.name), **kw)
+
+
+def from_args(cls, args: argparse.Namespace, **code_fields):
+    """The ``cls`` config of parsed :func:`add_arguments` options (lists become tuples, paths
+    strings), plus ``code_fields`` for the non-CLI fields."""
+    kw = {}
+    for f in cli_fields(cls):
+        v = getattr(args, f.name)
+        if isinstance(v, list):
+            v = tuple(v)
+        elif isinstance(v, Path):
+            v = str(v)
+        kw[f.name] = v
+    return cls(**kw, **code_fields)
+
+
+def command(prog: str, cfg) -> str:
+    """The command line that repeats ``cfg`` (``prog`` + its non-default CLI fields)."""
+    out = prog
+    for f in cli_fields(type(cfg)):
+        v = getattr(cfg, f.name)
+        if v == f.default and not f.metadata["always"]:
+            continue
+        if v is None or v is False:
+            continue
+        if f.metadata["path"]:
+            v = P.repo_relative(v)
+        flag = _flag(f.name)
+        if v is True:
+            out += f" {flag}"
+        elif isinstance(v, (tuple, list)):
+            out += f" {flag} " + " ".join(_fmt(x) for x in v)
+        else:
+            out += f" {flag} {_fmt(v)}"
+    return out
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return str(int(v)) if v.is_integer() and abs(v) < 1e15 else repr(v)
+    return str(v)
+
+
+def parse_command(cls, line: str, prog_words: int = 3):
+    """The config a :func:`command` line gives back (for round-trip tests): ``line``'s options
+    after its first ``prog_words`` words, parsed by the parser of ``cls``."""
+    parser = argparse.ArgumentParser()
+    add_arguments(parser, cls)
+    return from_args(cls, parser.parse_args(line.split()[prog_words:]))

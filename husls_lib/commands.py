@@ -66,8 +66,14 @@ def from_args(cls, args: argparse.Namespace, **code_fields):
             v = tuple(v)
         elif isinstance(v, Path):
             v = str(v)
+        if f.metadata["path"] and v is not None and f.default is not None and _same_path(v, f.default):
+            v = f.default  # one spelling per path: a relative spelling of the default is the default
         kw[f.name] = v
     return cls(**kw, **code_fields)
+
+
+def _same_path(a, b) -> bool:
+    return Path(a).resolve() == Path(b).resolve()
 
 
 def command(prog: str, cfg) -> str:

@@ -37,6 +37,7 @@ from typing import NamedTuple
 
 from husls_lib import balance as B
 from husls_lib import balancers as BL
+from husls_lib import commands as CM
 from husls_lib import constants as C
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
@@ -559,10 +560,11 @@ def write_gain_sweep(policy, variants, gains, cfg: ScenarioConfig, path, policy_
     out = gain_sweep(policy, variants, gains, cfg, progress=progress)
     out.update(seeds=list(cfg.seeds), duration_s=cfg.duration, default_gain=B.BalanceConfig().gain,
                git_revision=git_revision(), wall_time_s=round(time.time() - t0, 1),
-               command=(f"python -m husls_lib.scenarios --sweep --seeds {len(cfg.seeds)} "
-                        f"--duration {cfg.duration:g} --gains {' '.join(f'{g:g}' for g in gains)}"
-                        + (f" --variants {' '.join(variants)}" if variants else "")
-                        + f" --out {P.repo_relative(Path(path).parent)}"),
+               command=ScenariosCommand(seeds=len(cfg.seeds), duration=cfg.duration, sweep=True,
+                                        gains=tuple(float(g) for g in gains),
+                                        variants=tuple(variants) if variants else None,
+                                        curriculum_policy=str(policy_path or ScenariosCommand.curriculum_policy),
+                                        out=str(Path(path).parent)).command(),
                policy=P.repo_relative(policy_path))
     W.write_json(path, strict_json(out))
     return out
@@ -621,99 +623,98 @@ def check_results(res: dict, path, cell: str | None = None) -> None:
         raise ValueError(f"{path}: the recorded arrays have different numbers of steps {sorted(steps)}")
 
 
+@dataclasses.dataclass(frozen=True)
+class ScenariosCommand:
+    """Everything ``python -m husls_lib.scenarios`` takes (the CLI and the repeat line derive from it)."""
+
+    seeds: int = CM.option(10, "trials per scenario (seeds 0..N-1; the sweep uses 100..100+N-1)")
+    duration: float = CM.option(10.0, "s per trial")
+    baseline_policy: str = CM.option(str(P.POLICIES_DIR / "baseline"), "policy folder of the baseline cell", path=True)
+    curriculum_policy: str = CM.option(str(P.POLICIES_DIR / "curriculum"), "policy folder of the laden cells",
+                                       path=True)
+    out: str = CM.option(str(RUNS_RESULTS_DIR), "output folder (publish a full study or sweep with "
+                         "`python -m husls_lib.ship`)", path=True, always=True)
+    scenarios: tuple = CM.option(SCENARIOS, "the cells to run", choices=list(SCENARIOS))
+    sweep: bool = CM.option(False, "instead: tune the balancer (variant x gain) and write gain_sweep.json")
+    gains: tuple = CM.option(SWEEP_GAINS, "the sweep's gains", type=float)
+    variants: tuple | None = CM.option(None, "the sweep's balancer variants (None: all)", choices=list(SWEEP_VARIANTS))
+    balancer: str = CM.option("thesis", "balancer variant of the balanced cells (a confirmatory run of a sweep's "
+                              "pick)", choices=list(SWEEP_VARIANTS))
+    gain: float = CM.option(B.BalanceConfig().gain, "balancer gain g (m -> m)")
+    controller: str = CM.option("thesis", "arm controller of the balanced cells (husls_lib.balancers)",
+                                choices=list(BL.CONTROLLERS))
+    hardware_limits: bool = CM.option(False, "clip every actuator torque to its limit (Gen3 32 / 13 N m, H1's motors)")
+    workers: int = CM.option(os.cpu_count() or 1, "trial processes (the numbers are the same for any count)")
+
+    def scenario_config(self) -> ScenarioConfig:
+        first = SWEEP_SEEDS[0] if self.sweep else 0
+        return ScenarioConfig(duration=self.duration, seeds=tuple(range(first, first + self.seeds)),
+                              balance=B.BalanceConfig(gain=self.gain, **SWEEP_VARIANTS[self.balancer]),
+                              controller=BL.ArmControlConfig(self.controller),
+                              hardware_limits=self.hardware_limits).validated()
+
+    def validated(self) -> "ScenariosCommand":
+        """``ValueError``/``FileNotFoundError`` naming the bad value; nothing runs."""
+        if int(self.seeds) != self.seeds or self.seeds < 1:
+            raise ValueError(f"seeds {self.seeds} must be an integer >= 1")
+        if not (np.isfinite(self.gain) and self.gain >= 0):
+            raise ValueError(f"gain {self.gain!r} must be a finite number >= 0")
+        if int(self.workers) != self.workers or self.workers < 1:
+            raise ValueError(f"workers {self.workers} must be an integer >= 1")
+        for n in self.scenarios:
+            get_scenario(n)
+        self.scenario_config()
+        if self.sweep:
+            sweep_settings(self.variants, self.gains)
+        for pol, variant in ((self.baseline_policy, "baseline"), (self.curriculum_policy, "sl")):
+            if PF.policy_variant(pol) != variant:
+                raise ValueError(f"policy folder {str(pol)!r} was trained on variant {PF.policy_variant(pol)!r}; "
+                                 f"its scenarios need {variant!r}")
+        return self
+
+    def command(self) -> str:
+        return CM.command("python -m husls_lib.scenarios", self)
+
+
 def main() -> None:
     """The command line: ``python -m husls_lib.scenarios --help``."""
     from husls_lib.cli import run_main
 
     parser = argparse.ArgumentParser(prog="python -m husls_lib.scenarios", description=__doc__.split("\n")[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("--seeds", type=int, default=10, help="trials per scenario (seeds 0..N-1; "
-                        "the sweep uses 100..100+N-1)")
-    parser.add_argument("--duration", type=float, default=10.0, help="s per trial")
-    parser.add_argument("--baseline-policy", type=Path, default=P.POLICIES_DIR / "baseline",
-                        help="policy folder of the baseline cell")
-    parser.add_argument("--curriculum-policy", type=Path, default=P.POLICIES_DIR / "curriculum",
-                        help="policy folder of the laden cells")
-    parser.add_argument("--out", type=Path, default=RUNS_RESULTS_DIR,
-                        help="output folder (publish a full study or sweep with `python -m husls_lib.ship`)")
-    parser.add_argument("--scenarios", nargs="+", default=list(SCENARIOS), choices=SCENARIOS,
-                        help="the cells to run")
-    parser.add_argument("--sweep", action="store_true",
-                        help="instead: tune the balancer (variant x gain) and write gain_sweep.json")
-    parser.add_argument("--gains", type=float, nargs="+", default=list(SWEEP_GAINS), help="the sweep's gains")
-    parser.add_argument("--variants", nargs="+", default=None, choices=list(SWEEP_VARIANTS),
-                        help="the sweep's balancer variants (None: all)")
-    parser.add_argument("--balancer", default="thesis", choices=list(SWEEP_VARIANTS),
-                        help="balancer variant of the balanced cells (a confirmatory run of a sweep's pick)")
-    parser.add_argument("--gain", type=float, default=B.BalanceConfig().gain, help="balancer gain g (m -> m)")
-    parser.add_argument("--controller", default="thesis", choices=list(BL.CONTROLLERS),
-                        help="arm controller of the balanced cells (husls_lib.balancers)")
-    parser.add_argument("--hardware-limits", action="store_true",
-                        help="clip every actuator torque to its limit (Gen3 32 / 13 N m, H1's motors)")
-    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
-                        help="trial processes (the numbers are the same for any count)")
-    run_main(parser, _main)
+    CM.add_arguments(parser, ScenariosCommand)
+    run_main(parser, lambda args: run_command(CM.from_args(ScenariosCommand, args)))
 
 
-def _main(args) -> None:
-    """The CLI's work: every value checked before a trial runs."""
-    if int(args.seeds) < 1:
-        raise ValueError(f"--seeds {args.seeds} must be >= 1")
-    first = SWEEP_SEEDS[0] if args.sweep else 0
-    if not (np.isfinite(args.gain) and args.gain >= 0):
-        raise ValueError(f"--gain {args.gain!r} must be a finite number >= 0")
-    balance = B.BalanceConfig(gain=args.gain, **SWEEP_VARIANTS[args.balancer])
-    cfg = ScenarioConfig(duration=args.duration, seeds=tuple(range(first, first + args.seeds)),
-                         balance=balance, controller=BL.ArmControlConfig(args.controller),
-                         hardware_limits=args.hardware_limits).validated()
-    if int(args.workers) < 1:
-        raise ValueError(f"--workers {args.workers} must be >= 1")
-    out_dir = P.check_output(args.out)
-    if args.sweep:
-        sweep_settings(args.variants, args.gains)
-    for pol, variant in ((args.baseline_policy, "baseline"), (args.curriculum_policy, "sl")):
-        if PF.policy_variant(pol) != variant:
-            raise ValueError(f"policy folder {str(pol)!r} was trained on variant {PF.policy_variant(pol)!r}; "
-                             f"its scenarios need {variant!r}")
+def run_command(cmd: ScenariosCommand) -> None:
+    """Run a :class:`ScenariosCommand`: the cells (``<out>/<cell>.npz``) or the gain sweep."""
+    cmd = cmd.validated()
+    cfg = cmd.scenario_config()
+    out_dir = P.check_output(cmd.out)
     with W.folder_lock(out_dir):
-        _run_cli(args, cfg, out_dir)
+        if cmd.sweep:
+            out = write_gain_sweep(PF.load_any(cmd.curriculum_policy), cmd.variants, cmd.gains, cfg,
+                                   out_dir / SWEEP_FILE, policy_path=cmd.curriculum_policy)
+            for r in out["rows"]:
+                print(f"{r['variant']:>14} g={r['gain']:<5g} {r['falls']}/{r['trials']} fell, median GCSM "
+                      f"{r['median_gcsm_m']:.4f} m, p vs off {r['p_vs_off']:.3g}")
+            print(f"best {out['best']} -> {out_dir / SWEEP_FILE}")
+            return
+        run_scenarios(cmd.scenarios, cmd, cfg, out_dir)
 
 
-def _run_cli(args, cfg: "ScenarioConfig", out_dir: Path) -> None:
-    if args.sweep:
-        out = write_gain_sweep(PF.load_any(args.curriculum_policy), args.variants, args.gains, cfg,
-                               out_dir / SWEEP_FILE, policy_path=args.curriculum_policy)
-        for r in out["rows"]:
-            print(f"{r['variant']:>14} g={r['gain']:<5g} {r['falls']}/{r['trials']} fell, median GCSM "
-                  f"{r['median_gcsm_m']:.4f} m, p vs off {r['p_vs_off']:.3g}")
-        print(f"best {out['best']} -> {out_dir / SWEEP_FILE}")
-        return
-    run_scenarios(args.scenarios, args, cfg, out_dir)
-
-
-def _balancer_flags(args) -> str:
-    """The ``--balancer``/``--gain`` part of a repeat command (empty at the defaults)."""
-    default = B.BalanceConfig().gain
-    return ((f" --balancer {args.balancer}" if getattr(args, "balancer", "thesis") != "thesis" else "")
-            + (f" --gain {args.gain:g}" if getattr(args, "gain", default) != default else "")
-            + (f" --controller {args.controller}" if getattr(args, "controller", "thesis") != "thesis" else "")
-            + (" --hardware-limits" if getattr(args, "hardware_limits", False) else ""))
-
-
-def run_scenarios(names, args, cfg: ScenarioConfig, out_dir: Path) -> None:
+def run_scenarios(names, cmd: ScenariosCommand, cfg: ScenarioConfig, out_dir: Path) -> None:
     """Run ``names`` and write ``<out_dir>/<name>.npz``, all at the end
-    (:func:`husls_lib.paths.staged_writes`): a failing later scenario leaves the earlier files as they were."""
+    (:func:`husls_lib.paths.staged_writes`): a failing later scenario leaves the earlier files as they were.
+    Each file records the command that repeats it (that cell alone)."""
     done = []
     with P.staged_writes(out_dir) as stage:
         for name in names:
-            pol_path = args.baseline_policy if get_scenario(name).policy == "baseline" else args.curriculum_policy
+            pol_path = cmd.baseline_policy if get_scenario(name).policy == "baseline" else cmd.curriculum_policy
             t0 = time.time()
-            workers = getattr(args, "workers", 1)
-            res = run_scenario(name, pol_path if workers > 1 else PF.load_any(pol_path), cfg, workers=workers)
-            save_results(res, stage / f"{name}.npz", policy=P.repo_relative(pol_path),
-                         command=f"python -m husls_lib.scenarios --seeds {args.seeds} --duration "
-                                 f"{args.duration:g} --scenarios {name}" + _balancer_flags(args)
-                                 + f" --out {P.repo_relative(out_dir)}",
+            res = run_scenario(name, pol_path if cmd.workers > 1 else PF.load_any(pol_path), cfg, workers=cmd.workers)
+            one = dataclasses.replace(cmd, scenarios=(name,), out=str(out_dir))
+            save_results(res, stage / f"{name}.npz", policy=P.repo_relative(pol_path), command=one.command(),
                          wall_time_s=round(time.time() - t0, 1))
             done.append((name, int(res["fell"].sum()), len(res["fell"])))
     for name, fell, n in done:

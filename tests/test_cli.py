@@ -52,7 +52,7 @@ def test_every_cli_runs_small_and_leaves_shipped_files_alone():
     (["husls_lib.reference", "generate", "--cycles", "3", "--out", "data/reference"], "shipped folder"),
     (["husls_lib.reference", "generate", "--cycles", "1"], "--cycles 1"),
     (["husls_lib.scenarios", "--seeds", "1", "--baseline-policy", "data/policies/curriculum"], "trained on variant 'sl'"),
-    (["husls_lib.scenarios", "--seeds", "1", "--balancer", "sagittal", "--gain", "nan"], "--gain nan"),
+    (["husls_lib.scenarios", "--seeds", "1", "--balancer", "sagittal", "--gain", "nan"], "gain nan"),
     (["husls_lib.evaluate", "--policy", "data/policies/curriculum", "--balancer-gain", "-1"], "--balancer-gain -1"),
 ])
 def test_bad_values_are_refused_at_the_door(args, error):

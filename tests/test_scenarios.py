@@ -129,7 +129,7 @@ def test_write_gain_sweep_json(tmp_path):
                              progress=False)
     back = json.loads((tmp_path / S.SWEEP_FILE).read_text())
     assert len(back["rows"]) == len(out["rows"]) == 2 and back["policy"] == "zero" and back["seeds"] == [100]
-    assert back["command"].startswith("python -m husls_lib.scenarios --sweep") and "--gains 0.5" in back["command"]
+    assert back["command"].startswith("python -m husls_lib.scenarios ") and " --sweep" in back["command"] and "--gains 0.5" in back["command"]
 
 
 def test_a_policy_of_the_other_variant_is_named():
@@ -156,8 +156,7 @@ def test_a_failing_later_scenario_leaves_earlier_files_alone(tmp_path, monkeypat
 
     monkeypatch.setattr(S, "run_scenario", fake_run)
     monkeypatch.setattr("husls_lib.train.load_policy", lambda path: None)
-    args = argparse.Namespace(seeds=1, duration=0.2, baseline_policy=S.P.POLICIES_DIR / "baseline",
-                              curriculum_policy=S.P.POLICIES_DIR / "curriculum")
+    args = S.ScenariosCommand(seeds=1, duration=0.2, workers=1)
     with pytest.raises(RuntimeError, match="second scenario"):
         S.run_scenarios(["baseline", "neutral"], args, S.ScenarioConfig(duration=0.2, seeds=(0,)), tmp_path)
     assert (tmp_path / "baseline.npz").read_bytes() == b"old"  # not replaced by the half-finished run
@@ -226,3 +225,16 @@ def test_trials_in_worker_processes_give_the_same_numbers():
     assert one["meta"] == two["meta"]
     with pytest.raises(ValueError, match="workers > 1 needs the policy as a folder"):
         S.run_scenario("neutral", lambda o: o, cfg, workers=2)
+
+
+def test_the_scenarios_command_round_trips():
+    from husls_lib import commands as CM
+
+    cmd = S.ScenariosCommand(seeds=3, duration=2.5, scenarios=("neutral", "neutral_balanced"), controller="momentum",
+                             hardware_limits=True, gain=0.05, workers=1, out="runs/results_x").validated()
+    assert CM.parse_command(S.ScenariosCommand, cmd.command()) == cmd
+    assert "--controller momentum" in cmd.command() and "--hardware-limits" in cmd.command()
+    sweep = S.ScenariosCommand(sweep=True, gains=(0.02, 0.5), variants=("thesis",), workers=1)
+    assert CM.parse_command(S.ScenariosCommand, sweep.command()) == sweep
+    with pytest.raises(ValueError, match="gain nan"):
+        S.ScenariosCommand(gain=float("nan")).validated()

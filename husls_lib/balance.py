@@ -62,6 +62,22 @@ class BalanceConfig:
         return self
 
 
+VARIANTS: dict[str, dict] = {  # name -> BalanceConfig fields (besides the gain): the law's variants
+    "thesis": {},                              # q_target = q_base - K d, d = CoM - CoS
+    "lowpass_0.8s": {"filter_tau": 0.8},       # d low-passed, tau 0.8 s (about one gait cycle)
+    "sagittal": {"axes": "x"},                 # walking-direction error only
+    "lateral": {"axes": "y"},                  # sideways error only
+    "capture_point": {"error": "capture_point"},  # LIPM capture point instead of the CoM (ours)
+}
+
+
+def variant_config(name: str, gain: float = 0.02) -> "BalanceConfig":
+    """The :class:`BalanceConfig` of law variant ``name`` (:data:`VARIANTS`) at ``gain``."""
+    if name not in VARIANTS:
+        raise ValueError(f"unknown balancer variant {name!r}; allowed: {list(VARIANTS)}")
+    return BalanceConfig(gain=gain, **VARIANTS[name]).validated()
+
+
 AXIS_MASKS: dict[str, tuple[float, float]] = {"xy": (1.0, 1.0), "x": (1.0, 0.0), "y": (0.0, 1.0)}
 ERRORS: tuple[str, ...] = ("com", "capture_point")
 

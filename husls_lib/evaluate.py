@@ -36,7 +36,9 @@ import numpy as np
 
 from husls_lib import constants as C
 from husls_lib import curriculum as CU
-from husls_lib.balance import BalanceConfig
+from husls_lib import commands as CM
+from husls_lib.balance import VARIANTS as BALANCER_VARIANTS
+from husls_lib.balance import BalanceConfig, variant_config
 from husls_lib import metrics as M
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
@@ -63,7 +65,8 @@ class EvalConfig:
     sl_mass_range: tuple = (19.0, 30.0)  # kg, SL mass per episode (sl policies, env conditions)
     balancer_sl_mass: float = 25.0      # kg, SL mass in the balancer conditions (the scenario's)
     balancer_gains: tuple = (1.0, 4.0)  # x the balancer's gain, one condition each
-    balancer: BalanceConfig = BalanceConfig()  # the balancer of those conditions (variant, base gain)
+    balancer_variant: str = "thesis"    # the balancer law of those conditions (balance.VARIANTS)
+    balancer_gain: float = BalanceConfig().gain  # its gain g at 1x
     arm_motion: CU.ArmMotionConfig = CU.ArmMotionConfig(from_stage=1, probability=1.0)
     arm_corner: CU.ArmMotionConfig = CU.ArmMotionConfig(max_amplitude=0.5, from_stage=1, probability=1.0,
                                                         corner_share=1.0)  # the arm_corner condition
@@ -93,6 +96,7 @@ class EvalConfig:
         lo, hi = self.sl_mass_range
         if not 0 <= lo <= hi <= C.SL_MASS_MAX:
             raise ValueError(f"sl_mass_range {self.sl_mass_range!r} kg outside 0..{C.SL_MASS_MAX}")
+        self.balancer()
         self.arm_motion.validated()
         self.arm_corner.validated()
         self.push.validated()
@@ -100,6 +104,12 @@ class EvalConfig:
         if unknown:
             raise ValueError(f"unknown physics {sorted(unknown)}; allowed: {list(PHYSICS)}")
         return self
+
+    def balancer(self) -> BalanceConfig:
+        """The balancer of the balancer conditions at 1x."""
+        if not (np.isfinite(self.balancer_gain) and self.balancer_gain >= 0):
+            raise ValueError(f"balancer_gain {self.balancer_gain!r} must be a finite number >= 0")
+        return variant_config(self.balancer_variant, self.balancer_gain)
 
     @property
     def full_size(self) -> bool:
@@ -252,7 +262,7 @@ def run_balancer_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig()
     _, _, factor = condition_spec(condition)
     if not isinstance(factor, float):
         raise ValueError(f"condition {condition!r} is not a balancer condition")
-    bal = dataclasses.replace(cfg.balancer, gain=cfg.balancer.gain * factor)
+    bal = dataclasses.replace(cfg.balancer(), gain=cfg.balancer_gain * factor)
     scfg = S.ScenarioConfig(duration=cfg.duration, seeds=tuple(range(cfg.seed, cfg.seed + cfg.episodes)),
                             sl_mass=cfg.balancer_sl_mass, balance=bal)
     built = S.setup("neutral_balanced", scfg)
@@ -476,7 +486,7 @@ def _evaluate(policy_dir: Path, variant: str, cfg: EvalConfig, video: bool, prog
     """:func:`evaluate` once ``out`` is locked."""
     from husls_lib.provenance import git_revision, machine, strict_json
 
-    command = eval_command(policy_dir, cfg, out, conditions)
+    command = eval_command(policy_dir, cfg, out, conditions, video)
     conditions = conditions or conditions_for(variant, cfg)
     for cond in conditions:
         if condition_spec(cond)[0] != variant:
@@ -521,67 +531,76 @@ def _evaluate(policy_dir: Path, variant: str, cfg: EvalConfig, video: bool, prog
     return result
 
 
-def eval_command(policy_dir, cfg: EvalConfig, out, conditions=None) -> str:
-    """The ``python -m husls_lib.evaluate`` line that repeats an evaluation (defaults left out)."""
-    from husls_lib.scenarios import SWEEP_VARIANTS
+@dataclasses.dataclass(frozen=True)
+class EvaluateCommand:
+    """Everything ``python -m husls_lib.evaluate`` takes (the CLI and the repeat line derive from it)."""
 
-    bal = dataclasses.asdict(cfg.balancer)
-    variant = next((v for v, f in SWEEP_VARIANTS.items()
-                    if dataclasses.asdict(BalanceConfig(gain=cfg.balancer.gain, **f)) == bal), None)
-    return (f"python -m husls_lib.evaluate --policy {P.repo_relative(policy_dir)}"
-            + (f" --episodes {cfg.episodes}" if cfg.episodes != 100 else "")
-            + (f" --duration {cfg.duration:g}" if cfg.duration != 10.0 else "")
-            + (f" --conditions {' '.join(conditions)}" if conditions else "")
-            + (" --no-cross-physics" if not cfg.cross_physics else "")
-            + (f" --balancer {variant or '(custom: see config.balancer)'}" if variant != "thesis" else "")
-            + (f" --balancer-gain {cfg.balancer.gain:g}" if cfg.balancer.gain != BalanceConfig().gain else "")
-            + f" --out {P.repo_relative(out)}")
+    policy: str = CM.option(None, "policy folder (data/policies/<name>)", path=True, always=True, required=True)
+    episodes: int = CM.option(pick(100, 8), "episodes per condition")
+    duration: float = CM.option(pick(10.0, 2.0), "s per episode")
+    out: str | None = CM.option(None, "folder for evaluation.json and walk.mp4 (default runs/eval/<policy name>; "
+                                "publish a full one with `python -m husls_lib.ship evaluation`)", path=True)
+    conditions: tuple | None = CM.option(None, f"subset of the policy's conditions ({', '.join(CONDITIONS)} "
+                                         "or balancer_<k>x)")
+    no_video: bool = CM.option(False, "write no walk.mp4")
+    no_cross_physics: bool = CM.option(False, "skip the MJX / full-contact rows (reported beside the bar)")
+    balancer: str = CM.option("thesis", "balancer variant of the balancer conditions",
+                              choices=list(BALANCER_VARIANTS))
+    balancer_gain: float = CM.option(BalanceConfig().gain, "its gain g at 1x (the conditions balancer / "
+                                     "balancer_4x use 1x / 4x)")
+
+    def eval_config(self) -> EvalConfig:
+        return EvalConfig(episodes=self.episodes, duration=self.duration, balancer_variant=self.balancer,
+                          balancer_gain=self.balancer_gain,
+                          cross_physics=() if self.no_cross_physics else EvalConfig().cross_physics).validated()
+
+    def out_dir(self) -> Path:
+        return Path(self.out) if self.out is not None else P.RUNS_DIR / "eval" / Path(self.policy).name
+
+    def validated(self) -> "EvaluateCommand":
+        """``ValueError``/``FileNotFoundError`` naming the bad value; nothing runs."""
+        if self.policy is None or not Path(self.policy).is_dir():
+            raise FileNotFoundError(f"policy {str(self.policy)!r} is not a folder")
+        if not (np.isfinite(self.balancer_gain) and self.balancer_gain >= 0):
+            raise ValueError(f"--balancer-gain {self.balancer_gain!r} must be a finite number >= 0")
+        self.eval_config()
+        for c in self.conditions or ():
+            condition_spec(c)
+        P.check_output(self.out_dir())
+        return self
+
+    def command(self) -> str:
+        return CM.command("python -m husls_lib.evaluate", self)
+
+
+def eval_command(policy_dir, cfg: EvalConfig, out, conditions=None, video: bool = True) -> str:
+    """The ``python -m husls_lib.evaluate`` line that repeats an evaluation (defaults left out)."""
+    return EvaluateCommand(policy=str(policy_dir), episodes=cfg.episodes, duration=cfg.duration, out=str(out),
+                           conditions=tuple(conditions) if conditions else None, no_video=not video,
+                           no_cross_physics=not cfg.cross_physics, balancer=cfg.balancer_variant,
+                           balancer_gain=cfg.balancer_gain).command()
 
 
 def main() -> None:
     """The command line: ``python -m husls_lib.evaluate --help``."""
     parser = argparse.ArgumentParser(prog="python -m husls_lib.evaluate", description=__doc__.split("\n")[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("--policy", required=True, type=Path, help="policy folder (data/policies/<name>)")
-    parser.add_argument("--episodes", type=int, default=pick(100, 8), help="episodes per condition")
-    parser.add_argument("--duration", type=float, default=pick(10.0, 2.0), help="s per episode")
-    parser.add_argument("--out", type=Path, default=None,
-                        help="folder for evaluation.json and walk.mp4 (default runs/eval/<policy name>; "
-                             "publish a full one with `python -m husls_lib.ship evaluation`)")
-    parser.add_argument("--conditions", nargs="+", default=None,
-                        help=f"subset of the policy's conditions ({', '.join(CONDITIONS)})")
-    parser.add_argument("--no-video", action="store_true")
-    parser.add_argument("--no-cross-physics", action="store_true",
-                        help="skip the MJX / full-contact rows (reported beside the bar)")
-    from husls_lib.scenarios import SWEEP_VARIANTS
-
-    parser.add_argument("--balancer", default="thesis", choices=list(SWEEP_VARIANTS),
-                        help="balancer variant of the balancer conditions")
-    parser.add_argument("--balancer-gain", type=float, default=BalanceConfig().gain,
-                        help="its gain g at 1x (the conditions balancer / balancer_4x use 1x / 4x)")
-    run_main(parser, _main)
+    CM.add_arguments(parser, EvaluateCommand)
+    run_main(parser, lambda args: run_command(CM.from_args(EvaluateCommand, args)))
 
 
-def _main(args) -> None:
-    """The CLI's work: every value checked before any work starts."""
-    from husls_lib.scenarios import SWEEP_VARIANTS
-
-    if not args.policy.is_dir():
-        raise FileNotFoundError(f"--policy {str(args.policy)!r} is not a folder")
-    if not (np.isfinite(args.balancer_gain) and args.balancer_gain >= 0):
-        raise ValueError(f"--balancer-gain {args.balancer_gain!r} must be a finite number >= 0")
-    cfg = EvalConfig(episodes=args.episodes, duration=args.duration,
-                     cross_physics=() if args.no_cross_physics else EvalConfig().cross_physics,
-                     balancer=BalanceConfig(gain=args.balancer_gain, **SWEEP_VARIANTS[args.balancer])).validated()
-    for c in args.conditions or []:
-        condition_spec(c)
-    out = P.check_output(args.out if args.out is not None else P.RUNS_DIR / "eval" / args.policy.name)
-    result = evaluate(args.policy, cfg, video=not args.no_video, out=out, conditions=args.conditions)
+def run_command(cmd: EvaluateCommand) -> dict:
+    """Run an :class:`EvaluateCommand`: evaluate, print the table, return the result."""
+    cmd = cmd.validated()
+    cfg = cmd.eval_config()
+    result = evaluate(cmd.policy, cfg, video=not cmd.no_video, out=cmd.out_dir(),
+                      conditions=list(cmd.conditions) if cmd.conditions else None)
     print(format_table(result["conditions"], cfg))
     if result["cross_physics"]:
         print("\nother physics (reported, not part of the bar):")
         print(format_table(result["cross_physics"], cfg).rsplit("\n", 1)[0])
     print(("meets the bar" if result["meets_bar"] else "does NOT meet the bar") + f" -> {result['out']}")
+    return result
 
 
 if __name__ == "__main__":

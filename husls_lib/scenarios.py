@@ -467,13 +467,7 @@ SWEEP_OBJECTIVE = (
     "the balancer off (same seeds) gives p < 0.05")
 SWEEP_SEEDS: tuple[int, ...] = tuple(range(100, 110))  # tuning set; the study uses 0..9
 SWEEP_GAINS: tuple[float, ...] = (0.02, 0.05, 0.1, 0.2, 0.5)  # low values first, as in the thesis
-SWEEP_VARIANTS: dict[str, dict] = {  # name -> BalanceConfig fields (besides the gain)
-    "thesis": {},                              # q_target = q_base - K d, d = CoM - CoS
-    "lowpass_0.8s": {"filter_tau": 0.8},       # d low-passed, tau 0.8 s (about one gait cycle)
-    "sagittal": {"axes": "x"},                 # walking-direction error only
-    "lateral": {"axes": "y"},                  # sideways error only
-    "capture_point": {"error": "capture_point"},  # LIPM capture point instead of the CoM (ours)
-}
+SWEEP_VARIANTS: dict[str, dict] = B.VARIANTS  # the balancer law's variants (balance.VARIANTS)
 
 
 def sweep_settings(variants=None, gains=SWEEP_GAINS) -> list[tuple[str, float, B.BalanceConfig]]:

@@ -1,4 +1,5 @@
 """husls_lib.evaluate: per-episode numbers on known paths, conditions, end to end."""
+import dataclasses
 import json
 
 import numpy as np
@@ -126,17 +127,20 @@ def test_gait_bar_passes_a_walk_and_fails_a_hop():
 
 
 def test_balancer_conditions_use_the_configured_balancer():
-    """``EvalConfig.balancer`` sets the variant and base gain of the balancer conditions (here the
-    sweep's sagittal pick), and the repeat command names them."""
-    from husls_lib.balance import BalanceConfig
+    """``EvalConfig.balancer_variant``/``balancer_gain`` set the law and base gain of the balancer
+    conditions (here the sweep's sagittal pick), and the repeat command names them."""
+    from husls_lib import commands as CM
 
-    sag = BalanceConfig(gain=0.2, axes="x")
-    cfg = EV.EvalConfig(episodes=1, duration=0.2, balancer=sag, cross_physics=())
+    cfg = EV.EvalConfig(episodes=1, duration=0.2, balancer_variant="sagittal", balancer_gain=0.2, cross_physics=())
     run = EV.run_balancer_episodes(T.load_policy(P.POLICIES_DIR / "curriculum"), "balancer_4x", cfg)
     assert run["balancer_gain"] == pytest.approx(0.8)
     cmd = EV.eval_command("data/policies/curriculum", cfg, "runs/x", ["balancer_4x"])
     assert "--balancer sagittal --balancer-gain 0.2" in cmd and "--conditions balancer_4x" in cmd
     assert "--balancer" not in EV.eval_command("data/policies/curriculum", EV.EvalConfig(), "runs/x")
+    back = CM.parse_command(EV.EvaluateCommand, cmd)
+    assert back.eval_config() == dataclasses.replace(cfg, episodes=back.episodes, duration=back.duration)
+    assert back == CM.parse_command(EV.EvaluateCommand, back.command())  # the repeat line round-trips
+    assert cfg.balancer().axes == "x"
 
 
 def test_envelope_conditions_ask_for_survival_only():

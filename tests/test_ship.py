@@ -151,6 +151,10 @@ def test_ship_refuses_incomplete_sweeps_evaluations_and_running_runs(tmp_path):
     with pytest.raises(ValueError, match="2 rows"):
         SH.ship_sweep(tmp_path / "gain_sweep.json")
     ev = json.loads((P.POLICIES_DIR / "curriculum" / "evaluation.json").read_text())
+    from husls_lib import evaluate as EV
+
+    have = {r["condition"] for r in ev["conditions"]}  # the shipped file predates the envelope rows
+    ev["conditions"] += [dict(ev["conditions"][1], condition=c) for c in EV.ENVELOPE if c not in have]
     one = dict(ev, conditions=ev["conditions"][:1])
     (tmp_path / "ev").mkdir()
     (tmp_path / "ev" / "evaluation.json").write_text(json.dumps(one))

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from husls_lib import commands as CM
 from husls_lib import metrics as M
 from husls_lib import paths as P
 from husls_lib import writes as W
@@ -665,21 +666,22 @@ def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path
     from husls_lib import scenarios as S
 
     scfg = S.ScenarioConfig(duration=cfg.duration, seeds=tuple(range(cfg.seeds)))
-    command = f"python -m husls_lib.reproduce --seeds {cfg.seeds} --duration {cfg.duration:g}"
+    # the line each result file records (the worker count changes no number, so it is left out)
+    command = ReproduceCommand(seeds=cfg.seeds, duration=cfg.duration, masses=tuple(cfg.masses),
+                               out=str(results_dir), workers=ReproduceCommand.workers).command()
     results, policies, mass_results = {}, {}, {}
     masses = [m for m in cfg.masses if set(MASS_CELLS) <= set(names) and "baseline" in names]
     files = [f"{n}.npz" for n in names] + [mass_file(c, m) for m in masses for c in MASS_CELLS]
-    command += "" if tuple(cfg.masses) == MASS_LEVELS else " --masses " + " ".join(f"{m:g}" for m in cfg.masses)
     with P.staged_writes(results_dir) as stage:  # result files replaced only once every cell has run
         for name in names:
             results[name] = _cell_result(name, results_dir / f"{name}.npz", stage, scfg, reuse, policies_dir,
-                                         policies, progress, command + f" --out {P.repo_relative(results_dir)}",
+                                         policies, progress, command,
                                          cfg.workers)
         for m in masses:
             for c in MASS_CELLS:
                 mass_results.setdefault(float(m), {})[c] = _cell_result(
                     c, results_dir / mass_file(c, m), stage, dataclasses.replace(scfg, sl_mass=float(m)), reuse,
-                    policies_dir, policies, progress, command + f" --out {P.repo_relative(results_dir)}",
+                    policies_dir, policies, progress, command,
                     cfg.workers)
     tables = results_tables(results, alpha=cfg.alpha)
     if mass_results:
@@ -697,35 +699,51 @@ def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path
     return {"tables": tables, "figures": figs, "results": results}
 
 
+@dataclasses.dataclass(frozen=True)
+class ReproduceCommand:
+    """Everything ``python -m husls_lib.reproduce`` takes (the CLI and the repeat line derive from it)."""
+
+    seeds: int = CM.option(pick(DESIGN_TRIALS, 2), "trials per scenario (the design's, chosen by power: "
+                           "DESIGN_TRIALS)")
+    duration: float = CM.option(pick(10.0, 4.0), "s per trial")
+    reuse: bool = CM.option(False, "reuse <out>/<scenario>.npz where present (refused if its settings differ)")
+    out: str = CM.option(str(DEFAULT_OUT), "folder for the .npz results", path=True, always=True)
+    figures: str = CM.option(str(DEFAULT_FIGURES), "folder for figures and results.md (publish a full study "
+                             "into data/results and figures/ with `python -m husls_lib.ship results OUT "
+                             "FIGURES`)", path=True)
+    scenarios: tuple | None = CM.option(None, "subset of the scenario cells (None: all)")
+    masses: tuple = CM.option(MASS_LEVELS, "kg: SL masses at which the balancer contrast runs too (none: skip)",
+                              type=float, nargs="*")
+    workers: int = CM.option(os.cpu_count() or 1, "trial processes (the numbers are the same for any count)")
+
+    def config(self) -> ReproduceConfig:
+        return ReproduceConfig(seeds=self.seeds, duration=self.duration, masses=tuple(self.masses),
+                               workers=self.workers).validated()
+
+    def validated(self) -> "ReproduceCommand":
+        self.config()
+        return self
+
+    def command(self) -> str:
+        return CM.command("python -m husls_lib.reproduce", self)
+
+
 def main() -> None:
     """The command line: ``python -m husls_lib.reproduce --help``."""
+    from husls_lib.cli import run_main
+
     parser = argparse.ArgumentParser(prog="python -m husls_lib.reproduce", description=__doc__.split("\n")[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("--seeds", type=int, default=pick(DESIGN_TRIALS, 2),
-                        help="trials per scenario (the design's, chosen by power: DESIGN_TRIALS)")
-    parser.add_argument("--duration", type=float, default=pick(10.0, 4.0), help="s per trial")
-    parser.add_argument("--reuse", action="store_true",
-                        help="reuse <out>/<scenario>.npz where present (refused if its settings differ)")
-    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="folder for the .npz results")
-    parser.add_argument("--figures", type=Path, default=DEFAULT_FIGURES,
-                        help="folder for figures and results.md (publish a full study into data/results "
-                             "and figures/ with `python -m husls_lib.ship results OUT FIGURES`)")
-    parser.add_argument("--scenarios", nargs="+", default=None, help="subset of the scenario cells (None: all)")
-    parser.add_argument("--masses", type=float, nargs="*", default=list(MASS_LEVELS),
-                        help="kg: SL masses at which the balancer contrast runs too (none: skip)")
-    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
-                        help="trial processes (the numbers are the same for any count)")
+    CM.add_arguments(parser, ReproduceCommand)
 
     def act(args):
-        cfg = ReproduceConfig(seeds=args.seeds, duration=args.duration, masses=tuple(args.masses),
-                              workers=args.workers).validated()
-        out = reproduce(cfg, args.out, args.figures, reuse=args.reuse, scenarios=args.scenarios)
+        cmd = CM.from_args(ReproduceCommand, args).validated()
+        out = reproduce(cmd.config(), cmd.out, cmd.figures, reuse=cmd.reuse, scenarios=cmd.scenarios)
         print(format_markdown(out["tables"]))
         print("figures:", ", ".join(str(p) for p in out["figures"]))
 
-    from husls_lib.cli import run_main
-
     run_main(parser, act)
+
 
 if __name__ == "__main__":
     main()

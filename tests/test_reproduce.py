@@ -164,3 +164,13 @@ def test_payload_mass_is_a_factor_of_the_balancer_contrast(results, tmp_path):
     assert (tmp_path / "m.png").stat().st_size > 1000
     with pytest.raises(ValueError, match="masses: 80"):
         RP.ReproduceConfig(masses=(80.0,)).validated()
+
+
+def test_the_reproduce_command_round_trips():
+    from husls_lib import commands as CM
+
+    for cmd in (RP.ReproduceCommand(seeds=5, duration=2.0, masses=(), scenarios=("baseline", "neutral"), workers=1),
+                RP.ReproduceCommand(reuse=True, out="runs/r2", figures="runs/f2", masses=(19.0,), workers=1)):
+        assert CM.parse_command(RP.ReproduceCommand, cmd.validated().command()) == cmd
+    with pytest.raises(ValueError, match="seeds 0"):
+        RP.ReproduceCommand(seeds=0).validated()

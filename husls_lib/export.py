@@ -9,12 +9,14 @@ data/policies/<name>``).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from pathlib import Path
 
 import numpy as np
 
 from husls_lib import bundle as BU
+from husls_lib import commands as CM
 from husls_lib import paths as P
 
 
@@ -67,23 +69,42 @@ def observation_blocks(variant: str) -> list:
     return [[b.name, b.size] for b in blocks(variant)]
 
 
+@dataclasses.dataclass(frozen=True)
+class ExportCommand:
+    """Everything ``python -m husls_lib.export`` takes (the CLI and the repeat line derive from it)."""
+
+    policy: str = CM.option(None, "policy folder (data/policies/<name>)", path=True, always=True, required=True)
+    out: str | None = CM.option(None, "bundle folder (default runs/bundles/<name>)", path=True)
+
+    def out_dir(self) -> Path:
+        return Path(self.out) if self.out else P.RUNS_DIR / "bundles" / Path(self.policy).name
+
+    def validated(self) -> "ExportCommand":
+        from husls_lib.policy_files import read_run
+
+        read_run(self.policy)
+        P.check_output(self.out_dir())
+        return self
+
+    def command(self) -> str:
+        return CM.command("python -m husls_lib.export", self)
+
+
 def main() -> None:
     """The command line: ``python -m husls_lib.export --help``."""
+    from husls_lib.cli import run_main
+
     parser = argparse.ArgumentParser(prog="python -m husls_lib.export", description=__doc__.split("\n")[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("--policy", required=True, type=Path, help="policy folder (data/policies/<name>)")
-    parser.add_argument("--out", type=Path, default=None, help="bundle folder (default runs/bundles/<name>)")
+    CM.add_arguments(parser, ExportCommand)
 
     def act(args):
-        from husls_lib.policy_files import read_run
         from husls_lib.writes import folder_lock
 
-        read_run(args.policy)
-        out = P.check_output(args.out or P.RUNS_DIR / "bundles" / args.policy.name)
+        cmd = CM.from_args(ExportCommand, args).validated()
+        out = P.check_output(cmd.out_dir())
         with folder_lock(out):
-            print("bundle ->", export(args.policy, out))
-
-    from husls_lib.cli import run_main
+            print("bundle ->", export(cmd.policy, out))
 
     run_main(parser, act)
 

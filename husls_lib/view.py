@@ -32,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
+from husls_lib import commands as CM
 from husls_lib import paths as P
 
 # key -> stream names it toggles; "A" toggles all
@@ -184,48 +185,74 @@ def recording_path(out, scenario: str) -> Path:
     return out if out.suffix == ".npz" else out / f"{scenario}.npz"
 
 
+@dataclasses.dataclass(frozen=True)
+class ViewCommand:
+    """Everything ``python -m husls_lib.view`` takes (the CLI and the repeat line derive from it)."""
+
+    policy: str = CM.option(None, "policy folder (data/policies/<name>)", path=True, always=True, required=True)
+    scenario: str = CM.option("baseline", "the scenario cell")
+    seed: int = CM.option(0, "start phase (as in the scenario runner)")
+    headless: bool = CM.option(False, "no window: record --seconds and exit")
+    seconds: float = CM.option(10.0, "headless: s to record")
+    record: tuple | None = CM.option(None, "streams recording from the start (None: headless all, window none)",
+                                     nargs="*", choices=sorted(STREAMS))
+    out: str | None = CM.option(None, "recording .npz, or a folder for <scenario>.npz (None: runs/view/<scenario>.npz)",
+                                path=True)
+    controller: str = CM.option("thesis", "arm controller of a balanced cell (husls_lib.balancers)")
+
+    def scenario_config(self):
+        from husls_lib import balancers as BL
+        from husls_lib import scenarios as S
+
+        return S.ScenarioConfig(seeds=(self.seed,), controller=BL.ArmControlConfig(self.controller)).validated()
+
+    def validated(self) -> "ViewCommand":
+        """``ValueError`` naming the bad value; nothing runs."""
+        from husls_lib import policy_files as PF
+        from husls_lib import scenarios as S
+
+        sc = S.get_scenario(self.scenario)
+        if not (np.isfinite(self.seconds) and 0 < self.seconds <= 3600):
+            raise ValueError(f"--seconds {self.seconds!r} must be in (0, 3600]")
+        variant = PF.policy_variant(self.policy)
+        if variant != sc.variant:
+            raise ValueError(f"scenario {self.scenario!r} needs a {sc.variant!r} policy; {self.policy} is {variant!r}")
+        self.scenario_config()
+        P.check_output(recording_path(self.out, self.scenario).parent)
+        return self
+
+    def command(self) -> str:
+        return CM.command("python -m husls_lib.view", self)
+
+
 def main() -> None:
     """The command line: ``python -m husls_lib.view --help``."""
-    from husls_lib import scenarios as S
     from husls_lib.cli import run_main
 
     parser = argparse.ArgumentParser(prog="python -m husls_lib.view", description=__doc__.split("\n")[0],
                                      formatter_class=_HelpFormatter, epilog=__doc__)
-    parser.add_argument("--policy", required=True, type=Path, help="policy folder (data/policies/<name>)")
-    parser.add_argument("--scenario", default="baseline", help=f"one of {list(S.SCENARIOS)}")
-    parser.add_argument("--seed", type=int, default=0, help="start phase (as in the scenario runner)")
-    parser.add_argument("--headless", action="store_true", help="no window: record --seconds and exit")
-    parser.add_argument("--seconds", type=float, default=10.0, help="headless: s to record")
-    parser.add_argument("--record", nargs="*", default=None, choices=sorted(STREAMS),
-                        help="streams recording from the start (None: headless all, window none)")
-    parser.add_argument("--out", type=Path, default=None,
-                        help="recording .npz, or a folder for <scenario>.npz (None: runs/view/<scenario>.npz)")
-    run_main(parser, _main)
+    CM.add_arguments(parser, ViewCommand)
+    run_main(parser, lambda args: run_command(CM.from_args(ViewCommand, args)))
 
 
-def _main(args) -> None:
-    """The CLI's work: every value checked before the trial starts."""
+def run_command(cmd: ViewCommand) -> None:
+    """Run a :class:`ViewCommand`: the interactive viewer, or a headless recording."""
     from husls_lib import policy_files as PF
     from husls_lib import scenarios as S
 
-    sc = S.get_scenario(args.scenario)
-    if not (np.isfinite(args.seconds) and 0 < args.seconds <= 3600):
-        raise ValueError(f"--seconds {args.seconds!r} must be in (0, 3600]")
-    variant = PF.policy_variant(args.policy)
-    if variant != sc.variant:
-        raise ValueError(f"scenario {args.scenario!r} needs a {sc.variant!r} policy; {args.policy} is {variant!r}")
-    out = recording_path(args.out, args.scenario)
-    P.check_output(out.parent)
-    if not args.headless and not has_display():
+    cmd = cmd.validated()
+    out = recording_path(cmd.out, cmd.scenario)
+    if not cmd.headless and not has_display():
         print("no display here: use --headless --seconds S --out PATH to record without a window")
         sys.exit(2)
-    trial = S.Trial(args.scenario, PF.load_any(args.policy), args.seed, S.ScenarioConfig(seeds=(args.seed,)))
-    recorder = Recorder(on=set(args.record) if args.record is not None else (set(STREAMS) if args.headless else set()))
-    if args.headless:
-        S.save_results(record_headless(trial, recorder, args.seconds), out)
+    trial = S.Trial(cmd.scenario, PF.load_any(cmd.policy), cmd.seed, cmd.scenario_config())
+    recorder = Recorder(on=set(cmd.record) if cmd.record is not None else (set(STREAMS) if cmd.headless else set()))
+    if cmd.headless:
+        S.save_results(record_headless(trial, recorder, cmd.seconds), out)
         print(f"recorded {len(recorder.rows)} steps ({recorder.status()}) -> {out}")
     else:
         run_viewer(trial, recorder, out)
+
 
 if __name__ == "__main__":
     main()

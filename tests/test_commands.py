@@ -12,6 +12,8 @@ from husls_lib import reproduce as RP
 from husls_lib import scenarios as S
 from husls_lib import train as T
 from husls_lib import view as VW
+from husls_lib.reference import __main__ as REF
+from husls_lib.robot import __main__ as ROB
 
 # one non-default config per command (every kind of field: paths, tuples, switches, numbers)
 EXAMPLES = {
@@ -29,6 +31,9 @@ EXAMPLES = {
     "export": EX.ExportCommand(policy="data/policies/baseline", out="runs/bundles/b"),
     "view": VW.ViewCommand(policy="data/policies/curriculum", scenario="neutral_balanced", headless=True,
                            seconds=1.5, record=("C",), controller="momentum", out="runs/view/x.npz"),
+    "robot": ROB.RobotCommand(table=True, render="runs/robot/overview"),
+    "reference generate": REF.GenerateCommand(out="runs/ref", cycles=3, replay_seconds=2.5),
+    "reference plot": REF.PlotCommand(out="runs/ref/cycle"),
 }
 
 
@@ -37,7 +42,7 @@ def test_every_repeat_line_parses_back_to_its_config(name):
     cfg = EXAMPLES[name]
     line = cfg.command()
     assert line.startswith(f"python -m husls_lib.{name}")
-    back = CM.parse_command(type(cfg), line)
+    back = CM.parse_command(type(cfg), line, prog_words=2 + len(name.split()))
     assert back == cfg, (line, back)
     default_fields = {f.name for f in dataclasses.fields(cfg) if getattr(cfg, f.name) == f.default}
     for f in CM.cli_fields(type(cfg)):  # defaults are left out of the line, except the always-written

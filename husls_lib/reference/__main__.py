@@ -5,10 +5,44 @@ import dataclasses
 import json
 from pathlib import Path
 
+from husls_lib import commands as CM
 from husls_lib import paths as P
 from husls_lib.reference.files import DATA_DIR, META_NAME, generate_reference_files
 from husls_lib.reference.generator import GaitConfig
 from husls_lib.reference.validation import format_report
+
+
+@dataclasses.dataclass(frozen=True)
+class GenerateCommand:
+    """``python -m husls_lib.reference generate`` (the CLI and the repeat line derive from it)."""
+
+    out: str = CM.option(str(P.RUNS_DIR / "reference"), "output folder (publish with `python -m husls_lib.ship "
+                         "reference OUT`)", path=True, always=True)
+    cycles: int = CM.option(GaitConfig.n_cycles, "steady gait cycles to walk (>= 2)")
+    replay_seconds: float = CM.option(10.0, "length of the PD replay check (s)")
+
+    def validated(self) -> "GenerateCommand":
+        if self.cycles < 2 or not (0 < self.replay_seconds < 1e4):
+            raise ValueError(f"--cycles {self.cycles} must be >= 2 and --replay-seconds "
+                             f"{self.replay_seconds} in (0, 1e4)")
+        P.check_output(self.out)
+        return self
+
+    def command(self) -> str:
+        return CM.command("python -m husls_lib.reference generate", self)
+
+
+@dataclasses.dataclass(frozen=True)
+class PlotCommand:
+    """``python -m husls_lib.reference plot`` (the CLI and the repeat line derive from it)."""
+
+    cycle: str = CM.option(str(DATA_DIR / "h1_walk_cycle.npz"), "reference cycle (.npz)", path=True)
+    out: str = CM.option(str(P.RUNS_DIR / "reference" / "reference_cycle"), "figure path without suffix (.png + "
+                         ".pdf; publish with `python -m husls_lib.ship figure OUT reference_cycle`)", path=True,
+                         always=True)
+
+    def command(self) -> str:
+        return CM.command("python -m husls_lib.reference plot", self)
 
 
 def main() -> None:
@@ -17,17 +51,9 @@ def main() -> None:
                                      description="H1 walking reference: generate and validate")
     sub = parser.add_subparsers(dest="cmd", required=True)
     gen = sub.add_parser("generate", formatter_class=fmt, help="generate, validate and write the reference files")
-    gen.add_argument("--out", type=Path, default=P.RUNS_DIR / "reference",
-                     help="output folder (publish with `python -m husls_lib.ship reference OUT`)")
-    gen.add_argument("--cycles", type=int, default=GaitConfig.n_cycles,
-                     help="steady gait cycles to walk (>= 2)")
-    gen.add_argument("--replay-seconds", type=float, default=10.0,
-                     help="length of the PD replay check (s)")
+    CM.add_arguments(gen, GenerateCommand)
     plot = sub.add_parser("plot", formatter_class=fmt, help="draw one gait cycle (joint angles, CoM sway)")
-    plot.add_argument("--cycle", type=Path, default=DATA_DIR / "h1_walk_cycle.npz", help="reference cycle (.npz)")
-    plot.add_argument("--out", type=Path, default=P.RUNS_DIR / "reference" / "reference_cycle",
-                      help="figure path without suffix (.png + .pdf; publish with `python -m husls_lib.ship "
-                           "figure OUT reference_cycle`)")
+    CM.add_arguments(plot, PlotCommand)
     rep = sub.add_parser("report", formatter_class=fmt, help="print the validation report of a generated reference")
     rep.add_argument("file", type=Path, nargs="?", default=DATA_DIR / META_NAME)
     from husls_lib.cli import run_main
@@ -37,20 +63,18 @@ def main() -> None:
 
 def _main(args) -> None:
     if args.cmd == "generate":
-        if args.cycles < 2 or not (args.replay_seconds > 0 and args.replay_seconds < 1e4):
-            raise ValueError(f"--cycles {args.cycles} must be >= 2 and --replay-seconds "
-                             f"{args.replay_seconds} in (0, 1e4)")
-        P.check_output(args.out)
-        cfg = dataclasses.replace(GaitConfig(), n_cycles=args.cycles)
-        generate_reference_files(args.out, cfg, replay_seconds=args.replay_seconds)
-        print(f"wrote {args.out}")
+        cmd = CM.from_args(GenerateCommand, args).validated()
+        cfg = dataclasses.replace(GaitConfig(), n_cycles=cmd.cycles)
+        generate_reference_files(cmd.out, cfg, replay_seconds=cmd.replay_seconds)
+        print(f"wrote {cmd.out}")
     elif args.cmd == "plot":
         from husls_lib.figures import reference_cycle, save
         from husls_lib.reference.motion import Reference
 
-        P.check_output(args.out.parent)
-        cycle = Reference.load(args.cycle)
-        print("figure ->", ", ".join(str(p) for p in save(reference_cycle(cycle), args.out)))
+        cmd = CM.from_args(PlotCommand, args)
+        P.check_output(Path(cmd.out).parent)
+        cycle = Reference.load(cmd.cycle)
+        print("figure ->", ", ".join(str(p) for p in save(reference_cycle(cycle), cmd.out)))
     else:
         if not args.file.is_file():
             raise FileNotFoundError(f"{args.file} not found; run `python -m husls_lib.reference generate`")

@@ -2,11 +2,27 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from pathlib import Path
 
+from husls_lib import commands as CM
 from husls_lib import constants as C
 from husls_lib import paths as P
 from husls_lib.robot import build_robot, dof_table, format_table, mass_table, solve_arm_pose
+
+
+@dataclasses.dataclass(frozen=True)
+class RobotCommand:
+    """Everything ``python -m husls_lib.robot`` takes (the CLI and the repeat line derive from it)."""
+
+    solve_poses: bool = CM.option(False, "solve constants.ARM_POSE_TARGETS and print ARM_POSES")
+    table: bool = CM.option(False, "print DoF and mass tables")
+    render: str | None = CM.option(None, "write the overview figure (views + arm poses) as PATH.png/.pdf (publish "
+                                   "it as figures/robot with `python -m husls_lib.ship figure PATH robot`)",
+                                   path=True, metavar="PATH")
+
+    def command(self) -> str:
+        return CM.command("python -m husls_lib.robot", self)
 
 
 def main() -> None:
@@ -14,20 +30,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(prog="python -m husls_lib.robot", description="husls_lib.robot utilities: "
                                      "arm-pose IK and the robot's tables (prints to stdout)",
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("--solve-poses", action="store_true",
-                        help="solve constants.ARM_POSE_TARGETS and print ARM_POSES")
-    parser.add_argument("--table", action="store_true", help="print DoF and mass tables")
-    parser.add_argument("--render", type=Path, default=None, metavar="PATH",
-                        help="write the overview figure (views + arm poses) as PATH.png/.pdf (publish "
-                             "it as figures/robot with `python -m husls_lib.ship figure PATH robot`)")
+    CM.add_arguments(parser, RobotCommand)
     from husls_lib.cli import run_main
 
-    run_main(parser, lambda args: _main(parser, args))
+    run_main(parser, lambda args: _main(parser, CM.from_args(RobotCommand, args)))
 
 
 def _main(parser, args) -> None:
     if args.render is not None:
-        P.check_output(args.render.parent, flag="--render")
+        P.check_output(Path(args.render).parent, flag="--render")
         from husls_lib.figures import robot_overview, save
 
         print("figure ->", ", ".join(str(p) for p in save(robot_overview(), args.render)))

@@ -103,6 +103,18 @@ def _fmt(v) -> str:
     return str(v)
 
 
+def run_cli(prog: str, cls, work, description: str, formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+            epilog: str | None = None) -> None:
+    """A command's ``main()``: the parser of ``cls``, then ``work(config)`` with one-line errors
+    (:func:`husls_lib.cli.run_main`)."""
+    from husls_lib.cli import run_main
+
+    parser = argparse.ArgumentParser(prog=prog, description=description, formatter_class=formatter_class,
+                                     epilog=epilog)
+    add_arguments(parser, cls)
+    run_main(parser, lambda args: work(from_args(cls, args)))
+
+
 def parse_command(cls, line: str, prog_words: int = 3):
     """The config a :func:`command` line gives back (for round-trip tests): ``line``'s options
     after its first ``prog_words`` words, parsed by the parser of ``cls``."""

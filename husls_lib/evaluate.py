@@ -25,7 +25,6 @@ error on contact samples (thesis §3.4), and the mean of each weighted imitation
 """
 from __future__ import annotations
 
-import argparse
 import copy
 import dataclasses
 import json
@@ -45,7 +44,6 @@ from husls_lib import policy_files as PF
 from husls_lib import quat as Q
 from husls_lib import reward as RW
 from husls_lib import writes as W
-from husls_lib.cli import run_main
 from husls_lib.fast import pick
 
 EVAL_NAME, VIDEO_NAME = "evaluation.json", "walk.mp4"
@@ -583,10 +581,7 @@ def eval_command(policy_dir, cfg: EvalConfig, out, conditions=None, video: bool 
 
 def main() -> None:
     """The command line: ``python -m husls_lib.evaluate --help``."""
-    parser = argparse.ArgumentParser(prog="python -m husls_lib.evaluate", description=__doc__.split("\n")[0],
-                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    CM.add_arguments(parser, EvaluateCommand)
-    run_main(parser, lambda args: run_command(CM.from_args(EvaluateCommand, args)))
+    CM.run_cli("python -m husls_lib.evaluate", EvaluateCommand, run_command, __doc__.split("\n")[0])
 
 
 def run_command(cmd: EvaluateCommand) -> dict:

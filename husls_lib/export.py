@@ -8,7 +8,6 @@ data/policies/<name>``).
 """
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 from pathlib import Path
@@ -92,21 +91,19 @@ class ExportCommand:
 
 def main() -> None:
     """The command line: ``python -m husls_lib.export --help``."""
-    from husls_lib.cli import run_main
+    CM.run_cli("python -m husls_lib.export", ExportCommand, run_command, __doc__.split("\n")[0])
 
-    parser = argparse.ArgumentParser(prog="python -m husls_lib.export", description=__doc__.split("\n")[0],
-                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    CM.add_arguments(parser, ExportCommand)
 
-    def act(args):
-        from husls_lib.writes import folder_lock
+def run_command(cmd: ExportCommand) -> Path:
+    """Run an :class:`ExportCommand`: write the numpy bundle; returns its folder."""
+    from husls_lib.writes import folder_lock
 
-        cmd = CM.from_args(ExportCommand, args).validated()
-        out = P.check_output(cmd.out_dir())
-        with folder_lock(out):
-            print("bundle ->", export(cmd.policy, out))
-
-    run_main(parser, act)
+    cmd = cmd.validated()
+    out = P.check_output(cmd.out_dir())
+    with folder_lock(out):
+        path = export(cmd.policy, out)
+    print("bundle ->", path)
+    return path
 
 
 if __name__ == "__main__":

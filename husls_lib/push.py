@@ -12,7 +12,6 @@ recoverable impulse** is the 50 % survival point of a logistic fit, with a boots
 """
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import time
@@ -301,12 +300,7 @@ class PushCommand:
 
 def main() -> None:
     """The command line: ``python -m husls_lib.push --help``."""
-    from husls_lib.cli import run_main
-
-    parser = argparse.ArgumentParser(prog="python -m husls_lib.push", description=__doc__.split("\n")[0],
-                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    CM.add_arguments(parser, PushCommand)
-    run_main(parser, lambda args: run_command(CM.from_args(PushCommand, args)))
+    CM.run_cli("python -m husls_lib.push", PushCommand, run_command, __doc__.split("\n")[0])
 
 
 def run_command(cmd: PushCommand) -> dict:

@@ -18,7 +18,6 @@ phase), Mann-Whitney U where the seeds differ.
 """
 from __future__ import annotations
 
-import argparse
 import csv
 import dataclasses
 import json
@@ -730,19 +729,16 @@ class ReproduceCommand:
 
 def main() -> None:
     """The command line: ``python -m husls_lib.reproduce --help``."""
-    from husls_lib.cli import run_main
+    CM.run_cli("python -m husls_lib.reproduce", ReproduceCommand, run_command, __doc__.split("\n")[0])
 
-    parser = argparse.ArgumentParser(prog="python -m husls_lib.reproduce", description=__doc__.split("\n")[0],
-                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    CM.add_arguments(parser, ReproduceCommand)
 
-    def act(args):
-        cmd = CM.from_args(ReproduceCommand, args).validated()
-        out = reproduce(cmd.config(), cmd.out, cmd.figures, reuse=cmd.reuse, scenarios=cmd.scenarios)
-        print(format_markdown(out["tables"]))
-        print("figures:", ", ".join(str(p) for p in out["figures"]))
-
-    run_main(parser, act)
+def run_command(cmd: ReproduceCommand) -> dict:
+    """Run a :class:`ReproduceCommand`: :func:`reproduce`, then print the table and the figures."""
+    cmd = cmd.validated()
+    out = reproduce(cmd.config(), cmd.out, cmd.figures, reuse=cmd.reuse, scenarios=cmd.scenarios)
+    print(format_markdown(out["tables"]))
+    print("figures:", ", ".join(str(p) for p in out["figures"]))
+    return out
 
 
 if __name__ == "__main__":

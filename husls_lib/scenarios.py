@@ -22,7 +22,6 @@ CLI: ``python -m husls_lib.scenarios --seeds 10`` writes ``runs/results/<scenari
 """
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import os
@@ -672,12 +671,7 @@ class ScenariosCommand:
 
 def main() -> None:
     """The command line: ``python -m husls_lib.scenarios --help``."""
-    from husls_lib.cli import run_main
-
-    parser = argparse.ArgumentParser(prog="python -m husls_lib.scenarios", description=__doc__.split("\n")[0],
-                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    CM.add_arguments(parser, ScenariosCommand)
-    run_main(parser, lambda args: run_command(CM.from_args(ScenariosCommand, args)))
+    CM.run_cli("python -m husls_lib.scenarios", ScenariosCommand, run_command, __doc__.split("\n")[0])
 
 
 def run_command(cmd: ScenariosCommand) -> None:

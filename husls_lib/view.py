@@ -227,12 +227,8 @@ class ViewCommand:
 
 def main() -> None:
     """The command line: ``python -m husls_lib.view --help``."""
-    from husls_lib.cli import run_main
-
-    parser = argparse.ArgumentParser(prog="python -m husls_lib.view", description=__doc__.split("\n")[0],
-                                     formatter_class=_HelpFormatter, epilog=__doc__)
-    CM.add_arguments(parser, ViewCommand)
-    run_main(parser, lambda args: run_command(CM.from_args(ViewCommand, args)))
+    CM.run_cli("python -m husls_lib.view", ViewCommand, run_command, __doc__.split("\n")[0],
+               formatter_class=_HelpFormatter, epilog=__doc__)
 
 
 def run_command(cmd: ViewCommand) -> None:

@@ -169,9 +169,9 @@ def check_evaluation(result: dict, path) -> None:
     from husls_lib import evaluate as EV
 
     try:
-        cfg = EV.EvalConfig(**{k: v for k, v in result["config"].items()
+        cfg = EV.EvalConfig(**{k: v for k, v in result["config"].items()  # nested configs keep defaults
                                if k in {f.name for f in dataclasses.fields(EV.EvalConfig)}
-                               and k not in ("balancer", "arm_motion")})
+                               and not isinstance(v, dict)})
         variant = result["variant"]
         have = [r["condition"] for r in result["conditions"]]
         cross = {(r["condition"], r["physics"]) for r in result["cross_physics"]}

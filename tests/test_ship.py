@@ -346,3 +346,16 @@ def test_a_run_json_without_variant_is_named(tmp_path):
     r = _cli("husls_lib.view", "--policy", str(tmp_path), "--headless", "--seconds", "0.2",
              "--out", str(tmp_path / "x.npz"))
     assert r.returncode == 2 and "names no variant" in r.stderr and "Traceback" not in r.stderr, r.stderr[-800:]
+
+
+def test_a_new_evaluation_file_is_read_by_the_shipping_check():
+    """An evaluation.json written today (nested configs: arm motions, the push) is parsed, and a
+    quick look is refused as one."""
+    import dataclasses
+
+    from husls_lib import evaluate as EV
+
+    result = {"config": json.loads(json.dumps(dataclasses.asdict(EV.EvalConfig(episodes=8, duration=2.0)))),
+              "variant": "sl", "conditions": [], "cross_physics": []}
+    with pytest.raises(ValueError, match="quick look"):
+        SH.check_evaluation(result, "runs/eval/x/evaluation.json")

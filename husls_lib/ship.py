@@ -307,6 +307,49 @@ def ship_experiment(folder, name: str) -> Path:
         return swap_folder(local, dest)
 
 
+PUSH_MIN_TRIALS, PUSH_MIN_LEVELS = 20, 4  # the push protocol's size (per impulse level; levels)
+
+
+def check_push_table(table: dict, path) -> None:
+    """``ValueError`` naming ``path`` unless ``table`` (``push_table.json``) is a paired comparison at
+    the protocol's size: the balancer off among its controllers, >= 20 trials per level, >= 4 levels,
+    every controller in every direction."""
+    try:
+        rows, levels = table["rows"], table["impulses"]
+        ctl = {r["controller"] for r in rows}
+        dirs = {r["direction"] for r in rows}
+        trials = min(r["trials"] for r in rows)
+    except (KeyError, TypeError, ValueError) as err:
+        raise ValueError(f"{path} is not a push table (missing {err})") from None
+    if "off" not in ctl or len(ctl) < 2:
+        raise ValueError(f"{path}: controllers {sorted(ctl)}; a shipped table pairs 'off' with at least one other")
+    if trials < PUSH_MIN_TRIALS or len(levels) < PUSH_MIN_LEVELS:
+        raise ValueError(f"{path}: {trials} trials per level at {len(levels)} levels is a quick look; the protocol "
+                         f"has >= {PUSH_MIN_TRIALS} at >= {PUSH_MIN_LEVELS}")
+    if len(rows) != len(ctl) * len(dirs):
+        raise ValueError(f"{path}: {len(rows)} rows for {len(ctl)} controllers x {len(dirs)} directions")
+
+
+def ship_push(paths, name: str) -> Path:
+    """Push tables (``push_table.json`` of ``python -m husls_lib.push --controllers``, one per folder or
+    file) -> ``data/experiments/<name>/push_table_<k>.json``, each checked, swapped in whole."""
+    if not name or "/" in name or name.startswith("."):
+        raise ValueError(f"name {name!r} must be a plain folder name")
+    files = {}
+    for k, src in enumerate(paths):
+        f = Path(src) / "push_table.json" if Path(src).is_dir() else Path(src)
+        if not f.is_file():
+            raise FileNotFoundError(f"{f} does not exist; run `python -m husls_lib.push --controllers ...`")
+        check_push_table(_read_json(f), f)
+        files[f"push_table_{k}.json"] = f
+    with tempfile.TemporaryDirectory() as tmp:
+        local = {}
+        for n, f in files.items():
+            local[n] = Path(tmp) / n
+            shutil.copyfile(f, local[n])
+        return swap_folder(local, P.DATA_DIR / "experiments" / name)
+
+
 SHIPPED_FIGURES = ("robot", "reference_cycle")  # the figures not made by reproduce
 
 
@@ -388,6 +431,9 @@ def main(argv=None) -> None:
     p = sub.add_parser("experiment", help="a folder of scenario results -> data/experiments/NAME")
     p.add_argument("folder", type=Path)
     p.add_argument("name")
+    p = sub.add_parser("push", help="push tables (push --controllers) -> data/experiments/NAME")
+    p.add_argument("paths", type=Path, nargs="+", help="folders with push_table.json (or the files)")
+    p.add_argument("--name", required=True)
     p = sub.add_parser("refresh", help="fix a shipped run folder's metadata (relative paths, digests)")
     p.add_argument("folders", type=Path, nargs="+")
 
@@ -408,6 +454,8 @@ def main(argv=None) -> None:
             done = ship_figure(a.stem, a.name)
         elif a.kind == "experiment":
             done = [ship_experiment(a.folder, a.name)]
+        elif a.kind == "push":
+            done = [ship_push(a.paths, a.name)]
         else:
             for f in a.folders:
                 refresh(f)

@@ -359,3 +359,19 @@ def test_a_new_evaluation_file_is_read_by_the_shipping_check():
               "variant": "sl", "conditions": [], "cross_physics": []}
     with pytest.raises(ValueError, match="quick look"):
         SH.check_evaluation(result, "runs/eval/x/evaluation.json")
+
+
+def test_push_tables_ship_only_at_the_protocols_size(tmp_path, monkeypatch):
+    monkeypatch.setattr(P, "DATA_DIR", tmp_path / "data")
+    row = {"controller": "off", "direction": "y+", "trials": 20}
+    table = {"rows": [row, dict(row, controller="momentum")], "impulses": [40, 55, 65, 75]}
+    (tmp_path / "t").mkdir()
+    (tmp_path / "t" / "push_table.json").write_text(json.dumps(table))
+    out = SH.ship_push([tmp_path / "t"], "push_x")
+    assert json.loads((out / "push_table_0.json").read_text()) == table
+    for bad, says in ((dict(table, rows=[dict(r, trials=10) for r in table["rows"]]), "quick look"),
+                      (dict(table, rows=[dict(row, controller="qp"), dict(row, controller="momentum")]), "'off'"),
+                      (dict(table, impulses=[40, 60]), "quick look"), ({"rows": []}, "not a push table")):
+        (tmp_path / "t" / "push_table.json").write_text(json.dumps(bad))
+        with pytest.raises(ValueError, match=says):
+            SH.ship_push([tmp_path / "t"], "push_x")

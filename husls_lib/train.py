@@ -21,7 +21,6 @@ is not in brax's checkpoints and restarts.
 from __future__ import annotations
 
 import argparse
-import csv
 import dataclasses
 import functools
 import json
@@ -43,7 +42,10 @@ from husls_lib.policy_files import (CKPT_DIR, LOG_NAME, META_NAME, NET_CONFIG, P
                                     checkpoint_digest, complete_checkpoints, latest_checkpoint,
                                     listed_checkpoint, load_policy, log_columns, read_log,
                                     relative_commit_marker, truncate_log, warm_start_params)
-from husls_lib.provenance import git_revision, git_state, machine
+from husls_lib.provenance import git_revision, git_state, machine  # noqa: F401
+# the run folder (run.json, log, checkpoints, resume checks) lives in its own module
+from husls_lib.run_folder import (NESTED_DEFAULTS, TASK_FIELDS, Checkpointer, RunLog, RunMeta,  # noqa: F401
+                                  check_observation_size, check_resume, prepare_out)
 
 TERMS = RW.TERMS
 LOG_COLUMNS = log_columns()
@@ -376,14 +378,6 @@ def _train_locked(run: RunConfig, cfg: TrainConfig, out: Path, t0: float, progre
     return dict(meta.data, params=params)
 
 
-def check_observation_size(ckpt: Path, observation_size: int, out, variant: str) -> None:
-    """``ValueError`` if checkpoint ``ckpt`` takes another observation size than the env's."""
-    ck_obs = json.loads((ckpt / NET_CONFIG).read_text())["observation_size"]
-    if ck_obs != observation_size:
-        raise ValueError(f"--resume: the checkpoint in {out} takes {ck_obs} observations, the "
-                         f"{variant!r} env gives {observation_size}")
-
-
 def check_devices(cfg: TrainConfig) -> int:
     """The number of local jax devices brax PPO will spread the envs over; ``ValueError`` where
     that cannot work: the native backend steps every env on the host's CPU cores from one
@@ -397,227 +391,6 @@ def check_devices(cfg: TrainConfig) -> int:
     if cfg.num_envs % n:
         raise ValueError(f"num_envs {cfg.num_envs} does not split over {n} jax devices")
     return n
-
-
-def prepare_out(out, resume: bool, overwrite: bool) -> Path:
-    """The run folder as an absolute path (orbax needs one), created: a folder that holds a run
-    needs ``resume`` (continue it) or ``overwrite`` (its checkpoints, log and run.json removed)."""
-    out = Path(out).resolve()
-    if resume and overwrite:
-        raise ValueError("resume and overwrite exclude each other")
-    holds_run = (out / META_NAME).exists() or (out / CKPT_DIR).exists() or (out / LOG_NAME).exists()
-    if holds_run and not resume:
-        if not overwrite:
-            raise ValueError(f"{out} already holds a training run: pass resume=True (--resume) to continue "
-                             "it or overwrite=True (--overwrite) to replace it")
-        import shutil
-        shutil.rmtree(out / CKPT_DIR, ignore_errors=True)
-        for name in (META_NAME, LOG_NAME):
-            (out / name).unlink(missing_ok=True)
-    out.mkdir(parents=True, exist_ok=True)
-    return out
-
-
-def check_resume(old_meta: dict, out, variant: str, env_cfg: EnvConfig, cfg: TrainConfig, layers) -> tuple:
-    """(train config, env config) to resume a run with ``old_meta``: ``ValueError`` if the task
-    or the network shapes differ; the run's own layers (when ``layers`` is None) and schedule."""
-    if old_meta["variant"] != variant:
-        raise ValueError(f"--resume with variant={variant!r}, but {out} was trained with {old_meta['variant']!r}")
-    task_now, defaults = _as_json(env_cfg), _as_json(EnvConfig(variant=variant))  # defaults: older runs
-    for key in TASK_FIELDS:
-        was, new = old_meta["env_config"].get(key, defaults[key]), task_now[key]
-        if isinstance(was, dict) and key in NESTED_DEFAULTS:
-            was = {**json.loads(json.dumps(dataclasses.asdict(NESTED_DEFAULTS[key]))), **was}
-        if was != new:
-            if isinstance(was, dict) and isinstance(new, dict):  # name the fields that differ
-                diff = sorted(k for k in new if was.get(k) != new.get(k))
-                raise ValueError("--resume with " + ", ".join(f"{k}={new[k]!r}" for k in diff)
-                                 + f", but {out} was trained with " + ", ".join(f"{k}={was.get(k)!r}" for k in diff))
-            raise ValueError(f"--resume with {key}={new!r}, but {out} was trained with {was!r}")
-    was_layers = {k: tuple(old_meta["train_config"][k]) for k in ("policy_layers", "value_layers")}
-    if layers is None:  # the checkpoint's shapes, whatever the preset says today
-        cfg = dataclasses.replace(cfg, **was_layers)
-    for key, was in was_layers.items():
-        if was != tuple(getattr(cfg, key)):
-            raise ValueError(f"--resume with {key}={getattr(cfg, key)!r}, but {out} was trained with {was!r}")
-    old_cur = old_meta["env_config"].get("curriculum")
-    if env_cfg.curriculum is not None and old_cur:
-        new_cur = _as_json(env_cfg)["curriculum"]
-        for key in ("stage_masses", "stage_poses"):  # older run.json files: the default stages
-            if key in old_cur and old_cur[key] != new_cur[key]:
-                raise ValueError(f"--resume with curriculum {key}={new_cur[key]!r}, but {out} was trained "
-                                 f"with {old_cur[key]!r} (check --curriculum-stage)")
-        # keep the run's schedule; steps beyond it train on in the last stage
-        env_cfg = dataclasses.replace(env_cfg, curriculum=dataclasses.replace(
-            env_cfg.curriculum, total_steps=old_cur["total_steps"]))
-    return cfg, env_cfg
-
-
-class RunMeta:
-    """``run.json``: written at the start (status "running"), at every checkpoint and at the
-    end, so an interrupted run still says what it is; a resumed run appends a segment."""
-
-    def __init__(self, out, t0, old_meta: dict, run: RunConfig, cfg: TrainConfig, env_cfg: EnvConfig,
-                 boundaries, start_step: int):
-        self.path, self.t0 = Path(out) / META_NAME, t0
-        init_from = P.repo_relative(run.init_from) if run.init_from is not None else None
-        state = git_state()
-        self.segment = {"from_step": start_step, "to_step": start_step, "wall_time_s": 0.0,
-                        "git_revision": git_revision(), "git_commit": state["commit"],
-                        "git_dirty": state["dirty"], "git_diff_sha256": state["diff_sha256"],
-                        "git_diff": None, "machine": machine(),
-                        "jax_devices": [str(d) for d in jax.devices()], "backend": cfg.backend}
-        self.data = {"preset": run.preset, "variant": run.variant, "seed": run.seed, "status": "running",
-                     "run_config": run.as_json(),
-                     "train_config": dataclasses.asdict(cfg), "env_config": _as_json(env_cfg),
-                     "init_from": init_from or old_meta.get("init_from"),
-                     "checkpoint_sha256": old_meta.get("checkpoint_sha256", {}),
-                     "curriculum_boundaries": [int(b) for b in boundaries], "resumed_from": start_step,
-                     "final_step": start_step, "checkpoints": list(old_meta.get("checkpoints", [])),
-                     "wall_time_s": 0.0,
-                     "time_to_first_update_s": None, "git_revision": self.segment["git_revision"],
-                     "machine": self.segment["machine"], "jax_devices": self.segment["jax_devices"],
-                     "segments": old_meta.get("segments", []) + [self.segment], "command": run.command()}
-        if state["dirty"]:  # the exact code of this segment: its commit + this patch
-            patch = Path(out) / PATCH_DIR / f"segment_{len(self.data['segments']) - 1}_{start_step}.patch"
-            W.write_text(patch, state["patch"])
-            self.segment["git_diff"] = patch.relative_to(Path(out)).as_posix()  # relative to the run folder
-        self.write(start_step, "running", None)
-
-    def write(self, final_step: int, status: str, first_update_s, checkpoints=None) -> None:
-        now = round(time.time() - self.t0, 1)
-        self.segment.update(to_step=int(final_step), wall_time_s=now)
-        d = self.data
-        d.update(status=status, final_step=int(final_step), wall_time_s=now,
-                 total_wall_time_s=round(sum(s["wall_time_s"] for s in d["segments"]), 1))
-        if first_update_s is not None:
-            d["time_to_first_update_s"] = first_update_s
-        if checkpoints is not None:
-            d["checkpoints"] = checkpoints
-        W.write_text(self.path, json.dumps(d, indent=1, default=str, allow_nan=False))
-
-
-class RunLog:
-    """brax's ``progress_fn``: one CSV row per PPO update (:data:`LOG_COLUMNS`), a progress bar,
-    and optionally the same scalars in TensorBoard (``<out>/tensorboard``, tensorboardX)."""
-
-    def __init__(self, out, t0, start_step: int, total: int, curriculum, resume: bool, progress: bool,
-                 tensorboard: bool, desc: str):
-        out = Path(out)
-        path = out / LOG_NAME
-        if resume and path.exists():
-            truncate_log(path, start_step)  # rows past the checkpoint are trained again
-        new = not (resume and path.exists())
-        self._file = path.open("w" if new else "a", newline="")
-        self._csv = csv.DictWriter(self._file, fieldnames=LOG_COLUMNS)
-        if new:
-            self._csv.writeheader()
-        self.t0, self.start, self.total, self.curriculum = t0, start_step, total, curriculum
-        self.last_step, self.last_time, self.first_update_s = start_step, t0, None
-        self.bar = None
-        if progress:
-            from tqdm.auto import tqdm
-            self.bar = tqdm(total=total, initial=start_step, unit="step", desc=desc)
-        self.tb = None
-        if tensorboard:
-            from tensorboardX import SummaryWriter
-            self.tb = SummaryWriter(str(out / "tensorboard"))
-
-    def __call__(self, step: int, metrics: dict) -> None:
-        if "episode/sum_reward" not in metrics:
-            return
-        g, now = self.start + int(step), time.time()
-        if self.first_update_s is None:
-            self.first_update_s = now - self.t0
-        sps = (g - self.last_step) / max(now - self.last_time, 1e-9)
-        self.last_step, self.last_time = g, now
-        length = float(metrics["episode/length"])
-        row = {"env_steps": g, "wall_time_s": round(now - self.t0, 2), "steps_per_s": round(sps, 1),
-               "mean_episode_return": float(metrics["episode/sum_reward"]), "mean_episode_length": length,
-               "curriculum_stage": int(CU.stage_of(self.curriculum, g)) + 1 if self.curriculum else 1,
-               "mean_sl_mass_kg": float(metrics.get("episode/sl_mass", 0.0)) / max(length, 1.0)}
-        for t in TERMS:  # per-step mean of each weighted term
-            row[f"term_{t}"] = float(metrics.get(f"episode/{t}", np.nan)) / max(length, 1.0)
-        # fraction of finished episodes that ended on a non-finite physics state
-        row["nonfinite_episodes"] = float(metrics.get("episode/nonfinite", np.nan))
-        self._csv.writerow(row)
-        self._file.flush()
-        if self.tb is not None:
-            for k, v in row.items():
-                if k != "env_steps":
-                    group = "terms" if k.startswith("term_") else "curriculum" if k in (
-                        "curriculum_stage", "mean_sl_mass_kg") else "train"
-                    self.tb.add_scalar(f"{group}/{k}", v, g)
-            self.tb.flush()
-        if self.bar is not None:
-            self.bar.n = min(g, self.total)
-            self.bar.set_postfix(ret=f"{row['mean_episode_return']:.1f}", len=f"{length:.0f}", sps=f"{sps:.0f}",
-                                 stage=row["curriculum_stage"])
-            self.bar.refresh()
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-        if self.tb is not None:
-            self.tb.close()
-        self._file.close()
-
-
-class Checkpointer:
-    """brax's ``policy_params_fn``: an orbax checkpoint (+ its sha256 in ``run.json``) at every
-    evaluation point; a rolling "latest" one (for ``--resume``) replaces the previous one unless
-    that marked a curriculum boundary; the last one stays."""
-
-    def __init__(self, out, net_config, boundaries, start_step: int, meta: RunMeta):
-        self.dir, self.net_config, self.boundaries, self.meta = Path(out) / CKPT_DIR, net_config, boundaries, meta
-        self.prev, self.saved = start_step, []   # saved: [(step, keep)] of this segment
-        self.earlier = [s for s in meta.data["checkpoints"] if s <= start_step]  # earlier segments' (kept)
-
-    def __call__(self, step: int, make_policy, params) -> None:
-        g = self.meta.data["resumed_from"] + int(step)
-        if step > 0:
-            self.save(g, params, keep=any(self.prev < b <= g for b in self.boundaries))
-        self.prev = g
-
-    def save(self, step: int, params, keep: bool) -> None:
-        from brax.training.agents.ppo import checkpoint as ppo_checkpoint
-
-        ppo_checkpoint.save(self.dir, step, params, self.net_config)
-        ckpt = self.dir / f"{step:012d}"
-        relative_commit_marker(ckpt)
-        digests = self.meta.data["checkpoint_sha256"]
-        digests[str(step)] = checkpoint_digest(ckpt)
-        if self.saved and not self.saved[-1][1]:
-            import shutil
-            shutil.rmtree(self.dir / f"{self.saved[-1][0]:012d}", ignore_errors=True)
-            digests.pop(str(self.saved[-1][0]), None)
-            self.saved.pop()
-        self.saved.append((step, keep))
-        self.meta.write(step, "running", None, self.earlier + [s for s, _ in self.saved])
-
-    def final(self, params) -> None:
-        """The end of the run is always a checkpoint."""
-        if not self.saved or self.saved[-1][0] != self.prev:
-            self.save(self.prev, params, keep=True)
-
-
-TASK_FIELDS = ("max_root_deviation", "max_site_deviation", "arm_motion", "push", "reward", "episode_length",
-               "action_scale", "fall_height", "fall_tilt")  # must match on --resume
-NESTED_DEFAULTS = {"reward": RW.RewardConfig(), "arm_motion": CU.ArmMotionConfig(),
-                   "push": CU.PushRandomization()}  # fields older run.json files lack take these
-
-
-def _as_json(env_cfg: EnvConfig) -> dict:
-    """``env_cfg`` as plain JSON values (nested configs as dicts, tuples as lists)."""
-    return json.loads(json.dumps(dataclasses.asdict(env_cfg)))
-
-
-
-
-
-
-
-
 
 
 def main() -> None:

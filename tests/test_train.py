@@ -365,9 +365,10 @@ def test_a_dirty_tree_is_recorded_with_its_patch(tmp_path, monkeypatch):
     from brax.training.agents.ppo import train as ppo
 
     from husls_lib import provenance as PV
+    from husls_lib import run_folder as RF
 
     patch = "diff --git a/x b/x\n+changed\n"
-    monkeypatch.setattr(T, "git_state", lambda: {"commit": "c" * 40, "dirty": True, "patch": patch,
+    monkeypatch.setattr(RF, "git_state", lambda: {"commit": "c" * 40, "dirty": True, "patch": patch,
                                                  "diff_sha256": hashlib.sha256(patch.encode()).hexdigest()})
 
     def stop(**kw):

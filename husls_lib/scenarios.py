@@ -298,10 +298,7 @@ class Trial:
     def __init__(self, scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioConfig(), built=None,
                  arm_hook=None):
         self.cfg = cfg.validated()
-        cell = built or setup(scenario, cfg)
-        self.task, self.robot, self.pose, self.balancer = cell[:4]
-        self.controller = cell.controller if isinstance(cell, Cell) else (
-            None if self.balancer is None else BL.ThesisLaw(self.balancer))
+        self.task, self.robot, self.pose, self.balancer, self.controller = built or setup(scenario, cfg)
         self.policy, self.scenario, self.seed = check_policy(policy, self.task), scenario, seed
         self.arm_hook = arm_hook or (balancer_hook if self.controller is not None else None)
         self.mass = cfg.mass_of(get_scenario(scenario))

@@ -492,21 +492,7 @@ def _evaluate(policy_dir: Path, variant: str, cfg: EvalConfig, video: bool, prog
                              f"{policy_dir} is {variant!r}")
     ckpt, _ = PF.listed_checkpoint(policy_dir)
     policy = PF.load_policy(policy_dir)
-    rows, first = [], None
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-        bar = tqdm(conditions, desc=f"evaluating {policy_dir.name} ({cfg.episodes} x {cfg.duration:g} s)",
-                   unit="condition")
-    for cond in (bar if bar is not None else conditions):
-        if bar is not None:
-            bar.set_postfix_str(cond)
-        run = run_episodes(policy, cond, cfg, progress=progress)
-        first = run if first is None else first
-        row = summarize(episode_stats(run), cond, cfg, gait_stats(run, cfg.contact_threshold))
-        if "balancer_gain" in run:
-            row["balancer_gain"] = run["balancer_gain"]
-        rows.append(dict(row, physics="full_contact" if isinstance(condition_spec(cond)[2], float) else "training"))
+    rows, first = bar_rows(policy, conditions, cfg, progress, desc=f"evaluating {policy_dir.name}")
     cross = []
     for cond in [c for c in conditions if condition_spec(c)[2] is None]:
         for phys in cfg.cross_physics:
@@ -527,6 +513,40 @@ def _evaluate(policy_dir: Path, variant: str, cfg: EvalConfig, video: bool, prog
         except (RuntimeError, OSError) as err:
             print(f"no video written ({err}); the evaluation is in {out / EVAL_NAME}")
     return result
+
+
+def bar_rows(policy, conditions: list, cfg: EvalConfig, progress: bool = False, desc: str = "evaluating") -> tuple:
+    """Run ``conditions`` with ``policy`` (obs -> action); returns (one :func:`summarize` row per
+    condition, each with its ``physics``; the first condition's raw run, for the video)."""
+    rows, first = [], None
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+        bar = tqdm(conditions, desc=f"{desc} ({cfg.episodes} x {cfg.duration:g} s)", unit="condition")
+    for cond in (bar if bar is not None else conditions):
+        if bar is not None:
+            bar.set_postfix_str(cond)
+        run = run_episodes(policy, cond, cfg, progress=progress)
+        first = run if first is None else first
+        row = summarize(episode_stats(run), cond, cfg, gait_stats(run, cfg.contact_threshold))
+        if "balancer_gain" in run:
+            row["balancer_gain"] = run["balancer_gain"]
+        rows.append(dict(row, physics="full_contact" if isinstance(condition_spec(cond)[2], float) else "training"))
+    if bar is not None:
+        bar.close()
+    return rows, first
+
+
+def check_bar(policy_dir, cfg: EvalConfig, progress: bool = False) -> dict:
+    """The walking bar of ``policy_dir`` (its newest listed checkpoint) on every condition of its
+    variant, bar physics only (no cross-physics rows, no files written): ``{"meets_bar": bool,
+    "failing": [condition, ...], "rows": [...]}``. Training's ``--bar-every`` check calls it."""
+    cfg = cfg.validated()
+    variant = policy_variant(policy_dir)
+    rows, _ = bar_rows(PF.load_policy(policy_dir), conditions_for(variant, cfg), cfg, progress,
+                       desc=f"bar check {Path(policy_dir).name}")
+    failing = [r["condition"] for r in rows if not r["meets_bar"]]
+    return {"meets_bar": not failing, "failing": failing, "rows": rows}
 
 
 @dataclasses.dataclass(frozen=True)

@@ -1,6 +1,7 @@
 """The training run's folder (thesis §2.2.1's logs and checkpoints): ``run.json`` (settings,
 provenance per segment, status), the CSV log, orbax checkpoints at the curriculum boundaries and
-the end, and the checks a resume needs (the same task, the same network shapes).
+the end, the checks a resume needs (the same task, the same network shapes) and the walking-bar
+check that ends a run at its first pass (``--bar-every``).
 
 :func:`husls_lib.train.train` drives these; they live here so the trainer reads top to bottom.
 """
@@ -114,7 +115,10 @@ class RunMeta:
                      "wall_time_s": 0.0,
                      "time_to_first_update_s": None, "git_revision": self.segment["git_revision"],
                      "machine": self.segment["machine"], "jax_devices": self.segment["jax_devices"],
-                     "segments": old_meta.get("segments", []) + [self.segment], "command": run.command()}
+                     "segments": old_meta.get("segments", []) + [self.segment], "command": run.command(),
+                     "bar_checks": list(old_meta.get("bar_checks", [])),
+                     "bar_met_at_step": old_meta.get("bar_met_at_step"),
+                     "wall_time_to_bar_s": old_meta.get("wall_time_to_bar_s")}
         if state["dirty"]:  # the exact code of this segment: its commit + this patch
             patch = Path(out) / PATCH_DIR / f"segment_{len(self.data['segments']) - 1}_{start_step}.patch"
             W.write_text(patch, state["patch"])
@@ -205,16 +209,20 @@ class Checkpointer:
     evaluation point; a rolling "latest" one (for ``--resume``) replaces the previous one unless
     that marked a curriculum boundary; the last one stays."""
 
-    def __init__(self, out, net_config, boundaries, start_step: int, meta: RunMeta):
+    def __init__(self, out, net_config, boundaries, start_step: int, meta: RunMeta, after_save=None):
         self.dir, self.net_config, self.boundaries, self.meta = Path(out) / CKPT_DIR, net_config, boundaries, meta
         self.prev, self.saved = start_step, []   # saved: [(step, keep)] of this segment
         self.earlier = [s for s in meta.data["checkpoints"] if s <= start_step]  # earlier segments' (kept)
+        self.after_save, self.params = after_save, None  # after_save(step): e.g. a BarCheck
 
     def __call__(self, step: int, make_policy, params) -> None:
         g = self.meta.data["resumed_from"] + int(step)
+        self.params = params
         if step > 0:
             self.save(g, params, keep=any(self.prev < b <= g for b in self.boundaries))
         self.prev = g
+        if step > 0 and self.after_save is not None:
+            self.after_save(g)  # may raise BarMet, which ends ppo.train with this checkpoint the last
 
     def save(self, step: int, params, keep: bool) -> None:
         from brax.training.agents.ppo import checkpoint as ppo_checkpoint
@@ -236,6 +244,49 @@ class Checkpointer:
         """The end of the run is always a checkpoint."""
         if not self.saved or self.saved[-1][0] != self.prev:
             self.save(self.prev, params, keep=True)
+
+
+class BarMet(Exception):
+    """Raised by :class:`BarCheck` at the first pass of the walking bar: ends ``ppo.train``."""
+
+
+class BarCheck:
+    """The walking bar during training (``--bar-every``): from env step ``after`` (the last
+    curriculum boundary; 0 without a curriculum) on, at the first checkpoint every ``every`` env
+    steps, :func:`husls_lib.evaluate.check_bar` with ``eval_cfg`` on the run folder's newest
+    checkpoint. Each check is a row of ``run.json``'s ``bar_checks`` (step, wall time, failing
+    conditions, survival per condition); at the first pass ``bar_met_at_step`` and
+    ``wall_time_to_bar_s`` (all segments, checks included) are recorded and :class:`BarMet` is raised."""
+
+    def __init__(self, out, every: int, after: int, eval_cfg, meta: RunMeta, progress: bool = True):
+        self.out, self.every, self.after, self.eval_cfg, self.meta = Path(out), int(every), int(after), eval_cfg, meta
+        self.progress = progress
+        done = [c["step"] for c in meta.data["bar_checks"]]
+        self.last = max(done) if done else None
+
+    def due(self, step: int) -> bool:
+        return step >= self.after and (self.last is None or step - self.last >= self.every)
+
+    def __call__(self, step: int) -> None:
+        if not self.due(step):
+            return
+        from husls_lib import evaluate as EV  # the evaluator (scenario runner, mujoco) only when checking
+
+        result = EV.check_bar(self.out, self.eval_cfg, progress=self.progress)
+        d = self.meta.data
+        wall = round(sum(s["wall_time_s"] for s in d["segments"][:-1]) + time.time() - self.meta.t0, 1)
+        d["bar_checks"].append({"step": int(step), "wall_time_s": wall, "meets_bar": result["meets_bar"],
+                                "failing": result["failing"], "episodes": self.eval_cfg.episodes,
+                                "completed": {r["condition"]: r["completed"] for r in result["rows"]}})
+        self.last = step
+        if result["meets_bar"]:
+            d.update(bar_met_at_step=int(step), wall_time_to_bar_s=wall)
+        self.meta.write(step, "running", None)
+        if self.progress:
+            print(f"bar check at {step} steps: " + ("passed" if result["meets_bar"] else
+                                                    f"failing {', '.join(result['failing'])}"), flush=True)
+        if result["meets_bar"]:
+            raise BarMet(step)
 
 
 TASK_FIELDS = ("max_root_deviation", "max_site_deviation", "arm_motion", "push", "reward", "episode_length",

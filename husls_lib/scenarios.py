@@ -299,7 +299,9 @@ class Trial:
                  arm_hook=None):
         self.cfg = cfg.validated()
         self.task, self.robot, self.pose, self.balancer, self.controller = built or setup(scenario, cfg)
-        self.policy, self.scenario, self.seed = check_policy(policy, self.task), scenario, seed
+        # policy None: actions come from outside (apply/finish; the dm_env view, husls_lib.scenario_env)
+        self.policy = check_policy(policy, self.task) if policy is not None else None
+        self.scenario, self.seed = scenario, seed
         self.arm_hook = arm_hook or (balancer_hook if self.controller is not None else None)
         self.mass = cfg.mass_of(get_scenario(scenario))
         self.body_weight = B.body_weight(self.robot.model)
@@ -312,6 +314,7 @@ class Trial:
         self.data, self.k0 = trial_start(self.robot, self.task, self.seed, self.pose)
         self.i, self.done, self.fall_step = 0, False, -1
         self.last_action, self.d_cmd, self.prev_com = np.zeros(self.task.action_size), np.zeros(2), None
+        self._action = self.last_action  # the action apply() set, committed by finish()
         self.last_estimate, self.com_vel = None, np.zeros(3)
         self.limits = LimitMonitor(self.robot)
         if self.controller is not None:
@@ -322,25 +325,39 @@ class Trial:
         trial has ended (then ``fall_step`` says where)."""
         if self.done:
             return None
-        task, data, k = self.task, self.data, self.k0 + self.i
-        obs = task.observe(readings(self.robot.model, data, self.site_ids), k, self.last_action, self.mass, np)
-        action = np.asarray(self.policy(obs), dtype=float)
-        est = None
-        if np.isfinite(action).all():  # a NaN control would be zeroed silently by MuJoCo
-            arm_q = self.arm_hook(self) if self.arm_hook is not None else data.ctrl[self.robot.idx.ctrl_arm]
-            data.ctrl[:] = task.ctrl(k, action, arm_q, np)
-            est = step_and_estimate(self.robot, data, self.body_weight, self.cfg.balance)  # None: diverged
+        action = np.asarray(self.policy(self.observation()), dtype=float)
+        est = step_and_estimate(self.robot, self.data, self.body_weight, self.cfg.balance) if self.apply(action) else None
+        return self.finish(est)
+
+    def observation(self) -> np.ndarray:
+        """The walking task's observation (obs_size,) at this control step."""
+        return self.task.observe(readings(self.robot.model, self.data, self.site_ids), self.k0 + self.i,
+                                 self.last_action, self.mass, np)
+
+    def apply(self, action: np.ndarray) -> bool:
+        """Set ``data.ctrl`` for ``action`` (11,): the legs' targets and the arm hook's (or the
+        held) arm targets; False (nothing set) for a non-finite action, which MuJoCo would zero silently."""
+        if not np.isfinite(action).all():
+            return False
+        arm_q = self.arm_hook(self) if self.arm_hook is not None else self.data.ctrl[self.robot.idx.ctrl_arm]
+        self.data.ctrl[:] = self.task.ctrl(self.k0 + self.i, action, arm_q, np)
+        self._action = action
+        return True
+
+    def finish(self, est):
+        """After the physics of a step (:func:`step_and_estimate`'s ``est``, None: diverged or
+        not applied): the balance error, the limit report, the fall check; returns ``est`` or None."""
         if est is None:
             self.done, self.fall_step = True, self.i
             return None
-        bal = self.cfg.balance
+        data, bal, k = self.data, self.cfg.balance, self.k0 + self.i
         com_vel = np.zeros(3) if self.prev_com is None else (est.com - self.prev_com) / C.CONTROL_DT
         self.prev_com, self.last_estimate, self.com_vel = est.com, est, com_vel
         self.limits.update(data)
         self.d_cmd = B.command_error(bal, B.balance_error(est.com, com_vel, est.cos, bal.error), self.d_cmd,
                                      C.CONTROL_DT)
-        self.last_action = action
-        if float(task.fallen({"qpos": data.qpos}, task.reference.frame(k + 1), np)) > 0:
+        self.last_action = self._action
+        if float(self.task.fallen({"qpos": data.qpos}, self.task.reference.frame(k + 1), np)) > 0:
             self.done, self.fall_step = True, self.i
         self.i += 1
         return est

@@ -44,7 +44,7 @@ from husls_lib.policy_files import (CKPT_DIR, LOG_NAME, META_NAME, NET_CONFIG, P
                                     relative_commit_marker, truncate_log, warm_start_params)
 from husls_lib.provenance import git_revision, git_state, machine  # noqa: F401
 # the run folder (run.json, log, checkpoints, resume checks) lives in its own module
-from husls_lib.run_folder import (NESTED_DEFAULTS, TASK_FIELDS, Checkpointer, RunLog, RunMeta,  # noqa: F401
+from husls_lib.run_folder import (NESTED_DEFAULTS, TASK_FIELDS, BarCheck, BarMet, Checkpointer, RunLog, RunMeta,  # noqa: F401
                                   check_observation_size, check_resume, prepare_out)
 
 TERMS = RW.TERMS
@@ -158,6 +158,9 @@ class RunConfig:
                               choices=list(RW.KERNELS))
     init_from: str | None = CM.option(None, "warm-start from this policy folder (e.g. data/policies/baseline)",
                                       path=True)
+    bar_every: int | None = _opt(None, "env steps between walking-bar checks after the last curriculum "
+                                 "stage; stop at the first pass (--steps is then the cap; off)", metavar="STEPS")
+    bar_episodes: int = _opt(10, "episodes per condition in those checks (evaluate's criteria)")
     resume: bool = _opt(False, "continue the run in --out from its newest checkpoint")
     overwrite: bool = _opt(False, "replace a run already in --out (its checkpoints, log and run.json)")
     tensorboard: bool = _opt(False, "also log the CSV's scalars to <out>/tensorboard (tensorboardX)")
@@ -215,6 +218,10 @@ class RunConfig:
         if self.resume and not (Path(self.out) / META_NAME).is_file():
             raise FileNotFoundError(f"--resume: {Path(self.out) / META_NAME} is missing, so the run's "
                                     "settings are unknown")
+        if self.bar_every is not None and (int(self.bar_every) != self.bar_every or self.bar_every <= 0):
+            raise ValueError(f"bar_every {self.bar_every!r} must be a positive number of env steps")
+        if int(self.bar_episodes) != self.bar_episodes or self.bar_episodes < 1:
+            raise ValueError(f"bar_episodes {self.bar_episodes!r} must be an integer >= 1")
         n_stages = CU.CurriculumConfig(total_steps=1).n_stages
         if self.curriculum_stage is not None:
             if self.variant != "sl":
@@ -231,6 +238,21 @@ class RunConfig:
             raise ValueError(f"arm_motion_from_stage {self.arm_motion_from_stage} must be a stage in 1..{n_stages}")
         self.env(self.training())  # env, curriculum and reward values
         return self
+
+    def bar_config(self):
+        """The :class:`husls_lib.evaluate.EvalConfig` of the ``--bar-every`` checks: the bar's
+        criteria and conditions, ``bar_episodes`` per condition, bar physics only."""
+        from husls_lib.evaluate import EvalConfig  # the evaluator only for runs that check the bar
+
+        return EvalConfig(episodes=self.bar_episodes, cross_physics=()).validated()
+
+    def evals(self, cfg: TrainConfig, start_step: int) -> int:
+        """brax's ``num_evals`` (checkpoint callbacks): the preset's, or more so that the
+        callbacks come at most ``bar_every`` env steps apart."""
+        n = cfg.num_checkpoints
+        if self.bar_every is not None:
+            n = max(n, -(-(cfg.num_timesteps - start_step) // int(self.bar_every)))
+        return n + 1
 
     def command(self) -> str:
         """The ``python -m husls_lib.train`` line that repeats this run (defaults left out)."""
@@ -356,7 +378,9 @@ def _train_locked(run: RunConfig, cfg: TrainConfig, out: Path, t0: float, progre
     meta = RunMeta(out, t0, old_meta, run, cfg, env_cfg, boundaries, start_step)
     log = RunLog(out, t0, start_step, cfg.num_timesteps, env_cfg.curriculum, run.resume, progress,
                  run.tensorboard, f"PPO {run.variant}")
-    ckpts = Checkpointer(out, net_config, boundaries, start_step, meta)
+    bar = (None if run.bar_every is None else
+           BarCheck(out, run.bar_every, boundaries[-1] if boundaries else 0, run.bar_config(), meta, progress))
+    ckpts = Checkpointer(out, net_config, boundaries, start_step, meta, after_save=bar)
 
     # --- PPO ----------------------------------------------------------------------
     steps_per_update = cfg.batch_size * cfg.unroll_length * cfg.num_minibatches
@@ -364,9 +388,11 @@ def _train_locked(run: RunConfig, cfg: TrainConfig, out: Path, t0: float, progre
         make_policy, params, _ = ppo.train(
             environment=env, num_timesteps=cfg.num_timesteps - start_step, wrap_env_fn=wrap_for_training,
             **ppo_settings(cfg), seed=run.seed, eval_env=NoEvalEnv(env.observation_size, env.action_size),
-            num_evals=cfg.num_checkpoints + 1, run_evals=False, log_training_metrics=True,
+            num_evals=run.evals(cfg, start_step), run_evals=False, log_training_metrics=True,
             training_metrics_steps=cfg.log_every or steps_per_update,
             progress_fn=log, policy_params_fn=ckpts, restore_params=restore)
+    except BarMet:  # the walking bar passed (--bar-every): its checkpoint is the run's last
+        params = ckpts.params
     except BaseException as err:  # run.json says how the run ended (Ctrl-C: "interrupted")
         log.close()
         meta.write(ckpts.prev, "interrupted" if isinstance(err, KeyboardInterrupt) else "failed",
@@ -407,7 +433,7 @@ def main() -> None:
         if args.distributed:
             jax.distributed.initialize()
         meta = train(run)
-        print(json.dumps({k: meta[k] for k in ("final_step", "wall_time_s", "checkpoints")}))
+        print(json.dumps({k: meta[k] for k in ("final_step", "wall_time_s", "checkpoints", "bar_met_at_step")}))
 
     run_main(parser, act)
 

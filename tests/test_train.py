@@ -1,6 +1,7 @@
 """husls_lib.train: smoke preset end to end, logs, checkpoints, resume, load_policy."""
 import dataclasses
 import json
+from pathlib import Path
 
 import jax
 import jax.numpy as jnp
@@ -381,3 +382,40 @@ def test_a_dirty_tree_is_recorded_with_its_patch(tmp_path, monkeypatch):
     saved = (tmp_path / "r" / seg["git_diff"]).read_text()
     assert saved == patch and hashlib.sha256(saved.encode()).hexdigest() == seg["git_diff_sha256"]
     assert PV.git_state()["commit"] != "unknown"  # this checkout is a git tree
+
+
+def test_training_stops_at_the_first_bar_pass(tmp_path, monkeypatch):
+    """--bar-every: checks come at most bar_every steps apart, each is a row of run.json, and the
+    run ends at the first pass with that checkpoint its last (check_bar faked: fails, then passes)."""
+    from husls_lib import evaluate as EV
+
+    calls = []
+
+    def fake_check(policy_dir, cfg, progress=False):
+        calls.append((Path(policy_dir), cfg.episodes))
+        ok = len(calls) >= 2
+        return {"meets_bar": ok, "failing": [] if ok else ["baseline"],
+                "rows": [{"condition": "baseline", "completed": cfg.episodes if ok else 0}]}
+
+    monkeypatch.setattr(EV, "check_bar", fake_check)
+    run = T.RunConfig(preset="smoke", variant="baseline", out=str(tmp_path / "r"), steps=16_384,
+                      bar_every=2_048, bar_episodes=3)
+    assert run.evals(run.training(), 0) == 9  # 16384 / 2048 callbacks after the first
+    meta = T.train(run, progress=False)
+    assert len(calls) == 2 and calls[0] == (tmp_path / "r", 3)
+    saved = json.loads((tmp_path / "r" / "run.json").read_text())
+    assert saved["status"] == "finished" and [c["meets_bar"] for c in saved["bar_checks"]] == [False, True]
+    assert saved["bar_met_at_step"] == saved["bar_checks"][1]["step"] == saved["final_step"] < 16_384
+    assert saved["checkpoints"][-1] == saved["final_step"] and saved["wall_time_to_bar_s"] > 0
+    assert saved["bar_checks"][0]["failing"] == ["baseline"] and meta["params"] is not None
+    T.load_policy(tmp_path / "r")  # the bar's checkpoint loads
+
+
+def test_check_bar_reports_the_failing_conditions():
+    from husls_lib import evaluate as EV
+
+    res = EV.check_bar("data/policies/baseline", EV.EvalConfig(episodes=2, duration=0.5, cross_physics=()))
+    assert [r["condition"] for r in res["rows"]] == ["baseline"]
+    assert res["meets_bar"] == (not res["failing"]) and set(res["failing"]) <= {"baseline"}
+    with pytest.raises(ValueError, match="bar_every"):
+        T.RunConfig(out="runs/x", bar_every=0).validated()

@@ -11,7 +11,7 @@ The estimator math is written once with ``xp`` (numpy for recorded arrays, ``jax
 inside a jitted rollout). Wrench extraction from native MuJoCo contacts is
 :func:`foot_wrenches`.
 
-``K_p^arm`` is model-based: ``K_p^arm = g * pinv(J_xy)`` where ``J_xy`` (2, 14) is the
+``K_p^arm`` is model-based: ``K_p^arm = g * pinv(J_xy)`` where ``J_xy`` (2, n) is the
 whole-body CoM Jacobian with respect to the arm joints at the base pose, so a CoM-CoS error
 ``d`` asks the arms for a CoM shift of ``-g d`` (``g`` dimensionless; the arms carry only
 part of the mass, so they realise a fraction of it). ``K_d`` is chosen for critical damping
@@ -228,15 +228,15 @@ def average_estimates(samples: list[dict]) -> Estimate:
 class Balancer:
     """Arm-target law and PD gains, made once from the model at the base pose."""
 
-    q_base: np.ndarray     # (14,) rad, neutral base pose (both arms)
-    K: np.ndarray          # (14, 2) rad/m, K_p^arm
-    kp: np.ndarray         # (14,) N m/rad
-    kd: np.ndarray         # (14,) N m s/rad (critically damped at the base pose)
+    q_base: np.ndarray     # (n,) rad, base pose (every arm; n = 7 per arm, 14 for the thesis's two)
+    K: np.ndarray          # (n, 2) rad/m, K_p^arm
+    kp: np.ndarray         # (n,) N m/rad
+    kd: np.ndarray         # (n,) N m s/rad (critically damped at the base pose)
     max_offset: float      # rad
-    J_xy: np.ndarray | None = None  # (2, 14) m/rad, CoM Jacobian w.r.t. the arm joints at the base pose
+    J_xy: np.ndarray | None = None  # (2, n) m/rad, CoM Jacobian w.r.t. the arm joints at the base pose
 
     def targets(self, d_xy, xp=np):
-        """q_target (..., 14) = q_base - K_p^arm d_xy, offsets limited to +-max_offset.
+        """q_target (..., n) = q_base - K_p^arm d_xy, offsets limited to +-max_offset.
 
         A NaN error (no support, e.g. in flight) gives the base pose."""
         d = xp.nan_to_num(xp.asarray(d_xy))
@@ -244,12 +244,12 @@ class Balancer:
         return xp.asarray(self.q_base) + xp.clip(off, -self.max_offset, self.max_offset)
 
     def torques(self, q_target, q, qdot, xp=np):
-        """tau = K_p (q_target - q) - K_d qdot (Eq. pd_control), (..., 14) N m."""
+        """tau = K_p (q_target - q) - K_d qdot (Eq. pd_control), (..., n) N m."""
         return xp.asarray(self.kp) * (q_target - q) - xp.asarray(self.kd) * qdot
 
 
 def com_jacobian_arms(model: mujoco.MjModel, qpos: np.ndarray, idx) -> np.ndarray:
-    """(3, 14) whole-body CoM Jacobian w.r.t. the 14 arm joints at ``qpos`` (m/rad)."""
+    """(3, n) whole-body CoM Jacobian w.r.t. the n SL arm joints at ``qpos`` (m/rad)."""
     data = mujoco.MjData(model)
     data.qpos[:] = qpos
     mujoco.mj_forward(model, data)
@@ -270,7 +270,7 @@ def make_balancer(robot, cfg: BalanceConfig = BalanceConfig(), base_pose: str = 
     qpos = robot.stand_qpos(base_pose)
     jxy = com_jacobian_arms(model, qpos, robot.idx)[:2]
     K = cfg.gain * np.linalg.pinv(jxy)
-    kp = np.array([cfg.kp_large] * 4 + [cfg.kp_small] * 3 + [cfg.kp_large] * 4 + [cfg.kp_small] * 3)
+    kp = np.tile([cfg.kp_large] * 4 + [cfg.kp_small] * 3, robot.backpack.n_arms)  # per Gen3 arm
     data = mujoco.MjData(model)
     data.qpos[:] = qpos
     mujoco.mj_forward(model, data)
@@ -278,7 +278,7 @@ def make_balancer(robot, cfg: BalanceConfig = BalanceConfig(), base_pose: str = 
     mujoco.mj_fullM(model, data, M)
     mii = np.diag(M)[robot.idx.qvel_arm]
     kd = 2.0 * cfg.damping_ratio * np.sqrt(kp * mii)
-    return Balancer(arm_pose(base_pose), K, kp, kd, cfg.max_offset, jxy)
+    return Balancer(arm_pose(base_pose, robot.backpack), K, kp, kd, cfg.max_offset, jxy)
 
 
 def apply_gains(robot, balancer: Balancer) -> None:
@@ -305,7 +305,7 @@ def com_xy(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
 
 
 def requested_shift(balancer: Balancer, sl_target: np.ndarray) -> np.ndarray:
-    """CoM_xy shift (..., 2) m the arm targets ``sl_target`` (..., 14) ask for, to first order:
+    """CoM_xy shift (..., 2) m the arm targets ``sl_target`` (..., n) ask for, to first order:
     ``J_xy (q_target - q_base)`` (= -g d while no offset is clipped)."""
     if balancer.J_xy is None:
         raise ValueError("this Balancer has no J_xy (made before it was stored)")

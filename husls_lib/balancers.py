@@ -1,13 +1,13 @@
 """Arm controllers behind one interface: the thesis's balancer law, a momentum (inertia
 augmentation) law, a slow CoM trim, their sum, and an optimisation-based (QP, mink) controller.
 
-A controller is anything with ``reset()`` and ``targets(state: ArmState) -> (14,) rad``
+A controller is anything with ``reset()`` and ``targets(state: ArmState) -> (n,) rad``
 (:class:`ArmController`); a scenario trial calls it once per control step (20 ms) and sends the
 targets to the arms' position servos (control fusion: the legs and torso keep the policy's).
 Adding one = a class here + a row of :data:`CONTROLLERS` (name -> factory ``(robot, cfg, pose)``).
 
-Laws (``q_b``: the base pose, ``d``: the masked/filtered CoM-CoS error, ``J_xy`` (2, 14): the
-whole-body CoM Jacobian w.r.t. the arm joints, ``A_xy`` (2, 14): the arms' centroidal angular
+Laws (``q_b``: the base pose, ``d``: the masked/filtered CoM-CoS error, ``J_xy`` (2, n): the
+whole-body CoM Jacobian w.r.t. the arm joints, ``A_xy`` (2, n): the arms' centroidal angular
 momentum matrix (roll, pitch rows), all at the base pose):
 
 * ``thesis``:   q = q_b - g pinv(J_xy) d                                    # Eq. (balancer_law)
@@ -53,11 +53,11 @@ class ArmController(Protocol):
         """Forget the controller's internal state (a new trial)."""
 
     def targets(self, state: ArmState) -> np.ndarray:
-        """(14,) rad: the arm servo targets of this control step."""
+        """(n,) rad: the arm servo targets of this control step (n = 7 per arm)."""
 
 
 def centroidal_arm_momentum_matrix(model: mujoco.MjModel, qpos: np.ndarray, idx) -> np.ndarray:
-    """(3, 14) N m s per rad/s: angular momentum about the whole-body CoM produced by arm joint
+    """(3, n) N m s per rad/s: angular momentum about the whole-body CoM produced by arm joint
     velocities, ``L = sum_b m_b (r_b - c) x J_p,b qdot + R_b I_b R_b^T J_r,b qdot`` (MuJoCo's
     ``subtree_angmom[0]`` for a state that moves the arms only)."""
     data = mujoco.MjData(model)
@@ -93,8 +93,8 @@ class ThesisLaw:
 class MomentumLaw:
     """Inertia augmentation: q = q_b + k pinv(A_xy) theta (module docstring)."""
 
-    q_base: np.ndarray     # (14,) rad
-    gain: np.ndarray       # (14, 2) rad per rad of trunk tilt: k pinv(A_xy)
+    q_base: np.ndarray     # (n,) rad
+    gain: np.ndarray       # (n, 2) rad per rad of trunk tilt: k pinv(A_xy)
     washout: float         # s, tau_w of the tilt high-pass
     max_offset: float      # rad per joint
     theta: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(2))  # rad, roll/pitch
@@ -119,8 +119,8 @@ def trunk_rate(data: mujoco.MjData) -> np.ndarray:
 class ComTrim:
     """q = q_b - pinv(J_xy) d_bar with d_bar a slow average of d (module docstring)."""
 
-    q_base: np.ndarray     # (14,) rad
-    K: np.ndarray          # (14, 2) rad/m: pinv(J_xy) (a full CoM shift request)
+    q_base: np.ndarray     # (n,) rad
+    K: np.ndarray          # (n, 2) rad/m: pinv(J_xy) (a full CoM shift request)
     tau: float             # s, tau_trim
     max_offset: float      # rad
     d_bar: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(2))  # m
@@ -168,8 +168,8 @@ class QpController:
         self.posture.set_target(q_ref)
         frozen = sorted(set(range(m.nv)) - set(idx.qvel_arm.tolist()))
         self.constraints = [mink.DofFreezingTask(m, dof_indices=frozen)]
-        names = C.SL_ARM_JOINTS
-        self.speed = np.tile(np.asarray(C.GEN3_SPEED_LIMITS), len(names) // 7)  # rad/s
+        names = robot.backpack.arm_joints
+        self.speed = np.tile(np.asarray(C.GEN3_SPEED_LIMITS), robot.backpack.n_arms)  # rad/s
         self.limits = [mink.ConfigurationLimit(m),
                        mink.VelocityLimit(m, dict(zip(names, self.speed.tolist())))]
 
@@ -283,5 +283,5 @@ def state_of(trial) -> ArmState:
 
 
 def hook(controller: ArmController) -> Callable:
-    """A scenario arm hook (``trial -> (14,) rad``) that runs ``controller``."""
+    """A scenario arm hook (``trial -> (n,) rad``) that runs ``controller``."""
     return lambda trial: controller.targets(state_of(trial))

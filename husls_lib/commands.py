@@ -66,7 +66,8 @@ def from_args(cls, args: argparse.Namespace, **code_fields):
             v = tuple(v)
         elif isinstance(v, Path):
             v = str(v)
-        if f.metadata["path"] and v is not None and f.default is not None and _same_path(v, f.default):
+        if (f.metadata["path"] and isinstance(v, str) and isinstance(f.default, str)
+                and _same_path(v, f.default)):
             v = f.default  # one spelling per path: a relative spelling of the default is the default
         kw[f.name] = v
     return cls(**kw, **code_fields)
@@ -85,8 +86,8 @@ def command(prog: str, cfg) -> str:
             continue
         if v is None or v is False:
             continue
-        if f.metadata["path"]:
-            v = P.repo_relative(v)
+        if f.metadata["path"]:  # one path or several
+            v = tuple(P.repo_relative(x) for x in v) if isinstance(v, (tuple, list)) else P.repo_relative(v)
         flag = _flag(f.name)
         if v is True:
             out += f" {flag}"

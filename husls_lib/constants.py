@@ -19,6 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from husls_lib.backpack import GEN3_JOINTS as _GEN3_JOINTS
+from husls_lib.backpack import TWO_ARMS
+
 # ----------------------------------------------------------------------------- H1 --
 H1_LEG_JOINTS: tuple[str, ...] = (
     "left_hip_yaw", "left_hip_roll", "left_hip_pitch", "left_knee", "left_ankle",
@@ -74,15 +77,17 @@ SITE_PREFIX = "site_"  # model site name = SITE_PREFIX + key above
 # (capsule bottom -0.056 - 0.014 = -0.07): the CoS estimator uses them in single support.
 
 # ----------------------------------------------------------------------------- SLs --
-SL_SIDES: tuple[str, str] = ("left", "right")
-SL_PREFIX: dict[str, str] = {"left": "sl_left_", "right": "sl_right_"}
-GEN3_JOINTS: tuple[str, ...] = tuple(f"joint_{i}" for i in range(1, 8))
-SL_ARM_JOINTS: tuple[str, ...] = tuple(
-    SL_PREFIX[s] + j for s in SL_SIDES for j in GEN3_JOINTS)  # 14, left arm first
+# The arms and their mounts are declared in husls_lib.backpack; these names are the thesis
+# backpack's (TWO_ARMS, the trained variant's). Code that may see another backpack asks the robot.
+SL_BACKPACK = TWO_ARMS
+SL_SIDES: tuple[str, ...] = TWO_ARMS.arm_names                       # ("left", "right")
+SL_PREFIX: dict[str, str] = {m.name: m.prefix for m in TWO_ARMS.mounts}
+GEN3_JOINTS: tuple[str, ...] = _GEN3_JOINTS
+SL_ARM_JOINTS: tuple[str, ...] = TWO_ARMS.arm_joints                  # 14, left arm first
 SL_BACKPACK_BODY = "sl_backpack"
-SL_GRIPPER_BODIES: dict[str, str] = {s: SL_PREFIX[s] + "gripper" for s in SL_SIDES}
-SL_LOAD_BODIES: dict[str, str] = {s: SL_PREFIX[s] + "load" for s in SL_SIDES}
-SL_GRIP_SITES: dict[str, str] = {s: SL_PREFIX[s] + "grip" for s in SL_SIDES}
+SL_GRIPPER_BODIES: dict[str, str] = TWO_ARMS.bodies("gripper")
+SL_LOAD_BODIES: dict[str, str] = TWO_ARMS.bodies("load")
+SL_GRIP_SITES: dict[str, str] = TWO_ARMS.bodies("grip")
 # Gen3 joint limits (hardware-limit option of the scenarios): torques as the model's actuator
 # forcerange carries them (32 N m joints 1-4, 13 N m joints 5-7, Kinova's continuous figures; the
 # kortex_description URDF lists peak efforts 39 / 9), speeds from kortex_description's gen3 URDF
@@ -90,7 +95,7 @@ GEN3_SPEED_LIMITS = (1.3963,) * 4 + (1.2218,) * 3  # rad/s, joints 1-7 (80 / 70 
 GEN3_ARM_MASS = 8.1879  # kg, sum of Gen3 link masses in assets/kinova_gen3_2f85.xml
 GRIPPER_MASS = 0.897    # kg, 2F-85 base + two fingers
 BACKPACK_MASS = 1.0     # kg, assets/sl_backpack.xml
-SL_BARE_MASS = BACKPACK_MASS + 2 * (GEN3_ARM_MASS + GRIPPER_MASS)  # kg, ~19.2 (no held load)
+SL_BARE_MASS = BACKPACK_MASS + TWO_ARMS.n_arms * (GEN3_ARM_MASS + GRIPPER_MASS)  # kg, ~19.2 (no held load)
 SL_MASS_MAX = 40.0      # kg, largest supported backpack-system mass (curriculum tops out at 30)
 LOAD_RADIUS = 0.035     # m, radius of the held-load sphere (its inertia is 2/5 m r^2)
 

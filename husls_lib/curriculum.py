@@ -96,7 +96,7 @@ def sample_task(cfg: CurriculumConfig, global_steps, key):
 
 
 def pose_table() -> np.ndarray:
-    """(P, 14) rad: both arms' joint targets for each pose in ``POSE_NAMES``."""
+    """(P, 14) rad: the thesis backpack's arm targets for each pose in ``POSE_NAMES``."""
     from husls_lib.robot import arm_pose
 
     return np.stack([arm_pose(p) for p in POSE_NAMES])
@@ -114,7 +114,7 @@ def schedule_table(cfg: CurriculumConfig) -> list[dict]:
 @dataclasses.dataclass(frozen=True)
 class ArmMotionConfig:
     """Smooth random SL arm motion around the episode's pose: the thesis's "dynamic poses of
-    the SLs" (our reading; the thesis trains on static poses only). Each of the 14 arm joints
+    the SLs" (our reading; the thesis trains on static poses only). Each SL arm joint
     gets its own sine per episode, so the two arms move differently (asymmetric):
     ``offset_j(t) = a_j sin(2 pi f_j t + phi_j)``, a_j ~ U(0, max_amplitude),
     f_j ~ U(freq_range), phi_j ~ U(0, 2 pi)."""
@@ -141,7 +141,7 @@ class ArmMotionConfig:
         return self
 
 
-def sample_arm_motion(cfg: ArmMotionConfig, stage, key, n_joints: int = 14) -> dict:
+def sample_arm_motion(cfg: ArmMotionConfig, stage, key, n_joints: int = len(C.SL_ARM_JOINTS)) -> dict:
     """Per-episode sine parameters (JAX): ``arm_amp`` (n,) rad, ``arm_freq`` (n,) Hz,
     ``arm_phase`` (n,) rad; amplitudes are 0 before ``cfg.from_stage`` (0-based ``stage``)
     and in the ``1 - probability`` share of episodes without motion; in the ``corner_share`` of

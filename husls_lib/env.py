@@ -3,7 +3,7 @@
 :class:`WalkEnv` implements brax's ``Env`` interface (``reset``/``step`` on a ``State``)
 with MJX physics. The policy controls H1's 10 leg joints and the torso through the
 model's position servos: ``target = q_ref(t+1) + action_scale * action`` (reference plus
-residual; gains are H1's, see docs/methods.md). In the ``sl`` variant the 14 arm servos hold the
+residual; gains are H1's, see docs/methods.md). In the ``sl`` variant the SL arm servos hold the
 episode's curriculum pose; the SL mass and pose are per-environment task parameters
 T_i = (m_i, p_i) sampled at every reset from the curriculum, so a stage change never
 re-compiles anything.

@@ -43,11 +43,12 @@ from husls_lib import paths as P
 from husls_lib import policy_files as PF
 from husls_lib import quat as Q
 from husls_lib import reward as RW
+from husls_lib import scenario_table as ST
 from husls_lib import writes as W
 from husls_lib.fast import pick
 
 EVAL_NAME, VIDEO_NAME = "evaluation.json", "walk.mp4"
-IMITATION_TERMS = ("joint_pos", "joint_vel", "site_pos", "site_quat", "site_vel")
+IMITATION_TERMS = RW.IMITATION_TERMS  # the reward table's imitation rows
 # Leg joint RMS error (rad) of the shipped baseline policy over 100 x 10 s episodes
 # (data/policies/baseline/evaluation.json, `python -m husls_lib.evaluate --policy
 # data/policies/baseline`); the bar allows 1.5x it. tests/test_evaluate.py checks the file.
@@ -119,19 +120,11 @@ class EvalConfig:
 # physics -> (env backend, full contacts): "training" is the bar's; the others are reported
 PHYSICS: dict[str, tuple[str, bool]] = {"training": ("native", False), "mjx": ("mjx", False),
                                         "full_contact": ("native", True)}
-# condition -> (variant, pose, arms): arms None (held), "random" (EvalConfig.arm_motion),
-# "corner" (EvalConfig.arm_corner), "push" (held arms, EvalConfig.push) or a balancer gain factor
-CONDITIONS: dict[str, tuple] = {
-    "baseline": ("baseline", "neutral", None),
-    "static_reach": ("sl", "static_reach", None),
-    "neutral": ("sl", "neutral", None),
-    "random_arms": ("sl", "neutral", "random"),
-    "balancer": ("sl", "neutral", 1.0),
-    "balancer_4x": ("sl", "neutral", 4.0),
-    "arm_corner": ("sl", "neutral", "corner"),
-    "push_lateral": ("sl", "neutral", "push"),
-}
-ENVELOPE = ("arm_corner", "push_lateral")  # judged on survival only (EvalConfig.envelope_survival_bar)
+# condition -> (variant, pose, arms), from the bar's table (husls_lib.scenario_table.BAR_CONDITIONS):
+# arms None (held), "random" (EvalConfig.arm_motion), "corner" (EvalConfig.arm_corner), "push"
+# (held arms, EvalConfig.push) or a balancer gain factor
+CONDITIONS: dict[str, tuple] = {k: (c.variant, c.pose, c.arms) for k, c in ST.BAR_CONDITIONS.items()}
+ENVELOPE = tuple(k for k, c in ST.BAR_CONDITIONS.items() if c.envelope)  # judged on survival only
 
 
 def conditions_for(variant: str, cfg: EvalConfig = EvalConfig()) -> list[str]:

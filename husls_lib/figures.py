@@ -19,15 +19,14 @@ from pathlib import Path
 
 import numpy as np
 
+from husls_lib import constants as C
 from husls_lib import metrics as M
 from husls_lib import paths as P
+from husls_lib import scenario_table as ST
 
-COLOURS = {"baseline": "tab:blue", "static_reach": "tab:red", "static_reach_balanced": "tab:orange",
-           "neutral": "tab:purple", "neutral_balanced": "tab:green"}
-# plot labels of the scenario cells (husls_lib.scenarios.SCENARIO_TABLE; the thesis's names in brackets)
-LABELS = {"baseline": "Baseline walking", "static_reach": "Reach, balancer off (static)",
-          "static_reach_balanced": "Reach, balancer on", "neutral": "Neutral, balancer off",
-          "neutral_balanced": "Neutral, balancer on (dynamic)"}
+# plot colours and labels of the scenario cells (their table, husls_lib.scenario_table)
+COLOURS = {k: s.colour for k, s in ST.SCENARIO_TABLE.items()}
+LABELS = {k: s.label for k, s in ST.SCENARIO_TABLE.items()}
 FIGURES_DIR = P.FIGURES_DIR
 
 
@@ -132,7 +131,7 @@ def com_cos_distance_time(results: dict, seed_index: int = 0, path=None):
     return fig
 
 
-def stability_analysis(results: dict, dt: float = 0.02, path=None):
+def stability_analysis(results: dict, dt: float = C.CONTROL_DT, path=None):
     """Left: GCSM boxplot per scenario (means as diamonds). Right: averaged time-normalised
     recovery cycle (mean +- s.d.) from peak instability to peak. The caption under the axes
     says what each mark is."""
@@ -205,10 +204,9 @@ def grf_phase_plane(results: dict, path=None):
     return fig
 
 
-def sl_joint_angles(result: dict, dt: float = 0.02, joints=(1, 3, 8, 10), path=None):
+def sl_joint_angles(result: dict, dt: float = C.CONTROL_DT, joints=(1, 3, 8, 10), path=None):
     """SL joint angles time-locked to the gait cycle (CoM-CoS peak to peak), mean +- s.d.
-    ``joints`` index the 14 SL joints (left arm 0-6, right arm 7-13)."""
-    from husls_lib import constants as C
+    ``joints`` index the SL joints (``constants.SL_ARM_JOINTS``: left arm 0-6, right arm 7-13)."""
 
     plt = _plt()
     if np.isnan(result["sl_q"]).all():
@@ -334,7 +332,6 @@ def robot_overview(path=None, size: int = 360):
     """The composite robot (``sl`` variant) from the front, side and back, and its arm poses
     from the side: what notebook 01 builds, as one figure (``python -m husls_lib.robot
     --render runs/robot`` and ``python -m husls_lib.ship figure runs/robot robot``). ``size``: px per image."""
-    import husls_lib.constants as C
     from husls_lib.robot import build_robot, render
 
     plt = _plt()
@@ -361,7 +358,6 @@ def robot_overview(path=None, size: int = 360):
 def reference_cycle(ref, path=None):
     """One gait cycle of a walking reference (:class:`husls_lib.reference.Reference`): leg joint
     angles over the phase with the double-support phases shaded, and the CoM's lateral sway."""
-    import husls_lib.constants as C
 
     plt = _plt()
     phase = np.arange(ref.n_frames) / ref.n_frames

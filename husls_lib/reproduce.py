@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from husls_lib import constants as C
 from husls_lib import commands as CM
 from husls_lib import metrics as M
 from husls_lib import paths as P
@@ -86,7 +87,7 @@ def mass_file(cell: str, mass: float) -> str:
     return f"{cell}_{mass:g}kg.npz"
 
 
-def mass_effects(results: dict, mass_results: dict, dt: float = 0.02, level: float = 0.95) -> list[dict]:
+def mass_effects(results: dict, mass_results: dict, dt: float = C.CONTROL_DT, level: float = 0.95) -> list[dict]:
     """The balancer's effect (neutral_balanced - neutral, Hodges-Lehmann [CI], Wilcoxon) on
     :data:`MASS_METRICS` per SL mass: the table's cells at their mass and ``mass_results``
     ({mass: {cell: result}}) at the others. DTW is against the same seed's baseline. Exploratory:
@@ -154,7 +155,7 @@ def per_trial_grf_error(result: dict) -> np.ndarray:
     return np.asarray(out)
 
 
-def per_trial_metrics(results: dict, dt: float = 0.02) -> dict:
+def per_trial_metrics(results: dict, dt: float = C.CONTROL_DT) -> dict:
     """{metric: {cell: (trials,) values}} for :data:`DECLARED_METRICS` (DTW needs the baseline)."""
     if "baseline" not in results:
         raise ValueError(f"results lack the baseline scenario; have {sorted(results)}")
@@ -393,7 +394,7 @@ def _effect(c: dict) -> str:
     return _num(c["effect"]) + ci
 
 
-def results_tables(results: dict, dt: float = 0.02, alpha: float = 0.05) -> dict:
+def results_tables(results: dict, dt: float = C.CONTROL_DT, alpha: float = 0.05) -> dict:
     """Everything the results table shows: per-cell summaries, contrasts, verdicts, pooled GRF
     fits with their dropped flight samples, falls."""
     from husls_lib.scenarios import SCENARIO_TABLE

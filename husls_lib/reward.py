@@ -17,6 +17,7 @@ a term value near 0.5, i.e. the exponential still has slope there. All functions
 from __future__ import annotations
 
 import dataclasses
+from typing import Callable
 
 import numpy as np
 
@@ -69,10 +70,6 @@ def locomujoco_config(**overrides) -> RewardConfig:
     return RewardConfig(kernel="mean", **{**LOCOMUJOCO_ALPHAS, **overrides}).validated()
 
 
-TERMS: tuple[str, ...] = ("joint_pos", "joint_vel", "site_pos", "site_quat", "site_vel", "root",
-                          "survival", "fall")  # names of the weighted terms, log order
-
-
 def kernel(sq_err, alpha, xp=np):
     """exp(-alpha * squared error): 1 for perfect tracking."""
     return xp.exp(-alpha * sq_err)
@@ -114,26 +111,52 @@ def root_term(yaw, yaw_ref, v_xy, v_xy_ref, alpha_yaw, alpha_vel, xp=np):
     return kernel(dyaw ** 2, alpha_yaw, xp) * kernel(xp.sum((v_xy - v_xy_ref) ** 2, axis=-1), alpha_vel, xp)
 
 
+@dataclasses.dataclass(frozen=True)
+class RewardTerm:
+    """One row of the reward: its weight is ``RewardConfig.w_<name>`` (and its width, if any,
+    ``alpha_<name>``); the training log has a column ``term_<name>``; ``imitation`` terms are
+    reported per condition by the walking bar (husls_lib.evaluate)."""
+
+    name: str          # term name
+    value: Callable    # (sim, ref, fell, cfg, xp) -> unweighted value (...,)
+    imitation: bool    # an imitation (tracking) term
+    sign: float = 1.0  # +1 a reward, -1 a penalty
+
+
+def _root(s, r, fell, c, xp):
+    return root_term(s["root_yaw"], r["root_yaw"], s["root_vel"], r["root_vel"], c.alpha_root_yaw, c.alpha_root_vel, xp)
+
+
+# the reward's terms, in log order (sum order of :func:`total`); a new term = a row, its function
+# and its w_/alpha_ fields in RewardConfig
+REWARD_TERMS: tuple[RewardTerm, ...] = (
+    RewardTerm("joint_pos", lambda s, r, f, c, xp: joint_pos_term(s["joint_pos"], r["joint_pos"], c.alpha_joint_pos,
+                                                                  xp, c.kernel), True),
+    RewardTerm("joint_vel", lambda s, r, f, c, xp: joint_vel_term(s["joint_vel"], r["joint_vel"], c.alpha_joint_vel,
+                                                                  xp, c.kernel), True),
+    RewardTerm("site_pos", lambda s, r, f, c, xp: site_pos_term(s["site_pos"], r["site_pos"], c.alpha_site_pos,
+                                                                xp, c.kernel), True),
+    RewardTerm("site_quat", lambda s, r, f, c, xp: site_quat_term(s["site_quat"], r["site_quat"], c.alpha_site_quat,
+                                                                  xp, c.kernel), True),
+    RewardTerm("site_vel", lambda s, r, f, c, xp: site_vel_term(s["site_vel"], r["site_vel"], c.alpha_site_vel,
+                                                                xp, c.kernel), True),
+    RewardTerm("root", _root, False),  # ours (w_root = 0: off, as in the thesis)
+    RewardTerm("survival", lambda s, r, fell, c, xp: 1.0 - fell, False),
+    RewardTerm("fall", lambda s, r, fell, c, xp: fell, False, sign=-1.0),
+)
+TERMS: tuple[str, ...] = tuple(t.name for t in REWARD_TERMS)  # names of the weighted terms, log order
+IMITATION_TERMS: tuple[str, ...] = tuple(t.name for t in REWARD_TERMS if t.imitation)
+
+
 def reward_terms(sim: dict, ref: dict, fell, cfg: RewardConfig = RewardConfig(), xp=np) -> dict:
-    """Every weighted term (name -> value) of one step; their sum is the reward.
+    """Every weighted term (name -> value) of one step, :data:`REWARD_TERMS` in order; their
+    sum is the reward (Eq. imitation reward).
 
     ``sim`` and ``ref`` hold ``joint_pos``, ``joint_vel``, ``site_pos``, ``site_quat``,
     ``site_vel``, ``root_yaw`` (rad) and ``root_vel`` (world xy, m/s); ``fell`` is 1.0 on
     the step the robot falls, else 0.0.
     """
-    alive = 1.0 - fell
-    k = cfg.kernel
-    return {
-        "root": cfg.w_root * root_term(sim["root_yaw"], ref["root_yaw"], sim["root_vel"], ref["root_vel"],
-                                       cfg.alpha_root_yaw, cfg.alpha_root_vel, xp),
-        "joint_pos": cfg.w_joint_pos * joint_pos_term(sim["joint_pos"], ref["joint_pos"], cfg.alpha_joint_pos, xp, k),
-        "joint_vel": cfg.w_joint_vel * joint_vel_term(sim["joint_vel"], ref["joint_vel"], cfg.alpha_joint_vel, xp, k),
-        "site_pos": cfg.w_site_pos * site_pos_term(sim["site_pos"], ref["site_pos"], cfg.alpha_site_pos, xp, k),
-        "site_quat": cfg.w_site_quat * site_quat_term(sim["site_quat"], ref["site_quat"], cfg.alpha_site_quat, xp, k),
-        "site_vel": cfg.w_site_vel * site_vel_term(sim["site_vel"], ref["site_vel"], cfg.alpha_site_vel, xp, k),
-        "survival": cfg.w_survival * alive,
-        "fall": -cfg.w_fall * fell,
-    }
+    return {t.name: t.sign * getattr(cfg, f"w_{t.name}") * t.value(sim, ref, fell, cfg, xp) for t in REWARD_TERMS}
 
 
 def total(terms: dict):

@@ -115,7 +115,7 @@ class ScenarioTask(control.Task):
 def make(scenario: str, cfg: S.ScenarioConfig = S.ScenarioConfig(), seeds=None, arm_hook=None) -> control.Environment:
     """The ``dm_env.Environment`` of ``scenario`` (:data:`husls_lib.scenarios.SCENARIOS`) with
     ``cfg``'s cell settings and duration; ``seeds`` (default ``cfg.seeds``) cycle over episodes;
-    ``arm_hook(trial) -> (14,) rad`` as in :func:`husls_lib.scenarios.run_trial`."""
+    ``arm_hook(trial) -> (n,) rad`` as in :func:`husls_lib.scenarios.run_trial`."""
     task = ScenarioTask(scenario, cfg, seeds, arm_hook)
     physics = ScenarioPhysics.from_model(dm_wrapper.MjModel(task.cell.robot.model))
     substeps = int(round(C.CONTROL_DT / task.cell.robot.model.opt.timestep))

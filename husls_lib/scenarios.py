@@ -39,6 +39,7 @@ from husls_lib import balancers as BL
 from husls_lib import commands as CM
 from husls_lib import constants as C
 from husls_lib import paths as P
+from husls_lib import scenario_table as ST
 from husls_lib import policy_files as PF
 from husls_lib import writes as W
 from husls_lib.native import diverged, imitation_site_ids, readings
@@ -47,42 +48,11 @@ from husls_lib.robot import arm_pose, build_robot
 from husls_lib.task import WalkTask
 
 
-@dataclasses.dataclass(frozen=True)
-class Scenario:
-    """One cell of the study."""
-
-    variant: str            # "baseline" (H1 alone) or "sl"
-    pose: str               # SL arm pose (constants.POSE_NAMES); the balancer's base pose when on
-    policy: str             # shipped policy folder under data/policies
-    balancer: bool          # the high-level balancer drives the arms (ScenarioConfig.balance)
-    sl_mass: float          # kg, backpack-system mass (0: no SLs)
-    thesis: str | None      # the thesis's name for this cell (None: a control cell we add)
-    label: str              # plot label
-
-
-SCENARIO_TABLE: dict[str, Scenario] = {
-    "baseline": Scenario("baseline", "neutral", "baseline", False, 0.0, "baseline", "Baseline walking"),
-    "static_reach": Scenario("sl", "static_reach", "curriculum", False, 25.0, "static",
-                             "Reach, balancer off (thesis: static payload)"),
-    "static_reach_balanced": Scenario("sl", "static_reach", "curriculum", True, 25.0, None,
-                                      "Reach, balancer on"),
-    "neutral": Scenario("sl", "neutral", "curriculum", False, 25.0, None, "Neutral, balancer off"),
-    "neutral_balanced": Scenario("sl", "neutral", "curriculum", True, 25.0, "dynamic",
-                                 "Neutral, balancer on (thesis: dynamic balancing)"),
-}
-SCENARIOS: tuple[str, ...] = tuple(SCENARIO_TABLE)
-THESIS_SCENARIOS: dict[str, str] = {s.thesis: k for k, s in SCENARIO_TABLE.items() if s.thesis}
+# the cell table lives in the light module husls_lib.scenario_table (figures and docs read it too)
+Scenario, SCENARIO_TABLE, SCENARIOS = ST.Scenario, ST.SCENARIO_TABLE, ST.SCENARIOS
+THESIS_SCENARIOS, get_scenario = ST.THESIS_SCENARIOS, ST.get_scenario
 RESULTS_DIR = P.RESULTS_DIR        # shipped results
 RUNS_RESULTS_DIR = P.RUNS_DIR / "results"  # default output
-
-
-def get_scenario(name: str) -> Scenario:
-    """The table row of ``name``; ``ValueError`` naming the allowed names (the thesis's
-    ``static``/``dynamic`` are cells ``static_reach``/``neutral_balanced``)."""
-    if name not in SCENARIO_TABLE:
-        hint = f" (the thesis's {name!r} is {THESIS_SCENARIOS[name]!r})" if name in THESIS_SCENARIOS else ""
-        raise ValueError(f"unknown scenario {name!r}{hint}; allowed: {list(SCENARIOS)}")
-    return SCENARIO_TABLE[name]
 
 
 FIELDS = ("time", "com", "cos", "d_xy", "phase", "contact", "grf_z", "base_pos", "base_quat",
@@ -232,7 +202,7 @@ class LimitMonitor:
         m = robot.model
         self.model, self.arm = m, robot.idx.qvel_arm
         self.torque_limit = np.abs(m.actuator_forcerange[:, 1])
-        self.speed_limit = np.tile(np.asarray(C.GEN3_SPEED_LIMITS), len(self.arm) // 7)
+        self.speed_limit = np.tile(np.asarray(C.GEN3_SPEED_LIMITS), robot.backpack.n_arms if robot.has_sl else 0)
         self.report = {"torque_ratio_peak": np.zeros(m.nu), "torque_violation_steps": np.zeros(m.nu, int),
                        "speed_ratio_peak": np.zeros(len(self.arm)),
                        "speed_violation_steps": np.zeros(len(self.arm), int)}
@@ -250,16 +220,17 @@ class LimitMonitor:
             r["speed_violation_steps"] += sr > 1
 
 
-def empty_record(n: int, model) -> dict:
-    """The per-step arrays of :func:`run_trial` for ``n`` control steps, all NaN / unset."""
+def empty_record(n: int, model, n_arm: int = len(C.SL_ARM_JOINTS)) -> dict:
+    """The per-step arrays of :func:`run_trial` for ``n`` control steps, all NaN / unset;
+    ``n_arm`` SL joint columns (the thesis backpack's 14 also for the baseline, NaN there)."""
     nan = np.nan
     return {"time": np.full(n, nan), "com": np.full((n, 3), nan), "cos": np.full((n, 3), nan),
             "d_xy": np.full((n, 2), nan), "phase": np.full(n, -1), "contact": np.zeros((n, 2), bool),
             "grf_z": np.full((n, 2), nan), "base_pos": np.full((n, 3), nan),
-            "base_quat": np.full((n, 4), nan), "sl_q": np.full((n, 14), nan),
-            "sl_tau": np.full((n, 14), nan), "tau": np.full((n, model.nu), nan),
+            "base_quat": np.full((n, 4), nan), "sl_q": np.full((n, n_arm), nan),
+            "sl_tau": np.full((n, n_arm), nan), "tau": np.full((n, model.nu), nan),
             "qpos": np.full((n, model.nq), nan), "qvel": np.full((n, model.nv), nan),
-            "d_cmd": np.full((n, 2), nan), "sl_target": np.full((n, 14), nan),
+            "d_cmd": np.full((n, 2), nan), "sl_target": np.full((n, n_arm), nan),
             "valid": np.zeros(n, bool)}
 
 
@@ -289,7 +260,7 @@ class Trial:
 
     Each :meth:`step`: the policy sees the walking task's observation and sets the legs'
     targets (:meth:`WalkTask.ctrl`: reference plus residual); an arm hook (``arm_hook(trial)
-    -> (14,) rad``, or None: hold; the balancer's :func:`balancer_hook` when the scenario has
+    -> (n,) rad``, or None: hold; the balancer's :func:`balancer_hook` when the scenario has
     it on) sets the arms'; physics runs 5 substeps with the estimator at each; the new balance
     error is masked / filtered by the balancer's settings; a fall, a diverged state or a
     non-finite action ends the trial (``done``, ``fall_step``).
@@ -366,20 +337,20 @@ class Trial:
 def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioConfig(),
               _setup_cache=None, arm_hook=None) -> dict:
     """One trial. ``policy``: obs -> action (e.g. ``husls_lib.train.load_policy``);
-    ``arm_hook(trial) -> (14,) rad``: the arms' targets at each control step (None: the cell's
+    ``arm_hook(trial) -> (n,) rad`` (n = 7 per arm): the arms' targets at each control step (None: the cell's
     own, i.e. hold, or the balancer in the balanced cells; see :class:`Trial`).
 
     Returns per-control-step arrays (T = duration / 20 ms): ``time`` (T,) s, ``com`` (T, 3),
     ``cos`` (T, 3), ``d_xy`` (T, 2) m, ``phase`` (T,) contact phase, ``contact`` (T, 2),
     ``grf_z`` (T, 2) N, ``base_pos`` (T, 3), ``base_quat`` (T, 4), ``sl_q`` / ``sl_tau`` /
-    ``sl_target`` (T, 14) rad / N m / rad (NaN for baseline), ``d_cmd`` (T, 2) m the error the
+    ``sl_target`` (T, n) rad / N m / rad (NaN for baseline), ``d_cmd`` (T, 2) m the error the
     balancer acted on next, ``tau`` (T, nu) N m, ``qpos`` (T, nq), ``qvel`` (T, nv),
     ``valid`` (T,), and ``fell``, ``fall_step`` (-1 if it did not fall), ``start_frame``, and the
     hardware-limit report (:class:`LimitMonitor`, :data:`LIMIT_FIELDS`).
     """
     trial = Trial(scenario, policy, seed, cfg, _setup_cache, arm_hook)
     n = int(round(cfg.duration / C.CONTROL_DT))
-    rec = empty_record(n, trial.robot.model)
+    rec = empty_record(n, trial.robot.model, len(trial.robot.idx.qpos_arm) or len(C.SL_ARM_JOINTS))
     for i in range(n):
         est = trial.step()
         if est is None:
@@ -423,7 +394,7 @@ def run_scenario(scenario: str, policy, cfg: ScenarioConfig = ScenarioConfig(),
     out["fell"] = np.array([t["fell"] for t in trials])
     out["fall_step"] = np.array([t["fall_step"] for t in trials])
     out["start_frame"] = np.array([t["start_frame"] for t in trials])
-    out.update({k: np.stack([t[k] for t in trials]) for k in LIMIT_FIELDS})  # (seeds, nu) / (seeds, 14)
+    out.update({k: np.stack([t[k] for t in trials]) for k in LIMIT_FIELDS})  # (seeds, nu) / (seeds, n)
     out["seeds"] = np.asarray(cfg.seeds)
     robot, pose, balancer = built[1], built[2], built[3]
     out["body_weight"] = np.asarray(B.body_weight(robot.model))

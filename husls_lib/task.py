@@ -16,6 +16,7 @@ below is generated from it, and so is :func:`observation_size`):
 from __future__ import annotations
 
 import dataclasses
+from typing import Callable, NamedTuple
 
 import numpy as np
 
@@ -28,33 +29,108 @@ ACTION_SCALE = 0.3  # rad per unit action (residual on the reference)
 FALL_HEIGHT = 0.6   # m, pelvis height below which the robot has fallen
 FALL_TILT = 0.8     # rad, pelvis tilt from vertical counted as a fall
 
+SL_MASS_OBS_SCALE = 30.0  # kg: the SL mass enters the observation divided by this
+
+
+class ObsInputs(NamedTuple):
+    """What an observation block reads: readings ``qpos`` (nq,) and ``qvel`` (nv,), the
+    reference frame ``k``, the previous action (11,) and the SL mass (kg)."""
+
+    qpos: object
+    qvel: object
+    k: object
+    last_action: object
+    sl_mass: object
+
+
+# one function per block: (task, ObsInputs, xp) -> (size,)
+def _pelvis_height(t, s, xp):
+    return s.qpos[2:3]
+
+
+def _gravity_in_pelvis(t, s, xp):
+    return Q.rotate(Q.conj(s.qpos[3:7], xp), xp.asarray([0.0, 0.0, -1.0]), xp)
+
+
+def _pelvis_linear_velocity(t, s, xp):
+    return Q.rotate(Q.conj(s.qpos[3:7], xp), s.qvel[0:3], xp)
+
+
+def _pelvis_angular_velocity(t, s, xp):
+    return s.qvel[3:6]
+
+
+def _joint_angles(t, s, xp):
+    return s.qpos[t.ix["jq"]]
+
+
+def _joint_velocities(t, s, xp):
+    return s.qvel[t.ix["jv"]]
+
+
+def _reference_error(t, s, xp):
+    return t.reference.frame(s.k + 1, xp=xp)["qpos"][7:] - s.qpos[t.ix["jq"]]
+
+
+def _root_reference_error(t, s, xp):
+    ref_root = t.reference.frame(s.k, xp=xp)["qpos"][:7]
+    yaw = Q.to_euler_xyz(s.qpos[3:7], xp)[2]
+    dyaw = Q.to_euler_xyz(ref_root[3:7], xp)[2] - yaw
+    dx, dy = ref_root[0] - s.qpos[0], ref_root[1] - s.qpos[1]
+    return xp.stack([xp.cos(yaw) * dx + xp.sin(yaw) * dy, -xp.sin(yaw) * dx + xp.cos(yaw) * dy,
+                     xp.arctan2(xp.sin(dyaw), xp.cos(dyaw))])
+
+
+def _phase(t, s, xp):
+    n = t.reference.n_frames
+    phase = 2 * np.pi * (s.k % n) / n
+    return xp.stack([xp.sin(phase), xp.cos(phase)])
+
+
+def _last_action(t, s, xp):
+    return xp.asarray(s.last_action)
+
+
+def _sl_arm_angles(t, s, xp):
+    return s.qpos[t.ix["q_arm"]]
+
+
+def _sl_arm_velocities(t, s, xp):
+    return s.qvel[t.ix["v_arm"]]
+
+
+def _sl_mass(t, s, xp):
+    return xp.reshape(xp.asarray(s.sl_mass) / SL_MASS_OBS_SCALE, (1,))
+
+
 @dataclasses.dataclass(frozen=True)
 class ObsBlock:
-    """One block of the observation vector."""
+    """One block of the observation vector: :meth:`WalkTask.observe` concatenates ``read``'s
+    outputs in table order."""
 
     name: str       # block name
     size: int       # number of values
     content: str    # units and frame
+    read: Callable  # (task, ObsInputs, xp) -> (size,)
     sl_only: bool = False  # present in the ``sl`` variant only
 
 
 OBSERVATION_BLOCKS: tuple[ObsBlock, ...] = (
-    ObsBlock("pelvis height", 1, "m"),
-    ObsBlock("gravity in pelvis", 3, "unit vector, pelvis frame"),
-    ObsBlock("pelvis linear velocity", 3, "m/s, pelvis frame"),
-    ObsBlock("pelvis angular velocity", 3, "rad/s, pelvis frame"),
-    ObsBlock("joint angles", len(C.H1_POLICY_JOINTS), "rad, legs + torso"),
-    ObsBlock("joint velocities", len(C.H1_POLICY_JOINTS), "rad/s"),
-    ObsBlock("reference error", len(C.H1_POLICY_JOINTS), "rad, q_ref(t+1) - q"),
+    ObsBlock("pelvis height", 1, "m", _pelvis_height),
+    ObsBlock("gravity in pelvis", 3, "unit vector, pelvis frame", _gravity_in_pelvis),
+    ObsBlock("pelvis linear velocity", 3, "m/s, pelvis frame", _pelvis_linear_velocity),
+    ObsBlock("pelvis angular velocity", 3, "rad/s, pelvis frame", _pelvis_angular_velocity),
+    ObsBlock("joint angles", len(C.H1_POLICY_JOINTS), "rad, legs + torso", _joint_angles),
+    ObsBlock("joint velocities", len(C.H1_POLICY_JOINTS), "rad/s", _joint_velocities),
+    ObsBlock("reference error", len(C.H1_POLICY_JOINTS), "rad, q_ref(t+1) - q", _reference_error),
     ObsBlock("root reference error", 3, "m, m, rad: reference root minus root, x/y in the root's "
-             "heading frame, heading difference wrapped"),
-    ObsBlock("phase", 2, "sin, cos of the gait-cycle phase"),
-    ObsBlock("last action", len(C.H1_POLICY_JOINTS), "policy output of the previous step"),
-    ObsBlock("SL arm angles", len(C.SL_ARM_JOINTS), "rad", sl_only=True),
-    ObsBlock("SL arm velocities", len(C.SL_ARM_JOINTS), "rad/s", sl_only=True),
-    ObsBlock("SL mass", 1, "kg / SL_MASS_OBS_SCALE", sl_only=True),
+             "heading frame, heading difference wrapped", _root_reference_error),
+    ObsBlock("phase", 2, "sin, cos of the gait-cycle phase", _phase),
+    ObsBlock("last action", len(C.H1_POLICY_JOINTS), "policy output of the previous step", _last_action),
+    ObsBlock("SL arm angles", len(C.SL_ARM_JOINTS), "rad", _sl_arm_angles, sl_only=True),
+    ObsBlock("SL arm velocities", len(C.SL_ARM_JOINTS), "rad/s", _sl_arm_velocities, sl_only=True),
+    ObsBlock("SL mass", 1, "kg / SL_MASS_OBS_SCALE", _sl_mass, sl_only=True),
 )
-SL_MASS_OBS_SCALE = 30.0  # kg: the SL mass enters the observation divided by this
 
 
 def observation_blocks(variant: str) -> list[ObsBlock]:
@@ -170,25 +246,8 @@ class WalkTask:
     def observe(self, r: dict, k, last_action, sl_mass, xp=np):
         """The observation (:data:`OBSERVATION_BLOCKS`) of readings ``r`` (qpos (nq,), qvel
         (nv,)) at reference frame ``k``, with the previous action (11,) and the SL mass kg."""
-        qpos, qvel = r["qpos"], r["qvel"]
-        inv = Q.conj(qpos[3:7], xp)
-        n = self.reference.n_frames
-        phase = 2 * np.pi * (k % n) / n
-        q_next = self.reference.frame(k + 1, xp=xp)["qpos"][7:]
-        ref_root = self.reference.frame(k, xp=xp)["qpos"][:7]
-        jq, jv = self.ix["jq"], self.ix["jv"]
-        yaw = Q.to_euler_xyz(qpos[3:7], xp)[2]
-        dyaw = Q.to_euler_xyz(ref_root[3:7], xp)[2] - yaw
-        dx, dy = ref_root[0] - qpos[0], ref_root[1] - qpos[1]
-        root_err = xp.stack([xp.cos(yaw) * dx + xp.sin(yaw) * dy, -xp.sin(yaw) * dx + xp.cos(yaw) * dy,
-                             xp.arctan2(xp.sin(dyaw), xp.cos(dyaw))])
-        parts = [qpos[2:3], Q.rotate(inv, xp.asarray([0.0, 0.0, -1.0]), xp),
-                 Q.rotate(inv, qvel[0:3], xp), qvel[3:6], qpos[jq], qvel[jv], q_next - qpos[jq], root_err,
-                 xp.stack([xp.sin(phase), xp.cos(phase)]), xp.asarray(last_action)]
-        if self.has_sl:
-            parts += [qpos[self.ix["q_arm"]], qvel[self.ix["v_arm"]],
-                      xp.reshape(xp.asarray(sl_mass) / SL_MASS_OBS_SCALE, (1,))]
-        return xp.concatenate(parts)
+        s = ObsInputs(r["qpos"], r["qvel"], k, last_action, sl_mass)
+        return xp.concatenate([b.read(self, s, xp) for b in observation_blocks(self.variant)])
 
     def features(self, r: dict, prev_site_pos, xp=np) -> dict:
         """Imitation features of the simulated readings ``r`` (what the reward compares);

@@ -32,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
+from husls_lib import constants as C
 from husls_lib import commands as CM
 from husls_lib import paths as P
 
@@ -107,7 +108,7 @@ class Recorder:
                    body_weight=np.asarray(B.body_weight(trial.robot.model)))
         sc = S.get_scenario(trial.scenario)
         out["meta"] = {"scenario": trial.scenario, "pose": trial.pose, "thesis_name": sc.thesis,
-                       "duration_s": len(self.rows) * 0.02, "sl_mass_kg": trial.mass, "control_dt_s": 0.02,
+                       "duration_s": len(self.rows) * C.CONTROL_DT, "sl_mass_kg": trial.mass, "control_dt_s": C.CONTROL_DT,
                        "seeds": [trial.seed], "recorded_streams": sorted(self.on),
                        "balancer": None if trial.balancer is None else dataclasses.asdict(trial.cfg.balance),
                        "actuators": [trial.robot.model.actuator(i).name for i in range(trial.robot.model.nu)]}
@@ -118,14 +119,14 @@ def step_row(trial, est) -> dict:
     """One recorded control step of ``trial`` (the fields of :func:`husls_lib.scenarios.run_trial`)."""
     from husls_lib import scenarios as S
 
-    rec = S.empty_record(1, trial.robot.model)
+    rec = S.empty_record(1, trial.robot.model, len(trial.robot.idx.qpos_arm) or len(C.SL_ARM_JOINTS))
     S.record_step(rec, 0, trial.robot, trial.data, est, trial.d_cmd)
     return {k: v[0] for k, v in rec.items()}
 
 
 def record_headless(trial, recorder: Recorder, seconds: float) -> dict:
     """Step ``trial`` for ``seconds`` (or until it ends) recording into ``recorder``."""
-    for _ in range(int(round(seconds / 0.02))):
+    for _ in range(int(round(seconds / C.CONTROL_DT))):
         est = trial.step()
         if est is None:
             break
@@ -166,7 +167,7 @@ def run_viewer(trial, recorder: Recorder, out: Path) -> None:
             if hasattr(viewer, "set_texts"):
                 viewer.set_texts((None, None, recorder.status(), "C T F D A: record  R: reset  P: pause"))
             viewer.sync()
-            time.sleep(max(0.0, 0.02 - (time.time() - t0)))
+            time.sleep(max(0.0, C.CONTROL_DT - (time.time() - t0)))
     if recorder.rows:
         S.save_results(recorder.result(trial), out)
         print(f"recording ({len(recorder.rows)} steps) -> {out}")

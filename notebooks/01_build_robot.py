@@ -75,14 +75,17 @@ for name in C.H1_POLICY_JOINTS:         # 2. legs + torso: position servos with 
     key = R.joint_key(name)
     spec.actuator(name).set_to_position(kp=C.H1_KP[key], kv=C.H1_KD[key])
 pack = mujoco.MjSpec.from_file(str(R.ASSETS_DIR / "sl_backpack.xml"))
-spec.attach(pack, prefix="sl_", frame=spec.body(C.TORSO_BODY).add_frame())  # 3. backpack on the torso
-for side in C.SL_SIDES:                 # 4. a Gen3 + 2F-85 on each mount; the left one is the mirror image
+backpack = C.SL_BACKPACK                # 3. the declared arms (husls_lib.backpack.TWO_ARMS): a mount site each
+for m in backpack.mounts:
+    pack.body("backpack").add_site(name=f"mount_{m.name}", pos=list(m.pos), quat=list(m.quat), size=[0.01])
+spec.attach(pack, prefix="sl_", frame=spec.body(C.TORSO_BODY).add_frame())  #    backpack on the torso
+for m in backpack.mounts:               # 4. a Gen3 + 2F-85 on each mount; the left one is the mirror image
     arm = mujoco.MjSpec.from_file(str(R.ASSETS_DIR / "kinova_gen3_2f85.xml"))
-    if side == "left":
+    if m.mirrored:
         R.mirror_spec(arm)              #    y -> -y, rotations and hinge axes reflected
-    spec.attach(arm, prefix=C.SL_PREFIX[side], site=spec.site(f"sl_mount_{side}"))
+    spec.attach(arm, prefix=m.prefix, site=spec.site(f"sl_mount_{m.name}"))
 spec.worldbody.add_geom(name=C.FLOOR_GEOM, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05])
-load_geoms = {C.SL_LOAD_BODIES[s] for s in C.SL_SIDES}
+load_geoms = set(backpack.bodies("load").values())
 for g in spec.geoms:                    # 5. contacts: the floor against the robot, no self-collision
     robot_part = g.group == 3 or (g.name.startswith("sl_") and g.name not in load_geoms)
     g.contype, g.conaffinity = (1, 0) if g.name == C.FLOOR_GEOM else (0, int(robot_part))
@@ -195,6 +198,16 @@ print(f"upright for {run['time'][upright][-1]:.2f} s; largest arm error while up
 # a heavier load sags further (the largest arm tracking error while upright grows). Also try
 # attaching the left arm in section 2 without `R.mirror_spec(arm)`: it then bends the same way as
 # the right one, and the same joint angles no longer give a symmetric pose.
+#
+# **More arms.** The backpack is a table of mounts (`husls_lib.backpack`): `FOUR_ARMS` adds a lower
+# pair, and the assembly, index groups, poses, mass layout and balancer follow (no policy is
+# trained for it). Add a row of your own to a `Backpack(...)` and build it the same way.
+
+# %%
+four = R.build_robot("sl", backpack="four_arms", pose="static_reach")
+print(f"four arms: {len(four.idx.qpos_arm)} SL joints, {four.model.nu} actuators, "
+      f"{four.sl_mass:.1f} kg on the back")
+mediapy.show_images({"four arms": R.render(four, view="three_quarter", width=SIZE, height=SIZE)}, height=SIZE)
 
 # %%
 sag = {}
@@ -222,4 +235,5 @@ assert max(r["error to target (m)"] for r in rows) < 0.01  # every pose reaches 
 assert np.isfinite(run["qpos"]).all() and upright.sum() * train.model.opt.timestep > 0.3
 assert np.abs(arm_err[upright]).max() < 0.2  # the arm servos hold 30 kg while the body stands
 assert sag[C.SL_MASS_MAX] > sag[10.0]                                          # heavier load, larger sag
+assert len(four.idx.qpos_arm) == 28 and four.model.nu == 11 + 28                # four arms, declared
 print("notebook 01 checks passed")

@@ -45,6 +45,7 @@ import matplotlib.pyplot as plt
 import mediapy
 import numpy as np
 
+from husls_lib import constants as C
 from husls_lib import curriculum as CU
 from husls_lib import env as E
 from husls_lib import figures
@@ -185,7 +186,7 @@ for name, conds in (("baseline", ["baseline"]), ("curriculum", ["neutral", "rand
     bar.update({r["condition"]: r for r in res["conditions"]})
 print(EV.format_table(list(bar.values()), short))
 walk = E.rollout(E.WalkEnv(E.EnvConfig(variant="baseline")), T.load_policy(T.POLICIES_DIR / "baseline"),
-                 jax.random.PRNGKey(1), int(VIDEO_SECONDS / 0.02))
+                 jax.random.PRNGKey(1), int(VIDEO_SECONDS / C.CONTROL_DT))
 frames = render_frames(build_robot("baseline"), walk["qpos"], view="three_quarter", width=VIDEO[0], height=VIDEO[1])
 mediapy.show_video(frames, fps=50)
 

@@ -18,15 +18,8 @@
 # Thesis §2.4 compares **baseline walking**, a **static payload** (SLs held in the forward-reaching
 # pose, balancer off) and **dynamic balancing** (neutral pose, balancer on). Between the last two,
 # *two* things change: the arm pose and the balancer. The scenario table adds the cells that
-# separate them — a 2 × 2 factorial, pose {reach, neutral} × balancer {off, on}:
-#
-# | cell | pose | balancer | thesis name |
-# |---|---|---|---|
-# | `baseline` | (no SLs) | — | baseline walking |
-# | `static_reach` | forward reach | off | static payload |
-# | `static_reach_balanced` | forward reach | on | — |
-# | `neutral` | neutral | off | — |
-# | `neutral_balanced` | neutral | on | dynamic balancing |
+# separate them — a 2 × 2 factorial, pose {reach, neutral} × balancer {off, on}; the first code cell
+# prints it from `S.SCENARIO_TABLE` (the one place it is written, `husls_lib.scenario_table`).
 #
 # Every seed starts at the same reference phase in every cell, so trials pair across cells. Trials run
 # on native MuJoCo with full robot–floor contacts and 50 solver iterations (faithful GRFs). The
@@ -43,6 +36,7 @@ import husls_lib  # first: headless rendering on machines without a display
 import matplotlib.pyplot as plt
 import numpy as np
 
+from husls_lib import constants as C
 from husls_lib import scenarios as S
 from husls_lib.fast import fast_mode, pick
 from husls_lib.paths import POLICIES_DIR, RUNS_DIR
@@ -84,7 +78,7 @@ for name, sc in S.SCENARIO_TABLE.items():
                    command=f"notebooks/05_scenarios.ipynb (seeds {len(SEEDS)}, {DURATION} s)")
     results[name] = S.load_results(OUT / f"{name}.npz")
 rows = [{"scenario": n, "trials": len(r["fell"]), "fell": int(r["fell"].sum()),
-         "mean recorded s": round(float(r["valid"].sum(1).mean() * 0.02), 2)} for n, r in results.items()]
+         "mean recorded s": round(float(r["valid"].sum(1).mean() * C.CONTROL_DT), 2)} for n, r in results.items()]
 print(format_table(rows))
 
 # %% [markdown]
@@ -139,12 +133,12 @@ v = bal_res["valid"][0]
 d_t = np.linalg.norm(bal_res["com"][0][v][:, :2] - bal_res["cos"][0][v][:, :2], axis=1)
 d_t = d_t[np.isfinite(d_t)]                                          # flight: no CoS, no D
 cc = M.CycleConfig()
-b_lp, a_lp = signal.butter(4, cc.cutoff_hz / (0.5 / 0.02))
-peaks, _ = signal.find_peaks(signal.filtfilt(b_lp, a_lp, d_t), distance=int(round(cc.min_period / 0.02)),
+b_lp, a_lp = signal.butter(4, cc.cutoff_hz / (0.5 / C.CONTROL_DT))
+peaks, _ = signal.find_peaks(signal.filtfilt(b_lp, a_lp, d_t), distance=int(round(cc.min_period / C.CONTROL_DT)),
                              prominence=cc.prominence)
 gcsm_by_hand = np.array([d_t[p + 1:q].min() for p, q in zip(peaks[:-1], peaks[1:]) if q - p > 1])
 print(f"{len(peaks)} peaks, GCSM per cycle (mm):", np.round(gcsm_by_hand * 1e3, 1))
-print("library:", np.round(M.trial_gcsm(bal_res, 0, 0.02) * 1e3, 1))
+print("library:", np.round(M.trial_gcsm(bal_res, 0, C.CONTROL_DT) * 1e3, 1))
 
 # %% [markdown]
 # ## Try this
@@ -156,8 +150,8 @@ print("library:", np.round(M.trial_gcsm(bal_res, 0, 0.02) * 1e3, 1))
 heavy = S.ScenarioConfig(duration=DURATION, seeds=SEEDS, sl_mass=30.0)
 res30 = S.run_scenario("static_reach", policies["curriculum"], heavy, progress=False)
 print(f"static_reach at 30 kg: {int(res30['fell'].sum())}/{len(res30['fell'])} fell; median GCSM per trial "
-      f"{np.round(M.scenario_gcsm_per_trial(res30, 0.02) * 1e3, 1)} mm vs 25 kg "
-      f"{np.round(M.scenario_gcsm_per_trial(results['static_reach'], 0.02) * 1e3, 1)} mm")
+      f"{np.round(M.scenario_gcsm_per_trial(res30, C.CONTROL_DT) * 1e3, 1)} mm vs 25 kg "
+      f"{np.round(M.scenario_gcsm_per_trial(results['static_reach'], C.CONTROL_DT) * 1e3, 1)} mm")
 
 # %% [markdown]
 # ## Check
@@ -174,6 +168,6 @@ assert len(set(starts.values())) == 1, starts  # same initial phase per seed in 
 for name, r in one.items():                    # run_scenario's first trial is run_trial's
     np.testing.assert_allclose(results[name]["com"][0][r["valid"]], r["com"][r["valid"]], atol=1e-9)
 assert abs(dtw_by_hand - M.dtw(a, b).distance) < 1e-6 * dtw_by_hand        # DTW by hand = library
-np.testing.assert_allclose(gcsm_by_hand, M.trial_gcsm(bal_res, 0, 0.02))           # GCSM by hand = library
+np.testing.assert_allclose(gcsm_by_hand, M.trial_gcsm(bal_res, 0, C.CONTROL_DT))           # GCSM by hand = library
 assert res30["meta"]["sl_mass_kg"] == 30.0
 print("notebook 05 checks passed")

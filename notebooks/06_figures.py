@@ -33,6 +33,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import Markdown, display
 
+from husls_lib import constants as C
 from husls_lib import figures as F
 from husls_lib import metrics as M
 from husls_lib import reproduce as RP
@@ -185,8 +186,8 @@ display(Markdown(text))
 # %%
 from scipy import stats as st
 
-on = M.scenario_gcsm_per_trial(results["neutral_balanced"], 0.02)
-off = M.scenario_gcsm_per_trial(results["neutral"], 0.02)
+on = M.scenario_gcsm_per_trial(results["neutral_balanced"], C.CONTROL_DT)
+off = M.scenario_gcsm_per_trial(results["neutral"], C.CONTROL_DT)
 d = (on - off)[np.isfinite(on - off) & (on != off)]
 n = len(d)
 ranks = st.rankdata(np.abs(d))

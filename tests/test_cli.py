@@ -54,6 +54,8 @@ def test_every_cli_runs_small_and_leaves_shipped_files_alone():
     (["husls_lib.scenarios", "--seeds", "1", "--baseline-policy", "data/policies/curriculum"], "trained on variant 'sl'"),
     (["husls_lib.scenarios", "--seeds", "1", "--balancer", "sagittal", "--gain", "nan"], "gain nan"),
     (["husls_lib.evaluate", "--policy", "data/policies/curriculum", "--balancer-gain", "-1"], "--balancer-gain -1"),
+    (["husls_lib.coursework", "--action", "grade", "--assignment", "hw9"], "unknown assignment 'hw9'"),
+    (["husls_lib.train", "--out", "runs/x", "--bar-every", "0"], "bar_every 0"),
 ])
 def test_bad_values_are_refused_at_the_door(args, error):
     r = subprocess.run([sys.executable, "-m", *args], cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=300)

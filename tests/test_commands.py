@@ -5,6 +5,7 @@ import dataclasses
 import pytest
 
 from husls_lib import commands as CM
+from husls_lib import coursework as CW
 from husls_lib import evaluate as EV
 from husls_lib import export as EX
 from husls_lib import push as PU
@@ -18,7 +19,8 @@ from husls_lib.robot import __main__ as ROB
 # one non-default config per command (every kind of field: paths, tuples, switches, numbers)
 EXAMPLES = {
     "train": T.RunConfig(out="runs/x", layers=(64, 32), arm_motion=0.5, arm_corner=0.2, push_impulse=80.0,
-                         curriculum_stage=5, arm_motion_from_stage=1, resume=True),
+                         curriculum_stage=5, arm_motion_from_stage=1, bar_every=2_000_000, bar_episodes=4,
+                         resume=True),
     "scenarios": S.ScenariosCommand(seeds=4, duration=3.5, scenarios=("neutral",), controller="qp",
                                     hardware_limits=True, workers=1, out="runs/r"),
     "evaluate": EV.EvaluateCommand(policy="data/policies/curriculum", episodes=12, duration=4.0,
@@ -31,7 +33,9 @@ EXAMPLES = {
     "export": EX.ExportCommand(policy="data/policies/baseline", out="runs/bundles/b"),
     "view": VW.ViewCommand(policy="data/policies/curriculum", scenario="neutral_balanced", headless=True,
                            seconds=1.5, record=("C",), controller="momentum", out="runs/view/x.npz"),
-    "robot": ROB.RobotCommand(table=True, render="runs/robot/overview"),
+    "robot": ROB.RobotCommand(table=True, backpack="four_arms", render="runs/robot/overview"),
+    "coursework": CW.CourseworkCommand(action="grade", assignment="hw1_methods",
+                                       submissions=("runs/cw/alice.ipynb", "runs/cw/bob.ipynb"), out="runs/cw"),
     "reference generate": REF.GenerateCommand(out="runs/ref", cycles=3, replay_seconds=2.5),
     "reference plot": REF.PlotCommand(out="runs/ref/cycle"),
 }

@@ -1,4 +1,6 @@
 """husls_lib.reward: thesis weights, perfect tracking = maximum, analytic values."""
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -100,3 +102,25 @@ def test_reward_config_validation():
         RW.RewardConfig(kernel="max").validated()
     with pytest.raises(ValueError, match="w_root nan"):
         RW.RewardConfig(w_root=float("nan")).validated()
+
+
+def test_the_term_table_drives_weights_log_columns_and_evaluation():
+    """Every row has its weight field; the log columns and the walking bar's imitation terms
+    follow the table; reward_terms gives exactly its rows, weighted and signed."""
+    from husls_lib import evaluate as EV
+    from husls_lib.policy_files import log_columns
+
+    fields = {f.name for f in dataclasses.fields(RW.RewardConfig)}
+    assert all(f"w_{t.name}" in fields for t in RW.REWARD_TERMS)
+    assert [c for c in log_columns() if c.startswith("term_")] == [f"term_{t}" for t in RW.TERMS]
+    assert EV.IMITATION_TERMS == tuple(t.name for t in RW.REWARD_TERMS if t.imitation) == (
+        "joint_pos", "joint_vel", "site_pos", "site_quat", "site_vel")
+    cfg = RW.RewardConfig(w_root=1.5)
+    sim = {"joint_pos": np.zeros(11), "joint_vel": np.zeros(11), "site_pos": np.zeros((8, 3)),
+           "site_quat": np.tile([1.0, 0, 0, 0], (8, 1)), "site_vel": np.zeros((8, 3)), "root_yaw": 0.0,
+           "root_vel": np.zeros(2)}
+    terms = RW.reward_terms(sim, sim, 1.0, cfg)  # perfect tracking, on the step it falls
+    assert list(terms) == list(RW.TERMS)
+    assert terms["fall"] == -cfg.w_fall and terms["survival"] == 0.0 and terms["root"] == 1.5
+    assert terms["joint_pos"] == cfg.w_joint_pos and RW.total(terms) == pytest.approx(
+        cfg.w_joint_pos + cfg.w_joint_vel + cfg.w_site_pos + cfg.w_site_quat + cfg.w_site_vel + 1.5 - cfg.w_fall)

@@ -131,7 +131,7 @@ def test_pose_grip_table(sl, baseline):
     assert left["grip y (m)"] == pytest.approx(-rows[0]["grip y (m)"], abs=1e-3)
     with pytest.raises(ValueError, match="baseline"):
         R.pose_grip_table(baseline)
-    with pytest.raises(ValueError, match="unknown side"):
+    with pytest.raises(ValueError, match="unknown arm"):
         R.pose_grip_table(sl, side="middle")
 
 

@@ -80,3 +80,17 @@ def test_no_import_cycles():
         if n not in state:
             visit(n, [n])
     assert not cycles, cycles
+
+
+def test_no_literal_arm_sizes_in_the_library():
+    """The SL arm count and joint count come from the backpack declaration (husls_lib.backpack):
+    no integer literal 14 (two arms x 7 joints) in library code (figure sizes aside)."""
+    hits = []
+    for path in sorted(LIB.rglob("*.py")):
+        tree = ast.parse(path.read_text())
+        sizes = {id(n.value) for n in ast.walk(tree) if isinstance(n, ast.keyword) and n.arg == "figsize"}
+        sizes |= {id(e) for n in ast.walk(tree) if isinstance(n, ast.keyword) and n.arg == "figsize"
+                  and isinstance(n.value, ast.Tuple) for e in n.value.elts}
+        hits += [f"{path.relative_to(LIB)}:{n.lineno}" for n in ast.walk(tree)
+                 if isinstance(n, ast.Constant) and n.value == 14 and type(n.value) is int and id(n) not in sizes]
+    assert not hits, f"literal 14 (use the robot's backpack / constants.SL_ARM_JOINTS): {hits}"

@@ -101,6 +101,27 @@ def test_numpy_and_jax_task_agree(sl):
                                                 jnp.asarray(a), 25.0, jnp), atol=1e-5)
 
 
+def test_observe_concatenates_the_block_rows(sl):
+    """Each row's read gives its size, observe() is their concatenation in table order, and a
+    new row (one entry) reaches the observation and its size."""
+    task = TK.WalkTask(sl, load_default())
+    qpos, qvel = task.initial_state(3, np.linspace(-0.2, 0.2, 14), np)
+    s = TK.ObsInputs(qpos, qvel, 3, np.full(11, 0.1), 22.0)
+    parts = [b.read(task, s, np) for b in TK.observation_blocks("sl")]
+    assert [len(p) for p in parts] == [b.size for b in TK.observation_blocks("sl")]
+    np.testing.assert_array_equal(task.observe({"qpos": qpos, "qvel": qvel}, 3, np.full(11, 0.1), 22.0, np),
+                                  np.concatenate(parts))
+    extra = TK.ObsBlock("pelvis height twice", 1, "m", lambda t, s, xp: 2 * s.qpos[2:3])
+    old = TK.OBSERVATION_BLOCKS
+    try:
+        TK.OBSERVATION_BLOCKS = old + (extra,)
+        assert TK.observation_size("baseline") == 60
+        on = task.observe({"qpos": qpos, "qvel": qvel}, 3, np.full(11, 0.1), 22.0, np)
+        assert len(on) == 89 and on[-1] == 2 * qpos[2]
+    finally:
+        TK.OBSERVATION_BLOCKS = old
+
+
 def test_trial_arm_hook_sets_the_arm_targets():
     """Any arm-target source plugs into the trial loop; its targets reach the servos."""
     target = S.arm_pose("neutral") + 0.1

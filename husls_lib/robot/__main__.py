@@ -8,6 +8,7 @@ from pathlib import Path
 from husls_lib import commands as CM
 from husls_lib import constants as C
 from husls_lib import paths as P
+from husls_lib.backpack import BACKPACKS
 from husls_lib.robot import build_robot, dof_table, format_table, mass_table, solve_arm_pose
 
 
@@ -17,6 +18,8 @@ class RobotCommand:
 
     solve_poses: bool = CM.option(False, "solve constants.ARM_POSE_TARGETS and print ARM_POSES")
     table: bool = CM.option(False, "print DoF and mass tables")
+    backpack: str = CM.option("two_arms", "the backpack of --table (husls_lib.backpack: the thesis's two arms, "
+                              "or four_arms)", choices=list(BACKPACKS))
     render: str | None = CM.option(None, "write the overview figure (views + arm poses) as PATH.png/.pdf (publish "
                                    "it as figures/robot with `python -m husls_lib.ship figure PATH robot`)",
                                    path=True, metavar="PATH")
@@ -50,7 +53,7 @@ def _main(parser, args) -> None:
             q, err = solve_arm_pose(target)
             print(f"    {name!r}: ({', '.join(f'{v:.4f}' for v in q)}),  # err {err * 1000:.1f} mm")
     if args.table:
-        robot = build_robot()
+        robot = build_robot(backpack=args.backpack)
         print(format_table(dof_table(robot)))
         print()
         print(format_table(mass_table(robot)))

@@ -1,7 +1,8 @@
 """Assembly of the composite robot with ``mujoco.MjSpec`` (thesis §2.1.1), :func:`build_robot`.
 
-Load H1, weld its arms, attach the SL backpack and mirror the Gen3 + 2F-85 arm, set contacts
-and options, compile.
+Load H1, weld its arms, attach the SL backpack with one Gen3 + 2F-85 arm per mount of its
+declaration (:mod:`husls_lib.backpack`; mirrored where it says so), set contacts and options,
+compile.
 """
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ import numpy as np
 
 from husls_lib import constants as C
 from husls_lib import paths as P
+from husls_lib.backpack import Backpack, get_backpack
 from husls_lib.robot.model import Robot, RobotConfig, RobotIndex, arm_pose, joint_key, stand_qpos_of
 
 ASSETS_DIR = P.ASSETS_DIR  # the SL backpack and the Gen3 + 2F-85 arm (MJCF)
@@ -133,27 +135,29 @@ def _load_h1_spec() -> mujoco.MjSpec:
     return spec
 
 
-def _attach_sls(spec: mujoco.MjSpec) -> None:
+def _attach_sls(spec: mujoco.MjSpec, backpack: Backpack) -> None:
     pack = mujoco.MjSpec.from_file(str(ASSETS_DIR / "sl_backpack.xml"))
+    for m in backpack.mounts:  # one mount site per declared arm
+        pack.body("backpack").add_site(name=f"mount_{m.name}", pos=list(m.pos), quat=list(m.quat), size=[0.01])
     frame = spec.body(C.TORSO_BODY).add_frame()
     spec.attach(pack, prefix="sl_", frame=frame)
-    for side in C.SL_SIDES:
+    for m in backpack.mounts:
         arm = mujoco.MjSpec.from_file(str(ASSETS_DIR / "kinova_gen3_2f85.xml"))
-        if side == "left":
+        if m.mirrored:
             mirror_spec(arm)
-        spec.attach(arm, prefix=C.SL_PREFIX[side], site=spec.site(f"sl_mount_{side}"))
+        spec.attach(arm, prefix=m.prefix, site=spec.site(f"sl_mount_{m.name}"))
 
 
-def _configure_contacts(spec: mujoco.MjSpec, training: bool) -> None:
+def _configure_contacts(spec: mujoco.MjSpec, training: bool, backpack: Backpack) -> None:
     """Floor vs robot only (no self-collision); training: floor vs the 6 foot capsules."""
     feet = {n for side in C.FOOT_GEOMS.values() for n in side}
+    loads = set(backpack.bodies("load").values())  # the held-load spheres never collide
     for geom in spec.geoms:
         if geom.name == C.FLOOR_GEOM:
             geom.contype, geom.conaffinity = 1, 0
             continue
         collides = geom.name in feet if training else (
-            geom.group == 3 or (geom.name.startswith("sl_") and geom.name not in
-                                {C.SL_LOAD_BODIES[s] for s in C.SL_SIDES}))
+            geom.group == 3 or (geom.name.startswith("sl_") and geom.name not in loads))
         geom.contype, geom.conaffinity = 0, (1 if collides else 0)
 
 
@@ -181,10 +185,11 @@ def build_spec(cfg: RobotConfig) -> mujoco.MjSpec:
     cfg.validated()
     spec = _load_h1_spec()
     spec.modelname = f"husls_{cfg.variant}"
+    backpack = get_backpack(cfg.backpack)
     if cfg.variant == "sl":
-        _attach_sls(spec)
+        _attach_sls(spec, backpack)
     _add_scene(spec)
-    _configure_contacts(spec, cfg.training)
+    _configure_contacts(spec, cfg.training, backpack)
     _configure_options(spec, cfg)
     if cfg.training:
         _drop_visual_meshes(spec)
@@ -224,11 +229,11 @@ def site_sensor_slices() -> tuple[slice, slice]:
 
 def build_robot(variant: str = "sl", sl_mass: float | None = None, pose: str = "neutral",
                 torque_limits: bool = False, training: bool = False,
-                timestep: float = C.TIMESTEP, site_sensors: bool = False) -> Robot:
+                timestep: float = C.TIMESTEP, site_sensors: bool = False, backpack: str = "two_arms") -> Robot:
     """Build and compile a variant of the composite robot.
 
     Args:
-      variant: ``"baseline"`` (H1 alone) or ``"sl"`` (H1 + backpack + 2 Gen3 + 2F-85).
+      variant: ``"baseline"`` (H1 alone) or ``"sl"`` (H1 + backpack + Gen3 + 2F-85 arms).
       sl_mass: kg, total backpack-system mass (backpack + arms + grippers + held load),
         0..``SL_MASS_MAX``; ``None`` = the bare hardware (~19.2 kg). ``sl`` only.
       pose: named arm pose for the ``stand`` keyframe and its ctrl (see ``ARM_POSES``).
@@ -239,6 +244,8 @@ def build_robot(variant: str = "sl", sl_mass: float | None = None, pose: str = "
       timestep: s, physics step.
       site_sensors: add framepos/framequat sensors on the imitation sites (native training
         backend; see :func:`site_sensor_slices`).
+      backpack: the arms and their mounts (:data:`husls_lib.backpack.BACKPACKS`: ``two_arms``,
+        the thesis's and every policy's; ``four_arms``). ``sl`` only.
     Returns:
       :class:`Robot` with ``model`` (``mujoco.MjModel``) and index groups ``idx``.
     Raises:
@@ -246,11 +253,12 @@ def build_robot(variant: str = "sl", sl_mass: float | None = None, pose: str = "
       FileNotFoundError: H1 assets not installed.
     """
     cfg = RobotConfig(variant, sl_mass, pose, torque_limits, training, timestep,
-                      site_sensors).validated()
+                      site_sensors, backpack).validated()
     spec = build_spec(cfg)
     model = spec.compile()
-    idx = RobotIndex.of(model)
-    qpos = stand_qpos_of(model, idx, arm_pose(pose) if cfg.variant == "sl" else None)
+    pack = get_backpack(cfg.backpack)
+    idx = RobotIndex.of(model, pack)
+    qpos = stand_qpos_of(model, idx, arm_pose(pose, pack) if cfg.variant == "sl" else None)
     ctrl = np.zeros(model.nu)
     ctrl[idx.ctrl_policy] = qpos[idx.qpos_policy]
     ctrl[idx.ctrl_arm] = qpos[idx.qpos_arm]

@@ -2,7 +2,7 @@
 
 SL mass means the *total mass carried by the backpack system* (backpack + arms + grippers +
 held load). Below the bare mass every SL body is scaled down (mass and inertia); above it
-the extra mass is a held load split between the two grippers. :func:`sl_mass_arrays` does
+the extra mass is a held load split equally between the grippers. :func:`sl_mass_arrays` does
 this on arrays, so the curriculum can change it per environment at run time without
 rebuilding the model.
 """
@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from husls_lib import constants as C
+from husls_lib.backpack import Backpack, get_backpack
 
 
 def import_mjx():
@@ -48,6 +49,7 @@ class RobotConfig:
     training: bool = False         # True: MJX training variant (foot-floor contacts only)
     timestep: float = C.TIMESTEP   # s, physics step
     site_sensors: bool = False     # True: framepos/framequat sensors on the imitation sites
+    backpack: str = "two_arms"     # the arms and mounts (husls_lib.backpack.BACKPACKS); sl only
 
     def validated(self) -> "RobotConfig":
         """Return self after checking every field; ``ValueError`` names the bad value."""
@@ -59,6 +61,9 @@ class RobotConfig:
             check_sl_mass(self.sl_mass)
             if self.variant == "baseline":
                 raise ValueError("sl_mass is only allowed for variant 'sl' (baseline has no SLs)")
+        get_backpack(self.backpack)
+        if self.backpack != "two_arms" and self.variant == "baseline":
+            raise ValueError(f"backpack {self.backpack!r} needs variant 'sl' (baseline has no SLs)")
         if not 0 < self.timestep <= 0.01:
             raise ValueError(f"timestep {self.timestep!r} s outside (0, 0.01]")
         return self
@@ -80,20 +85,21 @@ class RobotIndex:
     qpos_policy: np.ndarray  # (11,) qpos indices of legs + torso
     qvel_policy: np.ndarray  # (11,) qvel indices of legs + torso
     ctrl_policy: np.ndarray  # (11,) actuator indices of legs + torso
-    qpos_arm: np.ndarray     # (14,) or (0,) qpos indices of SL arm joints (left arm first)
-    qvel_arm: np.ndarray     # (14,) or (0,)
-    ctrl_arm: np.ndarray     # (14,) or (0,)
+    qpos_arm: np.ndarray     # (7 n_arms,) or (0,) qpos indices of SL arm joints (backpack order)
+    qvel_arm: np.ndarray     # (7 n_arms,) or (0,)
+    ctrl_arm: np.ndarray     # (7 n_arms,) or (0,)
     feet_bodies: np.ndarray  # (2,) body ids (left, right)
     foot_geoms: np.ndarray   # (2, 3) geom ids of the foot capsules (left, right)
     sites: dict              # imitation-site key -> site id
     sl_bodies: np.ndarray    # body ids whose mass scales with SL mass (backpack, arms, grippers)
-    load_bodies: np.ndarray  # (2,) or (0,) held-load body ids (left, right)
+    load_bodies: np.ndarray  # (n_arms,) or (0,) held-load body ids (backpack order)
     torso_body: int
     pelvis_body: int
 
     @staticmethod
-    def of(model: mujoco.MjModel) -> "RobotIndex":
-        """Look every group up by name; raises ``ValueError`` if the model lacks one."""
+    def of(model: mujoco.MjModel, backpack: Backpack = C.SL_BACKPACK) -> "RobotIndex":
+        """Look every group up by name (the SL arms of ``backpack``); raises ``ValueError`` if
+        the model lacks one."""
         def jid(name):
             i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
             if i < 0:
@@ -113,12 +119,13 @@ class RobotIndex:
             return i
 
         has_sl = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, C.SL_BACKPACK_BODY) >= 0
-        arm = C.SL_ARM_JOINTS if has_sl else ()
+        arm = backpack.arm_joints if has_sl else ()
+        loads = backpack.bodies("load").values()
         pol = C.H1_POLICY_JOINTS
         body = mujoco.mjtObj.mjOBJ_BODY
         sl_bodies = [i for i in range(model.nbody)
                      if model.body(i).name.startswith("sl_")
-                     and model.body(i).name not in C.SL_LOAD_BODIES.values()]
+                     and model.body(i).name not in loads]
         ints = lambda xs: np.asarray(xs, dtype=np.int32)  # noqa: E731
         return RobotIndex(
             qpos_policy=ints([model.jnt_qposadr[jid(n)] for n in pol]),
@@ -133,8 +140,7 @@ class RobotIndex:
             sites={k: obj(mujoco.mjtObj.mjOBJ_SITE, C.SITE_PREFIX + k)
                    for k in C.IMITATION_SITES},
             sl_bodies=ints(sl_bodies),
-            load_bodies=ints([obj(body, C.SL_LOAD_BODIES[s]) for s in C.SL_SIDES]
-                             if has_sl else []),
+            load_bodies=ints([obj(body, n) for n in loads] if has_sl else []),
             torso_body=obj(body, C.TORSO_BODY),
             pelvis_body=obj(body, C.PELVIS_BODY),
         )
@@ -155,6 +161,11 @@ class Robot:
         return self.config.variant == "sl"
 
     @property
+    def backpack(self) -> Backpack:
+        """The arms and mounts this robot was built with (:mod:`husls_lib.backpack`)."""
+        return get_backpack(self.config.backpack)
+
+    @property
     def sl_mass(self) -> float:
         """Current backpack-system mass in the model (kg); 0 for the baseline."""
         if not self.has_sl:
@@ -165,7 +176,7 @@ class Robot:
     def stand_qpos(self, pose: str | None = None) -> np.ndarray:
         """Standing configuration (nq,): knees bent, feet flat on the floor, arms in ``pose``."""
         return self.model.key("stand").qpos.copy() if pose is None else stand_qpos_of(
-            self.model, self.idx, arm_pose(pose) if self.has_sl else None)
+            self.model, self.idx, arm_pose(pose, self.backpack) if self.has_sl else None)
 
     def stand_ctrl(self, pose: str | None = None) -> np.ndarray:
         """Position targets (nu,) that hold :meth:`stand_qpos`."""
@@ -195,15 +206,15 @@ class Robot:
         return import_mjx().put_model(self.model)
 
 
-def arm_pose(name: str) -> np.ndarray:
-    """Joint angles (14,) in rad of a named SL pose for both arms (left arm first)."""
-    q7 = C.arm_pose(name)
-    return np.concatenate([q7, q7])
+def arm_pose(name: str, backpack: Backpack = C.SL_BACKPACK) -> np.ndarray:
+    """Joint angles (7 n_arms,) in rad of a named SL pose, the same Gen3 vector on every arm of
+    ``backpack`` (a mirrored arm takes the mirror image of the pose); (14,) for the thesis's."""
+    return np.tile(C.arm_pose(name), backpack.n_arms)
 
 
 def stand_qpos_of(model, idx: RobotIndex, arm_q: np.ndarray | None) -> np.ndarray:
     """Standing configuration (nq,) of ``model``: H1's bent-knee stand pose, the SL arms at
-    ``arm_q`` (14,) rad (or qpos0), the pelvis height set so the lowest foot point is on the floor."""
+    ``arm_q`` (7 n_arms,) rad (or qpos0), the pelvis height set so the lowest foot point is on the floor."""
     qpos = model.qpos0.copy()
     for name in C.H1_LEG_JOINTS:
         key = joint_key(name)
@@ -234,20 +245,20 @@ class SLMassLayout:
     body_mass: np.ndarray     # (nbody,) kg, nominal (bare SL, no load)
     body_inertia: np.ndarray  # (nbody, 3) kg m^2
     sl_bodies: np.ndarray     # (k,) body ids scaled below the bare SL mass
-    load_bodies: np.ndarray   # (2,) body ids holding the load above it
+    load_bodies: np.ndarray   # (n_arms,) body ids holding the load above it
 
 
 def sl_mass_arrays(layout: SLMassLayout, mass, xp=np):
     """Body masses (nbody,) and inertias (nbody, 3) for an SL mass ``mass`` (kg).
 
     ``mass <= bare``: every SL body scaled by ``mass / bare``; ``mass > bare``: the extra is a
-    held load split equally between the grippers (solid sphere, I = 2/5 m r^2).
+    held load split equally between the grippers (solid sphere each, I = 2/5 m r^2).
     Pure and traceable: pass ``xp=jax.numpy`` to use it inside ``jit``/``vmap`` (no range
     check there; validate with :func:`check_sl_mass` outside).
     """
     bare = float(layout.body_mass[layout.sl_bodies].sum())
     scale = xp.minimum(mass / bare, 1.0)
-    load = xp.maximum(mass - bare, 0.0) / 2.0
+    load = xp.maximum(mass - bare, 0.0) / len(layout.load_bodies)
     m = xp.asarray(layout.body_mass)
     inertia = xp.asarray(layout.body_inertia)
     if xp is np:

@@ -11,9 +11,12 @@ from husls_lib import constants as C
 
 # ---------------------------------------------------------------------- arm poses --
 def grip_in_torso(model: mujoco.MjModel, data: mujoco.MjData, side: str = "right") -> np.ndarray:
-    """Grip-site position (3,) in m, in the torso_link frame (kinematics must be current)."""
+    """Grip-site position (3,) in m of arm ``side`` (a backpack arm name), in the torso_link
+    frame (kinematics must be current)."""
     torso = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, C.TORSO_BODY)
-    site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, C.SL_GRIP_SITES[side])
+    site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, f"sl_{side}_grip")
+    if site < 0:
+        raise ValueError(f"the model has no arm {side!r} (no site sl_{side}_grip)")
     rot = data.xmat[torso].reshape(3, 3)
     return rot.T @ (data.site_xpos[site] - data.xpos[torso])
 
@@ -31,7 +34,8 @@ def solve_arm_pose(target, seeds: int = 24, rng_seed: int = 0) -> tuple[np.ndarr
 
     robot = build_robot("sl", pose="zero")
     model, data = robot.model, mujoco.MjData(robot.model)
-    qadr = robot.idx.qpos_arm[7:]  # right arm
+    right = C.SL_BACKPACK.arm_names.index("right")
+    qadr = robot.idx.qpos_arm.reshape(-1, len(C.GEN3_JOINTS))[right]  # right arm
     jids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, C.SL_PREFIX["right"] + j)
             for j in C.GEN3_JOINTS]
     lo = np.where(model.jnt_limited[jids], model.jnt_range[jids, 0], -np.pi)

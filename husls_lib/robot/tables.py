@@ -50,7 +50,7 @@ def dof_table(robot: Robot) -> list[dict]:
     rows = []
     groups = [("H1 leg", n) for n in C.H1_LEG_JOINTS] + [("H1 torso", n) for n in C.H1_TORSO_JOINTS]
     if robot.has_sl:
-        groups += [(f"SL {n.split('_')[1]} arm", n) for n in C.SL_ARM_JOINTS]
+        groups += [(f"SL {m.name} arm", m.prefix + j) for m in robot.backpack.mounts for j in C.GEN3_JOINTS]
     for group, name in groups:
         j = model.joint(name)
         a = model.actuator(name)
@@ -78,8 +78,7 @@ def mass_table(robot: Robot) -> list[dict]:
                                             and n != "world"))]
     if robot.has_sl:
         rows.append(("backpack", pick(lambda n: n == C.SL_BACKPACK_BODY)))
-        for side in C.SL_SIDES:
-            pre = C.SL_PREFIX[side]
+        for side, pre in ((m.name, m.prefix) for m in robot.backpack.mounts):
             grip = {pre + "gripper", pre + "finger_left", pre + "finger_right"}
             rows.append((f"{side} Gen3 arm", pick(lambda n: n.startswith(pre) and n not in grip
                                                   and n != pre + "load")))
@@ -98,8 +97,7 @@ def pose_grip_table(robot: Robot, poses=None, side: str = "right") -> list[dict]
     defaults to every name in ``constants.ARM_POSE_TARGETS``; needs the ``sl`` variant."""
     if not robot.has_sl:
         raise ValueError("pose_grip_table needs variant 'sl' (baseline has no SLs)")
-    if side not in C.SL_SIDES:
-        raise ValueError(f"unknown side {side!r}; allowed: {list(C.SL_SIDES)}")
+    mount = robot.backpack.mount(side)  # ValueError naming the arms
     poses = list(C.ARM_POSE_TARGETS) if poses is None else list(poses)
     data = mujoco.MjData(robot.model)
     rows = []
@@ -108,7 +106,7 @@ def pose_grip_table(robot: Robot, poses=None, side: str = "right") -> list[dict]
         mujoco.mj_kinematics(robot.model, data)
         grip = grip_in_torso(robot.model, data, side)
         target = np.asarray(C.ARM_POSE_TARGETS.get(pose, (np.nan,) * 3))  # "zero" has none
-        if side == "left":  # targets are given for the right arm; the left mirrors y
+        if mount.mirrored:  # targets are given for the right arm; a mirrored arm mirrors y
             target = target * np.array([1.0, -1.0, 1.0])
         rows.append({"pose": pose, **{f"grip {a} (m)": round(float(g), 3) for a, g in zip("xyz", grip)},
                      "error to target (m)": round(float(np.linalg.norm(grip - target)), 4)})

@@ -328,6 +328,44 @@ def mass_effect(rows: list, path=None):
     return fig
 
 
+CONTROLLER_COLOURS = {"off": "0.35", "thesis": "tab:green", "momentum": "tab:orange", "qp": "tab:purple",
+                      "trim": "tab:brown", "thesis+trim": "tab:olive"}  # push figure, per arm controller
+
+
+def push_recovery(tables: dict, path=None):
+    """Push recovery per arm controller: one panel per protocol row (``tables``: name ->
+    ``push_table.json`` record, e.g. push directions with limits off / on); in each, the fraction
+    of trials that walk on after the push against its impulse (N s), one line per controller, and
+    the maximum recoverable impulse I50 (logistic 50 % point) with its bootstrap 95 % CI as a bar at
+    0.5 (a hollow marker where survival jumps from all to none between two levels: no slope to fit)."""
+    plt = _plt()
+    if not tables:
+        raise ValueError("push_recovery needs at least one push table")
+    fig, axes = plt.subplots(1, len(tables), figsize=(4.2 * len(tables), 3.6), squeeze=False, sharey=True)
+    for ax, (name, rec) in zip(axes[0], tables.items()):
+        imp = np.asarray(rec["impulses"], float)
+        for k, row in enumerate(rec["rows"]):
+            c = CONTROLLER_COLOURS.get(row["controller"], f"C{k}")
+            ax.plot(imp, np.asarray(row["survived"]) / row["trials"], "o-", color=c, ms=4, label=row["controller"])
+            if row.get("i50") is not None:
+                y = 0.5 + 0.03 * (k - (len(rec["rows"]) - 1) / 2)  # controllers side by side
+                ax.errorbar(row["i50"], y, xerr=[[row["i50"] - row["ci_low"]], [row["ci_high"] - row["i50"]]],
+                            fmt="D", color=c, mfc="white" if row.get("separated") else c, capsize=3, ms=5)
+        limits = "torque limits on" if rec.get("hardware_limits") else "no torque limits"
+        direction = ", ".join(dict.fromkeys(r["direction"] for r in rec["rows"]))
+        ax.set(xlabel="pelvis impulse (N s)", title=f"{name}: push {direction}, {limits}\n"
+               f"{rec['rows'][0]['trials']} trials per level", ylim=(-0.05, 1.05))
+        ax.axhline(0.5, color="0.8", lw=0.8, zorder=0)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("fraction that walks on")
+    axes[0][-1].legend(fontsize=8, loc="lower left")
+    fig.suptitle("Push recovery by arm controller (diamond: I50 with 95 % CI)", fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.93))
+    if path is not None:
+        save(fig, path)
+    return fig
+
+
 def robot_overview(path=None, size: int = 360):
     """The composite robot (``sl`` variant) from the front, side and back, and its arm poses
     from the side: what notebook 01 builds, as one figure (``python -m husls_lib.robot

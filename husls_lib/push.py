@@ -263,6 +263,9 @@ class PushCommand:
     directions: tuple | None = CM.option(None, "with --controllers: the push directions (default: --direction)",
                                          choices=list(DIRECTIONS))
     hardware_limits: bool = CM.option(False, "clip every actuator torque to its limit (Gen3 32 / 13 N m, H1's motors)")
+    figure: tuple | None = CM.option(None, "draw the push_recovery figure of these push_table.json files into "
+                                     "--out (runs no trial; publish with `python -m husls_lib.ship figure "
+                                     "OUT/push_recovery push_recovery`)", path=True)
 
     def push(self) -> PushConfig:
         return PushConfig(direction=self.direction, phase=self.phase, duration=self.duration).validated()
@@ -290,6 +293,8 @@ class PushCommand:
                              f"+ {push.duration:g} s")
         for c in self.controllers or ():
             controller_cell(c)
+        if self.figure and self.controllers:
+            raise ValueError("figure draws existing push tables; it runs no --controllers comparison")
         if self.directions and not self.controllers:
             raise ValueError("directions needs controllers (a single sweep pushes in --direction)")
         return self
@@ -310,6 +315,8 @@ def run_command(cmd: PushCommand) -> dict:
     from husls_lib.provenance import git_revision, strict_json
 
     cmd = cmd.validated()
+    if cmd.figure:
+        return draw_figure(cmd.figure, cmd.out)
     sc, push, cfg, pol_dir = S.get_scenario(cmd.scenario), cmd.push(), cmd.scenario_config(), cmd.policy_dir()
     if PF.policy_variant(pol_dir) != sc.variant:
         raise ValueError(f"{pol_dir} is not a {sc.variant!r} policy")
@@ -352,6 +359,59 @@ def _write_table(cmd: PushCommand, policy, pol_dir, push: PushConfig, cfg: S.Sce
     print(format_push_table(res["rows"]))
     print("->", out / "push_table.json")
     return record
+
+
+# The push study of ``reproduce --push``: name -> (directions, torque limits on, impulse levels N s).
+# The levels bracket each row's survival drop for the shipped curriculum policy (chosen from coarse
+# sweeps: data/experiments/push_tables_curriculum); every row compares PUSH_CONTROLLERS paired.
+PUSH_CONTROLLERS: tuple[str, ...] = ("off", "thesis", "momentum", "qp")
+PUSH_PROTOCOL: dict[str, tuple] = {
+    "y+": (("y+",), False, (40.0, 55.0, 65.0, 75.0, 90.0)),
+    "y-": (("y-",), False, (55.0, 75.0, 95.0, 115.0, 135.0)),
+    "y+_limits": (("y+",), True, (55.0, 60.0, 65.0, 70.0, 75.0)),
+}
+
+
+def protocol_commands(out, seeds: int = 20, trial_seconds: float = 6.0, policy=None) -> dict:
+    """The :class:`PushCommand` of each :data:`PUSH_PROTOCOL` row, writing into ``out/<name>``."""
+    return {name: PushCommand(policy=None if policy is None else str(policy), impulses=imp, seeds=seeds,
+                              trial_seconds=trial_seconds, out=str(Path(out) / name), controllers=PUSH_CONTROLLERS,
+                              directions=dirs, hardware_limits=limits)
+            for name, (dirs, limits, imp) in PUSH_PROTOCOL.items()}
+
+
+def draw_figure(table_paths, out) -> dict:
+    """The push_recovery figure (:func:`husls_lib.figures.push_recovery`) of ``push_table.json``
+    files, one panel each (named by its folder), into ``out/push_recovery.png/.pdf``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from husls_lib import figures as F
+
+    tables = {}
+    for t in table_paths:
+        t = Path(t)
+        if not t.is_file():
+            raise FileNotFoundError(f"push table {str(t)!r} does not exist")
+        rec = json.loads(t.read_text())
+        if "rows" not in rec:
+            raise ValueError(f"{t} is not a push_table.json (no rows)")
+        limits = " limits" if rec.get("hardware_limits") else ""
+        tables[f"{'/'.join(dict.fromkeys(r['direction'] for r in rec['rows']))}{limits}"] = rec
+    out = P.check_output(out)
+    paths = F.save(F.push_recovery(tables), out / "push_recovery")
+    plt.close("all")
+    print("figure ->", ", ".join(map(str, paths)))
+    return {"figure": paths, "tables": tables}
+
+
+def push_rows(tables: dict) -> list[dict]:
+    """One row per protocol row x controller: I50 (N s) with its CI and the paired difference to off."""
+    keys = ("controller", "direction", "hardware_limits", "i50", "ci_low", "ci_high", "separated", "diff_n_s",
+            "diff_ci_low", "diff_ci_high", "trials")
+    return [dict({k: r.get(k) for k in keys}, protocol=name) for name, rec in tables.items() for r in rec["rows"]]
 
 
 def format_push_table(rows: list[dict]) -> str:

@@ -119,6 +119,9 @@ class ReproduceConfig:
     alpha: float = 0.05          # significance level of the tests
     workers: int = 1             # trial processes; any count gives the same numbers (each trial
                                  # depends on its seed alone, tests/test_scenarios.py)
+    push: bool = False           # also the push-recovery comparison (push.PUSH_PROTOCOL)
+    push_seeds: int = 20         # trials per impulse level there (>= 20: what `ship push` takes)
+    push_seconds: float = 6.0    # s per push trial
 
     def validated(self) -> "ReproduceConfig":
         if int(self.seeds) != self.seeds or not 1 <= self.seeds <= 1000:
@@ -127,6 +130,8 @@ class ReproduceConfig:
             raise ValueError(f"duration {self.duration!r} s must be finite, in (0, 3600]")
         if not 0 < self.alpha < 1:
             raise ValueError(f"alpha {self.alpha!r} must be in (0, 1)")
+        if int(self.push_seeds) != self.push_seeds or not 1 <= self.push_seeds <= 1000:
+            raise ValueError(f"push_seeds {self.push_seeds!r} must be an integer in 1..1000")
         if int(self.workers) != self.workers or not 1 <= self.workers <= 256:
             raise ValueError(f"workers {self.workers!r} must be an integer in 1..256")
         from husls_lib.constants import SL_MASS_MAX
@@ -482,6 +487,18 @@ def format_markdown(tables: dict, note: str = "") -> str:
                           "pairs needed (alpha 0.05)", "pairs needed (alpha / family)", "pairs here"],
                          [[r["claim"], r["metric"], _num(r["sd_diff"]), _num(r["smallest_effect"]), r["n_needed"],
                            r["n_needed_family"], r["n"]] for r in tables["power"]])
+    if tables.get("push"):
+        L += _md_section("Push recovery: maximum recoverable impulse I50 per arm controller (reproduce --push)",
+                         ["Pelvis impulse 0.2 s at the first left single support after 3 s; I50: the logistic 50 %",
+                          "point with its bootstrap 95 % CI (\"jump\": all to none between two levels, the midpoint);",
+                          "difference to off paired on the same seeds and phases."],
+                         ["row", "controller", "I50 (N s) [95 % CI]", "vs off (N s) [95 % CI]", "trials per level"],
+                         [[r["protocol"], r["controller"],
+                           f"{_num(r['i50'])} [{_num(r['ci_low'])}, {_num(r['ci_high'])}]"
+                           + (" jump" if r["separated"] else ""),
+                           "—" if r["diff_n_s"] is None else
+                           f"{_num(r['diff_n_s'])} [{_num(r['diff_ci_low'])}, {_num(r['diff_ci_high'])}]",
+                           r["trials"]] for r in tables["push"]])
     L += ["", "## Pooled GRF phase-plane fits and falls", "",
           "| scenario | orientation error (deg) | variance ratio | flight samples dropped | trials fell |",
           "|---|---|---|---|---|"]
@@ -687,6 +704,10 @@ def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path
     if mass_results:
         tables["mass"] = mass_effects(results, mass_results)
     tables["inputs"] = input_digests(results_dir / f for f in files)
+    push_tables = run_push(cfg, results_dir / "push", policies_dir, reuse) if cfg.push else {}
+    if push_tables:
+        from husls_lib.push import push_rows  # (the push module imports the scenario runner)
+        tables["push"] = push_rows(push_tables)
     made_by = sorted({(r["meta"].get("command", "?"), r["meta"]["duration_s"], len(r["meta"]["seeds"]),
                        r["meta"].get("policy", "?")) for r in results.values()})
     note = ("Made from these result files (their own metadata): "
@@ -696,7 +717,29 @@ def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path
     with P.staged_writes(figures_dir) as stage:  # table and figures replaced together at the end
         write_table(tables, stage, note)
         figs = [figures_dir / p.name for p in make_figures(results, stage, policies_dir, tables)]
+        if push_tables:
+            import matplotlib.pyplot as plt
+
+            from husls_lib import figures as F
+            plt.close(F.push_recovery(push_tables, stage / "push_recovery"))
+            figs.append(figures_dir / "push_recovery.png")
     return {"tables": tables, "figures": figs, "results": results}
+
+
+def run_push(cfg: ReproduceConfig, out: Path, policies_dir: Path, reuse: bool) -> dict:
+    """The push comparison (:data:`husls_lib.push.PUSH_PROTOCOL`) into ``out/<row>/push_table.json``;
+    with ``reuse`` a row whose file records the same command is read instead of run."""
+    from husls_lib import push as PU  # (imports the scenario runner)
+
+    tables = {}
+    for name, cmd in PU.protocol_commands(out, cfg.push_seeds, cfg.push_seconds, policies_dir / "curriculum").items():
+        path = Path(cmd.out) / "push_table.json"
+        if reuse and path.is_file() and json.loads(path.read_text()).get("command") == cmd.command():
+            tables[name] = json.loads(path.read_text())
+            continue
+        print(f"push row {name}: {cmd.command()}", flush=True)
+        tables[name] = PU.run_command(cmd)
+    return tables
 
 
 @dataclasses.dataclass(frozen=True)
@@ -715,10 +758,14 @@ class ReproduceCommand:
     masses: tuple = CM.option(MASS_LEVELS, "kg: SL masses at which the balancer contrast runs too (none: skip)",
                               type=float, nargs="*")
     workers: int = CM.option(os.cpu_count() or 1, "trial processes (the numbers are the same for any count)")
+    push: bool = CM.option(False, "also the push-recovery comparison (push.PUSH_PROTOCOL: off / thesis / momentum "
+                           "/ qp x push +y, -y, +y with torque limits; ~25 min on 2 cores) into <out>/push and "
+                           "the push_recovery figure")
+    push_seeds: int = CM.option(pick(20, 2), "trials per impulse level of the push comparison")
 
     def config(self) -> ReproduceConfig:
         return ReproduceConfig(seeds=self.seeds, duration=self.duration, masses=tuple(self.masses),
-                               workers=self.workers).validated()
+                               workers=self.workers, push=self.push, push_seeds=self.push_seeds).validated()
 
     def validated(self) -> "ReproduceCommand":
         self.config()

@@ -350,7 +350,8 @@ def ship_push(paths, name: str) -> Path:
         return swap_folder(local, P.DATA_DIR / "experiments" / name)
 
 
-SHIPPED_FIGURES = ("robot", "reference_cycle")  # the figures not made by reproduce
+SHIPPED_FIGURES = ("robot", "reference_cycle", "push_recovery")  # the figures not made by reproduce
+# (push_recovery: `python -m husls_lib.push --figure TABLES`; reproduce --push draws it too)
 
 
 def ship_figure(stem, name: str) -> list[Path]:

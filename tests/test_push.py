@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from husls_lib import paths as P
 from husls_lib import push as PU
 from husls_lib import scenarios as S
 
@@ -110,3 +111,44 @@ def test_the_push_command_round_trips_and_checks_its_values():
                       (dict(trial_seconds=2.0), "trial_seconds 2")):
         with pytest.raises(ValueError, match=says):
             PU.PushCommand(**bad).validated()
+
+
+def test_reproduce_push_runs_the_protocol_table_draws_and_reuses(tmp_path, monkeypatch):
+    """reproduce --push: every protocol row is a push_table.json of every controller, paired; the
+    table section and the figure follow; --reuse reads a row whose command matches instead of running."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from husls_lib import figures as F
+    from husls_lib import push as PU
+    from husls_lib import reproduce as RP
+
+    monkeypatch.setattr(PU, "PUSH_PROTOCOL", {"y+": (("y+",), False, (30.0, 150.0))})
+    cfg = RP.ReproduceConfig(push=True, push_seeds=2, push_seconds=5.0)
+    tables = RP.run_push(cfg, tmp_path / "push", P.POLICIES_DIR, reuse=False)
+    rows = tables["y+"]["rows"]
+    assert [r["controller"] for r in rows] == list(PU.PUSH_CONTROLLERS)
+    assert all(r["survived"][0] == 2 and r["survived"][1] == 0 for r in rows)  # 30 N s walks on, 150 N s falls
+    assert (tmp_path / "push" / "y+" / "push_table.json").is_file()
+    md = RP.format_markdown(dict(_empty_tables(), push=PU.push_rows(tables)))
+    assert "## Push recovery" in md and "| y+ | qp |" in md
+    F.save(F.push_recovery(tables), tmp_path / "fig")
+    assert (tmp_path / "fig.png").stat().st_size > 1000
+    monkeypatch.setattr(PU, "run_command", lambda cmd: (_ for _ in ()).throw(AssertionError("ran again")))
+    saved = json.loads((tmp_path / "push" / "y+" / "push_table.json").read_text())
+    assert RP.run_push(cfg, tmp_path / "push", P.POLICIES_DIR, reuse=True)["y+"] == saved
+
+
+def _empty_tables() -> dict:
+    """The parts format_markdown always reads, empty."""
+    return {"contrasts": [], "verdicts": [], "pooled_grf": {}, "falls": {}, "summaries": {}, "thesis_name": {}}
+
+
+def test_the_push_figure_of_the_shipped_tables(tmp_path):
+    tables = sorted((P.DATA_DIR / "experiments" / "push_tables_curriculum").glob("push_table_*.json"))
+    out = PU.run_command(PU.PushCommand(figure=tuple(map(str, tables)), out=str(tmp_path)))
+    assert list(out["tables"]) == ["y+", "y-", "y+ limits"] and (tmp_path / "push_recovery.png").stat().st_size > 1000
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        PU.run_command(PU.PushCommand(figure=("nope.json",), out=str(tmp_path)))
+    with pytest.raises(ValueError, match="runs no --controllers"):
+        PU.PushCommand(figure=("a.json",), controllers=("off",)).validated()

@@ -28,7 +28,7 @@
 # Six functions, each against the package's real objects (the robot model, the shipped study's
 # recorded trials). Write the body where you see `...`; the cell after each question checks it
 # with the visible tests (`grader.check`). The autograder runs hidden tests too: other inputs,
-# the library's own implementation as the reference, and a time limit. Read notebooks 03–06 first.
+# the library's own implementation as the reference, and a time limit on each. Read notebooks 03–06 first.
 # Marks: 15 in total.
 
 # %%
@@ -165,7 +165,9 @@ hidden: true
 points: 2
 """ # END TEST CONFIG
 # another pose and gain, and the sign: the targets q_b - K d move the CoM by -g d (first order)
+t0 = time.perf_counter()
 K = gain_matrix(robot, 0.05, "static_reach")
+assert time.perf_counter() - t0 < 2.0, "one Jacobian at one configuration is enough"
 np.testing.assert_allclose(K, B.make_balancer(robot, B.BalanceConfig(gain=0.05), "static_reach").K, atol=1e-9)
 base = robot.stand_qpos("static_reach")
 moved = base.copy()
@@ -237,11 +239,13 @@ hidden: true
 points: 1
 """ # END TEST CONFIG
 rng = np.random.default_rng(3)
+t0 = time.perf_counter()
 for phase in (B.LEFT, B.RIGHT, B.DOUBLE):
     cop, centre, fz = rng.normal(size=(2, 3)), rng.normal(size=(2, 3)), rng.uniform(10, 500, 2)
     ref = B.centre_of_support(phase, cop[0], cop[1], fz[0], fz[1], centre[0], centre[1])
     np.testing.assert_allclose(centre_of_support(phase, cop, fz, centre), ref)
 assert np.isnan(centre_of_support(B.FLIGHT, cop, [0.0, 0.0], centre)).all()
+assert time.perf_counter() - t0 < 1.0
 
 # %% [markdown]
 # ```otter
@@ -304,8 +308,10 @@ assert len(g0) > 5 and (g0 > 0).all() and (g0 < d0.max()).all()
 hidden: true
 points: 1
 """ # END TEST CONFIG
+t0 = time.perf_counter()
 for i in (1, 2, 3):
     np.testing.assert_allclose(gcsm(M.trial_d(trials, i), C.CONTROL_DT), M.trial_gcsm(trials, i, C.CONTROL_DT))
+assert time.perf_counter() - t0 < 2.0
 
 # %% [markdown]
 # ```otter
@@ -441,11 +447,13 @@ hidden: true
 points: 1
 """ # END TEST CONFIG
 bw = float(trials["body_weight"])
+t0 = time.perf_counter()
 for i in (0, 4):
     keep = M.contact_samples(trials["grf_z"][i][trials["valid"][i]], bw)
     fz = trials["grf_z"][i][trials["valid"][i]][keep]
     ref = M.grf_pca(fz[:, 0], fz[:, 1], bw).orientation_error_deg
     assert np.isclose(grf_orientation_error(fz[:, 0], fz[:, 1], bw), ref, atol=1e-6)
+assert time.perf_counter() - t0 < 1.0
 
 # %% [markdown]
 # ```otter

@@ -130,8 +130,12 @@ assert passes(s), s
 hidden: true
 points: 4
 """ # END TEST CONFIG
+import time
+
+t0 = time.perf_counter()
 s = score(MyBalancer, seeds=(300, 301, 302, 303))
 assert passes(s), s
+assert time.perf_counter() - t0 < 600, "a controller step must not take longer than the physics"
 
 # %% [markdown]
 # ```otter

@@ -363,25 +363,33 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
 
 
 def run_scenario(scenario: str, policy, cfg: ScenarioConfig = ScenarioConfig(),
-                 progress: bool = True, built=None, arm_hook=None, workers: int = 1) -> dict:
+                 progress: bool = True, built=None, arm_hook=None, workers: int = 1, ray: bool = False,
+                 ray_address: str | None = None) -> dict:
     """All seeds of one scenario, stacked: every field gets a leading (seeds,) axis.
     ``policy``: obs -> action, or a policy folder (loaded with ``policy_files.load_any``);
     ``built``: :func:`setup`'s output for this scenario and ``cfg`` (built here if None);
     ``arm_hook``: the arms' targets per step (:func:`run_trial`). The metadata records only
     the cell's own balancer: name a custom hook where you save the result.
     ``workers`` > 1: the trials run in that many worker processes (a policy folder is needed, and
-    no hook); each trial depends on its seed alone, so the numbers are the same for any count."""
+    no hook); each trial depends on its seed alone, so the numbers are the same for any count.
+    ``ray``: the trials run as Ray tasks instead (:func:`husls_lib.fanout.ray_map`; a local Ray on
+    ``workers`` CPUs, or the cluster at ``ray_address``), with the same numbers."""
     if isinstance(policy, (str, Path)):
         policy_dir, policy = Path(policy), None
     else:
         policy_dir = None
     if int(workers) != workers or workers < 1:
         raise ValueError(f"workers {workers!r} must be an integer >= 1")
-    if workers > 1 and (policy_dir is None or arm_hook is not None or built is not None):
-        raise ValueError("workers > 1 needs the policy as a folder path, and no arm_hook or built cell "
+    if (workers > 1 or ray) and (policy_dir is None or arm_hook is not None or built is not None):
+        raise ValueError("workers > 1 or ray needs the policy as a folder path, and no arm_hook or built cell "
                          "(each worker process builds its own)")
     built = built or setup(scenario, cfg)
-    if workers > 1:
+    if ray:
+        from husls_lib.fanout import ray_map
+
+        trials = ray_map(_worker_trial, [(scenario, str(policy_dir), cfg, s) for s in cfg.seeds], address=ray_address,
+                         num_cpus=int(workers), progress=progress, desc=f"{scenario} trials")
+    elif workers > 1:
         trials = _parallel_trials(scenario, policy_dir, cfg, int(workers), progress)
     else:
         policy = policy if policy is not None else PF.load_any(policy_dir)
@@ -623,6 +631,8 @@ class ScenariosCommand:
                                 choices=list(BL.CONTROLLERS))
     hardware_limits: bool = CM.option(False, "clip every actuator torque to its limit (Gen3 32 / 13 N m, H1's motors)")
     workers: int = CM.option(os.cpu_count() or 1, "trial processes (the numbers are the same for any count)")
+    ray: bool = CM.option(False, "run the trials as Ray tasks (a local Ray on --workers CPUs, or --ray-address)")
+    ray_address: str | None = CM.option(None, "a running Ray cluster (\"auto\" on one of its nodes, or HOST:6379)")
 
     def scenario_config(self) -> ScenarioConfig:
         first = SWEEP_SEEDS[0] if self.sweep else 0
@@ -641,6 +651,10 @@ class ScenariosCommand:
             raise ValueError(f"workers {self.workers} must be an integer >= 1")
         for n in self.scenarios:
             get_scenario(n)
+        if self.ray_address and not self.ray:
+            raise ValueError("ray_address needs --ray")
+        if self.ray and self.sweep:
+            raise ValueError("--ray runs the scenario cells; the sweep runs serially")
         self.scenario_config()
         if self.sweep:
             sweep_settings(self.variants, self.gains)
@@ -685,7 +699,8 @@ def run_scenarios(names, cmd: ScenariosCommand, cfg: ScenarioConfig, out_dir: Pa
         for name in names:
             pol_path = cmd.baseline_policy if get_scenario(name).policy == "baseline" else cmd.curriculum_policy
             t0 = time.time()
-            res = run_scenario(name, pol_path if cmd.workers > 1 else PF.load_any(pol_path), cfg, workers=cmd.workers)
+            res = run_scenario(name, pol_path if cmd.workers > 1 or cmd.ray else PF.load_any(pol_path), cfg,
+                               workers=cmd.workers, ray=cmd.ray, ray_address=cmd.ray_address)
             one = dataclasses.replace(cmd, scenarios=(name,), out=str(out_dir))
             save_results(res, stage / f"{name}.npz", policy=P.repo_relative(pol_path), command=one.command(),
                          wall_time_s=round(time.time() - t0, 1))

@@ -404,6 +404,32 @@ def _train_locked(run: RunConfig, cfg: TrainConfig, out: Path, t0: float, progre
     return dict(meta.data, params=params)
 
 
+def _train_job(run: RunConfig) -> dict:
+    """One training run in a Ray task: its ``run.json`` metadata (the parameters stay in the run
+    folder's checkpoints rather than travel back)."""
+    meta = train(run, progress=False)
+    meta.pop("params", None)
+    return meta
+
+
+def seed_runs(run: RunConfig, seeds) -> list[RunConfig]:
+    """The :class:`RunConfig` of each seed: ``run`` with ``seed=s`` into ``<out>_s<s>``."""
+    seeds = [int(s) for s in seeds]
+    if not seeds or len(set(seeds)) != len(seeds):
+        raise ValueError(f"seeds {seeds!r}: give one or more distinct seeds")
+    return [dataclasses.replace(run, seed=s, out=f"{run.out}_s{s}").validated() for s in seeds]
+
+
+def train_seeds(run: RunConfig, seeds, address: str | None = None, cpus_per_task: float = 1.0) -> list[dict]:
+    """Independent training runs of ``run`` for each seed as Ray tasks (:func:`husls_lib.fanout.ray_map`;
+    :func:`seed_runs` names their folders); each run's metadata, in seed order. A seed's run is
+    the same as ``train(seed_runs(run, seeds)[k])`` run serially (tests/test_fanout.py)."""
+    from husls_lib.fanout import ray_map
+
+    return ray_map(_train_job, [(r,) for r in seed_runs(run, seeds)], address=address, cpus_per_task=cpus_per_task,
+                   progress=True, desc="training seeds")
+
+
 def check_devices(cfg: TrainConfig) -> int:
     """The number of local jax devices brax PPO will spread the envs over; ``ValueError`` where
     that cannot work: the native backend steps every env on the host's CPU cores from one
@@ -426,10 +452,24 @@ def main() -> None:
     add_run_arguments(parser)
     parser.add_argument("--distributed", action="store_true",
                         help="call jax.distributed.initialize() first (multi-host GPU)")
+    parser.add_argument("--seeds", nargs="+", type=int, default=None, metavar="SEED",
+                        help="independent runs of these seeds as Ray tasks, into <out>_s<seed> (husls_lib.fanout)")
+    parser.add_argument("--ray-address", default=None, help="with --seeds: a running Ray cluster (\"auto\" or "
+                        "HOST:6379; default: a local Ray on this machine's cores)")
+    parser.add_argument("--cpus-per-seed", type=float, default=1.0, help="with --seeds: CPUs each run reserves")
 
     def act(args):
         run = run_from_args(args).validated()  # every value checked before any work starts
         P.check_output(run.out)
+        if args.ray_address and not args.seeds:
+            raise ValueError("--ray-address needs --seeds")
+        if args.seeds:
+            for r in seed_runs(run, args.seeds):
+                P.check_output(r.out)
+            metas = train_seeds(run, args.seeds, args.ray_address, args.cpus_per_seed)
+            print(json.dumps([{k: m[k] for k in ("seed", "final_step", "wall_time_s", "bar_met_at_step")}
+                              for m in metas]))
+            return
         if args.distributed:
             jax.distributed.initialize()
         meta = train(run)

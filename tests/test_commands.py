@@ -22,7 +22,7 @@ EXAMPLES = {
                          curriculum_stage=5, arm_motion_from_stage=1, bar_every=2_000_000, bar_episodes=4,
                          resume=True),
     "scenarios": S.ScenariosCommand(seeds=4, duration=3.5, scenarios=("neutral",), controller="qp",
-                                    hardware_limits=True, workers=1, out="runs/r"),
+                                    hardware_limits=True, workers=1, ray=True, ray_address="auto", out="runs/r"),
     "evaluate": EV.EvaluateCommand(policy="data/policies/curriculum", episodes=12, duration=4.0,
                                    conditions=("neutral", "push_lateral"), no_video=True, balancer="sagittal",
                                    balancer_gain=0.2, out="runs/eval/x"),

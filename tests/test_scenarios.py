@@ -223,7 +223,7 @@ def test_trials_in_worker_processes_give_the_same_numbers():
     for k in S.FIELDS + S.OPTIONAL_FIELDS + S.LIMIT_FIELDS + ("fell", "start_frame"):
         np.testing.assert_array_equal(one[k], two[k], err_msg=k)
     assert one["meta"] == two["meta"]
-    with pytest.raises(ValueError, match="workers > 1 needs the policy as a folder"):
+    with pytest.raises(ValueError, match="workers > 1 or ray needs the policy as a folder"):
         S.run_scenario("neutral", lambda o: o, cfg, workers=2)
 
 

@@ -108,6 +108,34 @@ def mass_effects(results: dict, mass_results: dict, dt: float = C.CONTROL_DT, le
     return rows
 
 
+def controller_file(controller: str) -> str:
+    """File name of the balanced neutral cell run with arm controller ``controller``."""
+    return f"neutral_balanced_{controller}.npz"
+
+
+def _metric_pair(metric: str, on: dict, off: dict, base: dict, dt: float) -> tuple:
+    """Per-trial values (on, off) of one of :data:`MASS_METRICS`; DTW against the same seed's baseline."""
+    if metric == "gcsm":
+        return M.scenario_gcsm_per_trial(on, dt), M.scenario_gcsm_per_trial(off, dt)
+    if metric == "grf_error":
+        return per_trial_grf_error(on), per_trial_grf_error(off)
+    return M.scenario_dtw(on, base), M.scenario_dtw(off, base)
+
+
+def controller_effects(results: dict, controller_results: dict, dt: float = C.CONTROL_DT,
+                       level: float = 0.95) -> list[dict]:
+    """Each arm controller's effect in unperturbed walking: its balanced neutral cell minus the
+    balancer off (``neutral``), same seeds, Hodges-Lehmann [CI] and Wilcoxon, on :data:`MASS_METRICS`.
+    ``controller_results``: {controller: result}; the table's own ``neutral_balanced`` is the
+    thesis law. Exploratory: outside the claims' Holm family."""
+    base, off = results["baseline"], results["neutral"]
+    cells = {"thesis": results["neutral_balanced"], **controller_results} if "neutral_balanced" in results \
+        else dict(controller_results)
+    return [{"controller": name, "metric": metric,
+             **compare(*_metric_pair(metric, on, off, base, dt), on.get("seeds"), off.get("seeds"), level)}
+            for name, on in cells.items() for metric in MASS_METRICS]
+
+
 @dataclasses.dataclass(frozen=True)
 class ReproduceConfig:
     """Sizes of the reproduction run. Units: s."""
@@ -122,6 +150,8 @@ class ReproduceConfig:
     push: bool = False           # also the push-recovery comparison (push.PUSH_PROTOCOL)
     push_seeds: int = 20         # trials per impulse level there (>= 20: what `ship push` takes)
     push_seconds: float = 6.0    # s per push trial
+    controllers: tuple = ()      # arm controllers (balancers.CONTROLLERS) run in the balanced neutral
+                                 # cell besides the thesis law, each against the balancer off
 
     def validated(self) -> "ReproduceConfig":
         if int(self.seeds) != self.seeds or not 1 <= self.seeds <= 1000:
@@ -130,6 +160,12 @@ class ReproduceConfig:
             raise ValueError(f"duration {self.duration!r} s must be finite, in (0, 3600]")
         if not 0 < self.alpha < 1:
             raise ValueError(f"alpha {self.alpha!r} must be in (0, 1)")
+        from husls_lib.balancers import CONTROLLERS
+
+        for c in self.controllers:
+            if c not in CONTROLLERS or c == "thesis":
+                raise ValueError(f"controllers: {c!r}; allowed: {[k for k in CONTROLLERS if k != 'thesis']} "
+                                 "(the thesis law is the table's own neutral_balanced)")
         if int(self.push_seeds) != self.push_seeds or not 1 <= self.push_seeds <= 1000:
             raise ValueError(f"push_seeds {self.push_seeds!r} must be an integer in 1..1000")
         if int(self.workers) != self.workers or not 1 <= self.workers <= 256:
@@ -481,6 +517,13 @@ def format_markdown(tables: dict, note: str = "") -> str:
                          ["SL mass (kg)", "metric", "effect on - off [95 % CI]", "n", "median on", "median off", "p"],
                          [[f"{r['mass_kg']:g}", r["metric"], _effect(r), r["n"], _num(r["median_a"]),
                            _num(r["median_b"]), _num(r["p"])] for r in tables["mass"]])
+    if tables.get("controllers"):
+        L += _md_section("Each arm controller in unperturbed walking: its balanced neutral cell minus the balancer off",
+                         ["Exploratory (outside the claims' family): Hodges-Lehmann effect [95 % CI], paired Wilcoxon;",
+                          "`thesis` is the table's own neutral_balanced (reproduce --controllers adds the others)."],
+                         ["controller", "metric", "effect on - off [95 % CI]", "n", "median on", "median off", "p"],
+                         [[r["controller"], r["metric"], _effect(r), r["n"], _num(r["median_a"]),
+                           _num(r["median_b"]), _num(r["p"])] for r in tables["controllers"]])
     if tables.get("power"):
         L += _md_section(f"Trials by power (80 %; from this run's spread; family of {tables['family_size']} tests)", [],
                          ["claim", "metric", "s.d. of paired differences", "smallest effect",
@@ -597,8 +640,9 @@ def make_figures(results: dict, out_dir, policies_dir=None, tables: dict | None 
 # ------------------------------------------------------------------------- the run --
 def trial_settings(result_meta: dict) -> dict:
     """The settings that must agree for results to be combined (from a file's metadata)."""
-    return {k: result_meta.get(k) for k in ("duration_s", "seeds", "sl_mass_kg", "accurate_contacts", "balancer",
-                                            "servo_gains")}
+    out = {k: result_meta.get(k) for k in ("duration_s", "seeds", "sl_mass_kg", "accurate_contacts", "balancer",
+                                           "servo_gains")}
+    return dict(out, controller=(result_meta.get("controller") or {}).get("name", "thesis") if out["balancer"] else None)
 
 
 def expected_settings(name: str, scfg) -> dict:
@@ -609,7 +653,8 @@ def expected_settings(name: str, scfg) -> dict:
     return {"duration_s": scfg.duration, "seeds": list(scfg.seeds), "sl_mass_kg": scfg.mass_of(sc),
             "accurate_contacts": scfg.accurate_contacts,
             "balancer": dataclasses.asdict(scfg.balance) if sc.balancer else None,
-            "servo_gains": scfg.servo_gains if sc.variant == "sl" else None}
+            "servo_gains": scfg.servo_gains if sc.variant == "sl" else None,
+            "controller": scfg.controller.name if sc.balancer else None}
 
 
 def settings_difference(want: dict, have: dict) -> list[str]:
@@ -688,7 +733,10 @@ def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path
                                out=str(results_dir), workers=ReproduceCommand.workers).command()
     results, policies, mass_results = {}, {}, {}
     masses = [m for m in cfg.masses if set(MASS_CELLS) <= set(names) and "baseline" in names]
-    files = [f"{n}.npz" for n in names] + [mass_file(c, m) for m in masses for c in MASS_CELLS]
+    controllers = list(cfg.controllers) if {"baseline", "neutral"} <= set(names) else []
+    files = ([f"{n}.npz" for n in names] + [mass_file(c, m) for m in masses for c in MASS_CELLS]
+             + [controller_file(c) for c in controllers])
+    controller_results = {}
     with P.staged_writes(results_dir) as stage:  # result files replaced only once every cell has run
         for name in names:
             results[name] = _cell_result(name, results_dir / f"{name}.npz", stage, scfg, reuse, policies_dir,
@@ -700,7 +748,16 @@ def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path
                     c, results_dir / mass_file(c, m), stage, dataclasses.replace(scfg, sl_mass=float(m)), reuse,
                     policies_dir, policies, progress, command,
                     cfg.workers)
+        for c in controllers:
+            from husls_lib.balancers import ArmControlConfig
+
+            controller_results[c] = _cell_result(
+                "neutral_balanced", results_dir / controller_file(c), stage,
+                dataclasses.replace(scfg, controller=ArmControlConfig(c)), reuse, policies_dir, policies, progress,
+                command, cfg.workers)
     tables = results_tables(results, alpha=cfg.alpha)
+    if controller_results:
+        tables["controllers"] = controller_effects(results, controller_results)
     if mass_results:
         tables["mass"] = mass_effects(results, mass_results)
     tables["inputs"] = input_digests(results_dir / f for f in files)
@@ -762,10 +819,13 @@ class ReproduceCommand:
                            "/ qp x push +y, -y, +y with torque limits; ~25 min on 2 cores) into <out>/push and "
                            "the push_recovery figure")
     push_seeds: int = CM.option(pick(20, 2), "trials per impulse level of the push comparison")
+    controllers: tuple = CM.option((), "arm controllers run in the balanced neutral cell besides the thesis law "
+                                   "(e.g. momentum qp trim), each against the balancer off", nargs="*")
 
     def config(self) -> ReproduceConfig:
         return ReproduceConfig(seeds=self.seeds, duration=self.duration, masses=tuple(self.masses),
-                               workers=self.workers, push=self.push, push_seeds=self.push_seeds).validated()
+                               workers=self.workers, push=self.push, push_seeds=self.push_seeds,
+                               controllers=tuple(self.controllers)).validated()
 
     def validated(self) -> "ReproduceCommand":
         self.config()

@@ -174,3 +174,29 @@ def test_the_reproduce_command_round_trips():
         assert CM.parse_command(RP.ReproduceCommand, cmd.validated().command()) == cmd
     with pytest.raises(ValueError, match="seeds 0"):
         RP.ReproduceCommand(seeds=0).validated()
+
+
+def test_each_arm_controller_runs_in_the_balanced_cell(tmp_path):
+    """reproduce --controllers: one balanced neutral cell per controller, each against the balancer
+    off on the same seeds (the table's neutral_balanced is the thesis law); --reuse refuses a file
+    of another controller."""
+    import shutil
+
+    cells = ("baseline", "neutral", "neutral_balanced")
+    cfg = RP.ReproduceConfig(seeds=2, duration=1.0, masses=(), controllers=("momentum",))
+    out = RP.reproduce(cfg, tmp_path / "r", tmp_path / "f", progress=False, scenarios=cells)
+    rows = out["tables"]["controllers"]
+    assert [(r["controller"], r["metric"]) for r in rows] == [(c, m) for c in ("thesis", "momentum")
+                                                              for m in RP.MASS_METRICS]
+    import json
+
+    saved = json.loads(str(np.load(tmp_path / "r" / "neutral_balanced_momentum.npz", allow_pickle=False)["meta"]))
+    assert saved["controller"]["name"] == "momentum"
+    assert all(r["n"] == 2 for r in rows if r["metric"] != "gcsm")  # (1 s trials hold too few gait cycles for GCSM)
+    assert "## Each arm controller in unperturbed walking" in (tmp_path / "f" / "results.md").read_text()
+    shutil.copy(tmp_path / "r" / "neutral_balanced_momentum.npz", tmp_path / "r" / "neutral_balanced_qp.npz")
+    with pytest.raises(ValueError, match="controller='momentum'.*controller='qp'"):
+        RP.reproduce(RP.ReproduceConfig(seeds=2, duration=1.0, masses=(), controllers=("qp",)), tmp_path / "r",
+                     tmp_path / "f", progress=False, scenarios=cells, reuse=True)
+    with pytest.raises(ValueError, match="controllers: 'thesis'"):
+        RP.ReproduceConfig(controllers=("thesis",)).validated()

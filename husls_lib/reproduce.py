@@ -416,6 +416,83 @@ def verdict(per_trial: dict, claim: str, seeds: dict, alpha: float = 0.05) -> di
 
 
 # ------------------------------------------------------------------------ tables --
+def seed_level_claims(sets: dict, alpha: float = 0.05, level: float = 0.95, n_boot: int = 2000) -> list[dict]:
+    """The thesis's claims over several trained policy sets (``sets``: name -> :func:`per_trial_metrics`
+    of one study run, each on its own independently trained baseline + curriculum pair): per claim the
+    pooled effect low - high (mean of the per-policy Hodges-Lehmann effects, trials paired by seed)
+    with a hierarchical bootstrap CI and p (husls_lib.seed_stats), Holm over the claims, the verdict
+    of :func:`classify` on the pooled effect, each policy set's effect, how many agree with the
+    pooled sign, the IQM of the per-policy effects and P(improvement): the probability that a random
+    policy set's low cell beats (is below) a random set's high cell, from the per-set medians."""
+    from husls_lib import seed_stats as SS
+
+    rows = []
+    for claim, (metric, low, high, words) in CLAIMS.items():
+        have = {n: pt[metric] for n, pt in sets.items() if low in pt.get(metric, {}) and high in pt.get(metric, {})}
+        diffs = {n: (np.asarray(v[low], float) - np.asarray(v[high], float)) for n, v in have.items()}
+        diffs = {n: d[np.isfinite(d)] for n, d in diffs.items() if np.isfinite(d).sum() >= 1}
+        if not diffs:
+            rows.append({"claim": claim, "thesis": words, "verdict": "not run", "policies": 0})
+            continue
+        boot = SS.hierarchical_bootstrap(list(diffs.values()), level=level, n_boot=n_boot)
+        med = {k: np.array([np.nanmedian(have[n][k]) for n in diffs]) for k in (low, high)}
+        rows.append({"claim": claim, "thesis": words, "metric": metric, "contrast": f"{low} - {high}",
+                     **{k: boot[k] for k in ("effect", "p", "policies", "trials")},
+                     "effect_low": boot["low"], "effect_high": boot["high"],
+                     "per_policy": dict(zip(diffs, SS.policy_effects(list(diffs.values())).tolist())),
+                     "agree": SS.agreement(list(diffs.values()))["agree"],
+                     "iqm": SS.iqm(SS.policy_effects(list(diffs.values()))),
+                     "p_improvement": SS.probability_of_improvement(-med[low], -med[high])})
+    run = [r for r in rows if r.get("policies")]
+    for r, p in zip(run, M.holm([r["p"] for r in run])):
+        r["p_holm"] = float(p)
+        per_trial = {r["metric"]: {}}  # smallest_effect reads the cells' medians (pooled over sets)
+        for n, pt in sets.items():
+            for c, v in pt[r["metric"]].items():
+                per_trial[r["metric"]].setdefault(c, []).extend(np.asarray(v, float).tolist())
+        r["smallest_effect"] = smallest_effect(r["claim"], per_trial)
+        r["verdict"] = classify(r["effect"], r["effect_low"], r["effect_high"], r["p_holm"], r["smallest_effect"], alpha)
+    return rows
+
+
+def format_seed_level(rows: list[dict]) -> str:
+    """:func:`seed_level_claims` as Markdown."""
+    L = ["## The thesis's claims over independently trained policies", "",
+         "Pooled effect: the mean over policy sets of each set's Hodges-Lehmann effect (low - high, trials",
+         "paired by seed), with a hierarchical bootstrap 95 % CI (policies, then trials) and p, Holm over the",
+         "claims; agreement: policy sets whose effect has the pooled sign; P(improvement): a random set's",
+         "low cell below a random set's high cell (per-set medians).", "",
+         "| claim (thesis) | verdict | pooled effect [95 % CI] | p (Holm) | per policy set | agree | IQM | P(improvement) |",
+         "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        if not r.get("policies"):
+            L.append(f"| {r['thesis']} | not run | | | | | | |")
+            continue
+        per = ", ".join(f"{n}: {_num(v)}" for n, v in r["per_policy"].items())
+        L.append(f"| {r['thesis']} | **{r['verdict']}** | {_effect(r)} | {_num(r['p_holm'])} | {per} | "
+                 f"{r['agree']} of {r['policies']} | {_num(r['iqm'])} | {_num(r['p_improvement'])} |")
+    return "\n".join(L) + "\n"
+
+
+def reproduce_policy_sets(cfg: ReproduceConfig, sets: dict, results_dir=DEFAULT_OUT, figures_dir=DEFAULT_FIGURES,
+                          reuse: bool = False, progress: bool = True) -> dict:
+    """The study on each policy set (``sets``: name -> a folder holding ``baseline/`` and
+    ``curriculum/``, one independently trained pair), into ``<results_dir>/<name>`` and
+    ``<figures_dir>/<name>``, then :func:`seed_level_claims` over the sets into
+    ``<figures_dir>/seed_level.md``. Returns {"sets": {name: reproduce's output}, "claims": rows}."""
+    if not sets:
+        raise ValueError("give at least one policy set")
+    for name, folder in sets.items():
+        for v in ("baseline", "curriculum"):
+            if not (Path(folder) / v / "run.json").is_file():
+                raise FileNotFoundError(f"policy set {name!r}: {Path(folder) / v} has no run.json")
+    runs = {n: reproduce(cfg, Path(results_dir) / n, Path(figures_dir) / n, policies_dir=folder, reuse=reuse,
+                         progress=progress) for n, folder in sets.items()}
+    claims = seed_level_claims({n: per_trial_metrics(r["results"]) for n, r in runs.items()}, alpha=cfg.alpha)
+    W.write_text(P.check_output(figures_dir, flag="--figures") / "seed_level.md", format_seed_level(claims))
+    return {"sets": runs, "claims": claims}
+
+
 def _num(x) -> str:
     return "" if x is None or (isinstance(x, float) and not np.isfinite(x)) else f"{x:.4g}"
 
@@ -819,6 +896,9 @@ class ReproduceCommand:
                            "/ qp x push +y, -y, +y with torque limits; ~25 min on 2 cores) into <out>/push and "
                            "the push_recovery figure")
     push_seeds: int = CM.option(pick(20, 2), "trials per impulse level of the push comparison")
+    policy_sets: tuple | None = CM.option(None, "instead of data/policies: run the study on each of these folders "
+                                          "(each holds baseline/ and curriculum/, an independently trained pair) "
+                                          "and write the claims over them (seed_level.md)", path=True)
     controllers: tuple = CM.option((), "arm controllers run in the balanced neutral cell besides the thesis law "
                                    "(e.g. momentum qp trim), each against the balancer off", nargs="*")
 
@@ -829,6 +909,12 @@ class ReproduceCommand:
 
     def validated(self) -> "ReproduceCommand":
         self.config()
+        if self.policy_sets:
+            names = [Path(f).name for f in self.policy_sets]
+            if len(set(names)) != len(names):
+                raise ValueError(f"policy_sets {list(self.policy_sets)}: the folder names must differ (they name the sets)")
+            if self.scenarios:
+                raise ValueError("policy_sets runs every scenario cell; drop --scenarios")
         return self
 
     def command(self) -> str:
@@ -843,6 +929,11 @@ def main() -> None:
 def run_command(cmd: ReproduceCommand) -> dict:
     """Run a :class:`ReproduceCommand`: :func:`reproduce`, then print the table and the figures."""
     cmd = cmd.validated()
+    if cmd.policy_sets:
+        out = reproduce_policy_sets(cmd.config(), {Path(f).name: Path(f) for f in cmd.policy_sets}, cmd.out,
+                                    cmd.figures, reuse=cmd.reuse)
+        print(format_seed_level(out["claims"]))
+        return out
     out = reproduce(cmd.config(), cmd.out, cmd.figures, reuse=cmd.reuse, scenarios=cmd.scenarios)
     print(format_markdown(out["tables"]))
     print("figures:", ", ".join(str(p) for p in out["figures"]))

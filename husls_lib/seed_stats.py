@@ -55,7 +55,8 @@ def hierarchical_bootstrap(per_policy, how: str = "hodges_lehmann", level: float
     """Pooled effect (mean over policies of :func:`policy_effects`) with a two-level bootstrap CI:
     each replicate draws ``P`` policies with replacement, then each drawn policy's trials with
     replacement, and recomputes the pooled effect. Returns ``{"effect", "low", "high",
-    "policies", "trials"}`` (units of the differences). With one policy it is the trial
+    "p", "policies", "trials"}`` (units of the differences; ``p``: twice the smaller share of
+    replicates on either side of 0, plus 1 / n_boot). With one policy it is the trial
     bootstrap alone (say so when you report it)."""
     arrays = _check(per_policy)
     if not 0 < level < 1:
@@ -70,7 +71,9 @@ def hierarchical_bootstrap(per_policy, how: str = "hodges_lehmann", level: float
         reps[b] = np.mean([_effect(arrays[k][rng.integers(len(arrays[k]), size=len(arrays[k]))], how)
                            for k in drawn])
     lo, hi = np.quantile(reps, [(1 - level) / 2, (1 + level) / 2])
-    return {"effect": effect, "low": float(lo), "high": float(hi), "policies": len(arrays),
+    # two-sided bootstrap p of "no effect": twice the smaller tail of the replicates at 0
+    p = min(1.0, 2.0 * min((reps <= 0).mean(), (reps >= 0).mean()) + 1.0 / len(reps))
+    return {"effect": effect, "low": float(lo), "high": float(hi), "p": float(p), "policies": len(arrays),
             "trials": int(sum(len(d) for d in arrays))}
 
 

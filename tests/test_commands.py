@@ -27,7 +27,7 @@ EXAMPLES = {
                                    conditions=("neutral", "push_lateral"), no_video=True, balancer="sagittal",
                                    balancer_gain=0.2, out="runs/eval/x"),
     "reproduce": RP.ReproduceCommand(seeds=6, duration=3.0, masses=(30.0,), scenarios=("baseline", "neutral"), push=True,
-                                     push_seeds=4, controllers=("momentum", "qp"),
+                                     push_seeds=4, controllers=("momentum", "qp"), policy_sets=("runs/sets/a", "runs/sets/b"),
                                      out="runs/r", figures="runs/f", workers=1),
     "push": PU.PushCommand(impulses=(0.0, 50.0), seeds=3, controllers=("off", "momentum"),
                            directions=("y+", "y-"), out="runs/p"),

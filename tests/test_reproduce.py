@@ -200,3 +200,47 @@ def test_each_arm_controller_runs_in_the_balanced_cell(tmp_path):
                      tmp_path / "f", progress=False, scenarios=cells, reuse=True)
     with pytest.raises(ValueError, match="controllers: 'thesis'"):
         RP.ReproduceConfig(controllers=("thesis",)).validated()
+
+
+def test_claims_over_policy_sets_pool_per_policy_effects():
+    """Two policy sets whose trials differ: the pooled effect is the mean of the sets' effects, the
+    CI spans the policy-to-policy spread, agreement counts the sets, verdicts follow classify."""
+    rng = np.random.default_rng(5)
+
+    def study(shift):
+        cells = ("baseline", "static_reach", "neutral_balanced")
+        return {m: {c: rng.normal(1.0 + (shift if c == "neutral_balanced" else 0.0), 0.1, 12) for c in cells}
+                for m in ("dtw", "gcsm", "grf_error")}
+
+    sets = {"s0": study(-0.5), "s1": study(-0.3), "s2": study(-0.4)}
+    rows = {r["claim"]: r for r in RP.seed_level_claims(sets, n_boot=500)}
+    g = rows["gcsm"]
+    want = np.mean([RP.M.hodges_lehmann_paired(sets[n]["gcsm"]["neutral_balanced"], sets[n]["gcsm"]["static_reach"])[0]
+                    for n in sets])
+    assert g["effect"] == pytest.approx(want) and g["policies"] == 3 and g["agree"] == 3
+    assert g["effect_low"] < g["effect"] < g["effect_high"] < 0 and g["verdict"] == "reproduced"
+    assert g["p_improvement"] == 1.0 and set(g["per_policy"]) == {"s0", "s1", "s2"}
+    assert rows["grf_static"]["verdict"] in ("inconclusive", "not detected")  # static_reach vs baseline: no effect
+    text = RP.format_seed_level(list(rows.values()))
+    assert "| 3 of 3 |" in text and "over independently trained policies" in text
+
+
+def test_the_study_runs_on_each_policy_set(tmp_path):
+    import shutil
+
+    from husls_lib import paths as P
+
+    for name in ("a", "b"):
+        for v in ("baseline", "curriculum"):
+            shutil.copytree(P.POLICIES_DIR / v, tmp_path / "sets" / name / v)
+    cfg = RP.ReproduceConfig(seeds=2, duration=1.0, masses=())
+    out = RP.reproduce_policy_sets(cfg, {n: tmp_path / "sets" / n for n in ("a", "b")}, tmp_path / "r",
+                                   tmp_path / "f", progress=False)
+    assert (tmp_path / "r" / "a" / "neutral.npz").is_file() and (tmp_path / "f" / "b" / "results.md").is_file()
+    dtw = next(r for r in out["claims"] if r["claim"] == "dtw")
+    assert dtw["per_policy"]["a"] == dtw["per_policy"]["b"] and dtw["agree"] == 2  # the same policy twice
+    assert "seed_level" not in str(out["sets"]["a"]["figures"]) and (tmp_path / "f" / "seed_level.md").is_file()
+    with pytest.raises(FileNotFoundError, match="has no run.json"):
+        RP.reproduce_policy_sets(cfg, {"x": tmp_path / "nothing"}, tmp_path / "r2", tmp_path / "f2")
+    with pytest.raises(ValueError, match="names must differ"):
+        RP.ReproduceCommand(policy_sets=("x/a", "y/a")).validated()

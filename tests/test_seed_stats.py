@@ -24,6 +24,7 @@ def test_the_hierarchical_ci_sees_policy_to_policy_variance():
     assert a["low"] < a["effect"] < a["high"] and s["low"] < s["effect"] < s["high"]
     assert (s["high"] - s["low"]) > 2 * (a["high"] - a["low"])
     assert a["policies"] == 5 and a["trials"] == 150
+    assert a["p"] < 0.01 and SS.hierarchical_bootstrap([rng.normal(0, 1, 30) for _ in range(5)], n_boot=500)["p"] > 0.05
     assert SS.hierarchical_bootstrap(alike, n_boot=500, seed=3) == SS.hierarchical_bootstrap(alike, n_boot=500, seed=3)
     with pytest.raises(ValueError, match="policy 1"):
         SS.hierarchical_bootstrap([np.ones(3), np.array([1.0, np.nan])])

@@ -218,6 +218,11 @@ def ship_results(results_dir, figures_dir) -> list[Path]:
     cell_of.update({R.mass_file(c, m): c for m in R.MASS_LEVELS for c in R.MASS_CELLS})
     npz = {name: results_dir / name for name in cell_of}
     missing = [n for n, p in npz.items() if not p.is_file()]
+    from husls_lib.balancers import CONTROLLERS  # optional: reproduce --controllers' cells
+
+    extra = {R.controller_file(c): "neutral_balanced" for c in CONTROLLERS if (results_dir / R.controller_file(c)).is_file()}
+    cell_of.update(extra)
+    npz.update({name: results_dir / name for name in extra})
     if missing:
         raise ValueError(f"{results_dir}: study cells missing: {missing}; run `python -m husls_lib.reproduce`")
     settings = set()
@@ -236,6 +241,8 @@ def ship_results(results_dir, figures_dir) -> list[Path]:
                          f"(recorded {recorded}, found {digests})")
     figs = {f"{n}.{ext}": figures_dir / f"{n}.{ext}" for n in R.FIGURE_NAMES for ext in ("png", "pdf")}
     figs.update({n: figures_dir / n for n in ("results.md", "results.csv")})
+    if (figures_dir / "push_recovery.png").is_file():  # reproduce --push
+        figs.update({f"push_recovery.{ext}": figures_dir / f"push_recovery.{ext}" for ext in ("png", "pdf")})
     missing = [n for n, p in figs.items() if not p.is_file()]
     if missing:
         raise ValueError(f"{figures_dir}: files missing: {missing}")

@@ -142,6 +142,11 @@ def test_results_md_records_its_inputs_and_ship_checks_them(study, tmp_path, mon
     S.save_results(dict(res, meta={**res["meta"], "wall_time_s": 0.0}), sub / "neutral.npz")  # other bytes
     with pytest.raises(ValueError, match="made from other result files"):
         SH.ship_results(sub, tmp / "figures")
+    # an arm controller's cell (reproduce --controllers) ships only with the table made from it
+    shutil.copy(tmp / "results" / "neutral.npz", sub / "neutral.npz")
+    shutil.copy(tmp / "results" / "neutral_balanced.npz", sub / "neutral_balanced_momentum.npz")
+    with pytest.raises(ValueError, match="made from other result files"):
+        SH.ship_results(sub, tmp / "figures")
 
 
 def test_ship_refuses_incomplete_sweeps_evaluations_and_running_runs(tmp_path):

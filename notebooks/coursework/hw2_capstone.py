@@ -58,7 +58,8 @@ DURATION = pick(full=10.0, fast=5.0)  # s per trial (HUSLS_FAST=1: shorter)
 
 def score(controller_class, seeds, duration=DURATION):
     """Your controller in the balanced cell vs the balancer off, on the same seeds: falls and
-    the median per-trial GCSM (m; larger = further from the support's edge) of each."""
+    the median per-trial GCSM (m; lower = the CoM comes closer to the support's centre each
+    cycle, the thesis's reading of better) of each."""
     cfg = S.ScenarioConfig(duration=duration, seeds=tuple(seeds))
     cell = S.setup("neutral_balanced", cfg)
     cell = cell._replace(controller=controller_class(cell.robot))  # your controller drives the arms
@@ -70,11 +71,11 @@ def score(controller_class, seeds, duration=DURATION):
             "sl_target_range": float(np.nanmax(np.ptp(mine["sl_target"][mine["valid"]], axis=0)))}
 
 
-def passes(s, tolerance=0.005):
-    """The bar: no more falls than the balancer off, a median GCSM no more than 5 mm below off's (the
-    seed-to-seed spread of a trial's GCSM is ~3 mm),
-    and arms that move (peak-to-peak range of some arm target > 1e-4 rad)."""
-    return s["falls"] <= s["falls_off"] and s["gcsm"] >= s["gcsm_off"] - tolerance and s["sl_target_range"] > 1e-4
+def passes(s, tolerance=0.001):
+    """The bar: no more falls than the balancer off, a median GCSM at most 1 mm above off's (no
+    worse than off, within the noise of a few trials), and arms that move (peak-to-peak range of
+    some arm target > 1e-4 rad)."""
+    return s["falls"] <= s["falls_off"] and s["gcsm"] <= s["gcsm_off"] + tolerance and s["sl_target_range"] > 1e-4
 
 
 # %% [markdown]
@@ -92,7 +93,9 @@ def passes(s, tolerance=0.005):
 # velocity, a capture-point error, momentum (notebook 04 §6) — and keep the arm offsets small (the
 # walking policy was trained with arm motions up to 0.3 rad per joint). Measured on seeds 100–101,
 # 10 s trials: median GCSM 18.5 mm with the balancer off, 15.7 mm with the law, 15.2 mm with the law
-# plus 0.05 s of CoM velocity in `d` — at this payload the law does not help (docs/results.md); can yours?
+# plus 0.05 s of CoM velocity in `d`. On the study's 30 seeds (figures/results.md) the law lowers
+# GCSM by 2.7 mm [1.8, 3.3], the QP controller by 1.3 mm, while the momentum law raises it by 1.0 mm
+# and a static trim raises DTW to the baseline by 28: the bar is "no worse than off". Can yours beat the law?
 
 # %% [markdown]
 # ```otter

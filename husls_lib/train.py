@@ -49,6 +49,7 @@ from husls_lib.run_folder import (NESTED_DEFAULTS, TASK_FIELDS, BarCheck, BarMet
 
 TERMS = RW.TERMS
 LOG_COLUMNS = log_columns()
+BAR_CHECK_SEED = 10_000  # first episode seed of the --bar-every checks (evaluate's bar uses 0..99)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -241,10 +242,11 @@ class RunConfig:
 
     def bar_config(self):
         """The :class:`husls_lib.evaluate.EvalConfig` of the ``--bar-every`` checks: the bar's
-        criteria and conditions, ``bar_episodes`` per condition, bar physics only."""
+        criteria and conditions, ``bar_episodes`` per condition, bar physics only, on episode
+        seeds from 10 000 (disjoint from ``evaluate``'s 0..99: the stop does not peek at the final bar)."""
         from husls_lib.evaluate import EvalConfig  # the evaluator only for runs that check the bar
 
-        return EvalConfig(episodes=self.bar_episodes, cross_physics=()).validated()
+        return EvalConfig(episodes=self.bar_episodes, cross_physics=(), seed=BAR_CHECK_SEED).validated()
 
     def evals(self, cfg: TrainConfig, start_step: int) -> int:
         """brax's ``num_evals`` (checkpoint callbacks): the preset's, or more so that the

@@ -403,6 +403,7 @@ def test_training_stops_at_the_first_bar_pass(tmp_path, monkeypatch):
     assert run.evals(run.training(), 0) == 9  # 16384 / 2048 callbacks after the first
     meta = T.train(run, progress=False)
     assert len(calls) == 2 and calls[0] == (tmp_path / "r", 3)
+    assert run.bar_config().seed == T.BAR_CHECK_SEED >= 100  # not the final bar's episode seeds
     saved = json.loads((tmp_path / "r" / "run.json").read_text())
     assert saved["status"] == "finished" and [c["meets_bar"] for c in saved["bar_checks"]] == [False, True]
     assert saved["bar_met_at_step"] == saved["bar_checks"][1]["step"] == saved["final_step"] < 16_384

@@ -101,9 +101,7 @@ def mass_effects(results: dict, mass_results: dict, dt: float = C.CONTROL_DT, le
             continue
         off, on = cells["neutral"], cells["neutral_balanced"]
         for metric in MASS_METRICS:
-            a, b = ((M.scenario_gcsm_per_trial(on, dt), M.scenario_gcsm_per_trial(off, dt)) if metric == "gcsm" else
-                    (per_trial_grf_error(on), per_trial_grf_error(off)) if metric == "grf_error" else
-                    (M.scenario_dtw(on, base), M.scenario_dtw(off, base)))
+            a, b = _metric_pair(metric, on, off, base, dt)
             rows.append({"mass_kg": mass, "metric": metric, **compare(a, b, on.get("seeds"), off.get("seeds"), level)})
     return rows
 

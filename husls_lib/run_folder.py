@@ -255,7 +255,7 @@ class BarCheck:
     curriculum boundary; 0 without a curriculum) on, at the first checkpoint every ``every`` env
     steps, :func:`husls_lib.evaluate.check_bar` with ``eval_cfg`` on the run folder's newest
     checkpoint. Each check is a row of ``run.json``'s ``bar_checks`` (step, wall time, failing
-    conditions, survival per condition); at the first pass ``bar_met_at_step`` and
+    conditions and their failed criteria, survival per condition); at the first pass ``bar_met_at_step`` and
     ``wall_time_to_bar_s`` (all segments, checks included) are recorded and :class:`BarMet` is raised."""
 
     def __init__(self, out, every: int, after: int, eval_cfg, meta: RunMeta, progress: bool = True):
@@ -277,7 +277,9 @@ class BarCheck:
         wall = round(sum(s["wall_time_s"] for s in d["segments"][:-1]) + time.time() - self.meta.t0, 1)
         d["bar_checks"].append({"step": int(step), "wall_time_s": wall, "meets_bar": result["meets_bar"],
                                 "failing": result["failing"], "episodes": self.eval_cfg.episodes,
-                                "completed": {r["condition"]: r["completed"] for r in result["rows"]}})
+                                "completed": {r["condition"]: r["completed"] for r in result["rows"]},
+                                "failed_criteria": {r["condition"]: [k for k, ok in r.get("pass", {}).items() if not ok]
+                                                    for r in result["rows"] if not r["meets_bar"]}})
         self.last = step
         if result["meets_bar"]:
             d.update(bar_met_at_step=int(step), wall_time_to_bar_s=wall)

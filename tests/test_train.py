@@ -395,7 +395,8 @@ def test_training_stops_at_the_first_bar_pass(tmp_path, monkeypatch):
         calls.append((Path(policy_dir), cfg.episodes))
         ok = len(calls) >= 2
         return {"meets_bar": ok, "failing": [] if ok else ["baseline"],
-                "rows": [{"condition": "baseline", "completed": cfg.episodes if ok else 0}]}
+                "rows": [{"condition": "baseline", "completed": cfg.episodes if ok else 0, "meets_bar": ok,
+                          "pass": {"survival": ok, "grf": True}}]}
 
     monkeypatch.setattr(EV, "check_bar", fake_check)
     run = T.RunConfig(preset="smoke", variant="baseline", out=str(tmp_path / "r"), steps=16_384,
@@ -409,6 +410,8 @@ def test_training_stops_at_the_first_bar_pass(tmp_path, monkeypatch):
     assert saved["bar_met_at_step"] == saved["bar_checks"][1]["step"] == saved["final_step"] < 16_384
     assert saved["checkpoints"][-1] == saved["final_step"] and saved["wall_time_to_bar_s"] > 0
     assert saved["bar_checks"][0]["failing"] == ["baseline"] and meta["params"] is not None
+    assert saved["bar_checks"][0]["failed_criteria"] == {"baseline": ["survival"]}
+    assert saved["bar_checks"][1]["failed_criteria"] == {}
     T.load_policy(tmp_path / "r")  # the bar's checkpoint loads
 
 

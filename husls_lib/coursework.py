@@ -61,11 +61,17 @@ def assign(name: str, out=OUT_DIR) -> dict:
     if dest.exists():
         shutil.rmtree(dest)
     _otter("assign", master, dest)
-    zips = sorted((dest / "autograder").glob(f"{name}-autograder_*.zip"))
-    if len(zips) != 1:
-        raise RuntimeError(f"otter assign left {len(zips)} autograder zips in {dest / 'autograder'}")
     return {"student": dest / "student" / f"{name}.ipynb", "solution": dest / "autograder" / f"{name}.ipynb",
-            "autograder": zips[0]}
+            "autograder": autograder_zip(dest)}
+
+
+def autograder_zip(dest: Path) -> Path:
+    """The one autograder zip ``otter assign`` left in ``dest/autograder`` (its name has a timestamp)."""
+    zips = sorted((Path(dest) / "autograder").glob(f"{Path(dest).name}-autograder_*.zip"))
+    if len(zips) != 1:
+        raise FileNotFoundError(f"{len(zips)} autograder zips in {Path(dest) / 'autograder'} (need one: run "
+                                "`python -m husls_lib.coursework --action assign` first)")
+    return zips[0]
 
 
 def grade(autograder, submission, out) -> dict:
@@ -124,12 +130,10 @@ def run_command(cmd: CourseworkCommand) -> dict:
         for n, paths in made.items():
             print(f"{n}: student {paths['student']}  autograder {paths['autograder']}")
         return made
-    zips = sorted((out / cmd.assignment / "autograder").glob(f"{cmd.assignment}-autograder_*.zip"))
-    if not zips:
-        raise FileNotFoundError(f"no autograder for {cmd.assignment!r} under {out}: run --action assign first")
+    zip_path = autograder_zip(out / cmd.assignment)
     grades = []
     for s in cmd.submissions:
-        g = grade(zips[-1], s, out / cmd.assignment / "graded" / Path(s).stem)
+        g = grade(zip_path, s, out / cmd.assignment / "graded" / Path(s).stem)
         grades.append(g)
         print(f"{g['score']:g} / {g['max_score']:g}  {s}  " +
               ", ".join(f"{q} {v['score']:g}/{v['max_score']:g}" for q, v in g["questions"].items()))

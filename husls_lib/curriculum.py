@@ -34,6 +34,8 @@ class CurriculumConfig:
     total_steps: int = 500_000_000                      # env steps the schedule spans
     stage_masses: tuple = STAGE_MASSES                  # kg, (low, high) per stage
     stage_poses: tuple = STAGE_POSES                    # pose names sampled per stage
+    pose_weights: tuple = ()                            # (pose name, weight > 0) pairs: relative
+                                                        # draw weight where a stage has that pose (1)
 
     def validated(self) -> "CurriculumConfig":
         if self.total_steps <= 0:
@@ -47,6 +49,20 @@ class CurriculumConfig:
             for p in poses:
                 if p not in POSE_NAMES:
                     raise ValueError(f"unknown curriculum pose {p!r}; allowed: {list(POSE_NAMES)}")
+        seen = set()
+        for item in self.pose_weights:
+            if len(item) != 2:
+                raise ValueError(f"pose weight {item!r} must be a (pose name, weight) pair")
+            name, w = item
+            if name not in POSE_NAMES:
+                raise ValueError(f"unknown pose {name!r} in pose_weights; allowed: {list(POSE_NAMES)}")
+            if name in seen:
+                raise ValueError(f"pose {name!r} appears twice in pose_weights")
+            seen.add(name)
+            if not (np.isfinite(w) and w > 0):
+                raise ValueError(f"pose weight {w!r} of {name!r} must be a finite number > 0")
+            if not any(name in poses for poses in self.stage_poses):
+                raise ValueError(f"pose_weights names {name!r}, which no stage samples")
         return self
 
     @property
@@ -59,20 +75,29 @@ class CurriculumConfig:
         return np.arange(1, self.n_stages) * self.total_steps // self.n_stages
 
     def tables(self):
-        """Arrays for :func:`sample_task`: mass ranges (n, 2) kg and pose masks (n, P)."""
+        """Arrays for :func:`sample_task`: mass ranges (n, 2) kg and pose draw weights (n, P)
+        (0 where a stage lacks the pose, else its ``pose_weights`` entry or 1)."""
         masses = np.asarray(self.stage_masses, dtype=np.float32)
-        masks = np.array([[p in poses for p in POSE_NAMES] for poses in self.stage_poses],
-                         dtype=np.float32)
+        weight = dict(self.pose_weights)
+        masks = np.array([[float(weight.get(p, 1.0)) if p in poses else 0.0 for p in POSE_NAMES]
+                          for poses in self.stage_poses], dtype=np.float32)
         return masses, masks
 
+    def pose_probabilities(self) -> list[dict]:
+        """Per stage, ``{pose name: probability}`` of the episode draw (for printing, tests)."""
+        _, w = self.tables()
+        return [{p: float(x / row.sum()) for p, x in zip(POSE_NAMES, row) if x > 0} for row in w]
 
-def single_stage(total_steps: int, stage: int) -> CurriculumConfig:
+
+def single_stage(total_steps: int, stage: int, pose_weights: tuple = ()) -> CurriculumConfig:
     """A curriculum that holds stage ``stage`` (1-based) of the default one for all
-    ``total_steps`` (fine-tuning a trained policy on the final task)."""
+    ``total_steps`` (fine-tuning a trained policy on the final task), its poses drawn with
+    ``pose_weights`` ((name, weight) pairs; unnamed poses weigh 1)."""
     if int(stage) != stage or not 1 <= stage <= len(STAGE_MASSES):
         raise ValueError(f"curriculum stage {stage!r} must be in 1..{len(STAGE_MASSES)}")
     return CurriculumConfig(total_steps=total_steps, stage_masses=(STAGE_MASSES[stage - 1],),
-                            stage_poses=(STAGE_POSES[stage - 1],)).validated()
+                            stage_poses=(STAGE_POSES[stage - 1],),
+                            pose_weights=tuple((str(n), float(w)) for n, w in pose_weights)).validated()
 
 
 def stage_of(cfg: CurriculumConfig, global_steps, xp=np):
@@ -91,7 +116,7 @@ def sample_task(cfg: CurriculumConfig, global_steps, key):
     k_mass, k_pose = jax.random.split(key)
     mass = jax.random.uniform(k_mass, minval=lo, maxval=hi)
     mask = jnp.asarray(masks)[stage]
-    pose = jax.random.categorical(k_pose, jnp.where(mask > 0, 0.0, -jnp.inf))
+    pose = jax.random.categorical(k_pose, jnp.where(mask > 0, jnp.log(jnp.maximum(mask, 1e-30)), -jnp.inf))
     return mass, pose
 
 

@@ -120,6 +120,22 @@ def _overridden(cfg: TrainConfig, num_timesteps, layers, epochs) -> TrainConfig:
     return cfg
 
 
+def parse_pose_weights(items) -> tuple:
+    """``("static_reach=3", "neutral=2")`` -> ``(("static_reach", 3.0), ("neutral", 2.0))``;
+    ``ValueError`` naming a malformed item (names and weights are checked by the curriculum)."""
+    out = []
+    for item in items:
+        name, sep, w = str(item).partition("=")
+        try:
+            weight = float(w)
+        except ValueError:
+            weight = None
+        if not sep or not name or weight is None:
+            raise ValueError(f"pose weight {item!r} must read NAME=WEIGHT, e.g. static_reach=3")
+        out.append((name, weight))
+    return tuple(out)
+
+
 def _opt(default, help: str, cli: bool = True, **argparse_kw):
     """A :class:`RunConfig` field (:func:`husls_lib.commands.option`)."""
     return CM.option(default, help, cli=cli, **argparse_kw)
@@ -151,10 +167,14 @@ class RunConfig:
     arm_motion_from_stage: int = _opt(3, "1-based curriculum stage from which the arms move")
     arm_corner: float = _opt(0.0, "share of moving-arm episodes with every joint at --arm-motion (the "
                              "all-joints-large corner)", metavar="SHARE")
+    arm_motion_share: float = _opt(0.8, "share of episodes with moving arms once they move (the rest hold "
+                                   "the episode's pose)", metavar="SHARE")
     push_impulse: float | None = _opt(None, "N s; push the pelvis in half the episodes, impulse U(0, this), "
                                       "any horizontal direction, 0.2 s, at t ~ U(1, 8) s (off)", metavar="NS")
     curriculum_stage: int | None = _opt(None, "hold this 1-based curriculum stage for the whole run "
                                         "(fine-tuning on the final task; None: the full schedule)")
+    pose_weights: tuple = _opt((), "relative draw weights of the held stage's poses, NAME=W ... (others 1; "
+                               "needs --curriculum-stage)", metavar="NAME=W")
     reward_kernel: str = _opt("sum", "sum: ours; mean: LocoMuJoCo's MimicReward kernel and alphas",
                               choices=list(RW.KERNELS))
     init_from: str | None = CM.option(None, "warm-start from this policy folder (e.g. data/policies/baseline)",
@@ -177,7 +197,7 @@ class RunConfig:
     def arm_motion_config(self) -> CU.ArmMotionConfig | None:
         return (None if self.arm_motion is None else
                 CU.ArmMotionConfig(max_amplitude=self.arm_motion, from_stage=self.arm_motion_from_stage,
-                                   corner_share=self.arm_corner))
+                                   probability=self.arm_motion_share, corner_share=self.arm_corner))
 
     def push_config(self) -> CU.PushRandomization | None:
         return None if self.push_impulse is None else CU.PushRandomization(impulse_range=(0.0, self.push_impulse))
@@ -186,7 +206,7 @@ class RunConfig:
         if self.variant != "sl":
             return None
         if self.curriculum_stage is not None:
-            return CU.single_stage(total_steps, self.curriculum_stage)
+            return CU.single_stage(total_steps, self.curriculum_stage, parse_pose_weights(self.pose_weights))
         return CU.CurriculumConfig(total_steps=total_steps)
 
     def reward(self) -> RW.RewardConfig:
@@ -231,6 +251,12 @@ class RunConfig:
             n_stages = 1  # the held stage is the run's only one
         if self.arm_motion is None and self.arm_motion_from_stage != RunConfig.arm_motion_from_stage:
             raise ValueError(f"arm_motion_from_stage {self.arm_motion_from_stage} has no effect without arm_motion")
+        if self.arm_motion is None and self.arm_motion_share != RunConfig.arm_motion_share:
+            raise ValueError(f"arm_motion_share {self.arm_motion_share} has no effect without arm_motion")
+        if self.pose_weights and self.curriculum_stage is None:
+            raise ValueError(f"pose_weights {list(self.pose_weights)} need --curriculum-stage (the held stage "
+                             "whose poses they weigh)")
+        parse_pose_weights(self.pose_weights)
         if self.arm_motion is None and self.arm_corner:
             raise ValueError(f"arm_corner {self.arm_corner} has no effect without arm_motion")
         if self.push_impulse is not None and not (np.isfinite(self.push_impulse) and 0 < self.push_impulse <= 500):

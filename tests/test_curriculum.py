@@ -78,3 +78,31 @@ def test_single_stage_holds_the_final_task():
     assert cur.n_stages == 1 and cur.stage_masses == (CU.STAGE_MASSES[-1],)
     with pytest.raises(ValueError, match="curriculum stage 6"):
         CU.single_stage(1000, 6)
+
+
+def test_pose_weights_set_the_draw_frequencies():
+    cur = CU.single_stage(1000, 5, (("static_reach", 3.0), ("neutral", 2.0)))
+    probs = cur.pose_probabilities()[0]
+    assert probs["static_reach"] == pytest.approx(3 / 8) and probs["curriculum_1"] == pytest.approx(1 / 8)  # 3+2+1+1+1
+    keys = jax.random.split(jax.random.PRNGKey(0), 20000)
+    _, pose = jax.vmap(lambda k: CU.sample_task(cur, 0, k))(keys)
+    freq = np.bincount(np.asarray(pose), minlength=len(CU.POSE_NAMES)) / len(keys)
+    for i, name in enumerate(CU.POSE_NAMES):
+        assert freq[i] == pytest.approx(probs.get(name, 0.0), abs=0.015), name
+    # unit weights draw exactly what the unweighted stage draws (shipped runs stay reproducible)
+    plain, ones = CU.single_stage(1000, 5), CU.single_stage(1000, 5, (("neutral", 1.0),))
+    a = jax.vmap(lambda k: CU.sample_task(plain, 0, k)[1])(keys[:500])
+    b = jax.vmap(lambda k: CU.sample_task(ones, 0, k)[1])(keys[:500])
+    np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("weights, match", [
+    ((("reach", 2.0),), "unknown pose 'reach'"),
+    ((("neutral", 0.0),), "must be a finite number > 0"),
+    ((("neutral", 1.0), ("neutral", 2.0)), "appears twice"),
+])
+def test_bad_pose_weights(weights, match):
+    with pytest.raises(ValueError, match=match):
+        CU.single_stage(1000, 5, weights)
+    with pytest.raises(ValueError, match="no stage samples"):
+        CU.single_stage(1000, 1, (("neutral", 2.0),))

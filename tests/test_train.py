@@ -116,7 +116,13 @@ def test_cli_refusals_are_one_line(smoke_run, tmp_path):
     for args, says in ((["--preset", "smoke", "--out", str(run)], "already holds a training run"),
                        (["--preset", "smoke", "--out", str(tmp_path / "empty"), "--resume"], "not valid JSON"),
                        (["--preset", "smoke", "--variant", "baseline", "--out", str(tmp_path / "w"),
-                         "--init-from", str(T.POLICIES_DIR / "curriculum")], "more than the env")):
+                         "--init-from", str(T.POLICIES_DIR / "curriculum")], "more than the env"),
+                       (["--preset", "smoke", "--out", str(tmp_path / "w"), "--pose-weights", "neutral=2"],
+                        "need --curriculum-stage"),
+                       (["--preset", "smoke", "--out", str(tmp_path / "w"), "--curriculum-stage", "5",
+                         "--pose-weights", "neutral"], "must read NAME=WEIGHT"),
+                       (["--preset", "smoke", "--out", str(tmp_path / "w"), "--arm-motion-share", "0.5"],
+                        "no effect without arm_motion")):
         r = subprocess.run([sys.executable, "-m", "husls_lib.train", *args], capture_output=True, text=True,
                            timeout=300, env=dict(os.environ, HUSLS_FAST="1"))
         assert r.returncode == 2 and says in r.stderr and "Traceback" not in r.stderr, r.stderr[-1500:]

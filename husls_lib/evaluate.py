@@ -13,8 +13,9 @@ asymmetric); and with the balancer in the loop at the scenario's default gain an
 (``balancer``, ``balancer_4x``; the scenario runner, full contacts, 25 kg). The first four run
 on the training environment's native-MuJoCo physics with the fall check only. Two envelope
 conditions (the push-recovery issue) ask for survival only (>= 90 %; gait reported, not judged):
-``arm_corner`` (every arm joint swinging at 0.5 rad, 0.5-3 Hz) and ``push_lateral`` (a 60 N s
-pelvis push, +y or -y, 0.2 s at t = 1.5 s).
+``arm_corner`` (every arm joint swinging at 0.5 rad, 0.5-3 Hz: peak joint speeds 1.6-9.4 rad/s,
+beyond Gen3's 1.22-1.40 rad/s), ``arm_corner_gen3`` (the same amplitude at 0.2-0.39 Hz, the speeds
+a Gen3 can reach) and ``push_lateral`` (a 60 N s pelvis push, +y or -y, 0.2 s at t = 1.5 s).
 
 Per condition, over completed episodes (no fall in 10 s): speed along the reference
 direction vs the reference's, heading change, lateral drift, leg joint RMS error to the
@@ -55,6 +56,11 @@ IMITATION_TERMS = RW.IMITATION_TERMS  # the reward table's imitation rows
 BASELINE_POLICY_JOINT_RMS = 0.1581
 
 
+# Hz: the fastest sine of amplitude 0.5 rad whose peak speed (2 pi f a) stays within the slowest
+# Gen3 joint's limit (1.2218 rad/s, joints 5-7): 0.389 Hz
+GEN3_CORNER_MAX_HZ = min(C.GEN3_SPEED_LIMITS) / (2 * np.pi * 0.5)
+
+
 @dataclasses.dataclass(frozen=True)
 class EvalConfig:
     """What to run and the bar to check. Units: s, kg, deg, m, rad."""
@@ -69,9 +75,12 @@ class EvalConfig:
     arm_motion: CU.ArmMotionConfig = CU.ArmMotionConfig(from_stage=1, probability=1.0)
     arm_corner: CU.ArmMotionConfig = CU.ArmMotionConfig(max_amplitude=0.5, from_stage=1, probability=1.0,
                                                         corner_share=1.0)  # the arm_corner condition
+    arm_corner_gen3: CU.ArmMotionConfig = CU.ArmMotionConfig(
+        max_amplitude=0.5, freq_range=(0.2, GEN3_CORNER_MAX_HZ), from_stage=1, probability=1.0,
+        corner_share=1.0)  # arm_corner_gen3: the corner at speeds Gen3 reaches
     push: CU.PushRandomization = CU.PushRandomization(impulse_range=(60.0, 60.0), window=(1.5, 1.5),
                                                       directions="lateral", probability=1.0)  # push_lateral
-    envelope_survival_bar: float = 0.90  # fraction completed (arm_corner, push_lateral)
+    envelope_survival_bar: float = 0.90  # fraction completed (the envelope conditions)
     survival_bar: float = 0.95          # fraction completed (sl conditions)
     baseline_survival_bar: float = 0.98  # fraction completed (baseline condition)
     speed_tolerance: float = 0.10        # relative error of mean speed vs the reference
@@ -98,6 +107,7 @@ class EvalConfig:
         self.balancer()
         self.arm_motion.validated()
         self.arm_corner.validated()
+        self.arm_corner_gen3.validated()
         self.push.validated()
         unknown = set(self.cross_physics) - set(PHYSICS)
         if unknown:
@@ -121,7 +131,8 @@ class EvalConfig:
 PHYSICS: dict[str, tuple[str, bool]] = {"training": ("native", False), "mjx": ("mjx", False),
                                         "full_contact": ("native", True)}
 # condition -> (variant, pose, arms), from the bar's table (husls_lib.scenario_table.BAR_CONDITIONS):
-# arms None (held), "random" (EvalConfig.arm_motion), "corner" (EvalConfig.arm_corner), "push"
+# arms None (held), "random" (EvalConfig.arm_motion), "corner" (EvalConfig.arm_corner),
+# "corner_gen3" (EvalConfig.arm_corner_gen3), "push"
 # (held arms, EvalConfig.push) or a balancer gain factor
 CONDITIONS: dict[str, tuple] = {k: (c.variant, c.pose, c.arms) for k, c in ST.BAR_CONDITIONS.items()}
 ENVELOPE = tuple(k for k, c in ST.BAR_CONDITIONS.items() if c.envelope)  # judged on survival only
@@ -189,7 +200,7 @@ def run_env_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig(),
 
     cfg = cfg.validated()
     variant, pose, arms = condition_spec(condition)
-    if arms not in (None, "random", "corner", "push"):
+    if arms not in (None, "random", "corner", "corner_gen3", "push"):
         raise ValueError(f"condition {condition!r} runs on the scenario runner, not the env")
     if physics not in PHYSICS:
         raise ValueError(f"unknown physics {physics!r}; allowed: {list(PHYSICS)}")
@@ -199,7 +210,8 @@ def run_env_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig(),
     backend, full = PHYSICS[physics]
     env = WalkEnv(EnvConfig(variant=variant, pose=pose, backend=backend, full_contacts=full,
                             sl_mass_range=cfg.sl_mass_range if variant == "sl" else None,
-                            arm_motion={"random": cfg.arm_motion, "corner": cfg.arm_corner}.get(arms),
+                            arm_motion={"random": cfg.arm_motion, "corner": cfg.arm_corner,
+                                        "corner_gen3": cfg.arm_corner_gen3}.get(arms),
                             push=cfg.push if arms == "push" else None))
     steps = int(round(cfg.duration / C.CONTROL_DT))
     run = make_batched_rollout(env, policy, steps)

@@ -63,7 +63,8 @@ class BarCondition:
     """One condition of the walking bar: a scenario cell's robot and pose, and what the arms do."""
 
     cell: str               # the scenario cell whose variant and pose it uses (SCENARIO_TABLE)
-    arms: object            # None (held), "random" / "corner" (EvalConfig.arm_motion / arm_corner),
+    arms: object            # None (held), "random" / "corner" / "corner_gen3" (EvalConfig.arm_motion /
+                            # arm_corner / arm_corner_gen3),
                             # "push" (held, EvalConfig.push) or a balancer gain factor (float)
     label: str              # what the condition is, in words
     envelope: bool = False  # judged on survival only (EvalConfig.envelope_survival_bar)
@@ -84,6 +85,9 @@ BAR_CONDITIONS: dict[str, BarCondition] = {
     "random_arms": BarCondition("neutral", "random", "SL joints swinging randomly, up to 0.3 rad"),
     "balancer": BarCondition("neutral_balanced", 1.0, "the balancer in the loop"),
     "balancer_4x": BarCondition("neutral_balanced", 4.0, "the balancer at 4x its gain"),
-    "arm_corner": BarCondition("neutral", "corner", "every SL joint swinging at 0.5 rad", envelope=True),
+    "arm_corner": BarCondition("neutral", "corner", "every SL joint swinging at 0.5 rad, 0.5-3 Hz",
+                               envelope=True),
+    "arm_corner_gen3": BarCondition("neutral", "corner_gen3", "every SL joint swinging at 0.5 rad within "
+                                    "Gen3's speed limits (0.2-0.39 Hz)", envelope=True),
     "push_lateral": BarCondition("neutral", "push", "a 60 N s lateral pelvis push", envelope=True),
 }

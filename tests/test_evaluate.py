@@ -157,3 +157,14 @@ def test_envelope_conditions_ask_for_survival_only():
     cfg = EV.EvalConfig(episodes=1, duration=1.0)
     with pytest.raises(ValueError, match="does not fit in episodes of 1 s"):
         EV.run_env_episodes(lambda o: np.zeros(11), "push_lateral", cfg)
+
+
+def test_the_gen3_corner_stays_within_gen3_speeds_and_the_fast_one_does_not():
+    from husls_lib import constants as C
+
+    cfg = EV.EvalConfig()
+    peak = lambda m: 2 * np.pi * m.max_amplitude * np.asarray(m.freq_range)  # rad/s at low, high Hz
+    assert peak(cfg.arm_corner_gen3)[1] <= min(C.GEN3_SPEED_LIMITS) + 1e-9
+    assert peak(cfg.arm_corner)[0] > max(C.GEN3_SPEED_LIMITS)  # even its slowest sine is too fast
+    assert cfg.arm_corner_gen3.max_amplitude == cfg.arm_corner.max_amplitude == 0.5
+    assert EV.condition_spec("arm_corner_gen3") == ("sl", "neutral", "corner_gen3")

@@ -147,6 +147,19 @@ def conditions_for(variant: str, cfg: EvalConfig = EvalConfig()) -> list[str]:
         names.get(float(g), f"balancer_{g:g}x") for g in cfg.balancer_gains] + list(ENVELOPE)
 
 
+def bar_condition_names(variant: str, conditions=None, cfg: EvalConfig = EvalConfig()) -> list[str]:
+    """``conditions`` (default: all of ``variant``'s) checked against ``variant``'s conditions;
+    ``ValueError`` naming the ones it lacks."""
+    allowed = conditions_for(variant, cfg)
+    if conditions is None:
+        return allowed
+    bad = [c for c in conditions if c not in allowed]
+    if bad or not conditions:
+        raise ValueError(f"bar conditions {bad or list(conditions)} are not conditions of a {variant} policy; "
+                         f"allowed: {allowed}")
+    return list(dict.fromkeys(conditions))
+
+
 def condition_spec(condition: str) -> tuple:
     """(variant, pose, arms) of ``condition``; ``balancer_<k>x`` is the balancer at k x gain."""
     if condition in CONDITIONS:
@@ -542,13 +555,15 @@ def bar_rows(policy, conditions: list, cfg: EvalConfig, progress: bool = False, 
     return rows, first
 
 
-def check_bar(policy_dir, cfg: EvalConfig, progress: bool = False) -> dict:
+def check_bar(policy_dir, cfg: EvalConfig, progress: bool = False, conditions=None) -> dict:
     """The walking bar of ``policy_dir`` (its newest listed checkpoint) on every condition of its
-    variant, bar physics only (no cross-physics rows, no files written): ``{"meets_bar": bool,
-    "failing": [condition, ...], "rows": [...]}``. Training's ``--bar-every`` check calls it."""
+    variant (or the subset ``conditions``), bar physics only (no cross-physics rows, no files
+    written): ``{"meets_bar": bool, "failing": [condition, ...], "rows": [...]}``. Training's
+    ``--bar-every`` check calls it."""
     cfg = cfg.validated()
     variant = policy_variant(policy_dir)
-    rows, _ = bar_rows(PF.load_policy(policy_dir), conditions_for(variant, cfg), cfg, progress,
+    names = bar_condition_names(variant, conditions, cfg)
+    rows, _ = bar_rows(PF.load_policy(policy_dir), names, cfg, progress,
                        desc=f"bar check {Path(policy_dir).name}")
     failing = [r["condition"] for r in rows if not r["meets_bar"]]
     return {"meets_bar": not failing, "failing": failing, "rows": rows}

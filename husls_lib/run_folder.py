@@ -258,9 +258,10 @@ class BarCheck:
     conditions and their failed criteria, survival per condition); at the first pass ``bar_met_at_step`` and
     ``wall_time_to_bar_s`` (all segments, checks included) are recorded and :class:`BarMet` is raised."""
 
-    def __init__(self, out, every: int, after: int, eval_cfg, meta: RunMeta, progress: bool = True):
+    def __init__(self, out, every: int, after: int, eval_cfg, meta: RunMeta, progress: bool = True,
+                 conditions=None):
         self.out, self.every, self.after, self.eval_cfg, self.meta = Path(out), int(every), int(after), eval_cfg, meta
-        self.progress = progress
+        self.progress, self.conditions = progress, (None if conditions is None else list(conditions))
         done = [c["step"] for c in meta.data["bar_checks"]]
         self.last = max(done) if done else None
 
@@ -272,11 +273,13 @@ class BarCheck:
             return
         from husls_lib import evaluate as EV  # the evaluator (scenario runner, mujoco) only when checking
 
-        result = EV.check_bar(self.out, self.eval_cfg, progress=self.progress)
+        result = (EV.check_bar(self.out, self.eval_cfg, progress=self.progress) if self.conditions is None else
+                  EV.check_bar(self.out, self.eval_cfg, progress=self.progress, conditions=self.conditions))
         d = self.meta.data
         wall = round(sum(s["wall_time_s"] for s in d["segments"][:-1]) + time.time() - self.meta.t0, 1)
         d["bar_checks"].append({"step": int(step), "wall_time_s": wall, "meets_bar": result["meets_bar"],
                                 "failing": result["failing"], "episodes": self.eval_cfg.episodes,
+                                "conditions": [r["condition"] for r in result["rows"]],
                                 "completed": {r["condition"]: r["completed"] for r in result["rows"]},
                                 "failed_criteria": {r["condition"]: [k for k, ok in r.get("pass", {}).items() if not ok]
                                                     for r in result["rows"] if not r["meets_bar"]}})

@@ -182,6 +182,8 @@ class RunConfig:
     bar_every: int | None = _opt(None, "env steps between walking-bar checks after the last curriculum "
                                  "stage; stop at the first pass (--steps is then the cap; off)", metavar="STEPS")
     bar_episodes: int = _opt(10, "episodes per condition in those checks (evaluate's criteria)")
+    bar_conditions: tuple | None = _opt(None, "the conditions those checks need (None: every condition of the "
+                                        "variant, the envelope's included)", metavar="CONDITION")
     resume: bool = _opt(False, "continue the run in --out from its newest checkpoint")
     overwrite: bool = _opt(False, "replace a run already in --out (its checkpoints, log and run.json)")
     tensorboard: bool = _opt(False, "also log the CSV's scalars to <out>/tensorboard (tensorboardX)")
@@ -241,6 +243,11 @@ class RunConfig:
                                     "settings are unknown")
         if self.bar_every is not None and (int(self.bar_every) != self.bar_every or self.bar_every <= 0):
             raise ValueError(f"bar_every {self.bar_every!r} must be a positive number of env steps")
+        if self.bar_conditions is not None:
+            if self.bar_every is None:
+                raise ValueError(f"bar_conditions {list(self.bar_conditions)} have no effect without bar_every")
+            from husls_lib.evaluate import bar_condition_names
+            bar_condition_names(self.variant, self.bar_conditions)
         if int(self.bar_episodes) != self.bar_episodes or self.bar_episodes < 1:
             raise ValueError(f"bar_episodes {self.bar_episodes!r} must be an integer >= 1")
         n_stages = CU.CurriculumConfig(total_steps=1).n_stages
@@ -407,7 +414,8 @@ def _train_locked(run: RunConfig, cfg: TrainConfig, out: Path, t0: float, progre
     log = RunLog(out, t0, start_step, cfg.num_timesteps, env_cfg.curriculum, run.resume, progress,
                  run.tensorboard, f"PPO {run.variant}")
     bar = (None if run.bar_every is None else
-           BarCheck(out, run.bar_every, boundaries[-1] if boundaries else 0, run.bar_config(), meta, progress))
+           BarCheck(out, run.bar_every, boundaries[-1] if boundaries else 0, run.bar_config(), meta, progress,
+                    run.bar_conditions))
     ckpts = Checkpointer(out, net_config, boundaries, start_step, meta, after_save=bar)
 
     # --- PPO ----------------------------------------------------------------------

@@ -421,6 +421,31 @@ def test_training_stops_at_the_first_bar_pass(tmp_path, monkeypatch):
     T.load_policy(tmp_path / "r")  # the bar's checkpoint loads
 
 
+def test_bar_conditions_pick_the_checked_conditions(tmp_path, monkeypatch):
+    """--bar-conditions: the checks run only those (named in each run.json row); bad names refused."""
+    from husls_lib import evaluate as EV
+
+    seen = []
+
+    def fake_check(policy_dir, cfg, progress=False, conditions=None):
+        seen.append(conditions)
+        return {"meets_bar": True, "failing": [], "rows": [{"condition": c, "completed": cfg.episodes,
+                                                             "meets_bar": True, "pass": {}} for c in conditions]}
+
+    monkeypatch.setattr(EV, "check_bar", fake_check)
+    run = T.RunConfig(preset="smoke", variant="baseline", out=str(tmp_path / "r"), steps=8_192,
+                      bar_every=2_048, bar_episodes=2, bar_conditions=("baseline",)).validated()
+    T.train(run, progress=False)
+    saved = json.loads((tmp_path / "r" / "run.json").read_text())
+    assert seen == [["baseline"]] and saved["bar_checks"][0]["conditions"] == ["baseline"]
+    assert EV.bar_condition_names("sl", ("neutral", "static_reach")) == ["neutral", "static_reach"]
+    for kw, says in ((dict(bar_conditions=("neutral",)), "not conditions of a baseline policy"),
+                     (dict(bar_conditions=("baseline",), bar_every=None), "no effect without bar_every")):
+        with pytest.raises(ValueError, match=says):
+            T.RunConfig(**{**dict(preset="smoke", variant="baseline", out=str(tmp_path / "q"), bar_every=2_048),
+                           **kw}).validated()
+
+
 def test_check_bar_reports_the_failing_conditions():
     from husls_lib import evaluate as EV
 

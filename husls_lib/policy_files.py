@@ -153,6 +153,19 @@ def relative_commit_marker(ckpt: Path) -> None:
         W.write_text(marker, f"Checkpoint commit was successful to {P.repo_relative(ckpt)}")
 
 
+def checkpoint_layers(policy_dir) -> tuple[tuple, tuple]:
+    """(policy, value) hidden-layer sizes of the newest listed checkpoint in ``policy_dir`` (or of
+    the checkpoint folder itself), from brax's network config next to it."""
+    path = Path(policy_dir).resolve()
+    if not (path / NET_CONFIG).is_file():
+        path, _ = listed_checkpoint(path)
+    try:
+        kw = json.loads((path / NET_CONFIG).read_text())["network_factory_kwargs"]
+        return tuple(kw["policy_hidden_layer_sizes"]), tuple(kw["value_hidden_layer_sizes"])
+    except (OSError, json.JSONDecodeError, KeyError) as err:
+        raise ValueError(f"checkpoint {path}: {NET_CONFIG} is unreadable ({err!r})") from None
+
+
 def warm_start_params(policy_dir, observation_size: int):
     """(normaliser, policy, value) params of the policy in ``policy_dir`` for a network with
     ``observation_size`` inputs: a baseline policy (59 inputs) warm-starts an ``sl`` one

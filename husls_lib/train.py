@@ -39,7 +39,7 @@ from husls_lib.cli import run_main
 from husls_lib.env import EnvConfig, WalkEnv, wrap_for_training
 # the policy files live in their own module; their names stay importable from here
 from husls_lib.policy_files import (CKPT_DIR, LOG_NAME, META_NAME, NET_CONFIG, PATCH_DIR, POLICIES_DIR,  # noqa: F401
-                                    checkpoint_digest, complete_checkpoints, latest_checkpoint,
+                                    checkpoint_digest, checkpoint_layers, complete_checkpoints, latest_checkpoint,
                                     listed_checkpoint, load_policy, log_columns, read_log,
                                     relative_commit_marker, truncate_log, warm_start_params)
 from husls_lib.provenance import git_revision, git_state, machine  # noqa: F401
@@ -405,6 +405,10 @@ def _train_locked(run: RunConfig, cfg: TrainConfig, out: Path, t0: float, progre
         check_observation_size(path, env.observation_size, out, run.variant)
     if run.init_from is not None:
         restore = warm_start_params(run.init_from, env.observation_size)
+        have = checkpoint_layers(run.init_from)
+        if have != (tuple(cfg.policy_layers), tuple(cfg.value_layers)):
+            raise ValueError(f"init_from {run.init_from} has hidden layers {list(have[0])} (value {list(have[1])}), "
+                             f"this run {list(cfg.policy_layers)}: pass --layers {' '.join(map(str, have[0]))}")
     prepare_out(out, run.resume, run.overwrite)
     boundaries = list(env_cfg.curriculum.boundaries) if env_cfg.curriculum else []
     net_config = ppo_checkpoint.network_config(env.observation_size, env.action_size, True, network_factory(cfg))

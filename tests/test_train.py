@@ -117,6 +117,8 @@ def test_cli_refusals_are_one_line(smoke_run, tmp_path):
                        (["--preset", "smoke", "--out", str(tmp_path / "empty"), "--resume"], "not valid JSON"),
                        (["--preset", "smoke", "--variant", "baseline", "--out", str(tmp_path / "w"),
                          "--init-from", str(T.POLICIES_DIR / "curriculum")], "more than the env"),
+                       (["--preset", "smoke", "--out", str(tmp_path / "w"),
+                         "--init-from", str(T.POLICIES_DIR / "baseline")], "pass --layers 512 256 128"),
                        (["--preset", "smoke", "--out", str(tmp_path / "w"), "--pose-weights", "neutral=2"],
                         "need --curriculum-stage"),
                        (["--preset", "smoke", "--out", str(tmp_path / "w"), "--curriculum-stage", "5",

@@ -124,7 +124,7 @@ class EvalConfig:
     def full_size(self) -> bool:
         """True at the bar's full size (100 episodes of 10 s): only those may update a
         shipped ``evaluation.json``."""
-        return self.episodes >= 100 and self.duration >= 10.0
+        return self.episodes >= 100 and self.duration >= 10.0 and self.seed == 0
 
 
 # physics -> (env backend, full contacts): "training" is the bar's; the others are reported
@@ -555,6 +555,43 @@ def bar_rows(policy, conditions: list, cfg: EvalConfig, progress: bool = False, 
     return rows, first
 
 
+def corner_bands(policy_dir, bands, cfg: EvalConfig = EvalConfig(), progress: bool = True, out=None,
+                 command: str | None = None) -> list[dict]:
+    """The arm corner (every SL joint at ``cfg.arm_corner.max_amplitude`` rad) per frequency band:
+    one row per (low, high) Hz band with its peak joint speed range (rad/s; 2 pi f a), that over
+    Gen3's slowest limit, and episodes completed. Writes ``corner_bands.json`` into ``out``
+    (default ``runs/eval/<policy name>``)."""
+    from husls_lib.provenance import git_revision
+
+    cfg = cfg.validated()
+    policy_dir = Path(policy_dir)
+    out = P.check_output(P.RUNS_DIR / "eval" / policy_dir.name if out is None else out)
+    policy = PF.load_policy(policy_dir)
+    amp, rows = cfg.arm_corner.max_amplitude, []
+    for lo, hi in bands:
+        band_cfg = dataclasses.replace(cfg, arm_corner=dataclasses.replace(cfg.arm_corner, freq_range=(lo, hi)))
+        row, _ = bar_rows(policy, ["arm_corner"], band_cfg, progress, desc=f"corner {lo:g}-{hi:g} Hz")
+        speed = [2 * np.pi * f * amp for f in (lo, hi)]
+        rows.append({"band_hz": [lo, hi], "peak_speed_rad_s": speed,
+                     "over_gen3": [v / min(C.GEN3_SPEED_LIMITS) for v in speed],
+                     "completed": row[0]["completed"], "episodes": row[0]["episodes"]})
+    with W.folder_lock(out):
+        W.write_json(out / "corner_bands.json", {
+            "policy": P.repo_relative(policy_dir), "amplitude_rad": amp, "duration_s": cfg.duration,
+            "seed": cfg.seed, "rows": rows, "command": command, "git_revision": git_revision()})
+    return rows
+
+
+def format_corner_bands(rows: list[dict]) -> str:
+    """:func:`corner_bands` rows as a text table."""
+    lines = ["band (Hz)   peak speed (rad/s)  x Gen3    completed", "-" * 52]
+    for r in rows:
+        (lo, hi), (v0, v1), (g0, g1) = r["band_hz"], r["peak_speed_rad_s"], r["over_gen3"]
+        lines.append(f"{lo:4g}-{hi:<5g}  {v0:5.2f}-{v1:<5.2f}        {g0:3.1f}-{g1:<4.1f}  "
+                     f"{r['completed']:>3}/{r['episodes']}")
+    return "\n".join(lines)
+
+
 def check_bar(policy_dir, cfg: EvalConfig, progress: bool = False, conditions=None) -> dict:
     """The walking bar of ``policy_dir`` (its newest listed checkpoint) on every condition of its
     variant (or the subset ``conditions``), bar physics only (no cross-physics rows, no files
@@ -586,11 +623,29 @@ class EvaluateCommand:
                               choices=list(BALANCER_VARIANTS))
     balancer_gain: float = CM.option(BalanceConfig().gain, "its gain g at 1x (the conditions balancer / "
                                      "balancer_4x use 1x / 4x)")
+    seed: int = CM.option(0, "base episode seed (episode i uses seed + i; the bar's are 0-99, only those are shipped)")
+    corner_bands: tuple | None = CM.option(None, "LOW:HIGH Hz bands: the arm corner's survival per frequency band "
+                                           "(corner_bands.json), instead of the conditions", metavar="LOW:HIGH")
 
     def eval_config(self) -> EvalConfig:
         return EvalConfig(episodes=self.episodes, duration=self.duration, balancer_variant=self.balancer,
-                          balancer_gain=self.balancer_gain,
+                          balancer_gain=self.balancer_gain, seed=self.seed,
                           cross_physics=() if self.no_cross_physics else EvalConfig().cross_physics).validated()
+
+    def bands(self) -> list[tuple[float, float]]:
+        """``corner_bands`` as (low, high) Hz pairs; ``ValueError`` naming a malformed one."""
+        out = []
+        for item in self.corner_bands or ():
+            lo, sep, hi = str(item).partition(":")
+            try:
+                band = (float(lo), float(hi))
+            except ValueError:
+                band = None
+            if not sep or band is None:
+                raise ValueError(f"corner band {item!r} must read LOW:HIGH in Hz, e.g. 0.5:1")
+            CU.ArmMotionConfig(max_amplitude=0.5, freq_range=band).validated()
+            out.append(band)
+        return out
 
     def out_dir(self) -> Path:
         return Path(self.out) if self.out is not None else P.RUNS_DIR / "eval" / Path(self.policy).name
@@ -604,6 +659,12 @@ class EvaluateCommand:
         self.eval_config()
         for c in self.conditions or ():
             condition_spec(c)
+        if self.corner_bands is not None:
+            if self.conditions:
+                raise ValueError("corner_bands runs the arm corner only; drop --conditions")
+            if policy_variant(self.policy) != "sl":
+                raise ValueError(f"corner_bands needs an sl policy; {self.policy} is a baseline one")
+            self.bands()
         P.check_output(self.out_dir())
         return self
 
@@ -616,7 +677,7 @@ def eval_command(policy_dir, cfg: EvalConfig, out, conditions=None, video: bool 
     return EvaluateCommand(policy=str(policy_dir), episodes=cfg.episodes, duration=cfg.duration, out=str(out),
                            conditions=tuple(conditions) if conditions else None, no_video=not video,
                            no_cross_physics=not cfg.cross_physics, balancer=cfg.balancer_variant,
-                           balancer_gain=cfg.balancer_gain).command()
+                           balancer_gain=cfg.balancer_gain, seed=cfg.seed).command()
 
 
 def main() -> None:
@@ -628,6 +689,10 @@ def run_command(cmd: EvaluateCommand) -> dict:
     """Run an :class:`EvaluateCommand`: evaluate, print the table, return the result."""
     cmd = cmd.validated()
     cfg = cmd.eval_config()
+    if cmd.corner_bands is not None:
+        rows = corner_bands(cmd.policy, cmd.bands(), cfg, out=cmd.out_dir(), command=cmd.command())
+        print(format_corner_bands(rows))
+        return {"corner_bands": rows}
     result = evaluate(cmd.policy, cfg, video=not cmd.no_video, out=cmd.out_dir(),
                       conditions=list(cmd.conditions) if cmd.conditions else None)
     print(format_table(result["conditions"], cfg))

@@ -168,3 +168,28 @@ def test_the_gen3_corner_stays_within_gen3_speeds_and_the_fast_one_does_not():
     assert peak(cfg.arm_corner)[0] > max(C.GEN3_SPEED_LIMITS)  # even its slowest sine is too fast
     assert cfg.arm_corner_gen3.max_amplitude == cfg.arm_corner.max_amplitude == 0.5
     assert EV.condition_spec("arm_corner_gen3") == ("sl", "neutral", "corner_gen3")
+
+
+def test_corner_bands_run_the_corner_per_band(tmp_path, capsys):
+    """--corner-bands: one row per band, its peak speeds (2 pi f a) against Gen3's, the corner run at
+    that band (a still policy: the arms' motion alone does not topple the robot in 0.3 s), and the
+    repeat line; malformed bands and a baseline policy are refused."""
+    from husls_lib import constants as C
+
+    cmd = EV.EvaluateCommand(policy=str(P.POLICIES_DIR / "curriculum"), episodes=2, duration=0.3, seed=1000,
+                             out=str(tmp_path / "b"), corner_bands=("0.2:0.39", "1:2"))
+    out = EV.run_command(cmd)["corner_bands"]
+    assert [r["band_hz"] for r in out] == [[0.2, 0.39], [1.0, 2.0]]
+    assert out[1]["peak_speed_rad_s"] == pytest.approx([np.pi * 1.0, np.pi * 2.0])  # a = 0.5 rad
+    assert out[0]["over_gen3"][1] == pytest.approx(np.pi * 0.39 / min(C.GEN3_SPEED_LIMITS))
+    assert all(r["episodes"] == 2 and 0 <= r["completed"] <= 2 for r in out)
+    saved = json.loads((tmp_path / "b" / "corner_bands.json").read_text())
+    assert saved["seed"] == 1000 and "--corner-bands 0.2:0.39 1:2" in saved["command"] and "--seed 1000" in saved["command"]
+    assert "1-2" in capsys.readouterr().out
+    assert not EV.EvalConfig(seed=1000).full_size  # only the bar's seeds 0-99 ship
+    for kw, says in ((dict(corner_bands=("1-2",)), "must read LOW:HIGH"),
+                     (dict(corner_bands=("0:1",)), "freq_range"),
+                     (dict(corner_bands=("1:2",), policy=str(P.POLICIES_DIR / "baseline")), "needs an sl policy"),
+                     (dict(corner_bands=("1:2",), conditions=("neutral",)), "drop --conditions")):
+        with pytest.raises(ValueError, match=says):
+            dataclasses.replace(cmd, **kw).validated()

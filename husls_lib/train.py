@@ -236,7 +236,7 @@ class RunConfig:
             raise ValueError("resume and overwrite exclude each other")
         if self.resume and self.init_from is not None:
             raise ValueError("init_from starts a new run; it cannot be combined with resume")
-        if self.init_from is not None and not Path(self.init_from).is_dir():
+        if self.init_from is not None and SEED_FIELD not in str(self.init_from) and not Path(self.init_from).is_dir():
             raise FileNotFoundError(f"init_from {str(self.init_from)!r} is not a policy folder")
         if self.resume and not (Path(self.out) / META_NAME).is_file():
             raise FileNotFoundError(f"--resume: {Path(self.out) / META_NAME} is missing, so the run's "
@@ -374,6 +374,8 @@ def train(run: RunConfig, progress: bool = True) -> dict:
     """
     t0 = time.time()  # wall times (and the time to the first update) count from here
     run = run.validated()
+    if run.init_from is not None and SEED_FIELD in str(run.init_from):
+        raise ValueError(f"init_from {run.init_from!r} names {SEED_FIELD}: train the seeds with seed_runs / --seeds")
     cfg = run.training()
     check_devices(cfg)
     out = P.check_output(run.out).resolve()  # orbax needs absolute paths
@@ -452,12 +454,20 @@ def _train_job(run: RunConfig) -> dict:
     return meta
 
 
+SEED_FIELD = "{seed}"  # in --init-from: each seed's own warm start (e.g. data/policies/baseline_s{seed})
+
+
 def seed_runs(run: RunConfig, seeds) -> list[RunConfig]:
-    """The :class:`RunConfig` of each seed: ``run`` with ``seed=s`` into ``<out>_s<s>``."""
+    """The :class:`RunConfig` of each seed: ``run`` with ``seed=s`` into ``<out>_s<s>``; an
+    ``init_from`` with ``{seed}`` in it warm-starts each seed from its own policy (the curriculum
+    seed ``s`` from baseline seed ``s``)."""
     seeds = [int(s) for s in seeds]
     if not seeds or len(set(seeds)) != len(seeds):
         raise ValueError(f"seeds {seeds!r}: give one or more distinct seeds")
-    return [dataclasses.replace(run, seed=s, out=f"{run.out}_s{s}").validated() for s in seeds]
+    init = run.init_from
+    return [dataclasses.replace(run, seed=s, out=f"{run.out}_s{s}",
+                                init_from=None if init is None else str(init).replace(SEED_FIELD, str(s))).validated()
+            for s in seeds]
 
 
 def train_seeds(run: RunConfig, seeds, address: str | None = None, cpus_per_task: float = 1.0) -> list[dict]:
@@ -503,6 +513,8 @@ def main() -> None:
         P.check_output(run.out)
         if args.ray_address and not args.seeds:
             raise ValueError("--ray-address needs --seeds")
+        if run.init_from is not None and SEED_FIELD in str(run.init_from) and not args.seeds:
+            raise ValueError(f"init_from {run.init_from!r} names {SEED_FIELD}, which only --seeds fills in")
         if args.seeds:
             for r in seed_runs(run, args.seeds):
                 P.check_output(r.out)

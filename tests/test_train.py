@@ -456,3 +456,18 @@ def test_check_bar_reports_the_failing_conditions():
     assert res["meets_bar"] == (not res["failing"]) and set(res["failing"]) <= {"baseline"}
     with pytest.raises(ValueError, match="bar_every"):
         T.RunConfig(out="runs/x", bar_every=0).validated()
+
+
+def test_seed_runs_fill_each_seeds_own_warm_start(tmp_path):
+    """``--init-from .../baseline_s{seed}``: seed s warm-starts from its own policy; a missing one
+    is refused by name, and the placeholder is refused outside --seeds."""
+    (tmp_path / "base_s1").mkdir()
+    (tmp_path / "base_s2").mkdir()
+    run = T.RunConfig(preset="smoke", variant="sl", out=str(tmp_path / "cur"),
+                      init_from=str(tmp_path / "base_s{seed}")).validated()
+    assert [r.init_from for r in T.seed_runs(run, (1, 2))] == [str(tmp_path / "base_s1"), str(tmp_path / "base_s2")]
+    with pytest.raises(FileNotFoundError, match="base_s3"):
+        T.seed_runs(run, (3,))
+    with pytest.raises(ValueError, match="names {seed}"):
+        T.train(run, progress=False)
+    assert not (tmp_path / "cur").exists()

@@ -49,6 +49,7 @@ from husls_lib import writes as W
 from husls_lib.fast import pick
 
 EVAL_NAME, VIDEO_NAME = "evaluation.json", "walk.mp4"
+CORNER_BANDS_NAME = "corner_bands.json"  # evaluate --corner-bands
 IMITATION_TERMS = RW.IMITATION_TERMS  # the reward table's imitation rows
 # Leg joint RMS error (rad) of the shipped baseline policy over 100 x 10 s episodes
 # (data/policies/baseline/evaluation.json, `python -m husls_lib.evaluate --policy
@@ -576,8 +577,10 @@ def corner_bands(policy_dir, bands, cfg: EvalConfig = EvalConfig(), progress: bo
                      "over_gen3": [v / min(C.GEN3_SPEED_LIMITS) for v in speed],
                      "completed": row[0]["completed"], "episodes": row[0]["episodes"]})
     with W.folder_lock(out):
-        W.write_json(out / "corner_bands.json", {
-            "policy": P.repo_relative(policy_dir), "amplitude_rad": amp, "duration_s": cfg.duration,
+        W.write_json(out / CORNER_BANDS_NAME, {
+            "policy": P.repo_relative(policy_dir),
+            "checkpoint_sha256": PF.checkpoint_digest(PF.listed_checkpoint(policy_dir)[0]),
+            "amplitude_rad": amp, "duration_s": cfg.duration,
             "seed": cfg.seed, "rows": rows, "command": command, "git_revision": git_revision()})
     return rows
 

@@ -134,7 +134,8 @@ def ship_policy(run, name: str, experiment: bool = False, stopped: bool = False)
 
 
 def ship_evaluation(eval_dir, policy_dir, name: str | None = None) -> Path:
-    """``evaluation.json`` (+ ``walk.mp4``) of a full-size evaluation with every condition of the
+    """``evaluation.json`` (+ ``walk.mp4``, + ``corner_bands.json`` if ``evaluate --corner-bands`` wrote
+    one there) of a full-size evaluation with every condition of the
     policy's variant and every cross-physics row -> the shipped policy folder it evaluated (the
     checkpoint's digest must match). ``name``: another file name (e.g. an extra gain)."""
     from husls_lib import evaluate as EV
@@ -157,6 +158,11 @@ def ship_evaluation(eval_dir, policy_dir, name: str | None = None) -> Path:
         files = {name or EV.EVAL_NAME: out}
         if name is None and (eval_dir / EV.VIDEO_NAME).is_file():
             files[EV.VIDEO_NAME] = eval_dir / EV.VIDEO_NAME
+        bands = eval_dir / EV.CORNER_BANDS_NAME
+        if name is None and bands.is_file():  # evaluate --corner-bands into the same folder
+            if _read_json(bands).get("checkpoint_sha256") != want:
+                raise ValueError(f"{bands} ran another checkpoint than {policy_dir} ships: rerun it on the shipped policy")
+            files[EV.CORNER_BANDS_NAME] = bands
         replace_files(files, policy_dir)
     return policy_dir / (name or EV.EVAL_NAME)
 

@@ -171,6 +171,13 @@ def test_ship_refuses_incomplete_sweeps_evaluations_and_running_runs(tmp_path):
     (tmp_path / "ev" / "evaluation.json").write_text(json.dumps(dict(ev, checkpoint_sha256="0" * 64)))
     with pytest.raises(ValueError, match="evaluate the shipped policy"):
         SH.ship_evaluation(tmp_path / "ev", P.POLICIES_DIR / "curriculum")
+    meta = json.loads((P.POLICIES_DIR / "curriculum" / "run.json").read_text())
+    digest = meta["checkpoint_sha256"][str(meta["checkpoints"][-1])]
+    (tmp_path / "ev" / "evaluation.json").write_text(json.dumps(dict(ev, checkpoint_sha256=digest)))  # complete;
+    # its corner bands are not
+    (tmp_path / "ev" / EV.CORNER_BANDS_NAME).write_text(json.dumps({"checkpoint_sha256": "0" * 64, "rows": []}))
+    with pytest.raises(ValueError, match="ran another checkpoint"):
+        SH.ship_evaluation(tmp_path / "ev", P.POLICIES_DIR / "curriculum")
     run = tmp_path / "run"
     shutil.copytree(P.POLICIES_DIR / "baseline", run, ignore=shutil.ignore_patterns("bundle", "*.mp4"))
     meta = json.loads((run / "run.json").read_text())

@@ -273,8 +273,7 @@ class BarCheck:
             return
         from husls_lib import evaluate as EV  # the evaluator (scenario runner, mujoco) only when checking
 
-        result = (EV.check_bar(self.out, self.eval_cfg, progress=self.progress) if self.conditions is None else
-                  EV.check_bar(self.out, self.eval_cfg, progress=self.progress, conditions=self.conditions))
+        result = EV.check_bar(self.out, self.eval_cfg, progress=self.progress, conditions=self.conditions)
         d = self.meta.data
         wall = round(sum(s["wall_time_s"] for s in d["segments"][:-1]) + time.time() - self.meta.t0, 1)
         d["bar_checks"].append({"step": int(step), "wall_time_s": wall, "meets_bar": result["meets_bar"],

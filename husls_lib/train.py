@@ -120,6 +120,9 @@ def _overridden(cfg: TrainConfig, num_timesteps, layers, epochs) -> TrainConfig:
     return cfg
 
 
+SEED_FIELD = "{seed}"  # in --init-from: each seed's own warm start (e.g. data/policies/baseline_s{seed})
+
+
 def parse_pose_weights(items) -> tuple:
     """``("static_reach=3", "neutral=2")`` -> ``(("static_reach", 3.0), ("neutral", 2.0))``;
     ``ValueError`` naming a malformed item (names and weights are checked by the curriculum)."""
@@ -452,9 +455,6 @@ def _train_job(run: RunConfig) -> dict:
     meta = train(run, progress=False)
     meta.pop("params", None)
     return meta
-
-
-SEED_FIELD = "{seed}"  # in --init-from: each seed's own warm start (e.g. data/policies/baseline_s{seed})
 
 
 def seed_runs(run: RunConfig, seeds) -> list[RunConfig]:

@@ -399,7 +399,7 @@ def test_training_stops_at_the_first_bar_pass(tmp_path, monkeypatch):
 
     calls = []
 
-    def fake_check(policy_dir, cfg, progress=False):
+    def fake_check(policy_dir, cfg, progress=False, conditions=None):
         calls.append((Path(policy_dir), cfg.episodes))
         ok = len(calls) >= 2
         return {"meets_bar": ok, "failing": [] if ok else ["baseline"],

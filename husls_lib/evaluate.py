@@ -57,9 +57,10 @@ IMITATION_TERMS = RW.IMITATION_TERMS  # the reward table's imitation rows
 BASELINE_POLICY_JOINT_RMS = 0.1581
 
 
-# Hz: the fastest sine of amplitude 0.5 rad whose peak speed (2 pi f a) stays within the slowest
+CORNER_AMPLITUDE = 0.5  # rad, every SL joint's sine amplitude in the arm-corner conditions
+# Hz: the fastest sine of that amplitude whose peak speed (2 pi f a) stays within the slowest
 # Gen3 joint's limit (1.2218 rad/s, joints 5-7): 0.389 Hz
-GEN3_CORNER_MAX_HZ = min(C.GEN3_SPEED_LIMITS) / (2 * np.pi * 0.5)
+GEN3_CORNER_MAX_HZ = min(C.GEN3_SPEED_LIMITS) / (2 * np.pi * CORNER_AMPLITUDE)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -74,10 +75,10 @@ class EvalConfig:
     balancer_variant: str = "thesis"    # the balancer law of those conditions (balance.VARIANTS)
     balancer_gain: float = BalanceConfig().gain  # its gain g at 1x
     arm_motion: CU.ArmMotionConfig = CU.ArmMotionConfig(from_stage=1, probability=1.0)
-    arm_corner: CU.ArmMotionConfig = CU.ArmMotionConfig(max_amplitude=0.5, from_stage=1, probability=1.0,
-                                                        corner_share=1.0)  # the arm_corner condition
+    arm_corner: CU.ArmMotionConfig = CU.ArmMotionConfig(max_amplitude=CORNER_AMPLITUDE, from_stage=1,
+                                                        probability=1.0, corner_share=1.0)  # arm_corner
     arm_corner_gen3: CU.ArmMotionConfig = CU.ArmMotionConfig(
-        max_amplitude=0.5, freq_range=(0.2, GEN3_CORNER_MAX_HZ), from_stage=1, probability=1.0,
+        max_amplitude=CORNER_AMPLITUDE, freq_range=(0.2, GEN3_CORNER_MAX_HZ), from_stage=1, probability=1.0,
         corner_share=1.0)  # arm_corner_gen3: the corner at speeds Gen3 reaches
     push: CU.PushRandomization = CU.PushRandomization(impulse_range=(60.0, 60.0), window=(1.5, 1.5),
                                                       directions="lateral", probability=1.0)  # push_lateral
@@ -123,8 +124,8 @@ class EvalConfig:
 
     @property
     def full_size(self) -> bool:
-        """True at the bar's full size (100 episodes of 10 s): only those may update a
-        shipped ``evaluation.json``."""
+        """True at the bar's full size (100 episodes of 10 s on the bar's seeds 0-99): only those
+        may update a shipped ``evaluation.json``."""
         return self.episodes >= 100 and self.duration >= 10.0 and self.seed == 0
 
 
@@ -646,7 +647,7 @@ class EvaluateCommand:
                 band = None
             if not sep or band is None:
                 raise ValueError(f"corner band {item!r} must read LOW:HIGH in Hz, e.g. 0.5:1")
-            CU.ArmMotionConfig(max_amplitude=0.5, freq_range=band).validated()
+            CU.ArmMotionConfig(max_amplitude=CORNER_AMPLITUDE, freq_range=band).validated()
             out.append(band)
         return out
 

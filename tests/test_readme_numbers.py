@@ -240,6 +240,29 @@ def policies_readme_quotes() -> list[str]:
             f"its checkpoint at {spaced(cur['final_step'])} steps ({cur['total_wall_time_s'] / 60:.0f} min of training"]
 
 
+def envelope_quotes() -> list[str]:
+    """The envelope fine-tune (data/experiments/envelope_seed0) and its push tables."""
+    import numpy as np
+
+    ev = {r["condition"]: r for r in _json("data/experiments/envelope_seed0/evaluation.json")["conditions"]}
+    bands = _json("data/experiments/envelope_seed0/corner_bands.json")
+    out = [f"`push_lateral` **{ev['push_lateral']['completed']}/100**, `arm_corner_gen3` "
+           f"**{ev['arm_corner_gen3']['completed']}/100**",
+           f"**{ev['arm_corner']['completed']}/100 — fails**"]
+    for r in bands["rows"]:
+        (lo, hi), (v0, v1), (g0, g1) = r["band_hz"], r["peak_speed_rad_s"], r["over_gen3"]
+        out.append(f"| {lo:g}–{hi:g} | {v0:.1f}–{v1:.1f} | {g0:.1f}–{g1:.1f} | {r['completed']}/{r['episodes']} |")
+    rows = {r["controller"]: r for r in _json("data/experiments/push_tables_envelope/push_table_1.json")["rows"]}
+    off = rows["off"]
+    out.append(f"**{off['i50']:.1f} N s** [{off['ci_low']:.1f}, {off['ci_high']:.1f}]")
+    for name, label in (("thesis", "thesis law **{} N s**"), ("momentum", "law **{}**"), ("qp", "QP **{}**")):
+        r = rows[name]
+        out.append(label.format(signed(r["diff_n_s"], ".1f")) +
+                   f" [{signed(r['diff_ci_low'], '.1f')}, {signed(r['diff_ci_high'], '.1f')}]")
+    assert np.isclose(bands["amplitude_rad"], 0.5)
+    return out
+
+
 DOCS = ("README.md", "docs/results.md", "docs/methods.md")  # the user guide and the docs it points to
 QUOTES = {  # name -> (files that quote, quotes built from the shipped files)
     "reference": (DOCS, reference_quotes), "study": (DOCS, study_quotes),
@@ -247,6 +270,7 @@ QUOTES = {  # name -> (files that quote, quotes built from the shipped files)
     "confirmation": (DOCS, confirmation_quotes), "distance": (DOCS, distance_quotes),
     "mass": (DOCS, mass_rows),
     "walking bar": (DOCS, eval_quotes), "training": (DOCS, training_quotes),
+    "envelope": (DOCS, envelope_quotes),
     "policies": (("data/policies/README.md",), policies_readme_quotes),
 }
 

@@ -98,6 +98,30 @@ def test_ctrl_c_records_interrupted(tmp_path, monkeypatch):
     assert json.loads((tmp_path / "r" / T.META_NAME).read_text())["status"] == "interrupted"
 
 
+def test_sigterm_records_interrupted_and_exits_143(tmp_path, monkeypatch):
+    """``kill PID`` (SIGTERM) on a training ends it as Ctrl-C does: run.json says "interrupted"."""
+    import os
+    import signal
+    import sys
+    import time
+
+    from brax.training.agents.ppo import train as ppo
+
+    def killed(**kw):
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(30)  # the handler raises long before this ends
+        raise AssertionError("SIGTERM did not stop the run")
+    monkeypatch.setattr(ppo, "train", killed)
+    monkeypatch.setattr(sys, "argv", ["train", "--preset", "smoke", "--variant", "baseline", "--out",
+                                      str(tmp_path / "r")])
+    before = signal.getsignal(signal.SIGTERM)
+    with pytest.raises(SystemExit) as stop:
+        T.main()
+    assert stop.value.code == 143
+    assert json.loads((tmp_path / "r" / T.META_NAME).read_text())["status"] == "interrupted"
+    assert signal.getsignal(signal.SIGTERM) is before  # run_main put the old handler back
+
+
 def test_a_refused_warm_start_leaves_no_folder(tmp_path):
     with pytest.raises(ValueError, match="more than the env"):  # an sl policy cannot warm-start a baseline
         T.train(T.RunConfig(preset="smoke", variant="baseline", out=str(tmp_path / "new"),

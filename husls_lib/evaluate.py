@@ -557,11 +557,55 @@ def bar_rows(policy, conditions: list, cfg: EvalConfig, progress: bool = False, 
     return rows, first
 
 
+def corner_demand(band, amplitude: float = CORNER_AMPLITUDE, draws: int = 50, seed: int = 0,
+                  duration: float = 5.0, sl_mass: float = 25.0, pose: str = "neutral", dt: float = 0.01) -> dict:
+    """What the arm corner asks of the arms, with no policy: inverse dynamics (``mj_inverse``) of
+    the commanded motion q = q_pose + a sin(2 pi f t + phi) on every SL joint (f ~ U(``band``) Hz,
+    phi ~ U(0, 2 pi), ``draws`` draws from ``seed``, ``duration`` s sampled every ``dt`` s) with the
+    trunk held still at ``sl_mass`` kg. Per draw: the peak |tau| of any SL joint over its Gen3
+    torque limit (the model's actuator forcerange: 32 / 13 N m), and the peak horizontal force (N)
+    that the arms' motion puts on the trunk. Returns ``{"torque_over_gen3": [p10, median, p90],
+    "trunk_force_n": [p10, median, p90]}`` over the draws. The servos lag a fast target, so in
+    simulation the arms move (and push) less than this at the band's high end."""
+    from husls_lib.robot import build_robot
+
+    lo, hi = band
+    CU.ArmMotionConfig(max_amplitude=amplitude, freq_range=(lo, hi)).validated()
+    if int(draws) != draws or draws < 1 or not (duration > 0 and 0 < dt <= duration):
+        raise ValueError(f"draws {draws!r} (integer >= 1), duration {duration!r} s and dt {dt!r} s (0 < dt <= duration)")
+    robot = build_robot("sl", sl_mass=sl_mass)
+    m, idx = robot.model, robot.idx
+    q0 = robot.stand_qpos(pose)
+    limit = np.abs(m.actuator_forcerange[idx.ctrl_arm, 1])  # N m, Gen3 joints 1-7 of each arm
+    if not np.all(limit > 0):
+        raise ValueError("the SL actuators carry no torque limit (forcerange) in this model")
+    d, rng = mujoco.MjData(m), np.random.default_rng(seed)
+    t = np.arange(0.0, duration, dt)
+    ratio, force = [], []
+    for _ in range(int(draws)):
+        w = 2 * np.pi * rng.uniform(lo, hi, len(idx.qvel_arm))  # rad/s
+        phi = rng.uniform(0, 2 * np.pi, len(idx.qvel_arm))
+        tau_peak, f_peak = np.zeros(len(idx.qvel_arm)), 0.0
+        for tk in t:
+            d.qpos[:], d.qvel[:], d.qacc[:] = q0, 0.0, 0.0
+            d.qpos[idx.qpos_arm] = q0[idx.qpos_arm] + amplitude * np.sin(w * tk + phi)
+            d.qvel[idx.qvel_arm] = amplitude * w * np.cos(w * tk + phi)
+            d.qacc[idx.qvel_arm] = -amplitude * w ** 2 * np.sin(w * tk + phi)
+            mujoco.mj_inverse(m, d)  # qfrc_inverse: the generalised forces that make this motion
+            tau_peak = np.maximum(tau_peak, np.abs(d.qfrc_inverse[idx.qvel_arm]))
+            f_peak = max(f_peak, float(np.hypot(*d.qfrc_inverse[:2])))  # free joint x, y: world-frame force
+        ratio.append(float(np.max(tau_peak / limit)))
+        force.append(f_peak)
+    q = lambda v: [float(x) for x in np.percentile(v, [10, 50, 90])]  # noqa: E731
+    return {"torque_over_gen3": q(ratio), "trunk_force_n": q(force)}
+
+
 def corner_bands(policy_dir, bands, cfg: EvalConfig = EvalConfig(), progress: bool = True, out=None,
                  command: str | None = None) -> list[dict]:
     """The arm corner (every SL joint at ``cfg.arm_corner.max_amplitude`` rad) per frequency band:
     one row per (low, high) Hz band with its peak joint speed range (rad/s; 2 pi f a), that over
-    Gen3's slowest limit, and episodes completed. Writes ``corner_bands.json`` into ``out``
+    Gen3's slowest limit, the torque and trunk force the motion asks for (:func:`corner_demand`, at
+    the middle of ``cfg.sl_mass_range``), and episodes completed. Writes ``corner_bands.json`` into ``out``
     (default ``runs/eval/<policy name>``)."""
     from husls_lib.provenance import git_revision
 
@@ -576,6 +620,7 @@ def corner_bands(policy_dir, bands, cfg: EvalConfig = EvalConfig(), progress: bo
         speed = [2 * np.pi * f * amp for f in (lo, hi)]
         rows.append({"band_hz": [lo, hi], "peak_speed_rad_s": speed,
                      "over_gen3": [v / min(C.GEN3_SPEED_LIMITS) for v in speed],
+                     **corner_demand((lo, hi), amp, seed=cfg.seed, sl_mass=float(np.mean(cfg.sl_mass_range))),
                      "completed": row[0]["completed"], "episodes": row[0]["episodes"]})
     with W.folder_lock(out):
         W.write_json(out / CORNER_BANDS_NAME, {
@@ -588,10 +633,12 @@ def corner_bands(policy_dir, bands, cfg: EvalConfig = EvalConfig(), progress: bo
 
 def format_corner_bands(rows: list[dict]) -> str:
     """:func:`corner_bands` rows as a text table."""
-    lines = ["band (Hz)   peak speed (rad/s)  x Gen3    completed", "-" * 52]
+    lines = ["band (Hz)   peak speed (rad/s)  x Gen3    torque x Gen3  trunk force (N)  completed", "-" * 82]
     for r in rows:
         (lo, hi), (v0, v1), (g0, g1) = r["band_hz"], r["peak_speed_rad_s"], r["over_gen3"]
-        lines.append(f"{lo:4g}-{hi:<5g}  {v0:5.2f}-{v1:<5.2f}        {g0:3.1f}-{g1:<4.1f}  "
+        demand = (f"{r['torque_over_gen3'][1]:8.1f}       {r['trunk_force_n'][1]:9.0f}      "
+                  if "torque_over_gen3" in r else " " * 31)  # (files written before corner_demand)
+        lines.append(f"{lo:4g}-{hi:<5g}  {v0:5.2f}-{v1:<5.2f}        {g0:3.1f}-{g1:<4.1f}  {demand}"
                      f"{r['completed']:>3}/{r['episodes']}")
     return "\n".join(lines)
 

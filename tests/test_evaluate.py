@@ -170,6 +170,24 @@ def test_the_gen3_corner_stays_within_gen3_speeds_and_the_fast_one_does_not():
     assert EV.condition_spec("arm_corner_gen3") == ("sl", "neutral", "corner_gen3")
 
 
+def test_corner_demand_is_the_commanded_motions_inverse_dynamics():
+    """Still arms put no horizontal force on the trunk and need only their gravity torque; the
+    demand grows with the band (inertial terms ~ f^2: 4x the frequency, several times the torque
+    and >10x the force); bad sizes are refused."""
+    still = EV.corner_demand((1.0, 2.0), amplitude=0.0, draws=2, duration=0.2)
+    assert max(still["trunk_force_n"]) < 1e-6 and 0 < still["torque_over_gen3"][1] < 3
+    slow = EV.corner_demand((0.25, 0.5), draws=4, duration=2.0)
+    fast = EV.corner_demand((1.0, 2.0), draws=4, duration=2.0)
+    assert fast["torque_over_gen3"][1] > 3 * slow["torque_over_gen3"][1]
+    assert fast["trunk_force_n"][1] > 10 * slow["trunk_force_n"][1] > 0
+    assert slow["torque_over_gen3"][0] <= slow["torque_over_gen3"][1] <= slow["torque_over_gen3"][2]
+    for kw in (dict(draws=0), dict(dt=0.0), dict(duration=-1.0)):
+        with pytest.raises(ValueError, match="draws"):
+            EV.corner_demand((1.0, 2.0), **kw)
+    with pytest.raises(ValueError, match="freq_range"):
+        EV.corner_demand((2.0, 1.0))
+
+
 def test_corner_bands_run_the_corner_per_band(tmp_path, capsys):
     """--corner-bands: one row per band, its peak speeds (2 pi f a) against Gen3's, the corner run at
     that band (a still policy: the arms' motion alone does not topple the robot in 0.3 s), and the
@@ -183,6 +201,7 @@ def test_corner_bands_run_the_corner_per_band(tmp_path, capsys):
     assert out[1]["peak_speed_rad_s"] == pytest.approx([np.pi * 1.0, np.pi * 2.0])  # a = 0.5 rad
     assert out[0]["over_gen3"][1] == pytest.approx(np.pi * 0.39 / min(C.GEN3_SPEED_LIMITS))
     assert all(r["episodes"] == 2 and 0 <= r["completed"] <= 2 for r in out)
+    assert out[1]["torque_over_gen3"][1] > out[0]["torque_over_gen3"][1]  # corner_demand per band
     saved = json.loads((tmp_path / "b" / "corner_bands.json").read_text())
     assert saved["seed"] == 1000 and "--corner-bands 0.2:0.39 1:2" in saved["command"] and "--seed 1000" in saved["command"]
     assert "1-2" in capsys.readouterr().out

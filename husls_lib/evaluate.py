@@ -522,7 +522,7 @@ def _evaluate(policy_dir: Path, variant: str, cfg: EvalConfig, video: bool, prog
     result = {"policy": P.repo_relative(policy_dir), "variant": variant,
               "checkpoint_sha256": PF.checkpoint_digest(ckpt),
               "config": dataclasses.asdict(cfg), "conditions": rows, "cross_physics": cross,
-              "meets_bar": all(r["meets_bar"] for r in rows),
+              "meets_bar": all(r["meets_bar"] for r in rows), **bar_parts(rows),
               "git_revision": git_revision(), "machine": machine(),
               "command": command}
     W.write_json(out / EVAL_NAME, strict_json(result))
@@ -533,6 +533,15 @@ def _evaluate(policy_dir: Path, variant: str, cfg: EvalConfig, video: bool, prog
         except (RuntimeError, OSError) as err:
             print(f"no video written ({err}); the evaluation is in {out / EVAL_NAME}")
     return result
+
+
+def bar_parts(rows: list[dict]) -> dict:
+    """The bar in its two parts: ``meets_walking_bar`` (every condition but the envelope's; what a
+    recipe that never trains the envelope, e.g. the shipped curriculum, is judged on) and
+    ``meets_envelope`` (the ``ENVELOPE`` conditions; None where none ran)."""
+    env = [r["meets_bar"] for r in rows if r["condition"] in ENVELOPE]
+    return {"meets_walking_bar": all(r["meets_bar"] for r in rows if r["condition"] not in ENVELOPE),
+            "meets_envelope": all(env) if env else None}
 
 
 def bar_rows(policy, conditions: list, cfg: EvalConfig, progress: bool = False, desc: str = "evaluating") -> tuple:
@@ -750,7 +759,10 @@ def run_command(cmd: EvaluateCommand) -> dict:
     if result["cross_physics"]:
         print("\nother physics (reported, not part of the bar):")
         print(format_table(result["cross_physics"], cfg).rsplit("\n", 1)[0])
-    print(("meets the bar" if result["meets_bar"] else "does NOT meet the bar") + f" -> {result['out']}")
+    parts = ("" if result["meets_envelope"] is None else
+             f" (walking conditions: {'pass' if result['meets_walking_bar'] else 'fail'}; envelope "
+             f"{', '.join(ENVELOPE)}: {'pass' if result['meets_envelope'] else 'fail'})")
+    print(("meets the bar" if result["meets_bar"] else "does NOT meet the bar") + parts + f" -> {result['out']}")
     return result
 
 

@@ -154,6 +154,10 @@ def test_envelope_conditions_ask_for_survival_only():
     stats["completed"][0] = False
     assert not EV.summarize(stats, "arm_corner", EV.EvalConfig())["meets_bar"]  # 8/10
     assert not EV.summarize(stats, "neutral", EV.EvalConfig())["meets_bar"]
+    rows = [{"condition": "neutral", "meets_bar": True}, {"condition": "arm_corner", "meets_bar": False}]
+    assert EV.bar_parts(rows) == {"meets_walking_bar": True, "meets_envelope": False}
+    assert EV.bar_parts(rows[:1]) == {"meets_walking_bar": True, "meets_envelope": None}
+    assert EV.bar_parts([dict(rows[0], meets_bar=False)] + rows[1:])["meets_walking_bar"] is False
     cfg = EV.EvalConfig(episodes=1, duration=1.0)
     with pytest.raises(ValueError, match="does not fit in episodes of 1 s"):
         EV.run_env_episodes(lambda o: np.zeros(11), "push_lateral", cfg)

@@ -251,7 +251,8 @@ def envelope_quotes() -> list[str]:
            f"**{ev['arm_corner']['completed']}/100 — fails**"]
     for r in bands["rows"]:
         (lo, hi), (v0, v1), (g0, g1) = r["band_hz"], r["peak_speed_rad_s"], r["over_gen3"]
-        out.append(f"| {lo:g}–{hi:g} | {v0:.1f}–{v1:.1f} | {g0:.1f}–{g1:.1f} | {r['completed']}/{r['episodes']} |")
+        out.append(f"| {lo:g}–{hi:g} | {v0:.1f}–{v1:.1f} | {g0:.1f}–{g1:.1f} | {r['torque_over_gen3'][1]:.1f} | "
+                   f"{r['trunk_force_n'][1]:.0f} | {r['completed']}/{r['episodes']} |")
     rows = {r["controller"]: r for r in _json("data/experiments/push_tables_envelope/push_table_1.json")["rows"]}
     off = rows["off"]
     out.append(f"**{off['i50']:.1f} N s** [{off['ci_low']:.1f}, {off['ci_high']:.1f}]")

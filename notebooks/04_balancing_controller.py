@@ -286,6 +286,36 @@ for name in BL.CONTROLLERS:
 print(format_table(rows))
 
 # %% [markdown]
+# **What a policy's envelope has to hold.** A momentum strategy swings the arms hard, so the walking
+# policy must tolerate large, fast arm motion (the bar's `arm_corner`: every SL joint at ±0.5 rad).
+# Inverse dynamics of that commanded motion, with no policy and the trunk held still
+# (`evaluate.corner_demand`), says what it asks of the arms and what it does to the trunk at each
+# speed band: at Gen3's own speeds (≤ 0.39 Hz) the loaded arms already need about their rated torque;
+# at 1–2 Hz they need an order of magnitude more and shove the trunk with roughly the robot's weight.
+# The measured survival per band is `data/experiments/envelope_seed0/corner_bands.json` (docs/results.md).
+
+# %%
+from husls_lib import evaluate as EV
+
+BANDS = ((0.2, 0.39), (0.5, 1.0), (1.0, 2.0), (2.0, 3.0))  # Hz
+demand = [EV.corner_demand(b, draws=pick(full=50, fast=4), duration=pick(full=5.0, fast=2.0), sl_mass=25.0)
+          for b in BANDS]
+weight = model.body_mass.sum() * 9.81  # N, the whole robot at 25 kg
+fig, ax = plt.subplots(1, 2, figsize=(9, 3))
+labels = [f"{lo:g}-{hi:g}" for lo, hi in BANDS]
+ax[0].bar(labels, [d["torque_over_gen3"][1] for d in demand])
+ax[0].axhline(1.0, color="k", lw=0.8)
+ax[0].set(yscale="log", xlabel="arm sine band (Hz)", ylabel="peak torque / Gen3 limit")
+ax[1].bar(labels, [d["trunk_force_n"][1] for d in demand])
+ax[1].axhline(weight, color="k", lw=0.8, label="robot weight")
+ax[1].set(xlabel="arm sine band (Hz)", ylabel="peak trunk force (N)")
+ax[1].legend()
+fig.tight_layout()
+plt.show()
+print(format_table([{"band (Hz)": l, "torque / Gen3 limit": round(d["torque_over_gen3"][1], 1),
+                     "trunk force (N)": round(d["trunk_force_n"][1])} for l, d in zip(labels, demand)]))
+
+# %% [markdown]
 # ## Try this
 #
 # Four times the default gain (section 2's trial again): the requested shift grows 4×, the realised one
@@ -318,4 +348,7 @@ assert np.allclose(ctl["thesis"].targets(BL.ArmState(0.0, d_test, c, np.zeros(3)
                    bal.targets(d_test))                                        # interface = the law
 assert 1 < budget.min() < 60 and len(rows) == len(BL.CONTROLLERS)         # real, and far below a 60 N s push
 assert all(np.isfinite(r["peak torque / limit"]) and r["peak speed / limit"] > 0 for r in rows)
+tq = [d["torque_over_gen3"][1] for d in demand]
+assert tq == sorted(tq) and tq[2] > 5 * tq[0]                  # the corner's demand grows with speed
+assert demand[0]["trunk_force_n"][1] < 0.1 * weight < demand[2]["trunk_force_n"][1]
 print("notebook 04 checks passed")

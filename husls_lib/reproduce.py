@@ -486,9 +486,43 @@ def reproduce_policy_sets(cfg: ReproduceConfig, sets: dict, results_dir=DEFAULT_
                 raise FileNotFoundError(f"policy set {name!r}: {Path(folder) / v} has no run.json")
     runs = {n: reproduce(cfg, Path(results_dir) / n, Path(figures_dir) / n, policies_dir=folder, reuse=reuse,
                          progress=progress) for n, folder in sets.items()}
-    claims = seed_level_claims({n: per_trial_metrics(r["results"]) for n, r in runs.items()}, alpha=cfg.alpha)
-    W.write_text(P.check_output(figures_dir, flag="--figures") / "seed_level.md", format_seed_level(claims))
+    per = {n: per_trial_metrics(r["results"]) for n, r in runs.items()}
+    claims = seed_level_claims(per, alpha=cfg.alpha)
+    figures_dir = P.check_output(figures_dir, flag="--figures")
+    W.write_text(figures_dir / "seed_level.md", format_seed_level(claims))
+    W.write_json(figures_dir / SEED_LEVEL_JSON, seed_level_record(cfg, sets, runs, per, claims))
     return {"sets": runs, "claims": claims}
+
+
+SEED_LEVEL_JSON = "seed_level.json"  # reproduce --policy-sets: what seed_level.md is computed from
+
+
+def seed_level_record(cfg: ReproduceConfig, sets: dict, runs: dict, per: dict, claims: list) -> dict:
+    """What ``seed_level.md`` is computed from, as strict JSON: per policy set its two policies
+    (path, checkpoint sha256), the digests of its result files and its per-trial metrics
+    ({metric: {cell: [value per trial]}}, None for NaN); the claims; the trial settings.
+    :func:`claims_from_record` recomputes the claims from it."""
+    from husls_lib import policy_files as PF
+    from husls_lib.provenance import git_revision, strict_json
+
+    def policy(folder):
+        return {"path": P.repo_relative(Path(folder).resolve()),
+                "checkpoint_sha256": PF.checkpoint_digest(PF.listed_checkpoint(folder)[0])}
+
+    return strict_json({
+        "sets": {n: {"policies": {v: policy(Path(sets[n]) / v) for v in ("baseline", "curriculum")},
+                     "inputs": runs[n]["tables"]["inputs"],
+                     "per_trial": {m: {c: np.asarray(v, float).tolist() for c, v in cells.items()}
+                                   for m, cells in per[n].items()}} for n in runs},
+        "claims": claims, "alpha": cfg.alpha, "seeds": cfg.seeds, "duration_s": cfg.duration,
+        "full_size": cfg.full_size, "git_revision": git_revision()})
+
+
+def claims_from_record(record: dict) -> list[dict]:
+    """:func:`seed_level_claims` recomputed from a :func:`seed_level_record` (NaN where it has None)."""
+    per = {n: {m: {c: np.asarray([np.nan if x is None else x for x in v], float) for c, v in cells.items()}
+               for m, cells in s["per_trial"].items()} for n, s in record["sets"].items()}
+    return seed_level_claims(per, alpha=record["alpha"])
 
 
 def _num(x) -> str:

@@ -9,6 +9,7 @@ finished), copies it beside the shipped folder and swaps it in with ``os.replace
     python -m husls_lib.ship evaluation runs/eval/NAME data/policies/NAME
     python -m husls_lib.ship bundle runs/bundles/NAME data/policies/NAME
     python -m husls_lib.ship results runs/results runs/figures
+    python -m husls_lib.ship seeds runs/results_sets runs/figures_sets  # reproduce --policy-sets
     python -m husls_lib.ship sweep runs/results/gain_sweep.json
     python -m husls_lib.ship reference runs/reference
     python -m husls_lib.ship figure runs/robot robot            # or reference_cycle
@@ -320,6 +321,43 @@ def ship_experiment(folder, name: str) -> Path:
         return swap_folder(local, dest)
 
 
+SEED_SETS_MIN = 3  # policy sets a shipped seed-level table pools (issue 25: >= 3 seeds per variant)
+
+
+def ship_seeds(results_dir, figures_dir) -> list[Path]:
+    """``reproduce --policy-sets``' ``seed_level.json`` + ``seed_level.md`` -> ``data/results`` and
+    ``figures/``. Refused unless the study ran at full size on >= ``SEED_SETS_MIN`` sets of distinct
+    policies, each set's result files under ``results_dir/<set>`` still have the digests it
+    recorded, and the claims recompute from its per-trial values."""
+    from husls_lib import reproduce as R
+    from husls_lib.provenance import strict_json
+
+    results_dir, figures_dir = _source(results_dir, "results folder"), _source(figures_dir, "figures folder")
+    src = figures_dir / R.SEED_LEVEL_JSON
+    record = _read_json(src)
+    try:
+        sets, claims = record["sets"], record["claims"]
+    except KeyError as err:
+        raise ValueError(f"{src} is not a seed-level record (missing {err})") from None
+    if not record.get("full_size"):
+        raise ValueError(f"{src}: {record.get('seeds')} trials of {record.get('duration_s')} s is a quick look")
+    digests = [tuple(sorted(v["checkpoint_sha256"] for v in s["policies"].values())) for s in sets.values()]
+    if len(sets) < SEED_SETS_MIN or len(set(digests)) != len(digests):
+        raise ValueError(f"{src}: {len(sets)} policy sets ({len(set(digests))} distinct); a shipped table "
+                         f"pools >= {SEED_SETS_MIN} independently trained pairs")
+    for name, s in sets.items():
+        have = R.input_digests(results_dir / name / f for f in s["inputs"] if (results_dir / name / f).is_file())
+        if have != s["inputs"]:
+            raise ValueError(f"{results_dir / name}: the result files differ from those {src} was computed from")
+    again = R.claims_from_record(record)
+    if strict_json(again) != claims:
+        raise ValueError(f"{src}: its claims do not recompute from its per-trial values")
+    if (figures_dir / "seed_level.md").read_text() != R.format_seed_level(again):
+        raise ValueError(f"{figures_dir / 'seed_level.md'} is not the table of {src}")
+    return (replace_files({R.SEED_LEVEL_JSON: src}, P.RESULTS_DIR)
+            + replace_files({"seed_level.md": figures_dir / "seed_level.md"}, P.FIGURES_DIR))
+
+
 PUSH_MIN_TRIALS, PUSH_MIN_LEVELS = 20, 4  # the push protocol's size (per impulse level; levels)
 
 
@@ -435,6 +473,9 @@ def main(argv=None) -> None:
     p = sub.add_parser("results", help="every study cell + figures + results.md -> data/results, figures")
     p.add_argument("results_dir", type=Path)
     p.add_argument("figures_dir", type=Path)
+    p = sub.add_parser("seeds", help="reproduce --policy-sets' seed-level claims -> data/results, figures")
+    p.add_argument("results_dir", type=Path)
+    p.add_argument("figures_dir", type=Path)
     p = sub.add_parser("sweep", help="the whole gain sweep -> data/results/gain_sweep.json")
     p.add_argument("path", type=Path)
     p = sub.add_parser("reference", help="a generated reference -> data/reference")
@@ -460,6 +501,8 @@ def main(argv=None) -> None:
             done = [ship_bundle(a.bundle_dir, a.policy_dir)]
         elif a.kind == "results":
             done = ship_results(a.results_dir, a.figures_dir)
+        elif a.kind == "seeds":
+            done = ship_seeds(a.results_dir, a.figures_dir)
         elif a.kind == "sweep":
             done = [ship_sweep(a.path)]
         elif a.kind == "reference":

@@ -1,11 +1,13 @@
 """husls_lib.reproduce: results table and figures from synthetic recordings; clear errors."""
+import json
 import matplotlib
 
 matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from husls_lib import reproduce as RP  # noqa: E402
+from husls_lib import reproduce as RP
+from husls_lib.provenance import strict_json  # noqa: E402
 from test_figures import synthetic_result  # noqa: E402
 
 
@@ -225,7 +227,49 @@ def test_claims_over_policy_sets_pool_per_policy_effects():
     assert "| 3 of 3 |" in text and "over independently trained policies" in text
 
 
-def test_the_study_runs_on_each_policy_set(tmp_path):
+def _ship_seeds_refusals(tmp_path, record, monkeypatch):
+    """ship seeds: a quick look, too few or repeated policies, changed result files and claims that do
+    not recompute are refused; a complete record ships seed_level.json + seed_level.md."""
+    import shutil
+
+    from husls_lib import paths as P
+    from husls_lib import ship as SH
+
+    r, f = tmp_path / "r", tmp_path / "f"
+    with pytest.raises(ValueError, match="quick look"):
+        SH.ship_seeds(r, f)
+    full = dict(record, full_size=True)
+    full["sets"] = dict(full["sets"], c=json.loads(json.dumps(full["sets"]["a"])))
+    shutil.copytree(r / "a", r / "c")
+
+    def write(rec):
+        (f / RP.SEED_LEVEL_JSON).write_text(json.dumps(rec))
+        (f / "seed_level.md").write_text(RP.format_seed_level(RP.claims_from_record(rec)))
+    write(dict(full, claims=strict_json(RP.claims_from_record(full))))
+    with pytest.raises(ValueError, match=r"3 policy sets \(1 distinct\)"):  # one policy pair three times
+        SH.ship_seeds(r, f)
+    for i, n in enumerate("abc"):  # as if each set had its own policies
+        full["sets"][n]["policies"]["curriculum"]["checkpoint_sha256"] = str(i) * 64
+    full["claims"] = strict_json(RP.claims_from_record(full))
+    write(full)
+    monkeypatch.setattr(P, "RESULTS_DIR", tmp_path / "data_results")
+    monkeypatch.setattr(P, "FIGURES_DIR", tmp_path / "figures")
+    SH.ship_seeds(r, f)
+    assert json.loads((tmp_path / "data_results" / RP.SEED_LEVEL_JSON).read_text()) == full
+    assert (tmp_path / "figures" / "seed_level.md").read_text() == (f / "seed_level.md").read_text()
+    bad = json.loads(json.dumps(full))
+    bad["claims"][0]["effect"] = 123.0
+    write(bad)
+    (f / "seed_level.md").write_text(RP.format_seed_level(RP.claims_from_record(bad)))
+    with pytest.raises(ValueError, match="do not recompute"):
+        SH.ship_seeds(r, f)
+    write(full)
+    (r / "c" / "neutral.npz").write_bytes((r / "c" / "neutral.npz").read_bytes() + b"x")
+    with pytest.raises(ValueError, match="result files differ"):
+        SH.ship_seeds(r, f)
+
+
+def test_the_study_runs_on_each_policy_set(tmp_path, monkeypatch):
     import shutil
 
     from husls_lib import paths as P
@@ -240,6 +284,13 @@ def test_the_study_runs_on_each_policy_set(tmp_path):
     dtw = next(r for r in out["claims"] if r["claim"] == "dtw")
     assert dtw["per_policy"]["a"] == dtw["per_policy"]["b"] and dtw["agree"] == 2  # the same policy twice
     assert "seed_level" not in str(out["sets"]["a"]["figures"]) and (tmp_path / "f" / "seed_level.md").is_file()
+    record = json.loads((tmp_path / "f" / RP.SEED_LEVEL_JSON).read_text())
+    assert strict_json(RP.claims_from_record(record)) == record["claims"] == strict_json(out["claims"])
+    from husls_lib import policy_files as PF
+    assert record["sets"]["a"]["policies"]["curriculum"]["checkpoint_sha256"] == PF.checkpoint_digest(
+        PF.listed_checkpoint(tmp_path / "sets" / "a" / "curriculum")[0])
+    assert len(record["sets"]["b"]["per_trial"]["gcsm"]["neutral_balanced"]) == 2
+    _ship_seeds_refusals(tmp_path, record, monkeypatch)
     with pytest.raises(FileNotFoundError, match="has no run.json"):
         RP.reproduce_policy_sets(cfg, {"x": tmp_path / "nothing"}, tmp_path / "r2", tmp_path / "f2")
     with pytest.raises(ValueError, match="names must differ"):

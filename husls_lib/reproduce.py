@@ -414,42 +414,89 @@ def verdict(per_trial: dict, claim: str, seeds: dict, alpha: float = 0.05) -> di
 
 
 # ------------------------------------------------------------------------ tables --
+def _set_differences(sets: dict, metric: str, weights: dict) -> dict:
+    """Per policy set, the per-trial contrast sum_c w_c x_c (trials paired by seed; NaN trials
+    dropped) of ``metric``; sets lacking a cell are left out."""
+    out = {}
+    for n, pt in sets.items():
+        cells = pt.get(metric, {})
+        if set(weights) <= set(cells):
+            d = sum(w * np.asarray(cells[c], float) for c, w in weights.items())
+            if np.isfinite(d).sum() >= 1:
+                out[n] = d[np.isfinite(d)]
+    return out
+
+
+def _pooled_test(diffs: dict, level: float, n_boot: int) -> dict:
+    """The hierarchical-bootstrap pooled effect of per-set differences, with the per-set effects,
+    agreement and IQM (husls_lib.seed_stats)."""
+    from husls_lib import seed_stats as SS
+
+    boot = SS.hierarchical_bootstrap(list(diffs.values()), level=level, n_boot=n_boot)
+    eff = SS.policy_effects(list(diffs.values()))
+    return {**{k: boot[k] for k in ("effect", "p", "policies", "trials")}, "effect_low": boot["low"],
+            "effect_high": boot["high"], "per_policy": dict(zip(diffs, eff.tolist())),
+            "agree": SS.agreement(list(diffs.values()))["agree"], "iqm": SS.iqm(eff)}
+
+
 def seed_level_claims(sets: dict, alpha: float = 0.05, level: float = 0.95, n_boot: int = 2000) -> list[dict]:
     """The thesis's claims over several trained policy sets (``sets``: name -> :func:`per_trial_metrics`
     of one study run, each on its own independently trained baseline + curriculum pair): per claim the
     pooled effect low - high (mean of the per-policy Hodges-Lehmann effects, trials paired by seed)
-    with a hierarchical bootstrap CI and p (husls_lib.seed_stats), Holm over the claims, the verdict
-    of :func:`classify` on the pooled effect, each policy set's effect, how many agree with the
-    pooled sign, the IQM of the per-policy effects and P(improvement): the probability that a random
-    policy set's low cell beats (is below) a random set's high cell, from the per-set medians."""
+    with a hierarchical bootstrap CI and p (husls_lib.seed_stats), each policy set's effect, how many
+    agree with the pooled sign, the IQM of the per-policy effects and P(improvement): the probability
+    that a random policy set's low cell beats (is below) a random set's high cell, from the per-set
+    medians. The verdict logic is :func:`verdicts`' on pooled tests: the claims, the payload contrasts
+    (static_reach - baseline) and the factorial's contrasts form one Holm family; :func:`classify`
+    gives the verdict, refined by the pooled balancer / pose main effects ("explained by the pose")
+    and the pooled payload contrast ("explained by the payload"), each kept in the row's ``tests``."""
     from husls_lib import seed_stats as SS
 
-    rows = []
+    tests, rows = {}, []
+    for claim, (metric, low, high, _) in CLAIMS.items():
+        d = _set_differences(sets, metric, {low: 1.0, high: -1.0})
+        if d:
+            tests[("claim", claim)] = _pooled_test(d, level, n_boot)
+            if high == "baseline" and low != "static_reach":
+                pay = _set_differences(sets, metric, {"static_reach": 1.0, "baseline": -1.0})
+                if pay:
+                    tests[("payload", claim)] = _pooled_test(pay, level, n_boot)
+    for metric in dict.fromkeys(CLAIMS[c][0] for c in CLAIMS if CLAIMS[c][0] in FACTORIAL_METRICS):
+        for name, w in FACTORIAL.items():
+            d = _set_differences(sets, metric, w)
+            if d:
+                tests[("factorial", metric, name)] = _pooled_test(d, level, n_boot)
+    for t, p in zip(tests.values(), M.holm([t["p"] for t in tests.values()])):
+        t["p_holm"] = float(p)
+    sig = lambda t: t is not None and t["p_holm"] < alpha and t["effect"] < 0  # noqa: E731
     for claim, (metric, low, high, words) in CLAIMS.items():
-        have = {n: pt[metric] for n, pt in sets.items() if low in pt.get(metric, {}) and high in pt.get(metric, {})}
-        diffs = {n: (np.asarray(v[low], float) - np.asarray(v[high], float)) for n, v in have.items()}
-        diffs = {n: d[np.isfinite(d)] for n, d in diffs.items() if np.isfinite(d).sum() >= 1}
-        if not diffs:
+        m = tests.get(("claim", claim))
+        if m is None:
             rows.append({"claim": claim, "thesis": words, "verdict": "not run", "policies": 0})
             continue
-        boot = SS.hierarchical_bootstrap(list(diffs.values()), level=level, n_boot=n_boot)
-        med = {k: np.array([np.nanmedian(have[n][k]) for n in diffs]) for k in (low, high)}
-        rows.append({"claim": claim, "thesis": words, "metric": metric, "contrast": f"{low} - {high}",
-                     **{k: boot[k] for k in ("effect", "p", "policies", "trials")},
-                     "effect_low": boot["low"], "effect_high": boot["high"],
-                     "per_policy": dict(zip(diffs, SS.policy_effects(list(diffs.values())).tolist())),
-                     "agree": SS.agreement(list(diffs.values()))["agree"],
-                     "iqm": SS.iqm(SS.policy_effects(list(diffs.values()))),
-                     "p_improvement": SS.probability_of_improvement(-med[low], -med[high])})
-    run = [r for r in rows if r.get("policies")]
-    for r, p in zip(run, M.holm([r["p"] for r in run])):
-        r["p_holm"] = float(p)
-        per_trial = {r["metric"]: {}}  # smallest_effect reads the cells' medians (pooled over sets)
-        for n, pt in sets.items():
-            for c, v in pt[r["metric"]].items():
-                per_trial[r["metric"]].setdefault(c, []).extend(np.asarray(v, float).tolist())
-        r["smallest_effect"] = smallest_effect(r["claim"], per_trial)
-        r["verdict"] = classify(r["effect"], r["effect_low"], r["effect_high"], r["p_holm"], r["smallest_effect"], alpha)
+        pooled_cells = {}  # smallest_effect reads the cells' medians (pooled over sets)
+        for pt in sets.values():
+            for c, v in pt.get(metric, {}).items():
+                pooled_cells.setdefault(c, []).extend(np.asarray(v, float).tolist())
+        small = smallest_effect(claim, {metric: pooled_cells})
+        word = classify(m["effect"], m["effect_low"], m["effect_high"], m["p_holm"], small, alpha)
+        extra = {}
+        if word == "reproduced" and {low, high} == {"neutral_balanced", "static_reach"}:
+            bal = tests.get(("factorial", metric, "balancer main effect (on - off)"))
+            pose = tests.get(("factorial", metric, "pose main effect (neutral - reach)"))
+            if bal is not None and pose is not None:
+                extra = {"pose main effect": pose, "balancer main effect": bal}
+                word = ("reproduced" if sig(bal) else "reproduced but explained by the pose" if sig(pose)
+                        else "reproduced; neither factor alone is significant")
+        if word == "reproduced" and ("payload", claim) in tests:
+            extra["static_reach - baseline (payload alone)"] = tests[("payload", claim)]
+            if sig(tests[("payload", claim)]):
+                word = "reproduced but explained by the payload"
+        have = [n for n in sets if n in m["per_policy"]]
+        med = {k: np.array([np.nanmedian(sets[n][metric][k]) for n in have]) for k in (low, high)}
+        rows.append({"claim": claim, "thesis": words, "metric": metric, "contrast": f"{low} - {high}", **m,
+                     "p_improvement": SS.probability_of_improvement(-med[low], -med[high]),
+                     "smallest_effect": small, "verdict": word, "tests": extra})
     return rows
 
 
@@ -458,8 +505,10 @@ def format_seed_level(rows: list[dict]) -> str:
     L = ["## The thesis's claims over independently trained policies", "",
          "Pooled effect: the mean over policy sets of each set's Hodges-Lehmann effect (low - high, trials",
          "paired by seed), with a hierarchical bootstrap 95 % CI (policies, then trials) and p, Holm over the",
-         "claims; agreement: policy sets whose effect has the pooled sign; P(improvement): a random set's",
-         "low cell below a random set's high cell (per-set medians).", "",
+         "claims, payload and factorial tests together; the study's verdict logic on the pooled tests (a",
+         "reproduced claim carried by the pose or the payload alone says so); agreement: policy sets whose",
+         "effect has the pooled sign; P(improvement): a random set's low cell below a random set's high cell",
+         "(per-set medians).", "",
          "| claim (thesis) | verdict | pooled effect [95 % CI] | p (Holm) | per policy set | agree | IQM | P(improvement) |",
          "|---|---|---|---|---|---|---|---|"]
     for r in rows:
@@ -469,6 +518,14 @@ def format_seed_level(rows: list[dict]) -> str:
         per = ", ".join(f"{n}: {_num(v)}" for n, v in r["per_policy"].items())
         L.append(f"| {r['thesis']} | **{r['verdict']}** | {_effect(r)} | {_num(r['p_holm'])} | {per} | "
                  f"{r['agree']} of {r['policies']} | {_num(r['iqm'])} | {_num(r['p_improvement'])} |")
+    qual = [(r, name, t) for r in rows for name, t in (r.get("tests") or {}).items()]
+    if qual:
+        L += ["", "The tests behind the qualified verdicts (pooled the same way, the same Holm family):", "",
+              "| claim | test | pooled effect [95 % CI] | p (Holm) | per policy set | agree |", "|---|---|---|---|---|---|"]
+        for r, name, t in qual:
+            per = ", ".join(f"{n}: {_num(v)}" for n, v in t["per_policy"].items())
+            L.append(f"| {r['claim']} | {name} | {_effect(t)} | {_num(t['p_holm'])} | {per} | "
+                     f"{t['agree']} of {t['policies']} |")
     return "\n".join(L) + "\n"
 
 

@@ -227,6 +227,25 @@ def test_claims_over_policy_sets_pool_per_policy_effects():
     assert "| 3 of 3 |" in text and "over independently trained policies" in text
 
 
+def test_pooled_verdicts_say_when_the_pose_or_the_payload_carries_the_claim():
+    """The full factorial in every set: the neutral pose lowers GCSM, the balancer does nothing, the
+    laden cells sit below the baseline. Pooled over sets, dynamic vs static is "explained by the
+    pose" and dynamic vs baseline "explained by the payload", as in the single-policy verdicts."""
+    rng = np.random.default_rng(7)
+    level = {"baseline": 1.0, "static_reach": 0.8, "static_reach_balanced": 0.8, "neutral": 0.6,
+             "neutral_balanced": 0.6}
+
+    def study():
+        return {"gcsm": {c: rng.normal(v, 0.02, 15) for c, v in level.items()}}
+
+    rows = {r["claim"]: r for r in RP.seed_level_claims({f"s{k}": study() for k in range(3)}, n_boot=500)}
+    assert rows["gcsm"]["verdict"] == "reproduced but explained by the pose"
+    assert rows["gcsm"]["tests"]["balancer main effect"]["p_holm"] > 0.05
+    assert rows["gcsm_baseline"]["verdict"] == "reproduced but explained by the payload"
+    text = RP.format_seed_level(list(rows.values()))
+    assert "| gcsm | pose main effect |" in text and "payload alone" in text
+
+
 def _ship_seeds_refusals(tmp_path, record, monkeypatch):
     """ship seeds: a quick look, too few or repeated policies, changed result files and claims that do
     not recompute are refused; a complete record ships seed_level.json + seed_level.md."""

@@ -264,6 +264,55 @@ def envelope_quotes() -> list[str]:
     return out
 
 
+def seed_quotes() -> list[str]:
+    """The independent seeds (their run.json and evaluation.json) and the study over the three
+    policy pairs (data/results/seed_level.json, by reproduce --policy-sets + ship seeds)."""
+    def num(x, fmt):
+        return format(x, fmt).replace("-", MINUS)
+
+    out = []
+    for folder, label in (("data/policies/baseline_s1", "baseline · 1 (`baseline_s1`)"),
+                          ("data/policies/baseline_s2", "baseline · 2 (`baseline_s2`)"),
+                          ("data/policies/curriculum_s1", "curriculum · 1 (`curriculum_s1`)"),
+                          ("data/experiments/curriculum_s2", "curriculum · 2 (`data/experiments/curriculum_s2`)")):
+        run = _json(f"{folder}/run.json")
+        wall = run["wall_time_to_bar_s"] / 60
+        out.append(f"| {label} | {run['bar_met_at_step'] / 1e6:.2f} M | "
+                   + (f"{wall:.1f} min |" if "baseline" in label else f"{wall:.0f} min |"))
+    ev = {r["condition"]: r for r in _json("data/experiments/curriculum_s2/evaluation.json")["conditions"]}
+    ev1 = _json("data/policies/curriculum_s1/evaluation.json")
+    assert not ev1["meets_envelope"] and ev1["meets_walking_bar"] and not _json(
+        "data/experiments/curriculum_s2/evaluation.json")["meets_walking_bar"]
+    out.append(f"`static_reach` completes {ev['static_reach']['completed']}/100 (bar 95 %)")
+    c1 = {r["condition"]: r for r in ev1["conditions"]}
+    out.append(f"passes (`static_reach` {c1['static_reach']['completed']}/100)")
+    env = sorted((c1[k]["completed"], ev[k]["completed"]) for k in ("arm_corner", "arm_corner_gen3", "push_lateral"))
+    out.append(", ".join(f"{min(a, b)}–{max(a, b)}" for a, b in env[:2]) + f" and {min(env[2])}–{max(env[2])} of 100")
+    rec = _json("data/results/seed_level.json")
+    claims = {r["claim"]: r for r in rec["claims"]}
+    for claim, fmt, unit in (("dtw", ".1f", ""), ("gcsm", ".4f", " m"), ("gcsm_baseline", ".4f", " m"),
+                             ("grf_static", ".1f", "°"), ("grf_dynamic", ".1f", "°")):
+        r = claims[claim]
+        per = ", ".join(num(r["per_policy"][f"seed_{k}"], fmt) for k in range(3))
+        out.append(f"| **{r['verdict']}** | {num(r['effect'], fmt)} [{num(r['effect_low'], fmt)}, "
+                   f"{num(r['effect_high'], fmt)}]{unit} | {per} |")
+    pay = claims["gcsm_baseline"]["tests"]["static_reach - baseline (payload alone)"]
+    out.append(f"payload alone {num(pay['effect'], '.4f')} m\n[{num(pay['effect_low'], '.4f')}, "
+               f"{num(pay['effect_high'], '.4f')}], {pay['agree']} of {pay['policies']}")
+    return out
+
+
+def test_the_shipped_seed_level_table_recomputes():
+    """data/results/seed_level.json's claims (and figures/seed_level.md) follow from its per-trial values."""
+    from husls_lib import reproduce as RP
+    from husls_lib.provenance import strict_json
+
+    rec = _json("data/results/seed_level.json")
+    again = RP.claims_from_record(rec)
+    assert strict_json(again) == rec["claims"] and rec["full_size"] and len(rec["sets"]) >= 3
+    assert (P.ROOT / "figures" / "seed_level.md").read_text() == RP.format_seed_level(again)
+
+
 DOCS = ("README.md", "docs/results.md", "docs/methods.md")  # the user guide and the docs it points to
 QUOTES = {  # name -> (files that quote, quotes built from the shipped files)
     "reference": (DOCS, reference_quotes), "study": (DOCS, study_quotes),
@@ -271,7 +320,7 @@ QUOTES = {  # name -> (files that quote, quotes built from the shipped files)
     "confirmation": (DOCS, confirmation_quotes), "distance": (DOCS, distance_quotes),
     "mass": (DOCS, mass_rows),
     "walking bar": (DOCS, eval_quotes), "training": (DOCS, training_quotes),
-    "envelope": (DOCS, envelope_quotes),
+    "envelope": (DOCS, envelope_quotes), "seeds": (DOCS, seed_quotes),
     "policies": (("data/policies/README.md",), policies_readme_quotes),
 }
 

@@ -286,8 +286,11 @@ def seed_quotes() -> list[str]:
     out.append(f"`static_reach` completes {ev['static_reach']['completed']}/100 (bar 95 %)")
     c1 = {r["condition"]: r for r in ev1["conditions"]}
     out.append(f"passes (`static_reach` {c1['static_reach']['completed']}/100)")
-    env = sorted((c1[k]["completed"], ev[k]["completed"]) for k in ("arm_corner", "arm_corner_gen3", "push_lateral"))
-    out.append(", ".join(f"{min(a, b)}–{max(a, b)}" for a, b in env[:2]) + f" and {min(env[2])}–{max(env[2])} of 100")
+    c0 = _json("data/policies/curriculum/evaluation.json")
+    assert c0["meets_walking_bar"] and not c0["meets_envelope"]
+    c0 = {r["condition"]: r for r in c0["conditions"]}
+    env = [[c[k]["completed"] for c in (c0, c1, ev)] for k in ("arm_corner", "arm_corner_gen3", "push_lateral")]
+    out.append(", ".join(f"{min(v)}–{max(v)}" for v in env[:2]) + f" and {min(env[2])}–{max(env[2])} of 100")
     rec = _json("data/results/seed_level.json")
     claims = {r["claim"]: r for r in rec["claims"]}
     for claim, fmt, unit in (("dtw", ".1f", ""), ("gcsm", ".4f", " m"), ("gcsm_baseline", ".4f", " m"),

@@ -359,6 +359,27 @@ def classify(effect: float, low: float, high: float, p_adjusted: float, smallest
     return "inconclusive"
 
 
+def qualify(word: str, claim: str, balancer, pose, payload, alpha: float = 0.05) -> tuple[str, dict]:
+    """A :func:`classify` verdict refined as :func:`verdicts` says: a claim reproduced between the
+    thesis cells is carried by the ``balancer`` main effect ("reproduced"), only the ``pose``
+    ("explained by the pose") or neither; one against the baseline is "explained by the payload"
+    when the unbalanced laden cell is as low (``payload``, static_reach - baseline). Each test is
+    a dict with ``effect`` and ``p_holm`` (or None); returns (verdict, {name: test used})."""
+    _, low, high, _ = CLAIMS[claim]
+    sig = lambda t: t is not None and t["p_holm"] < alpha and t["effect"] < 0  # noqa: E731
+    used = {}
+    if word == "reproduced" and {low, high} == {"neutral_balanced", "static_reach"} and \
+            balancer is not None and pose is not None:
+        used = {"pose main effect": pose, "balancer main effect": balancer}
+        word = ("reproduced" if sig(balancer) else "reproduced but explained by the pose" if sig(pose)
+                else "reproduced; neither factor alone is significant")
+    if word == "reproduced" and payload is not None:
+        used["static_reach < baseline (payload alone)"] = payload
+        if sig(payload):
+            word = "reproduced but explained by the payload"
+    return word, used
+
+
 def verdicts(per_trial: dict, seeds: dict, alpha: float = 0.05, level: float = 0.95) -> tuple[list, list, int]:
     """(verdict per thesis claim, factorial tests, size of the test family). The claim tests and the factorial's main
     effects and interaction form one family, Holm-corrected (``p_holm``); each claim's verdict
@@ -388,19 +409,10 @@ def verdicts(per_trial: dict, seeds: dict, alpha: float = 0.05, level: float = 0
         m = mains[claim]
         small = smallest_effect(claim, per_trial)
         word = classify(m["effect"], m["effect_low"], m["effect_high"], m["p_holm"], small, alpha)
-        tests = {f"{low} < {high}": m}
-        if word == "reproduced" and {low, high} == {"neutral_balanced", "static_reach"}:
-            f = {t["contrast"]: t for t in fact if t["metric"] == metric}
-            bal, pose = f.get("balancer main effect (on - off)"), f.get("pose main effect (neutral - reach)")
-            sig = lambda t: t is not None and t["p_holm"] < alpha and t["effect"] < 0  # noqa: E731
-            if bal is not None and pose is not None:
-                tests.update({"pose main effect": pose, "balancer main effect": bal})
-                word = ("reproduced" if sig(bal) else "reproduced but explained by the pose" if sig(pose)
-                        else "reproduced; neither factor alone is significant")
-        if word == "reproduced" and claim in payload:
-            tests["static_reach < baseline (payload alone)"] = payload[claim]
-            if payload[claim]["p_holm"] < alpha and payload[claim]["effect"] < 0:
-                word = "reproduced but explained by the payload"
+        f = {t["contrast"]: t for t in fact if t["metric"] == metric}
+        word, why = qualify(word, claim, f.get("balancer main effect (on - off)"),
+                            f.get("pose main effect (neutral - reach)"), payload.get(claim), alpha)
+        tests = {f"{low} < {high}": m, **why}
         out.append({"claim": claim, "thesis": words, "verdict": word, "tests": tests, "smallest_effect": small,
                     "effect": m["effect"], "effect_low": m["effect_low"], "effect_high": m["effect_high"],
                     "p": m["p"], "p_holm": m["p_holm"]})
@@ -448,8 +460,8 @@ def seed_level_claims(sets: dict, alpha: float = 0.05, level: float = 0.95, n_bo
     that a random policy set's low cell beats (is below) a random set's high cell, from the per-set
     medians. The verdict logic is :func:`verdicts`' on pooled tests: the claims, the payload contrasts
     (static_reach - baseline) and the factorial's contrasts form one Holm family; :func:`classify`
-    gives the verdict, refined by the pooled balancer / pose main effects ("explained by the pose")
-    and the pooled payload contrast ("explained by the payload"), each kept in the row's ``tests``."""
+    gives the verdict, refined by :func:`qualify` with the pooled balancer / pose main effects and
+    the pooled payload contrast, each kept in the row's ``tests``."""
     from husls_lib import seed_stats as SS
 
     tests, rows = {}, []
@@ -468,7 +480,6 @@ def seed_level_claims(sets: dict, alpha: float = 0.05, level: float = 0.95, n_bo
                 tests[("factorial", metric, name)] = _pooled_test(d, level, n_boot)
     for t, p in zip(tests.values(), M.holm([t["p"] for t in tests.values()])):
         t["p_holm"] = float(p)
-    sig = lambda t: t is not None and t["p_holm"] < alpha and t["effect"] < 0  # noqa: E731
     for claim, (metric, low, high, words) in CLAIMS.items():
         m = tests.get(("claim", claim))
         if m is None:
@@ -480,18 +491,9 @@ def seed_level_claims(sets: dict, alpha: float = 0.05, level: float = 0.95, n_bo
                 pooled_cells.setdefault(c, []).extend(np.asarray(v, float).tolist())
         small = smallest_effect(claim, {metric: pooled_cells})
         word = classify(m["effect"], m["effect_low"], m["effect_high"], m["p_holm"], small, alpha)
-        extra = {}
-        if word == "reproduced" and {low, high} == {"neutral_balanced", "static_reach"}:
-            bal = tests.get(("factorial", metric, "balancer main effect (on - off)"))
-            pose = tests.get(("factorial", metric, "pose main effect (neutral - reach)"))
-            if bal is not None and pose is not None:
-                extra = {"pose main effect": pose, "balancer main effect": bal}
-                word = ("reproduced" if sig(bal) else "reproduced but explained by the pose" if sig(pose)
-                        else "reproduced; neither factor alone is significant")
-        if word == "reproduced" and ("payload", claim) in tests:
-            extra["static_reach - baseline (payload alone)"] = tests[("payload", claim)]
-            if sig(tests[("payload", claim)]):
-                word = "reproduced but explained by the payload"
+        word, extra = qualify(word, claim, tests.get(("factorial", metric, "balancer main effect (on - off)")),
+                              tests.get(("factorial", metric, "pose main effect (neutral - reach)")),
+                              tests.get(("payload", claim)), alpha)
         have = [n for n in sets if n in m["per_policy"]]
         med = {k: np.array([np.nanmedian(sets[n][metric][k]) for n in have]) for k in (low, high)}
         rows.append({"claim": claim, "thesis": words, "metric": metric, "contrast": f"{low} - {high}", **m,

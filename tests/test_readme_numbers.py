@@ -299,7 +299,7 @@ def seed_quotes() -> list[str]:
         per = ", ".join(num(r["per_policy"][f"seed_{k}"], fmt) for k in range(3))
         out.append(f"| **{r['verdict']}** | {num(r['effect'], fmt)} [{num(r['effect_low'], fmt)}, "
                    f"{num(r['effect_high'], fmt)}]{unit} | {per} |")
-    pay = claims["gcsm_baseline"]["tests"]["static_reach - baseline (payload alone)"]
+    pay = claims["gcsm_baseline"]["tests"]["static_reach < baseline (payload alone)"]
     out.append(f"payload alone {num(pay['effect'], '.4f')} m\n[{num(pay['effect_low'], '.4f')}, "
                f"{num(pay['effect_high'], '.4f')}], {pay['agree']} of {pay['policies']}")
     return out

@@ -645,9 +645,8 @@ def format_corner_bands(rows: list[dict]) -> str:
     lines = ["band (Hz)   peak speed (rad/s)  x Gen3    torque x Gen3  trunk force (N)  completed", "-" * 82]
     for r in rows:
         (lo, hi), (v0, v1), (g0, g1) = r["band_hz"], r["peak_speed_rad_s"], r["over_gen3"]
-        demand = (f"{r['torque_over_gen3'][1]:8.1f}       {r['trunk_force_n'][1]:9.0f}      "
-                  if "torque_over_gen3" in r else " " * 31)  # (files written before corner_demand)
-        lines.append(f"{lo:4g}-{hi:<5g}  {v0:5.2f}-{v1:<5.2f}        {g0:3.1f}-{g1:<4.1f}  {demand}"
+        lines.append(f"{lo:4g}-{hi:<5g}  {v0:5.2f}-{v1:<5.2f}        {g0:3.1f}-{g1:<4.1f}  "
+                     f"{r['torque_over_gen3'][1]:8.1f}       {r['trunk_force_n'][1]:9.0f}      "
                      f"{r['completed']:>3}/{r['episodes']}")
     return "\n".join(lines)
 

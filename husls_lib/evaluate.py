@@ -592,14 +592,16 @@ def corner_demand(band, amplitude: float = CORNER_AMPLITUDE, draws: int = 50, se
     t = np.arange(0.0, duration, dt)
     ratio, force = [], []
     for _ in range(int(draws)):
-        w = 2 * np.pi * rng.uniform(lo, hi, len(idx.qvel_arm))  # rad/s
+        f = rng.uniform(lo, hi, len(idx.qvel_arm))  # Hz
         phi = rng.uniform(0, 2 * np.pi, len(idx.qvel_arm))
+        w = 2 * np.pi * f  # rad/s
         tau_peak, f_peak = np.zeros(len(idx.qvel_arm)), 0.0
         for tk in t:
+            offset = CU.arm_offset(amplitude, f, phi, tk)  # the motion the env commands, and its derivatives
             d.qpos[:], d.qvel[:], d.qacc[:] = q0, 0.0, 0.0
-            d.qpos[idx.qpos_arm] = q0[idx.qpos_arm] + amplitude * np.sin(w * tk + phi)
-            d.qvel[idx.qvel_arm] = amplitude * w * np.cos(w * tk + phi)
-            d.qacc[idx.qvel_arm] = -amplitude * w ** 2 * np.sin(w * tk + phi)
+            d.qpos[idx.qpos_arm] = q0[idx.qpos_arm] + offset
+            d.qvel[idx.qvel_arm] = CU.arm_offset(amplitude * w, f, phi + np.pi / 2, tk)
+            d.qacc[idx.qvel_arm] = -w ** 2 * offset
             mujoco.mj_inverse(m, d)  # qfrc_inverse: the generalised forces that make this motion
             tau_peak = np.maximum(tau_peak, np.abs(d.qfrc_inverse[idx.qvel_arm]))
             f_peak = max(f_peak, float(np.hypot(*d.qfrc_inverse[:2])))  # free joint x, y: world-frame force

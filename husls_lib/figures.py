@@ -275,7 +275,7 @@ def factorial(table: dict, metrics=None, path=None):
     """The pose x balancer study at a glance: for each metric one panel, each scenario cell's
     median of per-trial values with its 95 % bootstrap CI (error bar). ``table``:
     ``{metric: {cell: Summary-like dict with median, ci_low, ci_high}}`` (what
-    :func:`husls_lib.reproduce.cell_summaries` returns); ``metrics`` picks and orders them."""
+    :func:`husls_lib.study.cell_summaries` returns); ``metrics`` picks and orders them."""
     plt = _plt()
     metrics = list(metrics or table)
     if not metrics:
@@ -304,7 +304,7 @@ def factorial(table: dict, metrics=None, path=None):
 def mass_effect(rows: list, path=None):
     """The balancer's effect (on - off) per SL mass, one panel per metric: the Hodges-Lehmann
     estimate with its 95 % CI (error bar) and the zero line. ``rows``: what
-    :func:`husls_lib.reproduce.mass_effects` returns (mass_kg, metric, effect, effect_low/high)."""
+    :func:`husls_lib.study.mass_effects` returns (mass_kg, metric, effect, effect_low/high)."""
     plt = _plt()
     metrics = list(dict.fromkeys(r["metric"] for r in rows))
     if not metrics:

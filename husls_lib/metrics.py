@@ -7,15 +7,15 @@
   eigenvalue ratio (§3.4);
 * gait figures of the walking bar (:mod:`husls_lib.evaluate`): flight and double-support
   fractions, touchdowns per foot per second, from foot contact derived from vertical GRFs;
-* statistics across seeds: median, bootstrap CI, Mann-Whitney U (the thesis's "a more
-  rigorous statistical analysis would be required").
+
+Statistics over trials and policies are :mod:`husls_lib.analysis`'s.
 """
 from __future__ import annotations
 
 import dataclasses
 
 import numpy as np
-from scipy import signal, stats
+from scipy import signal
 
 
 # ------------------------------------------------------------------------------ DTW --
@@ -226,116 +226,6 @@ def touchdown_rate(contact: np.ndarray, dt: float, periodic: bool = False, min_o
     return float(np.mean(touchdowns(c, periodic, min_off)) / (len(c) * dt))
 
 
-# ------------------------------------------------------------------ statistics --
-@dataclasses.dataclass(frozen=True)
-class Summary:
-    """Median and bootstrap CI of one metric across seeds/cycles."""
-
-    n: int
-    median: float
-    mean: float
-    ci_low: float
-    ci_high: float
-
-
-def bootstrap_median_ci(x, level: float = 0.95, n_boot: int = 10_000, seed: int = 0) -> Summary:
-    """Median with a percentile-bootstrap CI (``level``) from ``n_boot`` resamples."""
-    x = np.asarray(x, float)
-    x = x[np.isfinite(x)]
-    if len(x) == 0:
-        raise ValueError("no finite samples")
-    if not 0 < level < 1:
-        raise ValueError(f"level {level!r} must be in (0, 1)")
-    rng = np.random.default_rng(seed)
-    meds = np.median(rng.choice(x, size=(n_boot, len(x)), replace=True), axis=1)
-    lo, hi = np.quantile(meds, [(1 - level) / 2, 1 - (1 - level) / 2])
-    return Summary(len(x), float(np.median(x)), float(np.mean(x)), float(lo), float(hi))
-
-
-def wilcoxon_paired(a, b) -> tuple[float, float, int]:
-    """Two-sided Wilcoxon signed-rank test of paired samples (same seeds): (statistic,
-    p-value, pairs used); pairs with a NaN are dropped. p = 1 when every difference is 0."""
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    if a.shape != b.shape:
-        raise ValueError(f"paired samples need equal shapes, got {a.shape} and {b.shape}")
-    ok = np.isfinite(a) & np.isfinite(b)
-    a, b = a[ok], b[ok]
-    if len(a) < 2:
-        raise ValueError(f"need >= 2 finite pairs, got {len(a)}")
-    if np.all(a == b):
-        return 0.0, 1.0, len(a)
-    res = stats.wilcoxon(a, b, alternative="two-sided")
-    return float(res.statistic), float(res.pvalue), len(a)
-
-
-def mann_whitney(a, b) -> tuple[float, float]:
-    """Two-sided Mann-Whitney U test: (U statistic of ``a``, p-value)."""
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    if len(a) < 1 or len(b) < 1:
-        raise ValueError("both samples need at least one value")
-    res = stats.mannwhitneyu(a, b, alternative="two-sided")
-    return float(res.statistic), float(res.pvalue)
-
-
-def signed_rank_null(n: int) -> np.ndarray:
-    """(n(n+1)/2 + 1,) exact null distribution of the Wilcoxon signed-rank statistic T+ for n
-    pairs without ties: P(T+ = t), by counting the subsets of ranks {1..n} that sum to t."""
-    if n < 1:
-        raise ValueError(f"n {n!r} must be >= 1")
-    counts = np.zeros(n * (n + 1) // 2 + 1)
-    counts[0] = 1.0
-    for r in range(1, n + 1):
-        counts[r:] = counts[r:] + counts[:-r].copy()
-    return counts / 2.0 ** n
-
-
-def hodges_lehmann_paired(a, b, level: float = 0.95) -> tuple[float, float, float, int]:
-    """Paired effect of ``a`` over ``b`` (same seeds): (estimate, CI low, CI high, pairs). The
-    Hodges-Lehmann estimate is the median of the Walsh averages (d_i + d_j)/2, i <= j, of the
-    differences d = a - b; the CI is the exact distribution-free one that inverts the signed-rank
-    test (Hollander & Wolfe): [W_(C+1), W_(M-C)] of the M sorted Walsh averages, C the largest
-    count with P(T+ <= C) <= (1 - level)/2. Pairs with a NaN are dropped; ``ValueError`` below
-    2 pairs or when no CI of that level exists (too few pairs: 6 for 95 %)."""
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    if a.shape != b.shape:
-        raise ValueError(f"paired samples need equal shapes, got {a.shape} and {b.shape}")
-    d = (a - b)[np.isfinite(a) & np.isfinite(b)]
-    n = len(d)
-    if n < 2:
-        raise ValueError(f"need >= 2 finite pairs, got {n}")
-    i, j = np.triu_indices(n)
-    walsh = np.sort((d[i] + d[j]) / 2.0)
-    cdf = np.cumsum(signed_rank_null(n))
-    c = int(np.searchsorted(cdf, (1.0 - level) / 2.0, side="right"))  # P(T+ <= c - 1) <= alpha/2
-    if c < 1:
-        raise ValueError(f"{n} pairs cannot give a {level:.0%} signed-rank CI")
-    return float(np.median(walsh)), float(walsh[c - 1]), float(walsh[len(walsh) - c]), n
-
-
-def holm(pvalues) -> np.ndarray:
-    """Holm-Bonferroni adjusted p-values (same order as ``pvalues``; NaN stays NaN): the k-th
-    smallest of m is multiplied by (m - k + 1), made monotone, capped at 1."""
-    p = np.asarray(pvalues, float)
-    out = np.full(p.shape, np.nan)
-    ok = np.flatnonzero(np.isfinite(p))
-    if not len(ok):
-        return out
-    order = ok[np.argsort(p[ok], kind="stable")]
-    m = len(order)
-    adj = np.minimum(1.0, np.maximum.accumulate(p[order] * (m - np.arange(m))))
-    out[order] = adj
-    return out
-
-
-def paired_sample_size(sd_diff: float, effect: float, alpha: float = 0.05, power: float = 0.8) -> int:
-    """Pairs a two-sided paired test needs to detect a mean difference ``effect`` given the
-    s.d. of the paired differences ``sd_diff``, with ``power``: the normal approximation
-    n = ((z_(1-alpha/2) + z_power) sd / effect)^2, divided by the Wilcoxon test's asymptotic
-    relative efficiency against the t-test for normal data (3/pi), rounded up."""
-    if not (np.isfinite(sd_diff) and sd_diff >= 0 and np.isfinite(effect) and effect != 0):
-        raise ValueError(f"sd_diff {sd_diff!r} must be >= 0 and effect {effect!r} finite and non-zero")
-    z = stats.norm.ppf(1 - alpha / 2) + stats.norm.ppf(power)
-    return int(np.ceil((z * sd_diff / abs(effect)) ** 2 / (3 / np.pi)))
 
 
 # ------------------------------------------------------------ per-scenario helpers --

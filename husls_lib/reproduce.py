@@ -12,9 +12,8 @@ Both default to ``runs/``; a complete full-size run is published into ``data/res
 skips the simulation where a file exists, and refuses one that is not that cell's or whose trial
 settings differ from this run's (naming the file and the field).
 
-The metrics are declared before the run (:data:`DECLARED_METRICS`); every test across cells
-is on per-trial values: a paired Wilcoxon signed-rank test (cells share each seed's start
-phase), Mann-Whitney U where the seeds differ.
+What is measured and tested is declared in :mod:`husls_lib.study` (metrics, contrasts, claims);
+the statistics are :mod:`husls_lib.analysis`'s. This module runs the cells and writes.
 """
 from __future__ import annotations
 
@@ -27,10 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
-from husls_lib import constants as C
 from husls_lib import commands as CM
-from husls_lib import metrics as M
 from husls_lib import paths as P
+from husls_lib import study as ST
 from husls_lib import writes as W
 from husls_lib.fast import pick
 
@@ -39,47 +37,10 @@ FIGURES_DIR = P.FIGURES_DIR      # shipped
 DEFAULT_OUT = P.RUNS_DIR / "results"
 DEFAULT_FIGURES = P.RUNS_DIR / "figures"
 
-# The thesis's reported numbers (Results chapter), quoted exactly, by the thesis's scenario
-# names. DTW is a sum over aligned samples: its absolute value depends on the sampling rate and
-# duration, so compare the relative change.
-THESIS = {
-    "dtw": {"static": 123.71, "dynamic": 65.54},                      # CoM path vs baseline
-    "grf_error": {"baseline": 8.37, "static": 5.59, "dynamic": 1.95},  # deg
-}
 
 # every figure of a full study (make_figures), PNG + PDF each: what `ship results` requires
 FIGURE_NAMES = ("training_curves", "com_trajectories", "com_cos_distance_time", "stability_analysis",
                 "grf_phase_plane", "sl_joint_angles", "torque_demand", "factorial", "mass_effect")
-
-# metric -> (description with unit, the function giving its per-trial values)
-DECLARED_METRICS: dict[str, str] = {
-    "dtw": "DTW of the absolute 3-D CoM path to the same seed's baseline path (sum, m)",
-    "dtw_detrended": "DTW of the linearly detrended CoM path to the detrended baseline path (sum, m)",
-    "dtw_height_removed": "DTW of the CoM path to the baseline path after removing their mean height "
-                          "offset (sum, m)",
-    "com_height_offset": "mean CoM height minus the same seed's baseline trial's (m): the laden CoM sits higher",
-    "lateral_drift": "lateral CoM drift over the trial, world y end minus start (m)",
-    "gcsm": "median over the trial's gait cycles of the GCSM, Eq. (gcsm) (m)",
-    "grf_error": "GRF phase-plane orientation error to 135 deg, contact samples of the trial (deg)",
-    "grf_right_share": "right foot's share of the vertical load, contact samples (0.5: even)",
-    "grf_variance_asymmetry": "(var F_R - var F_L) / (var F_R + var F_L) of the vertical GRFs, contact "
-                              "samples (0: both feet vary alike); the orientation error tracks it",
-}
-
-
-# Trials per cell, chosen by power before the 30-trial run (2026-12-16) from the 10-trial pilot
-# (the shipped study of that day, servos alike in every cell): the s.d. of the paired differences
-# and the smallest effects of SMALLEST_EFFECTS give, for 80 % power at alpha / m (Bonferroni, the
-# bound Holm's first step uses; m = 14 tests), DTW -47 %: 1 pair; GCSM 2 mm: 29; GRF 1 deg: 166
-# (93 at alpha = 0.05) -- above the <= 10 min budget of `reproduce` on 2 cores, so the GRF claims
-# are powered for their direction only. `results.md` recomputes the table from each run's data.
-DESIGN_TRIALS = 30
-POWER = 0.8
-# Payload mass as a factor of the balancer contrast: the balanced and unbalanced neutral cells are
-# also run at these SL masses (kg; the curriculum's range is 19-30 kg, the table's cells use 25)
-MASS_LEVELS: tuple = (19.0, 30.0)
-MASS_CELLS = ("neutral", "neutral_balanced")
-MASS_METRICS = ("gcsm", "grf_error", "dtw")
 
 
 def mass_file(cell: str, mass: float) -> str:
@@ -87,60 +48,18 @@ def mass_file(cell: str, mass: float) -> str:
     return f"{cell}_{mass:g}kg.npz"
 
 
-def mass_effects(results: dict, mass_results: dict, dt: float = C.CONTROL_DT, level: float = 0.95) -> list[dict]:
-    """The balancer's effect (neutral_balanced - neutral, Hodges-Lehmann [CI], Wilcoxon) on
-    :data:`MASS_METRICS` per SL mass: the table's cells at their mass and ``mass_results``
-    ({mass: {cell: result}}) at the others. DTW is against the same seed's baseline. Exploratory:
-    outside the claims' Holm family."""
-    base = results["baseline"]
-    levels = {float(results["neutral"]["meta"]["sl_mass_kg"]): results, **mass_results}
-    rows = []
-    for mass in sorted(levels):
-        cells = levels[mass]
-        if not set(MASS_CELLS) <= set(cells):
-            continue
-        off, on = cells["neutral"], cells["neutral_balanced"]
-        for metric in MASS_METRICS:
-            a, b = _metric_pair(metric, on, off, base, dt)
-            rows.append({"mass_kg": mass, "metric": metric, **compare(a, b, on.get("seeds"), off.get("seeds"), level)})
-    return rows
-
-
 def controller_file(controller: str) -> str:
     """File name of the balanced neutral cell run with arm controller ``controller``."""
     return f"neutral_balanced_{controller}.npz"
-
-
-def _metric_pair(metric: str, on: dict, off: dict, base: dict, dt: float) -> tuple:
-    """Per-trial values (on, off) of one of :data:`MASS_METRICS`; DTW against the same seed's baseline."""
-    if metric == "gcsm":
-        return M.scenario_gcsm_per_trial(on, dt), M.scenario_gcsm_per_trial(off, dt)
-    if metric == "grf_error":
-        return per_trial_grf_error(on), per_trial_grf_error(off)
-    return M.scenario_dtw(on, base), M.scenario_dtw(off, base)
-
-
-def controller_effects(results: dict, controller_results: dict, dt: float = C.CONTROL_DT,
-                       level: float = 0.95) -> list[dict]:
-    """Each arm controller's effect in unperturbed walking: its balanced neutral cell minus the
-    balancer off (``neutral``), same seeds, Hodges-Lehmann [CI] and Wilcoxon, on :data:`MASS_METRICS`.
-    ``controller_results``: {controller: result}; the table's own ``neutral_balanced`` is the
-    thesis law. Exploratory: outside the claims' Holm family."""
-    base, off = results["baseline"], results["neutral"]
-    cells = {"thesis": results["neutral_balanced"], **controller_results} if "neutral_balanced" in results \
-        else dict(controller_results)
-    return [{"controller": name, "metric": metric,
-             **compare(*_metric_pair(metric, on, off, base, dt), on.get("seeds"), off.get("seeds"), level)}
-            for name, on in cells.items() for metric in MASS_METRICS]
 
 
 @dataclasses.dataclass(frozen=True)
 class ReproduceConfig:
     """Sizes of the reproduction run. Units: s."""
 
-    seeds: int = DESIGN_TRIALS   # trials per scenario (seeds 0..seeds-1), chosen by power
-    masses: tuple = MASS_LEVELS  # kg, payload masses besides the table's 25 kg at which the balancer
-                                 # contrast (MASS_CELLS) is run too; () skips them
+    seeds: int = ST.DESIGN_TRIALS   # trials per scenario (seeds 0..seeds-1), chosen by power
+    masses: tuple = ST.MASS_LEVELS  # kg, payload masses besides the table's 25 kg at which the balancer
+                                 # contrast (study.MASS_CELLS) is run too; () skips them
     duration: float = 10.0       # s per trial
     alpha: float = 0.05          # significance level of the tests
     workers: int = 1             # trial processes; any count gives the same numbers (each trial
@@ -177,358 +96,74 @@ class ReproduceConfig:
 
     @property
     def full_size(self) -> bool:
-        """True at the study's size (>= DESIGN_TRIALS trials of >= 10 s): what ``ship results`` takes."""
-        return self.seeds >= DESIGN_TRIALS and self.duration >= 10.0
+        """True at the study's size (>= study.DESIGN_TRIALS trials of >= 10 s): what ``ship results`` takes."""
+        return self.seeds >= ST.DESIGN_TRIALS and self.duration >= 10.0
 
 
 # --------------------------------------------------------------------- per trial --
-def per_trial_grf_error(result: dict) -> np.ndarray:
-    """GRF-PCA orientation error (deg) of each trial on its contact samples (NaN where a
-    trial has too few)."""
-    out = []
-    for s in range(len(result["valid"])):
-        try:
-            out.append(M.scenario_grf_pca(result, s).orientation_error_deg)
-        except ValueError:
-            out.append(np.nan)
-    return np.asarray(out)
-
-
-def per_trial_metrics(results: dict, dt: float = C.CONTROL_DT) -> dict:
-    """{metric: {cell: (trials,) values}} for :data:`DECLARED_METRICS` (DTW needs the baseline)."""
-    if "baseline" not in results:
-        raise ValueError(f"results lack the baseline scenario; have {sorted(results)}")
-    base = results["baseline"]
-    out = {k: {} for k in DECLARED_METRICS}
-    for name, res in results.items():
-        if name != "baseline":
-            out["dtw"][name] = M.scenario_dtw(res, base)
-            out["dtw_detrended"][name] = M.scenario_dtw_detrended(res, base)
-            out["dtw_height_removed"][name] = M.scenario_dtw_height_removed(res, base)
-            out["com_height_offset"][name] = M.scenario_height_offset(res, base)
-        out["lateral_drift"][name] = M.scenario_lateral_drift(res)
-        out["gcsm"][name] = M.scenario_gcsm_per_trial(res, dt)
-        out["grf_error"][name] = per_trial_grf_error(res)
-        out["grf_right_share"][name], out["grf_variance_asymmetry"][name] = M.scenario_grf_asymmetry(res)
-    return out
-
-
-def _summary(x) -> dict:
-    x = np.asarray(x, float)
-    if not np.isfinite(x).any():
-        return {"n": 0, "median": np.nan, "ci_low": np.nan, "ci_high": np.nan}
-    s = M.bootstrap_median_ci(x)
-    return {"n": s.n, "median": s.median, "ci_low": s.ci_low, "ci_high": s.ci_high}
-
-
-def cell_summaries(per_trial: dict) -> dict:
-    """{metric: {cell: {n, median, ci_low, ci_high}}}: median of per-trial values, 95 %
-    percentile-bootstrap CI."""
-    return {m: {c: _summary(v) for c, v in cells.items()} for m, cells in per_trial.items()}
-
-
-def compare(a, b, seeds_a=None, seeds_b=None, level: float = 0.95) -> dict:
-    """Effect first, then the test, of per-trial values ``a`` against ``b``: paired (same seeds,
-    i.e. start phases) the Hodges-Lehmann estimate of a - b with its exact signed-rank CI and the
-    Wilcoxon signed-rank test; unpaired the difference of medians and Mann-Whitney U. Returns
-    {test, n, median_a, median_b, median_diff, effect, effect_low, effect_high, p}."""
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    paired = (seeds_a is None or seeds_b is None or np.array_equal(seeds_a, seeds_b)) and a.shape == b.shape
-    out = {"median_a": float(np.nanmedian(a)) if np.isfinite(a).any() else np.nan,
-           "median_b": float(np.nanmedian(b)) if np.isfinite(b).any() else np.nan,
-           "effect": np.nan, "effect_low": np.nan, "effect_high": np.nan}
-    try:
-        if paired:
-            _, p, n = M.wilcoxon_paired(a, b)
-            ok = np.isfinite(a) & np.isfinite(b)
-            out.update(test="Wilcoxon (paired)", n=n, p=p, median_diff=float(np.median(a[ok] - b[ok])))
-            try:
-                est, lo, hi, _ = M.hodges_lehmann_paired(a, b, level)
-                out.update(effect=est, effect_low=lo, effect_high=hi)
-            except ValueError:  # too few pairs for a CI of this level
-                pass
-        else:
-            fa, fb = a[np.isfinite(a)], b[np.isfinite(b)]
-            _, p = M.mann_whitney(fa, fb)
-            out.update(test="Mann-Whitney", n=min(len(fa), len(fb)), p=p,
-                       median_diff=out["median_a"] - out["median_b"], effect=out["median_a"] - out["median_b"])
-    except ValueError:
-        out.update(test="too few trials", n=0, p=np.nan, median_diff=np.nan)
-    return out
 
 
 # ---------------------------------------------------------------- the thesis claims --
-# claim -> (metric, cell expected lower, cell expected higher, the thesis's words)
-CLAIMS: dict[str, tuple[str, str, str, str]] = {
-    "dtw": ("dtw", "neutral_balanced", "static_reach",
-            "dynamic balancing preserves the baseline CoM pattern better than the static payload "
-            "(DTW 65.54 vs 123.71, -47 %)"),
-    "gcsm": ("gcsm", "neutral_balanced", "static_reach",
-             "dynamic balancing has the lowest GCSM (vs static payload)"),
-    "gcsm_baseline": ("gcsm", "neutral_balanced", "baseline",
-                      "dynamic balancing has the lowest GCSM (vs baseline)"),
-    "grf_static": ("grf_error", "static_reach", "baseline",
-                   "the static payload lowers the GRF orientation error (5.59 vs 8.37 deg)"),
-    "grf_dynamic": ("grf_error", "neutral_balanced", "static_reach",
-                    "dynamic balancing lowers it further (1.95 vs 5.59 deg)"),
-}
-# The smallest effect each claim needs (low - high, in the metric's unit), stated before the run:
-# DTW the thesis's own -47 % of the higher cell's median; GCSM 2 mm; GRF orientation error 1 deg.
-# A claim whose CI excludes it (and is not significant) is "not detected"; one whose CI holds both
-# it and 0 is "inconclusive".
-SMALLEST_EFFECTS: dict[str, tuple[str, float]] = {  # claim -> ("relative" | "absolute", value)
-    "dtw": ("relative", -0.47), "gcsm": ("absolute", -0.002), "gcsm_baseline": ("absolute", -0.002),
-    "grf_static": ("absolute", -1.0), "grf_dynamic": ("absolute", -1.0),
-}
-# the factorial's contrasts: name -> (cell a, cell b); a claim between the two thesis cells
-# is split into the pose effect (balancer off) and the balancer effect (neutral pose)
-CONTRASTS: dict[str, tuple[str, str]] = {
-    "thesis: dynamic vs static": ("neutral_balanced", "static_reach"),
-    "pose (balancer off): neutral vs reach": ("neutral", "static_reach"),
-    "balancer at neutral: on vs off": ("neutral_balanced", "neutral"),
-    "balancer at reach: on vs off": ("static_reach_balanced", "static_reach"),
-}
-# the 2 x 2 factorial's per-seed contrasts (cells: n = neutral, nb = neutral_balanced,
-# r = static_reach, rb = static_reach_balanced), each tested against 0 (signed rank)
-FACTORIAL: dict[str, dict[str, float]] = {
-    "pose main effect (neutral - reach)": {"neutral": 0.5, "neutral_balanced": 0.5,
-                                           "static_reach": -0.5, "static_reach_balanced": -0.5},
-    "balancer main effect (on - off)": {"neutral_balanced": 0.5, "static_reach_balanced": 0.5,
-                                        "neutral": -0.5, "static_reach": -0.5},
-    "interaction (balancer at neutral - at reach)": {"neutral_balanced": 1.0, "neutral": -1.0,
-                                                     "static_reach_balanced": -1.0, "static_reach": 1.0},
-}
-FACTORIAL_METRICS = ("dtw", "gcsm", "grf_error")  # the metrics of the claims between the thesis cells
-VERDICTS = ("reproduced", "reproduced but explained by the pose", "reproduced but explained by the payload",
-            "reproduced; neither factor alone is significant", "contradicted", "not detected", "inconclusive",
-            "not run")
-
-
-def trials_by_power(per_trial: dict, family: int, alpha: float = 0.05, power: float = POWER) -> list[dict]:
-    """Per claim: the s.d. of its paired differences in this run, its smallest effect, and the
-    pairs a paired test needs for ``power`` at ``alpha`` and at ``alpha / family``
-    (:func:`husls_lib.metrics.paired_sample_size`), beside the pairs this run has."""
-    out = []
-    for claim, (metric, low, high, _) in CLAIMS.items():
-        v = per_trial.get(metric, {})
-        if low not in v or high not in v:
-            continue
-        d = np.asarray(v[low], float) - np.asarray(v[high], float)
-        d = d[np.isfinite(d)]
-        sd, eff = float(np.std(d, ddof=1)) if len(d) > 1 else np.nan, smallest_effect(claim, per_trial)
-        need = [M.paired_sample_size(sd, eff, a, power) if np.isfinite(sd) else None for a in (alpha, alpha / family)]
-        out.append({"claim": claim, "metric": metric, "sd_diff": sd, "smallest_effect": eff, "n": len(d),
-                    "n_needed": need[0], "n_needed_family": need[1]})
-    return out
-
-
-def factorial_tests(per_trial: dict, level: float = 0.95) -> list[dict]:
-    """The factorial's main effects and interaction per metric of :data:`FACTORIAL_METRICS`:
-    the per-seed contrast (weights of :data:`FACTORIAL`) against 0, as :func:`compare`."""
-    out = []
-    for metric in FACTORIAL_METRICS:
-        cells = per_trial.get(metric, {})
-        for name, w in FACTORIAL.items():
-            if not set(w) <= set(cells):
-                continue
-            x = sum(wt * np.asarray(cells[c], float) for c, wt in w.items())
-            out.append({"metric": metric, "contrast": name, **compare(x, np.zeros_like(x), level=level)})
-    return out
-
-
-def smallest_effect(claim: str, per_trial: dict) -> float:
-    """The claim's smallest effect (low - high) in the metric's unit (:data:`SMALLEST_EFFECTS`)."""
-    kind, value = SMALLEST_EFFECTS[claim]
-    if kind == "absolute":
-        return value
-    metric, _, high, _ = CLAIMS[claim]
-    return value * float(np.nanmedian(per_trial[metric][high]))
-
-
-def classify(effect: float, low: float, high: float, p_adjusted: float, smallest: float,
-             alpha: float = 0.05) -> str:
-    """A claim's verdict from its effect (low cell - high cell, the claim predicts < 0), the
-    effect's CI, its multiplicity-adjusted p and the smallest effect the claim needs (< 0):
-    significant and negative "reproduced"; significant and positive "contradicted"; otherwise
-    "not detected" when the CI excludes the smallest effect (lies above it), else "inconclusive"
-    (the CI holds both it and 0)."""
-    if np.isfinite(p_adjusted) and p_adjusted < alpha and np.isfinite(effect) and effect != 0:
-        return "reproduced" if effect < 0 else "contradicted"
-    if np.isfinite(low) and low > smallest:
-        return "not detected"
-    return "inconclusive"
-
-
-def qualify(word: str, claim: str, balancer, pose, payload, alpha: float = 0.05) -> tuple[str, dict]:
-    """A :func:`classify` verdict refined as :func:`verdicts` says: a claim reproduced between the
-    thesis cells is carried by the ``balancer`` main effect ("reproduced"), only the ``pose``
-    ("explained by the pose") or neither; one against the baseline is "explained by the payload"
-    when the unbalanced laden cell is as low (``payload``, static_reach - baseline). Each test is
-    a dict with ``effect`` and ``p_holm`` (or None); returns (verdict, {name: test used})."""
-    _, low, high, _ = CLAIMS[claim]
-    sig = lambda t: t is not None and t["p_holm"] < alpha and t["effect"] < 0  # noqa: E731
-    used = {}
-    if word == "reproduced" and {low, high} == {"neutral_balanced", "static_reach"} and \
-            balancer is not None and pose is not None:
-        used = {"pose main effect": pose, "balancer main effect": balancer}
-        word = ("reproduced" if sig(balancer) else "reproduced but explained by the pose" if sig(pose)
-                else "reproduced; neither factor alone is significant")
-    if word == "reproduced" and payload is not None:
-        used["static_reach < baseline (payload alone)"] = payload
-        if sig(payload):
-            word = "reproduced but explained by the payload"
-    return word, used
-
-
-def verdicts(per_trial: dict, seeds: dict, alpha: float = 0.05, level: float = 0.95) -> tuple[list, list, int]:
-    """(verdict per thesis claim, factorial tests, size of the test family). The claim tests and the factorial's main
-    effects and interaction form one family, Holm-corrected (``p_holm``); each claim's verdict
-    comes from :func:`classify`, refined for a reproduced claim between the two thesis cells by
-    the factorial (the balancer main effect carries it: "reproduced"; only the pose: "explained
-    by the pose"; neither: "neither factor alone") and, for a claim against the baseline, by the
-    unbalanced laden cell (as low as well: "explained by the payload")."""
-    mains = {}
-    for claim, (metric, low, high, _) in CLAIMS.items():
-        v = per_trial.get(metric, {})
-        if low in v and high in v:
-            mains[claim] = compare(v[low], v[high], seeds.get(low), seeds.get(high), level)
-    payload = {}  # claims against the baseline: the static (unbalanced laden) cell against it
-    for claim, (metric, low, high, _) in CLAIMS.items():
-        v = per_trial.get(metric, {})
-        if claim in mains and high == "baseline" and low != "static_reach" and "static_reach" in v:
-            payload[claim] = compare(v["static_reach"], v["baseline"], seeds.get("static_reach"), seeds.get("baseline"), level)
-    fact = factorial_tests(per_trial, level)
-    family = [*mains.values(), *payload.values(), *fact]
-    for t, p in zip(family, M.holm([t["p"] for t in family])):
-        t["p_holm"] = float(p)
-    out = []
-    for claim, (metric, low, high, words) in CLAIMS.items():
-        if claim not in mains:
-            out.append({"claim": claim, "thesis": words, "verdict": "not run", "tests": {}})
-            continue
-        m = mains[claim]
-        small = smallest_effect(claim, per_trial)
-        word = classify(m["effect"], m["effect_low"], m["effect_high"], m["p_holm"], small, alpha)
-        f = {t["contrast"]: t for t in fact if t["metric"] == metric}
-        word, why = qualify(word, claim, f.get("balancer main effect (on - off)"),
-                            f.get("pose main effect (neutral - reach)"), payload.get(claim), alpha)
-        tests = {f"{low} < {high}": m, **why}
-        out.append({"claim": claim, "thesis": words, "verdict": word, "tests": tests, "smallest_effect": small,
-                    "effect": m["effect"], "effect_low": m["effect_low"], "effect_high": m["effect_high"],
-                    "p": m["p"], "p_holm": m["p_holm"]})
-    return out, fact, len(family)
-
-
-def verdict(per_trial: dict, claim: str, seeds: dict, alpha: float = 0.05) -> dict:
-    """The verdict on one thesis claim (:data:`CLAIMS`; the whole family's Holm correction
-    applies, :func:`verdicts`)."""
-    return next(v for v in verdicts(per_trial, seeds, alpha)[0] if v["claim"] == claim)
 
 
 # ------------------------------------------------------------------------ tables --
-def _set_differences(sets: dict, metric: str, weights: dict) -> dict:
-    """Per policy set, the per-trial contrast sum_c w_c x_c (trials paired by seed; NaN trials
-    dropped) of ``metric``; sets lacking a cell are left out."""
-    out = {}
-    for n, pt in sets.items():
-        cells = pt.get(metric, {})
-        if set(weights) <= set(cells):
-            d = sum(w * np.asarray(cells[c], float) for c, w in weights.items())
-            if np.isfinite(d).sum() >= 1:
-                out[n] = d[np.isfinite(d)]
-    return out
-
-
-def _pooled_test(diffs: dict, level: float, n_boot: int) -> dict:
-    """The hierarchical-bootstrap pooled effect of per-set differences, with the per-set effects,
-    agreement and IQM (husls_lib.seed_stats)."""
-    from husls_lib import seed_stats as SS
-
-    boot = SS.hierarchical_bootstrap(list(diffs.values()), level=level, n_boot=n_boot)
-    eff = SS.policy_effects(list(diffs.values()))
-    return {**{k: boot[k] for k in ("effect", "p", "policies", "trials")}, "effect_low": boot["low"],
-            "effect_high": boot["high"], "per_policy": dict(zip(diffs, eff.tolist())),
-            "agree": SS.agreement(list(diffs.values()))["agree"], "iqm": SS.iqm(eff)}
-
-
-def seed_level_claims(sets: dict, alpha: float = 0.05, level: float = 0.95, n_boot: int = 2000) -> list[dict]:
-    """The thesis's claims over several trained policy sets (``sets``: name -> :func:`per_trial_metrics`
-    of one study run, each on its own independently trained baseline + curriculum pair): per claim the
-    pooled effect low - high (mean of the per-policy Hodges-Lehmann effects, trials paired by seed)
-    with a hierarchical bootstrap CI and p (husls_lib.seed_stats), each policy set's effect, how many
-    agree with the pooled sign, the IQM of the per-policy effects and P(improvement): the probability
-    that a random policy set's low cell beats (is below) a random set's high cell, from the per-set
-    medians. The verdict logic is :func:`verdicts`' on pooled tests: the claims, the payload contrasts
-    (static_reach - baseline) and the factorial's contrasts form one Holm family; :func:`classify`
-    gives the verdict, refined by :func:`qualify` with the pooled balancer / pose main effects and
-    the pooled payload contrast, each kept in the row's ``tests``."""
-    from husls_lib import seed_stats as SS
-
-    tests, rows = {}, []
-    for claim, (metric, low, high, _) in CLAIMS.items():
-        d = _set_differences(sets, metric, {low: 1.0, high: -1.0})
-        if d:
-            tests[("claim", claim)] = _pooled_test(d, level, n_boot)
-            if high == "baseline" and low != "static_reach":
-                pay = _set_differences(sets, metric, {"static_reach": 1.0, "baseline": -1.0})
-                if pay:
-                    tests[("payload", claim)] = _pooled_test(pay, level, n_boot)
-    for metric in dict.fromkeys(CLAIMS[c][0] for c in CLAIMS if CLAIMS[c][0] in FACTORIAL_METRICS):
-        for name, w in FACTORIAL.items():
-            d = _set_differences(sets, metric, w)
-            if d:
-                tests[("factorial", metric, name)] = _pooled_test(d, level, n_boot)
-    for t, p in zip(tests.values(), M.holm([t["p"] for t in tests.values()])):
-        t["p_holm"] = float(p)
-    for claim, (metric, low, high, words) in CLAIMS.items():
-        m = tests.get(("claim", claim))
-        if m is None:
-            rows.append({"claim": claim, "thesis": words, "verdict": "not run", "policies": 0})
-            continue
-        pooled_cells = {}  # smallest_effect reads the cells' medians (pooled over sets)
-        for pt in sets.values():
-            for c, v in pt.get(metric, {}).items():
-                pooled_cells.setdefault(c, []).extend(np.asarray(v, float).tolist())
-        small = smallest_effect(claim, {metric: pooled_cells})
-        word = classify(m["effect"], m["effect_low"], m["effect_high"], m["p_holm"], small, alpha)
-        word, extra = qualify(word, claim, tests.get(("factorial", metric, "balancer main effect (on - off)")),
-                              tests.get(("factorial", metric, "pose main effect (neutral - reach)")),
-                              tests.get(("payload", claim)), alpha)
-        have = [n for n in sets if n in m["per_policy"]]
-        med = {k: np.array([np.nanmedian(sets[n][metric][k]) for n in have]) for k in (low, high)}
-        rows.append({"claim": claim, "thesis": words, "metric": metric, "contrast": f"{low} - {high}", **m,
-                     "p_improvement": SS.probability_of_improvement(-med[low], -med[high]),
-                     "smallest_effect": small, "verdict": word, "tests": extra})
-    return rows
 
 
 def format_seed_level(rows: list[dict]) -> str:
-    """:func:`seed_level_claims` as Markdown."""
+    """:func:`husls_lib.study.seed_level_claims` as Markdown: the claims, the tests behind the
+    qualified verdicts, and the policies each claim needs."""
+    k = max((r.get("policies", 0) for r in rows), default=0)
     L = ["## The thesis's claims over independently trained policies", "",
-         "Pooled effect: the mean over policy sets of each set's Hodges-Lehmann effect (low - high, trials",
-         "paired by seed), with a hierarchical bootstrap 95 % CI (policies, then trials) and p, Holm over the",
-         "claims, payload and factorial tests together; the study's verdict logic on the pooled tests (a",
-         "reproduced claim carried by the pose or the payload alone says so); agreement: policy sets whose",
-         "effect has the pooled sign; P(improvement): a random set's low cell below a random set's high cell",
-         "(per-set medians).", "",
-         "| claim (thesis) | verdict | pooled effect [95 % CI] | p (Holm) | per policy set | agree | IQM | P(improvement) |",
-         "|---|---|---|---|---|---|---|---|"]
+         "The trained policy is the unit: each policy set's Hodges-Lehmann effect (low - high, trials paired",
+         "by seed) with its exact 95 % CI; over the sets a random-effects estimate with the Hartung-Knapp-",
+         "Sidik-Jonkman 95 % CI and its t p (k - 1 df), Holm over the claims, payload and factorial tests",
+         "together; tau: the policy-to-policy s.d.; I2: its share of the variance; PI: the 95 % prediction",
+         "interval for a new policy trained with the same recipe (\"depends on the policy\" when it holds",
+         "effects of the claim's size both ways); sign-flip p: exact, over the 2^k sign patterns.",
+         f"With k = {k} policies no exact test can give p below {_num(2.0 ** (1 - k)) if k else ''}; "
+         "IQM and P(improvement) are given from 5 policies on.", "",
+         "| claim (thesis) | verdict | effect [95 % CI] | p (t, Holm) | sign-flip p | tau | I2 | PI | per policy set | agree |",
+         "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if not r.get("policies"):
-            L.append(f"| {r['thesis']} | not run | | | | | | |")
+            L.append(f"| {r['thesis']} | not run | | | | | | | | |")
             continue
         per = ", ".join(f"{n}: {_num(v)}" for n, v in r["per_policy"].items())
-        L.append(f"| {r['thesis']} | **{r['verdict']}** | {_effect(r)} | {_num(r['p_holm'])} | {per} | "
-                 f"{r['agree']} of {r['policies']} | {_num(r['iqm'])} | {_num(r['p_improvement'])} |")
+        L.append(f"| {r['thesis']} | **{r['verdict']}** | {_effect(r)} | {_num(r['p_holm'])} | "
+                 f"{_num(r['p_sign_flip'])} | {_num(r['tau'])} | {_num(r['i2'])} | {_interval(r)} | {per} | "
+                 f"{r['agree']} of {r['policies']} |")
+    if any("iqm" in r for r in rows):
+        L += ["", "| claim | IQM of the per-policy effects | P(improvement) |", "|---|---|---|"]
+        L += [f"| {r['claim']} | {_num(r['iqm'])} | {_num(r['p_improvement'])} |" for r in rows if "iqm" in r]
     qual = [(r, name, t) for r in rows for name, t in (r.get("tests") or {}).items()]
     if qual:
-        L += ["", "The tests behind the qualified verdicts (pooled the same way, the same Holm family):", "",
-              "| claim | test | pooled effect [95 % CI] | p (Holm) | per policy set | agree |", "|---|---|---|---|---|---|"]
+        L += ["", "The tests behind the qualified verdicts (the same method, the same Holm family):", "",
+              "| claim | test | effect [95 % CI] | p (t, Holm) | PI | per policy set | agree |",
+              "|---|---|---|---|---|---|---|"]
         for r, name, t in qual:
             per = ", ".join(f"{n}: {_num(v)}" for n, v in t["per_policy"].items())
-            L.append(f"| {r['claim']} | {name} | {_effect(t)} | {_num(t['p_holm'])} | {per} | "
+            L.append(f"| {r['claim']} | {name} | {_effect(t)} | {_num(t['p_holm'])} | {_interval(t)} | {per} | "
                      f"{t['agree']} of {t['policies']} |")
+    need = [r for r in rows if r.get("policies")]
+    if need:
+        fam = need[0]["family_size"]
+        L += ["", "Policy pairs needed for 80 % power to detect each claim's smallest effect (a t test on the",
+              "per-policy effects, s.d. sqrt(tau^2 + the policies' own variance), from this run's spread):", "",
+              f"| claim | smallest effect | s.d. of a policy's effect | pairs (alpha 0.05) | pairs (alpha / {fam}) | pairs here |",
+              "|---|---|---|---|---|---|"]
+        L += [f"| {r['claim']} | {_num(r['smallest_effect'])} | {_num(r['sd_policy_effect'])} | "
+              f"{_count(r['policies_needed'])} | {_count(r['policies_needed_family'])} | {r['policies']} |" for r in need]
     return "\n".join(L) + "\n"
+
+
+def _interval(t: dict) -> str:
+    """``[low, high]`` of a test's prediction interval (empty where there is none)."""
+    lo, hi = t.get("pi_low"), t.get("pi_high")
+    return f"[{_num(lo)}, {_num(hi)}]" if lo is not None and np.isfinite(lo) else ""
+
+
+def _count(n) -> str:
+    return "> 10000" if n is None else str(n)
 
 
 def reproduce_policy_sets(cfg: ReproduceConfig, sets: dict, results_dir=DEFAULT_OUT, figures_dir=DEFAULT_FIGURES,
@@ -545,8 +180,8 @@ def reproduce_policy_sets(cfg: ReproduceConfig, sets: dict, results_dir=DEFAULT_
                 raise FileNotFoundError(f"policy set {name!r}: {Path(folder) / v} has no run.json")
     runs = {n: reproduce(cfg, Path(results_dir) / n, Path(figures_dir) / n, policies_dir=folder, reuse=reuse,
                          progress=progress) for n, folder in sets.items()}
-    per = {n: per_trial_metrics(r["results"]) for n, r in runs.items()}
-    claims = seed_level_claims(per, alpha=cfg.alpha)
+    per = {n: ST.per_trial_metrics(r["results"]) for n, r in runs.items()}
+    claims = ST.seed_level_claims(per, alpha=cfg.alpha)
     figures_dir = P.check_output(figures_dir, flag="--figures")
     W.write_text(figures_dir / "seed_level.md", format_seed_level(claims))
     W.write_json(figures_dir / SEED_LEVEL_JSON, seed_level_record(cfg, sets, runs, per, claims))
@@ -581,7 +216,7 @@ def claims_from_record(record: dict) -> list[dict]:
     """:func:`seed_level_claims` recomputed from a :func:`seed_level_record` (NaN where it has None)."""
     per = {n: {m: {c: np.asarray([np.nan if x is None else x for x in v], float) for c, v in cells.items()}
                for m, cells in s["per_trial"].items()} for n, s in record["sets"].items()}
-    return seed_level_claims(per, alpha=record["alpha"])
+    return ST.seed_level_claims(per, alpha=record["alpha"])
 
 
 def _num(x) -> str:
@@ -603,52 +238,13 @@ def _effect(c: dict) -> str:
     return _num(c["effect"]) + ci
 
 
-def results_tables(results: dict, dt: float = C.CONTROL_DT, alpha: float = 0.05) -> dict:
-    """Everything the results table shows: per-cell summaries, contrasts, verdicts, pooled GRF
-    fits with their dropped flight samples, falls."""
-    from husls_lib.scenarios import SCENARIO_TABLE
-
-    per = per_trial_metrics(results, dt)
-    seeds = {c: np.asarray(r.get("seeds", np.arange(len(r["valid"])))) for c, r in results.items()}
-    contrasts = []
-    for metric, cells in per.items():
-        for name, (a, b) in CONTRASTS.items():
-            if a in cells and b in cells:
-                contrasts.append({"metric": metric, "contrast": name, "a": a, "b": b,
-                                  **compare(cells[a], cells[b], seeds[a], seeds[b])})
-    pooled = {}
-    for c, r in results.items():
-        pca, dropped = M.scenario_grf_pca_dropped(r)
-        total = int(sum(M.valid_slice(r, s).sum() for s in range(len(r["valid"]))))
-        pooled[c] = {"orientation_error_deg": pca.orientation_error_deg, "eigen_ratio": pca.eigen_ratio,
-                     "dropped": dropped, "samples": total}
-    thesis_name = {c: SCENARIO_TABLE[c].thesis for c in results if c in SCENARIO_TABLE}
-    claims, fact, family = verdicts(per, seeds, alpha)
-    return {"summaries": cell_summaries(per), "per_trial": per, "contrasts": contrasts,
-            "verdicts": claims, "factorial": fact, "power": trials_by_power(per, max(family, 1), alpha),
-            "family_size": family, "pooled_grf": pooled,
-            "falls": {c: (int(np.sum(r["fell"])), len(r["fell"])) for c, r in results.items()},
-            "thesis_name": thesis_name}
-
-
-def results_rows(tables: dict) -> list[dict]:
-    """Flat rows (metric, scenario, thesis name, median [CI], n, thesis value) for the CSV."""
-    rows = []
-    for metric, cells in tables["summaries"].items():
-        for c, s in cells.items():
-            tn = tables["thesis_name"].get(c)
-            rows.append({"metric": metric, "scenario": c, "thesis_name": tn or "", **s,
-                         "thesis": THESIS.get(metric, {}).get(tn, np.nan) if tn else np.nan})
-    return rows
-
-
 def format_markdown(tables: dict, note: str = "") -> str:
     """The results as Markdown: declared metrics, per-cell values, contrasts, verdicts."""
     L = ["## Declared metrics (per trial; fixed before the run)", ""]
-    L += [f"* `{k}`: {v}" for k, v in DECLARED_METRICS.items()]
+    L += [f"* `{k}`: {v}" for k, v in ST.DECLARED_METRICS.items()]
     L += ["", "## Per scenario cell: median of per-trial values [95 % bootstrap CI]", "",
           "| metric | scenario (thesis name) | ours: median [95 % CI] | n | thesis |", "|---|---|---|---|---|"]
-    for r in results_rows(tables):
+    for r in ST.results_rows(tables):
         ci = f" [{_num(r['ci_low'])}, {_num(r['ci_high'])}]" if np.isfinite(r["ci_low"]) else ""
         thesis = "" if not np.isfinite(r["thesis"]) else f"{r['thesis']:g}"
         tn = f" ({r['thesis_name']})" if r["thesis_name"] else ""
@@ -744,7 +340,7 @@ def write_table(tables: dict, out_dir, note: str = "") -> tuple[Path, Path]:
     """Write ``results.md`` and ``results.csv`` into ``out_dir`` (atomically)."""
     out_dir = Path(out_dir)
     md = W.write_text(out_dir / "results.md", format_markdown(tables, note))
-    rows = results_rows(tables)
+    rows = ST.results_rows(tables)
     path = out_dir / "results.csv"
     with W.atomic_path(path) as tmp, tmp.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
@@ -798,7 +394,7 @@ def make_figures(results: dict, out_dir, policies_dir=None, tables: dict | None 
         keep(F.sl_joint_angles(results[balanced]), "sl_joint_angles")
     if any(c != "baseline" for c in results):
         keep(F.torque_demand(results, torque_limits("sl")), "torque_demand")
-    tables = tables or results_tables(results)
+    tables = tables or ST.results_tables(results)
     keep(F.factorial(tables["summaries"], ["dtw", "dtw_detrended", "gcsm", "grf_error"]), "factorial")
     if tables.get("mass"):
         keep(F.mass_effect(tables["mass"]), "mass_effect")
@@ -900,9 +496,9 @@ def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path
     command = ReproduceCommand(seeds=cfg.seeds, duration=cfg.duration, masses=tuple(cfg.masses),
                                out=str(results_dir), workers=ReproduceCommand.workers).command()
     results, policies, mass_results = {}, {}, {}
-    masses = [m for m in cfg.masses if set(MASS_CELLS) <= set(names) and "baseline" in names]
+    masses = [m for m in cfg.masses if set(ST.MASS_CELLS) <= set(names) and "baseline" in names]
     controllers = list(cfg.controllers) if {"baseline", "neutral"} <= set(names) else []
-    files = ([f"{n}.npz" for n in names] + [mass_file(c, m) for m in masses for c in MASS_CELLS]
+    files = ([f"{n}.npz" for n in names] + [mass_file(c, m) for m in masses for c in ST.MASS_CELLS]
              + [controller_file(c) for c in controllers])
     controller_results = {}
     with P.staged_writes(results_dir) as stage:  # result files replaced only once every cell has run
@@ -911,7 +507,7 @@ def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path
                                          policies, progress, command,
                                          cfg.workers)
         for m in masses:
-            for c in MASS_CELLS:
+            for c in ST.MASS_CELLS:
                 mass_results.setdefault(float(m), {})[c] = _cell_result(
                     c, results_dir / mass_file(c, m), stage, dataclasses.replace(scfg, sl_mass=float(m)), reuse,
                     policies_dir, policies, progress, command,
@@ -923,11 +519,11 @@ def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path
                 "neutral_balanced", results_dir / controller_file(c), stage,
                 dataclasses.replace(scfg, controller=ArmControlConfig(c)), reuse, policies_dir, policies, progress,
                 command, cfg.workers)
-    tables = results_tables(results, alpha=cfg.alpha)
+    tables = ST.results_tables(results, alpha=cfg.alpha)
     if controller_results:
-        tables["controllers"] = controller_effects(results, controller_results)
+        tables["controllers"] = ST.controller_effects(results, controller_results)
     if mass_results:
-        tables["mass"] = mass_effects(results, mass_results)
+        tables["mass"] = ST.mass_effects(results, mass_results)
     tables["inputs"] = input_digests(results_dir / f for f in files)
     push_tables = run_push(cfg, results_dir / "push", policies_dir, reuse) if cfg.push else {}
     if push_tables:
@@ -971,8 +567,8 @@ def run_push(cfg: ReproduceConfig, out: Path, policies_dir: Path, reuse: bool) -
 class ReproduceCommand:
     """Everything ``python -m husls_lib.reproduce`` takes (the CLI and the repeat line derive from it)."""
 
-    seeds: int = CM.option(pick(DESIGN_TRIALS, 2), "trials per scenario (the design's, chosen by power: "
-                           "DESIGN_TRIALS)")
+    seeds: int = CM.option(pick(ST.DESIGN_TRIALS, 2), "trials per scenario (the design's, chosen by power: "
+                           "study.DESIGN_TRIALS)")
     duration: float = CM.option(pick(10.0, 4.0), "s per trial")
     reuse: bool = CM.option(False, "reuse <out>/<scenario>.npz where present (refused if its settings differ)")
     out: str = CM.option(str(DEFAULT_OUT), "folder for the .npz results", path=True, always=True)
@@ -980,7 +576,7 @@ class ReproduceCommand:
                              "into data/results and figures/ with `python -m husls_lib.ship results OUT "
                              "FIGURES`)", path=True)
     scenarios: tuple | None = CM.option(None, "subset of the scenario cells (None: all)")
-    masses: tuple = CM.option(MASS_LEVELS, "kg: SL masses at which the balancer contrast runs too (none: skip)",
+    masses: tuple = CM.option(ST.MASS_LEVELS, "kg: SL masses at which the balancer contrast runs too (none: skip)",
                               type=float, nargs="*")
     workers: int = CM.option(os.cpu_count() or 1, "trial processes (the numbers are the same for any count)")
     push: bool = CM.option(False, "also the push-recovery comparison (push.PUSH_PROTOCOL: off / thesis / momentum "

@@ -34,6 +34,7 @@ import numpy as np
 
 from typing import NamedTuple
 
+from husls_lib import analysis as A
 from husls_lib import balance as B
 from husls_lib import balancers as BL
 from husls_lib import commands as CM
@@ -527,7 +528,7 @@ def gcsm_row(res: dict, off=None) -> dict:
            "mean_d_m": float(np.mean(d)) if len(d) else float("nan"), "p_vs_off": float("nan")}
     if off is not None:
         try:
-            row["p_vs_off"] = M.wilcoxon_paired(per, np.asarray(off))[1]
+            row["p_vs_off"] = A.wilcoxon_paired(per, np.asarray(off))[1]
         except ValueError:
             pass
     return row

@@ -27,6 +27,7 @@ import tempfile
 from pathlib import Path
 
 from husls_lib import paths as P
+from husls_lib import study as ST
 from husls_lib import writes as W
 
 SKIP = (W.LOCK_NAME,)  # never shipped
@@ -222,7 +223,7 @@ def ship_results(results_dir, figures_dir) -> list[Path]:
 
     results_dir, figures_dir = _source(results_dir, "results folder"), _source(figures_dir, "figures folder")
     cell_of = {f"{c}.npz": c for c in S.SCENARIOS}  # file -> the cell it must hold (mass runs too)
-    cell_of.update({R.mass_file(c, m): c for m in R.MASS_LEVELS for c in R.MASS_CELLS})
+    cell_of.update({R.mass_file(c, m): c for m in ST.MASS_LEVELS for c in ST.MASS_CELLS})
     npz = {name: results_dir / name for name in cell_of}
     missing = [n for n, p in npz.items() if not p.is_file()]
     from husls_lib.balancers import CONTROLLERS  # optional: reproduce --controllers' cells

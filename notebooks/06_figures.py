@@ -33,13 +33,15 @@ import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import Markdown, display
 
+from husls_lib import analysis as A
 from husls_lib import constants as C
 from husls_lib import figures as F
 from husls_lib import metrics as M
 from husls_lib import reproduce as RP
 from husls_lib import scenarios as S
+from husls_lib import study as ST
 from husls_lib.paths import POLICIES_DIR, RESULTS_DIR, RUNS_DIR
-from husls_lib.train import read_log
+from husls_lib.policy_files import read_log
 
 results = {name: S.load_results(RESULTS_DIR / f"{name}.npz") for name in S.SCENARIOS}
 print({n: (r["meta"].get("command"), len(r["meta"]["seeds"]), r["meta"]["duration_s"]) for n, r in results.items()})
@@ -115,7 +117,7 @@ print(f"baseline orientation error: by hand {by_hand:.3f}°, library {library:.3
 
 # %%
 share, asym = zip(*(M.scenario_grf_asymmetry(results[c]) for c in S.SCENARIOS))
-err = [np.nanmedian(RP.per_trial_grf_error(results[c])) for c in S.SCENARIOS]
+err = [np.nanmedian(ST.per_trial_grf_error(results[c])) for c in S.SCENARIOS]
 for c, a_, v_, e_ in zip(S.SCENARIOS, share, asym, err):
     print(f"{c:>22}: right-foot share {np.nanmedian(a_):.3f}, variance asymmetry {np.nanmedian(v_):+.3f}, "
           f"orientation error {e_:.1f}°")
@@ -147,7 +149,7 @@ print(f"largest demand: {top} at {worst[top]:.1f}x its motor limit")
 # on per-trial values), and a verdict per thesis claim.
 
 # %%
-tables = RP.results_tables(results)
+tables = ST.results_tables(results)
 RP.write_table(tables, OUT, note="From the shipped data/results files (see their metadata).")
 made = RP.make_figures(results, OUT, tables=tables)
 display(Markdown(RP.format_markdown(tables)))
@@ -178,7 +180,7 @@ display(Markdown(text))
 # differences $d_i$ of per-trial medians: the **Wilcoxon signed-rank** statistic $T^+$ is the sum of
 # the ranks of $|d_i|$ over the positive $d_i$. Under "no effect" each sign is a coin flip: without
 # tied $|d_i|$ the exact null of $T^+$ counts the subsets of ranks $\{1..n\}$ with each sum
-# (`metrics.signed_rank_null`); with ties (as here) the normal approximation with the tie-corrected
+# (`analysis.signed_rank_null`); with ties (as here) the normal approximation with the tie-corrected
 # variance $\sigma^2 = n(n+1)(2n+1)/24 - \sum_k (t_k^3 - t_k)/48$ and $z = (T^+ - n(n+1)/4)/\sigma$,
 # two-sided $p = 2\,\Phi(-|z|)$ — scipy's rule. The balancer's effect on GCSM at the neutral pose, by
 # hand, next to the library's test:
@@ -197,9 +199,9 @@ if (ties > 1).any():                                               # normal appr
     sigma = np.sqrt(n * (n + 1) * (2 * n + 1) / 24 - np.sum(ties ** 3 - ties) / 48)
     p_by_hand = 2 * st.norm.sf(abs(t_plus - n * (n + 1) / 4) / sigma)
 else:                                                              # exact: P(T+ = t), t = 0..n(n+1)/2
-    null = M.signed_rank_null(n)
+    null = A.signed_rank_null(n)
     p_by_hand = min(1.0, 2 * min(null[: int(t_plus) + 1].sum(), null[int(t_plus):].sum()))
-_, p_library, n_pairs = M.wilcoxon_paired(on, off)
+_, p_library, n_pairs = A.wilcoxon_paired(on, off)
 print(f"n = {n_pairs} pairs ({'ties' if (ties > 1).any() else 'no ties'}), T+ = {t_plus:g}, median difference "
       f"{np.median(d) * 1e3:+.2f} mm; p by hand {p_by_hand:.3g}, library {p_library:.3g}")
 

@@ -20,7 +20,7 @@ def local_ray():
 
 
 def test_ray_map_keeps_item_order(local_ray):
-    from husls_lib.seed_stats import iqm  # a library function: the workers import it by name
+    from husls_lib.analysis import iqm  # a library function: the workers import it by name
 
     items = [([k, 2 * k, 10 * k, 0],) for k in range(7)]
     assert FO.ray_map(iqm, items) == [iqm(*a) for a in items]

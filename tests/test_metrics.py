@@ -1,7 +1,6 @@
 """husls_lib.metrics on synthetic data with known answers."""
 import numpy as np
 import pytest
-from scipy import stats
 
 from husls_lib import metrics as M
 
@@ -101,18 +100,6 @@ def test_grf_pca_round_cloud_has_ratio_near_one():
     assert res.eigen_ratio < 1.2
 
 
-def test_statistics_helpers():
-    x = np.arange(1.0, 22.0)  # median 11
-    s = M.bootstrap_median_ci(x, seed=1)
-    assert s.median == 11.0 and s.mean == 11.0 and s.n == 21
-    assert s.ci_low < 11.0 < s.ci_high and s.ci_low >= 6 and s.ci_high <= 16
-    u, p = M.mann_whitney([1, 2, 3, 4], [5, 6, 7, 8])
-    assert u == 0.0 and p == pytest.approx(stats.mannwhitneyu([1, 2, 3, 4], [5, 6, 7, 8]).pvalue)
-    assert p < 0.05
-    with pytest.raises(ValueError, match="no finite samples"):
-        M.bootstrap_median_ci([np.nan])
-
-
 # ------------------------------------------------------------------------ gait --
 def _gait(kind: str, seconds: float = 8.0, dt: float = 0.02) -> np.ndarray:
     """Synthetic foot contact (T, 2): a walk (0.8 s cycle, 60 % stance per foot, feet half a
@@ -171,28 +158,3 @@ def test_grf_pca_drops_flight_samples():
     assert M.scenario_grf_pca_dropped(result)[1] == 300
 
 
-def test_hodges_lehmann_ci_inverts_the_signed_rank_test():
-    from scipy import stats
-
-    d = np.arange(1.0, 11.0)
-    est, lo, hi, n = M.hodges_lehmann_paired(d, np.zeros(10))
-    i, j = np.triu_indices(10)
-    walsh = np.sort((d[i] + d[j]) / 2)
-    assert n == 10 and est == np.median(walsh) and (lo, hi) == (walsh[8], walsh[46])  # C = 8 for n = 10
-    rng = np.random.default_rng(0)
-    for _ in range(40):  # the CI excludes 0 exactly when the exact two-sided test rejects at 5 %
-        a, b = rng.normal(0.5, 1, 10), rng.normal(0, 1, 10)
-        est, lo, hi, _ = M.hodges_lehmann_paired(a, b)
-        p = stats.wilcoxon(a, b, method="exact").pvalue
-        assert (lo > 0 or hi < 0) == (p < 0.05) and lo <= est <= hi
-    assert np.isclose(M.signed_rank_null(10).sum(), 1) and np.isclose(np.cumsum(M.signed_rank_null(10))[8], 25 / 1024)
-    with pytest.raises(ValueError, match="cannot give a 95% signed-rank CI"):
-        M.hodges_lehmann_paired([1.0, 2, 3], [0.0, 0, 0])
-
-
-def test_holm_and_sample_size():
-    np.testing.assert_allclose(M.holm([0.01, 0.04, 0.03, np.nan, 0.2]), [0.04, 0.09, 0.09, np.nan, 0.2])
-    assert M.holm([0.5])[0] == 0.5 and np.isnan(M.holm([np.nan])).all()
-    assert M.paired_sample_size(1.0, 1.0) == 9 and M.paired_sample_size(1.0, 0.5) > 30
-    with pytest.raises(ValueError, match="effect 0"):
-        M.paired_sample_size(1.0, 0)

@@ -14,6 +14,7 @@ import re
 import pytest
 
 from husls_lib import paths as P
+from husls_lib import study as ST
 
 README = "\n".join((P.ROOT / f).read_text() for f in ("README.md", "docs/results.md", "docs/methods.md"))
 MINUS = "\u2212"  # the README writes negative numbers with a minus sign
@@ -92,7 +93,7 @@ def claim_rows() -> list[str]:
         cells = [c.strip() for c in line.strip("|").split("|")]
         if len(cells) == 7 and cells[1].startswith("**"):
             words, verdict, effect, smallest, _, p_holm, _ = cells
-            from husls_lib.reproduce import CLAIMS
+            from husls_lib.study import CLAIMS
 
             metric = next(m for m, _, _, w in CLAIMS.values() if w == words)
             fmt, unit = CLAIM_UNITS[metric]
@@ -156,7 +157,7 @@ def confirmation_quotes() -> list[str]:
     r_off = S.gcsm_row(off)
     r_on = S.gcsm_row(on, r_off["gcsm_per_trial"])
     cells = {n: S.load_results(P.RESULTS_DIR / f"{n}.npz") for n in S.SCENARIOS}
-    con = {c["metric"]: c for c in RP.results_tables({**cells, "neutral_balanced": on})["contrasts"]
+    con = {c["metric"]: c for c in ST.results_tables({**cells, "neutral_balanced": on})["contrasts"]
            if c["contrast"] == "balancer at neutral: on vs off"}
     ev = {r["condition"]: r for r in _json("data/experiments/sagittal_g0.2_study_seeds/evaluation.json")["conditions"]}
     assert ev["balancer"]["balancer_gain"] == 0.2 and ev["balancer"]["meets_bar"]

@@ -6,7 +6,9 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from husls_lib import reproduce as RP
+from husls_lib import analysis as A  # noqa: E402
+from husls_lib import reproduce as RP  # noqa: E402
+from husls_lib import study as ST  # noqa: E402
 from husls_lib.provenance import strict_json  # noqa: E402
 from test_figures import synthetic_result  # noqa: E402
 
@@ -25,10 +27,10 @@ def results():
 
 
 def test_tables_have_every_declared_metric_cell_and_thesis_number(results, tmp_path):
-    t = RP.results_tables(results)
-    assert set(t["summaries"]) == set(RP.DECLARED_METRICS)
+    t = ST.results_tables(results)
+    assert set(t["summaries"]) == set(ST.DECLARED_METRICS)
     assert set(t["summaries"]["gcsm"]) == set(results) and "baseline" not in t["summaries"]["dtw"]
-    rows = {(r["metric"], r["scenario"]): r for r in RP.results_rows(t)}
+    rows = {(r["metric"], r["scenario"]): r for r in ST.results_rows(t)}
     assert rows[("dtw", "static_reach")]["thesis"] == 123.71 and rows[("dtw", "neutral_balanced")]["thesis"] == 65.54
     assert rows[("grf_error", "baseline")]["thesis"] == 8.37
     assert rows[("dtw", "static_reach")]["median"] > rows[("dtw", "neutral_balanced")]["median"] > 0
@@ -36,11 +38,11 @@ def test_tables_have_every_declared_metric_cell_and_thesis_number(results, tmp_p
     text = md.read_text()
     assert "| 123.71 |" in text and "| 65.54 |" in text and "| 1.95 |" in text  # quoted exactly
     assert "static_reach (static)" in text and "synthetic" in text and "Declared metrics" in text
-    assert len(csv_path.read_text().splitlines()) == len(RP.results_rows(t)) + 1
+    assert len(csv_path.read_text().splitlines()) == len(ST.results_rows(t)) + 1
 
 
 def test_verdict_splits_pose_from_balancer(results):
-    t = RP.results_tables(results)
+    t = ST.results_tables(results)
     v = {x["claim"]: x for x in t["verdicts"]}
     assert v["dtw"]["verdict"] == "reproduced but explained by the pose"
     assert v["dtw"]["tests"]["neutral_balanced < static_reach"]["test"] == "Wilcoxon (paired)"
@@ -68,15 +70,15 @@ def _cells(rng, n=12, **means):
 ])
 def test_every_verdict_branch(means, claim, word):
     cells, seeds = _cells(np.random.default_rng(1), **means)
-    metric = RP.CLAIMS[claim][0]
+    metric = ST.CLAIMS[claim][0]
     per = {metric: cells}
     if claim == "gcsm":  # the pair differs by -1 on every seed; the main effects split it noisily
         x = np.random.default_rng(3).normal(0, 5, 12)   # pose main = x - 0.5, balancer main = -x - 0.5
         cells.update(static_reach=np.zeros(12), neutral_balanced=-np.ones(12), static_reach_balanced=np.zeros(12),
                      neutral=2 * x)
-    v = RP.verdict(per, claim, seeds)
+    v = ST.verdict(per, claim, seeds)
     assert v["verdict"] == word, (v["verdict"], {k: (t["effect"], t["p_holm"]) for k, t in v["tests"].items()})
-    assert word in RP.VERDICTS
+    assert word in ST.VERDICTS
 
 
 def test_not_detected_and_inconclusive():
@@ -84,19 +86,19 @@ def test_not_detected_and_inconclusive():
     tight = rng.normal(0, 0.0002, 30)                   # GCSM: no effect, CI far inside +-2 mm
     cells = {"neutral_balanced": 0.02 + tight, "static_reach": 0.02 + tight[::-1] * 0.5, "neutral": 0.02 + tight}
     seeds = {c: np.arange(30) for c in cells}
-    v = RP.verdict({"gcsm": cells}, "gcsm", seeds)
+    v = ST.verdict({"gcsm": cells}, "gcsm", seeds)
     assert v["verdict"] == "not detected" and v["effect_low"] > -0.002
     wide = {"neutral_balanced": 0.02 + rng.normal(0, 0.01, 8), "static_reach": 0.02 + rng.normal(0, 0.01, 8)}
-    v = RP.verdict({"gcsm": wide}, "gcsm", {c: np.arange(8) for c in wide})
+    v = ST.verdict({"gcsm": wide}, "gcsm", {c: np.arange(8) for c in wide})
     assert v["verdict"] == "inconclusive" and v["effect_low"] < -0.002 < 0 < v["effect_high"]
 
 
 def test_classify_branches():
-    assert RP.classify(-1.0, -2.0, -0.5, 0.01, -0.5) == "reproduced"
-    assert RP.classify(+1.0, 0.5, 2.0, 0.01, -0.5) == "contradicted"
-    assert RP.classify(0.0, -0.1, 0.1, 0.6, -0.5) == "not detected"
-    assert RP.classify(-0.2, -0.9, 0.4, 0.3, -0.5) == "inconclusive"
-    assert RP.classify(-1.0, -2.0, -0.5, 0.06, -0.5) == "inconclusive"  # Holm took its significance
+    assert ST.classify(-1.0, -2.0, -0.5, 0.01, -0.5) == "reproduced"
+    assert ST.classify(+1.0, 0.5, 2.0, 0.01, -0.5) == "contradicted"
+    assert ST.classify(0.0, -0.1, 0.1, 0.6, -0.5) == "not detected"
+    assert ST.classify(-0.2, -0.9, 0.4, 0.3, -0.5) == "inconclusive"
+    assert ST.classify(-1.0, -2.0, -0.5, 0.06, -0.5) == "inconclusive"  # Holm took its significance
 
 
 def test_tests_use_trials_not_pooled_cycles():
@@ -109,8 +111,8 @@ def test_tests_use_trials_not_pooled_cycles():
     a, b = rng.normal(0, 1, 10), rng.normal(0, 1, 10)          # trial effects, same distribution
     pooled_a = np.repeat(a, 24) + rng.normal(0, 0.05, 240)     # cycles share their trial's effect
     pooled_b = np.repeat(b, 24) + rng.normal(0, 0.05, 240)
-    assert M.mann_whitney(pooled_a, pooled_b)[1] < 1e-6
-    c = RP.compare(a, b, seeds_a=np.arange(10), seeds_b=np.arange(10, 20))
+    assert A.mann_whitney(pooled_a, pooled_b)[1] < 1e-6
+    c = A.compare(a, b, seeds_a=np.arange(10), seeds_b=np.arange(10, 20))
     assert c["test"] == "Mann-Whitney" and c["n"] == 10 and c["p"] > 0.05
 
 
@@ -126,7 +128,7 @@ def test_missing_scenarios_policies_and_mixed_files_raise(results, tmp_path):
     from husls_lib import scenarios as S
 
     with pytest.raises(ValueError, match="lack the baseline"):
-        RP.results_tables({"neutral": results["neutral"]})
+        ST.results_tables({"neutral": results["neutral"]})
     with pytest.raises(FileNotFoundError, match="husls_lib.train"):
         RP.reproduce(RP.ReproduceConfig(seeds=1, duration=0.1), tmp_path / "r", tmp_path / "f",
                      policies_dir=tmp_path / "none", progress=False)
@@ -148,15 +150,15 @@ def test_payload_mass_is_a_factor_of_the_balancer_contrast(results, tmp_path):
     res = {c: dict(r, meta={**r["meta"], "sl_mass_kg": 25.0}) for c, r in results.items()}
     light_off = synthetic_result("neutral", seeds=12, wobble=0.003, grf_phase=-0.95, seed=7)
     light_on = synthetic_result("neutral_balanced", seeds=12, wobble=0.0005, grf_phase=-0.95, seed=8)
-    heavy = {c: synthetic_result(c, seeds=12, wobble=0.003, grf_phase=-0.95, seed=9) for c in RP.MASS_CELLS}
-    rows = RP.mass_effects(res, {19.0: {"neutral": light_off, "neutral_balanced": light_on}, 30.0: heavy})
+    heavy = {c: synthetic_result(c, seeds=12, wobble=0.003, grf_phase=-0.95, seed=9) for c in ST.MASS_CELLS}
+    rows = ST.mass_effects(res, {19.0: {"neutral": light_off, "neutral_balanced": light_on}, 30.0: heavy})
     assert sorted({r["mass_kg"] for r in rows}) == [19.0, 25.0, 30.0]
-    assert {r["metric"] for r in rows} == set(RP.MASS_METRICS) and len(rows) == 9
+    assert {r["metric"] for r in rows} == set(ST.MASS_METRICS) and len(rows) == 9
     g = {r["mass_kg"]: r for r in rows if r["metric"] == "gcsm"}
     want = np.median(M.scenario_gcsm_per_trial(light_on, 0.02) - M.scenario_gcsm_per_trial(light_off, 0.02))
     assert g[19.0]["effect_low"] <= g[19.0]["effect"] <= g[19.0]["effect_high"]
     assert np.sign(g[19.0]["effect"]) == np.sign(want) and g[30.0]["effect"] == 0.0  # identical cells: no effect
-    tables = RP.results_tables(res)
+    tables = ST.results_tables(res)
     tables["mass"] = rows
     text = RP.format_markdown(tables)
     assert "## Payload mass as a factor" in text and "| 19 | gcsm |" in text and "| 30 | dtw |" in text
@@ -189,7 +191,7 @@ def test_each_arm_controller_runs_in_the_balanced_cell(tmp_path):
     out = RP.reproduce(cfg, tmp_path / "r", tmp_path / "f", progress=False, scenarios=cells)
     rows = out["tables"]["controllers"]
     assert [(r["controller"], r["metric"]) for r in rows] == [(c, m) for c in ("thesis", "momentum")
-                                                              for m in RP.MASS_METRICS]
+                                                              for m in ST.MASS_METRICS]
     import json
 
     saved = json.loads(str(np.load(tmp_path / "r" / "neutral_balanced_momentum.npz", allow_pickle=False)["meta"]))
@@ -204,27 +206,59 @@ def test_each_arm_controller_runs_in_the_balanced_cell(tmp_path):
         RP.ReproduceConfig(controllers=("thesis",)).validated()
 
 
-def test_claims_over_policy_sets_pool_per_policy_effects():
-    """Two policy sets whose trials differ: the pooled effect is the mean of the sets' effects, the
-    CI spans the policy-to-policy spread, agreement counts the sets, verdicts follow classify."""
-    rng = np.random.default_rng(5)
+def _policy_sets(shifts, seed=5, trials=12):
+    """One synthetic study per policy set: the balanced cell sits ``shift`` below the others (GCSM, m)."""
+    rng = np.random.default_rng(seed)
 
     def study(shift):
         cells = ("baseline", "static_reach", "neutral_balanced")
-        return {m: {c: rng.normal(1.0 + (shift if c == "neutral_balanced" else 0.0), 0.1, 12) for c in cells}
+        return {m: {c: rng.normal(1.0 + (shift if c == "neutral_balanced" else 0.0), 0.1, trials) for c in cells}
                 for m in ("dtw", "gcsm", "grf_error")}
+    return {f"s{k}": study(s) for k, s in enumerate(shifts)}
 
-    sets = {"s0": study(-0.5), "s1": study(-0.3), "s2": study(-0.4)}
-    rows = {r["claim"]: r for r in RP.seed_level_claims(sets, n_boot=500)}
+
+def test_claims_over_policy_sets_take_the_policy_as_the_unit():
+    """Five policy sets that agree: the per-policy effects are the study's Hodges-Lehmann effects,
+    the random-effects CI and p follow, the prediction interval stays on the claim's side, so the
+    claim is reproduced; IQM and P(improvement) appear from five policies on, with the power table."""
+    sets = _policy_sets([-0.5, -0.3, -0.4, -0.45, -0.35])
+    rows = {r["claim"]: r for r in ST.seed_level_claims(sets)}
     g = rows["gcsm"]
-    want = np.mean([RP.M.hodges_lehmann_paired(sets[n]["gcsm"]["neutral_balanced"], sets[n]["gcsm"]["static_reach"])[0]
-                    for n in sets])
-    assert g["effect"] == pytest.approx(want) and g["policies"] == 3 and g["agree"] == 3
-    assert g["effect_low"] < g["effect"] < g["effect_high"] < 0 and g["verdict"] == "reproduced"
-    assert g["p_improvement"] == 1.0 and set(g["per_policy"]) == {"s0", "s1", "s2"}
+    per = [A.hodges_lehmann_paired(sets[n]["gcsm"]["neutral_balanced"], sets[n]["gcsm"]["static_reach"])[0] for n in sets]
+    assert list(g["per_policy"].values()) == pytest.approx(per) and g["policies"] == 5 and g["agree"] == 5
+    assert g["effect_low"] < g["effect"] < g["effect_high"] < 0 and g["pi_high"] < 0.002
+    assert g["verdict"] == "reproduced" and g["p_sign_flip"] == pytest.approx(1 / 16)
+    assert g["smallest_p_sign_flip"] == pytest.approx(1 / 16) and g["p_improvement"] == 1.0
     assert rows["grf_static"]["verdict"] in ("inconclusive", "not detected")  # static_reach vs baseline: no effect
     text = RP.format_seed_level(list(rows.values()))
-    assert "| 3 of 3 |" in text and "over independently trained policies" in text
+    assert "| 5 of 5 |" in text and "no exact test can give p below 0.0625" in text and "P(improvement)" in text
+    assert "| gcsm | -0.002 |" in text
+
+
+def test_a_claim_whose_sign_changes_with_the_policy_depends_on_the_policy():
+    """Policies that disagree in sign beyond the smallest effect: "depends on the policy", whatever the
+    mean; three policies get no IQM or P(improvement) and the report says p >= 0.25 is all they can give."""
+    rows = {r["claim"]: r for r in ST.seed_level_claims(_policy_sets([-0.5, 0.4, -0.3, 0.5, -0.45]))}
+    assert rows["gcsm"]["verdict"] == "depends on the policy" and rows["gcsm"]["pi_low"] < -0.002 < 0.002 < rows["gcsm"]["pi_high"]
+    three = {r["claim"]: r for r in ST.seed_level_claims(_policy_sets([-0.5, -0.3, -0.4]))}
+    assert "iqm" not in three["gcsm"] and "p_improvement" not in three["gcsm"]
+    assert "no exact test can give p below 0.25" in RP.format_seed_level(list(three.values()))
+    with pytest.raises(ValueError, match="need >= 2 policy sets"):
+        ST.seed_level_claims(_policy_sets([-0.5]))
+
+
+@pytest.mark.parametrize("prediction, p, low, word", [
+    ((-0.5, 0.5), 0.001, -0.3, "depends on the policy"),   # a new policy may go either way: first
+    ((-0.5, -0.1), 0.001, -0.3, "reproduced"),
+    ((-0.5, 0.0015), 0.001, -0.3, "reproduced"),           # the opposite side, but within the smallest effect
+    ((0.1, 0.5), 0.001, 0.2, "contradicted"),
+    ((-0.0015, 0.01), 0.5, -0.001, "not detected"),
+    ((-0.1, 0.001), 0.5, -0.3, "inconclusive"),
+])
+def test_every_branch_of_the_policy_level_verdict(prediction, p, low, word):
+    effect = 0.3 if word == "contradicted" else -0.2 if p < 0.05 else (low + 0.001) / 2
+    assert ST.classify(effect, low, low + 0.4, p, -0.002, prediction=prediction) == word
+    assert ST.depends_on_policy(-0.002, 0.002, -0.002) and not ST.depends_on_policy(-0.0019, 0.5, -0.002)
 
 
 def test_pooled_verdicts_say_when_the_pose_or_the_payload_carries_the_claim():
@@ -238,7 +272,7 @@ def test_pooled_verdicts_say_when_the_pose_or_the_payload_carries_the_claim():
     def study():
         return {"gcsm": {c: rng.normal(v, 0.02, 15) for c, v in level.items()}}
 
-    rows = {r["claim"]: r for r in RP.seed_level_claims({f"s{k}": study() for k in range(3)}, n_boot=500)}
+    rows = {r["claim"]: r for r in ST.seed_level_claims({f"s{k}": study() for k in range(5)})}
     assert rows["gcsm"]["verdict"] == "reproduced but explained by the pose"
     assert rows["gcsm"]["tests"]["balancer main effect"]["p_holm"] > 0.05
     assert rows["gcsm_baseline"]["verdict"] == "reproduced but explained by the payload"
@@ -314,3 +348,28 @@ def test_the_study_runs_on_each_policy_set(tmp_path, monkeypatch):
         RP.reproduce_policy_sets(cfg, {"x": tmp_path / "nothing"}, tmp_path / "r2", tmp_path / "f2")
     with pytest.raises(ValueError, match="names must differ"):
         RP.ReproduceCommand(policy_sets=("x/a", "y/a")).validated()
+
+
+def test_the_shipped_results_table_regenerates_from_the_shipped_files(tmp_path):
+    """figures/results.md follows, to the character, from data/results/*.npz (reproduce --reuse with the
+    shipped run's options), and results.csv to 1e-9: a refactor of the study, the statistics or the
+    writer that changed a shipped number fails here."""
+    import csv
+
+    from husls_lib import paths as P
+
+    recorded = RP.recorded_digests(P.FIGURES_DIR / "results.md")
+    out = tmp_path / "results"
+    out.mkdir()
+    for name in recorded:  # the shipped inputs, linked (not copied) into a scratch folder
+        (out / name).symlink_to(P.RESULTS_DIR / name)
+    controllers = tuple(sorted(n[len("neutral_balanced_"):-4] for n in recorded if n.startswith("neutral_balanced_")
+                               and not n.endswith("kg.npz")))
+    RP.reproduce(RP.ReproduceConfig(seeds=30, duration=10.0, controllers=controllers), out, tmp_path / "figures",
+                 reuse=True, progress=False)
+    assert (tmp_path / "figures" / "results.md").read_text() == (P.FIGURES_DIR / "results.md").read_text()
+    rows = [list(csv.reader((d / "results.csv").open())) for d in (tmp_path / "figures", P.FIGURES_DIR)]
+    assert len(rows[0]) == len(rows[1]) and rows[0][0] == rows[1][0]
+    for new, old in zip(rows[0][1:], rows[1][1:]):
+        assert new[:3] == old[:3]
+        np.testing.assert_allclose(np.array(new[3:], float), np.array(old[3:], float), rtol=1e-9, equal_nan=True)

@@ -18,6 +18,7 @@ from husls_lib import paths as P
 from husls_lib import policy_files as PF
 from husls_lib import scenarios as S
 from husls_lib import ship as SH
+from husls_lib import study as ST
 from husls_lib import writes as W
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -96,7 +97,7 @@ def test_reuse_refuses_a_file_of_another_cell(tmp_path):
 def _study_files():
     from husls_lib import reproduce as RP
 
-    return [f"{c}.npz" for c in S.SCENARIOS] + [RP.mass_file(c, m) for m in RP.MASS_LEVELS for c in RP.MASS_CELLS]
+    return [f"{c}.npz" for c in S.SCENARIOS] + [RP.mass_file(c, m) for m in ST.MASS_LEVELS for c in ST.MASS_CELLS]
 
 
 STUDY_FILES = _study_files()  # every file of the shipped study (the cells and the mass cells)

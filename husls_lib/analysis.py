@@ -1,0 +1,353 @@
+"""Every statistic of the study, pure numpy / scipy, tested on known answers.
+
+* per cell: median with a percentile-bootstrap CI;
+* between two cells (trials paired by seed): the Hodges-Lehmann effect with its exact
+  signed-rank CI, the Wilcoxon signed-rank test, Mann-Whitney U where seeds differ; Holm over a
+  family; pairs needed by power;
+* over trained policies (the unit of replication): each policy's effect, the two-level
+  bootstrap (a description), IQM, P(improvement), agreement of signs; and the inference
+  (:func:`random_effects`): a random-effects estimate with the Hartung-Knapp-Sidik-Jonkman CI
+  (t, k - 1 df), tau, I^2, the prediction interval for a new policy and the exact sign-flip p.
+
+Small, numpy and scipy only (the archived ``rliable`` package pulls pandas, seaborn and arch for a few of these).
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from scipy import stats
+
+
+# ------------------------------------------------------------------ per cell, two cells --
+@dataclasses.dataclass(frozen=True)
+class Summary:
+    """Median and bootstrap CI of one metric across seeds/cycles."""
+
+    n: int
+    median: float
+    mean: float
+    ci_low: float
+    ci_high: float
+
+
+def bootstrap_median_ci(x, level: float = 0.95, n_boot: int = 10_000, seed: int = 0) -> Summary:
+    """Median with a percentile-bootstrap CI (``level``) from ``n_boot`` resamples."""
+    x = np.asarray(x, float)
+    x = x[np.isfinite(x)]
+    if len(x) == 0:
+        raise ValueError("no finite samples")
+    if not 0 < level < 1:
+        raise ValueError(f"level {level!r} must be in (0, 1)")
+    rng = np.random.default_rng(seed)
+    meds = np.median(rng.choice(x, size=(n_boot, len(x)), replace=True), axis=1)
+    lo, hi = np.quantile(meds, [(1 - level) / 2, 1 - (1 - level) / 2])
+    return Summary(len(x), float(np.median(x)), float(np.mean(x)), float(lo), float(hi))
+
+
+def wilcoxon_paired(a, b) -> tuple[float, float, int]:
+    """Two-sided Wilcoxon signed-rank test of paired samples (same seeds): (statistic,
+    p-value, pairs used); pairs with a NaN are dropped. p = 1 when every difference is 0."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if a.shape != b.shape:
+        raise ValueError(f"paired samples need equal shapes, got {a.shape} and {b.shape}")
+    ok = np.isfinite(a) & np.isfinite(b)
+    a, b = a[ok], b[ok]
+    if len(a) < 2:
+        raise ValueError(f"need >= 2 finite pairs, got {len(a)}")
+    if np.all(a == b):
+        return 0.0, 1.0, len(a)
+    res = stats.wilcoxon(a, b, alternative="two-sided")
+    return float(res.statistic), float(res.pvalue), len(a)
+
+
+def mann_whitney(a, b) -> tuple[float, float]:
+    """Two-sided Mann-Whitney U test: (U statistic of ``a``, p-value)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if len(a) < 1 or len(b) < 1:
+        raise ValueError("both samples need at least one value")
+    res = stats.mannwhitneyu(a, b, alternative="two-sided")
+    return float(res.statistic), float(res.pvalue)
+
+
+def signed_rank_null(n: int) -> np.ndarray:
+    """(n(n+1)/2 + 1,) exact null distribution of the Wilcoxon signed-rank statistic T+ for n
+    pairs without ties: P(T+ = t), by counting the subsets of ranks {1..n} that sum to t."""
+    if n < 1:
+        raise ValueError(f"n {n!r} must be >= 1")
+    counts = np.zeros(n * (n + 1) // 2 + 1)
+    counts[0] = 1.0
+    for r in range(1, n + 1):
+        counts[r:] = counts[r:] + counts[:-r].copy()
+    return counts / 2.0 ** n
+
+
+def hodges_lehmann_paired(a, b, level: float = 0.95) -> tuple[float, float, float, int]:
+    """Paired effect of ``a`` over ``b`` (same seeds): (estimate, CI low, CI high, pairs). The
+    Hodges-Lehmann estimate is the median of the Walsh averages (d_i + d_j)/2, i <= j, of the
+    differences d = a - b; the CI is the exact distribution-free one that inverts the signed-rank
+    test (Hollander & Wolfe): [W_(C+1), W_(M-C)] of the M sorted Walsh averages, C the largest
+    count with P(T+ <= C) <= (1 - level)/2. Pairs with a NaN are dropped; ``ValueError`` below
+    2 pairs or when no CI of that level exists (too few pairs: 6 for 95 %)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if a.shape != b.shape:
+        raise ValueError(f"paired samples need equal shapes, got {a.shape} and {b.shape}")
+    d = (a - b)[np.isfinite(a) & np.isfinite(b)]
+    n = len(d)
+    if n < 2:
+        raise ValueError(f"need >= 2 finite pairs, got {n}")
+    i, j = np.triu_indices(n)
+    walsh = np.sort((d[i] + d[j]) / 2.0)
+    cdf = np.cumsum(signed_rank_null(n))
+    c = int(np.searchsorted(cdf, (1.0 - level) / 2.0, side="right"))  # P(T+ <= c - 1) <= alpha/2
+    if c < 1:
+        raise ValueError(f"{n} pairs cannot give a {level:.0%} signed-rank CI")
+    return float(np.median(walsh)), float(walsh[c - 1]), float(walsh[len(walsh) - c]), n
+
+
+def holm(pvalues) -> np.ndarray:
+    """Holm-Bonferroni adjusted p-values (same order as ``pvalues``; NaN stays NaN): the k-th
+    smallest of m is multiplied by (m - k + 1), made monotone, capped at 1."""
+    p = np.asarray(pvalues, float)
+    out = np.full(p.shape, np.nan)
+    ok = np.flatnonzero(np.isfinite(p))
+    if not len(ok):
+        return out
+    order = ok[np.argsort(p[ok], kind="stable")]
+    m = len(order)
+    adj = np.minimum(1.0, np.maximum.accumulate(p[order] * (m - np.arange(m))))
+    out[order] = adj
+    return out
+
+
+def paired_sample_size(sd_diff: float, effect: float, alpha: float = 0.05, power: float = 0.8) -> int:
+    """Pairs a two-sided paired test needs to detect a mean difference ``effect`` given the
+    s.d. of the paired differences ``sd_diff``, with ``power``: the normal approximation
+    n = ((z_(1-alpha/2) + z_power) sd / effect)^2, divided by the Wilcoxon test's asymptotic
+    relative efficiency against the t-test for normal data (3/pi), rounded up."""
+    if not (np.isfinite(sd_diff) and sd_diff >= 0 and np.isfinite(effect) and effect != 0):
+        raise ValueError(f"sd_diff {sd_diff!r} must be >= 0 and effect {effect!r} finite and non-zero")
+    z = stats.norm.ppf(1 - alpha / 2) + stats.norm.ppf(power)
+    return int(np.ceil((z * sd_diff / abs(effect)) ** 2 / (3 / np.pi)))
+
+
+def compare(a, b, seeds_a=None, seeds_b=None, level: float = 0.95) -> dict:
+    """Effect first, then the test, of per-trial values ``a`` against ``b``: paired (same seeds,
+    i.e. start phases) the Hodges-Lehmann estimate of a - b with its exact signed-rank CI and the
+    Wilcoxon signed-rank test; unpaired the difference of medians and Mann-Whitney U. Returns
+    {test, n, median_a, median_b, median_diff, effect, effect_low, effect_high, p}."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    paired = (seeds_a is None or seeds_b is None or np.array_equal(seeds_a, seeds_b)) and a.shape == b.shape
+    out = {"median_a": float(np.nanmedian(a)) if np.isfinite(a).any() else np.nan,
+           "median_b": float(np.nanmedian(b)) if np.isfinite(b).any() else np.nan,
+           "effect": np.nan, "effect_low": np.nan, "effect_high": np.nan}
+    try:
+        if paired:
+            _, p, n = wilcoxon_paired(a, b)
+            ok = np.isfinite(a) & np.isfinite(b)
+            out.update(test="Wilcoxon (paired)", n=n, p=p, median_diff=float(np.median(a[ok] - b[ok])))
+            try:
+                est, lo, hi, _ = hodges_lehmann_paired(a, b, level)
+                out.update(effect=est, effect_low=lo, effect_high=hi)
+            except ValueError:  # too few pairs for a CI of this level
+                pass
+        else:
+            fa, fb = a[np.isfinite(a)], b[np.isfinite(b)]
+            _, p = mann_whitney(fa, fb)
+            out.update(test="Mann-Whitney", n=min(len(fa), len(fb)), p=p,
+                       median_diff=out["median_a"] - out["median_b"], effect=out["median_a"] - out["median_b"])
+    except ValueError:
+        out.update(test="too few trials", n=0, p=np.nan, median_diff=np.nan)
+    return out
+
+
+# ---------------------------------------------------------------- over policies --
+ESTIMATORS = ("hodges_lehmann", "median", "mean")
+
+
+def _policy_effect(d: np.ndarray, how: str) -> float:
+    """One policy's effect of paired differences ``d`` (n,)."""
+    if how == "mean":
+        return float(d.mean())
+    if how == "median":
+        return float(np.median(d))
+    i, j = np.triu_indices(len(d))  # Walsh averages (d_i + d_j) / 2, i <= j
+    return float(np.median((d[i] + d[j]) / 2.0))
+
+
+def _check(per_policy) -> list[np.ndarray]:
+    arrays = [np.asarray(d, float) for d in per_policy]
+    if not arrays:
+        raise ValueError("need the paired differences of at least one policy")
+    for k, d in enumerate(arrays):
+        if d.ndim != 1 or len(d) < 1 or not np.isfinite(d).all():
+            raise ValueError(f"policy {k}: differences must be a finite 1-D array with >= 1 value, got {d.shape}")
+    return arrays
+
+
+def policy_effects(per_policy, how: str = "hodges_lehmann") -> np.ndarray:
+    """Each policy's effect (P,) of its paired differences (``how`` in :data:`ESTIMATORS`)."""
+    if how not in ESTIMATORS:
+        raise ValueError(f"unknown estimator {how!r}; allowed: {list(ESTIMATORS)}")
+    return np.array([_policy_effect(d, how) for d in _check(per_policy)])
+
+
+def hierarchical_bootstrap(per_policy, how: str = "hodges_lehmann", level: float = 0.95, n_boot: int = 2000,
+                           seed: int = 0) -> dict:
+    """Pooled effect (mean over policies of :func:`policy_effects`) with a two-level bootstrap CI:
+    each replicate draws ``P`` policies with replacement, then each drawn policy's trials with
+    replacement, and recomputes the pooled effect. Returns ``{"effect", "low", "high",
+    "p", "policies", "trials"}`` (units of the differences; ``p``: twice the smaller share of
+    replicates on either side of 0, plus 1 / n_boot). With one policy it is the trial
+    bootstrap alone (say so when you report it)."""
+    arrays = _check(per_policy)
+    if not 0 < level < 1:
+        raise ValueError(f"level {level!r} must be in (0, 1)")
+    if int(n_boot) != n_boot or n_boot < 100:
+        raise ValueError(f"n_boot {n_boot!r} must be an integer >= 100")
+    rng = np.random.default_rng(seed)
+    effect = float(policy_effects(arrays, how).mean())
+    reps = np.empty(int(n_boot))
+    for b in range(int(n_boot)):
+        drawn = rng.integers(len(arrays), size=len(arrays))
+        reps[b] = np.mean([_policy_effect(arrays[k][rng.integers(len(arrays[k]), size=len(arrays[k]))], how)
+                           for k in drawn])
+    lo, hi = np.quantile(reps, [(1 - level) / 2, (1 + level) / 2])
+    # two-sided bootstrap p of "no effect": twice the smaller tail of the replicates at 0
+    p = min(1.0, 2.0 * min((reps <= 0).mean(), (reps >= 0).mean()) + 1.0 / len(reps))
+    return {"effect": effect, "low": float(lo), "high": float(hi), "p": float(p), "policies": len(arrays),
+            "trials": int(sum(len(d) for d in arrays))}
+
+
+def iqm(x) -> float:
+    """Interquartile mean: the mean after trimming 25 % of the values at each end
+    (``scipy.stats.trim_mean(x, 0.25)``, ``rliable``'s IQM; with n values, floor(n / 4) go at each end)."""
+    x = np.asarray(x, float).ravel()
+    if len(x) == 0 or not np.isfinite(x).all():
+        raise ValueError("iqm needs at least one finite value")
+    return float(stats.trim_mean(x, 0.25))
+
+
+def probability_of_improvement(x, y) -> float:
+    """P(X > Y) + P(X = Y) / 2 over all pairs of ``x`` (n,) and ``y`` (m,) (the Mann–Whitney U
+    statistic over n m; 0.5 = no difference). For a metric where larger is better, ``x`` the
+    balancer's per-policy scores and ``y`` off's."""
+    x, y = np.asarray(x, float).ravel(), np.asarray(y, float).ravel()
+    if len(x) == 0 or len(y) == 0:
+        raise ValueError("probability_of_improvement needs at least one value on each side")
+    greater = (x[:, None] > y[None, :]).mean()
+    ties = (x[:, None] == y[None, :]).mean()
+    return float(greater + 0.5 * ties)
+
+
+def agreement(per_policy, how: str = "hodges_lehmann") -> dict:
+    """How many policies' effects share the pooled effect's sign: ``{"agree", "policies", "sign"}``
+    (sign 0: the pooled effect is exactly 0, and only policies at 0 agree)."""
+    eff = policy_effects(per_policy, how)
+    sign = int(np.sign(eff.mean()))
+    return {"agree": int((np.sign(eff) == sign).sum()), "policies": len(eff), "sign": sign}
+
+
+# ------------------------------------------------ inference with the policy as the unit --
+def smallest_sign_flip_p(k: int) -> float:
+    """The smallest two-sided p an exact sign-flip test on ``k`` per-policy effects can give:
+    2 / 2^k (all k effects of one sign; k = 3: 0.25, k = 5: 0.0625, k = 7: 0.0156)."""
+    if int(k) != k or k < 1:
+        raise ValueError(f"k {k!r} must be an integer >= 1")
+    return float(min(1.0, 2.0 ** (1 - int(k))))
+
+
+def sign_flip_p(effects) -> float:
+    """Exact two-sided sign-flip p of "the mean effect is 0" from ``effects`` (k,), one per policy:
+    the share of the 2^k sign patterns whose |mean| is at least the observed |mean| (k <= 20)."""
+    y = np.asarray(effects, float).ravel()
+    if len(y) < 1 or len(y) > 20 or not np.isfinite(y).all():
+        raise ValueError(f"sign_flip_p needs 1-20 finite effects, got {len(y)}")
+    signs = 1.0 - 2.0 * ((np.arange(2 ** len(y))[:, None] >> np.arange(len(y))) & 1)
+    stat = np.abs(signs @ y)
+    return float(np.mean(stat >= abs(y.sum()) * (1 - 1e-12)))
+
+
+def random_effects(effects, variances, level: float = 0.95) -> dict:
+    """Random-effects estimate of the mean effect over trained policies, Eq. y_i = mu + u_i + e_i,
+    u_i ~ N(0, tau^2) the policy-to-policy spread, e_i ~ N(0, v_i) the policy's own trial noise.
+
+    ``effects`` (k,): each policy's effect; ``variances`` (k,): its squared standard error.
+    tau^2 by DerSimonian-Laird; the CI by Hartung-Knapp-Sidik-Jonkman: mu +- t_(k-1) sqrt(q / sum w),
+    w_i = 1 / (v_i + tau^2), q = max(1, sum w_i (y_i - mu)^2 / (k - 1)) (the ad hoc correction:
+    never narrower than the fixed-tau interval); p from the same t; the prediction interval for a
+    new policy of the same recipe mu +- t_(k-2) sqrt(tau^2 + se^2) (Higgins et al. 2009; k >= 3).
+    Returns {effect, effect_low, effect_high, p, se, df, tau, tau2, i2, q_cochran, pi_low, pi_high,
+    p_sign_flip, smallest_p_sign_flip, policies} (units of the effects; i2 in [0, 1])."""
+    y, v = np.asarray(effects, float).ravel(), np.asarray(variances, float).ravel()
+    k = len(y)
+    if k < 2 or v.shape != y.shape or not (np.isfinite(y).all() and np.isfinite(v).all()) or (v < 0).any():
+        raise ValueError(f"random_effects needs >= 2 finite effects and as many finite variances >= 0, "
+                         f"got {k} effects and {len(v)} variances")
+    if not 0 < level < 1:
+        raise ValueError(f"level {level!r} must be in (0, 1)")
+    v = np.maximum(v, 1e-12 * max(1.0, float(np.max(np.abs(y))) ** 2))  # a zero-variance policy: tiny, not 0
+    w0 = 1.0 / v
+    mu0 = float(np.sum(w0 * y) / np.sum(w0))
+    q_c = float(np.sum(w0 * (y - mu0) ** 2))  # Cochran's Q
+    denom = float(np.sum(w0) - np.sum(w0 ** 2) / np.sum(w0))
+    tau2 = max(0.0, (q_c - (k - 1)) / denom) if denom > 0 else 0.0  # DerSimonian-Laird
+    w = 1.0 / (v + tau2)
+    mu = float(np.sum(w * y) / np.sum(w))
+    q = max(1.0, float(np.sum(w * (y - mu) ** 2)) / (k - 1))
+    se = float(np.sqrt(q / np.sum(w)))
+    t = stats.t.ppf(0.5 + level / 2, k - 1)
+    p = float(2 * stats.t.sf(abs(mu) / se, k - 1)) if se > 0 else (0.0 if mu != 0 else 1.0)
+    if k >= 3:
+        half = stats.t.ppf(0.5 + level / 2, k - 2) * np.sqrt(tau2 + se ** 2)
+        pi = (mu - half, mu + half)
+    else:
+        pi = (np.nan, np.nan)
+    return {"effect": mu, "effect_low": float(mu - t * se), "effect_high": float(mu + t * se), "p": p, "se": se, "df": k - 1,
+            "tau": float(np.sqrt(tau2)), "tau2": tau2, "i2": max(0.0, (q_c - (k - 1)) / q_c) if q_c > 0 else 0.0,
+            "q_cochran": q_c, "pi_low": float(pi[0]), "pi_high": float(pi[1]), "p_sign_flip": sign_flip_p(y),
+            "smallest_p_sign_flip": smallest_sign_flip_p(k), "policies": k}
+
+
+def policy_effect_ci(d, level: float = 0.95) -> dict:
+    """One policy's paired differences ``d`` (n,) -> its Hodges-Lehmann effect with the exact
+    signed-rank CI and the variance that CI implies, ((high - low) / (2 z))^2, for
+    :func:`random_effects`: {effect, low, high, variance, n}. Below the pairs that CI needs (6 for
+    95 %, a quick look), low / high are NaN and the variance is that of the mean, var(d) / n."""
+    d = np.asarray(d, float)
+    d = d[np.isfinite(d)]
+    if len(d) < 1:
+        raise ValueError("policy_effect_ci needs at least one finite difference")
+    try:
+        est, lo, hi, n = hodges_lehmann_paired(d, np.zeros_like(d), level)
+    except ValueError:  # too few pairs for the exact CI
+        i, j = np.triu_indices(len(d))
+        est, n = float(np.median((d[i] + d[j]) / 2.0)), len(d)
+        return {"effect": est, "low": np.nan, "high": np.nan, "n": n,
+                "variance": float(np.var(d, ddof=1) / n) if n > 1 else 0.0}
+    z = stats.norm.ppf(0.5 + level / 2)
+    return {"effect": est, "low": lo, "high": hi, "variance": ((hi - lo) / (2 * z)) ** 2, "n": n}
+
+
+def policies_needed(sd: float, effect: float, alpha: float = 0.05, power: float = 0.8, cap: int = 10_000) -> int | None:
+    """Policies a one-sample t test on per-policy effects needs to detect a mean ``effect`` with
+    ``power`` at two-sided ``alpha`` when the per-policy effects spread with s.d. ``sd``
+    (sqrt(tau^2 + v)): the smallest k >= 2 whose noncentral-t power reaches it (None above ``cap``)."""
+    if not (np.isfinite(sd) and sd >= 0 and np.isfinite(effect) and effect != 0):
+        raise ValueError(f"sd {sd!r} must be >= 0 and effect {effect!r} finite and non-zero")
+    if sd == 0:
+        return 2
+    def reach(k):
+        df = k - 1
+        crit = stats.t.ppf(1 - alpha / 2, df)
+        nc = abs(effect) / sd * np.sqrt(k)
+        return stats.nct.sf(crit, df, nc) + stats.nct.cdf(-crit, df, nc) >= power
+    lo, hi = 2, 2
+    while not reach(hi):
+        if hi >= cap:
+            return None
+        lo, hi = hi, min(cap, hi * 2)
+    while lo < hi:  # the smallest k in (lo, hi] that reaches the power
+        mid = (lo + hi) // 2
+        lo, hi = (mid + 1, hi) if not reach(mid) else (lo, mid)
+    return int(hi)

@@ -1,0 +1,164 @@
+"""husls_lib.analysis: the statistics on known answers (two cells; over policies: effects, the two-level
+bootstrap, IQM, P(improvement), agreement, the random-effects inference)."""
+import numpy as np
+import pytest
+from scipy import stats
+
+from husls_lib import analysis as A
+
+
+def test_one_policy_effect_is_the_studys_hodges_lehmann():
+    rng = np.random.default_rng(0)
+    a, b = rng.normal(1.0, 1.0, 30), rng.normal(0.0, 1.0, 30)
+    assert A.policy_effects([a - b])[0] == pytest.approx(A.hodges_lehmann_paired(a, b)[0])
+    assert A.policy_effects([a - b], "median")[0] == pytest.approx(np.median(a - b))
+
+
+def test_the_hierarchical_ci_sees_policy_to_policy_variance():
+    """Same trial noise; policies that disagree widen the CI beyond the trial-only one, and the
+    CI covers the pooled effect."""
+    rng = np.random.default_rng(1)
+    alike = [rng.normal(1.0, 1.0, 30) for _ in range(5)]
+    spread = [rng.normal(mu, 1.0, 30) for mu in (-1.0, 0.0, 1.0, 2.0, 3.0)]
+    a, s = A.hierarchical_bootstrap(alike, n_boot=500), A.hierarchical_bootstrap(spread, n_boot=500)
+    assert a["low"] < a["effect"] < a["high"] and s["low"] < s["effect"] < s["high"]
+    assert (s["high"] - s["low"]) > 2 * (a["high"] - a["low"])
+    assert a["policies"] == 5 and a["trials"] == 150
+    assert a["p"] < 0.01 and A.hierarchical_bootstrap([rng.normal(0, 1, 30) for _ in range(5)], n_boot=500)["p"] > 0.05
+    assert A.hierarchical_bootstrap(alike, n_boot=500, seed=3) == A.hierarchical_bootstrap(alike, n_boot=500, seed=3)
+    with pytest.raises(ValueError, match="policy 1"):
+        A.hierarchical_bootstrap([np.ones(3), np.array([1.0, np.nan])])
+    with pytest.raises(ValueError, match="unknown estimator"):
+        A.policy_effects([np.ones(3)], "mode")
+
+
+def test_iqm_is_the_mean_of_the_middle_half():
+    assert A.iqm([1, 2, 3, 4]) == pytest.approx(2.5) and A.iqm([0, 0, 1, 100]) == pytest.approx(0.5)
+    assert A.iqm([1, 2, 3, 4, 5, 6, 7, 1000]) == pytest.approx(4.5)  # the outlier is trimmed
+    assert A.iqm([5.0]) == 5.0
+    with pytest.raises(ValueError):
+        A.iqm([])
+
+
+def test_probability_of_improvement_and_agreement():
+    assert A.probability_of_improvement([2, 3], [0, 1]) == 1.0
+    assert A.probability_of_improvement([1, 1], [1, 1]) == 0.5
+    rng = np.random.default_rng(4)
+    x, y = rng.normal(size=8), rng.normal(size=9)
+    u = stats.mannwhitneyu(x, y).statistic
+    assert A.probability_of_improvement(x, y) == pytest.approx(u / (8 * 9))
+    agree = A.agreement([np.full(5, 1.0), np.full(5, 2.0), np.full(5, -0.5)])
+    assert agree == {"agree": 2, "policies": 3, "sign": 1}
+
+
+def test_statistics_helpers():
+    x = np.arange(1.0, 22.0)  # median 11
+    s = A.bootstrap_median_ci(x, seed=1)
+    assert s.median == 11.0 and s.mean == 11.0 and s.n == 21
+    assert s.ci_low < 11.0 < s.ci_high and s.ci_low >= 6 and s.ci_high <= 16
+    u, p = A.mann_whitney([1, 2, 3, 4], [5, 6, 7, 8])
+    assert u == 0.0 and p == pytest.approx(stats.mannwhitneyu([1, 2, 3, 4], [5, 6, 7, 8]).pvalue)
+    assert p < 0.05
+    with pytest.raises(ValueError, match="no finite samples"):
+        A.bootstrap_median_ci([np.nan])
+
+
+def test_hodges_lehmann_ci_inverts_the_signed_rank_test():
+    from scipy import stats
+
+    d = np.arange(1.0, 11.0)
+    est, lo, hi, n = A.hodges_lehmann_paired(d, np.zeros(10))
+    i, j = np.triu_indices(10)
+    walsh = np.sort((d[i] + d[j]) / 2)
+    assert n == 10 and est == np.median(walsh) and (lo, hi) == (walsh[8], walsh[46])  # C = 8 for n = 10
+    rng = np.random.default_rng(0)
+    for _ in range(40):  # the CI excludes 0 exactly when the exact two-sided test rejects at 5 %
+        a, b = rng.normal(0.5, 1, 10), rng.normal(0, 1, 10)
+        est, lo, hi, _ = A.hodges_lehmann_paired(a, b)
+        p = stats.wilcoxon(a, b, method="exact").pvalue
+        assert (lo > 0 or hi < 0) == (p < 0.05) and lo <= est <= hi
+    assert np.isclose(A.signed_rank_null(10).sum(), 1) and np.isclose(np.cumsum(A.signed_rank_null(10))[8], 25 / 1024)
+    with pytest.raises(ValueError, match="cannot give a 95% signed-rank CI"):
+        A.hodges_lehmann_paired([1.0, 2, 3], [0.0, 0, 0])
+
+
+def test_holm_and_sample_size():
+    np.testing.assert_allclose(A.holm([0.01, 0.04, 0.03, np.nan, 0.2]), [0.04, 0.09, 0.09, np.nan, 0.2])
+    assert A.holm([0.5])[0] == 0.5 and np.isnan(A.holm([np.nan])).all()
+    assert A.paired_sample_size(1.0, 1.0) == 9 and A.paired_sample_size(1.0, 0.5) > 30
+    with pytest.raises(ValueError, match="effect 0"):
+        A.paired_sample_size(1.0, 0)
+
+
+def test_random_effects_with_equal_variances_is_the_one_sample_t_test():
+    """Equal within-policy variances below the spread: DerSimonian-Laird + Hartung-Knapp reduce to the
+    one-sample t test on the per-policy effects (estimate, CI, p), and the prediction interval is
+    mu +- t_(k-2) sqrt(tau^2 + se^2)."""
+    y = np.array([-3.0, -1.0, -2.5, 0.5, -1.5])
+    r = A.random_effects(y, np.full(5, 0.01))
+    t = stats.ttest_1samp(y, 0.0)
+    lo, hi = t.confidence_interval(0.95)
+    assert r["effect"] == pytest.approx(y.mean()) and r["p"] == pytest.approx(t.pvalue)
+    assert (r["effect_low"], r["effect_high"]) == pytest.approx((lo, hi)) and r["df"] == 4
+    assert r["tau2"] == pytest.approx(y.var(ddof=1) - 0.01)
+    half = stats.t.ppf(0.975, 3) * np.sqrt(r["tau2"] + r["se"] ** 2)
+    assert (r["pi_low"], r["pi_high"]) == pytest.approx((y.mean() - half, y.mean() + half))
+    assert 0.99 < r["i2"] <= 1 and r["smallest_p_sign_flip"] == 1 / 16
+
+
+def test_random_effects_without_spread_has_no_tau_and_no_narrower_ci_than_the_trials_give():
+    r = A.random_effects([2.0, 2.0, 2.0], [1.0, 1.0, 1.0])
+    assert r["tau"] == 0 and r["i2"] == 0 and r["effect"] == 2.0
+    assert r["se"] == pytest.approx(np.sqrt(1 / 3))  # q = max(1, 0): the trial-level s.e.
+    two = A.random_effects([1.0, 3.0], [0.1, 0.1])
+    assert np.isnan(two["pi_low"]) and two["df"] == 1
+    with pytest.raises(ValueError, match=">= 2 finite effects"):
+        A.random_effects([1.0], [1.0])
+    with pytest.raises(ValueError, match="level"):
+        A.random_effects([1.0, 2.0], [1.0, 1.0], level=1.5)
+
+
+def test_the_seed_level_ci_covers_at_k_5():
+    """Simulated policies (true mean 1, policy s.d. 2, trial variances 0.5-2): the 95 % Hartung-Knapp CI
+    covers the mean in >= 93 % of 2000 studies of k = 5 policies (0.96; the old two-level bootstrap over
+    3 policies: 0.73). The prediction interval covers a new policy's true effect in 92 %: a little below
+    its nominal 95 % at k = 5 with this much spread, as Partlett & Riley (2017) report; >= 90 % here."""
+    rng = np.random.default_rng(0)
+    ci = pi = 0
+    for _ in range(2000):
+        v = rng.uniform(0.5, 2.0, 5)
+        y = 1.0 + rng.normal(0, 2.0, 5) + rng.normal(0, np.sqrt(v))
+        r = A.random_effects(y, v)
+        ci += r["effect_low"] <= 1.0 <= r["effect_high"]
+        pi += r["pi_low"] <= 1.0 + rng.normal(0, 2.0) <= r["pi_high"]
+    assert ci / 2000 >= 0.93 and pi / 2000 >= 0.90
+
+
+def test_sign_flip_p_is_exact():
+    assert A.sign_flip_p([1.0, 2.0, 3.0]) == 0.25 and A.smallest_sign_flip_p(3) == 0.25
+    assert A.sign_flip_p([1.0, 2.0, 3.0, 4.0, 5.0]) == pytest.approx(2 / 32)
+    assert A.sign_flip_p([1.0, -1.0]) == 1.0
+    # [3, 1, -1]: |sum| = 3 is reached by (3,1,-1), (3,-1,1), (3,1,1) = 5 and their negatives: 6 of 8
+    assert A.sign_flip_p([3.0, 1.0, -1.0]) == pytest.approx(6 / 8)
+    with pytest.raises(ValueError, match="1-20 finite"):
+        A.sign_flip_p([])
+
+
+def test_policies_needed_matches_the_t_test_tables():
+    """One-sample t, two-sided 5 %, 80 % power: d = 1 needs 10, d = 0.5 needs 34 (Cohen's tables)."""
+    assert A.policies_needed(1.0, 1.0) == 10 and A.policies_needed(2.0, -1.0) == 34
+    assert A.policies_needed(1.0, 1e-4, cap=100) is None and A.policies_needed(0.0, 1.0) == 2
+    with pytest.raises(ValueError, match="non-zero"):
+        A.policies_needed(1.0, 0.0)
+
+
+def test_a_policys_effect_ci_is_the_exact_hodges_lehmann_one():
+    d = np.arange(-3.0, 9.0)
+    r = A.policy_effect_ci(d)
+    est, lo, hi, n = A.hodges_lehmann_paired(d, np.zeros_like(d))
+    assert (r["effect"], r["low"], r["high"], r["n"]) == (est, lo, hi, n)
+    assert r["variance"] == pytest.approx(((hi - lo) / (2 * 1.959964)) ** 2)
+    few = A.policy_effect_ci([1.0, 3.0, np.nan])  # a quick look: no exact CI of 2 pairs
+    assert few["n"] == 2 and np.isnan(few["low"]) and few["variance"] == pytest.approx(2.0 / 2)
+    with pytest.raises(ValueError, match="at least one finite"):
+        A.policy_effect_ci([np.nan])

@@ -61,7 +61,8 @@ def training_curves(logs: dict, boundaries=(), title: str = "", path=None):
 
 
 def save(fig, path) -> list[Path]:
-    """Save ``fig`` as PNG and PDF (``path`` without or with either suffix)."""
+    """Save ``fig`` as PNG and PDF (``path`` without or with either suffix); the PDF carries no
+    creation date, so the same figure gives the same bytes."""
     from husls_lib.writes import atomic_path
 
     path = Path(path)
@@ -69,7 +70,8 @@ def save(fig, path) -> list[Path]:
     out = [path.with_name(path.name + ".png"), path.with_name(path.name + ".pdf")]
     for p in out:
         with atomic_path(p) as tmp:  # a killed run leaves the old figure, not a 0-byte one
-            fig.savefig(tmp, dpi=150, bbox_inches="tight", format=p.suffix[1:])
+            meta = {"CreationDate": None} if p.suffix == ".pdf" else None
+            fig.savefig(tmp, dpi=150, bbox_inches="tight", format=p.suffix[1:], metadata=meta)
     return out
 
 

@@ -84,11 +84,16 @@ def com_cos_distance(com_xy: np.ndarray, cos_xy: np.ndarray) -> np.ndarray:
 
 @dataclasses.dataclass(frozen=True)
 class CycleConfig:
-    """Gait-cycle segmentation of D(t). D jumps when the CoS switches feet, so peaks are
-    found on a low-pass-filtered copy; minima are taken on the raw signal."""
+    """Gait-cycle segmentation of D(t), pinned to the thesis (§3.3, Eq. gcsm): "each gait cycle
+    (from one peak of CoM-CoS distance to the next)", GCSM_i the minimum between the i-th peak and
+    the next: every peak of D bounds a cycle. ``min_period`` is the peak detector's guard against
+    double counting one peak, not a cycle length (the unladen policy's peaks come 0.24 s and 0.56 s
+    apart in turn). D jumps when the CoS switches feet, so peaks are found on a low-pass-filtered
+    copy; minima are taken on the raw signal. The study reports, as a sensitivity row, cycles at
+    least one reference step apart (:data:`husls_lib.study.GCSM_SENSITIVITY`)."""
 
     cutoff_hz: float = 6.0           # Butterworth low-pass (4th order, zero phase) for peak finding
-    min_period: float = 0.25         # s, least time between two peaks (about half a step)
+    min_period: float = 0.25         # s, least time between two detected peaks (one peak, not two)
     prominence: float = 0.01         # m, least peak prominence on the filtered D
 
 
@@ -252,6 +257,19 @@ def scenario_gcsm(result: dict, dt: float, cfg: CycleConfig = CycleConfig()) -> 
     trial are not independent: test on :func:`scenario_gcsm_per_trial`)."""
     out = [trial_gcsm(result, s, dt, cfg) for s in range(len(result["valid"]))]
     return np.concatenate(out) if out else np.zeros(0)
+
+
+def cycles_per_touchdown(result: dict, dt: float, cfg: CycleConfig = CycleConfig(), threshold: float = 0.05) -> np.ndarray:
+    """(trials,) GCSM cycles of each trial per touchdown of either foot (contact from the vertical
+    GRFs above ``threshold`` body weights; NaN without a touchdown): 1 is one cycle per step."""
+    bw = float(np.asarray(result["body_weight"], float).ravel()[0])
+    out = []
+    for s in range(len(result["valid"])):
+        contact = foot_contact(np.asarray(result["grf_z"][s], float)[valid_slice(result, s)], bw, threshold)
+        steps = int(np.sum(touchdowns(contact)))
+        cycles = max(0, len(cycle_peaks(trial_d(result, s), dt, cfg)) - 1) if valid_slice(result, s).sum() >= 4 else 0
+        out.append(cycles / steps if steps else np.nan)
+    return np.asarray(out)
 
 
 def scenario_gcsm_per_trial(result: dict, dt: float, cfg: CycleConfig = CycleConfig()) -> np.ndarray:

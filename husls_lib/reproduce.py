@@ -67,7 +67,7 @@ class ReproduceConfig:
     push: bool = False           # also the push-recovery comparison (push.PUSH_PROTOCOL)
     push_seeds: int = 20         # trials per impulse level there (>= 20: what `ship push` takes)
     push_seconds: float = 6.0    # s per push trial
-    controllers: tuple = ()      # arm controllers (balancers.CONTROLLERS) run in the balanced neutral
+    controllers: tuple = ST.STUDY_CONTROLLERS  # arm controllers (balancers.CONTROLLERS) run in the balanced neutral
                                  # cell besides the thesis law, each against the balancer off
 
     def validated(self) -> "ReproduceConfig":
@@ -284,7 +284,7 @@ def format_markdown(tables: dict, note: str = "") -> str:
     if tables.get("controllers"):
         L += _md_section("Each arm controller in unperturbed walking: its balanced neutral cell minus the balancer off",
                          ["Exploratory (outside the claims' family): Hodges-Lehmann effect [95 % CI], paired Wilcoxon;",
-                          "`thesis` is the table's own neutral_balanced (reproduce --controllers adds the others)."],
+                          "`thesis` is the table's own neutral_balanced; the others are study.STUDY_CONTROLLERS (reproduce --controllers)."],
                          ["controller", "metric", "effect on - off [95 % CI]", "n", "median on", "median off", "p"],
                          [[r["controller"], r["metric"], _effect(r), r["n"], _num(r["median_a"]),
                            _num(r["median_b"]), _num(r["p"])] for r in tables["controllers"]])
@@ -306,6 +306,15 @@ def format_markdown(tables: dict, note: str = "") -> str:
                            "—" if r["diff_n_s"] is None else
                            f"{_num(r['diff_n_s'])} [{_num(r['diff_ci_low'])}, {_num(r['diff_ci_high'])}]",
                            r["trials"]] for r in tables["push"]])
+    if tables.get("gcsm_sensitivity"):
+        cells = list(tables["gcsm_sensitivity"][0]["cycles_per_touchdown"])
+        L += _md_section("GCSM's cycle: the pinned definition and a sensitivity row",
+                         ["The thesis (§3.3, Eq. gcsm) bounds each cycle by consecutive peaks of D: every peak counts. The",
+                          "row below cuts cycles at least one reference step apart instead. Effect low - high [95 % CI],",
+                          "paired Wilcoxon p (uncorrected; outside the family); cycles per touchdown: median per trial."],
+                         ["definition", "claim", "effect [95 % CI]", "p"] + [f"cycles / touchdown: {c}" for c in cells],
+                         [[r["definition"], r["claim"], _effect(r), _num(r["p"])]
+                          + [_num(r["cycles_per_touchdown"][c]) for c in cells] for r in tables["gcsm_sensitivity"]])
     L += ["", "## Pooled GRF phase-plane fits and falls", "",
           "| scenario | orientation error (deg) | variance ratio | flight samples dropped | trials fell |",
           "|---|---|---|---|---|"]
@@ -586,8 +595,8 @@ class ReproduceCommand:
     policy_sets: tuple | None = CM.option(None, "instead of data/policies: run the study on each of these folders "
                                           "(each holds baseline/ and curriculum/, an independently trained pair) "
                                           "and write the claims over them (seed_level.md)", path=True)
-    controllers: tuple = CM.option((), "arm controllers run in the balanced neutral cell besides the thesis law "
-                                   "(e.g. momentum qp trim), each against the balancer off", nargs="*")
+    controllers: tuple = CM.option(ST.STUDY_CONTROLLERS, "arm controllers run in the balanced neutral cell besides "
+                                   "the thesis law, each against the balancer off (none: skip)", nargs="*")
 
     def config(self) -> ReproduceConfig:
         return ReproduceConfig(seeds=self.seeds, duration=self.duration, masses=tuple(self.masses),

@@ -214,10 +214,26 @@ def ship_bundle(bundle_dir, policy_dir) -> Path:
     return swap_folder({BU.NPZ: bundle_dir / BU.NPZ, BU.META: bundle_dir / BU.META}, Path(policy_dir) / "bundle")
 
 
+def dropped_content(shipped_md, new_md) -> list[str]:
+    """The sections (``## `` headings) and input files of the shipped ``results.md`` that a new one
+    lacks ([] when nothing is shipped yet): publishing must never remove content."""
+    import re
+
+    from husls_lib import reproduce as R
+
+    if not Path(shipped_md).is_file():
+        return []
+    heads = lambda f: re.findall(r"^## (.+)$", Path(f).read_text(), re.M)  # noqa: E731
+    new_heads, new_inputs = set(heads(new_md)), set(R.recorded_digests(new_md))
+    return ([f"section {h!r}" for h in heads(shipped_md) if h not in new_heads]
+            + [f"input {n}" for n in R.recorded_digests(shipped_md) if n not in new_inputs])
+
+
 def ship_results(results_dir, figures_dir) -> list[Path]:
     """Every study cell's ``<cell>.npz`` (self-consistent, one trial setting, full size) ->
     ``data/results``; ``results.md``/``.csv`` (whose recorded input digests match those files)
-    and every results figure -> ``figures/``."""
+    and every results figure -> ``figures/``. Refused when the new table drops a section or an
+    input file of the shipped one (:func:`dropped_content`)."""
     from husls_lib import reproduce as R
     from husls_lib import scenarios as S
 
@@ -247,6 +263,10 @@ def ship_results(results_dir, figures_dir) -> list[Path]:
     if recorded != digests:
         raise ValueError(f"{figures_dir / 'results.md'} was made from other result files than {results_dir} "
                          f"(recorded {recorded}, found {digests})")
+    dropped = dropped_content(P.FIGURES_DIR / "results.md", figures_dir / "results.md")
+    if dropped:
+        raise ValueError(f"{figures_dir / 'results.md'} drops what the shipped table holds: {dropped}; rerun "
+                         "`python -m husls_lib.reproduce` with the options that made it (its input files and sections)")
     figs = {f"{n}.{ext}": figures_dir / f"{n}.{ext}" for n in R.FIGURE_NAMES for ext in ("png", "pdf")}
     figs.update({n: figures_dir / n for n in ("results.md", "results.csv")})
     if (figures_dir / "push_recovery.png").is_file():  # reproduce --push

@@ -64,6 +64,9 @@ MASS_CELLS = ("neutral", "neutral_balanced")
 
 
 MASS_METRICS = ("gcsm", "grf_error", "dtw")
+# The arm controllers the study runs in the balanced neutral cell besides the thesis law (balancers.CONTROLLERS),
+# each against the balancer off on MASS_METRICS: exploratory, outside the claims' family
+STUDY_CONTROLLERS: tuple = ("momentum", "qp", "trim")
 
 
 # claim -> (metric, cell expected lower, cell expected higher, the thesis's words)
@@ -117,6 +120,11 @@ FACTORIAL: dict[str, dict[str, float]] = {
 FACTORIAL_METRICS = ("dtw", "gcsm", "grf_error")  # the metrics of the claims between the thesis cells
 
 
+# GCSM's cycle (metrics.CycleConfig pins the thesis's: every peak of D); the sensitivity row cuts
+# cycles at least one reference step apart (the shipped reference: a 0.8 s gait cycle, 0.4 s a step)
+GCSM_SENSITIVITY: dict[str, M.CycleConfig] = {
+    "cycles >= one reference step (0.4 s) apart": M.CycleConfig(min_period=0.4),
+}
 # IQM and P(improvement) describe a set of policies; below this many they are the range of a few numbers
 MIN_POLICIES_SUMMARY = 5
 VERDICTS = ("reproduced", "reproduced but explained by the pose", "reproduced but explained by the payload",
@@ -326,9 +334,24 @@ def results_tables(results: dict, dt: float = C.CONTROL_DT, alpha: float = 0.05)
     claims, fact, family = verdicts(per, seeds, alpha)
     return {"summaries": cell_summaries(per), "per_trial": per, "contrasts": contrasts,
             "verdicts": claims, "factorial": fact, "power": trials_by_power(per, max(family, 1), alpha),
-            "family_size": family, "pooled_grf": pooled,
+            "family_size": family, "pooled_grf": pooled, "gcsm_sensitivity": gcsm_sensitivity(results, seeds, dt),
             "falls": {c: (int(np.sum(r["fell"])), len(r["fell"])) for c, r in results.items()},
             "thesis_name": thesis_name}
+
+
+def gcsm_sensitivity(results: dict, seeds: dict, dt: float = C.CONTROL_DT) -> list[dict]:
+    """The GCSM claims under the pinned cycle and each of :data:`GCSM_SENSITIVITY`: per definition and
+    claim the effect (Hodges-Lehmann [CI], Wilcoxon p, uncorrected: a sensitivity row, outside the
+    family), and per cell the median cycles per touchdown (1: a cycle per step)."""
+    rows = []
+    for name, cfg in {"pinned (every peak of D; metrics.CycleConfig)": M.CycleConfig(), **GCSM_SENSITIVITY}.items():
+        per = {c: M.scenario_gcsm_per_trial(r, dt, cfg) for c, r in results.items()}
+        steps = {c: float(np.nanmedian(M.cycles_per_touchdown(r, dt, cfg))) for c, r in results.items()}
+        for claim, (metric, low, high, _) in CLAIMS.items():
+            if metric == "gcsm" and low in per and high in per:
+                rows.append({"definition": name, "claim": claim, "cycles_per_touchdown": steps,
+                             **A.compare(per[low], per[high], seeds.get(low), seeds.get(high))})
+    return rows
 
 
 def results_rows(tables: dict) -> list[dict]:

@@ -8,6 +8,7 @@ training by ``python -m husls_lib.train``; each published with ``python -m husls
 this test names every README number that went stale.
 """
 import csv
+import functools
 import json
 import re
 
@@ -85,48 +86,97 @@ def study_quotes() -> list[str]:
     return out
 
 
-def claim_rows() -> list[str]:
-    """The README's claims table, one row per claim of figures/results.md (its verdict, effect
-    [95 % CI] and Holm-corrected p), in the README's units."""
-    rows = []
-    for line in (P.ROOT / "figures" / "results.md").read_text().splitlines():
-        cells = [c.strip() for c in line.strip("|").split("|")]
-        if len(cells) == 7 and cells[1].startswith("**"):
-            words, verdict, effect, smallest, _, p_holm, _ = cells
-            from husls_lib.study import CLAIMS
+@functools.lru_cache(maxsize=1)
+def shipped_tables() -> dict:
+    """The study's tables at full precision, recomputed from data/results/*.npz (the table's cells, the
+    mass cells, the arm-controller cells): quotes are rounded once, from these, never from the
+    4-digit figures/results.md (rounding a rounded number is off by one in the last digit)."""
+    from husls_lib import scenarios as S
 
-            metric = next(m for m, _, _, w in CLAIMS.values() if w == words)
-            fmt, unit = CLAIM_UNITS[metric]
-            scale = 1000.0 if metric == "gcsm" else 1.0
-            est, lo, hi = (float(x) * scale for x in re.findall(r"-?[\d.]+(?:e-?\d+)?", effect))
-            num = lambda x: fmt.format(x).replace("-", MINUS)  # noqa: E731
-            rows.append(f"| {words} | {verdict} | {num(est)} [{num(lo)}, {num(hi)}]{unit} | "
-                        f"{num(float(smallest) * scale)}{unit} | {float(p_holm):.2g} |")
+    def load(name):
+        return S.load_results(P.RESULTS_DIR / name)
+
+    cells = {c: load(f"{c}.npz") for c in S.SCENARIOS}
+    tables = ST.results_tables(cells)
+    tables["mass"] = ST.mass_effects(cells, {m: {c: load(f"{c}_{m:g}kg.npz") for c in ST.MASS_CELLS}
+                                             for m in ST.MASS_LEVELS})
+    tables["controllers"] = ST.controller_effects(cells, {c: load(f"neutral_balanced_{c}.npz")
+                                                          for c in ("momentum", "qp", "trim")})
+    return tables
+
+
+def claim_rows() -> list[str]:
+    """The README's claims table, one row per claim (its verdict, effect [95 % CI] and Holm-corrected
+    p), in the README's units, from the full-precision tables."""
+    rows = []
+    for v in shipped_tables()["verdicts"]:
+        fmt, unit = CLAIM_UNITS[ST.CLAIMS[v["claim"]][0]]
+        scale = 1000.0 if ST.CLAIMS[v["claim"]][0] == "gcsm" else 1.0
+        num = lambda x: fmt.format(x * scale).replace("-", MINUS)  # noqa: E731
+        rows.append(f"| {v['thesis']} | **{v['verdict']}** | {num(v['effect'])} [{num(v['effect_low'])}, "
+                    f"{num(v['effect_high'])}]{unit} | {num(v['smallest_effect'])}{unit} | {v['p_holm']:.2g} |")
     assert len(rows) == 5, rows
-    fact = {}
-    for line in (P.ROOT / "figures" / "results.md").read_text().splitlines():
-        cells = [c.strip() for c in line.strip("|").split("|")]
-        if len(cells) == 6 and cells[0] == "gcsm" and cells[1].startswith("balancer main effect"):
-            fact = dict(zip(("est", "lo", "hi"), (-1000 * float(x) for x in re.findall(r"-?[\d.]+(?:e-?\d+)?", cells[2]))))
-    rows.append(f"lowers the\nGCSM by {fact['est']:.1f} mm [{fact['hi']:.1f}, {fact['lo']:.1f}] at both poses")
+    fact = next(f for f in shipped_tables()["factorial"]
+                if f["metric"] == "gcsm" and f["contrast"].startswith("balancer main effect"))
+    rows.append(f"lowers the\nGCSM by {-1000 * fact['effect']:.1f} mm [{-1000 * fact['effect_high']:.1f}, "
+                f"{-1000 * fact['effect_low']:.1f}] at both poses")
     return rows
 
 
 def mass_rows() -> list[str]:
-    """The README's payload-mass table: the balancer's effect per SL mass (figures/results.md)."""
-    eff = {}
-    for line in (P.ROOT / "figures" / "results.md").read_text().splitlines():
-        cells = [c.strip() for c in line.strip("|").split("|")]
-        if len(cells) == 7 and cells[1] in ("gcsm", "grf_error", "dtw") and re.fullmatch(r"\d+", cells[0]):
-            scale = 1000.0 if cells[1] == "gcsm" else 1.0
-            eff[(int(cells[0]), cells[1])] = [scale * float(x) for x in re.findall(r"-?[\d.]+(?:e-?\d+)?", cells[2])]
+    """The README's payload-mass table: the balancer's effect per SL mass, full precision."""
+    eff = {(r["mass_kg"], r["metric"]): [(1000.0 if r["metric"] == "gcsm" else 1.0) * r[k]
+                                          for k in ("effect", "effect_low", "effect_high")]
+           for r in shipped_tables()["mass"]}
     fmt = lambda v: signed(v, ".1f")  # noqa: E731
     rows = []
     for mass in sorted({m for m, _ in eff}):
         parts = [f"{fmt(e)} [{fmt(lo)}, {fmt(hi)}]{u}" for (e, lo, hi), u in
                  ((eff[(mass, "gcsm")], " mm"), (eff[(mass, "grf_error")], "°"), (eff[(mass, "dtw")], ""))]
-        rows.append(f"| {mass} kg | " + " | ".join(parts) + " |")
+        rows.append(f"| {mass:g} kg | " + " | ".join(parts) + " |")
     assert len(rows) == 3, rows
+    return rows
+
+
+def gcsm_cycle_quotes() -> list[str]:
+    """docs/results.md's paragraph on GCSM's cycle: cycles per touchdown and the GCSM claims' effects
+    under the pinned definition and the step-spaced one, and the baseline's peak spacing."""
+    import numpy as np
+
+    from husls_lib import constants as C
+    from husls_lib import metrics as M
+    from husls_lib import scenarios as S
+
+    rows = shipped_tables()["gcsm_sensitivity"]
+    pinned, step = ([r for r in rows if r["definition"].startswith(k)] for k in ("pinned", "cycles >="))
+    per = [r["cycles_per_touchdown"] for r in (pinned[0], step[0])]
+    laden = [v for c, v in per[0].items() if c != "baseline"]
+    mm = lambda r: format(1000 * r["effect"], ".1f").replace("-", MINUS)  # noqa: E731
+    base = S.load_results(P.RESULTS_DIR / "baseline.npz")
+    gaps = np.concatenate([np.diff(M.cycle_peaks(M.trial_d(base, s), C.CONTROL_DT)) for s in range(len(base["seeds"]))])
+    short, long = (C.CONTROL_DT * np.percentile(gaps, q) for q in (25, 75))
+    return [f"{min(laden):.2f}–{max(laden):.2f} cycles per touchdown in the laden cells and {per[0]['baseline']:.2f} in the baseline",
+            f"peaks come {short:.2f} s and {long:.2f} s apart in turn",
+            f"({min(per[1].values()):.2f}–{max(per[1].values()):.2f} cycles per touchdown)",
+            f"dynamic vs static {mm(pinned[0])} mm → {mm(step[0])} mm, dynamic vs\nbaseline {mm(pinned[1])} mm → "
+            f"{mm(step[1])} mm"]
+
+
+def controller_rows() -> list[str]:
+    """docs/results.md's table of each arm controller in unperturbed walking (effect on - off
+    [95 % CI]: GCSM in mm, GRF error in deg, DTW), full precision."""
+    labels = {"thesis": "thesis law (g = 0.02)", "momentum": "momentum (k = 5 kg m²)", "qp": "QP (mink)",
+              "trim": "static CoM trim"}
+    digits = {"thesis": (1, 2, 2), "momentum": (1, 2, 1), "qp": (1, 2, 2), "trim": (1, 2, 1)}
+    eff = {(r["controller"], r["metric"]): r for r in shipped_tables()["controllers"]}
+    rows = []
+    for name, label in labels.items():
+        parts = []
+        for metric, d in zip(("gcsm", "grf_error", "dtw"), digits[name]):
+            r, s = eff[(name, metric)], 1000.0 if metric == "gcsm" else 1.0
+            num = lambda x: format(x * s, f".{d}f").replace("-", MINUS)  # noqa: E731
+            parts.append(f"{signed(r['effect'] * s, f'.{d}f')} [{num(r['effect_low'])}, {num(r['effect_high'])}]")
+        rows.append(f"| {label} | " + " | ".join(parts) + " |")
     return rows
 
 
@@ -322,7 +372,8 @@ QUOTES = {  # name -> (files that quote, quotes built from the shipped files)
     "reference": (DOCS, reference_quotes), "study": (DOCS, study_quotes),
     "sweep": (DOCS, sweep_quotes), "torque": (DOCS, torque_quote),
     "confirmation": (DOCS, confirmation_quotes), "distance": (DOCS, distance_quotes),
-    "mass": (DOCS, mass_rows),
+    "mass": (DOCS, mass_rows), "controllers": (DOCS, controller_rows),
+    "gcsm cycle": (DOCS, gcsm_cycle_quotes),
     "walking bar": (DOCS, eval_quotes), "training": (DOCS, training_quotes),
     "envelope": (DOCS, envelope_quotes), "seeds": (DOCS, seed_quotes),
     "policies": (("data/policies/README.md",), policies_readme_quotes),

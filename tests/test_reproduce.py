@@ -352,8 +352,8 @@ def test_the_study_runs_on_each_policy_set(tmp_path, monkeypatch):
 
 def test_the_shipped_results_table_regenerates_from_the_shipped_files(tmp_path):
     """figures/results.md follows, to the character, from data/results/*.npz (reproduce --reuse with the
-    shipped run's options), and results.csv to 1e-9: a refactor of the study, the statistics or the
-    writer that changed a shipped number fails here."""
+    default options: the main job makes every section the shipped table holds), and results.csv to
+    1e-9: a refactor of the study, the statistics or the writer that changed a shipped number fails here."""
     import csv
 
     from husls_lib import paths as P
@@ -363,10 +363,8 @@ def test_the_shipped_results_table_regenerates_from_the_shipped_files(tmp_path):
     out.mkdir()
     for name in recorded:  # the shipped inputs, linked (not copied) into a scratch folder
         (out / name).symlink_to(P.RESULTS_DIR / name)
-    controllers = tuple(sorted(n[len("neutral_balanced_"):-4] for n in recorded if n.startswith("neutral_balanced_")
-                               and not n.endswith("kg.npz")))
-    RP.reproduce(RP.ReproduceConfig(seeds=30, duration=10.0, controllers=controllers), out, tmp_path / "figures",
-                 reuse=True, progress=False)
+    RP.reproduce(RP.ReproduceConfig(seeds=30, duration=10.0), out, tmp_path / "figures", reuse=True, progress=False)
+    # the main job's defaults make every cell and section of the shipped table, to the character
     assert (tmp_path / "figures" / "results.md").read_text() == (P.FIGURES_DIR / "results.md").read_text()
     rows = [list(csv.reader((d / "results.csv").open())) for d in (tmp_path / "figures", P.FIGURES_DIR)]
     assert len(rows[0]) == len(rows[1]) and rows[0][0] == rows[1][0]

@@ -97,10 +97,11 @@ def test_reuse_refuses_a_file_of_another_cell(tmp_path):
 def _study_files():
     from husls_lib import reproduce as RP
 
-    return [f"{c}.npz" for c in S.SCENARIOS] + [RP.mass_file(c, m) for m in ST.MASS_LEVELS for c in ST.MASS_CELLS]
+    return ([f"{c}.npz" for c in S.SCENARIOS] + [RP.mass_file(c, m) for m in ST.MASS_LEVELS for c in ST.MASS_CELLS]
+            + [RP.controller_file(c) for c in ST.STUDY_CONTROLLERS])
 
 
-STUDY_FILES = _study_files()  # every file of the shipped study (the cells and the mass cells)
+STUDY_FILES = _study_files()  # every file of the shipped study (the cells, the mass and the arm-controller cells)
 
 
 @pytest.fixture(scope="module")
@@ -148,6 +149,16 @@ def test_results_md_records_its_inputs_and_ship_checks_them(study, tmp_path, mon
     shutil.copy(tmp / "results" / "neutral_balanced.npz", sub / "neutral_balanced_momentum.npz")
     with pytest.raises(ValueError, match="made from other result files"):
         SH.ship_results(sub, tmp / "figures")
+    # a table that drops a section or an input of the shipped one (here: reproduce --controllers) is refused
+    assert SH.dropped_content(dest_f / "results.md", tmp / "figures" / "results.md") == []
+    thin = tmp_path / "thin"
+    shutil.copytree(tmp / "figures", thin)
+    md = (thin / "results.md").read_text()
+    head = "\n## Each arm controller in unperturbed walking"
+    cut = md[md.index(head):md.index("\n## ", md.index(head) + 5)]
+    (thin / "results.md").write_text(md.replace(cut, "").replace("* `neutral_balanced_qp.npz`", "* `gone.npz`"))
+    with pytest.raises(ValueError, match="drops what the shipped table holds: .*Each arm controller.*input neutral_balanced_qp.npz"):
+        SH.ship_results(tmp / "results", thin)
 
 
 def test_ship_refuses_incomplete_sweeps_evaluations_and_running_runs(tmp_path):

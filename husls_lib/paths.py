@@ -25,9 +25,12 @@ ASSETS_DIR = ROOT / "assets" if (ROOT / "assets" / "sl_backpack.xml").is_file() 
 REFERENCE_DIR = (DATA_DIR / "reference" if (DATA_DIR / "reference").is_dir()
                  else BUNDLED_DIR / "reference")
 FIGURES_DIR = ROOT / "figures"
-# default output of every CLI: the checkout's runs/ (git-ignored); installed, ./runs of the
-# working directory the process started in
-RUNS_DIR = ROOT / "runs" if IN_CHECKOUT else Path.cwd().resolve() / "runs"
+# default output of every CLI: $HUSLS_RUNS_DIR where set (the test suite sets a temporary one, so
+# pytest never writes into a user's runs/), else the checkout's runs/ (git-ignored); installed,
+# ./runs of the working directory the process started in
+RUNS_ENV = "HUSLS_RUNS_DIR"
+RUNS_DIR = (Path(os.environ[RUNS_ENV]).expanduser().resolve() if os.environ.get(RUNS_ENV)
+            else ROOT / "runs" if IN_CHECKOUT else Path.cwd().resolve() / "runs")
 SHIPPED_DIRS = (DATA_DIR, FIGURES_DIR)
 
 

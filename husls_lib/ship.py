@@ -21,7 +21,10 @@ A source folder that another process is writing (its lock is held) is refused.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import functools
 import json
+import os
 import shutil
 import tempfile
 from pathlib import Path
@@ -53,11 +56,40 @@ def _source(path, what: str) -> Path:
     return p
 
 
+_HELD = []  # this process's publishing lock, while held (publishing() is re-entrant)
+
+
+@contextlib.contextmanager
+def publishing():
+    """``with publishing():`` this process alone publishes: an exclusive lock on the shipped
+    ``data/`` folder (:func:`husls_lib.writes.folder_lock`), held across every destination of one
+    ship. A second ship meanwhile is refused with a one-line ``ValueError``."""
+    if _HELD:
+        yield
+        return
+    with W.folder_lock(P.DATA_DIR):
+        _HELD.append(True)
+        try:
+            yield
+        finally:
+            _HELD.clear()
+
+
+def _published(fn):
+    """Decorator: ``fn`` (a ``ship_*`` kind) runs under :func:`publishing`."""
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        with publishing():
+            return fn(*args, **kwargs)
+    return wrapper
+
+
 def swap_folder(src_files: dict, dest) -> Path:
     """Make folder ``dest`` hold exactly ``src_files`` (relative name -> source path): built in
     a staging folder beside it, then swapped in by two renames (the old folder is removed after)."""
     dest = Path(dest)
     dest.parent.mkdir(parents=True, exist_ok=True)
+    W.remove_stale(dest.parent)  # leftovers of a killed ship (we hold the publishing lock)
     stage = Path(tempfile.mkdtemp(prefix=W.STAGING_PREFIX + dest.name + "-", dir=dest.parent))
     try:
         for rel, src in src_files.items():
@@ -77,16 +109,20 @@ def swap_folder(src_files: dict, dest) -> Path:
 
 
 def replace_files(src_files: dict, dest_dir) -> list[Path]:
-    """Copy ``src_files`` (name -> source) into ``dest_dir``: each copied beside its target
-    first, then every target replaced (``os.replace``) once all copies exist."""
+    """Copy ``src_files`` (name -> source) into ``dest_dir``: each copied beside its target under a
+    unique staging name first, then every target replaced (``os.replace``) once all copies exist;
+    staging files a killed ship left are removed first."""
     dest_dir = Path(dest_dir)
     dest_dir.mkdir(parents=True, exist_ok=True)
+    W.remove_stale(dest_dir)  # leftovers of a killed ship (we hold the publishing lock)
     staged = []
     try:
         for name, src in src_files.items():
-            tmp = dest_dir / f"{W.TMP_PREFIX}{name}"
+            fd, tmp = tempfile.mkstemp(prefix=f"{W.TMP_PREFIX}{Path(name).stem}-", suffix=Path(name).suffix,
+                                       dir=dest_dir)  # a unique staging name
+            os.close(fd)
+            staged.append((Path(tmp), dest_dir / name))
             shutil.copyfile(src, tmp)
-            staged.append((tmp, dest_dir / name))
         for tmp, target in staged:
             tmp.replace(target)
     finally:
@@ -96,6 +132,7 @@ def replace_files(src_files: dict, dest_dir) -> list[Path]:
 
 
 # ----------------------------------------------------------------------------- kinds --
+@_published
 def ship_policy(run, name: str, experiment: bool = False, stopped: bool = False) -> Path:
     """A training run -> ``data/policies/<name>`` (or ``data/experiments/<name>``) with its newest
     listed checkpoint (digest checked), its log up to that step and its run.json. The run must
@@ -135,6 +172,7 @@ def ship_policy(run, name: str, experiment: bool = False, stopped: bool = False)
     return dest
 
 
+@_published
 def ship_evaluation(eval_dir, policy_dir, name: str | None = None) -> Path:
     """``evaluation.json`` (+ ``walk.mp4``, + ``corner_bands.json`` if ``evaluate --corner-bands`` wrote
     one there) of a full-size evaluation with every condition of the
@@ -197,6 +235,7 @@ def check_evaluation(result: dict, path) -> None:
         raise ValueError(f"{path}: cross-physics rows missing: {missing}")
 
 
+@_published
 def ship_bundle(bundle_dir, policy_dir) -> Path:
     """A numpy bundle (validated by :func:`husls_lib.bundle.load`) of the shipped policy's own
     checkpoint -> ``<policy_dir>/bundle``."""
@@ -229,6 +268,7 @@ def dropped_content(shipped_md, new_md) -> list[str]:
             + [f"input {n}" for n in R.recorded_digests(shipped_md) if n not in new_inputs])
 
 
+@_published
 def ship_results(results_dir, figures_dir) -> list[Path]:
     """Every study cell's ``<cell>.npz`` (self-consistent, one trial setting, full size) ->
     ``data/results``; ``results.md``/``.csv`` (whose recorded input digests match those files)
@@ -277,6 +317,7 @@ def ship_results(results_dir, figures_dir) -> list[Path]:
     return replace_files(npz, P.RESULTS_DIR) + replace_files(figs, P.FIGURES_DIR)
 
 
+@_published
 def ship_sweep(path) -> Path:
     """A gain sweep with the whole grid (off + every variant x every default gain) on the full
     tuning set -> ``data/results/gain_sweep.json``."""
@@ -298,6 +339,7 @@ def ship_sweep(path) -> Path:
     return replace_files({S.SWEEP_FILE: path}, P.RESULTS_DIR)[0]
 
 
+@_published
 def ship_reference(folder) -> list[Path]:
     """A reference generated at the default gait size whose validation passed -> ``data/reference``."""
     from husls_lib.reference.files import CSV_NAME, CYCLE_NAME, META_NAME
@@ -315,6 +357,7 @@ def ship_reference(folder) -> list[Path]:
     return replace_files(files, P.REFERENCE_DIR)
 
 
+@_published
 def ship_experiment(folder, name: str) -> Path:
     """A folder of scenario results (``*.npz``, each self-consistent) with its JSON files ->
     ``data/experiments/<name>`` (swapped in whole; an existing ``evaluation.json`` there is kept
@@ -345,6 +388,7 @@ def ship_experiment(folder, name: str) -> Path:
 SEED_SETS_MIN = 3  # policy sets a shipped seed-level table pools (issue 25: >= 3 seeds per variant)
 
 
+@_published
 def ship_seeds(results_dir, figures_dir) -> list[Path]:
     """``reproduce --policy-sets``' ``seed_level.json`` + ``seed_level.md`` -> ``data/results`` and
     ``figures/``. Refused unless the study ran at full size on >= ``SEED_SETS_MIN`` sets of distinct
@@ -402,6 +446,7 @@ def check_push_table(table: dict, path) -> None:
         raise ValueError(f"{path}: {len(rows)} rows for {len(ctl)} controllers x {len(dirs)} directions")
 
 
+@_published
 def ship_push(paths, name: str) -> Path:
     """Push tables (``push_table.json`` of ``python -m husls_lib.push --controllers``, one per folder or
     file) -> ``data/experiments/<name>/push_table_<k>.json``, each checked, swapped in whole."""
@@ -426,6 +471,7 @@ SHIPPED_FIGURES = ("robot", "reference_cycle", "push_recovery")  # the figures n
 # (push_recovery: `python -m husls_lib.push --figure TABLES`; reproduce --push draws it too)
 
 
+@_published
 def ship_figure(stem, name: str) -> list[Path]:
     """``<stem>.png`` + ``<stem>.pdf`` -> ``figures/<name>.*`` (``name`` in :data:`SHIPPED_FIGURES`)."""
     if name not in SHIPPED_FIGURES:
@@ -454,6 +500,7 @@ def relativize(x, roots=(str(P.ROOT) + "/", "/work/main/")):
     return x
 
 
+@_published
 def refresh(folder) -> None:
     """Relative paths, checkpoint digests and relative orbax markers for a shipped run folder."""
     from husls_lib import policy_files as PF

@@ -9,6 +9,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 ENV = dict(os.environ, HUSLS_FAST="1")
+RUNS_DIR = Path(os.environ["HUSLS_RUNS_DIR"])  # conftest.py: a temporary folder, not the user's runs/
 RUNS = [  # (args, what its output must mention)
     (["husls_lib.evaluate", "--policy", "data/policies/baseline", "--episodes", "1", "--duration", "0.2",
       "--no-video", "--no-cross-physics"], "runs/eval/baseline"),
@@ -19,9 +20,17 @@ RUNS = [  # (args, what its output must mention)
     (["husls_lib.view", "--policy", "data/policies/baseline", "--headless", "--seconds", "0.2"], "runs/view"),
     (["husls_lib.reference", "generate", "--replay-seconds", "1"], "runs/reference"),
     (["husls_lib.robot", "--table"], "SL system total"),
-    (["husls_lib.train", "--preset", "smoke", "--variant", "baseline", "--out", "runs/cli_smoke", "--overwrite",
-      "--steps", "2048"], "final_step"),
+    (["husls_lib.train", "--preset", "smoke", "--variant", "baseline", "--out", str(RUNS_DIR / "cli_smoke"),
+      "--overwrite", "--steps", "2048"], "final_step"),
 ]
+USER_RUNS = ROOT / "runs"  # a user's own work: the CLIs' default outputs there must not change
+
+
+def _user_runs_state() -> dict:
+    """Path -> (size, mtime) of every file under the user's runs/ folders the CLIs above default to."""
+    names = ("eval", "results", "figures", "bundles", "view", "reference", "cli_smoke")
+    return {str(f): (f.stat().st_size, f.stat().st_mtime_ns) for n in names if (USER_RUNS / n).is_dir()
+            for f in (USER_RUNS / n).rglob("*") if f.is_file()}
 
 
 def _shipped_status() -> str:
@@ -30,7 +39,11 @@ def _shipped_status() -> str:
 
 
 def test_every_cli_runs_small_and_leaves_shipped_files_alone():
-    before = _shipped_status()
+    """... and the user's runs/: under pytest the default outputs go to a temporary folder."""
+    from husls_lib import paths as P
+
+    assert P.RUNS_DIR == RUNS_DIR.resolve() and P.RUNS_DIR != USER_RUNS
+    before, user = _shipped_status(), _user_runs_state()
     for args, where in RUNS:
         r = subprocess.run([sys.executable, "-m", *args], cwd=ROOT, env=ENV, capture_output=True, text=True,
                            timeout=600)
@@ -38,6 +51,8 @@ def test_every_cli_runs_small_and_leaves_shipped_files_alone():
         assert where in r.stdout, (args, r.stdout[-1000:])
         assert "Failed to import warp" not in r.stdout + r.stderr
     assert _shipped_status() == before
+    assert _user_runs_state() == user
+    assert (RUNS_DIR / "results" / "baseline.npz").is_file() and (RUNS_DIR / "eval" / "baseline").is_dir()
 
 
 @pytest.mark.parametrize("args, error", [

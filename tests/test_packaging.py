@@ -68,7 +68,9 @@ STUDY = """
 import sys
 from husls_lib import reproduce as R, paths
 assert paths.POLICIES_DIR.is_relative_to(paths.BUNDLED_DIR), paths.POLICIES_DIR
-out = R.reproduce(R.ReproduceConfig(seeds=1, duration=0.4), progress=False, scenarios=["baseline", "neutral"])
+# the cells with the thesis law alone: the QP controller's mink imports qpsolvers, which imports jax
+out = R.reproduce(R.ReproduceConfig(seeds=1, duration=0.4, controllers=()), progress=False,
+                  scenarios=["baseline", "neutral"])
 assert out["figures"] and all(p.is_file() for p in out["figures"])
 assert not {"jax", "brax", "flax"} & set(sys.modules), sorted(m for m in sys.modules if "jax" in m)
 print("ok")

@@ -156,9 +156,11 @@ def test_results_md_records_its_inputs_and_ship_checks_them(study, tmp_path, mon
     md = (thin / "results.md").read_text()
     head = "\n## Each arm controller in unperturbed walking"
     cut = md[md.index(head):md.index("\n## ", md.index(head) + 5)]
-    (thin / "results.md").write_text(md.replace(cut, "").replace("* `neutral_balanced_qp.npz`", "* `gone.npz`"))
-    with pytest.raises(ValueError, match="drops what the shipped table holds: .*Each arm controller.*input neutral_balanced_qp.npz"):
+    (thin / "results.md").write_text(md.replace(cut, ""))
+    with pytest.raises(ValueError, match="drops what the shipped table holds: .*Each arm controller"):
         SH.ship_results(tmp / "results", thin)
+    (thin / "results.md").write_text(md.replace("* `neutral_balanced_qp.npz`", "* `gone.npz`"))
+    assert SH.dropped_content(dest_f / "results.md", thin / "results.md") == ["input neutral_balanced_qp.npz"]
 
 
 def test_ship_refuses_incomplete_sweeps_evaluations_and_running_runs(tmp_path):
@@ -399,3 +401,62 @@ def test_push_tables_ship_only_at_the_protocols_size(tmp_path, monkeypatch):
         (tmp_path / "t" / "push_table.json").write_text(json.dumps(bad))
         with pytest.raises(ValueError, match=says):
             SH.ship_push([tmp_path / "t"], "push_x")
+
+
+HOLD = """
+import sys, time
+from husls_lib import writes as W
+with W.folder_lock(sys.argv[1]):
+    print("held", flush=True)
+    time.sleep(60)
+"""
+
+KILLED = """
+import os, shutil, signal, sys
+from pathlib import Path
+from husls_lib import paths as P, ship as SH
+P.DATA_DIR, P.RESULTS_DIR = Path(sys.argv[1]), Path(sys.argv[1]) / "results"
+real = shutil.copyfile
+def half_then_die(src, dst):  # the process dies half-way through staging the file
+    Path(dst).write_bytes(Path(src).read_bytes()[:1000])
+    os.kill(os.getpid(), signal.SIGKILL)
+shutil.copyfile = half_then_die
+SH.ship_sweep(sys.argv[2])
+"""
+
+
+def test_a_second_ship_is_refused_while_one_publishes(tmp_path, monkeypatch):
+    """ship holds one lock on data/ across its destinations: a concurrent ship is a one-line refusal."""
+    data = tmp_path / "data"
+    data.mkdir()
+    monkeypatch.setattr(P, "DATA_DIR", data)
+    monkeypatch.setattr(P, "RESULTS_DIR", data / "results")
+    holder = subprocess.Popen([sys.executable, "-c", HOLD, str(data)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        with pytest.raises(ValueError, match=r"data is being written by another process \(pid \d+\)"):
+            SH.ship_sweep(P.ROOT / "data" / "results" / S.SWEEP_FILE)
+    finally:
+        holder.kill()
+        holder.wait()
+    assert not (data / "results" / S.SWEEP_FILE).exists()
+    SH.ship_sweep(P.ROOT / "data" / "results" / S.SWEEP_FILE)  # the lock died with its holder
+    assert (data / "results" / S.SWEEP_FILE).read_bytes() == (P.ROOT / "data" / "results" / S.SWEEP_FILE).read_bytes()
+
+
+def test_a_killed_ship_leaves_the_old_file_and_its_staging_is_cleaned_and_ignored(tmp_path, monkeypatch):
+    data = tmp_path / "data"
+    (data / "results").mkdir(parents=True)
+    (data / "results" / S.SWEEP_FILE).write_text("old")
+    r = subprocess.run([sys.executable, "-c", KILLED, str(data), str(P.RESULTS_DIR / S.SWEEP_FILE)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == -9
+    stale = [p.name for p in (data / "results").iterdir() if p.name != S.SWEEP_FILE]
+    assert len(stale) == 1 and stale[0].startswith(W.TMP_PREFIX)  # half a file, under a staging name
+    assert (data / "results" / S.SWEEP_FILE).read_text() == "old"
+    ignored = subprocess.run(["git", "check-ignore", "-q", f"data/results/{stale[0]}"], cwd=P.ROOT)
+    assert ignored.returncode == 0, f"{stale[0]} is not git-ignored"
+    monkeypatch.setattr(P, "DATA_DIR", data)
+    monkeypatch.setattr(P, "RESULTS_DIR", data / "results")
+    SH.ship_sweep(P.ROOT / "data" / "results" / S.SWEEP_FILE)
+    assert sorted(p.name for p in (data / "results").iterdir()) == [S.SWEEP_FILE]  # stale staging removed

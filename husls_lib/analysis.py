@@ -341,7 +341,8 @@ def policies_needed(sd: float, effect: float, alpha: float = 0.05, power: float 
         df = k - 1
         crit = stats.t.ppf(1 - alpha / 2, df)
         nc = abs(effect) / sd * np.sqrt(k)
-        return stats.nct.sf(crit, df, nc) + stats.nct.cdf(-crit, df, nc) >= power
+        lower = stats.nct.cdf(-crit, df, nc)  # the wrong-sign tail: negligible, and NaN where scipy underflows
+        return stats.nct.sf(crit, df, nc) + (lower if np.isfinite(lower) else 0.0) >= power
     lo, hi = 2, 2
     while not reach(hi):
         if hi >= cap:

@@ -178,6 +178,7 @@ def reproduce_policy_sets(cfg: ReproduceConfig, sets: dict, results_dir=DEFAULT_
         for v in ("baseline", "curriculum"):
             if not (Path(folder) / v / "run.json").is_file():
                 raise FileNotFoundError(f"policy set {name!r}: {Path(folder) / v} has no run.json")
+    cfg = dataclasses.replace(cfg, controllers=())  # the claims over policies use the table's cells alone
     runs = {n: reproduce(cfg, Path(results_dir) / n, Path(figures_dir) / n, policies_dir=folder, reuse=reuse,
                          progress=progress) for n, folder in sets.items()}
     per = {n: ST.per_trial_metrics(r["results"]) for n, r in runs.items()}

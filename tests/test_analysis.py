@@ -148,6 +148,8 @@ def test_policies_needed_matches_the_t_test_tables():
     """One-sample t, two-sided 5 %, 80 % power: d = 1 needs 10, d = 0.5 needs 34 (Cohen's tables)."""
     assert A.policies_needed(1.0, 1.0) == 10 and A.policies_needed(2.0, -1.0) == 34
     assert A.policies_needed(1.0, 1e-4, cap=100) is None and A.policies_needed(0.0, 1.0) == 2
+    # a large k where scipy's noncentral-t lower tail underflows to NaN (the power at 18 is 0.835)
+    assert A.policies_needed(34.93, -36.95, 0.05 / 15) == 18
     with pytest.raises(ValueError, match="non-zero"):
         A.policies_needed(1.0, 0.0)
 

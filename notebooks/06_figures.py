@@ -206,6 +206,37 @@ print(f"n = {n_pairs} pairs ({'ties' if (ties > 1).any() else 'no ties'}), T+ = 
       f"{np.median(d) * 1e3:+.2f} mm; p by hand {p_by_hand:.3g}, library {p_library:.3g}")
 
 # %% [markdown]
+# ## The trained policy as the unit: the claims over policy pairs
+#
+# Trials of one policy are not a sample of the method: the policy varies most (I² > 0.9). So the
+# claims over the shipped policy pairs (`data/results/seed_level.json`, made by `python -m
+# husls_lib.reproduce --policy-sets ...` and published with `python -m husls_lib.ship seeds`) take one
+# effect per policy and pool them with random effects: τ² by DerSimonian–Laird, the mean's CI by
+# Hartung–Knapp (a t with k − 1 df), and the prediction interval for a *new* policy,
+# μ ± t_(k−2) √(τ² + se²). When that interval holds an effect of the claim's size both ways, the
+# verdict is "depends on the policy". The DTW claim, by hand:
+
+# %%
+from scipy import stats as st
+
+record = json.loads((RESULTS_DIR / "seed_level.json").read_text())
+row = next(r for r in record["claims"] if r["claim"] == "dtw")
+y, v = np.array(list(row["per_policy"].values())), np.array(row["per_policy_variance"])
+k, w0 = len(y), 1 / v
+q_cochran = np.sum(w0 * (y - np.sum(w0 * y) / np.sum(w0)) ** 2)
+tau2 = max(0.0, (q_cochran - (k - 1)) / (w0.sum() - (w0 ** 2).sum() / w0.sum()))      # DerSimonian-Laird
+w = 1 / (v + tau2)
+mu = np.sum(w * y) / w.sum()
+se = np.sqrt(max(1.0, np.sum(w * (y - mu) ** 2) / (k - 1)) / w.sum())                # Hartung-Knapp
+ci = mu + np.array([-1, 1]) * st.t.ppf(0.975, k - 1) * se
+pi = mu + np.array([-1, 1]) * st.t.ppf(0.975, k - 2) * np.sqrt(tau2 + se ** 2)       # a new policy
+both_ways = pi[0] <= row["smallest_effect"] and pi[1] >= -row["smallest_effect"]
+print(f"k = {k}: effect {mu:.1f} [{ci[0]:.1f}, {ci[1]:.1f}], tau {np.sqrt(tau2):.1f}, PI [{pi[0]:.0f}, {pi[1]:.0f}]"
+      f" -> {'depends on the policy' if both_ways else 'see the CI'}; library: {row['verdict']}")
+print(f"the smallest p {k} policies can give (exact sign flip): {A.smallest_sign_flip_p(k):.3g}; "
+      f"pairs needed for 80 % power: {row['policies_needed']} (alpha 0.05), {row['policies_needed_family']} (Holm's alpha / 15)")
+
+# %% [markdown]
 # ## Try this
 #
 # How much of the thesis's DTW is sideways motion? Seed 0's reach cell against the baseline with x, y
@@ -231,4 +262,6 @@ assert set(tables["summaries"]["gcsm"]) == set(S.SCENARIOS)
 assert all(0.5 < np.nanmedian(a_) < 0.6 for a_ in share)                        # the right foot leans
 assert abs(p_by_hand - p_library) <= 1e-9 + 1e-6 * p_library and n_pairs == n              # the test by hand = library
 assert 0 < y_only.distance <= xy.distance
+assert np.allclose([mu, *ci, *pi], [row["effect"], row["effect_low"], row["effect_high"], row["pi_low"], row["pi_high"]])
+assert both_ways == (row["verdict"] == "depends on the policy")                  # random effects by hand = library
 print("notebook 06 checks passed")

@@ -343,16 +343,20 @@ def seed_quotes() -> list[str]:
     env = [[c[k]["completed"] for c in (c0, c1, ev)] for k in ("arm_corner", "arm_corner_gen3", "push_lateral")]
     out.append(", ".join(f"{min(v)}–{max(v)}" for v in env[:2]) + f" and {min(env[2])}–{max(env[2])} of 100")
     rec = _json("data/results/seed_level.json")
-    claims = {r["claim"]: r for r in rec["claims"]}
-    for claim, fmt, unit in (("dtw", ".1f", ""), ("gcsm", ".4f", " m"), ("gcsm_baseline", ".4f", " m"),
-                             ("grf_static", ".1f", "°"), ("grf_dynamic", ".1f", "°")):
-        r = claims[claim]
+    labels = {"dtw": ("DTW, dynamic vs static", ".1f", ""), "gcsm": ("GCSM, dynamic vs static", ".4f", " m"),
+              "gcsm_baseline": ("GCSM, dynamic vs baseline", ".4f", " m"),
+              "grf_static": ("GRF error, static payload vs baseline", ".1f", "°"),
+              "grf_dynamic": ("GRF error, dynamic vs static", ".1f", "°")}
+    for r in rec["claims"]:
+        label, fmt, unit = labels[r["claim"]]
         per = ", ".join(num(r["per_policy"][f"seed_{k}"], fmt) for k in range(3))
-        out.append(f"| **{r['verdict']}** | {num(r['effect'], fmt)} [{num(r['effect_low'], fmt)}, "
-                   f"{num(r['effect_high'], fmt)}]{unit} | {per} |")
-    pay = claims["gcsm_baseline"]["tests"]["static_reach < baseline (payload alone)"]
-    out.append(f"payload alone {num(pay['effect'], '.4f')} m\n[{num(pay['effect_low'], '.4f')}, "
-               f"{num(pay['effect_high'], '.4f')}], {pay['agree']} of {pay['policies']}")
+        out.append(f"| {label} | **{r['verdict']}** | {num(r['effect'], fmt)} [{num(r['effect_low'], fmt)}, "
+                   f"{num(r['effect_high'], fmt)}]{unit} | [{num(r['pi_low'], fmt)}, {num(r['pi_high'], fmt)}]{unit} | "
+                   f"{r['i2']:.2f} | {per} | {r['policies_needed']}, {r['policies_needed_family']} |")
+    need = {r["claim"]: (r["policies_needed"], r["policies_needed_family"]) for r in rec["claims"]}
+    gcsm = sorted(need["gcsm"] + need["gcsm_baseline"])
+    out.append(f"the DTW claim needs {need['dtw'][0]}–{need['dtw'][1]} pairs, the GCSM claims {gcsm[0]}–{gcsm[-1]}")
+    assert min(r["i2"] for r in rec["claims"]) >= 0.9 and {r["smallest_p_sign_flip"] for r in rec["claims"]} == {0.25}
     return out
 
 

@@ -2,7 +2,7 @@
 
 ``policy.npz`` holds the observation normaliser (``obs_mean``, ``obs_std``) and the policy MLP
 (``W0, b0, W1, b1, ...``); ``policy.json`` the observation size and blocks, action size and
-scale, variant, activation and provenance. :func:`load` returns ``obs (..., n) -> action
+scale, variant, activation, provenance and the sha256 of ``policy.npz`` (checked at load). :func:`load` returns ``obs (..., n) -> action
 (..., 11)``: ``x = (obs - mean) / std``, tanh hidden layers, and the deterministic action
 ``tanh(loc)`` of brax's tanh-squashed Gaussian (the first half of the last layer's output).
 Written by ``python -m husls_lib.export`` (:func:`husls_lib.export.export`).
@@ -25,6 +25,13 @@ def expected_shapes(meta: dict) -> dict:
     for i, (a, b) in enumerate(zip(sizes[:-1], sizes[1:])):
         shapes[f"W{i}"], shapes[f"b{i}"] = (a, b), (b,)
     return shapes
+
+
+def file_digest(path) -> str:
+    """sha256 (hex) of a file's bytes."""
+    import hashlib
+
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def _headers(path) -> dict:
@@ -50,10 +57,12 @@ def _headers(path) -> dict:
 def load(folder):
     """``obs -> action`` (numpy, float64) of the bundle in ``folder``. Validated at load, every
     error one line naming the file: ``FileNotFoundError`` if it is not a bundle; ``ValueError``
-    if ``policy.json`` is unreadable or unsupported, an array's shape (read from the npz headers
-    before any data) differs from what ``policy.json`` implies, a weight is not finite, or an
-    ``obs_std`` is not > 0."""
+    if ``policy.json`` is unreadable or unsupported or records no ``npz_sha256``, ``policy.npz``
+    is not the file it records (a changed weight, a flipped byte), an array's shape (read from
+    the npz headers before any data) differs from what ``policy.json`` implies, a weight is not
+    finite, or an ``obs_std`` is not > 0."""
     import zipfile
+    import zlib
 
     folder = Path(folder)
     if not (folder / NPZ).is_file() or not (folder / META).is_file():
@@ -68,6 +77,12 @@ def load(folder):
         raise ValueError(f"bundle {folder / META}: {type(err).__name__}: {err}") from None
     n_obs, n_act = shapes["obs_mean"][0], int(meta["action_size"])
     npz = folder / NPZ
+    if not meta.get("npz_sha256"):
+        raise ValueError(f"bundle {folder / META} records no npz_sha256: re-export it with "
+                         "`python -m husls_lib.export`")
+    if file_digest(npz) != meta["npz_sha256"]:
+        raise ValueError(f"bundle {npz} is not the file {META} records (sha256 differs): it was changed "
+                         "or corrupted; re-export it with `python -m husls_lib.export`")
     try:
         headers = _headers(npz)
     except (zipfile.BadZipFile, OSError, ValueError, EOFError) as err:
@@ -77,8 +92,11 @@ def load(folder):
     for k, want in shapes.items():
         if headers[k][0] != want or headers[k][1].kind != "f":
             raise ValueError(f"bundle {npz}: {k} is {headers[k][1]} {headers[k][0]}, {META} implies float {want}")
-    with np.load(npz, allow_pickle=False) as z:
-        arrays = {k: z[k].astype(np.float64) for k in shapes}
+    try:
+        with np.load(npz, allow_pickle=False) as z:
+            arrays = {k: z[k].astype(np.float64) for k in shapes}
+    except (zipfile.BadZipFile, zlib.error, OSError, ValueError, EOFError) as err:
+        raise ValueError(f"bundle {npz} is unreadable: {type(err).__name__}: {err}") from None
     bad = [k for k, v in arrays.items() if not np.isfinite(v).all()]
     if bad:
         raise ValueError(f"bundle {npz}: non-finite values in {bad}")

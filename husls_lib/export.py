@@ -56,6 +56,7 @@ def export(policy_dir, out) -> Path:
     out = Path(out)
     with P.staged_writes(out) as stage:
         np.savez(stage / BU.NPZ, **arrays)
+        meta["npz_sha256"] = BU.file_digest(stage / BU.NPZ)  # load checks it: a changed weight is refused
         (stage / BU.META).write_text(json.dumps(meta, indent=1))
     BU.load(out)  # what was written loads and validates
     return out

@@ -31,7 +31,7 @@ FIGURES_DIR = ROOT / "figures"
 RUNS_ENV = "HUSLS_RUNS_DIR"
 RUNS_DIR = (Path(os.environ[RUNS_ENV]).expanduser().resolve() if os.environ.get(RUNS_ENV)
             else ROOT / "runs" if IN_CHECKOUT else Path.cwd().resolve() / "runs")
-SHIPPED_DIRS = (DATA_DIR, FIGURES_DIR)
+SHIPPED_DIRS = (DATA_DIR, FIGURES_DIR, BUNDLED_DIR)  # the wheel's bundled copies are shipped folders too
 
 
 def is_shipped(path) -> bool:

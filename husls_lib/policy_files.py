@@ -146,6 +146,21 @@ def checkpoint_digest(path) -> str:
     return h.hexdigest()
 
 
+def policy_digest(folder) -> str:
+    """The sha256 that identifies a policy folder's trained policy: its listed checkpoint's
+    :func:`checkpoint_digest`, or (a folder with a numpy bundle alone, as in a wheel) the digest the
+    bundle records of the checkpoint it was exported from. Recorded in every result file."""
+    from husls_lib import bundle as BU
+
+    folder = Path(folder)
+    if complete_checkpoints(folder):
+        return checkpoint_digest(listed_checkpoint(folder)[0])
+    meta = folder / BUNDLE_DIR / BU.META
+    if meta.is_file():
+        return str(json.loads(meta.read_text()).get("checkpoint_sha256"))
+    raise FileNotFoundError(f"{folder} holds no policy (no checkpoint, no {BUNDLE_DIR}/)")
+
+
 def relative_commit_marker(ckpt: Path) -> None:
     """orbax writes this machine's absolute path into ``commit_success.txt``: keep it relative."""
     marker = ckpt / "commit_success.txt"

@@ -442,11 +442,26 @@ def settings_difference(want: dict, have: dict) -> list[str]:
     return [k for k in a if a[k] != b.get(k)]
 
 
-def _cell_result(name, path, stage, scfg, reuse, policies_dir, policies, progress, command, workers: int = 1) -> dict:
-    """One cell's results: ``path`` reused (``reuse``, settings checked) or run and written to ``stage``."""
-    from husls_lib import scenarios as S
-    from husls_lib.policy_files import has_policy, load_any
+def policy_difference(meta: dict, policy_dir) -> str | None:
+    """Why a result file (its ``meta``) was not made by the policy in ``policy_dir`` (the recorded
+    path, or the recorded checkpoint sha256 where the file has one), else None."""
+    from husls_lib.policy_files import policy_digest
 
+    want = P.repo_relative(Path(policy_dir).resolve())
+    if meta.get("policy") != want:
+        return f"policy {meta.get('policy')!r}, this run's is {want!r}"
+    have = meta.get("policy_sha256")
+    if have is not None and have != policy_digest(policy_dir):
+        return f"policy_sha256 {have[:12]}..., {want}'s is {policy_digest(policy_dir)[:12]}..."
+    return None
+
+
+def _cell_result(name, path, stage, scfg, reuse, policies_dir, policies, progress, command, workers: int = 1) -> dict:
+    """One cell's results: ``path`` reused (``reuse``, settings and policy checked) or run and written to ``stage``."""
+    from husls_lib import scenarios as S
+    from husls_lib.policy_files import has_policy, load_any, policy_digest
+
+    pol = policies_dir / S.get_scenario(name).policy
     if reuse and path.is_file():
         try:
             res = S.load_results(path, cell=name)  # that cell's, arrays agreeing with its metadata
@@ -458,8 +473,10 @@ def _cell_result(name, path, stage, scfg, reuse, policies_dir, policies, progres
             raise ValueError(f"--reuse: {path} has " + ", ".join(f"{k}={have.get(k)!r}" for k in diff)
                              + ", this run needs " + ", ".join(f"{k}={want[k]!r}" for k in diff)
                              + "; rerun without --reuse or match --seeds/--duration")
+        other = policy_difference(res["meta"], pol)
+        if other:
+            raise ValueError(f"--reuse: {path} was made by another policy ({other}); rerun without --reuse")
         return res
-    pol = policies_dir / S.get_scenario(name).policy
     if not (pol / "run.json").is_file() or not has_policy(pol):
         raise FileNotFoundError(f"policy {pol} not found: train it with `python -m husls_lib.train "
                                 f"--variant {S.get_scenario(name).variant} --out {pol}`")
@@ -469,8 +486,8 @@ def _cell_result(name, path, stage, scfg, reuse, policies_dir, policies, progres
     else:
         policies.setdefault(pol, load_any(pol))
         res = S.run_scenario(name, policies[pol], scfg, progress=progress)
-    S.save_results(res, stage / path.name, policy=P.repo_relative(pol), wall_time_s=round(time.time() - t0, 1),
-                   command=command)
+    S.save_results(res, stage / path.name, policy=P.repo_relative(pol), policy_sha256=policy_digest(pol),
+                   wall_time_s=round(time.time() - t0, 1), command=command)
     return S.load_results(stage / path.name)
 
 

@@ -27,6 +27,7 @@ import json
 import os
 import time
 import zipfile
+import zlib
 from pathlib import Path
 
 import mujoco
@@ -575,7 +576,7 @@ def load_results(path, cell: str | None = None) -> dict:
     try:
         with np.load(path, allow_pickle=False) as z:
             out = {k: z[k] for k in z.files}
-    except (OSError, EOFError, zipfile.BadZipFile, ValueError) as err:  # not an npz of ours
+    except (OSError, EOFError, zipfile.BadZipFile, zlib.error, ValueError) as err:  # not an npz of ours, or corrupt
         raise ValueError(f"results file {path} is unreadable ({type(err).__name__}: {err})") from None
     missing = ({"meta", *FIELDS}) - set(out)
     if missing:
@@ -703,7 +704,8 @@ def run_scenarios(names, cmd: ScenariosCommand, cfg: ScenarioConfig, out_dir: Pa
             res = run_scenario(name, pol_path if cmd.workers > 1 or cmd.ray else PF.load_any(pol_path), cfg,
                                workers=cmd.workers, ray=cmd.ray, ray_address=cmd.ray_address)
             one = dataclasses.replace(cmd, scenarios=(name,), out=str(out_dir))
-            save_results(res, stage / f"{name}.npz", policy=P.repo_relative(pol_path), command=one.command(),
+            save_results(res, stage / f"{name}.npz", policy=P.repo_relative(pol_path),
+                         policy_sha256=PF.policy_digest(pol_path), command=one.command(),
                          wall_time_s=round(time.time() - t0, 1))
             done.append((name, int(res["fell"].sum()), len(res["fell"])))
     for name, fell, n in done:

@@ -293,6 +293,9 @@ def ship_results(results_dir, figures_dir) -> list[Path]:
     for name, path in npz.items():
         res = S.load_results(path, cell=cell_of[name])
         settings.add((res["meta"]["duration_s"], tuple(res["meta"]["seeds"])))
+        other = R.policy_difference(res["meta"], P.POLICIES_DIR / S.get_scenario(cell_of[name]).policy)
+        if other:
+            raise ValueError(f"{path} was not made by the shipped policy ({other})")
     if len(settings) != 1:
         raise ValueError(f"{results_dir}: the cells were run with different trial settings {sorted(settings)}")
     (duration, seeds), = settings

@@ -94,6 +94,32 @@ def test_reuse_refuses_a_file_of_another_cell(tmp_path):
                      progress=False, scenarios=["static_reach"])
 
 
+def test_reuse_and_ship_refuse_a_cell_made_by_another_policy(tmp_path, study):
+    """A reused or shipped cell must be the run's policy's: its recorded path, and its recorded
+    checkpoint sha256 where the file has one (every file written since 2026-12-18)."""
+    from husls_lib import reproduce as RP
+    from husls_lib.policy_files import policy_digest
+
+    (tmp_path / "r").mkdir()
+    res = S.load_results(P.RESULTS_DIR / "neutral.npz")
+    S.save_results(dict(res, meta={**res["meta"], "policy": "data/policies/curriculum_s1"}), tmp_path / "r" / "neutral.npz")
+    cfg = RP.ReproduceConfig(seeds=30, duration=10.0, masses=(), controllers=())
+    with pytest.raises(ValueError, match=r"--reuse: .*neutral.npz was made by another policy \(policy "
+                                         r"'data/policies/curriculum_s1', this run's is 'data/policies/curriculum'\)"):
+        RP.reproduce(cfg, tmp_path / "r", tmp_path / "f", reuse=True, progress=False, scenarios=["neutral"])
+    S.save_results(dict(res, meta={**res["meta"], "policy_sha256": "0" * 64}), tmp_path / "r" / "neutral.npz")
+    with pytest.raises(ValueError, match="made by another policy \\(policy_sha256 000000000000"):
+        RP.reproduce(cfg, tmp_path / "r", tmp_path / "f", reuse=True, progress=False, scenarios=["neutral"])
+    good = {**res["meta"], "policy_sha256": policy_digest(P.POLICIES_DIR / "curriculum")}
+    assert RP.policy_difference(good, P.POLICIES_DIR / "curriculum") is None
+    tmp, _ = study
+    sub = tmp_path / "sub"
+    shutil.copytree(tmp / "results", sub)
+    S.save_results(dict(res, meta={**res["meta"], "policy_sha256": "0" * 64}), sub / "neutral.npz")
+    with pytest.raises(ValueError, match="neutral.npz was not made by the shipped policy"):
+        SH.ship_results(sub, tmp / "figures")
+
+
 def _study_files():
     from husls_lib import reproduce as RP
 
@@ -321,7 +347,49 @@ def _spoiled_bundle(tmp_path, **changes):
     for k, v in changes.items():
         arrays[k] = v(arrays[k]) if callable(v) else v
     np.savez(out / BU.NPZ, **arrays)
+    return _resign(out)
+
+
+def _resign(out):
+    """Record the npz's new sha256 (to test the checks behind the digest)."""
+    meta = json.loads((out / BU.META).read_text())
+    (out / BU.META).write_text(json.dumps(dict(meta, npz_sha256=BU.file_digest(out / BU.NPZ))))
     return out
+
+
+def test_a_changed_or_corrupt_bundle_is_refused_in_one_line(tmp_path):
+    """policy.json records policy.npz's sha256: a changed finite weight, a flipped byte or a missing
+    digest is a one-line ValueError; so is a flipped byte in a results file under --reuse."""
+    out = tmp_path / "b"
+    shutil.copytree(P.POLICIES_DIR / "baseline" / "bundle", out)
+    assert BU.load(out).meta["npz_sha256"] == BU.file_digest(out / BU.NPZ)
+    with np.load(out / BU.NPZ) as z:
+        arrays = {k: z[k] for k in z.files}
+    arrays["W0"] = arrays["W0"] * 1.01  # finite, plausible, wrong
+    np.savez(out / BU.NPZ, **arrays)
+    with pytest.raises(ValueError, match="b/policy.npz is not the file policy.json records"):
+        BU.load(out)
+    shutil.copy(P.POLICIES_DIR / "baseline" / "bundle" / BU.NPZ, out / BU.NPZ)
+    raw = bytearray((out / BU.NPZ).read_bytes())
+    raw[len(raw) // 2] ^= 0xFF
+    (out / BU.NPZ).write_bytes(bytes(raw))
+    with pytest.raises(ValueError, match="not the file policy.json records"):
+        BU.load(out)
+    _resign(out)  # the digest recorded for the corrupt file: the zip's own CRC is what refuses it now
+    with pytest.raises(ValueError, match="policy.npz is unreadable"):
+        BU.load(out)
+    meta = json.loads((out / BU.META).read_text())
+    del meta["npz_sha256"]
+    (out / BU.META).write_text(json.dumps(meta))
+    with pytest.raises(ValueError, match="records no npz_sha256"):
+        BU.load(out)
+    raw = bytearray((P.RESULTS_DIR / "baseline.npz").read_bytes())
+    raw[len(raw) // 2] ^= 0xFF
+    (tmp_path / "r").mkdir()
+    (tmp_path / "r" / "baseline.npz").write_bytes(bytes(raw))
+    with pytest.raises(ValueError, match="baseline.npz is unreadable"):
+        S.load_results(tmp_path / "r" / "baseline.npz")
+    assert P.is_shipped(P.BUNDLED_DIR / "policies" / "baseline")  # a wheel's bundled policies are shipped
 
 
 def test_bundle_validates_at_load(tmp_path, monkeypatch):
@@ -337,6 +405,7 @@ def test_bundle_validates_at_load(tmp_path, monkeypatch):
         arrays = {k: z[k] for k in z.files}
     arrays["W0"] = np.zeros((4000, 256), np.float32)  # far larger than the header's expected shape
     np.savez_compressed(big / BU.NPZ, **arrays)
+    _resign(big)
     read = []
     monkeypatch.setattr(np, "load", lambda *a, **k: read.append(a) or pytest.fail("array data read"))
     with pytest.raises(ValueError, match=r"W0 is float32 \(4000, 256\)"):

@@ -30,6 +30,9 @@ from husls_lib import constants as C
 FLIGHT, LEFT, RIGHT, DOUBLE = 0, 1, 2, 3  # contact phases
 
 
+MAX_GAIN = 5.0  # the largest balancer gain g a config takes: 10x the sweep's largest; more can only be a typo
+
+
 @dataclasses.dataclass(frozen=True)
 class BalanceConfig:
     """Balancer settings. Units: m, rad, N m/rad, N m s/rad, fraction of body weight."""
@@ -51,8 +54,8 @@ class BalanceConfig:
                                       # instantaneous capture point CoM + v/omega0 - CoS (LIPM)
 
     def validated(self) -> "BalanceConfig":
-        if not (np.isfinite(self.gain) and self.gain >= 0):
-            raise ValueError(f"gain {self.gain!r} must be a finite number >= 0")
+        if not (np.isfinite(self.gain) and 0 <= self.gain <= MAX_GAIN):
+            raise ValueError(f"gain {self.gain!r} must be a number in 0..{MAX_GAIN:g} (the sweep's largest is 0.5)")
         if not (np.isfinite(self.filter_tau) and self.filter_tau >= 0):
             raise ValueError(f"filter_tau {self.filter_tau!r} s must be a finite number >= 0")
         if self.axes not in AXIS_MASKS:

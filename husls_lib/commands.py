@@ -19,12 +19,35 @@ from pathlib import Path
 from husls_lib import paths as P
 
 
-def option(default, help: str, cli: bool = True, path: bool = False, always: bool = False, **argparse_kw):
+def option(default, help: str, cli: bool = True, path: bool = False, always: bool = False,
+           low=None, high=None, **argparse_kw):
     """A config field: its default, its ``--help`` line, ``path`` (written repo-relative in the
-    repeat line), ``always`` (written even at its default) and extra argparse settings; ``cli=False``
-    keeps it out of the CLI (set from code)."""
+    repeat line), ``always`` (written even at its default), the range a value can take without
+    being a mistake (``low`` <= value <= ``high``, inclusive; stated once here, checked by
+    :func:`check_bounds`) and extra argparse settings; ``cli=False`` keeps it out of the CLI (set from code)."""
     return dataclasses.field(default=default, metadata={"help": help, "cli": cli, "path": path, "always": always,
-                                                        "argparse": argparse_kw})
+                                                        "low": low, "high": high, "argparse": argparse_kw})
+
+
+def check_bounds(cfg):
+    """``cfg`` if every field declared with a range (:func:`option`'s ``low`` / ``high``) lies in it
+    and every path field is valid UTF-8; else one ``ValueError`` naming every refusal at once."""
+    bad = []
+    for f in dataclasses.fields(cfg):
+        v, lo, hi = getattr(cfg, f.name), f.metadata.get("low"), f.metadata.get("high")
+        values = v if isinstance(v, (tuple, list)) else (v,)
+        for x in values:
+            if isinstance(x, (int, float)) and not isinstance(x, bool) and (
+                    (lo is not None and not x >= lo) or (hi is not None and not x <= hi)):
+                bad.append(f"{_flag(f.name)} {x!r} (allowed {'' if lo is None else lo}..{'' if hi is None else hi})")
+            if f.metadata.get("path") and isinstance(x, str):
+                try:
+                    x.encode("utf-8")
+                except UnicodeEncodeError:
+                    bad.append(f"{_flag(f.name)} {x.encode('utf-8', 'surrogateescape')!r} (not valid UTF-8)")
+    if bad:
+        raise ValueError("refused: " + "; ".join(bad))
+    return cfg
 
 
 def cli_fields(cls) -> list:
@@ -41,7 +64,9 @@ def add_arguments(parser: argparse.ArgumentParser, cls) -> None:
     ``bool`` fields are switches, ``tuple`` fields take one or more values."""
     hints = typing.get_type_hints(cls)
     for f in cli_fields(cls):
-        kw = dict(f.metadata["argparse"], help=f.metadata["help"])
+        bounds = (f.metadata.get("low"), f.metadata.get("high"))
+        rng = "" if bounds == (None, None) else f" [{'' if bounds[0] is None else bounds[0]}..{'' if bounds[1] is None else bounds[1]}]"
+        kw = dict(f.metadata["argparse"], help=f.metadata["help"] + rng)
         hint = hints[f.name]
         if hint is bool:
             kw["action"] = "store_true"
@@ -70,7 +95,7 @@ def from_args(cls, args: argparse.Namespace, **code_fields):
                 and _same_path(v, f.default)):
             v = f.default  # one spelling per path: a relative spelling of the default is the default
         kw[f.name] = v
-    return cls(**kw, **code_fields)
+    return check_bounds(cls(**kw, **code_fields))
 
 
 def _same_path(a, b) -> bool:

@@ -672,7 +672,7 @@ class EvaluateCommand:
     """Everything ``python -m husls_lib.evaluate`` takes (the CLI and the repeat line derive from it)."""
 
     policy: str = CM.option(None, "policy folder (data/policies/<name>)", path=True, always=True, required=True)
-    episodes: int = CM.option(pick(100, 8), "episodes per condition")
+    episodes: int = CM.option(pick(100, 8), "episodes per condition", low=1, high=1000)
     duration: float = CM.option(pick(10.0, 2.0), "s per episode")
     out: str | None = CM.option(None, "folder for evaluation.json and walk.mp4 (default runs/eval/<policy name>; "
                                 "publish a full one with `python -m husls_lib.ship evaluation`)", path=True)
@@ -684,7 +684,8 @@ class EvaluateCommand:
                               choices=list(BALANCER_VARIANTS))
     balancer_gain: float = CM.option(BalanceConfig().gain, "its gain g at 1x (the conditions balancer / "
                                      "balancer_4x use 1x / 4x)")
-    seed: int = CM.option(0, "base episode seed (episode i uses seed + i; the bar's are 0-99, only those are shipped)")
+    seed: int = CM.option(0, "base episode seed (episode i uses seed + i; the bar's are 0-99, only those are shipped)",
+                          low=0)
     corner_bands: tuple | None = CM.option(None, "LOW:HIGH Hz bands: the arm corner's survival per frequency band "
                                            "(corner_bands.json), instead of the conditions", metavar="LOW:HIGH")
 

@@ -253,7 +253,7 @@ class PushCommand:
     phase: str = CM.option("left", "contact phase at the push", choices=list(PHASES))
     impulses: tuple = CM.option((0.0, 30.0, 60.0, 90.0), "N s levels", type=float)
     duration: float = CM.option(0.2, "s the force acts")
-    seeds: int = CM.option(20, "trials per level (seeds 0..N-1)")
+    seeds: int = CM.option(20, "trials per level (seeds 0..N-1)", low=1, high=1000)
     trial_seconds: float = CM.option(6.0, "s per trial")
     out: str = CM.option(str(P.RUNS_DIR / "push"), "output folder (push_sweep.json; with --controllers "
                          "push_table.json)", path=True, always=True)

@@ -615,7 +615,7 @@ def check_results(res: dict, path, cell: str | None = None) -> None:
 class ScenariosCommand:
     """Everything ``python -m husls_lib.scenarios`` takes (the CLI and the repeat line derive from it)."""
 
-    seeds: int = CM.option(10, "trials per scenario (seeds 0..N-1; the sweep uses 100..100+N-1)")
+    seeds: int = CM.option(10, "trials per scenario (seeds 0..N-1; the sweep uses 100..100+N-1)", low=1, high=1000)
     duration: float = CM.option(10.0, "s per trial")
     baseline_policy: str = CM.option(str(P.POLICIES_DIR / "baseline"), "policy folder of the baseline cell", path=True)
     curriculum_policy: str = CM.option(str(P.POLICIES_DIR / "curriculum"), "policy folder of the laden cells",

@@ -91,6 +91,7 @@ def swap_folder(src_files: dict, dest) -> Path:
     dest.parent.mkdir(parents=True, exist_ok=True)
     W.remove_stale(dest.parent)  # leftovers of a killed ship (we hold the publishing lock)
     stage = Path(tempfile.mkdtemp(prefix=W.STAGING_PREFIX + dest.name + "-", dir=dest.parent))
+    os.chmod(stage, 0o777 & ~W.umask())  # the folder as mkdir would make it (mkdtemp's are 0700)
     try:
         for rel, src in src_files.items():
             (stage / rel).parent.mkdir(parents=True, exist_ok=True)
@@ -123,6 +124,7 @@ def replace_files(src_files: dict, dest_dir) -> list[Path]:
             os.close(fd)
             staged.append((Path(tmp), dest_dir / name))
             shutil.copyfile(src, tmp)
+            os.chmod(tmp, 0o666 & ~W.umask())
         for tmp, target in staged:
             tmp.replace(target)
     finally:

@@ -192,7 +192,7 @@ class ViewCommand:
 
     policy: str = CM.option(None, "policy folder (data/policies/<name>)", path=True, always=True, required=True)
     scenario: str = CM.option("baseline", "the scenario cell")
-    seed: int = CM.option(0, "start phase (as in the scenario runner)")
+    seed: int = CM.option(0, "start phase (as in the scenario runner)", low=0)
     headless: bool = CM.option(False, "no window: record --seconds and exit")
     seconds: float = CM.option(10.0, "headless: s to record")
     record: tuple | None = CM.option(None, "streams recording from the start (None: headless all, window none)",

@@ -2,8 +2,9 @@
 
 Every file the package writes (JSON, Markdown/CSV, PNG/PDF, npz, mp4, checkpoint markers) goes
 through :func:`atomic_path`: the bytes go to a temporary file beside the target, which replaces
-the target with ``os.replace`` only once it is complete. A process killed mid-write (or a full
-disk) leaves the old file, never a 0-byte or truncated one. :func:`folder_lock` keeps a second
+the target with ``os.replace`` only once it is complete, with the mode the umask gives (not
+mkstemp's 0600: a lecturer's shared runs folder stays readable). A process killed mid-write (or a
+full disk) leaves the old file, never a 0-byte or truncated one. :func:`folder_lock` keeps a second
 process from writing a folder that one is writing (``train --overwrite`` included).
 """
 from __future__ import annotations
@@ -20,6 +21,13 @@ STAGING_PREFIX = ".staging-"    # folders of staged writes (paths.staged_writes)
 TMP_PREFIX = ".tmp-"            # temporary files of atomic_path
 
 
+def umask() -> int:
+    """The process's umask (read by setting and restoring it)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 @contextlib.contextmanager
 def atomic_path(path):
     """``with atomic_path(p) as tmp:`` write the file ``tmp`` (same folder, same suffix); it
@@ -34,6 +42,7 @@ def atomic_path(path):
         yield tmp
         with open(tmp, "rb+") as fh:  # on disk before the rename
             os.fsync(fh.fileno())
+        os.chmod(tmp, 0o666 & ~umask())  # as open() would make it (mkstemp's are 0600)
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)

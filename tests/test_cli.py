@@ -71,6 +71,13 @@ def test_every_cli_runs_small_and_leaves_shipped_files_alone():
     (["husls_lib.evaluate", "--policy", "data/policies/curriculum", "--balancer-gain", "-1"], "--balancer-gain -1"),
     (["husls_lib.coursework", "--action", "grade", "--assignment", "hw9"], "unknown assignment 'hw9'"),
     (["husls_lib.train", "--out", "runs/x", "--bar-every", "0"], "bar_every 0"),
+    (["husls_lib.scenarios", "--seeds", "1", "--gain", "1e12"], "gain 1000000000000.0 must be a number in 0..5"),
+    (["husls_lib.scenarios", "--seeds", "100000000"], "--seeds 100000000 (allowed 1..1000)"),
+    (["husls_lib.evaluate", "--policy", "data/policies/baseline", "--episodes", "100000000", "--seed", "-3"],
+     "--episodes 100000000 (allowed 1..1000); --seed -3 (allowed 0..)"),  # every refusal at once
+    (["husls_lib.view", "--policy", "data/policies/baseline", "--seed", "-1"], "--seed -1 (allowed 0..)"),
+    (["husls_lib.view", "--policy", "data/policies/baseline", "--out", b"runs/\xff.npz".decode("utf-8", "surrogateescape")],
+     "(not valid UTF-8)"),
 ])
 def test_bad_values_are_refused_at_the_door(args, error):
     r = subprocess.run([sys.executable, "-m", *args], cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=300)

@@ -529,3 +529,18 @@ def test_a_killed_ship_leaves_the_old_file_and_its_staging_is_cleaned_and_ignore
     monkeypatch.setattr(P, "RESULTS_DIR", data / "results")
     SH.ship_sweep(P.ROOT / "data" / "results" / S.SWEEP_FILE)
     assert sorted(p.name for p in (data / "results").iterdir()) == [S.SWEEP_FILE]  # stale staging removed
+
+
+def test_written_and_shipped_files_honour_the_umask(tmp_path):
+    """atomic_path's temporary files are 0600; the file it leaves has the mode open() would give."""
+    old = os.umask(0o022)
+    try:
+        assert (W.write_text(tmp_path / "a.md", "x").stat().st_mode & 0o777) == 0o644
+        done = SH.replace_files({"b.md": tmp_path / "a.md"}, tmp_path / "dest")
+        assert (done[0].stat().st_mode & 0o777) == 0o644
+        folder = SH.swap_folder({"c.md": tmp_path / "a.md"}, tmp_path / "swapped")
+        assert (folder.stat().st_mode & 0o777) == 0o755
+        os.umask(0o077)
+        assert (W.write_text(tmp_path / "d.md", "x").stat().st_mode & 0o777) == 0o600
+    finally:
+        os.umask(old)

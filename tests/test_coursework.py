@@ -3,6 +3,7 @@ marks and the untouched stubs zero on every question; hidden tests differ from t
 import ast
 import json
 import zipfile
+from pathlib import Path
 
 import nbformat
 import pytest
@@ -74,3 +75,39 @@ def test_the_command_refuses_bad_input(made, tmp_path):
     res = CW.run_command(CW.CourseworkCommand(action="grade", assignment="hw1_methods", submissions=(str(sub),),
                                               out=str(out)))
     assert res["grades"][0]["score"] == 0 and res["path"].is_file()
+
+
+@pytest.mark.parametrize("name", ["hw1_methods", "hw2_capstone"])
+def test_the_stated_marks_are_the_questions_points(name):
+    import re
+
+    text = (CW.MASTERS_DIR / f"{name}.py").read_text()
+    stated = [float(x) for x in re.findall(r"Marks: (\d+)", text)]
+    assert stated == [CW.marks(name)], (stated, CW.marks(name))
+
+
+def test_a_bad_or_endless_submission_is_one_entry_and_grades_accumulate(made, tmp_path):
+    """Not a notebook: a one-line entry; an endless loop: stopped at --timeout (its process group
+    killed), one entry; the batch goes on; grading again adds to grades.json, written atomically."""
+    out, paths = made
+    alice, bob, carol = tmp_path / "alice.ipynb", tmp_path / "bob.txt", tmp_path / "carol.ipynb"
+    alice.write_bytes(paths["hw1_methods"]["student"].read_bytes())
+    bob.write_text("print('my answers')\n")
+    nb = json.loads(alice.read_text())
+    nb["cells"].insert(0, {"cell_type": "code", "metadata": {}, "execution_count": None, "outputs": [],
+                           "source": ["while True:\n", "    pass\n"]})
+    carol.write_text(json.dumps(nb))
+    res = CW.run_command(CW.CourseworkCommand(action="grade", assignment="hw1_methods",
+                                              submissions=(str(bob), str(alice)), out=str(out)))
+    by = {Path(g["submission"]).name: g for g in res["grades"]}
+    assert "not a Jupyter notebook" in by["bob.txt"]["error"] and "\n" not in by["bob.txt"]["error"]
+    assert by["bob.txt"]["score"] == 0 and by["bob.txt"]["max_score"] == CW.marks("hw1_methods")
+    assert "error" not in by["alice.ipynb"] and by["alice.ipynb"]["score"] == 0
+    import time
+    t0 = time.time()
+    res = CW.run_command(CW.CourseworkCommand(action="grade", assignment="hw1_methods", submissions=(str(carol),),
+                                              out=str(out), timeout=20.0))
+    assert time.time() - t0 < 60 and "past the 20 s limit" in res["grades"][0]["error"]
+    kept = {Path(g["submission"]).name for g in json.loads(res["path"].read_text())["grades"]}
+    assert {"alice.ipynb", "bob.txt", "carol.ipynb"} <= kept
+    assert not list(res["path"].parent.glob(".tmp-*"))

@@ -29,7 +29,7 @@
 # recorded trials). Write the body where you see `...`; the cell after each question checks it
 # with the visible tests (`grader.check`). The autograder runs hidden tests too: other inputs,
 # the library's own implementation as the reference, and a time limit on each. Read notebooks 03–06 first.
-# Marks: 15 in total.
+# Marks: 14 in total.
 
 # %%
 import time

@@ -129,7 +129,30 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def run_cli(prog: str, cls, work, description: str, formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """``--help`` with each option's default, stated once: an option whose help already says what
+    its default means ("(None: ...)", "default ...") gets no second "(default: ...)"; epilogs as written."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if "(None:" in text or "default" in text.lower():
+            return text
+        return super()._get_help_string(action)
+
+
+def summary(doc: str | None) -> str:
+    """A module docstring's first paragraph on one line (a command's ``--help`` description)."""
+    first = (doc or "").strip().split("\n\n")[0]
+    return " ".join(line.strip() for line in first.splitlines())
+
+
+def details(doc: str | None) -> str:
+    """A module docstring without its first paragraph (a command's ``--help`` epilog)."""
+    parts = (doc or "").strip().split("\n\n", 1)
+    return parts[1] if len(parts) > 1 else ""
+
+
+def run_cli(prog: str, cls, work, description: str, formatter_class=HelpFormatter,
             epilog: str | None = None) -> None:
     """A command's ``main()``: the parser of ``cls``, then ``work(config)`` with one-line errors
     (:func:`husls_lib.cli.run_main`)."""

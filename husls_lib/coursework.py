@@ -208,7 +208,7 @@ def run_command(cmd: CourseworkCommand) -> dict:
 
 def main() -> None:
     """The command line: ``python -m husls_lib.coursework --help``."""
-    CM.run_cli("python -m husls_lib.coursework", CourseworkCommand, run_command, __doc__.split("\n")[0])
+    CM.run_cli("python -m husls_lib.coursework", CourseworkCommand, run_command, CM.summary(__doc__))
 
 
 if __name__ == "__main__":

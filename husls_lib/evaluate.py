@@ -744,7 +744,7 @@ def eval_command(policy_dir, cfg: EvalConfig, out, conditions=None, video: bool 
 
 def main() -> None:
     """The command line: ``python -m husls_lib.evaluate --help``."""
-    CM.run_cli("python -m husls_lib.evaluate", EvaluateCommand, run_command, __doc__.split("\n")[0])
+    CM.run_cli("python -m husls_lib.evaluate", EvaluateCommand, run_command, CM.summary(__doc__))
 
 
 def run_command(cmd: EvaluateCommand) -> dict:

@@ -92,7 +92,7 @@ class ExportCommand:
 
 def main() -> None:
     """The command line: ``python -m husls_lib.export --help``."""
-    CM.run_cli("python -m husls_lib.export", ExportCommand, run_command, __doc__.split("\n")[0])
+    CM.run_cli("python -m husls_lib.export", ExportCommand, run_command, CM.summary(__doc__))
 
 
 def run_command(cmd: ExportCommand) -> Path:

@@ -112,7 +112,8 @@ def com_trajectories(results: dict, seed_index: int = 0, path=None):
 
 
 def com_cos_distance_time(results: dict, seed_index: int = 0, path=None):
-    """D(t) over one trial per scenario; the baseline's double-support phases shaded."""
+    """D(t) over one trial per scenario, each panel's double-support phases shaded (the thesis
+    shades the baseline's; every cell's are shown so the cells compare alike)."""
     _check(results)
     plt = _plt()
     fig, axes = plt.subplots(len(results), 1, figsize=(10, 2.2 * len(results)), sharex=True, squeeze=False)
@@ -121,9 +122,9 @@ def com_cos_distance_time(results: dict, seed_index: int = 0, path=None):
         t = res["time"][seed_index][v]
         d = M.com_cos_distance(res["com"][seed_index][v][:, :2], res["cos"][seed_index][v][:, :2])
         ax.plot(t, d, color=COLOURS.get(name))
-        if name == "baseline":
-            ds = res["phase"][seed_index][v] == 3
-            ax.fill_between(t, 0, np.nanmax(d), where=ds, color="0.85", label="double support")
+        ds = res["phase"][seed_index][v] == 3  # balance.DOUBLE
+        ax.fill_between(t, 0, np.nanmax(d), where=ds, color="0.85", label="double support")
+        if ax is axes[0, 0]:
             ax.legend(fontsize=7, loc="upper right")
         ax.set(ylabel="D (m)", title=LABELS.get(name, name))
     axes[-1, 0].set_xlabel("time (s)")

@@ -305,7 +305,7 @@ class PushCommand:
 
 def main() -> None:
     """The command line: ``python -m husls_lib.push --help``."""
-    CM.run_cli("python -m husls_lib.push", PushCommand, run_command, __doc__.split("\n")[0])
+    CM.run_cli("python -m husls_lib.push", PushCommand, run_command, CM.summary(__doc__))
 
 
 def run_command(cmd: PushCommand) -> dict:

@@ -637,7 +637,7 @@ class ReproduceCommand:
 
 def main() -> None:
     """The command line: ``python -m husls_lib.reproduce --help``."""
-    CM.run_cli("python -m husls_lib.reproduce", ReproduceCommand, run_command, __doc__.split("\n")[0])
+    CM.run_cli("python -m husls_lib.reproduce", ReproduceCommand, run_command, CM.summary(__doc__))
 
 
 def run_command(cmd: ReproduceCommand) -> dict:

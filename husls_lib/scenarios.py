@@ -672,7 +672,7 @@ class ScenariosCommand:
 
 def main() -> None:
     """The command line: ``python -m husls_lib.scenarios --help``."""
-    CM.run_cli("python -m husls_lib.scenarios", ScenariosCommand, run_command, __doc__.split("\n")[0])
+    CM.run_cli("python -m husls_lib.scenarios", ScenariosCommand, run_command, CM.summary(__doc__))
 
 
 def run_command(cmd: ScenariosCommand) -> None:

@@ -29,6 +29,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
+from husls_lib import commands as CM
 from husls_lib import paths as P
 from husls_lib import study as ST
 from husls_lib import writes as W
@@ -528,42 +529,43 @@ def main(argv=None) -> None:
     """The command line: ``python -m husls_lib.ship --help``."""
     from husls_lib.cli import run_main
 
-    parser = argparse.ArgumentParser(prog="python -m husls_lib.ship", description=__doc__.split("\n")[0],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m husls_lib.ship", description=CM.summary(__doc__),
+                                     formatter_class=argparse.RawDescriptionHelpFormatter,
+                                     epilog=CM.details(__doc__))
     sub = parser.add_subparsers(dest="kind", required=True)
     p = sub.add_parser("policy", help="a finished training run -> data/policies/NAME")
-    p.add_argument("run", type=Path)
-    p.add_argument("name")
+    p.add_argument("run", type=Path, help="the training run folder (runs/<name>)")
+    p.add_argument("name", help="the shipped folder's name")
     p.add_argument("--experiment", action="store_true", help="to data/experiments/NAME instead")
     p.add_argument("--stopped", action="store_true", help="also a run that was stopped or interrupted")
     p = sub.add_parser("evaluation", help="a full evaluation -> the shipped policy folder it evaluated")
-    p.add_argument("eval_dir", type=Path)
-    p.add_argument("policy_dir", type=Path)
+    p.add_argument("eval_dir", type=Path, help="the evaluation folder (runs/eval/<name>)")
+    p.add_argument("policy_dir", type=Path, help="the shipped policy folder it evaluated")
     p.add_argument("--as", dest="name", default=None, help="file name (default evaluation.json)")
     p = sub.add_parser("bundle", help="a numpy bundle -> <policy_dir>/bundle")
-    p.add_argument("bundle_dir", type=Path)
-    p.add_argument("policy_dir", type=Path)
+    p.add_argument("bundle_dir", type=Path, help="the exported bundle (runs/bundles/<name>)")
+    p.add_argument("policy_dir", type=Path, help="the shipped policy folder it was exported from")
     p = sub.add_parser("results", help="every study cell + figures + results.md -> data/results, figures")
-    p.add_argument("results_dir", type=Path)
-    p.add_argument("figures_dir", type=Path)
+    p.add_argument("results_dir", type=Path, help="reproduce's --out (runs/results)")
+    p.add_argument("figures_dir", type=Path, help="reproduce's --figures (runs/figures)")
     p = sub.add_parser("seeds", help="reproduce --policy-sets' seed-level claims -> data/results, figures")
-    p.add_argument("results_dir", type=Path)
-    p.add_argument("figures_dir", type=Path)
+    p.add_argument("results_dir", type=Path, help="reproduce --policy-sets' --out (one folder per set)")
+    p.add_argument("figures_dir", type=Path, help="its --figures (seed_level.json, seed_level.md)")
     p = sub.add_parser("sweep", help="the whole gain sweep -> data/results/gain_sweep.json")
-    p.add_argument("path", type=Path)
+    p.add_argument("path", type=Path, help="the sweep's gain_sweep.json")
     p = sub.add_parser("reference", help="a generated reference -> data/reference")
-    p.add_argument("folder", type=Path)
+    p.add_argument("folder", type=Path, help="reference generate's --out (runs/reference)")
     p = sub.add_parser("figure", help=f"one of {list(SHIPPED_FIGURES)} -> figures/")
     p.add_argument("stem", type=Path, help="path without suffix (.png + .pdf)")
-    p.add_argument("name", choices=SHIPPED_FIGURES)
+    p.add_argument("name", choices=SHIPPED_FIGURES, help="the shipped figure it replaces")
     p = sub.add_parser("experiment", help="a folder of scenario results -> data/experiments/NAME")
-    p.add_argument("folder", type=Path)
-    p.add_argument("name")
+    p.add_argument("folder", type=Path, help="the folder of scenario results")
+    p.add_argument("name", help="the experiment's folder name")
     p = sub.add_parser("push", help="push tables (push --controllers) -> data/experiments/NAME")
     p.add_argument("paths", type=Path, nargs="+", help="folders with push_table.json (or the files)")
     p.add_argument("--name", required=True)
     p = sub.add_parser("refresh", help="fix a shipped run folder's metadata (relative paths, digests)")
-    p.add_argument("folders", type=Path, nargs="+")
+    p.add_argument("folders", type=Path, nargs="+", help="shipped run folders")
 
     def act(a):
         if a.kind == "policy":

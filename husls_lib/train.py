@@ -497,8 +497,8 @@ def check_devices(cfg: TrainConfig) -> int:
 
 def main() -> None:
     """The command line (derived from :class:`RunConfig`): ``python -m husls_lib.train --help``."""
-    parser = argparse.ArgumentParser(prog="python -m husls_lib.train", description=__doc__.split("\n")[0],
-                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser = argparse.ArgumentParser(prog="python -m husls_lib.train", description=CM.summary(__doc__),
+                                     formatter_class=CM.HelpFormatter)
     add_run_arguments(parser)
     parser.add_argument("--distributed", action="store_true",
                         help="call jax.distributed.initialize() first (multi-host GPU)")

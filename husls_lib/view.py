@@ -23,7 +23,6 @@ headless). On a machine with no display the window cannot open: use ``--headless
 """
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import os
 import sys
@@ -173,10 +172,6 @@ def run_viewer(trial, recorder: Recorder, out: Path) -> None:
         print(f"recording ({len(recorder.rows)} steps) -> {out}")
 
 
-class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
-    """--help with each option's default and the module docstring as written."""
-
-
 def recording_path(out, scenario: str) -> Path:
     """Where a recording goes: ``out`` if it names an ``.npz`` file, else ``out/<scenario>.npz``
     (``None``: ``runs/view/<scenario>.npz``)."""
@@ -195,8 +190,8 @@ class ViewCommand:
     seed: int = CM.option(0, "start phase (as in the scenario runner)", low=0)
     headless: bool = CM.option(False, "no window: record --seconds and exit")
     seconds: float = CM.option(10.0, "headless: s to record")
-    record: tuple | None = CM.option(None, "streams recording from the start (None: headless all, window none)",
-                                     nargs="*", choices=sorted(STREAMS))
+    record: tuple | None = CM.option(None, "streams recording from the start, as the viewer's keys (A: all; None: "
+                                     "headless all, window none)", nargs="*", choices=sorted([*STREAMS, "A"]))
     out: str | None = CM.option(None, "recording .npz, or a folder for <scenario>.npz (None: runs/view/<scenario>.npz)",
                                 path=True)
     controller: str = CM.option("thesis", "arm controller of a balanced cell (husls_lib.balancers)")
@@ -228,8 +223,8 @@ class ViewCommand:
 
 def main() -> None:
     """The command line: ``python -m husls_lib.view --help``."""
-    CM.run_cli("python -m husls_lib.view", ViewCommand, run_command, __doc__.split("\n")[0],
-               formatter_class=_HelpFormatter, epilog=__doc__)
+    CM.run_cli("python -m husls_lib.view", ViewCommand, run_command, CM.summary(__doc__),
+               epilog=CM.details(__doc__))
 
 
 def run_command(cmd: ViewCommand) -> None:
@@ -243,7 +238,8 @@ def run_command(cmd: ViewCommand) -> None:
         print("no display here: use --headless --seconds S --out PATH to record without a window")
         sys.exit(2)
     trial = S.Trial(cmd.scenario, PF.load_any(cmd.policy), cmd.seed, cmd.scenario_config())
-    recorder = Recorder(on=set(cmd.record) if cmd.record is not None else (set(STREAMS) if cmd.headless else set()))
+    record = set(STREAMS) if cmd.record and "A" in cmd.record else set(cmd.record or ())
+    recorder = Recorder(on=record if cmd.record is not None else (set(STREAMS) if cmd.headless else set()))
     if cmd.headless:
         S.save_results(record_headless(trial, recorder, cmd.seconds), out)
         print(f"recorded {len(recorder.rows)} steps ({recorder.status()}) -> {out}")

@@ -78,6 +78,8 @@ def test_com_trajectories_show_dtw(results, tmp_path):
 def test_com_cos_and_stability_figures(results, tmp_path):
     fig = figures.com_cos_distance_time(results, path=tmp_path / "d")
     assert len(fig.axes) == 3
+    shaded = [any(c.get_label() == "double support" for c in ax.collections) for ax in fig.axes]
+    assert shaded == [True] * 3  # every cell's double support, not the baseline's alone
     fig = figures.stability_analysis(results, path=tmp_path / "gcsm")
     assert len(fig.axes[1].lines) == 3 and (tmp_path / "gcsm.pdf").exists()
 

@@ -46,7 +46,7 @@ class PlotCommand:
 
 
 def main() -> None:
-    fmt = argparse.ArgumentDefaultsHelpFormatter
+    fmt = CM.HelpFormatter
     parser = argparse.ArgumentParser(prog="python -m husls_lib.reference", formatter_class=fmt,
                                      description="H1 walking reference: generate and validate")
     sub = parser.add_subparsers(dest="cmd", required=True)

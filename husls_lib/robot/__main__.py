@@ -32,7 +32,7 @@ def main() -> None:
     """Solve the arm poses or print the DoF and mass tables."""
     parser = argparse.ArgumentParser(prog="python -m husls_lib.robot", description="husls_lib.robot utilities: "
                                      "arm-pose IK and the robot's tables (prints to stdout)",
-                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                                     formatter_class=CM.HelpFormatter)
     CM.add_arguments(parser, RobotCommand)
     from husls_lib.cli import run_main
 

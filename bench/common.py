@@ -57,7 +57,7 @@ def bench_config(**overrides):
 
 
 def steady_log_sps(log: dict) -> float:
-    """Median env steps/s of a ``husls_lib.train.read_log`` log, skipping the first two rows
+    """Median env steps/s of a ``husls_lib.policy_files.read_log`` log, skipping the first two rows
     (JIT and brax's second-epoch re-compile) when there are enough."""
     import numpy as np
 

@@ -14,6 +14,8 @@ from common import StealMeter, bench_config, header
 
 from husls_lib import train as T
 
+from husls_lib import policy_files as PF
+
 
 def main():
     p = argparse.ArgumentParser()
@@ -28,7 +30,7 @@ def main():
         for seed in args.seeds:
             with tempfile.TemporaryDirectory() as out:
                 T.train(T.RunConfig(preset="cpu", train_config=bench_config(), variant=args.variant, out=str(out), seed=seed, steps=args.steps, backend=backend), progress=False)
-                logs[backend, seed] = T.read_log(out)
+                logs[backend, seed] = PF.read_log(out)
             print(f"{backend} seed {seed}: final return {logs[backend, seed]['mean_episode_return'][-1]:.1f}",
                   flush=True)
     steps = min(len(v["env_steps"]) for v in logs.values())

@@ -32,10 +32,11 @@ RUNS = {  # name -> TrainConfig overrides
 
 def one(name: str, variant: str, steps: int) -> dict:
     from husls_lib import train as T
+    from husls_lib import policy_files as PF
 
     with tempfile.TemporaryDirectory() as out:
         meta = T.train(T.RunConfig(preset="cpu", train_config=bench_config(**RUNS[name]), variant=variant, out=str(out), steps=steps), progress=False)
-        log = T.read_log(out)
+        log = PF.read_log(out)
     return {"sps": steady_log_sps(log), "first_update_s": meta["time_to_first_update_s"]}
 
 def main():

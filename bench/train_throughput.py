@@ -25,12 +25,13 @@ from common import PPOTimer, StealMeter, bench_config, header, peak_rss_gib, ste
 
 def ours(variant: str, steps: int, backend: str) -> dict:
     from husls_lib import train as T
+    from husls_lib import policy_files as PF
 
     with tempfile.TemporaryDirectory() as out:
         t = time.time()
         meta = T.train(T.RunConfig(preset="cpu", train_config=bench_config(), variant=variant, out=str(out), steps=steps, backend=backend), progress=False)
         wall = time.time() - t
-        log = T.read_log(out)
+        log = PF.read_log(out)
     return {"first_update_s": meta["time_to_first_update_s"], "sps": steady_log_sps(log),
             "wall_s": wall, "rss_gib": peak_rss_gib()}
 

@@ -26,6 +26,7 @@ import mujoco
 import numpy as np
 
 from husls_lib import constants as C
+from husls_lib.robot import arm_pose
 
 FLIGHT, LEFT, RIGHT, DOUBLE = 0, 1, 2, 3  # contact phases
 
@@ -36,7 +37,6 @@ MAX_GAIN = 5.0  # the largest balancer gain g a config takes: 10x the sweep's la
 @dataclasses.dataclass(frozen=True)
 class BalanceConfig:
     """Balancer settings. Units: m, rad, N m/rad, N m s/rad, fraction of body weight."""
-
     gain: float = 0.02                # g: requested CoM shift per unit CoM-CoS error (dimensionless);
                                       # the thesis law's best gain in data/results/gain_sweep.json
                                       # (`scenarios --sweep`: median GCSM 0.0157 vs 0.0180 m off,
@@ -191,7 +191,6 @@ def foot_wrenches(model: mujoco.MjModel, data: mujoco.MjData, idx) -> dict:
 @dataclasses.dataclass(frozen=True)
 class Estimate:
     """One control step's balance state (averaged over its physics substeps)."""
-
     com: np.ndarray        # (3,) m
     cos: np.ndarray        # (3,) m (NaN in flight)
     d_xy: np.ndarray       # (2,) m, CoM_xy - CoS_xy
@@ -230,7 +229,6 @@ def average_estimates(samples: list[dict]) -> Estimate:
 @dataclasses.dataclass(frozen=True)
 class Balancer:
     """Arm-target law and PD gains, made once from the model at the base pose."""
-
     q_base: np.ndarray     # (n,) rad, base pose (every arm; n = 7 per arm, 14 for the thesis's two)
     K: np.ndarray          # (n, 2) rad/m, K_p^arm
     kp: np.ndarray         # (n,) N m/rad
@@ -264,8 +262,6 @@ def com_jacobian_arms(model: mujoco.MjModel, qpos: np.ndarray, idx) -> np.ndarra
 def make_balancer(robot, cfg: BalanceConfig = BalanceConfig(), base_pose: str = "neutral") -> Balancer:
     """Build :class:`Balancer` for an ``sl`` robot: K_p^arm = gain * pinv(J_xy) at the base
     pose, K_d = 2 zeta sqrt(K_p M_ii) with M_ii the arm joints' inertia (incl. armature)."""
-    from husls_lib.robot import arm_pose
-
     if not robot.has_sl:
         raise ValueError("the balancer needs the 'sl' variant (it moves the SL arms)")
     cfg.validated()
@@ -333,8 +329,6 @@ def reachable_shift(robot, base_pose: str = "neutral", max_offset: float = 0.5) 
     (+x, -x, +y, -y) with every arm joint within +-``max_offset`` of the pose and inside its
     limits: each joint moved to the bound that the CoM Jacobian favours (the linear optimum
     over the box), then the shift measured with exact kinematics."""
-    from husls_lib.robot import arm_pose
-
     model, idx = robot.model, robot.idx
     qpos = robot.stand_qpos(base_pose)
     J = com_jacobian_arms(model, qpos, idx)[:2]

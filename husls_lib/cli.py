@@ -17,7 +17,9 @@ import threading
 import traceback
 from pathlib import Path
 
-PACKAGE_DIR = Path(__file__).resolve().parent
+from husls_lib import paths as P
+
+PACKAGE_DIR = P.PACKAGE_DIR
 REFUSALS = (ValueError, OSError)  # FileNotFoundError is an OSError
 
 

@@ -17,6 +17,7 @@ import typing
 from pathlib import Path
 
 from husls_lib import paths as P
+from husls_lib.cli import run_main
 
 
 def option(default, help: str, cli: bool = True, path: bool = False, always: bool = False,
@@ -132,7 +133,6 @@ def _fmt(v) -> str:
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
     """``--help`` with each option's default, stated once: an option whose help already says what
     its default means ("(None: ...)", "default ...") gets no second "(default: ...)"; epilogs as written."""
-
     def _get_help_string(self, action):
         text = action.help or ""
         if "(None:" in text or "default" in text.lower():
@@ -156,8 +156,6 @@ def run_cli(prog: str, cls, work, description: str, formatter_class=HelpFormatte
             epilog: str | None = None) -> None:
     """A command's ``main()``: the parser of ``cls``, then ``work(config)`` with one-line errors
     (:func:`husls_lib.cli.run_main`)."""
-    from husls_lib.cli import run_main
-
     parser = argparse.ArgumentParser(prog=prog, description=description, formatter_class=formatter_class,
                                      epilog=epilog)
     add_arguments(parser, cls)

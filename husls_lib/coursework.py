@@ -29,6 +29,8 @@ from pathlib import Path
 
 from husls_lib import commands as CM
 from husls_lib import paths as P
+from husls_lib import writes as W
+from husls_lib.cli import one_line
 
 MASTERS_DIR = P.ROOT / "notebooks" / "coursework"
 OUT_DIR = P.RUNS_DIR / "coursework"
@@ -127,8 +129,6 @@ def grade_batch(autograder, submissions, out, total: float, timeout: float = 600
     """:func:`grade` each submission; one that cannot be graded (not a notebook, past the time
     limit, otter failing on it) is an entry with 0 of ``total`` points and its ``error`` in one
     line, and the batch goes on."""
-    from husls_lib.cli import one_line
-
     rows = []
     for s in submissions:
         try:
@@ -142,8 +142,6 @@ def grade_batch(autograder, submissions, out, total: float, timeout: float = 600
 def merge_grades(path, new: list[dict], command: str) -> dict:
     """``grades.json`` at ``path`` with ``new`` entries added (a submission graded again replaces its
     old entry; the others stay), written atomically; returns the record."""
-    from husls_lib import writes as W
-
     path = Path(path)
     old = json.loads(path.read_text())["grades"] if path.is_file() else []
     key = lambda g: str(Path(g["submission"]).resolve())  # noqa: E731
@@ -157,7 +155,6 @@ def merge_grades(path, new: list[dict], command: str) -> dict:
 @dataclasses.dataclass(frozen=True)
 class CourseworkCommand:
     """Everything ``python -m husls_lib.coursework`` takes (the CLI and the repeat line derive from it)."""
-
     action: str = CM.option("assign", "assign: make the student and autograder versions; grade: score submissions",
                             always=True, choices=["assign", "grade"])
     assignment: str | None = CM.option(None, "one master (notebooks/coursework/<name>.ipynb; default: every one "

@@ -17,6 +17,7 @@ import dataclasses
 import numpy as np
 
 from husls_lib import constants as C
+from husls_lib.robot import arm_pose
 
 STAGE_POSES: tuple[tuple[str, ...], ...] = (
     ("curriculum_1",), ("curriculum_2",), ("curriculum_3",), ("static_reach",),
@@ -30,7 +31,6 @@ POSE_NAMES: tuple[str, ...] = C.POSE_NAMES  # index order of the env's pose ids
 @dataclasses.dataclass(frozen=True)
 class CurriculumConfig:
     """Stage schedule over global env steps."""
-
     total_steps: int = 500_000_000                      # env steps the schedule spans
     stage_masses: tuple = STAGE_MASSES                  # kg, (low, high) per stage
     stage_poses: tuple = STAGE_POSES                    # pose names sampled per stage
@@ -122,8 +122,6 @@ def sample_task(cfg: CurriculumConfig, global_steps, key):
 
 def pose_table() -> np.ndarray:
     """(P, 14) rad: the thesis backpack's arm targets for each pose in ``POSE_NAMES``."""
-    from husls_lib.robot import arm_pose
-
     return np.stack([arm_pose(p) for p in POSE_NAMES])
 
 
@@ -143,7 +141,6 @@ class ArmMotionConfig:
     gets its own sine per episode, so the two arms move differently (asymmetric):
     ``offset_j(t) = a_j sin(2 pi f_j t + phi_j)``, a_j ~ U(0, max_amplitude),
     f_j ~ U(freq_range), phi_j ~ U(0, 2 pi)."""
-
     max_amplitude: float = 0.3          # rad, largest per-joint sine amplitude
     freq_range: tuple = (0.5, 3.0)      # Hz, (low, high) per-joint frequency
     from_stage: int = 3                 # 1-based curriculum stage from which arms move (1: always)
@@ -199,7 +196,6 @@ class PushRandomization:
     the pelvis for ``duration`` s, starting at t ~ U(window) s, with impulse ~ U(impulse_range)
     N s, in a direction drawn from ``directions`` ("any": uniform angle; "lateral": +-y).
     Evaluation uses it with a fixed impulse (``impulse_range=(60, 60)``)."""
-
     impulse_range: tuple = (0.0, 80.0)  # N s, (low, high) uniform per episode
     duration: float = 0.2               # s the force acts
     window: tuple = (1.0, 8.0)          # s, (earliest, latest) push start in the episode

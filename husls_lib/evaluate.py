@@ -34,19 +34,25 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from husls_lib import commands as CM
 from husls_lib import constants as C
 from husls_lib import curriculum as CU
-from husls_lib import commands as CM
-from husls_lib.balance import VARIANTS as BALANCER_VARIANTS
-from husls_lib.balance import BalanceConfig, variant_config
 from husls_lib import metrics as M
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
 from husls_lib import quat as Q
 from husls_lib import reward as RW
 from husls_lib import scenario_table as ST
+from husls_lib import scenarios as S
 from husls_lib import writes as W
+from husls_lib.balance import BalanceConfig, variant_config
+from husls_lib.balance import VARIANTS as BALANCER_VARIANTS
+from husls_lib.balance import foot_wrenches
 from husls_lib.fast import pick
+from husls_lib.provenance import git_revision, machine, strict_json
+from husls_lib.robot import build_robot, render_frames
+from husls_lib.robot import sl_mass_arrays
+from husls_lib.video import write_mp4
 
 EVAL_NAME, VIDEO_NAME = "evaluation.json", "walk.mp4"
 CORNER_BANDS_NAME = "corner_bands.json"  # evaluate --corner-bands
@@ -66,7 +72,6 @@ GEN3_CORNER_MAX_HZ = min(C.GEN3_SPEED_LIMITS) / (2 * np.pi * CORNER_AMPLITUDE)
 @dataclasses.dataclass(frozen=True)
 class EvalConfig:
     """What to run and the bar to check. Units: s, kg, deg, m, rad."""
-
     episodes: int = 100                 # episodes per condition (fixed seeds 0..episodes-1)
     duration: float = 10.0              # s per episode
     sl_mass_range: tuple = (19.0, 30.0)  # kg, SL mass per episode (sl policies, env conditions)
@@ -183,9 +188,6 @@ def foot_grf(robot, qpos, qvel, ctrl, sl_mass=None) -> np.ndarray:
     """Vertical GRF (T, 2) N of each foot (left, right) at recorded states of ``robot``'s
     model: qpos (T, nq), qvel (T, nv), ctrl (T, nu) the targets held over the step that
     ended there, ``sl_mass`` kg (sl). NaN rows stay NaN. One ``mj_forward`` per sample."""
-    from husls_lib.balance import foot_wrenches
-    from husls_lib.robot import sl_mass_arrays
-
     model = robot.model
     if robot.has_sl and sl_mass is not None:  # a copy at the episode's SL mass
         model = copy.copy(robot.model)
@@ -260,8 +262,6 @@ def run_env_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig(),
 
 def _body_weight(robot, sl_mass) -> np.ndarray:
     """(E,) N: each episode's total weight (the SL system at its episode mass ``sl_mass`` (E,))."""
-    from husls_lib.robot import sl_mass_arrays
-
     if not robot.has_sl:
         return np.full(len(sl_mass), float(robot.model.body_mass.sum()) * C.GRAVITY)
     layout = robot.sl_layout()
@@ -274,8 +274,6 @@ def run_balancer_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig()
     """``cfg.episodes`` dynamic-balancing trials (scenario runner: balancer in the loop at
     the condition's gain factor x the default gain, ``cfg.balancer_sl_mass``), as the arrays
     of :func:`run_env_episodes` (the imitation terms recomputed from the recorded states)."""
-    from husls_lib import scenarios as S
-
     cfg = cfg.validated()
     _, _, factor = condition_spec(condition)
     if not isinstance(factor, float):
@@ -476,9 +474,6 @@ def format_table(rows: list[dict], cfg: EvalConfig = EvalConfig()) -> str:
 
 def write_video(run: dict, variant: str, path, seconds: float = 6.0, episode: int = 0) -> Path:
     """A side-view mp4 of one episode (full visual model; 25 fps)."""
-    from husls_lib.robot import build_robot, render_frames
-    from husls_lib.video import write_mp4
-
     robot = build_robot(variant)
     n = min(int(round(seconds / C.CONTROL_DT)) + 1, run["qpos"].shape[1])
     alive = run["alive"][episode, :n]
@@ -502,8 +497,6 @@ def evaluate(policy_dir, cfg: EvalConfig = EvalConfig(), video: bool = True,
 def _evaluate(policy_dir: Path, variant: str, cfg: EvalConfig, video: bool, progress: bool, out: Path,
               conditions) -> dict:
     """:func:`evaluate` once ``out`` is locked."""
-    from husls_lib.provenance import git_revision, machine, strict_json
-
     command = eval_command(policy_dir, cfg, out, conditions, video)
     conditions = conditions or conditions_for(variant, cfg)
     for cond in conditions:
@@ -670,7 +663,6 @@ def check_bar(policy_dir, cfg: EvalConfig, progress: bool = False, conditions=No
 @dataclasses.dataclass(frozen=True)
 class EvaluateCommand:
     """Everything ``python -m husls_lib.evaluate`` takes (the CLI and the repeat line derive from it)."""
-
     policy: str = CM.option(None, "policy folder (data/policies/<name>)", path=True, always=True, required=True)
     episodes: int = CM.option(pick(100, 8), "episodes per condition", low=1, high=1000)
     duration: float = CM.option(pick(10.0, 2.0), "s per episode")

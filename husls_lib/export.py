@@ -17,14 +17,17 @@ import numpy as np
 from husls_lib import bundle as BU
 from husls_lib import commands as CM
 from husls_lib import paths as P
+from husls_lib import policy_files as PF
+from husls_lib.policy_files import read_run
+from husls_lib.task import observation_blocks as blocks
+from husls_lib.task import observation_size
+from husls_lib.writes import folder_lock
 
 
 def export(policy_dir, out) -> Path:
     """Write ``policy.npz`` + ``policy.json`` for the newest listed checkpoint of ``policy_dir``
     (both replaced together); ``ValueError`` if its run.json and checkpoint disagree."""
-    from husls_lib import policy_files as PF
     from husls_lib.env import EnvConfig  # first: imports MJX quietly, before brax does
-    from husls_lib.task import observation_size
 
     from brax.training.agents.ppo import checkpoint as ppo_checkpoint  # noqa: I001
 
@@ -64,15 +67,12 @@ def export(policy_dir, out) -> Path:
 
 def observation_blocks(variant: str) -> list:
     """[name, size] of the observation's blocks, in order (:data:`husls_lib.task.OBSERVATION_BLOCKS`)."""
-    from husls_lib.task import observation_blocks as blocks
-
     return [[b.name, b.size] for b in blocks(variant)]
 
 
 @dataclasses.dataclass(frozen=True)
 class ExportCommand:
     """Everything ``python -m husls_lib.export`` takes (the CLI and the repeat line derive from it)."""
-
     policy: str = CM.option(None, "policy folder (data/policies/<name>)", path=True, always=True, required=True)
     out: str | None = CM.option(None, "bundle folder (default runs/bundles/<name>)", path=True)
 
@@ -80,7 +80,6 @@ class ExportCommand:
         return Path(self.out) if self.out else P.RUNS_DIR / "bundles" / Path(self.policy).name
 
     def validated(self) -> "ExportCommand":
-        from husls_lib.policy_files import read_run
 
         read_run(self.policy)
         P.check_output(self.out_dir())
@@ -97,8 +96,6 @@ def main() -> None:
 
 def run_command(cmd: ExportCommand) -> Path:
     """Run an :class:`ExportCommand`: write the numpy bundle; returns its folder."""
-    from husls_lib.writes import folder_lock
-
     cmd = cmd.validated()
     out = P.check_output(cmd.out_dir())
     with folder_lock(out):

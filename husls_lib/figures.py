@@ -15,14 +15,13 @@ Figures take scenario results as written by :mod:`husls_lib.scenarios` (dicts of
 """
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
 from husls_lib import constants as C
 from husls_lib import metrics as M
 from husls_lib import paths as P
 from husls_lib import scenario_table as ST
+from husls_lib.writes import save_figure
 
 # plot colours and labels of the scenario cells (their table, husls_lib.scenario_table)
 COLOURS = {k: s.colour for k, s in ST.SCENARIO_TABLE.items()}
@@ -33,7 +32,7 @@ FIGURES_DIR = P.FIGURES_DIR
 def training_curves(logs: dict, boundaries=(), title: str = "", path=None):
     """Mean episode return (a) and mean episode length (b) against env steps.
 
-    ``logs`` maps a label to a training log (``husls_lib.train.read_log`` dict); curriculum
+    ``logs`` maps a label to a training log (``husls_lib.policy_files.read_log`` dict); curriculum
     stage boundaries (env steps) are drawn as dashed lines. Returns the matplotlib figure;
     with ``path`` also saves it (PNG and PDF next to each other).
     """
@@ -56,23 +55,8 @@ def training_curves(logs: dict, boundaries=(), title: str = "", path=None):
         fig.suptitle(title)
     fig.tight_layout()
     if path is not None:
-        save(fig, path)
+        save_figure(fig, path)
     return fig
-
-
-def save(fig, path) -> list[Path]:
-    """Save ``fig`` as PNG and PDF (``path`` without or with either suffix); the PDF carries no
-    creation date, so the same figure gives the same bytes."""
-    from husls_lib.writes import atomic_path
-
-    path = Path(path)
-    path = path.with_suffix("") if path.suffix in (".png", ".pdf") else path
-    out = [path.with_name(path.name + ".png"), path.with_name(path.name + ".pdf")]
-    for p in out:
-        with atomic_path(p) as tmp:  # a killed run leaves the old figure, not a 0-byte one
-            meta = {"CreationDate": None} if p.suffix == ".pdf" else None
-            fig.savefig(tmp, dpi=150, bbox_inches="tight", format=p.suffix[1:], metadata=meta)
-    return out
 
 
 def _plt():
@@ -107,7 +91,7 @@ def com_trajectories(results: dict, seed_index: int = 0, path=None):
     ax.legend(fontsize=8)
     fig.tight_layout()
     if path is not None:
-        save(fig, path)
+        save_figure(fig, path)
     return fig
 
 
@@ -130,7 +114,7 @@ def com_cos_distance_time(results: dict, seed_index: int = 0, path=None):
     axes[-1, 0].set_xlabel("time (s)")
     fig.tight_layout()
     if path is not None:
-        save(fig, path)
+        save_figure(fig, path)
     return fig
 
 
@@ -169,7 +153,7 @@ def stability_analysis(results: dict, dt: float = C.CONTROL_DT, path=None):
              "over a recovery cycle (peak to peak, time-normalised), line = mean, band = ±1 s.d. "
              "across cycles; n = cycles.", fontsize=7, wrap=True, va="bottom")
     if path is not None:
-        save(fig, path)
+        save_figure(fig, path)
     return fig
 
 
@@ -203,14 +187,13 @@ def grf_phase_plane(results: dict, path=None):
              ha="center", fontsize=8)
     fig.tight_layout()
     if path is not None:
-        save(fig, path)
+        save_figure(fig, path)
     return fig
 
 
 def sl_joint_angles(result: dict, dt: float = C.CONTROL_DT, joints=(1, 3, 8, 10), path=None):
     """SL joint angles time-locked to the gait cycle (CoM-CoS peak to peak), mean +- s.d.
     ``joints`` index the SL joints (``constants.SL_ARM_JOINTS``: left arm 0-6, right arm 7-13)."""
-
     plt = _plt()
     if np.isnan(result["sl_q"]).all():
         raise ValueError("this result has no SL joints (baseline scenario?)")
@@ -237,7 +220,7 @@ def sl_joint_angles(result: dict, dt: float = C.CONTROL_DT, joints=(1, 3, 8, 10)
     ax.legend(fontsize=7)
     fig.tight_layout()
     if path is not None:
-        save(fig, path)
+        save_figure(fig, path)
     return fig
 
 
@@ -270,7 +253,7 @@ def torque_demand(results: dict, limits: dict, path=None):
     ax.legend(fontsize=8)
     fig.tight_layout()
     if path is not None:
-        save(fig, path)
+        save_figure(fig, path)
     return fig
 
 
@@ -300,7 +283,7 @@ def factorial(table: dict, metrics=None, path=None):
     fig.suptitle("Pose x balancer: per-trial medians, 95 % bootstrap CI", fontsize=10)
     fig.tight_layout()
     if path is not None:
-        save(fig, path)
+        save_figure(fig, path)
     return fig
 
 
@@ -327,7 +310,7 @@ def mass_effect(rows: list, path=None):
     fig.suptitle("The balancer's effect per payload mass (neutral pose; Hodges-Lehmann, 95 % CI)", fontsize=10)
     fig.tight_layout(rect=(0, 0, 1, 0.94))
     if path is not None:
-        save(fig, path)
+        save_figure(fig, path)
     return fig
 
 
@@ -365,41 +348,13 @@ def push_recovery(tables: dict, path=None):
     fig.suptitle("Push recovery by arm controller (diamond: I50 with 95 % CI)", fontsize=10)
     fig.tight_layout(rect=(0, 0, 1, 0.93))
     if path is not None:
-        save(fig, path)
-    return fig
-
-
-def robot_overview(path=None, size: int = 360):
-    """The composite robot (``sl`` variant) from the front, side and back, and its arm poses
-    from the side: what notebook 01 builds, as one figure (``python -m husls_lib.robot
-    --render runs/robot`` and ``python -m husls_lib.ship figure runs/robot robot``). ``size``: px per image."""
-    from husls_lib.robot import build_robot, render
-
-    plt = _plt()
-    sl = build_robot("sl", pose="neutral")
-    views = [(f"{v} (neutral pose)", render(sl, view=v, width=size, height=size)) for v in ("front", "side", "back")]
-    poses = [(f"{p} (side)", render(sl, qpos=sl.stand_qpos(p), view="side", width=size, height=size))
-             for p in C.POSE_NAMES[1:]]
-    images = views + poses
-    cols = 4
-    rows = -(-len(images) // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(3 * cols, 3 * rows))
-    for ax in axes.ravel():
-        ax.axis("off")
-    for ax, (title, img) in zip(axes.ravel(), images):
-        ax.imshow(img)
-        ax.set_title(title, fontsize=8)
-    fig.suptitle("H1 + SL backpack (2 x Kinova Gen3 + 2F-85): views and the curriculum's arm poses")
-    fig.tight_layout()
-    if path is not None:
-        save(fig, path)
+        save_figure(fig, path)
     return fig
 
 
 def reference_cycle(ref, path=None):
     """One gait cycle of a walking reference (:class:`husls_lib.reference.Reference`): leg joint
     angles over the phase with the double-support phases shaded, and the CoM's lateral sway."""
-
     plt = _plt()
     phase = np.arange(ref.n_frames) / ref.n_frames
     double = ref.contact.all(axis=1)
@@ -419,5 +374,5 @@ def reference_cycle(ref, path=None):
                  "(shaded: double support)", fontsize=10)
     fig.tight_layout()
     if path is not None:
-        save(fig, path)
+        save_figure(fig, path)
     return fig

@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import os
 from pathlib import Path
+from husls_lib.writes import STAGING_PREFIX
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 ROOT = PACKAGE_DIR.parent  # the repository checkout (for an installed wheel: site-packages)
@@ -74,8 +75,6 @@ def staged_writes(out_dir):
     fails half-way leaves ``out`` as it was. The staging folder is always removed."""
     import shutil
     import tempfile
-
-    from husls_lib.writes import STAGING_PREFIX
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

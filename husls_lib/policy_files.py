@@ -14,8 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
+import husls_lib
+from husls_lib import bundle as BU
 from husls_lib import paths as P
+from husls_lib import reward as RW
 from husls_lib import writes as W
+from husls_lib.task import observation_size
 
 LOG_NAME, META_NAME, CKPT_DIR = "log.csv", "run.json", "checkpoints"
 PATCH_DIR = "provenance"  # <run>/provenance/segment_<k>_<step>.patch: a dirty tree's diff to its commit
@@ -27,8 +31,6 @@ LOG_COLUMNS_BASE = ("env_steps", "wall_time_s", "steps_per_s", "mean_episode_ret
 
 def log_columns() -> tuple:
     """The CSV log's columns: the base ones, one per reward term, the non-finite fraction."""
-    from husls_lib import reward as RW
-
     return (*LOG_COLUMNS_BASE, *(f"term_{t}" for t in RW.TERMS), "nonfinite_episodes")
 
 
@@ -117,8 +119,6 @@ def listed_checkpoint(path, allow_unlisted: bool = False) -> tuple[Path, int]:
 def check_variant(ckpt) -> None:
     """``ValueError`` if checkpoint ``ckpt`` takes another observation size than the variant its
     run's ``run.json`` names (a folder that contradicts itself)."""
-    from husls_lib.task import observation_size
-
     ckpt = Path(ckpt)
     meta_file = ckpt.parent.parent / META_NAME
     if not meta_file.is_file():
@@ -150,8 +150,6 @@ def policy_digest(folder) -> str:
     """The sha256 that identifies a policy folder's trained policy: its listed checkpoint's
     :func:`checkpoint_digest`, or (a folder with a numpy bundle alone, as in a wheel) the digest the
     bundle records of the checkpoint it was exported from. Recorded in every result file."""
-    from husls_lib import bundle as BU
-
     folder = Path(folder)
     if complete_checkpoints(folder):
         return checkpoint_digest(listed_checkpoint(folder)[0])
@@ -189,7 +187,6 @@ def warm_start_params(policy_dir, observation_size: int):
     exactly like the baseline one at the start. ``ValueError`` if sizes cannot be matched."""
     import jax
 
-    import husls_lib
     husls_lib.quiet_mjx_import()  # before brax, which imports MJX
     from brax.training.agents.ppo import checkpoint as ppo_checkpoint
 
@@ -230,7 +227,6 @@ def load_policy(path, allow_unlisted: bool = False):
     """
     import jax
 
-    import husls_lib
     husls_lib.quiet_mjx_import()  # before brax, which imports MJX
     from brax.training.acme import running_statistics
     from brax.training.agents.ppo import checkpoint as ppo_checkpoint
@@ -274,8 +270,6 @@ def load_any(folder):
     :func:`husls_lib.bundle.load`: numpy alone, as in an installed wheel). The bundle's actions
     equal the checkpoint's to ~1e-6 (tests/test_bundle.py), so trajectories agree closely, not
     bit for bit. ``FileNotFoundError`` if the folder holds neither."""
-    from husls_lib import bundle as BU
-
     folder = Path(folder)
     if complete_checkpoints(folder):
         return load_policy(folder)

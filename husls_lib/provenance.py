@@ -5,12 +5,14 @@ import platform
 import subprocess
 from pathlib import Path
 
+from husls_lib import paths as P
+
 
 def git_revision() -> str:
     """Short git revision of the husls_lib checkout, or "unknown" outside git."""
     try:
         return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                              text=True, cwd=Path(__file__).parent, check=True).stdout.strip()
+                              text=True, cwd=P.PACKAGE_DIR, check=True).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
 
@@ -23,7 +25,7 @@ def git_state(repo=None) -> dict:
     recovered from the commit and the patch. Outside git: commit "unknown", dirty None."""
     import hashlib
 
-    cwd = Path(repo) if repo is not None else Path(__file__).parent
+    cwd = Path(repo) if repo is not None else P.PACKAGE_DIR
 
     def git(*args, check=True):
         return subprocess.run(["git", *args], capture_output=True, text=True, cwd=cwd, check=check).stdout

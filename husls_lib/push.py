@@ -20,10 +20,15 @@ from pathlib import Path
 import numpy as np
 
 from husls_lib import balance as B
+from husls_lib import balancers as BL
 from husls_lib import commands as CM
 from husls_lib import constants as C
+from husls_lib import figures as F
 from husls_lib import paths as P
+from husls_lib import policy_files as PF
 from husls_lib import scenarios as S
+from husls_lib import writes as W
+from husls_lib.provenance import git_revision, strict_json
 
 # world push directions (x: the walking direction), spelt "y-" rather than "-y" so that a CLI value
 # never reads as a flag
@@ -34,7 +39,6 @@ PHASES: dict[str, int] = {"left": B.LEFT, "right": B.RIGHT, "double": B.DOUBLE} 
 @dataclasses.dataclass(frozen=True)
 class PushConfig:
     """One push. Units: N s, s."""
-
     impulse: float = 60.0        # N s (force x duration)
     direction: str = "y+"        # world direction, one of DIRECTIONS
     phase: str = "left"          # contact phase the push starts in, one of PHASES
@@ -119,8 +123,6 @@ OFF = "off"  # the unbalanced twin cell: the same servos, no controller (= every
 def controller_cell(controller: str, scenario_pose: str = "neutral") -> tuple[str, S.ScenarioConfig]:
     """(cell, ScenarioConfig fields) that run ``controller`` (a balancers.CONTROLLERS name, or
     ``off``) at a pose: ``off`` is the unbalanced cell, the others its balanced twin."""
-    from husls_lib import balancers as BL
-
     if controller != OFF and controller not in BL.CONTROLLERS:
         raise ValueError(f"unknown controller {controller!r}; allowed: {[OFF, *BL.CONTROLLERS]}")
     cell = {"neutral": "neutral", "static_reach": "static_reach"}[scenario_pose]
@@ -246,7 +248,6 @@ def max_recoverable_impulse(impulses, survived, n_boot: int = 1000, level: float
 @dataclasses.dataclass(frozen=True)
 class PushCommand:
     """Everything ``python -m husls_lib.push`` takes (the CLI and its repeat line derive from it)."""
-
     scenario: str = CM.option("neutral", "the cell pushed", choices=list(S.SCENARIOS))
     policy: str | None = CM.option(None, "policy folder (None: the cell's shipped one)", path=True)
     direction: str = CM.option("y+", "world push direction", choices=list(DIRECTIONS))
@@ -310,10 +311,6 @@ def main() -> None:
 
 def run_command(cmd: PushCommand) -> dict:
     """Run a :class:`PushCommand`: a sweep (push_sweep.json) or the controllers' table (push_table.json)."""
-    from husls_lib import policy_files as PF
-    from husls_lib import writes as W
-    from husls_lib.provenance import git_revision, strict_json
-
     cmd = cmd.validated()
     if cmd.figure:
         return draw_figure(cmd.figure, cmd.out)
@@ -346,9 +343,6 @@ def run_command(cmd: PushCommand) -> dict:
 def _write_table(cmd: PushCommand, policy, pol_dir, push: PushConfig, cfg: S.ScenarioConfig, out: Path,
                  t0: float) -> dict:
     """The ``--controllers`` mode: :func:`compare_controllers` -> ``push_table.json`` and a printed table."""
-    from husls_lib import writes as W
-    from husls_lib.provenance import git_revision, strict_json
-
     directions = cmd.directions or (cmd.direction,)
     res = compare_controllers(policy, cmd.controllers, directions, cmd.impulses, push, cfg)
     record = {"rows": res["rows"], "impulses": [float(i) for i in cmd.impulses], "push": dataclasses.asdict(push),
@@ -388,8 +382,6 @@ def draw_figure(table_paths, out) -> dict:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from husls_lib import figures as F
-
     tables = {}
     for t in table_paths:
         t = Path(t)
@@ -401,7 +393,7 @@ def draw_figure(table_paths, out) -> dict:
         limits = " limits" if rec.get("hardware_limits") else ""
         tables[f"{'/'.join(dict.fromkeys(r['direction'] for r in rec['rows']))}{limits}"] = rec
     out = P.check_output(out)
-    paths = F.save(F.push_recovery(tables), out / "push_recovery")
+    paths = W.save_figure(F.push_recovery(tables), out / "push_recovery")
     plt.close("all")
     print("figure ->", ", ".join(map(str, paths)))
     return {"figure": paths, "tables": tables}

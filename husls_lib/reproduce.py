@@ -27,10 +27,22 @@ from pathlib import Path
 import numpy as np
 
 from husls_lib import commands as CM
+from husls_lib import figures as F
 from husls_lib import paths as P
+from husls_lib import policy_files as PF
+from husls_lib import push as PU
+from husls_lib import scenarios as S
 from husls_lib import study as ST
 from husls_lib import writes as W
+from husls_lib.balancers import ArmControlConfig
+from husls_lib.balancers import CONTROLLERS
+from husls_lib.constants import SL_MASS_MAX
 from husls_lib.fast import pick
+from husls_lib.policy_files import policy_digest
+from husls_lib.policy_files import read_log
+from husls_lib.provenance import git_revision, strict_json
+from husls_lib.push import push_rows
+from husls_lib.robot import build_robot
 
 RESULTS_DIR = P.RESULTS_DIR      # shipped
 FIGURES_DIR = P.FIGURES_DIR      # shipped
@@ -56,7 +68,6 @@ def controller_file(controller: str) -> str:
 @dataclasses.dataclass(frozen=True)
 class ReproduceConfig:
     """Sizes of the reproduction run. Units: s."""
-
     seeds: int = ST.DESIGN_TRIALS   # trials per scenario (seeds 0..seeds-1), chosen by power
     masses: tuple = ST.MASS_LEVELS  # kg, payload masses besides the table's 25 kg at which the balancer
                                  # contrast (study.MASS_CELLS) is run too; () skips them
@@ -77,7 +88,6 @@ class ReproduceConfig:
             raise ValueError(f"duration {self.duration!r} s must be finite, in (0, 3600]")
         if not 0 < self.alpha < 1:
             raise ValueError(f"alpha {self.alpha!r} must be in (0, 1)")
-        from husls_lib.balancers import CONTROLLERS
 
         for c in self.controllers:
             if c not in CONTROLLERS or c == "thesis":
@@ -87,7 +97,6 @@ class ReproduceConfig:
             raise ValueError(f"push_seeds {self.push_seeds!r} must be an integer in 1..1000")
         if int(self.workers) != self.workers or not 1 <= self.workers <= 256:
             raise ValueError(f"workers {self.workers!r} must be an integer in 1..256")
-        from husls_lib.constants import SL_MASS_MAX
 
         for m in self.masses:
             if not (isinstance(m, (int, float)) and np.isfinite(m) and 0 <= m <= SL_MASS_MAX):
@@ -197,9 +206,6 @@ def seed_level_record(cfg: ReproduceConfig, sets: dict, runs: dict, per: dict, c
     (path, checkpoint sha256), the digests of its result files and its per-trial metrics
     ({metric: {cell: [value per trial]}}, None for NaN); the claims; the trial settings.
     :func:`claims_from_record` recomputes the claims from it."""
-    from husls_lib import policy_files as PF
-    from husls_lib.provenance import git_revision, strict_json
-
     def policy(folder):
         return {"path": P.repo_relative(Path(folder).resolve()),
                 "checkpoint_sha256": PF.checkpoint_digest(PF.listed_checkpoint(folder)[0])}
@@ -361,8 +367,6 @@ def write_table(tables: dict, out_dir, note: str = "") -> tuple[Path, Path]:
 
 def torque_limits(variant: str = "sl") -> dict:
     """Actuator name -> real motor torque limit (N m), from the model's force ranges."""
-    from husls_lib.robot import build_robot
-
     m = build_robot(variant).model
     return {m.actuator(i).name: float(m.actuator_forcerange[i, 1]) for i in range(m.nu)}
 
@@ -375,15 +379,12 @@ def make_figures(results: dict, out_dir, policies_dir=None, tables: dict | None 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from husls_lib import figures as F
-    from husls_lib.policy_files import read_log
-
     out_dir = Path(out_dir)
     policies_dir = Path(policies_dir or P.POLICIES_DIR)
     made = []
 
     def keep(fig, name):
-        F.save(fig, out_dir / name)
+        W.save_figure(fig, out_dir / name)
         plt.close(fig)
         made.append(out_dir / f"{name}.png")
 
@@ -421,8 +422,6 @@ def trial_settings(result_meta: dict) -> dict:
 
 def expected_settings(name: str, scfg) -> dict:
     """:func:`trial_settings` that a run of scenario ``name`` with ``scfg`` would write."""
-    from husls_lib import scenarios as S
-
     sc = S.get_scenario(name)
     return {"duration_s": scfg.duration, "seeds": list(scfg.seeds), "sl_mass_kg": scfg.mass_of(sc),
             "accurate_contacts": scfg.accurate_contacts,
@@ -445,8 +444,6 @@ def settings_difference(want: dict, have: dict) -> list[str]:
 def policy_difference(meta: dict, policy_dir) -> str | None:
     """Why a result file (its ``meta``) was not made by the policy in ``policy_dir`` (the recorded
     path, or the recorded checkpoint sha256 where the file has one), else None."""
-    from husls_lib.policy_files import policy_digest
-
     want = P.repo_relative(Path(policy_dir).resolve())
     if meta.get("policy") != want:
         return f"policy {meta.get('policy')!r}, this run's is {want!r}"
@@ -458,7 +455,6 @@ def policy_difference(meta: dict, policy_dir) -> str | None:
 
 def _cell_result(name, path, stage, scfg, reuse, policies_dir, policies, progress, command, workers: int = 1) -> dict:
     """One cell's results: ``path`` reused (``reuse``, settings and policy checked) or run and written to ``stage``."""
-    from husls_lib import scenarios as S
     from husls_lib.policy_files import has_policy, load_any, policy_digest
 
     pol = policies_dir / S.get_scenario(name).policy
@@ -496,8 +492,6 @@ def reproduce(cfg: ReproduceConfig = ReproduceConfig(), results_dir=DEFAULT_OUT,
     """Scenarios (or ``reuse`` saved ones) -> figures + table; returns {"tables", "figures",
     "results"}. Never into a shipped folder (publish with ``python -m husls_lib.ship results``);
     each folder is locked while written, and its files are replaced only when all are made."""
-    from husls_lib import scenarios as S
-
     cfg = cfg.validated()
     names = list(scenarios or S.SCENARIOS)
     for n in names:
@@ -516,8 +510,6 @@ def reproduce(cfg: ReproduceConfig = ReproduceConfig(), results_dir=DEFAULT_OUT,
 def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path, policies_dir: Path,
                reuse: bool, progress: bool) -> dict:
     """:func:`reproduce` once both folders are locked."""
-    from husls_lib import scenarios as S
-
     scfg = S.ScenarioConfig(duration=cfg.duration, seeds=tuple(range(cfg.seeds)))
     # the line each result file records (the worker count changes no number, so it is left out)
     command = ReproduceCommand(seeds=cfg.seeds, duration=cfg.duration, masses=tuple(cfg.masses),
@@ -540,7 +532,6 @@ def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path
                     policies_dir, policies, progress, command,
                     cfg.workers)
         for c in controllers:
-            from husls_lib.balancers import ArmControlConfig
 
             controller_results[c] = _cell_result(
                 "neutral_balanced", results_dir / controller_file(c), stage,
@@ -554,7 +545,6 @@ def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path
     tables["inputs"] = input_digests(results_dir / f for f in files)
     push_tables = run_push(cfg, results_dir / "push", policies_dir, reuse) if cfg.push else {}
     if push_tables:
-        from husls_lib.push import push_rows  # (the push module imports the scenario runner)
         tables["push"] = push_rows(push_tables)
     made_by = sorted({(r["meta"].get("command", "?"), r["meta"]["duration_s"], len(r["meta"]["seeds"]),
                        r["meta"].get("policy", "?")) for r in results.values()})
@@ -568,7 +558,6 @@ def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path
         if push_tables:
             import matplotlib.pyplot as plt
 
-            from husls_lib import figures as F
             plt.close(F.push_recovery(push_tables, stage / "push_recovery"))
             figs.append(figures_dir / "push_recovery.png")
     return {"tables": tables, "figures": figs, "results": results}
@@ -577,8 +566,6 @@ def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path
 def run_push(cfg: ReproduceConfig, out: Path, policies_dir: Path, reuse: bool) -> dict:
     """The push comparison (:data:`husls_lib.push.PUSH_PROTOCOL`) into ``out/<row>/push_table.json``;
     with ``reuse`` a row whose file records the same command is read instead of run."""
-    from husls_lib import push as PU  # (imports the scenario runner)
-
     tables = {}
     for name, cmd in PU.protocol_commands(out, cfg.push_seeds, cfg.push_seconds, policies_dir / "curriculum").items():
         path = Path(cmd.out) / "push_table.json"
@@ -593,7 +580,6 @@ def run_push(cfg: ReproduceConfig, out: Path, policies_dir: Path, reuse: bool) -
 @dataclasses.dataclass(frozen=True)
 class ReproduceCommand:
     """Everything ``python -m husls_lib.reproduce`` takes (the CLI and the repeat line derive from it)."""
-
     seeds: int = CM.option(pick(ST.DESIGN_TRIALS, 2), "trials per scenario (the design's, chosen by power: "
                            "study.DESIGN_TRIALS)")
     duration: float = CM.option(pick(10.0, 4.0), "s per trial")

@@ -40,13 +40,17 @@ from husls_lib import balance as B
 from husls_lib import balancers as BL
 from husls_lib import commands as CM
 from husls_lib import constants as C
+from husls_lib import metrics as M
 from husls_lib import paths as P
-from husls_lib import scenario_table as ST
 from husls_lib import policy_files as PF
+from husls_lib import scenario_table as ST
 from husls_lib import writes as W
+from husls_lib.fanout import ray_map
 from husls_lib.native import diverged, imitation_site_ids, readings
+from husls_lib.provenance import git_revision, strict_json
 from husls_lib.reference import load_default
 from husls_lib.robot import arm_pose, build_robot
+from husls_lib.task import ACTION_SCALE, FALL_HEIGHT, FALL_TILT
 from husls_lib.task import WalkTask
 
 
@@ -66,7 +70,6 @@ SERVO_GAINS = ("critical", "model")  # ScenarioConfig.servo_gains: the same in e
 @dataclasses.dataclass(frozen=True)
 class ScenarioConfig:
     """Trial settings. Units: s, kg."""
-
     duration: float = 10.0          # s per trial
     seeds: tuple = tuple(range(10))  # one trial per seed (same start phase in every scenario)
     sl_mass: float | None = None    # kg, overrides the table's SL mass in sl scenarios (None: table)
@@ -104,14 +107,11 @@ class ScenarioConfig:
 def trial_task(robot, reference=None) -> WalkTask:
     """The training env's walking task on ``robot`` (its default action scale and fall
     thresholds, :mod:`husls_lib.task`; no early terminations besides falls)."""
-    from husls_lib.task import ACTION_SCALE, FALL_HEIGHT, FALL_TILT
-
     return WalkTask(robot, reference or load_default(), ACTION_SCALE, FALL_HEIGHT, FALL_TILT)
 
 
 class Cell(NamedTuple):
     """A scenario cell built for trials (:func:`setup`)."""
-
     task: WalkTask                 # the walking task: reference, observation, control law, fall check
     robot: object                  # the trial robot (husls_lib.robot.Robot) at the cell's SL mass
     pose: str                      # the SL arm pose (the balancer's base pose)
@@ -199,7 +199,6 @@ class LimitMonitor:
     clipping: ``K_p ctrl - K_p q - K_d qdot``) against its forcerange (Gen3 32 / 13 N m, H1's
     motors), and the SL arm joint speeds against Gen3's (constants.GEN3_SPEED_LIMITS); peak ratios
     (1 = at the limit) and the number of control steps above 1 (checked at the step's end)."""
-
     def __init__(self, robot):
         m = robot.model
         self.model, self.arm = m, robot.idx.qvel_arm
@@ -267,7 +266,6 @@ class Trial:
     error is masked / filtered by the balancer's settings; a fall, a diverged state or a
     non-finite action ends the trial (``done``, ``fall_step``).
     """
-
     def __init__(self, scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioConfig(), built=None,
                  arm_hook=None):
         self.cfg = cfg.validated()
@@ -338,7 +336,7 @@ class Trial:
 
 def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioConfig(),
               _setup_cache=None, arm_hook=None) -> dict:
-    """One trial. ``policy``: obs -> action (e.g. ``husls_lib.train.load_policy``);
+    """One trial. ``policy``: obs -> action (e.g. ``husls_lib.policy_files.load_policy``);
     ``arm_hook(trial) -> (n,) rad`` (n = 7 per arm): the arms' targets at each control step (None: the cell's
     own, i.e. hold, or the balancer in the balanced cells; see :class:`Trial`).
 
@@ -387,7 +385,6 @@ def run_scenario(scenario: str, policy, cfg: ScenarioConfig = ScenarioConfig(),
                          "(each worker process builds its own)")
     built = built or setup(scenario, cfg)
     if ray:
-        from husls_lib.fanout import ray_map
 
         trials = ray_map(_worker_trial, [(scenario, str(policy_dir), cfg, s) for s in cfg.seeds], address=ray_address,
                          num_cpus=int(workers), progress=progress, desc=f"{scenario} trials")
@@ -520,8 +517,6 @@ def gcsm_row(res: dict, off=None) -> dict:
     """The sweep's objective on one scenario result (:data:`SWEEP_OBJECTIVE`): falls, trials,
     per-trial GCSM (m), their median, the mean CoM-CoS distance (m) and, given the balancer-off
     per-trial GCSM ``off`` (same seeds), the paired Wilcoxon p (NaN without ``off``)."""
-    from husls_lib import metrics as M
-
     d = np.concatenate([M.trial_d(res, s) for s in range(len(res["valid"]))])
     per = M.scenario_gcsm_per_trial(res, C.CONTROL_DT)
     row = {"falls": int(res["fell"].sum()), "trials": len(res["fell"]), "gcsm_per_trial": per.tolist(),
@@ -542,8 +537,6 @@ def write_gain_sweep(policy, variants, gains, cfg: ScenarioConfig, path, policy_
                      progress: bool = True) -> dict:
     """Run :func:`gain_sweep` and write it as strict JSON (rows, best setting, objective, trial
     config, the policy's folder, git revision, wall time; NaN as null); returns what was written."""
-    from husls_lib.provenance import git_revision, strict_json
-
     t0 = time.time()
     out = gain_sweep(policy, variants, gains, cfg, progress=progress)
     out.update(seeds=list(cfg.seeds), duration_s=cfg.duration, default_gain=B.BalanceConfig().gain,
@@ -614,7 +607,6 @@ def check_results(res: dict, path, cell: str | None = None) -> None:
 @dataclasses.dataclass(frozen=True)
 class ScenariosCommand:
     """Everything ``python -m husls_lib.scenarios`` takes (the CLI and the repeat line derive from it)."""
-
     seeds: int = CM.option(10, "trials per scenario (seeds 0..N-1; the sweep uses 100..100+N-1)", low=1, high=1000)
     duration: float = CM.option(10.0, "s per trial")
     baseline_policy: str = CM.option(str(P.POLICIES_DIR / "baseline"), "policy folder of the baseline cell", path=True)

@@ -29,10 +29,20 @@ import shutil
 import tempfile
 from pathlib import Path
 
+from husls_lib import bundle as BU
 from husls_lib import commands as CM
+from husls_lib import evaluate as EV
 from husls_lib import paths as P
+from husls_lib import policy_files as PF
+from husls_lib import reproduce as R
+from husls_lib import scenarios as S
 from husls_lib import study as ST
 from husls_lib import writes as W
+from husls_lib.balancers import CONTROLLERS
+from husls_lib.cli import run_main
+from husls_lib.provenance import strict_json
+from husls_lib.reference.files import CSV_NAME, CYCLE_NAME, META_NAME
+from husls_lib.reference.generator import GaitConfig
 
 SKIP = (W.LOCK_NAME,)  # never shipped
 
@@ -140,8 +150,6 @@ def ship_policy(run, name: str, experiment: bool = False, stopped: bool = False)
     """A training run -> ``data/policies/<name>`` (or ``data/experiments/<name>``) with its newest
     listed checkpoint (digest checked), its log up to that step and its run.json. The run must
     have finished (``stopped``: or have been stopped / interrupted)."""
-    from husls_lib import policy_files as PF
-
     run = _source(run, "training run").resolve()
     if P.is_shipped(run):
         raise ValueError(f"{run} is already shipped; ship a run from runs/")
@@ -181,9 +189,6 @@ def ship_evaluation(eval_dir, policy_dir, name: str | None = None) -> Path:
     one there) of a full-size evaluation with every condition of the
     policy's variant and every cross-physics row -> the shipped policy folder it evaluated (the
     checkpoint's digest must match). ``name``: another file name (e.g. an extra gain)."""
-    from husls_lib import evaluate as EV
-    from husls_lib import policy_files as PF
-
     eval_dir, policy_dir = _source(eval_dir, "evaluation folder"), Path(policy_dir)
     if not P.is_shipped(policy_dir) or not (policy_dir / PF.META_NAME).is_file():
         raise ValueError(f"{policy_dir} is not a shipped policy folder (data/policies/<name>)")
@@ -215,8 +220,6 @@ def check_evaluation(result: dict, path) -> None:
     condition of its variant and every cross-physics row of its config."""
     import dataclasses
 
-    from husls_lib import evaluate as EV
-
     try:
         cfg = EV.EvalConfig(**{k: v for k, v in result["config"].items()  # nested configs keep defaults
                                if k in {f.name for f in dataclasses.fields(EV.EvalConfig)}
@@ -242,9 +245,6 @@ def check_evaluation(result: dict, path) -> None:
 def ship_bundle(bundle_dir, policy_dir) -> Path:
     """A numpy bundle (validated by :func:`husls_lib.bundle.load`) of the shipped policy's own
     checkpoint -> ``<policy_dir>/bundle``."""
-    from husls_lib import bundle as BU
-    from husls_lib import policy_files as PF
-
     bundle_dir = _source(bundle_dir, "bundle folder")
     BU.load(bundle_dir)
     meta = _read_json(bundle_dir / BU.META)
@@ -261,8 +261,6 @@ def dropped_content(shipped_md, new_md) -> list[str]:
     lacks ([] when nothing is shipped yet): publishing must never remove content."""
     import re
 
-    from husls_lib import reproduce as R
-
     if not Path(shipped_md).is_file():
         return []
     heads = lambda f: re.findall(r"^## (.+)$", Path(f).read_text(), re.M)  # noqa: E731
@@ -277,15 +275,11 @@ def ship_results(results_dir, figures_dir) -> list[Path]:
     ``data/results``; ``results.md``/``.csv`` (whose recorded input digests match those files)
     and every results figure -> ``figures/``. Refused when the new table drops a section or an
     input file of the shipped one (:func:`dropped_content`)."""
-    from husls_lib import reproduce as R
-    from husls_lib import scenarios as S
-
     results_dir, figures_dir = _source(results_dir, "results folder"), _source(figures_dir, "figures folder")
     cell_of = {f"{c}.npz": c for c in S.SCENARIOS}  # file -> the cell it must hold (mass runs too)
     cell_of.update({R.mass_file(c, m): c for m in ST.MASS_LEVELS for c in ST.MASS_CELLS})
     npz = {name: results_dir / name for name in cell_of}
     missing = [n for n, p in npz.items() if not p.is_file()]
-    from husls_lib.balancers import CONTROLLERS  # optional: reproduce --controllers' cells
 
     extra = {R.controller_file(c): "neutral_balanced" for c in CONTROLLERS if (results_dir / R.controller_file(c)).is_file()}
     cell_of.update(extra)
@@ -327,8 +321,6 @@ def ship_results(results_dir, figures_dir) -> list[Path]:
 def ship_sweep(path) -> Path:
     """A gain sweep with the whole grid (off + every variant x every default gain) on the full
     tuning set -> ``data/results/gain_sweep.json``."""
-    from husls_lib import scenarios as S
-
     path = _source(path, "sweep file")
     sweep = _read_json(path)
     try:
@@ -348,9 +340,6 @@ def ship_sweep(path) -> Path:
 @_published
 def ship_reference(folder) -> list[Path]:
     """A reference generated at the default gait size whose validation passed -> ``data/reference``."""
-    from husls_lib.reference.files import CSV_NAME, CYCLE_NAME, META_NAME
-    from husls_lib.reference.generator import GaitConfig
-
     folder = _source(folder, "reference folder")
     meta = _read_json(folder / META_NAME)
     files = {n: folder / n for n in (CSV_NAME, CYCLE_NAME, META_NAME)}
@@ -368,8 +357,6 @@ def ship_experiment(folder, name: str) -> Path:
     """A folder of scenario results (``*.npz``, each self-consistent) with its JSON files ->
     ``data/experiments/<name>`` (swapped in whole; an existing ``evaluation.json`` there is kept
     only if the source has none)."""
-    from husls_lib import scenarios as S
-
     folder = _source(folder, "results folder")
     if not name or "/" in name or name.startswith("."):
         raise ValueError(f"name {name!r} must be a plain folder name")
@@ -400,9 +387,6 @@ def ship_seeds(results_dir, figures_dir) -> list[Path]:
     ``figures/``. Refused unless the study ran at full size on >= ``SEED_SETS_MIN`` sets of distinct
     policies, each set's result files under ``results_dir/<set>`` still have the digests it
     recorded, and the claims recompute from its per-trial values."""
-    from husls_lib import reproduce as R
-    from husls_lib.provenance import strict_json
-
     results_dir, figures_dir = _source(results_dir, "results folder"), _source(figures_dir, "figures folder")
     src = figures_dir / R.SEED_LEVEL_JSON
     record = _read_json(src)
@@ -509,8 +493,6 @@ def relativize(x, roots=(str(P.ROOT) + "/", "/work/main/")):
 @_published
 def refresh(folder) -> None:
     """Relative paths, checkpoint digests and relative orbax markers for a shipped run folder."""
-    from husls_lib import policy_files as PF
-
     folder = Path(folder)
     meta = relativize(_read_json(folder / PF.META_NAME))
     digests = {}
@@ -527,8 +509,6 @@ def refresh(folder) -> None:
 
 def main(argv=None) -> None:
     """The command line: ``python -m husls_lib.ship --help``."""
-    from husls_lib.cli import run_main
-
     parser = argparse.ArgumentParser(prog="python -m husls_lib.ship", description=CM.summary(__doc__),
                                      formatter_class=argparse.RawDescriptionHelpFormatter,
                                      epilog=CM.details(__doc__))

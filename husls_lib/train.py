@@ -37,15 +37,12 @@ from husls_lib import reward as RW
 from husls_lib import writes as W
 from husls_lib.cli import run_main
 from husls_lib.env import EnvConfig, WalkEnv, wrap_for_training
-# the policy files live in their own module; their names stay importable from here
-from husls_lib.policy_files import (CKPT_DIR, LOG_NAME, META_NAME, NET_CONFIG, PATCH_DIR, POLICIES_DIR,  # noqa: F401
-                                    checkpoint_digest, checkpoint_layers, complete_checkpoints, latest_checkpoint,
-                                    listed_checkpoint, load_policy, log_columns, read_log,
-                                    relative_commit_marker, truncate_log, warm_start_params)
-from husls_lib.provenance import git_revision, git_state, machine  # noqa: F401
-# the run folder (run.json, log, checkpoints, resume checks) lives in its own module
-from husls_lib.run_folder import (NESTED_DEFAULTS, TASK_FIELDS, BarCheck, BarMet, Checkpointer, RunLog, RunMeta,  # noqa: F401
-                                  check_observation_size, check_resume, prepare_out)
+from husls_lib.policy_files import META_NAME, checkpoint_layers, latest_checkpoint, log_columns, warm_start_params
+from husls_lib.run_folder import BarCheck, BarMet, Checkpointer, RunLog, RunMeta, check_observation_size, check_resume, prepare_out
+from husls_lib.evaluate import EvalConfig
+from husls_lib.evaluate import bar_condition_names
+from husls_lib.fanout import ray_map
+from husls_lib.policy_files import read_run
 
 TERMS = RW.TERMS
 LOG_COLUMNS = log_columns()
@@ -55,7 +52,6 @@ BAR_CHECK_SEED = 10_000  # first episode seed of the --bar-every checks (evaluat
 @dataclasses.dataclass(frozen=True)
 class TrainConfig:
     """A training preset. Steps are env (control) steps."""
-
     num_timesteps: int                 # total env steps
     num_envs: int                      # parallel environments
     policy_layers: tuple               # policy MLP hidden sizes (thesis: 1024, 512, 256)
@@ -148,7 +144,6 @@ def _opt(default, help: str, cli: bool = True, **argparse_kw):
 class RunConfig:
     """One training run: everything ``python -m husls_lib.train`` takes (the CLI is derived
     from these fields, ``run.json`` stores them, ``--resume`` compares them)."""
-
     out: str = CM.option(None, "run folder (log.csv, checkpoints/, run.json)", path=True, always=True, required=True)
     preset: str = CM.option("cpu", "training preset", always=True, choices=list(PRESETS))
     variant: str = CM.option("sl", "baseline (H1 alone) or sl (H1 + SLs, curriculum)", always=True,
@@ -249,7 +244,6 @@ class RunConfig:
         if self.bar_conditions is not None:
             if self.bar_every is None:
                 raise ValueError(f"bar_conditions {list(self.bar_conditions)} have no effect without bar_every")
-            from husls_lib.evaluate import bar_condition_names
             bar_condition_names(self.variant, self.bar_conditions)
         if int(self.bar_episodes) != self.bar_episodes or self.bar_episodes < 1:
             raise ValueError(f"bar_episodes {self.bar_episodes!r} must be an integer >= 1")
@@ -280,8 +274,6 @@ class RunConfig:
         """The :class:`husls_lib.evaluate.EvalConfig` of the ``--bar-every`` checks: the bar's
         criteria and conditions, ``bar_episodes`` per condition, bar physics only, on episode
         seeds from 10 000 (disjoint from ``evaluate``'s 0..99: the stop does not peek at the final bar)."""
-        from husls_lib.evaluate import EvalConfig  # the evaluator only for runs that check the bar
-
         return EvalConfig(episodes=self.bar_episodes, cross_physics=(), seed=BAR_CHECK_SEED).validated()
 
     def evals(self, cfg: TrainConfig, start_step: int) -> int:
@@ -352,7 +344,6 @@ class NoEvalEnv:
     policy check is :mod:`husls_lib.evaluate`), yet brax's ``Evaluator`` still compiles a
     batched reset of its env at start-up: ~1 s of the time to the first update with our
     env, ~0 with this one. Its ``step`` is never called."""
-
     def __init__(self, observation_size: int, action_size: int):
         self.observation_size, self.action_size, self.backend = observation_size, action_size, "none"
 
@@ -392,8 +383,6 @@ def _train_locked(run: RunConfig, cfg: TrainConfig, out: Path, t0: float, progre
     """:func:`train` once ``out`` is locked: every check before the first file is written."""
     from brax.training.agents.ppo import checkpoint as ppo_checkpoint
     from brax.training.agents.ppo import train as ppo
-
-    from husls_lib.policy_files import read_run
 
     start_step, restore, old_meta = 0, None, {}
     if run.resume:  # the run's own settings and the newest complete checkpoint
@@ -474,8 +463,6 @@ def train_seeds(run: RunConfig, seeds, address: str | None = None, cpus_per_task
     """Independent training runs of ``run`` for each seed as Ray tasks (:func:`husls_lib.fanout.ray_map`;
     :func:`seed_runs` names their folders); each run's metadata, in seed order. A seed's run is
     the same as ``train(seed_runs(run, seeds)[k])`` run serially (tests/test_fanout.py)."""
-    from husls_lib.fanout import ray_map
-
     return ray_map(_train_job, [(r,) for r in seed_runs(run, seeds)], address=address, cpus_per_task=cpus_per_task,
                    progress=True, desc="training seeds")
 

@@ -10,6 +10,7 @@ import shutil
 from pathlib import Path
 
 import numpy as np
+from husls_lib.writes import atomic_path
 
 
 def ensure_ffmpeg() -> str:
@@ -37,7 +38,6 @@ def write_mp4(path, frames: np.ndarray, fps: int) -> Path:
     if frames.ndim != 4 or frames.shape[-1] != 3 or len(frames) == 0:
         raise ValueError(f"frames must be (T>0, H, W, 3), got {frames.shape}")
     ensure_ffmpeg()
-    from husls_lib.writes import atomic_path
 
     path = Path(path)
     with atomic_path(path) as tmp:  # a killed or failed encode leaves no truncated video

@@ -31,9 +31,13 @@ from pathlib import Path
 
 import numpy as np
 
-from husls_lib import constants as C
+from husls_lib import balance as B
+from husls_lib import balancers as BL
 from husls_lib import commands as CM
+from husls_lib import constants as C
 from husls_lib import paths as P
+from husls_lib import policy_files as PF
+from husls_lib import scenarios as S
 
 # key -> stream names it toggles; "A" toggles all
 STREAMS: dict[str, tuple[str, ...]] = {
@@ -49,7 +53,6 @@ ALWAYS = ("time", "base_pos", "base_quat", "qpos", "qvel", "sl_q", "sl_target", 
 @dataclasses.dataclass
 class Recorder:
     """Which streams record (keys C/T/F/D/A toggle them) and what was recorded, per control step."""
-
     on: set = dataclasses.field(default_factory=set)   # keys of the streams recording now
     rows: list = dataclasses.field(default_factory=list)
     paused: bool = False
@@ -96,9 +99,6 @@ class Recorder:
 
     def result(self, trial) -> dict:
         """The recording as a scenario-runner result with one trial (seeds axis of length 1)."""
-        from husls_lib import balance as B
-        from husls_lib import scenarios as S
-
         if not self.rows:
             raise ValueError("nothing was recorded")
         out = {k: np.stack([r[k] for r in self.rows])[None] for k in self.rows[0]}
@@ -116,8 +116,6 @@ class Recorder:
 
 def step_row(trial, est) -> dict:
     """One recorded control step of ``trial`` (the fields of :func:`husls_lib.scenarios.run_trial`)."""
-    from husls_lib import scenarios as S
-
     rec = S.empty_record(1, trial.robot.model, len(trial.robot.idx.qpos_arm) or len(C.SL_ARM_JOINTS))
     S.record_step(rec, 0, trial.robot, trial.data, est, trial.d_cmd)
     return {k: v[0] for k, v in rec.items()}
@@ -144,8 +142,6 @@ def run_viewer(trial, recorder: Recorder, out: Path) -> None:
     """The interactive window (``mujoco.viewer.launch_passive``) in real time; keys as in the
     module docstring; writes the recording to ``out`` when the window closes."""
     import mujoco.viewer
-
-    from husls_lib import scenarios as S
 
     def on_key(keycode):
         said = recorder.key(keycode)
@@ -184,7 +180,6 @@ def recording_path(out, scenario: str) -> Path:
 @dataclasses.dataclass(frozen=True)
 class ViewCommand:
     """Everything ``python -m husls_lib.view`` takes (the CLI and the repeat line derive from it)."""
-
     policy: str = CM.option(None, "policy folder (data/policies/<name>)", path=True, always=True, required=True)
     scenario: str = CM.option("baseline", "the scenario cell")
     seed: int = CM.option(0, "start phase (as in the scenario runner)", low=0)
@@ -197,16 +192,11 @@ class ViewCommand:
     controller: str = CM.option("thesis", "arm controller of a balanced cell (husls_lib.balancers)")
 
     def scenario_config(self):
-        from husls_lib import balancers as BL
-        from husls_lib import scenarios as S
 
         return S.ScenarioConfig(seeds=(self.seed,), controller=BL.ArmControlConfig(self.controller)).validated()
 
     def validated(self) -> "ViewCommand":
         """``ValueError`` naming the bad value; nothing runs."""
-        from husls_lib import policy_files as PF
-        from husls_lib import scenarios as S
-
         sc = S.get_scenario(self.scenario)
         if not (np.isfinite(self.seconds) and 0 < self.seconds <= 3600):
             raise ValueError(f"--seconds {self.seconds!r} must be in (0, 3600]")
@@ -229,9 +219,6 @@ def main() -> None:
 
 def run_command(cmd: ViewCommand) -> None:
     """Run a :class:`ViewCommand`: the interactive viewer, or a headless recording."""
-    from husls_lib import policy_files as PF
-    from husls_lib import scenarios as S
-
     cmd = cmd.validated()
     out = recording_path(cmd.out, cmd.scenario)
     if not cmd.headless and not has_display():

@@ -149,3 +149,16 @@ def is_locked(folder) -> bool:
             return True
         fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
     return False
+
+
+def save_figure(fig, path) -> list[Path]:
+    """Save a matplotlib ``fig`` as PNG and PDF, each atomically, (``path`` without or with either suffix); the PDF carries no
+    creation date, so the same figure gives the same bytes."""
+    path = Path(path)
+    path = path.with_suffix("") if path.suffix in (".png", ".pdf") else path
+    out = [path.with_name(path.name + ".png"), path.with_name(path.name + ".pdf")]
+    for p in out:
+        with atomic_path(p) as tmp:  # a killed run leaves the old figure, not a 0-byte one
+            meta = {"CreationDate": None} if p.suffix == ".pdf" else None
+            fig.savefig(tmp, dpi=150, bbox_inches="tight", format=p.suffix[1:], metadata=meta)
+    return out

@@ -52,6 +52,7 @@ from husls_lib import figures
 from husls_lib import quat as Q
 from husls_lib import reward as RW
 from husls_lib import train as T
+from husls_lib import policy_files as PF
 from husls_lib.robot import build_robot, format_table, render_frames
 from husls_lib.fast import fast_mode, pick
 from husls_lib.paths import RUNS_DIR
@@ -155,8 +156,8 @@ smoke_policy = make_policy(params, deterministic=True)
 # [baseline](../data/policies/baseline/walk.mp4), [curriculum](../data/policies/curriculum/walk.mp4).
 
 # %%
-logs = {n: T.read_log(T.POLICIES_DIR / n) for n in ("baseline", "curriculum")}
-boundaries = json.loads((T.POLICIES_DIR / "curriculum" / T.META_NAME).read_text())["curriculum_boundaries"]
+logs = {n: PF.read_log(PF.POLICIES_DIR / n) for n in ("baseline", "curriculum")}
+boundaries = json.loads((PF.POLICIES_DIR / "curriculum" / PF.META_NAME).read_text())["curriculum_boundaries"]
 fig = figures.training_curves(logs, boundaries, title="shipped logs")
 plt.show()
 fig, ax = plt.subplots(figsize=(9, 3))
@@ -181,11 +182,11 @@ from husls_lib import evaluate as EV
 short = EV.EvalConfig(episodes=pick(full=20, fast=4), duration=pick(full=10.0, fast=3.0))
 bar = {}
 for name, conds in (("baseline", ["baseline"]), ("curriculum", ["neutral", "random_arms"])):
-    res = EV.evaluate(T.POLICIES_DIR / name, short, video=False, progress=False,
+    res = EV.evaluate(PF.POLICIES_DIR / name, short, video=False, progress=False,
                       out=RUNS_DIR / "notebook_03" / name, conditions=conds)
     bar.update({r["condition"]: r for r in res["conditions"]})
 print(EV.format_table(list(bar.values()), short))
-walk = E.rollout(E.WalkEnv(E.EnvConfig(variant="baseline")), T.load_policy(T.POLICIES_DIR / "baseline"),
+walk = E.rollout(E.WalkEnv(E.EnvConfig(variant="baseline")), PF.load_policy(PF.POLICIES_DIR / "baseline"),
                  jax.random.PRNGKey(1), int(VIDEO_SECONDS / C.CONTROL_DT))
 frames = render_frames(build_robot("baseline"), walk["qpos"], view="three_quarter", width=VIDEO[0], height=VIDEO[1])
 mediapy.show_video(frames, fps=50)

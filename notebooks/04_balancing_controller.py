@@ -53,7 +53,7 @@ from husls_lib.env import imitation_site_ids, readings
 from husls_lib.fast import fast_mode, pick
 from husls_lib.paths import POLICIES_DIR, RESULTS_DIR
 from husls_lib.robot import format_table, render_frames
-from husls_lib.train import load_policy
+from husls_lib.policy_files import load_policy
 
 TRIAL_SECONDS = pick(full=10.0, fast=2.0)
 SWEEP_GAINS = pick(full=(0.05, 0.2), fast=(0.05,))

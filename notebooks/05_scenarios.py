@@ -41,7 +41,7 @@ from husls_lib import scenarios as S
 from husls_lib.fast import fast_mode, pick
 from husls_lib.paths import POLICIES_DIR, RUNS_DIR
 from husls_lib.robot import format_table
-from husls_lib.train import load_policy
+from husls_lib.policy_files import load_policy
 
 SEEDS = pick(full=tuple(range(10)), fast=(0, 1))
 DURATION = pick(full=10.0, fast=3.0)

@@ -9,7 +9,7 @@ import pytest
 from husls_lib import bundle as BU
 from husls_lib import env as E
 from husls_lib import export as EX
-from husls_lib import train as T
+from husls_lib import policy_files as PF
 from husls_lib.paths import POLICIES_DIR
 
 
@@ -17,7 +17,7 @@ from husls_lib.paths import POLICIES_DIR
 def test_bundle_matches_load_policy_on_recorded_observations(name, tmp_path):
     policy_dir = POLICIES_DIR / name
     out = EX.export(policy_dir, tmp_path / name)
-    ref = T.load_policy(policy_dir)
+    ref = PF.load_policy(policy_dir)
     env = E.WalkEnv(E.EnvConfig(variant="baseline" if name == "baseline" else "sl", sl_mass=25.0))
     run = E.make_rollout(env, ref, 499)
     obs = np.concatenate([run(jax.random.PRNGKey(k))["obs"] for k in (0, 1)])  # 1000 recorded

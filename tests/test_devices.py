@@ -10,7 +10,8 @@ import jax
 import numpy as np
 import pytest
 
-from husls_lib import train as T
+
+from husls_lib import policy_files as PF
 
 CODE = """
 import json, sys
@@ -36,5 +37,5 @@ def test_two_devices_mjx_trains_native_refuses(tmp_path):
     assert "native backend runs on one jax device" in out["native"]
     assert len(out["devices"]) == 2 and out["final_step"] >= 2048
     assert jax.local_device_count() == 1
-    policy = T.load_policy(tmp_path / "mjx")
+    policy = PF.load_policy(tmp_path / "mjx")
     assert np.isfinite(np.asarray(policy(jax.numpy.zeros(59)))).all()

@@ -10,6 +10,7 @@ from husls_lib import evaluate as EV
 from husls_lib import paths as P
 from husls_lib import quat as Q
 from husls_lib import train as T
+from husls_lib import policy_files as PF
 
 CFG = EV.EvalConfig(episodes=3, duration=0.4)
 
@@ -132,7 +133,7 @@ def test_balancer_conditions_use_the_configured_balancer():
     from husls_lib import commands as CM
 
     cfg = EV.EvalConfig(episodes=1, duration=0.2, balancer_variant="sagittal", balancer_gain=0.2, cross_physics=())
-    run = EV.run_balancer_episodes(T.load_policy(P.POLICIES_DIR / "curriculum"), "balancer_4x", cfg)
+    run = EV.run_balancer_episodes(PF.load_policy(P.POLICIES_DIR / "curriculum"), "balancer_4x", cfg)
     assert run["balancer_gain"] == pytest.approx(0.8)
     cmd = EV.eval_command("data/policies/curriculum", cfg, "runs/x", ["balancer_4x"])
     assert "--balancer sagittal --balancer-gain 0.2" in cmd and "--conditions balancer_4x" in cmd

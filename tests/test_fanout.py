@@ -7,6 +7,7 @@ import pytest
 from husls_lib import fanout as FO
 from husls_lib import scenarios as S
 from husls_lib import train as T
+from husls_lib import policy_files as PF
 from husls_lib.policy_files import POLICIES_DIR
 
 
@@ -46,11 +47,11 @@ def test_training_seeds_as_ray_tasks_equal_serial_runs(local_ray, tmp_path):
                      progress=False)
     ray_meta = json.loads((tmp_path / "ray" / "b_s3" / "run.json").read_text())
     assert ray_meta["final_step"] == serial["final_step"] and ray_meta["seed"] == 3
-    a, b = T.read_log(tmp_path / "ray" / "b_s3"), T.read_log(tmp_path / "serial")
+    a, b = PF.read_log(tmp_path / "ray" / "b_s3"), PF.read_log(tmp_path / "serial")
     for col in ("env_steps", "mean_episode_return", "mean_episode_length", "term_site_pos"):
         np.testing.assert_array_equal(a[col], b[col])  # the same training, update by update
     obs = np.random.default_rng(0).normal(size=(3, 59)).astype(np.float32)
-    np.testing.assert_array_equal(np.asarray(T.load_policy(tmp_path / "ray" / "b_s3")(obs)),
-                                  np.asarray(T.load_policy(tmp_path / "serial")(obs)))
+    np.testing.assert_array_equal(np.asarray(PF.load_policy(tmp_path / "ray" / "b_s3")(obs)),
+                                  np.asarray(PF.load_policy(tmp_path / "serial")(obs)))
     with pytest.raises(ValueError, match="distinct seeds"):
         T.seed_runs(run, (1, 1))

@@ -132,7 +132,9 @@ def test_reproduce_push_runs_the_protocol_table_draws_and_reuses(tmp_path, monke
     assert (tmp_path / "push" / "y+" / "push_table.json").is_file()
     md = RP.format_markdown(dict(_empty_tables(), push=PU.push_rows(tables)))
     assert "## Push recovery" in md and "| y+ | qp |" in md
-    F.save(F.push_recovery(tables), tmp_path / "fig")
+    from husls_lib.writes import save_figure
+
+    save_figure(F.push_recovery(tables), tmp_path / "fig")
     assert (tmp_path / "fig.png").stat().st_size > 1000
     monkeypatch.setattr(PU, "run_command", lambda cmd: (_ for _ in ()).throw(AssertionError("ran again")))
     saved = json.loads((tmp_path / "push" / "y+" / "push_table.json").read_text())

@@ -164,7 +164,9 @@ def test_payload_mass_is_a_factor_of_the_balancer_contrast(results, tmp_path):
     assert "## Payload mass as a factor" in text and "| 19 | gcsm |" in text and "| 30 | dtw |" in text
     from husls_lib import figures as F
 
-    F.save(F.mass_effect(rows), tmp_path / "m")
+    from husls_lib.writes import save_figure
+
+    save_figure(F.mass_effect(rows), tmp_path / "m")
     assert (tmp_path / "m.png").stat().st_size > 1000
     with pytest.raises(ValueError, match="masses: 80"):
         RP.ReproduceConfig(masses=(80.0,)).validated()

@@ -133,7 +133,7 @@ def test_write_gain_sweep_json(tmp_path):
 
 
 def test_a_policy_of_the_other_variant_is_named():
-    from husls_lib.train import load_policy
+    from husls_lib.policy_files import load_policy
 
     baseline = load_policy(S.P.POLICIES_DIR / "baseline")
     with pytest.raises(ValueError, match="does not take the 'sl' observation \\(88 values"):
@@ -155,7 +155,7 @@ def test_a_failing_later_scenario_leaves_earlier_files_alone(tmp_path, monkeypat
         return {"fell": np.zeros(1, bool), "meta": {}}
 
     monkeypatch.setattr(S, "run_scenario", fake_run)
-    monkeypatch.setattr("husls_lib.train.load_policy", lambda path: None)
+    monkeypatch.setattr("husls_lib.policy_files.load_any", lambda path: None)
     args = S.ScenariosCommand(seeds=1, duration=0.2, workers=1)
     with pytest.raises(RuntimeError, match="second scenario"):
         S.run_scenarios(["baseline", "neutral"], args, S.ScenarioConfig(duration=0.2, seeds=(0,)), tmp_path)

@@ -262,15 +262,13 @@ def test_a_killed_writer_leaves_no_partial_figure(tmp_path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from husls_lib import figures as F
-
     fig = plt.figure()
-    F.save(fig, tmp_path / "a")
+    W.save_figure(fig, tmp_path / "a")
     old = (tmp_path / "a.png").read_bytes()
     code = ("import os, signal, matplotlib; matplotlib.use('Agg'); import matplotlib.pyplot as plt; "
-            "from husls_lib import figures as F; fig = plt.figure(); "
+            "from husls_lib import writes as W; fig = plt.figure(); "
             "fig.savefig = lambda p, **k: (open(p, 'wb').write(b'x'), os.kill(os.getpid(), signal.SIGKILL)); "
-            f"F.save(fig, {str(tmp_path / 'a')!r})")
+            f"W.save_figure(fig, {str(tmp_path / 'a')!r})")
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, timeout=120)
     assert r.returncode == -9
     assert (tmp_path / "a.png").read_bytes() == old  # not a 0-byte or 1-byte PNG

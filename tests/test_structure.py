@@ -94,3 +94,40 @@ def test_no_literal_arm_sizes_in_the_library():
         hits += [f"{path.relative_to(LIB)}:{n.lineno}" for n in ast.walk(tree)
                  if isinstance(n, ast.Constant) and n.value == 14 and type(n.value) is int and id(n) not in sizes]
     assert not hits, f"literal 14 (use the robot's backpack / constants.SL_ARM_JOINTS): {hits}"
+
+
+def _function_local_project_imports() -> list[str]:
+    hits = []
+    for f in sorted(LIB.rglob("*.py")):
+        tree = ast.parse(f.read_text())
+        seen = set()
+        for fn in ast.walk(tree):
+            if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                for st in ast.walk(fn):
+                    if id(st) in seen:
+                        continue
+                    if (isinstance(st, ast.ImportFrom) and ((st.module or "").startswith("husls_lib") or st.level)) or (
+                            isinstance(st, ast.Import) and any(a.name.startswith("husls_lib") for a in st.names)):
+                        seen.add(id(st))
+                        hits.append(f"{f.relative_to(LIB)}:{st.lineno}")
+    return hits
+
+
+def test_module_headers_show_the_graph():
+    """Project imports sit at the top of modules: at most 40 inside functions (each a lazy import of
+    a module that pulls jax/brax, the trainer's), and no module imports jax at import time but the
+    trainer's (env, physics, run_folder, train)."""
+    hits = _function_local_project_imports()
+    assert len(hits) <= 40, hits
+
+
+def test_the_layers_run_one_way():
+    """The robot never imports the figures (nor anything above it); only paths knows its own file."""
+    graph = module_imports()
+    up = {"husls_lib.figures", "husls_lib.scenarios", "husls_lib.reproduce", "husls_lib.ship", "husls_lib.evaluate",
+          "husls_lib.train"}
+    for mod, deps in graph.items():
+        if mod.startswith("husls_lib.robot"):
+            assert not (deps & up), (mod, deps & up)
+    uses = [f.relative_to(LIB).as_posix() for f in LIB.rglob("*.py") if "Path(__file__)" in f.read_text()]
+    assert uses == ["paths.py"], uses

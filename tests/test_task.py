@@ -16,7 +16,7 @@ from husls_lib import scenarios as S
 from husls_lib import task as TK
 from husls_lib.env import EnvConfig, WalkEnv, make_batched_rollout
 from husls_lib.reference import load_default
-from husls_lib.train import load_policy
+from husls_lib.policy_files import load_policy
 
 FIXTURE = P.ROOT / "tests" / "data" / "rollout_fixture.npz"
 CASES = {"baseline": ("baseline", "baseline", "baseline"),  # policy -> (variant, condition, scenario)

@@ -10,6 +10,8 @@ import pytest
 
 from husls_lib import train as T
 
+from husls_lib import policy_files as PF
+
 
 @pytest.fixture(scope="module")
 def smoke_run(tmp_path_factory):
@@ -21,7 +23,7 @@ def smoke_run(tmp_path_factory):
 def test_smoke_training_runs_end_to_end(smoke_run):
     out, meta = smoke_run
     assert meta["final_step"] >= T.PRESETS["smoke"].num_timesteps
-    log = T.read_log(out)
+    log = PF.read_log(out)
     assert len(log["env_steps"]) >= 3 and np.all(np.diff(log["env_steps"]) > 0)
     assert np.isfinite(log["mean_episode_return"]).all()
     assert (log["mean_episode_length"] > 0).all()
@@ -29,7 +31,7 @@ def test_smoke_training_runs_end_to_end(smoke_run):
     assert log["term_survival"].max() <= 5.0 and log["term_fall"].min() >= -4.0
     assert np.isfinite(log["term_site_pos"]).all()  # no NaN leaks from a bad physics state
     assert ((log["nonfinite_episodes"] >= 0) & (log["nonfinite_episodes"] <= 1)).all()
-    saved = json.loads((out / T.META_NAME).read_text())
+    saved = json.loads((out / PF.META_NAME).read_text())
     assert saved["checkpoints"][-1] == saved["final_step"] and "git_revision" in saved
 
 
@@ -38,7 +40,7 @@ def test_checkpoint_load_gives_identical_actions(smoke_run):
     from brax.training.acme import running_statistics
 
     out, meta = smoke_run
-    policy = jax.jit(T.load_policy(out))
+    policy = jax.jit(PF.load_policy(out))
     cfg = T.PRESETS["smoke"]
     net = T.network_factory(cfg)(88, 11, preprocess_observations_fn=running_statistics.normalize)
     direct = ppo_networks.make_inference_fn(net)(meta["params"], deterministic=True)
@@ -55,13 +57,13 @@ def test_training_is_deterministic_for_a_seed(smoke_run, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # a relative run folder, as from the CLI
     again = T.train(T.RunConfig(preset="smoke", variant="sl", out=str("again"), seed=0), progress=False)
     tmp_path = tmp_path / "again"
-    first, second = T.read_log(out), T.read_log(tmp_path)
+    first, second = PF.read_log(out), PF.read_log(tmp_path)
     keep = first["env_steps"] <= meta["final_step"]  # the resume test may append rows later
     for col in ("env_steps", "mean_episode_return", "mean_episode_length", "term_site_pos"):
         np.testing.assert_array_equal(first[col][keep], second[col])
     obs = jax.random.normal(jax.random.PRNGKey(2), (3, 88))
-    np.testing.assert_array_equal(np.asarray(T.load_policy(out)(obs)),
-                                  np.asarray(T.load_policy(tmp_path)(obs)))
+    np.testing.assert_array_equal(np.asarray(PF.load_policy(out)(obs)),
+                                  np.asarray(PF.load_policy(tmp_path)(obs)))
     assert again["final_step"] == meta["final_step"]
 
 
@@ -72,19 +74,19 @@ def test_resume_continues_the_run(smoke_run):
     more = T.train(T.RunConfig(preset="smoke", variant="sl", out=str(out), resume=True, train_config=changed,
                                steps=meta["final_step"] + 4096), progress=False)
     assert more["resumed_from"] == meta["final_step"] and more["final_step"] > meta["final_step"]
-    log = T.read_log(out)
+    log = PF.read_log(out)
     assert log["env_steps"].max() > meta["final_step"]  # appended, not restarted
     assert np.all(np.diff(log["env_steps"]) > 0)
-    saved = json.loads((out / T.META_NAME).read_text())
+    saved = json.loads((out / PF.META_NAME).read_text())
     assert [s["from_step"] for s in saved["segments"]] == [0, meta["final_step"]]
     assert saved["status"] == "finished" and saved["total_wall_time_s"] >= saved["wall_time_s"]
     assert saved["train_config"]["policy_layers"] == list(meta["train_config"]["policy_layers"]) == [64, 64]
-    _, step = T.latest_checkpoint(out)
+    _, step = PF.latest_checkpoint(out)
     assert step == more["final_step"]
     # every segment's checkpoints stay listed (and loadable) after a resume
     assert set(meta["checkpoints"]) < set(saved["checkpoints"]) and saved["checkpoints"][-1] == step
     for s in saved["checkpoints"]:
-        T.listed_checkpoint(out / T.CKPT_DIR / f"{s:012d}")
+        PF.listed_checkpoint(out / PF.CKPT_DIR / f"{s:012d}")
 
 
 def test_ctrl_c_records_interrupted(tmp_path, monkeypatch):
@@ -95,7 +97,7 @@ def test_ctrl_c_records_interrupted(tmp_path, monkeypatch):
     monkeypatch.setattr(ppo, "train", interrupted)
     with pytest.raises(KeyboardInterrupt):
         T.train(T.RunConfig(preset="smoke", variant="baseline", out=str(tmp_path / "r")), progress=False)
-    assert json.loads((tmp_path / "r" / T.META_NAME).read_text())["status"] == "interrupted"
+    assert json.loads((tmp_path / "r" / PF.META_NAME).read_text())["status"] == "interrupted"
 
 
 def test_sigterm_records_interrupted_and_exits_143(tmp_path, monkeypatch):
@@ -118,14 +120,14 @@ def test_sigterm_records_interrupted_and_exits_143(tmp_path, monkeypatch):
     with pytest.raises(SystemExit) as stop:
         T.main()
     assert stop.value.code == 143
-    assert json.loads((tmp_path / "r" / T.META_NAME).read_text())["status"] == "interrupted"
+    assert json.loads((tmp_path / "r" / PF.META_NAME).read_text())["status"] == "interrupted"
     assert signal.getsignal(signal.SIGTERM) is before  # run_main put the old handler back
 
 
 def test_a_refused_warm_start_leaves_no_folder(tmp_path):
     with pytest.raises(ValueError, match="more than the env"):  # an sl policy cannot warm-start a baseline
         T.train(T.RunConfig(preset="smoke", variant="baseline", out=str(tmp_path / "new"),
-                            init_from=str(T.POLICIES_DIR / "curriculum")), progress=False)
+                            init_from=str(PF.POLICIES_DIR / "curriculum")), progress=False)
     assert not (tmp_path / "new").exists()
 
 
@@ -136,13 +138,13 @@ def test_cli_refusals_are_one_line(smoke_run, tmp_path):
 
     run = _copy_of(smoke_run, tmp_path)
     (tmp_path / "empty").mkdir()
-    (tmp_path / "empty" / T.META_NAME).write_text("")
+    (tmp_path / "empty" / PF.META_NAME).write_text("")
     for args, says in ((["--preset", "smoke", "--out", str(run)], "already holds a training run"),
                        (["--preset", "smoke", "--out", str(tmp_path / "empty"), "--resume"], "not valid JSON"),
                        (["--preset", "smoke", "--variant", "baseline", "--out", str(tmp_path / "w"),
-                         "--init-from", str(T.POLICIES_DIR / "curriculum")], "more than the env"),
+                         "--init-from", str(PF.POLICIES_DIR / "curriculum")], "more than the env"),
                        (["--preset", "smoke", "--out", str(tmp_path / "w"),
-                         "--init-from", str(T.POLICIES_DIR / "baseline")], "pass --layers 512 256 128"),
+                         "--init-from", str(PF.POLICIES_DIR / "baseline")], "pass --layers 512 256 128"),
                        (["--preset", "smoke", "--out", str(tmp_path / "w"), "--pose-weights", "neutral=2"],
                         "need --curriculum-stage"),
                        (["--preset", "smoke", "--out", str(tmp_path / "w"), "--curriculum-stage", "5",
@@ -172,25 +174,25 @@ def test_resume_refuses_another_task(smoke_run):
 def test_truncate_log_drops_rows_past_a_checkpoint(tmp_path):
     path = tmp_path / "log.csv"
     path.write_text("env_steps,mean_episode_return\n10,1\n20,2\n30,3\n")
-    assert T.truncate_log(path, 20) == 1
+    assert PF.truncate_log(path, 20) == 1
     assert path.read_text().splitlines() == ["env_steps,mean_episode_return", "10,1", "20,2"]
 
 
 def test_missing_and_corrupt_checkpoints(tmp_path):
     with pytest.raises(FileNotFoundError, match="does not exist"):
-        T.load_policy(tmp_path / "nope")
+        PF.load_policy(tmp_path / "nope")
     with pytest.raises(FileNotFoundError, match="no complete checkpoint"):
-        T.load_policy(tmp_path)
+        PF.load_policy(tmp_path)
     bad = tmp_path / "checkpoints" / "000000000100"
     bad.mkdir(parents=True)
-    (bad / T.NET_CONFIG).write_text("{not json")
+    (bad / PF.NET_CONFIG).write_text("{not json")
     with pytest.raises(FileNotFoundError, match="incomplete"):  # no orbax metadata: skipped
-        T.load_policy(tmp_path)
+        PF.load_policy(tmp_path)
     (bad / "_METADATA").write_text("{}")
     with pytest.raises(ValueError, match="not listed with a sha256"):  # no run.json lists it
-        T.load_policy(tmp_path)
+        PF.load_policy(tmp_path)
     with pytest.raises(ValueError, match="unreadable or corrupt"):
-        T.load_policy(tmp_path, allow_unlisted=True)
+        PF.load_policy(tmp_path, allow_unlisted=True)
 
 
 def _copy_of(smoke_run, tmp_path):
@@ -207,18 +209,18 @@ def test_interrupted_saves_and_tampered_checkpoints(smoke_run, tmp_path):
 
     out = smoke_run[0]
     run = _copy_of(smoke_run, tmp_path)
-    ckpt, step = T.latest_checkpoint(run)
+    ckpt, step = PF.latest_checkpoint(run)
     (run / "checkpoints" / f"{step + 512:012d}.orbax-checkpoint-tmp").mkdir()  # a kill during a save
     (run / "checkpoints" / f"{step + 1024:012d}").mkdir()                       # an empty newest folder
-    assert T.latest_checkpoint(run) == (ckpt, step)                             # falls back to the complete one
-    assert str(step) in json.loads((run / T.META_NAME).read_text())["checkpoint_sha256"]
-    T.load_policy(run)                                                         # verifies the digest
-    cfg_file = ckpt / T.NET_CONFIG
+    assert PF.latest_checkpoint(run) == (ckpt, step)                             # falls back to the complete one
+    assert str(step) in json.loads((run / PF.META_NAME).read_text())["checkpoint_sha256"]
+    PF.load_policy(run)                                                         # verifies the digest
+    cfg_file = ckpt / PF.NET_CONFIG
     cfg = json.loads(cfg_file.read_text())
     cfg["normalize_observations"] = not cfg["normalize_observations"]
     cfg_file.write_text(json.dumps(cfg))
     with pytest.raises(ValueError, match="does not match the sha256"):
-        T.load_policy(run)
+        PF.load_policy(run)
     shutil.rmtree(run / "checkpoints")
     shutil.copytree(out / "checkpoints", run / "checkpoints")
     data = sorted((ckpt / "d").rglob("*")) if (ckpt / "d").exists() else []
@@ -227,7 +229,7 @@ def test_interrupted_saves_and_tampered_checkpoints(smoke_run, tmp_path):
     raw[len(raw) // 2] ^= 1                                                    # one flipped bit
     blob.write_bytes(bytes(raw))
     with pytest.raises(ValueError, match="sha256"):
-        T.load_policy(run)
+        PF.load_policy(run)
 
 
 def test_training_into_a_finished_run_needs_resume_or_overwrite(smoke_run, tmp_path):
@@ -236,10 +238,10 @@ def test_training_into_a_finished_run_needs_resume_or_overwrite(smoke_run, tmp_p
         T.train(T.RunConfig(preset="smoke", variant="sl", out=str(run)), progress=False)
     with pytest.raises(ValueError, match="exclude each other"):
         T.train(T.RunConfig(preset="smoke", variant="sl", out=str(run), resume=True, overwrite=True), progress=False)
-    (run / T.META_NAME).unlink()
+    (run / PF.META_NAME).unlink()
     with pytest.raises(FileNotFoundError, match="run.json is missing"):
         T.train(T.RunConfig(preset="smoke", variant="baseline", out=str(run), resume=True, steps=20_000), progress=False)
-    assert not (run / T.META_NAME).exists()  # nothing rewritten before the refusal
+    assert not (run / PF.META_NAME).exists()  # nothing rewritten before the refusal
 
 
 def test_presets():
@@ -293,8 +295,8 @@ def test_warm_start_from_a_baseline_policy_acts_like_it(tmp_path):
     from brax.training.agents.ppo import networks as ppo_networks
 
     T.train(T.RunConfig(preset="smoke", variant="baseline", out=str(tmp_path / "b")), progress=False)
-    base = T.load_policy(tmp_path / "b")
-    norm, pol, val = T.warm_start_params(tmp_path / "b", 88)
+    base = PF.load_policy(tmp_path / "b")
+    norm, pol, val = PF.warm_start_params(tmp_path / "b", 88)
     assert norm.mean.shape == (88,) and pol["params"]["hidden_0"]["kernel"].shape[0] == 88
     net = ppo_networks.make_ppo_networks(88, 11, preprocess_observations_fn=running_statistics.normalize,
                                          policy_hidden_layer_sizes=(64, 64), value_hidden_layer_sizes=(64, 64),
@@ -304,7 +306,7 @@ def test_warm_start_from_a_baseline_policy_acts_like_it(tmp_path):
     np.testing.assert_allclose(np.asarray(wide(obs, jax.random.PRNGKey(0))[0]),
                                np.asarray(base(obs[:, :59])), atol=1e-5)
     with pytest.raises(ValueError, match="more than the env's 40"):
-        T.warm_start_params(tmp_path / "b", 40)
+        PF.warm_start_params(tmp_path / "b", 40)
     meta = T.train(T.RunConfig(preset="smoke", variant="sl", out=str(tmp_path / "s"), init_from=tmp_path / "b", max_site_deviation=0.15, layers=(64, 64)), progress=False)
     assert meta["init_from"] == str(tmp_path / "b") and meta["env_config"]["max_site_deviation"] == 0.15
     with pytest.raises(ValueError, match="max_site_deviation"):
@@ -409,7 +411,7 @@ def test_a_dirty_tree_is_recorded_with_its_patch(tmp_path, monkeypatch):
     monkeypatch.setattr(ppo, "train", stop)
     with pytest.raises(KeyboardInterrupt):
         T.train(T.RunConfig(preset="smoke", variant="baseline", out=str(tmp_path / "r")), progress=False)
-    seg = json.loads((tmp_path / "r" / T.META_NAME).read_text())["segments"][-1]
+    seg = json.loads((tmp_path / "r" / PF.META_NAME).read_text())["segments"][-1]
     assert seg["git_dirty"] is True and seg["git_commit"] == "c" * 40
     saved = (tmp_path / "r" / seg["git_diff"]).read_text()
     assert saved == patch and hashlib.sha256(saved.encode()).hexdigest() == seg["git_diff_sha256"]
@@ -444,7 +446,7 @@ def test_training_stops_at_the_first_bar_pass(tmp_path, monkeypatch):
     assert saved["bar_checks"][0]["failing"] == ["baseline"] and meta["params"] is not None
     assert saved["bar_checks"][0]["failed_criteria"] == {"baseline": ["survival"]}
     assert saved["bar_checks"][1]["failed_criteria"] == {}
-    T.load_policy(tmp_path / "r")  # the bar's checkpoint loads
+    PF.load_policy(tmp_path / "r")  # the bar's checkpoint loads
 
 
 def test_bar_conditions_pick_the_checked_conditions(tmp_path, monkeypatch):

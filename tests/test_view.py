@@ -12,7 +12,7 @@ from husls_lib import figures as F  # noqa: E402
 from husls_lib import scenarios as S  # noqa: E402
 from husls_lib import view as V  # noqa: E402
 from husls_lib.paths import POLICIES_DIR  # noqa: E402
-from husls_lib.train import load_policy  # noqa: E402
+from husls_lib.policy_files import load_policy  # noqa: E402
 
 
 def test_keys_toggle_streams_reset_and_pause():

@@ -20,7 +20,7 @@ from husls_lib import paths as P
 from husls_lib import scenarios as S
 from husls_lib.env import EnvConfig, WalkEnv, rollout
 from husls_lib.provenance import git_revision
-from husls_lib.train import load_policy
+from husls_lib.policy_files import load_policy
 
 STEPS = 25  # control steps (0.5 s)
 CASES = {  # name -> (policy folder, env variant, evaluate condition, scenario)

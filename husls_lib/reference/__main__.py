@@ -7,15 +7,18 @@ from pathlib import Path
 
 from husls_lib import commands as CM
 from husls_lib import paths as P
+from husls_lib.cli import run_main
+from husls_lib.figures import reference_cycle
+from husls_lib.writes import save_figure
 from husls_lib.reference.files import DATA_DIR, META_NAME, generate_reference_files
 from husls_lib.reference.generator import GaitConfig
+from husls_lib.reference.motion import Reference
 from husls_lib.reference.validation import format_report
 
 
 @dataclasses.dataclass(frozen=True)
 class GenerateCommand:
     """``python -m husls_lib.reference generate`` (the CLI and the repeat line derive from it)."""
-
     out: str = CM.option(str(P.RUNS_DIR / "reference"), "output folder (publish with `python -m husls_lib.ship "
                          "reference OUT`)", path=True, always=True)
     cycles: int = CM.option(GaitConfig.n_cycles, "steady gait cycles to walk (>= 2)")
@@ -35,7 +38,6 @@ class GenerateCommand:
 @dataclasses.dataclass(frozen=True)
 class PlotCommand:
     """``python -m husls_lib.reference plot`` (the CLI and the repeat line derive from it)."""
-
     cycle: str = CM.option(str(DATA_DIR / "h1_walk_cycle.npz"), "reference cycle (.npz)", path=True)
     out: str = CM.option(str(P.RUNS_DIR / "reference" / "reference_cycle"), "figure path without suffix (.png + "
                          ".pdf; publish with `python -m husls_lib.ship figure OUT reference_cycle`)", path=True,
@@ -56,7 +58,6 @@ def main() -> None:
     CM.add_arguments(plot, PlotCommand)
     rep = sub.add_parser("report", formatter_class=fmt, help="print the validation report of a generated reference")
     rep.add_argument("file", type=Path, nargs="?", default=DATA_DIR / META_NAME)
-    from husls_lib.cli import run_main
 
     run_main(parser, _main)
 
@@ -68,13 +69,11 @@ def _main(args) -> None:
         generate_reference_files(cmd.out, cfg, replay_seconds=cmd.replay_seconds)
         print(f"wrote {cmd.out}")
     elif args.cmd == "plot":
-        from husls_lib.figures import reference_cycle, save
-        from husls_lib.reference.motion import Reference
 
         cmd = CM.from_args(PlotCommand, args)
         P.check_output(Path(cmd.out).parent)
         cycle = Reference.load(cmd.cycle)
-        print("figure ->", ", ".join(str(p) for p in save(reference_cycle(cycle), cmd.out)))
+        print("figure ->", ", ".join(str(p) for p in save_figure(reference_cycle(cycle), cmd.out)))
     else:
         if not args.file.is_file():
             raise FileNotFoundError(f"{args.file} not found; run `python -m husls_lib.reference generate`")

@@ -18,13 +18,15 @@ import numpy as np
 
 from husls_lib import constants as C
 from husls_lib import quat as Q
+from husls_lib.paths import REFERENCE_DIR
+from husls_lib.paths import repo_relative
 from husls_lib.provenance import git_revision
 from husls_lib.reference.generator import GaitConfig, GeneratedWalk, clip_from_qpos, generate_walk
+from husls_lib.reference.lafan import clip_rows
 from husls_lib.reference.lafan import write_csv
 from husls_lib.reference.motion import Reference, build_reference
-from husls_lib.paths import REFERENCE_DIR
-from husls_lib.writes import copy_file, write_json
 from husls_lib.reference.validation import format_report, validate
+from husls_lib.writes import copy_file, write_json
 
 DATA_DIR = REFERENCE_DIR  # the shipped reference files (husls_lib.paths)
 CSV_NAME, CYCLE_NAME, META_NAME = "h1_walk.csv", "h1_walk_cycle.npz", "h1_walk.json"
@@ -83,9 +85,6 @@ def generate_reference_files(out_dir=DATA_DIR, cfg: GaitConfig | None = None,
                              replay_seconds: float = 10.0, progress: bool = True) -> dict:
     """Generate, validate and write the reference files to ``out_dir`` (existing data files
     kept when they match, see the module docstring). Returns the validation report."""
-    from husls_lib.paths import repo_relative
-    from husls_lib.reference.lafan import clip_rows
-
     cfg = cfg or GaitConfig()
     out_dir = Path(out_dir)
     t0 = time.time()

@@ -18,12 +18,12 @@ from scipy.linalg import solve_discrete_are
 from husls_lib import constants as C
 from husls_lib import quat as Q
 from husls_lib.reference.lafan import LAFAN_H1_JOINTS, Clip
+from husls_lib.robot import build_robot
 
 
 @dataclasses.dataclass(frozen=True)
 class GaitConfig:
     """Straight-walking gait and generator settings. Units: m, s, m/s."""
-
     speed: float = 1.0            # m/s, mean forward speed
     cycle: float = 0.8            # s, gait cycle (two steps)
     double_support: float = 0.15  # fraction of the cycle with both feet down (two phases)
@@ -80,7 +80,6 @@ class GaitConfig:
 @dataclasses.dataclass(frozen=True)
 class GaitPlan:
     """Time-indexed plan at the generator rate. N frames."""
-
     t: np.ndarray          # (N,) s
     zmp: np.ndarray        # (N, 2) m, ZMP reference (x, y)
     feet: np.ndarray       # (N, 2, 3) m, foot-site targets (left, right)
@@ -249,8 +248,6 @@ def solve_walk_ik(cfg: GaitConfig, plan: GaitPlan, com_xy: np.ndarray, robot=Non
     """
     import mink
 
-    from husls_lib.robot import build_robot
-
     robot = robot or build_robot("baseline")
     model = robot.model
     config = mink.Configuration(model)
@@ -301,7 +298,6 @@ def clip_from_qpos(qpos: np.ndarray, fps: float) -> Clip:
 @dataclasses.dataclass(frozen=True)
 class GeneratedWalk:
     """Output of :func:`generate_walk` at the generator rate."""
-
     config: GaitConfig
     plan: GaitPlan
     com_xy: np.ndarray     # (N, 2) m, preview-control CoM

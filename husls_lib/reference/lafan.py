@@ -11,6 +11,8 @@ import functools
 from pathlib import Path
 
 import numpy as np
+from husls_lib.robot import build_robot
+from husls_lib.writes import atomic_path
 
 LAFAN_FPS = 30.0
 LAFAN_H1_JOINTS: tuple[str, ...] = (
@@ -36,7 +38,6 @@ def joint_limits() -> np.ndarray:
 
 @functools.lru_cache(maxsize=1)
 def _joint_limits() -> np.ndarray:
-    from husls_lib.robot import build_robot
 
     m = build_robot("baseline").model
     names = {m.joint(i).name: i for i in range(m.njnt)}
@@ -50,7 +51,6 @@ def _joint_limits() -> np.ndarray:
 @dataclasses.dataclass(frozen=True)
 class Clip:
     """A raw motion clip at a fixed rate (what the CSV holds)."""
-
     fps: float               # frames per second
     root_pos: np.ndarray     # (T, 3) m, world
     root_quat: np.ndarray    # (T, 4) unit quaternion, w x y z (MuJoCo order)
@@ -153,8 +153,6 @@ def clip_rows(clip: Clip) -> np.ndarray:
 
 def write_csv(path, clip: Clip) -> Path:
     """Write ``clip`` in the LAFAN1-H1 layout (quaternion back to x y z w). Returns the path."""
-    from husls_lib.writes import atomic_path
-
     path = Path(path)
     with atomic_path(path) as tmp:
         np.savetxt(tmp, clip_rows(clip), delimiter=",", fmt="%.8f")

@@ -15,6 +15,8 @@ import numpy as np
 from husls_lib import constants as C
 from husls_lib import quat as Q
 from husls_lib.reference.lafan import LAFAN_H1_JOINTS, Clip
+from husls_lib.robot import build_robot
+from husls_lib.writes import savez
 
 SITE_KEYS: tuple[str, ...] = tuple(C.IMITATION_SITES)  # order of the site axis
 REF_SITE = "torso"  # features are relative to this site
@@ -71,7 +73,6 @@ class Reference:
     the ``torso`` site. With ``loop=True`` the arrays hold one gait cycle and frame T equals
     frame 0 shifted by ``cycle_shift`` (root and CoM translate, everything else repeats).
     """
-
     dt: float                 # s between frames
     qpos: np.ndarray          # (T, 18) root xyz (m), root quat wxyz, 11 joint angles (rad)
     qvel: np.ndarray          # (T, 17) root lin. vel. (world, m/s), ang. vel. (body, rad/s), joints
@@ -146,8 +147,6 @@ class Reference:
     # ------------------------------------------------------------------- files --
     def save(self, path) -> Path:
         """Write ``.npz`` (arrays, readable with ``allow_pickle=False``) with JSON metadata."""
-        from husls_lib.writes import savez
-
         path = Path(path)
         meta = {"dt": self.dt, "loop": self.loop, "source": self.source,
                 "joints": list(C.H1_POLICY_JOINTS), "sites": list(SITE_KEYS),
@@ -236,8 +235,6 @@ def build_reference(clip: Clip, dt: float = C.CONTROL_DT, loop: bool = False,
     site features by forward kinematics of the baseline H1 (``robot``, built if not given).
     ``contact`` (T, 2) overrides the stance estimate from foot height and speed.
     """
-    from husls_lib.robot import build_robot
-
     if not dt > 0:
         raise ValueError(f"dt {dt!r} must be > 0")
     if abs(clip.fps * dt - 1.0) > 1e-9:

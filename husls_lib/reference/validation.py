@@ -13,6 +13,8 @@ from husls_lib import constants as C
 from husls_lib import quat as Q
 from husls_lib.reference.generator import TOE, GeneratedWalk
 from husls_lib.reference.motion import Reference
+from husls_lib.robot import arm_pose
+from husls_lib.robot import build_robot
 
 BOUNDS = {
     "joint_limit_violation_rad": 1e-6,   # IK solutions stay inside joint ranges
@@ -146,8 +148,6 @@ def pd_replay(ref: Reference, robot=None, seconds: float = 10.0, fall_height: fl
     physics substeps. Returns the control steps (and seconds) until a fall (pelvis below
     ``fall_height`` m or roll/pitch beyond ``fall_tilt`` rad), capped at ``seconds``.
     """
-    from husls_lib.robot import build_robot
-
     robot = robot or build_robot("baseline", training=True)
     model = robot.model
     data = mujoco.MjData(model)
@@ -157,7 +157,6 @@ def pd_replay(ref: Reference, robot=None, seconds: float = 10.0, fall_height: fl
     data.qpos[np.r_[0:7, robot.idx.qpos_policy]] = frame["qpos"]
     data.qvel[np.r_[0:6, robot.idx.qvel_policy]] = frame["qvel"]
     if robot.has_sl:
-        from husls_lib.robot import arm_pose
         data.qpos[robot.idx.qpos_arm] = arm_pose(robot.config.pose)
         data.ctrl[robot.idx.ctrl_arm] = arm_pose(robot.config.pose)
     n_steps = int(round(seconds / ref.dt))
@@ -180,8 +179,6 @@ def pd_replay(ref: Reference, robot=None, seconds: float = 10.0, fall_height: fl
 def validate(walk: GeneratedWalk, cycle: Reference, full: Reference, robot=None,
              replay_seconds: float = 10.0) -> dict:
     """Every check on a generated walk: a flat report (numbers) plus ``passed`` per bound."""
-    from husls_lib.robot import build_robot
-
     robot = robot or build_robot("baseline")
     report = {}
     report.update(limit_checks(walk.qpos, robot))

@@ -9,7 +9,10 @@ from husls_lib import commands as CM
 from husls_lib import constants as C
 from husls_lib import paths as P
 from husls_lib.backpack import BACKPACKS
+from husls_lib.cli import run_main
 from husls_lib.robot import build_robot, dof_table, format_table, mass_table, solve_arm_pose
+from husls_lib.robot.rendering import overview_figure
+from husls_lib.writes import save_figure
 
 
 @dataclasses.dataclass(frozen=True)
@@ -34,17 +37,13 @@ def main() -> None:
                                      "arm-pose IK and the robot's tables (prints to stdout)",
                                      formatter_class=CM.HelpFormatter)
     CM.add_arguments(parser, RobotCommand)
-    from husls_lib.cli import run_main
-
     run_main(parser, lambda args: _main(parser, CM.from_args(RobotCommand, args)))
 
 
 def _main(parser, args) -> None:
     if args.render is not None:
         P.check_output(Path(args.render).parent, flag="--render")
-        from husls_lib.figures import robot_overview, save
-
-        print("figure ->", ", ".join(str(p) for p in save(robot_overview(), args.render)))
+        print("figure ->", ", ".join(str(p) for p in save_figure(overview_figure(), args.render)))
     if not (args.solve_poses or args.table or args.render):
         parser.print_help()
         return

@@ -7,6 +7,7 @@ import mujoco
 import numpy as np
 
 from husls_lib import constants as C
+from husls_lib.robot.assembly import build_robot
 
 
 # ---------------------------------------------------------------------- arm poses --
@@ -29,8 +30,6 @@ def solve_arm_pose(target, seeds: int = 24, rng_seed: int = 0) -> tuple[np.ndarr
     Returns (angles, position error in m). Used to make ``constants.ARM_POSES``.
     """
     from scipy.optimize import least_squares
-
-    from husls_lib.robot.assembly import build_robot
 
     robot = build_robot("sl", pose="zero")
     model, data = robot.model, mujoco.MjData(robot.model)

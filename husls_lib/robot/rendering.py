@@ -4,7 +4,10 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from husls_lib import constants as C
+from husls_lib.robot.assembly import build_robot
 from husls_lib.robot.model import Robot
+from husls_lib.video import ensure_ffmpeg
 
 
 # ---------------------------------------------------------------------- rendering --
@@ -40,7 +43,6 @@ def render_frames(robot: Robot, qpos: np.ndarray, view: str = "side", width: int
     qpos = np.asarray(qpos)
     if qpos.ndim != 2 or qpos.shape[1] != robot.model.nq:
         raise ValueError(f"qpos must be (T, {robot.model.nq}), got {qpos.shape}")
-    from husls_lib.video import ensure_ffmpeg
 
     ensure_ffmpeg()  # frames are usually shown or written as a video next
     model = robot.model
@@ -74,3 +76,25 @@ def render_frames(robot: Robot, qpos: np.ndarray, view: str = "side", width: int
     return frames
 
 
+def overview_figure(size: int = 360):
+    """The composite robot (``sl`` variant) from the front, side and back, and its arm poses
+    from the side: what notebook 01 builds, as one matplotlib figure (``python -m husls_lib.robot
+    --render runs/robot`` and ``python -m husls_lib.ship figure runs/robot robot``). ``size``: px per image."""
+    import matplotlib.pyplot as plt  # lazily: rendering needs no matplotlib
+
+    sl = build_robot("sl", pose="neutral")
+    views = [(f"{v} (neutral pose)", render(sl, view=v, width=size, height=size)) for v in ("front", "side", "back")]
+    poses = [(f"{p} (side)", render(sl, qpos=sl.stand_qpos(p), view="side", width=size, height=size))
+             for p in C.POSE_NAMES[1:]]
+    images = views + poses
+    cols = 4
+    rows = -(-len(images) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3 * cols, 3 * rows))
+    for ax in axes.ravel():
+        ax.axis("off")
+    for ax, (title, img) in zip(axes.ravel(), images):
+        ax.imshow(img)
+        ax.set_title(title, fontsize=8)
+    fig.suptitle("H1 + SL backpack (2 x Kinova Gen3 + 2F-85): views and the curriculum's arm poses")
+    fig.tight_layout()
+    return fig

@@ -54,6 +54,13 @@ def _headers(path) -> dict:
     return out
 
 
+def read(folder) -> tuple[dict, dict]:
+    """(``policy.json`` as a dict, name -> float64 array) of the bundle in ``folder``, validated as
+    :func:`load` says."""
+    policy = load(folder)
+    return policy.meta, policy.arrays
+
+
 def load(folder):
     """``obs -> action`` (numpy, float64) of the bundle in ``folder``. Validated at load, every
     error one line naming the file: ``FileNotFoundError`` if it is not a bundle; ``ValueError``
@@ -115,5 +122,5 @@ def load(folder):
         W, b = layers[-1]
         return np.tanh((x @ W + b)[..., :n_act])
 
-    policy.meta = meta
+    policy.meta, policy.arrays = meta, arrays
     return policy

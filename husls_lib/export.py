@@ -1,10 +1,15 @@
-"""Export a trained policy folder as a numpy-only bundle (:mod:`husls_lib.bundle`).
+"""Export a trained policy folder as a numpy-only bundle (:mod:`husls_lib.bundle`), and as ONNX.
 
-    python -m husls_lib.export --policy data/policies/<name> [--out DIR]
+    python -m husls_lib.export --policy data/policies/<name> [--out DIR] [--onnx]
 
 Default ``--out``: ``runs/bundles/<name>``; the shipped bundle of a policy lives in its
 folder's ``bundle/`` (published with ``python -m husls_lib.ship bundle runs/bundles/<name>
-data/policies/<name>``).
+data/policies/<name>``). ``--onnx`` also writes ``policy.onnx`` beside it (:func:`to_onnx`), built
+from the bundle's arrays alone (numpy + onnx; no JAX): input ``obs`` (float32, [batch, n_obs]),
+output ``action`` (float32, [batch, 11]), the same maths as :func:`husls_lib.bundle.load`:
+``x = (obs - obs_mean) / obs_std``, tanh hidden layers, ``action = tanh(first 11 outputs of the
+last layer)``; the control is ``ctrl = q_ref(t+1) + action_scale * action`` (``policy.json``). The
+model's metadata records the ``npz_sha256`` of the bundle it was built from.
 """
 from __future__ import annotations
 
@@ -21,7 +26,7 @@ from husls_lib import policy_files as PF
 from husls_lib.policy_files import read_run
 from husls_lib.task import observation_blocks as blocks
 from husls_lib.task import observation_size
-from husls_lib.writes import folder_lock
+from husls_lib.writes import atomic_path, folder_lock
 
 
 def export(policy_dir, out) -> Path:
@@ -65,6 +70,71 @@ def export(policy_dir, out) -> Path:
     return out
 
 
+ONNX = "policy.onnx"  # beside policy.npz / policy.json
+ONNX_OPSET = 17
+
+
+def to_onnx(bundle_dir, path=None) -> Path:
+    """``policy.onnx`` (``path``; default beside the bundle) from the bundle in ``bundle_dir``:
+    input ``obs`` [batch, n_obs], output ``action`` [batch, n_act], float32; checked with
+    ``onnx.checker``. Numpy and onnx alone."""
+    import onnx
+    from onnx import TensorProto, helper, numpy_helper
+
+    meta, arrays = BU.read(bundle_dir)
+    n_obs, n_act = int(meta["observation_size"]), int(meta["action_size"])
+    layers = len(meta["hidden_layers"]) + 1
+    init = [numpy_helper.from_array(arrays[k].astype(np.float32), k) for k in ("obs_mean", "obs_std")]
+    init += [numpy_helper.from_array(arrays[f"{w}{i}"].astype(np.float32), f"{w}{i}") for i in range(layers) for w in "Wb"]
+    init += [numpy_helper.from_array(np.array([0], np.int64), "head_start"),
+             numpy_helper.from_array(np.array([n_act], np.int64), "head_end"),
+             numpy_helper.from_array(np.array([1], np.int64), "head_axis")]
+    nodes = [helper.make_node("Sub", ["obs", "obs_mean"], ["centred"]),
+             helper.make_node("Div", ["centred", "obs_std"], ["x0"])]
+    for i in range(layers):
+        nodes += [helper.make_node("MatMul", [f"x{i}", f"W{i}"], [f"z{i}"]),
+                  helper.make_node("Add", [f"z{i}", f"b{i}"], [f"a{i}" if i < layers - 1 else "out"])]
+        if i < layers - 1:
+            nodes.append(helper.make_node("Tanh", [f"a{i}"], [f"x{i + 1}"]))
+    nodes += [helper.make_node("Slice", ["out", "head_start", "head_end", "head_axis"], ["loc"]),
+              helper.make_node("Tanh", ["loc"], ["action"])]
+    graph = helper.make_graph(nodes, "husls_policy", [helper.make_tensor_value_info("obs", TensorProto.FLOAT, ["batch", n_obs])],
+                              [helper.make_tensor_value_info("action", TensorProto.FLOAT, ["batch", n_act])], init)
+    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", ONNX_OPSET)], producer_name="husls_lib")
+    model.ir_version = 8  # readable by onnxruntime releases of the last years
+    helper.set_model_props(model, {"npz_sha256": meta["npz_sha256"], "variant": meta["variant"],
+                                   "action": meta["action"], "action_scale": json.dumps(meta["action_scale"])})
+    onnx.checker.check_model(model, full_check=True)
+    path = Path(path) if path is not None else Path(bundle_dir) / ONNX
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(model.SerializeToString())
+    return path
+
+
+def onnx_source_digest(path) -> str:
+    """The ``npz_sha256`` a ``policy.onnx`` records (of the bundle it was built from)."""
+    import onnx
+
+    try:
+        props = {p.key: p.value for p in onnx.load(str(path)).metadata_props}
+    except Exception as err:  # onnx raises its own DecodeError types for a corrupt file
+        raise ValueError(f"{path} is not a readable ONNX model ({type(err).__name__})") from None
+    return props.get("npz_sha256", "")
+
+
+def onnx_policy(path):
+    """``obs -> action`` (numpy float64 in and out) run by onnxruntime from a ``policy.onnx``."""
+    import onnxruntime as ort
+
+    session = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+
+    def policy(obs):
+        x = np.asarray(obs, np.float32)
+        a = session.run(["action"], {"obs": x.reshape(-1, x.shape[-1])})[0]
+        return a.reshape(*x.shape[:-1], a.shape[-1]).astype(np.float64)
+    return policy
+
+
 def observation_blocks(variant: str) -> list:
     """[name, size] of the observation's blocks, in order (:data:`husls_lib.task.OBSERVATION_BLOCKS`)."""
     return [[b.name, b.size] for b in blocks(variant)]
@@ -75,6 +145,7 @@ class ExportCommand:
     """Everything ``python -m husls_lib.export`` takes (the CLI and the repeat line derive from it)."""
     policy: str = CM.option(None, "policy folder (data/policies/<name>)", path=True, always=True, required=True)
     out: str | None = CM.option(None, "bundle folder (default runs/bundles/<name>)", path=True)
+    onnx: bool = CM.option(False, "also write policy.onnx beside the bundle (obs -> action; onnxruntime runs it)")
 
     def out_dir(self) -> Path:
         return Path(self.out) if self.out else P.RUNS_DIR / "bundles" / Path(self.policy).name
@@ -100,6 +171,8 @@ def run_command(cmd: ExportCommand) -> Path:
     out = P.check_output(cmd.out_dir())
     with folder_lock(out):
         path = export(cmd.policy, out)
+        if cmd.onnx:
+            print("onnx ->", to_onnx(path))
     print("bundle ->", path)
     return path
 

@@ -32,6 +32,7 @@ from pathlib import Path
 from husls_lib import bundle as BU
 from husls_lib import commands as CM
 from husls_lib import evaluate as EV
+from husls_lib import export as EX
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
 from husls_lib import reproduce as R
@@ -244,7 +245,8 @@ def check_evaluation(result: dict, path) -> None:
 @_published
 def ship_bundle(bundle_dir, policy_dir) -> Path:
     """A numpy bundle (validated by :func:`husls_lib.bundle.load`) of the shipped policy's own
-    checkpoint -> ``<policy_dir>/bundle``."""
+    checkpoint, with its ``policy.onnx`` where ``export --onnx`` made one (built from that bundle)
+    -> ``<policy_dir>/bundle``."""
     bundle_dir = _source(bundle_dir, "bundle folder")
     BU.load(bundle_dir)
     meta = _read_json(bundle_dir / BU.META)
@@ -253,7 +255,12 @@ def ship_bundle(bundle_dir, policy_dir) -> Path:
     if meta.get("checkpoint_sha256") != want:
         raise ValueError(f"{bundle_dir / BU.META} was exported from checkpoint {meta.get('checkpoint_sha256')!r}, "
                          f"{policy_dir} ships {want!r}")
-    return swap_folder({BU.NPZ: bundle_dir / BU.NPZ, BU.META: bundle_dir / BU.META}, Path(policy_dir) / "bundle")
+    files = {BU.NPZ: bundle_dir / BU.NPZ, BU.META: bundle_dir / BU.META}
+    if (bundle_dir / EX.ONNX).is_file():  # export --onnx: the same policy for onnxruntime
+        if EX.onnx_source_digest(bundle_dir / EX.ONNX) != meta["npz_sha256"]:
+            raise ValueError(f"{bundle_dir / EX.ONNX} was built from another bundle than {bundle_dir / BU.NPZ}")
+        files[EX.ONNX] = bundle_dir / EX.ONNX
+    return swap_folder(files, Path(policy_dir) / "bundle")
 
 
 def dropped_content(shipped_md, new_md) -> list[str]:

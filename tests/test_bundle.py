@@ -38,3 +38,66 @@ def test_bundle_needs_no_jax(tmp_path):
     assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr[-2000:]
     with pytest.raises(FileNotFoundError, match="no policy bundle"):
         BU.load(tmp_path)
+
+
+SHIPPED_BUNDLES = sorted(p.parent.name for p in POLICIES_DIR.glob("*/bundle"))
+
+
+def test_every_shipped_bundle_carries_its_onnx():
+    assert SHIPPED_BUNDLES and all((POLICIES_DIR / n / "bundle" / EX.ONNX).is_file() for n in SHIPPED_BUNDLES)
+
+
+@pytest.mark.parametrize("name", SHIPPED_BUNDLES)
+def test_the_onnx_policy_is_the_bundle(name):
+    """policy.onnx passes onnx.checker, records the bundle it was built from, and onnx's reference
+    evaluator and onnxruntime both give the bundle's actions within 1e-5 on 1000 observations."""
+    import onnx
+    from onnx.reference import ReferenceEvaluator
+
+    folder = POLICIES_DIR / name / "bundle"
+    model = onnx.load(str(folder / EX.ONNX))
+    onnx.checker.check_model(model, full_check=True)
+    assert [i.name for i in model.graph.input] == ["obs"] and [o.name for o in model.graph.output] == ["action"]
+    bundle = BU.load(folder)
+    assert EX.onnx_source_digest(folder / EX.ONNX) == bundle.meta["npz_sha256"]
+    rng = np.random.default_rng(3)
+    mean, std = bundle.arrays["obs_mean"], bundle.arrays["obs_std"]
+    obs = mean + std * rng.normal(size=(1000, len(mean)))
+    want = bundle(obs)
+    ref = ReferenceEvaluator(model).run(None, {"obs": obs.astype(np.float32)})[0]
+    np.testing.assert_allclose(ref, want, atol=1e-5)
+    np.testing.assert_allclose(EX.onnx_policy(folder / EX.ONNX)(obs), want, atol=1e-5)
+    assert EX.onnx_policy(folder / EX.ONNX)(obs[0]).shape == (bundle.meta["action_size"],)
+
+
+def test_an_onnx_policy_walks_a_cell_as_the_package_does():
+    """The shipped baseline driven by onnxruntime walks the baseline cell as the numpy bundle does:
+    neither falls, and the CoM paths agree to millimetres over 3 s (float32 against float64)."""
+    from husls_lib import scenarios as S
+
+    cfg = S.ScenarioConfig(duration=3.0, seeds=(0, 1))
+    folder = POLICIES_DIR / "baseline" / "bundle"
+    ours = S.run_scenario("baseline", BU.load(folder), cfg, progress=False)
+    theirs = S.run_scenario("baseline", EX.onnx_policy(folder / EX.ONNX), cfg, progress=False)
+    assert not ours["fell"].any() and not theirs["fell"].any()
+    assert np.abs(ours["com"] - theirs["com"]).max() < 0.005
+
+
+def test_onnx_export_refuses_what_is_not_a_bundle(tmp_path):
+    with pytest.raises(FileNotFoundError, match="no policy bundle"):
+        EX.to_onnx(tmp_path)
+    (tmp_path / "policy.onnx").write_bytes(b"not a model")
+    with pytest.raises(ValueError, match="not a readable ONNX model"):
+        EX.onnx_source_digest(tmp_path / "policy.onnx")
+
+
+def test_ship_bundle_refuses_an_onnx_of_another_bundle(tmp_path):
+    import shutil
+
+    from husls_lib import ship as SH
+
+    bad = tmp_path / "b"
+    shutil.copytree(POLICIES_DIR / "baseline" / "bundle", bad)
+    shutil.copy(POLICIES_DIR / "curriculum" / "bundle" / EX.ONNX, bad / EX.ONNX)
+    with pytest.raises(ValueError, match="policy.onnx was built from another bundle"):
+        SH.ship_bundle(bad, POLICIES_DIR / "baseline")

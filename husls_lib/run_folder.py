@@ -255,14 +255,16 @@ class BarMet(Exception):
 class BarCheck:
     """The walking bar during training (``--bar-every``): from env step ``after`` (the last
     curriculum boundary; 0 without a curriculum) on, at the first checkpoint every ``every`` env
-    steps, :func:`husls_lib.evaluate.check_bar` with ``eval_cfg`` on the run folder's newest
-    checkpoint. Each check is a row of ``run.json``'s ``bar_checks`` (step, wall time, failing
+    steps, ``check(out, eval_cfg, progress=, conditions=)`` (the trainer passes
+    :func:`husls_lib.evaluate.check_bar`: this module knows nothing of evaluation) on the run
+    folder's newest checkpoint. Each check is a row of ``run.json``'s ``bar_checks`` (step, wall time, failing
     conditions and their failed criteria, survival per condition); at the first pass ``bar_met_at_step`` and
     ``wall_time_to_bar_s`` (all segments, checks included) are recorded and :class:`BarMet` is raised."""
 
-    def __init__(self, out, every: int, after: int, eval_cfg, meta: RunMeta, progress: bool = True,
+    def __init__(self, out, every: int, after: int, eval_cfg, meta: RunMeta, check, progress: bool = True,
                  conditions=None):
         self.out, self.every, self.after, self.eval_cfg, self.meta = Path(out), int(every), int(after), eval_cfg, meta
+        self.check = check
         self.progress, self.conditions = progress, (None if conditions is None else list(conditions))
         done = [c["step"] for c in meta.data["bar_checks"]]
         self.last = max(done) if done else None
@@ -273,9 +275,7 @@ class BarCheck:
     def __call__(self, step: int) -> None:
         if not self.due(step):
             return
-        from husls_lib import evaluate as EV  # the evaluator (scenario runner, mujoco) only when checking
-
-        result = EV.check_bar(self.out, self.eval_cfg, progress=self.progress, conditions=self.conditions)
+        result = self.check(self.out, self.eval_cfg, progress=self.progress, conditions=self.conditions)
         d = self.meta.data
         wall = round(sum(s["wall_time_s"] for s in d["segments"][:-1]) + time.time() - self.meta.t0, 1)
         d["bar_checks"].append({"step": int(step), "wall_time_s": wall, "meets_bar": result["meets_bar"],

@@ -122,12 +122,14 @@ def test_module_headers_show_the_graph():
 
 
 def test_the_layers_run_one_way():
-    """The robot never imports the figures (nor anything above it); only paths knows its own file."""
+    """The robot never imports the figures (nor anything above it); run bookkeeping knows nothing of
+    evaluation; only paths knows its own file."""
     graph = module_imports()
     up = {"husls_lib.figures", "husls_lib.scenarios", "husls_lib.reproduce", "husls_lib.ship", "husls_lib.evaluate",
           "husls_lib.train"}
     for mod, deps in graph.items():
         if mod.startswith("husls_lib.robot"):
             assert not (deps & up), (mod, deps & up)
+    assert "husls_lib.evaluate" not in graph["husls_lib.run_folder"]  # run bookkeeping: the bar check is passed in
     uses = [f.relative_to(LIB).as_posix() for f in LIB.rglob("*.py") if "Path(__file__)" in f.read_text()]
     assert uses == ["paths.py"], uses

@@ -13,3 +13,12 @@ os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
 _RUNS_PARENT = tempfile.mkdtemp(prefix="husls-pytest-")
 os.environ["HUSLS_RUNS_DIR"] = os.path.join(_RUNS_PARENT, "runs")
 atexit.register(shutil.rmtree, _RUNS_PARENT, ignore_errors=True)
+
+
+def pytest_collection_finish(session):
+    """Remember how many tests a full default run collects (tests/test_readme_facts.py checks the
+    README's count against it); a run narrowed by arguments, -k or -m records nothing."""
+    opt = session.config.option
+    if not session.config.args or session.config.args == list(session.config.getini("testpaths")):
+        if not (opt.keyword or opt.markexpr or opt.lf or opt.deselect):
+            os.environ["HUSLS_COLLECTED_TESTS"] = str(len(session.items))

@@ -287,8 +287,11 @@ def training_quotes() -> list[str]:
 def policies_readme_quotes() -> list[str]:
     cur, base = _json("data/policies/curriculum/run.json"), _json("data/policies/baseline/run.json")
     spaced = lambda n: f"{n:,}".replace(",", " ")  # noqa: E731
+    s3 = _json("data/policies/baseline_s3/run.json")
+    assert s3["run_config"]["bar_episodes"] == 30 and _json("data/policies/baseline_s3/evaluation.json")["meets_bar"]
     return [f"stopped at the {spaced(base['final_step'])}-step checkpoint",
-            f"its checkpoint at {spaced(cur['final_step'])} steps ({cur['total_wall_time_s'] / 60:.0f} min of training"]
+            f"its checkpoint at {spaced(cur['final_step'])} steps ({cur['total_wall_time_s'] / 60:.0f} min of training",
+            f"bar met at {s3['bar_met_at_step'] / 1e6:.2f} M steps / {s3['wall_time_to_bar_s'] / 60:.1f} min"]
 
 
 def envelope_quotes() -> list[str]:

@@ -36,6 +36,7 @@ from husls_lib import export as EX
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
 from husls_lib import reproduce as R
+from husls_lib import report as RE
 from husls_lib import scenarios as S
 from husls_lib import study as ST
 from husls_lib import writes as W
@@ -271,9 +272,9 @@ def dropped_content(shipped_md, new_md) -> list[str]:
     if not Path(shipped_md).is_file():
         return []
     heads = lambda f: re.findall(r"^## (.+)$", Path(f).read_text(), re.M)  # noqa: E731
-    new_heads, new_inputs = set(heads(new_md)), set(R.recorded_digests(new_md))
+    new_heads, new_inputs = set(heads(new_md)), set(RE.recorded_digests(new_md))
     return ([f"section {h!r}" for h in heads(shipped_md) if h not in new_heads]
-            + [f"input {n}" for n in R.recorded_digests(shipped_md) if n not in new_inputs])
+            + [f"input {n}" for n in RE.recorded_digests(shipped_md) if n not in new_inputs])
 
 
 @_published
@@ -305,8 +306,8 @@ def ship_results(results_dir, figures_dir) -> list[Path]:
     (duration, seeds), = settings
     if not R.ReproduceConfig(seeds=len(seeds), duration=duration).full_size:
         raise ValueError(f"{results_dir}: {len(seeds)} trials of {duration:g} s is a quick look, below the study's size")
-    digests = R.input_digests(npz.values())
-    recorded = R.recorded_digests(figures_dir / "results.md")
+    digests = RE.input_digests(npz.values())
+    recorded = RE.recorded_digests(figures_dir / "results.md")
     if recorded != digests:
         raise ValueError(f"{figures_dir / 'results.md'} was made from other result files than {results_dir} "
                          f"(recorded {recorded}, found {digests})")
@@ -408,13 +409,13 @@ def ship_seeds(results_dir, figures_dir) -> list[Path]:
         raise ValueError(f"{src}: {len(sets)} policy sets ({len(set(digests))} distinct); a shipped table "
                          f"pools >= {SEED_SETS_MIN} independently trained pairs")
     for name, s in sets.items():
-        have = R.input_digests(results_dir / name / f for f in s["inputs"] if (results_dir / name / f).is_file())
+        have = RE.input_digests(results_dir / name / f for f in s["inputs"] if (results_dir / name / f).is_file())
         if have != s["inputs"]:
             raise ValueError(f"{results_dir / name}: the result files differ from those {src} was computed from")
     again = R.claims_from_record(record)
     if strict_json(again) != claims:
         raise ValueError(f"{src}: its claims do not recompute from its per-trial values")
-    if (figures_dir / "seed_level.md").read_text() != R.format_seed_level(again):
+    if (figures_dir / "seed_level.md").read_text() != RE.format_seed_level(again):
         raise ValueError(f"{figures_dir / 'seed_level.md'} is not the table of {src}")
     return (replace_files({R.SEED_LEVEL_JSON: src}, P.RESULTS_DIR)
             + replace_files({"seed_level.md": figures_dir / "seed_level.md"}, P.FIGURES_DIR))

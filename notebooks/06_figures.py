@@ -37,6 +37,7 @@ from husls_lib import analysis as A
 from husls_lib import constants as C
 from husls_lib import figures as F
 from husls_lib import metrics as M
+from husls_lib import report as RE
 from husls_lib import reproduce as RP
 from husls_lib import scenarios as S
 from husls_lib import study as ST
@@ -150,9 +151,9 @@ print(f"largest demand: {top} at {worst[top]:.1f}x its motor limit")
 
 # %%
 tables = ST.results_tables(results)
-RP.write_table(tables, OUT, note="From the shipped data/results files (see their metadata).")
+RE.write_table(tables, OUT, note="From the shipped data/results files (see their metadata).")
 made = RP.make_figures(results, OUT, tables=tables)
-display(Markdown(RP.format_markdown(tables)))
+display(Markdown(RE.format_markdown(tables)))
 
 # %% [markdown]
 # ## Reading of the shipped files (built from them)

@@ -122,6 +122,7 @@ def test_reproduce_push_runs_the_protocol_table_draws_and_reuses(tmp_path, monke
     from husls_lib import figures as F
     from husls_lib import push as PU
     from husls_lib import reproduce as RP
+    from husls_lib import report as RE
 
     monkeypatch.setattr(PU, "PUSH_PROTOCOL", {"y+": (("y+",), False, (30.0, 150.0))})
     cfg = RP.ReproduceConfig(push=True, push_seeds=2, push_seconds=5.0)
@@ -130,7 +131,7 @@ def test_reproduce_push_runs_the_protocol_table_draws_and_reuses(tmp_path, monke
     assert [r["controller"] for r in rows] == list(PU.PUSH_CONTROLLERS)
     assert all(r["survived"][0] == 2 and r["survived"][1] == 0 for r in rows)  # 30 N s walks on, 150 N s falls
     assert (tmp_path / "push" / "y+" / "push_table.json").is_file()
-    md = RP.format_markdown(dict(_empty_tables(), push=PU.push_rows(tables)))
+    md = RE.format_markdown(dict(_empty_tables(), push=PU.push_rows(tables)))
     assert "## Push recovery" in md and "| y+ | qp |" in md
     from husls_lib.writes import save_figure
 

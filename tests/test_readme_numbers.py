@@ -197,7 +197,6 @@ def sweep_quotes() -> list[str]:
 
 def confirmation_quotes() -> list[str]:
     """The sagittal balancer on the study's seeds (data/experiments/sagittal_g0.2_study_seeds)."""
-    from husls_lib import reproduce as RP
     from husls_lib import scenarios as S
 
     on = S.load_results(P.ROOT / "data/experiments/sagittal_g0.2_study_seeds/neutral_balanced.npz")
@@ -365,13 +364,14 @@ def seed_quotes() -> list[str]:
 
 def test_the_shipped_seed_level_table_recomputes():
     """data/results/seed_level.json's claims (and figures/seed_level.md) follow from its per-trial values."""
+    from husls_lib import report as RE
     from husls_lib import reproduce as RP
     from husls_lib.provenance import strict_json
 
     rec = _json("data/results/seed_level.json")
     again = RP.claims_from_record(rec)
     assert strict_json(again) == rec["claims"] and rec["full_size"] and len(rec["sets"]) >= 3
-    assert (P.ROOT / "figures" / "seed_level.md").read_text() == RP.format_seed_level(again)
+    assert (P.ROOT / "figures" / "seed_level.md").read_text() == RE.format_seed_level(again)
 
 
 DOCS = ("README.md", "docs/results.md", "docs/methods.md")  # the user guide and the docs it points to

@@ -8,6 +8,7 @@ import pytest  # noqa: E402
 
 from husls_lib import analysis as A  # noqa: E402
 from husls_lib import reproduce as RP  # noqa: E402
+from husls_lib import report as RE
 from husls_lib import study as ST  # noqa: E402
 from husls_lib.provenance import strict_json  # noqa: E402
 from test_figures import synthetic_result  # noqa: E402
@@ -34,7 +35,7 @@ def test_tables_have_every_declared_metric_cell_and_thesis_number(results, tmp_p
     assert rows[("dtw", "static_reach")]["thesis"] == 123.71 and rows[("dtw", "neutral_balanced")]["thesis"] == 65.54
     assert rows[("grf_error", "baseline")]["thesis"] == 8.37
     assert rows[("dtw", "static_reach")]["median"] > rows[("dtw", "neutral_balanced")]["median"] > 0
-    md, csv_path = RP.write_table(t, tmp_path, note="synthetic")
+    md, csv_path = RE.write_table(t, tmp_path, note="synthetic")
     text = md.read_text()
     assert "| 123.71 |" in text and "| 65.54 |" in text and "| 1.95 |" in text  # quoted exactly
     assert "static_reach (static)" in text and "synthetic" in text and "Declared metrics" in text
@@ -160,7 +161,7 @@ def test_payload_mass_is_a_factor_of_the_balancer_contrast(results, tmp_path):
     assert np.sign(g[19.0]["effect"]) == np.sign(want) and g[30.0]["effect"] == 0.0  # identical cells: no effect
     tables = ST.results_tables(res)
     tables["mass"] = rows
-    text = RP.format_markdown(tables)
+    text = RE.format_markdown(tables)
     assert "## Payload mass as a factor" in text and "| 19 | gcsm |" in text and "| 30 | dtw |" in text
     from husls_lib import figures as F
 
@@ -232,7 +233,7 @@ def test_claims_over_policy_sets_take_the_policy_as_the_unit():
     assert g["verdict"] == "reproduced" and g["p_sign_flip"] == pytest.approx(1 / 16)
     assert g["smallest_p_sign_flip"] == pytest.approx(1 / 16) and g["p_improvement"] == 1.0
     assert rows["grf_static"]["verdict"] in ("inconclusive", "not detected")  # static_reach vs baseline: no effect
-    text = RP.format_seed_level(list(rows.values()))
+    text = RE.format_seed_level(list(rows.values()))
     assert "| 5 of 5 |" in text and "no exact test can give p below 0.0625" in text and "P(improvement)" in text
     assert "| gcsm | -0.002 |" in text
 
@@ -244,7 +245,7 @@ def test_a_claim_whose_sign_changes_with_the_policy_depends_on_the_policy():
     assert rows["gcsm"]["verdict"] == "depends on the policy" and rows["gcsm"]["pi_low"] < -0.002 < 0.002 < rows["gcsm"]["pi_high"]
     three = {r["claim"]: r for r in ST.seed_level_claims(_policy_sets([-0.5, -0.3, -0.4]))}
     assert "iqm" not in three["gcsm"] and "p_improvement" not in three["gcsm"]
-    assert "no exact test can give p below 0.25" in RP.format_seed_level(list(three.values()))
+    assert "no exact test can give p below 0.25" in RE.format_seed_level(list(three.values()))
     with pytest.raises(ValueError, match="need >= 2 policy sets"):
         ST.seed_level_claims(_policy_sets([-0.5]))
 
@@ -278,7 +279,7 @@ def test_pooled_verdicts_say_when_the_pose_or_the_payload_carries_the_claim():
     assert rows["gcsm"]["verdict"] == "reproduced but explained by the pose"
     assert rows["gcsm"]["tests"]["balancer main effect"]["p_holm"] > 0.05
     assert rows["gcsm_baseline"]["verdict"] == "reproduced but explained by the payload"
-    text = RP.format_seed_level(list(rows.values()))
+    text = RE.format_seed_level(list(rows.values()))
     assert "| gcsm | pose main effect |" in text and "payload alone" in text
 
 
@@ -299,7 +300,7 @@ def _ship_seeds_refusals(tmp_path, record, monkeypatch):
 
     def write(rec):
         (f / RP.SEED_LEVEL_JSON).write_text(json.dumps(rec))
-        (f / "seed_level.md").write_text(RP.format_seed_level(RP.claims_from_record(rec)))
+        (f / "seed_level.md").write_text(RE.format_seed_level(RP.claims_from_record(rec)))
     write(dict(full, claims=strict_json(RP.claims_from_record(full))))
     with pytest.raises(ValueError, match=r"3 policy sets \(1 distinct\)"):  # one policy pair three times
         SH.ship_seeds(r, f)
@@ -315,7 +316,7 @@ def _ship_seeds_refusals(tmp_path, record, monkeypatch):
     bad = json.loads(json.dumps(full))
     bad["claims"][0]["effect"] = 123.0
     write(bad)
-    (f / "seed_level.md").write_text(RP.format_seed_level(RP.claims_from_record(bad)))
+    (f / "seed_level.md").write_text(RE.format_seed_level(RP.claims_from_record(bad)))
     with pytest.raises(ValueError, match="do not recompute"):
         SH.ship_seeds(r, f)
     write(full)
@@ -360,7 +361,7 @@ def test_the_shipped_results_table_regenerates_from_the_shipped_files(tmp_path):
 
     from husls_lib import paths as P
 
-    recorded = RP.recorded_digests(P.FIGURES_DIR / "results.md")
+    recorded = RE.recorded_digests(P.FIGURES_DIR / "results.md")
     out = tmp_path / "results"
     out.mkdir()
     for name in recorded:  # the shipped inputs, linked (not copied) into a scratch folder

@@ -146,12 +146,12 @@ def study(tmp_path_factory):
 
 
 def test_results_md_records_its_inputs_and_ship_checks_them(study, tmp_path, monkeypatch):
-    from husls_lib import reproduce as RP
+    from husls_lib import report as RE
 
     tmp, out = study
-    rec = RP.recorded_digests(tmp / "figures" / "results.md")
+    rec = RE.recorded_digests(tmp / "figures" / "results.md")
     assert set(rec) == set(STUDY_FILES)
-    assert rec == RP.input_digests(tmp / "results" / f for f in STUDY_FILES)
+    assert rec == RE.input_digests(tmp / "results" / f for f in STUDY_FILES)
     assert not list((tmp / "figures").glob(".staging-*")) and not list((tmp / "results").glob(".staging-*"))
     dest_r, dest_f = tmp_path / "data_results", tmp_path / "figs"
     monkeypatch.setattr(P, "RESULTS_DIR", dest_r)

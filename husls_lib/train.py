@@ -39,7 +39,8 @@ from husls_lib.cli import run_main
 from husls_lib.env import EnvConfig, WalkEnv, wrap_for_training
 from husls_lib.policy_files import META_NAME, checkpoint_layers, latest_checkpoint, log_columns, warm_start_params
 from husls_lib.run_folder import BarCheck, BarMet, Checkpointer, RunLog, RunMeta, check_observation_size, check_resume, prepare_out
-from husls_lib.evaluate import EvalConfig, bar_condition_names, check_bar
+from husls_lib import evaluate as EV
+from husls_lib.evaluate import EvalConfig, bar_condition_names
 from husls_lib.fanout import ray_map
 from husls_lib.policy_files import read_run
 
@@ -411,7 +412,7 @@ def _train_locked(run: RunConfig, cfg: TrainConfig, out: Path, t0: float, progre
     log = RunLog(out, t0, start_step, cfg.num_timesteps, env_cfg.curriculum, run.resume, progress,
                  run.tensorboard, f"PPO {run.variant}")
     bar = (None if run.bar_every is None else
-           BarCheck(out, run.bar_every, boundaries[-1] if boundaries else 0, run.bar_config(), meta, check_bar,
+           BarCheck(out, run.bar_every, boundaries[-1] if boundaries else 0, run.bar_config(), meta, EV.check_bar,
                     progress, run.bar_conditions))
     ckpts = Checkpointer(out, net_config, boundaries, start_step, meta, after_save=bar)
 

@@ -286,11 +286,14 @@ def training_quotes() -> list[str]:
 def policies_readme_quotes() -> list[str]:
     cur, base = _json("data/policies/curriculum/run.json"), _json("data/policies/baseline/run.json")
     spaced = lambda n: f"{n:,}".replace(",", " ")  # noqa: E731
-    s3 = _json("data/policies/baseline_s3/run.json")
-    assert s3["run_config"]["bar_episodes"] == 30 and _json("data/policies/baseline_s3/evaluation.json")["meets_bar"]
+    s3, s4 = _json("data/policies/baseline_s3/run.json"), _json("data/policies/baseline_s4/run.json")
+    for k, r in ((3, s3), (4, s4)):
+        assert r["run_config"]["bar_episodes"] == 30 and r["seed"] == k
+        assert _json(f"data/policies/baseline_s{k}/evaluation.json")["meets_bar"]
     return [f"stopped at the {spaced(base['final_step'])}-step checkpoint",
             f"its checkpoint at {spaced(cur['final_step'])} steps ({cur['total_wall_time_s'] / 60:.0f} min of training",
-            f"bar met at {s3['bar_met_at_step'] / 1e6:.2f} M steps / {s3['wall_time_to_bar_s'] / 60:.1f} min"]
+            f"bar met at {s3['bar_met_at_step'] / 1e6:.2f} M steps / {s3['wall_time_to_bar_s'] / 60:.1f} min",
+            f"bar met at {s4['bar_met_at_step'] / 1e6:.2f} M steps / {s4['wall_time_to_bar_s'] / 60:.1f} min"]
 
 
 def envelope_quotes() -> list[str]:
@@ -326,6 +329,8 @@ def seed_quotes() -> list[str]:
     out = []
     for folder, label in (("data/policies/baseline_s1", "baseline · 1 (`baseline_s1`)"),
                           ("data/policies/baseline_s2", "baseline · 2 (`baseline_s2`)"),
+                          ("data/policies/baseline_s3", "baseline · 3 (`baseline_s3`)"),
+                          ("data/policies/baseline_s4", "baseline · 4 (`baseline_s4`)"),
                           ("data/policies/curriculum_s1", "curriculum · 1 (`curriculum_s1`)"),
                           ("data/experiments/curriculum_s2", "curriculum · 2 (`data/experiments/curriculum_s2`)")):
         run = _json(f"{folder}/run.json")

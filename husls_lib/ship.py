@@ -485,9 +485,10 @@ def ship_figure(stem, name: str) -> list[Path]:
 
 
 # ------------------------------------------------------------------- shipped metadata --
-def relativize(x, roots=(str(P.ROOT) + "/", "/work/main/")):
-    """Strings with an absolute path under the repository (or the machine's old checkout
-    ``/work/main``) made relative, recursively."""
+def relativize(x, roots=None):
+    """Strings with an absolute path under the repository (``roots``: default the checkout's root)
+    made relative, recursively."""
+    roots = (str(P.ROOT) + "/",) if roots is None else roots
     if isinstance(x, dict):
         return {k: relativize(v, roots) for k, v in x.items()}
     if isinstance(x, list):

@@ -321,8 +321,7 @@ def policy_effect_ci(d, level: float = 0.95) -> dict:
     try:
         est, lo, hi, n = hodges_lehmann_paired(d, np.zeros_like(d), level)
     except ValueError:  # too few pairs for the exact CI
-        i, j = np.triu_indices(len(d))
-        est, n = float(np.median((d[i] + d[j]) / 2.0)), len(d)
+        est, n = _policy_effect(d, "hodges_lehmann"), len(d)
         return {"effect": est, "low": np.nan, "high": np.nan, "n": n,
                 "variance": float(np.var(d, ddof=1) / n) if n > 1 else 0.0}
     z = stats.norm.ppf(0.5 + level / 2)

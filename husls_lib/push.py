@@ -65,10 +65,12 @@ class PushConfig:
 
 
 def run_push_trial(scenario: str, policy, seed: int, push: PushConfig, cfg: S.ScenarioConfig = S.ScenarioConfig(),
-                   built=None) -> dict:
+                   built=None, on_step=None) -> dict:
     """One pushed trial: {survived, fell, fall_step, push_step (-1: the phase never came),
     impulse_applied (N s)}. The pelvis force is set in ``data.xfrc_applied`` for the push's
-    control steps (held over their physics substeps) and cleared after."""
+    control steps (held over their physics substeps) and cleared after. ``on_step(trial, est,
+    force)`` (optional) sees each control step with the (3,) N force it ran under (the viewer
+    records a push trial so)."""
     push = push.validated()
     trial = S.Trial(scenario, policy, seed, cfg, built=built)
     pelvis = trial.robot.model.body(C.PELVIS_BODY).id
@@ -80,10 +82,13 @@ def run_push_trial(scenario: str, policy, seed: int, push: PushConfig, cfg: S.Sc
         if start < 0 and i >= first and phase == PHASES[push.phase]:
             start = i
         on = start >= 0 and i < start + n_push
-        trial.data.xfrc_applied[pelvis, :3] = push.force() if on else 0.0
+        force = push.force() if on else np.zeros(3)
+        trial.data.xfrc_applied[pelvis, :3] = force
         est = trial.step()
         if est is None:
             break
+        if on_step is not None:
+            on_step(trial, est, force)
         applied += push.impulse / n_push if on else 0.0
         phase = est.phase
     trial.data.xfrc_applied[pelvis] = 0.0

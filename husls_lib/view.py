@@ -2,7 +2,8 @@
 
     python -m husls_lib.view --policy data/policies/curriculum --scenario neutral_balanced
     python -m husls_lib.view --policy data/policies/baseline --scenario baseline --headless \\
-        --seconds 10 --out runs/view/baseline.npz [--record C T F D]
+        --seconds 10 --out runs/view/baseline.npz [--record C T F D] [--html runs/view/baseline.html]
+    python -m husls_lib.view --recording runs/view/baseline.npz --html runs/view/baseline.html
 
 Keys in the viewer (the thesis's ``exp_info.py`` set, plus two):
 
@@ -20,6 +21,9 @@ The recording is the scenario runner's ``.npz`` (:func:`husls_lib.scenarios.save
 one trial), so :mod:`husls_lib.metrics` and :mod:`husls_lib.figures` read it; streams that were
 off at a step are NaN there. It is written when the window closes (or after ``--seconds``
 headless). On a machine with no display the window cannot open: use ``--headless``.
+``--html`` also writes an offline HTML replay of it (:mod:`husls_lib.replay`: scrub, turn the
+robot round, CoM/CoS/support polygon/GRF drawn in); ``--recording`` replays a recording that
+exists (the scenario runner's, a push trial's) with no policy run.
 """
 from __future__ import annotations
 
@@ -37,6 +41,8 @@ from husls_lib import commands as CM
 from husls_lib import constants as C
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
+from husls_lib import push as PU
+from husls_lib import replay as RP
 from husls_lib import scenarios as S
 
 # key -> stream names it toggles; "A" toggles all
@@ -47,7 +53,7 @@ STREAMS: dict[str, tuple[str, ...]] = {
     "D": ("com", "cos", "d_xy"),
 }
 KEY_NAMES = {"C": "CoM trajectory", "T": "joint torques", "F": "foot GRF", "D": "CoM-CoS distance"}
-ALWAYS = ("time", "base_pos", "base_quat", "qpos", "qvel", "sl_q", "sl_target", "d_cmd", "valid")
+ALWAYS = ("time", "base_pos", "base_quat", "qpos", "qvel", "sl_q", "sl_target", "d_cmd", "valid", "push_force")
 
 
 @dataclasses.dataclass
@@ -133,6 +139,22 @@ def record_headless(trial, recorder: Recorder, seconds: float) -> dict:
     return recorder.result(trial)
 
 
+def record_push(cmd: "ViewCommand", recorder: Recorder) -> dict:
+    """A headless recording of one pushed trial (:func:`husls_lib.push.run_push_trial`, run
+    for ``cmd.seconds``); adds the ``push_force`` stream ((T, 3) N) and ``meta.push``."""
+    push = PU.PushConfig(impulse=cmd.push, direction=cmd.push_direction).validated()
+    cfg = dataclasses.replace(cmd.scenario_config(), duration=cmd.seconds)
+    seen = {}
+
+    def on_step(trial, est, force):
+        seen["trial"] = trial
+        recorder.add(dict(step_row(trial, est), push_force=force))
+    PU.run_push_trial(cmd.scenario, PF.load_any(cmd.policy), cmd.seed, push, cfg, on_step=on_step)
+    out = recorder.result(seen["trial"])
+    out["meta"]["push"] = dataclasses.asdict(push)
+    return out
+
+
 def has_display() -> bool:
     """True where a window can open (not a headless Linux machine)."""
     return not sys.platform.startswith("linux") or bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
@@ -180,7 +202,8 @@ def recording_path(out, scenario: str) -> Path:
 @dataclasses.dataclass(frozen=True)
 class ViewCommand:
     """Everything ``python -m husls_lib.view`` takes (the CLI and the repeat line derive from it)."""
-    policy: str = CM.option(None, "policy folder (data/policies/<name>)", path=True, always=True, required=True)
+    policy: str | None = CM.option(None, "policy folder (data/policies/<name>); not with --recording", path=True,
+                                   always=True)
     scenario: str = CM.option("baseline", "the scenario cell")
     seed: int = CM.option(0, "start phase (as in the scenario runner)", low=0)
     headless: bool = CM.option(False, "no window: record --seconds and exit")
@@ -190,6 +213,12 @@ class ViewCommand:
     out: str | None = CM.option(None, "recording .npz, or a folder for <scenario>.npz (None: runs/view/<scenario>.npz)",
                                 path=True)
     controller: str = CM.option("thesis", "arm controller of a balanced cell (husls_lib.balancers)")
+    html: str | None = CM.option(None, "also write an offline HTML replay of the recording here (.html)", path=True)
+    recording: str | None = CM.option(None, "replay this recording .npz (with --html; no policy runs)", path=True)
+    trial: int = CM.option(0, "which trial of --recording to replay (row of its seeds axis)", low=0)
+    push: float | None = CM.option(None, "headless: record a push trial of this impulse (N s; husls_lib.push's "
+                                   "protocol, its earliest time and phase)", low=0, high=1000)
+    push_direction: str = CM.option("y+", "world direction of --push", choices=sorted(PU.DIRECTIONS))
 
     def scenario_config(self):
 
@@ -197,6 +226,16 @@ class ViewCommand:
 
     def validated(self) -> "ViewCommand":
         """``ValueError`` naming the bad value; nothing runs."""
+        if self.html is not None:
+            RP.check_html_path(self.html)
+        if self.recording is not None:
+            if self.html is None or self.policy is not None:
+                raise ValueError(f"--recording {self.recording!r} replays a recording: give --html OUT.html and no --policy")
+            return self
+        if self.policy is None:
+            raise ValueError("--policy is required (or --recording PATH --html OUT.html to replay a recording)")
+        if self.push is not None and not self.headless:
+            raise ValueError(f"--push {self.push!r} records a push trial: add --headless")
         sc = S.get_scenario(self.scenario)
         if not (np.isfinite(self.seconds) and 0 < self.seconds <= 3600):
             raise ValueError(f"--seconds {self.seconds!r} must be in (0, 3600]")
@@ -220,18 +259,27 @@ def main() -> None:
 def run_command(cmd: ViewCommand) -> None:
     """Run a :class:`ViewCommand`: the interactive viewer, or a headless recording."""
     cmd = cmd.validated()
+    if cmd.recording is not None:
+        print(f"replay of trial {cmd.trial} of {cmd.recording} -> {RP.write_replay(cmd.recording, cmd.html, RP.ReplayConfig(cmd.trial))}")
+        return
     out = recording_path(cmd.out, cmd.scenario)
     if not cmd.headless and not has_display():
         print("no display here: use --headless --seconds S --out PATH to record without a window")
         sys.exit(2)
-    trial = S.Trial(cmd.scenario, PF.load_any(cmd.policy), cmd.seed, cmd.scenario_config())
     record = set(STREAMS) if cmd.record and "A" in cmd.record else set(cmd.record or ())
     recorder = Recorder(on=record if cmd.record is not None else (set(STREAMS) if cmd.headless else set()))
-    if cmd.headless:
-        S.save_results(record_headless(trial, recorder, cmd.seconds), out)
-        print(f"recorded {len(recorder.rows)} steps ({recorder.status()}) -> {out}")
+    if cmd.push is not None:
+        S.save_results(record_push(cmd, recorder), out)
+        print(f"recorded a {cmd.push:g} N s {cmd.push_direction} push trial ({len(recorder.rows)} steps) -> {out}")
     else:
-        run_viewer(trial, recorder, out)
+        trial = S.Trial(cmd.scenario, PF.load_any(cmd.policy), cmd.seed, cmd.scenario_config())
+        if cmd.headless:
+            S.save_results(record_headless(trial, recorder, cmd.seconds), out)
+            print(f"recorded {len(recorder.rows)} steps ({recorder.status()}) -> {out}")
+        else:
+            run_viewer(trial, recorder, out)
+    if cmd.html is not None and out.is_file():
+        print(f"replay -> {RP.write_replay(out, cmd.html)}")
 
 
 if __name__ == "__main__":

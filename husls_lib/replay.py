@@ -292,6 +292,15 @@ def replay_html(res: dict, cfg: ReplayConfig = ReplayConfig(), path="the recordi
     return page[:end] + panel_html(trial_numbers(res, cfg.trial)) + ERROR_BANNER + page[end:]
 
 
+def show(res: dict, cfg: ReplayConfig = ReplayConfig(), height: int = 480):
+    """The replay of ``res`` inline in a notebook (an ``IPython.display.HTML`` iframe holding the
+    page; display it or leave it as a cell's last value)."""
+    from IPython.display import HTML
+
+    page = html.escape(replay_html(res, cfg), quote=True)
+    return HTML(f'<iframe srcdoc="{page}" width="100%" height="{int(height)}" style="border:1px solid #ddd"></iframe>')
+
+
 def check_html_path(out) -> Path:
     """``out`` as a replay file that can be written: ``ValueError`` unless it names an
     ``.html`` file outside the shipped folders."""

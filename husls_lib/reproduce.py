@@ -31,6 +31,7 @@ from husls_lib import paths as P
 from husls_lib import policy_files as PF
 from husls_lib import push as PU
 from husls_lib import scenarios as S
+from husls_lib import replay as RL
 from husls_lib import report as RE
 from husls_lib import study as ST
 from husls_lib import writes as W
@@ -80,6 +81,7 @@ class ReproduceConfig:
     push_seconds: float = 6.0    # s per push trial
     controllers: tuple = ST.STUDY_CONTROLLERS  # arm controllers (balancers.CONTROLLERS) run in the balanced neutral
                                  # cell besides the thesis law, each against the balancer off
+    replays: bool = True         # one offline HTML replay per cell (its seed-0 trial) into <out>/replays
 
     def validated(self) -> "ReproduceConfig":
         if int(self.seeds) != self.seeds or not 1 <= self.seeds <= 1000:
@@ -341,6 +343,8 @@ def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path
                 "neutral_balanced", results_dir / controller_file(c), stage,
                 dataclasses.replace(scfg, controller=ArmControlConfig(c)), reuse, policies_dir, policies, progress,
                 command, cfg.workers)
+    if cfg.replays:
+        write_replays(results, results_dir / "replays", progress)
     tables = ST.results_tables(results, alpha=cfg.alpha)
     if controller_results:
         tables["controllers"] = ST.controller_effects(results, controller_results)
@@ -365,6 +369,18 @@ def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path
             plt.close(F.push_recovery(push_tables, stage / "push_recovery"))
             figs.append(figures_dir / "push_recovery.png")
     return {"tables": tables, "figures": figs, "results": results}
+
+
+def write_replays(results: dict, folder: Path, progress: bool = True) -> list[Path]:
+    """``<folder>/<cell>.html``: the offline replay (:mod:`husls_lib.replay`) of each cell's
+    seed-0 trial (cells without seed 0 are skipped)."""
+    out = []
+    for name, res in results.items():
+        if 0 in res["meta"]["seeds"]:
+            out.append(RL.write_replay(res, folder / f"{name}.html", RL.ReplayConfig(trial=res["meta"]["seeds"].index(0))))
+            if progress:
+                print(f"replay of {name} (seed 0) -> {out[-1]}", flush=True)
+    return out
 
 
 def run_push(cfg: ReproduceConfig, out: Path, policies_dir: Path, reuse: bool) -> dict:
@@ -405,11 +421,13 @@ class ReproduceCommand:
                                           "and write the claims over them (seed_level.md)", path=True)
     controllers: tuple = CM.option(ST.STUDY_CONTROLLERS, "arm controllers run in the balanced neutral cell besides "
                                    "the thesis law, each against the balancer off (none: skip)", nargs="*")
+    no_replays: bool = CM.option(False, "skip the offline HTML replays (<out>/replays/<cell>.html of each cell's "
+                                 "seed-0 trial, husls_lib.replay)")
 
     def config(self) -> ReproduceConfig:
         return ReproduceConfig(seeds=self.seeds, duration=self.duration, masses=tuple(self.masses),
                                workers=self.workers, push=self.push, push_seeds=self.push_seeds,
-                               controllers=tuple(self.controllers)).validated()
+                               controllers=tuple(self.controllers), replays=not self.no_replays).validated()
 
     def validated(self) -> "ReproduceCommand":
         self.config()

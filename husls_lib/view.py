@@ -42,7 +42,7 @@ from husls_lib import constants as C
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
 from husls_lib import push as PU
-from husls_lib import replay as RP
+from husls_lib import replay as RL
 from husls_lib import scenarios as S
 
 # key -> stream names it toggles; "A" toggles all
@@ -227,7 +227,7 @@ class ViewCommand:
     def validated(self) -> "ViewCommand":
         """``ValueError`` naming the bad value; nothing runs."""
         if self.html is not None:
-            RP.check_html_path(self.html)
+            RL.check_html_path(self.html)
         if self.recording is not None:
             if self.html is None or self.policy is not None:
                 raise ValueError(f"--recording {self.recording!r} replays a recording: give --html OUT.html and no --policy")
@@ -260,7 +260,7 @@ def run_command(cmd: ViewCommand) -> None:
     """Run a :class:`ViewCommand`: the interactive viewer, or a headless recording."""
     cmd = cmd.validated()
     if cmd.recording is not None:
-        print(f"replay of trial {cmd.trial} of {cmd.recording} -> {RP.write_replay(cmd.recording, cmd.html, RP.ReplayConfig(cmd.trial))}")
+        print(f"replay of trial {cmd.trial} of {cmd.recording} -> {RL.write_replay(cmd.recording, cmd.html, RL.ReplayConfig(cmd.trial))}")
         return
     out = recording_path(cmd.out, cmd.scenario)
     if not cmd.headless and not has_display():
@@ -279,7 +279,7 @@ def run_command(cmd: ViewCommand) -> None:
         else:
             run_viewer(trial, recorder, out)
     if cmd.html is not None and out.is_file():
-        print(f"replay -> {RP.write_replay(out, cmd.html)}")
+        print(f"replay -> {RL.write_replay(out, cmd.html)}")
 
 
 if __name__ == "__main__":

@@ -48,6 +48,7 @@ import numpy as np
 from husls_lib import balance as B
 from husls_lib import constants as C
 from husls_lib import metrics as M
+from husls_lib import replay as RL
 from husls_lib import scenarios as S
 from husls_lib.env import imitation_site_ids, readings
 from husls_lib.fast import fast_mode, pick
@@ -183,11 +184,16 @@ for a, axis in zip(ax, "xy"):
 plt.tight_layout(); plt.show()
 
 # %% [markdown]
-# ## 4 · Video
+# ## 4 · Video, and the same cell as a replay you can turn round
+#
+# The replay (`husls_lib.replay`, offline HTML: drag to orbit, scrub the timeline, 0.5–4× speed) draws
+# the CoM (red), the centre of support (blue), the support polygon (green), the foot GRF (orange) and
+# the balancer's arm targets as purple stick arms: watch them lead the arms at each step.
 
 # %%
 frames = render_frames(robot, trial["qpos"][v][::2], view="three_quarter", width=VIDEO[0], height=VIDEO[1])
 mediapy.show_video(frames, fps=25)
+RL.show(S.run_scenario("neutral_balanced", policy, cfg, progress=False))
 
 # %% [markdown]
 # ## 5 · Choosing the balancer: variant × gain, objective stated first

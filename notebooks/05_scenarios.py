@@ -37,6 +37,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from husls_lib import constants as C
+from husls_lib import replay as RL
 from husls_lib import scenarios as S
 from husls_lib.fast import fast_mode, pick
 from husls_lib.paths import POLICIES_DIR, RUNS_DIR
@@ -93,6 +94,15 @@ for name, res in results.items():
     v = res["valid"][0]
     ax.plot(res["com"][0][v, 0], res["com"][0][v, 1], label=name)
 ax.set(xlabel="x (m)", ylabel="y (m)", title="seed 0 CoM path", aspect="equal"); ax.legend(fontsize=7); plt.show()
+
+# %% [markdown]
+# The same seed-0 trial of the balanced cell, replayed where it happened (`husls_lib.replay`: drag
+# to orbit, scrub the timeline; CoM red, centre of support blue, support polygon green, foot GRF
+# orange, the balancer's arm targets purple). `python -m husls_lib.view --recording
+# runs/notebook_05/neutral_balanced.npz --html replay.html` writes it as a file to open offline.
+
+# %%
+RL.show(results["neutral_balanced"])
 
 # %% [markdown]
 # ## The two headline metrics, written out

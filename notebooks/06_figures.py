@@ -37,6 +37,7 @@ from husls_lib import analysis as A
 from husls_lib import constants as C
 from husls_lib import figures as F
 from husls_lib import metrics as M
+from husls_lib import replay as RL
 from husls_lib import report as RE
 from husls_lib import reproduce as RP
 from husls_lib import scenarios as S
@@ -67,6 +68,14 @@ fig = F.training_curves(logs, bounds, "shipped training logs"); plt.show()
 
 # %%
 fig = F.com_trajectories(results); plt.show()
+
+# %% [markdown]
+# Seed 0 of the shipped dynamic-balancing cell (`data/results/neutral_balanced.npz`, made by the
+# command printed below) as an offline replay: the path above, seen from anywhere at any instant.
+
+# %%
+print(results["neutral_balanced"]["meta"].get("command"))
+RL.show(results["neutral_balanced"])
 
 # %% [markdown]
 # ## CoM–CoS distance over a trial (thesis Fig. com_cos_distance_time_final)

@@ -192,6 +192,9 @@ def test_each_arm_controller_runs_in_the_balanced_cell(tmp_path):
     cells = ("baseline", "neutral", "neutral_balanced")
     cfg = RP.ReproduceConfig(seeds=2, duration=1.0, masses=(), controllers=("momentum",))
     out = RP.reproduce(cfg, tmp_path / "r", tmp_path / "f", progress=False, scenarios=cells)
+    # one offline replay per table cell, of its seed-0 trial (husls_lib.replay)
+    assert sorted(p.name for p in (tmp_path / "r" / "replays").iterdir()) == sorted(f"{c}.html" for c in cells)
+    assert "neutral_balanced, seed 0" in (tmp_path / "r" / "replays" / "neutral_balanced.html").read_text()
     rows = out["tables"]["controllers"]
     assert [(r["controller"], r["metric"]) for r in rows] == [(c, m) for c in ("thesis", "momentum")
                                                               for m in ST.MASS_METRICS]
@@ -366,7 +369,8 @@ def test_the_shipped_results_table_regenerates_from_the_shipped_files(tmp_path):
     out.mkdir()
     for name in recorded:  # the shipped inputs, linked (not copied) into a scratch folder
         (out / name).symlink_to(P.RESULTS_DIR / name)
-    RP.reproduce(RP.ReproduceConfig(seeds=30, duration=10.0), out, tmp_path / "figures", reuse=True, progress=False)
+    RP.reproduce(RP.ReproduceConfig(seeds=30, duration=10.0, replays=False), out, tmp_path / "figures", reuse=True,
+                 progress=False)
     # the main job's defaults make every cell and section of the shipped table, to the character
     assert (tmp_path / "figures" / "results.md").read_text() == (P.FIGURES_DIR / "results.md").read_text()
     rows = [list(csv.reader((d / "results.csv").open())) for d in (tmp_path / "figures", P.FIGURES_DIR)]

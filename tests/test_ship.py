@@ -90,7 +90,7 @@ def test_reuse_refuses_a_file_of_another_cell(tmp_path):
     (tmp_path / "r").mkdir()
     shutil.copy(P.RESULTS_DIR / "neutral.npz", tmp_path / "r" / "static_reach.npz")
     with pytest.raises(ValueError, match="--reuse: .*static_reach.npz: meta.scenario"):
-        RP.reproduce(RP.ReproduceConfig(seeds=10, duration=10.0), tmp_path / "r", tmp_path / "f", reuse=True,
+        RP.reproduce(RP.ReproduceConfig(seeds=10, duration=10.0, replays=False), tmp_path / "r", tmp_path / "f", reuse=True,
                      progress=False, scenarios=["static_reach"])
 
 
@@ -140,7 +140,7 @@ def study(tmp_path_factory):
     for f in STUDY_FILES:
         shutil.copy(P.RESULTS_DIR / f, tmp / "results" / f)
     meta = S.load_results(P.RESULTS_DIR / "baseline.npz")["meta"]
-    out = RP.reproduce(RP.ReproduceConfig(seeds=len(meta["seeds"]), duration=meta["duration_s"]), tmp / "results",
+    out = RP.reproduce(RP.ReproduceConfig(seeds=len(meta["seeds"]), duration=meta["duration_s"], replays=False), tmp / "results",
                        tmp / "figures", reuse=True, progress=False)
     return tmp, out
 

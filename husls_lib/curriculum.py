@@ -147,6 +147,8 @@ class ArmMotionConfig:
     probability: float = 0.8            # fraction of episodes with moving arms once active
     corner_share: float = 0.0           # fraction of moving episodes with every joint at
                                         # max_amplitude (the all-joints-large corner)
+    feasible: bool = False              # ramp the motion in from the pose and rate-limit it to
+                                        # Gen3's joint speeds (husls_lib.feasible)
 
     def validated(self) -> "ArmMotionConfig":
         lo, hi = self.freq_range

@@ -38,6 +38,7 @@ from brax.envs.base import Env, State, Wrapper  # noqa: E402
 
 from husls_lib import constants as C
 from husls_lib import curriculum as CU
+from husls_lib import feasible as FE
 from husls_lib import physics as PH
 from husls_lib import reward as RW
 from husls_lib.reference import SITE_KEYS, Reference, load_default
@@ -135,6 +136,7 @@ class WalkEnv(Env):
         self.physics = (PH.NativePhysics(self.robot, self._substeps, config.nthread, config.push is not None)
                         if native else PH.MjxPhysics(self.robot, self._substeps, site_ids))
         self.poses = jnp.asarray(CU.pose_table())  # (n_poses, 14) rad, CU.POSE_NAMES order
+        self.arm_speed = jnp.asarray(FE.joint_speeds(len(C.SL_ARM_JOINTS) // 7))  # (14,) rad/s, Gen3's
 
     # ------------------------------------------------------------------ brax API --
     @property
@@ -176,6 +178,9 @@ class WalkEnv(Env):
         if self.config.arm_motion is not None:
             info.update(CU.sample_arm_motion(self.config.arm_motion, info["stage"],
                                              jax.random.fold_in(k_task, 1), len(C.SL_ARM_JOINTS)))
+            if self.config.arm_motion.feasible:  # the command starts at the pose the arms start in
+                info["arm_cmd"] = self.poses[info["pose"]]
+                info["arm_cmd_vel"] = jnp.zeros(len(C.SL_ARM_JOINTS))
         if self.config.push is not None:
             info.update(CU.sample_push(self.config.push, jax.random.fold_in(k_task, 2)))
         ref = self.ref_frame(frame0)
@@ -200,7 +205,10 @@ class WalkEnv(Env):
         info = dict(state.info)
         t = info["t"] + 1
         ref = self.ref_frame(info["frame0"] + t)
-        ctrl = self.control(info, action)
+        arm_q, arm_v = self.arm_command(info)
+        ctrl = self.control(info, action, arm_q)
+        if "arm_cmd" in info:
+            info["arm_cmd"], info["arm_cmd_vel"] = arm_q, arm_v
         data, r = self.physics.step(state.pipeline_state, ctrl, info["sl_mass"], *self.pelvis_force(info))
         sim, ref_f = self.features(r, info["prev_site_pos"]), self.ref_features(ref)
         fell = self.fallen(r, ref, sim=sim, ref_features=ref_f)
@@ -267,10 +275,22 @@ class WalkEnv(Env):
                                   info["t"] * C.CONTROL_DT, jnp)
         return q
 
-    def control(self, info, action):
+    def arm_command(self, info) -> tuple:
+        """(SL arm servo commands (14,) rad, their speed (14,) rad/s) of the step: :meth:`arm_targets`
+        through the feasibility filter (:func:`husls_lib.feasible.limit_step` from
+        ``info["arm_cmd"]``) when the arm motion asks for it (speed None otherwise); (None, None)
+        for the baseline."""
+        if not self.task.has_sl:
+            return None, None
+        q = self.arm_targets(info)
+        if "arm_cmd" not in info:
+            return q, None
+        return FE.limit_step(info["arm_cmd"], info["arm_cmd_vel"], q, self.arm_speed, C.CONTROL_DT, xp=jnp)
+
+    def control(self, info, action, arm_q=None):
         """Actuator targets (nu,) rad of the step from ``info``'s frame (``frame0 + t``):
-        :meth:`WalkTask.ctrl` with the SL arms at :meth:`arm_targets`."""
-        arm_q = self.arm_targets(info) if self.task.has_sl else None
+        :meth:`WalkTask.ctrl` with the SL arms at ``arm_q`` (default :meth:`arm_command`)."""
+        arm_q = self.arm_command(info)[0] if arm_q is None else arm_q
         return self.task.ctrl(info["frame0"] + info["t"], action, arm_q, jnp)
 
 

@@ -223,6 +223,7 @@ def trial_settings(result_meta: dict) -> dict:
     """The settings that must agree for results to be combined (from a file's metadata)."""
     out = {k: result_meta.get(k) for k in ("duration_s", "seeds", "sl_mass_kg", "accurate_contacts", "balancer",
                                            "servo_gains")}
+    out["feasible_arms"] = bool(result_meta.get("feasible_arms", False))  # older files: off
     return dict(out, controller=(result_meta.get("controller") or {}).get("name", "thesis") if out["balancer"] else None)
 
 
@@ -233,7 +234,7 @@ def expected_settings(name: str, scfg) -> dict:
             "accurate_contacts": scfg.accurate_contacts,
             "balancer": dataclasses.asdict(scfg.balance) if sc.balancer else None,
             "servo_gains": scfg.servo_gains if sc.variant == "sl" else None,
-            "controller": scfg.controller.name if sc.balancer else None}
+            "controller": scfg.controller.name if sc.balancer else None, "feasible_arms": scfg.feasible_arms}
 
 
 def settings_difference(want: dict, have: dict) -> list[str]:

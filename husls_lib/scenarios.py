@@ -40,6 +40,7 @@ from husls_lib import balance as B
 from husls_lib import balancers as BL
 from husls_lib import commands as CM
 from husls_lib import constants as C
+from husls_lib import feasible as FE
 from husls_lib import metrics as M
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
@@ -80,6 +81,9 @@ class ScenarioConfig:
                                     # (balancers.CONTROLLERS; the thesis law by default)
     hardware_limits: bool = False   # clip every actuator's torque to its forcerange (Gen3 32 / 13 N m,
                                     # H1's motors); violations are counted either way (limit_report)
+    feasible_arms: bool = False     # every arm target (hook, balancer, held pose) through the feasibility
+                                    # filter (husls_lib.feasible: ramped in from the pose, rate-limited
+                                    # to Gen3's joint speeds); off in the shipped study, made before it
     servo_gains: str = "critical"   # arm position servos of *every* laden cell, balanced or not:
                                     # "critical" (K_p of the model, K_d critically damped at the
                                     # cell's pose, the thesis's balancer design) or "model" (the
@@ -290,6 +294,10 @@ class Trial:
         self.limits = LimitMonitor(self.robot)
         if self.controller is not None:
             self.controller.reset()
+        self.limiter = None
+        if self.cfg.feasible_arms and self.robot.has_sl:  # the command starts where the arms are
+            self.limiter = FE.Limiter(self.robot.backpack.n_arms)
+            self.limiter.reset(self.data.qpos[self.robot.idx.qpos_arm])
 
     def step(self):
         """One control step; returns its :class:`husls_lib.balance.Estimate`, or None once the
@@ -311,6 +319,8 @@ class Trial:
         if not np.isfinite(action).all():
             return False
         arm_q = self.arm_hook(self) if self.arm_hook is not None else self.data.ctrl[self.robot.idx.ctrl_arm]
+        if self.limiter is not None:
+            arm_q = self.limiter(arm_q)
         self.data.ctrl[:] = self.task.ctrl(self.k0 + self.i, action, arm_q, np)
         self._action = action
         return True
@@ -414,6 +424,7 @@ def run_scenario(scenario: str, policy, cfg: ScenarioConfig = ScenarioConfig(),
                    **({"controller": dataclasses.asdict(cfg.controller)} if balancer is not None
                       and cfg.controller != BL.ArmControlConfig() else {}),
                    **({"hardware_limits": True} if cfg.hardware_limits else {}),
+                   **({"feasible_arms": True} if cfg.feasible_arms else {}),
                    "servo_gains": cfg.servo_gains if sc.variant == "sl" else None,
                    "arm_servo_kp_kd": None if sc.variant != "sl" else [
                        robot.model.actuator_gainprm[robot.idx.ctrl_arm, 0].tolist(),

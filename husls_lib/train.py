@@ -167,6 +167,8 @@ class RunConfig:
                              "all-joints-large corner)", metavar="SHARE")
     arm_motion_share: float = _opt(0.8, "share of episodes with moving arms once they move (the rest hold "
                                    "the episode's pose)", metavar="SHARE")
+    feasible_arms: bool = _opt(False, "pass the arm motion through the feasibility filter (husls_lib.feasible: "
+                               "ramped in from the pose, within Gen3's joint speeds; off: the shipped recipes)")
     push_impulse: float | None = _opt(None, "N s; push the pelvis in half the episodes, impulse U(0, this), "
                                       "any horizontal direction, 0.2 s, at t ~ U(1, 8) s (off)", metavar="NS")
     curriculum_stage: int | None = _opt(None, "hold this 1-based curriculum stage for the whole run "
@@ -197,7 +199,8 @@ class RunConfig:
     def arm_motion_config(self) -> CU.ArmMotionConfig | None:
         return (None if self.arm_motion is None else
                 CU.ArmMotionConfig(max_amplitude=self.arm_motion, from_stage=self.arm_motion_from_stage,
-                                   probability=self.arm_motion_share, corner_share=self.arm_corner))
+                                   probability=self.arm_motion_share, corner_share=self.arm_corner,
+                                   feasible=self.feasible_arms))
 
     def push_config(self) -> CU.PushRandomization | None:
         return None if self.push_impulse is None else CU.PushRandomization(impulse_range=(0.0, self.push_impulse))
@@ -263,6 +266,8 @@ class RunConfig:
         parse_pose_weights(self.pose_weights)
         if self.arm_motion is None and self.arm_corner:
             raise ValueError(f"arm_corner {self.arm_corner} has no effect without arm_motion")
+        if self.arm_motion is None and self.feasible_arms:
+            raise ValueError("feasible_arms has no effect without arm_motion")
         if self.push_impulse is not None and not (np.isfinite(self.push_impulse) and 0 < self.push_impulse <= 500):
             raise ValueError(f"push_impulse {self.push_impulse!r} N s must be in (0, 500]")
         if self.arm_motion is not None and not 1 <= self.arm_motion_from_stage <= n_stages:

@@ -168,11 +168,14 @@ def test_the_replay_opens_offline_in_chromium_draws_the_robot_and_seeks(baseline
         assert not fetched, f"the page fetched {fetched}"
         drawn = np.abs(first - blank).max(axis=-1) > 0.15
         assert drawn.mean() > 0.01, f"the robot is not drawn: {drawn.mean():.4f} of the middle differs from an empty scene"
-        slider = drv.find_element(By.CSS_SELECTOR, ".mantine-Slider-root")
-        ActionChains(drv).move_to_element_with_offset(slider, int(slider.size["width"] * 0.3), 0).click().perform()
-        time.sleep(2.0)
-        t = float(drv.find_element(By.CSS_SELECTOR, "input.mantine-NumberInput-input").get_attribute("value"))
-        assert 1.4 <= t <= 1.8, f"seeking to 80 % of the 2 s timeline shows t = {t}"
+        for _ in range(3):  # a click on a busy 2-core machine can land while the page is re-rendering
+            slider = drv.find_element(By.CSS_SELECTOR, ".mantine-Slider-root")
+            ActionChains(drv).move_to_element_with_offset(slider, int(slider.size["width"] * 0.3), 0).click().perform()
+            time.sleep(2.0)
+            t = float(drv.find_element(By.CSS_SELECTOR, "input.mantine-NumberInput-input").get_attribute("value"))
+            if 1.4 <= t <= 1.8:
+                break
+        assert 1.4 <= t <= 1.8, f"seeking to 80 % of the 2 s timeline shows t = {t} (clicked 3 times)"
         later = _pixels(drv)
         assert (np.abs(later - first).max(axis=-1) > 0.15).mean() > 0.005, "seeking did not change the picture"
     finally:

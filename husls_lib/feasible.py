@@ -1,0 +1,83 @@
+"""Arm motions the hardware can make: one filter between any SL arm target stream and the servos.
+
+A target stream (a curriculum's random sines, a bar condition, a scenario's arm hook, a balancer,
+a manipulation task) asks for joint angles each 20 ms control step; a Gen3 joint moves at most
+1.3963 rad/s (joints 1-4) or 1.2218 rad/s (joints 5-7) (kortex_description). The filter starts
+from the arms' current pose and moves the command toward each new target by at most
+``speed x dt`` per joint (a rate limit) and changes that speed by at most ``ACCEL x dt`` (so the
+servos, which lag the command, do not overshoot the limit when a stream is ramped in or
+saturates), braking to stop at a still target. A stream that starts away from the pose (a sine
+at a random phase) is ramped in rather than jumped to; one faster than the joints becomes the
+fastest smooth motion toward it; one within the limits passes unchanged, bit for bit
+(``limit_step`` returns the target itself wherever it is reachable). Torques are limited by the
+model's force ranges under ``--hardware-limits`` (``scenarios.ScenarioConfig.hardware_limits``).
+
+    v_des = clip((q_target - q_cmd) / dt, +-min(v_max, sqrt(2 a |q_target - q_cmd|)))
+    v_cmd += clip(v_des - v_cmd, +-a dt);  q_cmd += v_cmd dt       (q_cmd = q(0), v_cmd = 0 at the start)
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from husls_lib import constants as C
+
+
+def joint_speeds(n_arms: int = 2, scale: float = 1.0) -> np.ndarray:
+    """(7 n_arms,) rad/s: Gen3's joint speed limits, arm by arm, times ``scale``."""
+    if not (np.isfinite(scale) and 0 < scale <= 10):
+        raise ValueError(f"speed scale {scale!r} must be in (0, 10] x Gen3's joint speeds")
+    return np.tile(np.asarray(C.GEN3_SPEED_LIMITS, float), n_arms) * scale
+
+
+# rad/s^2 the command may change its speed by: a smoothing choice (not a Gen3 figure) that keeps
+# the servos' lag from overshooting the speed limit when a stream is ramped in or saturates
+ACCEL = 6.0
+
+
+def limit_step(q_prev, v_prev, q_target, speed, dt: float = C.CONTROL_DT, accel: float = ACCEL, xp=np):
+    """(q (n,) rad, v (n,) rad/s): the next feasible command from the previous one (``q_prev``,
+    ``v_prev``) toward ``q_target`` (n,), at most ``speed`` (n,) rad/s and ``accel`` rad/s^2
+    (braking so as to stop at a still target); exactly ``q_target`` wherever that is reachable
+    within both limits (numpy or jax via ``xp``)."""
+    err = q_target - q_prev
+    v_want = err / dt
+    brake = xp.sqrt(2.0 * accel * xp.abs(err))  # the fastest speed that can still stop at the target
+    v_des = xp.clip(v_want, -xp.minimum(speed, brake), xp.minimum(speed, brake))
+    v_new = v_prev + xp.clip(v_des - v_prev, -accel * dt, accel * dt)
+    reach = (xp.abs(v_want) <= speed) & (xp.abs(v_want - v_prev) <= accel * dt)
+    return xp.where(reach, q_target, q_prev + v_new * dt), xp.where(reach, v_want, v_new)
+
+
+def limit_stream(q0, targets, speed, dt: float = C.CONTROL_DT, accel: float = ACCEL) -> np.ndarray:
+    """(T, n) rad: a whole target stream ``targets`` (T, n) made feasible from pose ``q0`` (n,), at rest."""
+    out, q = np.empty_like(np.asarray(targets, float)), np.asarray(q0, float)
+    v = np.zeros_like(q)
+    for t, target in enumerate(np.asarray(targets, float)):
+        q, v = limit_step(q, v, target, speed, dt, accel)
+        out[t] = q
+    return out
+
+
+def speed_ratio(q, dt: float = C.CONTROL_DT, speed=None) -> np.ndarray:
+    """(T-1, n): |dq/dt| of a joint path ``q`` (T, n) rad over the joints' limits (1: at the limit)."""
+    q = np.asarray(q, float)
+    speed = joint_speeds(q.shape[1] // 7) if speed is None else np.asarray(speed, float)
+    return np.abs(np.diff(q, axis=0)) / dt / speed
+
+
+class Limiter:
+    """The filter with its state, for step-by-step callers (the scenario runner, the viewer):
+    ``reset(q)`` at the arms' current pose, then ``__call__(target)`` each control step."""
+
+    def __init__(self, n_arms: int = 2, scale: float = 1.0, dt: float = C.CONTROL_DT):
+        self.speed, self.dt, self.q, self.v = joint_speeds(n_arms, scale), float(dt), None, None
+
+    def reset(self, q) -> None:
+        self.q = np.array(q, float)
+        self.v = np.zeros_like(self.q)
+
+    def __call__(self, target) -> np.ndarray:
+        if self.q is None:
+            raise ValueError("Limiter: call reset(q) with the arms' current pose first")
+        self.q, self.v = limit_step(self.q, self.v, np.asarray(target, float), self.speed, self.dt)
+        return self.q.copy()

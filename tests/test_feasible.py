@@ -1,0 +1,116 @@
+"""The feasibility filter (husls_lib.feasible): arm commands ramped in from the pose and within
+Gen3's joint speeds from the first step, in the training env and in the scenario runner."""
+import dataclasses
+
+import jax
+import numpy as np
+import pytest
+
+from husls_lib import constants as C
+from husls_lib import curriculum as CU
+from husls_lib import env as E
+from husls_lib import feasible as FE
+from husls_lib import scenarios as S
+from husls_lib.paths import POLICIES_DIR
+from husls_lib.policy_files import load_policy
+
+SPEED = FE.joint_speeds(2)
+
+
+def test_limit_step_passes_a_feasible_target_bit_for_bit_and_clips_the_rest():
+    rng = np.random.default_rng(0)
+    q = rng.uniform(-1, 1, 14)
+    near = q + rng.uniform(-1, 1, 14) * SPEED * C.CONTROL_DT  # within one step's reach
+    v = (near - q) / C.CONTROL_DT * 0.95  # moving already, at nearly that speed
+    np.testing.assert_array_equal(FE.limit_step(q, v, near, SPEED)[0], near)
+    far = q + 1.0
+    out, vel = FE.limit_step(q, np.zeros(14), far, SPEED)  # from rest: the acceleration limit binds
+    np.testing.assert_allclose(vel, FE.ACCEL * C.CONTROL_DT)
+    np.testing.assert_allclose(out - q, vel * C.CONTROL_DT)
+    cruising, vel = FE.limit_step(q, SPEED, far, SPEED)  # at full speed: the speed limit binds
+    np.testing.assert_allclose(vel, SPEED)
+    jq, jv = FE.limit_step(q, np.zeros(14), far, SPEED, xp=jax.numpy)
+    np.testing.assert_allclose(np.asarray(jq), out, atol=1e-6)  # float32
+
+
+def test_a_sine_started_at_a_random_phase_is_ramped_in_not_jumped_to():
+    t = np.arange(500) * C.CONTROL_DT
+    q0 = np.zeros(14)
+    sine = 0.5 * np.sin(2 * np.pi * 0.38 * t[:, None] + np.linspace(0.5, 3.0, 14))  # starts 0.24-0.5 rad away
+    assert FE.speed_ratio(np.vstack([q0, sine])).max() > 15  # as commanded: a jump at t = 0
+    cmd = FE.limit_stream(q0, sine, SPEED)
+    assert FE.speed_ratio(np.vstack([q0, cmd])).max() <= 1 + 1e-9
+    acc = np.abs(np.diff(np.vstack([q0, q0, cmd]), 2, axis=0)).max() / C.CONTROL_DT ** 2
+    assert acc <= FE.ACCEL + 1e-6 or np.isclose(acc, np.abs(np.diff(sine, 2, axis=0)).max() / C.CONTROL_DT ** 2)
+    assert np.abs(cmd[-100:] - sine[-100:]).max() < 1e-12  # caught up: from then on the sine itself
+    fast = 0.5 * np.sin(2 * np.pi * 3.0 * t[:, None]) * np.ones(14)  # 9.4 rad/s asked: the fastest motion toward it
+    assert FE.speed_ratio(FE.limit_stream(q0, fast, SPEED)).max() <= 1 + 1e-9
+    with pytest.raises(ValueError, match="reset"):
+        FE.Limiter()(np.zeros(14))
+    with pytest.raises(ValueError, match="speed scale"):
+        FE.joint_speeds(2, scale=0.0)
+
+
+@pytest.fixture(scope="module")
+def curriculum():
+    return load_policy(POLICIES_DIR / "curriculum")
+
+
+def _env_rollout(policy, arm_motion, steps=100, seed=3):
+    """Arm commands and realised arm joint speeds of one training-env episode (the policy walking)."""
+    env = E.WalkEnv(E.EnvConfig(variant="sl", pose="neutral", sl_mass=25.0, arm_motion=arm_motion))
+    _, _, info = env.start(jax.random.PRNGKey(seed), 0.0)
+    state = env.reset(jax.random.PRNGKey(seed))
+    step = jax.jit(env.step)
+    idx = env.robot.idx
+    cmds, speeds = [np.asarray(info.get("arm_cmd", env.poses[info["pose"]]))], []
+    for _ in range(steps):
+        state = step(state, policy(state.obs))
+        cmds.append(np.asarray(state.info["arm_cmd"]))
+        speeds.append(np.abs(np.asarray(state.pipeline_state.qvel)[idx.qvel_arm]) / SPEED)
+    return np.asarray(cmds), np.asarray(speeds), env
+
+
+def test_the_env_filters_its_arm_motion_from_the_first_step(curriculum):
+    """The corner at Gen3 speed (every joint 0.5 rad, 0.2-0.39 Hz, random phases): unfiltered, the
+    sine's start is a jump the servos chase at several times Gen3's speed; filtered, the command
+    stays within the limits from the pose on and the first 0.2 s realise no more than 1.1x.
+    (Later the walking itself shakes the arms: held arms realise 0.7-1.0x on their own, so the
+    realised speed of any motion is not bounded by the command: docs/methods.md.)"""
+    gen3 = CU.ArmMotionConfig(max_amplitude=0.5, freq_range=(0.2, 0.389), from_stage=1, probability=1.0,
+                              corner_share=1.0, feasible=True)
+    cmds, speeds, env = _env_rollout(curriculum, gen3, steps=30)
+    assert FE.speed_ratio(cmds).max() <= 1 + 1e-5  # the command, from the pose on (float32)
+    assert speeds[:10].max() <= 1.1, f"realised arm speed {speeds[:10].max():.2f} x Gen3's in the first 0.2 s"
+    raw = E.WalkEnv(E.EnvConfig(variant="sl", pose="neutral", sl_mass=25.0,
+                                arm_motion=dataclasses.replace(gen3, feasible=False)))
+    state = raw.reset(jax.random.PRNGKey(3))
+    state = jax.jit(raw.step)(state, curriculum(state.obs))
+    jump = np.abs(np.asarray(state.pipeline_state.qvel)[raw.robot.idx.qvel_arm]) / SPEED
+    assert jump.max() > 2.0, jump.max()  # what the filter removes
+    plain = E.WalkEnv(E.EnvConfig(variant="sl", arm_motion=CU.ArmMotionConfig(from_stage=1, probability=1.0)))
+    _, _, info = plain.start(jax.random.PRNGKey(0), 0.0)
+    assert "arm_cmd" not in info  # off by default: the shipped recipes' motion, unchanged
+
+
+def test_the_scenario_runner_filters_every_arm_target_and_off_changes_nothing(curriculum):
+    far = np.asarray(CU.pose_table())[CU.POSE_NAMES.index("static_reach")]  # (14,) rad
+    hook = lambda trial: far  # noqa: E731  (asks for another pose at once)
+    cfg = S.ScenarioConfig(duration=1.0, seeds=(0,))
+    on = S.run_trial("neutral", curriculum, 0, S.ScenarioConfig(duration=1.0, seeds=(0,), feasible_arms=True),
+                     arm_hook=hook)
+    v = on["valid"]
+    q0 = S.Trial("neutral", curriculum, 0, cfg).data.qpos[S.setup("neutral", cfg).robot.idx.qpos_arm]
+    assert FE.speed_ratio(np.vstack([q0, on["sl_target"][v]])).max() <= 1 + 1e-9
+    assert FE.speed_ratio(on["sl_q"][v]).max() <= 1.1
+    off = S.run_trial("neutral", curriculum, 0, cfg)
+    held = S.run_trial("neutral", curriculum, 0, S.ScenarioConfig(duration=1.0, seeds=(0,), feasible_arms=True))
+    np.testing.assert_array_equal(off["qpos"], held["qpos"])  # a held pose is feasible: the same trial
+
+
+def test_train_takes_the_filter_as_an_option():
+    from husls_lib import train as T
+    run = T.RunConfig(out="runs/x", arm_motion=0.5, feasible_arms=True)
+    assert run.arm_motion_config().feasible and "--feasible-arms" in run.command()
+    with pytest.raises(ValueError, match="feasible_arms has no effect without arm_motion"):
+        T.RunConfig(out="runs/x", feasible_arms=True).validated()

@@ -149,6 +149,9 @@ class ArmMotionConfig:
                                         # max_amplitude (the all-joints-large corner)
     feasible: bool = False              # ramp the motion in from the pose and rate-limit it to
                                         # Gen3's joint speeds (husls_lib.feasible)
+    reach_share: float = 0.0            # fraction of moving episodes that reach instead: one arm to
+                                        # a task pose and back (min-jerk, within Gen3's speed; pick-like)
+    reach_hold: float = 1.0             # s held at the reached pose before the return
 
     def validated(self) -> "ArmMotionConfig":
         lo, hi = self.freq_range
@@ -162,6 +165,10 @@ class ArmMotionConfig:
             raise ValueError(f"probability {self.probability!r} must be in 0..1")
         if not 0 <= self.corner_share <= 1:
             raise ValueError(f"corner_share {self.corner_share!r} must be in 0..1")
+        if not 0 <= self.reach_share <= 1:
+            raise ValueError(f"reach_share {self.reach_share!r} must be in 0..1")
+        if not (np.isfinite(self.reach_hold) and 0 <= self.reach_hold <= 5):
+            raise ValueError(f"reach_hold {self.reach_hold!r} s must be in 0..5")
         return self
 
 
@@ -182,12 +189,46 @@ def sample_arm_motion(cfg: ArmMotionConfig, stage, key, n_joints: int = len(C.SL
     amp = amp * on
     freq = jax.random.uniform(k_f, (n_joints,), minval=cfg.freq_range[0], maxval=cfg.freq_range[1])
     phase = jax.random.uniform(k_p, (n_joints,), maxval=2 * np.pi)
-    return {"arm_amp": amp, "arm_freq": freq, "arm_phase": phase}
+    out = {"arm_amp": amp, "arm_freq": freq, "arm_phase": phase}
+    if cfg.reach_share > 0:  # fresh keys: runs without reaches draw what they drew before
+        k_r = jax.random.fold_in(k_on, 11)
+        k_s, k_arm, k_pose, k_t = jax.random.split(k_r, 4)
+        reach = on & (jax.random.uniform(k_s) < cfg.reach_share)
+        out["arm_amp"] = jnp.where(reach, 0.0, out["arm_amp"])
+        out.update(reach=reach.astype(jnp.float32), reach_arm=jax.random.randint(k_arm, (), 0, n_joints // 7),
+                   reach_pose=jax.random.randint(k_pose, (), 1, len(POSE_NAMES)),
+                   reach_t0=jax.random.uniform(k_t, minval=REACH_START[0], maxval=REACH_START[1]))
+    return out
 
 
 def arm_offset(amp, freq, phase, t_s, xp=np):
     """Arm-target offset (n,) rad at time ``t_s`` (s) of the episode."""
     return amp * xp.sin(2 * np.pi * freq * t_s + phase)
+
+
+# ------------------------------------------------------------- reach and return --
+REACH_START = (1.0, 4.0)  # s, the reach starts at t ~ U(REACH_START)
+MIN_JERK_PEAK = 1.875     # peak speed of a min-jerk move over (distance / duration)
+
+
+def min_jerk(tau, xp=np):
+    """The min-jerk profile s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 on tau clipped to [0, 1]."""
+    tau = xp.clip(tau, 0.0, 1.0)
+    return tau ** 3 * (10.0 + tau * (-15.0 + 6.0 * tau))
+
+
+def reach_duration(delta, speed, xp=np):
+    """s: the shortest min-jerk move of joint offsets ``delta`` (n,) rad within joint speeds
+    ``speed`` (n,) rad/s (peak speed 1.875 |delta| / T), at least 0.5 s."""
+    return xp.maximum(0.5, (MIN_JERK_PEAK * xp.abs(delta) / speed).max())
+
+
+def reach_offset(delta, t0, hold, t_s, speed, xp=np):
+    """Arm-target offset (n,) rad at ``t_s`` s of a reach-and-return: from 0 to ``delta`` (one
+    arm's joints from the pose to a task pose) starting at ``t0`` s by min-jerk, held ``hold`` s,
+    and back the same way (:func:`reach_duration` each way)."""
+    T = reach_duration(delta, speed, xp)
+    return delta * (min_jerk((t_s - t0) / T, xp) - min_jerk((t_s - t0 - T - hold) / T, xp))
 
 
 # ------------------------------------------------------------------------ pushes --

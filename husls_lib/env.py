@@ -137,6 +137,7 @@ class WalkEnv(Env):
                         if native else PH.MjxPhysics(self.robot, self._substeps, site_ids))
         self.poses = jnp.asarray(CU.pose_table())  # (n_poses, 14) rad, CU.POSE_NAMES order
         self.arm_speed = jnp.asarray(FE.joint_speeds(len(C.SL_ARM_JOINTS) // 7))  # (14,) rad/s, Gen3's
+        self.arm_blocks = jnp.asarray(np.kron(np.eye(len(C.SL_ARM_JOINTS) // 7), np.ones(7)))  # (arms, 14) 0/1
 
     # ------------------------------------------------------------------ brax API --
     @property
@@ -271,8 +272,12 @@ class WalkEnv(Env):
         episode's random arm motion when ``arm_motion`` is on."""
         q = self.poses[info["pose"]]
         if self.config.arm_motion is not None:
-            q = q + CU.arm_offset(info["arm_amp"], info["arm_freq"], info["arm_phase"],
-                                  info["t"] * C.CONTROL_DT, jnp)
+            t_s = info["t"] * C.CONTROL_DT
+            q = q + CU.arm_offset(info["arm_amp"], info["arm_freq"], info["arm_phase"], t_s, jnp)
+            if "reach" in info:  # one arm to a task pose and back (CU.reach_offset)
+                delta = (self.poses[info["reach_pose"]] - self.poses[info["pose"]]) * self.arm_blocks[info["reach_arm"]]
+                q = q + info["reach"] * CU.reach_offset(delta, info["reach_t0"], self.config.arm_motion.reach_hold,
+                                                        t_s, self.arm_speed, jnp)
         return q
 
     def arm_command(self, info) -> tuple:

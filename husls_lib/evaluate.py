@@ -11,11 +11,15 @@ forward-reaching pose (``static_reach``) and in the neutral base pose; with the 
 randomly around the neutral pose (``random_arms``: per-joint sines, 0.5-3 Hz, up to 0.3 rad,
 asymmetric); and with the balancer in the loop at the scenario's default gain and at 4x it
 (``balancer``, ``balancer_4x``; the scenario runner, full contacts, 25 kg). The first four run
-on the training environment's native-MuJoCo physics with the fall check only. Two envelope
+on the training environment's native-MuJoCo physics with the fall check only. The envelope
 conditions (the push-recovery issue) ask for survival only (>= 90 %; gait reported, not judged):
-``arm_corner`` (every arm joint swinging at 0.5 rad, 0.5-3 Hz: peak joint speeds 1.6-9.4 rad/s,
-beyond Gen3's 1.22-1.40 rad/s), ``arm_corner_gen3`` (the same amplitude at 0.2-0.39 Hz, the speeds
-a Gen3 can reach) and ``push_lateral`` (a 60 N s pelvis push, +y or -y, 0.2 s at t = 1.5 s).
+``arm_corner_gen3`` (every arm joint swinging at 0.5 rad, 0.2-0.39 Hz, the speeds a Gen3 can
+reach, the sine started at a random phase as commanded), ``arm_gen3_feasible`` (the same through
+:mod:`husls_lib.feasible`: ramped in from the pose, rate-limited), ``reach_return`` (one arm to a
+task pose and back, min-jerk, held 1 s, filtered: pick-like) and ``push_lateral`` (a 60 N s
+pelvis push, +y or -y, 0.2 s at t = 1.5 s). ``arm_corner`` (0.5 rad at 0.5-3 Hz: peak joint speeds
+1.6-9.4 rad/s, beyond Gen3's 1.22-1.40 rad/s) is a stress test outside the bar: ``--conditions
+arm_corner`` runs it, nothing judges it.
 
 Per condition, over completed episodes (no fall in 10 s): speed along the reference
 direction vs the reference's, heading change, lateral drift, leg joint RMS error to the
@@ -85,6 +89,11 @@ class EvalConfig:
     arm_corner_gen3: CU.ArmMotionConfig = CU.ArmMotionConfig(
         max_amplitude=CORNER_AMPLITUDE, freq_range=(0.2, GEN3_CORNER_MAX_HZ), from_stage=1, probability=1.0,
         corner_share=1.0)  # arm_corner_gen3: the corner at speeds Gen3 reaches
+    arm_gen3_feasible: CU.ArmMotionConfig = CU.ArmMotionConfig(
+        max_amplitude=CORNER_AMPLITUDE, freq_range=(0.2, GEN3_CORNER_MAX_HZ), from_stage=1, probability=1.0,
+        corner_share=1.0, feasible=True)  # arm_gen3_feasible: the same, ramped in and rate-limited
+    arm_reach: CU.ArmMotionConfig = CU.ArmMotionConfig(from_stage=1, probability=1.0, reach_share=1.0,
+                                                       feasible=True)  # reach_return: one arm to a pose and back
     push: CU.PushRandomization = CU.PushRandomization(impulse_range=(60.0, 60.0), window=(1.5, 1.5),
                                                       directions="lateral", probability=1.0)  # push_lateral
     envelope_survival_bar: float = 0.90  # fraction completed (the envelope conditions)
@@ -115,6 +124,8 @@ class EvalConfig:
         self.arm_motion.validated()
         self.arm_corner.validated()
         self.arm_corner_gen3.validated()
+        self.arm_gen3_feasible.validated()
+        self.arm_reach.validated()
         self.push.validated()
         unknown = set(self.cross_physics) - set(PHYSICS)
         if unknown:
@@ -143,6 +154,7 @@ PHYSICS: dict[str, tuple[str, bool]] = {"training": ("native", False), "mjx": ("
 # (held arms, EvalConfig.push) or a balancer gain factor
 CONDITIONS: dict[str, tuple] = {k: (c.variant, c.pose, c.arms) for k, c in ST.BAR_CONDITIONS.items()}
 ENVELOPE = tuple(k for k, c in ST.BAR_CONDITIONS.items() if c.envelope)  # judged on survival only
+STRESS = tuple(k for k, c in ST.BAR_CONDITIONS.items() if c.stress)  # run by name only, judged on nothing
 
 
 def conditions_for(variant: str, cfg: EvalConfig = EvalConfig()) -> list[str]:
@@ -160,6 +172,7 @@ def bar_condition_names(variant: str, conditions=None, cfg: EvalConfig = EvalCon
     allowed = conditions_for(variant, cfg)
     if conditions is None:
         return allowed
+    allowed = allowed + ([k for k in STRESS if CONDITIONS[k][0] == variant])
     bad = [c for c in conditions if c not in allowed]
     if bad or not conditions:
         raise ValueError(f"bar conditions {bad or list(conditions)} are not conditions of a {variant} policy; "
@@ -217,7 +230,7 @@ def run_env_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig(),
 
     cfg = cfg.validated()
     variant, pose, arms = condition_spec(condition)
-    if arms not in (None, "random", "corner", "corner_gen3", "push"):
+    if arms not in (None, "random", "corner", "corner_gen3", "gen3_feasible", "reach", "push"):
         raise ValueError(f"condition {condition!r} runs on the scenario runner, not the env")
     if physics not in PHYSICS:
         raise ValueError(f"unknown physics {physics!r}; allowed: {list(PHYSICS)}")
@@ -228,7 +241,8 @@ def run_env_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig(),
     env = WalkEnv(EnvConfig(variant=variant, pose=pose, backend=backend, full_contacts=full,
                             sl_mass_range=cfg.sl_mass_range if variant == "sl" else None,
                             arm_motion={"random": cfg.arm_motion, "corner": cfg.arm_corner,
-                                        "corner_gen3": cfg.arm_corner_gen3}.get(arms),
+                                        "corner_gen3": cfg.arm_corner_gen3, "gen3_feasible": cfg.arm_gen3_feasible,
+                                        "reach": cfg.arm_reach}.get(arms),
                             push=cfg.push if arms == "push" else None))
     steps = int(round(cfg.duration / C.CONTROL_DT))
     run = make_batched_rollout(env, policy, steps)
@@ -413,6 +427,10 @@ def summarize(stats: dict, condition: str, cfg: EvalConfig = EvalConfig(), gait:
         "median_lateral_drift_m": float(np.nanmedian(stats["lateral_drift_m"])) if ok else nanf,
         "joint_rms_rad": float(np.nanmean(stats["joint_rms_rad"])) if ok else nanf,
     }
+    if condition in STRESS:  # reported, judged on nothing
+        out.update(gait or {})
+        out.update({"pass": {}, "stress": True, "meets_bar": True})
+        return out
     if condition in ENVELOPE:  # survival only; the rest is reported
         out["pass"] = {"survival": out["completed_fraction"] >= cfg.envelope_survival_bar}
         if gait is not None:
@@ -459,7 +477,7 @@ def format_table(rows: list[dict], cfg: EvalConfig = EvalConfig()) -> str:
             else:
                 v = r.get(keys[n], float("nan"))
                 cells.append(f"{fmt.format(v):>{w}}")
-        verdict = "PASS" if r["meets_bar"] else "fail: " + ", ".join(k for k, v in r["pass"].items() if not v)
+        verdict = "stress test (not judged)" if r.get("stress") else "PASS" if r["meets_bar"] else "fail: " + ", ".join(k for k, v in r["pass"].items() if not v)
         lines.append(" ".join(cells) + "  " + verdict)
     ref = next((r["reference_touchdown_rate_hz"] for r in rows if "reference_touchdown_rate_hz" in r), float("nan"))
     lines.append(

@@ -63,11 +63,13 @@ class BarCondition:
     """One condition of the walking bar: a scenario cell's robot and pose, and what the arms do."""
 
     cell: str               # the scenario cell whose variant and pose it uses (SCENARIO_TABLE)
-    arms: object            # None (held), "random" / "corner" / "corner_gen3" (EvalConfig.arm_motion /
-                            # arm_corner / arm_corner_gen3),
+    arms: object            # None (held), "random" / "corner" / "corner_gen3" / "gen3_feasible" / "reach"
+                            # (EvalConfig.arm_motion / arm_corner / arm_corner_gen3 / arm_gen3_feasible /
+                            # arm_reach),
                             # "push" (held, EvalConfig.push) or a balancer gain factor (float)
     label: str              # what the condition is, in words
     envelope: bool = False  # judged on survival only (EvalConfig.envelope_survival_bar)
+    stress: bool = False    # outside the bar: run by name (a documented stress test), judged on nothing
 
     @property
     def variant(self) -> str:
@@ -85,9 +87,14 @@ BAR_CONDITIONS: dict[str, BarCondition] = {
     "random_arms": BarCondition("neutral", "random", "SL joints swinging randomly, up to 0.3 rad"),
     "balancer": BarCondition("neutral_balanced", 1.0, "the balancer in the loop"),
     "balancer_4x": BarCondition("neutral_balanced", 4.0, "the balancer at 4x its gain"),
-    "arm_corner": BarCondition("neutral", "corner", "every SL joint swinging at 0.5 rad, 0.5-3 Hz",
-                               envelope=True),
+    "arm_corner": BarCondition("neutral", "corner", "every SL joint swinging at 0.5 rad, 0.5-3 Hz (up to 7.7x "
+                               "Gen3's speed: a stress test outside the bar)", stress=True),
     "arm_corner_gen3": BarCondition("neutral", "corner_gen3", "every SL joint swinging at 0.5 rad within "
                                     "Gen3's speed limits (0.2-0.39 Hz)", envelope=True),
+    "arm_gen3_feasible": BarCondition("neutral", "gen3_feasible", "the same sines through the feasibility filter "
+                                      "(ramped in from the pose, within Gen3's speeds: husls_lib.feasible)",
+                                      envelope=True),
+    "reach_return": BarCondition("neutral", "reach", "one arm reaching to a task pose and back (min-jerk, "
+                                 "held 1 s, within Gen3's speeds, filtered): pick-like", envelope=True),
     "push_lateral": BarCondition("neutral", "push", "a 60 N s lateral pelvis push", envelope=True),
 }

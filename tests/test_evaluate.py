@@ -153,9 +153,11 @@ def test_envelope_conditions_ask_for_survival_only():
     row = EV.summarize(stats, "push_lateral", EV.EvalConfig())
     assert row["pass"] == {"survival": True} and row["meets_bar"]  # 9/10, the gait far off: still passes
     stats["completed"][0] = False
-    assert not EV.summarize(stats, "arm_corner", EV.EvalConfig())["meets_bar"]  # 8/10
+    assert not EV.summarize(stats, "reach_return", EV.EvalConfig())["meets_bar"]  # 8/10
     assert not EV.summarize(stats, "neutral", EV.EvalConfig())["meets_bar"]
-    rows = [{"condition": "neutral", "meets_bar": True}, {"condition": "arm_corner", "meets_bar": False}]
+    stress = EV.summarize(stats, "arm_corner", EV.EvalConfig())  # outside the bar: reported, not judged
+    assert stress["stress"] and stress["pass"] == {} and stress["completed"] == 8
+    rows = [{"condition": "neutral", "meets_bar": True}, {"condition": "reach_return", "meets_bar": False}]
     assert EV.bar_parts(rows) == {"meets_walking_bar": True, "meets_envelope": False}
     assert EV.bar_parts(rows[:1]) == {"meets_walking_bar": True, "meets_envelope": None}
     assert EV.bar_parts([dict(rows[0], meets_bar=False)] + rows[1:])["meets_walking_bar"] is False
@@ -173,6 +175,7 @@ def test_the_gen3_corner_stays_within_gen3_speeds_and_the_fast_one_does_not():
     assert peak(cfg.arm_corner)[0] > max(C.GEN3_SPEED_LIMITS)  # even its slowest sine is too fast
     assert cfg.arm_corner_gen3.max_amplitude == cfg.arm_corner.max_amplitude == 0.5
     assert EV.condition_spec("arm_corner_gen3") == ("sl", "neutral", "corner_gen3")
+    assert dataclasses.replace(cfg.arm_gen3_feasible, feasible=False) == cfg.arm_corner_gen3  # one thing changed
 
 
 def test_corner_demand_is_the_commanded_motions_inverse_dynamics():

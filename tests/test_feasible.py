@@ -114,3 +114,37 @@ def test_train_takes_the_filter_as_an_option():
     assert run.arm_motion_config().feasible and "--feasible-arms" in run.command()
     with pytest.raises(ValueError, match="feasible_arms has no effect without arm_motion"):
         T.RunConfig(out="runs/x", feasible_arms=True).validated()
+
+
+def test_reach_and_return_is_min_jerk_within_gen3_speed_one_arm_at_a_time():
+    assert CU.min_jerk(0.0) == 0.0 and CU.min_jerk(1.0) == 1.0 and CU.min_jerk(2.0) == 1.0
+    delta = np.r_[np.linspace(0.2, 1.2, 7), np.zeros(7)]
+    t = np.arange(0, 10, C.CONTROL_DT)
+    off = np.stack([CU.reach_offset(delta, 1.5, 1.0, x, SPEED) for x in t])
+    T = CU.reach_duration(delta, SPEED)
+    assert FE.speed_ratio(off).max() <= 1.0 + 1e-3  # min-jerk peak 1.875 |delta| / T, at the limit
+    assert np.allclose(off[t < 1.5], 0) and np.allclose(off[(t > 1.5 + T) & (t < 2.5 + T)], delta)
+    assert np.allclose(off[t > 2.5 + 2 * T], 0) and np.allclose(off[:, 7:], 0)  # back; the other arm still
+    env = E.WalkEnv(E.EnvConfig(variant="sl", arm_motion=EV_REACH))
+    _, _, info = env.start(jax.random.PRNGKey(1), 0.0)
+    assert float(info["reach"]) == 1.0 and float(jax.numpy.abs(info["arm_amp"]).max()) == 0.0
+    q = np.stack([np.asarray(env.arm_targets(dict(info, t=jax.numpy.asarray(i)))) for i in range(500)])
+    moved = np.abs(q - q[0]).max(axis=0) > 1e-6
+    arm = int(info["reach_arm"])
+    assert moved[7 * arm:7 * arm + 7].any() and not moved[7 * (1 - arm):7 * (2 - arm)].any()
+    np.testing.assert_allclose(q[-1], q[0], atol=1e-6)
+
+
+EV_REACH = CU.ArmMotionConfig(from_stage=1, probability=1.0, reach_share=1.0, feasible=True)
+
+
+def test_the_new_envelope_conditions_run_in_evaluate_with_feasible_arm_paths(curriculum):
+    from husls_lib import evaluate as EV
+    cfg = EV.EvalConfig(episodes=2, duration=6.0)
+    for condition in ("arm_gen3_feasible", "reach_return"):
+        run = EV.run_env_episodes(curriculum, condition, cfg, batch=2)
+        env = E.WalkEnv(E.EnvConfig(variant="sl"))
+        arm = np.asarray(run["qpos"])[:, :, env.robot.idx.qpos_arm]
+        assert arm.shape[:2] == (2, 301) and np.abs(arm - arm[:, :1]).max() > 0.1, condition  # the arms moved
+        row = EV.summarize(EV.episode_stats(run), condition, cfg)
+        assert set(row["pass"]) == {"survival"}, condition

@@ -24,6 +24,8 @@ def test_the_cell_table_drives_the_runner_the_figures_and_the_docs():
 def test_bar_conditions_are_rows_on_the_cells():
     for name, c in ST.BAR_CONDITIONS.items():
         assert c.cell in ST.SCENARIO_TABLE and EV.condition_spec(name) == (c.variant, c.pose, c.arms)
-    assert EV.ENVELOPE == ("arm_corner", "arm_corner_gen3", "push_lateral")
+    assert EV.ENVELOPE == ("arm_corner_gen3", "arm_gen3_feasible", "reach_return", "push_lateral")
+    assert EV.STRESS == ("arm_corner",) and "arm_corner" not in EV.conditions_for("sl")
     assert EV.condition_spec("balancer") == ("sl", "neutral", 1.0)
-    assert set(EV.conditions_for("sl")) | {"baseline"} == set(ST.BAR_CONDITIONS)
+    assert set(EV.conditions_for("sl")) | {"baseline", *EV.STRESS} == set(ST.BAR_CONDITIONS)
+    assert EV.bar_condition_names("sl", ["arm_corner"]) == ["arm_corner"]  # by name

@@ -235,8 +235,9 @@ def check_evaluation(result: dict, path) -> None:
         raise ValueError(f"{path}: {cfg.episodes} episodes of {cfg.duration:g} s is a quick look; "
                          "the shipped evaluation has 100 of 10 s")
     want = EV.conditions_for(variant, cfg)
-    if sorted(have) != sorted(want):
-        raise ValueError(f"{path}: conditions {have}, a shipped evaluation has {want}")
+    if set(want) - set(have) or set(have) - set(want) - set(EV.STRESS):  # stress tests may ride along
+        raise ValueError(f"{path}: conditions {have}, a shipped evaluation has {want} (and optionally the stress "
+                         f"tests {list(EV.STRESS)})")
     held = [c for c in want if EV.condition_spec(c)[2] is None]
     missing = [(c, p) for c in held for p in EV.EvalConfig().cross_physics if (c, p) not in cross]
     if missing:

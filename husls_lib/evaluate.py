@@ -108,6 +108,10 @@ class EvalConfig:
     max_joint_rms: float = 1.5 * BASELINE_POLICY_JOINT_RMS  # rad, leg RMS error
     contact_threshold: float = 0.05      # fraction of body weight: a foot is loaded above it
     seed: int = 0                        # base seed (episode i uses seed + i)
+    mass_bins: int = 3                   # envelope conditions are judged in each of this many equal bins of
+                                         # sl_mass_range (terciles); a pass needs every bin
+    envelope_physics: tuple = ("training", "full_contact")  # the envelope is judged on each (training
+                                         # model, and the scenario model's full contacts)
     cross_physics: tuple = ("mjx", "full_contact")  # extra physics the held-pose conditions are
                                          # reported on (not part of the bar): MJX on the training
                                          # model, native on the scenario model (full contacts)
@@ -127,7 +131,11 @@ class EvalConfig:
         self.arm_gen3_feasible.validated()
         self.arm_reach.validated()
         self.push.validated()
-        unknown = set(self.cross_physics) - set(PHYSICS)
+        if int(self.mass_bins) != self.mass_bins or not 1 <= self.mass_bins <= 10:
+            raise ValueError(f"mass_bins {self.mass_bins!r} must be an integer in 1..10")
+        if not self.envelope_physics or "training" not in self.envelope_physics:
+            raise ValueError(f"envelope_physics {self.envelope_physics!r} must include 'training'")
+        unknown = set(self.cross_physics) - set(PHYSICS) | set(self.envelope_physics) - set(PHYSICS)
         if unknown:
             raise ValueError(f"unknown physics {sorted(unknown)}; allowed: {list(PHYSICS)}")
         return self
@@ -342,12 +350,13 @@ def recorded_terms(task, model, qpos, qvel, frames, valid, reward=None) -> dict:
     return out
 
 
-def run_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig(), progress: bool = False) -> dict:
+def run_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig(), progress: bool = False,
+                 physics: str = "training") -> dict:
     """Run one condition (env or balancer) of the bar; see :func:`run_env_episodes`."""
     arms = condition_spec(condition)[2]
     if isinstance(arms, float):
         return run_balancer_episodes(policy, condition, cfg, progress)
-    return run_env_episodes(policy, condition, cfg, progress=progress)
+    return run_env_episodes(policy, condition, cfg, progress=progress, physics=physics)
 
 
 # ------------------------------------------------------------------------- figures --
@@ -408,7 +417,48 @@ def gait_stats(run: dict, threshold: float = 0.05) -> dict:
     return out
 
 
-def summarize(stats: dict, condition: str, cfg: EvalConfig = EvalConfig(), gait: dict | None = None) -> dict:
+def episodes_subset(run: dict, sel: np.ndarray) -> dict:
+    """The run of the episodes ``sel`` (E,) bool: every per-episode array (and dict of them) cut."""
+    n = len(sel)
+
+    def cut(v):
+        if isinstance(v, dict):
+            return {k: cut(x) for k, x in v.items()}
+        if isinstance(v, np.ndarray) and v.ndim and v.shape[0] == n:
+            return v[sel]
+        return v
+    return {k: cut(np.asarray(v) if isinstance(v, (list, tuple)) else v) for k, v in run.items()}
+
+
+def mass_bin_rows(run: dict, stats: dict, cfg: EvalConfig) -> list[dict]:
+    """An envelope condition per SL-mass bin (``cfg.mass_bins`` equal bins of ``sl_mass_range``):
+    completed fraction and gait, and their pass (survival >= envelope bar, flight, touchdowns,
+    GRF orientation as in the walking bar); a bin with no episode fails."""
+    lo, hi = cfg.sl_mass_range
+    edges, mass = np.linspace(lo, hi, cfg.mass_bins + 1), np.asarray(run["sl_mass"], float).reshape(-1)
+    rows = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        sel = (mass >= a) & ((mass < b) | (b == hi))
+        row = {"mass_kg": [float(a), float(b)], "episodes": int(sel.sum()),
+               "completed": int(stats["completed"][sel].sum())}
+        row["completed_fraction"] = row["completed"] / row["episodes"] if row["episodes"] else float("nan")
+        if not sel.any():
+            rows.append(dict(row, **{"pass": {"survival": False}}))
+            continue
+        g = gait_stats(episodes_subset(run, sel), cfg.contact_threshold)
+        rate_err = abs(g["touchdown_rate_hz"] / g["reference_touchdown_rate_hz"] - 1.0)
+        row.update(flight_fraction=g["flight_fraction"], touchdown_rate_error=rate_err,
+                   grf_orientation_error_deg=g["grf_orientation_error_deg"])
+        row["pass"] = {"survival": bool(row["completed_fraction"] >= cfg.envelope_survival_bar),
+                       "flight": bool(g["flight_fraction"] <= cfg.max_flight_fraction),
+                       "touchdowns": bool(rate_err <= cfg.touchdown_tolerance),
+                       "grf": bool(g["grf_orientation_error_deg"] <= cfg.max_grf_error)}
+        rows.append(row)
+    return rows
+
+
+def summarize(stats: dict, condition: str, cfg: EvalConfig = EvalConfig(), gait: dict | None = None,
+              mass_bins: list | None = None) -> dict:
     """Condition summary (means / maxima over completed episodes, gait figures) and pass/fail
     per criterion."""
     done = stats["completed"]
@@ -431,10 +481,14 @@ def summarize(stats: dict, condition: str, cfg: EvalConfig = EvalConfig(), gait:
         out.update(gait or {})
         out.update({"pass": {}, "stress": True, "meets_bar": True})
         return out
-    if condition in ENVELOPE:  # survival only; the rest is reported
+    if condition in ENVELOPE:  # per mass bin: survival and gait (survival alone without the bins)
         out["pass"] = {"survival": out["completed_fraction"] >= cfg.envelope_survival_bar}
         if gait is not None:
             out.update(gait)
+        if mass_bins is not None:
+            out["mass_bins"] = mass_bins
+            out["pass"] = {f"{k} {r['mass_kg'][0]:.1f}-{r['mass_kg'][1]:.1f} kg": v
+                           for r in mass_bins for k, v in r["pass"].items()}
         out["meets_bar"] = all(out["pass"].values())
         return out
     bar = cfg.baseline_survival_bar if condition == "baseline" else cfg.survival_bar
@@ -486,7 +540,9 @@ def format_table(rows: list[dict], cfg: EvalConfig = EvalConfig()) -> str:
         f"{cfg.max_heading_change:g}°, drift <= {cfg.max_lateral_drift:g} m, leg RMS <= {cfg.max_joint_rms:.3f} rad; "
         f"flight <= {cfg.max_flight_fraction:.0%} of steps, touchdowns within {cfg.touchdown_tolerance:.0%} of "
         f"the reference's {ref:.2f}/foot/s, GRF orientation error <= {cfg.max_grf_error:g}°; "
-        f"{' and '.join(ENVELOPE)}: completed >= {cfg.envelope_survival_bar:.0%} only")
+        f"{', '.join(ENVELOPE)}: in each of {cfg.mass_bins} SL-mass bins of {cfg.sl_mass_range[0]:g}-"
+        f"{cfg.sl_mass_range[1]:g} kg, completed >= {cfg.envelope_survival_bar:.0%} and the flight, touchdown "
+        f"and GRF criteria, on {' and '.join(cfg.envelope_physics)} physics; {', '.join(STRESS)}: reported only")
     return "\n".join(lines)
 
 
@@ -566,12 +622,16 @@ def bar_rows(policy, conditions: list, cfg: EvalConfig, progress: bool = False, 
     for cond in (bar if bar is not None else conditions):
         if bar is not None:
             bar.set_postfix_str(cond)
-        run = run_episodes(policy, cond, cfg, progress=progress)
-        first = run if first is None else first
-        row = summarize(episode_stats(run), cond, cfg, gait_stats(run, cfg.contact_threshold))
-        if "balancer_gain" in run:
-            row["balancer_gain"] = run["balancer_gain"]
-        rows.append(dict(row, physics="full_contact" if isinstance(condition_spec(cond)[2], float) else "training"))
+        for physics in (cfg.envelope_physics if cond in ENVELOPE else (None,)):
+            run = run_episodes(policy, cond, cfg, progress=progress, physics=physics or "training")
+            first = run if first is None else first
+            stats = episode_stats(run)
+            bins = mass_bin_rows(run, stats, cfg) if cond in ENVELOPE else None
+            row = summarize(stats, cond, cfg, gait_stats(run, cfg.contact_threshold), bins)
+            if "balancer_gain" in run:
+                row["balancer_gain"] = run["balancer_gain"]
+            rows.append(dict(row, physics=physics or ("full_contact" if isinstance(condition_spec(cond)[2], float)
+                                                      else "training")))
     if bar is not None:
         bar.close()
     return rows, first

@@ -269,7 +269,7 @@ class WalkEnv(Env):
 
     def arm_targets(self, info) -> jax.Array:
         """SL arm servo targets (14,) rad at step ``info["t"]``: the episode's pose, plus the
-        episode's random arm motion when ``arm_motion`` is on."""
+        episode's random arm motion when ``arm_motion`` is on (sines, or a reach and return)."""
         q = self.poses[info["pose"]]
         if self.config.arm_motion is not None:
             t_s = info["t"] * C.CONTROL_DT

@@ -150,6 +150,8 @@ def record_push(cmd: "ViewCommand", recorder: Recorder) -> dict:
         seen["trial"] = trial
         recorder.add(dict(step_row(trial, est), push_force=force))
     PU.run_push_trial(cmd.scenario, PF.load_any(cmd.policy), cmd.seed, push, cfg, on_step=on_step)
+    if "trial" not in seen:
+        raise ValueError(f"the push trial of {cmd.policy} in {cmd.scenario!r} ended before its first step")
     out = recorder.result(seen["trial"])
     out["meta"]["push"] = dataclasses.asdict(push)
     return out
@@ -278,7 +280,7 @@ def run_command(cmd: ViewCommand) -> None:
             print(f"recorded {len(recorder.rows)} steps ({recorder.status()}) -> {out}")
         else:
             run_viewer(trial, recorder, out)
-    if cmd.html is not None and out.is_file():
+    if cmd.html is not None and recorder.rows:  # what this run recorded (not an older file at --out)
         print(f"replay -> {RL.write_replay(out, cmd.html)}")
 
 

@@ -31,6 +31,7 @@ import numpy as np
 
 from husls_lib import balance as B
 from husls_lib import constants as C
+from husls_lib import feasible as FE
 
 
 @dataclasses.dataclass(frozen=True)
@@ -169,7 +170,7 @@ class QpController:
         frozen = sorted(set(range(m.nv)) - set(idx.qvel_arm.tolist()))
         self.constraints = [mink.DofFreezingTask(m, dof_indices=frozen)]
         names = robot.backpack.arm_joints
-        self.speed = np.tile(np.asarray(C.GEN3_SPEED_LIMITS), robot.backpack.n_arms)  # rad/s
+        self.speed = FE.joint_speeds(robot.backpack.n_arms)  # rad/s, Gen3's
         self.limits = [mink.ConfigurationLimit(m),
                        mink.VelocityLimit(m, dict(zip(names, self.speed.tolist())))]
 

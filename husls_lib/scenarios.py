@@ -207,7 +207,7 @@ class LimitMonitor:
         m = robot.model
         self.model, self.arm = m, robot.idx.qvel_arm
         self.torque_limit = np.abs(m.actuator_forcerange[:, 1])
-        self.speed_limit = np.tile(np.asarray(C.GEN3_SPEED_LIMITS), robot.backpack.n_arms if robot.has_sl else 0)
+        self.speed_limit = FE.joint_speeds(robot.backpack.n_arms) if robot.has_sl else np.zeros(0)
         self.report = {"torque_ratio_peak": np.zeros(m.nu), "torque_violation_steps": np.zeros(m.nu, int),
                        "speed_ratio_peak": np.zeros(len(self.arm)),
                        "speed_violation_steps": np.zeros(len(self.arm), int)}

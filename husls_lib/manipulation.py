@@ -1,0 +1,647 @@
+"""Loco-manipulation: the backpack arms do work while the walker walks the reference.
+
+The thesis's ultimate goal is arms that carry, touch, place and pick while the humanoid walks.
+Here two of those are scenario rows (:data:`TASKS`), each run on the ``neutral`` cell (full
+contacts, Gen3 torque limits on, every arm target through :mod:`husls_lib.feasible`) at the bare
+hardware's SL mass plus the task's object (:func:`task_mass`; the object is the payload):
+
+* ``touch``: three world-fixed targets beside the path, one arm each (alternating), each to be
+  touched (grip site within ``touch_radius``, 3 cm) while the robot walks past. A target is
+  placed at its pass time t_k beside the torso *of the same seed's arms-locked trial* (a trial is
+  deterministic, so that is the path the walker takes when the arms do nothing), at an offset in
+  the heading frame drawn from :data:`REACH_BOX` (a box every corner of which the grip reaches
+  exactly when standing; tests/test_manipulation.py). The arm tracks it from t_k - 0.8 s to
+  t_k + 0.4 s and returns to the base pose otherwise.
+* ``carry``: an object of 0.5-2.9 kg held in the right gripper for the whole trial, to be kept on
+  a smooth world path: the pelvis path low-passed without lag (an alpha-beta tracker, tau 1 s),
+  at the grasp's offset in the heading frame and at the grasp's height, upright. The grasp is
+  rigid from t = 0 (the weld fallback: this model's 2F-85 has no finger joints, so a contact
+  grasp cannot be held; the object's mass and inertia join the gripper's load body), so drops
+  are not modelled.
+
+Controllers (:data:`CONTROLLERS`) sit behind the arm-controller interface
+(:class:`husls_lib.balancers.ArmController`). ``locked`` holds the base pose (the reference).
+``ik`` is mink's differential IK over the arm joints (the rest frozen), with a FrameTask per
+active target, a posture task, and the joint-position and Gen3 speed limits. ``ik_com`` adds
+mink's ComTask toward the base pose's CoM shifted by -g d, at weight ``com_weight``. ``ik_thesis``
+adds the thesis law's offset, -g pinv(J_xy) d. A ``com_weight`` sweep gives the trade-off curve:
+task error against balance (falls, GCSM, GRF gait).
+
+    q_cmd <- q_cmd + v dt,  v = argmin sum_i w_i ||J_i v - e_i / dt||^2 + damping ||v||^2
+            s.t. q_min <= q + v dt <= q_max, |v| <= v_Gen3                 (mink.solve_ik)
+
+CLI: ``python -m husls_lib.manipulation --policies data/experiments/envelope_seed0 --seeds 4``
+writes ``runs/manipulation/{trials.json, summary.md, tradeoff.png}``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import time
+from pathlib import Path
+from typing import Callable, NamedTuple
+
+import mujoco
+import numpy as np
+
+from husls_lib import balance as B
+from husls_lib import balancers as BL
+from husls_lib import commands as CM
+from husls_lib import constants as C
+from husls_lib import metrics as M
+from husls_lib import paths as P
+from husls_lib import policy_files as PF
+from husls_lib import scenarios as S
+from husls_lib import writes as W
+from husls_lib.provenance import git_revision, strict_json
+
+CELL = "neutral"           # the scenario cell every task runs on (arms at the neutral base pose)
+GRIP = {"left": "sl_left_grip", "right": "sl_right_grip"}   # grip sites (touch)
+OBJECT_BODY = "sl_right_load"                                # the carried object's body (carry)
+# m, heading-frame offset of a touch target from the torso site (x forward, |y| outward, z up)
+REACH_BOX = {"x": (0.20, 0.50), "y": (0.35, 0.55), "z": (-0.40, -0.10)}
+OBJECT_MASS = (0.5, 2.9)   # kg, the carried object's mass range
+OBJECT_SIZE = 0.08         # m, the carried box's edge (its inertia is m a^2 / 6 about each axis)
+TOUCH_WINDOW = (-0.8, 0.4)  # s around a target's pass time during which its arm tracks it
+TRACK_TAU = 1.0            # s, the carry path's tracker time constant (velocity and position)
+
+
+# ----------------------------------------------------------------------------- plans --
+def yaw_of(quat) -> float:
+    """rad: the heading of a (w, x, y, z) quaternion."""
+    w, x, y, z = quat
+    return float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+
+
+def rot_z(psi: float) -> np.ndarray:
+    """(3, 3): the rotation by ``psi`` rad about world z."""
+    c, s = np.cos(psi), np.sin(psi)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+class Target(NamedTuple):
+    frame: str              # a site (touch) or body (carry) name
+    kind: str               # "site" or "body"
+    pos: np.ndarray         # (3,) m, world
+    rot: np.ndarray | None  # (3, 3) world orientation to hold, None: position only
+
+
+@dataclasses.dataclass
+class TouchPlan:
+    """World-fixed touch targets: ``points`` (k, 3) m, ``times`` (k,) s pass times, ``arms`` (k,)."""
+
+    points: np.ndarray
+    times: np.ndarray
+    arms: tuple
+    torso: int = -1          # the torso site's id
+
+    def reset(self, data) -> None:
+        pass
+
+    def targets(self, t: float, data) -> list[Target]:
+        """The active targets, each clamped into the reach box around the torso (heading frame): the
+        hand waits at the box's edge nearest the target until the target enters the box, then meets it."""
+        lo, hi = TOUCH_WINDOW
+        out = []
+        for p, tk, arm in zip(self.points, self.times, self.arms):
+            if tk + lo <= t <= tk + hi:
+                torso, R = data.site_xpos[self.torso], rot_z(yaw_of(data.qpos[3:7]))
+                off = R.T @ (p - torso)
+                side = 1 if arm == "left" else -1
+                box = np.array([REACH_BOX["x"], sorted((side * REACH_BOX["y"][0], side * REACH_BOX["y"][1])),
+                                REACH_BOX["z"]])
+                out.append(Target(GRIP[arm], "site", torso + R @ np.clip(off, box[:, 0], box[:, 1]), None))
+        return out
+
+
+def draw_touch_plan(rng: np.random.Generator, locked: dict, duration: float, model, n: int = 3) -> TouchPlan:
+    """Targets beside the arms-locked trial's path ``locked`` (a :func:`scenarios.run_trial` record):
+    pass times spread over the trial (k / (n + 1) of it, +-0.3 s), arms alternating from a random one,
+    heading-frame offsets from :data:`REACH_BOX` (y outward, on the arm's side)."""
+    valid = np.flatnonzero(locked["valid"])
+    times = duration * np.arange(1, n + 1) / (n + 1) + rng.uniform(-0.3, 0.3, n)
+    first = int(rng.integers(2))
+    arms = tuple(("left", "right")[(first + k) % 2] for k in range(n))
+    data, torso = mujoco.MjData(model), model.site("site_torso").id
+    points = []
+    for tk, arm in zip(times, arms):
+        i = int(min(round(tk / C.CONTROL_DT), valid[-1]))
+        data.qpos[:] = locked["qpos"][i]
+        mujoco.mj_kinematics(model, data)
+        off = np.array([rng.uniform(*REACH_BOX["x"]), (1 if arm == "left" else -1) * rng.uniform(*REACH_BOX["y"]),
+                        rng.uniform(*REACH_BOX["z"])])
+        points.append(data.site_xpos[torso] + rot_z(yaw_of(locked["qpos"][i][3:7])) @ off)
+    return TouchPlan(np.array(points), times, arms, torso)
+
+
+@dataclasses.dataclass
+class CarryPlan:
+    """The object's smooth world path: the pelvis's position and heading through a lag-free
+    tracker (v_s' = (v - v_s) / tau, p_s' = v_s + (p - p_s) / tau, psi_s' = (psi - psi_s) / tau),
+    plus the grasp's heading-frame offset, at the grasp's orientation (turned with psi_s)."""
+
+    body: int = -1
+    state: tuple = ()
+    log: list = dataclasses.field(default_factory=list)  # (T, 3) target positions, one per control step
+
+    def reset(self, data) -> None:
+        psi = yaw_of(data.qpos[3:7])
+        p, obj = data.qpos[:3].copy(), data.xpos[self.body].copy()
+        self.offset = rot_z(-psi) @ (obj - p)
+        self.rot0, self.psi0 = data.xmat[self.body].reshape(3, 3).copy(), psi
+        self.state, self.log = (p, data.qvel[:3].copy(), psi), []
+
+    def targets(self, t: float, data) -> list[Target]:
+        p_s, v_s, psi_s = self.state
+        dt, tau = C.CONTROL_DT, TRACK_TAU
+        v_s = v_s + dt / tau * (data.qvel[:3] - v_s)
+        p_s = p_s + dt * (v_s + (data.qpos[:3] - p_s) / tau)
+        psi_s = psi_s + dt / tau * np.angle(np.exp(1j * (yaw_of(data.qpos[3:7]) - psi_s)))
+        self.state = (p_s, v_s, psi_s)
+        pos = p_s + rot_z(psi_s) @ self.offset
+        self.log.append(pos)
+        return [Target(OBJECT_BODY, "body", pos, rot_z(psi_s - self.psi0) @ self.rot0)]
+
+
+# ----------------------------------------------------------------------- controller --
+class TaskController:
+    """mink differential IK of a task plan on the commanded arm configuration (module docstring);
+    ``com_weight`` > 0 adds the CoM task, ``thesis`` the thesis law's offset; ``ik=False`` holds
+    the base pose (``locked``). Counts the steps whose QP had no solution (``failures``; held)."""
+
+    def __init__(self, robot, plan, ik: bool = True, com_weight: float = 0.0, thesis: bool = False,
+                 bal: B.BalanceConfig = B.BalanceConfig(), posture_cost: float = 0.03, solver: str = "daqp",
+                 feedforward: bool = True):
+        import mink
+
+        m, idx = robot.model, robot.idx
+        self.robot, self.plan, self.ik, self.thesis, self.solver = robot, plan, ik, thesis, solver
+        self.feedforward = feedforward
+        act = idx.ctrl_arm  # the arm servos: tau = K_p (q* - q) - K_d qdot
+        self.kp, self.kd = m.actuator_gainprm[act, 0].copy(), -m.actuator_biasprm[act, 2].copy()
+        self.law = B.make_balancer(robot, bal, base_pose=CELL)
+        self.gain, self.com_weight = float(bal.gain), float(com_weight)
+        self.config = mink.Configuration(m)
+        self.posture = mink.PostureTask(m, cost=posture_cost)
+        q_ref = robot.stand_qpos()
+        q_ref[idx.qpos_arm] = self.law.q_base
+        self.posture.set_target(q_ref)
+        self.com = mink.ComTask(cost=np.array([com_weight, com_weight, 0.0])) if com_weight > 0 else None
+        self.frames: dict = {}
+        frozen = sorted(set(range(m.nv)) - set(idx.qvel_arm.tolist()))
+        self.constraints = [mink.DofFreezingTask(m, dof_indices=frozen)]
+        self.limits = [mink.ConfigurationLimit(m), mink.VelocityLimit(
+            m, dict(zip(robot.backpack.arm_joints, BL.FE.joint_speeds(robot.backpack.n_arms).tolist())))]
+        # frozen joints held inside their ranges in the IK's configuration (a walking leg may sit a
+        # hair past a limit, which would make the frozen-DoF QP infeasible)
+        arm_q = set(idx.qpos_arm.tolist())
+        lim = [j for j in range(m.njnt) if m.jnt_limited[j] and m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE
+               and m.jnt_qposadr[j] not in arm_q]
+        self.clip_adr = m.jnt_qposadr[lim]
+        self.clip_lo, self.clip_hi = m.jnt_range[lim, 0] + 1e-6, m.jnt_range[lim, 1] - 1e-6
+        self.reset()
+
+    def reset(self) -> None:
+        self.q_cmd, self.failures, self.commanded = self.law.q_base.copy(), 0, []
+
+    def frame_task(self, target: Target):
+        import mink
+
+        if target.frame not in self.frames:
+            self.frames[target.frame] = mink.FrameTask(target.frame, target.kind, position_cost=1.0,
+                                                       orientation_cost=0.0 if target.rot is None else 0.3)
+        task = self.frames[target.frame]
+        rot = mink.SO3.from_matrix(target.rot) if target.rot is not None else mink.SO3.identity()
+        task.set_target(mink.SE3.from_rotation_and_translation(rot, target.pos))
+        return task
+
+    def targets(self, state: BL.ArmState) -> np.ndarray:
+        import mink
+
+        idx, law = self.robot.idx, self.law
+        targets = self.plan.targets(state.time, state.data)  # advances the plan's own state
+        if not self.ik:
+            return law.q_base.copy()
+        q = state.data.qpos.copy()
+        q[idx.qpos_arm] = self.q_cmd
+        q[self.clip_adr] = np.clip(q[self.clip_adr], self.clip_lo, self.clip_hi)
+        self.config.update(q)
+        tasks = [self.posture] + [self.frame_task(t) for t in targets]
+        d = np.nan_to_num(np.asarray(state.d_cmd, float))
+        if self.com is not None:  # the base pose's CoM (first order) shifted by -g d
+            goal = self.config.data.subtree_com[0].copy()
+            goal[:2] -= law.J_xy @ (self.q_cmd - law.q_base) + self.gain * d
+            self.com.set_target(goal)
+            tasks.append(self.com)
+        self.commanded.append(max((float(np.linalg.norm(self.config.get_transform_frame_to_world(
+            t.frame, t.kind).translation() - t.pos)) for t in targets), default=np.nan))
+        try:
+            v = mink.solve_ik(self.config, tasks, C.CONTROL_DT, self.solver, damping=1e-3,
+                              limits=self.limits, constraints=self.constraints)
+        except mink.NoSolutionFound:
+            v, self.failures = np.zeros(self.robot.model.nv), self.failures + 1
+        v_arm = v[idx.qvel_arm]
+        self.q_cmd = self.q_cmd + v_arm * C.CONTROL_DT
+        out = self.q_cmd + (law.targets(d) - law.q_base) if self.thesis else self.q_cmd.copy()
+        if self.feedforward:  # the servo's steady lag (K_d v / K_p) and sag under gravity (tau_g / K_p)
+            out = out + (self.kd * v_arm + state.data.qfrc_bias[idx.qvel_arm]) / self.kp
+        return out
+
+
+class Controller(NamedTuple):
+    ik: bool            # track the task's targets
+    com: bool           # the CoM task at com_weight
+    thesis: bool        # the thesis law's offset added
+    what: str
+
+
+# name -> how it moves the arms (the rows the study compares)
+CONTROLLERS: dict[str, Controller] = {
+    "locked": Controller(False, False, False, "arms held at the base pose (no task; the reference)"),
+    "ik": Controller(True, False, False, "mink FrameTask per target + posture; no balance term"),
+    "ik_com": Controller(True, True, False, "ik + mink ComTask toward CoM_base - g d at weight w"),
+    "ik_thesis": Controller(True, False, True, "ik + the thesis law's offset -g pinv(J_xy) d"),
+}
+
+
+class Task(NamedTuple):
+    plan: Callable      # (rng, locked record, duration, model) -> plan
+    object_mass: bool   # an object in the right gripper (mass from OBJECT_MASS)
+    what: str
+
+
+def _carry_plan(rng, locked, duration, model):
+    return CarryPlan(body=model.body(OBJECT_BODY).id)
+
+
+# name -> (plan, carries an object, what success means)
+TASKS: dict[str, Task] = {
+    "touch": Task(draw_touch_plan, False, "3 targets beside the path, each within 3 cm while walking past"),
+    "carry": Task(_carry_plan, True, "an object held on a smooth world path, upright, the whole trial"),
+}
+
+
+# ---------------------------------------------------------------------------- trials --
+@dataclasses.dataclass(frozen=True)
+class ManipConfig:
+    """One task trial's settings. Units: s, m, kg."""
+
+    task: str = "touch"               # a row of TASKS
+    controller: str = "ik"            # a row of CONTROLLERS
+    com_weight: float = 0.0           # ik_com: the CoM task's cost (x, y) against the frame tasks' 1
+    duration: float = 10.0            # s per trial
+    touch_radius: float = 0.03        # m, a touch counts within this distance of the target
+    hardware_limits: bool = True      # Gen3 / H1 torque limits (the issue's "torque limits on")
+
+    def validated(self) -> "ManipConfig":
+        if self.task not in TASKS:
+            raise ValueError(f"unknown task {self.task!r}; allowed: {list(TASKS)}")
+        if self.controller not in CONTROLLERS:
+            raise ValueError(f"unknown controller {self.controller!r}; allowed: {list(CONTROLLERS)}")
+        if not (np.isfinite(self.com_weight) and 0 <= self.com_weight <= 1e4):
+            raise ValueError(f"com_weight {self.com_weight!r} must be in 0..1e4")
+        if self.com_weight > 0 and not CONTROLLERS[self.controller].com:
+            raise ValueError(f"com_weight {self.com_weight!r} needs controller 'ik_com', not {self.controller!r}")
+        if not (np.isfinite(self.duration) and 1.0 <= self.duration <= 600):
+            raise ValueError(f"duration {self.duration!r} s must be in 1..600")
+        if not (np.isfinite(self.touch_radius) and 0 < self.touch_radius <= 0.2):
+            raise ValueError(f"touch_radius {self.touch_radius!r} m must be in (0, 0.2]")
+        return self
+
+    def scenario_config(self, seed: int, sl_mass: float | None = None) -> S.ScenarioConfig:
+        return S.ScenarioConfig(duration=self.duration, seeds=(seed,), sl_mass=sl_mass, feasible_arms=True,
+                                hardware_limits=self.hardware_limits).validated()
+
+
+def task_rng(seed: int, task: str) -> np.random.Generator:
+    """The generator of a trial's task draws (targets, object mass): the same for every controller."""
+    return np.random.default_rng([seed, list(TASKS).index(task), 38])
+
+
+def task_mass(object_mass: float) -> float:
+    """kg: a task trial's SL mass, the bare hardware (no held load) plus the object: the object *is*
+    the payload (the study's 25 kg already puts 2.9 kg in each gripper, and Gen3's rated payload is
+    4 kg at mid reach); the policy observes this total."""
+    return C.SL_BARE_MASS + object_mass
+
+
+def task_cell(seed: int, cfg: ManipConfig, object_mass: float) -> S.Cell:
+    """The ``neutral`` cell at :func:`task_mass`, the object's mass and box inertia all in the right
+    gripper's load body (``set_sl_mass`` splits a load between the grippers; it is moved here)."""
+    cell = S.setup(CELL, cfg.scenario_config(seed, task_mass(object_mass)))
+    if object_mass > 0:
+        m = cell.robot.model
+        left, right = m.body(OBJECT_BODY.replace("right", "left")).id, m.body(OBJECT_BODY).id
+        m.body_mass[left], m.body_mass[right] = 0.0, object_mass
+        m.body_inertia[left], m.body_inertia[right] = 0.0, object_mass * OBJECT_SIZE ** 2 / 6
+        mujoco.mj_setConst(m, mujoco.MjData(m))
+    return cell
+
+
+def run_task_trial(policy, seed: int, cfg: ManipConfig = ManipConfig(), locked: dict | None = None) -> dict:
+    """One task trial: the scenario record (:func:`husls_lib.scenarios.run_trial`) plus ``task``
+    (what was drawn: targets, object mass), ``ik_failures`` and the task's target log. ``locked``:
+    this seed's arms-locked touch trial (run here if None; touch places its targets beside it)."""
+    cfg = cfg.validated()
+    rng = task_rng(seed, cfg.task)
+    task, ctl = TASKS[cfg.task], CONTROLLERS[cfg.controller]
+    mass = float(rng.uniform(*OBJECT_MASS)) if task.object_mass else 0.0
+    cell = task_cell(seed, cfg, mass)
+    scfg = cfg.scenario_config(seed, task_mass(mass))
+    if cfg.task == "touch" and locked is None:  # the path the targets are placed beside
+        locked = _run(policy, seed, scfg, cell, TaskController(cell.robot, TouchPlan(np.zeros((0, 3)), [], ()), False))
+    plan = task.plan(rng, locked, cfg.duration, cell.robot.model)
+    controller = TaskController(cell.robot, plan, ctl.ik, cfg.com_weight, ctl.thesis)
+    rec = _run(policy, seed, scfg, cell, controller)
+    rec["task"] = {"task": cfg.task, "object_mass_kg": mass, **(
+        {"points": plan.points.tolist(), "times": plan.times.tolist(), "arms": list(plan.arms)}
+        if isinstance(plan, TouchPlan) else {})}
+    if isinstance(plan, CarryPlan):
+        rec["carry_target"] = np.array(plan.log)
+        rec["carry_rot0"] = plan.rot0
+    rec["ik_failures"] = controller.failures
+    rec["commanded_err"] = np.array(controller.commanded)  # m, the IK's own task error (nan: no target)
+    return rec
+
+
+def _run(policy, seed: int, scfg: S.ScenarioConfig, cell: S.Cell, controller: TaskController) -> dict:
+    def hook(trial):
+        if trial.i == 0:
+            controller.plan.reset(trial.data)
+        return controller.targets(BL.state_of(trial))
+
+    return S.run_trial(CELL, policy, seed, scfg, _setup_cache=cell, arm_hook=hook)
+
+
+# --------------------------------------------------------------------------- metrics --
+def frame_poses(model, qpos: np.ndarray, sites=(), body: str | None = None) -> dict:
+    """World positions {site: (T, 3) m} over recorded ``qpos`` (T, nq), and for ``body`` its
+    position (T, 3) m and orientation ``body + ":R"`` (T, 3, 3)."""
+    data, b = mujoco.MjData(model), None if body is None else model.body(body).id
+    out = {name: np.zeros((len(qpos), 3)) for name in sites}
+    if body is not None:
+        out[body], out[body + ":R"] = np.zeros((len(qpos), 3)), np.zeros((len(qpos), 3, 3))
+    for i, q in enumerate(qpos):
+        data.qpos[:] = q
+        mujoco.mj_kinematics(model, data)
+        for name in sites:
+            out[name][i] = data.site_xpos[model.site(name).id]
+        if body is not None:
+            out[body][i], out[body + ":R"][i] = data.xpos[b], data.xmat[b].reshape(3, 3)
+    return out
+
+
+def balance_metrics(rec: dict, body_weight: float) -> dict:
+    """The study's balance numbers of one trial: fell, GCSM median (mm), GRF-PCA orientation error (deg)."""
+    res = {k: np.asarray(rec[k])[None] for k in ("com", "cos", "valid", "grf_z", "contact")}
+    res["body_weight"] = np.asarray(body_weight)
+    gcsm = M.trial_gcsm(res, 0, C.CONTROL_DT)
+    try:
+        grf = M.scenario_grf_pca(res, 0).orientation_error_deg
+    except ValueError:
+        grf = np.nan
+    return {"fell": bool(rec["fell"]), "gcsm_mm": 1e3 * float(np.median(gcsm)) if len(gcsm) else np.nan,
+            "grf_error_deg": float(grf)}
+
+
+def task_metrics(rec: dict, model, cfg: ManipConfig) -> dict:
+    """Per-trial task numbers: touch (``touched`` share of targets within ``touch_radius``,
+    ``touch_cm`` median closest approach, ``time_to_touch_s`` mean from window start); carry
+    (``object_err_cm`` median / ``object_err_p95_cm`` from the smooth path, ``tilt_p95_deg`` of
+    the object's grasp-time up axis from vertical, ``object_acc_rms`` m/s^2)."""
+    qpos = rec["qpos"][rec["valid"]]
+    if cfg.task == "touch":
+        info = rec["task"]
+        pos = frame_poses(model, qpos, sites=tuple(GRIP.values()))
+        t = np.arange(len(qpos)) * C.CONTROL_DT + C.CONTROL_DT
+        closest, first = [], []
+        for p, tk, arm in zip(np.array(info["points"]), info["times"], info["arms"]):
+            sel = (t >= tk + TOUCH_WINDOW[0]) & (t <= tk + TOUCH_WINDOW[1])
+            dist = np.linalg.norm(pos[GRIP[arm]][sel] - p, axis=1) if sel.any() else np.array([np.inf])
+            closest.append(float(dist.min()))
+            hit = np.flatnonzero(dist <= cfg.touch_radius)
+            first.append(hit[0] * C.CONTROL_DT if len(hit) else np.nan)
+        closest = np.array(closest)
+        return {"touched": float(np.mean(closest <= cfg.touch_radius)), "touch_cm": 100 * float(np.median(closest)),
+                "time_to_touch_s": float(np.nanmean(first)) if np.isfinite(first).any() else np.nan}
+    pos = frame_poses(model, qpos, body=OBJECT_BODY)
+    p, R = pos[OBJECT_BODY], pos[OBJECT_BODY + ":R"]
+    err = np.linalg.norm(p - rec["carry_target"][:len(p)], axis=1)
+    up = rec["carry_rot0"].T @ np.array([0.0, 0.0, 1.0])  # the object's axis that was vertical at the grasp
+    tilt = np.degrees(np.arccos(np.clip((R @ up)[:, 2], -1, 1)))
+    acc = np.diff(p, 2, axis=0) / C.CONTROL_DT ** 2
+    return {"object_err_cm": 100 * float(np.median(err)), "object_err_p95_cm": 100 * float(np.percentile(err, 95)),
+            "tilt_p95_deg": float(np.percentile(tilt, 95)),
+            "object_acc_rms": float(np.sqrt(np.mean(np.sum(acc ** 2, axis=1)))) if len(acc) else np.nan}
+
+
+def trial_row(rec: dict, robot, cfg: ManipConfig, policy: str, seed: int) -> dict:
+    """One row of the study: the trial's settings, task metrics, balance metrics and limits."""
+    model = robot.model
+    return {"policy": policy, "seed": seed, "task": cfg.task, "controller": cfg.controller,
+            "com_weight": cfg.com_weight, "object_mass_kg": rec["task"]["object_mass_kg"],
+            **task_metrics(rec, model, cfg), **balance_metrics(rec, B.body_weight(model)),
+            "speed_ratio_peak": float(np.max(rec["speed_ratio_peak"])),
+            "speed_violation_steps": int(np.sum(rec["speed_violation_steps"])),
+            "arm_torque_ratio_peak": float(np.max(rec["torque_ratio_peak"][robot.idx.ctrl_arm])),
+            "commanded_cm": 100 * float(np.nanmedian(rec["commanded_err"])) if np.isfinite(
+                rec["commanded_err"]).any() else np.nan,
+            "ik_failures": int(rec["ik_failures"])}
+
+
+# ----------------------------------------------------------------------------- study --
+TASK_ERROR = {"touch": "touch_cm", "carry": "object_err_cm"}  # the task error each trade-off plots
+SUMMARY_METRICS = {  # metric -> (label, task or None: both)
+    "touched": ("touched within 3 cm (share)", "touch"), "touch_cm": ("closest approach (cm, median)", "touch"),
+    "object_err_cm": ("object error (cm, median)", "carry"), "object_err_p95_cm": ("object error p95 (cm)", "carry"),
+    "tilt_p95_deg": ("object tilt p95 (deg)", "carry"), "object_acc_rms": ("object acc. RMS (m/s^2)", "carry"),
+    "commanded_cm": ("IK's own error (cm, median)", None), "gcsm_mm": ("GCSM (mm, median)", None),
+    "grf_error_deg": ("GRF orientation error (deg)", None), "fell": ("falls (share)", None),
+    "speed_ratio_peak": ("realised arm speed / Gen3 (peak)", None),
+}
+
+
+def study_settings(controllers, com_weights) -> list[tuple[str, float]]:
+    """(controller, com_weight) rows: each controller once, ``ik_com`` at each weight > 0."""
+    out = []
+    for c in controllers:
+        if c not in CONTROLLERS:
+            raise ValueError(f"unknown controller {c!r}; allowed: {list(CONTROLLERS)}")
+        out += [(c, float(w)) for w in com_weights] if CONTROLLERS[c].com else [(c, 0.0)]
+    return out
+
+
+def run_study(policies, tasks, settings, seeds, duration: float = 10.0, progress: bool = True) -> list[dict]:
+    """Rows (:func:`trial_row`) for every policy folder x task x (controller, weight) x seed; a touch
+    trial's targets come from that seed's arms-locked trial, run once and reused."""
+    from tqdm.auto import tqdm
+
+    jobs = [(pol, task, seed) for pol in policies for task in tasks for seed in seeds]
+    bar = tqdm(total=len(jobs) * len(settings), desc="task trials", unit="trial", disable=not progress)
+    rows = []
+    for pol_dir, task, seed in jobs:
+        policy, name = PF.load_any(pol_dir), P.repo_relative(pol_dir)
+        locked = None
+        for ctl, w in settings:
+            cfg = ManipConfig(task=task, controller=ctl, com_weight=w, duration=duration).validated()
+            rec = run_task_trial(policy, seed, cfg, locked=locked)
+            if task == "touch" and ctl == "locked":
+                locked = rec
+            rows.append(trial_row(rec, task_cell(seed, cfg, rec["task"]["object_mass_kg"]).robot, cfg, name, seed))
+            bar.update()
+    bar.close()
+    return rows
+
+
+def _num(x) -> float:
+    return np.nan if x is None else float(x)  # a NaN read back from strict JSON is None
+
+
+def summarize(rows: list[dict], level: float = 0.95) -> list[dict]:
+    """Per (task, controller, weight, metric): each policy's mean over its trials, and over
+    policies (the unit) the random-effects mean of the paired difference from ``locked``
+    (:func:`husls_lib.analysis.random_effects`, >= 2 policies) with its CI and I^2."""
+    from husls_lib import analysis as A
+
+    out = []
+    keys = sorted({(r["task"], r["controller"], r["com_weight"]) for r in rows}, key=lambda k: (k[0], list(CONTROLLERS).index(k[1]), k[2]))
+    policies = sorted({r["policy"] for r in rows})
+    for task, ctl, w in keys:
+        for metric, (label, only) in SUMMARY_METRICS.items():
+            if only not in (None, task):
+                continue
+            per, diffs = {}, {}
+            for pol in policies:
+                mine = {r["seed"]: _num(r[metric]) for r in rows if (r["task"], r["controller"], r["com_weight"], r["policy"]) == (task, ctl, w, pol)}
+                base = {r["seed"]: _num(r[metric]) for r in rows if (r["task"], r["controller"], r["policy"]) == (task, "locked", pol)}
+                if mine:
+                    per[pol] = float(np.nanmean(list(mine.values()))) if np.isfinite(list(mine.values())).any() else np.nan
+                    d = np.array([mine[s] - base[s] for s in mine if s in base], float)
+                    if ctl != "locked" and np.isfinite(d).sum() >= 2:
+                        diffs[pol] = d[np.isfinite(d)]
+            row = {"task": task, "controller": ctl, "com_weight": w, "metric": metric, "label": label, "per_policy": per}
+            if len(diffs) >= 2:
+                e = [A.policy_effect_ci(d, level) for d in diffs.values()]
+                row["vs_locked"] = A.random_effects([x["effect"] for x in e], [x["variance"] for x in e], level)
+            out.append(row)
+    return out
+
+
+def format_summary(summary: list[dict]) -> str:
+    """Markdown, per task: the mean over policies of each policy's mean (with the policies' range
+    where there are several), a row per (controller, weight); then each controller's difference
+    from ``locked`` over policies (random effects, CI, I^2) for the task error, GCSM and GRF."""
+    lines = []
+    for task in TASKS:
+        mine = [r for r in summary if r["task"] == task]
+        if not mine:
+            continue
+        metrics = [m for m, (_, only) in SUMMARY_METRICS.items() if only in (None, task)]
+        cells = sorted({(r["controller"], r["com_weight"]) for r in mine}, key=lambda k: (list(CONTROLLERS).index(k[0]), k[1]))
+        k = len({p for r in mine for p in r["per_policy"]})
+        lines += [f"### {task} ({k} walker{'s' if k > 1 else ''}; mean over walkers{' [range]' if k > 1 else ''})", "",
+                  "| controller | w | " + " | ".join(SUMMARY_METRICS[m][0] for m in metrics) + " |",
+                  "|---|---|" + "---|" * len(metrics)]
+        for ctl, w in cells:
+            vals = []
+            for m in metrics:
+                v = np.array([x for r in mine if (r["controller"], r["com_weight"], r["metric"]) == (ctl, w, m)
+                              for x in r["per_policy"].values()], float)
+                v = v[np.isfinite(v)]
+                vals.append("–" if not len(v) else f"{v.mean():.3g}" + (f" [{v.min():.3g}, {v.max():.3g}]" if len(v) > 1 else ""))
+            lines.append(f"| {ctl} | {w:g} | " + " | ".join(vals) + " |")
+        vs = [r for r in mine if "vs_locked" in r and r["metric"] in (TASK_ERROR[task], "gcsm_mm", "grf_error_deg")]
+        if vs:
+            lines += ["", f"Difference from `locked`, the walker as the unit (random effects, 95 % CI; with {k} walkers "
+                      f"no exact test can give p below {vs[0]['vs_locked']['smallest_p_sign_flip']:.3g}):", "",
+                      "| controller | w | metric | effect [CI] | I^2 |", "|---|---|---|---|---|"]
+            for r in vs:
+                e = r["vs_locked"]
+                lines.append(f"| {r['controller']} | {r['com_weight']:g} | {r['label']} | {e['effect']:+.3g} "
+                             f"[{e['effect_low']:+.3g}, {e['effect_high']:+.3g}] | {e['i2']:.2f} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def tradeoff_figure(rows: list[dict]):
+    """The trade-off: task error (x) against GCSM (y), one panel per task, a marker per policy and
+    (controller, weight); the ``ik_com`` weights joined by a line per policy."""
+    import matplotlib.pyplot as plt
+
+    tasks = [t for t in TASKS if any(r["task"] == t for r in rows)]
+    fig, axes = plt.subplots(1, len(tasks), figsize=(5.5 * len(tasks), 4.2), squeeze=False)
+    marks = {"locked": "s", "ik": "o", "ik_com": "^", "ik_thesis": "D"}
+    for ax, task in zip(axes[0], tasks):
+        for j, pol in enumerate(sorted({r["policy"] for r in rows})):
+            pts = {}
+            for r in rows:
+                if r["task"] == task and r["policy"] == pol:
+                    pts.setdefault((r["controller"], r["com_weight"]), []).append((r[TASK_ERROR[task]], r["gcsm_mm"]))
+            col = f"C{j}"
+            for (ctl, w), v in pts.items():
+                x, y = np.nanmean(np.array(v, float), axis=0)
+                ax.plot(x, y, marks.get(ctl, "x"), color=col, ms=7, label=Path(pol).name if (ctl, w) == ("locked", 0.0) else None)
+            line = sorted(((w, *np.nanmean(np.array(v, float), axis=0)) for (c, w), v in pts.items() if c in ("ik", "ik_com")))
+            if len(line) > 1:
+                ax.plot([p[1] for p in line], [p[2] for p in line], "-", color=col, lw=1, alpha=0.6)
+        ax.set(xlabel=f"task error: {SUMMARY_METRICS[TASK_ERROR[task]][0]}", ylabel="GCSM (mm, median)", title=task)
+        ax.grid(alpha=0.3)
+    from matplotlib.lines import Line2D
+
+    handles = axes[0][0].get_legend_handles_labels()[0] + [
+        Line2D([], [], ls="", marker=mk, color="0.4", label=c) for c, mk in marks.items()]
+    axes[0][0].legend(handles=handles, fontsize=8, title="walker (colour), controller (marker)", title_fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+@dataclasses.dataclass(frozen=True)
+class ManipulationCommand:
+    """Everything ``python -m husls_lib.manipulation`` takes (the CLI and the repeat line derive from it)."""
+    policies: tuple = CM.option((str(P.DATA_DIR / "experiments" / "envelope_seed0"),), "laden walker policy folders (the unit)", path=True)
+    tasks: tuple = CM.option(tuple(TASKS), "tasks", choices=list(TASKS))
+    controllers: tuple = CM.option(tuple(CONTROLLERS), "arm controllers", choices=list(CONTROLLERS))
+    com_weights: tuple = CM.option((1.0, 10.0, 100.0), "ik_com's CoM task weights (the trade-off sweep)", type=float,
+                                   low=0.0, high=1e4)
+    seeds: int = CM.option(4, "trials per cell (seeds 0..N-1)", low=1, high=1000)
+    duration: float = CM.option(10.0, "s per trial", low=1.0, high=600.0)
+    out: str = CM.option(str(P.RUNS_DIR / "manipulation"), "output folder", path=True, always=True)
+
+    def validated(self) -> "ManipulationCommand":
+        for pol in self.policies:
+            if PF.policy_variant(pol) != "sl":
+                raise ValueError(f"policy folder {pol!r} was trained on variant {PF.policy_variant(pol)!r}; tasks need 'sl'")
+        if "locked" not in self.controllers:
+            raise ValueError("controllers must include 'locked' (the reference every difference is taken from)")
+        study_settings(self.controllers, self.com_weights)
+        return self
+
+    def command(self) -> str:
+        return CM.command("python -m husls_lib.manipulation", self)
+
+
+def main() -> None:
+    """The command line: ``python -m husls_lib.manipulation --help``."""
+    CM.run_cli("python -m husls_lib.manipulation", ManipulationCommand, run_command, CM.summary(__doc__))
+
+
+def run_command(cmd: ManipulationCommand) -> dict:
+    """Run a :class:`ManipulationCommand`: ``<out>/trials.json`` (every row), ``summary.md``, ``tradeoff.png``."""
+    cmd = cmd.validated()
+    out = P.check_output(cmd.out)
+    with W.folder_lock(out):
+        t0 = time.time()
+        rows = run_study(cmd.policies, cmd.tasks, study_settings(cmd.controllers, cmd.com_weights),
+                         range(cmd.seeds), cmd.duration)
+        summary = summarize(rows)
+        meta = {"command": cmd.command(), "git": git_revision(), "wall_time_s": round(time.time() - t0, 1),
+                "policy_sha256": {P.repo_relative(p): PF.policy_digest(p) for p in cmd.policies}}
+        W.write_json(out / "trials.json", strict_json({"meta": meta, "rows": rows, "summary": summary}))
+        W.write_text(out / "summary.md", f"<!-- {cmd.command()} -->\n\n" + format_summary(summary))
+        W.save_figure(tradeoff_figure(rows), out / "tradeoff")
+    print(format_summary(summary))
+    print(f"-> {out / 'trials.json'}, {out / 'summary.md'}, {out / 'tradeoff.png'}")
+    return {"rows": rows, "summary": summary}
+
+
+if __name__ == "__main__":
+    main()

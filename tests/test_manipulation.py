@@ -1,0 +1,158 @@
+"""Loco-manipulation tasks (husls_lib.manipulation): the IK reaches what the tasks ask, a contrast
+changes one thing, the arm stream is feasible, the metrics and the study's summary."""
+import dataclasses
+import json
+
+import mujoco
+import numpy as np
+import pytest
+
+from husls_lib import commands as CM
+from husls_lib import constants as C
+from husls_lib import feasible as FE
+from husls_lib import manipulation as MA
+from husls_lib import scenarios as S
+from husls_lib import balancers as BL
+
+WALKER = "data/experiments/envelope_seed0"
+
+
+@pytest.fixture(scope="module")
+def policy():
+    from husls_lib.policy_files import load_any
+
+    return load_any(WALKER)
+
+
+def _standing(cell):
+    m = cell.robot.model
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("stand").id)
+    mujoco.mj_forward(m, d)
+    return m, d
+
+
+@pytest.mark.parametrize("arm", ["left", "right"])
+def test_every_corner_of_the_reach_box_is_reached_standing(arm):
+    cell = MA.task_cell(0, MA.ManipConfig(), 0.0)
+    m, d = _standing(cell)
+    torso = d.site_xpos[m.site("site_torso").id].copy()
+    side = 1 if arm == "left" else -1
+    for x in MA.REACH_BOX["x"]:
+        for y in MA.REACH_BOX["y"]:
+            for z in MA.REACH_BOX["z"]:
+                p = torso + np.array([x, side * y, z])
+                plan = MA.TouchPlan(p[None], np.array([1.0]), (arm,), m.site("site_torso").id)
+                ctl = MA.TaskController(cell.robot, plan, feedforward=False)
+                for _ in range(100):  # 2 s of commands at Gen3's speeds
+                    q = ctl.targets(BL.ArmState(1.0, np.zeros(2), np.zeros(3), np.zeros(3), 0, m, d))
+                dd = mujoco.MjData(m)
+                dd.qpos[:] = d.qpos
+                dd.qpos[cell.robot.idx.qpos_arm] = q
+                mujoco.mj_kinematics(m, dd)
+                assert np.linalg.norm(dd.site_xpos[m.site(MA.GRIP[arm]).id] - p) < 0.01, (x, y, z)
+                assert ctl.failures == 0
+
+
+def test_the_object_is_all_in_the_right_gripper_and_the_policy_sees_the_total():
+    cfg = MA.ManipConfig(task="carry")
+    cell = MA.task_cell(0, cfg, 1.7)
+    m, idx = cell.robot.model, cell.robot.idx
+    assert m.body_mass[m.body("sl_right_load").id] == pytest.approx(1.7)
+    assert m.body_mass[m.body("sl_left_load").id] == 0.0
+    assert m.body_mass[idx.sl_bodies].sum() + m.body_mass[idx.load_bodies].sum() == pytest.approx(MA.task_mass(1.7))
+    assert cfg.scenario_config(0, MA.task_mass(1.7)).mass_of(S.get_scenario(MA.CELL)) == pytest.approx(C.SL_BARE_MASS + 1.7)
+
+
+@pytest.fixture(scope="module")
+def carry(policy):
+    cfg = MA.ManipConfig(task="carry", duration=2.0)
+    return {c: MA.run_task_trial(policy, 0, dataclasses.replace(cfg, controller=c)) for c in ("locked", "ik")}
+
+
+def test_ik_com_at_weight_zero_is_ik_bit_for_bit(policy, carry):
+    rec = MA.run_task_trial(policy, 0, MA.ManipConfig(task="carry", duration=2.0, controller="ik_com", com_weight=0.0))
+    np.testing.assert_array_equal(rec["qpos"], carry["ik"]["qpos"])
+    with pytest.raises(ValueError, match="com_weight 1.0 needs controller 'ik_com'"):
+        MA.ManipConfig(controller="ik", com_weight=1.0).validated()
+
+
+def test_locked_is_the_plain_held_trial(policy, carry):
+    cfg = MA.ManipConfig(task="carry", duration=2.0)
+    mass = carry["locked"]["task"]["object_mass_kg"]
+    plain = S.run_trial(MA.CELL, policy, 0, cfg.scenario_config(0, MA.task_mass(mass)), _setup_cache=MA.task_cell(0, cfg, mass))
+    np.testing.assert_array_equal(plain["qpos"], carry["locked"]["qpos"])
+
+
+def test_the_arm_command_is_feasible_from_the_first_step(carry):
+    rec = carry["ik"]
+    cmd = rec["sl_target"][rec["valid"]]
+    speed = np.abs(np.diff(cmd, axis=0)) / C.CONTROL_DT
+    assert np.all(speed <= FE.joint_speeds(2) * (1 + 1e-9))
+
+
+def test_the_ik_tracks_the_object_path_and_beats_the_locked_arms(policy, carry):
+    cfg = MA.ManipConfig(task="carry", duration=2.0)
+    cell = MA.task_cell(0, cfg, carry["ik"]["task"]["object_mass_kg"])
+    rows = {c: MA.trial_row(r, cell.robot, dataclasses.replace(cfg, controller=c), WALKER, 0) for c, r in carry.items()}
+    assert 0.5 <= rows["ik"]["object_mass_kg"] <= 2.9 and rows["ik"]["object_mass_kg"] == rows["locked"]["object_mass_kg"]
+    assert rows["ik"]["commanded_cm"] < 3.0      # the IK's own error: it solves what it is asked
+    assert rows["ik"]["object_err_cm"] < rows["locked"]["object_err_cm"]
+    assert np.isnan(rows["locked"]["commanded_cm"]) and not rows["ik"]["fell"]
+    assert len(carry["ik"]["carry_target"]) == carry["ik"]["valid"].sum()
+
+
+def test_touch_targets_are_beside_the_locked_path_and_the_same_for_every_controller(policy):
+    cfg = MA.ManipConfig(task="touch", duration=2.0)
+    a = MA.run_task_trial(policy, 3, cfg)
+    b = MA.run_task_trial(policy, 3, dataclasses.replace(cfg, controller="ik_thesis"))
+    assert a["task"]["points"] == b["task"]["points"] and a["task"]["arms"] == b["task"]["arms"]
+    locked = MA.run_task_trial(policy, 3, dataclasses.replace(cfg, controller="locked"))
+    cell = MA.task_cell(3, cfg, 0.0)
+    m = cell.robot.model
+    d = mujoco.MjData(m)
+    for p, tk, arm in zip(np.array(a["task"]["points"]), a["task"]["times"], a["task"]["arms"]):
+        d.qpos[:] = locked["qpos"][int(round(tk / C.CONTROL_DT))]
+        mujoco.mj_kinematics(m, d)
+        off = MA.rot_z(-MA.yaw_of(d.qpos[3:7])) @ (p - d.site_xpos[m.site("site_torso").id])
+        side = 1 if arm == "left" else -1
+        assert MA.REACH_BOX["x"][0] <= off[0] <= MA.REACH_BOX["x"][1]
+        assert MA.REACH_BOX["y"][0] <= side * off[1] <= MA.REACH_BOX["y"][1]
+        assert MA.REACH_BOX["z"][0] <= off[2] <= MA.REACH_BOX["z"][1]
+    row = MA.trial_row(a, cell.robot, cfg, WALKER, 3)
+    assert 0 <= row["touched"] <= 1 and row["touch_cm"] > 0
+
+
+def _fake_rows():
+    rng = np.random.default_rng(0)
+    rows = []
+    for pol in ("a", "b", "c"):
+        for ctl in ("locked", "ik"):
+            for seed in range(4):
+                rows.append({"policy": pol, "seed": seed, "task": "carry", "controller": ctl, "com_weight": 0.0,
+                             **{m: float(rng.normal(10 if ctl == "locked" else 6)) for m in MA.SUMMARY_METRICS}})
+    return rows
+
+
+def test_the_summary_takes_the_walker_as_the_unit():
+    summary = MA.summarize(_fake_rows())
+    err = next(r for r in summary if (r["controller"], r["metric"]) == ("ik", "object_err_cm"))
+    assert set(err["per_policy"]) == {"a", "b", "c"}
+    assert err["vs_locked"]["policies"] == 3 and err["vs_locked"]["effect"] < 0
+    assert err["vs_locked"]["smallest_p_sign_flip"] == pytest.approx(0.25)
+    text = MA.format_summary(summary)
+    assert "no exact test can give p below 0.25" in text and "| ik | 0 |" in text
+    json.dumps(summary, allow_nan=True)  # plain data
+
+
+def test_the_command_refuses_bad_input_and_repeats_itself():
+    with pytest.raises(ValueError, match="must include 'locked'"):
+        MA.ManipulationCommand(controllers=("ik",)).validated()
+    with pytest.raises(ValueError, match="variant 'baseline'"):
+        MA.ManipulationCommand(policies=("data/policies/baseline",)).validated()
+    with pytest.raises(ValueError, match="unknown task"):
+        MA.ManipConfig(task="juggle").validated()
+    cmd = MA.ManipulationCommand(seeds=2, tasks=("carry",), com_weights=(10.0,))
+    assert CM.parse_command(MA.ManipulationCommand, cmd.command()) == cmd
+    with pytest.raises(ValueError, match="--seeds 0"):
+        CM.check_bounds(MA.ManipulationCommand(seeds=0))

@@ -30,14 +30,11 @@ task error against balance (falls, GCSM, GRF gait).
     q_cmd <- q_cmd + v dt,  v = argmin sum_i w_i ||J_i v - e_i / dt||^2 + damping ||v||^2
             s.t. q_min <= q + v dt <= q_max, |v| <= v_Gen3                 (mink.solve_ik)
 
-CLI: ``python -m husls_lib.manipulation --policies data/experiments/envelope_seed0 --seeds 4``
-writes ``runs/manipulation/{trials.json, summary.md, tradeoff.png}``.
+The study over walkers, controllers and seeds: :mod:`husls_lib.manipulation_study`.
 """
 from __future__ import annotations
 
 import dataclasses
-import time
-from pathlib import Path
 from typing import Callable, NamedTuple
 
 import mujoco
@@ -45,14 +42,9 @@ import numpy as np
 
 from husls_lib import balance as B
 from husls_lib import balancers as BL
-from husls_lib import commands as CM
 from husls_lib import constants as C
 from husls_lib import metrics as M
-from husls_lib import paths as P
-from husls_lib import policy_files as PF
 from husls_lib import scenarios as S
-from husls_lib import writes as W
-from husls_lib.provenance import git_revision, strict_json
 
 CELL = "neutral"           # the scenario cell every task runs on (arms at the neutral base pose)
 GRIP = {"left": "sl_left_grip", "right": "sl_right_grip"}   # grip sites (touch)
@@ -446,202 +438,3 @@ def trial_row(rec: dict, robot, cfg: ManipConfig, policy: str, seed: int) -> dic
             "commanded_cm": 100 * float(np.nanmedian(rec["commanded_err"])) if np.isfinite(
                 rec["commanded_err"]).any() else np.nan,
             "ik_failures": int(rec["ik_failures"])}
-
-
-# ----------------------------------------------------------------------------- study --
-TASK_ERROR = {"touch": "touch_cm", "carry": "object_err_cm"}  # the task error each trade-off plots
-SUMMARY_METRICS = {  # metric -> (label, task or None: both)
-    "touched": ("touched within 3 cm (share)", "touch"), "touch_cm": ("closest approach (cm, median)", "touch"),
-    "object_err_cm": ("object error (cm, median)", "carry"), "object_err_p95_cm": ("object error p95 (cm)", "carry"),
-    "tilt_p95_deg": ("object tilt p95 (deg)", "carry"), "object_acc_rms": ("object acc. RMS (m/s^2)", "carry"),
-    "commanded_cm": ("IK's own error (cm, median)", None), "gcsm_mm": ("GCSM (mm, median)", None),
-    "grf_error_deg": ("GRF orientation error (deg)", None), "fell": ("falls (share)", None),
-    "speed_ratio_peak": ("realised arm speed / Gen3 (peak)", None),
-}
-
-
-def study_settings(controllers, com_weights) -> list[tuple[str, float]]:
-    """(controller, com_weight) rows: each controller once, ``ik_com`` at each weight > 0."""
-    out = []
-    for c in controllers:
-        if c not in CONTROLLERS:
-            raise ValueError(f"unknown controller {c!r}; allowed: {list(CONTROLLERS)}")
-        out += [(c, float(w)) for w in com_weights] if CONTROLLERS[c].com else [(c, 0.0)]
-    return out
-
-
-def run_study(policies, tasks, settings, seeds, duration: float = 10.0, progress: bool = True) -> list[dict]:
-    """Rows (:func:`trial_row`) for every policy folder x task x (controller, weight) x seed; a touch
-    trial's targets come from that seed's arms-locked trial, run once and reused."""
-    from tqdm.auto import tqdm
-
-    jobs = [(pol, task, seed) for pol in policies for task in tasks for seed in seeds]
-    bar = tqdm(total=len(jobs) * len(settings), desc="task trials", unit="trial", disable=not progress)
-    rows = []
-    for pol_dir, task, seed in jobs:
-        policy, name = PF.load_any(pol_dir), P.repo_relative(pol_dir)
-        locked = None
-        for ctl, w in settings:
-            cfg = ManipConfig(task=task, controller=ctl, com_weight=w, duration=duration).validated()
-            rec = run_task_trial(policy, seed, cfg, locked=locked)
-            if task == "touch" and ctl == "locked":
-                locked = rec
-            rows.append(trial_row(rec, task_cell(seed, cfg, rec["task"]["object_mass_kg"]).robot, cfg, name, seed))
-            bar.update()
-    bar.close()
-    return rows
-
-
-def _num(x) -> float:
-    return np.nan if x is None else float(x)  # a NaN read back from strict JSON is None
-
-
-def summarize(rows: list[dict], level: float = 0.95) -> list[dict]:
-    """Per (task, controller, weight, metric): each policy's mean over its trials, and over
-    policies (the unit) the random-effects mean of the paired difference from ``locked``
-    (:func:`husls_lib.analysis.random_effects`, >= 2 policies) with its CI and I^2."""
-    from husls_lib import analysis as A
-
-    out = []
-    keys = sorted({(r["task"], r["controller"], r["com_weight"]) for r in rows}, key=lambda k: (k[0], list(CONTROLLERS).index(k[1]), k[2]))
-    policies = sorted({r["policy"] for r in rows})
-    for task, ctl, w in keys:
-        for metric, (label, only) in SUMMARY_METRICS.items():
-            if only not in (None, task):
-                continue
-            per, diffs = {}, {}
-            for pol in policies:
-                mine = {r["seed"]: _num(r[metric]) for r in rows if (r["task"], r["controller"], r["com_weight"], r["policy"]) == (task, ctl, w, pol)}
-                base = {r["seed"]: _num(r[metric]) for r in rows if (r["task"], r["controller"], r["policy"]) == (task, "locked", pol)}
-                if mine:
-                    per[pol] = float(np.nanmean(list(mine.values()))) if np.isfinite(list(mine.values())).any() else np.nan
-                    d = np.array([mine[s] - base[s] for s in mine if s in base], float)
-                    if ctl != "locked" and np.isfinite(d).sum() >= 2:
-                        diffs[pol] = d[np.isfinite(d)]
-            row = {"task": task, "controller": ctl, "com_weight": w, "metric": metric, "label": label, "per_policy": per}
-            if len(diffs) >= 2:
-                e = [A.policy_effect_ci(d, level) for d in diffs.values()]
-                row["vs_locked"] = A.random_effects([x["effect"] for x in e], [x["variance"] for x in e], level)
-            out.append(row)
-    return out
-
-
-def format_summary(summary: list[dict]) -> str:
-    """Markdown, per task: the mean over policies of each policy's mean (with the policies' range
-    where there are several), a row per (controller, weight); then each controller's difference
-    from ``locked`` over policies (random effects, CI, I^2) for the task error, GCSM and GRF."""
-    lines = []
-    for task in TASKS:
-        mine = [r for r in summary if r["task"] == task]
-        if not mine:
-            continue
-        metrics = [m for m, (_, only) in SUMMARY_METRICS.items() if only in (None, task)]
-        cells = sorted({(r["controller"], r["com_weight"]) for r in mine}, key=lambda k: (list(CONTROLLERS).index(k[0]), k[1]))
-        k = len({p for r in mine for p in r["per_policy"]})
-        lines += [f"### {task} ({k} walker{'s' if k > 1 else ''}; mean over walkers{' [range]' if k > 1 else ''})", "",
-                  "| controller | w | " + " | ".join(SUMMARY_METRICS[m][0] for m in metrics) + " |",
-                  "|---|---|" + "---|" * len(metrics)]
-        for ctl, w in cells:
-            vals = []
-            for m in metrics:
-                v = np.array([x for r in mine if (r["controller"], r["com_weight"], r["metric"]) == (ctl, w, m)
-                              for x in r["per_policy"].values()], float)
-                v = v[np.isfinite(v)]
-                vals.append("–" if not len(v) else f"{v.mean():.3g}" + (f" [{v.min():.3g}, {v.max():.3g}]" if len(v) > 1 else ""))
-            lines.append(f"| {ctl} | {w:g} | " + " | ".join(vals) + " |")
-        vs = [r for r in mine if "vs_locked" in r and r["metric"] in (TASK_ERROR[task], "gcsm_mm", "grf_error_deg")]
-        if vs:
-            lines += ["", f"Difference from `locked`, the walker as the unit (random effects, 95 % CI; with {k} walkers "
-                      f"no exact test can give p below {vs[0]['vs_locked']['smallest_p_sign_flip']:.3g}):", "",
-                      "| controller | w | metric | effect [CI] | I^2 |", "|---|---|---|---|---|"]
-            for r in vs:
-                e = r["vs_locked"]
-                lines.append(f"| {r['controller']} | {r['com_weight']:g} | {r['label']} | {e['effect']:+.3g} "
-                             f"[{e['effect_low']:+.3g}, {e['effect_high']:+.3g}] | {e['i2']:.2f} |")
-        lines.append("")
-    return "\n".join(lines)
-
-
-def tradeoff_figure(rows: list[dict]):
-    """The trade-off: task error (x) against GCSM (y), one panel per task, a marker per policy and
-    (controller, weight); the ``ik_com`` weights joined by a line per policy."""
-    import matplotlib.pyplot as plt
-
-    tasks = [t for t in TASKS if any(r["task"] == t for r in rows)]
-    fig, axes = plt.subplots(1, len(tasks), figsize=(5.5 * len(tasks), 4.2), squeeze=False)
-    marks = {"locked": "s", "ik": "o", "ik_com": "^", "ik_thesis": "D"}
-    for ax, task in zip(axes[0], tasks):
-        for j, pol in enumerate(sorted({r["policy"] for r in rows})):
-            pts = {}
-            for r in rows:
-                if r["task"] == task and r["policy"] == pol:
-                    pts.setdefault((r["controller"], r["com_weight"]), []).append((r[TASK_ERROR[task]], r["gcsm_mm"]))
-            col = f"C{j}"
-            for (ctl, w), v in pts.items():
-                x, y = np.nanmean(np.array(v, float), axis=0)
-                ax.plot(x, y, marks.get(ctl, "x"), color=col, ms=7, label=Path(pol).name if (ctl, w) == ("locked", 0.0) else None)
-            line = sorted(((w, *np.nanmean(np.array(v, float), axis=0)) for (c, w), v in pts.items() if c in ("ik", "ik_com")))
-            if len(line) > 1:
-                ax.plot([p[1] for p in line], [p[2] for p in line], "-", color=col, lw=1, alpha=0.6)
-        ax.set(xlabel=f"task error: {SUMMARY_METRICS[TASK_ERROR[task]][0]}", ylabel="GCSM (mm, median)", title=task)
-        ax.grid(alpha=0.3)
-    from matplotlib.lines import Line2D
-
-    handles = axes[0][0].get_legend_handles_labels()[0] + [
-        Line2D([], [], ls="", marker=mk, color="0.4", label=c) for c, mk in marks.items()]
-    axes[0][0].legend(handles=handles, fontsize=8, title="walker (colour), controller (marker)", title_fontsize=8)
-    fig.tight_layout()
-    return fig
-
-
-@dataclasses.dataclass(frozen=True)
-class ManipulationCommand:
-    """Everything ``python -m husls_lib.manipulation`` takes (the CLI and the repeat line derive from it)."""
-    policies: tuple = CM.option((str(P.DATA_DIR / "experiments" / "envelope_seed0"),), "laden walker policy folders (the unit)", path=True)
-    tasks: tuple = CM.option(tuple(TASKS), "tasks", choices=list(TASKS))
-    controllers: tuple = CM.option(tuple(CONTROLLERS), "arm controllers", choices=list(CONTROLLERS))
-    com_weights: tuple = CM.option((1.0, 10.0, 100.0), "ik_com's CoM task weights (the trade-off sweep)", type=float,
-                                   low=0.0, high=1e4)
-    seeds: int = CM.option(4, "trials per cell (seeds 0..N-1)", low=1, high=1000)
-    duration: float = CM.option(10.0, "s per trial", low=1.0, high=600.0)
-    out: str = CM.option(str(P.RUNS_DIR / "manipulation"), "output folder", path=True, always=True)
-
-    def validated(self) -> "ManipulationCommand":
-        for pol in self.policies:
-            if PF.policy_variant(pol) != "sl":
-                raise ValueError(f"policy folder {pol!r} was trained on variant {PF.policy_variant(pol)!r}; tasks need 'sl'")
-        if "locked" not in self.controllers:
-            raise ValueError("controllers must include 'locked' (the reference every difference is taken from)")
-        study_settings(self.controllers, self.com_weights)
-        return self
-
-    def command(self) -> str:
-        return CM.command("python -m husls_lib.manipulation", self)
-
-
-def main() -> None:
-    """The command line: ``python -m husls_lib.manipulation --help``."""
-    CM.run_cli("python -m husls_lib.manipulation", ManipulationCommand, run_command, CM.summary(__doc__))
-
-
-def run_command(cmd: ManipulationCommand) -> dict:
-    """Run a :class:`ManipulationCommand`: ``<out>/trials.json`` (every row), ``summary.md``, ``tradeoff.png``."""
-    cmd = cmd.validated()
-    out = P.check_output(cmd.out)
-    with W.folder_lock(out):
-        t0 = time.time()
-        rows = run_study(cmd.policies, cmd.tasks, study_settings(cmd.controllers, cmd.com_weights),
-                         range(cmd.seeds), cmd.duration)
-        summary = summarize(rows)
-        meta = {"command": cmd.command(), "git": git_revision(), "wall_time_s": round(time.time() - t0, 1),
-                "policy_sha256": {P.repo_relative(p): PF.policy_digest(p) for p in cmd.policies}}
-        W.write_json(out / "trials.json", strict_json({"meta": meta, "rows": rows, "summary": summary}))
-        W.write_text(out / "summary.md", f"<!-- {cmd.command()} -->\n\n" + format_summary(summary))
-        W.save_figure(tradeoff_figure(rows), out / "tradeoff")
-    print(format_summary(summary))
-    print(f"-> {out / 'trials.json'}, {out / 'summary.md'}, {out / 'tradeoff.png'}")
-    return {"rows": rows, "summary": summary}
-
-
-if __name__ == "__main__":
-    main()

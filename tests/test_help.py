@@ -14,7 +14,7 @@ from husls_lib import commands as CM
 ROOT = Path(__file__).resolve().parent.parent
 COMMANDS = {"train": "husls_lib.train", "evaluate": "husls_lib.evaluate", "scenarios": "husls_lib.scenarios",
             "reproduce": "husls_lib.reproduce", "push": "husls_lib.push", "view": "husls_lib.view",
-            "manipulation": "husls_lib.manipulation", "export": "husls_lib.export", "coursework": "husls_lib.coursework", "ship": "husls_lib.ship",
+            "manipulation_study": "husls_lib.manipulation_study", "export": "husls_lib.export", "coursework": "husls_lib.coursework", "ship": "husls_lib.ship",
             "ship results": "husls_lib.ship", "ship policy": "husls_lib.ship", "ship figure": "husls_lib.ship"}
 
 

@@ -1,13 +1,11 @@
 """Loco-manipulation tasks (husls_lib.manipulation): the IK reaches what the tasks ask, a contrast
 changes one thing, the arm stream is feasible, the metrics and the study's summary."""
 import dataclasses
-import json
 
 import mujoco
 import numpy as np
 import pytest
 
-from husls_lib import commands as CM
 from husls_lib import constants as C
 from husls_lib import feasible as FE
 from husls_lib import manipulation as MA
@@ -121,38 +119,3 @@ def test_touch_targets_are_beside_the_locked_path_and_the_same_for_every_control
         assert MA.REACH_BOX["z"][0] <= off[2] <= MA.REACH_BOX["z"][1]
     row = MA.trial_row(a, cell.robot, cfg, WALKER, 3)
     assert 0 <= row["touched"] <= 1 and row["touch_cm"] > 0
-
-
-def _fake_rows():
-    rng = np.random.default_rng(0)
-    rows = []
-    for pol in ("a", "b", "c"):
-        for ctl in ("locked", "ik"):
-            for seed in range(4):
-                rows.append({"policy": pol, "seed": seed, "task": "carry", "controller": ctl, "com_weight": 0.0,
-                             **{m: float(rng.normal(10 if ctl == "locked" else 6)) for m in MA.SUMMARY_METRICS}})
-    return rows
-
-
-def test_the_summary_takes_the_walker_as_the_unit():
-    summary = MA.summarize(_fake_rows())
-    err = next(r for r in summary if (r["controller"], r["metric"]) == ("ik", "object_err_cm"))
-    assert set(err["per_policy"]) == {"a", "b", "c"}
-    assert err["vs_locked"]["policies"] == 3 and err["vs_locked"]["effect"] < 0
-    assert err["vs_locked"]["smallest_p_sign_flip"] == pytest.approx(0.25)
-    text = MA.format_summary(summary)
-    assert "no exact test can give p below 0.25" in text and "| ik | 0 |" in text
-    json.dumps(summary, allow_nan=True)  # plain data
-
-
-def test_the_command_refuses_bad_input_and_repeats_itself():
-    with pytest.raises(ValueError, match="must include 'locked'"):
-        MA.ManipulationCommand(controllers=("ik",)).validated()
-    with pytest.raises(ValueError, match="variant 'baseline'"):
-        MA.ManipulationCommand(policies=("data/policies/baseline",)).validated()
-    with pytest.raises(ValueError, match="unknown task"):
-        MA.ManipConfig(task="juggle").validated()
-    cmd = MA.ManipulationCommand(seeds=2, tasks=("carry",), com_weights=(10.0,))
-    assert CM.parse_command(MA.ManipulationCommand, cmd.command()) == cmd
-    with pytest.raises(ValueError, match="--seeds 0"):
-        CM.check_bounds(MA.ManipulationCommand(seeds=0))

@@ -1,0 +1,192 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.8
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 07 · Loco-manipulation: the arms carry and touch while the robot walks
+#
+# The thesis's stated goal is backpack arms that do work while the humanoid walks. Notebooks 04–06
+# showed what the arms cannot do: balance the walker by more than millimetres. Here they do a task.
+# The walker walks the reference as in the study. The arms either **carry** an object (0.5–2.9 kg,
+# in the right gripper) on a smooth world path, or **touch** three world-fixed targets beside the
+# path, each within 3 cm as the robot walks past. Four controllers sit behind the arm-controller
+# interface:
+#
+# * `locked`: the arms held (no task; the reference);
+# * `ik`: mink's differential IK, a frame task and a posture task;
+# * `ik_com`: the same plus mink's CoM task at weight *w*;
+# * `ik_thesis`: `ik` plus the thesis's balancer law.
+#
+# Every arm command goes through the hardware-feasibility filter (Gen3's joint speeds), with Gen3's
+# torque limits on. The study measures the task error and the balance (falls, GCSM, GRF gait) on
+# each of several trained walkers. The walker is the unit of replication.
+#
+# ![task error against balance](../data/experiments/manipulation_study/tradeoff.png)
+#
+# *Run time on a 2-core laptop-class CPU: about 90 s at full size (`HUSLS_FAST=0`), less in fast mode (bench/README.md).*
+
+# %%
+import husls_lib  # first: headless rendering on machines without a display
+import json
+
+import matplotlib.pyplot as plt
+import mediapy
+import mink
+import mujoco
+import numpy as np
+from IPython.display import Markdown, display
+
+from husls_lib import balancers as BL
+from husls_lib import constants as C
+from husls_lib import feasible as FE
+from husls_lib import manipulation as MA
+from husls_lib import manipulation_study as MS
+from husls_lib.fast import pick
+from husls_lib.paths import DATA_DIR
+from husls_lib.policy_files import load_any
+from husls_lib.robot import render_frames
+
+WALKER = DATA_DIR / "experiments" / "envelope_seed0"   # the envelope fine-tune (one seed; see docs/results.md)
+SECONDS = pick(full=10.0, fast=2.0)
+VIDEO = pick(full=(480, 360), fast=(160, 120))
+policy = load_any(WALKER)
+
+# %% [markdown]
+# ## 1 · The IK step, written out
+#
+# One control step of `ik_com` at a standing state, with a fixed object goal 10 cm forward of where
+# the object is. The QP finds the arm joint velocities *v*: the frame task pulls the object's pose to
+# its goal; the posture task pulls the arms to the base pose; the CoM task holds the whole-body CoM
+# where the base pose puts it, shifted by −g d. Every other joint is frozen. The limits are the joint
+# ranges and Gen3's speeds. The servo command then adds the lag and gravity feed-forward,
+# (K_d v + τ_bias) / K_p.
+
+# %%
+cfg = MA.ManipConfig(task="carry", controller="ik_com", com_weight=10.0, duration=SECONDS)
+cell = MA.task_cell(0, cfg, 1.5)
+robot, model = cell.robot, cell.robot.model
+idx = robot.idx
+data = mujoco.MjData(model)
+mujoco.mj_resetDataKeyframe(model, data, model.key("stand").id)
+mujoco.mj_forward(model, data)
+body = model.body(MA.OBJECT_BODY).id
+goal_pos = data.xpos[body] + np.array([0.10, 0.0, 0.0])
+goal_rot = data.xmat[body].reshape(3, 3).copy()
+
+
+class FixedGoal:  # a task plan whose one target never moves
+    def reset(self, data): pass
+    def targets(self, t, data): return [MA.Target(MA.OBJECT_BODY, "body", goal_pos, goal_rot)]
+
+
+ctl = MA.TaskController(robot, FixedGoal(), ik=True, com_weight=10.0)
+law, g, d = ctl.law, ctl.gain, np.array([0.01, -0.02])        # the thesis law's gains, an error d (m)
+
+conf = mink.Configuration(model)
+conf.update(data.qpos)                                          # the arms at the command (here: at rest)
+frame = mink.FrameTask(MA.OBJECT_BODY, "body", position_cost=1.0, orientation_cost=0.3)
+frame.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(goal_rot), goal_pos))
+posture = mink.PostureTask(model, cost=0.03)
+q_ref = robot.stand_qpos(); q_ref[idx.qpos_arm] = law.q_base
+posture.set_target(q_ref)
+com = mink.ComTask(cost=np.array([10.0, 10.0, 0.0]))
+com.set_target(conf.data.subtree_com[0] - np.r_[g * d, 0.0])  # the base pose's CoM shifted by -g d
+frozen = mink.DofFreezingTask(model, dof_indices=sorted(set(range(model.nv)) - set(idx.qvel_arm.tolist())))
+speeds = dict(zip(robot.backpack.arm_joints, FE.joint_speeds(2).tolist()))
+limits = [mink.ConfigurationLimit(model), mink.VelocityLimit(model, speeds)]
+v = mink.solve_ik(conf, [posture, frame, com], C.CONTROL_DT, "daqp", damping=1e-3, limits=limits,
+                  constraints=[frozen])[idx.qvel_arm]
+kp, kd = model.actuator_gainprm[idx.ctrl_arm, 0], -model.actuator_biasprm[idx.ctrl_arm, 2]
+by_hand = law.q_base + v * C.CONTROL_DT + (kd * v + data.qfrc_bias[idx.qvel_arm]) / kp
+
+library = ctl.targets(BL.ArmState(0.0, d, data.subtree_com[0], np.zeros(3), 3, model, data))
+print("largest joint speed asked / Gen3's:", np.max(np.abs(v) / FE.joint_speeds(2)).round(3))
+print("by hand - library (rad):", np.abs(by_hand - library).max())
+
+# %% [markdown]
+# ## 2 · Carrying: locked arms against the IK
+#
+# The object's goal is the pelvis path through a lag-free low-pass filter, at the grasp's offset in
+# the heading frame. With the arms locked, the object follows the trunk's bob, sway and lean. With
+# the IK, the object follows its goal as closely as the servos allow. The IK's own error (its
+# configuration's object against the goal) is the part the QP controls. The rest is the servos' lag.
+
+# %%
+runs = {c: MA.run_task_trial(policy, 0, MA.ManipConfig(task="carry", controller=c, duration=SECONDS))
+        for c in ("locked", "ik")}
+mass = runs["ik"]["task"]["object_mass_kg"]
+carry_robot = MA.task_cell(0, cfg, mass).robot
+fig, ax = plt.subplots(1, 2, figsize=(11, 3.4))
+for c, rec in runs.items():
+    v_ = rec["valid"]
+    pos = MA.frame_poses(carry_robot.model, rec["qpos"][v_], body=MA.OBJECT_BODY)[MA.OBJECT_BODY]
+    t = np.arange(len(pos)) * C.CONTROL_DT
+    ax[0].plot(t, pos[:, 2], label=f"object, {c}")
+    ax[1].plot(t, 100 * np.linalg.norm(pos - rec["carry_target"], axis=1), label=c)
+ax[0].plot(t, runs["ik"]["carry_target"][:, 2], "k--", label="goal")
+ax[0].set(xlabel="time (s)", ylabel="height (m)", title=f"the carried object ({mass:.2f} kg)")
+ax[1].set(xlabel="time (s)", ylabel="cm", title="distance from the goal")
+for a in ax:
+    a.legend(fontsize=8)
+plt.tight_layout(); plt.show()
+rows = {c: MA.trial_row(r, carry_robot, MA.ManipConfig(task="carry", controller=c), str(WALKER), 0) for c, r in runs.items()}
+display(Markdown("| | " + " | ".join(rows) + " |\n|---|---|---|\n" + "\n".join(
+    f"| {MS.SUMMARY_METRICS[k][0]} | " + " | ".join(f"{rows[c][k]:.3g}" for c in rows) + " |"
+    for k in ("object_err_cm", "object_err_p95_cm", "tilt_p95_deg", "object_acc_rms", "commanded_cm", "gcsm_mm",
+              "grf_error_deg", "speed_ratio_peak"))))
+
+# %%
+rec = runs["ik"]
+frames = render_frames(carry_robot, rec["qpos"][rec["valid"]][::2], view="three_quarter", width=VIDEO[0], height=VIDEO[1])
+mediapy.show_video(frames, fps=25)
+
+# %% [markdown]
+# ## 3 · The study: task error against balance, the walker as the unit
+#
+# The shipped study is `data/experiments/manipulation_study`, made by the command it records (printed
+# below). It ran 5 seeds × 10 s per walker, controller and task. In the figure, each colour is a
+# walker and each marker a controller; the `ik_com` weights are joined by a line. The tables give
+# each number as the mean over walkers, with their range. Each difference from `locked` treats the
+# walker as the unit.
+
+# %%
+study = json.loads((DATA_DIR / "experiments" / "manipulation_study" / "trials.json").read_text())
+print(study["meta"]["command"])
+fig = MS.tradeoff_figure(study["rows"]); plt.show()
+display(Markdown(MS.format_summary(study["summary"])))
+
+# %% [markdown]
+# ## Try this
+#
+# Raise the CoM task's weight and watch the object error and the GCSM of one trial move. Then try a
+# touch trial: the hand waits at the edge of its reach box until the target comes into reach.
+
+# %%
+for w in (1.0, 100.0):
+    r = MA.run_task_trial(policy, 0, MA.ManipConfig(task="carry", controller="ik_com", com_weight=w, duration=SECONDS))
+    row = MA.trial_row(r, carry_robot, MA.ManipConfig(task="carry", controller="ik_com", com_weight=w), str(WALKER), 0)
+    print(f"w = {w:g}: object error {row['object_err_cm']:.1f} cm, GCSM {row['gcsm_mm']:.1f} mm, fell {row['fell']}")
+touch = MA.run_task_trial(policy, 1, MA.ManipConfig(task="touch", controller="ik", duration=SECONDS))
+print("touch targets (world, m):", np.round(touch["task"]["points"], 2).tolist(), "arms", touch["task"]["arms"])
+
+# %% [markdown]
+# ## Check
+
+# %%
+assert np.allclose(by_hand, library, atol=1e-9)                                # by hand = library
+assert np.all(np.abs(v) <= FE.joint_speeds(2) * (1 + 1e-6))                    # within Gen3's speeds
+assert rows["ik"]["commanded_cm"] < 3.0 and rows["ik"]["object_err_cm"] < rows["locked"]["object_err_cm"]
+assert not rows["ik"]["fell"] and frames.ndim == 4
+assert {r["controller"] for r in study["rows"]} == set(MA.CONTROLLERS) and len(study["summary"]) > 0
+assert len({r["policy"] for r in study["rows"]}) >= 3                           # several walkers
+print("notebook 07 checks passed")

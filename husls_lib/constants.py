@@ -94,6 +94,7 @@ SL_GRIP_SITES: dict[str, str] = TWO_ARMS.bodies("grip")
 GEN3_SPEED_LIMITS = (1.3963,) * 4 + (1.2218,) * 3  # rad/s, joints 1-7 (80 / 70 deg/s)
 GEN3_ARM_MASS = 8.1879  # kg, sum of Gen3 link masses in assets/kinova_gen3_2f85.xml
 GRIPPER_MASS = 0.897    # kg, 2F-85 base + two fingers
+GEN3_PAYLOAD = 4.0      # kg, Gen3's rated continuous payload at mid reach (2 kg at full reach; Kinova spec)
 BACKPACK_MASS = 1.0     # kg, assets/sl_backpack.xml
 SL_BARE_MASS = BACKPACK_MASS + TWO_ARMS.n_arms * (GEN3_ARM_MASS + GRIPPER_MASS)  # kg, ~19.2 (no held load)
 SL_MASS_MAX = 40.0      # kg, largest supported backpack-system mass (curriculum tops out at 30)

@@ -2,8 +2,9 @@
 
 The thesis's ultimate goal is arms that carry, touch, place and pick while the humanoid walks.
 Here two of those are scenario rows (:data:`TASKS`), each run on the ``neutral`` cell (full
-contacts, Gen3 torque limits on, every arm target through :mod:`husls_lib.feasible`) at the bare
-hardware's SL mass plus the task's object (:func:`task_mass`; the object is the payload):
+contacts, Gen3 torque limits on, every arm target through :mod:`husls_lib.feasible`) at an SL mass
+(25 kg by default, the study's: 2.9 kg held in each gripper) plus the task's object
+(:func:`task_mass`):
 
 * ``touch``: three world-fixed targets beside the path, one arm each (alternating), each to be
   touched (grip site within ``touch_radius``, 3 cm) while the robot walks past. A target is
@@ -51,7 +52,6 @@ GRIP = {"left": "sl_left_grip", "right": "sl_right_grip"}   # grip sites (touch)
 OBJECT_BODY = "sl_right_load"                                # the carried object's body (carry)
 # m, heading-frame offset of a touch target from the torso site (x forward, |y| outward, z up)
 REACH_BOX = {"x": (0.20, 0.50), "y": (0.35, 0.55), "z": (-0.40, -0.10)}
-OBJECT_MASS = (0.5, 2.9)   # kg, the carried object's mass range
 OBJECT_SIZE = 0.08         # m, the carried box's edge (its inertia is m a^2 / 6 about each axis)
 TOUCH_WINDOW = (-0.8, 0.4)  # s around a target's pass time during which its arm tracks it
 TRACK_TAU = 1.0            # s, the carry path's tracker time constant (velocity and position)
@@ -257,7 +257,7 @@ CONTROLLERS: dict[str, Controller] = {
 
 class Task(NamedTuple):
     plan: Callable      # (rng, locked record, duration, model) -> plan
-    object_mass: bool   # an object in the right gripper (mass from OBJECT_MASS)
+    object_mass: bool   # an object in the right gripper (mass from ManipConfig.object_mass)
     what: str
 
 
@@ -281,6 +281,8 @@ class ManipConfig:
     controller: str = "ik"            # a row of CONTROLLERS
     com_weight: float = 0.0           # ik_com: the CoM task's cost (x, y) against the frame tasks' 1
     duration: float = 10.0            # s per trial
+    sl_mass: float = 25.0             # kg, the SL mass before the object (the study's; C.SL_BARE_MASS: no load)
+    object_mass: tuple = (0.5, 2.9)   # kg, the carried object's mass range (drawn per seed)
     touch_radius: float = 0.03        # m, a touch counts within this distance of the target
     hardware_limits: bool = True      # Gen3 / H1 torque limits (the issue's "torque limits on")
 
@@ -295,6 +297,13 @@ class ManipConfig:
             raise ValueError(f"com_weight {self.com_weight!r} needs controller 'ik_com', not {self.controller!r}")
         if not (np.isfinite(self.duration) and 1.0 <= self.duration <= 600):
             raise ValueError(f"duration {self.duration!r} s must be in 1..600")
+        lo_m, hi_m = C.SL_BARE_MASS, 30.0  # the walkers' training range tops out at 30 kg
+        if not (np.isfinite(self.sl_mass) and lo_m <= self.sl_mass <= hi_m - self.object_mass[-1]):
+            raise ValueError(f"sl_mass {self.sl_mass!r} kg must be in {lo_m:.2f}..{hi_m - self.object_mass[-1]:g} "
+                             f"(the bare hardware, up to 30 kg with the heaviest object)")
+        if not (len(self.object_mass) == 2 and 0 < self.object_mass[0] <= self.object_mass[1] <= C.GEN3_PAYLOAD):
+            raise ValueError(f"object_mass {self.object_mass!r} kg must be (low, high) with 0 < low <= high <= "
+                             f"{C.GEN3_PAYLOAD:g} (Gen3's rated payload)")
         if not (np.isfinite(self.touch_radius) and 0 < self.touch_radius <= 0.2):
             raise ValueError(f"touch_radius {self.touch_radius!r} m must be in (0, 0.2]")
         return self
@@ -309,22 +318,22 @@ def task_rng(seed: int, task: str) -> np.random.Generator:
     return np.random.default_rng([seed, list(TASKS).index(task), 38])
 
 
-def task_mass(object_mass: float) -> float:
-    """kg: a task trial's SL mass, the bare hardware (no held load) plus the object: the object *is*
-    the payload (the study's 25 kg already puts 2.9 kg in each gripper, and Gen3's rated payload is
-    4 kg at mid reach); the policy observes this total."""
-    return C.SL_BARE_MASS + object_mass
+def task_mass(cfg: "ManipConfig", object_mass: float) -> float:
+    """kg: a task trial's SL mass, ``cfg.sl_mass`` plus the object (the policy observes the total)."""
+    return cfg.sl_mass + object_mass
 
 
 def task_cell(seed: int, cfg: ManipConfig, object_mass: float) -> S.Cell:
-    """The ``neutral`` cell at :func:`task_mass`, the object's mass and box inertia all in the right
-    gripper's load body (``set_sl_mass`` splits a load between the grippers; it is moved here)."""
-    cell = S.setup(CELL, cfg.scenario_config(seed, task_mass(object_mass)))
+    """The ``neutral`` cell at ``cfg.sl_mass`` (its held loads split between the grippers as
+    :meth:`Robot.set_sl_mass` does) with the object's mass and box inertia added in the right
+    gripper's load body."""
+    cell = S.setup(CELL, cfg.scenario_config(seed, task_mass(cfg, object_mass)))
+    m, robot = cell.robot.model, cell.robot
+    robot.set_sl_mass(cfg.sl_mass)
     if object_mass > 0:
-        m = cell.robot.model
-        left, right = m.body(OBJECT_BODY.replace("right", "left")).id, m.body(OBJECT_BODY).id
-        m.body_mass[left], m.body_mass[right] = 0.0, object_mass
-        m.body_inertia[left], m.body_inertia[right] = 0.0, object_mass * OBJECT_SIZE ** 2 / 6
+        b = m.body(OBJECT_BODY).id
+        m.body_mass[b] += object_mass
+        m.body_inertia[b] += object_mass * OBJECT_SIZE ** 2 / 6
         mujoco.mj_setConst(m, mujoco.MjData(m))
     return cell
 
@@ -336,9 +345,9 @@ def run_task_trial(policy, seed: int, cfg: ManipConfig = ManipConfig(), locked: 
     cfg = cfg.validated()
     rng = task_rng(seed, cfg.task)
     task, ctl = TASKS[cfg.task], CONTROLLERS[cfg.controller]
-    mass = float(rng.uniform(*OBJECT_MASS)) if task.object_mass else 0.0
+    mass = float(rng.uniform(*cfg.object_mass)) if task.object_mass else 0.0
     cell = task_cell(seed, cfg, mass)
-    scfg = cfg.scenario_config(seed, task_mass(mass))
+    scfg = cfg.scenario_config(seed, task_mass(cfg, mass))
     if cfg.task == "touch" and locked is None:  # the path the targets are placed beside
         locked = _run(policy, seed, scfg, cell, TaskController(cell.robot, TouchPlan(np.zeros((0, 3)), [], ()), False))
     plan = task.plan(rng, locked, cfg.duration, cell.robot.model)
@@ -430,7 +439,7 @@ def trial_row(rec: dict, robot, cfg: ManipConfig, policy: str, seed: int) -> dic
     """One row of the study: the trial's settings, task metrics, balance metrics and limits."""
     model = robot.model
     return {"policy": policy, "seed": seed, "task": cfg.task, "controller": cfg.controller,
-            "com_weight": cfg.com_weight, "object_mass_kg": rec["task"]["object_mass_kg"],
+            "com_weight": cfg.com_weight, "sl_mass_kg": cfg.sl_mass, "object_mass_kg": rec["task"]["object_mass_kg"],
             **task_metrics(rec, model, cfg), **balance_metrics(rec, B.body_weight(model)),
             "speed_ratio_peak": float(np.max(rec["speed_ratio_peak"])),
             "speed_violation_steps": int(np.sum(rec["speed_violation_steps"])),

@@ -40,7 +40,7 @@ def study_settings(controllers, com_weights) -> list[tuple[str, float]]:
     return out
 
 
-def run_study(policies, tasks, settings, seeds, duration: float = 10.0, progress: bool = True) -> list[dict]:
+def run_study(policies, tasks, settings, seeds, base: ManipConfig = ManipConfig(), progress: bool = True) -> list[dict]:
     """Rows (:func:`trial_row`) for every policy folder x task x (controller, weight) x seed; a touch
     trial's targets come from that seed's arms-locked trial, run once and reused."""
     from tqdm.auto import tqdm
@@ -52,7 +52,7 @@ def run_study(policies, tasks, settings, seeds, duration: float = 10.0, progress
         policy, name = PF.load_any(pol_dir), P.repo_relative(pol_dir)
         locked = None
         for ctl, w in settings:
-            cfg = ManipConfig(task=task, controller=ctl, com_weight=w, duration=duration).validated()
+            cfg = dataclasses.replace(base, task=task, controller=ctl, com_weight=w).validated()
             rec = run_task_trial(policy, seed, cfg, locked=locked)
             if task == "touch" and ctl == "locked":
                 locked = rec
@@ -173,6 +173,10 @@ class ManipulationCommand:
     com_weights: tuple = CM.option((1.0, 10.0, 100.0), "ik_com's CoM task weights (the trade-off sweep)", type=float,
                                    low=0.0, high=1e4)
     seeds: int = CM.option(4, "trials per cell (seeds 0..N-1)", low=1, high=1000)
+    sl_mass: float = CM.option(ManipConfig().sl_mass, "kg of SL mass before the object (the study's 25: 2.9 kg in "
+                               "each gripper)")
+    object_mass: tuple = CM.option(ManipConfig().object_mass, "kg, the carried object's mass range (low high)",
+                                   type=float)
     duration: float = CM.option(10.0, "s per trial", low=1.0, high=600.0)
     out: str = CM.option(str(P.RUNS_DIR / "manipulation"), "output folder", path=True, always=True)
 
@@ -183,7 +187,12 @@ class ManipulationCommand:
         if "locked" not in self.controllers:
             raise ValueError("controllers must include 'locked' (the reference every difference is taken from)")
         study_settings(self.controllers, self.com_weights)
+        self.base()
         return self
+
+    def base(self) -> ManipConfig:
+        """The trial settings every row shares."""
+        return ManipConfig(duration=self.duration, sl_mass=self.sl_mass, object_mass=self.object_mass).validated()
 
     def command(self) -> str:
         return CM.command("python -m husls_lib.manipulation_study", self)
@@ -201,7 +210,7 @@ def run_command(cmd: ManipulationCommand) -> dict:
     with W.folder_lock(out):
         t0 = time.time()
         rows = run_study(cmd.policies, cmd.tasks, study_settings(cmd.controllers, cmd.com_weights),
-                         range(cmd.seeds), cmd.duration)
+                         range(cmd.seeds), cmd.base())
         summary = summarize(rows)
         meta = {"command": cmd.command(), "git": git_revision(), "wall_time_s": round(time.time() - t0, 1),
                 "policy_sha256": {P.repo_relative(p): PF.policy_digest(p) for p in cmd.policies}}

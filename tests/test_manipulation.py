@@ -52,14 +52,23 @@ def test_every_corner_of_the_reach_box_is_reached_standing(arm):
                 assert ctl.failures == 0
 
 
-def test_the_object_is_all_in_the_right_gripper_and_the_policy_sees_the_total():
+def test_the_object_is_added_in_the_right_gripper_and_the_policy_sees_the_total():
     cfg = MA.ManipConfig(task="carry")
     cell = MA.task_cell(0, cfg, 1.7)
     m, idx = cell.robot.model, cell.robot.idx
-    assert m.body_mass[m.body("sl_right_load").id] == pytest.approx(1.7)
-    assert m.body_mass[m.body("sl_left_load").id] == 0.0
-    assert m.body_mass[idx.sl_bodies].sum() + m.body_mass[idx.load_bodies].sum() == pytest.approx(MA.task_mass(1.7))
-    assert cfg.scenario_config(0, MA.task_mass(1.7)).mass_of(S.get_scenario(MA.CELL)) == pytest.approx(C.SL_BARE_MASS + 1.7)
+    load = (cfg.sl_mass - C.SL_BARE_MASS) / 2
+    assert m.body_mass[m.body("sl_right_load").id] == pytest.approx(load + 1.7)
+    assert m.body_mass[m.body("sl_left_load").id] == pytest.approx(load)
+    assert m.body_mass[idx.sl_bodies].sum() + m.body_mass[idx.load_bodies].sum() == pytest.approx(cfg.sl_mass + 1.7)
+    scfg = cfg.scenario_config(0, MA.task_mass(cfg, 1.7))
+    assert scfg.mass_of(S.get_scenario(MA.CELL)) == pytest.approx(26.7)
+
+
+def test_masses_outside_the_hardware_are_refused():
+    with pytest.raises(ValueError, match=r"object_mass \(0.5, 5.0\) kg .* <= 4 \(Gen3's rated payload\)"):
+        MA.ManipConfig(object_mass=(0.5, 5.0)).validated()
+    with pytest.raises(ValueError, match=r"sl_mass 29.0 kg must be in 19.17..27.1"):
+        MA.ManipConfig(sl_mass=29.0).validated()
 
 
 @pytest.fixture(scope="module")
@@ -78,7 +87,8 @@ def test_ik_com_at_weight_zero_is_ik_bit_for_bit(policy, carry):
 def test_locked_is_the_plain_held_trial(policy, carry):
     cfg = MA.ManipConfig(task="carry", duration=2.0)
     mass = carry["locked"]["task"]["object_mass_kg"]
-    plain = S.run_trial(MA.CELL, policy, 0, cfg.scenario_config(0, MA.task_mass(mass)), _setup_cache=MA.task_cell(0, cfg, mass))
+    plain = S.run_trial(MA.CELL, policy, 0, cfg.scenario_config(0, MA.task_mass(cfg, mass)),
+                        _setup_cache=MA.task_cell(0, cfg, mass))
     np.testing.assert_array_equal(plain["qpos"], carry["locked"]["qpos"])
 
 

@@ -152,6 +152,17 @@ class Summed:
         return self.q_base + np.clip(off, -self.max_offset, self.max_offset)
 
 
+def held_in_range(model: mujoco.MjModel, idx, margin: float = 1e-6) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(qpos addresses, low, high) of the limited hinge joints outside the arms, ``margin`` rad
+    inside their ranges: an arm IK's configuration holds them there. A walking leg may sit a hair
+    past a limit, and frozen there, mink's configuration limit has no feasible velocity: the QP
+    fails and the command is held."""
+    arm = set(idx.qpos_arm.tolist())
+    j = [k for k in range(model.njnt) if model.jnt_limited[k] and model.jnt_type[k] == mujoco.mjtJoint.mjJNT_HINGE
+         and model.jnt_qposadr[k] not in arm]
+    return model.jnt_qposadr[j], model.jnt_range[j, 0] + margin, model.jnt_range[j, 1] - margin
+
+
 class QpController:
     """Optimisation-based arm controller (the thesis's future work) with mink (module docstring)."""
 
@@ -174,6 +185,7 @@ class QpController:
         self.limits = [mink.ConfigurationLimit(m),
                        mink.VelocityLimit(m, dict(zip(names, self.speed.tolist())))]
 
+        self.held = held_in_range(m, idx)
         self.q_cmd = law.q_base.copy()
 
     def reset(self) -> None:
@@ -188,6 +200,8 @@ class QpController:
         idx, law = self.robot.idx, self.law
         q = state.data.qpos.copy()
         q[idx.qpos_arm] = self.q_cmd
+        adr, lo, hi = self.held
+        q[adr] = np.clip(q[adr], lo, hi)
         self.config.update(q)
         d = np.nan_to_num(np.asarray(state.d_cmd, float))
         goal = self.config.data.subtree_com[0].copy()

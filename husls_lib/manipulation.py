@@ -183,13 +183,7 @@ class TaskController:
         self.constraints = [mink.DofFreezingTask(m, dof_indices=frozen)]
         self.limits = [mink.ConfigurationLimit(m), mink.VelocityLimit(
             m, dict(zip(robot.backpack.arm_joints, BL.FE.joint_speeds(robot.backpack.n_arms).tolist())))]
-        # frozen joints held inside their ranges in the IK's configuration (a walking leg may sit a
-        # hair past a limit, which would make the frozen-DoF QP infeasible)
-        arm_q = set(idx.qpos_arm.tolist())
-        lim = [j for j in range(m.njnt) if m.jnt_limited[j] and m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE
-               and m.jnt_qposadr[j] not in arm_q]
-        self.clip_adr = m.jnt_qposadr[lim]
-        self.clip_lo, self.clip_hi = m.jnt_range[lim, 0] + 1e-6, m.jnt_range[lim, 1] - 1e-6
+        self.held = BL.held_in_range(m, idx)
         self.reset()
 
     def reset(self) -> None:
@@ -215,7 +209,8 @@ class TaskController:
             return law.q_base.copy()
         q = state.data.qpos.copy()
         q[idx.qpos_arm] = self.q_cmd
-        q[self.clip_adr] = np.clip(q[self.clip_adr], self.clip_lo, self.clip_hi)
+        adr, lo, hi = self.held
+        q[adr] = np.clip(q[adr], lo, hi)
         self.config.update(q)
         tasks = [self.posture] + [self.frame_task(t) for t in targets]
         d = np.nan_to_num(np.asarray(state.d_cmd, float))
@@ -298,7 +293,7 @@ class ManipConfig:
         if not (np.isfinite(self.duration) and 1.0 <= self.duration <= 600):
             raise ValueError(f"duration {self.duration!r} s must be in 1..600")
         lo_m, hi_m = C.SL_BARE_MASS, 30.0  # the walkers' training range tops out at 30 kg
-        if not (np.isfinite(self.sl_mass) and lo_m <= self.sl_mass <= hi_m - self.object_mass[-1]):
+        if not (np.isfinite(self.sl_mass) and lo_m - 1e-9 <= self.sl_mass <= hi_m - self.object_mass[-1]):
             raise ValueError(f"sl_mass {self.sl_mass!r} kg must be in {lo_m:.2f}..{hi_m - self.object_mass[-1]:g} "
                              f"(the bare hardware, up to 30 kg with the heaviest object)")
         if not (len(self.object_mass) == 2 and 0 < self.object_mass[0] <= self.object_mass[1] <= C.GEN3_PAYLOAD):

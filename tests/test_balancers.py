@@ -136,3 +136,23 @@ def test_a_balanced_cell_runs_any_controller(policy):
         assert res["meta"]["controller"]["name"] == name and not res["fell"].any()
     off = S.run_scenario("neutral", policy, S.ScenarioConfig(duration=0.6, seeds=(0,)), progress=False)
     assert "controller" not in off["meta"]
+
+
+def test_the_qp_solves_at_every_step_of_a_walking_trial(policy, monkeypatch):
+    """A walking leg may sit a hair past a joint limit; frozen there, the QP had no solution and held
+    its command on about half of the steps. The IK's configuration holds those joints in range."""
+    import mink
+
+    calls, failures, solve = [0], [0], mink.solve_ik
+
+    def counted(*a, **k):
+        calls[0] += 1
+        try:
+            return solve(*a, **k)
+        except mink.NoSolutionFound:
+            failures[0] += 1
+            raise
+    monkeypatch.setattr(mink, "solve_ik", counted)
+    cfg = S.ScenarioConfig(duration=2.0, seeds=(0,), controller=BL.ArmControlConfig("qp"))
+    S.run_trial("neutral_balanced", policy, 0, cfg, S.setup("neutral_balanced", cfg))
+    assert calls[0] == 100 and failures[0] == 0

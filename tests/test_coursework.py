@@ -18,7 +18,7 @@ def made(tmp_path_factory):
 
 
 def test_there_are_masters_with_six_exercises_and_a_capstone():
-    assert CW.assignments() == ("hw1_methods", "hw2_capstone")
+    assert CW.assignments() == ("hw1_methods", "hw2_capstone", "hw3_manipulation")
 
 
 def _cases(test: dict) -> list[dict]:
@@ -77,7 +77,7 @@ def test_the_command_refuses_bad_input(made, tmp_path):
     assert res["grades"][0]["score"] == 0 and res["path"].is_file()
 
 
-@pytest.mark.parametrize("name", ["hw1_methods", "hw2_capstone"])
+@pytest.mark.parametrize("name", ["hw1_methods", "hw2_capstone", "hw3_manipulation"])
 def test_the_stated_marks_are_the_questions_points(name):
     import re
 

@@ -1,0 +1,207 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.8
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# ```otter
+# # ASSIGNMENT CONFIG
+# init_cell: true
+# check_all_cell: false
+# export_cell: false
+# run_tests: false
+# generate: true
+# ```
+
+# %% [markdown]
+# # Coursework 3 · Carrying while walking: task error against balance
+#
+# The backpack's right arm carries an object (0.5–2.9 kg) while the shipped envelope walker walks.
+# The grippers hold nothing else (`sl_mass` is the bare hardware's, 19.2 kg), so the object is the
+# arm's only payload, within Gen3's rated 4 kg. At the study's 25 kg each gripper already holds
+# 2.9 kg, and no controller carries steadily there (docs/results.md).
+# The object's goal is a smooth world path: the pelvis path, low-passed, at the grasp's offset.
+# Notebook 07 shows the method, `husls_lib.manipulation` holds it. Q1 measures the task error by
+# hand. Q2 picks an arm controller and its weights that carry better than locked arms without
+# costing balance. The autograder runs Q2 on four seeds it keeps back. Marks: 5.
+
+# %%
+import dataclasses
+
+import mujoco
+import numpy as np
+
+from husls_lib import manipulation as MA
+from husls_lib.fast import pick
+from husls_lib.paths import DATA_DIR
+from husls_lib.policy_files import load_any
+
+policy = load_any(DATA_DIR / "experiments" / "envelope_seed0")
+DURATION = pick(full=10.0, fast=4.0)  # s per trial (HUSLS_FAST=1: shorter)
+BARE = MA.C.SL_BARE_MASS                # kg: no held load besides the object
+
+
+def carry_trial(cfg, seed):
+    """(record, robot) of one carry trial of ``cfg`` (a ManipConfig) at ``seed``."""
+    rec = MA.run_task_trial(policy, seed, cfg)
+    return rec, MA.task_cell(seed, cfg, rec["task"]["object_mass_kg"]).robot
+
+
+def score(cfg, seeds):
+    """Your settings ``cfg`` against locked arms on the same seeds: falls, and the mean over
+    seeds of the object's median error (cm) and of the median GCSM (mm)."""
+    out = {}
+    for name, c in (("mine", cfg), ("locked", MA.ManipConfig(task="carry", controller="locked"))):
+        c = dataclasses.replace(c, task="carry", duration=DURATION, sl_mass=BARE)
+        rows = []
+        for seed in seeds:
+            rec, robot = carry_trial(c, seed)
+            rows.append(MA.trial_row(rec, robot, c, "envelope_seed0", seed))
+        out[name] = {"falls": sum(r["fell"] for r in rows),
+                     "error_cm": float(np.mean([r["object_err_cm"] for r in rows])),
+                     "gcsm_mm": float(np.mean([r["gcsm_mm"] for r in rows]))}
+    return out
+
+
+def passes(s, gain_cm=1.5, gcsm_slack_mm=4.0):
+    """The bar: no falls, the object at least ``gain_cm`` closer to its goal than with locked
+    arms, and a GCSM at most ``gcsm_slack_mm`` above locked arms'."""
+    m, lk = s["mine"], s["locked"]
+    return m["falls"] == 0 and m["error_cm"] <= lk["error_cm"] - gain_cm and m["gcsm_mm"] <= lk["gcsm_mm"] + gcsm_slack_mm
+
+
+example, example_robot = carry_trial(MA.ManipConfig(task="carry", controller="ik", duration=2.0, sl_mass=BARE), 7)
+
+# %% [markdown]
+# ```otter
+# # BEGIN QUESTION
+# name: q1_object_error
+# points: 2
+# ```
+
+# %% [markdown]
+# ## Q1 · The task error by hand
+#
+# Write `object_error_cm(rec, model)`: the median over the recorded steps of the distance (cm)
+# between the carried object and its goal. The object is body `MA.OBJECT_BODY`. Its goal at each
+# recorded step is `rec["carry_target"]` (one row per step of `rec["qpos"][rec["valid"]]`). Put
+# each recorded `qpos` into an `MjData`, run `mujoco.mj_kinematics`, and read the body's `xpos`.
+
+# %% [markdown]
+# ```otter
+# # BEGIN SOLUTION
+# ```
+
+# %%
+def object_error_cm(rec, model):
+    data = mujoco.MjData(model)  # SOLUTION
+    body = model.body(MA.OBJECT_BODY).id  # SOLUTION
+    dist = []  # SOLUTION
+    for q, goal in zip(rec["qpos"][rec["valid"]], rec["carry_target"]):  # SOLUTION
+        data.qpos[:] = q  # SOLUTION
+        mujoco.mj_kinematics(model, data)  # SOLUTION
+        dist.append(np.linalg.norm(data.xpos[body] - goal))  # SOLUTION
+    return 100 * float(np.median(dist))  # SOLUTION
+
+
+# %% [markdown]
+# ```otter
+# # END SOLUTION
+# ```
+
+# %% [markdown]
+# ```otter
+# # BEGIN TESTS
+# ```
+
+# %%
+cfg_ = MA.ManipConfig(task="carry", controller="ik")
+want = MA.task_metrics(example, example_robot.model, cfg_)["object_err_cm"]
+assert abs(object_error_cm(example, example_robot.model) - want) < 1e-6, want
+
+# %%
+""" # BEGIN TEST CONFIG
+hidden: true
+points: 1
+""" # END TEST CONFIG
+other, other_robot = carry_trial(MA.ManipConfig(task="carry", controller="locked", duration=2.0, sl_mass=BARE), 11)
+want = MA.task_metrics(other, other_robot.model, MA.ManipConfig(task="carry"))["object_err_cm"]
+assert abs(object_error_cm(other, other_robot.model) - want) < 1e-6, want
+
+# %% [markdown]
+# ```otter
+# # END TESTS
+# ```
+
+# %% [markdown]
+# ```otter
+# # END QUESTION
+# ```
+
+# %% [markdown]
+# ```otter
+# # BEGIN QUESTION
+# name: q2_settings
+# points: 3
+# ```
+
+# %% [markdown]
+# ## Q2 · Carry better without costing balance
+#
+# Return a `MA.ManipConfig(task="carry", controller=..., com_weight=...)` that passes the bar
+# (`passes`). The controllers are `MA.CONTROLLERS`; `com_weight` is for `ik_com` only.
+# (`score` sets the SL mass and the duration.) The shipped study
+# (`data/experiments/manipulation_study_bare/summary.md`) gives each controller's numbers over four
+# walkers. Try a few settings on seeds 100–101 with `score(cfg, (100, 101))` before you
+# choose.
+
+# %% [markdown]
+# ```otter
+# # BEGIN SOLUTION
+# ```
+
+# %%
+def my_settings():
+    return MA.ManipConfig(task="carry", controller="ik_thesis")  # SOLUTION
+
+
+# %% [markdown]
+# ```otter
+# # END SOLUTION
+# ```
+
+# %% [markdown]
+# ```otter
+# # BEGIN TESTS
+# ```
+
+# %%
+s = score(my_settings(), seeds=(100, 101))
+assert passes(s), s
+
+# %%
+""" # BEGIN TEST CONFIG
+hidden: true
+points: 2
+""" # END TEST CONFIG
+s = score(my_settings(), seeds=(300, 301, 302, 303))
+assert passes(s), s
+
+# %% [markdown]
+# ```otter
+# # END TESTS
+# ```
+
+# %% [markdown]
+# ```otter
+# # END QUESTION
+# ```

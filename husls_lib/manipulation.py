@@ -46,6 +46,7 @@ from husls_lib import balancers as BL
 from husls_lib import constants as C
 from husls_lib import metrics as M
 from husls_lib import scenarios as S
+from husls_lib.push import run_push_trial
 
 CELL = "neutral"           # the scenario cell every task runs on (arms at the neutral base pose)
 GRIP = {"left": "sl_left_grip", "right": "sl_right_grip"}   # grip sites (touch)
@@ -359,13 +360,34 @@ def run_task_trial(policy, seed: int, cfg: ManipConfig = ManipConfig(), locked: 
     return rec
 
 
-def _run(policy, seed: int, scfg: S.ScenarioConfig, cell: S.Cell, controller: TaskController) -> dict:
+def task_hook(controller: TaskController) -> Callable:
+    """A scenario arm hook (``trial -> (n,) rad``) that runs ``controller`` on its plan (the plan
+    starts at the trial's first step)."""
     def hook(trial):
         if trial.i == 0:
             controller.plan.reset(trial.data)
         return controller.targets(BL.state_of(trial))
+    return hook
 
-    return S.run_trial(CELL, policy, seed, scfg, _setup_cache=cell, arm_hook=hook)
+
+def _run(policy, seed: int, scfg: S.ScenarioConfig, cell: S.Cell, controller: TaskController) -> dict:
+    return S.run_trial(CELL, policy, seed, scfg, _setup_cache=cell, arm_hook=task_hook(controller))
+
+
+def run_carry_push(policy, seed: int, cfg: ManipConfig, push) -> dict:
+    """One carry trial of ``cfg`` pushed at the pelvis (``push``: :class:`husls_lib.push.PushConfig`):
+    :func:`husls_lib.push.run_push_trial`'s outcome (survived, push_step, ...) and the object's mass."""
+    cfg = cfg.validated()
+    if cfg.task != "carry":
+        raise ValueError(f"a push while carrying needs task 'carry', not {cfg.task!r}")
+    mass = float(task_rng(seed, cfg.task).uniform(*cfg.object_mass))
+    cell = task_cell(seed, cfg, mass)
+    ctl = CONTROLLERS[cfg.controller]
+    controller = TaskController(cell.robot, CarryPlan(body=cell.robot.model.body(OBJECT_BODY).id), ctl.ik,
+                                cfg.com_weight, ctl.thesis)
+    out = run_push_trial(CELL, policy, seed, push, cfg.scenario_config(seed, task_mass(cfg, mass)), built=cell,
+                         arm_hook=task_hook(controller))
+    return dict(out, object_mass_kg=mass)
 
 
 # --------------------------------------------------------------------------- metrics --

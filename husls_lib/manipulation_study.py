@@ -16,7 +16,9 @@ from husls_lib import commands as CM
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
 from husls_lib import writes as W
-from husls_lib.manipulation import CONTROLLERS, TASKS, ManipConfig, run_task_trial, task_cell, trial_row
+from husls_lib.manipulation import (CONTROLLERS, TASKS, ManipConfig, run_carry_push, run_task_trial, task_cell,
+                                    trial_row)
+from husls_lib.push import PushConfig
 from husls_lib.provenance import git_revision, strict_json
 
 TASK_ERROR = {"touch": "touch_cm", "carry": "object_err_cm"}  # the task error each trade-off plots
@@ -60,6 +62,61 @@ def run_study(policies, tasks, settings, seeds, base: ManipConfig = ManipConfig(
             bar.update()
     bar.close()
     return rows
+
+
+def run_push_rows(policies, settings, seeds, impulses, base: ManipConfig = ManipConfig(), seconds: float = 6.0,
+                  direction: str = "y+", progress: bool = True) -> list[dict]:
+    """Rows {policy, seed, controller, com_weight, impulse, survived, push_step, object_mass_kg}: a
+    carry trial of ``seconds`` pushed at the pelvis (0.2 s, in left single support, after 3 s) at
+    each impulse (N s), for every walker x (controller, weight) x seed."""
+    from tqdm.auto import tqdm
+
+    bar = tqdm(total=len(policies) * len(settings) * len(seeds) * len(impulses), desc="carry pushes",
+               unit="trial", disable=not progress)
+    rows = []
+    for pol_dir in policies:
+        policy, name = PF.load_any(pol_dir), P.repo_relative(pol_dir)
+        for ctl, w in settings:
+            cfg = dataclasses.replace(base, task="carry", controller=ctl, com_weight=w, duration=seconds)
+            for imp in impulses:
+                for seed in seeds:
+                    r = run_carry_push(policy, seed, cfg, PushConfig(impulse=float(imp), direction=direction))
+                    rows.append({"policy": name, "seed": seed, "controller": ctl, "com_weight": w,
+                                 "impulse": float(imp), **{k: r[k] for k in ("survived", "push_step", "object_mass_kg")}})
+                    bar.update()
+    bar.close()
+    return rows
+
+
+def format_push(rows: list[dict]) -> str:
+    """Markdown: survivors per (controller, weight) and impulse, summed over walkers (each walker's
+    count beside it), and the discordant pairs against ``locked`` (same walker, seed, impulse)."""
+    from scipy import stats
+
+    if not rows:
+        return ""
+    imps = sorted({r["impulse"] for r in rows})
+    pols = sorted({r["policy"] for r in rows})
+    cells = sorted({(r["controller"], r["com_weight"]) for r in rows}, key=lambda k: (list(CONTROLLERS).index(k[0]), k[1]))
+    key = lambda r: (r["policy"], r["seed"], r["impulse"])  # noqa: E731
+    locked = {key(r): r["survived"] for r in rows if r["controller"] == "locked"}
+    lines = ["### carry, pushed (survivors of each impulse, all walkers [each walker]; pairs vs locked: "
+             "locked survived and this fell / this survived and locked fell, exact McNemar p)", "",
+             "| controller | w | " + " | ".join(f"{i:g} N s" for i in imps) + " | pairs vs locked |",
+             "|---|---|" + "---|" * len(imps) + "---|"]
+    for ctl, w in cells:
+        mine = [r for r in rows if (r["controller"], r["com_weight"]) == (ctl, w)]
+        per = []
+        for i in imps:
+            at = [r for r in mine if r["impulse"] == i]
+            each = [sum(r["survived"] for r in at if r["policy"] == p) for p in pols]
+            per.append(f"{sum(each)}/{len(at)} [{', '.join(map(str, each))}]")
+        worse = sum(locked[key(r)] and not r["survived"] for r in mine if key(r) in locked)
+        better = sum(r["survived"] and not locked[key(r)] for r in mine if key(r) in locked)
+        p = stats.binomtest(worse, worse + better).pvalue if worse + better else 1.0
+        pairs = "" if ctl == "locked" else f"{worse} / {better} (p {p:.2g})"
+        lines.append(f"| {ctl} | {w:g} | " + " | ".join(per) + f" | {pairs} |")
+    return "\n".join(lines) + "\n"
 
 
 def _num(x) -> float:
@@ -178,6 +235,9 @@ class ManipulationCommand:
     object_mass: tuple = CM.option(ManipConfig().object_mass, "kg, the carried object's mass range (low high)",
                                    type=float)
     duration: float = CM.option(10.0, "s per trial", low=1.0, high=600.0)
+    push_impulses: tuple = CM.option((), "N s: also push each carry trial sideways at these impulses (none: no pushes)",
+                                     type=float, low=0.0, high=300.0)
+    push_seeds: int = CM.option(10, "seeds per push level (0..N-1)", low=1, high=1000)
     out: str = CM.option(str(P.RUNS_DIR / "manipulation"), "output folder", path=True, always=True)
 
     def validated(self) -> "ManipulationCommand":
@@ -212,14 +272,18 @@ def run_command(cmd: ManipulationCommand) -> dict:
         rows = run_study(cmd.policies, cmd.tasks, study_settings(cmd.controllers, cmd.com_weights),
                          range(cmd.seeds), cmd.base())
         summary = summarize(rows)
+        push_rows = run_push_rows(cmd.policies, study_settings(cmd.controllers, cmd.com_weights), range(cmd.push_seeds),
+                                  cmd.push_impulses, cmd.base()) if cmd.push_impulses else []
         meta = {"command": cmd.command(), "git": git_revision(), "wall_time_s": round(time.time() - t0, 1),
                 "policy_sha256": {P.repo_relative(p): PF.policy_digest(p) for p in cmd.policies}}
-        W.write_json(out / "trials.json", strict_json({"meta": meta, "rows": rows, "summary": summary}))
-        W.write_text(out / "summary.md", f"<!-- {cmd.command()} -->\n\n" + format_summary(summary))
+        W.write_json(out / "trials.json", strict_json({"meta": meta, "rows": rows, "summary": summary,
+                                                       "push_rows": push_rows}))
+        W.write_text(out / "summary.md", f"<!-- {cmd.command()} -->\n\n" + format_summary(summary)
+                     + "\n" + format_push(push_rows))
         W.save_figure(tradeoff_figure(rows), out / "tradeoff")
-    print(format_summary(summary))
+    print(format_summary(summary) + "\n" + format_push(push_rows))
     print(f"-> {out / 'trials.json'}, {out / 'summary.md'}, {out / 'tradeoff.png'}")
-    return {"rows": rows, "summary": summary}
+    return {"rows": rows, "summary": summary, "push_rows": push_rows}
 
 
 if __name__ == "__main__":

@@ -65,14 +65,15 @@ class PushConfig:
 
 
 def run_push_trial(scenario: str, policy, seed: int, push: PushConfig, cfg: S.ScenarioConfig = S.ScenarioConfig(),
-                   built=None, on_step=None) -> dict:
+                   built=None, on_step=None, arm_hook=None) -> dict:
     """One pushed trial: {survived, fell, fall_step, push_step (-1: the phase never came),
     impulse_applied (N s)}. The pelvis force is set in ``data.xfrc_applied`` for the push's
     control steps (held over their physics substeps) and cleared after. ``on_step(trial, est,
     force)`` (optional) sees each control step with the (3,) N force it ran under (the viewer
-    records a push trial so)."""
+    records a push trial so). ``arm_hook``: the arms' targets (:class:`husls_lib.scenarios.Trial`;
+    None: the cell's own)."""
     push = push.validated()
-    trial = S.Trial(scenario, policy, seed, cfg, built=built)
+    trial = S.Trial(scenario, policy, seed, cfg, built=built, arm_hook=arm_hook)
     pelvis = trial.robot.model.body(C.PELVIS_BODY).id
     n_steps = int(round(cfg.duration / C.CONTROL_DT))
     n_push = int(round(push.duration / C.CONTROL_DT))

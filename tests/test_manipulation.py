@@ -129,3 +129,17 @@ def test_touch_targets_are_beside_the_locked_path_and_the_same_for_every_control
         assert MA.REACH_BOX["z"][0] <= off[2] <= MA.REACH_BOX["z"][1]
     row = MA.trial_row(a, cell.robot, cfg, WALKER, 3)
     assert 0 <= row["touched"] <= 1 and row["touch_cm"] > 0
+
+
+def test_a_push_while_carrying_runs_the_task_controller(policy, monkeypatch):
+    from husls_lib.push import PushConfig
+
+    calls = []
+    real = MA.TaskController.targets
+    monkeypatch.setattr(MA.TaskController, "targets", lambda self, st: calls.append(st.time) or real(self, st))
+    cfg = MA.ManipConfig(task="carry", controller="ik", duration=1.0)
+    out = MA.run_carry_push(policy, 0, cfg, PushConfig(impulse=0.0, earliest=0.2))
+    assert out["survived"] and out["push_step"] >= 10 and len(calls) == 50
+    assert 0.5 <= out["object_mass_kg"] <= 2.9
+    with pytest.raises(ValueError, match="needs task 'carry'"):
+        MA.run_carry_push(policy, 0, MA.ManipConfig(task="touch"), PushConfig())

@@ -42,3 +42,29 @@ def test_the_command_refuses_bad_input_and_repeats_itself():
     assert CM.parse_command(MS.ManipulationCommand, cmd.command()) == cmd
     with pytest.raises(ValueError, match="--seeds 0"):
         CM.check_bounds(MS.ManipulationCommand(seeds=0))
+
+
+@pytest.mark.parametrize("folder", ["manipulation_study", "manipulation_study_bare"])
+def test_the_shipped_study_regenerates_from_its_rows(folder):
+    """The shipped summary and its markdown are what the shipped per-trial rows give."""
+    from husls_lib.paths import DATA_DIR
+    from husls_lib.provenance import strict_json
+
+    root = DATA_DIR / "experiments" / folder
+    shipped = json.loads((root / "trials.json").read_text())
+    again = strict_json(MS.summarize(shipped["rows"]))
+    assert json.dumps(again, sort_keys=True) == json.dumps(shipped["summary"], sort_keys=True)
+    text = (root / "summary.md").read_text()
+    assert MS.format_summary(shipped["summary"]) in text and shipped["meta"]["command"] in text
+    walkers = {r["policy"] for r in shipped["rows"]}
+    assert len(walkers) >= 3 and all((DATA_DIR.parent / w / "run.json").is_file() for w in walkers)
+
+
+def test_the_push_table_counts_survivors_and_pairs_against_locked():
+    rows = [{"policy": p, "seed": s, "controller": c, "com_weight": 0.0, "impulse": i,
+             "survived": bool(c == "ik" or s < 2 or i < 60), "push_step": 150, "object_mass_kg": 1.0}
+            for p in ("a", "b") for c in ("locked", "ik") for i in (40.0, 60.0) for s in range(4)]
+    text = MS.format_push(rows)
+    assert "| locked | 0 | 8/8 [4, 4] | 4/8 [2, 2] |  |" in text
+    assert "| ik | 0 | 8/8 [4, 4] | 8/8 [4, 4] | 0 / 4 (p 0.12) |" in text
+    assert MS.format_push([]) == ""

@@ -7,6 +7,7 @@ writes ``runs/manipulation/{trials.json, summary.md, tradeoff.png}``.
 from __future__ import annotations
 
 import dataclasses
+import json
 import time
 from pathlib import Path
 
@@ -219,6 +220,33 @@ def tradeoff_figure(rows: list[dict]):
     axes[0][0].legend(handles=handles, fontsize=8, title="walker (colour), controller (marker)", title_fontsize=8)
     fig.tight_layout()
     return fig
+
+
+STUDY_FILES = ("trials.json", "summary.md", "tradeoff.png", "tradeoff.pdf")  # what a study folder holds
+
+
+def check_study(folder) -> dict:
+    """A study folder's ``trials.json`` if it is complete and consistent: every file of
+    :data:`STUDY_FILES`, its summary and markdown what its rows give, its command at full size
+    (10 s trials, >= 5 seeds, or >= 10 seeds per push level); else a ``ValueError`` naming the fault."""
+    folder = Path(folder)
+    missing = [f for f in STUDY_FILES if not (folder / f).is_file()]
+    if missing:
+        raise ValueError(f"{folder}: missing {missing}; run `python -m husls_lib.manipulation_study`")
+    rec = json.loads((folder / "trials.json").read_text())
+    try:
+        cmd = CM.parse_command(ManipulationCommand, rec["meta"]["command"])
+        rows, summary, pushes = rec["rows"], rec["summary"], rec.get("push_rows", [])
+    except (KeyError, ValueError, SystemExit) as err:
+        raise ValueError(f"{folder / 'trials.json'} is not a study record ({err})") from None
+    if cmd.duration < 10 or not (cmd.seeds >= 5 or (cmd.push_impulses and cmd.push_seeds >= 10)):
+        raise ValueError(f"{folder}: {cmd.seeds} seeds of {cmd.duration:g} s is a quick look")
+    if strict_json(summarize(rows)) != summary:
+        raise ValueError(f"{folder / 'trials.json'}: its summary does not recompute from its rows")
+    if (format_summary(summary) not in (folder / "summary.md").read_text()
+            or format_push(pushes) not in (folder / "summary.md").read_text()):
+        raise ValueError(f"{folder / 'summary.md'} is not the summary of {folder / 'trials.json'}")
+    return rec
 
 
 @dataclasses.dataclass(frozen=True)

@@ -33,6 +33,7 @@ from husls_lib import bundle as BU
 from husls_lib import commands as CM
 from husls_lib import evaluate as EV
 from husls_lib import export as EX
+from husls_lib import manipulation_study as MS
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
 from husls_lib import reproduce as R
@@ -363,18 +364,23 @@ def ship_reference(folder) -> list[Path]:
 
 @_published
 def ship_experiment(folder, name: str) -> Path:
-    """A folder of scenario results (``*.npz``, each self-consistent) with its JSON files ->
+    """A folder of scenario results (``*.npz``, each self-consistent) with its JSON files, or a
+    loco-manipulation study (:func:`husls_lib.manipulation_study.check_study`) ->
     ``data/experiments/<name>`` (swapped in whole; an existing ``evaluation.json`` there is kept
     only if the source has none)."""
     folder = _source(folder, "results folder")
     if not name or "/" in name or name.startswith("."):
         raise ValueError(f"name {name!r} must be a plain folder name")
     npz = sorted(folder.glob("*.npz"))
-    if not npz:
-        raise ValueError(f"{folder} holds no scenario results (*.npz)")
+    study = (folder / "trials.json").is_file()
+    if not npz and not study:
+        raise ValueError(f"{folder} holds no scenario results (*.npz) and no loco-manipulation study (trials.json)")
     for f in npz:
         S.load_results(f, cell=f.stem)
+    if study:
+        MS.check_study(folder)
     files = {f.name: f for f in [*npz, *sorted(folder.glob("*.json"))]}
+    files.update({f: folder / f for f in (MS.STUDY_FILES if study else ())})
     dest = P.DATA_DIR / "experiments" / name
     for keep in ("evaluation.json", "README.md"):
         if keep not in files and (dest / keep).is_file():
@@ -548,7 +554,8 @@ def main(argv=None) -> None:
     p = sub.add_parser("figure", help=f"one of {list(SHIPPED_FIGURES)} -> figures/")
     p.add_argument("stem", type=Path, help="path without suffix (.png + .pdf)")
     p.add_argument("name", choices=SHIPPED_FIGURES, help="the shipped figure it replaces")
-    p = sub.add_parser("experiment", help="a folder of scenario results -> data/experiments/NAME")
+    p = sub.add_parser("experiment", help="a folder of scenario results or a manipulation study -> "
+                       "data/experiments/NAME")
     p.add_argument("folder", type=Path, help="the folder of scenario results")
     p.add_argument("name", help="the experiment's folder name")
     p = sub.add_parser("push", help="push tables (push --controllers) -> data/experiments/NAME")

@@ -44,20 +44,35 @@ def test_the_command_refuses_bad_input_and_repeats_itself():
         CM.check_bounds(MS.ManipulationCommand(seeds=0))
 
 
-@pytest.mark.parametrize("folder", ["manipulation_study", "manipulation_study_bare"])
+@pytest.mark.parametrize("folder", ["manipulation_study", "manipulation_study_bare", "manipulation_push_bare"])
 def test_the_shipped_study_regenerates_from_its_rows(folder):
-    """The shipped summary and its markdown are what the shipped per-trial rows give."""
+    """The shipped summary and its markdown are what the shipped per-trial rows give (check_study)."""
     from husls_lib.paths import DATA_DIR
-    from husls_lib.provenance import strict_json
 
-    root = DATA_DIR / "experiments" / folder
-    shipped = json.loads((root / "trials.json").read_text())
-    again = strict_json(MS.summarize(shipped["rows"]))
-    assert json.dumps(again, sort_keys=True) == json.dumps(shipped["summary"], sort_keys=True)
-    text = (root / "summary.md").read_text()
-    assert MS.format_summary(shipped["summary"]) in text and shipped["meta"]["command"] in text
+    shipped = MS.check_study(DATA_DIR / "experiments" / folder)
     walkers = {r["policy"] for r in shipped["rows"]}
-    assert len(walkers) >= 3 and all((DATA_DIR.parent / w / "run.json").is_file() for w in walkers)
+    assert len(walkers) >= (3 if folder != "manipulation_push_bare" else 2)
+    assert all((DATA_DIR.parent / w / "run.json").is_file() for w in walkers)
+
+
+def test_a_quick_look_or_an_edited_study_is_refused(tmp_path):
+    import shutil
+
+    from husls_lib import ship as SH
+    from husls_lib.paths import DATA_DIR
+
+    src = DATA_DIR / "experiments" / "manipulation_study_bare"
+    for f in MS.STUDY_FILES:
+        shutil.copy(src / f, tmp_path / f)
+    rec = json.loads((tmp_path / "trials.json").read_text())
+    rec["rows"][0]["object_err_cm"] += 1.0
+    (tmp_path / "trials.json").write_text(json.dumps(rec))
+    with pytest.raises(ValueError, match="does not recompute from its rows"):
+        SH.ship_experiment(tmp_path, "x")
+    rec["meta"]["command"] += " --duration 3"
+    (tmp_path / "trials.json").write_text(json.dumps(rec))
+    with pytest.raises(ValueError, match="quick look"):
+        MS.check_study(tmp_path)
 
 
 def test_the_push_table_counts_survivors_and_pairs_against_locked():

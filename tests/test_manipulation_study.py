@@ -83,3 +83,26 @@ def test_the_push_table_counts_survivors_and_pairs_against_locked():
     assert "| locked | 0 | 8/8 [4, 4] | 4/8 [2, 2] |  |" in text
     assert "| ik | 0 | 8/8 [4, 4] | 8/8 [4, 4] | 0 / 4 (p 0.12) |" in text
     assert MS.format_push([]) == ""
+
+
+def test_docs_quote_the_shipped_studies():
+    """docs/results.md's loco-manipulation tables are the shipped summaries' lines, and the counts its
+    reading quotes are the shipped rows'."""
+    from husls_lib.paths import DATA_DIR, ROOT
+
+    docs = (ROOT / "docs" / "results.md").read_text()
+    section = docs.split("## Loco-manipulation")[1].split("\n## ")[0]
+    shipped = {f: (DATA_DIR / "experiments" / f / "summary.md").read_text().splitlines()
+               for f in ("manipulation_study", "manipulation_study_bare", "manipulation_push_bare")}
+    table = [ln for ln in section.splitlines() if ln.startswith("| ")]
+    assert len(table) >= 20
+    for ln in table:
+        assert any(ln in lines for lines in shipped.values()), f"not in a shipped summary: {ln}"
+    rows = MS.check_study(DATA_DIR / "experiments" / "manipulation_study")["rows"]
+    touch = [r for r in rows if r["task"] == "touch"]
+    assert round(sum(3 * r["touched"] for r in touch)) == 1 and 3 * len(touch) == 360
+    assert "1 of 360 targets" in " ".join(section.split())
+    bare = MS.check_study(DATA_DIR / "experiments" / "manipulation_study_bare")["rows"]
+    fell = lambda rs, c, w: sum(r["fell"] for r in rs if (r["task"], r["controller"], r["com_weight"]) == ("carry", c, w))  # noqa: E731
+    assert (fell(bare, "ik_com", 10.0), fell(rows, "ik_com", 10.0), fell(rows, "ik_com", 100.0)) == (9, 1, 2)
+    assert "9 of 20 trials at the bare mass" in " ".join(section.split())

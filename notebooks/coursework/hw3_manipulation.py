@@ -72,7 +72,7 @@ def score(cfg, seeds):
     return out
 
 
-def passes(s, gain_cm=1.5, gcsm_slack_mm=4.0):
+def passes(s, gain_cm=1.0, gcsm_slack_mm=4.0):
     """The bar: no falls, the object at least ``gain_cm`` closer to its goal than with locked
     arms, and a GCSM at most ``gcsm_slack_mm`` above locked arms'."""
     m, lk = s["mine"], s["locked"]

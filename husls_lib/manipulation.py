@@ -45,6 +45,7 @@ from husls_lib import balance as B
 from husls_lib import balancers as BL
 from husls_lib import constants as C
 from husls_lib import metrics as M
+from husls_lib import quat as Q
 from husls_lib import scenarios as S
 from husls_lib.push import run_push_trial
 
@@ -59,10 +60,9 @@ TRACK_TAU = 1.0            # s, the carry path's tracker time constant (velocity
 
 
 # ----------------------------------------------------------------------------- plans --
-def yaw_of(quat) -> float:
-    """rad: the heading of a (w, x, y, z) quaternion."""
-    w, x, y, z = quat
-    return float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+def heading(qpos) -> float:
+    """rad: the pelvis's heading (yaw) in a state ``qpos`` (nq,)."""
+    return float(Q.to_euler_xyz(np.asarray(qpos[3:7]))[2])
 
 
 def rot_z(psi: float) -> np.ndarray:
@@ -85,7 +85,7 @@ class TouchPlan:
     points: np.ndarray
     times: np.ndarray
     arms: tuple
-    torso: int = -1          # the torso site's id
+    torso: int               # the torso site's id
 
     def reset(self, data) -> None:
         pass
@@ -97,7 +97,7 @@ class TouchPlan:
         out = []
         for p, tk, arm in zip(self.points, self.times, self.arms):
             if tk + lo <= t <= tk + hi:
-                torso, R = data.site_xpos[self.torso], rot_z(yaw_of(data.qpos[3:7]))
+                torso, R = data.site_xpos[self.torso], rot_z(heading(data.qpos))
                 off = R.T @ (p - torso)
                 side = 1 if arm == "left" else -1
                 box = np.array([REACH_BOX["x"], sorted((side * REACH_BOX["y"][0], side * REACH_BOX["y"][1])),
@@ -122,7 +122,7 @@ def draw_touch_plan(rng: np.random.Generator, locked: dict, duration: float, mod
         mujoco.mj_kinematics(model, data)
         off = np.array([rng.uniform(*REACH_BOX["x"]), (1 if arm == "left" else -1) * rng.uniform(*REACH_BOX["y"]),
                         rng.uniform(*REACH_BOX["z"])])
-        points.append(data.site_xpos[torso] + rot_z(yaw_of(locked["qpos"][i][3:7])) @ off)
+        points.append(data.site_xpos[torso] + rot_z(heading(locked["qpos"][i])) @ off)
     return TouchPlan(np.array(points), times, arms, torso)
 
 
@@ -132,12 +132,12 @@ class CarryPlan:
     tracker (v_s' = (v - v_s) / tau, p_s' = v_s + (p - p_s) / tau, psi_s' = (psi - psi_s) / tau),
     plus the grasp's heading-frame offset, at the grasp's orientation (turned with psi_s)."""
 
-    body: int = -1
+    body: int                # the object's body id
     state: tuple = ()
     log: list = dataclasses.field(default_factory=list)  # (T, 3) target positions, one per control step
 
     def reset(self, data) -> None:
-        psi = yaw_of(data.qpos[3:7])
+        psi = heading(data.qpos)
         p, obj = data.qpos[:3].copy(), data.xpos[self.body].copy()
         self.offset = rot_z(-psi) @ (obj - p)
         self.rot0, self.psi0 = data.xmat[self.body].reshape(3, 3).copy(), psi
@@ -148,7 +148,7 @@ class CarryPlan:
         dt, tau = C.CONTROL_DT, TRACK_TAU
         v_s = v_s + dt / tau * (data.qvel[:3] - v_s)
         p_s = p_s + dt * (v_s + (data.qpos[:3] - p_s) / tau)
-        psi_s = psi_s + dt / tau * np.angle(np.exp(1j * (yaw_of(data.qpos[3:7]) - psi_s)))
+        psi_s = psi_s + dt / tau * np.angle(np.exp(1j * (heading(data.qpos) - psi_s)))
         self.state = (p_s, v_s, psi_s)
         pos = p_s + rot_z(psi_s) @ self.offset
         self.log.append(pos)
@@ -345,7 +345,8 @@ def run_task_trial(policy, seed: int, cfg: ManipConfig = ManipConfig(), locked: 
     cell = task_cell(seed, cfg, mass)
     scfg = cfg.scenario_config(seed, task_mass(cfg, mass))
     if cfg.task == "touch" and locked is None:  # the path the targets are placed beside
-        locked = _run(policy, seed, scfg, cell, TaskController(cell.robot, TouchPlan(np.zeros((0, 3)), [], ()), False))
+        still = TouchPlan(np.zeros((0, 3)), np.zeros(0), (), cell.robot.model.site("site_torso").id)  # no targets
+        locked = _run(policy, seed, scfg, cell, TaskController(cell.robot, still, ik=False))
     plan = task.plan(rng, locked, cfg.duration, cell.robot.model)
     controller = TaskController(cell.robot, plan, ctl.ik, cfg.com_weight, ctl.thesis)
     rec = _run(policy, seed, scfg, cell, controller)

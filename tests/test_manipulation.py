@@ -122,7 +122,7 @@ def test_touch_targets_are_beside_the_locked_path_and_the_same_for_every_control
     for p, tk, arm in zip(np.array(a["task"]["points"]), a["task"]["times"], a["task"]["arms"]):
         d.qpos[:] = locked["qpos"][int(round(tk / C.CONTROL_DT))]
         mujoco.mj_kinematics(m, d)
-        off = MA.rot_z(-MA.yaw_of(d.qpos[3:7])) @ (p - d.site_xpos[m.site("site_torso").id])
+        off = MA.rot_z(-MA.heading(d.qpos)) @ (p - d.site_xpos[m.site("site_torso").id])
         side = 1 if arm == "left" else -1
         assert MA.REACH_BOX["x"][0] <= off[0] <= MA.REACH_BOX["x"][1]
         assert MA.REACH_BOX["y"][0] <= side * off[1] <= MA.REACH_BOX["y"][1]

@@ -1,8 +1,8 @@
 """The loco-manipulation study: every walker x task x arm controller (and CoM weight) x seed of
 :mod:`husls_lib.manipulation`, summarised with the walker as the unit, and the trade-off figure.
 
-CLI: ``python -m husls_lib.manipulation_study --policies data/experiments/envelope_seed0 --seeds 4``
-writes ``runs/manipulation/{trials.json, summary.md, tradeoff.png}``.
+CLI: ``python -m husls_lib.manipulation_study`` (the shipped study: :data:`WALKERS`, 5 seeds) writes
+``runs/manipulation/{trials.json, summary.md, tradeoff.png}``.
 """
 from __future__ import annotations
 
@@ -222,6 +222,8 @@ def tradeoff_figure(rows: list[dict]):
     return fig
 
 
+# the shipped study's walkers (under data/): the three curriculum seeds and the envelope fine-tune
+WALKERS = ("policies/curriculum", "policies/curriculum_s1", "experiments/curriculum_s2", "experiments/envelope_seed0")
 STUDY_FILES = ("trials.json", "summary.md", "tradeoff.png", "tradeoff.pdf")  # what a study folder holds
 
 
@@ -252,12 +254,13 @@ def check_study(folder) -> dict:
 @dataclasses.dataclass(frozen=True)
 class ManipulationCommand:
     """Everything ``python -m husls_lib.manipulation_study`` takes (the CLI and the repeat line derive from it)."""
-    policies: tuple = CM.option((str(P.DATA_DIR / "experiments" / "envelope_seed0"),), "laden walker policy folders (the unit)", path=True)
+    policies: tuple = CM.option(tuple(str(P.DATA_DIR / f) for f in WALKERS), "laden walker policy folders (the unit)",
+                                path=True)
     tasks: tuple = CM.option(tuple(TASKS), "tasks", choices=list(TASKS))
     controllers: tuple = CM.option(tuple(CONTROLLERS), "arm controllers", choices=list(CONTROLLERS))
     com_weights: tuple = CM.option((1.0, 10.0, 100.0), "ik_com's CoM task weights (the trade-off sweep)", type=float,
                                    low=0.0, high=1e4)
-    seeds: int = CM.option(4, "trials per cell (seeds 0..N-1)", low=1, high=1000)
+    seeds: int = CM.option(5, "trials per cell (seeds 0..N-1)", low=1, high=1000)
     sl_mass: float = CM.option(ManipConfig().sl_mass, "kg of SL mass before the object (the study's 25: 2.9 kg in "
                                "each gripper)")
     object_mass: tuple = CM.option(ManipConfig().object_mass, "kg, the carried object's mass range (low high)",

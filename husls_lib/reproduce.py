@@ -27,6 +27,7 @@ import numpy as np
 
 from husls_lib import commands as CM
 from husls_lib import figures as F
+from husls_lib import manipulation_study as MS
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
 from husls_lib import push as PU
@@ -424,6 +425,9 @@ class ReproduceCommand:
                                    "the thesis law, each against the balancer off (none: skip)", nargs="*")
     no_replays: bool = CM.option(False, "skip the offline HTML replays (<out>/replays/<cell>.html of each cell's "
                                  "seed-0 trial, husls_lib.replay)")
+    manipulation: bool = CM.option(False, "also the loco-manipulation study (python -m husls_lib.manipulation_study "
+                                   "at its defaults, ~32 min on 2 cores) into <out>/manipulation (publish with "
+                                   "`ship experiment`)")
 
     def config(self) -> ReproduceConfig:
         return ReproduceConfig(seeds=self.seeds, duration=self.duration, masses=tuple(self.masses),
@@ -460,6 +464,8 @@ def run_command(cmd: ReproduceCommand) -> dict:
     out = reproduce(cmd.config(), cmd.out, cmd.figures, reuse=cmd.reuse, scenarios=cmd.scenarios)
     print(RE.format_markdown(out["tables"]))
     print("figures:", ", ".join(str(p) for p in out["figures"]))
+    if cmd.manipulation:
+        out["manipulation"] = MS.run_command(MS.ManipulationCommand(out=str(Path(cmd.out) / "manipulation")))
     return out
 
 

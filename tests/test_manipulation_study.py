@@ -1,4 +1,5 @@
 """The loco-manipulation study (husls_lib.manipulation_study): the walker as the unit, the command."""
+import dataclasses
 import json
 
 import numpy as np
@@ -106,3 +107,21 @@ def test_docs_quote_the_shipped_studies():
     fell = lambda rs, c, w: sum(r["fell"] for r in rs if (r["task"], r["controller"], r["com_weight"]) == ("carry", c, w))  # noqa: E731
     assert (fell(bare, "ik_com", 10.0), fell(rows, "ik_com", 10.0), fell(rows, "ik_com", 100.0)) == (9, 1, 2)
     assert "9 of 20 trials at the bare mass" in " ".join(section.split())
+
+
+def test_the_default_command_is_the_shipped_study_and_reproduce_runs_it(monkeypatch, tmp_path):
+    from husls_lib import paths as P
+    from husls_lib import reproduce as R
+
+    shipped = MS.check_study(P.DATA_DIR / "experiments" / "manipulation_study")
+    cmd = CM.parse_command(MS.ManipulationCommand, shipped["meta"]["command"])
+    default = MS.ManipulationCommand()
+    assert [P.repo_relative(x) for x in cmd.policies] == [P.repo_relative(x) for x in default.policies]
+    assert dataclasses.replace(cmd, out=default.out, policies=default.policies) == default
+    ran = []
+    monkeypatch.setattr(R, "reproduce", lambda *a, **k: {"tables": {}, "figures": []})
+    monkeypatch.setattr(R.RE, "format_markdown", lambda tables: "")
+    monkeypatch.setattr(MS, "run_command", lambda c: ran.append(c) or {})
+    R.run_command(R.ReproduceCommand(out=str(tmp_path / "results"), figures=str(tmp_path / "figures"), manipulation=True))
+    assert [c.out for c in ran] == [str(tmp_path / "results" / "manipulation")]
+    assert ran[0].policies == MS.ManipulationCommand().policies

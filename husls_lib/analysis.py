@@ -351,3 +351,40 @@ def policies_needed(sd: float, effect: float, alpha: float = 0.05, power: float 
         mid = (lo + hi) // 2
         lo, hi = (mid + 1, hi) if not reach(mid) else (lo, mid)
     return int(hi)
+
+
+# ------------------------------------------------------------ thresholds and equivalence --
+def median_ci(x, level: float = 0.95) -> tuple[float, float, float]:
+    """(median, CI low, CI high) of ``x`` (n,; +-inf allowed: censored values) with the exact
+    distribution-free CI of the median from order statistics: [x_(c), x_(n+1-c)], c the largest
+    rank with P(Binomial(n, 1/2) < c) <= (1 - level) / 2. ``ValueError`` when n is too small for
+    that level (6 values for 95 %)."""
+    x = np.sort(np.asarray(x, float).ravel())
+    x = x[~np.isnan(x)]
+    n = len(x)
+    c = int(stats.binom.ppf((1 - level) / 2, n, 0.5))  # P(B <= c - 1) <= alpha / 2 < P(B <= c)
+    if stats.binom.cdf(c, n, 0.5) <= (1 - level) / 2:
+        c += 1
+    if c < 1:
+        raise ValueError(f"{n} values cannot give a {level:.0%} CI of the median")
+    return float(np.median(x)), float(x[c - 1]), float(x[n - c])
+
+
+def equivalence_paired(d, margin: float, alpha: float = 0.05) -> dict:
+    """Two one-sided tests (TOST) of "the paired differences ``d`` (n,) lie within +-``margin``":
+    p_tost = max of the one-sided signed-rank p of median(d) > -margin and of median(d) < +margin;
+    equivalent when p_tost < alpha, i.e. the Hodges-Lehmann (1 - 2 alpha) CI lies inside the margin.
+    Also the two-sided (1 - alpha) HL CI and signed-rank p of "no difference". Returns {effect,
+    low, high (1 - alpha CI), tost_low, tost_high (1 - 2 alpha CI), p, p_tost, equivalent, margin, n}."""
+    d = np.asarray(d, float)
+    d = d[np.isfinite(d)]
+    if not (np.isfinite(margin) and margin > 0):
+        raise ValueError(f"margin {margin!r} must be a finite number > 0")
+    est, lo, hi, n = hodges_lehmann_paired(d, np.zeros_like(d), 1 - alpha)
+    _, tlo, thi, _ = hodges_lehmann_paired(d, np.zeros_like(d), 1 - 2 * alpha)
+    p_up = stats.wilcoxon(d + margin, alternative="greater").pvalue if np.any(d + margin) else 0.0
+    p_down = stats.wilcoxon(d - margin, alternative="less").pvalue if np.any(d - margin) else 0.0
+    p = stats.wilcoxon(d).pvalue if np.any(d) else 1.0
+    p_tost = float(max(p_up, p_down))
+    return {"effect": est, "low": lo, "high": hi, "tost_low": tlo, "tost_high": thi, "p": float(p),
+            "p_tost": p_tost, "equivalent": bool(p_tost < alpha), "margin": float(margin), "n": n}

@@ -38,7 +38,7 @@ MAX_GAIN = 5.0  # the largest balancer gain g a config takes: 10x the sweep's la
 class BalanceConfig:
     """Balancer settings. Units: m, rad, N m/rad, N m s/rad, fraction of body weight."""
     gain: float = 0.02                # g: requested CoM shift per unit CoM-CoS error (dimensionless);
-                                      # the thesis law's best gain in data/results/gain_sweep.json
+                                      # the thesis law's best gain in data/study/gain_sweep.json
                                       # (`scenarios --sweep`: median GCSM 0.0157 vs 0.0180 m off,
                                       # paired Wilcoxon p = 0.020, 10 tuning seeds, no fall)
     contact_threshold: float = 0.05   # fraction of body weight above which a foot is in contact

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from husls_lib import analysis as A
 from husls_lib import balance as B
 from husls_lib import balancers as BL
 from husls_lib import commands as CM
@@ -251,6 +252,114 @@ def max_recoverable_impulse(impulses, survived, n_boot: int = 1000, level: float
             "separated": False}
 
 
+# ------------------------------------------------------------- per-seed thresholds --
+EQUIVALENCE_MARGIN = 5.0  # N s: "no controller moves the threshold by more than this" (TOST, push_thresholds)
+
+
+@dataclasses.dataclass(frozen=True)
+class ThresholdSearch:
+    """A per-seed search for the impulse at which a trial stops surviving. Units: N s."""
+    low: float = 20.0         # N s, the first bracket's lower end (a fall here: 0 N s is tried too)
+    high: float = 160.0       # N s, the first bracket's upper end (a survivor here is censored: above)
+    tolerance: float = 1.0    # N s, bisection stops once the bracket is this narrow
+
+    def validated(self) -> "ThresholdSearch":
+        if not (np.isfinite(self.low) and np.isfinite(self.high) and 0 < self.low < self.high <= 1000):
+            raise ValueError(f"search bracket [{self.low!r}, {self.high!r}] N s must satisfy 0 < low < high <= 1000")
+        if not (np.isfinite(self.tolerance) and 0 < self.tolerance < self.high - self.low):
+            raise ValueError(f"tolerance {self.tolerance!r} N s must be in (0, high - low)")
+        return self
+
+
+def seed_threshold(survives, search: ThresholdSearch) -> dict:
+    """The threshold of one seed by bisection, ``survives(impulse N s) -> bool`` one trial each:
+    {low (survived), high (fell), threshold (their middle), censored (None, "above": survived
+    ``search.high``, "below": fell at 0 N s), outcomes [[N s, survived], ...] in the order run}.
+    Assumes survival falls with the impulse between the bracket's ends (each outcome is kept)."""
+    outcomes = []
+
+    def run(impulse):
+        ok = bool(survives(float(impulse)))
+        outcomes.append([float(impulse), ok])
+        return ok
+
+    lo, hi = float(search.low), float(search.high)
+    if run(hi):
+        return {"low": hi, "high": None, "threshold": None, "censored": "above", "outcomes": outcomes}
+    if not run(lo):
+        lo = 0.0
+        if not run(lo):
+            return {"low": None, "high": 0.0, "threshold": None, "censored": "below", "outcomes": outcomes}
+    while hi - lo > search.tolerance:
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if run(mid) else (lo, mid)
+    return {"low": lo, "high": hi, "threshold": (lo + hi) / 2, "censored": None, "outcomes": outcomes}
+
+
+def threshold_value(entry: dict) -> float:
+    """A seed's threshold for order statistics: its middle, +inf censored above, 0 censored below."""
+    return {"above": np.inf, "below": 0.0}.get(entry["censored"], entry["threshold"])
+
+
+def threshold_rows(per_seed: dict, controllers, margin: float = EQUIVALENCE_MARGIN) -> list[dict]:
+    """Per controller: the 50 % survival impulse (the median of the per-seed thresholds, with its
+    exact order-statistic 95 % CI, censored seeds included at their bound) and, against ``off``,
+    the paired per-seed differences on the seeds whose both brackets closed: Hodges-Lehmann effect
+    with its exact CI, signed-rank p and the TOST equivalence test at +-``margin`` N s.
+    ``per_seed``: {controller: [seed_threshold entries, one per seed]}."""
+    rows = []
+    for name in controllers:
+        t = np.array([threshold_value(e) for e in per_seed[name]])
+        try:
+            med, lo, hi = A.median_ci(t)
+        except ValueError:  # a quick look: too few seeds for the CI
+            med, lo, hi = float(np.median(t)), None, None
+        row = {"controller": name, "i50": med, "ci_low": lo, "ci_high": hi, "trials": len(t),
+               "censored_above": int(np.isinf(t).sum()),
+               "censored_below": sum(e["censored"] == "below" for e in per_seed[name])}
+        if name != OFF and OFF in per_seed:
+            closed = [(a["threshold"], b["threshold"]) for a, b in zip(per_seed[name], per_seed[OFF])
+                      if a["censored"] is None and b["censored"] is None]
+            d = np.array([a - b for a, b in closed])
+            try:
+                eq = A.equivalence_paired(d, margin)
+            except ValueError as err:  # fewer closed pairs than the exact CIs need
+                row.update(diff_n=len(d), verdict=f"too few seeds ({err})")
+                rows.append(row)
+                continue
+            row.update({f"diff_{k}": v for k, v in eq.items()})
+            row["verdict"] = ("equivalent to off" if eq["equivalent"] else
+                              "differs from off" if eq["p"] < 0.05 else "inconclusive")
+        rows.append(row)
+    return rows
+
+
+def threshold_table(policy, controllers, direction: str, push: PushConfig, search: ThresholdSearch,
+                    cfg: S.ScenarioConfig, progress: bool = True) -> dict:
+    """For every controller x seed of ``cfg``: :func:`seed_threshold` of ``push`` in ``direction``
+    on the neutral cell (``off``) or its balanced twin. Returns {per_seed: {controller: [...]},
+    rows: :func:`threshold_rows`}."""
+    per_seed, bar = {}, None
+    if progress:
+        from tqdm.auto import tqdm
+        bar = tqdm(total=len(controllers) * len(cfg.seeds), desc=f"thresholds {direction}", unit="seed")
+    for name in controllers:
+        cell, extra = controller_cell(name)
+        c = dataclasses.replace(cfg, **extra)
+        built = S.setup(cell, c)
+        per_seed[name] = []
+        for seed in cfg.seeds:
+            def survives(impulse, seed=seed):
+                p = dataclasses.replace(push, direction=direction, impulse=impulse)
+                return run_push_trial(cell, policy, seed, p, c, built=built)["survived"]
+            per_seed[name].append(dict(seed_threshold(survives, search), seed=int(seed)))
+            if bar is not None:
+                bar.update()
+    if bar is not None:
+        bar.close()
+    return {"per_seed": per_seed, "rows": threshold_rows(per_seed, controllers)}
+
+
 @dataclasses.dataclass(frozen=True)
 class PushCommand:
     """Everything ``python -m husls_lib.push`` takes (the CLI and its repeat line derive from it)."""
@@ -270,6 +379,14 @@ class PushCommand:
     directions: tuple | None = CM.option(None, "with --controllers: the push directions (default: --direction)",
                                          choices=list(DIRECTIONS))
     hardware_limits: bool = CM.option(False, "clip every actuator torque to its limit (Gen3 32 / 13 N m, H1's motors)")
+    thresholds: bool = CM.option(False, "with --controllers: each seed's threshold impulse by bisection (push.ThresholdSearch) "
+                                 "instead of the --impulses grid, into push_thresholds.json")
+    search_low: float = CM.option(ThresholdSearch.low, "N s: --thresholds' first bracket, lower end")
+    search_high: float = CM.option(ThresholdSearch.high, "N s: --thresholds' first bracket, upper end")
+    tolerance: float = CM.option(ThresholdSearch.tolerance, "N s: --thresholds' bisection stops at this bracket width")
+    trial_scheme: str = CM.option("distinct", "how a seed makes its start state (scenarios.TRIAL_SCHEMES): distinct, "
+                                  "every trial new; draw, the tables made before 2026-12-23",
+                                  choices=list(S.TRIAL_SCHEMES), always=True)
     figure: tuple | None = CM.option(None, "draw the push_recovery figure of these push_table.json files into "
                                      "--out (runs no trial; publish with `python -m husls_lib.ship figure "
                                      "OUT/push_recovery push_recovery`)", path=True)
@@ -279,7 +396,10 @@ class PushCommand:
 
     def scenario_config(self) -> S.ScenarioConfig:
         return S.ScenarioConfig(duration=self.trial_seconds, seeds=tuple(range(self.seeds)),
-                                hardware_limits=self.hardware_limits).validated()
+                                hardware_limits=self.hardware_limits, trial_scheme=self.trial_scheme).validated()
+
+    def search(self) -> ThresholdSearch:
+        return ThresholdSearch(self.search_low, self.search_high, self.tolerance).validated()
 
     def policy_dir(self) -> Path:
         return Path(self.policy) if self.policy else P.POLICIES_DIR / S.get_scenario(self.scenario).policy
@@ -302,6 +422,10 @@ class PushCommand:
             controller_cell(c)
         if self.figure and self.controllers:
             raise ValueError("figure draws existing push tables; it runs no --controllers comparison")
+        if self.thresholds:
+            if not self.controllers:
+                raise ValueError("thresholds needs controllers (it compares them, seed by seed)")
+            self.search()
         if self.directions and not self.controllers:
             raise ValueError("directions needs controllers (a single sweep pushes in --direction)")
         return self
@@ -326,6 +450,8 @@ def run_command(cmd: PushCommand) -> dict:
     out = P.check_output(cmd.out)
     t0 = time.time()
     with W.folder_lock(out):
+        if cmd.thresholds:
+            return _write_thresholds(cmd, PF.load_any(pol_dir), pol_dir, push, cfg, out, t0)
         if cmd.controllers:
             return _write_table(cmd, PF.load_any(pol_dir), pol_dir, push, cfg, out, t0)
         res = push_sweep(cmd.scenario, PF.load_any(pol_dir), cmd.impulses, push, cfg)
@@ -359,6 +485,69 @@ def _write_table(cmd: PushCommand, policy, pol_dir, push: PushConfig, cfg: S.Sce
     print(format_push_table(res["rows"]))
     print("->", out / "push_table.json")
     return record
+
+
+THRESHOLDS_FILE = "push_thresholds.json"
+
+
+def _write_thresholds(cmd: PushCommand, policy, pol_dir, push: PushConfig, cfg: S.ScenarioConfig, out: Path,
+                      t0: float) -> dict:
+    """The ``--thresholds`` mode: :func:`threshold_table` per direction -> ``push_thresholds.json``."""
+    record = {"directions": {}, "push": dataclasses.asdict(push), "search": dataclasses.asdict(cmd.search()),
+              "controllers": list(cmd.controllers), "seeds": list(cfg.seeds), "trial_seconds": cfg.duration,
+              "trial_scheme": cfg.trial_scheme, "hardware_limits": cfg.hardware_limits,
+              "equivalence_margin_n_s": EQUIVALENCE_MARGIN, "policy": P.repo_relative(pol_dir),
+              "command": cmd.command(), "git_revision": git_revision()}
+    for direction in cmd.directions or (cmd.direction,):
+        record["directions"][direction] = threshold_table(policy, cmd.controllers, direction, push, cmd.search(), cfg)
+        print(format_threshold_rows(record["directions"][direction]["rows"], direction, cfg.hardware_limits))
+    record["wall_time_s"] = round(time.time() - t0, 1)
+    W.write_json(out / THRESHOLDS_FILE, strict_json(record))
+    print("->", out / THRESHOLDS_FILE)
+    return record
+
+
+def check_thresholds(record: dict) -> None:
+    """``ValueError`` unless a push_thresholds.json record is complete and its rows recompute from
+    its per-seed outcomes (what ``ship experiment`` publishes)."""
+    try:
+        dirs, controllers, seeds = record["directions"], record["controllers"], record["seeds"]
+    except (KeyError, TypeError) as err:
+        raise ValueError(f"not a push thresholds record (missing {err})") from None
+    for d, table in dirs.items():
+        per = table["per_seed"]
+        if set(per) != set(controllers) or any(len(v) != len(seeds) for v in per.values()):
+            raise ValueError(f"push thresholds {d}: per-seed entries for {sorted(per)} x "
+                             f"{sorted({len(v) for v in per.values()})} seeds, the record lists {controllers} x {len(seeds)}")
+        again = strict_json(threshold_rows(per, controllers, record.get("equivalence_margin_n_s", EQUIVALENCE_MARGIN)))
+        if again != table["rows"]:
+            raise ValueError(f"push thresholds {d}: the rows do not recompute from the per-seed outcomes")
+
+
+def format_threshold_rows(rows: list[dict], direction: str, limits: bool) -> str:
+    """The printed threshold table of one direction."""
+    def num(v):
+        return "  inf" if v == float("inf") else "  n/a" if v is None else f"{v:5.1f}"
+
+    lines = [f"push {direction}, hardware limits {'on' if limits else 'off'}",
+             f"{'controller':<10} {'I50 N s [95% CI]':<22} {'censored':>8}  {'vs off N s [95% CI]':<22} "
+             f"{'p':>7} {'p_TOST':>7}  verdict (+-{EQUIVALENCE_MARGIN:g} N s)"]
+    for r in rows:
+        cens = f"{r['censored_below']}/{r['censored_above']}"
+        diff = (f"{num(r['diff_effect'])} [{num(r['diff_low'])}, {num(r['diff_high'])}]  {r['diff_p']:7.3g} "
+                f"{r['diff_p_tost']:7.3g}  {r['verdict']} ({r['diff_n']} seeds)" if "diff_effect" in r
+                else r.get("verdict", ""))
+        lines.append(f"{r['controller']:<10} {num(r['i50'])} [{num(r['ci_low'])}, {num(r['ci_high'])}]   {cens:>8}  {diff}")
+    return "\n".join(lines)
+
+
+def threshold_commands(out, seeds: int = 20, trial_seconds: float = 6.0, policy=None) -> dict:
+    """The ``--thresholds`` :class:`PushCommand` of each :data:`PUSH_PROTOCOL` row (its directions and
+    torque limits; the search replaces its impulse grid), writing into ``out/<name>``."""
+    return {name: PushCommand(policy=None if policy is None else str(policy), seeds=seeds, trial_seconds=trial_seconds,
+                              out=str(Path(out) / name), controllers=PUSH_CONTROLLERS, directions=dirs,
+                              hardware_limits=limits, thresholds=True)
+            for name, (dirs, limits, _) in PUSH_PROTOCOL.items()}
 
 
 # The push study of ``reproduce --push``: name -> (directions, torque limits on, impulse levels N s).

@@ -7,7 +7,7 @@ Runs every cell of :data:`husls_lib.scenarios.SCENARIO_TABLE` (the unladen basel
 2 x 2 factorial pose x balancer) with the shipped policies in ``data/policies/``, writes one
 ``<scenario>.npz`` per cell into ``--out``, every results figure (PNG + PDF) and the results
 table ``results.md`` / ``results.csv`` (with the sha256 of every input file) into ``--figures``.
-Both default to ``runs/``; a complete full-size run is published into ``data/results`` and
+Both default to ``runs/``; a complete full-size run is published into ``data/study`` and
 ``figures/`` with ``python -m husls_lib.ship results runs/results runs/figures``. ``--reuse``
 skips the simulation where a file exists, and refuses one that is not that cell's or whose trial
 settings differ from this run's (naming the file and the field).
@@ -83,6 +83,7 @@ class ReproduceConfig:
     controllers: tuple = ST.STUDY_CONTROLLERS  # arm controllers (balancers.CONTROLLERS) run in the balanced neutral
                                  # cell besides the thesis law, each against the balancer off
     replays: bool = True         # one offline HTML replay per cell (its seed-0 trial) into <out>/replays
+    trial_scheme: str = "distinct"  # how a seed makes its start state (scenarios.TRIAL_SCHEMES): every trial new
 
     def validated(self) -> "ReproduceConfig":
         if int(self.seeds) != self.seeds or not 1 <= self.seeds <= 1000:
@@ -98,6 +99,8 @@ class ReproduceConfig:
                                  "(the thesis law is the table's own neutral_balanced)")
         if int(self.push_seeds) != self.push_seeds or not 1 <= self.push_seeds <= 1000:
             raise ValueError(f"push_seeds {self.push_seeds!r} must be an integer in 1..1000")
+        if self.trial_scheme not in S.TRIAL_SCHEMES:
+            raise ValueError(f"trial_scheme {self.trial_scheme!r}; allowed: {list(S.TRIAL_SCHEMES)}")
         if int(self.workers) != self.workers or not 1 <= self.workers <= 256:
             raise ValueError(f"workers {self.workers!r} must be an integer in 1..256")
 
@@ -225,6 +228,7 @@ def trial_settings(result_meta: dict) -> dict:
     out = {k: result_meta.get(k) for k in ("duration_s", "seeds", "sl_mass_kg", "accurate_contacts", "balancer",
                                            "servo_gains")}
     out["feasible_arms"] = bool(result_meta.get("feasible_arms", False))  # older files: off
+    out["trial_scheme"] = result_meta.get("trial_scheme", "draw")  # files before 2026-12-23: draw
     return dict(out, controller=(result_meta.get("controller") or {}).get("name", "thesis") if out["balancer"] else None)
 
 
@@ -235,7 +239,8 @@ def expected_settings(name: str, scfg) -> dict:
             "accurate_contacts": scfg.accurate_contacts,
             "balancer": dataclasses.asdict(scfg.balance) if sc.balancer else None,
             "servo_gains": scfg.servo_gains if sc.variant == "sl" else None,
-            "controller": scfg.controller.name if sc.balancer else None, "feasible_arms": scfg.feasible_arms}
+            "controller": scfg.controller.name if sc.balancer else None, "feasible_arms": scfg.feasible_arms,
+            "trial_scheme": scfg.trial_scheme}
 
 
 def settings_difference(want: dict, have: dict) -> list[str]:
@@ -318,10 +323,11 @@ def reproduce(cfg: ReproduceConfig = ReproduceConfig(), results_dir=DEFAULT_OUT,
 def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path, policies_dir: Path,
                reuse: bool, progress: bool) -> dict:
     """:func:`reproduce` once both folders are locked."""
-    scfg = S.ScenarioConfig(duration=cfg.duration, seeds=tuple(range(cfg.seeds)))
+    scfg = S.ScenarioConfig(duration=cfg.duration, seeds=tuple(range(cfg.seeds)), trial_scheme=cfg.trial_scheme)
     # the line each result file records (the worker count changes no number, so it is left out)
     command = ReproduceCommand(seeds=cfg.seeds, duration=cfg.duration, masses=tuple(cfg.masses),
-                               out=str(results_dir), workers=ReproduceCommand.workers).command()
+                               out=str(results_dir), workers=ReproduceCommand.workers,
+                               trial_scheme=cfg.trial_scheme).command()
     results, policies, mass_results = {}, {}, {}
     masses = [m for m in cfg.masses if set(ST.MASS_CELLS) <= set(names) and "baseline" in names]
     controllers = list(cfg.controllers) if {"baseline", "neutral"} <= set(names) else []
@@ -408,12 +414,15 @@ class ReproduceCommand:
     reuse: bool = CM.option(False, "reuse <out>/<scenario>.npz where present (refused if its settings differ)")
     out: str = CM.option(str(DEFAULT_OUT), "folder for the .npz results", path=True, always=True)
     figures: str = CM.option(str(DEFAULT_FIGURES), "folder for figures and results.md (publish a full study "
-                             "into data/results and figures/ with `python -m husls_lib.ship results OUT "
+                             "into data/study and figures/ with `python -m husls_lib.ship results OUT "
                              "FIGURES`)", path=True)
     scenarios: tuple | None = CM.option(None, "subset of the scenario cells (None: all)")
     masses: tuple = CM.option(ST.MASS_LEVELS, "kg: SL masses at which the balancer contrast runs too (none: skip)",
                               type=float, nargs="*")
     workers: int = CM.option(os.cpu_count() or 1, "trial processes (the numbers are the same for any count)")
+    trial_scheme: str = CM.option("distinct", "how a seed makes its start state (scenarios.TRIAL_SCHEMES): "
+                                  "distinct, every trial new (the shipped study's); draw, the files made before "
+                                  "2026-12-23", choices=list(S.TRIAL_SCHEMES), always=True)
     push: bool = CM.option(False, "also the push-recovery comparison (push.PUSH_PROTOCOL: off / thesis / momentum "
                            "/ qp x push +y, -y, +y with torque limits; ~25 min on 2 cores) into <out>/push and "
                            "the push_recovery figure")
@@ -432,7 +441,8 @@ class ReproduceCommand:
     def config(self) -> ReproduceConfig:
         return ReproduceConfig(seeds=self.seeds, duration=self.duration, masses=tuple(self.masses),
                                workers=self.workers, push=self.push, push_seeds=self.push_seeds,
-                               controllers=tuple(self.controllers), replays=not self.no_replays).validated()
+                               controllers=tuple(self.controllers), replays=not self.no_replays,
+                               trial_scheme=self.trial_scheme).validated()
 
     def validated(self) -> "ReproduceCommand":
         self.config()

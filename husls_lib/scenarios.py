@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import lzma
 import os
 import time
 import zipfile
@@ -44,6 +45,7 @@ from husls_lib import feasible as FE
 from husls_lib import metrics as M
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
+from husls_lib import recording as R
 from husls_lib import scenario_table as ST
 from husls_lib import writes as W
 from husls_lib.fanout import ray_map
@@ -65,6 +67,16 @@ RUNS_RESULTS_DIR = P.RUNS_DIR / "results"  # default output
 FIELDS = ("time", "com", "cos", "d_xy", "phase", "contact", "grf_z", "base_pos", "base_quat",
           "sl_q", "sl_tau", "tau", "qpos", "valid")
 OPTIONAL_FIELDS = ("qvel", "d_cmd", "sl_target")  # recorded since 2026-12-15; older result files lack them
+# ScenarioConfig.trial_scheme: how a trial's seed makes its start state
+TRIAL_SCHEMES = {
+    "draw": "the start frame drawn from the reference's 40 with replacement, nothing else (seeds 0..29 give 23 "
+            "distinct trials; every result file made before 2026-12-23)",
+    "distinct": "the start frames of each block of 40 seeds a permutation of the 40 (no frame twice), plus a "
+                "seeded uniform perturbation of the leg joints (START_PERTURBATION) so that every seed is a new trial",
+}
+START_PERTURBATION = (0.01, 0.05)  # distinct scheme: rad, rad/s half-widths of the uniform offsets of the walking
+                                   # joints' positions and velocities at the start (the reference's joint speeds are
+                                   # ~1-5 rad/s)
 SERVO_GAINS = ("critical", "model")  # ScenarioConfig.servo_gains: the same in every laden cell
 
 
@@ -84,6 +96,7 @@ class ScenarioConfig:
     feasible_arms: bool = False     # every arm target (hook, balancer, held pose) through the feasibility
                                     # filter (husls_lib.feasible: ramped in from the pose, rate-limited
                                     # to Gen3's joint speeds); off in the shipped study, made before it
+    trial_scheme: str = "draw"      # how a seed makes its start state (TRIAL_SCHEMES); the study runs "distinct"
     servo_gains: str = "critical"   # arm position servos of *every* laden cell, balanced or not:
                                     # "critical" (K_p of the model, K_d critically damped at the
                                     # cell's pose, the thesis's balancer design) or "model" (the
@@ -99,6 +112,8 @@ class ScenarioConfig:
             raise ValueError(f"sl_mass {self.sl_mass!r} kg must be in 0..{C.SL_MASS_MAX}")
         self.balance.validated()
         self.controller.validated()
+        if self.trial_scheme not in TRIAL_SCHEMES:
+            raise ValueError(f"trial_scheme {self.trial_scheme!r}; allowed: {list(TRIAL_SCHEMES)}")
         if self.servo_gains not in SERVO_GAINS:
             raise ValueError(f"servo_gains {self.servo_gains!r}; allowed: {list(SERVO_GAINS)}")
         return self
@@ -143,20 +158,39 @@ def setup(scenario_name: str, cfg: ScenarioConfig) -> Cell:
     return Cell(trial_task(robot), robot, sc.pose, balancer, controller)
 
 
-def start_frame(seed: int, n_frames: int) -> int:
-    """The reference phase (frame) a seed starts at; the same in every scenario."""
-    return int(np.random.default_rng(seed).integers(n_frames))
+_SCHEME_STREAM = 7_2363  # the distinct scheme's random streams: [this, block] (frames), [this, 1, seed] (offsets)
 
 
-def trial_start(robot, task: WalkTask, seed: int, pose: str) -> tuple:
+def start_frame(seed: int, n_frames: int, scheme: str = "draw") -> int:
+    """The reference phase (frame) a seed starts at (:data:`TRIAL_SCHEMES`); the same in every scenario."""
+    if scheme == "draw":
+        return int(np.random.default_rng(seed).integers(n_frames))
+    block, i = divmod(int(seed), n_frames)
+    return int(np.random.default_rng([_SCHEME_STREAM, block]).permutation(n_frames)[i])
+
+
+def start_perturbation(seed: int, n_joints: int) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct scheme's start offsets of ``n_joints`` walking joints: (rad, rad/s), uniform
+    within :data:`START_PERTURBATION`, seeded by ``seed`` alone (the same in every scenario)."""
+    rng = np.random.default_rng([_SCHEME_STREAM, 1, int(seed)])
+    dq, dv = START_PERTURBATION
+    return rng.uniform(-dq, dq, n_joints), rng.uniform(-dv, dv, n_joints)
+
+
+def trial_start(robot, task: WalkTask, seed: int, pose: str, scheme: str = "draw") -> tuple:
     """(MjData, start frame k0) of a trial: :meth:`WalkTask.initial_state` at ``seed``'s
-    reference phase, the SL arms (sl) at ``pose`` and their servos holding it."""
+    reference phase (and, in the distinct scheme, its joint offsets), the SL arms (sl) at
+    ``pose`` and their servos holding it."""
     model, idx = robot.model, robot.idx
     data = mujoco.MjData(model)
-    k0 = start_frame(seed, task.reference.n_frames)
+    k0 = start_frame(seed, task.reference.n_frames, scheme)
     mujoco.mj_resetDataKeyframe(model, data, model.key("stand").id)
     arm_q = arm_pose(pose) if robot.has_sl else None
     data.qpos[:], data.qvel[:] = task.initial_state(k0, arm_q, np)
+    if scheme == "distinct":
+        dq, dv = start_perturbation(seed, len(data.qpos[task.ix["jq"]]))
+        data.qpos[task.ix["jq"]] += dq
+        data.qvel[task.ix["jv"]] += dv
     if robot.has_sl:
         data.ctrl[idx.ctrl_arm] = arm_q
     mujoco.mj_forward(model, data)
@@ -286,7 +320,7 @@ class Trial:
 
     def reset(self) -> None:
         """Back to the seed's start state."""
-        self.data, self.k0 = trial_start(self.robot, self.task, self.seed, self.pose)
+        self.data, self.k0 = trial_start(self.robot, self.task, self.seed, self.pose, self.cfg.trial_scheme)
         self.i, self.done, self.fall_step = 0, False, -1
         self.last_action, self.d_cmd, self.prev_com = np.zeros(self.task.action_size), np.zeros(2), None
         self._action = self.last_action  # the action apply() set, committed by finish()
@@ -418,7 +452,9 @@ def run_scenario(scenario: str, policy, cfg: ScenarioConfig = ScenarioConfig(),
     sc = get_scenario(scenario)
     out["meta"] = {"scenario": scenario, "pose": pose, "thesis_name": sc.thesis, "duration_s": cfg.duration,
                    "sl_mass_kg": cfg.mass_of(sc), "accurate_contacts": cfg.accurate_contacts,
-                   "control_dt_s": C.CONTROL_DT, "seeds": list(cfg.seeds),
+                   "control_dt_s": C.CONTROL_DT, "seeds": list(cfg.seeds), "trial_scheme": cfg.trial_scheme,
+                   "qpos_arm": np.asarray(robot.idx.qpos_arm).tolist(),
+                   "ctrl_arm": np.asarray(robot.idx.ctrl_arm).tolist(),
                    "balancer": None if balancer is None else {
                        **dataclasses.asdict(cfg.balance), "kp": balancer.kp.tolist(), "kd": balancer.kd.tolist()},
                    **({"controller": dataclasses.asdict(cfg.controller)} if balancer is not None
@@ -563,11 +599,14 @@ def write_gain_sweep(policy, variants, gains, cfg: ScenarioConfig, path, policy_
 
 
 def save_results(result: dict, path, **meta) -> Path:
-    """Write a scenario result as ``.npz`` (plain arrays; metadata as a JSON string naming its
-    cell and settings), atomically."""
-    arrays = {k: v for k, v in result.items() if k != "meta"}
-    info = dict(result["meta"], **meta)
-    return W.savez(path, meta=np.asarray(json.dumps(info)), **arrays)
+    """Write a scenario result as ``.npz`` (plain arrays, :mod:`husls_lib.recording`'s format 2;
+    metadata as a JSON string naming its cell and settings), atomically."""
+    path = Path(path)
+    if path.suffix != ".npz":
+        raise ValueError(f"{path}: a results file must end in .npz")
+    info = dict(result["meta"], **meta, format=R.FORMAT)
+    R.write(path, result, json.dumps(info), W.atomic_path)
+    return path
 
 
 def load_results(path, cell: str | None = None) -> dict:
@@ -580,15 +619,18 @@ def load_results(path, cell: str | None = None) -> dict:
     try:
         with np.load(path, allow_pickle=False) as z:
             out = {k: z[k] for k in z.files}
-    except (OSError, EOFError, zipfile.BadZipFile, zlib.error, ValueError) as err:  # not an npz of ours, or corrupt
+    except (OSError, EOFError, zipfile.BadZipFile, zlib.error, lzma.LZMAError, ValueError) as err:  # corrupt
         raise ValueError(f"results file {path} is unreadable ({type(err).__name__}: {err})") from None
-    missing = ({"meta", *FIELDS}) - set(out)
-    if missing:
-        raise ValueError(f"{path} lacks fields {sorted(missing)}")
+    if "meta" not in out:
+        raise ValueError(f"{path} lacks fields ['meta']")
     try:
-        out["meta"] = json.loads(str(out["meta"]))
+        meta = json.loads(str(out.pop("meta")))
     except json.JSONDecodeError as err:
         raise ValueError(f"results file {path}: meta is not JSON ({err})") from None
+    out = dict(R.from_stored(out, meta), meta=meta)
+    missing = set(FIELDS) - set(out)
+    if missing:
+        raise ValueError(f"{path} lacks fields {sorted(missing)}")
     check_results(out, path, cell)
     return out
 
@@ -635,6 +677,9 @@ class ScenariosCommand:
     controller: str = CM.option("thesis", "arm controller of the balanced cells (husls_lib.balancers)",
                                 choices=list(BL.CONTROLLERS))
     hardware_limits: bool = CM.option(False, "clip every actuator torque to its limit (Gen3 32 / 13 N m, H1's motors)")
+    trial_scheme: str = CM.option("distinct", "how a seed makes its start state: distinct (every trial new, the "
+                                  "study's) or draw (the files made before 2026-12-23)", choices=list(TRIAL_SCHEMES),
+                                  always=True)
     workers: int = CM.option(os.cpu_count() or 1, "trial processes (the numbers are the same for any count)")
     ray: bool = CM.option(False, "run the trials as Ray tasks (a local Ray on --workers CPUs, or --ray-address)")
     ray_address: str | None = CM.option(None, "a running Ray cluster (\"auto\" on one of its nodes, or HOST:6379)")
@@ -644,7 +689,7 @@ class ScenariosCommand:
         return ScenarioConfig(duration=self.duration, seeds=tuple(range(first, first + self.seeds)),
                               balance=B.BalanceConfig(gain=self.gain, **SWEEP_VARIANTS[self.balancer]),
                               controller=BL.ArmControlConfig(self.controller),
-                              hardware_limits=self.hardware_limits).validated()
+                              hardware_limits=self.hardware_limits, trial_scheme=self.trial_scheme).validated()
 
     def validated(self) -> "ScenariosCommand":
         """``ValueError``/``FileNotFoundError`` naming the bad value; nothing runs."""

@@ -36,6 +36,8 @@ from husls_lib import export as EX
 from husls_lib import manipulation_study as MS
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
+from husls_lib import push as PU
+from husls_lib import recording as RC
 from husls_lib import reproduce as R
 from husls_lib import report as RE
 from husls_lib import scenarios as S
@@ -282,9 +284,10 @@ def dropped_content(shipped_md, new_md) -> list[str]:
 @_published
 def ship_results(results_dir, figures_dir) -> list[Path]:
     """Every study cell's ``<cell>.npz`` (self-consistent, one trial setting, full size) ->
-    ``data/results``; ``results.md``/``.csv`` (whose recorded input digests match those files)
+    ``data/study``; ``results.md``/``.csv`` (whose recorded input digests match those files)
     and every results figure -> ``figures/``. Refused when the new table drops a section or an
-    input file of the shipped one (:func:`dropped_content`)."""
+    input file of the shipped one (:func:`dropped_content`), or a cell holds two identical trials
+    (a sample of copies: the draw scheme, :data:`husls_lib.scenarios.TRIAL_SCHEMES`)."""
     results_dir, figures_dir = _source(results_dir, "results folder"), _source(figures_dir, "figures folder")
     cell_of = {f"{c}.npz": c for c in S.SCENARIOS}  # file -> the cell it must hold (mass runs too)
     cell_of.update({R.mass_file(c, m): c for m in ST.MASS_LEVELS for c in ST.MASS_CELLS})
@@ -303,6 +306,10 @@ def ship_results(results_dir, figures_dir) -> list[Path]:
         other = R.policy_difference(res["meta"], P.POLICIES_DIR / S.get_scenario(cell_of[name]).policy)
         if other:
             raise ValueError(f"{path} was not made by the shipped policy ({other})")
+        copies = RC.identical_trials(res)
+        if copies:
+            raise ValueError(f"{path}: trials {copies} (by index) are identical copies; rerun with "
+                             "`--trial-scheme distinct`")
     if len(settings) != 1:
         raise ValueError(f"{results_dir}: the cells were run with different trial settings {sorted(settings)}")
     (duration, seeds), = settings
@@ -330,7 +337,7 @@ def ship_results(results_dir, figures_dir) -> list[Path]:
 @_published
 def ship_sweep(path) -> Path:
     """A gain sweep with the whole grid (off + every variant x every default gain) on the full
-    tuning set -> ``data/results/gain_sweep.json``."""
+    tuning set -> ``data/study/gain_sweep.json``."""
     path = _source(path, "sweep file")
     sweep = _read_json(path)
     try:
@@ -373,12 +380,23 @@ def ship_experiment(folder, name: str) -> Path:
         raise ValueError(f"name {name!r} must be a plain folder name")
     npz = sorted(folder.glob("*.npz"))
     study = (folder / "trials.json").is_file()
-    if not npz and not study:
-        raise ValueError(f"{folder} holds no scenario results (*.npz) and no loco-manipulation study (trials.json)")
+    thresholds = folder / PU.THRESHOLDS_FILE
+    if not npz and not study and not thresholds.is_file():
+        raise ValueError(f"{folder} holds no scenario results (*.npz), no loco-manipulation study (trials.json) "
+                         f"and no push thresholds ({PU.THRESHOLDS_FILE})")
     for f in npz:
         S.load_results(f, cell=f.stem)
     if study:
         MS.check_study(folder)
+    if thresholds.is_file():
+        record = _read_json(thresholds)
+        try:
+            PU.check_thresholds(record)
+        except ValueError as err:
+            raise ValueError(f"{thresholds}: {err}") from None
+        if len(record["seeds"]) < PUSH_SEEDS_MIN:
+            raise ValueError(f"{thresholds}: {len(record['seeds'])} seeds is a quick look; a shipped table has "
+                             f">= {PUSH_SEEDS_MIN}")
     files = {f.name: f for f in [*npz, *sorted(folder.glob("*.json"))]}
     files.update({f: folder / f for f in (MS.STUDY_FILES if study else ())})
     dest = P.DATA_DIR / "experiments" / name
@@ -393,12 +411,13 @@ def ship_experiment(folder, name: str) -> Path:
         return swap_folder(local, dest)
 
 
+PUSH_SEEDS_MIN = 20  # seeds of a shipped push table (the protocol's)
 SEED_SETS_MIN = 3  # policy sets a shipped seed-level table pools (issue 25: >= 3 seeds per variant)
 
 
 @_published
 def ship_seeds(results_dir, figures_dir) -> list[Path]:
-    """``reproduce --policy-sets``' ``seed_level.json`` + ``seed_level.md`` -> ``data/results`` and
+    """``reproduce --policy-sets``' ``seed_level.json`` + ``seed_level.md`` -> ``data/study`` and
     ``figures/``. Refused unless the study ran at full size on >= ``SEED_SETS_MIN`` sets of distinct
     policies, each set's result files under ``results_dir/<set>`` still have the digests it
     recorded, and the claims recompute from its per-trial values."""
@@ -541,13 +560,13 @@ def main(argv=None) -> None:
     p = sub.add_parser("bundle", help="a numpy bundle -> <policy_dir>/bundle")
     p.add_argument("bundle_dir", type=Path, help="the exported bundle (runs/bundles/<name>)")
     p.add_argument("policy_dir", type=Path, help="the shipped policy folder it was exported from")
-    p = sub.add_parser("results", help="every study cell + figures + results.md -> data/results, figures")
+    p = sub.add_parser("results", help="every study cell + figures + results.md -> data/study, figures")
     p.add_argument("results_dir", type=Path, help="reproduce's --out (runs/results)")
     p.add_argument("figures_dir", type=Path, help="reproduce's --figures (runs/figures)")
-    p = sub.add_parser("seeds", help="reproduce --policy-sets' seed-level claims -> data/results, figures")
+    p = sub.add_parser("seeds", help="reproduce --policy-sets' seed-level claims -> data/study, figures")
     p.add_argument("results_dir", type=Path, help="reproduce --policy-sets' --out (one folder per set)")
     p.add_argument("figures_dir", type=Path, help="its --figures (seed_level.json, seed_level.md)")
-    p = sub.add_parser("sweep", help="the whole gain sweep -> data/results/gain_sweep.json")
+    p = sub.add_parser("sweep", help="the whole gain sweep -> data/study/gain_sweep.json")
     p.add_argument("path", type=Path, help="the sweep's gain_sweep.json")
     p = sub.add_parser("reference", help="a generated reference -> data/reference")
     p.add_argument("folder", type=Path, help="reference generate's --out (runs/reference)")

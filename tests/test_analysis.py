@@ -164,3 +164,26 @@ def test_a_policys_effect_ci_is_the_exact_hodges_lehmann_one():
     assert few["n"] == 2 and np.isnan(few["low"]) and few["variance"] == pytest.approx(2.0 / 2)
     with pytest.raises(ValueError, match="at least one finite"):
         A.policy_effect_ci([np.nan])
+
+
+def test_the_median_ci_is_the_order_statistic_one_and_covers():
+    x = np.arange(1.0, 21.0)  # n = 20: ranks 6 and 15 (coverage 95.9 %)
+    assert A.median_ci(x) == (10.5, 6.0, 15.0)
+    assert A.median_ci([1, 2, 3, 4, 5, np.inf]) == (3.5, 1.0, np.inf)  # a censored value at its bound
+    with pytest.raises(ValueError, match="5 values cannot give a 95% CI"):
+        A.median_ci([1, 2, 3, 4, 5])
+    rng = np.random.default_rng(1)
+    hits = [lo <= 0 <= hi for lo, hi in (A.median_ci(rng.normal(size=20))[1:] for _ in range(2000))]
+    assert 0.94 <= np.mean(hits) <= 0.975
+
+
+def test_equivalence_needs_the_whole_90_percent_ci_inside_the_margin():
+    rng = np.random.default_rng(2)
+    same = A.equivalence_paired(rng.normal(0, 1, 20), 5.0)
+    assert same["equivalent"] and same["p_tost"] < 0.05 and -5 < same["tost_low"] < same["tost_high"] < 5
+    shifted = A.equivalence_paired(rng.normal(6, 1, 20), 5.0)
+    assert not shifted["equivalent"] and shifted["p"] < 0.05 and shifted["tost_low"] > 5
+    noisy = A.equivalence_paired(rng.normal(0, 30, 20), 5.0)  # no difference shown, no equivalence either
+    assert not noisy["equivalent"] and noisy["p"] > 0.05
+    with pytest.raises(ValueError, match="margin"):
+        A.equivalence_paired(rng.normal(size=20), 0.0)

@@ -60,7 +60,7 @@ def test_every_cli_runs_small_and_leaves_shipped_files_alone():
       "data/policies/baseline"], "shipped folder"),
     (["husls_lib.reproduce", "--seeds", "0"], "seeds 0"),
     (["husls_lib.reproduce", "--seeds", "2", "--duration", "nan"], "duration nan"),
-    (["husls_lib.scenarios", "--seeds", "2", "--out", "data/results"], "shipped folder"),
+    (["husls_lib.scenarios", "--seeds", "2", "--out", "data/study"], "shipped folder"),
     (["husls_lib.train", "--out", "runs/x", "--max-root-deviation", "0"], "max_root_deviation 0.0"),
     (["husls_lib.train", "--out", "runs/x", "--root-weight", "nan"], "root_weight nan"),
     (["husls_lib.evaluate", "--policy", "data/policies/baseline", "--conditions", "moon"], "unknown condition"),

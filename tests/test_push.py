@@ -62,7 +62,7 @@ def test_push_cli(tmp_path):
     assert r.returncode == 0, r.stderr[-1500:]
     out = json.loads((tmp_path / "p" / "push_sweep.json").read_text())
     assert [lv["survived"] for lv in out["levels"]] == [1, 0] and out["push"]["direction"] == "y+"
-    r = subprocess.run([sys.executable, "-m", "husls_lib.push", "--impulses", "0", "--out", "data/results"],
+    r = subprocess.run([sys.executable, "-m", "husls_lib.push", "--impulses", "0", "--out", "data/study"],
                        cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
     assert r.returncode == 2 and "shipped folder" in r.stderr and "Traceback" not in r.stderr
 
@@ -155,3 +155,56 @@ def test_the_push_figure_of_the_shipped_tables(tmp_path):
         PU.run_command(PU.PushCommand(figure=("nope.json",), out=str(tmp_path)))
     with pytest.raises(ValueError, match="runs no --controllers"):
         PU.PushCommand(figure=("a.json",), controllers=("off",)).validated()
+
+
+def test_the_threshold_search_brackets_a_known_threshold_and_censors_at_its_ends():
+    search = PU.ThresholdSearch(low=20.0, high=160.0, tolerance=1.0)
+    hit = PU.seed_threshold(lambda i: i < 63.3, search)
+    assert hit["censored"] is None and hit["low"] < 63.3 <= hit["high"] and hit["high"] - hit["low"] <= 1.0
+    assert hit["outcomes"][:2] == [[160.0, False], [20.0, True]] and len(hit["outcomes"]) <= 10
+    low = PU.seed_threshold(lambda i: i < 10.0, search)  # falls at 20, survives 0: searched in [0, 20]
+    assert low["censored"] is None and low["low"] < 10.0 <= low["high"]
+    assert PU.seed_threshold(lambda i: True, search)["censored"] == "above"
+    assert PU.seed_threshold(lambda i: False, search)["censored"] == "below"
+    with pytest.raises(ValueError, match="tolerance"):
+        PU.ThresholdSearch(tolerance=500.0).validated()
+
+
+def _per_seed(thresholds):
+    return [{"low": t - 0.5, "high": t + 0.5, "threshold": t, "censored": None, "outcomes": [], "seed": s}
+            for s, t in enumerate(thresholds)]
+
+
+def test_threshold_rows_give_the_median_the_paired_difference_and_the_equivalence_verdict():
+    rng = np.random.default_rng(3)
+    off = 80 + rng.normal(0, 10, 20)
+    per = {"off": _per_seed(off), "thesis": _per_seed(off + rng.normal(0, 1, 20)),
+           "qp": _per_seed(off - 12 + rng.normal(0, 1, 20)), "momentum": _per_seed(off + rng.normal(0, 20, 20))}
+    rows = {r["controller"]: r for r in PU.threshold_rows(per, list(per))}
+    assert rows["off"]["i50"] == pytest.approx(np.median(off)) and rows["off"]["ci_low"] < rows["off"]["i50"]
+    assert rows["thesis"]["verdict"] == "equivalent to off"
+    assert rows["qp"]["verdict"] == "differs from off" and rows["qp"]["diff_effect"] == pytest.approx(-12, abs=1)
+    assert rows["momentum"]["verdict"] == "inconclusive"
+    per["thesis"][0] = dict(per["thesis"][0], censored="above", threshold=None, high=None)
+    again = {r["controller"]: r for r in PU.threshold_rows(per, list(per))}
+    assert again["thesis"]["diff_n"] == 19 and again["thesis"]["censored_above"] == 1  # paired on closed brackets
+
+
+def test_push_thresholds_run_ship_and_refuse_a_changed_record(policy, tmp_path):
+    from husls_lib import ship as SH
+
+    cmd = PU.PushCommand(controllers=("off", "thesis"), directions=("y+",), thresholds=True, seeds=2,
+                         trial_seconds=3.6, tolerance=40.0, out=str(tmp_path / "t"))
+    rec = PU.run_command(cmd)
+    PU.check_thresholds(json.loads((tmp_path / "t" / PU.THRESHOLDS_FILE).read_text()))
+    assert rec["trial_scheme"] == "distinct" and "--thresholds" in rec["command"]
+    for e in rec["directions"]["y+"]["per_seed"]["off"]:
+        assert e["outcomes"] and all(isinstance(ok, bool) for _, ok in e["outcomes"])
+    bad = json.loads((tmp_path / "t" / PU.THRESHOLDS_FILE).read_text())
+    bad["directions"]["y+"]["rows"][0]["i50"] = 1.0
+    with pytest.raises(ValueError, match="do not recompute"):
+        PU.check_thresholds(bad)
+    with pytest.raises(ValueError, match="quick look"):
+        SH.ship_experiment(tmp_path / "t", "push_thresholds_test")
+    with pytest.raises(ValueError, match="thresholds needs controllers"):
+        PU.PushCommand(thresholds=True).validated()

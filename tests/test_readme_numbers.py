@@ -88,7 +88,7 @@ def study_quotes() -> list[str]:
 
 @functools.lru_cache(maxsize=1)
 def shipped_tables() -> dict:
-    """The study's tables at full precision, recomputed from data/results/*.npz (the table's cells, the
+    """The study's tables at full precision, recomputed from data/study/*.npz (the table's cells, the
     mass cells, the arm-controller cells): quotes are rounded once, from these, never from the
     4-digit figures/results.md (rounding a rounded number is off by one in the last digit)."""
     from husls_lib import scenarios as S
@@ -181,7 +181,7 @@ def controller_rows() -> list[str]:
 
 
 def sweep_quotes() -> list[str]:
-    sweep = _json("data/results/gain_sweep.json")
+    sweep = _json("data/study/gain_sweep.json")
     rows = {(r["variant"], r["gain"]): r for r in sweep["rows"]}
     off, best = rows[("off", 0.0)], rows[(sweep["best"]["variant"], sweep["best"]["gain"])]
     law = [r for r in sweep["rows"] if r["variant"] == "thesis" and r["falls"] == 0]
@@ -221,7 +221,7 @@ def confirmation_quotes() -> list[str]:
 
 
 def distance_quotes() -> list[str]:
-    """Mean CoM-CoS distance D of the study's cells (data/results)."""
+    """Mean CoM-CoS distance D of the study's cells (data/study)."""
     import numpy as np
 
     from husls_lib import metrics as M
@@ -322,7 +322,7 @@ def envelope_quotes() -> list[str]:
 
 def seed_quotes() -> list[str]:
     """The independent seeds (their run.json and evaluation.json) and the study over the three
-    policy pairs (data/results/seed_level.json, by reproduce --policy-sets + ship seeds)."""
+    policy pairs (data/study/seed_level.json, by reproduce --policy-sets + ship seeds)."""
     def num(x, fmt):
         return format(x, fmt).replace("-", MINUS)
 
@@ -349,7 +349,7 @@ def seed_quotes() -> list[str]:
     c0 = {r["condition"]: r for r in c0["conditions"]}
     env = [[c[k]["completed"] for c in (c0, c1, ev)] for k in ("arm_corner", "arm_corner_gen3", "push_lateral")]
     out.append(", ".join(f"{min(v)}–{max(v)}" for v in env[:2]) + f" and {min(env[2])}–{max(env[2])} of 100")
-    rec = _json("data/results/seed_level.json")
+    rec = _json("data/study/seed_level.json")
     labels = {"dtw": ("DTW, dynamic vs static", ".1f", ""), "gcsm": ("GCSM, dynamic vs static", ".4f", " m"),
               "gcsm_baseline": ("GCSM, dynamic vs baseline", ".4f", " m"),
               "grf_static": ("GRF error, static payload vs baseline", ".1f", "°"),
@@ -368,12 +368,12 @@ def seed_quotes() -> list[str]:
 
 
 def test_the_shipped_seed_level_table_recomputes():
-    """data/results/seed_level.json's claims (and figures/seed_level.md) follow from its per-trial values."""
+    """data/study/seed_level.json's claims (and figures/seed_level.md) follow from its per-trial values."""
     from husls_lib import report as RE
     from husls_lib import reproduce as RP
     from husls_lib.provenance import strict_json
 
-    rec = _json("data/results/seed_level.json")
+    rec = _json("data/study/seed_level.json")
     again = RP.claims_from_record(rec)
     assert strict_json(again) == rec["claims"] and rec["full_size"] and len(rec["sets"]) >= 3
     assert (P.ROOT / "figures" / "seed_level.md").read_text() == RE.format_seed_level(again)

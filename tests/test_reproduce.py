@@ -357,7 +357,7 @@ def test_the_study_runs_on_each_policy_set(tmp_path, monkeypatch):
 
 
 def test_the_shipped_results_table_regenerates_from_the_shipped_files(tmp_path):
-    """figures/results.md follows, to the character, from data/results/*.npz (reproduce --reuse with the
+    """figures/results.md follows, to the character, from data/study/*.npz (reproduce --reuse with the
     default options: the main job makes every section the shipped table holds), and results.csv to
     1e-9: a refactor of the study, the statistics or the writer that changed a shipped number fails here."""
     import csv

@@ -4,6 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from husls_lib import recording as R
 from husls_lib import scenarios as S
 from husls_lib.env import EnvConfig, WalkEnv, readings
 
@@ -51,7 +52,7 @@ def test_save_and_load(tmp_path, results):
     back = S.load_results(path)
     assert back["meta"]["scenario"] == "neutral_balanced" and back["meta"]["policy"] == "zero-action"
     assert back["meta"]["thesis_name"] == "dynamic" and back["meta"]["balancer"]["gain"] == CFG.balance.gain
-    np.testing.assert_array_equal(back["d_xy"], results["neutral_balanced"]["d_xy"])
+    np.testing.assert_array_equal(back["d_xy"], R.as_stored(results["neutral_balanced"])["d_xy"])
     with np.load(path, allow_pickle=False) as z:
         assert "meta" in z.files
     np.savez(tmp_path / "bad.npz", x=np.zeros(2))

@@ -38,14 +38,14 @@ def _shipped_status() -> str:
 # ----------------------------------------------------------------------- the door --
 @pytest.mark.parametrize("args", [
     # full-size subsets that replaced shipped files before
-    ["husls_lib.reproduce", "--seeds", "10", "--duration", "10", "--reuse", "--out", "data/results",
+    ["husls_lib.reproduce", "--seeds", "10", "--duration", "10", "--reuse", "--out", "data/study",
      "--figures", "figures", "--scenarios", "baseline"],
     ["husls_lib.evaluate", "--policy", "data/policies/curriculum", "--episodes", "100", "--duration", "10",
      "--conditions", "neutral", "--no-cross-physics", "--out", "data/policies/curriculum"],
     ["husls_lib.scenarios", "--sweep", "--variants", "thesis", "--gains", "0.5", "--seeds", "10",
-     "--out", "data/results"],
+     "--out", "data/study"],
     ["husls_lib.scenarios", "--seeds", "10", "--scenarios", "neutral_balanced", "--balancer", "sagittal",
-     "--gain", "0.2", "--out", "data/results"],
+     "--gain", "0.2", "--out", "data/study"],
     ["husls_lib.train", "--steps", "1000000", "--variant", "baseline", "--overwrite", "--out",
      "data/policies/baseline"],
     ["husls_lib.export", "--policy", "data/policies/baseline", "--out", "data/policies/baseline/bundle"],
@@ -521,7 +521,7 @@ def test_a_killed_ship_leaves_the_old_file_and_its_staging_is_cleaned_and_ignore
     stale = [p.name for p in (data / "results").iterdir() if p.name != S.SWEEP_FILE]
     assert len(stale) == 1 and stale[0].startswith(W.TMP_PREFIX)  # half a file, under a staging name
     assert (data / "results" / S.SWEEP_FILE).read_text() == "old"
-    ignored = subprocess.run(["git", "check-ignore", "-q", f"data/results/{stale[0]}"], cwd=P.ROOT)
+    ignored = subprocess.run(["git", "check-ignore", "-q", f"data/study/{stale[0]}"], cwd=P.ROOT)
     assert ignored.returncode == 0, f"{stale[0]} is not git-ignored"
     monkeypatch.setattr(P, "DATA_DIR", data)
     monkeypatch.setattr(P, "RESULTS_DIR", data / "results")

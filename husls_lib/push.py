@@ -541,6 +541,31 @@ def format_threshold_rows(rows: list[dict], direction: str, limits: bool) -> str
     return "\n".join(lines)
 
 
+def threshold_markdown(records: dict) -> str:
+    """The docs' table of push_thresholds.json ``records`` ({row name: record}): one line per row x
+    direction x controller (I50 N s with its CI, censored seeds, the paired difference to off, p, TOST p
+    and verdict), every number formatted here from the record."""
+    def f(v):
+        return "—" if v is None else f"{v:.1f}"  # None: an open end (more than half the seeds censored)
+
+    def signed(v):
+        return "—" if v is None else f"{v:+.1f}".replace("-", "−")
+
+    lines = ["| push | controller | I50 (N s) [95 % CI] | censored below / above | vs off (N s) [95 % CI] | p | "
+             "p TOST (±{:g} N s) | verdict |".format(EQUIVALENCE_MARGIN), "|---|---|---|---|---|---|---|---|"]
+    for name, rec in records.items():
+        for d, table in rec["directions"].items():
+            label = d + (", hardware limits" if rec.get("hardware_limits") else "")
+            for r in table["rows"]:
+                vs = (f"{signed(r['diff_effect'])} [{signed(r['diff_low'])}, {signed(r['diff_high'])}] ({r['diff_n']} seeds)"
+                      if "diff_effect" in r else "")
+                p = f"{r['diff_p']:.2g}" if "diff_p" in r else ""
+                pt = f"{r['diff_p_tost']:.2g}" if "diff_p_tost" in r else ""
+                lines.append(f"| {label} | {r['controller']} | {f(r['i50'])} [{f(r['ci_low'])}, {f(r['ci_high'])}] | "
+                             f"{r['censored_below']} / {r['censored_above']} | {vs} | {p} | {pt} | {r.get('verdict', '')} |")
+    return "\n".join(lines)
+
+
 def threshold_commands(out, seeds: int = 20, trial_seconds: float = 6.0, policy=None) -> dict:
     """The ``--thresholds`` :class:`PushCommand` of each :data:`PUSH_PROTOCOL` row (its directions and
     torque limits; the search replaces its impulse grid), writing into ``out/<name>``."""

@@ -201,7 +201,7 @@ RL.show(S.run_scenario("neutral_balanced", policy, cfg, progress=False))
 # `husls_lib.scenarios.gain_sweep` runs the balancer-off control and every variant × gain on the
 # tuning seeds (100…, disjoint from the study's seeds 0…29), rejects any setting with a fall, and keeps
 # the best only if a paired test says it beats the balancer off. Below a small sweep; then the shipped
-# full-size one (`data/results/gain_sweep.json`, its command printed with it).
+# full-size one (`data/study/gain_sweep.json`, its command printed with it).
 
 # %%
 sweep = S.gain_sweep(policy, ["thesis", "lowpass_0.8s"], SWEEP_GAINS,
@@ -218,7 +218,7 @@ print("best:", shipped["best"], "| BalanceConfig default gain:", B.BalanceConfig
 # %% [markdown]
 # The sweep's pick, tested on the study's seeds (independent of the tuning seeds it was picked on):
 # the shipped confirmatory run `data/experiments/sagittal_g0.2_study_seeds` (its command printed)
-# against the shipped balancer-off cell `data/results/neutral.npz`, by the same objective.
+# against the shipped balancer-off cell `data/study/neutral.npz`, by the same objective.
 
 # %%
 confirm = S.load_results(RESULTS_DIR.parent / "experiments" / "sagittal_g0.2_study_seeds" / "neutral_balanced.npz")

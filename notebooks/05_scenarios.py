@@ -23,7 +23,7 @@
 #
 # Every seed starts at the same reference phase in every cell, so trials pair across cells. Trials run
 # on native MuJoCo with full robot–floor contacts and 50 solver iterations (faithful GRFs). The
-# shipped results (`data/results/*.npz`, 30 seeds × 10 s, the trial count chosen by power) come from `python -m husls_lib.reproduce`,
+# shipped results (`data/study/*.npz`, 30 seeds × 10 s, the trial count chosen by power) come from `python -m husls_lib.reproduce`,
 # published with `python -m husls_lib.ship results runs/results runs/figures`; this notebook runs a small version into `runs/` and leaves
 # the shipped files alone.
 #

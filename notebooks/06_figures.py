@@ -17,7 +17,7 @@
 #
 # Every results figure of thesis Ch. 3 plus the factorial of notebook 05, drawn from the shipped files
 # only: the training logs (`data/policies/*/log.csv`, made by `python -m husls_lib.train`) and the
-# scenario recordings (`data/results/<cell>.npz`, made by `python -m husls_lib.reproduce` and
+# scenario recordings (`data/study/<cell>.npz`, made by `python -m husls_lib.reproduce` and
 # published with `python -m husls_lib.ship results runs/results runs/figures`, 30 trials of 10 s per cell). The reading at the end is built from
 # those files, so it cannot go stale; figures drawn here go to `runs/`.
 #
@@ -70,7 +70,7 @@ fig = F.training_curves(logs, bounds, "shipped training logs"); plt.show()
 fig = F.com_trajectories(results); plt.show()
 
 # %% [markdown]
-# Seed 0 of the shipped dynamic-balancing cell (`data/results/neutral_balanced.npz`, made by the
+# Seed 0 of the shipped dynamic-balancing cell (`data/study/neutral_balanced.npz`, made by the
 # command printed below) as an offline replay: the path above, seen from anywhere at any instant.
 
 # %%
@@ -160,7 +160,7 @@ print(f"largest demand: {top} at {worst[top]:.1f}x its motor limit")
 
 # %%
 tables = ST.results_tables(results)
-RE.write_table(tables, OUT, note="From the shipped data/results files (see their metadata).")
+RE.write_table(tables, OUT, note="From the shipped data/study files (see their metadata).")
 made = RP.make_figures(results, OUT, tables=tables)
 display(Markdown(RE.format_markdown(tables)))
 
@@ -190,10 +190,12 @@ display(Markdown(text))
 # differences $d_i$ of per-trial medians: the **Wilcoxon signed-rank** statistic $T^+$ is the sum of
 # the ranks of $|d_i|$ over the positive $d_i$. Under "no effect" each sign is a coin flip: without
 # tied $|d_i|$ the exact null of $T^+$ counts the subsets of ranks $\{1..n\}$ with each sum
-# (`analysis.signed_rank_null`); with ties (as here) the normal approximation with the tie-corrected
+# (`analysis.signed_rank_null`); with ties the normal approximation with the tie-corrected
 # variance $\sigma^2 = n(n+1)(2n+1)/24 - \sum_k (t_k^3 - t_k)/48$ and $z = (T^+ - n(n+1)/4)/\sigma$,
-# two-sided $p = 2\,\Phi(-|z|)$ — scipy's rule. The balancer's effect on GCSM at the neutral pose, by
-# hand, next to the library's test:
+# two-sided $p = 2\,\Phi(-|z|)$ — scipy's rule. The shipped cells' trials are all distinct
+# (`--trial-scheme distinct`), so their differences have no ties and the exact null applies; the copied
+# trials of the older draw scheme tied and forced the approximation. The balancer's effect on GCSM at
+# the neutral pose, by hand, next to the library's test:
 
 # %%
 from scipy import stats as st
@@ -219,7 +221,7 @@ print(f"n = {n_pairs} pairs ({'ties' if (ties > 1).any() else 'no ties'}), T+ = 
 # ## The trained policy as the unit: the claims over policy pairs
 #
 # Trials of one policy are not a sample of the method: the policy varies most (I² > 0.9). So the
-# claims over the shipped policy pairs (`data/results/seed_level.json`, made by `python -m
+# claims over the shipped policy pairs (`data/study/seed_level.json`, made by `python -m
 # husls_lib.reproduce --policy-sets ...` and published with `python -m husls_lib.ship seeds`) take one
 # effect per policy and pool them with random effects: τ² by DerSimonian–Laird, the mean's CI by
 # Hartung–Knapp (a t with k − 1 df), and the prediction interval for a *new* policy,

@@ -81,7 +81,12 @@ SHIPPED = sorted(P.RESULTS_DIR.glob("*.npz"))
 
 
 def test_the_study_ships_its_cells():
-    assert len(SHIPPED) >= 13, [p.name for p in SHIPPED]
+    from husls_lib import reproduce as RP
+    from husls_lib import study as ST
+
+    want = ({f"{c}.npz" for c in S.SCENARIOS} | {RP.mass_file(c, m) for m in ST.MASS_LEVELS for c in ST.MASS_CELLS}
+            | {RP.controller_file(c) for c in ST.STUDY_CONTROLLERS})
+    assert {p.name for p in SHIPPED} == want
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])

@@ -3,7 +3,7 @@
 # as headless Chromium (Debian's chromium, SwiftShader WebGL, no network) draws it ~4 s in.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-python -m husls_lib.view --recording data/results/neutral_balanced.npz --html runs/view/neutral_balanced_seed0.html
+python -m husls_lib.view --recording data/study/neutral_balanced.npz --html runs/view/neutral_balanced_seed0.html
 unshare -n chromium --headless=new --no-sandbox --use-angle=swiftshader --enable-unsafe-swiftshader \
   --window-size=1000,600 --virtual-time-budget=14000 --screenshot="$PWD/figures/replay.png" \
   "file://$PWD/runs/view/neutral_balanced_seed0.html"

@@ -94,7 +94,7 @@ def passes(s, tolerance=0.001):
 # walking policy was trained with arm motions up to 0.3 rad per joint). Measured on seeds 100–101,
 # 10 s trials: median GCSM 18.5 mm with the balancer off, 15.7 mm with the law, 15.2 mm with the law
 # plus 0.05 s of CoM velocity in `d`. On the study's 30 seeds (figures/results.md) the law lowers
-# GCSM by 2.7 mm [1.8, 3.3], the QP controller by 2.2 mm, while the momentum law raises it by 1.0 mm
+# GCSM by 2.4 mm [1.7, 3.2], the QP controller by 2.5 mm, while the momentum law raises it by 1.1 mm
 # and a static trim raises DTW to the baseline by 28: the bar is "no worse than off". Can yours beat the law?
 
 # %% [markdown]

@@ -306,7 +306,9 @@ def threshold_rows(per_seed: dict, controllers, margin: float = EQUIVALENCE_MARG
     exact order-statistic 95 % CI, censored seeds included at their bound) and, against ``off``,
     the paired per-seed differences on the seeds whose both brackets closed: Hodges-Lehmann effect
     with its exact CI, signed-rank p and the TOST equivalence test at +-``margin`` N s.
-    ``per_seed``: {controller: [seed_threshold entries, one per seed]}."""
+    ``per_seed``: {controller: [seed_threshold entries, one per seed]}. Verdicts: "equivalent to off"
+    (TOST passes), "differs from off, inside the margin" (TOST passes and the 95 % CI excludes 0),
+    "differs from off" (the CI excludes 0, TOST fails), "inconclusive" (neither)."""
     rows = []
     for name in controllers:
         t = np.array([threshold_value(e) for e in per_seed[name]])
@@ -328,8 +330,10 @@ def threshold_rows(per_seed: dict, controllers, margin: float = EQUIVALENCE_MARG
                 rows.append(row)
                 continue
             row.update({f"diff_{k}": v for k, v in eq.items()})
-            row["verdict"] = ("equivalent to off" if eq["equivalent"] else
-                              "differs from off" if eq["p"] < 0.05 else "inconclusive")
+            shown = eq["p"] < 0.05  # the 95 % CI excludes 0
+            row["verdict"] = ("differs from off, inside the margin" if eq["equivalent"] and shown else
+                              "equivalent to off" if eq["equivalent"] else
+                              "differs from off" if shown else "inconclusive")
         rows.append(row)
     return rows
 

@@ -158,7 +158,8 @@ def setup(scenario_name: str, cfg: ScenarioConfig) -> Cell:
     return Cell(trial_task(robot), robot, sc.pose, balancer, controller)
 
 
-_SCHEME_STREAM = 7_2363  # the distinct scheme's random streams: [this, block] (frames), [this, 1, seed] (offsets)
+# the distinct scheme's random streams, [this, block] (frames) and [this, 1, seed] (offsets): a fixed number
+_SCHEME_STREAM = 72363
 
 
 def start_frame(seed: int, n_frames: int, scheme: str = "draw") -> int:

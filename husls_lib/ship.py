@@ -371,8 +371,9 @@ def ship_reference(folder) -> list[Path]:
 
 @_published
 def ship_experiment(folder, name: str) -> Path:
-    """A folder of scenario results (``*.npz``, each self-consistent) with its JSON files, or a
-    loco-manipulation study (:func:`husls_lib.manipulation_study.check_study`) ->
+    """A folder of scenario results (``*.npz``, each self-consistent) with its JSON files, a
+    loco-manipulation study (:func:`husls_lib.manipulation_study.check_study`), or push thresholds
+    (``push_thresholds*.json``, complete, full size, rows recomputing: :func:`husls_lib.push.check_thresholds`) ->
     ``data/experiments/<name>`` (swapped in whole; an existing ``evaluation.json`` there is kept
     only if the source has none)."""
     folder = _source(folder, "results folder")
@@ -380,22 +381,22 @@ def ship_experiment(folder, name: str) -> Path:
         raise ValueError(f"name {name!r} must be a plain folder name")
     npz = sorted(folder.glob("*.npz"))
     study = (folder / "trials.json").is_file()
-    thresholds = folder / PU.THRESHOLDS_FILE
-    if not npz and not study and not thresholds.is_file():
+    thresholds = sorted(folder.glob(Path(PU.THRESHOLDS_FILE).stem + "*.json"))  # one per push row
+    if not npz and not study and not thresholds:
         raise ValueError(f"{folder} holds no scenario results (*.npz), no loco-manipulation study (trials.json) "
                          f"and no push thresholds ({PU.THRESHOLDS_FILE})")
     for f in npz:
         S.load_results(f, cell=f.stem)
     if study:
         MS.check_study(folder)
-    if thresholds.is_file():
-        record = _read_json(thresholds)
+    for t in thresholds:
+        record = _read_json(t)
         try:
             PU.check_thresholds(record)
         except ValueError as err:
-            raise ValueError(f"{thresholds}: {err}") from None
+            raise ValueError(f"{t}: {err}") from None
         if len(record["seeds"]) < PUSH_SEEDS_MIN:
-            raise ValueError(f"{thresholds}: {len(record['seeds'])} seeds is a quick look; a shipped table has "
+            raise ValueError(f"{t}: {len(record['seeds'])} seeds is a quick look; a shipped table has "
                              f">= {PUSH_SEEDS_MIN}")
     files = {f.name: f for f in [*npz, *sorted(folder.glob("*.json"))]}
     files.update({f: folder / f for f in (MS.STUDY_FILES if study else ())})

@@ -56,8 +56,9 @@ def test_bad_pushes_are_refused(kw, match):
 
 def test_push_cli(tmp_path):
     env = dict(os.environ, HUSLS_FAST="1")
+    # 5 s: the push comes in the first left single support after 3 s, and a fall takes ~0.7 s to register
     r = subprocess.run([sys.executable, "-m", "husls_lib.push", "--impulses", "0", "150", "--seeds", "1",
-                        "--trial-seconds", "4", "--out", str(tmp_path / "p")], cwd=ROOT, env=env,
+                        "--trial-seconds", "5", "--out", str(tmp_path / "p")], cwd=ROOT, env=env,
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-1500:]
     out = json.loads((tmp_path / "p" / "push_sweep.json").read_text())

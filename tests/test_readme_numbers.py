@@ -379,13 +379,28 @@ def test_the_shipped_seed_level_table_recomputes():
     assert (P.ROOT / "figures" / "seed_level.md").read_text() == RE.format_seed_level(again)
 
 
+PUSH_THRESHOLDS = "data/experiments/push_thresholds_curriculum"  # push --thresholds, one file per protocol row
+
+
+def push_threshold_quotes() -> list[str]:
+    """docs/results.md's per-seed threshold table: push.threshold_markdown of the shipped records, line
+    by line, in the protocol's row order."""
+    from husls_lib import push as PU
+
+    records = {row: _json(f"{PUSH_THRESHOLDS}/push_thresholds_{row}.json") for row in PU.PUSH_PROTOCOL}
+    for row, rec in records.items():
+        PU.check_thresholds(rec)
+        assert rec["trial_scheme"] == "distinct" and len(rec["seeds"]) >= 20, row
+    return PU.threshold_markdown(records).splitlines()
+
+
 DOCS = ("README.md", "docs/results.md", "docs/methods.md")  # the user guide and the docs it points to
 QUOTES = {  # name -> (files that quote, quotes built from the shipped files)
     "reference": (DOCS, reference_quotes), "study": (DOCS, study_quotes),
     "sweep": (DOCS, sweep_quotes), "torque": (DOCS, torque_quote),
     "confirmation": (DOCS, confirmation_quotes), "distance": (DOCS, distance_quotes),
     "mass": (DOCS, mass_rows), "controllers": (DOCS, controller_rows),
-    "gcsm cycle": (DOCS, gcsm_cycle_quotes),
+    "gcsm cycle": (DOCS, gcsm_cycle_quotes), "push thresholds": (DOCS, push_threshold_quotes),
     "walking bar": (DOCS, eval_quotes), "training": (DOCS, training_quotes),
     "envelope": (DOCS, envelope_quotes), "seeds": (DOCS, seed_quotes),
     "policies": (("data/policies/README.md",), policies_readme_quotes),

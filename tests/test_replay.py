@@ -15,7 +15,7 @@ from husls_lib import replay as R
 from husls_lib import scenarios as S
 from husls_lib import view as V
 
-SHIPPED = P.ROOT / "data" / "results" / "neutral_balanced.npz"
+SHIPPED = P.ROOT / "data" / "study" / "neutral_balanced.npz"
 
 
 @pytest.fixture(scope="module")
@@ -72,7 +72,7 @@ def test_bad_inputs_get_one_line_errors(baseline_recording, tmp_path):
     with pytest.raises(ValueError, match="trial 3 is not in"):
         R.replay_html(res, R.ReplayConfig(trial=3))
     with pytest.raises(ValueError, match="shipped folder"):
-        R.write_replay(npz, P.ROOT / "data" / "results" / "x.html")
+        R.write_replay(npz, P.ROOT / "data" / "study" / "x.html")
     with pytest.raises(ValueError, match="must name an .html"):
         R.write_replay(npz, tmp_path / "x.png")
     with pytest.raises(ValueError, match="stride"):
@@ -157,7 +157,12 @@ def test_the_replay_opens_offline_in_chromium_draws_the_robot_and_seeks(baseline
         _open(drv, empty)
         blank = _pixels(drv)
         _open(drv, html)
-        first = _pixels(drv)
+        first, t0 = _pixels(drv), time.time()
+        # a loaded 2-core machine (CI beside other jobs) can take longer than _open's wait to build the
+        # scene: look again until the robot is drawn, for up to 2 minutes; the assertion below is unchanged
+        while (np.abs(first - blank).max(axis=-1) > 0.15).mean() <= 0.01 and time.time() - t0 < 120:
+            time.sleep(3.0)
+            first = _pixels(drv)
         errors = drv.find_element(By.ID, "husls-replay-errors").get_attribute("textContent")
         assert errors == "", errors
         severe = [e["message"] for e in drv.get_log("browser") if e["level"] == "SEVERE"]

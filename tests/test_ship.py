@@ -502,13 +502,13 @@ def test_a_second_ship_is_refused_while_one_publishes(tmp_path, monkeypatch):
     try:
         assert holder.stdout.readline().strip() == "held"
         with pytest.raises(ValueError, match=r"data is being written by another process \(pid \d+\)"):
-            SH.ship_sweep(P.ROOT / "data" / "results" / S.SWEEP_FILE)
+            SH.ship_sweep(P.ROOT / "data" / "study" / S.SWEEP_FILE)
     finally:
         holder.kill()
         holder.wait()
     assert not (data / "results" / S.SWEEP_FILE).exists()
-    SH.ship_sweep(P.ROOT / "data" / "results" / S.SWEEP_FILE)  # the lock died with its holder
-    assert (data / "results" / S.SWEEP_FILE).read_bytes() == (P.ROOT / "data" / "results" / S.SWEEP_FILE).read_bytes()
+    SH.ship_sweep(P.ROOT / "data" / "study" / S.SWEEP_FILE)  # the lock died with its holder
+    assert (data / "results" / S.SWEEP_FILE).read_bytes() == (P.ROOT / "data" / "study" / S.SWEEP_FILE).read_bytes()
 
 
 def test_a_killed_ship_leaves_the_old_file_and_its_staging_is_cleaned_and_ignored(tmp_path, monkeypatch):
@@ -525,7 +525,7 @@ def test_a_killed_ship_leaves_the_old_file_and_its_staging_is_cleaned_and_ignore
     assert ignored.returncode == 0, f"{stale[0]} is not git-ignored"
     monkeypatch.setattr(P, "DATA_DIR", data)
     monkeypatch.setattr(P, "RESULTS_DIR", data / "results")
-    SH.ship_sweep(P.ROOT / "data" / "results" / S.SWEEP_FILE)
+    SH.ship_sweep(P.ROOT / "data" / "study" / S.SWEEP_FILE)
     assert sorted(p.name for p in (data / "results").iterdir()) == [S.SWEEP_FILE]  # stale staging removed
 
 

@@ -352,6 +352,41 @@ def push_recovery(tables: dict, path=None):
     return fig
 
 
+def push_thresholds(records: dict, path=None):
+    """Per-seed push thresholds per arm controller: one panel per protocol row (``records``: name ->
+    ``push_thresholds.json`` record); in each, every seed's threshold impulse (N s; the bracket's middle,
+    censored seeds left out) per controller, a grey line joining one seed's thresholds across the
+    controllers (the pairs the differences use), and the median with its exact 95 % CI."""
+    plt = _plt()
+    if not records:
+        raise ValueError("push_thresholds needs at least one record")
+    fig, axes = plt.subplots(1, len(records), figsize=(4.2 * len(records), 3.8), squeeze=False)
+    for ax, (name, rec) in zip(axes[0], records.items()):
+        for direction, table in rec["directions"].items():
+            names = list(rec["controllers"])
+            t = np.array([[np.nan if e["threshold"] is None else e["threshold"] for e in table["per_seed"][c]]
+                          for c in names])  # (controllers, seeds)
+            x = np.arange(len(names))
+            ax.plot(x, t, color="0.8", lw=0.6, zorder=1)
+            for k, (c, row) in enumerate(zip(names, table["rows"])):
+                col = CONTROLLER_COLOURS.get(c, f"C{k}")
+                ax.plot(np.full(t.shape[1], k) + np.linspace(-0.12, 0.12, t.shape[1]), t[k], "o", color=col, ms=3,
+                        zorder=2)
+                if row["ci_low"] is not None and row["ci_high"] is not None:
+                    ax.errorbar(k + 0.28, row["i50"], yerr=[[row["i50"] - row["ci_low"]], [row["ci_high"] - row["i50"]]],
+                                fmt="D", color=col, capsize=3, ms=5, zorder=3)
+            limits = "torque limits on" if rec.get("hardware_limits") else "no torque limits"
+            ax.set(xticks=x, xticklabels=names, title=f"{name}: push {direction}, {limits}\n"
+                   f"{t.shape[1]} seeds, bisection to {rec['search']['tolerance']:g} N s")
+        ax.grid(alpha=0.3, axis="y")
+    axes[0][0].set_ylabel("threshold impulse (N s)")
+    fig.suptitle("Push thresholds per seed by arm controller (diamond: median with exact 95 % CI)", fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.92))
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
 def reference_cycle(ref, path=None):
     """One gait cycle of a walking reference (:class:`husls_lib.reference.Reference`): leg joint
     angles over the phase with the double-support phases shaded, and the CoM's lateral sway."""

@@ -600,23 +600,35 @@ def protocol_commands(out, seeds: int = 20, trial_seconds: float = 6.0, policy=N
 
 def draw_figure(table_paths, out) -> dict:
     """The push_recovery figure (:func:`husls_lib.figures.push_recovery`) of ``push_table.json``
-    files, one panel each (named by its folder), into ``out/push_recovery.png/.pdf``."""
+    files, one panel each, into ``out/push_recovery.png/.pdf``; of ``push_thresholds.json`` files,
+    the push_thresholds figure (:func:`husls_lib.figures.push_thresholds`) into ``out/push_thresholds.*``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    tables = {}
+    tables, thresholds = {}, {}
     for t in table_paths:
         t = Path(t)
         if not t.is_file():
             raise FileNotFoundError(f"push table {str(t)!r} does not exist")
         rec = json.loads(t.read_text())
+        if "directions" in rec:  # a push_thresholds.json
+            check_thresholds(rec)
+            thresholds[f"{'/'.join(rec['directions'])}{' limits' if rec.get('hardware_limits') else ''}"] = rec
+            continue
         if "rows" not in rec:
-            raise ValueError(f"{t} is not a push_table.json (no rows)")
+            raise ValueError(f"{t} is not a push_table.json (no rows) or a push_thresholds.json (no directions)")
         limits = " limits" if rec.get("hardware_limits") else ""
         tables[f"{'/'.join(dict.fromkeys(r['direction'] for r in rec['rows']))}{limits}"] = rec
+    if tables and thresholds:
+        raise ValueError("figure: give push_table.json files or push_thresholds.json files, not both")
     out = P.check_output(out)
+    if thresholds:
+        paths = W.save_figure(F.push_thresholds(thresholds), out / "push_thresholds")
+        plt.close("all")
+        print("figure ->", ", ".join(map(str, paths)))
+        return {"figure": paths, "tables": thresholds}
     paths = W.save_figure(F.push_recovery(tables), out / "push_recovery")
     plt.close("all")
     print("figure ->", ", ".join(map(str, paths)))

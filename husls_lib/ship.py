@@ -492,8 +492,9 @@ def ship_push(paths, name: str) -> Path:
         return swap_folder(local, P.DATA_DIR / "experiments" / name)
 
 
-SHIPPED_FIGURES = ("robot", "reference_cycle", "push_recovery")  # the figures not made by reproduce
-# (push_recovery: `python -m husls_lib.push --figure TABLES`; reproduce --push draws it too)
+SHIPPED_FIGURES = ("robot", "reference_cycle", "push_recovery", "push_thresholds")  # not made by reproduce
+# (push_recovery: `python -m husls_lib.push --figure TABLES`, reproduce --push draws it too;
+# push_thresholds: `python -m husls_lib.push --figure <push_thresholds*.json>`)
 
 
 @_published

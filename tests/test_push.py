@@ -209,3 +209,13 @@ def test_push_thresholds_run_ship_and_refuse_a_changed_record(policy, tmp_path):
         SH.ship_experiment(tmp_path / "t", "push_thresholds_test")
     with pytest.raises(ValueError, match="thresholds needs controllers"):
         PU.PushCommand(thresholds=True).validated()
+
+
+def test_the_push_thresholds_figure_of_the_shipped_records(tmp_path):
+    files = sorted((P.DATA_DIR / "experiments" / "push_thresholds_curriculum").glob("push_thresholds_*.json"))
+    assert len(files) == len(PU.PUSH_PROTOCOL)
+    out = PU.draw_figure(files, tmp_path)
+    assert [p.name for p in out["figure"]] == ["push_thresholds.png", "push_thresholds.pdf"]
+    assert all(p.stat().st_size > 10_000 for p in out["figure"]) and len(out["tables"]) == 3
+    with pytest.raises(ValueError, match="not both"):
+        PU.draw_figure([files[0], P.DATA_DIR / "experiments" / "push_tables_curriculum" / "push_table_0.json"], tmp_path)

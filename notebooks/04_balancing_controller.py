@@ -292,6 +292,41 @@ for name in BL.CONTROLLERS:
 print(format_table(rows))
 
 # %% [markdown]
+# **A push threshold, by bisection.** Where one impulse level separates the survivors from the falls,
+# a logistic fit of survival against impulse has no maximum, so the shipped push study finds each
+# seed's own threshold instead: a trial at the bracket's top (a survivor there is censored), one at
+# its bottom, then halve the bracket until it is `tolerance` wide. Seeds pair across controllers, so
+# the per-seed differences to the balancer off give a paired test and an equivalence test (±5 N s).
+# Written out for one seed, next to the library's `push.seed_threshold`:
+
+# %%
+from husls_lib import push as PU
+
+search = PU.ThresholdSearch(low=20.0, high=160.0, tolerance=pick(full=1.0, fast=20.0))
+p_cfg = S.ScenarioConfig(duration=pick(full=6.0, fast=5.0), seeds=(0,), trial_scheme="distinct")
+p_cell = S.setup("neutral", p_cfg)
+
+
+def survives(impulse):
+    return PU.run_push_trial("neutral", policy, 0, PU.PushConfig(impulse=impulse), p_cfg, built=p_cell)["survived"]
+
+
+lo, hi, tried = search.low, search.high, []
+for imp in (hi, lo):                                   # the bracket's ends (this seed survives 20, falls at 160)
+    tried.append((imp, survives(imp)))
+while hi - lo > search.tolerance:                      # halve it: keep the end that still brackets
+    mid = (lo + hi) / 2
+    ok = survives(mid)
+    tried.append((mid, ok))
+    lo, hi = (mid, hi) if ok else (lo, mid)
+lib = PU.seed_threshold(survives, search)
+print("by hand:", [(round(i, 2), ok) for i, ok in tried], f"-> threshold in ({lo:g}, {hi:g}] N s")
+print("library:", lib["low"], lib["high"])
+shipped_push = {row: json.loads((RESULTS_DIR.parent / "experiments" / "push_thresholds_curriculum" /
+                                 f"push_thresholds_{row}.json").read_text()) for row in PU.PUSH_PROTOCOL}
+print(PU.threshold_markdown(shipped_push))             # the shipped study: 20 seeds x 4 controllers x 3 rows
+
+# %% [markdown]
 # **What a policy's envelope has to hold.** A momentum strategy swings the arms hard, so the walking
 # policy must tolerate large, fast arm motion (the bar's `arm_corner`: every SL joint at ±0.5 rad).
 # Inverse dynamics of that commanded motion, with no policy and the trunk held still
@@ -354,6 +389,7 @@ assert np.allclose(ctl["thesis"].targets(BL.ArmState(0.0, d_test, c, np.zeros(3)
                    bal.targets(d_test))                                        # interface = the law
 assert 1 < budget.min() < 60 and len(rows) == len(BL.CONTROLLERS)         # real, and far below a 60 N s push
 assert all(np.isfinite(r["peak torque / limit"]) and r["peak speed / limit"] > 0 for r in rows)
+assert [list(t) for t in tried] == lib["outcomes"] and (lo, hi) == (lib["low"], lib["high"])  # by hand = library
 tq = [d["torque_over_gen3"][1] for d in demand]
 assert tq == sorted(tq) and tq[2] > 5 * tq[0]                  # the corner's demand grows with speed
 assert demand[0]["trunk_force_n"][1] < 0.1 * weight < demand[2]["trunk_force_n"][1]

@@ -13,6 +13,8 @@ import zipfile
 
 import numpy as np
 
+from husls_lib.constants import SL_ARM_JOINTS
+
 FORMAT = 2                      # meta["format"] of the files this module writes (absent: format 1)
 STORED_FLOAT = np.float32       # per-step float streams on disk (a float32 carries 7 digits: 0.1 um of a 10 m path)
 # per-step float streams, (trials, T, ...): rounded to STORED_FLOAT
@@ -22,7 +24,7 @@ NOT_STORED = ("qvel",)          # no reader in the package (a third of a file); 
 # fields that are columns of stored ones: name -> (source, columns: a slice, or the meta key of an index list)
 DERIVED = {"base_pos": ("qpos", slice(0, 3)), "base_quat": ("qpos", slice(3, 7)),
            "sl_q": ("qpos", "qpos_arm"), "sl_tau": ("tau", "ctrl_arm")}
-N_ARM_COLUMNS = 14              # sl_q / sl_tau columns of a model without arms (NaN; the thesis backpack's)
+N_ARM_COLUMNS = len(SL_ARM_JOINTS)  # sl_q / sl_tau columns of a model without arms (NaN; the thesis backpack's)
 
 
 def to_stored(result: dict) -> dict:

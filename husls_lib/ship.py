@@ -575,9 +575,9 @@ def main(argv=None) -> None:
     p = sub.add_parser("figure", help=f"one of {list(SHIPPED_FIGURES)} -> figures/")
     p.add_argument("stem", type=Path, help="path without suffix (.png + .pdf)")
     p.add_argument("name", choices=SHIPPED_FIGURES, help="the shipped figure it replaces")
-    p = sub.add_parser("experiment", help="a folder of scenario results or a manipulation study -> "
-                       "data/experiments/NAME")
-    p.add_argument("folder", type=Path, help="the folder of scenario results")
+    p = sub.add_parser("experiment", help="a folder of scenario results, a manipulation study or push thresholds "
+                       "(push --thresholds) -> data/experiments/NAME")
+    p.add_argument("folder", type=Path, help="the folder of scenario results, study or push_thresholds*.json files")
     p.add_argument("name", help="the experiment's folder name")
     p = sub.add_parser("push", help="push tables (push --controllers) -> data/experiments/NAME")
     p.add_argument("paths", type=Path, nargs="+", help="folders with push_table.json (or the files)")

@@ -504,9 +504,9 @@ def _write_thresholds(cmd: PushCommand, policy, pol_dir, push: PushConfig, cfg: 
               "command": cmd.command(), "git_revision": git_revision()}
     for direction in cmd.directions or (cmd.direction,):
         record["directions"][direction] = threshold_table(policy, cmd.controllers, direction, push, cmd.search(), cfg)
-        print(format_threshold_rows(record["directions"][direction]["rows"], direction, cfg.hardware_limits))
     record["wall_time_s"] = round(time.time() - t0, 1)
     W.write_json(out / THRESHOLDS_FILE, strict_json(record))
+    print(threshold_markdown({out.name: json.loads((out / THRESHOLDS_FILE).read_text())}))  # as the docs show it
     print("->", out / THRESHOLDS_FILE)
     return record
 
@@ -526,23 +526,6 @@ def check_thresholds(record: dict) -> None:
         again = strict_json(threshold_rows(per, controllers, record.get("equivalence_margin_n_s", EQUIVALENCE_MARGIN)))
         if again != table["rows"]:
             raise ValueError(f"push thresholds {d}: the rows do not recompute from the per-seed outcomes")
-
-
-def format_threshold_rows(rows: list[dict], direction: str, limits: bool) -> str:
-    """The printed threshold table of one direction."""
-    def num(v):
-        return "  inf" if v == float("inf") else "  n/a" if v is None else f"{v:5.1f}"
-
-    lines = [f"push {direction}, hardware limits {'on' if limits else 'off'}",
-             f"{'controller':<10} {'I50 N s [95% CI]':<22} {'censored':>8}  {'vs off N s [95% CI]':<22} "
-             f"{'p':>7} {'p_TOST':>7}  verdict (+-{EQUIVALENCE_MARGIN:g} N s)"]
-    for r in rows:
-        cens = f"{r['censored_below']}/{r['censored_above']}"
-        diff = (f"{num(r['diff_effect'])} [{num(r['diff_low'])}, {num(r['diff_high'])}]  {r['diff_p']:7.3g} "
-                f"{r['diff_p_tost']:7.3g}  {r['verdict']} ({r['diff_n']} seeds)" if "diff_effect" in r
-                else r.get("verdict", ""))
-        lines.append(f"{r['controller']:<10} {num(r['i50'])} [{num(r['ci_low'])}, {num(r['ci_high'])}]   {cens:>8}  {diff}")
-    return "\n".join(lines)
 
 
 def threshold_markdown(records: dict) -> str:

@@ -20,7 +20,7 @@ DATA_DIR = ROOT / "data"
 # shipped policies: the checkout's, else the wheel's bundled copies (run.json, log.csv, bundle/)
 POLICIES_DIR = (DATA_DIR / "policies" if (DATA_DIR / "policies").is_dir() or IN_CHECKOUT
                 else BUNDLED_DIR / "policies")
-RESULTS_DIR = DATA_DIR / "study"  # the study's shipped cells (data/results: the superseded draw-scheme files)
+RESULTS_DIR = DATA_DIR / "study"  # the study's shipped cells
 # model files and the shipped reference: the checkout's, else the wheel's bundled copies
 ASSETS_DIR = ROOT / "assets" if (ROOT / "assets" / "sl_backpack.xml").is_file() else BUNDLED_DIR / "assets"
 REFERENCE_DIR = (DATA_DIR / "reference" if (DATA_DIR / "reference").is_dir()

@@ -16,7 +16,7 @@ import numpy as np
 from husls_lib import curriculum as CU
 from husls_lib import env as E
 from husls_lib import feasible as FE
-from husls_lib import scenarios as S
+from husls_lib import recording as RC
 from husls_lib.paths import POLICIES_DIR, RESULTS_DIR
 from husls_lib.policy_files import load_policy
 
@@ -43,7 +43,7 @@ for name, motion in motions.items():
         rows.append(f"{peak:.2f}" + ("" if not float(state.done) else f" (fell at {(n + 1) * 0.02:.2f} s)"))
     print(f"{name:32s} realised peak x Gen3: " + ", ".join(rows))
 for cell in ("neutral_balanced", "neutral_balanced_momentum", "neutral_balanced_qp", "static_reach_balanced", "neutral"):
-    r = S.load_results(RESULTS_DIR / f"{cell}.npz")
+    r = RC.load_results(RESULTS_DIR / f"{cell}.npz")
     ok = [r["valid"][k] for k in range(len(r["valid"]))]
     tgt = [FE.speed_ratio(r["sl_target"][k][ok[k]]).max() for k in range(len(ok))]
     real = [FE.speed_ratio(r["sl_q"][k][ok[k]]).max() for k in range(len(ok))]

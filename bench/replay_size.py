@@ -11,7 +11,7 @@ import argparse
 import time
 
 from husls_lib import replay as RL
-from husls_lib import scenarios as S
+from husls_lib import recording as RC
 from husls_lib.paths import RESULTS_DIR
 
 BUDGET_MB = 10.0  # per 10 s trial at stride 1
@@ -21,7 +21,7 @@ p.add_argument("--stride", type=int, nargs="+", default=[1, 2])
 p.add_argument("--cells", nargs="+", default=["baseline", "neutral", "neutral_balanced"])
 args = p.parse_args()
 for cell in args.cells:
-    res = S.load_results(RESULTS_DIR / f"{cell}.npz")
+    res = RC.load_results(RESULTS_DIR / f"{cell}.npz")
     seconds = float(res["valid"][0].sum()) * float(res["meta"]["control_dt_s"])
     for stride in args.stride:
         t = time.time()

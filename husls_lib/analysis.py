@@ -7,7 +7,9 @@
 * over trained policies (the unit of replication): each policy's effect, the two-level
   bootstrap (a description), IQM, P(improvement), agreement of signs; and the inference
   (:func:`random_effects`): a random-effects estimate with the Hartung-Knapp-Sidik-Jonkman CI
-  (t, k - 1 df), tau, I^2, the prediction interval for a new policy and the exact sign-flip p.
+  (t, k - 1 df), tau, I^2, the prediction interval for a new policy and the exact sign-flip p;
+* push recovery: the logistic 50 % survival impulse (and its bracket under separation), the
+  per-seed threshold by bisection, and the thresholds' median, paired difference and TOST.
 
 Small, numpy and scipy only (the archived ``rliable`` package pulls pandas, seaborn and arch for a few of these).
 """
@@ -16,7 +18,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from scipy import stats
+from scipy import optimize, stats
 
 
 # ------------------------------------------------------------------ per cell, two cells --
@@ -388,3 +390,173 @@ def equivalence_paired(d, margin: float, alpha: float = 0.05) -> dict:
     p_tost = float(max(p_up, p_down))
     return {"effect": est, "low": lo, "high": hi, "tost_low": tlo, "tost_high": thi, "p": float(p),
             "p_tost": p_tost, "equivalent": bool(p_tost < alpha), "margin": float(margin), "n": n}
+
+
+def separation(impulses, survived) -> tuple:
+    """(highest impulse with a survivor, lowest with a fall) if every survivor was pushed less
+    than every trial that fell (complete separation: the logistic MLE does not exist), else
+    (None, None)."""
+    x = np.repeat(np.asarray(impulses, float), np.asarray(survived).shape[1])
+    y = np.asarray(survived, bool).ravel()
+    if y.all() or not y.any() or x[y].max() >= x[~y].min():
+        return None, None
+    return float(x[y].max()), float(x[~y].min())
+
+
+def logistic_fit(impulses, survived) -> tuple[float, float]:
+    """(I50 in N s, slope per N s) of P(survive | I) = 1 / (1 + exp(slope (I - I50))) by
+    maximum likelihood on per-trial outcomes; ``impulses`` (L,), ``survived`` (L, n) bool.
+    ``ValueError`` when the data hold no crossing (all survive or all fail at every level)."""
+    x = np.repeat(np.asarray(impulses, float), np.asarray(survived).shape[1])
+    y = np.asarray(survived, float).ravel()
+    if y.min() == y.max():
+        raise ValueError("every trial " + ("survived" if y.max() else "fell") + ": no 50 % point in this range")
+    lo, hi = separation(impulses, survived)
+    if lo is not None:
+        raise ValueError(f"complete separation: every trial survived up to {lo:g} N s and fell from {hi:g} N s "
+                         "(no maximum-likelihood fit; add levels in between)")
+    scale = max(np.ptp(x), 1.0)
+
+    def nll(p):
+        i50, log_k = p
+        z = np.exp(log_k) / scale * (x - i50)
+        return float(np.sum(np.logaddexp(0.0, z) - (1 - y) * z))  # -log L, P(survive) = sigmoid(-z)
+
+    best = optimize.minimize(nll, x0=[float(np.median(x)), np.log(4.0)], method="Nelder-Mead",
+                             options={"xatol": 1e-6, "fatol": 1e-9, "maxiter": 4000})
+    return float(best.x[0]), float(np.exp(best.x[1]) / scale)
+
+
+def max_recoverable_impulse(impulses, survived, n_boot: int = 1000, level: float = 0.95, seed: int = 0) -> dict:
+    """The 50 % survival impulse (N s) of :func:`logistic_fit` with a percentile-bootstrap CI
+    (trials resampled within each level; resamples with no crossing are skipped and counted).
+    Under complete separation (:func:`separation`) the 50 % point is only bracketed: ``i50`` is
+    the bracket's middle, the CI the bracket itself, ``separated`` True."""
+    survived = np.asarray(survived, bool)
+    lo, hi = separation(impulses, survived)
+    if lo is not None:
+        return {"i50": (lo + hi) / 2, "slope": float("inf"), "ci_low": lo, "ci_high": hi, "boot_skipped": 0,
+                "separated": True}
+    i50, slope = logistic_fit(impulses, survived)
+    rng = np.random.default_rng(seed)
+    boots, skipped = [], 0
+    for _ in range(n_boot):
+        pick = survived[:, rng.integers(survived.shape[1], size=survived.shape[1])]
+        try:
+            boots.append(logistic_fit(impulses, pick)[0])
+        except ValueError:
+            skipped += 1
+    lo, hi = (np.quantile(boots, [(1 - level) / 2, (1 + level) / 2]) if boots else (np.nan, np.nan))
+    return {"i50": i50, "slope": slope, "ci_low": float(lo), "ci_high": float(hi), "boot_skipped": skipped,
+            "separated": False}
+
+
+def paired_difference(impulses, survived_a, survived_b, n_boot: int = 1000, level: float = 0.95, seed: int = 0) -> dict:
+    """I50(a) - I50(b) in N s with a percentile-bootstrap CI over seeds resampled jointly
+    (``survived_*`` (L, n) on the same seeds); resamples without a fit for either are skipped."""
+    def i50(sv):
+        lo, hi = separation(impulses, sv)
+        return (lo + hi) / 2 if lo is not None else logistic_fit(impulses, sv)[0]
+
+    try:
+        diff = i50(survived_a) - i50(survived_b)
+    except ValueError as err:
+        return {"diff_n_s": None, "diff_note": str(err)}
+    rng = np.random.default_rng(seed)
+    boots = []
+    n = survived_a.shape[1]
+    for _ in range(n_boot):
+        k = rng.integers(n, size=n)
+        try:
+            boots.append(i50(survived_a[:, k]) - i50(survived_b[:, k]))
+        except ValueError:
+            pass
+    lo, hi = np.quantile(boots, [(1 - level) / 2, (1 + level) / 2]) if boots else (np.nan, np.nan)
+    return {"diff_n_s": float(diff), "diff_ci_low": float(lo), "diff_ci_high": float(hi),
+            "diff_boot_used": len(boots)}
+
+
+# ------------------------------------------------------------- per-seed thresholds --
+EQUIVALENCE_MARGIN = 5.0  # N s: "no controller moves the threshold by more than this" (TOST, push_thresholds)
+
+
+@dataclasses.dataclass(frozen=True)
+class ThresholdSearch:
+    """A per-seed search for the impulse at which a trial stops surviving. Units: N s."""
+    low: float = 20.0         # N s, the first bracket's lower end (a fall here: 0 N s is tried too)
+    high: float = 160.0       # N s, the first bracket's upper end (a survivor here is censored: above)
+    tolerance: float = 1.0    # N s, bisection stops once the bracket is this narrow
+
+    def validated(self) -> "ThresholdSearch":
+        if not (np.isfinite(self.low) and np.isfinite(self.high) and 0 < self.low < self.high <= 1000):
+            raise ValueError(f"search bracket [{self.low!r}, {self.high!r}] N s must satisfy 0 < low < high <= 1000")
+        if not (np.isfinite(self.tolerance) and 0 < self.tolerance < self.high - self.low):
+            raise ValueError(f"tolerance {self.tolerance!r} N s must be in (0, high - low)")
+        return self
+
+
+def seed_threshold(survives, search: ThresholdSearch) -> dict:
+    """The threshold of one seed by bisection, ``survives(impulse N s) -> bool`` one trial each:
+    {low (survived), high (fell), threshold (their middle), censored (None, "above": survived
+    ``search.high``, "below": fell at 0 N s), outcomes [[N s, survived], ...] in the order run}.
+    Assumes survival falls with the impulse between the bracket's ends (each outcome is kept)."""
+    outcomes = []
+
+    def run(impulse):
+        ok = bool(survives(float(impulse)))
+        outcomes.append([float(impulse), ok])
+        return ok
+
+    lo, hi = float(search.low), float(search.high)
+    if run(hi):
+        return {"low": hi, "high": None, "threshold": None, "censored": "above", "outcomes": outcomes}
+    if not run(lo):
+        lo = 0.0
+        if not run(lo):
+            return {"low": None, "high": 0.0, "threshold": None, "censored": "below", "outcomes": outcomes}
+    while hi - lo > search.tolerance:
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if run(mid) else (lo, mid)
+    return {"low": lo, "high": hi, "threshold": (lo + hi) / 2, "censored": None, "outcomes": outcomes}
+
+
+def threshold_value(entry: dict) -> float:
+    """A seed's threshold for order statistics: its middle, +inf censored above, 0 censored below."""
+    return {"above": np.inf, "below": 0.0}.get(entry["censored"], entry["threshold"])
+
+
+def threshold_rows(per_seed: dict, controllers, margin: float = EQUIVALENCE_MARGIN, reference: str = "off") -> list[dict]:
+    """Per controller: the 50 % survival impulse (the median of the per-seed thresholds, with its
+    exact order-statistic 95 % CI, censored seeds included at their bound) and, against ``off``,
+    the paired per-seed differences on the seeds whose both brackets closed: Hodges-Lehmann effect
+    with its exact CI, signed-rank p and the TOST equivalence test at +-``margin`` N s.
+    ``per_seed``: {controller: [seed_threshold entries, one per seed]}. Verdicts: "equivalent to off"
+    (TOST passes), "differs from off, inside the margin" (TOST passes and the 95 % CI excludes 0),
+    "differs from off" (the CI excludes 0, TOST fails), "inconclusive" (neither)."""
+    rows = []
+    for name in controllers:
+        t = np.array([threshold_value(e) for e in per_seed[name]])
+        try:
+            med, lo, hi = median_ci(t)
+        except ValueError:  # a quick look: too few seeds for the CI
+            med, lo, hi = float(np.median(t)), None, None
+        row = {"controller": name, "i50": med, "ci_low": lo, "ci_high": hi, "trials": len(t),
+               "censored_above": int(np.isinf(t).sum()),
+               "censored_below": sum(e["censored"] == "below" for e in per_seed[name])}
+        if name != reference and reference in per_seed:
+            closed = [(a["threshold"], b["threshold"]) for a, b in zip(per_seed[name], per_seed[reference])
+                      if a["censored"] is None and b["censored"] is None]
+            d = np.array([a - b for a, b in closed])
+            try:
+                eq = equivalence_paired(d, margin)
+            except ValueError as err:  # fewer closed pairs than the exact CIs need
+                row.update(diff_n=len(d), verdict=f"too few seeds ({err})")
+                rows.append(row)
+                continue
+            row.update({f"diff_{k}": v for k, v in eq.items()})
+            shown = eq["p"] < 0.05  # the 95 % CI excludes 0
+            row["verdict"] = ("differs from off, inside the margin" if eq["equivalent"] and shown else
+                              "equivalent to off" if eq["equivalent"] else
+                              "differs from off" if shown else "inconclusive")
+        rows.append(row)
+    return rows

@@ -75,6 +75,10 @@ class EnvConfig:
     full_contacts: bool = False          # True: the scenario model (all robot-floor contacts, 50
                                          # solver iterations) instead of the training model (native only)
     nthread: int | None = None           # native backend threads (None: all CPU cores)
+    start_perturbation: tuple | None = None  # (rad, rad/s): uniform offsets of the walking joints'
+                                         # start positions and velocities within +- these (the
+                                         # distinct trials of evaluation, task.START_PERTURBATION;
+                                         # None: the reference frame exactly, as in training)
 
     def validated(self) -> "EnvConfig":
         if self.variant not in C.VARIANTS:
@@ -110,6 +114,9 @@ class EnvConfig:
             self.arm_motion.validated()
         if self.push is not None:
             self.push.validated()
+        if self.start_perturbation is not None and not (
+                len(self.start_perturbation) == 2 and all(np.isfinite(v) and 0 <= v <= 1 for v in self.start_perturbation)):
+            raise ValueError(f"start_perturbation {self.start_perturbation!r} must be (rad, rad/s), each in 0..1")
         if self.sl_mass_range is not None:
             lo, hi = self.sl_mass_range
             if self.variant != "sl" or self.curriculum is not None:
@@ -186,6 +193,11 @@ class WalkEnv(Env):
             info.update(CU.sample_push(self.config.push, jax.random.fold_in(k_task, 2)))
         ref = self.ref_frame(frame0)
         qpos, qvel = self.task.initial_state(frame0, self.poses[info["pose"]], jnp)
+        if self.config.start_perturbation is not None:  # a distinct trial: walking joints offset
+            (dq, dv), (jq, jv) = self.config.start_perturbation, (self.task.ix["jq"], self.task.ix["jv"])
+            k_q, k_v = jax.random.split(jax.random.fold_in(k_task, 3))
+            qpos = qpos.at[jq].add(jax.random.uniform(k_q, qpos[jq].shape, minval=-dq, maxval=dq))
+            qvel = qvel.at[jv].add(jax.random.uniform(k_v, qvel[jv].shape, minval=-dv, maxval=dv))
         # The start state *is* the reference frame (H1 joints and root), so its relative site
         # features are the reference's (tests/test_env.py checks this against FK).
         info["prev_site_pos"] = ref["site_pos"] - ref["site_vel"] * C.CONTROL_DT

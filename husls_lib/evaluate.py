@@ -5,7 +5,7 @@ from random reference phases (fixed seeds) per condition, prints a table and wri
 ``evaluation.json`` and a short video ``walk.mp4`` into ``--out`` (default
 ``runs/eval/<name>``; name the policy folder itself to update a shipped evaluation).
 
-Conditions (:data:`CONDITIONS`): a ``baseline`` policy walks unladen. An ``sl`` (curriculum)
+Conditions (:data:`husls_lib.walking_bar.CONDITIONS`): a ``baseline`` policy walks unladen. An ``sl`` (curriculum)
 policy walks with the SLs (mass uniform in 19-30 kg per episode) locked in the static
 forward-reaching pose (``static_reach``) and in the neutral base pose; with the arms moving
 randomly around the neutral pose (``random_arms``: per-joint sines, 0.5-3 Hz, up to 0.3 rad,
@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import json
 from pathlib import Path
 
 import mujoco
@@ -41,15 +40,14 @@ import numpy as np
 from husls_lib import commands as CM
 from husls_lib import constants as C
 from husls_lib import curriculum as CU
-from husls_lib import metrics as M
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
-from husls_lib import quat as Q
 from husls_lib import reward as RW
-from husls_lib import scenario_table as ST
 from husls_lib import scenarios as S
+from husls_lib import task as TK
+from husls_lib import walking_bar as WB
 from husls_lib import writes as W
-from husls_lib.balance import BalanceConfig, variant_config
+from husls_lib.balance import BalanceConfig
 from husls_lib.balance import VARIANTS as BALANCER_VARIANTS
 from husls_lib.balance import foot_wrenches
 from husls_lib.fast import pick
@@ -61,147 +59,8 @@ from husls_lib.video import write_mp4
 EVAL_NAME, VIDEO_NAME = "evaluation.json", "walk.mp4"
 CORNER_BANDS_NAME = "corner_bands.json"  # evaluate --corner-bands
 IMITATION_TERMS = RW.IMITATION_TERMS  # the reward table's imitation rows
-# Leg joint RMS error (rad) of the shipped baseline policy over 100 x 10 s episodes
-# (data/policies/baseline/evaluation.json, `python -m husls_lib.evaluate --policy
-# data/policies/baseline`); the bar allows 1.5x it. tests/test_evaluate.py checks the file.
-BASELINE_POLICY_JOINT_RMS = 0.1581
 
 
-CORNER_AMPLITUDE = 0.5  # rad, every SL joint's sine amplitude in the arm-corner conditions
-# Hz: the fastest sine of that amplitude whose peak speed (2 pi f a) stays within the slowest
-# Gen3 joint's limit (1.2218 rad/s, joints 5-7): 0.389 Hz
-GEN3_CORNER_MAX_HZ = min(C.GEN3_SPEED_LIMITS) / (2 * np.pi * CORNER_AMPLITUDE)
-
-
-@dataclasses.dataclass(frozen=True)
-class EvalConfig:
-    """What to run and the bar to check. Units: s, kg, deg, m, rad."""
-    episodes: int = 100                 # episodes per condition (fixed seeds 0..episodes-1)
-    duration: float = 10.0              # s per episode
-    sl_mass_range: tuple = (19.0, 30.0)  # kg, SL mass per episode (sl policies, env conditions)
-    balancer_sl_mass: float = 25.0      # kg, SL mass in the balancer conditions (the scenario's)
-    balancer_gains: tuple = (1.0, 4.0)  # x the balancer's gain, one condition each
-    balancer_variant: str = "thesis"    # the balancer law of those conditions (balance.VARIANTS)
-    balancer_gain: float = BalanceConfig().gain  # its gain g at 1x
-    arm_motion: CU.ArmMotionConfig = CU.ArmMotionConfig(from_stage=1, probability=1.0)
-    arm_corner: CU.ArmMotionConfig = CU.ArmMotionConfig(max_amplitude=CORNER_AMPLITUDE, from_stage=1,
-                                                        probability=1.0, corner_share=1.0)  # arm_corner
-    arm_corner_gen3: CU.ArmMotionConfig = CU.ArmMotionConfig(
-        max_amplitude=CORNER_AMPLITUDE, freq_range=(0.2, GEN3_CORNER_MAX_HZ), from_stage=1, probability=1.0,
-        corner_share=1.0)  # arm_corner_gen3: the corner at speeds Gen3 reaches
-    arm_gen3_feasible: CU.ArmMotionConfig = CU.ArmMotionConfig(
-        max_amplitude=CORNER_AMPLITUDE, freq_range=(0.2, GEN3_CORNER_MAX_HZ), from_stage=1, probability=1.0,
-        corner_share=1.0, feasible=True)  # arm_gen3_feasible: the same, ramped in and rate-limited
-    arm_reach: CU.ArmMotionConfig = CU.ArmMotionConfig(from_stage=1, probability=1.0, reach_share=1.0,
-                                                       feasible=True)  # reach_return: one arm to a pose and back
-    push: CU.PushRandomization = CU.PushRandomization(impulse_range=(60.0, 60.0), window=(1.5, 1.5),
-                                                      directions="lateral", probability=1.0)  # push_lateral
-    envelope_survival_bar: float = 0.90  # fraction completed (the envelope conditions)
-    survival_bar: float = 0.95          # fraction completed (sl conditions)
-    baseline_survival_bar: float = 0.98  # fraction completed (baseline condition)
-    speed_tolerance: float = 0.10        # relative error of mean speed vs the reference
-    max_heading_change: float = 15.0     # deg over the episode
-    max_lateral_drift: float = 1.0       # m over the episode
-    max_flight_fraction: float = 0.02    # of recorded control steps with neither foot loaded
-    touchdown_tolerance: float = 0.25    # relative error of touchdowns/foot/s vs the reference's
-    max_grf_error: float = 15.0          # deg, GRF phase-plane orientation error
-    max_joint_rms: float = 1.5 * BASELINE_POLICY_JOINT_RMS  # rad, leg RMS error
-    contact_threshold: float = 0.05      # fraction of body weight: a foot is loaded above it
-    seed: int = 0                        # base seed (episode i uses seed + i)
-    mass_bins: int = 3                   # envelope conditions are judged in each of this many equal bins of
-                                         # sl_mass_range (terciles); a pass needs every bin
-    envelope_physics: tuple = ("training", "full_contact")  # the envelope is judged on each (training
-                                         # model, and the scenario model's full contacts)
-    cross_physics: tuple = ("mjx", "full_contact")  # extra physics the held-pose conditions are
-                                         # reported on (not part of the bar): MJX on the training
-                                         # model, native on the scenario model (full contacts)
-
-    def validated(self) -> "EvalConfig":
-        if int(self.episodes) != self.episodes or self.episodes < 1:
-            raise ValueError(f"episodes {self.episodes!r} must be an integer >= 1")
-        if not (np.isfinite(self.duration) and C.CONTROL_DT <= self.duration <= 3600):
-            raise ValueError(f"duration {self.duration!r} s must be finite, in {C.CONTROL_DT}..3600")
-        lo, hi = self.sl_mass_range
-        if not 0 <= lo <= hi <= C.SL_MASS_MAX:
-            raise ValueError(f"sl_mass_range {self.sl_mass_range!r} kg outside 0..{C.SL_MASS_MAX}")
-        self.balancer()
-        self.arm_motion.validated()
-        self.arm_corner.validated()
-        self.arm_corner_gen3.validated()
-        self.arm_gen3_feasible.validated()
-        self.arm_reach.validated()
-        self.push.validated()
-        if int(self.mass_bins) != self.mass_bins or not 1 <= self.mass_bins <= 10:
-            raise ValueError(f"mass_bins {self.mass_bins!r} must be an integer in 1..10")
-        if not self.envelope_physics or "training" not in self.envelope_physics:
-            raise ValueError(f"envelope_physics {self.envelope_physics!r} must include 'training'")
-        unknown = set(self.cross_physics) - set(PHYSICS) | set(self.envelope_physics) - set(PHYSICS)
-        if unknown:
-            raise ValueError(f"unknown physics {sorted(unknown)}; allowed: {list(PHYSICS)}")
-        return self
-
-    def balancer(self) -> BalanceConfig:
-        """The balancer of the balancer conditions at 1x."""
-        if not (np.isfinite(self.balancer_gain) and self.balancer_gain >= 0):
-            raise ValueError(f"balancer_gain {self.balancer_gain!r} must be a finite number >= 0")
-        return variant_config(self.balancer_variant, self.balancer_gain)
-
-    @property
-    def full_size(self) -> bool:
-        """True at the bar's full size (100 episodes of 10 s on the bar's seeds 0-99): only those
-        may update a shipped ``evaluation.json``."""
-        return self.episodes >= 100 and self.duration >= 10.0 and self.seed == 0
-
-
-# physics -> (env backend, full contacts): "training" is the bar's; the others are reported
-PHYSICS: dict[str, tuple[str, bool]] = {"training": ("native", False), "mjx": ("mjx", False),
-                                        "full_contact": ("native", True)}
-# condition -> (variant, pose, arms), from the bar's table (husls_lib.scenario_table.BAR_CONDITIONS):
-# arms None (held), "random" (EvalConfig.arm_motion), "corner" (EvalConfig.arm_corner),
-# "corner_gen3" (EvalConfig.arm_corner_gen3), "push"
-# (held arms, EvalConfig.push) or a balancer gain factor
-CONDITIONS: dict[str, tuple] = {k: (c.variant, c.pose, c.arms) for k, c in ST.BAR_CONDITIONS.items()}
-ENVELOPE = tuple(k for k, c in ST.BAR_CONDITIONS.items() if c.envelope)  # judged on survival only
-STRESS = tuple(k for k, c in ST.BAR_CONDITIONS.items() if c.stress)  # run by name only, judged on nothing
-
-
-def conditions_for(variant: str, cfg: EvalConfig = EvalConfig()) -> list[str]:
-    """The conditions a policy of ``variant`` is evaluated in."""
-    if variant == "baseline":
-        return ["baseline"]
-    names = {1.0: "balancer", 4.0: "balancer_4x"}
-    return ["static_reach", "neutral", "random_arms"] + [
-        names.get(float(g), f"balancer_{g:g}x") for g in cfg.balancer_gains] + list(ENVELOPE)
-
-
-def bar_condition_names(variant: str, conditions=None, cfg: EvalConfig = EvalConfig()) -> list[str]:
-    """``conditions`` (default: all of ``variant``'s) checked against ``variant``'s conditions;
-    ``ValueError`` naming the ones it lacks."""
-    allowed = conditions_for(variant, cfg)
-    if conditions is None:
-        return allowed
-    allowed = allowed + ([k for k in STRESS if CONDITIONS[k][0] == variant])
-    bad = [c for c in conditions if c not in allowed]
-    if bad or not conditions:
-        raise ValueError(f"bar conditions {bad or list(conditions)} are not conditions of a {variant} policy; "
-                         f"allowed: {allowed}")
-    return list(dict.fromkeys(conditions))
-
-
-def condition_spec(condition: str) -> tuple:
-    """(variant, pose, arms) of ``condition``; ``balancer_<k>x`` is the balancer at k x gain."""
-    if condition in CONDITIONS:
-        return CONDITIONS[condition]
-    if condition.startswith("balancer_") and condition.endswith("x"):
-        try:
-            return ("sl", "neutral", float(condition[len("balancer_"):-1]))
-        except ValueError:
-            pass
-    raise ValueError(f"unknown condition {condition!r}; allowed: {list(CONDITIONS)} "
-                     "or balancer_<k>x")
-
-
-policy_variant = PF.policy_variant  # (the policy files module's; importable from here too)
 
 
 # ------------------------------------------------------------------- env conditions --
@@ -225,11 +84,11 @@ def foot_grf(robot, qpos, qvel, ctrl, sl_mass=None) -> np.ndarray:
     return out
 
 
-def run_env_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig(),
+def run_env_episodes(policy, condition: str, cfg: WB.EvalConfig = WB.EvalConfig(),
                      batch: int = 25, progress: bool = False, physics: str = "training") -> dict:
     """``cfg.episodes`` episodes of ``policy`` (obs -> action) in an env condition, in jitted
-    batches of ``batch`` episodes. Returns the arrays of :func:`episode_stats` and
-    :func:`gait_stats`: ``qpos`` (E, T+1, nq), ``alive`` (E, T+1), ``ref_qpos`` (E, T+1, 18),
+    batches of ``batch`` episodes. Returns the arrays of :func:`husls_lib.walking_bar.episode_stats` and
+    :func:`~husls_lib.walking_bar.gait_stats`: ``qpos`` (E, T+1, nq), ``alive`` (E, T+1), ``ref_qpos`` (E, T+1, 18),
     ``grf_z`` (E, T, 2) N after each step, ``terms`` (name -> (E, T)), ``sl_mass`` (E,)."""
     import jax
     import jax.numpy as jnp
@@ -237,21 +96,22 @@ def run_env_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig(),
     from husls_lib.env import EnvConfig, WalkEnv, make_batched_rollout
 
     cfg = cfg.validated()
-    variant, pose, arms = condition_spec(condition)
+    variant, pose, arms = WB.condition_spec(condition)
     if arms not in (None, "random", "corner", "corner_gen3", "gen3_feasible", "reach", "push"):
         raise ValueError(f"condition {condition!r} runs on the scenario runner, not the env")
-    if physics not in PHYSICS:
-        raise ValueError(f"unknown physics {physics!r}; allowed: {list(PHYSICS)}")
+    if physics not in WB.PHYSICS:
+        raise ValueError(f"unknown physics {physics!r}; allowed: {list(WB.PHYSICS)}")
     if arms == "push" and cfg.push.window[1] + cfg.push.duration > cfg.duration:
         raise ValueError(f"the {condition} push (t = {cfg.push.window[1]:g} s + {cfg.push.duration:g} s) "
                          f"does not fit in episodes of {cfg.duration:g} s")
-    backend, full = PHYSICS[physics]
+    backend, full = WB.PHYSICS[physics]
     env = WalkEnv(EnvConfig(variant=variant, pose=pose, backend=backend, full_contacts=full,
                             sl_mass_range=cfg.sl_mass_range if variant == "sl" else None,
                             arm_motion={"random": cfg.arm_motion, "corner": cfg.arm_corner,
                                         "corner_gen3": cfg.arm_corner_gen3, "gen3_feasible": cfg.arm_gen3_feasible,
                                         "reach": cfg.arm_reach}.get(arms),
-                            push=cfg.push if arms == "push" else None))
+                            push=cfg.push if arms == "push" else None,
+                            start_perturbation=TK.START_PERTURBATION if cfg.trial_scheme == "distinct" else None))
     steps = int(round(cfg.duration / C.CONTROL_DT))
     run = make_batched_rollout(env, policy, steps)
     chunks = range(0, cfg.episodes, batch)
@@ -291,18 +151,18 @@ def _body_weight(robot, sl_mass) -> np.ndarray:
 
 
 # -------------------------------------------------------------- balancer conditions --
-def run_balancer_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig(),
+def run_balancer_episodes(policy, condition: str, cfg: WB.EvalConfig = WB.EvalConfig(),
                           progress: bool = False) -> dict:
     """``cfg.episodes`` dynamic-balancing trials (scenario runner: balancer in the loop at
     the condition's gain factor x the default gain, ``cfg.balancer_sl_mass``), as the arrays
     of :func:`run_env_episodes` (the imitation terms recomputed from the recorded states)."""
     cfg = cfg.validated()
-    _, _, factor = condition_spec(condition)
+    _, _, factor = WB.condition_spec(condition)
     if not isinstance(factor, float):
         raise ValueError(f"condition {condition!r} is not a balancer condition")
     bal = dataclasses.replace(cfg.balancer(), gain=cfg.balancer_gain * factor)
     scfg = S.ScenarioConfig(duration=cfg.duration, seeds=tuple(range(cfg.seed, cfg.seed + cfg.episodes)),
-                            sl_mass=cfg.balancer_sl_mass, balance=bal)
+                            sl_mass=cfg.balancer_sl_mass, balance=bal, trial_scheme=cfg.trial_scheme)
     built = S.setup("neutral_balanced", scfg)
     res = S.run_scenario("neutral_balanced", policy, scfg, progress=progress, built=built)
     task, robot = built[0], built[1]
@@ -350,200 +210,13 @@ def recorded_terms(task, model, qpos, qvel, frames, valid, reward=None) -> dict:
     return out
 
 
-def run_episodes(policy, condition: str, cfg: EvalConfig = EvalConfig(), progress: bool = False,
+def run_episodes(policy, condition: str, cfg: WB.EvalConfig = WB.EvalConfig(), progress: bool = False,
                  physics: str = "training") -> dict:
     """Run one condition (env or balancer) of the bar; see :func:`run_env_episodes`."""
-    arms = condition_spec(condition)[2]
+    arms = WB.condition_spec(condition)[2]
     if isinstance(arms, float):
         return run_balancer_episodes(policy, condition, cfg, progress)
     return run_env_episodes(policy, condition, cfg, progress=progress, physics=physics)
-
-
-# ------------------------------------------------------------------------- figures --
-def episode_stats(run: dict) -> dict:
-    """Per-episode numbers (arrays over episodes; NaN for episodes that fell)."""
-    qpos, ref, alive = run["qpos"], run["ref_qpos"], run["alive"]
-    done = alive[:, -1]
-    duration = (qpos.shape[1] - 1) * C.CONTROL_DT
-    d_ref = ref[:, -1, :2] - ref[:, 0, :2]
-    ref_speed = np.linalg.norm(d_ref, axis=1) / duration
-    u = d_ref / np.linalg.norm(d_ref, axis=1, keepdims=True)      # reference direction
-    q = np.where(alive[..., None], qpos, qpos[:, :1])             # fallen samples -> start (unused)
-    disp = q[:, -1, :2] - q[:, 0, :2]
-    along = np.sum(disp * u, axis=1)
-    lateral = np.abs(disp[:, 0] * u[:, 1] - disp[:, 1] * u[:, 0])
-    yaw = Q.to_euler_xyz(q[:, :, 3:7])[2]
-    dyaw = np.unwrap(yaw, axis=1)
-    heading = np.degrees(np.abs(dyaw[:, -1] - dyaw[:, 0]))
-    legs = run["qadr"][7:]
-    err = q[:, :, legs] - ref[:, :, 7:]
-    rms = np.sqrt(np.mean(err ** 2, axis=(1, 2)))
-    nan = np.where(done, 1.0, np.nan)
-    fall_time = np.where(done, np.nan, np.argmin(alive, axis=1) * C.CONTROL_DT)
-    return {"completed": done, "speed": along / duration * nan, "ref_speed": ref_speed,
-            "heading_change_deg": heading * nan, "lateral_drift_m": lateral * nan,
-            "joint_rms_rad": rms * nan, "fall_time_s": fall_time}
-
-
-def reference_touchdown_rate(reference) -> float:
-    """Touchdowns per foot per second of the reference's stance labels (one cycle, looped)."""
-    return M.touchdown_rate(reference.contact, reference.dt, periodic=reference.loop)
-
-
-def gait_stats(run: dict, threshold: float = 0.05) -> dict:
-    """Gait figures over all recorded (alive) steps of a condition, from ``grf_z``."""
-    alive = np.asarray(run["gait_alive"], bool)
-    grf, bw = np.asarray(run["grf_z"], float), np.asarray(run["body_weight"], float)
-    contacts = [M.foot_contact(grf[e][alive[e]], bw[e], threshold) for e in range(len(alive))]
-    pooled = np.concatenate(contacts) if contacts else np.zeros((0, 2), bool)
-    n_td = sum(int(M.touchdowns(c).sum()) for c in contacts)
-    t_alive = float(alive.sum()) * C.CONTROL_DT
-    samples = np.concatenate([grf[e][alive[e]] / bw[e] for e in range(len(alive))])
-    out = {"recorded_steps": int(alive.sum()),
-           "flight_fraction": M.flight_fraction(pooled) if len(pooled) else float("nan"),
-           "double_support_fraction": M.double_support_fraction(pooled) if len(pooled) else float("nan"),
-           "touchdown_rate_hz": n_td / 2 / t_alive if t_alive > 0 else float("nan"),
-           "reference_touchdown_rate_hz": reference_touchdown_rate(run["reference"])}
-    try:  # normalised per episode, so episodes of other masses pool: body weight 1
-        pca, dropped = M.grf_pca_contact(samples, 1.0, threshold)
-        out.update(grf_orientation_error_deg=pca.orientation_error_deg, grf_samples_dropped=dropped,
-                   grf_eigen_ratio=pca.eigen_ratio)
-    except ValueError:
-        out.update(grf_orientation_error_deg=float("nan"), grf_samples_dropped=int(len(samples)),
-                   grf_eigen_ratio=float("nan"))
-    alive_terms = {k: np.asarray(v)[alive] for k, v in run["terms"].items()}
-    out["term_means"] = {k: float(np.nanmean(v)) if np.isfinite(v).any() else float("nan")
-                         for k, v in alive_terms.items()}
-    return out
-
-
-def episodes_subset(run: dict, sel: np.ndarray) -> dict:
-    """The run of the episodes ``sel`` (E,) bool: every per-episode array (and dict of them) cut."""
-    n = len(sel)
-
-    def cut(v):
-        if isinstance(v, dict):
-            return {k: cut(x) for k, x in v.items()}
-        if isinstance(v, np.ndarray) and v.ndim and v.shape[0] == n:
-            return v[sel]
-        return v
-    return {k: cut(np.asarray(v) if isinstance(v, (list, tuple)) else v) for k, v in run.items()}
-
-
-def mass_bin_rows(run: dict, stats: dict, cfg: EvalConfig) -> list[dict]:
-    """An envelope condition per SL-mass bin (``cfg.mass_bins`` equal bins of ``sl_mass_range``):
-    completed fraction and gait, and their pass (survival >= envelope bar, flight, touchdowns,
-    GRF orientation as in the walking bar); a bin with no episode fails."""
-    lo, hi = cfg.sl_mass_range
-    edges, mass = np.linspace(lo, hi, cfg.mass_bins + 1), np.asarray(run["sl_mass"], float).reshape(-1)
-    rows = []
-    for a, b in zip(edges[:-1], edges[1:]):
-        sel = (mass >= a) & ((mass < b) | (b == hi))
-        row = {"mass_kg": [float(a), float(b)], "episodes": int(sel.sum()),
-               "completed": int(stats["completed"][sel].sum())}
-        row["completed_fraction"] = row["completed"] / row["episodes"] if row["episodes"] else float("nan")
-        if not sel.any():
-            rows.append(dict(row, **{"pass": {"survival": False}}))
-            continue
-        g = gait_stats(episodes_subset(run, sel), cfg.contact_threshold)
-        rate_err = abs(g["touchdown_rate_hz"] / g["reference_touchdown_rate_hz"] - 1.0)
-        row.update(flight_fraction=g["flight_fraction"], touchdown_rate_error=rate_err,
-                   grf_orientation_error_deg=g["grf_orientation_error_deg"])
-        row["pass"] = {"survival": bool(row["completed_fraction"] >= cfg.envelope_survival_bar),
-                       "flight": bool(g["flight_fraction"] <= cfg.max_flight_fraction),
-                       "touchdowns": bool(rate_err <= cfg.touchdown_tolerance),
-                       "grf": bool(g["grf_orientation_error_deg"] <= cfg.max_grf_error)}
-        rows.append(row)
-    return rows
-
-
-def summarize(stats: dict, condition: str, cfg: EvalConfig = EvalConfig(), gait: dict | None = None,
-              mass_bins: list | None = None) -> dict:
-    """Condition summary (means / maxima over completed episodes, gait figures) and pass/fail
-    per criterion."""
-    done = stats["completed"]
-    ok = bool(done.any())
-    nanf = float("nan")
-    speed = float(np.nanmean(stats["speed"])) if ok else nanf
-    ref_speed = float(np.mean(stats["ref_speed"]))
-    out = {
-        "condition": condition, "episodes": int(done.size), "completed": int(done.sum()),
-        "completed_fraction": float(done.mean()),
-        "mean_speed_m_s": speed, "reference_speed_m_s": ref_speed,
-        "speed_error": abs(speed - ref_speed) / ref_speed if ok else nanf,
-        "max_heading_change_deg": float(np.nanmax(stats["heading_change_deg"])) if ok else nanf,
-        "median_heading_change_deg": float(np.nanmedian(stats["heading_change_deg"])) if ok else nanf,
-        "max_lateral_drift_m": float(np.nanmax(stats["lateral_drift_m"])) if ok else nanf,
-        "median_lateral_drift_m": float(np.nanmedian(stats["lateral_drift_m"])) if ok else nanf,
-        "joint_rms_rad": float(np.nanmean(stats["joint_rms_rad"])) if ok else nanf,
-    }
-    if condition in STRESS:  # reported, judged on nothing
-        out.update(gait or {})
-        out.update({"pass": {}, "stress": True, "meets_bar": True})
-        return out
-    if condition in ENVELOPE:  # per mass bin: survival and gait (survival alone without the bins)
-        out["pass"] = {"survival": out["completed_fraction"] >= cfg.envelope_survival_bar}
-        if gait is not None:
-            out.update(gait)
-        if mass_bins is not None:
-            out["mass_bins"] = mass_bins
-            out["pass"] = {f"{k} {r['mass_kg'][0]:.1f}-{r['mass_kg'][1]:.1f} kg": v
-                           for r in mass_bins for k, v in r["pass"].items()}
-        out["meets_bar"] = all(out["pass"].values())
-        return out
-    bar = cfg.baseline_survival_bar if condition == "baseline" else cfg.survival_bar
-    out["pass"] = {
-        "survival": out["completed_fraction"] >= bar,
-        "speed": bool(out["speed_error"] <= cfg.speed_tolerance),
-        "heading": bool(out["max_heading_change_deg"] <= cfg.max_heading_change),
-        "drift": bool(out["max_lateral_drift_m"] <= cfg.max_lateral_drift),
-        "joint_rms": bool(out["joint_rms_rad"] <= cfg.max_joint_rms),
-    }
-    if gait is not None:
-        out.update(gait)
-        rate_err = abs(gait["touchdown_rate_hz"] / gait["reference_touchdown_rate_hz"] - 1.0)
-        out["touchdown_rate_error"] = rate_err
-        out["pass"].update(flight=bool(gait["flight_fraction"] <= cfg.max_flight_fraction),
-                           touchdowns=bool(rate_err <= cfg.touchdown_tolerance),
-                           grf=bool(gait["grf_orientation_error_deg"] <= cfg.max_grf_error))
-    out["meets_bar"] = all(out["pass"].values())
-    return out
-
-
-def format_table(rows: list[dict], cfg: EvalConfig = EvalConfig()) -> str:
-    """The printed walking-bar table (one row per condition), then the criteria."""
-    cols = [("condition", 13, "{}"), ("physics", 12, "{}"), ("done", 9, None), ("speed", 6, "{:.3f}"), ("|dyaw|max", 9, "{:.1f}"),
-            ("drift", 6, "{:.2f}"), ("RMS", 6, "{:.3f}"), ("flight", 7, "{:.3f}"), ("double", 7, "{:.3f}"),
-            ("td/s", 5, "{:.2f}"), ("GRF°", 5, "{:.1f}")]
-    keys = {"speed": "mean_speed_m_s", "|dyaw|max": "max_heading_change_deg", "drift": "max_lateral_drift_m",
-            "RMS": "joint_rms_rad", "flight": "flight_fraction", "double": "double_support_fraction",
-            "td/s": "touchdown_rate_hz", "GRF°": "grf_orientation_error_deg", "condition": "condition",
-            "physics": "physics"}
-    head = " ".join(f"{n:<{w}}" if n in ("condition", "physics") else f"{n:>{w}}" for n, w, _ in cols) + "  bar"
-    lines = [head, "-" * len(head)]
-    for r in rows:
-        cells = []
-        for n, w, fmt in cols:
-            if n == "done":
-                cells.append(f"{r['completed']:>4}/{r['episodes']:<4}")
-            elif n in ("condition", "physics"):
-                cells.append(f"{str(r.get(n, 'training')):<{w}}")
-            else:
-                v = r.get(keys[n], float("nan"))
-                cells.append(f"{fmt.format(v):>{w}}")
-        verdict = "stress test (not judged)" if r.get("stress") else "PASS" if r["meets_bar"] else "fail: " + ", ".join(k for k, v in r["pass"].items() if not v)
-        lines.append(" ".join(cells) + "  " + verdict)
-    ref = next((r["reference_touchdown_rate_hz"] for r in rows if "reference_touchdown_rate_hz" in r), float("nan"))
-    lines.append(
-        f"bar: completed >= {cfg.survival_bar:.0%} ({cfg.baseline_survival_bar:.0%} baseline); over completed "
-        f"episodes speed within {cfg.speed_tolerance:.0%} of the reference's, heading change <= "
-        f"{cfg.max_heading_change:g}°, drift <= {cfg.max_lateral_drift:g} m, leg RMS <= {cfg.max_joint_rms:.3f} rad; "
-        f"flight <= {cfg.max_flight_fraction:.0%} of steps, touchdowns within {cfg.touchdown_tolerance:.0%} of "
-        f"the reference's {ref:.2f}/foot/s, GRF orientation error <= {cfg.max_grf_error:g}°; "
-        f"{', '.join(ENVELOPE)}: in each of {cfg.mass_bins} SL-mass bins of {cfg.sl_mass_range[0]:g}-"
-        f"{cfg.sl_mass_range[1]:g} kg, completed >= {cfg.envelope_survival_bar:.0%} and the flight, touchdown "
-        f"and GRF criteria, on {' and '.join(cfg.envelope_physics)} physics; {', '.join(STRESS)}: reported only")
-    return "\n".join(lines)
 
 
 def write_video(run: dict, variant: str, path, seconds: float = 6.0, episode: int = 0) -> Path:
@@ -555,41 +228,41 @@ def write_video(run: dict, variant: str, path, seconds: float = 6.0, episode: in
     return write_mp4(path, frames, fps=int(round(1 / (2 * C.CONTROL_DT))))
 
 
-def evaluate(policy_dir, cfg: EvalConfig = EvalConfig(), video: bool = True,
+def evaluate(policy_dir, cfg: WB.EvalConfig = WB.EvalConfig(), video: bool = True,
              progress: bool = True, out=None, conditions: list | None = None) -> dict:
     """Evaluate a policy folder on its conditions; writes ``evaluation.json`` (+ ``walk.mp4``)
     into ``out`` (default ``runs/eval/<policy name>``; never a shipped folder: a full-size
     evaluation is published with ``python -m husls_lib.ship evaluation``)."""
     cfg = cfg.validated()
     policy_dir = Path(policy_dir)
-    variant = policy_variant(policy_dir)
+    variant = PF.policy_variant(policy_dir)
     out = P.check_output(P.RUNS_DIR / "eval" / policy_dir.name if out is None else out)
     with W.folder_lock(out):
         return _evaluate(policy_dir, variant, cfg, video, progress, out, conditions)
 
 
-def _evaluate(policy_dir: Path, variant: str, cfg: EvalConfig, video: bool, progress: bool, out: Path,
+def _evaluate(policy_dir: Path, variant: str, cfg: WB.EvalConfig, video: bool, progress: bool, out: Path,
               conditions) -> dict:
     """:func:`evaluate` once ``out`` is locked."""
     command = eval_command(policy_dir, cfg, out, conditions, video)
-    conditions = conditions or conditions_for(variant, cfg)
+    conditions = conditions or WB.conditions_for(variant, cfg)
     for cond in conditions:
-        if condition_spec(cond)[0] != variant:
-            raise ValueError(f"condition {cond!r} needs a {condition_spec(cond)[0]!r} policy; "
+        if WB.condition_spec(cond)[0] != variant:
+            raise ValueError(f"condition {cond!r} needs a {WB.condition_spec(cond)[0]!r} policy; "
                              f"{policy_dir} is {variant!r}")
     ckpt, _ = PF.listed_checkpoint(policy_dir)
     policy = PF.load_policy(policy_dir)
     rows, first = bar_rows(policy, conditions, cfg, progress, desc=f"evaluating {policy_dir.name}")
     cross = []
-    for cond in [c for c in conditions if condition_spec(c)[2] is None]:
+    for cond in [c for c in conditions if WB.condition_spec(c)[2] is None]:
         for phys in cfg.cross_physics:
             run = run_env_episodes(policy, cond, cfg, progress=progress, physics=phys)
-            row = summarize(episode_stats(run), cond, cfg, gait_stats(run, cfg.contact_threshold))
+            row = WB.summarize(WB.episode_stats(run), cond, cfg, WB.gait_stats(run, cfg.contact_threshold))
             cross.append(dict(row, physics=phys))
     result = {"policy": P.repo_relative(policy_dir), "variant": variant,
               "checkpoint_sha256": PF.checkpoint_digest(ckpt),
               "config": dataclasses.asdict(cfg), "conditions": rows, "cross_physics": cross,
-              "meets_bar": all(r["meets_bar"] for r in rows), **bar_parts(rows),
+              "meets_bar": all(r["meets_bar"] for r in rows), **WB.bar_parts(rows),
               "git_revision": git_revision(), "machine": machine(),
               "command": command}
     W.write_json(out / EVAL_NAME, strict_json(result))
@@ -602,17 +275,8 @@ def _evaluate(policy_dir: Path, variant: str, cfg: EvalConfig, video: bool, prog
     return result
 
 
-def bar_parts(rows: list[dict]) -> dict:
-    """The bar in its two parts: ``meets_walking_bar`` (every condition but the envelope's; what a
-    recipe that never trains the envelope, e.g. the shipped curriculum, is judged on) and
-    ``meets_envelope`` (the ``ENVELOPE`` conditions; None where none ran)."""
-    env = [r["meets_bar"] for r in rows if r["condition"] in ENVELOPE]
-    return {"meets_walking_bar": all(r["meets_bar"] for r in rows if r["condition"] not in ENVELOPE),
-            "meets_envelope": all(env) if env else None}
-
-
-def bar_rows(policy, conditions: list, cfg: EvalConfig, progress: bool = False, desc: str = "evaluating") -> tuple:
-    """Run ``conditions`` with ``policy`` (obs -> action); returns (one :func:`summarize` row per
+def bar_rows(policy, conditions: list, cfg: WB.EvalConfig, progress: bool = False, desc: str = "evaluating") -> tuple:
+    """Run ``conditions`` with ``policy`` (obs -> action); returns (one :func:`husls_lib.walking_bar.summarize` row per
     condition, each with its ``physics``; the first condition's raw run, for the video)."""
     rows, first = [], None
     bar = None
@@ -622,22 +286,22 @@ def bar_rows(policy, conditions: list, cfg: EvalConfig, progress: bool = False, 
     for cond in (bar if bar is not None else conditions):
         if bar is not None:
             bar.set_postfix_str(cond)
-        for physics in (cfg.envelope_physics if cond in ENVELOPE else (None,)):
+        for physics in (cfg.envelope_physics if cond in WB.ENVELOPE else (None,)):
             run = run_episodes(policy, cond, cfg, progress=progress, physics=physics or "training")
             first = run if first is None else first
-            stats = episode_stats(run)
-            bins = mass_bin_rows(run, stats, cfg) if cond in ENVELOPE else None
-            row = summarize(stats, cond, cfg, gait_stats(run, cfg.contact_threshold), bins)
+            stats = WB.episode_stats(run)
+            bins = WB.mass_bin_rows(run, stats, cfg) if cond in WB.ENVELOPE else None
+            row = WB.summarize(stats, cond, cfg, WB.gait_stats(run, cfg.contact_threshold), bins)
             if "balancer_gain" in run:
                 row["balancer_gain"] = run["balancer_gain"]
-            rows.append(dict(row, physics=physics or ("full_contact" if isinstance(condition_spec(cond)[2], float)
+            rows.append(dict(row, physics=physics or ("full_contact" if isinstance(WB.condition_spec(cond)[2], float)
                                                       else "training")))
     if bar is not None:
         bar.close()
     return rows, first
 
 
-def corner_demand(band, amplitude: float = CORNER_AMPLITUDE, draws: int = 50, seed: int = 0,
+def corner_demand(band, amplitude: float = WB.CORNER_AMPLITUDE, draws: int = 50, seed: int = 0,
                   duration: float = 5.0, sl_mass: float = 25.0, pose: str = "neutral", dt: float = 0.01) -> dict:
     """What the arm corner asks of the arms, with no policy: inverse dynamics (``mj_inverse``) of
     the commanded motion q = q_pose + a sin(2 pi f t + phi) on every SL joint (f ~ U(``band``) Hz,
@@ -647,8 +311,6 @@ def corner_demand(band, amplitude: float = CORNER_AMPLITUDE, draws: int = 50, se
     that the arms' motion puts on the trunk. Returns ``{"torque_over_gen3": [p10, median, p90],
     "trunk_force_n": [p10, median, p90]}`` over the draws. The servos lag a fast target, so in
     simulation the arms move (and push) less than this at the band's high end."""
-    from husls_lib.robot import build_robot
-
     lo, hi = band
     CU.ArmMotionConfig(max_amplitude=amplitude, freq_range=(lo, hi)).validated()
     if int(draws) != draws or draws < 1 or not (duration > 0 and 0 < dt <= duration):
@@ -682,15 +344,13 @@ def corner_demand(band, amplitude: float = CORNER_AMPLITUDE, draws: int = 50, se
     return {"torque_over_gen3": q(ratio), "trunk_force_n": q(force)}
 
 
-def corner_bands(policy_dir, bands, cfg: EvalConfig = EvalConfig(), progress: bool = True, out=None,
+def corner_bands(policy_dir, bands, cfg: WB.EvalConfig = WB.EvalConfig(), progress: bool = True, out=None,
                  command: str | None = None) -> list[dict]:
     """The arm corner (every SL joint at ``cfg.arm_corner.max_amplitude`` rad) per frequency band:
     one row per (low, high) Hz band with its peak joint speed range (rad/s; 2 pi f a), that over
     Gen3's slowest limit, the torque and trunk force the motion asks for (:func:`corner_demand`, at
     the middle of ``cfg.sl_mass_range``), and episodes completed. Writes ``corner_bands.json`` into ``out``
     (default ``runs/eval/<policy name>``)."""
-    from husls_lib.provenance import git_revision
-
     cfg = cfg.validated()
     policy_dir = Path(policy_dir)
     out = P.check_output(P.RUNS_DIR / "eval" / policy_dir.name if out is None else out)
@@ -724,14 +384,14 @@ def format_corner_bands(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def check_bar(policy_dir, cfg: EvalConfig, progress: bool = False, conditions=None) -> dict:
+def check_bar(policy_dir, cfg: WB.EvalConfig, progress: bool = False, conditions=None) -> dict:
     """The walking bar of ``policy_dir`` (its newest listed checkpoint) on every condition of its
     variant (or the subset ``conditions``), bar physics only (no cross-physics rows, no files
     written): ``{"meets_bar": bool, "failing": [condition, ...], "rows": [...]}``. Training's
     ``--bar-every`` check calls it."""
     cfg = cfg.validated()
-    variant = policy_variant(policy_dir)
-    names = bar_condition_names(variant, conditions, cfg)
+    variant = PF.policy_variant(policy_dir)
+    names = WB.bar_condition_names(variant, conditions, cfg)
     rows, _ = bar_rows(PF.load_policy(policy_dir), names, cfg, progress,
                        desc=f"bar check {Path(policy_dir).name}")
     failing = [r["condition"] for r in rows if not r["meets_bar"]]
@@ -746,7 +406,7 @@ class EvaluateCommand:
     duration: float = CM.option(pick(10.0, 2.0), "s per episode")
     out: str | None = CM.option(None, "folder for evaluation.json and walk.mp4 (default runs/eval/<policy name>; "
                                 "publish a full one with `python -m husls_lib.ship evaluation`)", path=True)
-    conditions: tuple | None = CM.option(None, f"subset of the policy's conditions ({', '.join(CONDITIONS)} "
+    conditions: tuple | None = CM.option(None, f"subset of the policy's conditions ({', '.join(WB.CONDITIONS)} "
                                          "or balancer_<k>x)")
     no_video: bool = CM.option(False, "write no walk.mp4")
     no_cross_physics: bool = CM.option(False, "skip the MJX / full-contact rows (reported beside the bar)")
@@ -756,13 +416,16 @@ class EvaluateCommand:
                                      "balancer_4x use 1x / 4x)")
     seed: int = CM.option(0, "base episode seed (episode i uses seed + i; the bar's are 0-99, only those are shipped)",
                           low=0)
+    trial_scheme: str = CM.option("distinct", "how an episode makes its start state: distinct (no two episodes "
+                                  "alike, task.START_PERTURBATION) or draw (the evaluations shipped before "
+                                  "2026-12-24)", choices=list(TK.TRIAL_SCHEMES), always=True)
     corner_bands: tuple | None = CM.option(None, "LOW:HIGH Hz bands: the arm corner's survival per frequency band "
                                            "(corner_bands.json), instead of the conditions", metavar="LOW:HIGH")
 
-    def eval_config(self) -> EvalConfig:
-        return EvalConfig(episodes=self.episodes, duration=self.duration, balancer_variant=self.balancer,
-                          balancer_gain=self.balancer_gain, seed=self.seed,
-                          cross_physics=() if self.no_cross_physics else EvalConfig().cross_physics).validated()
+    def eval_config(self) -> WB.EvalConfig:
+        return WB.EvalConfig(episodes=self.episodes, duration=self.duration, balancer_variant=self.balancer,
+                             balancer_gain=self.balancer_gain, seed=self.seed, trial_scheme=self.trial_scheme,
+                             cross_physics=() if self.no_cross_physics else WB.EvalConfig().cross_physics).validated()
 
     def bands(self) -> list[tuple[float, float]]:
         """``corner_bands`` as (low, high) Hz pairs; ``ValueError`` naming a malformed one."""
@@ -775,7 +438,7 @@ class EvaluateCommand:
                 band = None
             if not sep or band is None:
                 raise ValueError(f"corner band {item!r} must read LOW:HIGH in Hz, e.g. 0.5:1")
-            CU.ArmMotionConfig(max_amplitude=CORNER_AMPLITUDE, freq_range=band).validated()
+            CU.ArmMotionConfig(max_amplitude=WB.CORNER_AMPLITUDE, freq_range=band).validated()
             out.append(band)
         return out
 
@@ -790,11 +453,11 @@ class EvaluateCommand:
             raise ValueError(f"--balancer-gain {self.balancer_gain!r} must be a finite number >= 0")
         self.eval_config()
         for c in self.conditions or ():
-            condition_spec(c)
+            WB.condition_spec(c)
         if self.corner_bands is not None:
             if self.conditions:
                 raise ValueError("corner_bands runs the arm corner only; drop --conditions")
-            if policy_variant(self.policy) != "sl":
+            if PF.policy_variant(self.policy) != "sl":
                 raise ValueError(f"corner_bands needs an sl policy; {self.policy} is a baseline one")
             self.bands()
         P.check_output(self.out_dir())
@@ -804,12 +467,12 @@ class EvaluateCommand:
         return CM.command("python -m husls_lib.evaluate", self)
 
 
-def eval_command(policy_dir, cfg: EvalConfig, out, conditions=None, video: bool = True) -> str:
+def eval_command(policy_dir, cfg: WB.EvalConfig, out, conditions=None, video: bool = True) -> str:
     """The ``python -m husls_lib.evaluate`` line that repeats an evaluation (defaults left out)."""
     return EvaluateCommand(policy=str(policy_dir), episodes=cfg.episodes, duration=cfg.duration, out=str(out),
                            conditions=tuple(conditions) if conditions else None, no_video=not video,
                            no_cross_physics=not cfg.cross_physics, balancer=cfg.balancer_variant,
-                           balancer_gain=cfg.balancer_gain, seed=cfg.seed).command()
+                           balancer_gain=cfg.balancer_gain, seed=cfg.seed, trial_scheme=cfg.trial_scheme).command()
 
 
 def main() -> None:
@@ -827,16 +490,44 @@ def run_command(cmd: EvaluateCommand) -> dict:
         return {"corner_bands": rows}
     result = evaluate(cmd.policy, cfg, video=not cmd.no_video, out=cmd.out_dir(),
                       conditions=list(cmd.conditions) if cmd.conditions else None)
-    print(format_table(result["conditions"], cfg))
+    print(WB.format_table(result["conditions"], cfg))
     if result["cross_physics"]:
         print("\nother physics (reported, not part of the bar):")
-        print(format_table(result["cross_physics"], cfg).rsplit("\n", 1)[0])
+        print(WB.format_table(result["cross_physics"], cfg).rsplit("\n", 1)[0])
     parts = ("" if result["meets_envelope"] is None else
              f" (walking conditions: {'pass' if result['meets_walking_bar'] else 'fail'}; envelope "
-             f"{', '.join(ENVELOPE)}: {'pass' if result['meets_envelope'] else 'fail'})")
+             f"{', '.join(WB.ENVELOPE)}: {'pass' if result['meets_envelope'] else 'fail'})")
     print(("meets the bar" if result["meets_bar"] else "does NOT meet the bar") + parts + f" -> {result['out']}")
     return result
 
 
 if __name__ == "__main__":
     main()
+
+
+def check_evaluation(result: dict, path) -> None:
+    """``ValueError`` naming ``path`` unless ``result`` is a full-size evaluation of distinct
+    episodes with every condition of its variant and every cross-physics row of its config."""
+    try:
+        cfg = WB.EvalConfig(**{k: v for k, v in result["config"].items()  # nested configs keep defaults
+                               if k in {f.name for f in dataclasses.fields(WB.EvalConfig)}
+                               and not isinstance(v, dict)})
+        variant = result["variant"]
+        have = [r["condition"] for r in result["conditions"]]
+        cross = {(r["condition"], r["physics"]) for r in result["cross_physics"]}
+    except (KeyError, TypeError) as err:
+        raise ValueError(f"{path} is not an evaluation file (missing {err})") from None
+    if not cfg.full_size:
+        raise ValueError(f"{path}: {cfg.episodes} episodes of {cfg.duration:g} s is a quick look; "
+                         "the shipped evaluation has 100 of 10 s")
+    if result["config"].get("trial_scheme", "draw") != "distinct":  # files without the field predate it
+        raise ValueError(f"{path}: episodes of the draw scheme repeat one another (100 episodes, 40 start frames); "
+                         "a shipped evaluation runs --trial-scheme distinct")
+    want = WB.conditions_for(variant, cfg)
+    if set(want) - set(have) or set(have) - set(want) - set(WB.STRESS):  # stress tests may ride along
+        raise ValueError(f"{path}: conditions {have}, a shipped evaluation has {want} (and optionally the stress "
+                         f"tests {list(WB.STRESS)})")
+    held = [c for c in want if WB.condition_spec(c)[2] is None]
+    missing = [(c, p) for c in held for p in WB.EvalConfig().cross_physics if (c, p) not in cross]
+    if missing:
+        raise ValueError(f"{path}: cross-physics rows missing: {missing}")

@@ -81,3 +81,33 @@ class Limiter:
             raise ValueError("Limiter: call reset(q) with the arms' current pose first")
         self.q, self.v = limit_step(self.q, self.v, np.asarray(target, float), self.speed, self.dt)
         return self.q.copy()
+
+
+LIMIT_FIELDS = ("torque_ratio_peak", "torque_violation_steps", "speed_ratio_peak", "speed_violation_steps")
+
+
+class LimitMonitor:
+    """Per-trial hardware-limit report: every actuator's *requested* servo torque (before any
+    clipping: ``K_p ctrl - K_p q - K_d qdot``) against its forcerange (Gen3 32 / 13 N m, H1's
+    motors), and the SL arm joint speeds against Gen3's (constants.GEN3_SPEED_LIMITS); peak ratios
+    (1 = at the limit) and the number of control steps above 1 (checked at the step's end)."""
+    def __init__(self, robot):
+        m = robot.model
+        self.model, self.arm = m, robot.idx.qvel_arm
+        self.torque_limit = np.abs(m.actuator_forcerange[:, 1])
+        self.speed_limit = joint_speeds(robot.backpack.n_arms) if robot.has_sl else np.zeros(0)
+        self.report = {"torque_ratio_peak": np.zeros(m.nu), "torque_violation_steps": np.zeros(m.nu, int),
+                       "speed_ratio_peak": np.zeros(len(self.arm)),
+                       "speed_violation_steps": np.zeros(len(self.arm), int)}
+
+    def update(self, data) -> None:
+        m, r = self.model, self.report
+        request = (m.actuator_gainprm[:, 0] * data.ctrl + m.actuator_biasprm[:, 1] * data.actuator_length
+                   + m.actuator_biasprm[:, 2] * data.actuator_velocity)
+        tr = np.abs(request) / self.torque_limit
+        r["torque_ratio_peak"] = np.maximum(r["torque_ratio_peak"], tr)
+        r["torque_violation_steps"] += tr > 1
+        if len(self.arm):
+            sr = np.abs(data.qvel[self.arm]) / self.speed_limit
+            r["speed_ratio_peak"] = np.maximum(r["speed_ratio_peak"], sr)
+            r["speed_violation_steps"] += sr > 1

@@ -307,3 +307,17 @@ def read_log(path) -> dict:
     with path.open() as fh:
         rows = list(csv.DictReader(fh))
     return {k: np.array([float(r.get(k) or "nan") for r in rows]) for k in log_columns()}
+
+
+def check_policy(policy, task):
+    """``policy`` if it maps ``task``'s observation (obs_size,) to an action (11,); else a
+    ``ValueError`` naming the mismatch (e.g. a baseline policy in an sl scenario)."""
+    n = task.observation_size
+    try:
+        action = np.asarray(policy(np.zeros(n, np.float32)))
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"the policy does not take the {task.variant!r} observation ({n} values; was it "
+                         f"trained on the other variant?): {str(err).splitlines()[0]}") from None
+    if action.shape != (task.action_size,):
+        raise ValueError(f"the policy gives actions of shape {action.shape}, the task needs ({task.action_size},)")
+    return policy

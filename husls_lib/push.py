@@ -27,7 +27,9 @@ from husls_lib import constants as C
 from husls_lib import figures as F
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
+from husls_lib import report as RE
 from husls_lib import scenarios as S
+from husls_lib import task as TK
 from husls_lib import writes as W
 from husls_lib.provenance import git_revision, strict_json
 
@@ -154,191 +156,19 @@ def compare_controllers(policy, controllers, directions, impulses, push: PushCon
             row = {"controller": name, "direction": direction, "hardware_limits": cfg.hardware_limits,
                    "survived": sv.sum(axis=1).tolist(), "trials": sv.shape[1], **_i50(impulses, sv, n_boot)}
             if name != OFF and OFF in controllers:
-                row.update(paired_difference(impulses, sv, sweeps[OFF, direction]["survived"], n_boot))
+                row.update(A.paired_difference(impulses, sv, sweeps[OFF, direction]["survived"], n_boot))
             rows.append(row)
     return {"rows": rows, "sweeps": sweeps}
 
 
 def _i50(impulses, survived, n_boot) -> dict:
     try:
-        return max_recoverable_impulse(impulses, survived, n_boot=n_boot)
+        return A.max_recoverable_impulse(impulses, survived, n_boot=n_boot)
     except ValueError as err:
         return {"i50": None, "note": str(err)}
 
 
-def paired_difference(impulses, survived_a, survived_b, n_boot: int = 1000, level: float = 0.95, seed: int = 0) -> dict:
-    """I50(a) - I50(b) in N s with a percentile-bootstrap CI over seeds resampled jointly
-    (``survived_*`` (L, n) on the same seeds); resamples without a fit for either are skipped."""
-    def i50(sv):
-        lo, hi = separation(impulses, sv)
-        return (lo + hi) / 2 if lo is not None else logistic_fit(impulses, sv)[0]
-
-    try:
-        diff = i50(survived_a) - i50(survived_b)
-    except ValueError as err:
-        return {"diff_n_s": None, "diff_note": str(err)}
-    rng = np.random.default_rng(seed)
-    boots = []
-    n = survived_a.shape[1]
-    for _ in range(n_boot):
-        k = rng.integers(n, size=n)
-        try:
-            boots.append(i50(survived_a[:, k]) - i50(survived_b[:, k]))
-        except ValueError:
-            pass
-    lo, hi = np.quantile(boots, [(1 - level) / 2, (1 + level) / 2]) if boots else (np.nan, np.nan)
-    return {"diff_n_s": float(diff), "diff_ci_low": float(lo), "diff_ci_high": float(hi),
-            "diff_boot_used": len(boots)}
-
-
-def logistic_fit(impulses, survived) -> tuple[float, float]:
-    """(I50 in N s, slope per N s) of P(survive | I) = 1 / (1 + exp(slope (I - I50))) by
-    maximum likelihood on per-trial outcomes; ``impulses`` (L,), ``survived`` (L, n) bool.
-    ``ValueError`` when the data hold no crossing (all survive or all fail at every level)."""
-    from scipy import optimize
-
-    x = np.repeat(np.asarray(impulses, float), np.asarray(survived).shape[1])
-    y = np.asarray(survived, float).ravel()
-    if y.min() == y.max():
-        raise ValueError("every trial " + ("survived" if y.max() else "fell") + ": no 50 % point in this range")
-    lo, hi = separation(impulses, survived)
-    if lo is not None:
-        raise ValueError(f"complete separation: every trial survived up to {lo:g} N s and fell from {hi:g} N s "
-                         "(no maximum-likelihood fit; add levels in between)")
-    scale = max(np.ptp(x), 1.0)
-
-    def nll(p):
-        i50, log_k = p
-        z = np.exp(log_k) / scale * (x - i50)
-        return float(np.sum(np.logaddexp(0.0, z) - (1 - y) * z))  # -log L, P(survive) = sigmoid(-z)
-
-    best = optimize.minimize(nll, x0=[float(np.median(x)), np.log(4.0)], method="Nelder-Mead",
-                             options={"xatol": 1e-6, "fatol": 1e-9, "maxiter": 4000})
-    return float(best.x[0]), float(np.exp(best.x[1]) / scale)
-
-
-def separation(impulses, survived) -> tuple:
-    """(highest impulse with a survivor, lowest with a fall) if every survivor was pushed less
-    than every trial that fell (complete separation: the logistic MLE does not exist), else
-    (None, None)."""
-    x = np.repeat(np.asarray(impulses, float), np.asarray(survived).shape[1])
-    y = np.asarray(survived, bool).ravel()
-    if y.all() or not y.any() or x[y].max() >= x[~y].min():
-        return None, None
-    return float(x[y].max()), float(x[~y].min())
-
-
-def max_recoverable_impulse(impulses, survived, n_boot: int = 1000, level: float = 0.95, seed: int = 0) -> dict:
-    """The 50 % survival impulse (N s) of :func:`logistic_fit` with a percentile-bootstrap CI
-    (trials resampled within each level; resamples with no crossing are skipped and counted).
-    Under complete separation (:func:`separation`) the 50 % point is only bracketed: ``i50`` is
-    the bracket's middle, the CI the bracket itself, ``separated`` True."""
-    survived = np.asarray(survived, bool)
-    lo, hi = separation(impulses, survived)
-    if lo is not None:
-        return {"i50": (lo + hi) / 2, "slope": float("inf"), "ci_low": lo, "ci_high": hi, "boot_skipped": 0,
-                "separated": True}
-    i50, slope = logistic_fit(impulses, survived)
-    rng = np.random.default_rng(seed)
-    boots, skipped = [], 0
-    for _ in range(n_boot):
-        pick = survived[:, rng.integers(survived.shape[1], size=survived.shape[1])]
-        try:
-            boots.append(logistic_fit(impulses, pick)[0])
-        except ValueError:
-            skipped += 1
-    lo, hi = (np.quantile(boots, [(1 - level) / 2, (1 + level) / 2]) if boots else (np.nan, np.nan))
-    return {"i50": i50, "slope": slope, "ci_low": float(lo), "ci_high": float(hi), "boot_skipped": skipped,
-            "separated": False}
-
-
-# ------------------------------------------------------------- per-seed thresholds --
-EQUIVALENCE_MARGIN = 5.0  # N s: "no controller moves the threshold by more than this" (TOST, push_thresholds)
-
-
-@dataclasses.dataclass(frozen=True)
-class ThresholdSearch:
-    """A per-seed search for the impulse at which a trial stops surviving. Units: N s."""
-    low: float = 20.0         # N s, the first bracket's lower end (a fall here: 0 N s is tried too)
-    high: float = 160.0       # N s, the first bracket's upper end (a survivor here is censored: above)
-    tolerance: float = 1.0    # N s, bisection stops once the bracket is this narrow
-
-    def validated(self) -> "ThresholdSearch":
-        if not (np.isfinite(self.low) and np.isfinite(self.high) and 0 < self.low < self.high <= 1000):
-            raise ValueError(f"search bracket [{self.low!r}, {self.high!r}] N s must satisfy 0 < low < high <= 1000")
-        if not (np.isfinite(self.tolerance) and 0 < self.tolerance < self.high - self.low):
-            raise ValueError(f"tolerance {self.tolerance!r} N s must be in (0, high - low)")
-        return self
-
-
-def seed_threshold(survives, search: ThresholdSearch) -> dict:
-    """The threshold of one seed by bisection, ``survives(impulse N s) -> bool`` one trial each:
-    {low (survived), high (fell), threshold (their middle), censored (None, "above": survived
-    ``search.high``, "below": fell at 0 N s), outcomes [[N s, survived], ...] in the order run}.
-    Assumes survival falls with the impulse between the bracket's ends (each outcome is kept)."""
-    outcomes = []
-
-    def run(impulse):
-        ok = bool(survives(float(impulse)))
-        outcomes.append([float(impulse), ok])
-        return ok
-
-    lo, hi = float(search.low), float(search.high)
-    if run(hi):
-        return {"low": hi, "high": None, "threshold": None, "censored": "above", "outcomes": outcomes}
-    if not run(lo):
-        lo = 0.0
-        if not run(lo):
-            return {"low": None, "high": 0.0, "threshold": None, "censored": "below", "outcomes": outcomes}
-    while hi - lo > search.tolerance:
-        mid = (lo + hi) / 2
-        lo, hi = (mid, hi) if run(mid) else (lo, mid)
-    return {"low": lo, "high": hi, "threshold": (lo + hi) / 2, "censored": None, "outcomes": outcomes}
-
-
-def threshold_value(entry: dict) -> float:
-    """A seed's threshold for order statistics: its middle, +inf censored above, 0 censored below."""
-    return {"above": np.inf, "below": 0.0}.get(entry["censored"], entry["threshold"])
-
-
-def threshold_rows(per_seed: dict, controllers, margin: float = EQUIVALENCE_MARGIN) -> list[dict]:
-    """Per controller: the 50 % survival impulse (the median of the per-seed thresholds, with its
-    exact order-statistic 95 % CI, censored seeds included at their bound) and, against ``off``,
-    the paired per-seed differences on the seeds whose both brackets closed: Hodges-Lehmann effect
-    with its exact CI, signed-rank p and the TOST equivalence test at +-``margin`` N s.
-    ``per_seed``: {controller: [seed_threshold entries, one per seed]}. Verdicts: "equivalent to off"
-    (TOST passes), "differs from off, inside the margin" (TOST passes and the 95 % CI excludes 0),
-    "differs from off" (the CI excludes 0, TOST fails), "inconclusive" (neither)."""
-    rows = []
-    for name in controllers:
-        t = np.array([threshold_value(e) for e in per_seed[name]])
-        try:
-            med, lo, hi = A.median_ci(t)
-        except ValueError:  # a quick look: too few seeds for the CI
-            med, lo, hi = float(np.median(t)), None, None
-        row = {"controller": name, "i50": med, "ci_low": lo, "ci_high": hi, "trials": len(t),
-               "censored_above": int(np.isinf(t).sum()),
-               "censored_below": sum(e["censored"] == "below" for e in per_seed[name])}
-        if name != OFF and OFF in per_seed:
-            closed = [(a["threshold"], b["threshold"]) for a, b in zip(per_seed[name], per_seed[OFF])
-                      if a["censored"] is None and b["censored"] is None]
-            d = np.array([a - b for a, b in closed])
-            try:
-                eq = A.equivalence_paired(d, margin)
-            except ValueError as err:  # fewer closed pairs than the exact CIs need
-                row.update(diff_n=len(d), verdict=f"too few seeds ({err})")
-                rows.append(row)
-                continue
-            row.update({f"diff_{k}": v for k, v in eq.items()})
-            shown = eq["p"] < 0.05  # the 95 % CI excludes 0
-            row["verdict"] = ("differs from off, inside the margin" if eq["equivalent"] and shown else
-                              "equivalent to off" if eq["equivalent"] else
-                              "differs from off" if shown else "inconclusive")
-        rows.append(row)
-    return rows
-
-
-def threshold_table(policy, controllers, direction: str, push: PushConfig, search: ThresholdSearch,
+def threshold_table(policy, controllers, direction: str, push: PushConfig, search: A.ThresholdSearch,
                     cfg: S.ScenarioConfig, progress: bool = True) -> dict:
     """For every controller x seed of ``cfg``: :func:`seed_threshold` of ``push`` in ``direction``
     on the neutral cell (``off``) or its balanced twin. Returns {per_seed: {controller: [...]},
@@ -356,12 +186,12 @@ def threshold_table(policy, controllers, direction: str, push: PushConfig, searc
             def survives(impulse, seed=seed):
                 p = dataclasses.replace(push, direction=direction, impulse=impulse)
                 return run_push_trial(cell, policy, seed, p, c, built=built)["survived"]
-            per_seed[name].append(dict(seed_threshold(survives, search), seed=int(seed)))
+            per_seed[name].append(dict(A.seed_threshold(survives, search), seed=int(seed)))
             if bar is not None:
                 bar.update()
     if bar is not None:
         bar.close()
-    return {"per_seed": per_seed, "rows": threshold_rows(per_seed, controllers)}
+    return {"per_seed": per_seed, "rows": A.threshold_rows(per_seed, controllers)}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -383,14 +213,14 @@ class PushCommand:
     directions: tuple | None = CM.option(None, "with --controllers: the push directions (default: --direction)",
                                          choices=list(DIRECTIONS))
     hardware_limits: bool = CM.option(False, "clip every actuator torque to its limit (Gen3 32 / 13 N m, H1's motors)")
-    thresholds: bool = CM.option(False, "with --controllers: each seed's threshold impulse by bisection (push.ThresholdSearch) "
+    thresholds: bool = CM.option(False, "with --controllers: each seed's threshold impulse by bisection (analysis.ThresholdSearch) "
                                  "instead of the --impulses grid, into push_thresholds.json")
-    search_low: float = CM.option(ThresholdSearch.low, "N s: --thresholds' first bracket, lower end")
-    search_high: float = CM.option(ThresholdSearch.high, "N s: --thresholds' first bracket, upper end")
-    tolerance: float = CM.option(ThresholdSearch.tolerance, "N s: --thresholds' bisection stops at this bracket width")
+    search_low: float = CM.option(A.ThresholdSearch.low, "N s: --thresholds' first bracket, lower end")
+    search_high: float = CM.option(A.ThresholdSearch.high, "N s: --thresholds' first bracket, upper end")
+    tolerance: float = CM.option(A.ThresholdSearch.tolerance, "N s: --thresholds' bisection stops at this bracket width")
     trial_scheme: str = CM.option("distinct", "how a seed makes its start state (scenarios.TRIAL_SCHEMES): distinct, "
                                   "every trial new; draw, the tables made before 2026-12-23",
-                                  choices=list(S.TRIAL_SCHEMES), always=True)
+                                  choices=list(TK.TRIAL_SCHEMES), always=True)
     figure: tuple | None = CM.option(None, "draw the push_recovery figure of these push_table.json files into "
                                      "--out (runs no trial; publish with `python -m husls_lib.ship figure "
                                      "OUT/push_recovery push_recovery`)", path=True)
@@ -402,8 +232,8 @@ class PushCommand:
         return S.ScenarioConfig(duration=self.trial_seconds, seeds=tuple(range(self.seeds)),
                                 hardware_limits=self.hardware_limits, trial_scheme=self.trial_scheme).validated()
 
-    def search(self) -> ThresholdSearch:
-        return ThresholdSearch(self.search_low, self.search_high, self.tolerance).validated()
+    def search(self) -> A.ThresholdSearch:
+        return A.ThresholdSearch(self.search_low, self.search_high, self.tolerance).validated()
 
     def policy_dir(self) -> Path:
         return Path(self.policy) if self.policy else P.POLICIES_DIR / S.get_scenario(self.scenario).policy
@@ -460,7 +290,7 @@ def run_command(cmd: PushCommand) -> dict:
             return _write_table(cmd, PF.load_any(pol_dir), pol_dir, push, cfg, out, t0)
         res = push_sweep(cmd.scenario, PF.load_any(pol_dir), cmd.impulses, push, cfg)
         try:
-            fit = max_recoverable_impulse(res["impulses"], res["survived"])
+            fit = A.max_recoverable_impulse(res["impulses"], res["survived"])
         except ValueError as err:
             fit = {"i50": None, "note": str(err)}
         rows = [{"impulse_n_s": float(i), "survived": int(s.sum()), "trials": len(s)}
@@ -486,7 +316,7 @@ def _write_table(cmd: PushCommand, policy, pol_dir, push: PushConfig, cfg: S.Sce
               "hardware_limits": cfg.hardware_limits, "command": cmd.command(), "git_revision": git_revision(),
               "wall_time_s": round(time.time() - t0, 1)}
     W.write_json(out / "push_table.json", strict_json(record))
-    print(format_push_table(res["rows"]))
+    print(RE.format_push_table(res["rows"]))
     print("->", out / "push_table.json")
     return record
 
@@ -500,13 +330,13 @@ def _write_thresholds(cmd: PushCommand, policy, pol_dir, push: PushConfig, cfg: 
     record = {"directions": {}, "push": dataclasses.asdict(push), "search": dataclasses.asdict(cmd.search()),
               "controllers": list(cmd.controllers), "seeds": list(cfg.seeds), "trial_seconds": cfg.duration,
               "trial_scheme": cfg.trial_scheme, "hardware_limits": cfg.hardware_limits,
-              "equivalence_margin_n_s": EQUIVALENCE_MARGIN, "policy": P.repo_relative(pol_dir),
+              "equivalence_margin_n_s": A.EQUIVALENCE_MARGIN, "policy": P.repo_relative(pol_dir),
               "command": cmd.command(), "git_revision": git_revision()}
     for direction in cmd.directions or (cmd.direction,):
         record["directions"][direction] = threshold_table(policy, cmd.controllers, direction, push, cmd.search(), cfg)
     record["wall_time_s"] = round(time.time() - t0, 1)
     W.write_json(out / THRESHOLDS_FILE, strict_json(record))
-    print(threshold_markdown({out.name: json.loads((out / THRESHOLDS_FILE).read_text())}))  # as the docs show it
+    print(RE.threshold_markdown({out.name: json.loads((out / THRESHOLDS_FILE).read_text())}))  # as the docs show it
     print("->", out / THRESHOLDS_FILE)
     return record
 
@@ -523,34 +353,9 @@ def check_thresholds(record: dict) -> None:
         if set(per) != set(controllers) or any(len(v) != len(seeds) for v in per.values()):
             raise ValueError(f"push thresholds {d}: per-seed entries for {sorted(per)} x "
                              f"{sorted({len(v) for v in per.values()})} seeds, the record lists {controllers} x {len(seeds)}")
-        again = strict_json(threshold_rows(per, controllers, record.get("equivalence_margin_n_s", EQUIVALENCE_MARGIN)))
+        again = strict_json(A.threshold_rows(per, controllers, record.get("equivalence_margin_n_s", A.EQUIVALENCE_MARGIN)))
         if again != table["rows"]:
             raise ValueError(f"push thresholds {d}: the rows do not recompute from the per-seed outcomes")
-
-
-def threshold_markdown(records: dict) -> str:
-    """The docs' table of push_thresholds.json ``records`` ({row name: record}): one line per row x
-    direction x controller (I50 N s with its CI, censored seeds, the paired difference to off, p, TOST p
-    and verdict), every number formatted here from the record."""
-    def f(v):
-        return "—" if v is None else f"{v:.1f}"  # None: an open end (more than half the seeds censored)
-
-    def signed(v):
-        return "—" if v is None else f"{v:+.1f}".replace("-", "−")
-
-    lines = ["| push | controller | I50 (N s) [95 % CI] | censored below / above | vs off (N s) [95 % CI] | p | "
-             "p TOST (±{:g} N s) | verdict |".format(EQUIVALENCE_MARGIN), "|---|---|---|---|---|---|---|---|"]
-    for name, rec in records.items():
-        for d, table in rec["directions"].items():
-            label = d + (", hardware limits" if rec.get("hardware_limits") else "")
-            for r in table["rows"]:
-                vs = (f"{signed(r['diff_effect'])} [{signed(r['diff_low'])}, {signed(r['diff_high'])}] ({r['diff_n']} seeds)"
-                      if "diff_effect" in r else "")
-                p = f"{r['diff_p']:.2g}" if "diff_p" in r else ""
-                pt = f"{r['diff_p_tost']:.2g}" if "diff_p_tost" in r else ""
-                lines.append(f"| {label} | {r['controller']} | {f(r['i50'])} [{f(r['ci_low'])}, {f(r['ci_high'])}] | "
-                             f"{r['censored_below']} / {r['censored_above']} | {vs} | {p} | {pt} | {r.get('verdict', '')} |")
-    return "\n".join(lines)
 
 
 def threshold_commands(out, seeds: int = 20, trial_seconds: float = 6.0, policy=None) -> dict:
@@ -618,27 +423,28 @@ def draw_figure(table_paths, out) -> dict:
     return {"figure": paths, "tables": tables}
 
 
-def push_rows(tables: dict) -> list[dict]:
-    """One row per protocol row x controller: I50 (N s) with its CI and the paired difference to off."""
-    keys = ("controller", "direction", "hardware_limits", "i50", "ci_low", "ci_high", "separated", "diff_n_s",
-            "diff_ci_low", "diff_ci_high", "trials")
-    return [dict({k: r.get(k) for k in keys}, protocol=name) for name, rec in tables.items() for r in rec["rows"]]
-
-
-def format_push_table(rows: list[dict]) -> str:
-    """The printed push table: one row per controller x direction."""
-    def num(v):
-        return "  n/a" if v is None else f"{v:5.1f}"
-
-    lines = [f"{'controller':<12} {'dir':>3} {'limits':>6}  {'I50 N s [95% CI]':<24} {'vs off N s [95% CI]':<24} survived/level"]
-    for r in rows:
-        i50 = f"{num(r.get('i50'))} [{num(r.get('ci_low'))}, {num(r.get('ci_high'))}]"
-        diff = (f"{num(r.get('diff_n_s'))} [{num(r.get('diff_ci_low'))}, {num(r.get('diff_ci_high'))}]"
-                if "diff_n_s" in r else "")
-        lines.append(f"{r['controller']:<12} {r['direction']:>3} {'on' if r['hardware_limits'] else 'off':>6}  "
-                     f"{i50:<24} {diff:<24} {'/'.join(map(str, r['survived']))} of {r['trials']}")
-    return "\n".join(lines)
-
-
 if __name__ == "__main__":
     main()
+
+
+PUSH_MIN_TRIALS, PUSH_MIN_LEVELS = 20, 4  # the push protocol's size (per impulse level; levels)
+
+
+def check_push_table(table: dict, path) -> None:
+    """``ValueError`` naming ``path`` unless ``table`` (``push_table.json``) is a paired comparison at
+    the protocol's size: the balancer off among its controllers, >= 20 trials per level, >= 4 levels,
+    every controller in every direction."""
+    try:
+        rows, levels = table["rows"], table["impulses"]
+        ctl = {r["controller"] for r in rows}
+        dirs = {r["direction"] for r in rows}
+        trials = min(r["trials"] for r in rows)
+    except (KeyError, TypeError, ValueError) as err:
+        raise ValueError(f"{path} is not a push table (missing {err})") from None
+    if "off" not in ctl or len(ctl) < 2:
+        raise ValueError(f"{path}: controllers {sorted(ctl)}; a shipped table pairs 'off' with at least one other")
+    if trials < PUSH_MIN_TRIALS or len(levels) < PUSH_MIN_LEVELS:
+        raise ValueError(f"{path}: {trials} trials per level at {len(levels)} levels is a quick look; the protocol "
+                         f"has >= {PUSH_MIN_TRIALS} at >= {PUSH_MIN_LEVELS}")
+    if len(rows) != len(ctl) * len(dirs):
+        raise ValueError(f"{path}: {len(rows)} rows for {len(ctl)} controllers x {len(dirs)} directions")

@@ -1,4 +1,4 @@
-"""What a scenario result file stores, how it reads back, and which trials are copies of others.
+"""A scenario result file: what it stores, how it is written and read back (checked), and which trials are copies of others.
 
 Format 2 (since 2026-12-23): the per-step streams as float32 (read back as float64), LZMA-compressed
 zip members (``np.load`` reads them as it reads any npz), and the fields that are views of others
@@ -9,10 +9,16 @@ files (float64, every field, deflate) read as they always did.
 from __future__ import annotations
 
 import hashlib
+import json
+import lzma
 import zipfile
+import zlib
+from pathlib import Path
 
 import numpy as np
 
+from husls_lib import writes as W
+from husls_lib.balance import DOUBLE, LEFT, RIGHT
 from husls_lib.constants import SL_ARM_JOINTS
 
 FORMAT = 2                      # meta["format"] of the files this module writes (absent: format 1)
@@ -25,6 +31,10 @@ NOT_STORED = ("qvel",)          # no reader in the package (a third of a file); 
 DERIVED = {"base_pos": ("qpos", slice(0, 3)), "base_quat": ("qpos", slice(3, 7)),
            "sl_q": ("qpos", "qpos_arm"), "sl_tau": ("tau", "ctrl_arm")}
 N_ARM_COLUMNS = len(SL_ARM_JOINTS)  # sl_q / sl_tau columns of a model without arms (NaN; the thesis backpack's)
+# the arrays every result file holds, one row per trial
+FIELDS = ("time", "com", "cos", "d_xy", "phase", "contact", "grf_z", "base_pos", "base_quat",
+          "sl_q", "sl_tau", "tau", "qpos", "valid")
+OPTIONAL_FIELDS = ("qvel", "d_cmd", "sl_target")  # recorded since 2026-12-15; older result files lack them
 
 
 def to_stored(result: dict) -> dict:
@@ -82,16 +92,6 @@ def as_stored(result: dict) -> dict:
     return dict(from_stored(to_stored(result), meta), meta=meta)
 
 
-def write(path, result: dict, meta_json: str, atomic_path) -> None:
-    """``result``'s :func:`to_stored` arrays and ``meta_json`` (a JSON string) into the zip
-    ``path`` as ``.npy`` members, LZMA-compressed; ``atomic_path``: writes.atomic_path."""
-    arrays = dict(to_stored(result), meta=np.asarray(meta_json))
-    with atomic_path(path) as tmp, zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_LZMA) as zf:
-        for k, v in arrays.items():
-            with zf.open(f"{k}.npy", "w", force_zip64=True) as fh:
-                np.lib.format.write_array(fh, v, allow_pickle=False)
-
-
 def trial_digest(res: dict, i: int) -> str:
     """sha256 of trial ``i``'s recorded per-step streams (bit for bit) and start frame."""
     h = hashlib.sha256()
@@ -108,3 +108,100 @@ def identical_trials(res: dict) -> list[tuple[int, ...]]:
     for i in range(len(res["valid"])):
         groups.setdefault(trial_digest(res, i), []).append(i)
     return [tuple(g) for g in groups.values() if len(g) > 1]
+
+
+def save_results(result: dict, path, **meta) -> Path:
+    """Write a scenario result as ``.npz`` atomically: its :func:`to_stored` arrays as ``.npy``
+    members, LZMA-compressed, and the metadata (``result["meta"]`` updated by ``meta``, naming its
+    cell and settings) as a JSON string."""
+    path = Path(path)
+    if path.suffix != ".npz":
+        raise ValueError(f"{path}: a results file must end in .npz")
+    arrays = dict(to_stored(result), meta=np.asarray(json.dumps(dict(result["meta"], **meta, format=FORMAT))))
+    with W.atomic_path(path) as tmp, zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_LZMA) as zf:
+        for k, v in arrays.items():
+            with zf.open(f"{k}.npy", "w", force_zip64=True) as fh:
+                np.lib.format.write_array(fh, v, allow_pickle=False)
+    return path
+
+
+def load_results(path, cell: str | None = None) -> dict:
+    """Read a file from :func:`save_results` (``allow_pickle=False``); meta as a dict. The file
+    must agree with itself (:func:`check_results`) and, given ``cell``, be that cell's."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"results file {str(path)!r} does not exist; run "
+                                "`python -m husls_lib.scenarios`")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            out = {k: z[k] for k in z.files}
+    except (OSError, EOFError, zipfile.BadZipFile, zlib.error, lzma.LZMAError, ValueError) as err:  # corrupt
+        raise ValueError(f"results file {path} is unreadable ({type(err).__name__}: {err})") from None
+    if "meta" not in out:
+        raise ValueError(f"{path} lacks fields ['meta']")
+    try:
+        meta = json.loads(str(out.pop("meta")))
+    except json.JSONDecodeError as err:
+        raise ValueError(f"results file {path}: meta is not JSON ({err})") from None
+    out = dict(from_stored(out, meta), meta=meta)
+    missing = set(FIELDS) - set(out)
+    if missing:
+        raise ValueError(f"{path} lacks fields {sorted(missing)}")
+    check_results(out, path, cell)
+    return out
+
+
+def check_results(res: dict, path, cell: str | None = None) -> None:
+    """``ValueError`` naming ``path`` and the field unless the result identifies itself: its
+    metadata names ``cell`` (when given) and its arrays hold one row per listed seed, the same
+    number of steps each."""
+    meta = res["meta"]
+    if cell is not None and meta.get("scenario") != cell:
+        raise ValueError(f"{path}: meta.scenario is {meta.get('scenario')!r}, the file should hold cell {cell!r}")
+    seeds = meta.get("seeds")
+    if not isinstance(seeds, list):
+        raise ValueError(f"{path}: meta.seeds is missing")
+    n = len(seeds)
+    for k in ("fell", "seeds", *FIELDS):
+        if k in res and (res[k].ndim == 0 or res[k].shape[0] != n):
+            raise ValueError(f"{path}: {k} has {res[k].shape[0] if res[k].ndim else 0} trials, "
+                             f"meta.seeds lists {n}")
+    if "seeds" in res and list(res["seeds"]) != list(seeds):
+        raise ValueError(f"{path}: the seeds array {list(res['seeds'])} differs from meta.seeds {seeds}")
+    steps = {res[k].shape[1] for k in FIELDS if res[k].ndim >= 2}
+    if len(steps) > 1:
+        raise ValueError(f"{path}: the recorded arrays have different numbers of steps {sorted(steps)}")
+
+
+def empty_record(n: int, model, n_arm: int = len(SL_ARM_JOINTS)) -> dict:
+    """The per-step arrays of :func:`run_trial` for ``n`` control steps, all NaN / unset;
+    ``n_arm`` SL joint columns (the thesis backpack's 14 also for the baseline, NaN there)."""
+    nan = np.nan
+    return {"time": np.full(n, nan), "com": np.full((n, 3), nan), "cos": np.full((n, 3), nan),
+            "d_xy": np.full((n, 2), nan), "phase": np.full(n, -1), "contact": np.zeros((n, 2), bool),
+            "grf_z": np.full((n, 2), nan), "base_pos": np.full((n, 3), nan),
+            "base_quat": np.full((n, 4), nan), "sl_q": np.full((n, n_arm), nan),
+            "sl_tau": np.full((n, n_arm), nan), "tau": np.full((n, model.nu), nan),
+            "qpos": np.full((n, model.nq), nan), "qvel": np.full((n, model.nv), nan),
+            "d_cmd": np.full((n, 2), nan), "sl_target": np.full((n, n_arm), nan),
+            "valid": np.zeros(n, bool)}
+
+
+def record_step(rec: dict, i: int, robot, data, est, d_cmd) -> None:
+    """Store control step ``i`` (state ``data``, :class:`husls_lib.balance.Estimate` ``est``, the
+    balancer's next error ``d_cmd``) into ``rec`` (:func:`empty_record`)."""
+    idx = robot.idx
+    rec["time"][i] = data.time
+    rec["com"][i], rec["cos"][i], rec["d_xy"][i] = est.com, est.cos, est.d_xy
+    rec["phase"][i] = est.phase
+    rec["contact"][i] = [est.phase in (LEFT, DOUBLE), est.phase in (RIGHT, DOUBLE)]
+    rec["grf_z"][i] = est.fz
+    rec["base_pos"][i], rec["base_quat"][i] = data.qpos[:3], data.qpos[3:7]
+    rec["tau"][i] = data.actuator_force
+    rec["qpos"][i], rec["qvel"][i] = data.qpos, data.qvel
+    rec["d_cmd"][i] = d_cmd
+    if robot.has_sl:
+        rec["sl_q"][i] = data.qpos[idx.qpos_arm]
+        rec["sl_tau"][i] = data.actuator_force[idx.ctrl_arm]
+        rec["sl_target"][i] = data.ctrl[idx.ctrl_arm]
+    rec["valid"][i] = True

@@ -20,7 +20,7 @@ push                  dark red arrow at the pelvis while a push acts (push recor
 ====================  ===================================================================
 
 A panel beside the scene gives the trial's numbers (SL mass, fall, GCSM, GRF orientation
-error). A recording is the scenario runner's ``.npz`` (:func:`husls_lib.scenarios.save_results`:
+error). A recording is the scenario runner's ``.npz`` (:func:`husls_lib.recording.save_results`:
 the runner, the viewer, a push trial from ``view --push``); each trial of it is one replay.
 """
 from __future__ import annotations
@@ -40,6 +40,7 @@ from husls_lib import constants as C
 from husls_lib import metrics as M
 from husls_lib import paths as P
 from husls_lib import scenarios as S
+from husls_lib import recording as RC
 from husls_lib import writes as W
 from husls_lib.robot import build_robot
 
@@ -70,9 +71,9 @@ class ReplayConfig:
 
 
 def load_recording(path) -> dict:
-    """A recording (:func:`husls_lib.scenarios.load_results`): ``FileNotFoundError`` if
+    """A recording (:func:`husls_lib.recording.load_results`): ``FileNotFoundError`` if
     missing, ``ValueError`` if truncated or not one of ours."""
-    return S.load_results(path)
+    return RC.load_results(path)
 
 
 def recording_robot(res: dict, path="the recording"):

@@ -4,10 +4,12 @@ from :mod:`husls_lib.study`'s tables, with the sha256 of every input file they w
 from __future__ import annotations
 
 import csv
+import re
 from pathlib import Path
 
 import numpy as np
 
+from husls_lib import analysis as A
 from husls_lib import study as ST
 from husls_lib import writes as W
 
@@ -206,3 +208,61 @@ def write_table(tables: dict, out_dir, note: str = "") -> tuple[Path, Path]:
         w.writeheader()
         w.writerows(rows)
     return md, path
+
+
+def push_rows(tables: dict) -> list[dict]:
+    """One row per protocol row x controller: I50 (N s) with its CI and the paired difference to off."""
+    keys = ("controller", "direction", "hardware_limits", "i50", "ci_low", "ci_high", "separated", "diff_n_s",
+            "diff_ci_low", "diff_ci_high", "trials")
+    return [dict({k: r.get(k) for k in keys}, protocol=name) for name, rec in tables.items() for r in rec["rows"]]
+
+
+def format_push_table(rows: list[dict]) -> str:
+    """The printed push table: one row per controller x direction."""
+    def num(v):
+        return "  n/a" if v is None else f"{v:5.1f}"
+
+    lines = [f"{'controller':<12} {'dir':>3} {'limits':>6}  {'I50 N s [95% CI]':<24} {'vs off N s [95% CI]':<24} survived/level"]
+    for r in rows:
+        i50 = f"{num(r.get('i50'))} [{num(r.get('ci_low'))}, {num(r.get('ci_high'))}]"
+        diff = (f"{num(r.get('diff_n_s'))} [{num(r.get('diff_ci_low'))}, {num(r.get('diff_ci_high'))}]"
+                if "diff_n_s" in r else "")
+        lines.append(f"{r['controller']:<12} {r['direction']:>3} {'on' if r['hardware_limits'] else 'off':>6}  "
+                     f"{i50:<24} {diff:<24} {'/'.join(map(str, r['survived']))} of {r['trials']}")
+    return "\n".join(lines)
+
+
+def threshold_markdown(records: dict) -> str:
+    """The docs' table of push_thresholds.json ``records`` ({row name: record}): one line per row x
+    direction x controller (I50 N s with its CI, censored seeds, the paired difference to off, p, TOST p
+    and verdict), every number formatted here from the record."""
+    def f(v):
+        return "—" if v is None else f"{v:.1f}"  # None: an open end (more than half the seeds censored)
+
+    def signed(v):
+        return "—" if v is None else f"{v:+.1f}".replace("-", "−")
+
+    lines = ["| push | controller | I50 (N s) [95 % CI] | censored below / above | vs off (N s) [95 % CI] | p | "
+             "p TOST (±{:g} N s) | verdict |".format(A.EQUIVALENCE_MARGIN), "|---|---|---|---|---|---|---|---|"]
+    for name, rec in records.items():
+        for d, table in rec["directions"].items():
+            label = d + (", hardware limits" if rec.get("hardware_limits") else "")
+            for r in table["rows"]:
+                vs = (f"{signed(r['diff_effect'])} [{signed(r['diff_low'])}, {signed(r['diff_high'])}] ({r['diff_n']} seeds)"
+                      if "diff_effect" in r else "")
+                p = f"{r['diff_p']:.2g}" if "diff_p" in r else ""
+                pt = f"{r['diff_p_tost']:.2g}" if "diff_p_tost" in r else ""
+                lines.append(f"| {label} | {r['controller']} | {f(r['i50'])} [{f(r['ci_low'])}, {f(r['ci_high'])}] | "
+                             f"{r['censored_below']} / {r['censored_above']} | {vs} | {p} | {pt} | {r.get('verdict', '')} |")
+    return "\n".join(lines)
+
+
+def dropped_content(shipped_md, new_md) -> list[str]:
+    """The sections (``## `` headings) and input files of the shipped ``results.md`` that a new one
+    lacks ([] when nothing is shipped yet): publishing must never remove content."""
+    if not Path(shipped_md).is_file():
+        return []
+    heads = lambda f: re.findall(r"^## (.+)$", Path(f).read_text(), re.M)  # noqa: E731
+    new_heads, new_inputs = set(heads(new_md)), set(recorded_digests(new_md))
+    return ([f"section {h!r}" for h in heads(shipped_md) if h not in new_heads]
+            + [f"input {n}" for n in recorded_digests(shipped_md) if n not in new_inputs])

@@ -32,6 +32,8 @@ from husls_lib import paths as P
 from husls_lib import policy_files as PF
 from husls_lib import push as PU
 from husls_lib import scenarios as S
+from husls_lib import task as TK
+from husls_lib import recording as RC
 from husls_lib import replay as RL
 from husls_lib import report as RE
 from husls_lib import study as ST
@@ -43,7 +45,7 @@ from husls_lib.fast import pick
 from husls_lib.policy_files import policy_digest
 from husls_lib.policy_files import read_log
 from husls_lib.provenance import git_revision, strict_json
-from husls_lib.push import push_rows
+from husls_lib.report import push_rows
 from husls_lib.robot import build_robot
 
 RESULTS_DIR = P.RESULTS_DIR      # shipped
@@ -99,8 +101,8 @@ class ReproduceConfig:
                                  "(the thesis law is the table's own neutral_balanced)")
         if int(self.push_seeds) != self.push_seeds or not 1 <= self.push_seeds <= 1000:
             raise ValueError(f"push_seeds {self.push_seeds!r} must be an integer in 1..1000")
-        if self.trial_scheme not in S.TRIAL_SCHEMES:
-            raise ValueError(f"trial_scheme {self.trial_scheme!r}; allowed: {list(S.TRIAL_SCHEMES)}")
+        if self.trial_scheme not in TK.TRIAL_SCHEMES:
+            raise ValueError(f"trial_scheme {self.trial_scheme!r}; allowed: {list(TK.TRIAL_SCHEMES)}")
         if int(self.workers) != self.workers or not 1 <= self.workers <= 256:
             raise ValueError(f"workers {self.workers!r} must be an integer in 1..256")
 
@@ -273,7 +275,7 @@ def _cell_result(name, path, stage, scfg, reuse, policies_dir, policies, progres
     pol = policies_dir / S.get_scenario(name).policy
     if reuse and path.is_file():
         try:
-            res = S.load_results(path, cell=name)  # that cell's, arrays agreeing with its metadata
+            res = RC.load_results(path, cell=name)  # that cell's, arrays agreeing with its metadata
         except ValueError as err:
             raise ValueError(f"--reuse: {err}") from None
         want, have = expected_settings(name, scfg), trial_settings(res["meta"])
@@ -295,9 +297,9 @@ def _cell_result(name, path, stage, scfg, reuse, policies_dir, policies, progres
     else:
         policies.setdefault(pol, load_any(pol))
         res = S.run_scenario(name, policies[pol], scfg, progress=progress)
-    S.save_results(res, stage / path.name, policy=P.repo_relative(pol), policy_sha256=policy_digest(pol),
+    RC.save_results(res, stage / path.name, policy=P.repo_relative(pol), policy_sha256=policy_digest(pol),
                    wall_time_s=round(time.time() - t0, 1), command=command)
-    return S.load_results(stage / path.name)
+    return RC.load_results(stage / path.name)
 
 
 def reproduce(cfg: ReproduceConfig = ReproduceConfig(), results_dir=DEFAULT_OUT, figures_dir=DEFAULT_FIGURES,
@@ -422,7 +424,7 @@ class ReproduceCommand:
     workers: int = CM.option(os.cpu_count() or 1, "trial processes (the numbers are the same for any count)")
     trial_scheme: str = CM.option("distinct", "how a seed makes its start state (scenarios.TRIAL_SCHEMES): "
                                   "distinct, every trial new (the shipped study's); draw, the files made before "
-                                  "2026-12-23", choices=list(S.TRIAL_SCHEMES), always=True)
+                                  "2026-12-23", choices=list(TK.TRIAL_SCHEMES), always=True)
     push: bool = CM.option(False, "also the push-recovery comparison (push.PUSH_PROTOCOL: off / thesis / momentum "
                            "/ qp x push +y, -y, +y with torque limits; ~25 min on 2 cores) into <out>/push and "
                            "the push_recovery figure")

@@ -23,18 +23,13 @@ CLI: ``python -m husls_lib.scenarios --seeds 10`` writes ``runs/results/<scenari
 from __future__ import annotations
 
 import dataclasses
-import json
-import lzma
 import os
 import time
-import zipfile
-import zlib
 from pathlib import Path
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
-
-from typing import NamedTuple
 
 from husls_lib import analysis as A
 from husls_lib import balance as B
@@ -47,34 +42,21 @@ from husls_lib import paths as P
 from husls_lib import policy_files as PF
 from husls_lib import recording as R
 from husls_lib import scenario_table as ST
+from husls_lib import task as TK
 from husls_lib import writes as W
 from husls_lib.fanout import ray_map
 from husls_lib.native import diverged, imitation_site_ids, readings
 from husls_lib.provenance import git_revision, strict_json
 from husls_lib.reference import load_default
 from husls_lib.robot import arm_pose, build_robot
-from husls_lib.task import ACTION_SCALE, FALL_HEIGHT, FALL_TILT
-from husls_lib.task import WalkTask
 
 
 # the cell table lives in the light module husls_lib.scenario_table (figures and docs read it too)
 Scenario, SCENARIO_TABLE, SCENARIOS = ST.Scenario, ST.SCENARIO_TABLE, ST.SCENARIOS
 THESIS_SCENARIOS, get_scenario = ST.THESIS_SCENARIOS, ST.get_scenario
-RESULTS_DIR = P.RESULTS_DIR        # shipped results
 RUNS_RESULTS_DIR = P.RUNS_DIR / "results"  # default output
 
 
-FIELDS = ("time", "com", "cos", "d_xy", "phase", "contact", "grf_z", "base_pos", "base_quat",
-          "sl_q", "sl_tau", "tau", "qpos", "valid")
-OPTIONAL_FIELDS = ("qvel", "d_cmd", "sl_target")  # recorded since 2026-12-15; older result files lack them
-# ScenarioConfig.trial_scheme: how a trial's seed makes its start state
-TRIAL_SCHEMES = {
-    "draw": "the start frame drawn from the reference's 40 with replacement, nothing else (seeds 0..29 give 23 "
-            "distinct trials; every result file made before 2026-12-23)",
-    "distinct": "the start frames of each block of 40 seeds a permutation of the 40 (no frame twice), plus a "
-                "seeded uniform perturbation of the leg joints (START_PERTURBATION) so that every seed is a new trial",
-}
-START_PERTURBATION = (0.01, 0.05)  # distinct scheme: rad, rad/s half-widths of the uniform offsets of the walking
                                    # joints' positions and velocities at the start (the reference's joint speeds are
                                    # ~1-5 rad/s)
 SERVO_GAINS = ("critical", "model")  # ScenarioConfig.servo_gains: the same in every laden cell
@@ -96,7 +78,7 @@ class ScenarioConfig:
     feasible_arms: bool = False     # every arm target (hook, balancer, held pose) through the feasibility
                                     # filter (husls_lib.feasible: ramped in from the pose, rate-limited
                                     # to Gen3's joint speeds); off in the shipped study, made before it
-    trial_scheme: str = "draw"      # how a seed makes its start state (TRIAL_SCHEMES); the study runs "distinct"
+    trial_scheme: str = "draw"      # how a seed makes its start state (task.TRIAL_SCHEMES); the study runs "distinct"
     servo_gains: str = "critical"   # arm position servos of *every* laden cell, balanced or not:
                                     # "critical" (K_p of the model, K_d critically damped at the
                                     # cell's pose, the thesis's balancer design) or "model" (the
@@ -112,8 +94,8 @@ class ScenarioConfig:
             raise ValueError(f"sl_mass {self.sl_mass!r} kg must be in 0..{C.SL_MASS_MAX}")
         self.balance.validated()
         self.controller.validated()
-        if self.trial_scheme not in TRIAL_SCHEMES:
-            raise ValueError(f"trial_scheme {self.trial_scheme!r}; allowed: {list(TRIAL_SCHEMES)}")
+        if self.trial_scheme not in TK.TRIAL_SCHEMES:
+            raise ValueError(f"trial_scheme {self.trial_scheme!r}; allowed: {list(TK.TRIAL_SCHEMES)}")
         if self.servo_gains not in SERVO_GAINS:
             raise ValueError(f"servo_gains {self.servo_gains!r}; allowed: {list(SERVO_GAINS)}")
         return self
@@ -123,15 +105,15 @@ class ScenarioConfig:
         return 0.0 if sc.variant != "sl" else float(sc.sl_mass if self.sl_mass is None else self.sl_mass)
 
 
-def trial_task(robot, reference=None) -> WalkTask:
+def trial_task(robot, reference=None) -> TK.WalkTask:
     """The training env's walking task on ``robot`` (its default action scale and fall
     thresholds, :mod:`husls_lib.task`; no early terminations besides falls)."""
-    return WalkTask(robot, reference or load_default(), ACTION_SCALE, FALL_HEIGHT, FALL_TILT)
+    return TK.WalkTask(robot, reference or load_default(), TK.ACTION_SCALE, TK.FALL_HEIGHT, TK.FALL_TILT)
 
 
 class Cell(NamedTuple):
     """A scenario cell built for trials (:func:`setup`)."""
-    task: WalkTask                 # the walking task: reference, observation, control law, fall check
+    task: TK.WalkTask                 # the walking task: reference, observation, control law, fall check
     robot: object                  # the trial robot (husls_lib.robot.Robot) at the cell's SL mass
     pose: str                      # the SL arm pose (the balancer's base pose)
     balancer: B.Balancer | None    # the thesis law's gains (None: the cell has no balancer)
@@ -158,58 +140,24 @@ def setup(scenario_name: str, cfg: ScenarioConfig) -> Cell:
     return Cell(trial_task(robot), robot, sc.pose, balancer, controller)
 
 
-# the distinct scheme's random streams, [this, block] (frames) and [this, 1, seed] (offsets): a fixed number
-_SCHEME_STREAM = 72363
-
-
-def start_frame(seed: int, n_frames: int, scheme: str = "draw") -> int:
-    """The reference phase (frame) a seed starts at (:data:`TRIAL_SCHEMES`); the same in every scenario."""
-    if scheme == "draw":
-        return int(np.random.default_rng(seed).integers(n_frames))
-    block, i = divmod(int(seed), n_frames)
-    return int(np.random.default_rng([_SCHEME_STREAM, block]).permutation(n_frames)[i])
-
-
-def start_perturbation(seed: int, n_joints: int) -> tuple[np.ndarray, np.ndarray]:
-    """The distinct scheme's start offsets of ``n_joints`` walking joints: (rad, rad/s), uniform
-    within :data:`START_PERTURBATION`, seeded by ``seed`` alone (the same in every scenario)."""
-    rng = np.random.default_rng([_SCHEME_STREAM, 1, int(seed)])
-    dq, dv = START_PERTURBATION
-    return rng.uniform(-dq, dq, n_joints), rng.uniform(-dv, dv, n_joints)
-
-
-def trial_start(robot, task: WalkTask, seed: int, pose: str, scheme: str = "draw") -> tuple:
-    """(MjData, start frame k0) of a trial: :meth:`WalkTask.initial_state` at ``seed``'s
+def trial_start(robot, task: TK.WalkTask, seed: int, pose: str, scheme: str = "draw") -> tuple:
+    """(MjData, start frame k0) of a trial: :meth:`husls_lib.task.WalkTask.initial_state` at ``seed``'s
     reference phase (and, in the distinct scheme, its joint offsets), the SL arms (sl) at
     ``pose`` and their servos holding it."""
     model, idx = robot.model, robot.idx
     data = mujoco.MjData(model)
-    k0 = start_frame(seed, task.reference.n_frames, scheme)
+    k0 = TK.start_frame(seed, task.reference.n_frames, scheme)
     mujoco.mj_resetDataKeyframe(model, data, model.key("stand").id)
     arm_q = arm_pose(pose) if robot.has_sl else None
     data.qpos[:], data.qvel[:] = task.initial_state(k0, arm_q, np)
     if scheme == "distinct":
-        dq, dv = start_perturbation(seed, len(data.qpos[task.ix["jq"]]))
+        dq, dv = TK.start_perturbation(seed, len(data.qpos[task.ix["jq"]]))
         data.qpos[task.ix["jq"]] += dq
         data.qvel[task.ix["jv"]] += dv
     if robot.has_sl:
         data.ctrl[idx.ctrl_arm] = arm_q
     mujoco.mj_forward(model, data)
     return data, k0
-
-
-def check_policy(policy, task: WalkTask):
-    """``policy`` if it maps ``task``'s observation (obs_size,) to an action (11,); else a
-    ``ValueError`` naming the mismatch (e.g. a baseline policy in an sl scenario)."""
-    n = task.observation_size
-    try:
-        action = np.asarray(policy(np.zeros(n, np.float32)))
-    except (TypeError, ValueError) as err:
-        raise ValueError(f"the policy does not take the {task.variant!r} observation ({n} values; was it "
-                         f"trained on the other variant?): {str(err).splitlines()[0]}") from None
-    if action.shape != (task.action_size,):
-        raise ValueError(f"the policy gives actions of shape {action.shape}, the task needs ({task.action_size},)")
-    return policy
 
 
 def balancer_hook(trial: "Trial") -> np.ndarray:
@@ -230,76 +178,12 @@ def step_and_estimate(robot, data, body_weight: float, cfg: B.BalanceConfig):
     return None if diverged(data) else B.average_estimates(samples)
 
 
-LIMIT_FIELDS = ("torque_ratio_peak", "torque_violation_steps", "speed_ratio_peak", "speed_violation_steps")
-
-
-class LimitMonitor:
-    """Per-trial hardware-limit report: every actuator's *requested* servo torque (before any
-    clipping: ``K_p ctrl - K_p q - K_d qdot``) against its forcerange (Gen3 32 / 13 N m, H1's
-    motors), and the SL arm joint speeds against Gen3's (constants.GEN3_SPEED_LIMITS); peak ratios
-    (1 = at the limit) and the number of control steps above 1 (checked at the step's end)."""
-    def __init__(self, robot):
-        m = robot.model
-        self.model, self.arm = m, robot.idx.qvel_arm
-        self.torque_limit = np.abs(m.actuator_forcerange[:, 1])
-        self.speed_limit = FE.joint_speeds(robot.backpack.n_arms) if robot.has_sl else np.zeros(0)
-        self.report = {"torque_ratio_peak": np.zeros(m.nu), "torque_violation_steps": np.zeros(m.nu, int),
-                       "speed_ratio_peak": np.zeros(len(self.arm)),
-                       "speed_violation_steps": np.zeros(len(self.arm), int)}
-
-    def update(self, data) -> None:
-        m, r = self.model, self.report
-        request = (m.actuator_gainprm[:, 0] * data.ctrl + m.actuator_biasprm[:, 1] * data.actuator_length
-                   + m.actuator_biasprm[:, 2] * data.actuator_velocity)
-        tr = np.abs(request) / self.torque_limit
-        r["torque_ratio_peak"] = np.maximum(r["torque_ratio_peak"], tr)
-        r["torque_violation_steps"] += tr > 1
-        if len(self.arm):
-            sr = np.abs(data.qvel[self.arm]) / self.speed_limit
-            r["speed_ratio_peak"] = np.maximum(r["speed_ratio_peak"], sr)
-            r["speed_violation_steps"] += sr > 1
-
-
-def empty_record(n: int, model, n_arm: int = len(C.SL_ARM_JOINTS)) -> dict:
-    """The per-step arrays of :func:`run_trial` for ``n`` control steps, all NaN / unset;
-    ``n_arm`` SL joint columns (the thesis backpack's 14 also for the baseline, NaN there)."""
-    nan = np.nan
-    return {"time": np.full(n, nan), "com": np.full((n, 3), nan), "cos": np.full((n, 3), nan),
-            "d_xy": np.full((n, 2), nan), "phase": np.full(n, -1), "contact": np.zeros((n, 2), bool),
-            "grf_z": np.full((n, 2), nan), "base_pos": np.full((n, 3), nan),
-            "base_quat": np.full((n, 4), nan), "sl_q": np.full((n, n_arm), nan),
-            "sl_tau": np.full((n, n_arm), nan), "tau": np.full((n, model.nu), nan),
-            "qpos": np.full((n, model.nq), nan), "qvel": np.full((n, model.nv), nan),
-            "d_cmd": np.full((n, 2), nan), "sl_target": np.full((n, n_arm), nan),
-            "valid": np.zeros(n, bool)}
-
-
-def record_step(rec: dict, i: int, robot, data, est, d_cmd) -> None:
-    """Store control step ``i`` (state ``data``, :class:`husls_lib.balance.Estimate` ``est``, the
-    balancer's next error ``d_cmd``) into ``rec`` (:func:`empty_record`)."""
-    idx = robot.idx
-    rec["time"][i] = data.time
-    rec["com"][i], rec["cos"][i], rec["d_xy"][i] = est.com, est.cos, est.d_xy
-    rec["phase"][i] = est.phase
-    rec["contact"][i] = [est.phase in (B.LEFT, B.DOUBLE), est.phase in (B.RIGHT, B.DOUBLE)]
-    rec["grf_z"][i] = est.fz
-    rec["base_pos"][i], rec["base_quat"][i] = data.qpos[:3], data.qpos[3:7]
-    rec["tau"][i] = data.actuator_force
-    rec["qpos"][i], rec["qvel"][i] = data.qpos, data.qvel
-    rec["d_cmd"][i] = d_cmd
-    if robot.has_sl:
-        rec["sl_q"][i] = data.qpos[idx.qpos_arm]
-        rec["sl_tau"][i] = data.actuator_force[idx.ctrl_arm]
-        rec["sl_target"][i] = data.ctrl[idx.ctrl_arm]
-    rec["valid"][i] = True
-
-
 class Trial:
     """One trial advanced a control step at a time: what :func:`run_trial` loops over, and
     what the interactive viewer (:mod:`husls_lib.view`) steps while drawing.
 
     Each :meth:`step`: the policy sees the walking task's observation and sets the legs'
-    targets (:meth:`WalkTask.ctrl`: reference plus residual); an arm hook (``arm_hook(trial)
+    targets (:meth:`husls_lib.task.WalkTask.ctrl`: reference plus residual); an arm hook (``arm_hook(trial)
     -> (n,) rad``, or None: hold; the balancer's :func:`balancer_hook` when the scenario has
     it on) sets the arms'; physics runs 5 substeps with the estimator at each; the new balance
     error is masked / filtered by the balancer's settings; a fall, a diverged state or a
@@ -310,7 +194,7 @@ class Trial:
         self.cfg = cfg.validated()
         self.task, self.robot, self.pose, self.balancer, self.controller = built or setup(scenario, cfg)
         # policy None: actions come from outside (apply/finish; the dm_env view, husls_lib.scenario_env)
-        self.policy = check_policy(policy, self.task) if policy is not None else None
+        self.policy = PF.check_policy(policy, self.task) if policy is not None else None
         self.scenario, self.seed = scenario, seed
         self.arm_hook = arm_hook or (balancer_hook if self.controller is not None else None)
         self.mass = cfg.mass_of(get_scenario(scenario))
@@ -326,7 +210,7 @@ class Trial:
         self.last_action, self.d_cmd, self.prev_com = np.zeros(self.task.action_size), np.zeros(2), None
         self._action = self.last_action  # the action apply() set, committed by finish()
         self.last_estimate, self.com_vel = None, np.zeros(3)
-        self.limits = LimitMonitor(self.robot)
+        self.limits = FE.LimitMonitor(self.robot)
         if self.controller is not None:
             self.controller.reset()
         self.limiter = None
@@ -391,16 +275,16 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
     ``sl_target`` (T, n) rad / N m / rad (NaN for baseline), ``d_cmd`` (T, 2) m the error the
     balancer acted on next, ``tau`` (T, nu) N m, ``qpos`` (T, nq), ``qvel`` (T, nv),
     ``valid`` (T,), and ``fell``, ``fall_step`` (-1 if it did not fall), ``start_frame``, and the
-    hardware-limit report (:class:`LimitMonitor`, :data:`LIMIT_FIELDS`).
+    hardware-limit report (:class:`husls_lib.feasible.LimitMonitor`, :data:`husls_lib.feasible.LIMIT_FIELDS`).
     """
     trial = Trial(scenario, policy, seed, cfg, _setup_cache, arm_hook)
     n = int(round(cfg.duration / C.CONTROL_DT))
-    rec = empty_record(n, trial.robot.model, len(trial.robot.idx.qpos_arm) or len(C.SL_ARM_JOINTS))
+    rec = R.empty_record(n, trial.robot.model, len(trial.robot.idx.qpos_arm) or len(C.SL_ARM_JOINTS))
     for i in range(n):
         est = trial.step()
         if est is None:
             break
-        record_step(rec, i, trial.robot, trial.data, est, trial.d_cmd)
+        R.record_step(rec, i, trial.robot, trial.data, est, trial.d_cmd)
         if trial.done:  # fell on this step: recorded, then stop
             break
     rec.update(fell=trial.fall_step >= 0, fall_step=trial.fall_step, start_frame=trial.k0, **trial.limits.report)
@@ -442,11 +326,11 @@ def run_scenario(scenario: str, policy, cfg: ScenarioConfig = ScenarioConfig(),
             from tqdm.auto import tqdm
             seeds = tqdm(seeds, desc=f"{scenario} trials", unit="trial")
         trials = [run_trial(scenario, policy, s, cfg, _setup_cache=built, arm_hook=arm_hook) for s in seeds]
-    out = {k: np.stack([t[k] for t in trials]) for k in FIELDS + OPTIONAL_FIELDS}
+    out = {k: np.stack([t[k] for t in trials]) for k in R.FIELDS + R.OPTIONAL_FIELDS}
     out["fell"] = np.array([t["fell"] for t in trials])
     out["fall_step"] = np.array([t["fall_step"] for t in trials])
     out["start_frame"] = np.array([t["start_frame"] for t in trials])
-    out.update({k: np.stack([t[k] for t in trials]) for k in LIMIT_FIELDS})  # (seeds, nu) / (seeds, n)
+    out.update({k: np.stack([t[k] for t in trials]) for k in FE.LIMIT_FIELDS})  # (seeds, nu) / (seeds, n)
     out["seeds"] = np.asarray(cfg.seeds)
     robot, pose, balancer = built[1], built[2], built[3]
     out["body_weight"] = np.asarray(B.body_weight(robot.model))
@@ -599,65 +483,6 @@ def write_gain_sweep(policy, variants, gains, cfg: ScenarioConfig, path, policy_
     return out
 
 
-def save_results(result: dict, path, **meta) -> Path:
-    """Write a scenario result as ``.npz`` (plain arrays, :mod:`husls_lib.recording`'s format 2;
-    metadata as a JSON string naming its cell and settings), atomically."""
-    path = Path(path)
-    if path.suffix != ".npz":
-        raise ValueError(f"{path}: a results file must end in .npz")
-    info = dict(result["meta"], **meta, format=R.FORMAT)
-    R.write(path, result, json.dumps(info), W.atomic_path)
-    return path
-
-
-def load_results(path, cell: str | None = None) -> dict:
-    """Read a file from :func:`save_results` (``allow_pickle=False``); meta as a dict. The file
-    must agree with itself (:func:`check_results`) and, given ``cell``, be that cell's."""
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"results file {str(path)!r} does not exist; run "
-                                "`python -m husls_lib.scenarios`")
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            out = {k: z[k] for k in z.files}
-    except (OSError, EOFError, zipfile.BadZipFile, zlib.error, lzma.LZMAError, ValueError) as err:  # corrupt
-        raise ValueError(f"results file {path} is unreadable ({type(err).__name__}: {err})") from None
-    if "meta" not in out:
-        raise ValueError(f"{path} lacks fields ['meta']")
-    try:
-        meta = json.loads(str(out.pop("meta")))
-    except json.JSONDecodeError as err:
-        raise ValueError(f"results file {path}: meta is not JSON ({err})") from None
-    out = dict(R.from_stored(out, meta), meta=meta)
-    missing = set(FIELDS) - set(out)
-    if missing:
-        raise ValueError(f"{path} lacks fields {sorted(missing)}")
-    check_results(out, path, cell)
-    return out
-
-
-def check_results(res: dict, path, cell: str | None = None) -> None:
-    """``ValueError`` naming ``path`` and the field unless the result identifies itself: its
-    metadata names ``cell`` (when given) and its arrays hold one row per listed seed, the same
-    number of steps each."""
-    meta = res["meta"]
-    if cell is not None and meta.get("scenario") != cell:
-        raise ValueError(f"{path}: meta.scenario is {meta.get('scenario')!r}, the file should hold cell {cell!r}")
-    seeds = meta.get("seeds")
-    if not isinstance(seeds, list):
-        raise ValueError(f"{path}: meta.seeds is missing")
-    n = len(seeds)
-    for k in ("fell", "seeds", *FIELDS):
-        if k in res and (res[k].ndim == 0 or res[k].shape[0] != n):
-            raise ValueError(f"{path}: {k} has {res[k].shape[0] if res[k].ndim else 0} trials, "
-                             f"meta.seeds lists {n}")
-    if "seeds" in res and list(res["seeds"]) != list(seeds):
-        raise ValueError(f"{path}: the seeds array {list(res['seeds'])} differs from meta.seeds {seeds}")
-    steps = {res[k].shape[1] for k in FIELDS if res[k].ndim >= 2}
-    if len(steps) > 1:
-        raise ValueError(f"{path}: the recorded arrays have different numbers of steps {sorted(steps)}")
-
-
 @dataclasses.dataclass(frozen=True)
 class ScenariosCommand:
     """Everything ``python -m husls_lib.scenarios`` takes (the CLI and the repeat line derive from it)."""
@@ -679,7 +504,7 @@ class ScenariosCommand:
                                 choices=list(BL.CONTROLLERS))
     hardware_limits: bool = CM.option(False, "clip every actuator torque to its limit (Gen3 32 / 13 N m, H1's motors)")
     trial_scheme: str = CM.option("distinct", "how a seed makes its start state: distinct (every trial new, the "
-                                  "study's) or draw (the files made before 2026-12-23)", choices=list(TRIAL_SCHEMES),
+                                  "study's) or draw (the files made before 2026-12-23)", choices=list(TK.TRIAL_SCHEMES),
                                   always=True)
     workers: int = CM.option(os.cpu_count() or 1, "trial processes (the numbers are the same for any count)")
     ray: bool = CM.option(False, "run the trials as Ray tasks (a local Ray on --workers CPUs, or --ray-address)")
@@ -753,7 +578,7 @@ def run_scenarios(names, cmd: ScenariosCommand, cfg: ScenarioConfig, out_dir: Pa
             res = run_scenario(name, pol_path if cmd.workers > 1 or cmd.ray else PF.load_any(pol_path), cfg,
                                workers=cmd.workers, ray=cmd.ray, ray_address=cmd.ray_address)
             one = dataclasses.replace(cmd, scenarios=(name,), out=str(out_dir))
-            save_results(res, stage / f"{name}.npz", policy=P.repo_relative(pol_path),
+            R.save_results(res, stage / f"{name}.npz", policy=P.repo_relative(pol_path),
                          policy_sha256=PF.policy_digest(pol_path), command=one.command(),
                          wall_time_s=round(time.time() - t0, 1))
             done.append((name, int(res["fell"].sum()), len(res["fell"])))

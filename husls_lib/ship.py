@@ -198,7 +198,7 @@ def ship_evaluation(eval_dir, policy_dir, name: str | None = None) -> Path:
     if not P.is_shipped(policy_dir) or not (policy_dir / PF.META_NAME).is_file():
         raise ValueError(f"{policy_dir} is not a shipped policy folder (data/policies/<name>)")
     result = _read_json(eval_dir / EV.EVAL_NAME)
-    check_evaluation(result, eval_dir / EV.EVAL_NAME)
+    EV.check_evaluation(result, eval_dir / EV.EVAL_NAME)
     _, step = PF.listed_checkpoint(policy_dir)
     want = _read_json(policy_dir / PF.META_NAME)["checkpoint_sha256"][str(step)]
     if result.get("checkpoint_sha256") != want:
@@ -218,33 +218,6 @@ def ship_evaluation(eval_dir, policy_dir, name: str | None = None) -> Path:
             files[EV.CORNER_BANDS_NAME] = bands
         replace_files(files, policy_dir)
     return policy_dir / (name or EV.EVAL_NAME)
-
-
-def check_evaluation(result: dict, path) -> None:
-    """``ValueError`` naming ``path`` unless ``result`` is a full-size evaluation with every
-    condition of its variant and every cross-physics row of its config."""
-    import dataclasses
-
-    try:
-        cfg = EV.EvalConfig(**{k: v for k, v in result["config"].items()  # nested configs keep defaults
-                               if k in {f.name for f in dataclasses.fields(EV.EvalConfig)}
-                               and not isinstance(v, dict)})
-        variant = result["variant"]
-        have = [r["condition"] for r in result["conditions"]]
-        cross = {(r["condition"], r["physics"]) for r in result["cross_physics"]}
-    except (KeyError, TypeError) as err:
-        raise ValueError(f"{path} is not an evaluation file (missing {err})") from None
-    if not cfg.full_size:
-        raise ValueError(f"{path}: {cfg.episodes} episodes of {cfg.duration:g} s is a quick look; "
-                         "the shipped evaluation has 100 of 10 s")
-    want = EV.conditions_for(variant, cfg)
-    if set(want) - set(have) or set(have) - set(want) - set(EV.STRESS):  # stress tests may ride along
-        raise ValueError(f"{path}: conditions {have}, a shipped evaluation has {want} (and optionally the stress "
-                         f"tests {list(EV.STRESS)})")
-    held = [c for c in want if EV.condition_spec(c)[2] is None]
-    missing = [(c, p) for c in held for p in EV.EvalConfig().cross_physics if (c, p) not in cross]
-    if missing:
-        raise ValueError(f"{path}: cross-physics rows missing: {missing}")
 
 
 @_published
@@ -268,26 +241,13 @@ def ship_bundle(bundle_dir, policy_dir) -> Path:
     return swap_folder(files, Path(policy_dir) / "bundle")
 
 
-def dropped_content(shipped_md, new_md) -> list[str]:
-    """The sections (``## `` headings) and input files of the shipped ``results.md`` that a new one
-    lacks ([] when nothing is shipped yet): publishing must never remove content."""
-    import re
-
-    if not Path(shipped_md).is_file():
-        return []
-    heads = lambda f: re.findall(r"^## (.+)$", Path(f).read_text(), re.M)  # noqa: E731
-    new_heads, new_inputs = set(heads(new_md)), set(RE.recorded_digests(new_md))
-    return ([f"section {h!r}" for h in heads(shipped_md) if h not in new_heads]
-            + [f"input {n}" for n in RE.recorded_digests(shipped_md) if n not in new_inputs])
-
-
 @_published
 def ship_results(results_dir, figures_dir) -> list[Path]:
     """Every study cell's ``<cell>.npz`` (self-consistent, one trial setting, full size) ->
     ``data/study``; ``results.md``/``.csv`` (whose recorded input digests match those files)
     and every results figure -> ``figures/``. Refused when the new table drops a section or an
-    input file of the shipped one (:func:`dropped_content`), or a cell holds two identical trials
-    (a sample of copies: the draw scheme, :data:`husls_lib.scenarios.TRIAL_SCHEMES`)."""
+    input file of the shipped one (:func:`husls_lib.report.dropped_content`), or a cell holds two identical trials
+    (a sample of copies: the draw scheme, :data:`husls_lib.task.TRIAL_SCHEMES`)."""
     results_dir, figures_dir = _source(results_dir, "results folder"), _source(figures_dir, "figures folder")
     cell_of = {f"{c}.npz": c for c in S.SCENARIOS}  # file -> the cell it must hold (mass runs too)
     cell_of.update({R.mass_file(c, m): c for m in ST.MASS_LEVELS for c in ST.MASS_CELLS})
@@ -301,7 +261,7 @@ def ship_results(results_dir, figures_dir) -> list[Path]:
         raise ValueError(f"{results_dir}: study cells missing: {missing}; run `python -m husls_lib.reproduce`")
     settings = set()
     for name, path in npz.items():
-        res = S.load_results(path, cell=cell_of[name])
+        res = RC.load_results(path, cell=cell_of[name])
         settings.add((res["meta"]["duration_s"], tuple(res["meta"]["seeds"])))
         other = R.policy_difference(res["meta"], P.POLICIES_DIR / S.get_scenario(cell_of[name]).policy)
         if other:
@@ -320,7 +280,7 @@ def ship_results(results_dir, figures_dir) -> list[Path]:
     if recorded != digests:
         raise ValueError(f"{figures_dir / 'results.md'} was made from other result files than {results_dir} "
                          f"(recorded {recorded}, found {digests})")
-    dropped = dropped_content(P.FIGURES_DIR / "results.md", figures_dir / "results.md")
+    dropped = RE.dropped_content(P.FIGURES_DIR / "results.md", figures_dir / "results.md")
     if dropped:
         raise ValueError(f"{figures_dir / 'results.md'} drops what the shipped table holds: {dropped}; rerun "
                          "`python -m husls_lib.reproduce` with the options that made it (its input files and sections)")
@@ -386,7 +346,7 @@ def ship_experiment(folder, name: str) -> Path:
         raise ValueError(f"{folder} holds no scenario results (*.npz), no loco-manipulation study (trials.json) "
                          f"and no push thresholds ({PU.THRESHOLDS_FILE})")
     for f in npz:
-        S.load_results(f, cell=f.stem)
+        RC.load_results(f, cell=f.stem)
     if study:
         MS.check_study(folder)
     for t in thresholds:
@@ -448,29 +408,6 @@ def ship_seeds(results_dir, figures_dir) -> list[Path]:
             + replace_files({"seed_level.md": figures_dir / "seed_level.md"}, P.FIGURES_DIR))
 
 
-PUSH_MIN_TRIALS, PUSH_MIN_LEVELS = 20, 4  # the push protocol's size (per impulse level; levels)
-
-
-def check_push_table(table: dict, path) -> None:
-    """``ValueError`` naming ``path`` unless ``table`` (``push_table.json``) is a paired comparison at
-    the protocol's size: the balancer off among its controllers, >= 20 trials per level, >= 4 levels,
-    every controller in every direction."""
-    try:
-        rows, levels = table["rows"], table["impulses"]
-        ctl = {r["controller"] for r in rows}
-        dirs = {r["direction"] for r in rows}
-        trials = min(r["trials"] for r in rows)
-    except (KeyError, TypeError, ValueError) as err:
-        raise ValueError(f"{path} is not a push table (missing {err})") from None
-    if "off" not in ctl or len(ctl) < 2:
-        raise ValueError(f"{path}: controllers {sorted(ctl)}; a shipped table pairs 'off' with at least one other")
-    if trials < PUSH_MIN_TRIALS or len(levels) < PUSH_MIN_LEVELS:
-        raise ValueError(f"{path}: {trials} trials per level at {len(levels)} levels is a quick look; the protocol "
-                         f"has >= {PUSH_MIN_TRIALS} at >= {PUSH_MIN_LEVELS}")
-    if len(rows) != len(ctl) * len(dirs):
-        raise ValueError(f"{path}: {len(rows)} rows for {len(ctl)} controllers x {len(dirs)} directions")
-
-
 @_published
 def ship_push(paths, name: str) -> Path:
     """Push tables (``push_table.json`` of ``python -m husls_lib.push --controllers``, one per folder or
@@ -482,7 +419,7 @@ def ship_push(paths, name: str) -> Path:
         f = Path(src) / "push_table.json" if Path(src).is_dir() else Path(src)
         if not f.is_file():
             raise FileNotFoundError(f"{f} does not exist; run `python -m husls_lib.push --controllers ...`")
-        check_push_table(_read_json(f), f)
+        PU.check_push_table(_read_json(f), f)
         files[f"push_table_{k}.json"] = f
     with tempfile.TemporaryDirectory() as tmp:
         local = {}

@@ -277,3 +277,35 @@ class WalkTask:
                 raise ValueError("max_site_deviation needs the sim and reference features")
             fell = fell | (site_deviation(sim["site_pos"], ref_features["site_pos"], xp) > self.max_site_deviation)
         return xp.asarray(fell).astype(xp.float32)
+
+
+# ScenarioConfig.trial_scheme: how a trial's seed makes its start state
+TRIAL_SCHEMES = {
+    "draw": "the start frame drawn from the reference's 40 with replacement, nothing else (seeds 0..29 give 23 "
+            "distinct trials; every result file made before 2026-12-23)",
+    "distinct": "the start frames of each block of 40 seeds a permutation of the 40 (no frame twice), plus a "
+                "seeded uniform perturbation of the leg joints (START_PERTURBATION) so that every seed is a new trial",
+}
+
+
+START_PERTURBATION = (0.01, 0.05)  # distinct scheme: rad, rad/s half-widths of the uniform offsets of the walking
+
+
+# the distinct scheme's random streams, [this, block] (frames) and [this, 1, seed] (offsets): a fixed number
+_SCHEME_STREAM = 72363
+
+
+def start_frame(seed: int, n_frames: int, scheme: str = "draw") -> int:
+    """The reference phase (frame) a seed starts at (:data:`TRIAL_SCHEMES`); the same in every scenario."""
+    if scheme == "draw":
+        return int(np.random.default_rng(seed).integers(n_frames))
+    block, i = divmod(int(seed), n_frames)
+    return int(np.random.default_rng([_SCHEME_STREAM, block]).permutation(n_frames)[i])
+
+
+def start_perturbation(seed: int, n_joints: int) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct scheme's start offsets of ``n_joints`` walking joints: (rad, rad/s), uniform
+    within :data:`START_PERTURBATION`, seeded by ``seed`` alone (the same in every scenario)."""
+    rng = np.random.default_rng([_SCHEME_STREAM, 1, int(seed)])
+    dq, dv = START_PERTURBATION
+    return rng.uniform(-dq, dq, n_joints), rng.uniform(-dv, dv, n_joints)

@@ -40,7 +40,7 @@ from husls_lib.env import EnvConfig, WalkEnv, wrap_for_training
 from husls_lib.policy_files import META_NAME, checkpoint_layers, latest_checkpoint, log_columns, warm_start_params
 from husls_lib.run_folder import BarCheck, BarMet, Checkpointer, RunLog, RunMeta, check_observation_size, check_resume, prepare_out
 from husls_lib import evaluate as EV
-from husls_lib.evaluate import EvalConfig, bar_condition_names
+from husls_lib.walking_bar import EvalConfig, bar_condition_names
 from husls_lib.fanout import ray_map
 from husls_lib.policy_files import read_run
 

@@ -17,7 +17,7 @@ R    reset the trial to its start (keeps what was recorded)
 P    pause / resume (space is the MuJoCo viewer's own pause)
 ==== ===================================================================
 
-The recording is the scenario runner's ``.npz`` (:func:`husls_lib.scenarios.save_results`,
+The recording is the scenario runner's ``.npz`` (:func:`husls_lib.recording.save_results`,
 one trial), so :mod:`husls_lib.metrics` and :mod:`husls_lib.figures` read it; streams that were
 off at a step are NaN there. It is written when the window closes (or after ``--seconds``
 headless). On a machine with no display the window cannot open: use ``--headless``.
@@ -44,6 +44,7 @@ from husls_lib import policy_files as PF
 from husls_lib import push as PU
 from husls_lib import replay as RL
 from husls_lib import scenarios as S
+from husls_lib import recording as RC
 
 # key -> stream names it toggles; "A" toggles all
 STREAMS: dict[str, tuple[str, ...]] = {
@@ -122,8 +123,8 @@ class Recorder:
 
 def step_row(trial, est) -> dict:
     """One recorded control step of ``trial`` (the fields of :func:`husls_lib.scenarios.run_trial`)."""
-    rec = S.empty_record(1, trial.robot.model, len(trial.robot.idx.qpos_arm) or len(C.SL_ARM_JOINTS))
-    S.record_step(rec, 0, trial.robot, trial.data, est, trial.d_cmd)
+    rec = RC.empty_record(1, trial.robot.model, len(trial.robot.idx.qpos_arm) or len(C.SL_ARM_JOINTS))
+    RC.record_step(rec, 0, trial.robot, trial.data, est, trial.d_cmd)
     return {k: v[0] for k, v in rec.items()}
 
 
@@ -188,7 +189,7 @@ def run_viewer(trial, recorder: Recorder, out: Path) -> None:
             viewer.sync()
             time.sleep(max(0.0, C.CONTROL_DT - (time.time() - t0)))
     if recorder.rows:
-        S.save_results(recorder.result(trial), out)
+        RC.save_results(recorder.result(trial), out)
         print(f"recording ({len(recorder.rows)} steps) -> {out}")
 
 
@@ -271,12 +272,12 @@ def run_command(cmd: ViewCommand) -> None:
     record = set(STREAMS) if cmd.record and "A" in cmd.record else set(cmd.record or ())
     recorder = Recorder(on=record if cmd.record is not None else (set(STREAMS) if cmd.headless else set()))
     if cmd.push is not None:
-        S.save_results(record_push(cmd, recorder), out)
+        RC.save_results(record_push(cmd, recorder), out)
         print(f"recorded a {cmd.push:g} N s {cmd.push_direction} push trial ({len(recorder.rows)} steps) -> {out}")
     else:
         trial = S.Trial(cmd.scenario, PF.load_any(cmd.policy), cmd.seed, cmd.scenario_config())
         if cmd.headless:
-            S.save_results(record_headless(trial, recorder, cmd.seconds), out)
+            RC.save_results(record_headless(trial, recorder, cmd.seconds), out)
             print(f"recorded {len(recorder.rows)} steps ({recorder.status()}) -> {out}")
         else:
             run_viewer(trial, recorder, out)

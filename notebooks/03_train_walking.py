@@ -178,14 +178,15 @@ ax.legend(); plt.show()
 
 # %%
 from husls_lib import evaluate as EV
+from husls_lib import walking_bar as WB
 
-short = EV.EvalConfig(episodes=pick(full=20, fast=4), duration=pick(full=10.0, fast=3.0))
+short = WB.EvalConfig(episodes=pick(full=20, fast=4), duration=pick(full=10.0, fast=3.0))
 bar = {}
 for name, conds in (("baseline", ["baseline"]), ("curriculum", ["neutral", "random_arms"])):
     res = EV.evaluate(PF.POLICIES_DIR / name, short, video=False, progress=False,
                       out=RUNS_DIR / "notebook_03" / name, conditions=conds)
     bar.update({r["condition"]: r for r in res["conditions"]})
-print(EV.format_table(list(bar.values()), short))
+print(WB.format_table(list(bar.values()), short))
 walk = E.rollout(E.WalkEnv(E.EnvConfig(variant="baseline")), PF.load_policy(PF.POLICIES_DIR / "baseline"),
                  jax.random.PRNGKey(1), int(VIDEO_SECONDS / C.CONTROL_DT))
 frames = render_frames(build_robot("baseline"), walk["qpos"], view="three_quarter", width=VIDEO[0], height=VIDEO[1])

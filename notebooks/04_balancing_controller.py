@@ -50,6 +50,7 @@ from husls_lib import constants as C
 from husls_lib import metrics as M
 from husls_lib import replay as RL
 from husls_lib import scenarios as S
+from husls_lib import recording as RC
 from husls_lib.env import imitation_site_ids, readings
 from husls_lib.fast import fast_mode, pick
 from husls_lib.paths import POLICIES_DIR, RESULTS_DIR
@@ -221,8 +222,8 @@ print("best:", shipped["best"], "| BalanceConfig default gain:", B.BalanceConfig
 # against the shipped balancer-off cell `data/study/neutral.npz`, by the same objective.
 
 # %%
-confirm = S.load_results(RESULTS_DIR.parent / "experiments" / "sagittal_g0.2_study_seeds" / "neutral_balanced.npz")
-off_row = S.gcsm_row(S.load_results(RESULTS_DIR / "neutral.npz"))
+confirm = RC.load_results(RESULTS_DIR.parent / "experiments" / "sagittal_g0.2_study_seeds" / "neutral_balanced.npz")
+off_row = S.gcsm_row(RC.load_results(RESULTS_DIR / "neutral.npz"))
 on_row = S.gcsm_row(confirm, off_row["gcsm_per_trial"])
 print(confirm["meta"]["command"])
 print(f"median GCSM {on_row['median_gcsm_m']:.4f} m (sagittal, g = {confirm['meta']['balancer']['gain']:g}) vs "
@@ -297,12 +298,14 @@ print(format_table(rows))
 # seed's own threshold instead: a trial at the bracket's top (a survivor there is censored), one at
 # its bottom, then halve the bracket until it is `tolerance` wide. Seeds pair across controllers, so
 # the per-seed differences to the balancer off give a paired test and an equivalence test (±5 N s).
-# Written out for one seed, next to the library's `push.seed_threshold`:
+# Written out for one seed, next to the library's `analysis.seed_threshold`:
 
 # %%
+from husls_lib import analysis as A
 from husls_lib import push as PU
+from husls_lib import report as RE
 
-search = PU.ThresholdSearch(low=20.0, high=160.0, tolerance=pick(full=1.0, fast=20.0))
+search = A.ThresholdSearch(low=20.0, high=160.0, tolerance=pick(full=1.0, fast=20.0))
 p_cfg = S.ScenarioConfig(duration=pick(full=6.0, fast=5.0), seeds=(0,), trial_scheme="distinct")
 p_cell = S.setup("neutral", p_cfg)
 
@@ -319,12 +322,12 @@ while hi - lo > search.tolerance:                      # halve it: keep the end 
     ok = survives(mid)
     tried.append((mid, ok))
     lo, hi = (mid, hi) if ok else (lo, mid)
-lib = PU.seed_threshold(survives, search)
+lib = A.seed_threshold(survives, search)
 print("by hand:", [(round(i, 2), ok) for i, ok in tried], f"-> threshold in ({lo:g}, {hi:g}] N s")
 print("library:", lib["low"], lib["high"])
 shipped_push = {row: json.loads((RESULTS_DIR.parent / "experiments" / "push_thresholds_curriculum" /
                                  f"push_thresholds_{row}.json").read_text()) for row in PU.PUSH_PROTOCOL}
-print(PU.threshold_markdown(shipped_push))             # the shipped study: 20 seeds x 4 controllers x 3 rows
+print(RE.threshold_markdown(shipped_push))             # the shipped study: 20 seeds x 4 controllers x 3 rows
 
 # %% [markdown]
 # **What a policy's envelope has to hold.** A momentum strategy swings the arms hard, so the walking

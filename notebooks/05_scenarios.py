@@ -39,6 +39,7 @@ import numpy as np
 from husls_lib import constants as C
 from husls_lib import replay as RL
 from husls_lib import scenarios as S
+from husls_lib import recording as RC
 from husls_lib.fast import fast_mode, pick
 from husls_lib.paths import POLICIES_DIR, RUNS_DIR
 from husls_lib.robot import format_table
@@ -75,9 +76,9 @@ print(format_table([{"cell": n, "steps": int(r["valid"].sum()), "fell": bool(r["
 results = {}
 for name, sc in S.SCENARIO_TABLE.items():
     res = S.run_scenario(name, policies[sc.policy], cfg)
-    S.save_results(res, OUT / f"{name}.npz", policy=f"data/policies/{sc.policy}",
+    RC.save_results(res, OUT / f"{name}.npz", policy=f"data/policies/{sc.policy}",
                    command=f"notebooks/05_scenarios.ipynb (seeds {len(SEEDS)}, {DURATION} s)")
-    results[name] = S.load_results(OUT / f"{name}.npz")
+    results[name] = RC.load_results(OUT / f"{name}.npz")
 rows = [{"scenario": n, "trials": len(r["fell"]), "fell": int(r["fell"].sum()),
          "mean recorded s": round(float(r["valid"].sum(1).mean() * C.CONTROL_DT), 2)} for n, r in results.items()]
 print(format_table(rows))
@@ -168,7 +169,7 @@ print(f"static_reach at 30 kg: {int(res30['fell'].sum())}/{len(res30['fell'])} f
 
 # %%
 for name, res in results.items():
-    assert set(S.FIELDS) <= set(res) and res["com"].shape[0] == len(SEEDS) == len(res["fell"])
+    assert set(RC.FIELDS) <= set(res) and res["com"].shape[0] == len(SEEDS) == len(res["fell"])
     assert np.isfinite(res["com"][res["valid"]]).all()
     assert (res["fell"] == (res["fall_step"] >= 0)).all()
     assert (res["meta"]["balancer"] is not None) == S.SCENARIO_TABLE[name].balancer

@@ -41,11 +41,12 @@ from husls_lib import replay as RL
 from husls_lib import report as RE
 from husls_lib import reproduce as RP
 from husls_lib import scenarios as S
+from husls_lib import recording as RC
 from husls_lib import study as ST
 from husls_lib.paths import POLICIES_DIR, RESULTS_DIR, RUNS_DIR
 from husls_lib.policy_files import read_log
 
-results = {name: S.load_results(RESULTS_DIR / f"{name}.npz") for name in S.SCENARIOS}
+results = {name: RC.load_results(RESULTS_DIR / f"{name}.npz") for name in S.SCENARIOS}
 print({n: (r["meta"].get("command"), len(r["meta"]["seeds"]), r["meta"]["duration_s"]) for n, r in results.items()})
 OUT = RUNS_DIR / "notebook_06"
 

@@ -1,5 +1,5 @@
 """husls_lib.analysis: the statistics on known answers (two cells; over policies: effects, the two-level
-bootstrap, IQM, P(improvement), agreement, the random-effects inference)."""
+bootstrap, IQM, P(improvement), agreement, the random-effects inference; push recovery: the logistic I50, per-seed thresholds and their TOST)."""
 import numpy as np
 import pytest
 from scipy import stats
@@ -187,3 +187,64 @@ def test_equivalence_needs_the_whole_90_percent_ci_inside_the_margin():
     assert not noisy["equivalent"] and noisy["p"] > 0.05
     with pytest.raises(ValueError, match="margin"):
         A.equivalence_paired(rng.normal(size=20), 0.0)
+
+
+def test_logistic_fit_recovers_the_50_percent_point():
+    rng = np.random.default_rng(0)
+    levels = np.arange(0.0, 101.0, 10.0)
+    p = 1.0 / (1.0 + np.exp(0.1 * (levels - 50.0)))
+    survived = rng.random((len(levels), 200)) < p[:, None]
+    fit = A.max_recoverable_impulse(levels, survived, n_boot=200)
+    assert abs(fit["i50"] - 50.0) < 3.0 and abs(fit["slope"] - 0.1) < 0.03
+    assert fit["ci_low"] < 50.0 < fit["ci_high"] and fit["ci_high"] - fit["ci_low"] < 8.0
+    with pytest.raises(ValueError, match="every trial survived"):
+        A.logistic_fit(levels, np.ones((len(levels), 5), bool))
+
+
+def test_complete_separation_is_bracketed_not_fitted():
+    levels = np.array([0.0, 40.0, 60.0, 80.0, 100.0])
+    survived = np.array([[1] * 5, [1] * 5, [1] * 5, [0] * 5, [0] * 5], bool)
+    assert A.separation(levels, survived) == (60.0, 80.0)
+    with pytest.raises(ValueError, match="complete separation"):
+        A.logistic_fit(levels, survived)
+    fit = A.max_recoverable_impulse(levels, survived)
+    assert fit["separated"] and (fit["ci_low"], fit["i50"], fit["ci_high"]) == (60.0, 70.0, 80.0)
+
+
+def test_paired_difference_is_zero_for_identical_outcomes():
+    sv = np.array([[True] * 10, [True] * 6 + [False] * 4, [False] * 10])
+    d = A.paired_difference([0.0, 50.0, 100.0], sv, sv, n_boot=50)
+    assert d["diff_n_s"] == pytest.approx(0.0) and d["diff_ci_low"] == pytest.approx(0.0)
+
+
+def _per_seed(thresholds):
+    return [{"low": t - 0.5, "high": t + 0.5, "threshold": t, "censored": None, "outcomes": [], "seed": s}
+            for s, t in enumerate(thresholds)]
+
+
+def test_the_threshold_search_brackets_a_known_threshold_and_censors_at_its_ends():
+    search = A.ThresholdSearch(low=20.0, high=160.0, tolerance=1.0)
+    hit = A.seed_threshold(lambda i: i < 63.3, search)
+    assert hit["censored"] is None and hit["low"] < 63.3 <= hit["high"] and hit["high"] - hit["low"] <= 1.0
+    assert hit["outcomes"][:2] == [[160.0, False], [20.0, True]] and len(hit["outcomes"]) <= 10
+    low = A.seed_threshold(lambda i: i < 10.0, search)  # falls at 20, survives 0: searched in [0, 20]
+    assert low["censored"] is None and low["low"] < 10.0 <= low["high"]
+    assert A.seed_threshold(lambda i: True, search)["censored"] == "above"
+    assert A.seed_threshold(lambda i: False, search)["censored"] == "below"
+    with pytest.raises(ValueError, match="tolerance"):
+        A.ThresholdSearch(tolerance=500.0).validated()
+
+
+def test_threshold_rows_give_the_median_the_paired_difference_and_the_equivalence_verdict():
+    rng = np.random.default_rng(3)
+    off = 80 + rng.normal(0, 10, 20)
+    per = {"off": _per_seed(off), "thesis": _per_seed(off + rng.normal(0, 1, 20)),
+           "qp": _per_seed(off - 12 + rng.normal(0, 1, 20)), "momentum": _per_seed(off + rng.normal(0, 20, 20))}
+    rows = {r["controller"]: r for r in A.threshold_rows(per, list(per))}
+    assert rows["off"]["i50"] == pytest.approx(np.median(off)) and rows["off"]["ci_low"] < rows["off"]["i50"]
+    assert rows["thesis"]["verdict"] == "equivalent to off"
+    assert rows["qp"]["verdict"] == "differs from off" and rows["qp"]["diff_effect"] == pytest.approx(-12, abs=1)
+    assert rows["momentum"]["verdict"] == "inconclusive"
+    per["thesis"][0] = dict(per["thesis"][0], censored="above", threshold=None, high=None)
+    again = {r["controller"]: r for r in A.threshold_rows(per, list(per))}
+    assert again["thesis"]["diff_n"] == 19 and again["thesis"]["censored_above"] == 1  # paired on closed brackets

@@ -210,6 +210,36 @@ def test_arm_motion_moves_the_arm_targets_smoothly_and_asymmetrically(sl):
     np.testing.assert_array_equal(np.asarray(env.arm_targets(still)), np.asarray(env.poses)[int(still["pose"])])
 
 
+def test_the_start_perturbation_makes_each_episode_new_and_none_is_the_reference_frame(sl):
+    """Evaluation's distinct trials: the walking joints start within the stated offsets of the
+    reference frame, and two episodes at one frame differ; without it (training) the start is
+    the frame bit for bit."""
+    from husls_lib import task as TK
+
+    env = E.WalkEnv(E.EnvConfig(variant="sl"), reference=sl[0].reference)
+    shaken = E.WalkEnv(E.EnvConfig(variant="sl", start_perturbation=TK.START_PERTURBATION), reference=env.reference)
+    jq, jv = env.task.ix["jq"], env.task.ix["jv"]
+    starts = {}
+    for k in range(60):  # 40 frames: two keys share one long before 60 (pigeonhole)
+        key = jax.random.PRNGKey(k)
+        _, plain, info = env.start(key, 0.0)
+        _, moved, info2 = shaken.start(key, 0.0)
+        assert int(info["frame0"]) == int(info2["frame0"])
+        ref_q, ref_v = env.task.initial_state(info["frame0"], env.poses[info["pose"]], jnp)
+        np.testing.assert_array_equal(np.asarray(plain["qpos"]), np.asarray(ref_q))
+        np.testing.assert_array_equal(np.asarray(plain["qvel"]), np.asarray(ref_v))
+        dq, dv = np.asarray(moved["qpos"] - plain["qpos"]), np.asarray(moved["qvel"] - plain["qvel"])
+        assert np.abs(dq[jq]).max() <= TK.START_PERTURBATION[0] and np.abs(dv[jv]).max() <= TK.START_PERTURBATION[1]
+        rest_q, rest_v = np.ones(len(dq), bool), np.ones(len(dv), bool)
+        rest_q[jq], rest_v[jv] = False, False
+        assert np.abs(dq[jq]).min() > 0 and not dq[rest_q].any() and not dv[rest_v].any()
+        starts.setdefault(int(info["frame0"]), []).append(np.asarray(moved["qpos"]))
+    same = next(v for v in starts.values() if len(v) > 1)
+    assert not np.array_equal(same[0], same[1])
+    with pytest.raises(ValueError, match="start_perturbation"):
+        E.EnvConfig(start_perturbation=(0.01, float("nan"))).validated()
+
+
 def test_site_deviation_ends_the_episode(sl):
     env, *_ = sl
     ref = env.ref_frame(0)

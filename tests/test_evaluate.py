@@ -7,12 +7,13 @@ import pytest
 
 from husls_lib import constants as C
 from husls_lib import evaluate as EV
+from husls_lib import walking_bar as WB
 from husls_lib import paths as P
 from husls_lib import quat as Q
 from husls_lib import train as T
 from husls_lib import policy_files as PF
 
-CFG = EV.EvalConfig(episodes=3, duration=0.4)
+CFG = WB.EvalConfig(episodes=3, duration=0.4)
 
 
 def _path(yaw_rate=0.0, lateral=0.0, speed=1.0, n=501):
@@ -29,8 +30,8 @@ def _path(yaw_rate=0.0, lateral=0.0, speed=1.0, n=501):
 
 
 def test_straight_path_at_reference_speed_passes():
-    s = EV.episode_stats(_path())
-    row = EV.summarize(s, "baseline")
+    s = WB.episode_stats(_path())
+    row = WB.summarize(s, "baseline")
     assert row["speed_error"] == pytest.approx(0.0, abs=1e-9)
     assert row["max_heading_change_deg"] == pytest.approx(0.0, abs=1e-6)
     assert row["max_lateral_drift_m"] == pytest.approx(0.0, abs=1e-9)
@@ -38,8 +39,8 @@ def test_straight_path_at_reference_speed_passes():
 
 
 def test_turning_drifting_slow_path_fails_each_bar():
-    s = EV.episode_stats(_path(yaw_rate=np.radians(3.0), lateral=2.0, speed=0.5))
-    row = EV.summarize(s, "baseline")
+    s = WB.episode_stats(_path(yaw_rate=np.radians(3.0), lateral=2.0, speed=0.5))
+    row = WB.summarize(s, "baseline")
     assert row["max_heading_change_deg"] == pytest.approx(30.0, rel=1e-3)
     assert row["max_lateral_drift_m"] == pytest.approx(2.0, rel=1e-6)
     assert row["speed_error"] == pytest.approx(0.5, rel=1e-6)
@@ -49,9 +50,9 @@ def test_turning_drifting_slow_path_fails_each_bar():
 def test_fallen_episode_counts_against_survival():
     run = _path()
     run["alive"][0, 100:] = False
-    s = EV.episode_stats(run)
+    s = WB.episode_stats(run)
     assert not s["completed"][0] and s["fall_time_s"][0] == pytest.approx(2.0)
-    row = EV.summarize(s, "baseline")
+    row = WB.summarize(s, "baseline")
     assert row["completed_fraction"] == 0.0 and not row["meets_bar"]
 
 
@@ -59,9 +60,9 @@ def test_bad_condition_and_config():
     with pytest.raises(ValueError, match="unknown condition 'moon'"):
         EV.run_episodes(lambda o: o[..., :11] * 0, "moon", CFG)
     with pytest.raises(ValueError, match="episodes"):
-        EV.EvalConfig(episodes=0).validated()
+        WB.EvalConfig(episodes=0).validated()
     with pytest.raises(FileNotFoundError, match="run.json"):
-        EV.policy_variant("/nonexistent/policy")
+        PF.policy_variant("/nonexistent/policy")
 
 
 def test_zero_policy_episodes_have_the_right_shapes():
@@ -83,7 +84,7 @@ def test_evaluate_end_to_end_on_a_smoke_policy(tmp_path):
         assert k in saved["conditions"][0]
     assert set(row["pass"]) >= {"survival", "flight", "touchdowns", "grf", "joint_rms"}
     assert (tmp_path / "ev" / EV.VIDEO_NAME).stat().st_size > 1000
-    assert "baseline" in EV.format_table(result["conditions"])
+    assert "baseline" in WB.format_table(result["conditions"])
     with pytest.raises(ValueError, match="shipped folder"):  # a quick look never writes data/
         EV.evaluate(tmp_path, CFG, progress=False, out=EV.P.POLICIES_DIR / "baseline")
     with pytest.raises(ValueError, match="needs a 'sl' policy"):
@@ -93,7 +94,7 @@ def test_evaluate_end_to_end_on_a_smoke_policy(tmp_path):
 def test_baseline_rms_constant_is_the_shipped_baseline_evaluation():
     saved = json.loads((EV.P.POLICIES_DIR / "baseline" / EV.EVAL_NAME).read_text())
     rms = next(r["joint_rms_rad"] for r in saved["conditions"] if r["condition"] == "baseline")
-    assert EV.BASELINE_POLICY_JOINT_RMS == pytest.approx(rms, abs=5e-4)
+    assert WB.BASELINE_POLICY_JOINT_RMS == pytest.approx(rms, abs=5e-4)
 
 
 def _gait(kind, seconds):
@@ -115,13 +116,13 @@ def _gait_run(kind, n_eps=3, bw=1000.0):
 
 
 def test_gait_bar_passes_a_walk_and_fails_a_hop():
-    walk, hop = EV.gait_stats(_gait_run("walk")), EV.gait_stats(_gait_run("hop"))
+    walk, hop = WB.gait_stats(_gait_run("walk")), WB.gait_stats(_gait_run("hop"))
     assert walk["reference_touchdown_rate_hz"] == pytest.approx(1.25)
     assert walk["flight_fraction"] == 0.0 and walk["touchdown_rate_hz"] == pytest.approx(1.25, rel=0.05)
     assert hop["flight_fraction"] == pytest.approx(0.5) and hop["grf_samples_dropped"] > 0
     assert walk["term_means"]["joint_pos"] == pytest.approx(0.04)
-    s = EV.episode_stats(_path())
-    ok, bad = EV.summarize(s, "baseline", gait=walk), EV.summarize(s, "baseline", gait=hop)
+    s = WB.episode_stats(_path())
+    ok, bad = WB.summarize(s, "baseline", gait=walk), WB.summarize(s, "baseline", gait=hop)
     assert ok["pass"]["flight"] and ok["pass"]["touchdowns"]
     assert not bad["pass"]["flight"] and not bad["pass"]["touchdowns"] and not bad["meets_bar"]
 
@@ -132,12 +133,12 @@ def test_balancer_conditions_use_the_configured_balancer():
     conditions (here the sweep's sagittal pick), and the repeat command names them."""
     from husls_lib import commands as CM
 
-    cfg = EV.EvalConfig(episodes=1, duration=0.2, balancer_variant="sagittal", balancer_gain=0.2, cross_physics=())
+    cfg = WB.EvalConfig(episodes=1, duration=0.2, balancer_variant="sagittal", balancer_gain=0.2, cross_physics=())
     run = EV.run_balancer_episodes(PF.load_policy(P.POLICIES_DIR / "curriculum"), "balancer_4x", cfg)
     assert run["balancer_gain"] == pytest.approx(0.8)
     cmd = EV.eval_command("data/policies/curriculum", cfg, "runs/x", ["balancer_4x"])
     assert "--balancer sagittal --balancer-gain 0.2" in cmd and "--conditions balancer_4x" in cmd
-    assert "--balancer" not in EV.eval_command("data/policies/curriculum", EV.EvalConfig(), "runs/x")
+    assert "--balancer" not in EV.eval_command("data/policies/curriculum", WB.EvalConfig(), "runs/x")
     back = CM.parse_command(EV.EvaluateCommand, cmd)
     assert back.eval_config() == dataclasses.replace(cfg, episodes=back.episodes, duration=back.duration)
     assert back == CM.parse_command(EV.EvaluateCommand, back.command())  # the repeat line round-trips
@@ -145,23 +146,23 @@ def test_balancer_conditions_use_the_configured_balancer():
 
 
 def test_envelope_conditions_ask_for_survival_only():
-    assert set(EV.ENVELOPE) <= set(EV.conditions_for("sl")) and not set(EV.ENVELOPE) & set(EV.conditions_for("baseline"))
+    assert set(WB.ENVELOPE) <= set(WB.conditions_for("sl")) and not set(WB.ENVELOPE) & set(WB.conditions_for("baseline"))
     n = 10
     stats = {"completed": np.array([True] * 9 + [False]), "speed": np.full(n, 5.0), "ref_speed": np.ones(n),
              "heading_change_deg": np.full(n, 90.0), "lateral_drift_m": np.full(n, 3.0),
              "joint_rms_rad": np.full(n, 1.0), "fall_time_s": np.full(n, np.nan)}
-    row = EV.summarize(stats, "push_lateral", EV.EvalConfig())
+    row = WB.summarize(stats, "push_lateral", WB.EvalConfig())
     assert row["pass"] == {"survival": True} and row["meets_bar"]  # 9/10, the gait far off: still passes
     stats["completed"][0] = False
-    assert not EV.summarize(stats, "reach_return", EV.EvalConfig())["meets_bar"]  # 8/10
-    assert not EV.summarize(stats, "neutral", EV.EvalConfig())["meets_bar"]
-    stress = EV.summarize(stats, "arm_corner", EV.EvalConfig())  # outside the bar: reported, not judged
+    assert not WB.summarize(stats, "reach_return", WB.EvalConfig())["meets_bar"]  # 8/10
+    assert not WB.summarize(stats, "neutral", WB.EvalConfig())["meets_bar"]
+    stress = WB.summarize(stats, "arm_corner", WB.EvalConfig())  # outside the bar: reported, not judged
     assert stress["stress"] and stress["pass"] == {} and stress["completed"] == 8
     rows = [{"condition": "neutral", "meets_bar": True}, {"condition": "reach_return", "meets_bar": False}]
-    assert EV.bar_parts(rows) == {"meets_walking_bar": True, "meets_envelope": False}
-    assert EV.bar_parts(rows[:1]) == {"meets_walking_bar": True, "meets_envelope": None}
-    assert EV.bar_parts([dict(rows[0], meets_bar=False)] + rows[1:])["meets_walking_bar"] is False
-    cfg = EV.EvalConfig(episodes=1, duration=1.0)
+    assert WB.bar_parts(rows) == {"meets_walking_bar": True, "meets_envelope": False}
+    assert WB.bar_parts(rows[:1]) == {"meets_walking_bar": True, "meets_envelope": None}
+    assert WB.bar_parts([dict(rows[0], meets_bar=False)] + rows[1:])["meets_walking_bar"] is False
+    cfg = WB.EvalConfig(episodes=1, duration=1.0)
     with pytest.raises(ValueError, match="does not fit in episodes of 1 s"):
         EV.run_env_episodes(lambda o: np.zeros(11), "push_lateral", cfg)
 
@@ -169,12 +170,12 @@ def test_envelope_conditions_ask_for_survival_only():
 def test_the_gen3_corner_stays_within_gen3_speeds_and_the_fast_one_does_not():
     from husls_lib import constants as C
 
-    cfg = EV.EvalConfig()
+    cfg = WB.EvalConfig()
     peak = lambda m: 2 * np.pi * m.max_amplitude * np.asarray(m.freq_range)  # rad/s at low, high Hz
     assert peak(cfg.arm_corner_gen3)[1] <= min(C.GEN3_SPEED_LIMITS) + 1e-9
     assert peak(cfg.arm_corner)[0] > max(C.GEN3_SPEED_LIMITS)  # even its slowest sine is too fast
     assert cfg.arm_corner_gen3.max_amplitude == cfg.arm_corner.max_amplitude == 0.5
-    assert EV.condition_spec("arm_corner_gen3") == ("sl", "neutral", "corner_gen3")
+    assert WB.condition_spec("arm_corner_gen3") == ("sl", "neutral", "corner_gen3")
     assert dataclasses.replace(cfg.arm_gen3_feasible, feasible=False) == cfg.arm_corner_gen3  # one thing changed
 
 
@@ -213,10 +214,19 @@ def test_corner_bands_run_the_corner_per_band(tmp_path, capsys):
     saved = json.loads((tmp_path / "b" / "corner_bands.json").read_text())
     assert saved["seed"] == 1000 and "--corner-bands 0.2:0.39 1:2" in saved["command"] and "--seed 1000" in saved["command"]
     assert "1-2" in capsys.readouterr().out
-    assert not EV.EvalConfig(seed=1000).full_size  # only the bar's seeds 0-99 ship
+    assert not WB.EvalConfig(seed=1000).full_size  # only the bar's seeds 0-99 ship
     for kw, says in ((dict(corner_bands=("1-2",)), "must read LOW:HIGH"),
                      (dict(corner_bands=("0:1",)), "freq_range"),
                      (dict(corner_bands=("1:2",), policy=str(P.POLICIES_DIR / "baseline")), "needs an sl policy"),
                      (dict(corner_bands=("1:2",), conditions=("neutral",)), "drop --conditions")):
         with pytest.raises(ValueError, match=says):
             dataclasses.replace(cmd, **kw).validated()
+
+
+def test_a_new_evaluation_file_is_read_by_the_shipping_check():
+    """An evaluation.json written today (nested configs: arm motions, the push) is parsed, and a
+    quick look is refused as one."""
+    result = {"config": json.loads(json.dumps(dataclasses.asdict(WB.EvalConfig(episodes=8, duration=2.0)))),
+              "variant": "sl", "conditions": [], "cross_physics": []}
+    with pytest.raises(ValueError, match="quick look"):
+        EV.check_evaluation(result, "runs/eval/x/evaluation.json")

@@ -6,6 +6,8 @@ import pytest
 
 from husls_lib import fanout as FO
 from husls_lib import scenarios as S
+from husls_lib import feasible as FE
+from husls_lib import recording as RC
 from husls_lib import train as T
 from husls_lib import policy_files as PF
 from husls_lib.policy_files import POLICIES_DIR
@@ -31,7 +33,7 @@ def test_scenario_trials_as_ray_tasks_give_the_same_numbers(local_ray):
     cfg = S.ScenarioConfig(duration=0.4, seeds=(0, 1, 2))
     one = S.run_scenario("neutral_balanced", POLICIES_DIR / "curriculum", cfg, progress=False)
     ray = S.run_scenario("neutral_balanced", POLICIES_DIR / "curriculum", cfg, progress=False, ray=True, workers=2)
-    for k in S.FIELDS + S.OPTIONAL_FIELDS + S.LIMIT_FIELDS + ("fell", "start_frame"):
+    for k in RC.FIELDS + RC.OPTIONAL_FIELDS + FE.LIMIT_FIELDS + ("fell", "start_frame"):
         np.testing.assert_array_equal(one[k], ray[k], err_msg=k)
     assert one["meta"] == ray["meta"]
     with pytest.raises(ValueError, match="ray needs the policy as a folder"):

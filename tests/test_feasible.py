@@ -140,13 +140,14 @@ EV_REACH = CU.ArmMotionConfig(from_stage=1, probability=1.0, reach_share=1.0, fe
 
 def test_the_new_envelope_conditions_run_in_evaluate_with_feasible_arm_paths(curriculum):
     from husls_lib import evaluate as EV
-    cfg = EV.EvalConfig(episodes=2, duration=6.0)
+    from husls_lib import walking_bar as WB
+    cfg = WB.EvalConfig(episodes=2, duration=6.0)
     for condition in ("arm_gen3_feasible", "reach_return"):
         run = EV.run_env_episodes(curriculum, condition, cfg, batch=2)
         env = E.WalkEnv(E.EnvConfig(variant="sl"))
         arm = np.asarray(run["qpos"])[:, :, env.robot.idx.qpos_arm]
         assert arm.shape[:2] == (2, 301) and np.abs(arm - arm[:, :1]).max() > 0.1, condition  # the arms moved
-        row = EV.summarize(EV.episode_stats(run), condition, cfg)
+        row = WB.summarize(WB.episode_stats(run), condition, cfg)
         assert set(row["pass"]) == {"survival"}, condition
 
 
@@ -154,10 +155,11 @@ def test_the_envelope_is_judged_per_mass_tercile_on_both_models(curriculum):
     """A condition that holds at 19-22.7 kg and falls at 26.3-30 kg fails the bar, though its
     pooled survival would pass; each bin is judged on survival and gait."""
     from husls_lib import evaluate as EV
-    cfg = EV.EvalConfig(episodes=6, duration=4.0, envelope_physics=("training", "full_contact"))
+    from husls_lib import walking_bar as WB
+    cfg = WB.EvalConfig(episodes=6, duration=4.0, envelope_physics=("training", "full_contact"))
     run = EV.run_env_episodes(curriculum, "reach_return", cfg, batch=6)
-    stats = EV.episode_stats(run)
-    bins = EV.mass_bin_rows(run, stats, cfg)
+    stats = WB.episode_stats(run)
+    bins = WB.mass_bin_rows(run, stats, cfg)
     assert [b["mass_kg"] for b in bins] == [[19.0, 22 + 2 / 3], [22 + 2 / 3, 26 + 1 / 3], [26 + 1 / 3, 30.0]]
     assert sum(b["episodes"] for b in bins) == 6
     for b in bins:
@@ -165,9 +167,9 @@ def test_the_envelope_is_judged_per_mass_tercile_on_both_models(curriculum):
     heavy = np.asarray(run["sl_mass"]) >= 26 + 1 / 3
     stats["completed"] = ~heavy  # the heavy bin falls, the rest walk
     if heavy.any() and (~heavy).any():
-        row = EV.summarize(stats, "reach_return", cfg, None, EV.mass_bin_rows(run, stats, cfg))
+        row = WB.summarize(stats, "reach_return", cfg, None, WB.mass_bin_rows(run, stats, cfg))
         assert not row["meets_bar"] and not row["pass"]["survival 26.3-30.0 kg"]
     rows, _ = EV.bar_rows(curriculum, ["reach_return"], dataclasses.replace(cfg, episodes=2, duration=1.0))
     assert [r["physics"] for r in rows] == ["training", "full_contact"]
     with pytest.raises(ValueError, match="envelope_physics"):
-        EV.EvalConfig(envelope_physics=("mjx",)).validated()
+        WB.EvalConfig(envelope_physics=("mjx",)).validated()

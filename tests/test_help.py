@@ -47,10 +47,10 @@ def test_help_reads_once_and_whole(words):
 
 def test_view_records_every_stream_with_a(tmp_path):
     """`view --record A` records what the viewer's A key does: every stream."""
-    from husls_lib import scenarios as S
+    from husls_lib import recording as RC
     from husls_lib import view as V
 
     assert "A" in _help("view").split("--record")[1].split("\n")[0]
     out = tmp_path / "a.npz"
     V.run_command(V.ViewCommand(policy="data/policies/baseline", headless=True, seconds=0.1, record=("A",), out=str(out)))
-    assert S.load_results(out)["meta"]["recorded_streams"] == sorted(V.STREAMS)
+    assert RC.load_results(out)["meta"]["recorded_streams"] == sorted(V.STREAMS)

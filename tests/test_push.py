@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from husls_lib import paths as P
+from husls_lib import report as RE
 from husls_lib import push as PU
 from husls_lib import scenarios as S
 
@@ -35,18 +36,6 @@ def test_a_large_push_topples_the_walker_that_survives_without_it(policy):
     assert side["push_step"] >= 100 and side["push_step"] != calm["push_step"]  # another phase, another step
 
 
-def test_logistic_fit_recovers_the_50_percent_point():
-    rng = np.random.default_rng(0)
-    levels = np.arange(0.0, 101.0, 10.0)
-    p = 1.0 / (1.0 + np.exp(0.1 * (levels - 50.0)))
-    survived = rng.random((len(levels), 200)) < p[:, None]
-    fit = PU.max_recoverable_impulse(levels, survived, n_boot=200)
-    assert abs(fit["i50"] - 50.0) < 3.0 and abs(fit["slope"] - 0.1) < 0.03
-    assert fit["ci_low"] < 50.0 < fit["ci_high"] and fit["ci_high"] - fit["ci_low"] < 8.0
-    with pytest.raises(ValueError, match="every trial survived"):
-        PU.logistic_fit(levels, np.ones((len(levels), 5), bool))
-
-
 @pytest.mark.parametrize("kw, match", [({"direction": "up"}, "direction 'up'"), ({"impulse": float("nan")}, "impulse nan"),
                                        ({"phase": "flight"}, "phase 'flight'"), ({"duration": 0.0}, "duration 0.0")])
 def test_bad_pushes_are_refused(kw, match):
@@ -68,16 +57,6 @@ def test_push_cli(tmp_path):
     assert r.returncode == 2 and "shipped folder" in r.stderr and "Traceback" not in r.stderr
 
 
-def test_complete_separation_is_bracketed_not_fitted():
-    levels = np.array([0.0, 40.0, 60.0, 80.0, 100.0])
-    survived = np.array([[1] * 5, [1] * 5, [1] * 5, [0] * 5, [0] * 5], bool)
-    assert PU.separation(levels, survived) == (60.0, 80.0)
-    with pytest.raises(ValueError, match="complete separation"):
-        PU.logistic_fit(levels, survived)
-    fit = PU.max_recoverable_impulse(levels, survived)
-    assert fit["separated"] and (fit["ci_low"], fit["i50"], fit["ci_high"]) == (60.0, 70.0, 80.0)
-
-
 def test_controllers_are_compared_on_the_same_seeds(policy, tmp_path):
     cfg = S.ScenarioConfig(duration=3.2, seeds=(0, 1))
     push = PU.PushConfig(earliest=2.0)
@@ -88,15 +67,9 @@ def test_controllers_are_compared_on_the_same_seeds(policy, tmp_path):
     assert off["survived"][0].all() and not off["survived"][1].any()  # 0 N s walks on, 200 N s topples
     rows = {r["controller"]: r for r in res["rows"]}
     assert rows["momentum"]["diff_n_s"] is not None and "diff_n_s" not in rows["off"]
-    assert "momentum" in PU.format_push_table(res["rows"])
+    assert "momentum" in RE.format_push_table(res["rows"])
     with pytest.raises(ValueError, match="unknown controller 'pid'"):
         PU.controller_cell("pid")
-
-
-def test_paired_difference_is_zero_for_identical_outcomes():
-    sv = np.array([[True] * 10, [True] * 6 + [False] * 4, [False] * 10])
-    d = PU.paired_difference([0.0, 50.0, 100.0], sv, sv, n_boot=50)
-    assert d["diff_n_s"] == pytest.approx(0.0) and d["diff_ci_low"] == pytest.approx(0.0)
 
 
 def test_the_push_command_round_trips_and_checks_its_values():
@@ -123,7 +96,6 @@ def test_reproduce_push_runs_the_protocol_table_draws_and_reuses(tmp_path, monke
     from husls_lib import figures as F
     from husls_lib import push as PU
     from husls_lib import reproduce as RP
-    from husls_lib import report as RE
 
     monkeypatch.setattr(PU, "PUSH_PROTOCOL", {"y+": (("y+",), False, (30.0, 150.0))})
     cfg = RP.ReproduceConfig(push=True, push_seeds=2, push_seconds=5.0)
@@ -132,7 +104,7 @@ def test_reproduce_push_runs_the_protocol_table_draws_and_reuses(tmp_path, monke
     assert [r["controller"] for r in rows] == list(PU.PUSH_CONTROLLERS)
     assert all(r["survived"][0] == 2 and r["survived"][1] == 0 for r in rows)  # 30 N s walks on, 150 N s falls
     assert (tmp_path / "push" / "y+" / "push_table.json").is_file()
-    md = RE.format_markdown(dict(_empty_tables(), push=PU.push_rows(tables)))
+    md = RE.format_markdown(dict(_empty_tables(), push=RE.push_rows(tables)))
     assert "## Push recovery" in md and "| y+ | qp |" in md
     from husls_lib.writes import save_figure
 
@@ -156,39 +128,6 @@ def test_the_push_figure_of_the_shipped_tables(tmp_path):
         PU.run_command(PU.PushCommand(figure=("nope.json",), out=str(tmp_path)))
     with pytest.raises(ValueError, match="runs no --controllers"):
         PU.PushCommand(figure=("a.json",), controllers=("off",)).validated()
-
-
-def test_the_threshold_search_brackets_a_known_threshold_and_censors_at_its_ends():
-    search = PU.ThresholdSearch(low=20.0, high=160.0, tolerance=1.0)
-    hit = PU.seed_threshold(lambda i: i < 63.3, search)
-    assert hit["censored"] is None and hit["low"] < 63.3 <= hit["high"] and hit["high"] - hit["low"] <= 1.0
-    assert hit["outcomes"][:2] == [[160.0, False], [20.0, True]] and len(hit["outcomes"]) <= 10
-    low = PU.seed_threshold(lambda i: i < 10.0, search)  # falls at 20, survives 0: searched in [0, 20]
-    assert low["censored"] is None and low["low"] < 10.0 <= low["high"]
-    assert PU.seed_threshold(lambda i: True, search)["censored"] == "above"
-    assert PU.seed_threshold(lambda i: False, search)["censored"] == "below"
-    with pytest.raises(ValueError, match="tolerance"):
-        PU.ThresholdSearch(tolerance=500.0).validated()
-
-
-def _per_seed(thresholds):
-    return [{"low": t - 0.5, "high": t + 0.5, "threshold": t, "censored": None, "outcomes": [], "seed": s}
-            for s, t in enumerate(thresholds)]
-
-
-def test_threshold_rows_give_the_median_the_paired_difference_and_the_equivalence_verdict():
-    rng = np.random.default_rng(3)
-    off = 80 + rng.normal(0, 10, 20)
-    per = {"off": _per_seed(off), "thesis": _per_seed(off + rng.normal(0, 1, 20)),
-           "qp": _per_seed(off - 12 + rng.normal(0, 1, 20)), "momentum": _per_seed(off + rng.normal(0, 20, 20))}
-    rows = {r["controller"]: r for r in PU.threshold_rows(per, list(per))}
-    assert rows["off"]["i50"] == pytest.approx(np.median(off)) and rows["off"]["ci_low"] < rows["off"]["i50"]
-    assert rows["thesis"]["verdict"] == "equivalent to off"
-    assert rows["qp"]["verdict"] == "differs from off" and rows["qp"]["diff_effect"] == pytest.approx(-12, abs=1)
-    assert rows["momentum"]["verdict"] == "inconclusive"
-    per["thesis"][0] = dict(per["thesis"][0], censored="above", threshold=None, high=None)
-    again = {r["controller"]: r for r in PU.threshold_rows(per, list(per))}
-    assert again["thesis"]["diff_n"] == 19 and again["thesis"]["censored_above"] == 1  # paired on closed brackets
 
 
 def test_push_thresholds_run_ship_and_refuse_a_changed_record(policy, tmp_path):

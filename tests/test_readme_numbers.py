@@ -15,6 +15,8 @@ import re
 import pytest
 
 from husls_lib import paths as P
+from husls_lib import recording as RC
+from husls_lib import report as RE
 from husls_lib import study as ST
 
 README = "\n".join((P.ROOT / f).read_text() for f in ("README.md", "docs/results.md", "docs/methods.md"))
@@ -94,7 +96,7 @@ def shipped_tables() -> dict:
     from husls_lib import scenarios as S
 
     def load(name):
-        return S.load_results(P.RESULTS_DIR / name)
+        return RC.load_results(P.RESULTS_DIR / name)
 
     cells = {c: load(f"{c}.npz") for c in S.SCENARIOS}
     tables = ST.results_tables(cells)
@@ -145,14 +147,13 @@ def gcsm_cycle_quotes() -> list[str]:
 
     from husls_lib import constants as C
     from husls_lib import metrics as M
-    from husls_lib import scenarios as S
 
     rows = shipped_tables()["gcsm_sensitivity"]
     pinned, step = ([r for r in rows if r["definition"].startswith(k)] for k in ("pinned", "cycles >="))
     per = [r["cycles_per_touchdown"] for r in (pinned[0], step[0])]
     laden = [v for c, v in per[0].items() if c != "baseline"]
     mm = lambda r: format(1000 * r["effect"], ".1f").replace("-", MINUS)  # noqa: E731
-    base = S.load_results(P.RESULTS_DIR / "baseline.npz")
+    base = RC.load_results(P.RESULTS_DIR / "baseline.npz")
     gaps = np.concatenate([np.diff(M.cycle_peaks(M.trial_d(base, s), C.CONTROL_DT)) for s in range(len(base["seeds"]))])
     short, long = (C.CONTROL_DT * np.percentile(gaps, q) for q in (25, 75))
     return [f"{min(laden):.2f}–{max(laden):.2f} cycles per touchdown in the laden cells and {per[0]['baseline']:.2f} in the baseline",
@@ -199,13 +200,13 @@ def confirmation_quotes() -> list[str]:
     """The sagittal balancer on the study's seeds (data/experiments/sagittal_g0.2_study_seeds)."""
     from husls_lib import scenarios as S
 
-    on = S.load_results(P.ROOT / "data/experiments/sagittal_g0.2_study_seeds/neutral_balanced.npz")
-    off = S.load_results(P.RESULTS_DIR / "neutral.npz")
+    on = RC.load_results(P.ROOT / "data/experiments/sagittal_g0.2_study_seeds/neutral_balanced.npz")
+    off = RC.load_results(P.RESULTS_DIR / "neutral.npz")
     assert on["meta"]["seeds"] == off["meta"]["seeds"] and len(on["meta"]["seeds"]) >= 30
     assert on["meta"]["balancer"]["axes"] == "x" and on["meta"]["balancer"]["gain"] == 0.2
     r_off = S.gcsm_row(off)
     r_on = S.gcsm_row(on, r_off["gcsm_per_trial"])
-    cells = {n: S.load_results(P.RESULTS_DIR / f"{n}.npz") for n in S.SCENARIOS}
+    cells = {n: RC.load_results(P.RESULTS_DIR / f"{n}.npz") for n in S.SCENARIOS}
     con = {c["metric"]: c for c in ST.results_tables({**cells, "neutral_balanced": on})["contrasts"]
            if c["contrast"] == "balancer at neutral: on vs off"}
     ev = {r["condition"]: r for r in _json("data/experiments/sagittal_g0.2_study_seeds/evaluation.json")["conditions"]}
@@ -228,7 +229,7 @@ def distance_quotes() -> list[str]:
     from husls_lib import scenarios as S
 
     def mean_d(cell):
-        r = S.load_results(P.RESULTS_DIR / f"{cell}.npz")
+        r = RC.load_results(P.RESULTS_DIR / f"{cell}.npz")
         return float(np.concatenate([M.trial_d(r, s) for s in range(len(r["valid"]))]).mean())
     laden = [mean_d(c) for c in S.SCENARIOS if c != "baseline"]
     span = f"{min(laden):.2f}–{max(laden):.2f} m"
@@ -239,9 +240,8 @@ def distance_quotes() -> list[str]:
 def torque_quote() -> list[str]:
     from husls_lib import figures as F
     from husls_lib import reproduce as RP
-    from husls_lib import scenarios as S
 
-    res = S.load_results(P.RESULTS_DIR / "static_reach.npz")
+    res = RC.load_results(P.RESULTS_DIR / "static_reach.npz")
     ratios = F.torque_ratios(res, RP.torque_limits("sl"))
     joint1 = max(r for a, r in ratios.items() if a.startswith("sl_") and a.endswith("joint_1"))
     return [f"joint 1 needs up to {joint1:.1f}× Kinova's 32 N m (99th percentile, reach\npose"]
@@ -369,7 +369,6 @@ def seed_quotes() -> list[str]:
 
 def test_the_shipped_seed_level_table_recomputes():
     """data/study/seed_level.json's claims (and figures/seed_level.md) follow from its per-trial values."""
-    from husls_lib import report as RE
     from husls_lib import reproduce as RP
     from husls_lib.provenance import strict_json
 
@@ -383,7 +382,7 @@ PUSH_THRESHOLDS = "data/experiments/push_thresholds_curriculum"  # push --thresh
 
 
 def push_threshold_quotes() -> list[str]:
-    """docs/results.md's per-seed threshold table: push.threshold_markdown of the shipped records, line
+    """docs/results.md's per-seed threshold table: report.threshold_markdown of the shipped records, line
     by line, in the protocol's row order."""
     from husls_lib import push as PU
 
@@ -391,7 +390,7 @@ def push_threshold_quotes() -> list[str]:
     for row, rec in records.items():
         PU.check_thresholds(rec)
         assert rec["trial_scheme"] == "distinct" and len(rec["seeds"]) >= 20, row
-    return PU.threshold_markdown(records).splitlines()
+    return RE.threshold_markdown(records).splitlines()
 
 
 DOCS = ("README.md", "docs/results.md", "docs/methods.md")  # the user guide and the docs it points to

@@ -12,7 +12,7 @@ import pytest
 
 from husls_lib import paths as P
 from husls_lib import replay as R
-from husls_lib import scenarios as S
+from husls_lib import recording as RC
 from husls_lib import view as V
 
 SHIPPED = P.ROOT / "data" / "study" / "neutral_balanced.npz"
@@ -35,7 +35,7 @@ def test_hull_and_support_polygon_shapes():
 
 
 def test_replay_of_a_balanced_trial_draws_its_overlays_and_numbers():
-    res = S.load_results(SHIPPED)
+    res = RC.load_results(SHIPPED)
     res = {k: (v[:1, :100] if isinstance(v, np.ndarray) and v.ndim >= 2 else v[:1] if isinstance(v, np.ndarray)
                and v.ndim == 1 and len(v) == len(res["meta"]["seeds"]) else v) for k, v in res.items()}
     res["meta"] = dict(res["meta"], seeds=res["meta"]["seeds"][:1])
@@ -62,7 +62,7 @@ def test_bad_inputs_get_one_line_errors(baseline_recording, tmp_path):
     cut.write_bytes(npz.read_bytes()[:2000])
     with pytest.raises(ValueError, match="unreadable"):
         R.write_replay(cut, tmp_path / "x.html")
-    res = S.load_results(npz)
+    res = RC.load_results(npz)
     other = dict(res, meta=dict(res["meta"], scenario="neutral"))  # an SL model: more joints
     with pytest.raises(ValueError, match="another model"):
         R.replay_html(other)
@@ -92,7 +92,7 @@ def test_view_replays_an_existing_recording_and_a_push_trial(baseline_recording,
     pushed = tmp_path / "push.npz"
     V.run_command(V.ViewCommand(policy="data/policies/baseline", headless=True, seconds=3.4, push=40.0,
                                 out=str(pushed), html=str(tmp_path / "push.html")))
-    res = S.load_results(pushed)
+    res = RC.load_results(pushed)
     f = res["push_force"][0]
     on = np.flatnonzero(np.abs(f).sum(axis=1) > 0)
     assert res["meta"]["push"]["impulse"] == 40.0 and len(on) == 10  # 0.2 s at 50 Hz, from 3 s on

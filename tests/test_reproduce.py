@@ -126,7 +126,7 @@ def test_figures_from_results(results, tmp_path):
 
 
 def test_missing_scenarios_policies_and_mixed_files_raise(results, tmp_path):
-    from husls_lib import scenarios as S
+    from husls_lib import recording as RC
 
     with pytest.raises(ValueError, match="lack the baseline"):
         ST.results_tables({"neutral": results["neutral"]})
@@ -135,7 +135,7 @@ def test_missing_scenarios_policies_and_mixed_files_raise(results, tmp_path):
                      policies_dir=tmp_path / "none", progress=False)
     short = dict(results["baseline"], meta={**results["baseline"]["meta"], "duration_s": 0.5, "seeds": [0],
                                              "sl_mass_kg": 0.0, "accurate_contacts": True, "balancer": None})
-    S.save_results(short, tmp_path / "r" / "baseline.npz")
+    RC.save_results(short, tmp_path / "r" / "baseline.npz")
     with pytest.raises(ValueError, match="--reuse"):
         RP.reproduce(RP.ReproduceConfig(seeds=2, duration=1.0), tmp_path / "r", tmp_path / "f",
                      reuse=True, progress=False, scenarios=["baseline"])

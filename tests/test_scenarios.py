@@ -6,6 +6,8 @@ import pytest
 
 from husls_lib import recording as R
 from husls_lib import scenarios as S
+from husls_lib import feasible as FE
+from husls_lib import task as TK
 from husls_lib.env import EnvConfig, WalkEnv, readings
 
 CFG = S.ScenarioConfig(duration=0.4, seeds=(0, 3))
@@ -20,7 +22,7 @@ def results():
 def test_every_field_is_recorded(results):
     for name, res in results.items():
         n = int(round(CFG.duration / 0.02))
-        assert set(S.FIELDS) <= set(res)
+        assert set(R.FIELDS) <= set(res)
         assert res["com"].shape == (2, n, 3) and res["d_xy"].shape == (2, n, 2)
         assert res["grf_z"].shape == (2, n, 2) and res["sl_q"].shape == (2, n, 14)
         assert res["tau"].shape[:2] == (2, n)
@@ -38,7 +40,7 @@ def test_every_field_is_recorded(results):
 
 def test_same_start_phase_per_seed_across_scenarios(results):
     frames = [tuple(r["start_frame"]) for r in results.values()]
-    assert len(set(frames)) == 1 and frames[0] == tuple(S.start_frame(s, 40) for s in CFG.seeds)
+    assert len(set(frames)) == 1 and frames[0] == tuple(TK.start_frame(s, 40) for s in CFG.seeds)
 
 
 def test_grf_supports_the_robot_at_the_start(results):
@@ -48,8 +50,8 @@ def test_grf_supports_the_robot_at_the_start(results):
 
 
 def test_save_and_load(tmp_path, results):
-    path = S.save_results(results["neutral_balanced"], tmp_path / "nb.npz", policy="zero-action")
-    back = S.load_results(path)
+    path = R.save_results(results["neutral_balanced"], tmp_path / "nb.npz", policy="zero-action")
+    back = R.load_results(path)
     assert back["meta"]["scenario"] == "neutral_balanced" and back["meta"]["policy"] == "zero-action"
     assert back["meta"]["thesis_name"] == "dynamic" and back["meta"]["balancer"]["gain"] == CFG.balance.gain
     np.testing.assert_array_equal(back["d_xy"], R.as_stored(results["neutral_balanced"])["d_xy"])
@@ -57,9 +59,9 @@ def test_save_and_load(tmp_path, results):
         assert "meta" in z.files
     np.savez(tmp_path / "bad.npz", x=np.zeros(2))
     with pytest.raises(ValueError, match="lacks fields"):
-        S.load_results(tmp_path / "bad.npz")
+        R.load_results(tmp_path / "bad.npz")
     with pytest.raises(FileNotFoundError, match="husls_lib.scenarios"):
-        S.load_results(tmp_path / "none.npz")
+        R.load_results(tmp_path / "none.npz")
 
 
 def test_bad_scenario():
@@ -221,7 +223,7 @@ def test_trials_in_worker_processes_give_the_same_numbers():
     cfg = S.ScenarioConfig(duration=0.4, seeds=(0, 1, 2))
     one = S.run_scenario("neutral", POLICIES_DIR / "curriculum", cfg, progress=False)
     two = S.run_scenario("neutral", POLICIES_DIR / "curriculum", cfg, progress=False, workers=2)
-    for k in S.FIELDS + S.OPTIONAL_FIELDS + S.LIMIT_FIELDS + ("fell", "start_frame"):
+    for k in R.FIELDS + R.OPTIONAL_FIELDS + FE.LIMIT_FIELDS + ("fell", "start_frame"):
         np.testing.assert_array_equal(one[k], two[k], err_msg=k)
     assert one["meta"] == two["meta"]
     with pytest.raises(ValueError, match="workers > 1 or ray needs the policy as a folder"):

@@ -17,6 +17,7 @@ from husls_lib import bundle as BU
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
 from husls_lib import scenarios as S
+from husls_lib import recording as RC
 from husls_lib import ship as SH
 from husls_lib import study as ST
 from husls_lib import writes as W
@@ -72,16 +73,16 @@ def test_results_files_identify_themselves(tmp_path):
     src = P.RESULTS_DIR / "neutral.npz"
     shutil.copy(src, tmp_path / "static_reach.npz")  # a cell copied over another
     with pytest.raises(ValueError, match=r"static_reach.npz: meta.scenario is 'neutral'"):
-        S.load_results(tmp_path / "static_reach.npz", cell="static_reach")
-    res = S.load_results(src, cell="neutral")
+        RC.load_results(tmp_path / "static_reach.npz", cell="static_reach")
+    res = RC.load_results(src, cell="neutral")
     n = len(res["meta"]["seeds"])
     cut = {k: (v[:3] if isinstance(v, np.ndarray) and v.ndim and v.shape[0] == n else v) for k, v in res.items()}
-    S.save_results(cut, tmp_path / "neutral.npz")  # 3 trials under metadata that claims n
+    RC.save_results(cut, tmp_path / "neutral.npz")  # 3 trials under metadata that claims n
     with pytest.raises(ValueError, match=f"has 3 trials, meta.seeds lists {n}"):
-        S.load_results(tmp_path / "neutral.npz")
+        RC.load_results(tmp_path / "neutral.npz")
     (tmp_path / "junk.npz").write_bytes(b"not a zip")
     with pytest.raises(ValueError, match="junk.npz is unreadable"):
-        S.load_results(tmp_path / "junk.npz")
+        RC.load_results(tmp_path / "junk.npz")
 
 
 def test_reuse_refuses_a_file_of_another_cell(tmp_path):
@@ -101,13 +102,13 @@ def test_reuse_and_ship_refuse_a_cell_made_by_another_policy(tmp_path, study):
     from husls_lib.policy_files import policy_digest
 
     (tmp_path / "r").mkdir()
-    res = S.load_results(P.RESULTS_DIR / "neutral.npz")
-    S.save_results(dict(res, meta={**res["meta"], "policy": "data/policies/curriculum_s1"}), tmp_path / "r" / "neutral.npz")
+    res = RC.load_results(P.RESULTS_DIR / "neutral.npz")
+    RC.save_results(dict(res, meta={**res["meta"], "policy": "data/policies/curriculum_s1"}), tmp_path / "r" / "neutral.npz")
     cfg = RP.ReproduceConfig(seeds=30, duration=10.0, masses=(), controllers=())
     with pytest.raises(ValueError, match=r"--reuse: .*neutral.npz was made by another policy \(policy "
                                          r"'data/policies/curriculum_s1', this run's is 'data/policies/curriculum'\)"):
         RP.reproduce(cfg, tmp_path / "r", tmp_path / "f", reuse=True, progress=False, scenarios=["neutral"])
-    S.save_results(dict(res, meta={**res["meta"], "policy_sha256": "0" * 64}), tmp_path / "r" / "neutral.npz")
+    RC.save_results(dict(res, meta={**res["meta"], "policy_sha256": "0" * 64}), tmp_path / "r" / "neutral.npz")
     with pytest.raises(ValueError, match="made by another policy \\(policy_sha256 000000000000"):
         RP.reproduce(cfg, tmp_path / "r", tmp_path / "f", reuse=True, progress=False, scenarios=["neutral"])
     good = {**res["meta"], "policy_sha256": policy_digest(P.POLICIES_DIR / "curriculum")}
@@ -115,7 +116,7 @@ def test_reuse_and_ship_refuse_a_cell_made_by_another_policy(tmp_path, study):
     tmp, _ = study
     sub = tmp_path / "sub"
     shutil.copytree(tmp / "results", sub)
-    S.save_results(dict(res, meta={**res["meta"], "policy_sha256": "0" * 64}), sub / "neutral.npz")
+    RC.save_results(dict(res, meta={**res["meta"], "policy_sha256": "0" * 64}), sub / "neutral.npz")
     with pytest.raises(ValueError, match="neutral.npz was not made by the shipped policy"):
         SH.ship_results(sub, tmp / "figures")
 
@@ -139,7 +140,7 @@ def study(tmp_path_factory):
     (tmp / "results").mkdir()
     for f in STUDY_FILES:
         shutil.copy(P.RESULTS_DIR / f, tmp / "results" / f)
-    meta = S.load_results(P.RESULTS_DIR / "baseline.npz")["meta"]
+    meta = RC.load_results(P.RESULTS_DIR / "baseline.npz")["meta"]
     out = RP.reproduce(RP.ReproduceConfig(seeds=len(meta["seeds"]), duration=meta["duration_s"], replays=False), tmp / "results",
                        tmp / "figures", reuse=True, progress=False)
     return tmp, out
@@ -166,8 +167,8 @@ def test_results_md_records_its_inputs_and_ship_checks_them(study, tmp_path, mon
     with pytest.raises(ValueError, match=r"study cells missing: \['neutral_balanced.npz'\]"):
         SH.ship_results(sub, tmp / "figures")
     shutil.copy(tmp / "results" / "neutral_balanced.npz", sub / "neutral_balanced.npz")
-    res = S.load_results(sub / "neutral.npz")
-    S.save_results(dict(res, meta={**res["meta"], "wall_time_s": 0.0}), sub / "neutral.npz")  # other bytes
+    res = RC.load_results(sub / "neutral.npz")
+    RC.save_results(dict(res, meta={**res["meta"], "wall_time_s": 0.0}), sub / "neutral.npz")  # other bytes
     with pytest.raises(ValueError, match="made from other result files"):
         SH.ship_results(sub, tmp / "figures")
     # an arm controller's cell (reproduce --controllers) ships only with the table made from it
@@ -176,7 +177,7 @@ def test_results_md_records_its_inputs_and_ship_checks_them(study, tmp_path, mon
     with pytest.raises(ValueError, match="made from other result files"):
         SH.ship_results(sub, tmp / "figures")
     # a table that drops a section or an input of the shipped one (here: reproduce --controllers) is refused
-    assert SH.dropped_content(dest_f / "results.md", tmp / "figures" / "results.md") == []
+    assert RE.dropped_content(dest_f / "results.md", tmp / "figures" / "results.md") == []
     thin = tmp_path / "thin"
     shutil.copytree(tmp / "figures", thin)
     md = (thin / "results.md").read_text()
@@ -186,7 +187,7 @@ def test_results_md_records_its_inputs_and_ship_checks_them(study, tmp_path, mon
     with pytest.raises(ValueError, match="drops what the shipped table holds: .*Each arm controller"):
         SH.ship_results(tmp / "results", thin)
     (thin / "results.md").write_text(md.replace("* `neutral_balanced_qp.npz`", "* `gone.npz`"))
-    assert SH.dropped_content(dest_f / "results.md", thin / "results.md") == ["input neutral_balanced_qp.npz"]
+    assert RE.dropped_content(dest_f / "results.md", thin / "results.md") == ["input neutral_balanced_qp.npz"]
 
 
 def test_ship_refuses_incomplete_sweeps_evaluations_and_running_runs(tmp_path):
@@ -197,11 +198,16 @@ def test_ship_refuses_incomplete_sweeps_evaluations_and_running_runs(tmp_path):
         SH.ship_sweep(tmp_path / "gain_sweep.json")
     ev = json.loads((P.POLICIES_DIR / "curriculum" / "evaluation.json").read_text())
     from husls_lib import evaluate as EV
+    from husls_lib import walking_bar as WB
 
     have = {r["condition"] for r in ev["conditions"]}  # the shipped file predates the envelope rows
-    ev["conditions"] += [dict(ev["conditions"][1], condition=c) for c in EV.ENVELOPE if c not in have]
-    one = dict(ev, conditions=ev["conditions"][:1])
+    ev["conditions"] += [dict(ev["conditions"][1], condition=c) for c in WB.ENVELOPE if c not in have]
     (tmp_path / "ev").mkdir()
+    (tmp_path / "ev" / "evaluation.json").write_text(json.dumps(ev))  # and the distinct episodes
+    with pytest.raises(ValueError, match="draw scheme repeat"):
+        SH.ship_evaluation(tmp_path / "ev", P.POLICIES_DIR / "curriculum")
+    ev["config"]["trial_scheme"] = "distinct"
+    one = dict(ev, conditions=ev["conditions"][:1])
     (tmp_path / "ev" / "evaluation.json").write_text(json.dumps(one))
     with pytest.raises(ValueError, match="conditions"):
         SH.ship_evaluation(tmp_path / "ev", P.POLICIES_DIR / "curriculum")
@@ -386,7 +392,7 @@ def test_a_changed_or_corrupt_bundle_is_refused_in_one_line(tmp_path):
     (tmp_path / "r").mkdir()
     (tmp_path / "r" / "baseline.npz").write_bytes(bytes(raw))
     with pytest.raises(ValueError, match="baseline.npz is unreadable"):
-        S.load_results(tmp_path / "r" / "baseline.npz")
+        RC.load_results(tmp_path / "r" / "baseline.npz")
     assert P.is_shipped(P.BUNDLED_DIR / "policies" / "baseline")  # a wheel's bundled policies are shipped
 
 
@@ -439,19 +445,6 @@ def test_a_run_json_without_variant_is_named(tmp_path):
     r = _cli("husls_lib.view", "--policy", str(tmp_path), "--headless", "--seconds", "0.2",
              "--out", str(tmp_path / "x.npz"))
     assert r.returncode == 2 and "names no variant" in r.stderr and "Traceback" not in r.stderr, r.stderr[-800:]
-
-
-def test_a_new_evaluation_file_is_read_by_the_shipping_check():
-    """An evaluation.json written today (nested configs: arm motions, the push) is parsed, and a
-    quick look is refused as one."""
-    import dataclasses
-
-    from husls_lib import evaluate as EV
-
-    result = {"config": json.loads(json.dumps(dataclasses.asdict(EV.EvalConfig(episodes=8, duration=2.0)))),
-              "variant": "sl", "conditions": [], "cross_physics": []}
-    with pytest.raises(ValueError, match="quick look"):
-        SH.check_evaluation(result, "runs/eval/x/evaluation.json")
 
 
 def test_push_tables_ship_only_at_the_protocols_size(tmp_path, monkeypatch):

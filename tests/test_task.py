@@ -11,6 +11,7 @@ import pytest
 
 from husls_lib import constants as C
 from husls_lib import evaluate as E
+from husls_lib import walking_bar as WB
 from husls_lib import paths as P
 from husls_lib import scenarios as S
 from husls_lib import task as TK
@@ -62,7 +63,7 @@ def test_shipped_policies_act_as_before(name, fixture, policies):
 def test_shared_rollout_gives_the_former_loops_trajectories(name, fixture, policies):
     variant, condition, scenario = CASES[name]
     steps = int(fixture["steps"])
-    pose = E.condition_spec(condition)[1]
+    pose = WB.condition_spec(condition)[1]
     # the env rollout (observations included) ...
     run = make_batched_rollout(WalkEnv(EnvConfig(variant=variant, pose=pose)), policies[name], steps)
     r = run(jax.random.PRNGKey(0)[None])
@@ -70,8 +71,8 @@ def test_shared_rollout_gives_the_former_loops_trajectories(name, fixture, polic
     np.testing.assert_allclose(r["obs"][0], fixture[f"{name}/obs"], atol=1e-4)
     np.testing.assert_allclose(r["reward"][0], fixture[f"{name}/env_reward"], atol=1e-5)
     # ... evaluate's episodes, now on the same rollout ...
-    ev = E.run_env_episodes(policies[name], condition, E.EvalConfig(episodes=1, duration=steps * C.CONTROL_DT,
-                                                                     cross_physics=()), batch=1)
+    ev = E.run_env_episodes(policies[name], condition, WB.EvalConfig(episodes=1, duration=steps * C.CONTROL_DT,
+                                                                     cross_physics=(), trial_scheme="draw"), batch=1)
     np.testing.assert_allclose(ev["qpos"][0], fixture[f"{name}/evaluate_qpos"], atol=1e-5)
     # ... and the scenario trial, on the task
     tr = S.run_trial(scenario, policies[name], 0, S.ScenarioConfig(duration=steps * C.CONTROL_DT))

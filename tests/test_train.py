@@ -452,6 +452,7 @@ def test_training_stops_at_the_first_bar_pass(tmp_path, monkeypatch):
 def test_bar_conditions_pick_the_checked_conditions(tmp_path, monkeypatch):
     """--bar-conditions: the checks run only those (named in each run.json row); bad names refused."""
     from husls_lib import evaluate as EV
+    from husls_lib import walking_bar as WB
 
     seen = []
 
@@ -466,7 +467,7 @@ def test_bar_conditions_pick_the_checked_conditions(tmp_path, monkeypatch):
     T.train(run, progress=False)
     saved = json.loads((tmp_path / "r" / "run.json").read_text())
     assert seen == [["baseline"]] and saved["bar_checks"][0]["conditions"] == ["baseline"]
-    assert EV.bar_condition_names("sl", ("neutral", "static_reach")) == ["neutral", "static_reach"]
+    assert WB.bar_condition_names("sl", ("neutral", "static_reach")) == ["neutral", "static_reach"]
     for kw, says in ((dict(bar_conditions=("neutral",)), "not conditions of a baseline policy"),
                      (dict(bar_conditions=("baseline",), bar_every=None), "no effect without bar_every")):
         with pytest.raises(ValueError, match=says):
@@ -476,8 +477,9 @@ def test_bar_conditions_pick_the_checked_conditions(tmp_path, monkeypatch):
 
 def test_check_bar_reports_the_failing_conditions():
     from husls_lib import evaluate as EV
+    from husls_lib import walking_bar as WB
 
-    res = EV.check_bar("data/policies/baseline", EV.EvalConfig(episodes=2, duration=0.5, cross_physics=()))
+    res = EV.check_bar("data/policies/baseline", WB.EvalConfig(episodes=2, duration=0.5, cross_physics=()))
     assert [r["condition"] for r in res["rows"]] == ["baseline"]
     assert res["meets_bar"] == (not res["failing"]) and set(res["failing"]) <= {"baseline"}
     with pytest.raises(ValueError, match="bar_every"):

@@ -10,6 +10,7 @@ import pytest  # noqa: E402
 
 from husls_lib import figures as F  # noqa: E402
 from husls_lib import scenarios as S  # noqa: E402
+from husls_lib import recording as RC  # noqa: E402
 from husls_lib import view as V  # noqa: E402
 from husls_lib.paths import POLICIES_DIR  # noqa: E402
 from husls_lib.policy_files import load_policy  # noqa: E402
@@ -31,8 +32,8 @@ def test_keys_toggle_streams_reset_and_pause():
 def test_headless_recording_is_a_scenario_result_figures_draw(scenario, policy, tmp_path):
     trial = S.Trial(scenario, load_policy(POLICIES_DIR / policy), 0, S.ScenarioConfig(seeds=(0,)))
     res = V.record_headless(trial, V.Recorder(on=set(V.STREAMS)), seconds=1.0)
-    path = S.save_results(res, tmp_path / f"{scenario}.npz")
-    back = S.load_results(path)
+    path = RC.save_results(res, tmp_path / f"{scenario}.npz")
+    back = RC.load_results(path)
     assert back["com"].shape == (1, 50, 3) and back["valid"].all() and back["meta"]["recorded_streams"] == list("CDFT")
     ref = S.run_trial(scenario, load_policy(POLICIES_DIR / policy), 0, S.ScenarioConfig(duration=1.0, seeds=(0,)))
     np.testing.assert_allclose(back["com"][0], ref["com"], atol=1e-9)  # the viewer's loop is the runner's

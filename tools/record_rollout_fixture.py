@@ -16,6 +16,7 @@ import jax
 import numpy as np
 
 from husls_lib import evaluate as E
+from husls_lib import walking_bar as WB
 from husls_lib import paths as P
 from husls_lib import scenarios as S
 from husls_lib.env import EnvConfig, WalkEnv, rollout
@@ -33,14 +34,14 @@ def record() -> dict:
     out = {"git_revision": np.asarray(git_revision() or "unknown"), "steps": np.asarray(STEPS)}
     for name, (folder, variant, condition, scenario) in CASES.items():
         policy = load_policy(P.POLICIES_DIR / folder)
-        pose = E.condition_spec(condition)[1]
+        pose = WB.condition_spec(condition)[1]
         env = WalkEnv(EnvConfig(variant=variant, pose=pose))
         r = rollout(env, policy, jax.random.PRNGKey(0), STEPS)
         out[f"{name}/obs"] = r["obs"].astype(np.float32)
         out[f"{name}/actions"] = np.asarray(policy(r["obs"]))
         out[f"{name}/env_qpos"] = r["qpos"]
         out[f"{name}/env_reward"] = r["reward"]
-        ev = E.run_env_episodes(policy, condition, E.EvalConfig(episodes=1, duration=STEPS * 0.02,
+        ev = E.run_env_episodes(policy, condition, WB.EvalConfig(episodes=1, duration=STEPS * 0.02,
                                                                  cross_physics=()), batch=1)
         out[f"{name}/evaluate_qpos"] = ev["qpos"][0]
         tr = S.run_trial(scenario, policy, 0, S.ScenarioConfig(duration=STEPS * 0.02))

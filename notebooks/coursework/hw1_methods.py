@@ -43,11 +43,11 @@ from husls_lib import constants as C
 from husls_lib import metrics as M
 from husls_lib import reward as RW
 from husls_lib import robot as R
-from husls_lib import scenarios as S
+from husls_lib import recording as RC
 from husls_lib.paths import RESULTS_DIR
 
 robot = R.build_robot("sl", sl_mass=25.0)
-trials = S.load_results(RESULTS_DIR / "neutral.npz")  # the shipped study's neutral cell (python -m husls_lib.reproduce)
+trials = RC.load_results(RESULTS_DIR / "neutral.npz")  # the shipped study's neutral cell (python -m husls_lib.reproduce)
 
 # %% [markdown]
 # ```otter

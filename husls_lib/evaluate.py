@@ -47,7 +47,7 @@ from husls_lib import scenarios as S
 from husls_lib import task as TK
 from husls_lib import walking_bar as WB
 from husls_lib import writes as W
-from husls_lib.balance import BalanceConfig
+from husls_lib.balance import MAX_GAIN, BalanceConfig
 from husls_lib.balance import VARIANTS as BALANCER_VARIANTS
 from husls_lib.balance import foot_wrenches
 from husls_lib.fast import pick
@@ -413,7 +413,7 @@ class EvaluateCommand:
     balancer: str = CM.option("thesis", "balancer variant of the balancer conditions",
                               choices=list(BALANCER_VARIANTS))
     balancer_gain: float = CM.option(BalanceConfig().gain, "its gain g at 1x (the conditions balancer / "
-                                     "balancer_4x use 1x / 4x)")
+                                     "balancer_4x use 1x / 4x)", low=0.0, high=MAX_GAIN)
     seed: int = CM.option(0, "base episode seed (episode i uses seed + i; the bar's are 0-99, only those are shipped)",
                           low=0)
     trial_scheme: str = CM.option("distinct", "how an episode makes its start state: distinct (no two episodes "
@@ -449,8 +449,7 @@ class EvaluateCommand:
         """``ValueError``/``FileNotFoundError`` naming the bad value; nothing runs."""
         if self.policy is None or not Path(self.policy).is_dir():
             raise FileNotFoundError(f"policy {str(self.policy)!r} is not a folder")
-        if not (np.isfinite(self.balancer_gain) and self.balancer_gain >= 0):
-            raise ValueError(f"--balancer-gain {self.balancer_gain!r} must be a finite number >= 0")
+        CM.check_bounds(self)
         self.eval_config()
         for c in self.conditions or ():
             WB.condition_spec(c)

@@ -499,14 +499,14 @@ class ScenariosCommand:
     variants: tuple | None = CM.option(None, "the sweep's balancer variants (None: all)", choices=list(SWEEP_VARIANTS))
     balancer: str = CM.option("thesis", "balancer variant of the balanced cells (a confirmatory run of a sweep's "
                               "pick)", choices=list(SWEEP_VARIANTS))
-    gain: float = CM.option(B.BalanceConfig().gain, "balancer gain g (m -> m)")
+    gain: float = CM.option(B.BalanceConfig().gain, "balancer gain g (m -> m)", low=0.0, high=B.MAX_GAIN)
     controller: str = CM.option("thesis", "arm controller of the balanced cells (husls_lib.balancers)",
                                 choices=list(BL.CONTROLLERS))
     hardware_limits: bool = CM.option(False, "clip every actuator torque to its limit (Gen3 32 / 13 N m, H1's motors)")
     trial_scheme: str = CM.option("distinct", "how a seed makes its start state: distinct (every trial new, the "
                                   "study's) or draw (the files made before 2026-12-23)", choices=list(TK.TRIAL_SCHEMES),
                                   always=True)
-    workers: int = CM.option(os.cpu_count() or 1, "trial processes (the numbers are the same for any count)")
+    workers: int = CM.option(os.cpu_count() or 1, "trial processes (the numbers are the same for any count)", low=1)
     ray: bool = CM.option(False, "run the trials as Ray tasks (a local Ray on --workers CPUs, or --ray-address)")
     ray_address: str | None = CM.option(None, "a running Ray cluster (\"auto\" on one of its nodes, or HOST:6379)")
 
@@ -519,12 +519,9 @@ class ScenariosCommand:
 
     def validated(self) -> "ScenariosCommand":
         """``ValueError``/``FileNotFoundError`` naming the bad value; nothing runs."""
-        if int(self.seeds) != self.seeds or self.seeds < 1:
-            raise ValueError(f"seeds {self.seeds} must be an integer >= 1")
-        if not (np.isfinite(self.gain) and self.gain >= 0):
-            raise ValueError(f"gain {self.gain!r} must be a finite number >= 0")
-        if int(self.workers) != self.workers or self.workers < 1:
-            raise ValueError(f"workers {self.workers} must be an integer >= 1")
+        CM.check_bounds(self)
+        if int(self.seeds) != self.seeds or int(self.workers) != self.workers:
+            raise ValueError(f"seeds {self.seeds!r} and workers {self.workers!r} must be integers")
         for n in self.scenarios:
             get_scenario(n)
         if self.ray_address and not self.ray:

@@ -105,9 +105,7 @@ class EvalConfig:
         return self
 
     def balancer(self) -> BalanceConfig:
-        """The balancer of the balancer conditions at 1x."""
-        if not (np.isfinite(self.balancer_gain) and self.balancer_gain >= 0):
-            raise ValueError(f"balancer_gain {self.balancer_gain!r} must be a finite number >= 0")
+        """The balancer of the balancer conditions at 1x (its gain checked by BalanceConfig)."""
         return variant_config(self.balancer_variant, self.balancer_gain)
 
     @property

@@ -71,7 +71,7 @@ def test_every_cli_runs_small_and_leaves_shipped_files_alone():
     (["husls_lib.evaluate", "--policy", "data/policies/curriculum", "--balancer-gain", "-1"], "--balancer-gain -1"),
     (["husls_lib.coursework", "--action", "grade", "--assignment", "hw9"], "unknown assignment 'hw9'"),
     (["husls_lib.train", "--out", "runs/x", "--bar-every", "0"], "bar_every 0"),
-    (["husls_lib.scenarios", "--seeds", "1", "--gain", "1e12"], "gain 1000000000000.0 must be a number in 0..5"),
+    (["husls_lib.scenarios", "--seeds", "1", "--gain", "1e12"], "--gain 1000000000000.0 (allowed 0.0..5.0)"),
     (["husls_lib.scenarios", "--seeds", "100000000"], "--seeds 100000000 (allowed 1..1000)"),
     (["husls_lib.evaluate", "--policy", "data/policies/baseline", "--episodes", "100000000", "--seed", "-3"],
      "--episodes 100000000 (allowed 1..1000); --seed -3 (allowed 0..)"),  # every refusal at once

@@ -232,17 +232,26 @@ def reach_offset(delta, t0, hold, t_s, speed, xp=np):
 
 
 # ------------------------------------------------------------------------ pushes --
+# World push directions (x: the walking direction), the one vocabulary of every push: training's
+# randomisation, the bar's push_lateral and the push study (push.PushConfig). Spelt "y-" rather
+# than "-y" so that a CLI value never reads as a flag.
+PUSH_DIRECTIONS: dict[str, tuple[float, float]] = {"x+": (1.0, 0.0), "x-": (-1.0, 0.0), "y+": (0.0, 1.0),
+                                                   "y-": (0.0, -1.0)}
+SIDEWAYS = ("y+", "y-")
+
+
 @dataclasses.dataclass(frozen=True)
 class PushRandomization:
     """Pelvis pushes during training episodes (domain randomisation; the push-recovery issue):
     in a ``probability`` share of episodes a horizontal force of ``impulse / duration`` N acts on
     the pelvis for ``duration`` s, starting at t ~ U(window) s, with impulse ~ U(impulse_range)
-    N s, in a direction drawn from ``directions`` ("any": uniform angle; "lateral": +-y).
-    Evaluation uses it with a fixed impulse (``impulse_range=(60, 60)``)."""
+    N s, in a direction drawn from ``directions`` ("any": uniform angle; else one of the named
+    :data:`PUSH_DIRECTIONS`, each as likely). The bar uses it with a fixed impulse
+    (``impulse_range=(60, 60)``, sideways); the push study pushes one :class:`husls_lib.push.PushConfig`."""
     impulse_range: tuple = (0.0, 80.0)  # N s, (low, high) uniform per episode
     duration: float = 0.2               # s the force acts
     window: tuple = (1.0, 8.0)          # s, (earliest, latest) push start in the episode
-    directions: str = "any"             # "any" (uniform angle) or "lateral" (+-y, 50/50)
+    directions: str | tuple = "any"     # "any" (a uniform angle) or PUSH_DIRECTIONS names (SIDEWAYS: +-y, 50/50)
     probability: float = 0.5            # fraction of episodes with a push
 
     def validated(self) -> "PushRandomization":
@@ -254,8 +263,9 @@ class PushRandomization:
         a, b = self.window
         if not (np.isfinite(a) and np.isfinite(b) and 0 <= a <= b):
             raise ValueError(f"window {self.window!r} s must satisfy 0 <= earliest <= latest")
-        if self.directions not in ("any", "lateral"):
-            raise ValueError(f"directions {self.directions!r}; allowed: ['any', 'lateral']")
+        if self.directions != "any" and (isinstance(self.directions, str) or not self.directions
+                                         or not set(self.directions) <= set(PUSH_DIRECTIONS)):
+            raise ValueError(f"directions {self.directions!r}; allowed: 'any' or a tuple of {list(PUSH_DIRECTIONS)}")
         if not 0 <= self.probability <= 1:
             raise ValueError(f"probability {self.probability!r} must be in 0..1")
         return self
@@ -277,10 +287,12 @@ def sample_push(cfg: PushRandomization, key) -> dict:
     t0 = jax.random.uniform(k_t, minval=cfg.window[0], maxval=cfg.window[1])
     start = jnp.where(on, jnp.round(t0 / C.CONTROL_DT), -1).astype(jnp.int32)
     impulse = jax.random.uniform(k_i, minval=cfg.impulse_range[0], maxval=cfg.impulse_range[1])
-    if cfg.directions == "lateral":
-        angle = jnp.where(jax.random.uniform(k_d) < 0.5, np.pi / 2, -np.pi / 2)
-    else:
+    if cfg.directions == "any":
         angle = jax.random.uniform(k_d, maxval=2 * np.pi)
+    else:  # one of the named directions, each as likely
+        angles = jnp.asarray([np.arctan2(PUSH_DIRECTIONS[d][1], PUSH_DIRECTIONS[d][0]) for d in cfg.directions])
+        pick = jnp.minimum((jax.random.uniform(k_d) * len(angles)).astype(jnp.int32), len(angles) - 1)
+        angle = angles[pick]
     force = impulse / cfg.duration * jnp.stack([jnp.cos(angle), jnp.sin(angle), 0.0])
     return {"push_start": start, "push_force": force.astype(jnp.float32)}
 

@@ -372,7 +372,7 @@ def task_hook(controller: TaskController) -> Callable:
 
 
 def _run(policy, seed: int, scfg: S.ScenarioConfig, cell: S.Cell, controller: TaskController) -> dict:
-    return S.run_trial(CELL, policy, seed, scfg, _setup_cache=cell, arm_hook=task_hook(controller))
+    return S.run_trial(CELL, policy, seed, scfg, built=cell, arm_hook=task_hook(controller))
 
 
 def run_carry_push(policy, seed: int, cfg: ManipConfig, push) -> dict:

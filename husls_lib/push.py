@@ -24,6 +24,7 @@ from husls_lib import balance as B
 from husls_lib import balancers as BL
 from husls_lib import commands as CM
 from husls_lib import constants as C
+from husls_lib import curriculum as CU
 from husls_lib import figures as F
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
@@ -33,9 +34,6 @@ from husls_lib import task as TK
 from husls_lib import writes as W
 from husls_lib.provenance import git_revision, strict_json
 
-# world push directions (x: the walking direction), spelt "y-" rather than "-y" so that a CLI value
-# never reads as a flag
-DIRECTIONS: dict[str, tuple[float, float]] = {"x+": (1.0, 0.0), "x-": (-1.0, 0.0), "y+": (0.0, 1.0), "y-": (0.0, -1.0)}
 PHASES: dict[str, int] = {"left": B.LEFT, "right": B.RIGHT, "double": B.DOUBLE}  # contact phase at the push
 
 
@@ -43,7 +41,7 @@ PHASES: dict[str, int] = {"left": B.LEFT, "right": B.RIGHT, "double": B.DOUBLE} 
 class PushConfig:
     """One push. Units: N s, s."""
     impulse: float = 60.0        # N s (force x duration)
-    direction: str = "y+"        # world direction, one of DIRECTIONS
+    direction: str = "y+"        # world direction, one of CU.PUSH_DIRECTIONS
     phase: str = "left"          # contact phase the push starts in, one of PHASES
     duration: float = 0.2        # s the force acts
     earliest: float = 3.0        # s into the trial before which no push starts
@@ -51,8 +49,8 @@ class PushConfig:
     def validated(self) -> "PushConfig":
         if not (np.isfinite(self.impulse) and 0 <= self.impulse <= 1000):
             raise ValueError(f"impulse {self.impulse!r} N s must be in 0..1000")
-        if self.direction not in DIRECTIONS:
-            raise ValueError(f"direction {self.direction!r}; allowed: {list(DIRECTIONS)}")
+        if self.direction not in CU.PUSH_DIRECTIONS:
+            raise ValueError(f"direction {self.direction!r}; allowed: {list(CU.PUSH_DIRECTIONS)}")
         if self.phase not in PHASES:
             raise ValueError(f"phase {self.phase!r}; allowed: {list(PHASES)}")
         if not (np.isfinite(self.duration) and C.CONTROL_DT <= self.duration <= 2.0):
@@ -63,7 +61,7 @@ class PushConfig:
 
     def force(self) -> np.ndarray:
         """(3,) N: the world force while the push acts."""
-        dx, dy = DIRECTIONS[self.direction]
+        dx, dy = CU.PUSH_DIRECTIONS[self.direction]
         return np.array([dx, dy, 0.0]) * self.impulse / self.duration
 
 
@@ -199,7 +197,7 @@ class PushCommand:
     """Everything ``python -m husls_lib.push`` takes (the CLI and its repeat line derive from it)."""
     scenario: str = CM.option("neutral", "the cell pushed", choices=list(S.SCENARIOS))
     policy: str | None = CM.option(None, "policy folder (None: the cell's shipped one)", path=True)
-    direction: str = CM.option("y+", "world push direction", choices=list(DIRECTIONS))
+    direction: str = CM.option("y+", "world push direction", choices=list(CU.PUSH_DIRECTIONS))
     phase: str = CM.option("left", "contact phase at the push", choices=list(PHASES))
     impulses: tuple = CM.option((0.0, 30.0, 60.0, 90.0), "N s levels", type=float)
     duration: float = CM.option(0.2, "s the force acts")
@@ -211,7 +209,7 @@ class PushCommand:
                                           "names) on the neutral cell, paired on the same seeds, instead of "
                                           "sweeping --scenario")
     directions: tuple | None = CM.option(None, "with --controllers: the push directions (default: --direction)",
-                                         choices=list(DIRECTIONS))
+                                         choices=list(CU.PUSH_DIRECTIONS))
     hardware_limits: bool = CM.option(False, "clip every actuator torque to its limit (Gen3 32 / 13 N m, H1's motors)")
     thresholds: bool = CM.option(False, "with --controllers: each seed's threshold impulse by bisection (analysis.ThresholdSearch) "
                                  "instead of the --impulses grid, into push_thresholds.json")

@@ -66,6 +66,8 @@ def check_resume(old_meta: dict, out, variant: str, env_cfg: EnvConfig, cfg: Tra
         was, new = old_meta["env_config"].get(key, defaults[key]), task_now[key]
         if isinstance(was, dict) and key in NESTED_DEFAULTS:
             was = {**json.loads(json.dumps(dataclasses.asdict(NESTED_DEFAULTS[key]))), **was}
+            if key == "push" and was.get("directions") == "lateral":  # run.json before 2026-12-24
+                was["directions"] = list(CU.SIDEWAYS)
         if was != new:
             if isinstance(was, dict) and isinstance(new, dict):  # name the fields that differ
                 diff = sorted(k for k in new if was.get(k) != new.get(k))

@@ -264,10 +264,11 @@ class Trial:
 
 
 def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioConfig(),
-              _setup_cache=None, arm_hook=None) -> dict:
+              built=None, arm_hook=None) -> dict:
     """One trial. ``policy``: obs -> action (e.g. ``husls_lib.policy_files.load_policy``);
     ``arm_hook(trial) -> (n,) rad`` (n = 7 per arm): the arms' targets at each control step (None: the cell's
-    own, i.e. hold, or the balancer in the balanced cells; see :class:`Trial`).
+    own, i.e. hold, or the balancer in the balanced cells; see :class:`Trial`); ``built``: the cell
+    :func:`setup` made for ``scenario`` and ``cfg`` (made here if None).
 
     Returns per-control-step arrays (T = duration / 20 ms): ``time`` (T,) s, ``com`` (T, 3),
     ``cos`` (T, 3), ``d_xy`` (T, 2) m, ``phase`` (T,) contact phase, ``contact`` (T, 2),
@@ -277,7 +278,7 @@ def run_trial(scenario: str, policy, seed: int, cfg: ScenarioConfig = ScenarioCo
     ``valid`` (T,), and ``fell``, ``fall_step`` (-1 if it did not fall), ``start_frame``, and the
     hardware-limit report (:class:`husls_lib.feasible.LimitMonitor`, :data:`husls_lib.feasible.LIMIT_FIELDS`).
     """
-    trial = Trial(scenario, policy, seed, cfg, _setup_cache, arm_hook)
+    trial = Trial(scenario, policy, seed, cfg, built, arm_hook)
     n = int(round(cfg.duration / C.CONTROL_DT))
     rec = R.empty_record(n, trial.robot.model, len(trial.robot.idx.qpos_arm) or len(C.SL_ARM_JOINTS))
     for i in range(n):
@@ -325,7 +326,7 @@ def run_scenario(scenario: str, policy, cfg: ScenarioConfig = ScenarioConfig(),
         if progress:
             from tqdm.auto import tqdm
             seeds = tqdm(seeds, desc=f"{scenario} trials", unit="trial")
-        trials = [run_trial(scenario, policy, s, cfg, _setup_cache=built, arm_hook=arm_hook) for s in seeds]
+        trials = [run_trial(scenario, policy, s, cfg, built=built, arm_hook=arm_hook) for s in seeds]
     out = {k: np.stack([t[k] for t in trials]) for k in R.FIELDS + R.OPTIONAL_FIELDS}
     out["fell"] = np.array([t["fell"] for t in trials])
     out["fall_step"] = np.array([t["fall_step"] for t in trials])
@@ -364,7 +365,7 @@ def _worker_trial(scenario: str, policy_dir: str, cfg: ScenarioConfig, seed: int
         _WORKER.clear()
         _WORKER[key] = (PF.load_any(policy_dir), setup(scenario, cfg))
     policy, cell = _WORKER[key]
-    return run_trial(scenario, policy, seed, cfg, _setup_cache=cell)
+    return run_trial(scenario, policy, seed, cfg, built=cell)
 
 
 def _parallel_trials(scenario: str, policy_dir: Path, cfg: ScenarioConfig, workers: int, progress: bool) -> list:

@@ -38,6 +38,7 @@ import numpy as np
 from husls_lib import balance as B
 from husls_lib import balancers as BL
 from husls_lib import commands as CM
+from husls_lib import curriculum as CU
 from husls_lib import constants as C
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
@@ -221,7 +222,7 @@ class ViewCommand:
     trial: int = CM.option(0, "which trial of --recording to replay (row of its seeds axis)", low=0)
     push: float | None = CM.option(None, "headless: record a push trial of this impulse (N s; husls_lib.push's "
                                    "protocol, its earliest time and phase)", low=0, high=1000)
-    push_direction: str = CM.option("y+", "world direction of --push", choices=sorted(PU.DIRECTIONS))
+    push_direction: str = CM.option("y+", "world direction of --push", choices=sorted(CU.PUSH_DIRECTIONS))
 
     def scenario_config(self):
 

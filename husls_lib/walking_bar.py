@@ -53,7 +53,7 @@ class EvalConfig:
     arm_reach: CU.ArmMotionConfig = CU.ArmMotionConfig(from_stage=1, probability=1.0, reach_share=1.0,
                                                        feasible=True)  # reach_return: one arm to a pose and back
     push: CU.PushRandomization = CU.PushRandomization(impulse_range=(60.0, 60.0), window=(1.5, 1.5),
-                                                      directions="lateral", probability=1.0)  # push_lateral
+                                                      directions=CU.SIDEWAYS, probability=1.0)  # push_lateral
     envelope_survival_bar: float = 0.90  # fraction completed (the envelope conditions)
     survival_bar: float = 0.95          # fraction completed (sl conditions)
     baseline_survival_bar: float = 0.98  # fraction completed (baseline condition)

@@ -136,7 +136,7 @@ for i in range(int(round(TRIAL_SECONDS / C.CONTROL_DT))):
         break
 coms = np.array(coms)
 
-trial = S.run_trial("neutral_balanced", policy, 0, cfg, _setup_cache=built)
+trial = S.run_trial("neutral_balanced", policy, 0, cfg, built=built)
 v = trial["valid"]
 print(f"{len(coms)} steps written out, {v.sum()} from run_trial; same CoM path:",
       np.allclose(coms[: v.sum()], trial["com"][v], atol=1e-9))
@@ -370,7 +370,7 @@ print(format_table([{"band (Hz)": l, "torque / Gen3 limit": round(d["torque_over
 for label, bcfg in (("gain 4x", B.BalanceConfig(gain=4 * g)), ("sagittal only", B.BalanceConfig(axes="x"))):
     t_cfg = S.ScenarioConfig(duration=TRIAL_SECONDS, seeds=(0,), balance=bcfg)
     t_cell = S.setup("neutral_balanced", t_cfg)
-    tr = S.run_trial("neutral_balanced", policy, 0, t_cfg, _setup_cache=t_cell)
+    tr = S.run_trial("neutral_balanced", policy, 0, t_cfg, built=t_cell)
     rq = B.requested_shift(t_cell.balancer, tr["sl_target"][tr["valid"]])
     print(f"{label}: fell {bool(tr['fell'])}, requested shift rms x {np.sqrt(np.mean(rq[:, 0] ** 2)) * 1e3:.2f} mm, "
           f"y {np.sqrt(np.mean(rq[:, 1] ** 2)) * 1e3:.2f} mm")

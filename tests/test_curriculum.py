@@ -1,4 +1,7 @@
 """husls_lib.curriculum: stage boundaries, sampling ranges."""
+import dataclasses
+import json
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -71,6 +74,38 @@ def test_arm_corner_and_push_sampling():
         CU.PushRandomization(impulse_range=(5.0, 1.0)).validated()
     with pytest.raises(ValueError, match="corner_share"):
         CU.ArmMotionConfig(corner_share=2.0).validated()
+
+
+def test_named_push_directions_draw_as_the_former_lateral_pushes_did():
+    """One direction vocabulary (curriculum.PUSH_DIRECTIONS) for every push: ("y+", "y-") draws the
+    forces the former directions="lateral" drew, bit for bit; one name pushes that way only; a run.json
+    of the former spelling resumes."""
+    from husls_lib import run_folder as RF
+    from husls_lib.env import EnvConfig
+    from husls_lib.train import TrainConfig
+
+    side = CU.PushRandomization(impulse_range=(60.0, 60.0), window=(1.5, 1.5), probability=1.0, directions=CU.SIDEWAYS)
+    for i in range(20):
+        key = jax.random.PRNGKey(i)
+        new = np.asarray(CU.sample_push(side, key)["push_force"])
+        k_d = jax.random.split(key, 4)[3]  # the former formula
+        angle = jnp.where(jax.random.uniform(k_d) < 0.5, np.pi / 2, -np.pi / 2)
+        old = np.asarray((60.0 / 0.2 * jnp.stack([jnp.cos(angle), jnp.sin(angle), 0.0])).astype(jnp.float32))
+        np.testing.assert_array_equal(new, old)
+    back = CU.PushRandomization(probability=1.0, directions=("x-",))
+    forces = np.array([np.asarray(CU.sample_push(back, jax.random.PRNGKey(i))["push_force"]) for i in range(10)])
+    assert (forces[:, 0] < 0).all() and np.abs(forces[:, 1]).max() < 1e-3 * np.abs(forces[:, 0]).min()
+    for bad in ("lateral", (), ("y+", "up")):
+        with pytest.raises(ValueError, match="directions"):
+            CU.PushRandomization(directions=bad).validated()
+    env = EnvConfig(variant="sl", push=side)
+    meta = {"variant": "sl", "env_config": json.loads(json.dumps(dataclasses.asdict(env))),
+            "train_config": {"policy_layers": [8], "value_layers": [8]}}
+    meta["env_config"]["push"]["directions"] = "lateral"  # as run.json files before 2026-12-24 spell it
+    RF.check_resume(meta, "runs/x", "sl", env, TrainConfig(1000, 1, (8,), (8,)), None)
+    meta["env_config"]["push"]["directions"] = "any"
+    with pytest.raises(ValueError, match="directions"):
+        RF.check_resume(meta, "runs/x", "sl", env, TrainConfig(1000, 1, (8,), (8,)), None)
 
 
 def test_single_stage_holds_the_final_task():

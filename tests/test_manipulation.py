@@ -88,7 +88,7 @@ def test_locked_is_the_plain_held_trial(policy, carry):
     cfg = MA.ManipConfig(task="carry", duration=2.0)
     mass = carry["locked"]["task"]["object_mass_kg"]
     plain = S.run_trial(MA.CELL, policy, 0, cfg.scenario_config(0, MA.task_mass(cfg, mass)),
-                        _setup_cache=MA.task_cell(0, cfg, mass))
+                        built=MA.task_cell(0, cfg, mass))
     np.testing.assert_array_equal(plain["qpos"], carry["locked"]["qpos"])
 
 

@@ -130,7 +130,7 @@ def test_env_pushes_move_the_robot_on_both_backends():
     from husls_lib import curriculum as CU
 
     push = CU.PushRandomization(impulse_range=(60.0, 60.0), window=(0.1, 0.1), probability=1.0,
-                                directions="lateral")
+                                directions=CU.SIDEWAYS)
     vy = {}
     for backend in ("native", "mjx"):
         env = WalkEnv(EnvConfig(variant="sl", push=push, backend=backend))

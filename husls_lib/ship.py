@@ -373,7 +373,7 @@ def ship_experiment(folder, name: str) -> Path:
 
 
 PUSH_SEEDS_MIN = 20  # seeds of a shipped push table (the protocol's)
-SEED_SETS_MIN = 3  # policy sets a shipped seed-level table pools (issue 25: >= 3 seeds per variant)
+SEED_SETS_MIN = 5  # policy pairs a shipped seed-level table pools (issue 36: >= 5; 3 give no p below 0.25)
 
 
 @_published
@@ -381,7 +381,7 @@ def ship_seeds(results_dir, figures_dir) -> list[Path]:
     """``reproduce --policy-sets``' ``seed_level.json`` + ``seed_level.md`` -> ``data/study`` and
     ``figures/``. Refused unless the study ran at full size on >= ``SEED_SETS_MIN`` sets of distinct
     policies, each set's result files under ``results_dir/<set>`` still have the digests it
-    recorded, and the claims recompute from its per-trial values."""
+    recorded and hold no two identical trials, and the claims recompute from its per-trial values."""
     results_dir, figures_dir = _source(results_dir, "results folder"), _source(figures_dir, "figures folder")
     src = figures_dir / R.SEED_LEVEL_JSON
     record = _read_json(src)
@@ -399,6 +399,11 @@ def ship_seeds(results_dir, figures_dir) -> list[Path]:
         have = RE.input_digests(results_dir / name / f for f in s["inputs"] if (results_dir / name / f).is_file())
         if have != s["inputs"]:
             raise ValueError(f"{results_dir / name}: the result files differ from those {src} was computed from")
+        for f in s["inputs"]:
+            copies = RC.identical_trials(RC.load_results(results_dir / name / f))
+            if copies:
+                raise ValueError(f"{results_dir / name / f}: trials {copies} (by index) are identical copies; rerun "
+                                 "with `--trial-scheme distinct`")
     again = R.claims_from_record(record)
     if strict_json(again) != claims:
         raise ValueError(f"{src}: its claims do not recompute from its per-trial values")

@@ -7,6 +7,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from husls_lib import analysis as A  # noqa: E402
+from husls_lib import recording as RC  # noqa: E402
 from husls_lib import reproduce as RP  # noqa: E402
 from husls_lib import report as RE
 from husls_lib import study as ST  # noqa: E402
@@ -298,16 +299,17 @@ def _ship_seeds_refusals(tmp_path, record, monkeypatch):
     with pytest.raises(ValueError, match="quick look"):
         SH.ship_seeds(r, f)
     full = dict(record, full_size=True)
-    full["sets"] = dict(full["sets"], c=json.loads(json.dumps(full["sets"]["a"])))
-    shutil.copytree(r / "a", r / "c")
+    for n in "cde":  # five sets
+        full["sets"] = dict(full["sets"], **{n: json.loads(json.dumps(full["sets"]["a"]))})
+        shutil.copytree(r / "a", r / n)
 
     def write(rec):
         (f / RP.SEED_LEVEL_JSON).write_text(json.dumps(rec))
         (f / "seed_level.md").write_text(RE.format_seed_level(RP.claims_from_record(rec)))
     write(dict(full, claims=strict_json(RP.claims_from_record(full))))
-    with pytest.raises(ValueError, match=r"3 policy sets \(1 distinct\)"):  # one policy pair three times
+    with pytest.raises(ValueError, match=r"5 policy sets \(1 distinct\)"):  # one policy pair five times
         SH.ship_seeds(r, f)
-    for i, n in enumerate("abc"):  # as if each set had its own policies
+    for i, n in enumerate("abcde"):  # as if each set had its own policies
         full["sets"][n]["policies"]["curriculum"]["checkpoint_sha256"] = str(i) * 64
     full["claims"] = strict_json(RP.claims_from_record(full))
     write(full)
@@ -325,6 +327,18 @@ def _ship_seeds_refusals(tmp_path, record, monkeypatch):
     write(full)
     (r / "c" / "neutral.npz").write_bytes((r / "c" / "neutral.npz").read_bytes() + b"x")
     with pytest.raises(ValueError, match="result files differ"):
+        SH.ship_seeds(r, f)
+    shutil.copyfile(r / "a" / "neutral.npz", r / "c" / "neutral.npz")  # as it was
+    res = RC.load_results(r / "e" / "neutral.npz")  # a cell whose second trial copies its first (the draw scheme)
+    n = len(res["valid"])
+    for k, v in res.items():
+        if k != "seeds" and isinstance(v, np.ndarray) and v.ndim and v.shape[0] == n:
+            v[1] = v[0]
+    RC.save_results(res, r / "e" / "neutral.npz")
+    copied = json.loads(json.dumps(full))
+    copied["sets"]["e"]["inputs"] = RE.input_digests(r / "e" / name for name in full["sets"]["e"]["inputs"])
+    write(copied)
+    with pytest.raises(ValueError, match=r"trials \[\(0, 1\)\] \(by index\) are identical copies"):
         SH.ship_seeds(r, f)
 
 

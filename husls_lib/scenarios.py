@@ -472,7 +472,8 @@ def write_gain_sweep(policy, variants, gains, cfg: ScenarioConfig, path, policy_
     config, the policy's folder, git revision, wall time; NaN as null); returns what was written."""
     t0 = time.time()
     out = gain_sweep(policy, variants, gains, cfg, progress=progress)
-    out.update(seeds=list(cfg.seeds), duration_s=cfg.duration, default_gain=B.BalanceConfig().gain,
+    out.update(seeds=list(cfg.seeds), duration_s=cfg.duration, trial_scheme=cfg.trial_scheme,
+               default_gain=B.BalanceConfig().gain,
                git_revision=git_revision(), wall_time_s=round(time.time() - t0, 1),
                command=ScenariosCommand(seeds=len(cfg.seeds), duration=cfg.duration, sweep=True,
                                         gains=tuple(float(g) for g in gains),

@@ -297,7 +297,7 @@ def ship_results(results_dir, figures_dir) -> list[Path]:
 @_published
 def ship_sweep(path) -> Path:
     """A gain sweep with the whole grid (off + every variant x every default gain) on the full
-    tuning set -> ``data/study/gain_sweep.json``."""
+    tuning set, of distinct trials -> ``data/study/gain_sweep.json``."""
     path = _source(path, "sweep file")
     sweep = _read_json(path)
     try:
@@ -311,6 +311,9 @@ def ship_sweep(path) -> Path:
                          f"variants x {len(S.SWEEP_GAINS)} gains (missing {sorted(want - cells)})")
     if seeds != list(S.SWEEP_SEEDS) or duration < 10.0:
         raise ValueError(f"{path}: seeds {seeds}, {duration:g} s; the shipped sweep uses {list(S.SWEEP_SEEDS)} of >= 10 s")
+    if sweep.get("trial_scheme") != "distinct":  # sweeps without the field predate it (draw)
+        raise ValueError(f"{path}: trials of the draw scheme repeat one another; the shipped sweep runs "
+                         "--trial-scheme distinct")
     return replace_files({S.SWEEP_FILE: path}, P.RESULTS_DIR)[0]
 
 

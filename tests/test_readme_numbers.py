@@ -332,7 +332,8 @@ def seed_quotes() -> list[str]:
                           ("data/policies/baseline_s3", "baseline · 3 (`baseline_s3`)"),
                           ("data/policies/baseline_s4", "baseline · 4 (`baseline_s4`)"),
                           ("data/policies/curriculum_s1", "curriculum · 1 (`curriculum_s1`)"),
-                          ("data/experiments/curriculum_s2", "curriculum · 2 (`data/experiments/curriculum_s2`)")):
+                          ("data/experiments/curriculum_s2", "curriculum · 2 (`data/experiments/curriculum_s2`)"),
+                          ("data/policies/curriculum_s3", "curriculum · 3 (`curriculum_s3`)")):
         run = _json(f"{folder}/run.json")
         wall = run["wall_time_to_bar_s"] / 60
         out.append(f"| {label} | {run['bar_met_at_step'] / 1e6:.2f} M | "
@@ -356,14 +357,17 @@ def seed_quotes() -> list[str]:
               "grf_dynamic": ("GRF error, dynamic vs static", ".1f", "°")}
     for r in rec["claims"]:
         label, fmt, unit = labels[r["claim"]]
-        per = ", ".join(num(r["per_policy"][f"seed_{k}"], fmt) for k in range(3))
+        per = ", ".join(num(r["per_policy"][name], fmt) for name in rec["sets"])
         out.append(f"| {label} | **{r['verdict']}** | {num(r['effect'], fmt)} [{num(r['effect_low'], fmt)}, "
                    f"{num(r['effect_high'], fmt)}]{unit} | [{num(r['pi_low'], fmt)}, {num(r['pi_high'], fmt)}]{unit} | "
                    f"{r['i2']:.2f} | {per} | {r['policies_needed']}, {r['policies_needed_family']} |")
     need = {r["claim"]: (r["policies_needed"], r["policies_needed_family"]) for r in rec["claims"]}
     gcsm = sorted(need["gcsm"] + need["gcsm_baseline"])
     out.append(f"the DTW claim needs {need['dtw'][0]}–{need['dtw'][1]} pairs, the GCSM claims {gcsm[0]}–{gcsm[-1]}")
-    assert min(r["i2"] for r in rec["claims"]) >= 0.9 and {r["smallest_p_sign_flip"] for r in rec["claims"]} == {0.25}
+    from husls_lib import analysis as A
+
+    assert min(r["i2"] for r in rec["claims"]) >= 0.9
+    assert {r["smallest_p_sign_flip"] for r in rec["claims"]} == {A.smallest_sign_flip_p(len(rec["sets"]))}
     return out
 
 

@@ -196,6 +196,9 @@ def test_ship_refuses_incomplete_sweeps_evaluations_and_running_runs(tmp_path):
     (tmp_path / "gain_sweep.json").write_text(json.dumps(part))
     with pytest.raises(ValueError, match="2 rows"):
         SH.ship_sweep(tmp_path / "gain_sweep.json")
+    (tmp_path / "gain_sweep.json").write_text(json.dumps({k: v for k, v in sweep.items() if k != "trial_scheme"}))
+    with pytest.raises(ValueError, match="draw scheme repeat"):
+        SH.ship_sweep(tmp_path / "gain_sweep.json")
     ev = json.loads((P.POLICIES_DIR / "curriculum" / "evaluation.json").read_text())
     from husls_lib import evaluate as EV
     from husls_lib import walking_bar as WB

@@ -361,6 +361,14 @@ def seed_quotes() -> list[str]:
         out.append(f"| {label} | **{r['verdict']}** | {num(r['effect'], fmt)} [{num(r['effect_low'], fmt)}, "
                    f"{num(r['effect_high'], fmt)}]{unit} | [{num(r['pi_low'], fmt)}, {num(r['pi_high'], fmt)}]{unit} | "
                    f"{r['i2']:.2f} | {per} | {r['policies_needed']}, {r['policies_needed_family']} |")
+    c = {r["claim"]: r for r in rec["claims"]}
+    s = lambda x, fmt: num(x, "+" + fmt)  # noqa: E731
+    out.append(f"(seed 1: DTW {s(c['dtw']['per_policy']['seed_1'], '.1f')}, GCSM "
+               f"{s(c['gcsm']['per_policy']['seed_1'], '.4f')} m:")
+    g = c["gcsm_baseline"]
+    out.append(f"(t p {g['p']:.3f} before Holm, {g['p_holm']:.3f} after; PI up to {s(g['pi_high'], '.4f')} m)")
+    out.append(f"(seed 3: {s(c['grf_static']['per_policy']['seed_3'], '.1f')}° static, "
+               f"{s(c['grf_dynamic']['per_policy']['seed_3'], '.1f')}° dynamic)")
     need = {r["claim"]: (r["policies_needed"], r["policies_needed_family"]) for r in rec["claims"]}
     gcsm = sorted(need["gcsm"] + need["gcsm_baseline"])
     out.append(f"the DTW claim needs {need['dtw'][0]}–{need['dtw'][1]} pairs, the GCSM claims {gcsm[0]}–{gcsm[-1]}")

@@ -317,6 +317,13 @@ def _ship_seeds_refusals(tmp_path, record, monkeypatch):
     monkeypatch.setattr(P, "FIGURES_DIR", tmp_path / "figures")
     SH.ship_seeds(r, f)
     assert json.loads((tmp_path / "data_results" / RP.SEED_LEVEL_JSON).read_text()) == full
+    fewer = json.loads(json.dumps(full))
+    del fewer["sets"]["e"]
+    fewer["claims"] = strict_json(RP.claims_from_record(fewer))
+    write(fewer)
+    with pytest.raises(ValueError, match=r"4 policy sets .*no fewer than"):  # a shipped table only grows
+        SH.ship_seeds(r, f)
+    write(full)
     assert (tmp_path / "figures" / "seed_level.md").read_text() == (f / "seed_level.md").read_text()
     bad = json.loads(json.dumps(full))
     bad["claims"][0]["effect"] = 123.0

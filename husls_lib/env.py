@@ -198,8 +198,9 @@ class WalkEnv(Env):
             k_q, k_v = jax.random.split(jax.random.fold_in(k_task, 3))
             qpos = qpos.at[jq].add(jax.random.uniform(k_q, qpos[jq].shape, minval=-dq, maxval=dq))
             qvel = qvel.at[jv].add(jax.random.uniform(k_v, qvel[jv].shape, minval=-dv, maxval=dv))
-        # The start state *is* the reference frame (H1 joints and root), so its relative site
-        # features are the reference's (tests/test_env.py checks this against FK).
+        # The start state is the reference frame (H1 joints and root; the start perturbation moves
+        # the joints by <= 0.01 rad), so its relative site features are taken as the reference's
+        # (tests/test_env.py checks this against FK without the perturbation).
         info["prev_site_pos"] = ref["site_pos"] - ref["site_vel"] * C.CONTROL_DT
         return self.physics.init(qpos, qvel), {"qpos": qpos, "qvel": qvel}, info
 

@@ -31,6 +31,7 @@ error on contact samples (thesis §3.4), and the mean of each weighted imitation
 from __future__ import annotations
 
 import copy
+import json
 import dataclasses
 from pathlib import Path
 
@@ -530,3 +531,26 @@ def check_evaluation(result: dict, path) -> None:
     missing = [(c, p) for c in held for p in WB.EvalConfig().cross_physics if (c, p) not in cross]
     if missing:
         raise ValueError(f"{path}: cross-physics rows missing: {missing}")
+
+
+def evaluation_publication(eval_dir, policy_dir, name: str | None = None) -> W.Publication:
+    """``ship evaluation``: ``evaluation.json`` (+ ``walk.mp4``, + ``corner_bands.json`` of ``evaluate
+    --corner-bands``) of a complete evaluation (:func:`check_evaluation`) -> the shipped policy folder
+    whose checkpoint it evaluated. ``name``: another file name for the JSON (e.g. an extra gain)."""
+    eval_dir, policy_dir = W.finished_source(eval_dir, "evaluation folder"), Path(policy_dir)
+    if not P.is_shipped(policy_dir) or not (policy_dir / PF.META_NAME).is_file():
+        raise ValueError(f"{policy_dir} is not a shipped policy folder (data/policies/<name>)")
+    result = W.read_json(eval_dir / EVAL_NAME)
+    check_evaluation(result, eval_dir / EVAL_NAME)
+    _, step = PF.listed_checkpoint(policy_dir)
+    want = W.read_json(policy_dir / PF.META_NAME)["checkpoint_sha256"][str(step)]
+    for f in (EVAL_NAME, CORNER_BANDS_NAME):
+        if (eval_dir / f).is_file() and W.read_json(eval_dir / f).get("checkpoint_sha256") != want:
+            raise ValueError(f"{eval_dir / f} ran another checkpoint than the {want!r} {policy_dir} ships: "
+                             "evaluate the shipped policy")
+    result.update(shipped_from=P.repo_relative(eval_dir), policy=P.repo_relative(policy_dir))
+    files = {name or EVAL_NAME: json.dumps(result, indent=1, allow_nan=False).encode()}
+    for extra in (VIDEO_NAME, CORNER_BANDS_NAME):
+        if name is None and (eval_dir / extra).is_file():
+            files[extra] = eval_dir / extra
+    return W.Publication(policy_dir, files)

@@ -23,6 +23,7 @@ from husls_lib import bundle as BU
 from husls_lib import commands as CM
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
+from husls_lib import writes as W
 from husls_lib.policy_files import read_run
 from husls_lib.task import observation_blocks as blocks
 from husls_lib.task import observation_size
@@ -133,6 +134,26 @@ def onnx_policy(path):
         a = session.run(["action"], {"obs": x.reshape(-1, x.shape[-1])})[0]
         return a.reshape(*x.shape[:-1], a.shape[-1]).astype(np.float64)
     return policy
+
+
+def bundle_publication(bundle_dir, policy_dir) -> W.Publication:
+    """``ship bundle``: a numpy bundle (validated by :func:`husls_lib.bundle.load`) of the shipped
+    policy's own checkpoint, with its ``policy.onnx`` where ``export --onnx`` made one from that
+    bundle -> ``<policy_dir>/bundle``."""
+    bundle_dir = W.finished_source(bundle_dir, "bundle folder")
+    BU.load(bundle_dir)
+    meta = W.read_json(bundle_dir / BU.META)
+    _, step = PF.listed_checkpoint(policy_dir)
+    want = W.read_json(Path(policy_dir) / PF.META_NAME)["checkpoint_sha256"][str(step)]
+    if meta.get("checkpoint_sha256") != want:
+        raise ValueError(f"{bundle_dir / BU.META} was exported from checkpoint {meta.get('checkpoint_sha256')!r}, "
+                         f"{policy_dir} ships {want!r}")
+    files = {BU.NPZ: bundle_dir / BU.NPZ, BU.META: bundle_dir / BU.META}
+    if (bundle_dir / ONNX).is_file():
+        if onnx_source_digest(bundle_dir / ONNX) != meta["npz_sha256"]:
+            raise ValueError(f"{bundle_dir / ONNX} was built from another bundle than {bundle_dir / BU.NPZ}")
+        files[ONNX] = bundle_dir / ONNX
+    return W.Publication(Path(policy_dir) / PF.BUNDLE_DIR, files, whole=True)
 
 
 def observation_blocks(variant: str) -> list:

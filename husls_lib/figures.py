@@ -15,12 +15,15 @@ Figures take scenario results as written by :mod:`husls_lib.scenarios` (dicts of
 """
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from husls_lib import constants as C
 from husls_lib import metrics as M
 from husls_lib import paths as P
 from husls_lib import scenario_table as ST
+from husls_lib import writes as W
 from husls_lib.writes import save_figure
 
 # plot colours and labels of the scenario cells (their table, husls_lib.scenario_table)
@@ -411,3 +414,22 @@ def reference_cycle(ref, path=None):
     if path is not None:
         save_figure(fig, path)
     return fig
+
+
+SHIPPED_FIGURES = ("robot", "reference_cycle", "push_recovery", "push_thresholds")  # not made by reproduce
+# (robot: `python -m husls_lib.robot`; reference_cycle: `python -m husls_lib.reference plot`; push_recovery:
+# `python -m husls_lib.push --figure TABLES` or reproduce --push; push_thresholds: `push --figure <push_thresholds*.json>`)
+
+
+def figure_publication(stem, name: str) -> W.Publication:
+    """``ship figure``: ``<stem>.png`` + ``<stem>.pdf`` -> ``figures/<name>.*`` (``name`` in
+    :data:`SHIPPED_FIGURES`; the results figures ship with ``ship results``)."""
+    if name not in SHIPPED_FIGURES:
+        raise ValueError(f"figure {name!r}: allowed {list(SHIPPED_FIGURES)} (the results figures ship with "
+                         "`ship results`)")
+    files = {f"{name}{ext}": Path(stem).with_suffix(ext) for ext in (".png", ".pdf")}
+    missing = [str(p) for p in files.values() if not p.is_file()]
+    if missing:
+        raise FileNotFoundError(f"figure files missing: {missing}")
+    W.finished_source(files[f"{name}.png"], "figure")
+    return W.Publication(FIGURES_DIR, files)

@@ -283,18 +283,27 @@ def load_any(folder):
                             "`python -m husls_lib.train`")
 
 
-def truncate_log(path, step: int) -> int:
-    """Drop the rows of a CSV log after env step ``step`` (in place); returns rows dropped."""
-    path = Path(path)
-    with path.open() as fh:
+def log_upto(path, step: int) -> tuple[str, int]:
+    """(the CSV log ``path`` without its rows after env step ``step``, rows dropped)."""
+    import io
+
+    with Path(path).open() as fh:
         rows = list(csv.DictReader(fh))
         fields = list(rows[0]) if rows else list(log_columns())
     keep = [r for r in rows if float(r["env_steps"]) <= step]
-    with W.atomic_path(path) as tmp, tmp.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=fields)
-        w.writeheader()
-        w.writerows(keep)
-    return len(rows) - len(keep)
+    out = io.StringIO()
+    w = csv.DictWriter(out, fieldnames=fields, lineterminator="\r\n")
+    w.writeheader()
+    w.writerows(keep)
+    return out.getvalue(), len(rows) - len(keep)
+
+
+def truncate_log(path, step: int) -> int:
+    """Drop the rows of a CSV log after env step ``step`` (in place); returns rows dropped."""
+    text, dropped = log_upto(path, step)
+    with W.atomic_path(path) as tmp:
+        tmp.write_bytes(text.encode())
+    return dropped
 
 
 def read_log(path) -> dict:
@@ -321,3 +330,63 @@ def check_policy(policy, task):
     if action.shape != (task.action_size,):
         raise ValueError(f"the policy gives actions of shape {action.shape}, the task needs ({task.action_size},)")
     return policy
+
+
+# ----------------------------------------------------------------------- shipping a run --
+def relativize(x, roots=None):
+    """Strings with an absolute path under the repository (``roots``: default the checkout's root)
+    made relative, recursively."""
+    roots = (str(P.ROOT) + "/",) if roots is None else roots
+    if isinstance(x, dict):
+        return {k: relativize(v, roots) for k, v in x.items()}
+    if isinstance(x, list):
+        return [relativize(v, roots) for v in x]
+    if isinstance(x, str):
+        for r in roots:
+            x = x.replace(r, "")
+    return x
+
+
+def policy_publication(run, name: str, experiment: bool = False, stopped: bool = False) -> W.Publication:
+    """``ship policy``: a training run -> ``data/policies/<name>`` (or ``data/experiments/<name>``)
+    with its newest listed checkpoint (digest checked), its log up to that step, its run.json and
+    its provenance patches. The run must have finished (``stopped``: or been stopped / interrupted)."""
+    run = W.finished_source(run, "training run").resolve()
+    if P.is_shipped(run):
+        raise ValueError(f"{run} is already shipped; ship a run from runs/")
+    meta = W.read_json(run / META_NAME)
+    allowed = ("finished", "stopped", "interrupted", "running") if stopped else ("finished",)
+    if meta.get("status") not in allowed:
+        raise ValueError(f"{run}: status {meta.get('status')!r}; only a finished run is shipped "
+                         "(--stopped also takes one that was stopped or interrupted)")
+    dest = (P.DATA_DIR / "experiments" if experiment else P.POLICIES_DIR) / W.plain_name(name)
+    ckpt, step = listed_checkpoint(run)
+    log, dropped = log_upto(run / LOG_NAME, step)
+    meta.update(status="finished" if meta["status"] == "finished" else "stopped", checkpoints=[step],
+                shipped_from=P.repo_relative(run), shipped_step=step, log_rows_dropped_past_checkpoint=dropped,
+                checkpoint_sha256={str(step): meta["checkpoint_sha256"][str(step)]})
+    files = {LOG_NAME: log.encode(), META_NAME: json.dumps(relativize(meta), indent=1, allow_nan=False).encode()}
+    rel = f"{CKPT_DIR}/{ckpt.name}"
+    for f in sorted(p for p in ckpt.rglob("*") if p.is_file()):
+        files[f"{rel}/{f.relative_to(ckpt).as_posix()}"] = f
+    if f"{rel}/commit_success.txt" in files:  # orbax's marker names a path: the shipped one, relative
+        files[f"{rel}/commit_success.txt"] = f"Checkpoint commit was successful to {P.repo_relative(dest / rel)}".encode()
+    for f in sorted((run / PATCH_DIR).glob("*.patch")):  # a dirty tree's code, per segment
+        files[f"{PATCH_DIR}/{f.name}"] = f
+    return W.Publication(dest, files, whole=True)
+
+
+def refresh(folder) -> Path:
+    """``ship refresh``: relative paths, checkpoint digests and relative orbax markers for a shipped
+    run folder, in place."""
+    folder = Path(folder)
+    meta = relativize(W.read_json(folder / META_NAME))
+    digests = {}
+    for step, ckpt in complete_checkpoints(folder):
+        relative_commit_marker(ckpt)
+        digests[str(step)] = checkpoint_digest(ckpt)
+    meta.update(checkpoint_sha256=digests, checkpoints=sorted(int(s) for s in digests))
+    W.write_json(folder / META_NAME, meta)
+    if (folder / "evaluation.json").is_file():
+        W.write_json(folder / "evaluation.json", relativize(W.read_json(folder / "evaluation.json")))
+    return folder

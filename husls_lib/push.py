@@ -446,3 +446,35 @@ def check_push_table(table: dict, path) -> None:
                          f"has >= {PUSH_MIN_TRIALS} at >= {PUSH_MIN_LEVELS}")
     if len(rows) != len(ctl) * len(dirs):
         raise ValueError(f"{path}: {len(rows)} rows for {len(ctl)} controllers x {len(dirs)} directions")
+
+
+PUSH_SEEDS_MIN = 20  # seeds of a shipped push-thresholds record (the protocol's)
+
+
+def threshold_files(folder) -> dict:
+    """``folder``'s ``push_thresholds*.json`` (one per push row), each complete, full size and
+    recomputing (:func:`check_thresholds`): name -> path, for ``ship experiment``."""
+    out = {}
+    for t in sorted(Path(folder).glob(Path(THRESHOLDS_FILE).stem + "*.json")):
+        record = W.read_json(t)
+        try:
+            check_thresholds(record)
+        except ValueError as err:
+            raise ValueError(f"{t}: {err}") from None
+        if len(record["seeds"]) < PUSH_SEEDS_MIN:
+            raise ValueError(f"{t}: {len(record['seeds'])} seeds is a quick look; a shipped table has >= {PUSH_SEEDS_MIN}")
+        out[t.name] = t
+    return out
+
+
+def push_publication(paths, name: str) -> W.Publication:
+    """``ship push``: push tables (``push_table.json`` of ``push --controllers``, one per folder or
+    file), each checked (:func:`check_push_table`) -> ``data/experiments/<name>/push_table_<k>.json``."""
+    dest, files = P.DATA_DIR / "experiments" / W.plain_name(name), {}
+    for k, src in enumerate(paths):
+        f = Path(src) / "push_table.json" if Path(src).is_dir() else Path(src)
+        if not f.is_file():
+            raise FileNotFoundError(f"{f} does not exist; run `python -m husls_lib.push --controllers ...`")
+        check_push_table(W.read_json(W.finished_source(f, "push table")), f)
+        files[f"push_table_{k}.json"] = f
+    return W.Publication(dest, files, whole=True)

@@ -407,6 +407,99 @@ def run_push(cfg: ReproduceConfig, out: Path, policies_dir: Path, reuse: bool) -
     return tables
 
 
+# ---------------------------------------------------------------------- what ships --
+def results_publication(results_dir, figures_dir) -> tuple[W.Publication, W.Publication]:
+    """``ship results``: every study cell's ``<cell>.npz`` (self-consistent, made by the shipped
+    policy, one full-size trial setting, no two identical trials) -> ``data/study``; ``results.md``/
+    ``.csv`` (whose recorded input digests match those files) and the figures -> ``figures/``.
+    Refused when the new table drops a section or an input file of the shipped one."""
+    results_dir = W.finished_source(results_dir, "results folder")
+    figures_dir = W.finished_source(figures_dir, "figures folder")
+    cell_of = {f"{c}.npz": c for c in S.SCENARIOS}  # file -> the cell it must hold (mass runs too)
+    cell_of.update({mass_file(c, m): c for m in ST.MASS_LEVELS for c in ST.MASS_CELLS})
+    missing = [n for n in cell_of if not (results_dir / n).is_file()]
+    if missing:
+        raise ValueError(f"{results_dir}: study cells missing: {missing}; run `python -m husls_lib.reproduce`")
+    cell_of.update({controller_file(c): "neutral_balanced" for c in CONTROLLERS
+                    if (results_dir / controller_file(c)).is_file()})
+    npz, settings = {name: results_dir / name for name in cell_of}, set()
+    for name, path in npz.items():
+        res = RC.load_results(path, cell=cell_of[name])
+        settings.add((res["meta"]["duration_s"], tuple(res["meta"]["seeds"])))
+        other = policy_difference(res["meta"], P.POLICIES_DIR / S.get_scenario(cell_of[name]).policy)
+        if other:
+            raise ValueError(f"{path} was not made by the shipped policy ({other})")
+        _refuse_copies(path, res)
+    if len(settings) != 1:
+        raise ValueError(f"{results_dir}: the cells were run with different trial settings {sorted(settings)}")
+    (duration, seeds), = settings
+    if not ReproduceConfig(seeds=len(seeds), duration=duration).full_size:
+        raise ValueError(f"{results_dir}: {len(seeds)} trials of {duration:g} s is a quick look, below the study's size")
+    table = figures_dir / "results.md"
+    recorded, digests = RE.recorded_digests(table), RE.input_digests(npz.values())
+    if recorded != digests:
+        raise ValueError(f"{table} was made from other result files than {results_dir} "
+                         f"(recorded {recorded}, found {digests})")
+    dropped = RE.dropped_content(P.FIGURES_DIR / "results.md", table)
+    if dropped:
+        raise ValueError(f"{table} drops what the shipped table holds: {dropped}; rerun "
+                         "`python -m husls_lib.reproduce` with the options that made it (its input files and sections)")
+    stems = FIGURE_NAMES + (("push_recovery",) if (figures_dir / "push_recovery.png").is_file() else ())  # --push
+    figs = {f"{n}.{ext}": figures_dir / f"{n}.{ext}" for n in stems for ext in ("png", "pdf")}
+    figs.update({n: figures_dir / n for n in ("results.md", "results.csv")})
+    missing = [n for n, p in figs.items() if not p.is_file()]
+    if missing:
+        raise ValueError(f"{figures_dir}: files missing: {missing}")
+    return W.Publication(P.RESULTS_DIR, npz), W.Publication(P.FIGURES_DIR, figs)
+
+
+def _refuse_copies(path, res: dict) -> None:
+    copies = RC.identical_trials(res)
+    if copies:
+        raise ValueError(f"{path}: trials {copies} (by index) are identical copies; rerun with `--trial-scheme distinct`")
+
+
+SEED_SETS_MIN = 3  # policy pairs a shipped seed-level table pools at least (the prediction interval needs k >= 3),
+# and never fewer than the shipped table pools: a table only grows (issue 36 asks for >= 5)
+
+
+def seeds_publication(results_dir, figures_dir) -> tuple[W.Publication, W.Publication]:
+    """``ship seeds``: ``reproduce --policy-sets``' ``seed_level.json`` + ``seed_level.md`` ->
+    ``data/study`` and ``figures/``. Refused unless it ran at full size on >= :data:`SEED_SETS_MIN`
+    sets of distinct policies (and no fewer than the shipped table's), each set's result files under
+    ``results_dir/<set>`` still have the recorded digests and hold no two identical trials, and the
+    claims and the table recompute from its per-trial values."""
+    results_dir = W.finished_source(results_dir, "results folder")
+    src = W.finished_source(figures_dir, "figures folder") / SEED_LEVEL_JSON
+    record = W.read_json(src)
+    try:
+        sets, claims = record["sets"], record["claims"]
+    except KeyError as err:
+        raise ValueError(f"{src} is not a seed-level record (missing {err})") from None
+    if not record.get("full_size"):
+        raise ValueError(f"{src}: {record.get('seeds')} trials of {record.get('duration_s')} s is a quick look")
+    digests = [tuple(sorted(v["checkpoint_sha256"] for v in s["policies"].values())) for s in sets.values()]
+    shipped = P.RESULTS_DIR / SEED_LEVEL_JSON
+    need = max(SEED_SETS_MIN, len(W.read_json(shipped)["sets"]) if shipped.is_file() else 0)
+    if len(sets) < need or len(set(digests)) != len(digests):
+        raise ValueError(f"{src}: {len(sets)} policy sets ({len(set(digests))} distinct); a shipped table "
+                         f"pools >= {need} independently trained pairs ({SEED_SETS_MIN}, and no fewer than "
+                         f"{shipped} pools)")
+    for name, s in sets.items():
+        folder = results_dir / name
+        if RE.input_digests(folder / f for f in s["inputs"] if (folder / f).is_file()) != s["inputs"]:
+            raise ValueError(f"{folder}: the result files differ from those {src} was computed from")
+        for f in s["inputs"]:
+            _refuse_copies(folder / f, RC.load_results(folder / f))
+    again = claims_from_record(record)
+    if strict_json(again) != claims:
+        raise ValueError(f"{src}: its claims do not recompute from its per-trial values")
+    table = Path(figures_dir) / "seed_level.md"
+    if table.read_text() != RE.format_seed_level(again):
+        raise ValueError(f"{table} is not the table of {src}")
+    return W.Publication(P.RESULTS_DIR, {SEED_LEVEL_JSON: src}), W.Publication(P.FIGURES_DIR, {"seed_level.md": table})
+
+
 @dataclasses.dataclass(frozen=True)
 class ReproduceCommand:
     """Everything ``python -m husls_lib.reproduce`` takes (the CLI and the repeat line derive from it)."""

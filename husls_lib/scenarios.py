@@ -485,6 +485,27 @@ def write_gain_sweep(policy, variants, gains, cfg: ScenarioConfig, path, policy_
     return out
 
 
+def sweep_publication(path) -> W.Publication:
+    """``ship sweep``: a gain sweep of the whole grid (off + every variant x every default gain) on
+    the full tuning set, of distinct trials -> ``data/study/gain_sweep.json``."""
+    sweep = W.read_json(W.finished_source(path, "sweep file"))
+    try:
+        cells = {(r["variant"], float(r["gain"])) for r in sweep["rows"]}
+        seeds, duration = list(sweep["seeds"]), float(sweep["duration_s"])
+    except (KeyError, TypeError) as err:
+        raise ValueError(f"{path} is not a sweep file (missing {err})") from None
+    want = {(v, float(g)) for v in SWEEP_VARIANTS for g in SWEEP_GAINS}
+    if not want <= cells or len(sweep["rows"]) != len(want) + 1:
+        raise ValueError(f"{path}: {len(sweep['rows'])} rows; the shipped sweep is off + {len(SWEEP_VARIANTS)} "
+                         f"variants x {len(SWEEP_GAINS)} gains (missing {sorted(want - cells)})")
+    if seeds != list(SWEEP_SEEDS) or duration < 10.0:
+        raise ValueError(f"{path}: seeds {seeds}, {duration:g} s; the shipped sweep uses {list(SWEEP_SEEDS)} of >= 10 s")
+    if sweep.get("trial_scheme") != "distinct":  # sweeps without the field predate it (draw)
+        raise ValueError(f"{path}: trials of the draw scheme repeat one another; the shipped sweep runs "
+                         "--trial-scheme distinct")
+    return W.Publication(P.RESULTS_DIR, {SWEEP_FILE: Path(path)})
+
+
 @dataclasses.dataclass(frozen=True)
 class ScenariosCommand:
     """Everything ``python -m husls_lib.scenarios`` takes (the CLI and the repeat line derive from it)."""

@@ -6,10 +6,15 @@ the target with ``os.replace`` only once it is complete, with the mode the umask
 mkstemp's 0600: a lecturer's shared runs folder stays readable). A process killed mid-write (or a
 full disk) leaves the old file, never a 0-byte or truncated one. :func:`folder_lock` keeps a second
 process from writing a folder that one is writing (``train --overwrite`` included).
+
+The artefact layer: a producer declares what it ships as a :class:`Publication` (checked files and
+the shipped folder) beside the code that writes them; :func:`publish` swaps them in
+(``python -m husls_lib.ship`` is the door).
 """
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import os
 import shutil
@@ -161,4 +166,107 @@ def save_figure(fig, path) -> list[Path]:
         with atomic_path(p) as tmp:  # a killed run leaves the old figure, not a 0-byte one
             meta = {"CreationDate": None} if p.suffix == ".pdf" else None
             fig.savefig(tmp, dpi=150, bbox_inches="tight", format=p.suffix[1:], metadata=meta)
+    return out
+
+
+# ------------------------------------------------------------------ the artefact layer --
+def read_json(path) -> dict:
+    """A JSON file's object; ``FileNotFoundError`` / ``ValueError`` naming the file."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} does not exist")
+    try:
+        return json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise ValueError(f"{path} is not valid JSON ({err})") from None
+
+
+def finished_source(path, what: str) -> Path:
+    """``path`` (a file or folder a producer wrote), checked to exist and not to be in writing (its
+    folder's lock not held by another process)."""
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"{what} {str(p)!r} does not exist")
+    folder = p if p.is_dir() else p.parent
+    if is_locked(folder):
+        raise ValueError(f"{folder} is being written by another process: ship it when that run ends")
+    return p
+
+
+def plain_name(name: str) -> str:
+    """``name`` if it is a plain folder name (no ``/``, no leading dot), else ``ValueError``."""
+    if not name or "/" in name or name.startswith("."):
+        raise ValueError(f"name {name!r} must be a plain folder name")
+    return name
+
+
+@dataclasses.dataclass(frozen=True)
+class Publication:
+    """What a producer ships: checked files into one shipped folder."""
+    dest: Path            # the shipped folder (under data/ or figures/)
+    files: dict           # name relative to dest -> source Path, or bytes the check made (e.g. metadata)
+    whole: bool = False   # True: dest holds exactly these files after (swapped in); False: they replace their namesakes
+
+
+def _put(src, target: Path) -> None:
+    if isinstance(src, bytes):
+        target.write_bytes(src)
+    else:
+        shutil.copyfile(src, target)
+
+
+def swap_folder(src_files: dict, dest) -> Path:
+    """Make folder ``dest`` hold exactly ``src_files`` (relative name -> source path or bytes):
+    built in a staging folder beside it, then swapped in by two renames (the old one removed after)."""
+    dest = Path(dest)
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    remove_stale(dest.parent)  # leftovers of a killed ship (the caller holds the publishing lock)
+    stage = Path(tempfile.mkdtemp(prefix=STAGING_PREFIX + dest.name + "-", dir=dest.parent))
+    os.chmod(stage, 0o777 & ~umask())  # the folder as mkdir would make it (mkdtemp's are 0700)
+    try:
+        for rel, src in src_files.items():
+            (stage / rel).parent.mkdir(parents=True, exist_ok=True)
+            _put(src, stage / rel)
+        old = None
+        if dest.exists():
+            old = dest.parent / f"{STAGING_PREFIX}old-{dest.name}-{stage.name[-8:]}"
+            dest.rename(old)
+        stage.rename(dest)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    finally:
+        if stage.exists():
+            shutil.rmtree(stage, ignore_errors=True)
+    return dest
+
+
+def replace_files(src_files: dict, dest_dir) -> list[Path]:
+    """Copy ``src_files`` (name -> source path or bytes) into ``dest_dir``: each staged beside its
+    target under a unique name first, then every target replaced (``os.replace``) once all exist."""
+    dest_dir = Path(dest_dir)
+    dest_dir.mkdir(parents=True, exist_ok=True)
+    remove_stale(dest_dir)  # leftovers of a killed ship (the caller holds the publishing lock)
+    staged = []
+    try:
+        for name, src in src_files.items():
+            fd, tmp = tempfile.mkstemp(prefix=f"{TMP_PREFIX}{Path(name).stem}-", suffix=Path(name).suffix,
+                                       dir=dest_dir)
+            os.close(fd)
+            staged.append((Path(tmp), dest_dir / name))
+            _put(src, Path(tmp))
+            os.chmod(tmp, 0o666 & ~umask())
+        for tmp, target in staged:
+            tmp.replace(target)
+    finally:
+        for tmp, _ in staged:
+            tmp.unlink(missing_ok=True)
+    return [t for _, t in staged]
+
+
+def publish(*pubs: Publication) -> list[Path]:
+    """Swap each publication in (every source is read before its folder changes); returns the
+    shipped folders (``whole``) or files."""
+    out = []
+    for pub in pubs:
+        out += [swap_folder(pub.files, pub.dest)] if pub.whole else replace_files(pub.files, pub.dest)
     return out

@@ -100,4 +100,4 @@ def test_ship_bundle_refuses_an_onnx_of_another_bundle(tmp_path):
     shutil.copytree(POLICIES_DIR / "baseline" / "bundle", bad)
     shutil.copy(POLICIES_DIR / "curriculum" / "bundle" / EX.ONNX, bad / EX.ONNX)
     with pytest.raises(ValueError, match="policy.onnx was built from another bundle"):
-        SH.ship_bundle(bad, POLICIES_DIR / "baseline")
+        SH.ship("bundle", bad, POLICIES_DIR / "baseline")

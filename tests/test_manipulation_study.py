@@ -69,7 +69,7 @@ def test_a_quick_look_or_an_edited_study_is_refused(tmp_path):
     rec["rows"][0]["object_err_cm"] += 1.0
     (tmp_path / "trials.json").write_text(json.dumps(rec))
     with pytest.raises(ValueError, match="does not recompute from its rows"):
-        SH.ship_experiment(tmp_path, "x")
+        SH.ship("experiment", tmp_path, "x")
     rec["meta"]["command"] += " --duration 3"
     (tmp_path / "trials.json").write_text(json.dumps(rec))
     with pytest.raises(ValueError, match="quick look"):

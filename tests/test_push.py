@@ -145,7 +145,7 @@ def test_push_thresholds_run_ship_and_refuse_a_changed_record(policy, tmp_path):
     with pytest.raises(ValueError, match="do not recompute"):
         PU.check_thresholds(bad)
     with pytest.raises(ValueError, match="quick look"):
-        SH.ship_experiment(tmp_path / "t", "push_thresholds_test")
+        SH.ship("experiment", tmp_path / "t", "push_thresholds_test")
     with pytest.raises(ValueError, match="thresholds needs controllers"):
         PU.PushCommand(thresholds=True).validated()
 

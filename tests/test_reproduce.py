@@ -297,7 +297,7 @@ def _ship_seeds_refusals(tmp_path, record, monkeypatch):
 
     r, f = tmp_path / "r", tmp_path / "f"
     with pytest.raises(ValueError, match="quick look"):
-        SH.ship_seeds(r, f)
+        SH.ship("seeds", r, f)
     full = dict(record, full_size=True)
     for n in "cde":  # five sets
         full["sets"] = dict(full["sets"], **{n: json.loads(json.dumps(full["sets"]["a"]))})
@@ -308,21 +308,21 @@ def _ship_seeds_refusals(tmp_path, record, monkeypatch):
         (f / "seed_level.md").write_text(RE.format_seed_level(RP.claims_from_record(rec)))
     write(dict(full, claims=strict_json(RP.claims_from_record(full))))
     with pytest.raises(ValueError, match=r"5 policy sets \(1 distinct\)"):  # one policy pair five times
-        SH.ship_seeds(r, f)
+        SH.ship("seeds", r, f)
     for i, n in enumerate("abcde"):  # as if each set had its own policies
         full["sets"][n]["policies"]["curriculum"]["checkpoint_sha256"] = str(i) * 64
     full["claims"] = strict_json(RP.claims_from_record(full))
     write(full)
     monkeypatch.setattr(P, "RESULTS_DIR", tmp_path / "data_results")
     monkeypatch.setattr(P, "FIGURES_DIR", tmp_path / "figures")
-    SH.ship_seeds(r, f)
+    SH.ship("seeds", r, f)
     assert json.loads((tmp_path / "data_results" / RP.SEED_LEVEL_JSON).read_text()) == full
     fewer = json.loads(json.dumps(full))
     del fewer["sets"]["e"]
     fewer["claims"] = strict_json(RP.claims_from_record(fewer))
     write(fewer)
     with pytest.raises(ValueError, match=r"4 policy sets .*no fewer than"):  # a shipped table only grows
-        SH.ship_seeds(r, f)
+        SH.ship("seeds", r, f)
     write(full)
     assert (tmp_path / "figures" / "seed_level.md").read_text() == (f / "seed_level.md").read_text()
     bad = json.loads(json.dumps(full))
@@ -330,11 +330,11 @@ def _ship_seeds_refusals(tmp_path, record, monkeypatch):
     write(bad)
     (f / "seed_level.md").write_text(RE.format_seed_level(RP.claims_from_record(bad)))
     with pytest.raises(ValueError, match="do not recompute"):
-        SH.ship_seeds(r, f)
+        SH.ship("seeds", r, f)
     write(full)
     (r / "c" / "neutral.npz").write_bytes((r / "c" / "neutral.npz").read_bytes() + b"x")
     with pytest.raises(ValueError, match="result files differ"):
-        SH.ship_seeds(r, f)
+        SH.ship("seeds", r, f)
     shutil.copyfile(r / "a" / "neutral.npz", r / "c" / "neutral.npz")  # as it was
     res = RC.load_results(r / "e" / "neutral.npz")  # a cell whose second trial copies its first (the draw scheme)
     n = len(res["valid"])
@@ -346,7 +346,7 @@ def _ship_seeds_refusals(tmp_path, record, monkeypatch):
     copied["sets"]["e"]["inputs"] = RE.input_digests(r / "e" / name for name in full["sets"]["e"]["inputs"])
     write(copied)
     with pytest.raises(ValueError, match=r"trials \[\(0, 1\)\] \(by index\) are identical copies"):
-        SH.ship_seeds(r, f)
+        SH.ship("seeds", r, f)
 
 
 def test_the_study_runs_on_each_policy_set(tmp_path, monkeypatch):

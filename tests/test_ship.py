@@ -118,7 +118,7 @@ def test_reuse_and_ship_refuse_a_cell_made_by_another_policy(tmp_path, study):
     shutil.copytree(tmp / "results", sub)
     RC.save_results(dict(res, meta={**res["meta"], "policy_sha256": "0" * 64}), sub / "neutral.npz")
     with pytest.raises(ValueError, match="neutral.npz was not made by the shipped policy"):
-        SH.ship_results(sub, tmp / "figures")
+        SH.ship("results", sub, tmp / "figures")
 
 
 def _study_files():
@@ -157,7 +157,7 @@ def test_results_md_records_its_inputs_and_ship_checks_them(study, tmp_path, mon
     dest_r, dest_f = tmp_path / "data_results", tmp_path / "figs"
     monkeypatch.setattr(P, "RESULTS_DIR", dest_r)
     monkeypatch.setattr(P, "FIGURES_DIR", dest_f)
-    done = SH.ship_results(tmp / "results", tmp / "figures")
+    done = SH.ship("results", tmp / "results", tmp / "figures")
     assert {p.name for p in done} >= {"baseline.npz", "results.md", "factorial.png", "torque_demand.pdf"}
     assert (dest_r / "neutral.npz").read_bytes() == (tmp / "results" / "neutral.npz").read_bytes()
     # a subset, or result files that are not the ones the table was made from, are refused
@@ -165,17 +165,17 @@ def test_results_md_records_its_inputs_and_ship_checks_them(study, tmp_path, mon
     shutil.copytree(tmp / "results", sub)
     (sub / "neutral_balanced.npz").unlink()
     with pytest.raises(ValueError, match=r"study cells missing: \['neutral_balanced.npz'\]"):
-        SH.ship_results(sub, tmp / "figures")
+        SH.ship("results", sub, tmp / "figures")
     shutil.copy(tmp / "results" / "neutral_balanced.npz", sub / "neutral_balanced.npz")
     res = RC.load_results(sub / "neutral.npz")
     RC.save_results(dict(res, meta={**res["meta"], "wall_time_s": 0.0}), sub / "neutral.npz")  # other bytes
     with pytest.raises(ValueError, match="made from other result files"):
-        SH.ship_results(sub, tmp / "figures")
+        SH.ship("results", sub, tmp / "figures")
     # an arm controller's cell (reproduce --controllers) ships only with the table made from it
     shutil.copy(tmp / "results" / "neutral.npz", sub / "neutral.npz")
     shutil.copy(tmp / "results" / "neutral_balanced.npz", sub / "neutral_balanced_momentum.npz")
     with pytest.raises(ValueError, match="made from other result files"):
-        SH.ship_results(sub, tmp / "figures")
+        SH.ship("results", sub, tmp / "figures")
     # a table that drops a section or an input of the shipped one (here: reproduce --controllers) is refused
     assert RE.dropped_content(dest_f / "results.md", tmp / "figures" / "results.md") == []
     thin = tmp_path / "thin"
@@ -185,7 +185,7 @@ def test_results_md_records_its_inputs_and_ship_checks_them(study, tmp_path, mon
     cut = md[md.index(head):md.index("\n## ", md.index(head) + 5)]
     (thin / "results.md").write_text(md.replace(cut, ""))
     with pytest.raises(ValueError, match="drops what the shipped table holds: .*Each arm controller"):
-        SH.ship_results(tmp / "results", thin)
+        SH.ship("results", tmp / "results", thin)
     (thin / "results.md").write_text(md.replace("* `neutral_balanced_qp.npz`", "* `gone.npz`"))
     assert RE.dropped_content(dest_f / "results.md", thin / "results.md") == ["input neutral_balanced_qp.npz"]
 
@@ -195,10 +195,10 @@ def test_ship_refuses_incomplete_sweeps_evaluations_and_running_runs(tmp_path):
     part = dict(sweep, rows=sweep["rows"][:2])
     (tmp_path / "gain_sweep.json").write_text(json.dumps(part))
     with pytest.raises(ValueError, match="2 rows"):
-        SH.ship_sweep(tmp_path / "gain_sweep.json")
+        SH.ship("sweep", tmp_path / "gain_sweep.json")
     (tmp_path / "gain_sweep.json").write_text(json.dumps({k: v for k, v in sweep.items() if k != "trial_scheme"}))
     with pytest.raises(ValueError, match="draw scheme repeat"):
-        SH.ship_sweep(tmp_path / "gain_sweep.json")
+        SH.ship("sweep", tmp_path / "gain_sweep.json")
     ev = json.loads((P.POLICIES_DIR / "curriculum" / "evaluation.json").read_text())
     from husls_lib import evaluate as EV
     from husls_lib import walking_bar as WB
@@ -208,31 +208,31 @@ def test_ship_refuses_incomplete_sweeps_evaluations_and_running_runs(tmp_path):
     (tmp_path / "ev").mkdir()
     (tmp_path / "ev" / "evaluation.json").write_text(json.dumps(ev))  # and the distinct episodes
     with pytest.raises(ValueError, match="draw scheme repeat"):
-        SH.ship_evaluation(tmp_path / "ev", P.POLICIES_DIR / "curriculum")
+        SH.ship("evaluation", tmp_path / "ev", P.POLICIES_DIR / "curriculum")
     ev["config"]["trial_scheme"] = "distinct"
     one = dict(ev, conditions=ev["conditions"][:1])
     (tmp_path / "ev" / "evaluation.json").write_text(json.dumps(one))
     with pytest.raises(ValueError, match="conditions"):
-        SH.ship_evaluation(tmp_path / "ev", P.POLICIES_DIR / "curriculum")
+        SH.ship("evaluation", tmp_path / "ev", P.POLICIES_DIR / "curriculum")
     (tmp_path / "ev" / "evaluation.json").write_text(json.dumps(dict(ev, cross_physics=[])))
     with pytest.raises(ValueError, match="cross-physics rows missing"):
-        SH.ship_evaluation(tmp_path / "ev", P.POLICIES_DIR / "curriculum")
+        SH.ship("evaluation", tmp_path / "ev", P.POLICIES_DIR / "curriculum")
     (tmp_path / "ev" / "evaluation.json").write_text(json.dumps(dict(ev, checkpoint_sha256="0" * 64)))
     with pytest.raises(ValueError, match="evaluate the shipped policy"):
-        SH.ship_evaluation(tmp_path / "ev", P.POLICIES_DIR / "curriculum")
+        SH.ship("evaluation", tmp_path / "ev", P.POLICIES_DIR / "curriculum")
     meta = json.loads((P.POLICIES_DIR / "curriculum" / "run.json").read_text())
     digest = meta["checkpoint_sha256"][str(meta["checkpoints"][-1])]
     (tmp_path / "ev" / "evaluation.json").write_text(json.dumps(dict(ev, checkpoint_sha256=digest)))  # complete;
     # its corner bands are not
     (tmp_path / "ev" / EV.CORNER_BANDS_NAME).write_text(json.dumps({"checkpoint_sha256": "0" * 64, "rows": []}))
     with pytest.raises(ValueError, match="ran another checkpoint"):
-        SH.ship_evaluation(tmp_path / "ev", P.POLICIES_DIR / "curriculum")
+        SH.ship("evaluation", tmp_path / "ev", P.POLICIES_DIR / "curriculum")
     run = tmp_path / "run"
     shutil.copytree(P.POLICIES_DIR / "baseline", run, ignore=shutil.ignore_patterns("bundle", "*.mp4"))
     meta = json.loads((run / "run.json").read_text())
     (run / "run.json").write_text(json.dumps(dict(meta, status="running")))
     with pytest.raises(ValueError, match="only a finished run is shipped"):
-        SH.ship_policy(run, "x")
+        SH.ship("policy", run, "x")
 
 
 def test_ship_policy_swaps_in_a_verified_copy(tmp_path, monkeypatch):
@@ -246,7 +246,7 @@ def test_ship_policy_swaps_in_a_verified_copy(tmp_path, monkeypatch):
     (run / "run.json").write_text(json.dumps(dict(meta, status="finished")))
     (data / "policies" / "b").mkdir(parents=True)
     (data / "policies" / "b" / "stale.txt").write_text("old")
-    dest = SH.ship_policy(run, "b")
+    dest, = SH.ship("policy", run, "b")
     assert not (dest / "stale.txt").exists() and PF.listed_checkpoint(dest)[1] == meta["checkpoints"][-1]
     assert json.loads((dest / "run.json").read_text())["shipped_from"]
     assert not [p for p in dest.parent.iterdir() if p.name.startswith(".staging-")]
@@ -312,7 +312,7 @@ def test_a_second_writer_is_refused(tmp_path):
         with pytest.raises(ValueError, match=r"being written by another process \(pid \d+\)"):
             T.train(T.RunConfig(preset="smoke", variant="baseline", out=str(run), overwrite=True), progress=False)
         with pytest.raises(ValueError, match="being written by another process"):
-            SH.ship_policy(run, "x")
+            SH.ship("policy", run, "x")
     finally:
         proc.kill()
         proc.wait()
@@ -456,14 +456,14 @@ def test_push_tables_ship_only_at_the_protocols_size(tmp_path, monkeypatch):
     table = {"rows": [row, dict(row, controller="momentum")], "impulses": [40, 55, 65, 75]}
     (tmp_path / "t").mkdir()
     (tmp_path / "t" / "push_table.json").write_text(json.dumps(table))
-    out = SH.ship_push([tmp_path / "t"], "push_x")
+    out, = SH.ship("push", [tmp_path / "t"], "push_x")
     assert json.loads((out / "push_table_0.json").read_text()) == table
     for bad, says in ((dict(table, rows=[dict(r, trials=10) for r in table["rows"]]), "quick look"),
                       (dict(table, rows=[dict(row, controller="qp"), dict(row, controller="momentum")]), "'off'"),
                       (dict(table, impulses=[40, 60]), "quick look"), ({"rows": []}, "not a push table")):
         (tmp_path / "t" / "push_table.json").write_text(json.dumps(bad))
         with pytest.raises(ValueError, match=says):
-            SH.ship_push([tmp_path / "t"], "push_x")
+            SH.ship("push", [tmp_path / "t"], "push_x")
 
 
 HOLD = """
@@ -484,7 +484,7 @@ def half_then_die(src, dst):  # the process dies half-way through staging the fi
     Path(dst).write_bytes(Path(src).read_bytes()[:1000])
     os.kill(os.getpid(), signal.SIGKILL)
 shutil.copyfile = half_then_die
-SH.ship_sweep(sys.argv[2])
+SH.ship("sweep", sys.argv[2])
 """
 
 
@@ -498,12 +498,12 @@ def test_a_second_ship_is_refused_while_one_publishes(tmp_path, monkeypatch):
     try:
         assert holder.stdout.readline().strip() == "held"
         with pytest.raises(ValueError, match=r"data is being written by another process \(pid \d+\)"):
-            SH.ship_sweep(P.ROOT / "data" / "study" / S.SWEEP_FILE)
+            SH.ship("sweep", P.ROOT / "data" / "study" / S.SWEEP_FILE)
     finally:
         holder.kill()
         holder.wait()
     assert not (data / "results" / S.SWEEP_FILE).exists()
-    SH.ship_sweep(P.ROOT / "data" / "study" / S.SWEEP_FILE)  # the lock died with its holder
+    SH.ship("sweep", P.ROOT / "data" / "study" / S.SWEEP_FILE)  # the lock died with its holder
     assert (data / "results" / S.SWEEP_FILE).read_bytes() == (P.ROOT / "data" / "study" / S.SWEEP_FILE).read_bytes()
 
 
@@ -521,7 +521,7 @@ def test_a_killed_ship_leaves_the_old_file_and_its_staging_is_cleaned_and_ignore
     assert ignored.returncode == 0, f"{stale[0]} is not git-ignored"
     monkeypatch.setattr(P, "DATA_DIR", data)
     monkeypatch.setattr(P, "RESULTS_DIR", data / "results")
-    SH.ship_sweep(P.ROOT / "data" / "study" / S.SWEEP_FILE)
+    SH.ship("sweep", P.ROOT / "data" / "study" / S.SWEEP_FILE)
     assert sorted(p.name for p in (data / "results").iterdir()) == [S.SWEEP_FILE]  # stale staging removed
 
 
@@ -530,11 +530,26 @@ def test_written_and_shipped_files_honour_the_umask(tmp_path):
     old = os.umask(0o022)
     try:
         assert (W.write_text(tmp_path / "a.md", "x").stat().st_mode & 0o777) == 0o644
-        done = SH.replace_files({"b.md": tmp_path / "a.md"}, tmp_path / "dest")
+        done = W.replace_files({"b.md": tmp_path / "a.md"}, tmp_path / "dest")
         assert (done[0].stat().st_mode & 0o777) == 0o644
-        folder = SH.swap_folder({"c.md": tmp_path / "a.md"}, tmp_path / "swapped")
+        folder = W.swap_folder({"c.md": tmp_path / "a.md"}, tmp_path / "swapped")
         assert (folder.stat().st_mode & 0o777) == 0o755
         os.umask(0o077)
         assert (W.write_text(tmp_path / "d.md", "x").stat().st_mode & 0o777) == 0o600
     finally:
         os.umask(old)
+
+
+def test_ship_is_a_generic_publisher_over_the_producers_declarations():
+    """Every kind but the experiments folder's is declared by the module that writes it; each kind's
+    CLI arguments are its producer's parameters (one declaration, no translation)."""
+    import inspect
+
+    for kind, k in SH.KINDS.items():
+        assert k.publication.__module__ != "husls_lib.ship" or kind == "experiment", kind
+        params = set(inspect.signature(k.publication).parameters)
+        dests = {kw.get("dest", name.lstrip("-").replace("-", "_")) for name, kw in k.args}
+        assert dests == params, (kind, dests, params)
+    assert len(Path(SH.__file__).read_text().splitlines()) <= 250
+    with pytest.raises(ValueError, match="allowed"):
+        SH.ship("nothing")

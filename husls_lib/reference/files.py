@@ -10,7 +10,6 @@ is new; ``h1_walk.json`` says which.
 from __future__ import annotations
 
 import dataclasses
-import json
 import time
 from pathlib import Path
 
@@ -18,6 +17,7 @@ import numpy as np
 
 from husls_lib import constants as C
 from husls_lib import quat as Q
+from husls_lib import writes as W
 from husls_lib.paths import REFERENCE_DIR
 from husls_lib.paths import repo_relative
 from husls_lib.provenance import git_revision
@@ -124,3 +124,17 @@ def load_default(path=None) -> Reference:
     if not path.is_file():
         raise FileNotFoundError(f"{path} not found; regenerate it with `{COMMAND}`")
     return Reference.load(path)
+
+
+def reference_publication(folder):
+    """``ship reference``: a reference generated at the default gait size (all three files) ->
+    ``data/reference``."""
+    folder = W.finished_source(folder, "reference folder")
+    files = {n: Path(folder) / n for n in (CSV_NAME, CYCLE_NAME, META_NAME)}
+    missing = [n for n, p in files.items() if not p.is_file()]
+    if missing:
+        raise ValueError(f"{folder}: files missing: {missing}")
+    cycles = W.read_json(files[META_NAME]).get("gait_config", {}).get("n_cycles")
+    if cycles != GaitConfig.n_cycles:
+        raise ValueError(f"{files[META_NAME]}: {cycles} cycles; the shipped reference walks {GaitConfig.n_cycles}")
+    return W.Publication(DATA_DIR, files)

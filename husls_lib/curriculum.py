@@ -36,10 +36,14 @@ class CurriculumConfig:
     stage_poses: tuple = STAGE_POSES                    # pose names sampled per stage
     pose_weights: tuple = ()                            # (pose name, weight > 0) pairs: relative
                                                         # draw weight where a stage has that pose (1)
+    heavy_share: float = 0.0                            # share of episodes whose SL mass is drawn from the
+                                                        # top third of the stage's range (the heavy tercile)
 
     def validated(self) -> "CurriculumConfig":
         if self.total_steps <= 0:
             raise ValueError(f"total_steps {self.total_steps!r} must be > 0")
+        if not 0 <= self.heavy_share <= 1:
+            raise ValueError(f"heavy_share {self.heavy_share!r} must be in 0..1")
         if len(self.stage_masses) != len(self.stage_poses):
             raise ValueError("stage_masses and stage_poses need one entry per stage")
         for lo, hi in self.stage_masses:
@@ -89,15 +93,17 @@ class CurriculumConfig:
         return [{p: float(x / row.sum()) for p, x in zip(POSE_NAMES, row) if x > 0} for row in w]
 
 
-def single_stage(total_steps: int, stage: int, pose_weights: tuple = ()) -> CurriculumConfig:
+def single_stage(total_steps: int, stage: int, pose_weights: tuple = (), heavy_share: float = 0.0) -> CurriculumConfig:
     """A curriculum that holds stage ``stage`` (1-based) of the default one for all
     ``total_steps`` (fine-tuning a trained policy on the final task), its poses drawn with
-    ``pose_weights`` ((name, weight) pairs; unnamed poses weigh 1)."""
+    ``pose_weights`` ((name, weight) pairs; unnamed poses weigh 1), ``heavy_share`` of its
+    episodes at the top third of its mass range."""
     if int(stage) != stage or not 1 <= stage <= len(STAGE_MASSES):
         raise ValueError(f"curriculum stage {stage!r} must be in 1..{len(STAGE_MASSES)}")
     return CurriculumConfig(total_steps=total_steps, stage_masses=(STAGE_MASSES[stage - 1],),
                             stage_poses=(STAGE_POSES[stage - 1],),
-                            pose_weights=tuple((str(n), float(w)) for n, w in pose_weights)).validated()
+                            pose_weights=tuple((str(n), float(w)) for n, w in pose_weights),
+                            heavy_share=float(heavy_share)).validated()
 
 
 def stage_of(cfg: CurriculumConfig, global_steps, xp=np):
@@ -115,6 +121,10 @@ def sample_task(cfg: CurriculumConfig, global_steps, key):
     lo, hi = jnp.asarray(masses)[stage]
     k_mass, k_pose = jax.random.split(key)
     mass = jax.random.uniform(k_mass, minval=lo, maxval=hi)
+    if cfg.heavy_share > 0:  # fresh keys: runs without the heavy share draw what they drew before
+        k_on, k_top = jax.random.split(jax.random.fold_in(key, 13))
+        top = jax.random.uniform(k_top, minval=hi - (hi - lo) / 3, maxval=hi)
+        mass = jnp.where(jax.random.uniform(k_on) < cfg.heavy_share, top, mass)
     mask = jnp.asarray(masks)[stage]
     pose = jax.random.categorical(k_pose, jnp.where(mask > 0, jnp.log(jnp.maximum(mask, 1e-30)), -jnp.inf))
     return mass, pose

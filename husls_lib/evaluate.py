@@ -12,14 +12,15 @@ randomly around the neutral pose (``random_arms``: per-joint sines, 0.5-3 Hz, up
 asymmetric); and with the balancer in the loop at the scenario's default gain and at 4x it
 (``balancer``, ``balancer_4x``; the scenario runner, full contacts, 25 kg). The first four run
 on the training environment's native-MuJoCo physics with the fall check only. The envelope
-conditions (the push-recovery issue) ask for survival only (>= 90 %; gait reported, not judged):
-``arm_corner_gen3`` (every arm joint swinging at 0.5 rad, 0.2-0.39 Hz, the speeds a Gen3 can
-reach, the sine started at a random phase as commanded), ``arm_gen3_feasible`` (the same through
-:mod:`husls_lib.feasible`: ramped in from the pose, rate-limited), ``reach_return`` (one arm to a
-task pose and back, min-jerk, held 1 s, filtered: pick-like) and ``push_lateral`` (a 60 N s
-pelvis push, +y or -y, 0.2 s at t = 1.5 s). ``arm_corner`` (0.5 rad at 0.5-3 Hz: peak joint speeds
-1.6-9.4 rad/s, beyond Gen3's 1.22-1.40 rad/s) is a stress test outside the bar: ``--conditions
-arm_corner`` runs it, nothing judges it.
+conditions, motions the hardware can make (judged in each third of the 19-30 kg range on survival
+>= 90 % and the gait, on the training and the scenario model): ``arm_gen3_feasible`` (every arm
+joint swinging at 0.5 rad, 0.2-0.39 Hz, through :mod:`husls_lib.feasible`: ramped in from the pose,
+rate-limited to Gen3's speeds), ``reach_return`` (one arm to a task pose and back, min-jerk, held
+1 s, filtered: pick-like) and ``push_lateral`` (a 60 N s pelvis push, +y or -y, 0.2 s at t = 1.5 s).
+Stress tests outside the bar (``--conditions NAME`` runs them, nothing judges them): ``arm_corner``
+(0.5 rad at 0.5-3 Hz: peak joint speeds 1.6-9.4 rad/s, beyond Gen3's 1.22-1.40 rad/s) and
+``arm_corner_gen3`` (the Gen3-speed sines as commanded: started at a random phase they jump at
+t = 0, which the servos chase at several times Gen3's speed).
 
 Per condition, over completed episodes (no fall in 10 s): speed along the reference
 direction vs the reference's, heading change, lateral drift, leg joint RMS error to the

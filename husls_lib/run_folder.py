@@ -83,12 +83,12 @@ def check_resume(old_meta: dict, out, variant: str, env_cfg: EnvConfig, cfg: Tra
     old_cur = old_meta["env_config"].get("curriculum")
     if env_cfg.curriculum is not None and old_cur:
         new_cur = _as_json(env_cfg)["curriculum"]
-        older = {"pose_weights": []}  # what run.json files from before a key was added were trained with
-        for key in ("stage_masses", "stage_poses", "pose_weights"):
+        older = {"pose_weights": [], "heavy_share": 0.0}  # what run.json files before a key was added trained with
+        for key in ("stage_masses", "stage_poses", "pose_weights", "heavy_share"):
             was = old_cur.get(key, older.get(key, new_cur[key]))  # (masses, poses: the defaults)
             if was != new_cur[key]:
                 raise ValueError(f"--resume with curriculum {key}={new_cur[key]!r}, but {out} was trained "
-                                 f"with {was!r} (check --curriculum-stage, --pose-weights)")
+                                 f"with {was!r} (check --curriculum-stage, --pose-weights, --heavy-share)")
         # keep the run's schedule; steps beyond it train on in the last stage
         env_cfg = dataclasses.replace(env_cfg, curriculum=dataclasses.replace(
             env_cfg.curriculum, total_steps=old_cur["total_steps"]))

@@ -89,8 +89,10 @@ BAR_CONDITIONS: dict[str, BarCondition] = {
     "balancer_4x": BarCondition("neutral_balanced", 4.0, "the balancer at 4x its gain"),
     "arm_corner": BarCondition("neutral", "corner", "every SL joint swinging at 0.5 rad, 0.5-3 Hz (up to 7.7x "
                                "Gen3's speed: a stress test outside the bar)", stress=True),
-    "arm_corner_gen3": BarCondition("neutral", "corner_gen3", "every SL joint swinging at 0.5 rad within "
-                                    "Gen3's speed limits (0.2-0.39 Hz)", envelope=True),
+    "arm_corner_gen3": BarCondition("neutral", "corner_gen3", "every SL joint swinging at 0.5 rad, 0.2-0.39 Hz, "
+                                    "as commanded: within Gen3's speed once moving, but a sine started at a random "
+                                    "phase jumps at t = 0 (a stress test outside the bar; arm_gen3_feasible is "
+                                    "the motion the hardware can make)", stress=True),
     "arm_gen3_feasible": BarCondition("neutral", "gen3_feasible", "the same sines through the feasibility filter "
                                       "(ramped in from the pose, within Gen3's speeds: husls_lib.feasible)",
                                       envelope=True),

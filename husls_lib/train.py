@@ -116,6 +116,24 @@ def _overridden(cfg: TrainConfig, num_timesteps, layers, epochs) -> TrainConfig:
     return cfg
 
 
+# The shipped recipes: name -> the RunConfig fields it sets (``--recipe NAME``; a field the command
+# line leaves at its default takes the recipe's value). Each starts from a policy: ``--init-from``.
+WALKING_CONDITIONS = ("static_reach", "neutral", "random_arms", "balancer", "balancer_4x")  # the thesis bar's
+RECIPES: dict[str, dict] = {
+    # the thesis curriculum (from baseline_s<k>): the study's laden policies, held to the walking bar
+    "curriculum": dict(steps=30_000_000, layers=(512, 256, 128), max_root_deviation=0.5, root_weight=2.0,
+                       max_site_deviation=0.15, arm_motion=0.3, bar_every=1_000_000, bar_episodes=30,
+                       bar_conditions=WALKING_CONDITIONS),
+    # then the envelope (from curriculum_s<k>): the walker for arm work, held to the full bar (envelope
+    # conditions per mass tercile included): the final stage with the reach pose and 30 kg drawn more
+    # often, feasible arm motions (sines up to the all-joints corner, reaches), pushes up to 80 N s
+    "envelope": dict(steps=16_000_000, layers=(512, 256, 128), max_root_deviation=1.0, root_weight=2.0,
+                     max_site_deviation=0.15, curriculum_stage=5, pose_weights=("static_reach=3", "neutral=2"),
+                     heavy_share=0.4, arm_motion=0.5, arm_motion_from_stage=1, arm_motion_share=0.8,
+                     arm_corner=0.5, arm_reach=0.3, feasible_arms=True, push_impulse=80.0,
+                     bar_every=2_000_000, bar_episodes=30),
+}
+
 SEED_FIELD = "{seed}"  # in --init-from: each seed's own warm start (e.g. data/policies/baseline_s{seed})
 
 
@@ -167,6 +185,10 @@ class RunConfig:
                              "all-joints-large corner)", metavar="SHARE")
     arm_motion_share: float = _opt(0.8, "share of episodes with moving arms once they move (the rest hold "
                                    "the episode's pose)", metavar="SHARE")
+    arm_reach: float = _opt(0.0, "share of moving-arm episodes that reach instead: one arm to a task pose and "
+                            "back (min-jerk, within Gen3's speed; pick-like)", metavar="SHARE", low=0.0, high=1.0)
+    heavy_share: float = _opt(0.0, "share of episodes whose SL mass is drawn from the top third of the stage's "
+                              "range (30 kg more often)", metavar="SHARE", low=0.0, high=1.0)
     feasible_arms: bool = _opt(False, "pass the arm motion through the feasibility filter (husls_lib.feasible: "
                                "ramped in from the pose, within Gen3's joint speeds; off: the shipped recipes)")
     push_impulse: float | None = _opt(None, "N s; push the pelvis in half the episodes, impulse U(0, this), "
@@ -184,11 +206,19 @@ class RunConfig:
     bar_episodes: int = _opt(10, "episodes per condition in those checks (evaluate's criteria)")
     bar_conditions: tuple | None = _opt(None, "the conditions those checks need (None: every condition of the "
                                         "variant, the envelope's included)", metavar="CONDITION")
+    recipe: str | None = _opt(None, "a shipped recipe (train.RECIPES: curriculum, envelope): its options, "
+                              "where these are left at their default", choices=list(RECIPES))
     resume: bool = _opt(False, "continue the run in --out from its newest checkpoint")
     overwrite: bool = _opt(False, "replace a run already in --out (its checkpoints, log and run.json)")
     tensorboard: bool = _opt(False, "also log the CSV's scalars to <out>/tensorboard (tensorboardX)")
     train_config: TrainConfig | None = _opt(None, "a TrainConfig instead of the preset (benches, tests; "
                                             "steps/layers/epochs still apply)", cli=False)
+
+    def __post_init__(self):
+        """A named recipe's values fill the fields left at their default."""
+        for k, v in RECIPES.get(self.recipe, {}).items():
+            if getattr(self, k) == self.__dataclass_fields__[k].default:
+                object.__setattr__(self, k, v)
 
     def training(self) -> TrainConfig:
         """The PPO settings: the preset (or ``train_config``) with this run's overrides."""
@@ -200,7 +230,7 @@ class RunConfig:
         return (None if self.arm_motion is None else
                 CU.ArmMotionConfig(max_amplitude=self.arm_motion, from_stage=self.arm_motion_from_stage,
                                    probability=self.arm_motion_share, corner_share=self.arm_corner,
-                                   feasible=self.feasible_arms))
+                                   feasible=self.feasible_arms, reach_share=self.arm_reach))
 
     def push_config(self) -> CU.PushRandomization | None:
         return None if self.push_impulse is None else CU.PushRandomization(impulse_range=(0.0, self.push_impulse))
@@ -209,8 +239,9 @@ class RunConfig:
         if self.variant != "sl":
             return None
         if self.curriculum_stage is not None:
-            return CU.single_stage(total_steps, self.curriculum_stage, parse_pose_weights(self.pose_weights))
-        return CU.CurriculumConfig(total_steps=total_steps)
+            return CU.single_stage(total_steps, self.curriculum_stage, parse_pose_weights(self.pose_weights),
+                                   self.heavy_share)
+        return CU.CurriculumConfig(total_steps=total_steps, heavy_share=self.heavy_share)
 
     def reward(self) -> RW.RewardConfig:
         w = float(self.root_weight)
@@ -266,8 +297,11 @@ class RunConfig:
         parse_pose_weights(self.pose_weights)
         if self.arm_motion is None and self.arm_corner:
             raise ValueError(f"arm_corner {self.arm_corner} has no effect without arm_motion")
-        if self.arm_motion is None and self.feasible_arms:
-            raise ValueError("feasible_arms has no effect without arm_motion")
+        if self.arm_motion is None and (self.feasible_arms or self.arm_reach):
+            raise ValueError("feasible_arms and arm_reach have no effect without arm_motion")
+        if self.variant != "sl" and self.heavy_share:
+            raise ValueError("heavy_share needs variant 'sl' (the baseline carries no SL mass)")
+        CM.check_bounds(self)
         if self.push_impulse is not None and not (np.isfinite(self.push_impulse) and 0 < self.push_impulse <= 500):
             raise ValueError(f"push_impulse {self.push_impulse!r} N s must be in (0, 500]")
         if self.arm_motion is not None and not 1 <= self.arm_motion_from_stage <= n_stages:

@@ -141,3 +141,16 @@ def test_bad_pose_weights(weights, match):
         CU.single_stage(1000, 5, weights)
     with pytest.raises(ValueError, match="no stage samples"):
         CU.single_stage(1000, 1, (("neutral", 2.0),))
+
+
+def test_heavy_share_draws_the_top_tercile_and_zero_draws_as_before():
+    keys = jax.random.split(jax.random.PRNGKey(4), 400)
+    draw = lambda cfg: np.asarray(jax.vmap(lambda k: CU.sample_task(cfg, 0, k)[0])(keys))  # noqa: E731
+    plain = CU.single_stage(1000, 5)
+    np.testing.assert_array_equal(draw(plain), draw(CU.single_stage(1000, 5, heavy_share=0.0)))
+    heavy = draw(CU.single_stage(1000, 5, heavy_share=1.0))
+    assert heavy.min() >= 30.0 - 11.0 / 3 - 1e-5 and heavy.max() <= 30.0
+    half = draw(CU.single_stage(1000, 5, heavy_share=0.5))
+    assert 0.55 < np.mean(half >= 30.0 - 11.0 / 3) < 0.8  # 0.5 + 0.5 / 3 = 0.67 expected
+    with pytest.raises(ValueError, match="heavy_share"):
+        CU.single_stage(1000, 5, heavy_share=1.5)

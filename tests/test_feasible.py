@@ -173,3 +173,23 @@ def test_the_envelope_is_judged_per_mass_tercile_on_both_models(curriculum):
     assert [r["physics"] for r in rows] == ["training", "full_contact"]
     with pytest.raises(ValueError, match="envelope_physics"):
         WB.EvalConfig(envelope_physics=("mjx",)).validated()
+
+
+def test_every_envelope_arm_condition_is_a_motion_gen3_can_make_from_the_first_step(curriculum):
+    """Each envelope condition that moves the arms, as ``evaluate`` builds it (19-30 kg, distinct
+    starts): the realised arm joint speed over the ramp-in (the first 0.1 s) stays <= 1.1x Gen3's
+    limits; the stress test ``arm_corner_gen3`` (the same sines unfiltered) jumps past 1.5x, which is
+    why it left the bar. (Later the walking swings the compliant wrist servos: 0.8-1.2x with the arms
+    held, up to 2.3x under the filtered sines at 30 kg, with the command at 1.0x: docs/methods.md.)"""
+    from husls_lib import evaluate as EV
+    from husls_lib import walking_bar as WB
+
+    qadr = E.WalkEnv(E.EnvConfig(variant="sl")).robot.idx.qpos_arm
+    cfg = WB.EvalConfig(episodes=2, duration=0.2, cross_physics=())
+    peak = {}
+    for cond in [c for c in WB.ENVELOPE if WB.condition_spec(c)[2] != "push"] + ["arm_corner_gen3"]:
+        q = EV.run_env_episodes(curriculum, cond, cfg)["qpos"][:, :6, qadr]  # (E, 6, 14): t = 0..0.1 s
+        peak[cond] = float(max(FE.speed_ratio(e).max() for e in q))
+    assert set(peak) == {"arm_gen3_feasible", "reach_return", "arm_corner_gen3"}
+    assert all(peak[c] <= 1.1 for c in WB.ENVELOPE if c in peak), peak
+    assert peak["arm_corner_gen3"] > 1.5, peak

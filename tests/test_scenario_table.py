@@ -24,8 +24,9 @@ def test_the_cell_table_drives_the_runner_the_figures_and_the_docs():
 def test_bar_conditions_are_rows_on_the_cells():
     for name, c in ST.BAR_CONDITIONS.items():
         assert c.cell in ST.SCENARIO_TABLE and WB.condition_spec(name) == (c.variant, c.pose, c.arms)
-    assert WB.ENVELOPE == ("arm_corner_gen3", "arm_gen3_feasible", "reach_return", "push_lateral")
-    assert WB.STRESS == ("arm_corner",) and "arm_corner" not in WB.conditions_for("sl")
+    assert WB.ENVELOPE == ("arm_gen3_feasible", "reach_return", "push_lateral")  # motions the hardware can make
+    assert set(WB.STRESS) == {"arm_corner", "arm_corner_gen3"}
+    assert not set(WB.STRESS) & set(WB.conditions_for("sl"))
     assert WB.condition_spec("balancer") == ("sl", "neutral", 1.0)
     assert set(WB.conditions_for("sl")) | {"baseline", *WB.STRESS} == set(ST.BAR_CONDITIONS)
     assert WB.bar_condition_names("sl", ["arm_corner"]) == ["arm_corner"]  # by name

@@ -499,3 +499,21 @@ def test_seed_runs_fill_each_seeds_own_warm_start(tmp_path):
     with pytest.raises(ValueError, match="names {seed}"):
         T.train(run, progress=False)
     assert not (tmp_path / "cur").exists()
+
+
+def test_a_recipe_fills_the_options_left_at_their_default_and_its_line_repeats_it(tmp_path):
+    import argparse
+
+    parser = argparse.ArgumentParser()
+    T.add_run_arguments(parser)
+    line = f"--out {tmp_path / 'r'} --recipe envelope --init-from data/policies/curriculum --steps 9000000"
+    run = T.run_from_args(parser.parse_args(line.split()))
+    assert run.steps == 9_000_000 and run.arm_reach == 0.3 and run.feasible_arms and run.curriculum_stage == 5
+    assert run.arm_motion_config().reach_share == 0.3 and run.curriculum(100).heavy_share == 0.4
+    again = T.run_from_args(parser.parse_args(run.command().split()[3:]))
+    assert again == run
+    assert T.RunConfig(out="x", recipe="curriculum").bar_conditions == T.WALKING_CONDITIONS
+    with pytest.raises(ValueError, match="arm_reach"):
+        T.RunConfig(out=str(tmp_path / "r"), arm_reach=0.3).validated()
+    with pytest.raises(ValueError, match="heavy-share"):
+        T.RunConfig(out=str(tmp_path / "r"), variant="sl", heavy_share=2.0).validated()

@@ -31,17 +31,16 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
-from husls_lib import analysis as A
 from husls_lib import balance as B
 from husls_lib import balancers as BL
 from husls_lib import commands as CM
 from husls_lib import constants as C
 from husls_lib import feasible as FE
-from husls_lib import metrics as M
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
 from husls_lib import recording as R
 from husls_lib import scenario_table as ST
+from husls_lib import study as STUDY
 from husls_lib import task as TK
 from husls_lib import writes as W
 from husls_lib.fanout import ray_map
@@ -429,7 +428,7 @@ def gain_sweep(policy, variants=None, gains=SWEEP_GAINS,
     rows, off = [], None
     for variant, g, bal in settings:
         c = dataclasses.replace(cfg, balance=bal)
-        row = {"variant": variant, "gain": g, **gcsm_row(run_scenario(cell, policy, c, progress=False), off)}
+        row = {"variant": variant, "gain": g, **STUDY.gcsm_row(run_scenario(cell, policy, c, progress=False), off)}
         off = np.asarray(row["gcsm_per_trial"]) if off is None else off
         rows.append(row)
         if bar is not None:
@@ -444,23 +443,6 @@ def gain_sweep(policy, variants=None, gains=SWEEP_GAINS,
         helps = bool(np.isfinite(b["p_vs_off"]) and b["p_vs_off"] < 0.05 and b["median_gcsm_m"] < rows[0]["median_gcsm_m"])
         best = {"variant": b["variant"], "gain": b["gain"], "p_vs_off": b["p_vs_off"], "helps": helps}
     return {"rows": rows, "best": best, "objective": SWEEP_OBJECTIVE}
-
-
-def gcsm_row(res: dict, off=None) -> dict:
-    """The sweep's objective on one scenario result (:data:`SWEEP_OBJECTIVE`): falls, trials,
-    per-trial GCSM (m), their median, the mean CoM-CoS distance (m) and, given the balancer-off
-    per-trial GCSM ``off`` (same seeds), the paired Wilcoxon p (NaN without ``off``)."""
-    d = np.concatenate([M.trial_d(res, s) for s in range(len(res["valid"]))])
-    per = M.scenario_gcsm_per_trial(res, C.CONTROL_DT)
-    row = {"falls": int(res["fell"].sum()), "trials": len(res["fell"]), "gcsm_per_trial": per.tolist(),
-           "median_gcsm_m": float(np.nanmedian(per)) if np.isfinite(per).any() else float("nan"),
-           "mean_d_m": float(np.mean(d)) if len(d) else float("nan"), "p_vs_off": float("nan")}
-    if off is not None:
-        try:
-            row["p_vs_off"] = A.wilcoxon_paired(per, np.asarray(off))[1]
-        except ValueError:
-            pass
-    return row
 
 
 SWEEP_FILE = "gain_sweep.json"

@@ -492,3 +492,20 @@ def seed_level_claims(sets: dict, alpha: float = 0.05, level: float = 0.95) -> l
                      "smallest_effect": small, "verdict": word, "tests": extra, "sd_policy_effect": sd,
                      "policies_needed": need[0], "policies_needed_family": need[1], "family_size": len(tests)})
     return rows
+
+
+def gcsm_row(res: dict, off=None) -> dict:
+    """The sweep's objective on one scenario result (:data:`husls_lib.scenarios.SWEEP_OBJECTIVE`): falls, trials,
+    per-trial GCSM (m), their median, the mean CoM-CoS distance (m) and, given the balancer-off
+    per-trial GCSM ``off`` (same seeds), the paired Wilcoxon p (NaN without ``off``)."""
+    d = np.concatenate([M.trial_d(res, s) for s in range(len(res["valid"]))])
+    per = M.scenario_gcsm_per_trial(res, C.CONTROL_DT)
+    row = {"falls": int(res["fell"].sum()), "trials": len(res["fell"]), "gcsm_per_trial": per.tolist(),
+           "median_gcsm_m": float(np.nanmedian(per)) if np.isfinite(per).any() else float("nan"),
+           "mean_d_m": float(np.mean(d)) if len(d) else float("nan"), "p_vs_off": float("nan")}
+    if off is not None:
+        try:
+            row["p_vs_off"] = A.wilcoxon_paired(per, np.asarray(off))[1]
+        except ValueError:
+            pass
+    return row

@@ -50,6 +50,7 @@ from husls_lib import constants as C
 from husls_lib import metrics as M
 from husls_lib import replay as RL
 from husls_lib import scenarios as S
+from husls_lib import study as ST
 from husls_lib import recording as RC
 from husls_lib.env import imitation_site_ids, readings
 from husls_lib.fast import fast_mode, pick
@@ -223,8 +224,8 @@ print("best:", shipped["best"], "| BalanceConfig default gain:", B.BalanceConfig
 
 # %%
 confirm = RC.load_results(RESULTS_DIR.parent / "experiments" / "sagittal_g0.2_study_seeds" / "neutral_balanced.npz")
-off_row = S.gcsm_row(RC.load_results(RESULTS_DIR / "neutral.npz"))
-on_row = S.gcsm_row(confirm, off_row["gcsm_per_trial"])
+off_row = ST.gcsm_row(RC.load_results(RESULTS_DIR / "neutral.npz"))
+on_row = ST.gcsm_row(confirm, off_row["gcsm_per_trial"])
 print(confirm["meta"]["command"])
 print(f"median GCSM {on_row['median_gcsm_m']:.4f} m (sagittal, g = {confirm['meta']['balancer']['gain']:g}) vs "
       f"{off_row['median_gcsm_m']:.4f} m (off); paired Wilcoxon p = {on_row['p_vs_off']:.3g}; "

@@ -204,8 +204,8 @@ def confirmation_quotes() -> list[str]:
     off = RC.load_results(P.RESULTS_DIR / "neutral.npz")
     assert on["meta"]["seeds"] == off["meta"]["seeds"] and len(on["meta"]["seeds"]) >= 30
     assert on["meta"]["balancer"]["axes"] == "x" and on["meta"]["balancer"]["gain"] == 0.2
-    r_off = S.gcsm_row(off)
-    r_on = S.gcsm_row(on, r_off["gcsm_per_trial"])
+    r_off = ST.gcsm_row(off)
+    r_on = ST.gcsm_row(on, r_off["gcsm_per_trial"])
     cells = {n: RC.load_results(P.RESULTS_DIR / f"{n}.npz") for n in S.SCENARIOS}
     con = {c["metric"]: c for c in ST.results_tables({**cells, "neutral_balanced": on})["contrasts"]
            if c["contrast"] == "balancer at neutral: on vs off"}
@@ -333,7 +333,8 @@ def seed_quotes() -> list[str]:
                           ("data/policies/baseline_s4", "baseline · 4 (`baseline_s4`)"),
                           ("data/policies/curriculum_s1", "curriculum · 1 (`curriculum_s1`)"),
                           ("data/experiments/curriculum_s2", "curriculum · 2 (`data/experiments/curriculum_s2`)"),
-                          ("data/policies/curriculum_s3", "curriculum · 3 (`curriculum_s3`)")):
+                          ("data/policies/curriculum_s3", "curriculum · 3 (`curriculum_s3`)"),
+                          ("data/policies/curriculum_s4", "curriculum · 4 (`curriculum_s4`)")):
         run = _json(f"{folder}/run.json")
         wall = run["wall_time_to_bar_s"] / 60
         out.append(f"| {label} | {run['bar_met_at_step'] / 1e6:.2f} M | "

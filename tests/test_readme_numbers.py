@@ -368,6 +368,14 @@ def seed_quotes() -> list[str]:
                f"{s(c['gcsm']['per_policy']['seed_1'], '.4f')} m:")
     g = c["gcsm_baseline"]
     out.append(f"(t p {g['p']:.3f} before Holm, {g['p_holm']:.3f} after; PI up to {s(g['pi_high'], '.4f')} m)")
+    pay = g["tests"]["static_reach < baseline (payload alone)"]
+    out.append(f"({num(pay['effect'], '.4f')} m, 95 % CI [{num(pay['effect_low'], '.4f')}, "
+               f"{num(pay['effect_high'], '.4f')}], Holm p {pay['p_holm']:.3f}:")
+    verdicts = [r["verdict"] for r in rec["claims"]]
+    words = {4: "Four", 5: "five"}
+    out.append(f"{words[verdicts.count('depends on the policy')]} of the {words[len(verdicts)]} claims depend on the policy "
+               f"at k = {len(rec['sets'])}")
+    assert c["gcsm"]["per_policy"]["seed_4"] > 0 and c["dtw"]["per_policy"]["seed_4"] < 0  # "seed 4 reverses the GCSM one"
     out.append(f"(seed 3: {s(c['grf_static']['per_policy']['seed_3'], '.1f')}° static, "
                f"{s(c['grf_dynamic']['per_policy']['seed_3'], '.1f')}° dynamic)")
     need = {r["claim"]: (r["policies_needed"], r["policies_needed_family"]) for r in rec["claims"]}

@@ -257,57 +257,68 @@ class RunConfig:
                          push=self.push_config(), reward=self.reward()).validated()
 
     def validated(self) -> "RunConfig":
-        """``ValueError``/``FileNotFoundError`` naming the bad value; nothing is written."""
-        if self.out is None:
-            raise ValueError("out (the run folder) is required")
-        if self.preset not in PRESETS:
-            raise ValueError(f"unknown preset {self.preset!r}; allowed: {list(PRESETS)}")
-        if not (np.isfinite(self.root_weight) and self.root_weight >= 0):
-            raise ValueError(f"root_weight {self.root_weight!r} must be a finite number >= 0")
-        if self.resume and self.overwrite:
-            raise ValueError("resume and overwrite exclude each other")
-        if self.resume and self.init_from is not None:
-            raise ValueError("init_from starts a new run; it cannot be combined with resume")
-        if self.init_from is not None and SEED_FIELD not in str(self.init_from) and not Path(self.init_from).is_dir():
-            raise FileNotFoundError(f"init_from {str(self.init_from)!r} is not a policy folder")
-        if self.resume and not (Path(self.out) / META_NAME).is_file():
-            raise FileNotFoundError(f"--resume: {Path(self.out) / META_NAME} is missing, so the run's "
-                                    "settings are unknown")
-        if self.bar_every is not None and (int(self.bar_every) != self.bar_every or self.bar_every <= 0):
-            raise ValueError(f"bar_every {self.bar_every!r} must be a positive number of env steps")
-        if self.bar_conditions is not None:
-            if self.bar_every is None:
-                raise ValueError(f"bar_conditions {list(self.bar_conditions)} have no effect without bar_every")
-            bar_condition_names(self.variant, self.bar_conditions)
-        if int(self.bar_episodes) != self.bar_episodes or self.bar_episodes < 1:
-            raise ValueError(f"bar_episodes {self.bar_episodes!r} must be an integer >= 1")
-        n_stages = CU.CurriculumConfig(total_steps=1).n_stages
-        if self.curriculum_stage is not None:
-            if self.variant != "sl":
-                raise ValueError("curriculum_stage needs variant 'sl' (the baseline has no curriculum)")
-            CU.single_stage(1, self.curriculum_stage)
-            n_stages = 1  # the held stage is the run's only one
-        if self.arm_motion is None and self.arm_motion_from_stage != RunConfig.arm_motion_from_stage:
-            raise ValueError(f"arm_motion_from_stage {self.arm_motion_from_stage} has no effect without arm_motion")
-        if self.arm_motion is None and self.arm_motion_share != RunConfig.arm_motion_share:
-            raise ValueError(f"arm_motion_share {self.arm_motion_share} has no effect without arm_motion")
-        if self.pose_weights and self.curriculum_stage is None:
-            raise ValueError(f"pose_weights {list(self.pose_weights)} need --curriculum-stage (the held stage "
-                             "whose poses they weigh)")
-        parse_pose_weights(self.pose_weights)
-        if self.arm_motion is None and self.arm_corner:
-            raise ValueError(f"arm_corner {self.arm_corner} has no effect without arm_motion")
-        if self.arm_motion is None and (self.feasible_arms or self.arm_reach):
-            raise ValueError("feasible_arms and arm_reach have no effect without arm_motion")
-        if self.variant != "sl" and self.heavy_share:
-            raise ValueError("heavy_share needs variant 'sl' (the baseline carries no SL mass)")
-        CM.check_bounds(self)
-        if self.push_impulse is not None and not (np.isfinite(self.push_impulse) and 0 < self.push_impulse <= 500):
-            raise ValueError(f"push_impulse {self.push_impulse!r} N s must be in (0, 500]")
-        if self.arm_motion is not None and not 1 <= self.arm_motion_from_stage <= n_stages:
-            raise ValueError(f"arm_motion_from_stage {self.arm_motion_from_stage} must be a stage in 1..{n_stages}")
-        self.env(self.training())  # env, curriculum and reward values
+        """Self, or one ``ValueError`` naming every refusal at once (``FileNotFoundError`` when the
+        only refusals are missing folders); nothing is written."""
+        missing, bad = self.refusals()
+        if bad or missing:
+            raise (ValueError if bad else FileNotFoundError)("refused: " + "; ".join(bad + missing))
         return self
+
+    def refusals(self) -> tuple[list[str], list[str]]:
+        """(missing files, other refusals) of this run's options, each naming the value and what is
+        allowed: the rules are rows, checked all at once."""
+        moving, held = self.arm_motion is not None, self.curriculum_stage is not None
+        default = {f.name: f.default for f in dataclasses.fields(self)}
+        n_stages = 1 if held else CU.CurriculumConfig(total_steps=1).n_stages
+        missing = [msg for broken, msg in (
+            (self.init_from is not None and SEED_FIELD not in str(self.init_from) and not Path(self.init_from).is_dir(),
+             f"init_from {str(self.init_from)!r} is not a policy folder"),
+            (self.resume and self.out is not None and not (Path(self.out) / META_NAME).is_file(),
+             f"--resume: {Path(str(self.out)) / META_NAME} is missing, so the run's settings are unknown"),
+        ) if broken]
+        bad = [msg for broken, msg in (
+            (self.out is None, "out (the run folder) is required"),
+            (self.preset not in PRESETS, f"unknown preset {self.preset!r}; allowed: {list(PRESETS)}"),
+            (not (np.isfinite(self.root_weight) and self.root_weight >= 0),
+             f"root_weight {self.root_weight!r} must be a finite number >= 0"),
+            (self.resume and self.overwrite, "resume and overwrite exclude each other"),
+            (self.resume and self.init_from is not None, "init_from starts a new run; it cannot be combined with resume"),
+            (self.bar_every is not None and (int(self.bar_every) != self.bar_every or self.bar_every <= 0),
+             f"bar_every {self.bar_every!r} must be a positive number of env steps"),
+            (self.bar_conditions is not None and self.bar_every is None,
+             f"bar_conditions {list(self.bar_conditions or ())} have no effect without bar_every"),
+            (int(self.bar_episodes) != self.bar_episodes or self.bar_episodes < 1,
+             f"bar_episodes {self.bar_episodes!r} must be an integer >= 1"),
+            (held and self.variant != "sl", "curriculum_stage needs variant 'sl' (the baseline has no curriculum)"),
+            (not moving and self.arm_motion_from_stage != default["arm_motion_from_stage"],
+             f"arm_motion_from_stage {self.arm_motion_from_stage} has no effect without arm_motion"),
+            (not moving and self.arm_motion_share != default["arm_motion_share"],
+             f"arm_motion_share {self.arm_motion_share} has no effect without arm_motion"),
+            (not moving and self.arm_corner, f"arm_corner {self.arm_corner} has no effect without arm_motion"),
+            (not moving and (self.feasible_arms or self.arm_reach),
+             "feasible_arms and arm_reach have no effect without arm_motion"),
+            (moving and not 1 <= self.arm_motion_from_stage <= n_stages,
+             f"arm_motion_from_stage {self.arm_motion_from_stage} must be a stage in 1..{n_stages}"),
+            (bool(self.pose_weights) and not held,
+             f"pose_weights {list(self.pose_weights)} need --curriculum-stage (the held stage whose poses they weigh)"),
+            (self.variant != "sl" and bool(self.heavy_share),
+             "heavy_share needs variant 'sl' (the baseline carries no SL mass)"),
+            (self.push_impulse is not None and not (np.isfinite(self.push_impulse) and 0 < self.push_impulse <= 500),
+             f"push_impulse {self.push_impulse!r} N s must be in (0, 500]"),
+        ) if broken]
+        checks = [lambda: CM.check_bounds(self), lambda: parse_pose_weights(self.pose_weights)]
+        if self.bar_conditions is not None:
+            checks.append(lambda: bar_condition_names(self.variant, self.bar_conditions))
+        if held:
+            checks.append(lambda: CU.single_stage(1, self.curriculum_stage))
+        if not bad and not missing:  # env, curriculum and reward values, once the options agree
+            checks.append(lambda: self.env(self.training()))
+        for check in checks:
+            try:
+                check()
+            except ValueError as err:
+                bad.append(str(err).removeprefix("refused: "))
+        return missing, bad
 
     def bar_config(self):
         """The :class:`husls_lib.evaluate.EvalConfig` of the ``--bar-every`` checks: the bar's

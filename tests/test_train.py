@@ -517,3 +517,14 @@ def test_a_recipe_fills_the_options_left_at_their_default_and_its_line_repeats_i
         T.RunConfig(out=str(tmp_path / "r"), arm_reach=0.3).validated()
     with pytest.raises(ValueError, match="heavy-share"):
         T.RunConfig(out=str(tmp_path / "r"), variant="sl", heavy_share=2.0).validated()
+
+
+def test_a_run_config_names_every_refusal_at_once(tmp_path):
+    with pytest.raises(ValueError) as err:
+        T.RunConfig(out=str(tmp_path / "r"), variant="baseline", heavy_share=0.5, push_impulse=-1.0,
+                    bar_episodes=0, init_from=str(tmp_path / "nowhere")).validated()
+    text = str(err.value)
+    for part in ("bar_episodes 0", "heavy_share needs variant 'sl'", "push_impulse -1.0", "init_from"):
+        assert part in text, (part, text)
+    with pytest.raises(FileNotFoundError, match="is not a policy folder"):  # the only refusal: a missing folder
+        T.RunConfig(out=str(tmp_path / "r"), init_from=str(tmp_path / "nowhere")).validated()

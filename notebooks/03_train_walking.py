@@ -143,6 +143,16 @@ print(f"{len(curve)} logged updates; last mean episode return {curve[-1][1]:.1f}
 smoke_policy = make_policy(params, deterministic=True)
 
 # %% [markdown]
+# The shipped recipes are rows of `T.RECIPES`: `python -m husls_lib.train --recipe NAME --init-from
+# FOLDER --out runs/NAME` fills every option left at its default (`curriculum` from a baseline seed,
+# the study's laden policies; `envelope` from a curriculum seed, the walker for arm work). The line
+# each one repeats as (what a run's `run.json` records):
+
+# %%
+for name in T.RECIPES:
+    print(f"{name}:", T.RunConfig(out=f"runs/{name}_sK", recipe=name).command())
+
+# %% [markdown]
 # ## 5 · Training curves (thesis Fig. training_curves)
 #
 # Mean episode return and length against env steps of the shipped policies (their `log.csv`,

@@ -279,6 +279,8 @@ class RunConfig:
         bad = [msg for broken, msg in (
             (self.out is None, "out (the run folder) is required"),
             (self.preset not in PRESETS, f"unknown preset {self.preset!r}; allowed: {list(PRESETS)}"),
+            (self.recipe is not None and self.recipe not in RECIPES,
+             f"unknown recipe {self.recipe!r}; allowed: {list(RECIPES)}"),
             (not (np.isfinite(self.root_weight) and self.root_weight >= 0),
              f"root_weight {self.root_weight!r} must be a finite number >= 0"),
             (self.resume and self.overwrite, "resume and overwrite exclude each other"),

@@ -526,5 +526,7 @@ def test_a_run_config_names_every_refusal_at_once(tmp_path):
     text = str(err.value)
     for part in ("bar_episodes 0", "heavy_share needs variant 'sl'", "push_impulse -1.0", "init_from"):
         assert part in text, (part, text)
+    with pytest.raises(ValueError, match="unknown recipe 'thesis'; allowed"):
+        T.RunConfig(out=str(tmp_path / "r"), recipe="thesis").validated()
     with pytest.raises(FileNotFoundError, match="is not a policy folder"):  # the only refusal: a missing folder
         T.RunConfig(out=str(tmp_path / "r"), init_from=str(tmp_path / "nowhere")).validated()

@@ -247,6 +247,7 @@ def test_ship_policy_swaps_in_a_verified_copy(tmp_path, monkeypatch):
     (data / "policies" / "b").mkdir(parents=True)
     (data / "policies" / "b" / "stale.txt").write_text("old")
     dest, = SH.ship("policy", run, "b")
+    assert dest == data / "policies" / "b" and not (P.ROOT / "data" / "policies" / "b").exists()  # never the checkout's
     assert not (dest / "stale.txt").exists() and PF.listed_checkpoint(dest)[1] == meta["checkpoints"][-1]
     assert json.loads((dest / "run.json").read_text())["shipped_from"]
     assert not [p for p in dest.parent.iterdir() if p.name.startswith(".staging-")]

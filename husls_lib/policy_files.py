@@ -373,7 +373,7 @@ def policy_publication(run, name: str, experiment: bool = False, stopped: bool =
         files[f"{rel}/commit_success.txt"] = f"Checkpoint commit was successful to {P.repo_relative(dest / rel)}".encode()
     for f in sorted((run / PATCH_DIR).glob("*.patch")):  # a dirty tree's code, per segment
         files[f"{PATCH_DIR}/{f.name}"] = f
-    return W.Publication(dest, files, whole=True)
+    return W.Publication(dest, files, whole=True, verify=listed_checkpoint)  # the shipped copy verifies
 
 
 def refresh(folder) -> Path:

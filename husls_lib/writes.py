@@ -206,6 +206,7 @@ class Publication:
     dest: Path            # the shipped folder (under data/ or figures/)
     files: dict           # name relative to dest -> source Path, or bytes the check made (e.g. metadata)
     whole: bool = False   # True: dest holds exactly these files after (swapped in); False: they replace their namesakes
+    verify: object = None  # optional (dest) -> None, run on the shipped copy (e.g. its checkpoint digest)
 
 
 def _put(src, target: Path) -> None:
@@ -269,4 +270,6 @@ def publish(*pubs: Publication) -> list[Path]:
     out = []
     for pub in pubs:
         out += [swap_folder(pub.files, pub.dest)] if pub.whole else replace_files(pub.files, pub.dest)
+        if pub.verify is not None:
+            pub.verify(pub.dest)
     return out

@@ -126,10 +126,12 @@ RECIPES: dict[str, dict] = {
                        bar_conditions=WALKING_CONDITIONS),
     # then the envelope (from curriculum_s<k>): the walker for arm work, held to the full bar (envelope
     # conditions per mass tercile included): the final stage with the reach pose and 30 kg drawn more
-    # often, feasible arm motions (sines up to the all-joints corner, reaches), pushes up to 80 N s
+    # often, feasible arm motions (sines up to the all-joints corner, reaches), pushes up to 80 N s; the
+    # sines at 0.2-1 Hz, where the feasible filter lets them reach their amplitude (above ~0.4 Hz Gen3's
+    # speed cuts a 0.5 rad sine short: the bar's arm_gen3_feasible sweeps 0.5 rad at 0.2-0.39 Hz)
     "envelope": dict(steps=16_000_000, layers=(512, 256, 128), max_root_deviation=1.0, root_weight=2.0,
                      max_site_deviation=0.15, curriculum_stage=5, pose_weights=("static_reach=3", "neutral=2"),
-                     heavy_share=0.4, arm_motion=0.5, arm_motion_from_stage=1, arm_motion_share=0.8,
+                     heavy_share=0.4, arm_motion=0.5, arm_freq=(0.2, 1.0), arm_motion_from_stage=1, arm_motion_share=0.8,
                      arm_corner=0.5, arm_reach=0.3, feasible_arms=True, push_impulse=80.0,
                      bar_every=2_000_000, bar_episodes=30),
 }
@@ -181,6 +183,9 @@ class RunConfig:
     arm_motion: float | None = _opt(None, "rad; move the SL arms randomly (sines, 0.5-3 Hz) up to this "
                                     "per joint (off)", metavar="RAD")
     arm_motion_from_stage: int = _opt(3, "1-based curriculum stage from which the arms move")
+    arm_freq: tuple = _opt((0.5, 3.0), "Hz, (low, high) of the arm sines' per-joint frequency (through "
+                           "--feasible-arms a sine above ~0.4 Hz reaches less than 0.5 rad)", nargs=2, type=float,
+                           metavar="HZ")
     arm_corner: float = _opt(0.0, "share of moving-arm episodes with every joint at --arm-motion (the "
                              "all-joints-large corner)", metavar="SHARE")
     arm_motion_share: float = _opt(0.8, "share of episodes with moving arms once they move (the rest hold "
@@ -228,7 +233,8 @@ class RunConfig:
 
     def arm_motion_config(self) -> CU.ArmMotionConfig | None:
         return (None if self.arm_motion is None else
-                CU.ArmMotionConfig(max_amplitude=self.arm_motion, from_stage=self.arm_motion_from_stage,
+                CU.ArmMotionConfig(max_amplitude=self.arm_motion, freq_range=tuple(float(f) for f in self.arm_freq),
+                                   from_stage=self.arm_motion_from_stage,
                                    probability=self.arm_motion_share, corner_share=self.arm_corner,
                                    feasible=self.feasible_arms, reach_share=self.arm_reach))
 
@@ -297,6 +303,8 @@ class RunConfig:
             (not moving and self.arm_motion_share != default["arm_motion_share"],
              f"arm_motion_share {self.arm_motion_share} has no effect without arm_motion"),
             (not moving and self.arm_corner, f"arm_corner {self.arm_corner} has no effect without arm_motion"),
+            (not moving and tuple(self.arm_freq) != default["arm_freq"],
+             f"arm_freq {list(self.arm_freq)} has no effect without arm_motion"),
             (not moving and self.feasible_arms, "feasible_arms has no effect without arm_motion"),
             (not moving and bool(self.arm_reach), f"arm_reach {self.arm_reach} has no effect without arm_motion"),
             (moving and not 1 <= self.arm_motion_from_stage <= n_stages,

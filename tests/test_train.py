@@ -510,6 +510,7 @@ def test_a_recipe_fills_the_options_left_at_their_default_and_its_line_repeats_i
     run = T.run_from_args(parser.parse_args(line.split()))
     assert run.steps == 9_000_000 and run.arm_reach == 0.3 and run.feasible_arms and run.curriculum_stage == 5
     assert run.arm_motion_config().reach_share == 0.3 and run.curriculum(100).heavy_share == 0.4
+    assert run.arm_motion_config().freq_range == (0.2, 1.0)  # the bar's slow full-amplitude sweeps included
     again = T.run_from_args(parser.parse_args(run.command().split()[3:]))
     assert again == run
     assert T.RunConfig(out="x", recipe="curriculum").bar_conditions == T.WALKING_CONDITIONS
@@ -526,6 +527,8 @@ def test_a_run_config_names_every_refusal_at_once(tmp_path):
     text = str(err.value)
     for part in ("bar_episodes 0", "heavy_share needs variant 'sl'", "push_impulse -1.0", "init_from"):
         assert part in text, (part, text)
+    with pytest.raises(ValueError, match="arm_freq .* has no effect without arm_motion"):
+        T.RunConfig(out=str(tmp_path / "r"), arm_freq=(0.2, 1.0)).validated()
     with pytest.raises(ValueError, match="unknown recipe 'thesis'; allowed"):
         T.RunConfig(out=str(tmp_path / "r"), recipe="thesis").validated()
     with pytest.raises(FileNotFoundError, match="is not a policy folder"):  # the only refusal: a missing folder

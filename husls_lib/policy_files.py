@@ -376,17 +376,20 @@ def policy_publication(run, name: str, experiment: bool = False, stopped: bool =
     return W.Publication(dest, files, whole=True, verify=listed_checkpoint)  # the shipped copy verifies
 
 
-def refresh(folder) -> Path:
-    """``ship refresh``: relative paths, checkpoint digests and relative orbax markers for a shipped
-    run folder, in place."""
+def refresh(folder) -> W.Publication:
+    """``ship refresh``: a shipped run folder's metadata made relative (paths, orbax markers) with its
+    checkpoint digests recomputed, as files that replace their namesakes in ``folder``."""
     folder = Path(folder)
-    meta = relativize(W.read_json(folder / META_NAME))
+    meta, files = relativize(W.read_json(folder / META_NAME)), {}
     digests = {}
     for step, ckpt in complete_checkpoints(folder):
-        relative_commit_marker(ckpt)
-        digests[str(step)] = checkpoint_digest(ckpt)
+        if (ckpt / "commit_success.txt").is_file():
+            files[f"{CKPT_DIR}/{ckpt.name}/commit_success.txt"] = \
+                f"Checkpoint commit was successful to {P.repo_relative(ckpt)}".encode()
+        digests[str(step)] = checkpoint_digest(ckpt)  # the marker is not part of the digest
     meta.update(checkpoint_sha256=digests, checkpoints=sorted(int(s) for s in digests))
-    W.write_json(folder / META_NAME, meta)
+    files[META_NAME] = json.dumps(meta, indent=1, allow_nan=False).encode()
     if (folder / "evaluation.json").is_file():
-        W.write_json(folder / "evaluation.json", relativize(W.read_json(folder / "evaluation.json")))
-    return folder
+        files["evaluation.json"] = json.dumps(relativize(W.read_json(folder / "evaluation.json")), indent=1,
+                                              allow_nan=False).encode()
+    return W.Publication(folder, files)

@@ -87,7 +87,7 @@ def experiment_publication(folder, name: str) -> W.Publication:
 
 class Kind(NamedTuple):
     """One thing ``ship`` publishes: its producer's declaration and its command line."""
-    publication: Callable  # (*args) -> Publication(s), checked; or (refresh) the in-place fix's result
+    publication: Callable  # (*args) -> the Publication (or a tuple of them), checked
     help: str              # the subcommand's one line
     args: tuple            # (name, argparse keywords) per argument
 
@@ -137,8 +137,6 @@ def ship(kind: str, *args, **kwargs) -> list[Path]:
         raise ValueError(f"kind {kind!r}: allowed {list(KINDS)}")
     with publishing():
         pubs = KINDS[kind].publication(*args, **kwargs)
-        if not isinstance(pubs, (W.Publication, tuple)):  # refresh: fixed in place
-            return [pubs]
         return W.publish(*(pubs if isinstance(pubs, tuple) else (pubs,)))
 
 

@@ -554,3 +554,17 @@ def test_ship_is_a_generic_publisher_over_the_producers_declarations():
     assert len(Path(SH.__file__).read_text().splitlines()) <= 250
     with pytest.raises(ValueError, match="allowed"):
         SH.ship("nothing")
+
+
+def test_refresh_makes_a_shipped_folders_metadata_relative(tmp_path, monkeypatch):
+    data = tmp_path / "data"
+    monkeypatch.setattr(P, "DATA_DIR", data)
+    monkeypatch.setattr(P, "SHIPPED_DIRS", (data,))
+    folder = data / "policies" / "x"
+    shutil.copytree(P.ROOT / "data" / "policies" / "baseline", folder, ignore=shutil.ignore_patterns("bundle", "*.mp4"))
+    meta = json.loads((folder / "run.json").read_text())
+    (folder / "run.json").write_text(json.dumps(dict(meta, command=f"train --out {P.ROOT}/runs/x")))
+    done = SH.ship("refresh", folder)
+    again = json.loads((folder / "run.json").read_text())
+    assert str(P.ROOT) not in again["command"] and again["checkpoint_sha256"] == meta["checkpoint_sha256"]
+    assert folder / "run.json" in done and PF.listed_checkpoint(folder)[1] == meta["checkpoints"][-1]

@@ -265,6 +265,9 @@ ERROR_CATCHER = ("<script>window.__hMsgs=[];function __hErr(m){window.__hMsgs.pu
                  "var e=document.getElementById('husls-replay-errors');if(e){e.textContent=window.__hMsgs.join('\\n');"
                  "e.style.display='block';}}window.addEventListener('error',function(e){__hErr(e.message)});"
                  "window.addEventListener('unhandledrejection',function(e){__hErr(e.reason)});</script>")
+# viser 1.1.1 fades the canvas in from 0.05 opacity a frame at a time while its lighting loads, and on a
+# busy machine the fade can stop at 0.43 for good (a pale robot): show the canvas at full opacity
+FULL_OPACITY = "<style>canvas{opacity:1!important}</style>"
 ERROR_BANNER = ('<div id="husls-replay-errors" style="display:none;position:fixed;bottom:48px;left:8px;z-index:1001;'
                 'background:#fee;color:#900;font:12px monospace;padding:6px;white-space:pre"></div>')
 
@@ -288,7 +291,7 @@ def replay_html(res: dict, cfg: ReplayConfig = ReplayConfig(), path="the recordi
     title = f"HuSLs replay: {res['meta']['scenario']}, seed {res['meta']['seeds'][cfg.trial]}"
     page = page.replace("<title>Viser</title>", f"<title>{html.escape(title)}</title>", 1)
     head = page.index("<head>") + len("<head>")
-    page = page[:head] + ERROR_CATCHER + page[head:]
+    page = page[:head] + FULL_OPACITY + ERROR_CATCHER + page[head:]
     end = page.rindex("</body>")
     return page[:end] + panel_html(trial_numbers(res, cfg.trial)) + ERROR_BANNER + page[end:]
 

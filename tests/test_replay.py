@@ -149,7 +149,9 @@ def test_the_replay_opens_offline_in_chromium_draws_the_robot_and_seeks(baseline
     empty = tmp_path / "empty.html"  # the same client and floor grid, no robot
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     try:
-        empty.write_text(server.get_scene_serializer().as_html())
+        page = server.get_scene_serializer().as_html()
+        head = page.index("<head>") + len("<head>")
+        empty.write_text(page[:head] + R.FULL_OPACITY + page[head:])
     finally:
         server.stop()
     drv = _browser()
@@ -163,6 +165,8 @@ def test_the_replay_opens_offline_in_chromium_draws_the_robot_and_seeks(baseline
         while (np.abs(first - blank).max(axis=-1) > 0.15).mean() <= 0.01 and time.time() - t0 < 120:
             time.sleep(3.0)
             first = _pixels(drv)
+        opacity = drv.execute_script("return getComputedStyle(document.querySelector('canvas')).opacity")
+        assert opacity == "1", f"the scene's canvas is drawn at opacity {opacity}"
         errors = drv.find_element(By.ID, "husls-replay-errors").get_attribute("textContent")
         assert errors == "", errors
         severe = [e["message"] for e in drv.get_log("browser") if e["level"] == "SEVERE"]

@@ -208,8 +208,19 @@ def estimate(model, data, idx, body_weight: float, cfg: BalanceConfig = BalanceC
     cop = foot_cop(w["force"], w["torque"], w["origin"], w["rot"])
     centre = w["origin"]  # the foot sites mark each foot's contact-area centre
     cos = centre_of_support(phase, cop[0], cop[1], fz[0], fz[1], centre[0], centre[1])
-    com = whole_body_com(model.body_mass, data.xipos)
+    com = whole_body_com(carried_masses(model, data), data.xipos)
     return {"com": com, "cos": cos, "phase": phase, "fz": fz, "cop": cop}
+
+
+def carried_masses(model, data) -> np.ndarray:
+    """(nbody,) kg: ``model.body_mass``, with the place/pick box (:mod:`husls_lib.props`) counted
+    only while the grasp weld holds it (a box on the table is not part of the robot's CoM)."""
+    b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, C.PROP_BOX_BODY)
+    if b < 0 or data.eq_active[model.eq(C.PROP_GRASP).id]:
+        return model.body_mass
+    mass = model.body_mass.copy()
+    mass[b] = 0.0
+    return mass
 
 
 def average_estimates(samples: list[dict]) -> Estimate:

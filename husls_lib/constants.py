@@ -56,6 +56,14 @@ FOOT_GEOMS: dict[str, tuple[str, ...]] = {
     side: tuple(f"{side}_foot{i}" for i in (1, 2, 3)) for side in ("left", "right")
 }
 FLOOR_GEOM = "floor"
+# The place/pick props (build_robot(props=True)): a table top and a free box, welded to the right
+# gripper's load body while held (this model's 2F-85 has no finger joints: the grasp is a weld)
+PROP_TABLE_BODY = "prop_table"          # world-fixed; its position is set per trial (model.body_pos)
+PROP_BOX_BODY = "prop_box"              # a free body; collides with the table and floor, not the robot
+PROP_GRASP = "prop_grasp"               # the weld equality (load body -> box), off until a grasp
+PROP_GRASP_BODY = "sl_right_load"       # the body that holds the box
+BOX_SIZE = 0.08                         # m, the box's edge
+TABLE_HALF = (0.15, 0.08, 0.01)         # m, the table top's half-extents (x along the path, y, z)
 TORSO_BODY = "torso_link"
 PELVIS_BODY = "pelvis"
 

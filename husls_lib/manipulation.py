@@ -45,6 +45,7 @@ from husls_lib import balance as B
 from husls_lib import balancers as BL
 from husls_lib import constants as C
 from husls_lib import metrics as M
+from husls_lib import props as PR
 from husls_lib import quat as Q
 from husls_lib import scenarios as S
 from husls_lib.push import run_push_trial
@@ -54,9 +55,18 @@ GRIP = {"left": "sl_left_grip", "right": "sl_right_grip"}   # grip sites (touch)
 OBJECT_BODY = "sl_right_load"                                # the carried object's body (carry)
 # m, heading-frame offset of a touch target from the torso site (x forward, |y| outward, z up)
 REACH_BOX = {"x": (0.20, 0.50), "y": (0.35, 0.55), "z": (-0.40, -0.10)}
-OBJECT_SIZE = 0.08         # m, the carried box's edge (its inertia is m a^2 / 6 about each axis)
+OBJECT_SIZE = C.BOX_SIZE   # m, the carried box's edge (its inertia is m a^2 / 6 about each axis)
 TOUCH_WINDOW = (-0.8, 0.4)  # s around a target's pass time during which its arm tracks it
 TRACK_TAU = 1.0            # s, the carry path's tracker time constant (velocity and position)
+# place / pick (TablePlan): m, heading-frame offset of the box's centre on the table from the torso
+# site (right side, -y; |y| >= 0.47 keeps the table top clear of the carried box at the base pose)
+TABLE_BOX = {"x": (0.20, 0.45), "y": (0.47, 0.55), "z": (-0.35, -0.15)}
+TABLE_TIME = (4.0, 7.0)    # s, the range of the pass time t_p (when the torso is beside the box)
+APPROACH = (-1.0, -0.4)    # s from t_p: to HOVER above the goal, then down onto it
+HOVER = 0.08               # m above the goal on the way in and on the way out
+LATEST = 0.3               # s after t_p: place lets go anyway, pick gives up
+RETREAT = 0.4              # s rising HOVER above where the box was let go or taken; then the base pose
+GRASP_RADIUS = 0.03        # m: the weld engages (pick: load body to box centre) / lets go (place: box centre to goal)
 
 
 # ----------------------------------------------------------------------------- plans --
@@ -94,16 +104,17 @@ class TouchPlan:
         """The active targets, each clamped into the reach box around the torso (heading frame): the
         hand waits at the box's edge nearest the target until the target enters the box, then meets it."""
         lo, hi = TOUCH_WINDOW
-        out = []
-        for p, tk, arm in zip(self.points, self.times, self.arms):
-            if tk + lo <= t <= tk + hi:
-                torso, R = data.site_xpos[self.torso], rot_z(heading(data.qpos))
-                off = R.T @ (p - torso)
-                side = 1 if arm == "left" else -1
-                box = np.array([REACH_BOX["x"], sorted((side * REACH_BOX["y"][0], side * REACH_BOX["y"][1])),
-                                REACH_BOX["z"]])
-                out.append(Target(GRIP[arm], "site", torso + R @ np.clip(off, box[:, 0], box[:, 1]), None))
-        return out
+        return [Target(GRIP[arm], "site", in_reach(data, p, arm, self.torso), None)
+                for p, tk, arm in zip(self.points, self.times, self.arms) if tk + lo <= t <= tk + hi]
+
+
+def in_reach(data, point: np.ndarray, arm: str, torso: int) -> np.ndarray:
+    """(3,) m: ``point`` clamped into :data:`REACH_BOX` around the torso site ``torso`` (heading
+    frame, y outward on ``arm``'s side): where the hand waits for a point it cannot reach yet."""
+    pos, R = data.site_xpos[torso], rot_z(heading(data.qpos))
+    side = 1 if arm == "left" else -1
+    box = np.array([REACH_BOX["x"], sorted((side * REACH_BOX["y"][0], side * REACH_BOX["y"][1])), REACH_BOX["z"]])
+    return pos + R @ np.clip(R.T @ (point - pos), box[:, 0], box[:, 1])
 
 
 def draw_touch_plan(rng: np.random.Generator, locked: dict, duration: float, model, n: int = 3) -> TouchPlan:
@@ -153,6 +164,83 @@ class CarryPlan:
         pos = p_s + rot_z(psi_s) @ self.offset
         self.log.append(pos)
         return [Target(OBJECT_BODY, "body", pos, rot_z(psi_s - self.psi0) @ self.rot0)]
+
+
+@dataclasses.dataclass
+class TablePlan:
+    """Place (``pick=False``: the box starts welded in the right gripper, upright, and is set down
+    at ``point`` on a table top beside the path) or pick (the box starts at rest at ``point`` on the
+    table and is taken while walking past). Phases, in s from the pass time ``time``: before
+    APPROACH[0] the base pose; then HOVER above the goal; from APPROACH[1] down onto it, and the
+    weld lets go (place) or engages (pick) at the first step within GRASP_RADIUS, until LATEST
+    (place then lets go where the box is; pick gives up); then RETREAT s HOVER above that point, and
+    the base pose. Every goal is clamped into the reach box (:func:`in_reach`). ``events``: ``grasp_s`` / ``release_s`` (s or None), ``late`` (place let go at LATEST)."""
+
+    model: object
+    pick: bool
+    point: np.ndarray        # (3,) m, the box centre's goal (place) or start (pick) on the table
+    psi: float               # rad, the table's (and the upright box's) heading
+    time: float              # s, the pass time t_p
+    events: dict = dataclasses.field(default_factory=dict)
+
+    def reset(self, data) -> None:
+        m = self.model
+        PR.set_table(m, self.point - [0.0, 0.0, C.BOX_SIZE / 2], self.psi)
+        PR.release(m, data)
+        if self.pick:
+            PR.set_box(m, data, self.point, rot_z(self.psi))
+        else:
+            PR.set_box(m, data, data.xpos[m.body(C.PROP_GRASP_BODY).id], rot_z(self.psi))
+            PR.grasp(m, data)
+        self.events, self.done_at = {"grasp_s": None if self.pick else 0.0, "release_s": None, "late": False}, None
+
+    def _goal(self, data) -> Target:
+        """The load body's target that puts the box at ``point`` upright (place) or the load body on it (pick)."""
+        if self.pick:
+            return Target(C.PROP_GRASP_BODY, "body", self.point.copy(), None)
+        rel_p, R_rel = PR.weld_pose(self.model)
+        R_load = rot_z(self.psi) @ R_rel.T  # box upright at psi
+        return Target(C.PROP_GRASP_BODY, "body", self.point - R_load @ rel_p, R_load)
+
+    def targets(self, t: float, data) -> list[Target]:
+        m, dt = self.model, t - self.time
+        if self.done_at is not None:
+            if t - self.done_at[0] <= RETREAT:
+                return [Target(C.PROP_GRASP_BODY, "body", self.done_at[1] + [0.0, 0.0, HOVER], None)]
+            return []
+        if dt < APPROACH[0]:
+            return []
+        goal = self._goal(data)
+        torso = m.site("site_torso").id
+        if dt < APPROACH[1]:
+            return [goal._replace(pos=in_reach(data, goal.pos + [0.0, 0.0, HOVER], "right", torso))]
+        load = data.xpos[m.body(C.PROP_GRASP_BODY).id]
+        box, _ = PR.box_pose(m, data)
+        near = np.linalg.norm((load if self.pick else box) - (box if self.pick else self.point)) <= GRASP_RADIUS
+        if near or dt > LATEST:
+            if self.pick and near:
+                PR.grasp(m, data)
+                self.events["grasp_s"] = t
+            elif not self.pick:
+                PR.release(m, data)
+                self.events.update(release_s=t, late=not near)
+            self.done_at = (t, load.copy())
+            return self.targets(t, data)
+        return [goal._replace(pos=in_reach(data, goal.pos, "right", torso))]
+
+
+def draw_table_plan(rng: np.random.Generator, locked: dict, duration: float, model, pick: bool) -> TablePlan:
+    """A place/pick plan beside the arms-locked trial's path ``locked``: the pass time from TABLE_TIME
+    (clipped to the trial), the box's point at a heading-frame offset from TABLE_BOX (right side)."""
+    valid = np.flatnonzero(locked["valid"])
+    tp = float(min(rng.uniform(*TABLE_TIME), duration - 1.0))
+    off = np.array([rng.uniform(*TABLE_BOX["x"]), -rng.uniform(*TABLE_BOX["y"]), rng.uniform(*TABLE_BOX["z"])])
+    data = mujoco.MjData(model)
+    data.qpos[:] = locked["qpos"][int(min(round(tp / C.CONTROL_DT), valid[-1]))]
+    mujoco.mj_kinematics(model, data)
+    psi = heading(data.qpos)
+    point = data.site_xpos[model.site("site_torso").id] + rot_z(psi) @ off
+    return TablePlan(model, pick, point, psi, tp)
 
 
 # ----------------------------------------------------------------------- controller --
@@ -253,7 +341,9 @@ CONTROLLERS: dict[str, Controller] = {
 
 class Task(NamedTuple):
     plan: Callable      # (rng, locked record, duration, model) -> plan
-    object_mass: bool   # an object in the right gripper (mass from ManipConfig.object_mass)
+    object_mass: bool   # an object (mass from ManipConfig.object_mass): in the right gripper, or the props' box
+    props: bool         # the props model (table top, free box, weld grasp; husls_lib.props)
+    beside_path: bool   # its goals are placed beside the seed's arms-locked path (run first)
     what: str
 
 
@@ -261,10 +351,22 @@ def _carry_plan(rng, locked, duration, model):
     return CarryPlan(body=model.body(OBJECT_BODY).id)
 
 
-# name -> (plan, carries an object, what success means)
+def _place_plan(rng, locked, duration, model):
+    return draw_table_plan(rng, locked, duration, model, pick=False)
+
+
+def _pick_plan(rng, locked, duration, model):
+    return draw_table_plan(rng, locked, duration, model, pick=True)
+
+
+# name -> (plan, object, props model, goals beside the locked path, what success means)
 TASKS: dict[str, Task] = {
-    "touch": Task(draw_touch_plan, False, "3 targets beside the path, each within 3 cm while walking past"),
-    "carry": Task(_carry_plan, True, "an object held on a smooth world path, upright, the whole trial"),
+    "touch": Task(draw_touch_plan, False, False, True, "3 targets beside the path, each within 3 cm while walking past"),
+    "carry": Task(_carry_plan, True, False, False, "an object held on a smooth world path, upright, the whole trial"),
+    "place": Task(_place_plan, True, True, True, "the held box set down on a table beside the path: within 10 cm "
+                  "of its spot, flat and at rest on the table at the end"),
+    "pick": Task(_pick_plan, True, True, True, "a box taken from a table beside the path while walking past "
+                 "(the weld engages within 3 cm) and carried off it"),
 }
 
 
@@ -322,11 +424,14 @@ def task_mass(cfg: "ManipConfig", object_mass: float) -> float:
 def task_cell(seed: int, cfg: ManipConfig, object_mass: float) -> S.Cell:
     """The ``neutral`` cell at ``cfg.sl_mass`` (its held loads split between the grippers as
     :meth:`Robot.set_sl_mass` does) with the object's mass and box inertia added in the right
-    gripper's load body."""
-    cell = S.setup(CELL, cfg.scenario_config(seed, task_mass(cfg, object_mass)))
+    gripper's load body, or (place, pick) given to the props' free box."""
+    props = TASKS[cfg.task].props
+    cell = S.setup(CELL, cfg.scenario_config(seed, task_mass(cfg, object_mass)), props=props)
     m, robot = cell.robot.model, cell.robot
     robot.set_sl_mass(cfg.sl_mass)
-    if object_mass > 0:
+    if props:
+        PR.set_box_mass(m, object_mass)
+    elif object_mass > 0:
         b = m.body(OBJECT_BODY).id
         m.body_mass[b] += object_mass
         m.body_inertia[b] += object_mass * OBJECT_SIZE ** 2 / 6
@@ -344,7 +449,7 @@ def run_task_trial(policy, seed: int, cfg: ManipConfig = ManipConfig(), locked: 
     mass = float(rng.uniform(*cfg.object_mass)) if task.object_mass else 0.0
     cell = task_cell(seed, cfg, mass)
     scfg = cfg.scenario_config(seed, task_mass(cfg, mass))
-    if cfg.task == "touch" and locked is None:  # the path the targets are placed beside
+    if task.beside_path and locked is None:  # the path the targets are placed beside
         still = TouchPlan(np.zeros((0, 3)), np.zeros(0), (), cell.robot.model.site("site_torso").id)  # no targets
         locked = _run(policy, seed, scfg, cell, TaskController(cell.robot, still, ik=False))
     plan = task.plan(rng, locked, cfg.duration, cell.robot.model)
@@ -352,7 +457,9 @@ def run_task_trial(policy, seed: int, cfg: ManipConfig = ManipConfig(), locked: 
     rec = _run(policy, seed, scfg, cell, controller)
     rec["task"] = {"task": cfg.task, "object_mass_kg": mass, **(
         {"points": plan.points.tolist(), "times": plan.times.tolist(), "arms": list(plan.arms)}
-        if isinstance(plan, TouchPlan) else {})}
+        if isinstance(plan, TouchPlan) else {}), **({
+            "point": plan.point.tolist(), "psi": plan.psi, "time": plan.time, **plan.events}
+        if isinstance(plan, TablePlan) else {})}
     if isinstance(plan, CarryPlan):
         rec["carry_target"] = np.array(plan.log)
         rec["carry_rot0"] = plan.rot0
@@ -426,7 +533,8 @@ def task_metrics(rec: dict, model, cfg: ManipConfig) -> dict:
     """Per-trial task numbers: touch (``touched`` share of targets within ``touch_radius``,
     ``touch_cm`` median closest approach, ``time_to_touch_s`` mean from window start); carry
     (``object_err_cm`` median / ``object_err_p95_cm`` from the smooth path, ``tilt_p95_deg`` of
-    the object's grasp-time up axis from vertical, ``object_acc_rms`` m/s^2)."""
+    the object's grasp-time up axis from vertical, ``object_acc_rms`` m/s^2); place and pick:
+    :func:`table_metrics`."""
     qpos = rec["qpos"][rec["valid"]]
     if cfg.task == "touch":
         info = rec["task"]
@@ -442,6 +550,8 @@ def task_metrics(rec: dict, model, cfg: ManipConfig) -> dict:
         closest = np.array(closest)
         return {"touched": float(np.mean(closest <= cfg.touch_radius)), "touch_cm": 100 * float(np.median(closest)),
                 "time_to_touch_s": float(np.nanmean(first)) if np.isfinite(first).any() else np.nan}
+    if cfg.task in ("place", "pick"):
+        return table_metrics(rec, model, qpos)
     pos = frame_poses(model, qpos, body=OBJECT_BODY)
     p, R = pos[OBJECT_BODY], pos[OBJECT_BODY + ":R"]
     err = np.linalg.norm(p - rec["carry_target"][:len(p)], axis=1)
@@ -451,6 +561,35 @@ def task_metrics(rec: dict, model, cfg: ManipConfig) -> dict:
     return {"object_err_cm": 100 * float(np.median(err)), "object_err_p95_cm": 100 * float(np.percentile(err, 95)),
             "tilt_p95_deg": float(np.percentile(tilt, 95)),
             "object_acc_rms": float(np.sqrt(np.mean(np.sum(acc ** 2, axis=1)))) if len(acc) else np.nan}
+
+
+def table_metrics(rec: dict, model, qpos: np.ndarray) -> dict:
+    """Place: ``placed`` (let go within GRASP_RADIUS of the spot, and at the end the box's centre
+    within 10 cm of it, flat and at rest on the table), ``place_err_cm`` (the box centre's horizontal
+    distance from its spot at the end), ``tilt_end_deg``, ``late`` (let go at LATEST), ``on_table``.
+    Pick: ``picked`` (grasped, and at the end the box is off the table and 10 cm or more from where
+    it lay), ``pick_cm`` (the load body's closest approach to the box centre from APPROACH[1] to
+    LATEST), ``grasp_s``. Both: ``time_s`` (s from the pass time to letting go / grasping)."""
+    info = rec["task"]
+    point, tp = np.array(info["point"]), info["time"]
+    PR.set_table(model, point - [0.0, 0.0, C.BOX_SIZE / 2], info["psi"])
+    box = frame_poses(model, qpos, body=C.PROP_BOX_BODY)
+    p_end, R_end = box[C.PROP_BOX_BODY][-1], box[C.PROP_BOX_BODY + ":R"][-1]
+    on = PR.on_table(model, p_end, R_end)
+    moved = float(np.linalg.norm(p_end - point))
+    if info["task"] == "pick":
+        t = np.arange(len(qpos)) * C.CONTROL_DT + C.CONTROL_DT
+        sel = (t >= tp + APPROACH[1]) & (t <= tp + LATEST)
+        load = frame_poses(model, qpos[sel], body=C.PROP_GRASP_BODY)[C.PROP_GRASP_BODY] if sel.any() else np.full((1, 3), np.inf)
+        grasped = info["grasp_s"] is not None
+        return {"picked": float(grasped and not on and moved >= 0.10),
+                "pick_cm": 100 * float(np.min(np.linalg.norm(load - point, axis=1))),
+                "time_s": info["grasp_s"] - tp if grasped else np.nan, "on_table": float(on)}
+    err = float(np.linalg.norm((p_end - point)[:2]))
+    released = info["release_s"] is not None
+    return {"placed": float(released and not info["late"] and on and err <= 0.10), "place_err_cm": 100 * err,
+            "tilt_end_deg": float(PR.tilt_deg(R_end)), "late": float(info["late"]), "on_table": float(on),
+            "time_s": info["release_s"] - tp if released else np.nan}
 
 
 def trial_row(rec: dict, robot, cfg: ManipConfig, policy: str, seed: int) -> dict:

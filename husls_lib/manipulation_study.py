@@ -22,11 +22,14 @@ from husls_lib.manipulation import (CONTROLLERS, TASKS, ManipConfig, run_carry_p
 from husls_lib.push import PushConfig
 from husls_lib.provenance import git_revision, strict_json
 
-TASK_ERROR = {"touch": "touch_cm", "carry": "object_err_cm"}  # the task error each trade-off plots
+TASK_ERROR = {"touch": "touch_cm", "carry": "object_err_cm", "place": "place_err_cm", "pick": "pick_cm"}  # each trade-off's x
 SUMMARY_METRICS = {  # metric -> (label, task or None: both)
     "touched": ("touched within 3 cm (share)", "touch"), "touch_cm": ("closest approach (cm, median)", "touch"),
     "object_err_cm": ("object error (cm, median)", "carry"), "object_err_p95_cm": ("object error p95 (cm)", "carry"),
     "tilt_p95_deg": ("object tilt p95 (deg)", "carry"), "object_acc_rms": ("object acc. RMS (m/s^2)", "carry"),
+    "placed": ("placed within 10 cm, flat (share)", "place"), "place_err_cm": ("box from its spot at the end (cm)", "place"),
+    "late": ("let go at the deadline (share)", "place"), "tilt_end_deg": ("box tilt at the end (deg)", "place"),
+    "picked": ("picked and carried off (share)", "pick"), "pick_cm": ("hand's closest approach to the box (cm)", "pick"),
     "commanded_cm": ("IK's own error (cm, median)", None), "gcsm_mm": ("GCSM (mm, median)", None),
     "grf_error_deg": ("GRF orientation error (deg)", None), "fell": ("falls (share)", None),
     "speed_ratio_peak": ("realised arm speed / Gen3 (peak)", None),
@@ -57,7 +60,7 @@ def run_study(policies, tasks, settings, seeds, base: ManipConfig = ManipConfig(
         for ctl, w in settings:
             cfg = dataclasses.replace(base, task=task, controller=ctl, com_weight=w).validated()
             rec = run_task_trial(policy, seed, cfg, locked=locked)
-            if task == "touch" and ctl == "locked":
+            if TASKS[task].beside_path and ctl == "locked":
                 locked = rec
             rows.append(trial_row(rec, task_cell(seed, cfg, rec["task"]["object_mass_kg"]).robot, cfg, name, seed))
             bar.update()

@@ -119,12 +119,13 @@ class Cell(NamedTuple):
     controller: BL.ArmController | None = None  # the arm controller of a balanced cell
 
 
-def setup(scenario_name: str, cfg: ScenarioConfig) -> Cell:
-    """The :class:`Cell` of a scenario: build once, pass to :func:`run_trial`/:func:`run_scenario`."""
+def setup(scenario_name: str, cfg: ScenarioConfig, props: bool = False) -> Cell:
+    """The :class:`Cell` of a scenario: build once, pass to :func:`run_trial`/:func:`run_scenario`.
+    ``props``: the model with the place/pick table and box (:mod:`husls_lib.props`)."""
     sc = get_scenario(scenario_name)
     mass = cfg.mass_of(sc)
     # accurate contacts: the training model's actuators and timestep, more faithful contact forces
-    robot = build_robot(sc.variant, pose=sc.pose, training=not cfg.accurate_contacts)
+    robot = build_robot(sc.variant, pose=sc.pose, training=not cfg.accurate_contacts, props=props)
     if sc.variant == "sl":
         robot.set_sl_mass(mass)
     # the arm servos are set alike in every laden cell (cfg.servo_gains), so a balanced cell

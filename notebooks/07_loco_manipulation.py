@@ -13,13 +13,14 @@
 # ---
 
 # %% [markdown]
-# # 07 · Loco-manipulation: the arms carry and touch while the robot walks
+# # 07 · Loco-manipulation: the arms carry, touch, place and pick while the robot walks
 #
 # The thesis's stated goal is backpack arms that do work while the humanoid walks. Notebooks 04–06
 # showed what the arms cannot do: balance the walker by more than millimetres. Here they do a task.
 # The walker walks the reference as in the study. The arms either **carry** an object (0.5–2.9 kg,
 # in the right gripper) on a smooth world path, or **touch** three world-fixed targets beside the
-# path, each within 3 cm as the robot walks past. Four controllers sit behind the arm-controller
+# path, each within 3 cm as the robot walks past, or **place** a held box on a table beside the
+# path, or **pick** one from it. Four controllers sit behind the arm-controller
 # interface:
 #
 # * `locked`: the arms held (no task; the reference);
@@ -151,7 +152,43 @@ frames = render_frames(carry_robot, rec["qpos"][rec["valid"]][::2], view="three_
 mediapy.show_video(frames, fps=25)
 
 # %% [markdown]
-# ## 3 · The study: task error against balance, the walker as the unit
+# ## 3 · Placing and picking at a table beside the path
+#
+# The props model adds a table top and a free box (`husls_lib.props`). The box's spot is drawn
+# beside the seed's arms-locked path, like a touch target. The grasp is a weld, because this model's
+# 2F-85 has no finger joints: place lets go when the box's centre is within 3 cm of its spot (or at
+# t_p + 0.3 s, "late"), and pick takes the box when the hand comes within 3 cm of it. The plots show
+# the distance the trigger watches: for place, the box from its spot; for pick, the hand from the box.
+
+# %%
+from husls_lib import props as PR
+
+fig, ax = plt.subplots(1, 2, figsize=(11, 3.2))
+table = {}
+for a, task in zip(ax, ("place", "pick")):
+    cfg_t = MA.ManipConfig(task=task, controller="ik", duration=SECONDS)
+    rec = MA.run_task_trial(policy, 0, cfg_t)
+    info = rec["task"]
+    table_robot = MA.task_cell(0, cfg_t, info["object_mass_kg"]).robot
+    q = rec["qpos"][rec["valid"]]
+    box = MA.frame_poses(table_robot.model, q, body=C.PROP_BOX_BODY)[C.PROP_BOX_BODY]
+    hand = MA.frame_poses(table_robot.model, q, body=C.PROP_GRASP_BODY)[C.PROP_GRASP_BODY]
+    gap = np.linalg.norm((hand - box) if task == "pick" else (box - info["point"]), axis=1)
+    t = np.arange(len(q)) * C.CONTROL_DT
+    a.plot(t, 100 * gap)
+    a.axhline(100 * MA.GRASP_RADIUS, color="k", ls="--", lw=1, label="trigger (3 cm)")
+    a.axvspan(info["time"] + MA.APPROACH[1], info["time"] + MA.LATEST, color="C1", alpha=0.2, label="window")
+    a.set(xlabel="time (s)", ylabel="cm", title=f"{task}: {'hand to box' if task == 'pick' else 'box to its spot'}")
+    a.legend(fontsize=8)
+    table[task] = (rec, MA.trial_row(rec, table_robot, cfg_t, str(WALKER), 0))
+plt.tight_layout(); plt.show()
+for task, (rec, row) in table.items():
+    keys = ("placed", "place_err_cm", "late") if task == "place" else ("picked", "pick_cm")
+    print(task, {k: round(row[k], 3) for k in keys}, "grasp at", rec["task"]["grasp_s"], "s, let go at",
+          rec["task"]["release_s"], "s")
+
+# %% [markdown]
+# ## 4 · The study: task error against balance, the walker as the unit
 #
 # The shipped study is `data/experiments/manipulation_study`, made by the command it records (printed
 # below). It ran 5 seeds × 10 s per walker, controller and task. In the figure, each colour is a
@@ -189,4 +226,7 @@ assert rows["ik"]["commanded_cm"] < 3.0 and rows["ik"]["object_err_cm"] < rows["
 assert not rows["ik"]["fell"] and frames.ndim == 4
 assert {r["controller"] for r in study["rows"]} == set(MA.CONTROLLERS) and len(study["summary"]) > 0
 assert len({r["policy"] for r in study["rows"]}) >= 3                           # several walkers
+place_rec, place_row = table["place"]
+assert place_rec["task"]["release_s"] is not None and place_row["placed"] in (0.0, 1.0)  # it let go
+assert np.isfinite(table["pick"][1]["pick_cm"]) and 0.5 <= place_rec["task"]["object_mass_kg"] <= 2.9
 print("notebook 07 checks passed")

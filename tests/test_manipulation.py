@@ -143,3 +143,38 @@ def test_a_push_while_carrying_runs_the_task_controller(policy, monkeypatch):
     assert 0.5 <= out["object_mass_kg"] <= 2.9
     with pytest.raises(ValueError, match="needs task 'carry'"):
         MA.run_carry_push(policy, 0, MA.ManipConfig(task="touch"), PushConfig())
+
+
+@pytest.mark.parametrize("task", ["place", "pick"])
+def test_place_and_pick_run_beside_the_locked_path_with_their_metrics(policy, task):
+    """A short trial of each table task: the spot is beside the arms-locked path at the pass time (as the
+    reach box says, right side), the box starts in the hand (place) or on the table (pick), and the
+    trial's row carries the task's numbers and the study's balance numbers."""
+    cfg = MA.ManipConfig(task=task, duration=3.0)
+    rec = MA.run_task_trial(policy, 1, cfg)
+    info = rec["task"]
+    assert 0.5 <= info["object_mass_kg"] <= 2.9 and np.isclose(info["time"], 2.0)  # TABLE_TIME clipped to the trial
+    cell = MA.task_cell(1, cfg, info["object_mass_kg"])
+    m = cell.robot.model
+    assert np.isclose(m.body_mass[m.body(C.PROP_BOX_BODY).id], info["object_mass_kg"])
+    locked = MA.run_task_trial(policy, 1, dataclasses.replace(cfg, controller="locked"))
+    assert locked["task"]["point"] == info["point"]  # the same draw for every controller
+    from husls_lib import props as PR
+
+    qa, _ = PR.box_adr(m)
+    box0 = rec["qpos"][0, qa:qa + 3]
+    d = mujoco.MjData(m)
+    d.qpos[:] = rec["qpos"][0]
+    mujoco.mj_kinematics(m, d)
+    hand = d.xpos[m.body(C.PROP_GRASP_BODY).id]
+    if task == "pick":
+        assert np.linalg.norm(box0 - info["point"]) < 0.01
+        assert info["grasp_s"] is None or info["grasp_s"] >= 2.0 + MA.APPROACH[1]
+    else:
+        assert np.linalg.norm(box0 - hand) < 0.01 and info["grasp_s"] == 0.0 and info["release_s"] is not None
+    row = MA.trial_row(rec, cell.robot, cfg, WALKER, 1)
+    keys = {"place": ("placed", "place_err_cm", "tilt_end_deg", "late"), "pick": ("picked", "pick_cm")}[task]
+    assert all(k in row for k in keys) and row[keys[0]] in (0.0, 1.0) and np.isfinite(row[keys[1]])
+    assert np.isfinite(row["gcsm_mm"]) and not row["fell"] and row["gcsm_mm"] < 40.0  # the box on the table is not in the CoM
+    with pytest.raises(ValueError, match="'place', 'pick'"):
+        MA.ManipConfig(task="stack").validated()

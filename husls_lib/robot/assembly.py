@@ -161,6 +161,23 @@ def _configure_contacts(spec: mujoco.MjSpec, training: bool, backpack: Backpack)
         geom.contype, geom.conaffinity = 0, (1 if collides else 0)
 
 
+def _add_props(spec: mujoco.MjSpec) -> None:
+    """A table top and a free box, and the (inactive) weld that holds the box in the right gripper.
+    Contact bits: the floor and the table meet the robot (bit 1) and the box (bit 2); the box
+    never meets the robot (a weld grasp, no finger contact). The box starts on the floor 5 m aside."""
+    spec.geom(C.FLOOR_GEOM).conaffinity = 2
+    table = spec.worldbody.add_body(name=C.PROP_TABLE_BODY, pos=[0, -5, 0.5])
+    table.add_geom(name=C.PROP_TABLE_BODY, type=mujoco.mjtGeom.mjGEOM_BOX, size=list(C.TABLE_HALF),
+                   contype=1, conaffinity=2, rgba=[0.55, 0.4, 0.25, 1], density=0.0)  # no mass in any CoM
+    h = C.BOX_SIZE / 2
+    box = spec.worldbody.add_body(name=C.PROP_BOX_BODY, pos=[0, -5.5, h])
+    box.add_freejoint(name=C.PROP_BOX_BODY)
+    box.add_geom(name=C.PROP_BOX_BODY, type=mujoco.mjtGeom.mjGEOM_BOX, size=[h] * 3, mass=1.0,
+                 contype=2, conaffinity=2, friction=[1.0, 0.005, 0.0001], rgba=[0.2, 0.5, 0.9, 1])
+    spec.add_equality(name=C.PROP_GRASP, type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY,
+                      name1=C.PROP_GRASP_BODY, name2=C.PROP_BOX_BODY, active=False)
+
+
 def _configure_options(spec: mujoco.MjSpec, cfg: RobotConfig) -> None:
     opt = spec.option
     opt.timestep = cfg.timestep
@@ -190,7 +207,12 @@ def build_spec(cfg: RobotConfig) -> mujoco.MjSpec:
         _attach_sls(spec, backpack)
     _add_scene(spec)
     _configure_contacts(spec, cfg.training, backpack)
+    if cfg.props:
+        _add_props(spec)
     _configure_options(spec, cfg)
+    if cfg.props:  # implicitfast (every other model's) drops the velocity derivatives that keep the
+        # welded box's rotation stable: its weld error grew without bound within 0.7 s of walking
+        spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICIT
     if cfg.training:
         _drop_visual_meshes(spec)
     if cfg.site_sensors:
@@ -229,7 +251,8 @@ def site_sensor_slices() -> tuple[slice, slice]:
 
 def build_robot(variant: str = "sl", sl_mass: float | None = None, pose: str = "neutral",
                 torque_limits: bool = False, training: bool = False,
-                timestep: float = C.TIMESTEP, site_sensors: bool = False, backpack: str = "two_arms") -> Robot:
+                timestep: float = C.TIMESTEP, site_sensors: bool = False, backpack: str = "two_arms",
+                props: bool = False) -> Robot:
     """Build and compile a variant of the composite robot.
 
     Args:
@@ -246,6 +269,8 @@ def build_robot(variant: str = "sl", sl_mass: float | None = None, pose: str = "
         backend; see :func:`site_sensor_slices`).
       backpack: the arms and their mounts (:data:`husls_lib.backpack.BACKPACKS`: ``two_arms``,
         the thesis's and every policy's; ``four_arms``). ``sl`` only.
+      props: add the place/pick props (:func:`_add_props`: a table top, a free box after the robot's
+        joints in qpos, the grasp weld). ``sl``, full contacts only.
     Returns:
       :class:`Robot` with ``model`` (``mujoco.MjModel``) and index groups ``idx``.
     Raises:
@@ -253,7 +278,7 @@ def build_robot(variant: str = "sl", sl_mass: float | None = None, pose: str = "
       FileNotFoundError: H1 assets not installed.
     """
     cfg = RobotConfig(variant, sl_mass, pose, torque_limits, training, timestep,
-                      site_sensors, backpack).validated()
+                      site_sensors, backpack, props).validated()
     spec = build_spec(cfg)
     model = spec.compile()
     pack = get_backpack(cfg.backpack)

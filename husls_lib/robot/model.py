@@ -50,6 +50,7 @@ class RobotConfig:
     timestep: float = C.TIMESTEP   # s, physics step
     site_sensors: bool = False     # True: framepos/framequat sensors on the imitation sites
     backpack: str = "two_arms"     # the arms and mounts (husls_lib.backpack.BACKPACKS); sl only
+    props: bool = False            # True: a table top and a free box (the place/pick tasks; sl, full contacts)
 
     def validated(self) -> "RobotConfig":
         """Return self after checking every field; ``ValueError`` names the bad value."""
@@ -64,6 +65,8 @@ class RobotConfig:
         get_backpack(self.backpack)
         if self.backpack != "two_arms" and self.variant == "baseline":
             raise ValueError(f"backpack {self.backpack!r} needs variant 'sl' (baseline has no SLs)")
+        if self.props and (self.variant != "sl" or self.training):
+            raise ValueError("props need variant 'sl' with full contacts (training=False)")
         if not 0 < self.timestep <= 0.01:
             raise ValueError(f"timestep {self.timestep!r} s outside (0, 0.01]")
         return self

@@ -1,0 +1,118 @@
+"""The place/pick props (husls_lib.props, build_robot(props=True)): the model, the weld grasp, a box
+set down on the table, and the CoM that counts the box only while it is held."""
+import mujoco
+import numpy as np
+import pytest
+
+from husls_lib import balance as B
+from husls_lib import constants as C
+from husls_lib import manipulation as MA
+from husls_lib import props as PR
+from husls_lib.robot import build_robot
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return build_robot("sl", pose="neutral", props=True, sl_mass=25.0)
+
+
+def _standing(robot, gravity=True):
+    m = robot.model
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("stand").id)
+    mujoco.mj_forward(m, d)
+    return m, d
+
+
+def test_the_props_come_after_the_robot_and_change_nothing_of_it(robot):
+    plain = build_robot("sl", pose="neutral", sl_mass=25.0)
+    m, p = robot.model, plain.model
+    assert (m.nq, m.nv) == (p.nq + 7, p.nv + 6) and PR.box_adr(m) == (p.nq, p.nv)
+    for f in ("qpos_policy", "qvel_policy", "ctrl_policy", "qpos_arm", "qvel_arm", "ctrl_arm"):
+        assert np.array_equal(getattr(robot.idx, f), getattr(plain.idx, f)), f
+    assert m.body_mass[m.body(C.PROP_TABLE_BODY).id] == 0.0  # in no CoM and no body weight
+    assert np.isclose(m.body_mass.sum() - m.body_mass[m.body(C.PROP_BOX_BODY).id], p.body_mass.sum())
+    assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICIT and not m.eq_active0[0]
+    with pytest.raises(ValueError, match="props need variant 'sl'"):
+        build_robot("baseline", props=True)
+    with pytest.raises(ValueError, match="full contacts"):
+        build_robot("sl", props=True, training=True)
+    with pytest.raises(ValueError, match="no props"):
+        PR.box_adr(p)
+    with pytest.raises(ValueError, match="box mass 5.0 kg"):
+        PR.set_box_mass(m, 5.0)
+
+
+def test_the_grasp_welds_the_box_where_it_is_and_holds_it(robot):
+    m, d = _standing(robot)
+    PR.set_box_mass(m, 2.0)
+    load = m.body(C.PROP_GRASP_BODY).id
+    tilted = np.array([[1, 0, 0], [0, np.cos(0.3), -np.sin(0.3)], [0, np.sin(0.3), np.cos(0.3)]])
+    PR.set_box(m, d, d.xpos[load] + [0.02, -0.01, -0.03], tilted)
+    PR.grasp(m, d)
+    rel_p, rel_R = PR.weld_pose(m)
+    assert np.allclose(d.xpos[load] + d.xmat[load].reshape(3, 3) @ rel_p, PR.box_pose(m, d)[0])
+    mujoco.mj_forward(m, d)
+    eq = d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+    assert eq.sum() == 6 and np.abs(d.efc_pos[eq]).max() < 1e-9  # no jump when the weld engages
+    start = PR.box_pose(m, d)[0]
+    for _ in range(150):  # 0.6 s: the unpowered robot sags and tips; the box goes with the hand
+        mujoco.mj_step(m, d)
+        offset = PR.box_pose(m, d)[0] - (d.xpos[load] + d.xmat[load].reshape(3, 3) @ rel_p)
+        assert np.linalg.norm(offset) < 5e-3
+    assert np.linalg.norm(PR.box_pose(m, d)[0] - start) > 0.05  # it did move, with the hand
+    PR.release(m, d)
+    assert not PR.held(m, d)
+
+
+def test_a_released_box_comes_to_rest_flat_on_the_table(robot):
+    m, d = _standing(robot)
+    PR.set_box_mass(m, 1.0)
+    top = np.array([0.6, -0.9, 0.7])
+    PR.set_table(m, top, 0.4)
+    assert np.allclose(PR.table_top(m)[0], top) and np.isclose(PR.table_top(m)[1], 0.4)
+    PR.set_box(m, d, top + [0.03, 0.02, C.BOX_SIZE / 2 + 0.03], MA.rot_z(0.1))  # 3 cm above the top
+    for _ in range(250):
+        mujoco.mj_step(m, d)
+    pos, R = PR.box_pose(m, d)
+    assert PR.on_table(m, pos, R) and PR.tilt_deg(R) < 1.0
+    PR.set_box(m, d, top + [0.5, 0.0, 0.5], np.eye(3))  # beside the table: it falls to the floor
+    for _ in range(250):
+        mujoco.mj_step(m, d)
+    pos, R = PR.box_pose(m, d)
+    assert not PR.on_table(m, pos, R) and abs(pos[2] - C.BOX_SIZE / 2) < 0.01
+
+
+def test_the_com_counts_the_box_only_while_it_is_held(robot):
+    m, d = _standing(robot)
+    PR.set_box_mass(m, 2.0)
+    PR.set_box(m, d, d.xpos[m.body(C.PROP_GRASP_BODY).id], np.eye(3))
+    free = B.estimate(m, d, robot.idx, B.body_weight(m))["com"]
+    PR.grasp(m, d)
+    held = B.estimate(m, d, robot.idx, B.body_weight(m))["com"]
+    masses = m.body_mass.copy()
+    masses[m.body(C.PROP_BOX_BODY).id] = 0.0
+    assert np.allclose(free, B.whole_body_com(masses, d.xipos))
+    assert np.allclose(held, B.whole_body_com(m.body_mass, d.xipos)) and np.linalg.norm(held - free) > 0.005
+
+
+def test_the_plans_engage_and_let_go_on_their_triggers(robot):
+    m, d = _standing(robot)
+    load = d.xpos[m.body(C.PROP_GRASP_BODY).id].copy()
+    pick = MA.TablePlan(m, True, load + [0, 0, -0.01], 0.0, 1.0)  # the box 1 cm under the hand
+    pick.reset(d)
+    assert not PR.held(m, d) and pick.targets(1.0 + MA.APPROACH[0] - 0.1, d) == []  # before the approach
+    assert not PR.held(m, d)
+    pick.targets(1.0 + MA.APPROACH[1] + 0.02, d)
+    assert PR.held(m, d) and np.isclose(pick.events["grasp_s"], 1.0 + MA.APPROACH[1] + 0.02)
+    far = MA.TablePlan(m, True, load + [0, -0.3, -0.01], 0.0, 1.0)  # out of the hand's 3 cm: missed
+    far.reset(d)
+    far.targets(1.0 + MA.LATEST + 0.01, d)
+    assert not PR.held(m, d) and far.events["grasp_s"] is None
+    place = MA.TablePlan(m, False, load + [0.2, -0.2, -0.1], 0.0, 1.0)  # the spot 30 cm away: let go late
+    place.reset(d)
+    assert PR.held(m, d) and place.events["grasp_s"] == 0.0
+    place.targets(1.0, d)
+    assert PR.held(m, d)
+    place.targets(1.0 + MA.LATEST + 0.01, d)
+    assert not PR.held(m, d) and place.events["late"]

@@ -1,7 +1,7 @@
 """Loco-manipulation: the backpack arms do work while the walker walks the reference.
 
 The thesis's ultimate goal is arms that carry, touch, place and pick while the humanoid walks.
-Here two of those are scenario rows (:data:`TASKS`), each run on the ``neutral`` cell (full
+Each is a scenario row (:data:`TASKS`; place and pick below the list), run on the ``neutral`` cell (full
 contacts, Gen3 torque limits on, every arm target through :mod:`husls_lib.feasible`) at an SL mass
 (25 kg by default, the study's: 2.9 kg held in each gripper) plus the task's object
 (:func:`task_mass`):
@@ -19,6 +19,8 @@ contacts, Gen3 torque limits on, every arm target through :mod:`husls_lib.feasib
   rigid from t = 0 (the weld fallback: this model's 2F-85 has no finger joints, so a contact
   grasp cannot be held; the object's mass and inertia join the gripper's load body), so drops
   are not modelled.
+* ``place`` / ``pick``: a box set down on, or taken from, a table beside the path, on the props
+  model (:mod:`husls_lib.props`, a weld grasp with stated triggers; :class:`TablePlan`).
 
 Controllers (:data:`CONTROLLERS`) sit behind the arm-controller interface
 (:class:`husls_lib.balancers.ArmController`). ``locked`` holds the base pose (the reference).
@@ -36,6 +38,7 @@ The study over walkers, controllers and seeds: :mod:`husls_lib.manipulation_stud
 from __future__ import annotations
 
 import dataclasses
+import functools
 from typing import Callable, NamedTuple
 
 import mujoco
@@ -210,23 +213,21 @@ class TablePlan:
             return []
         if dt < APPROACH[0]:
             return []
-        goal = self._goal(data)
-        torso = m.site("site_torso").id
-        if dt < APPROACH[1]:
-            return [goal._replace(pos=in_reach(data, goal.pos + [0.0, 0.0, HOVER], "right", torso))]
-        load = data.xpos[m.body(C.PROP_GRASP_BODY).id]
-        box, _ = PR.box_pose(m, data)
-        near = np.linalg.norm((load if self.pick else box) - (box if self.pick else self.point)) <= GRASP_RADIUS
-        if near or dt > LATEST:
-            if self.pick and near:
-                PR.grasp(m, data)
-                self.events["grasp_s"] = t
-            elif not self.pick:
-                PR.release(m, data)
-                self.events.update(release_s=t, late=not near)
-            self.done_at = (t, load.copy())
-            return self.targets(t, data)
-        return [goal._replace(pos=in_reach(data, goal.pos, "right", torso))]
+        goal, torso = self._goal(data), m.site("site_torso").id
+        if dt >= APPROACH[1]:
+            load, (box, _) = data.xpos[m.body(C.PROP_GRASP_BODY).id], PR.box_pose(m, data)
+            near = np.linalg.norm((load if self.pick else box) - (box if self.pick else self.point)) <= GRASP_RADIUS
+            if near or dt > LATEST:
+                if self.pick and near:
+                    PR.grasp(m, data)
+                    self.events["grasp_s"] = t
+                elif not self.pick:
+                    PR.release(m, data)
+                    self.events.update(release_s=t, late=not near)
+                self.done_at = (t, load.copy())
+                return self.targets(t, data)
+        hover = HOVER if dt < APPROACH[1] else 0.0
+        return [goal._replace(pos=in_reach(data, goal.pos + [0.0, 0.0, hover], "right", torso))]
 
 
 def draw_table_plan(rng: np.random.Generator, locked: dict, duration: float, model, pick: bool) -> TablePlan:
@@ -351,21 +352,13 @@ def _carry_plan(rng, locked, duration, model):
     return CarryPlan(body=model.body(OBJECT_BODY).id)
 
 
-def _place_plan(rng, locked, duration, model):
-    return draw_table_plan(rng, locked, duration, model, pick=False)
-
-
-def _pick_plan(rng, locked, duration, model):
-    return draw_table_plan(rng, locked, duration, model, pick=True)
-
-
 # name -> (plan, object, props model, goals beside the locked path, what success means)
 TASKS: dict[str, Task] = {
     "touch": Task(draw_touch_plan, False, False, True, "3 targets beside the path, each within 3 cm while walking past"),
     "carry": Task(_carry_plan, True, False, False, "an object held on a smooth world path, upright, the whole trial"),
-    "place": Task(_place_plan, True, True, True, "the held box set down on a table beside the path: within 10 cm "
+    "place": Task(functools.partial(draw_table_plan, pick=False), True, True, True, "the held box set down on a table beside the path: within 10 cm "
                   "of its spot, flat and at rest on the table at the end"),
-    "pick": Task(_pick_plan, True, True, True, "a box taken from a table beside the path while walking past "
+    "pick": Task(functools.partial(draw_table_plan, pick=True), True, True, True, "a box taken from a table beside the path while walking past "
                  "(the weld engages within 3 cm) and carried off it"),
 }
 

@@ -116,3 +116,23 @@ def test_the_plans_engage_and_let_go_on_their_triggers(robot):
     assert PR.held(m, d)
     place.targets(1.0 + MA.LATEST + 0.01, d)
     assert not PR.held(m, d) and place.events["late"]
+
+
+@pytest.mark.parametrize("x", MA.TABLE_BOX["x"])
+@pytest.mark.parametrize("y", MA.TABLE_BOX["y"])
+@pytest.mark.parametrize("z", MA.TABLE_BOX["z"])
+def test_a_table_anywhere_in_its_box_clears_the_standing_robot_and_its_carried_box(robot, x, y, z):
+    """Walking past a table at its base pose, no part of the robot touches it (a first version put the
+    table top at the wrist's height: the locked arms hit it in 10 of 12 pick trials), nor does the box
+    the right gripper carries."""
+    m, d = _standing(robot)
+    torso = d.site_xpos[m.site("site_torso").id]
+    point = torso + np.array([x, -y, z])
+    PR.set_table(m, point - [0.0, 0.0, C.BOX_SIZE / 2], 0.0)
+    PR.set_box(m, d, d.xpos[m.body(C.PROP_GRASP_BODY).id], np.eye(3))
+    table = m.geom(C.PROP_TABLE_BODY).id
+    for dx in np.linspace(-0.6, 0.6, 13):  # the torso passing the table along x
+        d.qpos[0] = point[0] - x + dx
+        mujoco.mj_forward(m, d)
+        touching = [m.geom(c.geom[0] + c.geom[1] - table).name for c in d.contact[:d.ncon] if table in c.geom]
+        assert not touching, f"{touching} touch the table {dx:+.1f} m from the pass"

@@ -178,7 +178,8 @@ class TablePlan:
     APPROACH[0] the base pose; then HOVER above the goal; from APPROACH[1] down onto it, and the
     weld lets go (place) or engages (pick) at the first step within GRASP_RADIUS, until LATEST
     (place then lets go where the box is; pick gives up); then RETREAT s HOVER above that point, and
-    the base pose. Every goal is clamped into the reach box (:func:`in_reach`). ``events``: ``grasp_s`` / ``release_s`` (s or None), ``late`` (place let go at LATEST)."""
+    the base pose. Every goal is clamped into the reach box (:func:`in_reach`). ``events``:
+    ``grasp_s`` / ``release_s`` (s or None), ``late`` (place let go at LATEST)."""
 
     model: object
     pick: bool
@@ -355,12 +356,12 @@ def _carry_plan(rng, locked, duration, model):
 
 # name -> (plan, object, props model, goals beside the locked path, what success means)
 TASKS: dict[str, Task] = {
-    "touch": Task(draw_touch_plan, False, False, True, "3 targets beside the path, each within 3 cm while walking past"),
+    "touch": Task(draw_touch_plan, False, False, True, "3 targets beside the path, each within 3 cm walking past"),
     "carry": Task(_carry_plan, True, False, False, "an object held on a smooth world path, upright, the whole trial"),
-    "place": Task(functools.partial(draw_table_plan, pick=False), True, True, True, "the held box set down on a table beside the path: within 10 cm "
-                  "of its spot, flat and at rest on the table at the end"),
-    "pick": Task(functools.partial(draw_table_plan, pick=True), True, True, True, "a box taken from a table beside the path while walking past "
-                 "(the weld engages within 3 cm) and carried off it"),
+    "place": Task(functools.partial(draw_table_plan, pick=False), True, True, True,
+                  "the held box set down on a table beside the path: within 10 cm of its spot, flat, at rest"),
+    "pick": Task(functools.partial(draw_table_plan, pick=True), True, True, True,
+                 "a box taken from a table beside the path while walking past, and carried off it"),
 }
 
 
@@ -563,7 +564,7 @@ def table_metrics(rec: dict, model, qpos: np.ndarray) -> dict:
     distance from its spot at the end), ``tilt_end_deg``, ``late`` (let go at LATEST), ``on_table``.
     Pick: ``picked`` (grasped, and at the end the box is off the table and 10 cm or more from where
     it lay), ``pick_cm`` (the load body's closest approach to the box centre from APPROACH[1] to
-    LATEST), ``grasp_s``. Both: ``time_s`` (s from the pass time to letting go / grasping)."""
+    LATEST). Both: ``time_s`` (s from the pass time to letting go / grasping)."""
     info = rec["task"]
     point, tp = np.array(info["point"]), info["time"]
     PR.set_table(model, point - [0.0, 0.0, C.BOX_SIZE / 2], info["psi"])
@@ -574,16 +575,15 @@ def table_metrics(rec: dict, model, qpos: np.ndarray) -> dict:
     if info["task"] == "pick":
         t = np.arange(len(qpos)) * C.CONTROL_DT + C.CONTROL_DT
         sel = (t >= tp + APPROACH[1]) & (t <= tp + LATEST)
-        load = frame_poses(model, qpos[sel], body=C.PROP_GRASP_BODY)[C.PROP_GRASP_BODY] if sel.any() else np.full((1, 3), np.inf)
+        load = frame_poses(model, qpos[sel], body=C.PROP_GRASP_BODY)[C.PROP_GRASP_BODY]
         grasped = info["grasp_s"] is not None
         return {"picked": float(grasped and not on and moved >= 0.10),
-                "pick_cm": 100 * float(np.min(np.linalg.norm(load - point, axis=1))),
+                "pick_cm": 100 * float(np.min(np.linalg.norm(load - point, axis=1), initial=np.inf)),
                 "time_s": info["grasp_s"] - tp if grasped else np.nan, "on_table": float(on)}
-    err = float(np.linalg.norm((p_end - point)[:2]))
-    released = info["release_s"] is not None
-    return {"placed": float(released and not info["late"] and on and err <= 0.10), "place_err_cm": 100 * err,
+    err, let_go = float(np.linalg.norm((p_end - point)[:2])), info["release_s"]
+    return {"placed": float(let_go is not None and not info["late"] and on and err <= 0.10), "place_err_cm": 100 * err,
             "tilt_end_deg": float(PR.tilt_deg(R_end)), "late": float(info["late"]), "on_table": float(on),
-            "time_s": info["release_s"] - tp if released else np.nan}
+            "time_s": let_go - tp if let_go is not None else np.nan}
 
 
 def trial_row(rec: dict, robot, cfg: ManipConfig, policy: str, seed: int) -> dict:

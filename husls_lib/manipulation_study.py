@@ -259,7 +259,8 @@ class ManipulationCommand:
     """Everything ``python -m husls_lib.manipulation_study`` takes (the CLI and the repeat line derive from it)."""
     policies: tuple = CM.option(tuple(str(P.DATA_DIR / f) for f in WALKERS), "laden walker policy folders (the unit)",
                                 path=True)
-    tasks: tuple = CM.option(tuple(TASKS), "tasks", choices=list(TASKS))
+    tasks: tuple = CM.option(("touch", "carry"), "tasks (the default is the shipped manipulation_study's; place and "
+                             "pick: manipulation_place_pick's command)", choices=list(TASKS))
     controllers: tuple = CM.option(tuple(CONTROLLERS), "arm controllers", choices=list(CONTROLLERS))
     com_weights: tuple = CM.option((1.0, 10.0, 100.0), "ik_com's CoM task weights (the trade-off sweep)", type=float,
                                    low=0.0, high=1e4)

@@ -203,6 +203,16 @@ fig = MS.tradeoff_figure(study["rows"]); plt.show()
 display(Markdown(MS.format_summary(study["summary"])))
 
 # %% [markdown]
+# Place and pick have their own shipped study, `data/experiments/manipulation_place_pick` (the command
+# it records is printed below; the envelope walker and three curriculum seeds, 5 seeds each).
+
+# %%
+table_study = json.loads((DATA_DIR / "experiments" / "manipulation_place_pick" / "trials.json").read_text())
+print(table_study["meta"]["command"])
+fig = MS.tradeoff_figure(table_study["rows"]); plt.show()
+display(Markdown(MS.format_summary(table_study["summary"])))
+
+# %% [markdown]
 # ## Try this
 #
 # Raise the CoM task's weight and watch the object error and the GCSM of one trial move. Then try a
@@ -226,6 +236,7 @@ assert rows["ik"]["commanded_cm"] < 3.0 and rows["ik"]["object_err_cm"] < rows["
 assert not rows["ik"]["fell"] and frames.ndim == 4
 assert {r["controller"] for r in study["rows"]} == set(MA.CONTROLLERS) and len(study["summary"]) > 0
 assert len({r["policy"] for r in study["rows"]}) >= 3                           # several walkers
+assert {r["task"] for r in table_study["rows"]} == {"place", "pick"} and len({r["policy"] for r in table_study["rows"]}) >= 3
 place_rec, place_row = table["place"]
 assert place_rec["task"]["release_s"] is not None and place_row["placed"] in (0.0, 1.0)  # it let go
 assert np.isfinite(table["pick"][1]["pick_cm"]) and 0.5 <= place_rec["task"]["object_mass_kg"] <= 2.9

@@ -45,7 +45,8 @@ def test_the_command_refuses_bad_input_and_repeats_itself():
         CM.check_bounds(MS.ManipulationCommand(seeds=0))
 
 
-@pytest.mark.parametrize("folder", ["manipulation_study", "manipulation_study_bare", "manipulation_push_bare"])
+@pytest.mark.parametrize("folder", ["manipulation_study", "manipulation_study_bare", "manipulation_push_bare",
+                                    "manipulation_place_pick"])
 def test_the_shipped_study_regenerates_from_its_rows(folder):
     """The shipped summary and its markdown are what the shipped per-trial rows give (check_study)."""
     from husls_lib.paths import DATA_DIR
@@ -94,7 +95,8 @@ def test_docs_quote_the_shipped_studies():
     docs = (ROOT / "docs" / "results.md").read_text()
     section = docs.split("## Loco-manipulation")[1].split("\n## ")[0]
     shipped = {f: (DATA_DIR / "experiments" / f / "summary.md").read_text().splitlines()
-               for f in ("manipulation_study", "manipulation_study_bare", "manipulation_push_bare")}
+               for f in ("manipulation_study", "manipulation_study_bare", "manipulation_push_bare",
+                         "manipulation_place_pick")}
     table = [ln for ln in section.splitlines() if ln.startswith("| ")]
     assert len(table) >= 20
     for ln in table:

@@ -62,9 +62,10 @@ OBJECT_SIZE = C.BOX_SIZE   # m, the carried box's edge (its inertia is m a^2 / 6
 TOUCH_WINDOW = (-0.8, 0.4)  # s around a target's pass time during which its arm tracks it
 TRACK_TAU = 1.0            # s, the carry path's tracker time constant (velocity and position)
 # place / pick (TablePlan): m, heading-frame offset of the box's centre on the table from the torso
-# site (right side, -y): the table top stays below the arm at its base pose (its wrist reaches down
-# to z -0.28 at |y| 0.47-0.72) and beside the carried box (tests/test_props.py)
-TABLE_BOX = {"x": (0.20, 0.45), "y": (0.47, 0.55), "z": (-0.40, -0.30)}
+# site (right side, -y): the table top stays below the arm at its base pose (the gripper reaches down
+# to z -0.29, the wrist to -0.28 at |y| 0.47-0.72) and beside the carried box (tests/test_props.py);
+# at z -0.40..-0.30 the walking arm's gripper still hit it in 3 of 6 arms-locked pick trials
+TABLE_BOX = {"x": (0.20, 0.45), "y": (0.50, 0.55), "z": (-0.40, -0.36)}
 TABLE_TIME = (4.0, 7.0)    # s, the range of the pass time t_p (when the torso is beside the box)
 APPROACH = (-1.0, -0.4)    # s from t_p: to HOVER above the goal, then down onto it
 HOVER = 0.08               # m above the goal on the way in and on the way out

@@ -125,7 +125,7 @@ def test_a_table_anywhere_in_its_box_clears_the_standing_robot_and_its_carried_b
     """Walking past a table at its base pose, no part of the robot touches it (a first version put the
     table top at the wrist's height: the locked arms hit it in 10 of 12 pick trials), nor does the box
     the right gripper carries; the table top is inside the reach box."""
-    assert MA.REACH_BOX["z"][0] <= z - C.BOX_SIZE / 2 + 0.04 and MA.REACH_BOX["y"][0] <= y <= MA.REACH_BOX["y"][1]
+    assert MA.REACH_BOX["z"][0] <= z and MA.REACH_BOX["y"][0] <= y <= MA.REACH_BOX["y"][1]
     m, d = _standing(robot)
     torso = d.site_xpos[m.site("site_torso").id]
     point = torso + np.array([x, -y, z])

@@ -109,6 +109,17 @@ def test_docs_quote_the_shipped_studies():
     fell = lambda rs, c, w: sum(r["fell"] for r in rs if (r["task"], r["controller"], r["com_weight"]) == ("carry", c, w))  # noqa: E731
     assert (fell(bare, "ik_com", 10.0), fell(rows, "ik_com", 10.0), fell(rows, "ik_com", 100.0)) == (9, 1, 2)
     assert "9 of 20 trials at the bare mass" in " ".join(section.split())
+    table = MS.check_study(DATA_DIR / "experiments" / "manipulation_place_pick")["rows"]
+    count = lambda task, key, c=None: round(sum(r[key] for r in table if r["task"] == task and c in (None, r["controller"])))  # noqa: E731
+    n = {t: sum(r["task"] == t for r in table) for t in ("place", "pick")}
+    quoted = {f"{count('place', 'placed')} of {n['place']} boxes placed", f"{count('pick', 'picked')} of {n['pick']} boxes picked",
+              f"In {count('place', 'late')} of the {n['place']} trials", f"pick never falls ({count('pick', 'fell', 'locked')} of 20)",
+              f"place falls in {count('place', 'fell', 'locked')} of 20",
+              f"({count('pick', 'fell', 'ik')} of 20 trials with `ik`, {count('pick', 'fell', 'ik_com')} with `ik_com`, "
+              f"{count('pick', 'fell', 'ik_thesis')} with `ik_thesis`"}
+    for q in quoted:
+        assert q in " ".join(section.split()), q
+    assert count("place", "on_table") == 1 and f"one box in {n['place']} came to rest on the table" in " ".join(section.split())
 
 
 def test_the_default_command_is_the_shipped_study_and_reproduce_runs_it(monkeypatch, tmp_path):

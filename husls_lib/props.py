@@ -86,6 +86,7 @@ def release(model, data) -> None:
 
 
 def held(model, data) -> bool:
+    """Whether the grasp weld holds the box now."""
     return bool(data.eq_active[model.eq(C.PROP_GRASP).id])
 
 

@@ -230,7 +230,7 @@ class TablePlan:
                 self.done_at = (t, load.copy())
                 return self.targets(t, data)
         hover = HOVER if dt < APPROACH[1] else 0.0
-        return [goal._replace(pos=in_reach(data, goal.pos + [0.0, 0.0, hover], "right", torso))]
+        return [Target(goal.frame, goal.kind, in_reach(data, goal.pos + [0.0, 0.0, hover], "right", torso), goal.rot)]
 
 
 def draw_table_plan(rng: np.random.Generator, locked: dict, duration: float, model, pick: bool) -> TablePlan:

@@ -4,9 +4,9 @@ trial, a free box, and the weld that is the grasp.
 This model's 2F-85 has no finger joints, so a contact grasp cannot be held: the grasp is the weld
 fallback. ``grasp`` switches on the weld between the right gripper's load body and the box at the
 box's pose of that instant (no jump); ``release`` switches it off and the box is left to the table's
-(or the floor's) contacts. The box never collides with the robot (contact bits in
-:func:`husls_lib.robot.assembly._add_props`), so the arm cannot knock it over; only the table, the
-floor and gravity act on a released box.
+(or the floor's) contacts. The box never collides with the robot (its contact bits, set by
+``build_robot(props=True)``), so the arm cannot knock it over; only the table, the floor and
+gravity act on a released box.
 """
 from __future__ import annotations
 

@@ -210,10 +210,9 @@ class TablePlan:
 
     def targets(self, t: float, data) -> list[Target]:
         m, dt = self.model, t - self.time
-        if self.done_at is not None:
-            if t - self.done_at[0] <= RETREAT:
-                return [Target(C.PROP_GRASP_BODY, "body", self.done_at[1] + [0.0, 0.0, HOVER], None)]
-            return []
+        if self.done_at is not None:  # rising from where the box was let go or taken, then the base pose
+            up = Target(C.PROP_GRASP_BODY, "body", self.done_at[1] + [0.0, 0.0, HOVER], None)
+            return [up] if t - self.done_at[0] <= RETREAT else []
         if dt < APPROACH[0]:
             return []
         goal, torso = self._goal(data), m.site("site_torso").id

@@ -567,10 +567,9 @@ def table_metrics(rec: dict, model, qpos: np.ndarray) -> dict:
     LATEST). Both: ``time_s`` (s from the pass time to letting go / grasping)."""
     info = rec["task"]
     point, tp = np.array(info["point"]), info["time"]
-    PR.set_table(model, point - [0.0, 0.0, C.BOX_SIZE / 2], info["psi"])
     box = frame_poses(model, qpos, body=C.PROP_BOX_BODY)
     p_end, R_end = box[C.PROP_BOX_BODY][-1], box[C.PROP_BOX_BODY + ":R"][-1]
-    on = PR.on_table(model, p_end, R_end)
+    on = PR.on_table((point - [0.0, 0.0, C.BOX_SIZE / 2], info["psi"]), p_end, R_end)  # the trial's table
     moved = float(np.linalg.norm(p_end - point))
     if info["task"] == "pick":
         t = np.arange(len(qpos)) * C.CONTROL_DT + C.CONTROL_DT

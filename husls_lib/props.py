@@ -103,10 +103,11 @@ def tilt_deg(R: np.ndarray) -> np.ndarray:
     return np.degrees(np.arccos(np.clip(up, -1.0, 1.0)))
 
 
-def on_table(model, pos: np.ndarray, R: np.ndarray, tol: float = 0.01) -> bool:
-    """The box (centre ``pos``, orientation ``R``) rests flat on the table top: its centre over the top,
-    its centre half an edge above it (within ``tol`` m) and a face within 10 deg of flat."""
-    top, psi = table_top(model)
+def on_table(table: tuple, pos: np.ndarray, R: np.ndarray, tol: float = 0.01) -> bool:
+    """The box (centre ``pos``, orientation ``R``) rests flat on the table top ``table`` (upper face
+    centre (3,) m, heading rad; :func:`table_top`): its centre over the top, half an edge above it
+    (within ``tol`` m) and a face within 10 deg of flat."""
+    top, psi = np.asarray(table[0]), table[1]
     c, s = np.cos(psi), np.sin(psi)
     dx, dy = np.array([[c, s], [-s, c]]) @ (np.asarray(pos)[:2] - top[:2])
     over = abs(dx) <= C.TABLE_HALF[0] and abs(dy) <= C.TABLE_HALF[1]

@@ -75,12 +75,12 @@ def test_a_released_box_comes_to_rest_flat_on_the_table(robot):
     for _ in range(250):
         mujoco.mj_step(m, d)
     pos, R = PR.box_pose(m, d)
-    assert PR.on_table(m, pos, R) and PR.tilt_deg(R) < 1.0
+    assert PR.on_table(PR.table_top(m), pos, R) and PR.tilt_deg(R) < 1.0
     PR.set_box(m, d, top + [0.5, 0.0, 0.5], np.eye(3))  # beside the table: it falls to the floor
     for _ in range(250):
         mujoco.mj_step(m, d)
     pos, R = PR.box_pose(m, d)
-    assert not PR.on_table(m, pos, R) and abs(pos[2] - C.BOX_SIZE / 2) < 0.01
+    assert not PR.on_table(PR.table_top(m), pos, R) and abs(pos[2] - C.BOX_SIZE / 2) < 0.01
 
 
 def test_the_com_counts_the_box_only_while_it_is_held(robot):

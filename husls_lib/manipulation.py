@@ -3,8 +3,8 @@
 The thesis's ultimate goal is arms that carry, touch, place and pick while the humanoid walks.
 Each is a scenario row (:data:`TASKS`; place and pick below the list), run on the ``neutral`` cell (full
 contacts, Gen3 torque limits on, every arm target through :mod:`husls_lib.feasible`) at an SL mass
-(25 kg by default, the study's: 2.9 kg held in each gripper) plus the task's object
-(:func:`task_mass`):
+(25 kg by default; the 5.8 kg above the bare hardware in the backpack, ``held_load``, since a gripper that
+also held 2.9 kg would saturate Gen3's joint 1) plus the task's object (:func:`task_mass`):
 
 * ``touch``: three world-fixed targets beside the path, one arm each (alternating), each to be
   touched (grip site within ``touch_radius``, 3 cm) while the robot walks past. A target is
@@ -52,6 +52,7 @@ from husls_lib import props as PR
 from husls_lib import quat as Q
 from husls_lib import scenarios as S
 from husls_lib.push import run_push_trial
+from husls_lib.robot import HELD_LOADS
 
 CELL = "neutral"           # the scenario cell every task runs on (arms at the neutral base pose)
 GRIP = {"left": "sl_left_grip", "right": "sl_right_grip"}   # grip sites (touch)
@@ -75,17 +76,6 @@ GRASP_RADIUS = 0.03        # m: the weld engages (pick: load body to box centre)
 
 
 # ----------------------------------------------------------------------------- plans --
-def heading(qpos) -> float:
-    """rad: the pelvis's heading (yaw) in a state ``qpos`` (nq,)."""
-    return float(Q.to_euler_xyz(np.asarray(qpos[3:7]))[2])
-
-
-def rot_z(psi: float) -> np.ndarray:
-    """(3, 3): the rotation by ``psi`` rad about world z."""
-    c, s = np.cos(psi), np.sin(psi)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
 class Target(NamedTuple):
     frame: str              # a site (touch) or body (carry) name
     kind: str               # "site" or "body"
@@ -116,7 +106,7 @@ class TouchPlan:
 def in_reach(data, point: np.ndarray, arm: str, torso: int) -> np.ndarray:
     """(3,) m: ``point`` clamped into :data:`REACH_BOX` around the torso site ``torso`` (heading
     frame, y outward on ``arm``'s side): where the hand waits for a point it cannot reach yet."""
-    pos, R = data.site_xpos[torso], rot_z(heading(data.qpos))
+    pos, R = data.site_xpos[torso], Q.rot_z(Q.heading(data.qpos))
     side = 1 if arm == "left" else -1
     box = np.array([REACH_BOX["x"], sorted((side * REACH_BOX["y"][0], side * REACH_BOX["y"][1])), REACH_BOX["z"]])
     return pos + R @ np.clip(R.T @ (point - pos), box[:, 0], box[:, 1])
@@ -138,7 +128,7 @@ def draw_touch_plan(rng: np.random.Generator, locked: dict, duration: float, mod
         mujoco.mj_kinematics(model, data)
         off = np.array([rng.uniform(*REACH_BOX["x"]), (1 if arm == "left" else -1) * rng.uniform(*REACH_BOX["y"]),
                         rng.uniform(*REACH_BOX["z"])])
-        points.append(data.site_xpos[torso] + rot_z(heading(locked["qpos"][i])) @ off)
+        points.append(data.site_xpos[torso] + Q.rot_z(Q.heading(locked["qpos"][i])) @ off)
     return TouchPlan(np.array(points), times, arms, torso)
 
 
@@ -153,9 +143,9 @@ class CarryPlan:
     log: list = dataclasses.field(default_factory=list)  # (T, 3) target positions, one per control step
 
     def reset(self, data) -> None:
-        psi = heading(data.qpos)
+        psi = Q.heading(data.qpos)
         p, obj = data.qpos[:3].copy(), data.xpos[self.body].copy()
-        self.offset = rot_z(-psi) @ (obj - p)
+        self.offset = Q.rot_z(-psi) @ (obj - p)
         self.rot0, self.psi0 = data.xmat[self.body].reshape(3, 3).copy(), psi
         self.state, self.log = (p, data.qvel[:3].copy(), psi), []
 
@@ -164,11 +154,11 @@ class CarryPlan:
         dt, tau = C.CONTROL_DT, TRACK_TAU
         v_s = v_s + dt / tau * (data.qvel[:3] - v_s)
         p_s = p_s + dt * (v_s + (data.qpos[:3] - p_s) / tau)
-        psi_s = psi_s + dt / tau * np.angle(np.exp(1j * (heading(data.qpos) - psi_s)))
+        psi_s = psi_s + dt / tau * np.angle(np.exp(1j * (Q.heading(data.qpos) - psi_s)))
         self.state = (p_s, v_s, psi_s)
-        pos = p_s + rot_z(psi_s) @ self.offset
+        pos = p_s + Q.rot_z(psi_s) @ self.offset
         self.log.append(pos)
-        return [Target(OBJECT_BODY, "body", pos, rot_z(psi_s - self.psi0) @ self.rot0)]
+        return [Target(OBJECT_BODY, "body", pos, Q.rot_z(psi_s - self.psi0) @ self.rot0)]
 
 
 @dataclasses.dataclass
@@ -187,6 +177,7 @@ class TablePlan:
     point: np.ndarray        # (3,) m, the box centre's goal (place) or start (pick) on the table
     psi: float               # rad, the table's (and the upright box's) heading
     time: float              # s, the pass time t_p
+    upright: bool = False    # place: also hold the box upright at psi (else its centre only, the hand as it is)
     events: dict = dataclasses.field(default_factory=dict)
 
     def reset(self, data) -> None:
@@ -194,9 +185,9 @@ class TablePlan:
         PR.set_table(m, self.point - [0.0, 0.0, C.BOX_SIZE / 2], self.psi)
         PR.release(m, data)
         if self.pick:
-            PR.set_box(m, data, self.point, rot_z(self.psi))
+            PR.set_box(m, data, self.point, Q.rot_z(self.psi))
         else:
-            PR.set_box(m, data, data.xpos[m.body(C.PROP_GRASP_BODY).id], rot_z(self.psi))
+            PR.set_box(m, data, data.xpos[m.body(C.PROP_GRASP_BODY).id], Q.rot_z(self.psi))
             PR.grasp(m, data)
         self.events, self.done_at = {"grasp_s": None if self.pick else 0.0, "release_s": None, "late": False}, None
 
@@ -205,8 +196,9 @@ class TablePlan:
         if self.pick:
             return Target(C.PROP_GRASP_BODY, "body", self.point.copy(), None)
         rel_p, R_rel = PR.weld_pose(self.model)
-        R_load = rot_z(self.psi) @ R_rel.T  # box upright at psi
-        return Target(C.PROP_GRASP_BODY, "body", self.point - R_load @ rel_p, R_load)
+        R_load = (Q.rot_z(self.psi) @ R_rel.T if self.upright  # box upright at psi
+                  else data.xmat[self.model.body(C.PROP_GRASP_BODY).id].reshape(3, 3))
+        return Target(C.PROP_GRASP_BODY, "body", self.point - R_load @ rel_p, R_load if self.upright else None)
 
     def targets(self, t: float, data) -> list[Target]:
         m, dt = self.model, t - self.time
@@ -232,7 +224,8 @@ class TablePlan:
         return [Target(goal.frame, goal.kind, in_reach(data, goal.pos + [0.0, 0.0, hover], "right", torso), goal.rot)]
 
 
-def draw_table_plan(rng: np.random.Generator, locked: dict, duration: float, model, pick: bool) -> TablePlan:
+def draw_table_plan(rng: np.random.Generator, locked: dict, duration: float, model, pick: bool,
+                    upright: bool = False) -> TablePlan:
     """A place/pick plan beside the arms-locked trial's path ``locked``: the pass time from TABLE_TIME
     (clipped to the trial), the box's point at a heading-frame offset from TABLE_BOX (right side)."""
     valid = np.flatnonzero(locked["valid"])
@@ -241,9 +234,9 @@ def draw_table_plan(rng: np.random.Generator, locked: dict, duration: float, mod
     data = mujoco.MjData(model)
     data.qpos[:] = locked["qpos"][int(min(round(tp / C.CONTROL_DT), valid[-1]))]
     mujoco.mj_kinematics(model, data)
-    psi = heading(data.qpos)
-    point = data.site_xpos[model.site("site_torso").id] + rot_z(psi) @ off
-    return TablePlan(model, pick, point, psi, tp)
+    psi = Q.heading(data.qpos)
+    point = data.site_xpos[model.site("site_torso").id] + Q.rot_z(psi) @ off
+    return TablePlan(model, pick, point, psi, tp, upright)
 
 
 # ----------------------------------------------------------------------- controller --
@@ -283,7 +276,6 @@ class TaskController:
 
     def frame_task(self, target: Target):
         import mink
-
         if target.frame not in self.frames:
             self.frames[target.frame] = mink.FrameTask(target.frame, target.kind, position_cost=1.0,
                                                        orientation_cost=0.0 if target.rot is None else 0.3)
@@ -294,7 +286,6 @@ class TaskController:
 
     def targets(self, state: BL.ArmState) -> np.ndarray:
         import mink
-
         idx, law = self.robot.idx, self.law
         targets = self.plan.targets(state.time, state.data)  # advances the plan's own state
         if not self.ik:
@@ -360,6 +351,8 @@ TASKS: dict[str, Task] = {
     "carry": Task(_carry_plan, True, False, False, "an object held on a smooth world path, upright, the whole trial"),
     "place": Task(functools.partial(draw_table_plan, pick=False), True, True, True,
                   "the held box set down on a table beside the path: within 10 cm of its spot, flat, at rest"),
+    "place_upright": Task(functools.partial(draw_table_plan, pick=False, upright=True), True, True, True,
+                          "place, the hand also turning the box upright at the table's heading on the way down"),
     "pick": Task(functools.partial(draw_table_plan, pick=True), True, True, True,
                  "a box taken from a table beside the path while walking past, and carried off it"),
 }
@@ -378,12 +371,15 @@ class ManipConfig:
     object_mass: tuple = (0.5, 2.9)   # kg, the carried object's mass range (drawn per seed)
     touch_radius: float = 0.03        # m, a touch counts within this distance of the target
     hardware_limits: bool = True      # Gen3 / H1 torque limits (the issue's "torque limits on")
+    held_load: str = "backpack"       # where sl_mass above the bare hardware sits (robot.HELD_LOADS; "grippers": thesis)
 
     def validated(self) -> "ManipConfig":
         if self.task not in TASKS:
             raise ValueError(f"unknown task {self.task!r}; allowed: {list(TASKS)}")
         if self.controller not in CONTROLLERS:
             raise ValueError(f"unknown controller {self.controller!r}; allowed: {list(CONTROLLERS)}")
+        if self.held_load not in HELD_LOADS:
+            raise ValueError(f"held_load {self.held_load!r} must be one of {list(HELD_LOADS)}")
         if not (np.isfinite(self.com_weight) and 0 <= self.com_weight <= 1e4):
             raise ValueError(f"com_weight {self.com_weight!r} must be in 0..1e4")
         if self.com_weight > 0 and not CONTROLLERS[self.controller].com:
@@ -397,6 +393,10 @@ class ManipConfig:
         if not (len(self.object_mass) == 2 and 0 < self.object_mass[0] <= self.object_mass[1] <= C.GEN3_PAYLOAD):
             raise ValueError(f"object_mass {self.object_mass!r} kg must be (low, high) with 0 < low <= high <= "
                              f"{C.GEN3_PAYLOAD:g} (Gen3's rated payload)")
+        held = (self.sl_mass - C.SL_BARE_MASS) / C.SL_BACKPACK.n_arms if self.held_load == "grippers" else 0.0
+        if TASKS[self.task].object_mass and held + self.object_mass[1] > C.GEN3_PAYLOAD:
+            raise ValueError(f"held_load 'grippers' at sl_mass {self.sl_mass:g} kg puts {held:.2f} kg in each gripper; with "
+                             f"an object up to {self.object_mass[1]:g} kg that exceeds Gen3's {C.GEN3_PAYLOAD:g} kg payload")
         if not (np.isfinite(self.touch_radius) and 0 < self.touch_radius <= 0.2):
             raise ValueError(f"touch_radius {self.touch_radius!r} m must be in (0, 0.2]")
         return self
@@ -417,13 +417,12 @@ def task_mass(cfg: "ManipConfig", object_mass: float) -> float:
 
 
 def task_cell(seed: int, cfg: ManipConfig, object_mass: float) -> S.Cell:
-    """The ``neutral`` cell at ``cfg.sl_mass`` (its held loads split between the grippers as
-    :meth:`Robot.set_sl_mass` does) with the object's mass and box inertia added in the right
-    gripper's load body, or (place, pick) given to the props' free box."""
+    """The ``neutral`` cell at ``cfg.sl_mass`` (held as ``cfg.held_load`` says) with the object's mass
+    and box inertia added in the right gripper's load body, or (place, pick) given to the props' free box."""
     props = TASKS[cfg.task].props
     cell = S.setup(CELL, cfg.scenario_config(seed, task_mass(cfg, object_mass)), props=props)
     m, robot = cell.robot.model, cell.robot
-    robot.set_sl_mass(cfg.sl_mass)
+    robot.set_sl_mass(cfg.sl_mass, held=cfg.held_load)
     if props:
         PR.set_box_mass(m, object_mass)
     elif object_mass > 0:
@@ -480,14 +479,12 @@ def _run(policy, seed: int, scfg: S.ScenarioConfig, cell: S.Cell, controller: Ta
 def run_carry_push(policy, seed: int, cfg: ManipConfig, push) -> dict:
     """One carry trial of ``cfg`` pushed at the pelvis (``push``: :class:`husls_lib.push.PushConfig`):
     :func:`husls_lib.push.run_push_trial`'s outcome (survived, push_step, ...) and the object's mass."""
-    cfg = cfg.validated()
-    if cfg.task != "carry":
+    if cfg.validated().task != "carry":
         raise ValueError(f"a push while carrying needs task 'carry', not {cfg.task!r}")
-    mass = float(task_rng(seed, cfg.task).uniform(*cfg.object_mass))
+    mass, ctl = float(task_rng(seed, cfg.task).uniform(*cfg.object_mass)), CONTROLLERS[cfg.controller]
     cell = task_cell(seed, cfg, mass)
-    ctl = CONTROLLERS[cfg.controller]
-    controller = TaskController(cell.robot, CarryPlan(body=cell.robot.model.body(OBJECT_BODY).id), ctl.ik,
-                                cfg.com_weight, ctl.thesis)
+    controller = TaskController(cell.robot, CarryPlan(cell.robot.model.body(OBJECT_BODY).id), ctl.ik, cfg.com_weight,
+                                ctl.thesis)
     out = run_push_trial(CELL, policy, seed, push, cfg.scenario_config(seed, task_mass(cfg, mass)), built=cell,
                          arm_hook=task_hook(controller))
     return dict(out, object_mass_kg=mass)
@@ -545,7 +542,7 @@ def task_metrics(rec: dict, model, cfg: ManipConfig) -> dict:
         closest = np.array(closest)
         return {"touched": float(np.mean(closest <= cfg.touch_radius)), "touch_cm": 100 * float(np.median(closest)),
                 "time_to_touch_s": float(np.nanmean(first)) if np.isfinite(first).any() else np.nan}
-    if cfg.task in ("place", "pick"):
+    if TASKS[cfg.task].props:
         return table_metrics(rec, model, qpos)
     pos = frame_poses(model, qpos, body=OBJECT_BODY)
     p, R = pos[OBJECT_BODY], pos[OBJECT_BODY + ":R"]
@@ -589,11 +586,14 @@ def trial_row(rec: dict, robot, cfg: ManipConfig, policy: str, seed: int) -> dic
     """One row of the study: the trial's settings, task metrics, balance metrics and limits."""
     model = robot.model
     return {"policy": policy, "seed": seed, "task": cfg.task, "controller": cfg.controller,
-            "com_weight": cfg.com_weight, "sl_mass_kg": cfg.sl_mass, "object_mass_kg": rec["task"]["object_mass_kg"],
-            **task_metrics(rec, model, cfg), **balance_metrics(rec, B.body_weight(model)),
-            "speed_ratio_peak": float(np.max(rec["speed_ratio_peak"])),
+            "com_weight": cfg.com_weight, "sl_mass_kg": cfg.sl_mass, "held_load": cfg.held_load,
+            "object_mass_kg": rec["task"]["object_mass_kg"], **task_metrics(rec, model, cfg),
+            **balance_metrics(rec, B.body_weight(model)), "speed_ratio_peak": float(np.max(rec["speed_ratio_peak"])),
             "speed_violation_steps": int(np.sum(rec["speed_violation_steps"])),
             "arm_torque_ratio_peak": float(np.max(rec["torque_ratio_peak"][robot.idx.ctrl_arm])),
+            # the worst arm joint's share of steps asking more than its torque limit (the servo saturates)
+            "arm_saturated_share": float(np.max(rec["torque_violation_steps"][robot.idx.ctrl_arm])
+                                         / max(int(np.sum(rec["valid"])), 1)),
             "commanded_cm": 100 * float(np.nanmedian(rec["commanded_err"])) if np.isfinite(
                 rec["commanded_err"]).any() else np.nan,
             "ik_failures": int(rec["ik_failures"])}

@@ -20,9 +20,12 @@ from husls_lib import writes as W
 from husls_lib.manipulation import (CONTROLLERS, TASKS, ManipConfig, run_carry_push, run_task_trial, task_cell,
                                     trial_row)
 from husls_lib.push import PushConfig
-from husls_lib.provenance import git_revision, strict_json
+from husls_lib.robot import HELD_LOADS
+from husls_lib.provenance import git_revision, git_state, strict_json
 
-TASK_ERROR = {"touch": "touch_cm", "carry": "object_err_cm", "place": "place_err_cm", "pick": "pick_cm"}  # each trade-off's x
+TASK_ERROR = {"touch": "touch_cm", "carry": "object_err_cm", "place": "place_err_cm", "place_upright": "place_err_cm",
+              "pick": "pick_cm"}  # each trade-off's x
+METRIC_TASK = {"place_upright": "place"}  # a task whose rows carry another task's metrics
 SUMMARY_METRICS = {  # metric -> (label, task or None: both)
     "touched": ("touched within 3 cm (share)", "touch"), "touch_cm": ("closest approach (cm, median)", "touch"),
     "object_err_cm": ("object error (cm, median)", "carry"), "object_err_p95_cm": ("object error p95 (cm)", "carry"),
@@ -33,6 +36,7 @@ SUMMARY_METRICS = {  # metric -> (label, task or None: both)
     "commanded_cm": ("IK's own error (cm, median)", None), "gcsm_mm": ("GCSM (mm, median)", None),
     "grf_error_deg": ("GRF orientation error (deg)", None), "fell": ("falls (share)", None),
     "speed_ratio_peak": ("realised arm speed / Gen3 (peak)", None),
+    "arm_saturated_share": ("arm joint over its torque limit (share of steps, worst joint)", None),
 }
 
 
@@ -138,12 +142,12 @@ def summarize(rows: list[dict], level: float = 0.95) -> list[dict]:
     policies = sorted({r["policy"] for r in rows})
     for task, ctl, w in keys:
         for metric, (label, only) in SUMMARY_METRICS.items():
-            if only not in (None, task):
-                continue
+            if only not in (None, METRIC_TASK.get(task, task)) or not any(metric in r for r in rows):
+                continue  # another task's metric, or one that older rows lack
             per, diffs = {}, {}
             for pol in policies:
-                mine = {r["seed"]: _num(r[metric]) for r in rows if (r["task"], r["controller"], r["com_weight"], r["policy"]) == (task, ctl, w, pol)}
-                base = {r["seed"]: _num(r[metric]) for r in rows if (r["task"], r["controller"], r["policy"]) == (task, "locked", pol)}
+                mine = {r["seed"]: _num(r.get(metric)) for r in rows if (r["task"], r["controller"], r["com_weight"], r["policy"]) == (task, ctl, w, pol)}
+                base = {r["seed"]: _num(r.get(metric)) for r in rows if (r["task"], r["controller"], r["policy"]) == (task, "locked", pol)}
                 if mine:
                     per[pol] = float(np.nanmean(list(mine.values()))) if np.isfinite(list(mine.values())).any() else np.nan
                     d = np.array([mine[s] - base[s] for s in mine if s in base], float)
@@ -166,7 +170,8 @@ def format_summary(summary: list[dict]) -> str:
         mine = [r for r in summary if r["task"] == task]
         if not mine:
             continue
-        metrics = [m for m, (_, only) in SUMMARY_METRICS.items() if only in (None, task)]
+        metrics = [m for m, (_, only) in SUMMARY_METRICS.items() if only in (None, METRIC_TASK.get(task, task))
+                   and any(r["metric"] == m for r in mine)]
         cells = sorted({(r["controller"], r["com_weight"]) for r in mine}, key=lambda k: (list(CONTROLLERS).index(k[0]), k[1]))
         k = len({p for r in mine for p in r["per_policy"]})
         lines += [f"### {task} ({k} walker{'s' if k > 1 else ''}; mean over walkers{' [range]' if k > 1 else ''})", "",
@@ -225,9 +230,11 @@ def tradeoff_figure(rows: list[dict]):
     return fig
 
 
-# the shipped study's walkers (under data/): the three curriculum seeds and the envelope fine-tune
-WALKERS = ("policies/curriculum", "policies/curriculum_s1", "experiments/curriculum_s2", "experiments/envelope_seed0")
+# the shipped study's walkers (under data/): the three curriculum seeds and the envelope walker
+WALKERS = ("policies/curriculum", "policies/curriculum_s1", "experiments/curriculum_s2", "policies/envelope")
 STUDY_FILES = ("trials.json", "summary.md", "tradeoff.png", "tradeoff.pdf")  # what a study folder holds
+# the shipped studies (data/experiments/<name>) that `reproduce --manipulation` reruns from their recorded commands
+SHIPPED_STUDIES = ("manipulation_study", "manipulation_place_pick", "manipulation_study_bare", "manipulation_push_bare")
 
 
 def check_study(folder) -> dict:
@@ -262,11 +269,12 @@ class ManipulationCommand:
     tasks: tuple = CM.option(("touch", "carry"), "tasks (the default is the shipped manipulation_study's; place and "
                              "pick: manipulation_place_pick's command)", choices=list(TASKS))
     controllers: tuple = CM.option(tuple(CONTROLLERS), "arm controllers", choices=list(CONTROLLERS))
-    com_weights: tuple = CM.option((1.0, 10.0, 100.0), "ik_com's CoM task weights (the trade-off sweep)", type=float,
+    com_weights: tuple = CM.option((1.0,), "ik_com's CoM task weights (the trade-off sweep)", type=float,
                                    low=0.0, high=1e4)
     seeds: int = CM.option(5, "trials per cell (seeds 0..N-1)", low=1, high=1000)
-    sl_mass: float = CM.option(ManipConfig().sl_mass, "kg of SL mass before the object (the study's 25: 2.9 kg in "
-                               "each gripper)")
+    sl_mass: float = CM.option(ManipConfig().sl_mass, "kg of SL mass before the object (the study's 25)")
+    held_load: str = CM.option(ManipConfig().held_load, "where the SL mass above the bare hardware sits (grippers: "
+                               "the thesis's payload, 2.9 kg each at 25 kg)", choices=list(HELD_LOADS), always=True)
     object_mass: tuple = CM.option(ManipConfig().object_mass, "kg, the carried object's mass range (low high)",
                                    type=float)
     duration: float = CM.option(10.0, "s per trial", low=1.0, high=600.0)
@@ -287,10 +295,18 @@ class ManipulationCommand:
 
     def base(self) -> ManipConfig:
         """The trial settings every row shares."""
-        return ManipConfig(duration=self.duration, sl_mass=self.sl_mass, object_mass=self.object_mass).validated()
+        return ManipConfig(duration=self.duration, sl_mass=self.sl_mass, object_mass=self.object_mass,
+                           held_load=self.held_load).validated()
 
     def command(self) -> str:
         return CM.command("python -m husls_lib.manipulation_study", self)
+
+
+def shipped_commands(out) -> dict[str, "ManipulationCommand"]:
+    """{name: the command recorded in data/experiments/<name>} for each of :data:`SHIPPED_STUDIES`,
+    writing into ``out/<name>`` instead of its recorded folder."""
+    return {name: dataclasses.replace(CM.parse_command(ManipulationCommand, check_study(
+        P.DATA_DIR / "experiments" / name)["meta"]["command"]), out=str(Path(out) / name)) for name in SHIPPED_STUDIES}
 
 
 def main() -> None:
@@ -309,7 +325,8 @@ def run_command(cmd: ManipulationCommand) -> dict:
         summary = summarize(rows)
         push_rows = run_push_rows(cmd.policies, study_settings(cmd.controllers, cmd.com_weights), range(cmd.push_seeds),
                                   cmd.push_impulses, cmd.base()) if cmd.push_impulses else []
-        meta = {"command": cmd.command(), "git": git_revision(), "wall_time_s": round(time.time() - t0, 1),
+        meta = {"command": cmd.command(), "git": git_revision(), "git_dirty": git_state()["dirty"],
+                "wall_time_s": round(time.time() - t0, 1),
                 "policy_sha256": {P.repo_relative(p): PF.policy_digest(p) for p in cmd.policies}}
         W.write_json(out / "trials.json", strict_json({"meta": meta, "rows": rows, "summary": summary,
                                                        "push_rows": push_rows}))

@@ -99,3 +99,14 @@ def angular_velocity(q0, q1, dt, local=True, xp=np):
     """
     rel = mul(conj(q0, xp), q1, xp) if local else mul(q1, conj(q0, xp), xp)
     return to_axis_angle(rel, xp) / dt
+
+
+def heading(qpos) -> float:
+    """rad: the floating base's heading (yaw) in a state ``qpos`` (nq,) (its quaternion at 3:7)."""
+    return float(to_euler_xyz(np.asarray(qpos[3:7]))[2])
+
+
+def rot_z(psi: float) -> np.ndarray:
+    """(3, 3): the rotation by ``psi`` rad about world z."""
+    c, s = np.cos(psi), np.sin(psi)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])

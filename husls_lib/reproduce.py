@@ -529,9 +529,9 @@ class ReproduceCommand:
                                    "the thesis law, each against the balancer off (none: skip)", nargs="*")
     no_replays: bool = CM.option(False, "skip the offline HTML replays (<out>/replays/<cell>.html of each cell's "
                                  "seed-0 trial, husls_lib.replay)")
-    manipulation: bool = CM.option(False, "also the loco-manipulation study (python -m husls_lib.manipulation_study "
-                                   "at its defaults, ~32 min on 2 cores) into <out>/manipulation (publish with "
-                                   "`ship experiment`)")
+    manipulation: bool = CM.option(False, "also the loco-manipulation studies (each shipped data/experiments/"
+                                   "manipulation_* from its recorded command, ~75 min on 2 cores) into "
+                                   "<out>/manipulation/<name> (publish each with `ship experiment`)")
 
     def config(self) -> ReproduceConfig:
         return ReproduceConfig(seeds=self.seeds, duration=self.duration, masses=tuple(self.masses),
@@ -569,8 +569,9 @@ def run_command(cmd: ReproduceCommand) -> dict:
     out = reproduce(cmd.config(), cmd.out, cmd.figures, reuse=cmd.reuse, scenarios=cmd.scenarios)
     print(RE.format_markdown(out["tables"]))
     print("figures:", ", ".join(str(p) for p in out["figures"]))
-    if cmd.manipulation:
-        out["manipulation"] = MS.run_command(MS.ManipulationCommand(out=str(Path(cmd.out) / "manipulation")))
+    if cmd.manipulation:  # each shipped study from its own recorded command
+        out["manipulation"] = {name: MS.run_command(c) for name, c in MS.shipped_commands(
+            Path(cmd.out) / "manipulation").items()}
     return out
 
 

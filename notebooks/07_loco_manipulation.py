@@ -152,6 +152,41 @@ frames = render_frames(carry_robot, rec["qpos"][rec["valid"]][::2], view="three_
 mediapy.show_video(frames, fps=25)
 
 # %% [markdown]
+# ## Where the 25 kg sits
+#
+# The thesis's SL mass puts the 5.8 kg above the bare hardware into the grippers, 2.9 kg each, and
+# every walker trained that way. But a gripper that holds 2.9 kg has little torque left for a task.
+# Gen3's joint 1 turns the whole arm about an axis that points sideways out of the backpack, so it
+# carries the arm's weight. The study holds the same mass in the backpack frame instead
+# (`ManipConfig.held_load`). Standing at the base pose, gravity alone asks this much of each joint's
+# torque limit:
+
+# %%
+from husls_lib.robot import HELD_LOADS
+
+ratio = {}
+for held in HELD_LOADS:
+    r = MA.task_cell(0, MA.ManipConfig(held_load=held), 0.0).robot
+    d = mujoco.MjData(r.model)
+    d.qpos[:] = r.stand_qpos(MA.CELL)
+    mujoco.mj_forward(r.model, d)  # zero velocity: qfrc_bias is gravity alone
+    ratio[held] = np.abs(d.qfrc_bias[r.idx.qvel_arm]) / r.model.actuator_forcerange[r.idx.ctrl_arm, 1]
+fig, ax = plt.subplots(figsize=(8, 2.8))
+for k, held in enumerate(HELD_LOADS):
+    ax.bar(np.arange(7) + 0.4 * k, ratio[held][:7], 0.4, label=f"extra in the {held}")
+ax.axhline(1.0, color="k", lw=1, ls="--")
+ax.set(xticks=np.arange(7) + 0.2, xticklabels=[f"joint {j}" for j in range(1, 8)], ylabel="gravity / limit",
+       title="left arm at the base pose, 25 kg of SL mass, standing still")
+ax.legend(fontsize=8); plt.show()
+print({h: np.round(v[:7], 2).tolist() for h, v in ratio.items()})
+
+# %% [markdown]
+# Walking's bob adds to this. In the shipped touch studies (`manipulation_study` and
+# `manipulation_touch_grippers`, 4 walkers × 5 seeds), with `ik` the worst arm joint asked for more than its
+# limit in 57 % of the control steps with the load in the grippers and in 13 % with it in the backpack.
+# The hand's closest approach to its targets was 14.8 cm against 7.4 cm (medians, mean over walkers).
+
+# %% [markdown]
 # ## 3 · Placing and picking at a table beside the path
 #
 # The props model adds a table top and a free box (`husls_lib.props`). The box's spot is drawn
@@ -236,7 +271,9 @@ assert rows["ik"]["commanded_cm"] < 3.0 and rows["ik"]["object_err_cm"] < rows["
 assert not rows["ik"]["fell"] and frames.ndim == 4
 assert {r["controller"] for r in study["rows"]} == set(MA.CONTROLLERS) and len(study["summary"]) > 0
 assert len({r["policy"] for r in study["rows"]}) >= 3                           # several walkers
-assert {r["task"] for r in table_study["rows"]} == {"place", "pick"} and len({r["policy"] for r in table_study["rows"]}) >= 3
+assert {r["task"] for r in table_study["rows"]} == {"place", "place_upright", "pick"}
+assert len({r["policy"] for r in table_study["rows"]}) >= 3
+assert ratio["grippers"][0] > 0.75 > 0.55 > ratio["backpack"][0]                 # the load saturates joint 1
 place_rec, place_row = table["place"]
 assert place_rec["task"]["release_s"] is not None and place_row["placed"] in (0.0, 1.0)  # it let go
 assert np.isfinite(table["pick"][1]["pick_cm"]) and 0.5 <= place_rec["task"]["object_mass_kg"] <= 2.9

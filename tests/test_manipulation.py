@@ -9,8 +9,10 @@ import pytest
 from husls_lib import constants as C
 from husls_lib import feasible as FE
 from husls_lib import manipulation as MA
+from husls_lib import quat as Q
 from husls_lib import scenarios as S
 from husls_lib import balancers as BL
+from husls_lib.robot import HELD_LOADS
 
 WALKER = "data/experiments/envelope_seed0"
 
@@ -52,16 +54,33 @@ def test_every_corner_of_the_reach_box_is_reached_standing(arm):
                 assert ctl.failures == 0
 
 
-def test_the_object_is_added_in_the_right_gripper_and_the_policy_sees_the_total():
-    cfg = MA.ManipConfig(task="carry")
-    cell = MA.task_cell(0, cfg, 1.7)
+@pytest.mark.parametrize("held", ["backpack", "grippers"])
+def test_the_object_is_added_in_the_right_gripper_and_the_policy_sees_the_total(held):
+    cfg = MA.ManipConfig(task="carry", held_load=held, object_mass=(0.5, 1.0))
+    cell = MA.task_cell(0, cfg, 0.9)
     m, idx = cell.robot.model, cell.robot.idx
-    load = (cfg.sl_mass - C.SL_BARE_MASS) / 2
-    assert m.body_mass[m.body("sl_right_load").id] == pytest.approx(load + 1.7)
+    load = (cfg.sl_mass - C.SL_BARE_MASS) / 2 if held == "grippers" else 0.0
+    assert m.body_mass[m.body("sl_right_load").id] == pytest.approx(load + 0.9)
     assert m.body_mass[m.body("sl_left_load").id] == pytest.approx(load)
-    assert m.body_mass[idx.sl_bodies].sum() + m.body_mass[idx.load_bodies].sum() == pytest.approx(cfg.sl_mass + 1.7)
-    scfg = cfg.scenario_config(0, MA.task_mass(cfg, 1.7))
-    assert scfg.mass_of(S.get_scenario(MA.CELL)) == pytest.approx(26.7)
+    backpack = m.body_mass[m.body(C.SL_BACKPACK_BODY).id]
+    assert backpack == pytest.approx(C.BACKPACK_MASS + (cfg.sl_mass - C.SL_BARE_MASS) * (held == "backpack"))
+    assert m.body_mass[idx.sl_bodies].sum() + m.body_mass[idx.load_bodies].sum() == pytest.approx(cfg.sl_mass + 0.9)
+    scfg = cfg.scenario_config(0, MA.task_mass(cfg, 0.9))
+    assert scfg.mass_of(S.get_scenario(MA.CELL)) == pytest.approx(25.9)
+
+
+def test_held_loads_in_the_grippers_saturate_joint_1_and_in_the_backpack_do_not():
+    """Why the study holds the SL mass in the backpack: at 25 kg, 2.9 kg in each gripper asks 0.83 of
+    Gen3 joint 1's torque limit standing still at the base pose (walking's bob takes it past 1)."""
+    ratio = {}
+    for held in HELD_LOADS:
+        robot = MA.task_cell(0, MA.ManipConfig(held_load=held), 0.0).robot
+        m, idx, d = robot.model, robot.idx, mujoco.MjData(robot.model)
+        d.qpos[:] = robot.stand_qpos(MA.CELL)
+        mujoco.mj_forward(m, d)
+        ratio[held] = np.abs(d.qfrc_bias[idx.qvel_arm] / m.actuator_forcerange[idx.ctrl_arm, 1])
+    assert ratio["grippers"][0] > 0.75 > 0.55 > ratio["backpack"][0]
+    assert ratio["grippers"].max() > ratio["backpack"].max() + 0.2
 
 
 def test_masses_outside_the_hardware_are_refused():
@@ -69,6 +88,11 @@ def test_masses_outside_the_hardware_are_refused():
         MA.ManipConfig(object_mass=(0.5, 5.0)).validated()
     with pytest.raises(ValueError, match=r"sl_mass 29.0 kg must be in 19.17..27.1"):
         MA.ManipConfig(sl_mass=29.0).validated()
+    with pytest.raises(ValueError, match=r"2.92 kg in each gripper; with an object up to 2.9 kg that exceeds Gen3's 4"):
+        MA.ManipConfig(task="carry", held_load="grippers").validated()
+    MA.ManipConfig(task="touch", held_load="grippers").validated()  # no object: the thesis's layout is allowed
+    with pytest.raises(ValueError, match=r"held_load 'hands' must be one of \['grippers', 'backpack'\]"):
+        MA.ManipConfig(held_load="hands").validated()
 
 
 @pytest.fixture(scope="module")
@@ -122,7 +146,7 @@ def test_touch_targets_are_beside_the_locked_path_and_the_same_for_every_control
     for p, tk, arm in zip(np.array(a["task"]["points"]), a["task"]["times"], a["task"]["arms"]):
         d.qpos[:] = locked["qpos"][int(round(tk / C.CONTROL_DT))]
         mujoco.mj_kinematics(m, d)
-        off = MA.rot_z(-MA.heading(d.qpos)) @ (p - d.site_xpos[m.site("site_torso").id])
+        off = Q.rot_z(-Q.heading(d.qpos)) @ (p - d.site_xpos[m.site("site_torso").id])
         side = 1 if arm == "left" else -1
         assert MA.REACH_BOX["x"][0] <= off[0] <= MA.REACH_BOX["x"][1]
         assert MA.REACH_BOX["y"][0] <= side * off[1] <= MA.REACH_BOX["y"][1]
@@ -150,10 +174,11 @@ def test_place_and_pick_run_beside_the_locked_path_with_their_metrics(policy, ta
     """A short trial of each table task: the spot is beside the arms-locked path at the pass time (as the
     reach box says, right side), the box starts in the hand (place) or on the table (pick), and the
     trial's row carries the task's numbers and the study's balance numbers."""
-    cfg = MA.ManipConfig(task=task, duration=3.0)
+    # the thesis's layout (loads in the grippers, the walkers' training), where a box counted on the table doubled the GCSM
+    cfg = MA.ManipConfig(task=task, duration=3.0, held_load="grippers", object_mass=(0.5, 1.0))
     rec = MA.run_task_trial(policy, 1, cfg)
     info = rec["task"]
-    assert 0.5 <= info["object_mass_kg"] <= 2.9 and np.isclose(info["time"], 2.0)  # TABLE_TIME clipped to the trial
+    assert 0.5 <= info["object_mass_kg"] <= 1.0 and np.isclose(info["time"], 2.0)  # TABLE_TIME clipped to the trial
     cell = MA.task_cell(1, cfg, info["object_mass_kg"])
     m = cell.robot.model
     assert np.isclose(m.body_mass[m.body(C.PROP_BOX_BODY).id], info["object_mass_kg"])
@@ -176,5 +201,5 @@ def test_place_and_pick_run_beside_the_locked_path_with_their_metrics(policy, ta
     keys = {"place": ("placed", "place_err_cm", "tilt_end_deg", "late"), "pick": ("picked", "pick_cm")}[task]
     assert all(k in row for k in keys) and row[keys[0]] in (0.0, 1.0) and np.isfinite(row[keys[1]])
     assert np.isfinite(row["gcsm_mm"]) and not row["fell"] and row["gcsm_mm"] < 40.0  # the box on the table is not in the CoM
-    with pytest.raises(ValueError, match="'place', 'pick'"):
+    with pytest.raises(ValueError, match="'place', 'place_upright', 'pick'"):
         MA.ManipConfig(task="stack").validated()

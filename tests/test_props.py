@@ -8,6 +8,7 @@ from husls_lib import balance as B
 from husls_lib import constants as C
 from husls_lib import manipulation as MA
 from husls_lib import props as PR
+from husls_lib import quat as Q
 from husls_lib.robot import build_robot
 
 
@@ -71,7 +72,7 @@ def test_a_released_box_comes_to_rest_flat_on_the_table(robot):
     top = np.array([0.6, -0.9, 0.7])
     PR.set_table(m, top, 0.4)
     assert np.allclose(PR.table_top(m)[0], top) and np.isclose(PR.table_top(m)[1], 0.4)
-    PR.set_box(m, d, top + [0.03, 0.02, C.BOX_SIZE / 2 + 0.03], MA.rot_z(0.1))  # 3 cm above the top
+    PR.set_box(m, d, top + [0.03, 0.02, C.BOX_SIZE / 2 + 0.03], Q.rot_z(0.1))  # 3 cm above the top
     for _ in range(250):
         mujoco.mj_step(m, d)
     pos, R = PR.box_pose(m, d)
@@ -116,6 +117,28 @@ def test_the_plans_engage_and_let_go_on_their_triggers(robot):
     assert PR.held(m, d)
     place.targets(1.0 + MA.LATEST + 0.01, d)
     assert not PR.held(m, d) and place.events["late"]
+
+
+def test_place_aims_the_box_centre_and_place_upright_also_turns_it_upright(robot):
+    """``place`` asks for the box centre on its spot with the hand as it is (a position target whose
+    offset is the weld's at the hand's current orientation); ``place_upright`` also asks for the box
+    upright at the table's heading."""
+    m, d = _standing(robot)
+    spot = d.site_xpos[m.site("site_torso").id] + [0.35, -0.45, -0.25]  # inside the reach box: not clamped
+    t = 1.0 + MA.APPROACH[1] + 0.02  # going down onto the spot
+    for upright in (False, True):
+        plan = MA.TablePlan(m, False, spot, 0.3, 1.0, upright)
+        plan.reset(d)
+        mujoco.mj_forward(m, d)
+        PR.grasp(m, d)
+        (goal,) = plan.targets(t, d)
+        rel_p, R_rel = PR.weld_pose(m)
+        R_load = goal.rot if upright else d.xmat[m.body(C.PROP_GRASP_BODY).id].reshape(3, 3)
+        assert (goal.rot is None) == (not upright)
+        np.testing.assert_allclose(goal.pos + R_load @ rel_p, spot, atol=1e-9)
+        if upright:
+            np.testing.assert_allclose(goal.rot @ R_rel, Q.rot_z(0.3), atol=1e-9)
+    assert "place_upright" in MA.TASKS and MA.TASKS["place_upright"].props
 
 
 @pytest.mark.parametrize("x", MA.TABLE_BOX["x"])

@@ -105,6 +105,25 @@ def test_sl_mass_change_at_run_time():
     assert heavy - data.qfrc_bias[2] == pytest.approx((30.0 - C.SL_BARE_MASS) * 9.81, rel=1e-6)
 
 
+def test_held_load_in_the_backpack_moves_the_mass_and_at_the_bare_mass_changes_nothing():
+    robot = R.build_robot("sl")
+    m, load, bp = robot.model, robot.idx.load_bodies, robot.model.body(C.SL_BACKPACK_BODY).id
+    robot.set_sl_mass(25.0)
+    grippers = m.body_mass.copy()
+    robot.set_sl_mass(25.0, held="backpack")
+    assert robot.sl_mass == pytest.approx(25.0) and m.body_mass.sum() == pytest.approx(grippers.sum())
+    np.testing.assert_array_equal(m.body_mass[load], 0.0)
+    assert m.body_mass[bp] - grippers[bp] == pytest.approx(grippers[load].sum())
+    for mass in (C.SL_BARE_MASS, 0.7 * C.SL_BARE_MASS):  # no held load: the two layouts are the same model
+        robot.set_sl_mass(mass)
+        ref = m.body_mass.copy(), m.body_inertia.copy()
+        robot.set_sl_mass(mass, held="backpack")
+        np.testing.assert_allclose(m.body_mass, ref[0], rtol=0, atol=1e-9)  # C.SL_BARE_MASS is the sum to 1e-15
+        np.testing.assert_allclose(m.body_inertia, ref[1], rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match=r"held load 'hands' must be one of \['grippers', 'backpack'\]"):
+        robot.set_sl_mass(25.0, held="hands")
+
+
 def test_sl_mass_per_env_in_jax(sl):
     import jax
     import jax.numpy as jnp

@@ -29,14 +29,14 @@ from ``husls_lib.robot``.
 """
 from husls_lib.robot.assembly import (ASSETS_DIR, H1_DIR_ENV, build_robot, build_spec, h1_asset_dir,
                                       mirror_spec, site_sensor_slices)
-from husls_lib.robot.model import (Robot, RobotConfig, RobotIndex, SLMassLayout, arm_pose, check_sl_mass,
+from husls_lib.robot.model import (HELD_LOADS, Robot, RobotConfig, RobotIndex, SLMassLayout, arm_pose, check_sl_mass,
                                    import_mjx, joint_key, sl_mass_arrays, stand_qpos_of)
 from husls_lib.robot.poses import grip_in_torso, solve_arm_pose
 from husls_lib.robot.rendering import VIEWS, render, render_frames
 from husls_lib.robot.tables import dof_table, format_table, hold_rollout, mass_table, pose_grip_table
 
 __all__ = ["ASSETS_DIR", "H1_DIR_ENV", "RobotConfig", "build_robot", "build_spec", "h1_asset_dir",
-           "mirror_spec", "site_sensor_slices", "Robot", "RobotIndex", "SLMassLayout", "arm_pose",
+           "mirror_spec", "site_sensor_slices", "HELD_LOADS", "Robot", "RobotIndex", "SLMassLayout", "arm_pose",
            "check_sl_mass", "import_mjx", "joint_key", "sl_mass_arrays", "stand_qpos_of", "grip_in_torso",
            "solve_arm_pose", "VIEWS", "render", "render_frames", "dof_table", "format_table", "hold_rollout",
            "mass_table", "pose_grip_table"]

@@ -6,7 +6,6 @@ compile.
 """
 from __future__ import annotations
 
-import dataclasses
 import os
 from pathlib import Path
 

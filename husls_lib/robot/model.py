@@ -149,6 +149,10 @@ class RobotIndex:
         )
 
 
+# where the SL mass above the bare hardware sits (Robot.set_sl_mass)
+HELD_LOADS = ("grippers", "backpack")
+
+
 @dataclasses.dataclass
 class Robot:
     """A compiled variant: the MuJoCo model plus what the rest of husls_lib asks about it."""
@@ -189,12 +193,22 @@ class Robot:
         ctrl[self.idx.ctrl_arm] = q[self.idx.qpos_arm]
         return ctrl
 
-    def set_sl_mass(self, mass: float) -> None:
-        """Change the backpack-system mass (kg) of ``self.model`` in place, no rebuild."""
+    def set_sl_mass(self, mass: float, held: str = "grippers") -> None:
+        """Change the backpack-system mass (kg) of ``self.model`` in place, no rebuild. ``held``
+        (:data:`HELD_LOADS`): where the mass above the bare hardware sits, split over the grippers
+        (the thesis's payload, every policy's training) or in the backpack frame (the arms free)."""
         if not self.has_sl:
             raise ValueError("set_sl_mass needs variant 'sl' (baseline has no SLs)")
+        if held not in HELD_LOADS:
+            raise ValueError(f"held load {held!r} must be one of {list(HELD_LOADS)}")
         check_sl_mass(mass)
         m, inertia = sl_mass_arrays(self.sl_layout(), mass)
+        if held == "backpack":  # the same mass, moved from the load spheres to the backpack body
+            load, b = self.idx.load_bodies, self.model.body(C.SL_BACKPACK_BODY).id
+            extra = float(m[load].sum() - self.nominal_body_mass[load].sum())
+            m[load], inertia[load] = self.nominal_body_mass[load], self.nominal_body_inertia[load]
+            m[b] += extra
+            inertia[b] += 0.4 * extra * C.LOAD_RADIUS ** 2
         self.model.body_mass[:] = m
         self.model.body_inertia[:] = inertia
         mujoco.mj_setConst(self.model, mujoco.MjData(self.model))

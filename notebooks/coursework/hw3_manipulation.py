@@ -26,13 +26,13 @@
 # # Coursework 3 · Carrying while walking: task error against balance
 #
 # The backpack's right arm carries an object (0.5–2.9 kg) while the shipped envelope walker walks.
-# The grippers hold nothing else (`sl_mass` is the bare hardware's, 19.2 kg), so the object is the
-# arm's only payload, within Gen3's rated 4 kg. At the study's 25 kg each gripper already holds
-# 2.9 kg, and no controller carries steadily there (docs/results.md).
+# In Q1 and Q2 the SL mass is the bare hardware's (19.2 kg), so the object is the arm's only
+# payload, within Gen3's rated 4 kg. Q3 looks at the study's 25 kg and where that mass can sit.
 # The object's goal is a smooth world path: the pelvis path, low-passed, at the grasp's offset.
 # Notebook 07 shows the method, `husls_lib.manipulation` holds it. Q1 measures the task error by
 # hand. Q2 picks an arm controller and its weights that carry better than locked arms without
-# costing balance. The autograder runs Q2 on four seeds it keeps back. Marks: 5.
+# costing balance. Q3 finds where the 25 kg can sit. The autograder runs Q2 and Q3 on four seeds it
+# keeps back. Marks: 8.
 
 # %%
 import dataclasses
@@ -195,6 +195,117 @@ points: 2
 """ # END TEST CONFIG
 s = score(my_settings(), seeds=(300, 301, 302, 303))
 assert passes(s), s
+
+# %% [markdown]
+# ```otter
+# # END TESTS
+# ```
+
+# %% [markdown]
+# ```otter
+# # END QUESTION
+# ```
+
+
+# %% [markdown]
+# ```otter
+# # BEGIN QUESTION
+# name: q3_where_the_load_sits
+# points: 3
+# ```
+
+# %% [markdown]
+# ## Q3 · Where the load sits
+#
+# At the study's 25 kg, 5.8 kg sit above the bare hardware. The thesis puts them in the grippers,
+# 2.9 kg each (`held_load="grippers"`, every walker's training); the study puts them in the
+# backpack frame (`held_load="backpack"`, the default). Gen3's joint 1 turns the whole arm about
+# an axis that points sideways out of the backpack, so it carries the arm's weight.
+#
+# 1. Write `gravity_ratio(held_load)`: the robot of `MA.task_cell(0, MA.ManipConfig(held_load=held_load), 0.0)`
+#    standing at the base pose (`robot.stand_qpos(MA.CELL)`, velocities zero), the gravity torque on
+#    each arm joint (`data.qfrc_bias` at `robot.idx.qvel_arm` after `mujoco.mj_forward`) over its
+#    torque limit (`model.actuator_forcerange[robot.idx.ctrl_arm, 1]`), absolute values, shape (14,).
+# 2. Return from `touch_settings()` a `MA.ManipConfig(task="touch", ...)` (a controller and a
+#    `held_load`) that passes `touch_passes` on `touch_score`. Try both layouts on seeds 100–101.
+
+# %%
+def touch_score(cfg, seeds):
+    """Your touch settings ``cfg`` and locked arms in the same layout, on the same seeds: falls, and
+    the mean over seeds of the median closest approach of the hand to its targets (cm)."""
+    out = {}
+    for name, c in (("mine", cfg), ("locked", dataclasses.replace(cfg, controller="locked", com_weight=0.0))):
+        c = dataclasses.replace(c, task="touch", duration=DURATION)
+        rows = [MA.trial_row(MA.run_task_trial(policy, s, c), MA.task_cell(s, c, 0.0).robot, c, "envelope_seed0", s)
+                for s in seeds]
+        out[name] = {"falls": sum(r["fell"] for r in rows), "closest_cm": float(np.mean([r["touch_cm"] for r in rows]))}
+    return out
+
+
+def touch_passes(s, within_cm=12.0, gain_cm=3.0):
+    """The bar: no falls, the hand within ``within_cm`` of its targets (median closest approach, mean
+    over seeds) and at least ``gain_cm`` closer than with locked arms."""
+    m, lk = s["mine"], s["locked"]
+    return m["falls"] == 0 and m["closest_cm"] <= within_cm and m["closest_cm"] <= lk["closest_cm"] - gain_cm
+
+# %% [markdown]
+# ```otter
+# # BEGIN SOLUTION
+# ```
+
+# %%
+def gravity_ratio(held_load):
+    robot = MA.task_cell(0, MA.ManipConfig(held_load=held_load), 0.0).robot  # SOLUTION
+    model, idx = robot.model, robot.idx  # SOLUTION
+    data = mujoco.MjData(model)  # SOLUTION
+    data.qpos[:] = robot.stand_qpos(MA.CELL)  # SOLUTION
+    mujoco.mj_forward(model, data)  # SOLUTION
+    return np.abs(data.qfrc_bias[idx.qvel_arm] / model.actuator_forcerange[idx.ctrl_arm, 1])  # SOLUTION
+
+
+def touch_settings():
+    return MA.ManipConfig(task="touch", controller="ik", held_load="backpack")  # SOLUTION
+
+
+# %% [markdown]
+# ```otter
+# # END SOLUTION
+# ```
+
+# %% [markdown]
+# ```otter
+# # BEGIN TESTS
+# ```
+
+# %%
+r = gravity_ratio("grippers")
+assert r.shape == (14,) and 0.75 < r[0] < 0.9 and gravity_ratio("backpack")[0] < 0.55, r
+
+# %%
+""" # BEGIN TEST CONFIG
+hidden: true
+points: 1
+""" # END TEST CONFIG
+from husls_lib.robot import HELD_LOADS
+for held in HELD_LOADS:
+    robot = MA.task_cell(0, MA.ManipConfig(held_load=held), 0.0).robot
+    d = mujoco.MjData(robot.model)
+    d.qpos[:] = robot.stand_qpos(MA.CELL)
+    mujoco.mj_forward(robot.model, d)
+    want = np.abs(d.qfrc_bias[robot.idx.qvel_arm]) / robot.model.actuator_forcerange[robot.idx.ctrl_arm, 1]
+    assert np.allclose(gravity_ratio(held), want, rtol=1e-9, atol=1e-12), held
+
+# %%
+s = touch_score(touch_settings(), seeds=(100, 101))
+assert touch_passes(s), s
+
+# %%
+""" # BEGIN TEST CONFIG
+hidden: true
+points: 1
+""" # END TEST CONFIG
+s = touch_score(touch_settings(), seeds=(300, 301, 302, 303))
+assert touch_passes(s), s
 
 # %% [markdown]
 # ```otter

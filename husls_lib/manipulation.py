@@ -166,8 +166,8 @@ class TablePlan:
     """Place (``pick=False``: the box starts welded in the right gripper, upright, and is set down
     at ``point`` on a table top beside the path) or pick (the box starts at rest at ``point`` on the
     table and is taken while walking past). Phases, in s from the pass time ``time``: before
-    APPROACH[0] the base pose; then HOVER above the goal; from APPROACH[1] down onto it, and the
-    weld lets go (place) or engages (pick) at the first step within GRASP_RADIUS, until LATEST
+    APPROACH[0] the base pose; then HOVER above the goal; from APPROACH[1] down onto it along a 45-degree
+    cone (no lower than the hand's sideways distance from the goal beyond GRASP_RADIUS), and the weld lets go (place) or engages (pick) at the first step within GRASP_RADIUS, until LATEST
     (place then lets go where the box is; pick gives up); then RETREAT s HOVER above that point, and
     the base pose. Every goal is clamped into the reach box (:func:`in_reach`). ``events``:
     ``grasp_s`` / ``release_s`` (s or None), ``late`` (place let go at LATEST)."""
@@ -207,10 +207,13 @@ class TablePlan:
             return [up] if t - self.done_at[0] <= RETREAT else []
         if dt < APPROACH[0]:
             return []
-        goal, torso = self._goal(data), m.site("site_torso").id
+        goal, torso, hover = self._goal(data), m.site("site_torso").id, HOVER
         if dt >= APPROACH[1]:
             load, (box, _) = data.xpos[m.body(C.PROP_GRASP_BODY).id], PR.box_pose(m, data)
-            near = np.linalg.norm((load if self.pick else box) - (box if self.pick else self.point)) <= GRASP_RADIUS
+            gap = (load if self.pick else box) - (box if self.pick else self.point)
+            near = np.linalg.norm(gap) <= GRASP_RADIUS
+            # down a 45-degree cone onto the goal: as high above it as the hand is still away sideways
+            hover = float(np.clip(np.linalg.norm(gap[:2]) - GRASP_RADIUS, 0.0, HOVER))
             if near or dt > LATEST:
                 if self.pick and near:
                     PR.grasp(m, data)
@@ -220,7 +223,6 @@ class TablePlan:
                     self.events.update(release_s=t, late=not near)
                 self.done_at = (t, load.copy())
                 return self.targets(t, data)
-        hover = HOVER if dt < APPROACH[1] else 0.0
         return [Target(goal.frame, goal.kind, in_reach(data, goal.pos + [0.0, 0.0, hover], "right", torso), goal.rot)]
 
 
@@ -339,6 +341,7 @@ class Task(NamedTuple):
     props: bool         # the props model (table top, free box, weld grasp; husls_lib.props)
     beside_path: bool   # its goals are placed beside the seed's arms-locked path (run first)
     what: str
+    draws_of: str = ""  # the task whose draws (goals, object mass) it shares: a contrast of one change
 
 
 def _carry_plan(rng, locked, duration, model):
@@ -351,10 +354,10 @@ TASKS: dict[str, Task] = {
     "carry": Task(_carry_plan, True, False, False, "an object held on a smooth world path, upright, the whole trial"),
     "place": Task(functools.partial(draw_table_plan, pick=False), True, True, True,
                   "the held box set down on a table beside the path: within 10 cm of its spot, flat, at rest"),
-    "place_upright": Task(functools.partial(draw_table_plan, pick=False, upright=True), True, True, True,
-                          "place, the hand also turning the box upright at the table's heading on the way down"),
     "pick": Task(functools.partial(draw_table_plan, pick=True), True, True, True,
                  "a box taken from a table beside the path while walking past, and carried off it"),
+    "place_upright": Task(functools.partial(draw_table_plan, pick=False, upright=True), True, True, True,
+                          "place, the hand also turning the box upright at the table's heading", "place"),
 }
 
 
@@ -408,7 +411,7 @@ class ManipConfig:
 
 def task_rng(seed: int, task: str) -> np.random.Generator:
     """The generator of a trial's task draws (targets, object mass): the same for every controller."""
-    return np.random.default_rng([seed, list(TASKS).index(task), 38])
+    return np.random.default_rng([seed, list(TASKS).index(TASKS[task].draws_of or task), 38])
 
 
 def task_mass(cfg: "ManipConfig", object_mass: float) -> float:
@@ -436,15 +439,16 @@ def task_cell(seed: int, cfg: ManipConfig, object_mass: float) -> S.Cell:
 def run_task_trial(policy, seed: int, cfg: ManipConfig = ManipConfig(), locked: dict | None = None) -> dict:
     """One task trial: the scenario record (:func:`husls_lib.scenarios.run_trial`) plus ``task``
     (what was drawn: targets, object mass), ``ik_failures`` and the task's target log. ``locked``:
-    this seed's arms-locked touch trial (run here if None; touch places its targets beside it)."""
+    this seed's arms-locked trial of the task (run here if None; the goals are placed beside it)."""
     cfg = cfg.validated()
     rng = task_rng(seed, cfg.task)
     task, ctl = TASKS[cfg.task], CONTROLLERS[cfg.controller]
     mass = float(rng.uniform(*cfg.object_mass)) if task.object_mass else 0.0
     cell = task_cell(seed, cfg, mass)
     scfg = cfg.scenario_config(seed, task_mass(cfg, mass))
-    if task.beside_path and locked is None:  # the path the targets are placed beside
-        still = TouchPlan(np.zeros((0, 3)), np.zeros(0), (), cell.robot.model.site("site_torso").id)  # no targets
+    if task.beside_path and locked is None:  # the path the targets are placed beside: the locked trial's up to t_p
+        still = (TablePlan(cell.robot.model, cfg.task == "pick", np.array([100.0, 100.0, 1.0]), 0.0, np.inf)
+                 if task.props else TouchPlan(np.zeros((0, 3)), np.zeros(0), (), cell.robot.model.site("site_torso").id))
         locked = _run(policy, seed, scfg, cell, TaskController(cell.robot, still, ik=False))
     plan = task.plan(rng, locked, cfg.duration, cell.robot.model)
     controller = TaskController(cell.robot, plan, ctl.ik, cfg.com_weight, ctl.thesis)
@@ -506,19 +510,6 @@ def frame_poses(model, qpos: np.ndarray, sites=(), body: str | None = None) -> d
         if body is not None:
             out[body][i], out[body + ":R"][i] = data.xpos[b], data.xmat[b].reshape(3, 3)
     return out
-
-
-def balance_metrics(rec: dict, body_weight: float) -> dict:
-    """The study's balance numbers of one trial: fell, GCSM median (mm), GRF-PCA orientation error (deg)."""
-    res = {k: np.asarray(rec[k])[None] for k in ("com", "cos", "valid", "grf_z", "contact")}
-    res["body_weight"] = np.asarray(body_weight)
-    gcsm = M.trial_gcsm(res, 0, C.CONTROL_DT)
-    try:
-        grf = M.scenario_grf_pca(res, 0).orientation_error_deg
-    except ValueError:
-        grf = np.nan
-    return {"fell": bool(rec["fell"]), "gcsm_mm": 1e3 * float(np.median(gcsm)) if len(gcsm) else np.nan,
-            "grf_error_deg": float(grf)}
 
 
 def task_metrics(rec: dict, model, cfg: ManipConfig) -> dict:
@@ -588,7 +579,7 @@ def trial_row(rec: dict, robot, cfg: ManipConfig, policy: str, seed: int) -> dic
     return {"policy": policy, "seed": seed, "task": cfg.task, "controller": cfg.controller,
             "com_weight": cfg.com_weight, "sl_mass_kg": cfg.sl_mass, "held_load": cfg.held_load,
             "object_mass_kg": rec["task"]["object_mass_kg"], **task_metrics(rec, model, cfg),
-            **balance_metrics(rec, B.body_weight(model)), "speed_ratio_peak": float(np.max(rec["speed_ratio_peak"])),
+            **M.trial_balance(rec, B.body_weight(model), C.CONTROL_DT), "speed_ratio_peak": float(np.max(rec["speed_ratio_peak"])),
             "speed_violation_steps": int(np.sum(rec["speed_violation_steps"])),
             "arm_torque_ratio_peak": float(np.max(rec["torque_ratio_peak"][robot.idx.ctrl_arm])),
             # the worst arm joint's share of steps asking more than its torque limit (the servo saturates)

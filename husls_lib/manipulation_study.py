@@ -25,7 +25,6 @@ from husls_lib.provenance import git_revision, git_state, strict_json
 
 TASK_ERROR = {"touch": "touch_cm", "carry": "object_err_cm", "place": "place_err_cm", "place_upright": "place_err_cm",
               "pick": "pick_cm"}  # each trade-off's x
-METRIC_TASK = {"place_upright": "place"}  # a task whose rows carry another task's metrics
 SUMMARY_METRICS = {  # metric -> (label, task or None: both)
     "touched": ("touched within 3 cm (share)", "touch"), "touch_cm": ("closest approach (cm, median)", "touch"),
     "object_err_cm": ("object error (cm, median)", "carry"), "object_err_p95_cm": ("object error p95 (cm)", "carry"),
@@ -142,7 +141,7 @@ def summarize(rows: list[dict], level: float = 0.95) -> list[dict]:
     policies = sorted({r["policy"] for r in rows})
     for task, ctl, w in keys:
         for metric, (label, only) in SUMMARY_METRICS.items():
-            if only not in (None, METRIC_TASK.get(task, task)) or not any(metric in r for r in rows):
+            if only not in (None, (TASKS[task].draws_of or task)) or not any(metric in r for r in rows):
                 continue  # another task's metric, or one that older rows lack
             per, diffs = {}, {}
             for pol in policies:
@@ -170,7 +169,7 @@ def format_summary(summary: list[dict]) -> str:
         mine = [r for r in summary if r["task"] == task]
         if not mine:
             continue
-        metrics = [m for m, (_, only) in SUMMARY_METRICS.items() if only in (None, METRIC_TASK.get(task, task))
+        metrics = [m for m, (_, only) in SUMMARY_METRICS.items() if only in (None, (TASKS[task].draws_of or task))
                    and any(r["metric"] == m for r in mine)]
         cells = sorted({(r["controller"], r["com_weight"]) for r in mine}, key=lambda k: (list(CONTROLLERS).index(k[0]), k[1]))
         k = len({p for r in mine for p in r["per_policy"]})
@@ -234,7 +233,8 @@ def tradeoff_figure(rows: list[dict]):
 WALKERS = ("policies/curriculum", "policies/curriculum_s1", "experiments/curriculum_s2", "policies/envelope")
 STUDY_FILES = ("trials.json", "summary.md", "tradeoff.png", "tradeoff.pdf")  # what a study folder holds
 # the shipped studies (data/experiments/<name>) that `reproduce --manipulation` reruns from their recorded commands
-SHIPPED_STUDIES = ("manipulation_study", "manipulation_place_pick", "manipulation_study_bare", "manipulation_push_bare")
+SHIPPED_STUDIES = ("manipulation_study", "manipulation_touch_grippers", "manipulation_place_pick", "manipulation_study_bare",
+                   "manipulation_push_bare")
 
 
 def check_study(folder) -> dict:
@@ -290,7 +290,8 @@ class ManipulationCommand:
         if "locked" not in self.controllers:
             raise ValueError("controllers must include 'locked' (the reference every difference is taken from)")
         study_settings(self.controllers, self.com_weights)
-        self.base()
+        for task in self.tasks:  # each task's own limits (an object in a gripper that holds a load)
+            dataclasses.replace(self.base(), task=task).validated()
         return self
 
     def base(self) -> ManipConfig:

@@ -375,3 +375,17 @@ def scenario_grf_asymmetry(result: dict) -> tuple[np.ndarray, np.ndarray]:
     rows = [grf_asymmetry(result["grf_z"][s][valid_slice(result, s)], float(result["body_weight"]))
             for s in range(len(result["valid"]))]
     return np.asarray([r[0] for r in rows]), np.asarray([r[1] for r in rows])
+
+
+def trial_balance(rec: dict, body_weight: float, dt: float) -> dict:
+    """The balance numbers of one scenario trial ``rec`` (control step ``dt`` s, ``body_weight`` N):
+    fell, GCSM median (mm), GRF-PCA orientation error (deg)."""
+    res = {k: np.asarray(rec[k])[None] for k in ("com", "cos", "valid", "grf_z", "contact")}
+    res["body_weight"] = np.asarray(body_weight)
+    gcsm = trial_gcsm(res, 0, dt)
+    try:
+        grf = scenario_grf_pca(res, 0).orientation_error_deg
+    except ValueError:
+        grf = np.nan
+    return {"fell": bool(rec["fell"]), "gcsm_mm": 1e3 * float(np.median(gcsm)) if len(gcsm) else np.nan,
+            "grf_error_deg": float(grf)}

@@ -184,6 +184,10 @@ def test_place_and_pick_run_beside_the_locked_path_with_their_metrics(policy, ta
     assert np.isclose(m.body_mass[m.body(C.PROP_BOX_BODY).id], info["object_mass_kg"])
     locked = MA.run_task_trial(policy, 1, dataclasses.replace(cfg, controller="locked"))
     assert locked["task"]["point"] == info["point"]  # the same draw for every controller
+    rng = MA.task_rng(1, task)  # and beside the locked task trial's own path (the study reuses it): the same spot
+    rng.uniform(*cfg.object_mass)
+    np.testing.assert_allclose(MA.TASKS[task].plan(rng, locked, cfg.duration, m).point, info["point"], rtol=0,
+                               atol=1e-9)  # round-off apart: the still trial's table stands elsewhere
     from husls_lib import props as PR
 
     qa, _ = PR.box_adr(m)
@@ -201,5 +205,7 @@ def test_place_and_pick_run_beside_the_locked_path_with_their_metrics(policy, ta
     keys = {"place": ("placed", "place_err_cm", "tilt_end_deg", "late"), "pick": ("picked", "pick_cm")}[task]
     assert all(k in row for k in keys) and row[keys[0]] in (0.0, 1.0) and np.isfinite(row[keys[1]])
     assert np.isfinite(row["gcsm_mm"]) and not row["fell"] and row["gcsm_mm"] < 40.0  # the box on the table is not in the CoM
-    with pytest.raises(ValueError, match="'place', 'place_upright', 'pick'"):
+    assert MA.task_rng(4, "place_upright").uniform(size=3).tolist() == MA.task_rng(4, "place").uniform(size=3).tolist()
+    assert MA.task_rng(4, "pick").uniform() != MA.task_rng(4, "place").uniform()
+    with pytest.raises(ValueError, match="'place', 'pick', 'place_upright'"):
         MA.ManipConfig(task="stack").validated()

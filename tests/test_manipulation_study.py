@@ -43,10 +43,12 @@ def test_the_command_refuses_bad_input_and_repeats_itself():
     assert CM.parse_command(MS.ManipulationCommand, cmd.command()) == cmd
     with pytest.raises(ValueError, match="--seeds 0"):
         CM.check_bounds(MS.ManipulationCommand(seeds=0))
+    with pytest.raises(ValueError, match="exceeds Gen3's 4 kg payload"):  # refused before any trial runs
+        MS.ManipulationCommand(held_load="grippers", tasks=("touch", "carry")).validated()
+    MS.ManipulationCommand(held_load="grippers", tasks=("touch",)).validated()
 
 
-@pytest.mark.parametrize("folder", ["manipulation_study", "manipulation_study_bare", "manipulation_push_bare",
-                                    "manipulation_place_pick"])
+@pytest.mark.parametrize("folder", MS.SHIPPED_STUDIES)
 def test_the_shipped_study_regenerates_from_its_rows(folder):
     """The shipped summary and its markdown are what the shipped per-trial rows give (check_study)."""
     from husls_lib.paths import DATA_DIR
@@ -94,21 +96,23 @@ def test_docs_quote_the_shipped_studies():
 
     docs = (ROOT / "docs" / "results.md").read_text()
     section = docs.split("## Loco-manipulation")[1].split("\n## ")[0]
-    shipped = {f: (DATA_DIR / "experiments" / f / "summary.md").read_text().splitlines()
-               for f in ("manipulation_study", "manipulation_study_bare", "manipulation_push_bare",
-                         "manipulation_place_pick")}
+    shipped = {f: (DATA_DIR / "experiments" / f / "summary.md").read_text().splitlines() for f in MS.SHIPPED_STUDIES}
     table = [ln for ln in section.splitlines() if ln.startswith("| ")]
     assert len(table) >= 20
     for ln in table:
         assert any(ln in lines for lines in shipped.values()), f"not in a shipped summary: {ln}"
+    text = " ".join(section.split())
     rows = MS.check_study(DATA_DIR / "experiments" / "manipulation_study")["rows"]
-    touch = [r for r in rows if r["task"] == "touch"]
-    assert round(sum(3 * r["touched"] for r in touch)) == 1 and 3 * len(touch) == 360
-    assert "1 of 360 targets" in " ".join(section.split())
+    grippers = MS.check_study(DATA_DIR / "experiments" / "manipulation_touch_grippers")["rows"]
+    touched = lambda rs, c: (round(sum(3 * r["touched"] for r in rs if (r["task"], r["controller"]) == ("touch", c))),  # noqa: E731
+                             sum(3 for r in rs if (r["task"], r["controller"]) == ("touch", c)))
+    (ik, n), (lk, _), (gr, _) = touched(rows, "ik"), touched(rows, "locked"), touched(grippers, "ik")
+    assert f"`ik` touched {ik} of its {n} targets" in text and f"(locked arms: {lk} of {n}" in text
+    assert f"with the load in the grippers, {gr} of {n}" in text
+    assert f"({sum(r['fell'] for r in rows)} of {len(rows)} trials)" in text
     bare = MS.check_study(DATA_DIR / "experiments" / "manipulation_study_bare")["rows"]
-    fell = lambda rs, c, w: sum(r["fell"] for r in rs if (r["task"], r["controller"], r["com_weight"]) == ("carry", c, w))  # noqa: E731
-    assert (fell(bare, "ik_com", 10.0), fell(rows, "ik_com", 10.0), fell(rows, "ik_com", 100.0)) == (9, 1, 2)
-    assert "9 of 20 trials at the bare mass" in " ".join(section.split())
+    fell = sum(r["fell"] for r in bare if (r["task"], r["controller"], r["com_weight"]) == ("carry", "ik_com", 10.0))
+    assert f"makes walkers fall: {fell} of 20 trials" in text
     table = MS.check_study(DATA_DIR / "experiments" / "manipulation_place_pick")["rows"]
     count = lambda task, key, c=None: round(sum(r[key] for r in table if r["task"] == task and c in (None, r["controller"])))  # noqa: E731
     n = {t: sum(r["task"] == t for r in table) for t in ("place", "pick")}

@@ -135,7 +135,10 @@ def test_place_aims_the_box_centre_and_place_upright_also_turns_it_upright(robot
         rel_p, R_rel = PR.weld_pose(m)
         R_load = goal.rot if upright else d.xmat[m.body(C.PROP_GRASP_BODY).id].reshape(3, 3)
         assert (goal.rot is None) == (not upright)
-        np.testing.assert_allclose(goal.pos + R_load @ rel_p, spot, atol=1e-9)
+        box, _ = PR.box_pose(m, d)  # down a 45-degree cone: as high as the box is still away sideways
+        hover = np.clip(np.linalg.norm((box - spot)[:2]) - MA.GRASP_RADIUS, 0.0, MA.HOVER)
+        assert hover == MA.HOVER  # the box is far from its spot: the full hover height
+        np.testing.assert_allclose(goal.pos + R_load @ rel_p, spot + [0.0, 0.0, hover], atol=1e-9)
         if upright:
             np.testing.assert_allclose(goal.rot @ R_rel, Q.rot_z(0.3), atol=1e-9)
     assert "place_upright" in MA.TASKS and MA.TASKS["place_upright"].props

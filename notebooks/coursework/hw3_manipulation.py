@@ -50,26 +50,30 @@ DURATION = pick(full=10.0, fast=4.0)  # s per trial (HUSLS_FAST=1: shorter)
 BARE = MA.C.SL_BARE_MASS                # kg: no held load besides the object
 
 
-def carry_trial(cfg, seed):
-    """(record, robot) of one carry trial of ``cfg`` (a ManipConfig) at ``seed``."""
+def task_trial(cfg, seed):
+    """(record, robot) of one task trial of ``cfg`` (a ManipConfig) at ``seed``."""
     rec = MA.run_task_trial(policy, seed, cfg)
     return rec, MA.task_cell(seed, cfg, rec["task"]["object_mass_kg"]).robot
 
 
-def score(cfg, seeds):
-    """Your settings ``cfg`` against locked arms on the same seeds: falls, and the mean over
-    seeds of the object's median error (cm) and of the median GCSM (mm)."""
+def against_locked(cfg, seeds, **fixed):
+    """{"mine": rows, "locked": rows}: the study's rows (``MA.trial_row``) of ``cfg`` and of locked
+    arms in the same settings, on the same seeds; ``fixed`` (task, SL mass) is set in both, and so
+    are the trial length and Gen3's torque limits."""
     out = {}
-    for name, c in (("mine", cfg), ("locked", MA.ManipConfig(task="carry", controller="locked"))):
-        c = dataclasses.replace(c, task="carry", duration=DURATION, sl_mass=BARE)
-        rows = []
-        for seed in seeds:
-            rec, robot = carry_trial(c, seed)
-            rows.append(MA.trial_row(rec, robot, c, "envelope_seed0", seed))
-        out[name] = {"falls": sum(r["fell"] for r in rows),
-                     "error_cm": float(np.mean([r["object_err_cm"] for r in rows])),
-                     "gcsm_mm": float(np.mean([r["gcsm_mm"] for r in rows]))}
+    for name, c in (("mine", cfg), ("locked", dataclasses.replace(cfg, controller="locked", com_weight=0.0))):
+        c = dataclasses.replace(c, duration=DURATION, hardware_limits=True, **fixed)
+        out[name] = [MA.trial_row(*task_trial(c, seed), c, "envelope_seed0", seed) for seed in seeds]
     return out
+
+
+def score(cfg, seeds):
+    """Your carry settings ``cfg`` against locked arms on the same seeds: falls, and the mean over
+    seeds of the object's median error (cm) and of the median GCSM (mm)."""
+    return {name: {"falls": sum(r["fell"] for r in rows),
+                   "error_cm": float(np.mean([r["object_err_cm"] for r in rows])),
+                   "gcsm_mm": float(np.mean([r["gcsm_mm"] for r in rows]))}
+            for name, rows in against_locked(cfg, seeds, task="carry", sl_mass=BARE).items()}
 
 
 def passes(s, gain_cm=1.0, gcsm_slack_mm=4.0):
@@ -79,7 +83,7 @@ def passes(s, gain_cm=1.0, gcsm_slack_mm=4.0):
     return m["falls"] == 0 and m["error_cm"] <= lk["error_cm"] - gain_cm and m["gcsm_mm"] <= lk["gcsm_mm"] + gcsm_slack_mm
 
 
-example, example_robot = carry_trial(MA.ManipConfig(task="carry", controller="ik", duration=2.0, sl_mass=BARE), 7)
+example, example_robot = task_trial(MA.ManipConfig(task="carry", controller="ik", duration=2.0, sl_mass=BARE), 7)
 
 # %% [markdown]
 # ```otter
@@ -133,7 +137,7 @@ assert abs(object_error_cm(example, example_robot.model) - want) < 1e-6, want
 hidden: true
 points: 1
 """ # END TEST CONFIG
-other, other_robot = carry_trial(MA.ManipConfig(task="carry", controller="locked", duration=2.0, sl_mass=BARE), 11)
+other, other_robot = task_trial(MA.ManipConfig(task="carry", controller="locked", duration=2.0, sl_mass=BARE), 11)
 want = MA.task_metrics(other, other_robot.model, MA.ManipConfig(task="carry"))["object_err_cm"]
 assert abs(object_error_cm(other, other_robot.model) - want) < 1e-6, want
 
@@ -233,13 +237,8 @@ assert passes(s), s
 def touch_score(cfg, seeds):
     """Your touch settings ``cfg`` and locked arms in the same layout, on the same seeds: falls, and
     the mean over seeds of the median closest approach of the hand to its targets (cm)."""
-    out = {}
-    for name, c in (("mine", cfg), ("locked", dataclasses.replace(cfg, controller="locked", com_weight=0.0))):
-        c = dataclasses.replace(c, task="touch", duration=DURATION)
-        rows = [MA.trial_row(MA.run_task_trial(policy, s, c), MA.task_cell(s, c, 0.0).robot, c, "envelope_seed0", s)
-                for s in seeds]
-        out[name] = {"falls": sum(r["fell"] for r in rows), "closest_cm": float(np.mean([r["touch_cm"] for r in rows]))}
-    return out
+    return {name: {"falls": sum(r["fell"] for r in rows), "closest_cm": float(np.mean([r["touch_cm"] for r in rows]))}
+            for name, rows in against_locked(cfg, seeds, task="touch").items()}
 
 
 def touch_passes(s, within_cm=12.0, gain_cm=3.0):

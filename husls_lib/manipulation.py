@@ -166,8 +166,9 @@ class TablePlan:
     """Place (``pick=False``: the box starts welded in the right gripper, upright, and is set down
     at ``point`` on a table top beside the path) or pick (the box starts at rest at ``point`` on the
     table and is taken while walking past). Phases, in s from the pass time ``time``: before
-    APPROACH[0] the base pose; then HOVER above the goal; from APPROACH[1] down onto it along a 45-degree
-    cone (no lower than the hand's sideways distance from the goal beyond GRASP_RADIUS), and the weld lets go (place) or engages (pick) at the first step within GRASP_RADIUS, until LATEST
+    APPROACH[0] the base pose; then HOVER above the goal; from APPROACH[1] down onto it along a
+    45-degree cone (no lower than the hand's sideways distance from the goal beyond GRASP_RADIUS),
+    and the weld lets go (place) or engages (pick) at the first step within GRASP_RADIUS, until LATEST
     (place then lets go where the box is; pick gives up); then RETREAT s HOVER above that point, and
     the base pose. Every goal is clamped into the reach box (:func:`in_reach`). ``events``:
     ``grasp_s`` / ``release_s`` (s or None), ``late`` (place let go at LATEST)."""
@@ -552,7 +553,7 @@ def table_metrics(rec: dict, model, qpos: np.ndarray) -> dict:
     distance from its spot at the end), ``tilt_end_deg``, ``late`` (let go at LATEST), ``on_table``.
     Pick: ``picked`` (grasped, and at the end the box is off the table and 10 cm or more from where
     it lay), ``pick_cm`` (the load body's closest approach to the box centre from APPROACH[1] to
-    LATEST). Both: ``time_s`` (s from the pass time to letting go / grasping)."""
+    LATEST; NaN if the trial ended before). Both: ``time_s`` (s from the pass time to letting go / grasping)."""
     info = rec["task"]
     point, tp = np.array(info["point"]), info["time"]
     box = frame_poses(model, qpos, body=C.PROP_BOX_BODY)
@@ -565,7 +566,7 @@ def table_metrics(rec: dict, model, qpos: np.ndarray) -> dict:
         load = frame_poses(model, qpos[sel], body=C.PROP_GRASP_BODY)[C.PROP_GRASP_BODY]
         grasped = info["grasp_s"] is not None
         return {"picked": float(grasped and not on and moved >= 0.10),
-                "pick_cm": 100 * float(np.min(np.linalg.norm(load - point, axis=1), initial=np.inf)),
+                "pick_cm": 100 * float(np.min(np.linalg.norm(load - point, axis=1))) if len(load) else np.nan,
                 "time_s": info["grasp_s"] - tp if grasped else np.nan, "on_table": float(on)}
     err, let_go = float(np.linalg.norm((p_end - point)[:2])), info["release_s"]
     return {"placed": float(let_go is not None and not info["late"] and on and err <= 0.10), "place_err_cm": 100 * err,

@@ -198,6 +198,8 @@ def test_place_and_pick_run_beside_the_locked_path_with_their_metrics(policy, ta
     hand = d.xpos[m.body(C.PROP_GRASP_BODY).id]
     if task == "pick":
         assert np.linalg.norm(box0 - info["point"]) < 0.01
+        ended = MA.table_metrics(rec, m, rec["qpos"][:50])  # a trial over (a fall) before the window: no distance
+        assert np.isnan(ended["pick_cm"]) and ended["picked"] == 0.0
         assert info["grasp_s"] is None or info["grasp_s"] >= 2.0 + MA.APPROACH[1]
     else:
         assert np.linalg.norm(box0 - hand) < 0.01 and info["grasp_s"] == 0.0 and info["release_s"] is not None

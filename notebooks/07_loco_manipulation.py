@@ -192,8 +192,11 @@ print({h: np.round(v[:7], 2).tolist() for h, v in ratio.items()})
 # The props model adds a table top and a free box (`husls_lib.props`). The box's spot is drawn
 # beside the seed's arms-locked path, like a touch target. The grasp is a weld, because this model's
 # 2F-85 has no finger joints: place lets go when the box's centre is within 3 cm of its spot (or at
-# t_p + 0.3 s, "late"), and pick takes the box when the hand comes within 3 cm of it. The plots show
-# the distance the trigger watches: for place, the box from its spot; for pick, the hand from the box.
+# t_p + 0.3 s, "late"), and pick takes the box when the hand comes within 3 cm of it. The hand comes
+# down onto the spot along a 45-degree cone: no lower than its sideways distance from it, so that the
+# held box does not land on the table short of its spot and get dragged (`place_upright`, a task row of
+# its own, also turns the box upright). The plots show the distance the trigger watches: for place,
+# the box from its spot; for pick, the hand from the box.
 
 # %%
 from husls_lib import props as PR
@@ -238,8 +241,8 @@ fig = MS.tradeoff_figure(study["rows"]); plt.show()
 display(Markdown(MS.format_summary(study["summary"])))
 
 # %% [markdown]
-# Place and pick have their own shipped study, `data/experiments/manipulation_place_pick` (the command
-# it records is printed below; the envelope walker and three curriculum seeds, 5 seeds each).
+# Place, place upright and pick have their own shipped study, `data/experiments/manipulation_place_pick`
+# (the command it records is printed below; the envelope walker and three curriculum seeds, 5 seeds each).
 
 # %%
 table_study = json.loads((DATA_DIR / "experiments" / "manipulation_place_pick" / "trials.json").read_text())

@@ -114,16 +114,19 @@ def test_docs_quote_the_shipped_studies():
     fell = sum(r["fell"] for r in bare if (r["task"], r["controller"], r["com_weight"]) == ("carry", "ik_com", 10.0))
     assert f"makes walkers fall: {fell} of 20 trials" in text
     table = MS.check_study(DATA_DIR / "experiments" / "manipulation_place_pick")["rows"]
-    count = lambda task, key, c=None: round(sum(r[key] for r in table if r["task"] == task and c in (None, r["controller"])))  # noqa: E731
-    n = {t: sum(r["task"] == t for r in table) for t in ("place", "pick")}
-    quoted = {f"{count('place', 'placed')} of {n['place']} boxes placed", f"{count('pick', 'picked')} of {n['pick']} boxes picked",
-              f"In {count('place', 'late')} of the {n['place']} trials", f"pick never falls ({count('pick', 'fell', 'locked')} of 20)",
-              f"place falls in {count('place', 'fell', 'locked')} of 20",
-              f"({count('pick', 'fell', 'ik')} of 20 trials with `ik`, {count('pick', 'fell', 'ik_com')} with `ik_com`, "
-              f"{count('pick', 'fell', 'ik_thesis')} with `ik_thesis`"}
+    count = lambda task, key, c=None: round(sum(r[key] or 0 for r in table if r["task"] == task and c in (None, r["controller"])))  # noqa: E731
+    n = {t: sum(r["task"] == t for r in table) for t in ("place", "place_upright", "pick")}
+    quoted = {f"{count('pick', 'picked')} of {n['pick']} boxes picked", f"{count('pick', 'picked', 'ik')} of 20 with `ik`",
+              f"{count('place', 'placed')} of {n['place']} boxes placed",
+              f"{count('place_upright', 'placed')} of {n['place_upright']} with the box turned upright",
+              f"In {count('place', 'late', 'ik')} of the 20 `ik` trials",
+              f"Locked arms never fall ({count('place', 'fell', 'locked') + count('place_upright', 'fell', 'locked')} of 40)",
+              f"(`ik` {count('place', 'fell', 'ik')}, `ik_thesis` {count('place', 'fell', 'ik_thesis')}, `ik_com` "
+              f"{count('place', 'fell', 'ik_com')}; upright {count('place_upright', 'fell', 'ik')}, "
+              f"{count('place_upright', 'fell', 'ik_thesis')}, {count('place_upright', 'fell', 'ik_com')})"}
     for q in quoted:
-        assert q in " ".join(section.split()), q
-    assert count("place", "on_table") == 1 and f"one box in {n['place']} came to rest on the table" in " ".join(section.split())
+        assert q in text, q
+    assert count("pick", "fell", "ik") + count("pick", "fell", "ik_thesis") == 0 and "(0 of 40)" in text
 
 
 def test_the_default_command_is_the_shipped_study_and_reproduce_runs_it(monkeypatch, tmp_path):

@@ -148,5 +148,5 @@ def test_the_default_command_is_the_shipped_study_and_reproduce_runs_it(monkeypa
         recorded = MS.check_study(P.DATA_DIR / "experiments" / name)["meta"]["command"]
         parsed = CM.parse_command(MS.ManipulationCommand, recorded)
         assert dataclasses.replace(c, out=parsed.out) == parsed
-    assert {"--tasks place pick", "--push-impulses 40 60 80"} <= {x for c in ran for x in (
+    assert {"--tasks place place_upright pick", "--push-impulses 40 60 80"} <= {x for c in ran for x in (
         "--tasks " + " ".join(c.tasks), "--push-impulses " + " ".join(f"{i:g}" for i in c.push_impulses))}

@@ -17,6 +17,7 @@ model's force ranges under ``--hardware-limits`` (``scenarios.ScenarioConfig.har
 """
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 
 from husls_lib import constants as C
@@ -63,6 +64,16 @@ def speed_ratio(q, dt: float = C.CONTROL_DT, speed=None) -> np.ndarray:
     q = np.asarray(q, float)
     speed = joint_speeds(q.shape[1] // 7) if speed is None else np.asarray(speed, float)
     return np.abs(np.diff(q, axis=0)) / dt / speed
+
+
+def gravity_ratio(robot, qpos) -> np.ndarray:
+    """(7 n_arms,): each arm joint's gravity torque at rest in ``qpos`` (nq,) over its actuator's torque
+    limit, absolute (1 = the servo holds the pose at its limit; Gen3 32 / 13 N m)."""
+    m, idx = robot.model, robot.idx
+    data = mujoco.MjData(m)
+    data.qpos[:] = qpos
+    mujoco.mj_forward(m, data)  # zero velocity: qfrc_bias is gravity alone
+    return np.abs(data.qfrc_bias[idx.qvel_arm] / m.actuator_forcerange[idx.ctrl_arm, 1])
 
 
 class Limiter:

@@ -277,6 +277,9 @@ assert len({r["policy"] for r in study["rows"]}) >= 3                           
 assert {r["task"] for r in table_study["rows"]} == {"place", "place_upright", "pick"}
 assert len({r["policy"] for r in table_study["rows"]}) >= 3
 assert ratio["grippers"][0] > 0.75 > 0.55 > ratio["backpack"][0]                 # the load saturates joint 1
+for held in HELD_LOADS:                                                           # by hand = library
+    r = MA.task_cell(0, MA.ManipConfig(held_load=held), 0.0).robot
+    assert np.allclose(ratio[held], FE.gravity_ratio(r, r.stand_qpos(MA.CELL)), rtol=1e-12, atol=0)
 place_rec, place_row = table["place"]
 assert place_rec["task"]["release_s"] is not None and place_row["placed"] in (0.0, 1.0)  # it let go
 assert np.isfinite(table["pick"][1]["pick_cm"]) and 0.5 <= place_rec["task"]["object_mass_kg"] <= 2.9

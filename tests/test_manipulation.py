@@ -75,10 +75,7 @@ def test_held_loads_in_the_grippers_saturate_joint_1_and_in_the_backpack_do_not(
     ratio = {}
     for held in HELD_LOADS:
         robot = MA.task_cell(0, MA.ManipConfig(held_load=held), 0.0).robot
-        m, idx, d = robot.model, robot.idx, mujoco.MjData(robot.model)
-        d.qpos[:] = robot.stand_qpos(MA.CELL)
-        mujoco.mj_forward(m, d)
-        ratio[held] = np.abs(d.qfrc_bias[idx.qvel_arm] / m.actuator_forcerange[idx.ctrl_arm, 1])
+        ratio[held] = FE.gravity_ratio(robot, robot.stand_qpos(MA.CELL))
     assert ratio["grippers"][0] > 0.75 > 0.55 > ratio["backpack"][0]
     assert ratio["grippers"].max() > ratio["backpack"].max() + 0.2
 

@@ -285,13 +285,11 @@ assert r.shape == (14,) and 0.75 < r[0] < 0.9 and gravity_ratio("backpack")[0] <
 hidden: true
 points: 1
 """ # END TEST CONFIG
+from husls_lib.feasible import gravity_ratio as library_ratio
 from husls_lib.robot import HELD_LOADS
 for held in HELD_LOADS:
     robot = MA.task_cell(0, MA.ManipConfig(held_load=held), 0.0).robot
-    d = mujoco.MjData(robot.model)
-    d.qpos[:] = robot.stand_qpos(MA.CELL)
-    mujoco.mj_forward(robot.model, d)
-    want = np.abs(d.qfrc_bias[robot.idx.qvel_arm]) / robot.model.actuator_forcerange[robot.idx.ctrl_arm, 1]
+    want = library_ratio(robot, robot.stand_qpos(MA.CELL))
     assert np.allclose(gravity_ratio(held), want, rtol=1e-9, atol=1e-12), held
 
 # %%

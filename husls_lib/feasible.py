@@ -31,8 +31,19 @@ def joint_speeds(n_arms: int = 2, scale: float = 1.0) -> np.ndarray:
 
 
 # rad/s^2 the command may change its speed by: a smoothing choice (not a Gen3 figure) that keeps
-# the servos' lag from overshooting the speed limit when a stream is ramped in or saturates
+# the servos' lag from overshooting the speed limit when a stream is ramped in or saturates. The
+# torque limits bound the realised acceleration either way (the walking trunk shakes even held
+# arm joints by more: the manipulation rows' arm_acc_p95). A task that follows a world-fixed point
+# against the trunk's bob needs a larger one: ScenarioConfig.arm_accel.
 ACCEL = 6.0
+ACCEL_MAX = 1000.0  # rad/s^2, the largest filter acceleration accepted (in effect: speed limits only)
+
+
+def check_accel(accel: float) -> float:
+    """``accel`` (rad/s^2) if it is a usable filter acceleration, else ``ValueError``."""
+    if not (np.isfinite(accel) and 0 < accel <= ACCEL_MAX):
+        raise ValueError(f"arm acceleration {accel!r} rad/s^2 must be in (0, {ACCEL_MAX:g}]")
+    return float(accel)
 
 
 def limit_step(q_prev, v_prev, q_target, speed, dt: float = C.CONTROL_DT, accel: float = ACCEL, xp=np):
@@ -80,8 +91,9 @@ class Limiter:
     """The filter with its state, for step-by-step callers (the scenario runner, the viewer):
     ``reset(q)`` at the arms' current pose, then ``__call__(target)`` each control step."""
 
-    def __init__(self, n_arms: int = 2, scale: float = 1.0, dt: float = C.CONTROL_DT):
+    def __init__(self, n_arms: int = 2, scale: float = 1.0, dt: float = C.CONTROL_DT, accel: float = ACCEL):
         self.speed, self.dt, self.q, self.v = joint_speeds(n_arms, scale), float(dt), None, None
+        self.accel = check_accel(accel)
 
     def reset(self, q) -> None:
         self.q = np.array(q, float)
@@ -90,7 +102,7 @@ class Limiter:
     def __call__(self, target) -> np.ndarray:
         if self.q is None:
             raise ValueError("Limiter: call reset(q) with the arms' current pose first")
-        self.q, self.v = limit_step(self.q, self.v, np.asarray(target, float), self.speed, self.dt)
+        self.q, self.v = limit_step(self.q, self.v, np.asarray(target, float), self.speed, self.dt, self.accel)
         return self.q.copy()
 
 

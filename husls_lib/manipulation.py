@@ -47,6 +47,7 @@ import numpy as np
 from husls_lib import balance as B
 from husls_lib import balancers as BL
 from husls_lib import constants as C
+from husls_lib import feasible as FE
 from husls_lib import metrics as M
 from husls_lib import props as PR
 from husls_lib import quat as Q
@@ -376,6 +377,7 @@ class ManipConfig:
     touch_radius: float = 0.03        # m, a touch counts within this distance of the target
     hardware_limits: bool = True      # Gen3 / H1 torque limits (the issue's "torque limits on")
     held_load: str = "backpack"       # where sl_mass above the bare hardware sits (robot.HELD_LOADS; "grippers": thesis)
+    arm_accel: float = FE.ACCEL       # rad/s^2, the feasibility filter's limit on the command's speed change
 
     def validated(self) -> "ManipConfig":
         if self.task not in TASKS:
@@ -403,11 +405,12 @@ class ManipConfig:
                              f"an object up to {self.object_mass[1]:g} kg that exceeds Gen3's {C.GEN3_PAYLOAD:g} kg payload")
         if not (np.isfinite(self.touch_radius) and 0 < self.touch_radius <= 0.2):
             raise ValueError(f"touch_radius {self.touch_radius!r} m must be in (0, 0.2]")
+        FE.check_accel(self.arm_accel)
         return self
 
     def scenario_config(self, seed: int, sl_mass: float | None = None) -> S.ScenarioConfig:
         return S.ScenarioConfig(duration=self.duration, seeds=(seed,), sl_mass=sl_mass, feasible_arms=True,
-                                hardware_limits=self.hardware_limits).validated()
+                                hardware_limits=self.hardware_limits, arm_accel=self.arm_accel).validated()
 
 
 def task_rng(seed: int, task: str) -> np.random.Generator:
@@ -574,11 +577,18 @@ def table_metrics(rec: dict, model, qpos: np.ndarray) -> dict:
             "time_s": let_go - tp if let_go is not None else np.nan}
 
 
+def arm_acc_p95(rec: dict, robot) -> float:
+    """rad/s^2: the realised arm joint acceleration, the worst joint's per step (from qvel), its 95th percentile."""
+    qd = rec["qvel"][rec["valid"]][:, robot.idx.qvel_arm]
+    return float(np.percentile(np.abs(np.diff(qd, axis=0)).max(axis=1), 95)) / C.CONTROL_DT if len(qd) > 1 else np.nan
+
+
 def trial_row(rec: dict, robot, cfg: ManipConfig, policy: str, seed: int) -> dict:
     """One row of the study: the trial's settings, task metrics, balance metrics and limits."""
     model = robot.model
     return {"policy": policy, "seed": seed, "task": cfg.task, "controller": cfg.controller,
             "com_weight": cfg.com_weight, "sl_mass_kg": cfg.sl_mass, "held_load": cfg.held_load,
+            **({"arm_accel": cfg.arm_accel} if cfg.arm_accel != FE.ACCEL else {}),
             "object_mass_kg": rec["task"]["object_mass_kg"], **task_metrics(rec, model, cfg),
             **M.trial_balance(rec, B.body_weight(model), C.CONTROL_DT), "speed_ratio_peak": float(np.max(rec["speed_ratio_peak"])),
             "speed_violation_steps": int(np.sum(rec["speed_violation_steps"])),
@@ -586,6 +596,7 @@ def trial_row(rec: dict, robot, cfg: ManipConfig, policy: str, seed: int) -> dic
             # the worst arm joint's share of steps asking more than its torque limit (the servo saturates)
             "arm_saturated_share": float(np.max(rec["torque_violation_steps"][robot.idx.ctrl_arm])
                                          / max(int(np.sum(rec["valid"])), 1)),
+            "arm_acc_p95": arm_acc_p95(rec, robot),
             "commanded_cm": 100 * float(np.nanmedian(rec["commanded_err"])) if np.isfinite(
                 rec["commanded_err"]).any() else np.nan,
             "ik_failures": int(rec["ik_failures"])}

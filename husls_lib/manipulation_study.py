@@ -36,6 +36,7 @@ SUMMARY_METRICS = {  # metric -> (label, task or None: both)
     "grf_error_deg": ("GRF orientation error (deg)", None), "fell": ("falls (share)", None),
     "speed_ratio_peak": ("realised arm speed / Gen3 (peak)", None),
     "arm_saturated_share": ("arm joint over its torque limit (share of steps, worst joint)", None),
+    "arm_acc_p95": ("realised arm acceleration p95 (rad/s^2, worst joint)", None),
 }
 
 
@@ -278,6 +279,9 @@ class ManipulationCommand:
     object_mass: tuple = CM.option(ManipConfig().object_mass, "kg, the carried object's mass range (low high)",
                                    type=float)
     duration: float = CM.option(10.0, "s per trial", low=1.0, high=600.0)
+    arm_accel: float = CM.option(ManipConfig().arm_accel, "rad/s^2: the feasibility filter's limit on how fast an arm "
+                                 "command's speed changes (husls_lib.feasible.ACCEL: every shipped study before "
+                                 "2026-12-24's touch_accel)", low=1e-3, high=1000.0)
     push_impulses: tuple = CM.option((), "N s: also push each carry trial sideways at these impulses (none: no pushes)",
                                      type=float, low=0.0, high=300.0)
     push_seeds: int = CM.option(10, "seeds per push level (0..N-1)", low=1, high=1000)
@@ -297,7 +301,7 @@ class ManipulationCommand:
     def base(self) -> ManipConfig:
         """The trial settings every row shares."""
         return ManipConfig(duration=self.duration, sl_mass=self.sl_mass, object_mass=self.object_mass,
-                           held_load=self.held_load).validated()
+                           held_load=self.held_load, arm_accel=self.arm_accel).validated()
 
     def command(self) -> str:
         return CM.command("python -m husls_lib.manipulation_study", self)

@@ -77,6 +77,7 @@ class ScenarioConfig:
     feasible_arms: bool = False     # every arm target (hook, balancer, held pose) through the feasibility
                                     # filter (husls_lib.feasible: ramped in from the pose, rate-limited
                                     # to Gen3's joint speeds); off in the shipped study, made before it
+    arm_accel: float = FE.ACCEL     # rad/s^2 the filter lets the command's speed change per second
     trial_scheme: str = "draw"      # how a seed makes its start state (task.TRIAL_SCHEMES); the study runs "distinct"
     servo_gains: str = "critical"   # arm position servos of *every* laden cell, balanced or not:
                                     # "critical" (K_p of the model, K_d critically damped at the
@@ -97,6 +98,7 @@ class ScenarioConfig:
             raise ValueError(f"trial_scheme {self.trial_scheme!r}; allowed: {list(TK.TRIAL_SCHEMES)}")
         if self.servo_gains not in SERVO_GAINS:
             raise ValueError(f"servo_gains {self.servo_gains!r}; allowed: {list(SERVO_GAINS)}")
+        FE.check_accel(self.arm_accel)
         return self
 
     def mass_of(self, sc: Scenario) -> float:
@@ -215,7 +217,7 @@ class Trial:
             self.controller.reset()
         self.limiter = None
         if self.cfg.feasible_arms and self.robot.has_sl:  # the command starts where the arms are
-            self.limiter = FE.Limiter(self.robot.backpack.n_arms)
+            self.limiter = FE.Limiter(self.robot.backpack.n_arms, accel=self.cfg.arm_accel)
             self.limiter.reset(self.data.qpos[self.robot.idx.qpos_arm])
 
     def step(self):
@@ -347,6 +349,7 @@ def run_scenario(scenario: str, policy, cfg: ScenarioConfig = ScenarioConfig(),
                       and cfg.controller != BL.ArmControlConfig() else {}),
                    **({"hardware_limits": True} if cfg.hardware_limits else {}),
                    **({"feasible_arms": True} if cfg.feasible_arms else {}),
+                   **({"arm_accel": cfg.arm_accel} if cfg.arm_accel != FE.ACCEL else {}),
                    "servo_gains": cfg.servo_gains if sc.variant == "sl" else None,
                    "arm_servo_kp_kd": None if sc.variant != "sl" else [
                        robot.model.actuator_gainprm[robot.idx.ctrl_arm, 0].tolist(),

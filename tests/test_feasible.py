@@ -108,6 +108,30 @@ def test_the_scenario_runner_filters_every_arm_target_and_off_changes_nothing(cu
     np.testing.assert_array_equal(off["qpos"], held["qpos"])  # a held pose is feasible: the same trial
 
 
+def test_the_filter_acceleration_is_an_option_and_its_default_is_the_shipped_filter(curriculum):
+    q, far = np.zeros(14), np.ones(14)
+    lim = FE.Limiter(2, accel=FE.ACCEL_MAX)
+    lim.reset(q)
+    np.testing.assert_allclose(lim(far), SPEED * C.CONTROL_DT)  # from rest straight to full speed
+    default = FE.Limiter(2)
+    default.reset(q)
+    np.testing.assert_allclose(default(far), FE.ACCEL * C.CONTROL_DT ** 2)  # the ramp of ACCEL
+    for bad in (0.0, -1.0, np.inf, FE.ACCEL_MAX * 2):
+        with pytest.raises(ValueError, match="arm acceleration"):
+            FE.Limiter(2, accel=bad)
+        with pytest.raises(ValueError, match="arm acceleration"):
+            S.ScenarioConfig(arm_accel=bad).validated()
+    hook = lambda trial: np.asarray(CU.pose_table())[CU.POSE_NAMES.index("static_reach")]  # noqa: E731
+    cfg = S.ScenarioConfig(duration=0.4, seeds=(0,), feasible_arms=True)
+    base = S.run_trial("neutral", curriculum, 0, cfg, arm_hook=hook)
+    same = S.run_trial("neutral", curriculum, 0, dataclasses.replace(cfg, arm_accel=FE.ACCEL), arm_hook=hook)
+    fast = S.run_trial("neutral", curriculum, 0, dataclasses.replace(cfg, arm_accel=50.0), arm_hook=hook)
+    np.testing.assert_array_equal(base["sl_target"], same["sl_target"])
+    assert np.abs(fast["sl_target"][1] - fast["sl_target"][0]).max() > 2 * np.abs(
+        base["sl_target"][1] - base["sl_target"][0]).max()  # it gets up to speed sooner
+    assert FE.speed_ratio(fast["sl_target"][fast["valid"]]).max() <= 1 + 1e-9  # still within Gen3's speeds
+
+
 def test_train_takes_the_filter_as_an_option():
     from husls_lib import train as T
     run = T.RunConfig(out="runs/x", arm_motion=0.5, feasible_arms=True)

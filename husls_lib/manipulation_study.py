@@ -324,14 +324,13 @@ def run_command(cmd: ManipulationCommand) -> dict:
     cmd = cmd.validated()
     out = P.check_output(cmd.out)
     with W.folder_lock(out):
-        t0 = time.time()
+        t0, code = time.time(), {"git": git_revision(), "git_dirty": git_state()["dirty"]}  # the code it starts on
         rows = run_study(cmd.policies, cmd.tasks, study_settings(cmd.controllers, cmd.com_weights),
                          range(cmd.seeds), cmd.base())
         summary = summarize(rows)
         push_rows = run_push_rows(cmd.policies, study_settings(cmd.controllers, cmd.com_weights), range(cmd.push_seeds),
                                   cmd.push_impulses, cmd.base()) if cmd.push_impulses else []
-        meta = {"command": cmd.command(), "git": git_revision(), "git_dirty": git_state()["dirty"],
-                "wall_time_s": round(time.time() - t0, 1),
+        meta = {"command": cmd.command(), **code, "wall_time_s": round(time.time() - t0, 1),
                 "policy_sha256": {P.repo_relative(p): PF.policy_digest(p) for p in cmd.policies}}
         W.write_json(out / "trials.json", strict_json({"meta": meta, "rows": rows, "summary": summary,
                                                        "push_rows": push_rows}))

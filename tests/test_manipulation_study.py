@@ -46,6 +46,14 @@ def test_the_command_refuses_bad_input_and_repeats_itself():
     with pytest.raises(ValueError, match="exceeds Gen3's 4 kg payload"):  # refused before any trial runs
         MS.ManipulationCommand(held_load="grippers", tasks=("touch", "carry")).validated()
     MS.ManipulationCommand(held_load="grippers", tasks=("touch",)).validated()
+    fast = MS.ManipulationCommand(tasks=("touch",), arm_accel=50.0)
+    assert "--arm-accel 50" in fast.command() and CM.parse_command(MS.ManipulationCommand, fast.command()) == fast
+    assert fast.base().scenario_config(0).arm_accel == 50.0  # it reaches the trials' feasibility filter
+    assert "--arm-accel" not in MS.ManipulationCommand().command()  # the default: the shipped filter
+    with pytest.raises(ValueError, match="--arm-accel 0"):
+        CM.check_bounds(MS.ManipulationCommand(arm_accel=0.0))
+    with pytest.raises(ValueError, match="arm acceleration"):
+        MA.ManipConfig(arm_accel=float("nan")).validated()
 
 
 @pytest.mark.parametrize("folder", MS.SHIPPED_STUDIES)

@@ -530,7 +530,7 @@ class ReproduceCommand:
     no_replays: bool = CM.option(False, "skip the offline HTML replays (<out>/replays/<cell>.html of each cell's "
                                  "seed-0 trial, husls_lib.replay)")
     manipulation: bool = CM.option(False, "also the loco-manipulation studies (each shipped data/experiments/"
-                                   "manipulation_* from its recorded command, ~75 min on 2 cores) into "
+                                   "manipulation_* from its recorded command, ~100 min on 2 cores) into "
                                    "<out>/manipulation/<name> (publish each with `ship experiment`)")
 
     def config(self) -> ReproduceConfig:

@@ -119,8 +119,9 @@ print("by hand - library (rad):", np.abs(by_hand - library).max())
 #
 # The object's goal is the pelvis path through a lag-free low-pass filter, at the grasp's offset in
 # the heading frame. With the arms locked, the object follows the trunk's bob, sway and lean. With
-# the IK, the object follows its goal as closely as the servos allow. The IK's own error (its
-# configuration's object against the goal) is the part the QP controls. The rest is the servos' lag.
+# the IK, the object follows its goal as closely as the arm allows. The IK's own error (its
+# configuration's object against the goal) is the part the QP controls. Most of the rest is the
+# command lagging the IK, because the feasibility filter limits its acceleration (below).
 
 # %%
 runs = {c: MA.run_task_trial(policy, 0, MA.ManipConfig(task="carry", controller=c, duration=SECONDS))
@@ -185,6 +186,48 @@ print({h: np.round(v[:7], 2).tolist() for h, v in ratio.items()})
 # `manipulation_touch_grippers`, 4 walkers × 5 seeds), with `ik` the worst arm joint asked for more than its
 # limit in 57 % of the control steps with the load in the grippers and in 13 % with it in the backpack.
 # The hand's closest approach to its targets was 14.8 cm against 7.4 cm (medians, mean over walkers).
+
+# %% [markdown]
+# ## Why a touch misses: how fast the command may change its speed
+#
+# The feasibility filter keeps every arm command within Gen3's joint speeds. It also limits how fast
+# the command's speed may change (`FE.ACCEL`, 6 rad/s²), a smoothing choice that keeps the servos from
+# overshooting when a stream is ramped in. To meet a world-fixed point, the hand must also cancel the
+# trunk's bob at 2–3 Hz, and that asks for more. Below is the same IK on the same seed, with the
+# filter's acceleration at its default and at 50 rad/s² (`ManipConfig.arm_accel`). The torque limits
+# bind in both, and the realised speed and acceleration are measured in both.
+
+# %%
+touch_cfg = MA.ManipConfig(task="touch", controller="locked", duration=SECONDS)
+touch_robot = MA.task_cell(1, touch_cfg, 0.0).robot
+locked_touch = MA.run_task_trial(policy, 1, touch_cfg)  # the path the targets are placed beside
+touch_rows, command_acc = {}, {}
+fig, ax = plt.subplots(figsize=(9, 3))
+for a in (FE.ACCEL, 50.0):
+    cfg_a = MA.ManipConfig(task="touch", controller="ik", duration=SECONDS, arm_accel=a)
+    rec = MA.run_task_trial(policy, 1, cfg_a, locked=locked_touch)
+    q, info = rec["qpos"][rec["valid"]], rec["task"]
+    grip = MA.frame_poses(touch_robot.model, q, sites=tuple(MA.GRIP.values()))
+    t = np.arange(len(q)) * C.CONTROL_DT + C.CONTROL_DT
+    gap = np.full(len(q), np.nan)
+    for p, tk, arm in zip(np.array(info["points"]), info["times"], info["arms"]):
+        sel = (t >= tk + MA.TOUCH_WINDOW[0]) & (t <= tk + MA.TOUCH_WINDOW[1])
+        gap[sel] = 100 * np.linalg.norm(grip[MA.GRIP[arm]][sel] - p, axis=1)
+    ax.plot(t, gap, label=f"filter acceleration {a:g} rad/s²")
+    touch_rows[a] = MA.trial_row(rec, touch_robot, cfg_a, str(WALKER), 1)
+    command_acc[a] = np.abs(np.diff(rec["sl_target"][rec["valid"]], 2, axis=0)).max() / C.CONTROL_DT ** 2
+ax.axhline(100 * touch_cfg.touch_radius, color="k", ls="--", lw=1, label="3 cm")
+ax.set(xlabel="time (s)", ylabel="cm", title="hand to its target, while the target's window is open")
+ax.legend(fontsize=8); plt.show()
+display(Markdown("| filter acceleration (rad/s²) | " + " | ".join(f"{a:g}" for a in touch_rows) + " |\n|---|---|---|\n"
+                 + "\n".join(f"| {MS.SUMMARY_METRICS[k][0]} | " + " | ".join(f"{r[k]:.3g}" for r in touch_rows.values())
+                              + " |" for k in ("touched", "touch_cm", "commanded_cm", "speed_ratio_peak",
+                                               "arm_acc_p95", "arm_saturated_share"))))
+
+# %% [markdown]
+# Both studies at 50 rad/s² are shipped beside the ones at the default:
+# `data/experiments/manipulation_study_accel50` (touch, carry) and `manipulation_place_pick_accel50`.
+# docs/results.md, "The command's acceleration", compares them.
 
 # %% [markdown]
 # ## 3 · Placing and picking at a table beside the path
@@ -283,4 +326,7 @@ for held in HELD_LOADS:                                                         
 place_rec, place_row = table["place"]
 assert place_rec["task"]["release_s"] is not None and place_row["placed"] in (0.0, 1.0)  # it let go
 assert np.isfinite(table["pick"][1]["pick_cm"]) and 0.5 <= place_rec["task"]["object_mass_kg"] <= 2.9
+for a, acc in command_acc.items():  # the command never changes speed faster than the filter allows
+    assert acc <= a * (1 + 1e-6) + 1e-9, (a, acc)
+assert command_acc[50.0] > FE.ACCEL  # and the faster filter used what it was given
 print("notebook 07 checks passed")

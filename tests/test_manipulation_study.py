@@ -135,6 +135,28 @@ def test_docs_quote_the_shipped_studies():
     for q in quoted:
         assert q in text, q
     assert count("pick", "fell", "ik") + count("pick", "fell", "ik_thesis") == 0 and "(0 of 40)" in text
+    # the contrast of one change, --arm-accel 50: its counts beside the default filter's
+    fast = MS.check_study(DATA_DIR / "experiments" / "manipulation_study_accel50")["rows"]
+    fast_table = MS.check_study(DATA_DIR / "experiments" / "manipulation_place_pick_accel50")["rows"]
+    for rec, name in ((fast, "manipulation_study_accel50"), (fast_table, "manipulation_place_pick_accel50")):
+        cmd = CM.parse_command(MS.ManipulationCommand, MS.check_study(DATA_DIR / "experiments" / name)["meta"]["command"])
+        assert cmd.arm_accel == 50.0 and all(r["arm_accel"] == 50.0 for r in rec)
+    (ik50, n), (com50, _), (th50, _) = touched(fast, "ik"), touched(fast, "ik_com"), touched(fast, "ik_thesis")
+    fcount = lambda task, key, c=None: round(sum(r[key] or 0 for r in fast_table if r["task"] == task and c in (None, r["controller"])))  # noqa: E731
+    quoted = {f"`ik` touches {ik50} of {n} targets ({ik} at the default filter), and so does `ik_com` ({touched(rows, 'ik_com')[0]} before)",
+              f"`ik_thesis` touches {th50}", f"no walker falls in touch or carry ({sum(r['fell'] for r in fast)} of {len(fast)})",
+              f"{fcount('place', 'placed')} of {sum(r['task'] == 'place' for r in fast_table)} boxes placed",
+              f"(`ik` {fcount('place', 'placed', 'ik')} of 20; {count('place', 'placed')} of 80 at the default filter)",
+              f"{fcount('place_upright', 'placed')} of 80 turned upright ({count('place_upright', 'placed')} before)",
+              f"(`ik` {fcount('place', 'fell', 'ik')}, `ik_com` {fcount('place', 'fell', 'ik_com')}, `ik_thesis` "
+              f"{fcount('place', 'fell', 'ik_thesis')} of 20)",
+              f"{fcount('pick', 'picked')} of 80 boxes picked** (`ik` {fcount('pick', 'picked', 'ik')} of 20",
+              f"{count('pick', 'picked')} of 80 and {count('pick', 'picked', 'ik')} of 20 at the default filter",
+              f"`ik_com` falls in {fcount('pick', 'fell', 'ik_com')} of 20"}
+    assert com50 == ik50
+    for q in quoted:
+        assert q in text, q
+    assert fcount("pick", "fell", "ik") + fcount("pick", "fell", "ik_thesis") == 0
 
 
 def test_the_default_command_is_the_shipped_study_and_reproduce_runs_it(monkeypatch, tmp_path):

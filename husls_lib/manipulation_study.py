@@ -235,7 +235,8 @@ WALKERS = ("policies/curriculum", "policies/curriculum_s1", "experiments/curricu
 STUDY_FILES = ("trials.json", "summary.md", "tradeoff.png", "tradeoff.pdf")  # what a study folder holds
 # the shipped studies (data/experiments/<name>) that `reproduce --manipulation` reruns from their recorded commands
 SHIPPED_STUDIES = ("manipulation_study", "manipulation_touch_grippers", "manipulation_place_pick", "manipulation_study_bare",
-                   "manipulation_push_bare", "manipulation_study_accel50", "manipulation_place_pick_accel50")
+                   "manipulation_push_bare", "manipulation_study_accel50", "manipulation_place_pick_accel50",
+                   "manipulation_push_25kg")
 
 
 def check_study(folder) -> dict:

@@ -63,7 +63,7 @@ def test_the_shipped_study_regenerates_from_its_rows(folder):
 
     shipped = MS.check_study(DATA_DIR / "experiments" / folder)
     walkers = {r["policy"] for r in shipped["rows"]}
-    assert len(walkers) >= (3 if folder != "manipulation_push_bare" else 2)
+    assert len(walkers) >= (2 if folder.startswith("manipulation_push_") else 3)  # the push studies: 2 walkers
     assert all((DATA_DIR.parent / w / "run.json").is_file() for w in walkers)
 
 
@@ -157,6 +157,13 @@ def test_docs_quote_the_shipped_studies():
     for q in quoted:
         assert q in text, q
     assert fcount("pick", "fell", "ik") + fcount("pick", "fell", "ik_thesis") == 0
+    pushes = MS.check_study(DATA_DIR / "experiments" / "manipulation_push_25kg")["push_rows"]
+    key = lambda r: (r["policy"], r["seed"], r["impulse"])  # noqa: E731
+    locked = {key(r): r["survived"] for r in pushes if r["controller"] == "locked"}
+    pairs = lambda c: (sum(locked[key(r)] and not r["survived"] for r in pushes if r["controller"] == c),  # noqa: E731
+                       sum(r["survived"] and not locked[key(r)] for r in pushes if r["controller"] == c))
+    assert f"{pairs('ik')[0]} pairs against {pairs('ik')[1]} for `ik`" in text
+    assert f"{pairs('ik_thesis')[0]} against {pairs('ik_thesis')[1]} with the thesis law (p" in text
 
 
 def test_the_default_command_is_the_shipped_study_and_reproduce_runs_it(monkeypatch, tmp_path):

@@ -164,6 +164,10 @@ def test_docs_quote_the_shipped_studies():
                        sum(r["survived"] and not locked[key(r)] for r in pushes if r["controller"] == c))
     assert f"{pairs('ik')[0]} pairs against {pairs('ik')[1]} for `ik`" in text
     assert f"{pairs('ik_thesis')[0]} against {pairs('ik_thesis')[1]} with the thesis law (p" in text
+    pushes = MS.check_study(DATA_DIR / "experiments" / "manipulation_push_25kg_accel50")["push_rows"]
+    locked = {key(r): r["survived"] for r in pushes if r["controller"] == "locked"}
+    assert (f"There are {pairs('ik')[0]} pair{'s' if pairs('ik')[0] != 1 else ''} against {pairs('ik')[1]} for `ik`"
+            f" (p") in text and f"{pairs('ik_thesis')[0]} against {pairs('ik_thesis')[1]} with the thesis law." in text
 
 
 def test_the_default_command_is_the_shipped_study_and_reproduce_runs_it(monkeypatch, tmp_path):

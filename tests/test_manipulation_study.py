@@ -152,7 +152,9 @@ def test_docs_quote_the_shipped_studies():
               f"{fcount('place', 'fell', 'ik_thesis')} of 20)",
               f"{fcount('pick', 'picked')} of 80 boxes picked** (`ik` {fcount('pick', 'picked', 'ik')} of 20",
               f"{count('pick', 'picked')} of 80 and {count('pick', 'picked', 'ik')} of 20 at the default filter",
-              f"`ik_com` falls in {fcount('pick', 'fell', 'ik_com')} of 20"}
+              f"`ik_com` falls in {fcount('pick', 'fell', 'ik_com')} of 20",
+              f"as at the default filter ({count('place', 'fell', 'ik')}, {count('place', 'fell', 'ik_com')}, "
+              f"{count('place', 'fell', 'ik_thesis')})"}
     assert com50 == ik50
     for q in quoted:
         assert q in text, q
@@ -166,8 +168,8 @@ def test_docs_quote_the_shipped_studies():
     assert f"{pairs('ik_thesis')[0]} against {pairs('ik_thesis')[1]} with the thesis law (p" in text
     pushes = MS.check_study(DATA_DIR / "experiments" / "manipulation_push_25kg_accel50")["push_rows"]
     locked = {key(r): r["survived"] for r in pushes if r["controller"] == "locked"}
-    assert (f"There are {pairs('ik')[0]} pair{'s' if pairs('ik')[0] != 1 else ''} against {pairs('ik')[1]} for `ik`"
-            f" (p") in text and f"{pairs('ik_thesis')[0]} against {pairs('ik_thesis')[1]} with the thesis law." in text
+    assert (f"`ik` has {pairs('ik')[0]} pair{'s' if pairs('ik')[0] != 1 else ''} against {pairs('ik')[1]} (p" in text
+            and f"the thesis law {pairs('ik_thesis')[0]} against {pairs('ik_thesis')[1]}." in text)
 
 
 def test_the_default_command_is_the_shipped_study_and_reproduce_runs_it(monkeypatch, tmp_path):

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from husls_lib import commands as CM
+from husls_lib import feasible as FE
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
 from husls_lib import writes as W
@@ -281,8 +282,8 @@ class ManipulationCommand:
                                    type=float)
     duration: float = CM.option(10.0, "s per trial", low=1.0, high=600.0)
     arm_accel: float = CM.option(ManipConfig().arm_accel, "rad/s^2: the feasibility filter's limit on how fast an arm "
-                                 "command's speed changes (husls_lib.feasible.ACCEL: every shipped study before "
-                                 "2026-12-24's touch_accel)", low=1e-3, high=1000.0)
+                                 "command's speed changes (the default, husls_lib.feasible.ACCEL: every shipped study "
+                                 "not named *_accel50)", low=1e-3, high=FE.ACCEL_MAX)
     push_impulses: tuple = CM.option((), "N s: also push each carry trial sideways at these impulses (none: no pushes)",
                                      type=float, low=0.0, high=300.0)
     push_seeds: int = CM.option(10, "seeds per push level (0..N-1)", low=1, high=1000)

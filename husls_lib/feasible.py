@@ -77,6 +77,13 @@ def speed_ratio(q, dt: float = C.CONTROL_DT, speed=None) -> np.ndarray:
     return np.abs(np.diff(q, axis=0)) / dt / speed
 
 
+def acceleration_p95(qvel, dt: float = C.CONTROL_DT) -> float:
+    """rad/s^2: over a joint velocity path ``qvel`` (T, n) rad/s, the worst joint's realised acceleration
+    per step, its 95th percentile (NaN for fewer than two steps)."""
+    qvel = np.asarray(qvel, float)
+    return float(np.percentile(np.abs(np.diff(qvel, axis=0)).max(axis=1), 95)) / dt if len(qvel) > 1 else np.nan
+
+
 def gravity_ratio(robot, qpos) -> np.ndarray:
     """(7 n_arms,): each arm joint's gravity torque at rest in ``qpos`` (nq,) over its actuator's torque
     limit, absolute (1 = the servo holds the pose at its limit; Gen3 32 / 13 N m)."""

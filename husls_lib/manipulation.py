@@ -577,12 +577,6 @@ def table_metrics(rec: dict, model, qpos: np.ndarray) -> dict:
             "time_s": let_go - tp if let_go is not None else np.nan}
 
 
-def arm_acc_p95(rec: dict, robot) -> float:
-    """rad/s^2: the realised arm joint acceleration, the worst joint's per step (from qvel), its 95th percentile."""
-    qd = rec["qvel"][rec["valid"]][:, robot.idx.qvel_arm]
-    return float(np.percentile(np.abs(np.diff(qd, axis=0)).max(axis=1), 95)) / C.CONTROL_DT if len(qd) > 1 else np.nan
-
-
 def trial_row(rec: dict, robot, cfg: ManipConfig, policy: str, seed: int) -> dict:
     """One row of the study: the trial's settings, task metrics, balance metrics and limits."""
     model = robot.model
@@ -596,7 +590,7 @@ def trial_row(rec: dict, robot, cfg: ManipConfig, policy: str, seed: int) -> dic
             # the worst arm joint's share of steps asking more than its torque limit (the servo saturates)
             "arm_saturated_share": float(np.max(rec["torque_violation_steps"][robot.idx.ctrl_arm])
                                          / max(int(np.sum(rec["valid"])), 1)),
-            "arm_acc_p95": arm_acc_p95(rec, robot),
+            "arm_acc_p95": FE.acceleration_p95(rec["qvel"][rec["valid"]][:, robot.idx.qvel_arm]),
             "commanded_cm": 100 * float(np.nanmedian(rec["commanded_err"])) if np.isfinite(
                 rec["commanded_err"]).any() else np.nan,
             "ik_failures": int(rec["ik_failures"])}

@@ -132,6 +132,15 @@ def test_the_filter_acceleration_is_an_option_and_its_default_is_the_shipped_fil
     assert FE.speed_ratio(fast["sl_target"][fast["valid"]]).max() <= 1 + 1e-9  # still within Gen3's speeds
 
 
+def test_acceleration_p95_is_the_worst_joints_on_known_paths():
+    t = np.arange(101) * C.CONTROL_DT
+    qvel = np.stack([2.0 * t, -7.0 * t, np.zeros_like(t)], axis=1)  # constant accelerations 2, -7, 0 rad/s^2
+    assert FE.acceleration_p95(qvel) == pytest.approx(7.0)
+    qvel[50, 2] = 1.0  # one jerk: two steps of 50 rad/s^2 out of 100 stay above the 95th percentile's reach
+    assert FE.acceleration_p95(qvel) == pytest.approx(7.0)
+    assert np.isnan(FE.acceleration_p95(qvel[:1]))
+
+
 def test_train_takes_the_filter_as_an_option():
     from husls_lib import train as T
     run = T.RunConfig(out="runs/x", arm_motion=0.5, feasible_arms=True)

@@ -516,6 +516,15 @@ def frame_poses(model, qpos: np.ndarray, sites=(), body: str | None = None) -> d
     return out
 
 
+def touch_distances(rec: dict, model) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per touch target of a trial: (the times (k,) s of its window's recorded steps, its arm's grip
+    distance (k,) m from it then)."""
+    qpos, info = rec["qpos"][rec["valid"]], rec["task"]
+    pos, t = frame_poses(model, qpos, sites=tuple(GRIP.values())), np.arange(len(qpos)) * C.CONTROL_DT + C.CONTROL_DT
+    sel = [(t >= tk + TOUCH_WINDOW[0]) & (t <= tk + TOUCH_WINDOW[1]) for tk in info["times"]]
+    return [(t[s], np.linalg.norm(pos[GRIP[arm]][s] - p, axis=1)) for s, p, arm in zip(sel, info["points"], info["arms"])]
+
+
 def task_metrics(rec: dict, model, cfg: ManipConfig) -> dict:
     """Per-trial task numbers: touch (``touched`` share of targets within ``touch_radius``,
     ``touch_cm`` median closest approach, ``time_to_touch_s`` mean from window start); carry
@@ -524,14 +533,9 @@ def task_metrics(rec: dict, model, cfg: ManipConfig) -> dict:
     :func:`table_metrics`."""
     qpos = rec["qpos"][rec["valid"]]
     if cfg.task == "touch":
-        info = rec["task"]
-        pos = frame_poses(model, qpos, sites=tuple(GRIP.values()))
-        t = np.arange(len(qpos)) * C.CONTROL_DT + C.CONTROL_DT
         closest, first = [], []
-        for p, tk, arm in zip(np.array(info["points"]), info["times"], info["arms"]):
-            sel = (t >= tk + TOUCH_WINDOW[0]) & (t <= tk + TOUCH_WINDOW[1])
-            dist = np.linalg.norm(pos[GRIP[arm]][sel] - p, axis=1) if sel.any() else np.array([np.inf])
-            closest.append(float(dist.min()))
+        for _, dist in touch_distances(rec, model):
+            closest.append(float(dist.min()) if len(dist) else np.inf)
             hit = np.flatnonzero(dist <= cfg.touch_radius)
             first.append(hit[0] * C.CONTROL_DT if len(hit) else np.nan)
         closest = np.array(closest)

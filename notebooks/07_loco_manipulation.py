@@ -206,14 +206,9 @@ fig, ax = plt.subplots(figsize=(9, 3))
 for a in (FE.ACCEL, 50.0):
     cfg_a = MA.ManipConfig(task="touch", controller="ik", duration=SECONDS, arm_accel=a)
     rec = MA.run_task_trial(policy, 1, cfg_a, locked=locked_touch)
-    q, info = rec["qpos"][rec["valid"]], rec["task"]
-    grip = MA.frame_poses(touch_robot.model, q, sites=tuple(MA.GRIP.values()))
-    t = np.arange(len(q)) * C.CONTROL_DT + C.CONTROL_DT
-    gap = np.full(len(q), np.nan)
-    for p, tk, arm in zip(np.array(info["points"]), info["times"], info["arms"]):
-        sel = (t >= tk + MA.TOUCH_WINDOW[0]) & (t <= tk + MA.TOUCH_WINDOW[1])
-        gap[sel] = 100 * np.linalg.norm(grip[MA.GRIP[arm]][sel] - p, axis=1)
-    ax.plot(t, gap, label=f"filter acceleration {a:g} rad/s²")
+    for k, (t, dist) in enumerate(MA.touch_distances(rec, touch_robot.model)):  # one segment per target's window
+        ax.plot(t, 100 * dist, color="C0" if a == FE.ACCEL else "C1",
+                label=f"filter acceleration {a:g} rad/s²" if k == 0 else None)
     touch_rows[a] = MA.trial_row(rec, touch_robot, cfg_a, str(WALKER), 1)
     command_acc[a] = np.abs(np.diff(rec["sl_target"][rec["valid"]], 2, axis=0)).max() / C.CONTROL_DT ** 2
 ax.axhline(100 * touch_cfg.touch_radius, color="k", ls="--", lw=1, label="3 cm")

@@ -156,6 +156,9 @@ def test_docs_quote_the_shipped_studies():
               f"as at the default filter ({count('place', 'fell', 'ik')}, {count('place', 'fell', 'ik_com')}, "
               f"{count('place', 'fell', 'ik_thesis')})"}
     assert com50 == ik50
+    assert (f"the IK touches {ik50} of {n} targets rather than {ik}, picks {fcount('pick', 'picked')} of 80 boxes rather "
+            f"than {count('pick', 'picked')} and places {fcount('place', 'placed')} of 80 rather than "
+            f"{count('place', 'placed')}") in text
     for q in quoted:
         assert q in text, q
     assert fcount("pick", "fell", "ik") + fcount("pick", "fell", "ik_thesis") == 0

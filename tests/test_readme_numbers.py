@@ -441,3 +441,23 @@ def test_the_quotes_would_catch_a_changed_number():
     q = eval_row({**_json("data/policies/baseline/evaluation.json")["conditions"][0], "mean_speed_m_s": 0.5})
     assert q not in README
     assert signed(-0.25, ".2f") == MINUS + "0.25" and pct(0.4889) == "49 %"
+
+
+def test_every_markdown_table_has_its_rows():
+    """Each table in README.md and docs/ has a header, a separator and at least one row, all with
+    the header's number of columns (a table pasted without its body renders as one bare line)."""
+    for name in ("README.md", *sorted(p.relative_to(P.ROOT).as_posix() for p in (P.ROOT / "docs").glob("*.md"))):
+        lines = (P.ROOT / name).read_text().splitlines()
+        i = 0
+        while i < len(lines):
+            if not lines[i].startswith("|"):
+                i += 1
+                continue
+            j = i
+            while j < len(lines) and lines[j].startswith("|"):
+                j += 1
+            block, cols = lines[i:j], lines[i].count("|")
+            where = f"{name}:{i + 1}"
+            assert len(block) >= 3 and re.fullmatch(r"\|(\s*:?-+:?\s*\|)+", block[1]), f"{where}: no separator or no rows"
+            assert all(ln.count("|") == cols for ln in block), f"{where}: rows differ from the header's columns"
+            i = j

@@ -62,6 +62,9 @@ PROP_TABLE_BODY = "prop_table"          # world-fixed; its position is set per t
 PROP_BOX_BODY = "prop_box"              # a free body; collides with the table and floor, not the robot
 PROP_GRASP = "prop_grasp"               # the weld equality (load body -> box), off until a grasp
 PROP_GRASP_BODY = "sl_right_load"       # the body that holds the box
+PROP_TABLE_GEOM = "prop_table"          # the table top's box geom
+# the holding (right) hand's collision geoms: wrist bracelet, 2F-85 base and fingers
+PROP_HAND_GEOMS = ("sl_right_bracelet", "sl_right_gripper_base", "sl_right_finger_left", "sl_right_finger_right")
 BOX_SIZE = 0.08                         # m, the box's edge
 TABLE_HALF = (0.15, 0.08, 0.01)         # m, the table top's half-extents (x along the path, y, z)
 TORSO_BODY = "torso_link"

@@ -255,8 +255,7 @@ class TaskController:
         import mink
 
         m, idx = robot.model, robot.idx
-        self.robot, self.plan, self.ik, self.thesis, self.solver = robot, plan, ik, thesis, solver
-        self.feedforward = feedforward
+        self.robot, self.plan, self.ik, self.thesis, self.solver, self.feedforward = robot, plan, ik, thesis, solver, feedforward
         act = idx.ctrl_arm  # the arm servos: tau = K_p (q* - q) - K_d qdot
         self.kp, self.kd = m.actuator_gainprm[act, 0].copy(), -m.actuator_biasprm[act, 2].copy()
         self.law = B.make_balancer(robot, bal, base_pose=CELL)
@@ -346,8 +345,7 @@ class Task(NamedTuple):
     draws_of: str = ""  # the task whose draws (goals, object mass) it shares: a contrast of one change
 
 
-def _carry_plan(rng, locked, duration, model):
-    return CarryPlan(body=model.body(OBJECT_BODY).id)
+def _carry_plan(rng, locked, duration, model): return CarryPlan(body=model.body(OBJECT_BODY).id)  # noqa: E704
 
 
 # name -> (plan, object, props model, goals beside the locked path, what success means)
@@ -463,10 +461,9 @@ def run_task_trial(policy, seed: int, cfg: ManipConfig = ManipConfig(), locked: 
             "point": plan.point.tolist(), "psi": plan.psi, "time": plan.time, **plan.events}
         if isinstance(plan, TablePlan) else {})}
     if isinstance(plan, CarryPlan):
-        rec["carry_target"] = np.array(plan.log)
-        rec["carry_rot0"] = plan.rot0
-    rec["ik_failures"] = controller.failures
-    rec["commanded_err"] = np.array(controller.commanded)  # m, the IK's own task error (nan: no target)
+        rec["carry_target"], rec["carry_rot0"] = np.array(plan.log), plan.rot0
+    # commanded_err: m, the IK's own task error (nan: no target)
+    rec.update(ik_failures=controller.failures, commanded_err=np.array(controller.commanded))
     return rec
 
 
@@ -560,9 +557,12 @@ def table_metrics(rec: dict, model, qpos: np.ndarray) -> dict:
     distance from its spot at the end), ``tilt_end_deg``, ``late`` (let go at LATEST), ``on_table``.
     Pick: ``picked`` (grasped, and at the end the box is off the table and 10 cm or more from where
     it lay), ``pick_cm`` (the load body's closest approach to the box centre from APPROACH[1] to
-    LATEST; NaN if the trial ended before). Both: ``time_s`` (s from the pass time to letting go / grasping)."""
+    LATEST; NaN if the trial ended before). Both: ``time_s`` (s from the pass time to letting go / grasping),
+    ``hand_table_s`` (s the holding hand spent touching the table top, :func:`husls_lib.props.hand_gaps`)."""
     info = rec["task"]
     point, tp = np.array(info["point"]), info["time"]
+    PR.set_table(model, point - [0.0, 0.0, C.BOX_SIZE / 2], info["psi"])  # this trial's table
+    touching = C.CONTROL_DT * float(np.sum(PR.hand_gaps(model, qpos) <= 1e-3))
     box = frame_poses(model, qpos, body=C.PROP_BOX_BODY)
     p_end, R_end = box[C.PROP_BOX_BODY][-1], box[C.PROP_BOX_BODY + ":R"][-1]
     on = PR.on_table((point - [0.0, 0.0, C.BOX_SIZE / 2], info["psi"]), p_end, R_end)  # the trial's table
@@ -574,11 +574,11 @@ def table_metrics(rec: dict, model, qpos: np.ndarray) -> dict:
         grasped = info["grasp_s"] is not None
         return {"picked": float(grasped and not on and moved >= 0.10),
                 "pick_cm": 100 * float(np.min(np.linalg.norm(load - point, axis=1))) if len(load) else np.nan,
-                "time_s": info["grasp_s"] - tp if grasped else np.nan, "on_table": float(on)}
+                "time_s": info["grasp_s"] - tp if grasped else np.nan, "on_table": float(on), "hand_table_s": touching}
     err, let_go = float(np.linalg.norm((p_end - point)[:2])), info["release_s"]
     return {"placed": float(let_go is not None and not info["late"] and on and err <= 0.10), "place_err_cm": 100 * err,
             "tilt_end_deg": float(PR.tilt_deg(R_end)), "late": float(info["late"]), "on_table": float(on),
-            "time_s": let_go - tp if let_go is not None else np.nan}
+            "time_s": let_go - tp if let_go is not None else np.nan, "hand_table_s": touching}
 
 
 def trial_row(rec: dict, robot, cfg: ManipConfig, policy: str, seed: int) -> dict:

@@ -26,19 +26,25 @@ from husls_lib.provenance import git_revision, git_state, strict_json
 
 TASK_ERROR = {"touch": "touch_cm", "carry": "object_err_cm", "place": "place_err_cm", "place_upright": "place_err_cm",
               "pick": "pick_cm"}  # each trade-off's x
-SUMMARY_METRICS = {  # metric -> (label, task or None: both)
+SUMMARY_METRICS = {  # metric -> (label, the task or tasks it belongs to, None: every task)
     "touched": ("touched within 3 cm (share)", "touch"), "touch_cm": ("closest approach (cm, median)", "touch"),
     "object_err_cm": ("object error (cm, median)", "carry"), "object_err_p95_cm": ("object error p95 (cm)", "carry"),
     "tilt_p95_deg": ("object tilt p95 (deg)", "carry"), "object_acc_rms": ("object acc. RMS (m/s^2)", "carry"),
     "placed": ("placed within 10 cm, flat (share)", "place"), "place_err_cm": ("box from its spot at the end (cm)", "place"),
     "late": ("let go at the deadline (share)", "place"), "tilt_end_deg": ("box tilt at the end (deg)", "place"),
     "picked": ("picked and carried off (share)", "pick"), "pick_cm": ("hand's closest approach to the box (cm)", "pick"),
+    "hand_table_s": ("hand on the table top (s)", ("place", "pick")),
     "commanded_cm": ("IK's own error (cm, median)", None), "gcsm_mm": ("GCSM (mm, median)", None),
     "grf_error_deg": ("GRF orientation error (deg)", None), "fell": ("falls (share)", None),
     "speed_ratio_peak": ("realised arm speed / Gen3 (peak)", None),
     "arm_saturated_share": ("arm joint over its torque limit (share of steps, worst joint)", None),
     "arm_acc_p95": ("realised arm acceleration p95 (rad/s^2, worst joint)", None),
 }
+
+
+def _applies(only, task: str) -> bool:
+    """Whether a SUMMARY_METRICS row's task(s) ``only`` cover ``task`` (a task that shares another's draws counts as it)."""
+    return only is None or (TASKS[task].draws_of or task) in ((only,) if isinstance(only, str) else only)
 
 
 def study_settings(controllers, com_weights) -> list[tuple[str, float]]:
@@ -143,7 +149,7 @@ def summarize(rows: list[dict], level: float = 0.95) -> list[dict]:
     policies = sorted({r["policy"] for r in rows})
     for task, ctl, w in keys:
         for metric, (label, only) in SUMMARY_METRICS.items():
-            if only not in (None, (TASKS[task].draws_of or task)) or not any(metric in r for r in rows):
+            if not _applies(only, task) or not any(metric in r for r in rows):
                 continue  # another task's metric, or one that older rows lack
             per, diffs = {}, {}
             for pol in policies:
@@ -171,8 +177,7 @@ def format_summary(summary: list[dict]) -> str:
         mine = [r for r in summary if r["task"] == task]
         if not mine:
             continue
-        metrics = [m for m, (_, only) in SUMMARY_METRICS.items() if only in (None, (TASKS[task].draws_of or task))
-                   and any(r["metric"] == m for r in mine)]
+        metrics = [m for m, (_, only) in SUMMARY_METRICS.items() if _applies(only, task) and any(r["metric"] == m for r in mine)]
         cells = sorted({(r["controller"], r["com_weight"]) for r in mine}, key=lambda k: (list(CONTROLLERS).index(k[0]), k[1]))
         k = len({p for r in mine for p in r["per_policy"]})
         lines += [f"### {task} ({k} walker{'s' if k > 1 else ''}; mean over walkers{' [range]' if k > 1 else ''})", "",

@@ -45,6 +45,20 @@ def table_top(model) -> tuple[np.ndarray, float]:
     return model.body_pos[b] + [0.0, 0.0, C.TABLE_HALF[2]], float(2 * np.arctan2(z, w))
 
 
+def hand_gaps(model, qpos: np.ndarray, reach: float = 0.5) -> np.ndarray:
+    """(T,) m: at each pose of ``qpos`` (T, nq) (kinematics only), the smallest distance from the holding
+    hand's collision geoms (``C.PROP_HAND_GEOMS``) to the table top where ``model`` has it (<= 0:
+    touching or inside it; at most ``reach``)."""
+    data, frame = mujoco.MjData(model), np.zeros(6)
+    hand, top = [model.geom(n).id for n in C.PROP_HAND_GEOMS], model.geom(C.PROP_TABLE_GEOM).id
+    out = np.empty(len(qpos))
+    for k, q in enumerate(np.asarray(qpos, float)):
+        data.qpos[:] = q
+        mujoco.mj_kinematics(model, data)
+        out[k] = min(mujoco.mj_geomDistance(model, data, g, top, reach, frame) for g in hand)
+    return out
+
+
 def set_box_mass(model, mass: float) -> None:
     """The box's mass (kg) and its solid-cube inertia m a^2 / 6 (a = ``C.BOX_SIZE``)."""
     if not 0 < mass <= C.GEN3_PAYLOAD:

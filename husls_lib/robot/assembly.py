@@ -166,7 +166,7 @@ def _add_props(spec: mujoco.MjSpec) -> None:
     never meets the robot (a weld grasp, no finger contact). The box starts on the floor 5 m aside."""
     spec.geom(C.FLOOR_GEOM).conaffinity = 2
     table = spec.worldbody.add_body(name=C.PROP_TABLE_BODY, pos=[0, -5, 0.5])
-    table.add_geom(name=C.PROP_TABLE_BODY, type=mujoco.mjtGeom.mjGEOM_BOX, size=list(C.TABLE_HALF),
+    table.add_geom(name=C.PROP_TABLE_GEOM, type=mujoco.mjtGeom.mjGEOM_BOX, size=list(C.TABLE_HALF),
                    contype=1, conaffinity=2, rgba=[0.55, 0.4, 0.25, 1], density=0.0)  # no mass in any CoM
     h = C.BOX_SIZE / 2
     box = spec.worldbody.add_body(name=C.PROP_BOX_BODY, pos=[0, -5.5, h])

@@ -264,6 +264,57 @@ for task, (rec, row) in table.items():
           rec["task"]["release_s"], "s")
 
 # %% [markdown]
+# ## Why a place falls: the hand is on the table, its command above it
+#
+# In the place study at 50 rad/s² (`data/experiments/manipulation_place_pick_accel50`), the trials that
+# fell are nearly all late ones, and in them the holding hand touched the table top for longer (the row's
+# `hand_table_s`; the counts from the shipped rows are printed first). One of them is rerun here: the
+# envelope walker, seed 3, `ik`. The plot gives
+# the table top's distance from the hand's collision geoms (`props.hand_gaps`) twice: for the arm as it
+# is, and for the arm posed at its servos' targets (what the arm is told, sag compensation included).
+
+# %%
+import dataclasses
+
+placed_rows = [r for r in json.loads((DATA_DIR / "experiments" / "manipulation_place_pick_accel50" / "trials.json")
+                                    .read_text())["rows"] if r["task"] == "place" and r["controller"] != "locked"]
+fell_rows = [r for r in placed_rows if r["fell"]]
+on_table = {k: np.median([r["hand_table_s"] for r in placed_rows if r["fell"] == k]) for k in (True, False)}
+print(f"{len(fell_rows)} of {len(placed_rows)} task-controller place trials fell; {sum(r['late'] for r in fell_rows):.0f} "
+      f"of them let go late; the hand on the table, median: {on_table[True]:.2f} s in those that fell, "
+      f"{on_table[False]:.2f} s in the others")
+
+fall_cfg = MA.ManipConfig(task="place", controller="ik", duration=pick(full=10.0, fast=7.0), arm_accel=50.0)
+fall_policy = load_any(DATA_DIR / "policies" / "envelope")
+fall_locked = MA.run_task_trial(fall_policy, 3, dataclasses.replace(fall_cfg, controller="locked"))  # as the study
+fall = MA.run_task_trial(fall_policy, 3, fall_cfg, locked=fall_locked)
+fall_robot = MA.task_cell(3, fall_cfg, fall["task"]["object_mass_kg"]).robot
+fall_row = MA.trial_row(fall, fall_robot, fall_cfg, "data/policies/envelope", 3)  # also sets this trial's table
+real = fall["qpos"][fall["valid"]]
+told = real.copy()
+told[:, fall_robot.idx.qpos_arm] = fall["sl_target"][fall["valid"]]
+gap_real, gap_told = PR.hand_gaps(fall_robot.model, real), PR.hand_gaps(fall_robot.model, told)
+t = np.arange(len(real)) * C.CONTROL_DT
+fig, ax = plt.subplots(figsize=(9, 3))
+ax.plot(t, 100 * gap_real, label="the hand as it is")
+ax.plot(t, 100 * gap_told, label="the hand at its servos' targets")
+ax.axvline(fall["task"]["release_s"], color="k", ls="--", lw=1, label="let go (late)")
+if fall["fell"]:
+    ax.axvline(fall["fall_step"] * C.CONTROL_DT, color="C3", lw=1, label="fell")
+ax.set(xlabel="time (s)", ylabel="cm", ylim=(-2, 30), title="the table top's distance from the holding hand")
+ax.legend(fontsize=8); plt.show()
+on = gap_real <= 1e-3
+print({k: fall_row[k] for k in ("fell", "late", "hand_table_s", "arm_saturated_share")},
+      f"the servos' targets meanwhile {100 * np.median(gap_told[on]):.1f} cm above the table (median)")
+
+# %% [markdown]
+# The hand sits on the table, pinned under or against its edge for more than a second, while its command stays
+# centimetres above it. The arm asks for more than its torque limits in over half of the steps, so the
+# hand hangs below its command. Keeping the *command* clear of the table does not help: in a quick look,
+# a mink `CollisionAvoidanceLimit` of 3 cm between the hand and the table top left this trial's contact
+# and fall unchanged. The table holds the hand, and the walker is pulled by it.
+
+# %% [markdown]
 # ## 4 · The study: task error against balance, the walker as the unit
 #
 # The shipped study is `data/experiments/manipulation_study`, made by the command it records (printed
@@ -324,4 +375,10 @@ assert np.isfinite(table["pick"][1]["pick_cm"]) and 0.5 <= place_rec["task"]["ob
 for a, acc in command_acc.items():  # the command never changes speed faster than the filter allows
     assert acc <= a * (1 + 1e-6) + 1e-9, (a, acc)
 assert command_acc[50.0] > FE.ACCEL  # and the faster filter used what it was given
+assert fall_row["late"] and fall_row["hand_table_s"] >= 0.5                    # the hand was on the table
+assert on_table[True] > on_table[False]                                        # and longer where they fell
+assert np.median(gap_told[on]) > 0.02 and fall_row["arm_saturated_share"] > 0.5  # its command above it
+if fall_cfg.duration == 10.0:  # full size: the study's own row, bit for bit
+    shipped = next(r for r in placed_rows if (r["policy"], r["seed"], r["controller"]) == ("data/policies/envelope", 3, "ik"))
+    assert all(fall_row[k] == v for k, v in shipped.items() if k != "policy"), "the rerun differs from the shipped row"
 print("notebook 07 checks passed")

@@ -162,6 +162,23 @@ def test_docs_quote_the_shipped_studies():
     for q in quoted:
         assert q in text, q
     assert fcount("pick", "fell", "ik") + fcount("pick", "fell", "ik_thesis") == 0
+    # why a place falls: the hand's time on the table top against the falls, from the shipped rows
+    placing = [r for r in fast_table if r["task"] == "place" and r["controller"] != "locked"]
+    fell = [r for r in placing if r["fell"]]
+    over = lambda th: [r for r in placing if r["hand_table_s"] >= th]  # noqa: E731
+    under = [r for r in placing if r["hand_table_s"] < 0.5]
+    upright = [r for r in fast_table if r["task"] == "place_upright" and r["controller"] != "locked"]
+    up_ok = [r["hand_table_s"] for r in upright if not r["fell"]]
+    for q in (f"{sum(r['late'] for r in fell):.0f} of the {len(fell)} task-controller trials that fell in place had let the box go late",
+              f"All {len(over(1.0))} trials whose hand stayed on the table for 1 s or more fell",
+              f"as did {sum(r['fell'] for r in over(0.5))} of the {len(over(0.5))} with 0.5 s or more",
+              f"Of the {len(under)} with less than 0.5 s, {sum(r['fell'] for r in under)} fell",
+              f"{sum(r['hand_table_s'] < 0.1 for r in fell)} of the {len(fell)} falls had less than 0.1 s of it",
+              f"in {sum(x > 0 for x in up_ok)} of the {len(up_ok)} trials that did not fall as well (median "
+              f"{np.median(up_ok):.2f} s, against {np.median([r['hand_table_s'] for r in upright if r['fell']]):.2f} s "
+              f"in the {sum(r['fell'] for r in upright)} that fell)"):
+        assert q in text, q
+    assert all(r["fell"] for r in over(1.0)) and all(r["hand_table_s"] == 0 for r in fast_table if r["controller"] == "locked")
     pushes = MS.check_study(DATA_DIR / "experiments" / "manipulation_push_25kg")["push_rows"]
     key = lambda r: (r["policy"], r["seed"], r["impulse"])  # noqa: E731
     locked = {key(r): r["survived"] for r in pushes if r["controller"] == "locked"}

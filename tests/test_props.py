@@ -163,3 +163,24 @@ def test_a_table_anywhere_in_its_box_clears_the_standing_robot_and_its_carried_b
         mujoco.mj_forward(m, d)
         touching = [m.geom(c.geom[0] + c.geom[1] - table).name for c in d.contact[:d.ncon] if table in c.geom]
         assert not touching, f"{touching} touch the table {dx:+.1f} m from the pass"
+
+
+def test_hand_gaps_measure_the_holding_hand_against_the_table_top(robot):
+    """The gap is the table top's distance from the nearest hand geom: 0 or below when the top is set
+    through the gripper, the geometric gap when it sits a known height under the lowest hand geom, and
+    capped at ``reach`` when it is far away."""
+    m, d = _standing(robot)
+    hand = [m.geom(n).id for n in C.PROP_HAND_GEOMS]
+    assert all(m.geom_bodyid[g] != 0 and m.geom_contype[m.geom(C.PROP_TABLE_GEOM).id] & m.geom_conaffinity[g]
+               for g in hand)  # every hand geom collides with the table top
+    grip = d.geom_xpos[m.geom(C.PROP_HAND_GEOMS[1]).id]
+    PR.set_table(m, grip + [0.0, 0.0, C.TABLE_HALF[2]], 0.0)  # the top's mid-plane through the gripper base
+    assert PR.hand_gaps(m, d.qpos[None])[0] <= 0.0
+    PR.set_table(m, [grip[0], grip[1] - 3.0, 0.5], 0.0)
+    assert PR.hand_gaps(m, d.qpos[None], reach=0.5)[0] == pytest.approx(0.5)
+    # a top under the hand: lowered by 3 cm, the gap grows by 3 cm (to 1 mm: the nearest points shift a little)
+    PR.set_table(m, grip - [0.0, 0.0, 0.25], 0.0)
+    first = PR.hand_gaps(m, d.qpos[None])[0]
+    PR.set_table(m, grip - [0.0, 0.0, 0.28], 0.0)
+    gaps = PR.hand_gaps(m, np.repeat(d.qpos[None], 2, axis=0))
+    assert 0.0 < first < 0.25 and gaps.shape == (2,) and np.allclose(gaps - first, 0.03, atol=1e-3)

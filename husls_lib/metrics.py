@@ -67,6 +67,23 @@ def detrend_linear(x: np.ndarray) -> np.ndarray:
     return signal.detrend(x, axis=0, type="linear") if len(x) > 1 else x - x
 
 
+def band_power(x: np.ndarray, dt: float, edges) -> np.ndarray:
+    """(len(edges) - 1,): the share of the power of ``x`` (N,) or (N, d), each column's mean removed
+    and the columns summed, in each frequency band [edges[i], edges[i + 1]) Hz (a periodogram; bands
+    from 0 to past the Nyquist frequency 1 / (2 dt) hold all of it). E.g. a carried object's
+    acceleration: how much of it is the gait's bob."""
+    x, edges = _as_2d(x, "x"), np.asarray(edges, float)
+    if not (dt > 0 and np.isfinite(dt)) or len(x) < 2:
+        raise ValueError(f"band_power needs dt > 0 s (got {dt!r}) and N >= 2 samples (got {len(x)})")
+    if edges.ndim != 1 or len(edges) < 2 or not np.all(np.diff(edges) > 0) or edges[0] < 0:
+        raise ValueError(f"edges {edges.tolist()!r} must be >= 2 increasing frequencies >= 0 Hz")
+    f = np.fft.rfftfreq(len(x), dt)
+    power = (np.abs(np.fft.rfft(x - x.mean(axis=0), axis=0)) ** 2).sum(axis=1)
+    total = power.sum()
+    return np.array([power[(f >= lo) & (f < hi)].sum() / total if total > 0 else np.nan
+                     for lo, hi in zip(edges[:-1], edges[1:])])
+
+
 def lateral_drift(com: np.ndarray) -> float:
     """End minus start of a CoM path (N, 3) along world y (m; the walk goes along +x)."""
     c = _as_2d(com, "com")

@@ -52,6 +52,7 @@ from husls_lib import constants as C
 from husls_lib import feasible as FE
 from husls_lib import manipulation as MA
 from husls_lib import manipulation_study as MS
+from husls_lib import metrics as M
 from husls_lib.fast import pick
 from husls_lib.paths import DATA_DIR
 from husls_lib.policy_files import load_any
@@ -146,6 +147,31 @@ display(Markdown("| | " + " | ".join(rows) + " |\n|---|---|---|\n" + "\n".join(
     f"| {MS.SUMMARY_METRICS[k][0]} | " + " | ".join(f"{rows[c][k]:.3g}" for c in rows) + " |"
     for k in ("object_err_cm", "object_err_p95_cm", "tilt_p95_deg", "object_acc_rms", "commanded_cm", "gcsm_mm",
               "grf_error_deg", "speed_ratio_peak"))))
+
+# %% [markdown]
+# The IK brings the object closer to its goal, but its acceleration RMS stays where the locked arms
+# leave it. The object's acceleration, split by frequency (`metrics.band_power`, after the first 0.5 s)
+# shows why: nearly all of it is at 1–4 Hz, the gait's bob, and mostly vertical. To cancel it, the hand
+# would have to move against the trunk at that rate. The IK is re-solved once per 20 ms control step
+# from the measured trunk, and its servos follow with a lag, so it cancels none of it, even when the
+# filter lets the command accelerate at 50 rad/s² (the third bar; see "Why a touch misses" below).
+
+# %%
+BANDS = (0.0, 1.0, 4.0, 8.0, 25.1)  # Hz; 25 Hz is the control rate's Nyquist frequency
+fast_carry = MA.run_task_trial(policy, 0, MA.ManipConfig(task="carry", controller="ik", duration=SECONDS, arm_accel=50.0))
+shake = {}
+for c, rec in {**runs, "ik, 50 rad/s²": fast_carry}.items():
+    pos = MA.frame_poses(carry_robot.model, rec["qpos"][rec["valid"]], body=MA.OBJECT_BODY)[MA.OBJECT_BODY]
+    acc = np.diff(pos, 2, axis=0)[25:] / C.CONTROL_DT ** 2  # m/s^2, from 0.5 s on
+    shake[c] = (M.band_power(acc, C.CONTROL_DT, BANDS), np.sqrt(np.mean(acc ** 2, axis=0)))
+fig, ax = plt.subplots(figsize=(6, 2.8))
+for k, (c, (share, _)) in enumerate(shake.items()):
+    ax.bar(np.arange(len(share)) + 0.27 * k, share, width=0.27, label=c)
+ax.set_xticks(np.arange(len(BANDS) - 1) + 0.27, [f"{a:g}–{b:g} Hz" for a, b in zip(BANDS[:-1], BANDS[1:])])
+ax.set(ylabel="share of the power", title="the carried object's acceleration, by frequency")
+ax.legend(fontsize=8); plt.show()
+for c, (share, rms) in shake.items():
+    print(f"{c}: {100 * share[1]:.0f} % of the power at 1-4 Hz; RMS per axis (x, y, z) {np.round(rms, 2)} m/s^2")
 
 # %%
 rec = runs["ik"]
@@ -361,6 +387,8 @@ assert np.allclose(by_hand, library, atol=1e-9)                                #
 assert np.all(np.abs(v) <= FE.joint_speeds(2) * (1 + 1e-6))                    # within Gen3's speeds
 assert rows["ik"]["commanded_cm"] < 3.0 and rows["ik"]["object_err_cm"] < rows["locked"]["object_err_cm"]
 assert not rows["ik"]["fell"] and frames.ndim == 4
+for share, rms in shake.values():  # the bob holds the largest share, and most of it is vertical
+    assert share[1] == share.max() and rms[2] == rms.max()
 assert {r["controller"] for r in study["rows"]} == set(MA.CONTROLLERS) and len(study["summary"]) > 0
 assert len({r["policy"] for r in study["rows"]}) >= 3                           # several walkers
 assert {r["task"] for r in table_study["rows"]} == {"place", "place_upright", "pick"}

@@ -158,3 +158,20 @@ def test_grf_pca_drops_flight_samples():
     assert M.scenario_grf_pca_dropped(result)[1] == 300
 
 
+
+
+def test_band_power_splits_known_sines_by_their_power():
+    """2 Hz at amplitude 1 and 6 Hz at 0.5 (whole cycles in 10 s at 50 Hz): power 1 : 0.25, so 0.8 and
+    0.2 of it in the bands around them, none elsewhere; columns add; a constant is removed first."""
+    dt, t = 0.02, np.arange(500) * 0.02
+    x = 3.0 + np.sin(2 * np.pi * 2 * t) + 0.5 * np.sin(2 * np.pi * 6 * t)
+    share = M.band_power(x, dt, [0, 1, 4, 8, 25.1])
+    assert np.allclose(share, [0, 0.8, 0.2, 0], atol=1e-12)
+    both = M.band_power(np.stack([np.sin(2 * np.pi * 2 * t), np.sin(2 * np.pi * 6 * t)], axis=1), dt, [0, 4, 25.1])
+    assert np.allclose(both, [0.5, 0.5], atol=1e-12)
+    assert np.isnan(M.band_power(np.ones(10), dt, [0, 25])).all()  # no power at all
+    for bad in ([1], [2, 1], [-1, 2]):
+        with pytest.raises(ValueError, match="edges"):
+            M.band_power(x, dt, bad)
+    with pytest.raises(ValueError, match="dt > 0"):
+        M.band_power(x, 0.0, [0, 1])

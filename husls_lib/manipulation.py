@@ -7,28 +7,22 @@ contacts, Gen3 torque limits on, every arm target through :mod:`husls_lib.feasib
 also held 2.9 kg would saturate Gen3's joint 1) plus the task's object (:func:`task_mass`):
 
 * ``touch``: three world-fixed targets beside the path, one arm each (alternating), each to be
-  touched (grip site within ``touch_radius``, 3 cm) while the robot walks past. A target is
-  placed at its pass time t_k beside the torso *of the same seed's arms-locked trial* (a trial is
-  deterministic, so that is the path the walker takes when the arms do nothing), at an offset in
-  the heading frame drawn from :data:`REACH_BOX` (a box every corner of which the grip reaches
-  exactly when standing; tests/test_manipulation.py). The arm tracks it from t_k - 0.8 s to
-  t_k + 0.4 s and returns to the base pose otherwise.
-* ``carry``: an object of 0.5-2.9 kg held in the right gripper for the whole trial, to be kept on
-  a smooth world path: the pelvis path low-passed without lag (an alpha-beta tracker, tau 1 s),
-  at the grasp's offset in the heading frame and at the grasp's height, upright. The grasp is
-  rigid from t = 0 (the weld fallback: this model's 2F-85 has no finger joints, so a contact
-  grasp cannot be held; the object's mass and inertia join the gripper's load body), so drops
-  are not modelled.
+  touched (grip site within ``touch_radius``, 3 cm) while the robot walks past. A target is placed at
+  its pass time t_k beside the torso *of the same seed's arms-locked trial* (deterministic: the path
+  the walker takes when the arms do nothing), at a heading-frame offset drawn from :data:`REACH_BOX`
+  (every corner reached when standing; tests/test_manipulation.py). The arm tracks it over
+  :data:`TOUCH_WINDOW` around t_k and holds the base pose otherwise.
+* ``carry``: an object of 0.5-2.9 kg held in the right gripper the whole trial on a smooth world path
+  (the pelvis path low-passed without lag, an alpha-beta tracker with tau 1 s, at the grasp's
+  heading-frame offset and height, upright). Its mass and inertia join the gripper's load body from
+  t = 0 (this 2F-85 has no finger joints: a rigid grasp), so drops are not modelled.
 * ``place`` / ``pick``: a box set down on, or taken from, a table beside the path, on the props
   model (:mod:`husls_lib.props`, a weld grasp with stated triggers; :class:`TablePlan`).
 
-Controllers (:data:`CONTROLLERS`) sit behind the arm-controller interface
-(:class:`husls_lib.balancers.ArmController`). ``locked`` holds the base pose (the reference).
-``ik`` is mink's differential IK over the arm joints (the rest frozen), with a FrameTask per
-active target, a posture task, and the joint-position and Gen3 speed limits. ``ik_com`` adds
-mink's ComTask toward the base pose's CoM shifted by -g d, at weight ``com_weight``. ``ik_thesis``
-adds the thesis law's offset, -g pinv(J_xy) d. A ``com_weight`` sweep gives the trade-off curve:
-task error against balance (falls, GCSM, GRF gait).
+Controllers (:data:`CONTROLLERS`, behind :class:`husls_lib.balancers.ArmController`): mink's differential IK
+over the arm joints (the rest frozen), a FrameTask per active target, a posture task, the joint-position
+and Gen3 speed limits; a ``com_weight`` sweep of ``ik_com`` gives the trade-off curve (task error against
+falls, GCSM, GRF gait). ``lead`` > 0 solves it for the body predicted that far ahead.
 
     q_cmd <- q_cmd + v dt,  v = argmin sum_i w_i ||J_i v - e_i / dt||^2 + damping ||v||^2
             s.t. q_min <= q + v dt <= q_max, |v| <= v_Gen3                 (mink.solve_ik)
@@ -73,6 +67,7 @@ APPROACH = (-1.0, -0.4)    # s from t_p: to HOVER above the goal, then down onto
 HOVER = 0.08               # m above the goal on the way in and on the way out
 LATEST = 0.3               # s after t_p: place lets go anyway, pick gives up
 RETREAT = 0.4              # s rising HOVER above where the box was let go or taken; then the base pose
+LEAD_MAX = 0.2             # s, the longest body prediction the IK accepts (ManipConfig.lead)
 GRASP_RADIUS = 0.03        # m: the weld engages (pick: load body to box centre) / lets go (place: box centre to goal)
 
 
@@ -251,11 +246,12 @@ class TaskController:
 
     def __init__(self, robot, plan, ik: bool = True, com_weight: float = 0.0, thesis: bool = False,
                  bal: B.BalanceConfig = B.BalanceConfig(), posture_cost: float = 0.03, solver: str = "daqp",
-                 feedforward: bool = True):
+                 feedforward: bool = True, lead: float = 0.0):
         import mink
 
         m, idx = robot.model, robot.idx
         self.robot, self.plan, self.ik, self.thesis, self.solver, self.feedforward = robot, plan, ik, thesis, solver, feedforward
+        self.lead = float(lead)  # s: the IK solves for the body this far ahead (the measured velocities integrated)
         act = idx.ctrl_arm  # the arm servos: tau = K_p (q* - q) - K_d qdot
         self.kp, self.kd = m.actuator_gainprm[act, 0].copy(), -m.actuator_biasprm[act, 2].copy()
         self.law = B.make_balancer(robot, bal, base_pose=CELL)
@@ -294,6 +290,8 @@ class TaskController:
         if not self.ik:
             return law.q_base.copy()
         q = state.data.qpos.copy()
+        if self.lead > 0:  # against the control step and the servos' lag: where the trunk will be
+            mujoco.mj_integratePos(self.robot.model, q, state.data.qvel, self.lead)
         q[idx.qpos_arm] = self.q_cmd
         adr, lo, hi = self.held
         q[adr] = np.clip(q[adr], lo, hi)
@@ -376,6 +374,7 @@ class ManipConfig:
     hardware_limits: bool = True      # Gen3 / H1 torque limits (the issue's "torque limits on")
     held_load: str = "backpack"       # where sl_mass above the bare hardware sits (robot.HELD_LOADS; "grippers": thesis)
     arm_accel: float = FE.ACCEL       # rad/s^2, the feasibility filter's limit on the command's speed change
+    lead: float = 0.0                 # s, the IK's prediction horizon for the body (TaskController; 0: none)
 
     def validated(self) -> "ManipConfig":
         if self.task not in TASKS:
@@ -404,6 +403,8 @@ class ManipConfig:
         if not (np.isfinite(self.touch_radius) and 0 < self.touch_radius <= 0.2):
             raise ValueError(f"touch_radius {self.touch_radius!r} m must be in (0, 0.2]")
         FE.check_accel(self.arm_accel)
+        if not (np.isfinite(self.lead) and 0 <= self.lead <= LEAD_MAX):
+            raise ValueError(f"lead {self.lead!r} s must be in 0..{LEAD_MAX:g}")
         return self
 
     def scenario_config(self, seed: int, sl_mass: float | None = None) -> S.ScenarioConfig:
@@ -453,7 +454,7 @@ def run_task_trial(policy, seed: int, cfg: ManipConfig = ManipConfig(), locked: 
                  if task.props else TouchPlan(np.zeros((0, 3)), np.zeros(0), (), cell.robot.model.site("site_torso").id))
         locked = _run(policy, seed, scfg, cell, TaskController(cell.robot, still, ik=False))
     plan = task.plan(rng, locked, cfg.duration, cell.robot.model)
-    controller = TaskController(cell.robot, plan, ctl.ik, cfg.com_weight, ctl.thesis)
+    controller = TaskController(cell.robot, plan, ctl.ik, cfg.com_weight, ctl.thesis, lead=cfg.lead)
     rec = _run(policy, seed, scfg, cell, controller)
     rec["task"] = {"task": cfg.task, "object_mass_kg": mass, **(
         {"points": plan.points.tolist(), "times": plan.times.tolist(), "arms": list(plan.arms)}
@@ -489,7 +490,7 @@ def run_carry_push(policy, seed: int, cfg: ManipConfig, push) -> dict:
     mass, ctl = float(task_rng(seed, cfg.task).uniform(*cfg.object_mass)), CONTROLLERS[cfg.controller]
     cell = task_cell(seed, cfg, mass)
     controller = TaskController(cell.robot, CarryPlan(cell.robot.model.body(OBJECT_BODY).id), ctl.ik, cfg.com_weight,
-                                ctl.thesis)
+                                ctl.thesis, lead=cfg.lead)
     out = run_push_trial(CELL, policy, seed, push, cfg.scenario_config(seed, task_mass(cfg, mass)), built=cell,
                          arm_hook=task_hook(controller))
     return dict(out, object_mass_kg=mass)
@@ -586,12 +587,11 @@ def trial_row(rec: dict, robot, cfg: ManipConfig, policy: str, seed: int) -> dic
     model = robot.model
     return {"policy": policy, "seed": seed, "task": cfg.task, "controller": cfg.controller,
             "com_weight": cfg.com_weight, "sl_mass_kg": cfg.sl_mass, "held_load": cfg.held_load,
-            **({"arm_accel": cfg.arm_accel} if cfg.arm_accel != FE.ACCEL else {}),
+            **({"arm_accel": cfg.arm_accel} if cfg.arm_accel != FE.ACCEL else {}), **({"lead": cfg.lead} if cfg.lead else {}),
             "object_mass_kg": rec["task"]["object_mass_kg"], **task_metrics(rec, model, cfg),
             **M.trial_balance(rec, B.body_weight(model), C.CONTROL_DT), "speed_ratio_peak": float(np.max(rec["speed_ratio_peak"])),
             "speed_violation_steps": int(np.sum(rec["speed_violation_steps"])),
             "arm_torque_ratio_peak": float(np.max(rec["torque_ratio_peak"][robot.idx.ctrl_arm])),
-            # the worst arm joint's share of steps asking more than its torque limit (the servo saturates)
             "arm_saturated_share": float(np.max(rec["torque_violation_steps"][robot.idx.ctrl_arm])
                                          / max(int(np.sum(rec["valid"])), 1)),
             "arm_acc_p95": FE.acceleration_p95(rec["qvel"][rec["valid"]][:, robot.idx.qvel_arm]),

@@ -18,8 +18,8 @@ from husls_lib import feasible as FE
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
 from husls_lib import writes as W
-from husls_lib.manipulation import (CONTROLLERS, TASKS, ManipConfig, run_carry_push, run_task_trial, task_cell,
-                                    trial_row)
+from husls_lib.manipulation import (CONTROLLERS, LEAD_MAX, TASKS, ManipConfig, run_carry_push, run_task_trial,
+                                    task_cell, trial_row)
 from husls_lib.push import PushConfig
 from husls_lib.robot import HELD_LOADS
 from husls_lib.provenance import git_revision, git_state, strict_json
@@ -289,6 +289,8 @@ class ManipulationCommand:
     arm_accel: float = CM.option(ManipConfig().arm_accel, "rad/s^2: the feasibility filter's limit on how fast an arm "
                                  "command's speed changes (the default, husls_lib.feasible.ACCEL: every shipped study "
                                  "not named *_accel50)", low=1e-3, high=FE.ACCEL_MAX)
+    lead: float = CM.option(ManipConfig().lead, "s: the IK solves for the body predicted this far ahead (0: none, "
+                            "every shipped study not named *_lead*)", low=0.0, high=LEAD_MAX)
     push_impulses: tuple = CM.option((), "N s: also push each carry trial sideways at these impulses (none: no pushes)",
                                      type=float, low=0.0, high=300.0)
     push_seeds: int = CM.option(10, "seeds per push level (0..N-1)", low=1, high=1000)
@@ -308,7 +310,7 @@ class ManipulationCommand:
     def base(self) -> ManipConfig:
         """The trial settings every row shares."""
         return ManipConfig(duration=self.duration, sl_mass=self.sl_mass, object_mass=self.object_mass,
-                           held_load=self.held_load, arm_accel=self.arm_accel).validated()
+                           held_load=self.held_load, arm_accel=self.arm_accel, lead=self.lead).validated()
 
     def command(self) -> str:
         return CM.command("python -m husls_lib.manipulation_study", self)

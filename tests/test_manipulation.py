@@ -105,6 +105,25 @@ def test_ik_com_at_weight_zero_is_ik_bit_for_bit(policy, carry):
         MA.ManipConfig(controller="ik", com_weight=1.0).validated()
 
 
+def test_a_lead_of_zero_is_no_lead_and_a_lead_solves_for_the_body_ahead(policy, carry):
+    """lead 0 is the shipped IK bit for bit (and writes no row field); a lead changes the command, is
+    recorded in the row, and is refused outside 0..LEAD_MAX."""
+    cfg = MA.ManipConfig(task="carry", duration=2.0, lead=0.0)
+    np.testing.assert_array_equal(MA.run_task_trial(policy, 0, cfg)["qpos"], carry["ik"]["qpos"])
+    ahead = dataclasses.replace(cfg, lead=0.06)
+    rec = MA.run_task_trial(policy, 0, ahead)
+    assert not np.array_equal(rec["sl_target"], carry["ik"]["sl_target"])
+    cell = MA.task_cell(0, cfg, rec["task"]["object_mass_kg"])
+    assert MA.trial_row(rec, cell.robot, ahead, WALKER, 0)["lead"] == 0.06
+    assert "lead" not in MA.trial_row(carry["ik"], cell.robot, cfg, WALKER, 0)
+    # the controller integrates the measured velocities: its configuration is the state lead s ahead
+    ctl = MA.TaskController(cell.robot, MA.CarryPlan(cell.robot.model.body(MA.OBJECT_BODY).id), lead=0.05)
+    assert ctl.lead == 0.05
+    for bad in (-0.01, MA.LEAD_MAX + 0.01, float("nan")):
+        with pytest.raises(ValueError, match="lead"):
+            MA.ManipConfig(lead=bad).validated()
+
+
 def test_locked_is_the_plain_held_trial(policy, carry):
     cfg = MA.ManipConfig(task="carry", duration=2.0)
     mass = carry["locked"]["task"]["object_mass_kg"]

@@ -54,6 +54,9 @@ def test_the_command_refuses_bad_input_and_repeats_itself():
         CM.check_bounds(MS.ManipulationCommand(arm_accel=0.0))
     with pytest.raises(ValueError, match="arm acceleration"):
         MA.ManipConfig(arm_accel=float("nan")).validated()
+    ahead = MS.ManipulationCommand(tasks=("carry",), lead=0.06)
+    assert "--lead 0.06" in ahead.command() and CM.parse_command(MS.ManipulationCommand, ahead.command()) == ahead
+    assert ahead.base().lead == 0.06 and "--lead" not in MS.ManipulationCommand().command()
 
 
 @pytest.mark.parametrize("folder", MS.SHIPPED_STUDIES)

@@ -165,6 +165,23 @@ def test_docs_quote_the_shipped_studies():
     for q in quoted:
         assert q in text, q
     assert fcount("pick", "fell", "ik") + fcount("pick", "fell", "ik_thesis") == 0
+    # leading the body: --lead 0.06 against the same study without it, per walker
+    lead = MS.check_study(DATA_DIR / "experiments" / "manipulation_study_accel50_lead")["rows"]
+    before = {(r["policy"], r["seed"], r["task"], r["controller"]): r for r in fast}
+    mean = lambda rs, task, c, k: np.mean([r[k] for r in rs if (r["task"], r["controller"]) == (task, c)])  # noqa: E731
+    change = [np.mean([r["object_acc_rms"] - before[(r["policy"], r["seed"], "carry", c)]["object_acc_rms"]
+                       for r in lead if (r["task"], r["controller"], r["policy"]) == ("carry", c, p)])
+              for c in ("ik", "ik_com", "ik_thesis") for p in {r["policy"] for r in lead}]
+    assert max(change) < 0 and f"(by {-max(change):.2f}–{-min(change):.2f} m/s² per walker)" in text
+    for k, fmt, unit in (("object_acc_rms", ".2f", " to "), ("object_err_cm", ".2f", " to "), ("tilt_p95_deg", ".3g", "° to "),
+                         ("speed_ratio_peak", ".3g", " to ")):
+        assert f"{format(mean(fast, 'carry', 'ik', k), fmt)}{unit}{format(mean(lead, 'carry', 'ik', k), fmt)}" in text, k
+    assert f"against the locked arms' {mean(lead, 'carry', 'locked', 'object_acc_rms'):.2f}" in text
+    hits = lambda rs, c: round(sum(3 * r["touched"] for r in rs if (r["task"], r["controller"]) == ("touch", c)))  # noqa: E731
+    assert (f"`ik` touches {hits(lead, 'ik')} of 60 targets ({hits(fast, 'ik')} without the lead), `ik_com` "
+            f"{hits(lead, 'ik_com')} ({hits(fast, 'ik_com')}) and `ik_thesis` {hits(lead, 'ik_thesis')} "
+            f"({hits(fast, 'ik_thesis')})") in text
+    assert not any(r["fell"] for r in lead) and all(r["lead"] == 0.06 for r in lead)
     # why a place falls: the hand's time on the table top against the falls, from the shipped rows
     placing = [r for r in fast_table if r["task"] == "place" and r["controller"] != "locked"]
     fell = [r for r in placing if r["fell"]]

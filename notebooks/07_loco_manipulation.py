@@ -369,7 +369,9 @@ display(Markdown(MS.format_summary(table_study["summary"])))
 # ## Try this
 #
 # Raise the CoM task's weight and watch the object error and the GCSM of one trial move. Then try a
-# touch trial: the hand waits at the edge of its reach box until the target comes into reach.
+# touch trial: the hand waits at the edge of its reach box until the target comes into reach. Last, let
+# the IK aim for the body 0.06 s ahead (`lead`, docs/results.md "Leading the body") and compare the
+# object's acceleration RMS with the carry rows above.
 
 # %%
 for w in (1.0, 100.0):
@@ -378,6 +380,10 @@ for w in (1.0, 100.0):
     print(f"w = {w:g}: object error {row['object_err_cm']:.1f} cm, GCSM {row['gcsm_mm']:.1f} mm, fell {row['fell']}")
 touch = MA.run_task_trial(policy, 1, MA.ManipConfig(task="touch", controller="ik", duration=SECONDS))
 print("touch targets (world, m):", np.round(touch["task"]["points"], 2).tolist(), "arms", touch["task"]["arms"])
+lead_cfg = MA.ManipConfig(task="carry", controller="ik", duration=SECONDS, lead=0.06)
+lead_row = MA.trial_row(MA.run_task_trial(policy, 0, lead_cfg), carry_robot, lead_cfg, str(WALKER), 0)
+print(f"lead 0.06 s: object acceleration RMS {lead_row['object_acc_rms']:.2f} m/s^2 "
+      f"(no lead {rows['ik']['object_acc_rms']:.2f}, locked {rows['locked']['object_acc_rms']:.2f})")
 
 # %% [markdown]
 # ## Check

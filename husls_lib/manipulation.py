@@ -343,13 +343,11 @@ class Task(NamedTuple):
     draws_of: str = ""  # the task whose draws (goals, object mass) it shares: a contrast of one change
 
 
-def _carry_plan(rng, locked, duration, model): return CarryPlan(body=model.body(OBJECT_BODY).id)  # noqa: E704
-
-
 # name -> (plan, object, props model, goals beside the locked path, what success means)
 TASKS: dict[str, Task] = {
     "touch": Task(draw_touch_plan, False, False, True, "3 targets beside the path, each within 3 cm walking past"),
-    "carry": Task(_carry_plan, True, False, False, "an object held on a smooth world path, upright, the whole trial"),
+    "carry": Task(lambda rng, locked, duration, model: CarryPlan(body=model.body(OBJECT_BODY).id), True, False, False,
+                  "an object held on a smooth world path, upright, the whole trial"),
     "place": Task(functools.partial(draw_table_plan, pick=False), True, True, True,
                   "the held box set down on a table beside the path: within 10 cm of its spot, flat, at rest"),
     "pick": Task(functools.partial(draw_table_plan, pick=True), True, True, True,

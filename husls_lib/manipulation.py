@@ -179,7 +179,7 @@ class TablePlan:
 
     def reset(self, data) -> None:
         m = self.model
-        PR.set_table(m, self.point - [0.0, 0.0, C.BOX_SIZE / 2], self.psi)
+        PR.set_table_under(m, self.point, self.psi)
         PR.release(m, data)
         if self.pick:
             PR.set_box(m, data, self.point, Q.rot_z(self.psi))
@@ -560,11 +560,11 @@ def table_metrics(rec: dict, model, qpos: np.ndarray) -> dict:
     ``hand_table_s`` (s the holding hand spent touching the table top, :func:`husls_lib.props.hand_gaps`)."""
     info = rec["task"]
     point, tp = np.array(info["point"]), info["time"]
-    PR.set_table(model, point - [0.0, 0.0, C.BOX_SIZE / 2], info["psi"])  # this trial's table
+    table = PR.set_table_under(model, point, info["psi"])  # this trial's table
     touching = C.CONTROL_DT * float(np.sum(PR.hand_gaps(model, qpos) <= 1e-3))
     box = frame_poses(model, qpos, body=C.PROP_BOX_BODY)
     p_end, R_end = box[C.PROP_BOX_BODY][-1], box[C.PROP_BOX_BODY + ":R"][-1]
-    on = PR.on_table((point - [0.0, 0.0, C.BOX_SIZE / 2], info["psi"]), p_end, R_end)  # the trial's table
+    on = PR.on_table(table, p_end, R_end)
     moved = float(np.linalg.norm(p_end - point))
     if info["task"] == "pick":
         t = np.arange(len(qpos)) * C.CONTROL_DT + C.CONTROL_DT

@@ -38,6 +38,14 @@ def set_table(model, top: np.ndarray, psi: float) -> None:
     model.body_quat[b] = [np.cos(psi / 2), 0.0, 0.0, np.sin(psi / 2)]
 
 
+def set_table_under(model, point: np.ndarray, psi: float) -> tuple[np.ndarray, float]:
+    """Put the table top where a box resting on it has its centre at ``point`` (3,) m (the top half
+    a box edge under it), turned ``psi`` rad; returns (upper face centre, psi) for :func:`on_table`."""
+    top = np.asarray(point, float) - [0.0, 0.0, C.BOX_SIZE / 2]
+    set_table(model, top, psi)
+    return top, psi
+
+
 def table_top(model) -> tuple[np.ndarray, float]:
     """(upper face centre (3,) m, heading rad) of the table top."""
     b = model.body(C.PROP_TABLE_BODY).id

@@ -315,7 +315,8 @@ fall_policy = load_any(DATA_DIR / "policies" / "envelope")
 fall_locked = MA.run_task_trial(fall_policy, 3, dataclasses.replace(fall_cfg, controller="locked"))  # as the study
 fall = MA.run_task_trial(fall_policy, 3, fall_cfg, locked=fall_locked)
 fall_robot = MA.task_cell(3, fall_cfg, fall["task"]["object_mass_kg"]).robot
-fall_row = MA.trial_row(fall, fall_robot, fall_cfg, "data/policies/envelope", 3)  # also sets this trial's table
+fall_row = MA.trial_row(fall, fall_robot, fall_cfg, "data/policies/envelope", 3)
+PR.set_table_under(fall_robot.model, np.array(fall["task"]["point"]), fall["task"]["psi"])  # this trial's table
 real = fall["qpos"][fall["valid"]]
 told = real.copy()
 told[:, fall_robot.idx.qpos_arm] = fall["sl_target"][fall["valid"]]

@@ -31,8 +31,9 @@ def option(default, help: str, cli: bool = True, path: bool = False, always: boo
 
 
 def check_bounds(cfg):
-    """``cfg`` if every field declared with a range (:func:`option`'s ``low`` / ``high``) lies in it
-    and every path field is valid UTF-8; else one ``ValueError`` naming every refusal at once."""
+    """``cfg`` if every field declared with a range (:func:`option`'s ``low`` / ``high``) or
+    ``choices`` lies in it, every ``int`` field is integral and every path field is valid UTF-8;
+    else one ``ValueError`` naming every refusal at once."""
     bad = []
     for f in dataclasses.fields(cfg):
         v, lo, hi = getattr(cfg, f.name), f.metadata.get("low"), f.metadata.get("high")
@@ -41,6 +42,11 @@ def check_bounds(cfg):
             if isinstance(x, (int, float)) and not isinstance(x, bool) and (
                     (lo is not None and not x >= lo) or (hi is not None and not x <= hi)):
                 bad.append(f"{_flag(f.name)} {x!r} (allowed {'' if lo is None else lo}..{'' if hi is None else hi})")
+            elif f.type in ("int", int) and isinstance(x, float) and not x.is_integer():
+                bad.append(f"{_flag(f.name)} {x!r} (an integer)")
+            choices = f.metadata.get("argparse", {}).get("choices")
+            if choices is not None and x is not None and x not in choices:
+                bad.append(f"{_flag(f.name)} {x!r} (allowed: {list(choices)})")
             if f.metadata.get("path") and isinstance(x, str):
                 try:
                     x.encode("utf-8")

@@ -17,9 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
+from husls_lib import paths as P
 from husls_lib import writes as W
 from husls_lib.balance import DOUBLE, LEFT, RIGHT
 from husls_lib.constants import SL_ARM_JOINTS
+from husls_lib.policy_files import policy_digest
 
 FORMAT = 2                      # meta["format"] of the files this module writes (absent: format 1)
 STORED_FLOAT = np.float32       # per-step float streams on disk (a float32 carries 7 digits: 0.1 um of a 10 m path)
@@ -205,3 +207,35 @@ def record_step(rec: dict, i: int, robot, data, est, d_cmd) -> None:
         rec["sl_tau"][i] = data.actuator_force[idx.ctrl_arm]
         rec["sl_target"][i] = data.ctrl[idx.ctrl_arm]
     rec["valid"][i] = True
+
+
+def trial_settings(result_meta: dict) -> dict:
+    """The settings that must agree for results to be combined (from a file's metadata)."""
+    out = {k: result_meta.get(k) for k in ("duration_s", "seeds", "sl_mass_kg", "accurate_contacts", "balancer",
+                                           "servo_gains")}
+    out["feasible_arms"] = bool(result_meta.get("feasible_arms", False))  # older files: off
+    out["trial_scheme"] = result_meta.get("trial_scheme", "draw")  # files before 2026-12-23: draw
+    return dict(out, controller=(result_meta.get("controller") or {}).get("name", "thesis") if out["balancer"] else None)
+
+
+def settings_difference(want: dict, have: dict) -> list[str]:
+    """The settings fields that differ (the balancer's saved kp/kd are extra, not compared)."""
+    def strip(x):
+        x = dict(x)
+        if isinstance(x.get("balancer"), dict):
+            x["balancer"] = {k: v for k, v in x["balancer"].items() if k not in ("kp", "kd")}
+        return json.loads(json.dumps(x))
+    a, b = strip(want), strip(have)
+    return [k for k in a if a[k] != b.get(k)]
+
+
+def policy_difference(meta: dict, policy_dir) -> str | None:
+    """Why a result file (its ``meta``) was not made by the policy in ``policy_dir`` (the recorded
+    path, or the recorded checkpoint sha256 where the file has one), else None."""
+    want = P.repo_relative(Path(policy_dir).resolve())
+    if meta.get("policy") != want:
+        return f"policy {meta.get('policy')!r}, this run's is {want!r}"
+    have = meta.get("policy_sha256")
+    if have is not None and have != policy_digest(policy_dir):
+        return f"policy_sha256 {have[:12]}..., {want}'s is {policy_digest(policy_dir)[:12]}..."
+    return None

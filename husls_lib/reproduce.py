@@ -17,6 +17,7 @@ the statistics are :mod:`husls_lib.analysis`'s. This module runs the cells and w
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import os
@@ -38,14 +39,10 @@ from husls_lib import replay as RL
 from husls_lib import report as RE
 from husls_lib import study as ST
 from husls_lib import writes as W
-from husls_lib.balancers import ArmControlConfig
-from husls_lib.balancers import CONTROLLERS
+from husls_lib.balancers import CONTROLLERS, ArmControlConfig
 from husls_lib.constants import SL_MASS_MAX
 from husls_lib.fast import pick
-from husls_lib.policy_files import policy_digest
-from husls_lib.policy_files import read_log
 from husls_lib.provenance import git_revision, strict_json
-from husls_lib.report import push_rows
 from husls_lib.robot import build_robot
 
 RESULTS_DIR = P.RESULTS_DIR      # shipped
@@ -71,44 +68,53 @@ def controller_file(controller: str) -> str:
 
 @dataclasses.dataclass(frozen=True)
 class ReproduceConfig:
-    """Sizes of the reproduction run. Units: s."""
-    seeds: int = ST.DESIGN_TRIALS   # trials per scenario (seeds 0..seeds-1), chosen by power
-    masses: tuple = ST.MASS_LEVELS  # kg, payload masses besides the table's 25 kg at which the balancer
-                                 # contrast (study.MASS_CELLS) is run too; () skips them
-    duration: float = 10.0       # s per trial
-    alpha: float = 0.05          # significance level of the tests
-    workers: int = 1             # trial processes; any count gives the same numbers (each trial
-                                 # depends on its seed alone, tests/test_scenarios.py)
-    push: bool = False           # also the push-recovery comparison (push.PUSH_PROTOCOL)
-    push_seeds: int = 20         # trials per impulse level there (>= 20: what `ship push` takes)
-    push_seconds: float = 6.0    # s per push trial
-    controllers: tuple = ST.STUDY_CONTROLLERS  # arm controllers (balancers.CONTROLLERS) run in the balanced neutral
-                                 # cell besides the thesis law, each against the balancer off
-    replays: bool = True         # one offline HTML replay per cell (its seed-0 trial) into <out>/replays
-    trial_scheme: str = "distinct"  # how a seed makes its start state (scenarios.TRIAL_SCHEMES): every trial new
+    """Everything ``python -m husls_lib.reproduce`` takes (the CLI and the repeat line derive from it). Units: s, kg."""
+    seeds: int = CM.option(pick(ST.DESIGN_TRIALS, 2), "trials per scenario (seeds 0..N-1; the design's, chosen by "
+                           "power: study.DESIGN_TRIALS)", low=1, high=1000)
+    duration: float = CM.option(pick(10.0, 4.0), "s per trial", low=0.02, high=3600.0)
+    reuse: bool = CM.option(False, "reuse <out>/<scenario>.npz where present (refused if its settings differ)")
+    out: str = CM.option(str(DEFAULT_OUT), "folder for the .npz results", path=True, always=True)
+    figures: str = CM.option(str(DEFAULT_FIGURES), "folder for figures and results.md (publish a full study "
+                             "into data/study and figures/ with `python -m husls_lib.ship results OUT "
+                             "FIGURES`)", path=True)
+    scenarios: tuple | None = CM.option(None, "subset of the scenario cells (None: all)", choices=list(S.SCENARIOS))
+    masses: tuple = CM.option(ST.MASS_LEVELS, "kg: SL masses at which the balancer contrast (study.MASS_CELLS) "
+                              "runs too (none: skip)", type=float, nargs="*", low=0.0, high=SL_MASS_MAX)
+    workers: int = CM.option(os.cpu_count() or 1, "trial processes (the numbers are the same for any count: each "
+                             "trial depends on its seed alone)", low=1, high=256)
+    trial_scheme: str = CM.option("distinct", "how a seed makes its start state (scenarios.TRIAL_SCHEMES): "
+                                  "distinct, every trial new (the shipped study's); draw, the files made before "
+                                  "2026-12-23", choices=list(TK.TRIAL_SCHEMES), always=True)
+    push: bool = CM.option(False, "also the push-recovery comparison (push.PUSH_PROTOCOL: off / thesis / momentum "
+                           "/ qp x push +y, -y, +y with torque limits; ~25 min on 2 cores) into <out>/push and "
+                           "the push_recovery figure")
+    push_seeds: int = CM.option(pick(20, 2), "trials per impulse level of the push comparison (>= 20: what "
+                                "`ship push` takes)", low=1, high=1000)
+    push_seconds: float = CM.option(6.0, "s per push trial", cli=False)
+    alpha: float = CM.option(0.05, "significance level of the tests", cli=False)
+    policy_sets: tuple | None = CM.option(None, "instead of data/policies: run the study on each of these folders "
+                                          "(each holds baseline/ and curriculum/, an independently trained pair) "
+                                          "and write the claims over them (seed_level.md)", path=True)
+    controllers: tuple = CM.option(ST.STUDY_CONTROLLERS, "arm controllers run in the balanced neutral cell besides "
+                                   "the thesis law, each against the balancer off (none: skip)", nargs="*",
+                                   choices=[k for k in CONTROLLERS if k != "thesis"])
+    no_replays: bool = CM.option(False, "skip the offline HTML replays (<out>/replays/<cell>.html of each cell's "
+                                 "seed-0 trial, husls_lib.replay)")
+    manipulation: bool = CM.option(False, "also the loco-manipulation studies (each shipped data/experiments/"
+                                   "manipulation_* from its recorded command, ~100 min on 2 cores) into "
+                                   "<out>/manipulation/<name> (publish each with `ship experiment`)")
 
     def validated(self) -> "ReproduceConfig":
-        if int(self.seeds) != self.seeds or not 1 <= self.seeds <= 1000:
-            raise ValueError(f"seeds {self.seeds!r} must be an integer in 1..1000")
-        if not (np.isfinite(self.duration) and 0 < self.duration <= 3600):
-            raise ValueError(f"duration {self.duration!r} s must be finite, in (0, 3600]")
+        """``ValueError`` naming every bad value; nothing runs."""
+        CM.check_bounds(self)
         if not 0 < self.alpha < 1:
             raise ValueError(f"alpha {self.alpha!r} must be in (0, 1)")
-
-        for c in self.controllers:
-            if c not in CONTROLLERS or c == "thesis":
-                raise ValueError(f"controllers: {c!r}; allowed: {[k for k in CONTROLLERS if k != 'thesis']} "
-                                 "(the thesis law is the table's own neutral_balanced)")
-        if int(self.push_seeds) != self.push_seeds or not 1 <= self.push_seeds <= 1000:
-            raise ValueError(f"push_seeds {self.push_seeds!r} must be an integer in 1..1000")
-        if self.trial_scheme not in TK.TRIAL_SCHEMES:
-            raise ValueError(f"trial_scheme {self.trial_scheme!r}; allowed: {list(TK.TRIAL_SCHEMES)}")
-        if int(self.workers) != self.workers or not 1 <= self.workers <= 256:
-            raise ValueError(f"workers {self.workers!r} must be an integer in 1..256")
-
-        for m in self.masses:
-            if not (isinstance(m, (int, float)) and np.isfinite(m) and 0 <= m <= SL_MASS_MAX):
-                raise ValueError(f"masses: {m!r} kg must be in 0..{SL_MASS_MAX}")
+        if self.policy_sets:
+            names = [Path(f).name for f in self.policy_sets]
+            if len(set(names)) != len(names):
+                raise ValueError(f"policy_sets {list(self.policy_sets)}: the folder names must differ (they name the sets)")
+            if self.scenarios:
+                raise ValueError("policy_sets runs every scenario cell; drop --scenarios")
         return self
 
     @property
@@ -116,34 +122,27 @@ class ReproduceConfig:
         """True at the study's size (>= study.DESIGN_TRIALS trials of >= 10 s): what ``ship results`` takes."""
         return self.seeds >= ST.DESIGN_TRIALS and self.duration >= 10.0
 
-
-# --------------------------------------------------------------------- per trial --
-
-
-# ---------------------------------------------------------------- the thesis claims --
+    def command(self) -> str:
+        return CM.command("python -m husls_lib.reproduce", self)
 
 
-# ------------------------------------------------------------------------ tables --
-
-
-def reproduce_policy_sets(cfg: ReproduceConfig, sets: dict, results_dir=DEFAULT_OUT, figures_dir=DEFAULT_FIGURES,
-                          reuse: bool = False, progress: bool = True) -> dict:
+def reproduce_policy_sets(cfg: ReproduceConfig, sets: dict, progress: bool = True) -> dict:
     """The study on each policy set (``sets``: name -> a folder holding ``baseline/`` and
-    ``curriculum/``, one independently trained pair), into ``<results_dir>/<name>`` and
-    ``<figures_dir>/<name>``, then :func:`seed_level_claims` over the sets into
-    ``<figures_dir>/seed_level.md``. Returns {"sets": {name: reproduce's output}, "claims": rows}."""
+    ``curriculum/``, one independently trained pair), into ``<cfg.out>/<name>`` and
+    ``<cfg.figures>/<name>``, then :func:`seed_level_claims` over the sets into
+    ``<cfg.figures>/seed_level.md``. Returns {"sets": {name: reproduce's output}, "claims": rows}."""
     if not sets:
         raise ValueError("give at least one policy set")
     for name, folder in sets.items():
         for v in ("baseline", "curriculum"):
             if not (Path(folder) / v / "run.json").is_file():
                 raise FileNotFoundError(f"policy set {name!r}: {Path(folder) / v} has no run.json")
-    cfg = dataclasses.replace(cfg, controllers=())  # the claims over policies use the table's cells alone
-    runs = {n: reproduce(cfg, Path(results_dir) / n, Path(figures_dir) / n, policies_dir=folder, reuse=reuse,
-                         progress=progress) for n, folder in sets.items()}
+    cfg = dataclasses.replace(cfg, controllers=(), policy_sets=None)  # the claims over policies: the table's cells
+    runs = {n: reproduce(dataclasses.replace(cfg, out=str(Path(cfg.out) / n), figures=str(Path(cfg.figures) / n)),
+                         policies_dir=folder, progress=progress) for n, folder in sets.items()}
     per = {n: ST.per_trial_metrics(r["results"]) for n, r in runs.items()}
     claims = ST.seed_level_claims(per, alpha=cfg.alpha)
-    figures_dir = P.check_output(figures_dir, flag="--figures")
+    figures_dir = P.check_output(cfg.figures, flag="--figures")
     W.write_text(figures_dir / "seed_level.md", RE.format_seed_level(claims))
     W.write_json(figures_dir / SEED_LEVEL_JSON, seed_level_record(cfg, sets, runs, per, claims))
     return {"sets": runs, "claims": claims}
@@ -203,7 +202,7 @@ def make_figures(results: dict, out_dir, policies_dir=None, tables: dict | None 
     logs, bounds = {}, []
     for name in ("baseline", "curriculum"):
         if (policies_dir / name / "log.csv").is_file():
-            logs[name] = read_log(policies_dir / name)
+            logs[name] = PF.read_log(policies_dir / name)
             meta = json.loads((policies_dir / name / "run.json").read_text())
             bounds = meta.get("curriculum_boundaries", []) if name == "curriculum" else bounds
     if logs:
@@ -225,17 +224,8 @@ def make_figures(results: dict, out_dir, policies_dir=None, tables: dict | None 
 
 
 # ------------------------------------------------------------------------- the run --
-def trial_settings(result_meta: dict) -> dict:
-    """The settings that must agree for results to be combined (from a file's metadata)."""
-    out = {k: result_meta.get(k) for k in ("duration_s", "seeds", "sl_mass_kg", "accurate_contacts", "balancer",
-                                           "servo_gains")}
-    out["feasible_arms"] = bool(result_meta.get("feasible_arms", False))  # older files: off
-    out["trial_scheme"] = result_meta.get("trial_scheme", "draw")  # files before 2026-12-23: draw
-    return dict(out, controller=(result_meta.get("controller") or {}).get("name", "thesis") if out["balancer"] else None)
-
-
 def expected_settings(name: str, scfg) -> dict:
-    """:func:`trial_settings` that a run of scenario ``name`` with ``scfg`` would write."""
+    """:func:`husls_lib.recording.trial_settings` that a run of scenario ``name`` with ``scfg`` would write."""
     sc = S.get_scenario(name)
     return {"duration_s": scfg.duration, "seeds": list(scfg.seeds), "sl_mass_kg": scfg.mass_of(sc),
             "accurate_contacts": scfg.accurate_contacts,
@@ -245,115 +235,81 @@ def expected_settings(name: str, scfg) -> dict:
             "trial_scheme": scfg.trial_scheme}
 
 
-def settings_difference(want: dict, have: dict) -> list[str]:
-    """The settings fields that differ (the balancer's saved kp/kd are extra, not compared)."""
-    def strip(x):
-        x = dict(x)
-        if isinstance(x.get("balancer"), dict):
-            x["balancer"] = {k: v for k, v in x["balancer"].items() if k not in ("kp", "kd")}
-        return json.loads(json.dumps(x))
-    a, b = strip(want), strip(have)
-    return [k for k in a if a[k] != b.get(k)]
-
-
-def policy_difference(meta: dict, policy_dir) -> str | None:
-    """Why a result file (its ``meta``) was not made by the policy in ``policy_dir`` (the recorded
-    path, or the recorded checkpoint sha256 where the file has one), else None."""
-    want = P.repo_relative(Path(policy_dir).resolve())
-    if meta.get("policy") != want:
-        return f"policy {meta.get('policy')!r}, this run's is {want!r}"
-    have = meta.get("policy_sha256")
-    if have is not None and have != policy_digest(policy_dir):
-        return f"policy_sha256 {have[:12]}..., {want}'s is {policy_digest(policy_dir)[:12]}..."
-    return None
-
-
 def _cell_result(name, path, stage, scfg, reuse, policies_dir, policies, progress, command, workers: int = 1) -> dict:
     """One cell's results: ``path`` reused (``reuse``, settings and policy checked) or run and written to ``stage``."""
-    from husls_lib.policy_files import has_policy, load_any, policy_digest
-
     pol = policies_dir / S.get_scenario(name).policy
     if reuse and path.is_file():
         try:
             res = RC.load_results(path, cell=name)  # that cell's, arrays agreeing with its metadata
         except ValueError as err:
             raise ValueError(f"--reuse: {err}") from None
-        want, have = expected_settings(name, scfg), trial_settings(res["meta"])
-        diff = settings_difference(want, have)
+        want, have = expected_settings(name, scfg), RC.trial_settings(res["meta"])
+        diff = RC.settings_difference(want, have)
         if diff:
             raise ValueError(f"--reuse: {path} has " + ", ".join(f"{k}={have.get(k)!r}" for k in diff)
                              + ", this run needs " + ", ".join(f"{k}={want[k]!r}" for k in diff)
                              + "; rerun without --reuse or match --seeds/--duration")
-        other = policy_difference(res["meta"], pol)
+        other = RC.policy_difference(res["meta"], pol)
         if other:
             raise ValueError(f"--reuse: {path} was made by another policy ({other}); rerun without --reuse")
         return res
-    if not (pol / "run.json").is_file() or not has_policy(pol):
+    if not (pol / "run.json").is_file() or not PF.has_policy(pol):
         raise FileNotFoundError(f"policy {pol} not found: train it with `python -m husls_lib.train "
                                 f"--variant {S.get_scenario(name).variant} --out {pol}`")
     t0 = time.time()
     if workers > 1:  # each worker process loads the policy folder itself
         res = S.run_scenario(name, pol, scfg, progress=progress, workers=workers)
     else:
-        policies.setdefault(pol, load_any(pol))
+        policies.setdefault(pol, PF.load_any(pol))
         res = S.run_scenario(name, policies[pol], scfg, progress=progress)
-    RC.save_results(res, stage / path.name, policy=P.repo_relative(pol), policy_sha256=policy_digest(pol),
+    RC.save_results(res, stage / path.name, policy=P.repo_relative(pol), policy_sha256=PF.policy_digest(pol),
                    wall_time_s=round(time.time() - t0, 1), command=command)
     return RC.load_results(stage / path.name)
 
 
-def reproduce(cfg: ReproduceConfig = ReproduceConfig(), results_dir=DEFAULT_OUT, figures_dir=DEFAULT_FIGURES,
-              policies_dir=None, reuse: bool = False, progress: bool = True, scenarios=None) -> dict:
-    """Scenarios (or ``reuse`` saved ones) -> figures + table; returns {"tables", "figures",
-    "results"}. Never into a shipped folder (publish with ``python -m husls_lib.ship results``);
-    each folder is locked while written, and its files are replaced only when all are made."""
+def reproduce(cfg: ReproduceConfig = ReproduceConfig(), policies_dir=None, progress: bool = True) -> dict:
+    """Scenarios (``cfg.scenarios``, or ``cfg.reuse`` saved ones) -> figures + table; returns
+    {"tables", "figures", "results"}. Never into a shipped folder (publish with ``python -m
+    husls_lib.ship results``); each folder is locked while written, and its files are replaced only
+    when all are made."""
     cfg = cfg.validated()
-    names = list(scenarios or S.SCENARIOS)
-    for n in names:
-        S.get_scenario(n)
-    results_dir = P.check_output(results_dir, flag="--out")
-    figures_dir = P.check_output(figures_dir, flag="--figures")
+    names = list(cfg.scenarios or S.SCENARIOS)
+    results_dir = P.check_output(cfg.out, flag="--out")
+    figures_dir = P.check_output(cfg.figures, flag="--figures")
     policies_dir = Path(policies_dir or P.POLICIES_DIR)
-    import contextlib
-
     with contextlib.ExitStack() as locks:
         for folder in dict.fromkeys([results_dir.resolve(), figures_dir.resolve()]):  # one lock per folder
             locks.enter_context(W.folder_lock(folder))
-        return _reproduce(cfg, names, results_dir, figures_dir, policies_dir, reuse, progress)
+        return _reproduce(cfg, names, results_dir, figures_dir, policies_dir, progress)
 
 
 def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path, policies_dir: Path,
-               reuse: bool, progress: bool) -> dict:
+               progress: bool) -> dict:
     """:func:`reproduce` once both folders are locked."""
     scfg = S.ScenarioConfig(duration=cfg.duration, seeds=tuple(range(cfg.seeds)), trial_scheme=cfg.trial_scheme)
     # the line each result file records (the worker count changes no number, so it is left out)
-    command = ReproduceCommand(seeds=cfg.seeds, duration=cfg.duration, masses=tuple(cfg.masses),
-                               out=str(results_dir), workers=ReproduceCommand.workers,
-                               trial_scheme=cfg.trial_scheme).command()
-    results, policies, mass_results = {}, {}, {}
+    command = ReproduceConfig(seeds=cfg.seeds, duration=cfg.duration, masses=tuple(cfg.masses),
+                              out=str(results_dir), trial_scheme=cfg.trial_scheme).command()
+    results, policies, mass_results, controller_results, reuse = {}, {}, {}, {}, cfg.reuse
     masses = [m for m in cfg.masses if set(ST.MASS_CELLS) <= set(names) and "baseline" in names]
     controllers = list(cfg.controllers) if {"baseline", "neutral"} <= set(names) else []
     files = ([f"{n}.npz" for n in names] + [mass_file(c, m) for m in masses for c in ST.MASS_CELLS]
              + [controller_file(c) for c in controllers])
-    controller_results = {}
     with P.staged_writes(results_dir) as stage:  # result files replaced only once every cell has run
         for name in names:
             results[name] = _cell_result(name, results_dir / f"{name}.npz", stage, scfg, reuse, policies_dir,
-                                         policies, progress, command,
-                                         cfg.workers)
+                                         policies, progress, command, cfg.workers)
         for m in masses:
             for c in ST.MASS_CELLS:
                 mass_results.setdefault(float(m), {})[c] = _cell_result(
                     c, results_dir / mass_file(c, m), stage, dataclasses.replace(scfg, sl_mass=float(m)), reuse,
-                    policies_dir, policies, progress, command,
-                    cfg.workers)
+                    policies_dir, policies, progress, command, cfg.workers)
         for c in controllers:
-
             controller_results[c] = _cell_result(
                 "neutral_balanced", results_dir / controller_file(c), stage,
                 dataclasses.replace(scfg, controller=ArmControlConfig(c)), reuse, policies_dir, policies, progress,
                 command, cfg.workers)
-    if cfg.replays:
+    if not cfg.no_replays:
         write_replays(results, results_dir / "replays", progress)
     tables = ST.results_tables(results, alpha=cfg.alpha)
     if controller_results:
@@ -363,7 +319,7 @@ def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path
     tables["inputs"] = RE.input_digests(results_dir / f for f in files)
     push_tables = run_push(cfg, results_dir / "push", policies_dir, reuse) if cfg.push else {}
     if push_tables:
-        tables["push"] = push_rows(push_tables)
+        tables["push"] = RE.push_rows(push_tables)
     made_by = sorted({(r["meta"].get("command", "?"), r["meta"]["duration_s"], len(r["meta"]["seeds"]),
                        r["meta"].get("policy", "?")) for r in results.values()})
     note = ("Made from these result files (their own metadata): "
@@ -426,7 +382,7 @@ def results_publication(results_dir, figures_dir) -> tuple[W.Publication, W.Publ
     for name, path in npz.items():
         res = RC.load_results(path, cell=cell_of[name])
         settings.add((res["meta"]["duration_s"], tuple(res["meta"]["seeds"])))
-        other = policy_difference(res["meta"], P.POLICIES_DIR / S.get_scenario(cell_of[name]).policy)
+        other = RC.policy_difference(res["meta"], P.POLICIES_DIR / S.get_scenario(cell_of[name]).policy)
         if other:
             raise ValueError(f"{path} was not made by the shipped policy ({other})")
         _refuse_copies(path, res)
@@ -500,73 +456,19 @@ def seeds_publication(results_dir, figures_dir) -> tuple[W.Publication, W.Public
     return W.Publication(P.RESULTS_DIR, {SEED_LEVEL_JSON: src}), W.Publication(P.FIGURES_DIR, {"seed_level.md": table})
 
 
-@dataclasses.dataclass(frozen=True)
-class ReproduceCommand:
-    """Everything ``python -m husls_lib.reproduce`` takes (the CLI and the repeat line derive from it)."""
-    seeds: int = CM.option(pick(ST.DESIGN_TRIALS, 2), "trials per scenario (the design's, chosen by power: "
-                           "study.DESIGN_TRIALS)")
-    duration: float = CM.option(pick(10.0, 4.0), "s per trial")
-    reuse: bool = CM.option(False, "reuse <out>/<scenario>.npz where present (refused if its settings differ)")
-    out: str = CM.option(str(DEFAULT_OUT), "folder for the .npz results", path=True, always=True)
-    figures: str = CM.option(str(DEFAULT_FIGURES), "folder for figures and results.md (publish a full study "
-                             "into data/study and figures/ with `python -m husls_lib.ship results OUT "
-                             "FIGURES`)", path=True)
-    scenarios: tuple | None = CM.option(None, "subset of the scenario cells (None: all)")
-    masses: tuple = CM.option(ST.MASS_LEVELS, "kg: SL masses at which the balancer contrast runs too (none: skip)",
-                              type=float, nargs="*")
-    workers: int = CM.option(os.cpu_count() or 1, "trial processes (the numbers are the same for any count)")
-    trial_scheme: str = CM.option("distinct", "how a seed makes its start state (scenarios.TRIAL_SCHEMES): "
-                                  "distinct, every trial new (the shipped study's); draw, the files made before "
-                                  "2026-12-23", choices=list(TK.TRIAL_SCHEMES), always=True)
-    push: bool = CM.option(False, "also the push-recovery comparison (push.PUSH_PROTOCOL: off / thesis / momentum "
-                           "/ qp x push +y, -y, +y with torque limits; ~25 min on 2 cores) into <out>/push and "
-                           "the push_recovery figure")
-    push_seeds: int = CM.option(pick(20, 2), "trials per impulse level of the push comparison")
-    policy_sets: tuple | None = CM.option(None, "instead of data/policies: run the study on each of these folders "
-                                          "(each holds baseline/ and curriculum/, an independently trained pair) "
-                                          "and write the claims over them (seed_level.md)", path=True)
-    controllers: tuple = CM.option(ST.STUDY_CONTROLLERS, "arm controllers run in the balanced neutral cell besides "
-                                   "the thesis law, each against the balancer off (none: skip)", nargs="*")
-    no_replays: bool = CM.option(False, "skip the offline HTML replays (<out>/replays/<cell>.html of each cell's "
-                                 "seed-0 trial, husls_lib.replay)")
-    manipulation: bool = CM.option(False, "also the loco-manipulation studies (each shipped data/experiments/"
-                                   "manipulation_* from its recorded command, ~100 min on 2 cores) into "
-                                   "<out>/manipulation/<name> (publish each with `ship experiment`)")
-
-    def config(self) -> ReproduceConfig:
-        return ReproduceConfig(seeds=self.seeds, duration=self.duration, masses=tuple(self.masses),
-                               workers=self.workers, push=self.push, push_seeds=self.push_seeds,
-                               controllers=tuple(self.controllers), replays=not self.no_replays,
-                               trial_scheme=self.trial_scheme).validated()
-
-    def validated(self) -> "ReproduceCommand":
-        self.config()
-        if self.policy_sets:
-            names = [Path(f).name for f in self.policy_sets]
-            if len(set(names)) != len(names):
-                raise ValueError(f"policy_sets {list(self.policy_sets)}: the folder names must differ (they name the sets)")
-            if self.scenarios:
-                raise ValueError("policy_sets runs every scenario cell; drop --scenarios")
-        return self
-
-    def command(self) -> str:
-        return CM.command("python -m husls_lib.reproduce", self)
-
-
 def main() -> None:
     """The command line: ``python -m husls_lib.reproduce --help``."""
-    CM.run_cli("python -m husls_lib.reproduce", ReproduceCommand, run_command, CM.summary(__doc__))
+    CM.run_cli("python -m husls_lib.reproduce", ReproduceConfig, run_command, CM.summary(__doc__))
 
 
-def run_command(cmd: ReproduceCommand) -> dict:
-    """Run a :class:`ReproduceCommand`: :func:`reproduce`, then print the table and the figures."""
+def run_command(cmd: ReproduceConfig) -> dict:
+    """Run a :class:`ReproduceConfig`: :func:`reproduce`, then print the table and the figures."""
     cmd = cmd.validated()
     if cmd.policy_sets:
-        out = reproduce_policy_sets(cmd.config(), {Path(f).name: Path(f) for f in cmd.policy_sets}, cmd.out,
-                                    cmd.figures, reuse=cmd.reuse)
+        out = reproduce_policy_sets(cmd, {Path(f).name: Path(f) for f in cmd.policy_sets})
         print(RE.format_seed_level(out["claims"]))
         return out
-    out = reproduce(cmd.config(), cmd.out, cmd.figures, reuse=cmd.reuse, scenarios=cmd.scenarios)
+    out = reproduce(cmd)
     print(RE.format_markdown(out["tables"]))
     print("figures:", ", ".join(str(p) for p in out["figures"]))
     if cmd.manipulation:  # each shipped study from its own recorded command

@@ -225,7 +225,7 @@ def test_the_default_command_is_the_shipped_study_and_reproduce_runs_it(monkeypa
     monkeypatch.setattr(R, "reproduce", lambda *a, **k: {"tables": {}, "figures": []})
     monkeypatch.setattr(R.RE, "format_markdown", lambda tables: "")
     monkeypatch.setattr(MS, "run_command", lambda c: ran.append(c) or {})
-    R.run_command(R.ReproduceCommand(out=str(tmp_path / "results"), figures=str(tmp_path / "figures"), manipulation=True))
+    R.run_command(R.ReproduceConfig(out=str(tmp_path / "results"), figures=str(tmp_path / "figures"), manipulation=True))
     assert [c.out for c in ran] == [str(tmp_path / "results" / "manipulation" / n) for n in MS.SHIPPED_STUDIES]
     for c, name in zip(ran, MS.SHIPPED_STUDIES):  # each study's own recorded command, only the folder changed
         recorded = MS.check_study(P.DATA_DIR / "experiments" / name)["meta"]["command"]

@@ -69,8 +69,8 @@ import sys
 from husls_lib import reproduce as R, paths
 assert paths.POLICIES_DIR.is_relative_to(paths.BUNDLED_DIR), paths.POLICIES_DIR
 # the cells with the thesis law alone: the QP controller's mink imports qpsolvers, which imports jax
-out = R.reproduce(R.ReproduceConfig(seeds=1, duration=0.4, controllers=()), progress=False,
-                  scenarios=["baseline", "neutral"])
+out = R.reproduce(R.ReproduceConfig(seeds=1, duration=0.4, controllers=(), workers=1,
+                                    scenarios=("baseline", "neutral")), progress=False)
 assert out["figures"] and all(p.is_file() for p in out["figures"])
 assert not {"jax", "brax", "flax"} & set(sys.modules), sorted(m for m in sys.modules if "jax" in m)
 print("ok")

@@ -1,4 +1,5 @@
 """husls_lib.reproduce: results table and figures from synthetic recordings; clear errors."""
+import dataclasses
 import json
 import matplotlib
 
@@ -132,16 +133,17 @@ def test_missing_scenarios_policies_and_mixed_files_raise(results, tmp_path):
     with pytest.raises(ValueError, match="lack the baseline"):
         ST.results_tables({"neutral": results["neutral"]})
     with pytest.raises(FileNotFoundError, match="husls_lib.train"):
-        RP.reproduce(RP.ReproduceConfig(seeds=1, duration=0.1), tmp_path / "r", tmp_path / "f",
+        RP.reproduce(RP.ReproduceConfig(seeds=1, duration=0.1, out=str(tmp_path / "r"), figures=str(tmp_path / "f")),
                      policies_dir=tmp_path / "none", progress=False)
     short = dict(results["baseline"], meta={**results["baseline"]["meta"], "duration_s": 0.5, "seeds": [0],
                                              "sl_mass_kg": 0.0, "accurate_contacts": True, "balancer": None})
     RC.save_results(short, tmp_path / "r" / "baseline.npz")
     with pytest.raises(ValueError, match="--reuse"):
-        RP.reproduce(RP.ReproduceConfig(seeds=2, duration=1.0), tmp_path / "r", tmp_path / "f",
-                     reuse=True, progress=False, scenarios=["baseline"])
+        RP.reproduce(RP.ReproduceConfig(seeds=2, duration=1.0, out=str(tmp_path / "r"), figures=str(tmp_path / "f"),
+                                        reuse=True, scenarios=("baseline",)), progress=False)
     with pytest.raises(ValueError, match="shipped folder"):
-        RP.reproduce(RP.ReproduceConfig(seeds=2, duration=1.0), RP.RESULTS_DIR, tmp_path / "f", progress=False)
+        RP.reproduce(RP.ReproduceConfig(seeds=2, duration=1.0, out=str(RP.RESULTS_DIR), figures=str(tmp_path / "f")),
+                     progress=False)
 
 
 def test_payload_mass_is_a_factor_of_the_balancer_contrast(results, tmp_path):
@@ -170,18 +172,20 @@ def test_payload_mass_is_a_factor_of_the_balancer_contrast(results, tmp_path):
 
     save_figure(F.mass_effect(rows), tmp_path / "m")
     assert (tmp_path / "m.png").stat().st_size > 1000
-    with pytest.raises(ValueError, match="masses: 80"):
+    with pytest.raises(ValueError, match="masses 80"):
         RP.ReproduceConfig(masses=(80.0,)).validated()
 
 
 def test_the_reproduce_command_round_trips():
     from husls_lib import commands as CM
 
-    for cmd in (RP.ReproduceCommand(seeds=5, duration=2.0, masses=(), scenarios=("baseline", "neutral"), workers=1),
-                RP.ReproduceCommand(reuse=True, out="runs/r2", figures="runs/f2", masses=(19.0,), workers=1)):
-        assert CM.parse_command(RP.ReproduceCommand, cmd.validated().command()) == cmd
+    for cmd in (RP.ReproduceConfig(seeds=5, duration=2.0, masses=(), scenarios=("baseline", "neutral"), workers=1),
+                RP.ReproduceConfig(reuse=True, out="runs/r2", figures="runs/f2", masses=(19.0,), workers=1)):
+        assert CM.parse_command(RP.ReproduceConfig, cmd.validated().command()) == cmd
     with pytest.raises(ValueError, match="seeds 0"):
-        RP.ReproduceCommand(seeds=0).validated()
+        RP.ReproduceConfig(seeds=0).validated()
+    with pytest.raises(ValueError, match="seeds 2.5 .an integer.*scenarios 'nowhere'"):  # every refusal at once
+        RP.ReproduceConfig(seeds=2.5, scenarios=("nowhere",)).validated()
 
 
 def test_each_arm_controller_runs_in_the_balanced_cell(tmp_path):
@@ -191,8 +195,9 @@ def test_each_arm_controller_runs_in_the_balanced_cell(tmp_path):
     import shutil
 
     cells = ("baseline", "neutral", "neutral_balanced")
-    cfg = RP.ReproduceConfig(seeds=2, duration=1.0, masses=(), controllers=("momentum",))
-    out = RP.reproduce(cfg, tmp_path / "r", tmp_path / "f", progress=False, scenarios=cells)
+    cfg = RP.ReproduceConfig(seeds=2, duration=1.0, masses=(), controllers=("momentum",), out=str(tmp_path / "r"),
+                             figures=str(tmp_path / "f"), scenarios=cells, workers=1)
+    out = RP.reproduce(cfg, progress=False)
     # one offline replay per table cell, of its seed-0 trial (husls_lib.replay)
     assert sorted(p.name for p in (tmp_path / "r" / "replays").iterdir()) == sorted(f"{c}.html" for c in cells)
     assert "neutral_balanced, seed 0" in (tmp_path / "r" / "replays" / "neutral_balanced.html").read_text()
@@ -207,9 +212,8 @@ def test_each_arm_controller_runs_in_the_balanced_cell(tmp_path):
     assert "## Each arm controller in unperturbed walking" in (tmp_path / "f" / "results.md").read_text()
     shutil.copy(tmp_path / "r" / "neutral_balanced_momentum.npz", tmp_path / "r" / "neutral_balanced_qp.npz")
     with pytest.raises(ValueError, match="controller='momentum'.*controller='qp'"):
-        RP.reproduce(RP.ReproduceConfig(seeds=2, duration=1.0, masses=(), controllers=("qp",)), tmp_path / "r",
-                     tmp_path / "f", progress=False, scenarios=cells, reuse=True)
-    with pytest.raises(ValueError, match="controllers: 'thesis'"):
+        RP.reproduce(dataclasses.replace(cfg, controllers=("qp",), reuse=True), progress=False)
+    with pytest.raises(ValueError, match="controllers 'thesis'"):
         RP.ReproduceConfig(controllers=("thesis",)).validated()
 
 
@@ -357,9 +361,9 @@ def test_the_study_runs_on_each_policy_set(tmp_path, monkeypatch):
     for name in ("a", "b"):
         for v in ("baseline", "curriculum"):
             shutil.copytree(P.POLICIES_DIR / v, tmp_path / "sets" / name / v)
-    cfg = RP.ReproduceConfig(seeds=2, duration=1.0, masses=())
-    out = RP.reproduce_policy_sets(cfg, {n: tmp_path / "sets" / n for n in ("a", "b")}, tmp_path / "r",
-                                   tmp_path / "f", progress=False)
+    cfg = RP.ReproduceConfig(seeds=2, duration=1.0, masses=(), out=str(tmp_path / "r"), figures=str(tmp_path / "f"),
+                             workers=1)
+    out = RP.reproduce_policy_sets(cfg, {n: tmp_path / "sets" / n for n in ("a", "b")}, progress=False)
     assert (tmp_path / "r" / "a" / "neutral.npz").is_file() and (tmp_path / "f" / "b" / "results.md").is_file()
     dtw = next(r for r in out["claims"] if r["claim"] == "dtw")
     assert dtw["per_policy"]["a"] == dtw["per_policy"]["b"] and dtw["agree"] == 2  # the same policy twice
@@ -372,9 +376,10 @@ def test_the_study_runs_on_each_policy_set(tmp_path, monkeypatch):
     assert len(record["sets"]["b"]["per_trial"]["gcsm"]["neutral_balanced"]) == 2
     _ship_seeds_refusals(tmp_path, record, monkeypatch)
     with pytest.raises(FileNotFoundError, match="has no run.json"):
-        RP.reproduce_policy_sets(cfg, {"x": tmp_path / "nothing"}, tmp_path / "r2", tmp_path / "f2")
+        RP.reproduce_policy_sets(dataclasses.replace(cfg, out=str(tmp_path / "r2"), figures=str(tmp_path / "f2")),
+                                 {"x": tmp_path / "nothing"})
     with pytest.raises(ValueError, match="names must differ"):
-        RP.ReproduceCommand(policy_sets=("x/a", "y/a")).validated()
+        RP.ReproduceConfig(policy_sets=("x/a", "y/a")).validated()
 
 
 def test_the_shipped_results_table_regenerates_from_the_shipped_files(tmp_path):
@@ -390,8 +395,8 @@ def test_the_shipped_results_table_regenerates_from_the_shipped_files(tmp_path):
     out.mkdir()
     for name in recorded:  # the shipped inputs, linked (not copied) into a scratch folder
         (out / name).symlink_to(P.RESULTS_DIR / name)
-    RP.reproduce(RP.ReproduceConfig(seeds=30, duration=10.0, replays=False), out, tmp_path / "figures", reuse=True,
-                 progress=False)
+    RP.reproduce(RP.ReproduceConfig(seeds=30, duration=10.0, no_replays=True, out=str(out),
+                                    figures=str(tmp_path / "figures"), reuse=True), progress=False)
     # the main job's defaults make every cell and section of the shipped table, to the character
     assert (tmp_path / "figures" / "results.md").read_text() == (P.FIGURES_DIR / "results.md").read_text()
     rows = [list(csv.reader((d / "results.csv").open())) for d in (tmp_path / "figures", P.FIGURES_DIR)]

@@ -91,8 +91,9 @@ def test_reuse_refuses_a_file_of_another_cell(tmp_path):
     (tmp_path / "r").mkdir()
     shutil.copy(P.RESULTS_DIR / "neutral.npz", tmp_path / "r" / "static_reach.npz")
     with pytest.raises(ValueError, match="--reuse: .*static_reach.npz: meta.scenario"):
-        RP.reproduce(RP.ReproduceConfig(seeds=10, duration=10.0, replays=False), tmp_path / "r", tmp_path / "f", reuse=True,
-                     progress=False, scenarios=["static_reach"])
+        RP.reproduce(RP.ReproduceConfig(seeds=10, duration=10.0, no_replays=True, out=str(tmp_path / "r"),
+                                        figures=str(tmp_path / "f"), reuse=True, scenarios=("static_reach",)),
+                     progress=False)
 
 
 def test_reuse_and_ship_refuse_a_cell_made_by_another_policy(tmp_path, study):
@@ -104,15 +105,16 @@ def test_reuse_and_ship_refuse_a_cell_made_by_another_policy(tmp_path, study):
     (tmp_path / "r").mkdir()
     res = RC.load_results(P.RESULTS_DIR / "neutral.npz")
     RC.save_results(dict(res, meta={**res["meta"], "policy": "data/policies/curriculum_s1"}), tmp_path / "r" / "neutral.npz")
-    cfg = RP.ReproduceConfig(seeds=30, duration=10.0, masses=(), controllers=())
+    cfg = RP.ReproduceConfig(seeds=30, duration=10.0, masses=(), controllers=(), out=str(tmp_path / "r"),
+                             figures=str(tmp_path / "f"), reuse=True, scenarios=("neutral",))
     with pytest.raises(ValueError, match=r"--reuse: .*neutral.npz was made by another policy \(policy "
                                          r"'data/policies/curriculum_s1', this run's is 'data/policies/curriculum'\)"):
-        RP.reproduce(cfg, tmp_path / "r", tmp_path / "f", reuse=True, progress=False, scenarios=["neutral"])
+        RP.reproduce(cfg, progress=False)
     RC.save_results(dict(res, meta={**res["meta"], "policy_sha256": "0" * 64}), tmp_path / "r" / "neutral.npz")
     with pytest.raises(ValueError, match="made by another policy \\(policy_sha256 000000000000"):
-        RP.reproduce(cfg, tmp_path / "r", tmp_path / "f", reuse=True, progress=False, scenarios=["neutral"])
+        RP.reproduce(cfg, progress=False)
     good = {**res["meta"], "policy_sha256": policy_digest(P.POLICIES_DIR / "curriculum")}
-    assert RP.policy_difference(good, P.POLICIES_DIR / "curriculum") is None
+    assert RC.policy_difference(good, P.POLICIES_DIR / "curriculum") is None
     tmp, _ = study
     sub = tmp_path / "sub"
     shutil.copytree(tmp / "results", sub)
@@ -141,8 +143,9 @@ def study(tmp_path_factory):
     for f in STUDY_FILES:
         shutil.copy(P.RESULTS_DIR / f, tmp / "results" / f)
     meta = RC.load_results(P.RESULTS_DIR / "baseline.npz")["meta"]
-    out = RP.reproduce(RP.ReproduceConfig(seeds=len(meta["seeds"]), duration=meta["duration_s"], replays=False), tmp / "results",
-                       tmp / "figures", reuse=True, progress=False)
+    out = RP.reproduce(RP.ReproduceConfig(seeds=len(meta["seeds"]), duration=meta["duration_s"], no_replays=True,
+                                          out=str(tmp / "results"), figures=str(tmp / "figures"), reuse=True),
+                       progress=False)
     return tmp, out
 
 

@@ -297,6 +297,7 @@ class ManipulationCommand:
     out: str = CM.option(str(P.RUNS_DIR / "manipulation"), "output folder", path=True, always=True)
 
     def validated(self) -> "ManipulationCommand":
+        CM.check_bounds(self)
         for pol in self.policies:
             if PF.policy_variant(pol) != "sl":
                 raise ValueError(f"policy folder {pol!r} was trained on variant {PF.policy_variant(pol)!r}; tasks need 'sl'")

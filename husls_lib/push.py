@@ -199,8 +199,8 @@ class PushCommand:
     policy: str | None = CM.option(None, "policy folder (None: the cell's shipped one)", path=True)
     direction: str = CM.option("y+", "world push direction", choices=list(CU.PUSH_DIRECTIONS))
     phase: str = CM.option("left", "contact phase at the push", choices=list(PHASES))
-    impulses: tuple = CM.option((0.0, 30.0, 60.0, 90.0), "N s levels", type=float)
-    duration: float = CM.option(0.2, "s the force acts")
+    impulses: tuple = CM.option((0.0, 30.0, 60.0, 90.0), "N s levels", type=float, low=0.0, high=1000.0)
+    duration: float = CM.option(0.2, "s the force acts", low=C.CONTROL_DT, high=2.0)
     seeds: int = CM.option(20, "trials per level (seeds 0..N-1)", low=1, high=1000)
     trial_seconds: float = CM.option(6.0, "s per trial")
     out: str = CM.option(str(P.RUNS_DIR / "push"), "output folder (push_sweep.json; with --controllers "
@@ -238,14 +238,10 @@ class PushCommand:
 
     def validated(self) -> "PushCommand":
         """``ValueError`` naming the bad value; nothing runs."""
-        S.get_scenario(self.scenario)
+        CM.check_bounds(self)
         push = self.push()
-        for imp in self.impulses:
-            dataclasses.replace(push, impulse=imp).validated()
         if not self.impulses:
             raise ValueError("impulses: give at least one level")
-        if int(self.seeds) != self.seeds or self.seeds < 1:
-            raise ValueError(f"seeds {self.seeds} must be an integer >= 1")
         self.scenario_config()
         if self.trial_seconds <= push.earliest + push.duration:
             raise ValueError(f"trial_seconds {self.trial_seconds:g} must exceed the push's start {push.earliest:g} s "

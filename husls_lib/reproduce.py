@@ -77,7 +77,7 @@ class ReproduceConfig:
     figures: str = CM.option(str(DEFAULT_FIGURES), "folder for figures and results.md (publish a full study "
                              "into data/study and figures/ with `python -m husls_lib.ship results OUT "
                              "FIGURES`)", path=True)
-    scenarios: tuple | None = CM.option(None, "subset of the scenario cells (None: all)", choices=list(S.SCENARIOS))
+    scenarios: tuple | None = CM.option(None, "subset of the scenario cells (None: all)")
     masses: tuple = CM.option(ST.MASS_LEVELS, "kg: SL masses at which the balancer contrast (study.MASS_CELLS) "
                               "runs too (none: skip)", type=float, nargs="*", low=0.0, high=SL_MASS_MAX)
     workers: int = CM.option(os.cpu_count() or 1, "trial processes (the numbers are the same for any count: each "
@@ -109,6 +109,8 @@ class ReproduceConfig:
         CM.check_bounds(self)
         if not 0 < self.alpha < 1:
             raise ValueError(f"alpha {self.alpha!r} must be in (0, 1)")
+        for n in self.scenarios or ():
+            S.get_scenario(n)  # names the thesis's own cell names too
         if self.policy_sets:
             names = [Path(f).name for f in self.policy_sets]
             if len(set(names)) != len(names):

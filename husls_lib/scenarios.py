@@ -529,10 +529,6 @@ class ScenariosCommand:
     def validated(self) -> "ScenariosCommand":
         """``ValueError``/``FileNotFoundError`` naming the bad value; nothing runs."""
         CM.check_bounds(self)
-        if int(self.seeds) != self.seeds or int(self.workers) != self.workers:
-            raise ValueError(f"seeds {self.seeds!r} and workers {self.workers!r} must be integers")
-        for n in self.scenarios:
-            get_scenario(n)
         if self.ray_address and not self.ray:
             raise ValueError("ray_address needs --ray")
         if self.ray and self.sweep:

@@ -42,7 +42,7 @@ def test_the_command_refuses_bad_input_and_repeats_itself():
     cmd = MS.ManipulationCommand(seeds=2, tasks=("carry",), com_weights=(10.0,))
     assert CM.parse_command(MS.ManipulationCommand, cmd.command()) == cmd
     with pytest.raises(ValueError, match="--seeds 0"):
-        CM.check_bounds(MS.ManipulationCommand(seeds=0))
+        MS.ManipulationCommand(seeds=0).validated()
     with pytest.raises(ValueError, match="exceeds Gen3's 4 kg payload"):  # refused before any trial runs
         MS.ManipulationCommand(held_load="grippers", tasks=("touch", "carry")).validated()
     MS.ManipulationCommand(held_load="grippers", tasks=("touch",)).validated()
@@ -51,7 +51,7 @@ def test_the_command_refuses_bad_input_and_repeats_itself():
     assert fast.base().scenario_config(0).arm_accel == 50.0  # it reaches the trials' feasibility filter
     assert "--arm-accel" not in MS.ManipulationCommand().command()  # the default: the shipped filter
     with pytest.raises(ValueError, match="--arm-accel 0"):
-        CM.check_bounds(MS.ManipulationCommand(arm_accel=0.0))
+        MS.ManipulationCommand(arm_accel=0.0).validated()
     with pytest.raises(ValueError, match="arm acceleration"):
         MA.ManipConfig(arm_accel=float("nan")).validated()
     ahead = MS.ManipulationCommand(tasks=("carry",), lead=0.06)

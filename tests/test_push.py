@@ -80,7 +80,7 @@ def test_the_push_command_round_trips_and_checks_its_values():
     line = cmd.command()
     assert line.startswith("python -m husls_lib.push") and "--hardware-limits" in line
     assert CM.parse_command(PU.PushCommand, line) == cmd
-    for bad, says in ((dict(seeds=0), "seeds 0"), (dict(impulses=(-1.0,)), "impulse -1"),
+    for bad, says in ((dict(seeds=0), "seeds 0"), (dict(impulses=(-1.0,)), "impulses -1"),
                       (dict(controllers=("pid",)), "unknown controller"), (dict(directions=("y+",)), "needs controllers"),
                       (dict(trial_seconds=2.0), "trial_seconds 2")):
         with pytest.raises(ValueError, match=says):

@@ -184,8 +184,10 @@ def test_the_reproduce_command_round_trips():
         assert CM.parse_command(RP.ReproduceConfig, cmd.validated().command()) == cmd
     with pytest.raises(ValueError, match="seeds 0"):
         RP.ReproduceConfig(seeds=0).validated()
-    with pytest.raises(ValueError, match="seeds 2.5 .an integer.*scenarios 'nowhere'"):  # every refusal at once
-        RP.ReproduceConfig(seeds=2.5, scenarios=("nowhere",)).validated()
+    with pytest.raises(ValueError, match="seeds 2.5 .an integer.*masses 80"):  # every refusal at once
+        RP.ReproduceConfig(seeds=2.5, masses=(80.0,)).validated()
+    with pytest.raises(ValueError, match="the thesis's 'dynamic' is 'neutral_balanced'"):
+        RP.ReproduceConfig(scenarios=("dynamic",)).validated()
 
 
 def test_each_arm_controller_runs_in_the_balanced_cell(tmp_path):

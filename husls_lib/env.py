@@ -41,11 +41,10 @@ from husls_lib import curriculum as CU
 from husls_lib import feasible as FE
 from husls_lib import physics as PH
 from husls_lib import reward as RW
-from husls_lib.reference import SITE_KEYS, Reference, load_default
+from husls_lib.reference import Reference, load_default
 from husls_lib.robot import build_robot, check_sl_mass
-from husls_lib.native import imitation_site_ids, readings  # noqa: F401  (re-exported)
-from husls_lib.task import (ACTION_SCALE, FALL_HEIGHT, FALL_TILT, WalkTask, site_deviation,  # noqa: F401
-                            static_index)
+from husls_lib.native import imitation_site_ids
+from husls_lib.task import ACTION_SCALE, FALL_HEIGHT, FALL_TILT, WalkTask
 
 
 @dataclasses.dataclass(frozen=True)

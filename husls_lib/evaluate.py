@@ -53,6 +53,7 @@ from husls_lib.balance import MAX_GAIN, BalanceConfig
 from husls_lib.balance import VARIANTS as BALANCER_VARIANTS
 from husls_lib.balance import foot_wrenches
 from husls_lib.fast import pick
+from husls_lib.native import imitation_site_ids, readings
 from husls_lib.provenance import git_revision, machine, strict_json
 from husls_lib.robot import build_robot, render_frames
 from husls_lib.robot import sl_mass_arrays
@@ -189,8 +190,6 @@ def recorded_terms(task, model, qpos, qvel, frames, valid, reward=None) -> dict:
     (T, nv) at reference frames (T,) of ``task`` (:class:`husls_lib.task.WalkTask`), with the
     ``reward`` config (default: the training env's); NaN where not ``valid`` and at the first
     sample (its site velocity needs the previous one)."""
-    from husls_lib.env import imitation_site_ids, readings
-
     reward = RW.RewardConfig() if reward is None else reward
     data = mujoco.MjData(model)
     ids = imitation_site_ids(model)

@@ -32,7 +32,6 @@ import numpy as np
 from flax import struct
 
 from husls_lib import constants as C
-from husls_lib.native import DIVERGENCE_WARNINGS, diverged  # noqa: F401  (re-exported)
 from husls_lib.robot import Robot, import_mjx, site_sensor_slices, sl_mass_arrays
 
 BACKENDS: tuple[str, ...] = ("native", "mjx")

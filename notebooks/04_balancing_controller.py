@@ -52,7 +52,7 @@ from husls_lib import replay as RL
 from husls_lib import scenarios as S
 from husls_lib import study as ST
 from husls_lib import recording as RC
-from husls_lib.env import imitation_site_ids, readings
+from husls_lib.native import imitation_site_ids, readings
 from husls_lib.fast import fast_mode, pick
 from husls_lib.paths import POLICIES_DIR, RESULTS_DIR
 from husls_lib.robot import format_table, render_frames

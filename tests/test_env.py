@@ -6,6 +6,7 @@ import pytest
 
 from husls_lib import curriculum as CU
 from husls_lib import env as E
+from husls_lib import task as TK
 
 N_ENVS = 4
 
@@ -107,11 +108,11 @@ def test_non_finite_state_ends_the_episode_with_zeros(sl):
 
 
 def test_static_index():
-    assert E.static_index(np.array([3, 4, 5])) == slice(3, 6)
-    np.testing.assert_array_equal(E.static_index(np.array([3, 5])), [3, 5])
+    assert TK.static_index(np.array([3, 4, 5])) == slice(3, 6)
+    np.testing.assert_array_equal(TK.static_index(np.array([3, 5])), [3, 5])
     x = jnp.arange(10.0)
     ids = np.array([2, 3, 4])
-    np.testing.assert_array_equal(x[E.static_index(ids)], x[ids])
+    np.testing.assert_array_equal(x[TK.static_index(ids)], x[ids])
 
 
 def test_curriculum_advances_with_global_steps(random_run):
@@ -250,6 +251,6 @@ def test_site_deviation_ends_the_episode(sl):
     upright = {"qpos": ref["qpos"]}
     assert float(strict.fallen(upright, ref, sim=near, ref_features=rf)) == 0.0
     assert float(strict.fallen(upright, ref, sim=far, ref_features=rf)) == 1.0
-    assert float(E.site_deviation(far["site_pos"], rf["site_pos"], jnp)) == pytest.approx(0.06 * np.sqrt(3), rel=1e-5)
+    assert float(TK.site_deviation(far["site_pos"], rf["site_pos"], jnp)) == pytest.approx(0.06 * np.sqrt(3), rel=1e-5)
     with pytest.raises(ValueError, match="needs the sim"):
         strict.fallen(upright, ref)

@@ -5,8 +5,10 @@ import mujoco
 import numpy as np
 import pytest
 
+from husls_lib import native as NA
 from husls_lib import physics as PH
-from husls_lib.env import EnvConfig, WalkEnv, readings
+from husls_lib.env import EnvConfig, WalkEnv
+from husls_lib.native import readings
 from husls_lib.reference import relative_site_features
 from husls_lib.robot import build_robot
 
@@ -99,10 +101,10 @@ def test_a_diverged_state_is_reported_not_reset():
     assert np.isfinite(xpos[0]).all()
     data = mujoco.MjData(m)
     mujoco.mj_step(m, data)
-    assert not PH.diverged(data)
+    assert not NA.diverged(data)
     data.qvel[0] = np.nan
     mujoco.mj_step(m, data)
-    assert np.isfinite(data.qvel).all() and PH.diverged(data)  # reset, but flagged
+    assert np.isfinite(data.qvel).all() and NA.diverged(data)  # reset, but flagged
 
 
 def test_native_push_is_the_pelvis_force_of_mj_step_and_zero_changes_nothing():

@@ -108,8 +108,6 @@ def test_tests_use_trials_not_pooled_cycles():
     """Cycles of one trial are not independent: two scenarios with no effect, 10 trials x 24
     cycles each, pooled as independent give a 'significant' p; one median per trial does not
     (the old table pooled the cycles)."""
-    from husls_lib import metrics as M
-
     rng = np.random.default_rng(0)
     a, b = rng.normal(0, 1, 10), rng.normal(0, 1, 10)          # trial effects, same distribution
     pooled_a = np.repeat(a, 24) + rng.normal(0, 0.05, 240)     # cycles share their trial's effect

@@ -8,7 +8,8 @@ from husls_lib import recording as R
 from husls_lib import scenarios as S
 from husls_lib import feasible as FE
 from husls_lib import task as TK
-from husls_lib.env import EnvConfig, WalkEnv, readings
+from husls_lib.env import EnvConfig, WalkEnv
+from husls_lib.native import readings
 
 CFG = S.ScenarioConfig(duration=0.4, seeds=(0, 3))
 

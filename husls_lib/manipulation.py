@@ -246,12 +246,13 @@ class TaskController:
 
     def __init__(self, robot, plan, ik: bool = True, com_weight: float = 0.0, thesis: bool = False,
                  bal: B.BalanceConfig = B.BalanceConfig(), posture_cost: float = 0.03, solver: str = "daqp",
-                 feedforward: bool = True, lead: float = 0.0):
+                 feedforward: bool = True, lead: float = 0.0, inertia: bool = False):
         import mink
 
         m, idx = robot.model, robot.idx
         self.robot, self.plan, self.ik, self.thesis, self.solver, self.feedforward = robot, plan, ik, thesis, solver, feedforward
         self.lead = float(lead)  # s: the IK solves for the body this far ahead (the measured velocities integrated)
+        self.inertia = inertia   # the feedforward adds M_arm a_cmd, the commanded acceleration's torque
         act = idx.ctrl_arm  # the arm servos: tau = K_p (q* - q) - K_d qdot
         self.kp, self.kd = m.actuator_gainprm[act, 0].copy(), -m.actuator_biasprm[act, 2].copy()
         self.law = B.make_balancer(robot, bal, base_pose=CELL)
@@ -271,7 +272,7 @@ class TaskController:
         self.reset()
 
     def reset(self) -> None:
-        self.q_cmd, self.failures, self.commanded = self.law.q_base.copy(), 0, []
+        self.q_cmd, self.failures, self.commanded, self.v_arm = self.law.q_base.copy(), 0, [], None
 
     def frame_task(self, target: Target):
         import mink
@@ -310,11 +311,17 @@ class TaskController:
                               limits=self.limits, constraints=self.constraints)
         except mink.NoSolutionFound:
             v, self.failures = np.zeros(self.robot.model.nv), self.failures + 1
-        v_arm = v[idx.qvel_arm]
-        self.q_cmd = self.q_cmd + v_arm * C.CONTROL_DT
+        v_arm, v_before = v[idx.qvel_arm], self.v_arm
+        self.q_cmd, self.v_arm = self.q_cmd + v_arm * C.CONTROL_DT, v_arm
         out = self.q_cmd + (law.targets(d) - law.q_base) if self.thesis else self.q_cmd.copy()
         if self.feedforward:  # the servo's steady lag (K_d v / K_p) and sag under gravity (tau_g / K_p)
-            out = out + (self.kd * v_arm + state.data.qfrc_bias[idx.qvel_arm]) / self.kp
+            tau = self.kd * v_arm + state.data.qfrc_bias[idx.qvel_arm]
+            if self.inertia and v_before is not None:  # computed torque: M_arm (v - v_before) / dt
+                acc = np.zeros(self.robot.model.nv)
+                acc[idx.qvel_arm] = (v_arm - v_before) / C.CONTROL_DT
+                mujoco.mj_mulM(self.robot.model, state.data, acc, acc.copy())
+                tau = tau + acc[idx.qvel_arm]
+            out = out + tau / self.kp
         return out
 
 
@@ -373,20 +380,17 @@ class ManipConfig:
     held_load: str = "backpack"       # where sl_mass above the bare hardware sits (robot.HELD_LOADS; "grippers": thesis)
     arm_accel: float = FE.ACCEL       # rad/s^2, the feasibility filter's limit on the command's speed change
     lead: float = 0.0                 # s, the IK's prediction horizon for the body (TaskController; 0: none)
+    inertia: bool = False             # the IK's servo feedforward adds the commanded acceleration's torque
 
     def validated(self) -> "ManipConfig":
-        if self.task not in TASKS:
-            raise ValueError(f"unknown task {self.task!r}; allowed: {list(TASKS)}")
-        if self.controller not in CONTROLLERS:
-            raise ValueError(f"unknown controller {self.controller!r}; allowed: {list(CONTROLLERS)}")
-        if self.held_load not in HELD_LOADS:
-            raise ValueError(f"held_load {self.held_load!r} must be one of {list(HELD_LOADS)}")
-        if not (np.isfinite(self.com_weight) and 0 <= self.com_weight <= 1e4):
-            raise ValueError(f"com_weight {self.com_weight!r} must be in 0..1e4")
+        for name, table in (("task", TASKS), ("controller", CONTROLLERS), ("held_load", HELD_LOADS)):
+            if getattr(self, name) not in table:
+                raise ValueError(f"{name} {getattr(self, name)!r} must be one of {list(table)}")
+        for name, lo, hi in (("com_weight", 0, 1e4), ("duration", 1, 600), ("touch_radius", 1e-3, 0.2), ("lead", 0, LEAD_MAX)):
+            if not (np.isfinite(getattr(self, name)) and lo <= getattr(self, name) <= hi):
+                raise ValueError(f"{name} {getattr(self, name)!r} must be in {lo:g}..{hi:g}")
         if self.com_weight > 0 and not CONTROLLERS[self.controller].com:
             raise ValueError(f"com_weight {self.com_weight!r} needs controller 'ik_com', not {self.controller!r}")
-        if not (np.isfinite(self.duration) and 1.0 <= self.duration <= 600):
-            raise ValueError(f"duration {self.duration!r} s must be in 1..600")
         lo_m, hi_m = C.SL_BARE_MASS, 30.0  # the walkers' training range tops out at 30 kg
         if not (np.isfinite(self.sl_mass) and lo_m - 1e-9 <= self.sl_mass <= hi_m - self.object_mass[-1]):
             raise ValueError(f"sl_mass {self.sl_mass!r} kg must be in {lo_m:.2f}..{hi_m - self.object_mass[-1]:g} "
@@ -398,11 +402,7 @@ class ManipConfig:
         if TASKS[self.task].object_mass and held + self.object_mass[1] > C.GEN3_PAYLOAD:
             raise ValueError(f"held_load 'grippers' at sl_mass {self.sl_mass:g} kg puts {held:.2f} kg in each gripper; with "
                              f"an object up to {self.object_mass[1]:g} kg that exceeds Gen3's {C.GEN3_PAYLOAD:g} kg payload")
-        if not (np.isfinite(self.touch_radius) and 0 < self.touch_radius <= 0.2):
-            raise ValueError(f"touch_radius {self.touch_radius!r} m must be in (0, 0.2]")
         FE.check_accel(self.arm_accel)
-        if not (np.isfinite(self.lead) and 0 <= self.lead <= LEAD_MAX):
-            raise ValueError(f"lead {self.lead!r} s must be in 0..{LEAD_MAX:g}")
         return self
 
     def scenario_config(self, seed: int, sl_mass: float | None = None) -> S.ScenarioConfig:
@@ -452,7 +452,7 @@ def run_task_trial(policy, seed: int, cfg: ManipConfig = ManipConfig(), locked: 
                  if task.props else TouchPlan(np.zeros((0, 3)), np.zeros(0), (), cell.robot.model.site("site_torso").id))
         locked = _run(policy, seed, scfg, cell, TaskController(cell.robot, still, ik=False))
     plan = task.plan(rng, locked, cfg.duration, cell.robot.model)
-    controller = TaskController(cell.robot, plan, ctl.ik, cfg.com_weight, ctl.thesis, lead=cfg.lead)
+    controller = TaskController(cell.robot, plan, ctl.ik, cfg.com_weight, ctl.thesis, lead=cfg.lead, inertia=cfg.inertia)
     rec = _run(policy, seed, scfg, cell, controller)
     rec["task"] = {"task": cfg.task, "object_mass_kg": mass, **(
         {"points": plan.points.tolist(), "times": plan.times.tolist(), "arms": list(plan.arms)}
@@ -488,7 +488,7 @@ def run_carry_push(policy, seed: int, cfg: ManipConfig, push) -> dict:
     mass, ctl = float(task_rng(seed, cfg.task).uniform(*cfg.object_mass)), CONTROLLERS[cfg.controller]
     cell = task_cell(seed, cfg, mass)
     controller = TaskController(cell.robot, CarryPlan(cell.robot.model.body(OBJECT_BODY).id), ctl.ik, cfg.com_weight,
-                                ctl.thesis, lead=cfg.lead)
+                                ctl.thesis, lead=cfg.lead, inertia=cfg.inertia)
     out = run_push_trial(CELL, policy, seed, push, cfg.scenario_config(seed, task_mass(cfg, mass)), built=cell,
                          arm_hook=task_hook(controller))
     return dict(out, object_mass_kg=mass)
@@ -586,6 +586,7 @@ def trial_row(rec: dict, robot, cfg: ManipConfig, policy: str, seed: int) -> dic
     return {"policy": policy, "seed": seed, "task": cfg.task, "controller": cfg.controller,
             "com_weight": cfg.com_weight, "sl_mass_kg": cfg.sl_mass, "held_load": cfg.held_load,
             **({"arm_accel": cfg.arm_accel} if cfg.arm_accel != FE.ACCEL else {}), **({"lead": cfg.lead} if cfg.lead else {}),
+            **({"inertia": True} if cfg.inertia else {}),
             "object_mass_kg": rec["task"]["object_mass_kg"], **task_metrics(rec, model, cfg),
             **M.trial_balance(rec, B.body_weight(model), C.CONTROL_DT), "speed_ratio_peak": float(np.max(rec["speed_ratio_peak"])),
             "speed_violation_steps": int(np.sum(rec["speed_violation_steps"])),

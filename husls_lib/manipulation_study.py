@@ -291,6 +291,8 @@ class ManipulationCommand:
                                  "not named *_accel50)", low=1e-3, high=FE.ACCEL_MAX)
     lead: float = CM.option(ManipConfig().lead, "s: the IK solves for the body predicted this far ahead (0: none, "
                             "every shipped study not named *_lead*)", low=0.0, high=LEAD_MAX)
+    inertia: bool = CM.option(False, "the IK's servo feedforward also gives the commanded acceleration's torque "
+                              "(M_arm a / K_p; every shipped study not named *_inertia)")
     push_impulses: tuple = CM.option((), "N s: also push each carry trial sideways at these impulses (none: no pushes)",
                                      type=float, low=0.0, high=300.0)
     push_seeds: int = CM.option(10, "seeds per push level (0..N-1)", low=1, high=1000)
@@ -311,7 +313,8 @@ class ManipulationCommand:
     def base(self) -> ManipConfig:
         """The trial settings every row shares."""
         return ManipConfig(duration=self.duration, sl_mass=self.sl_mass, object_mass=self.object_mass,
-                           held_load=self.held_load, arm_accel=self.arm_accel, lead=self.lead).validated()
+                           held_load=self.held_load, arm_accel=self.arm_accel, lead=self.lead,
+                           inertia=self.inertia).validated()
 
     def command(self) -> str:
         return CM.command("python -m husls_lib.manipulation_study", self)

@@ -124,6 +124,34 @@ def test_a_lead_of_zero_is_no_lead_and_a_lead_solves_for_the_body_ahead(policy, 
             MA.ManipConfig(lead=bad).validated()
 
 
+def test_the_inertial_feedforward_adds_the_commanded_accelerations_torque():
+    """inertia=True adds M_arm (v_k - v_{k-1}) / dt / K_p to the servo target (nothing at the first
+    command, which has no previous speed); the IK's own command q_cmd is the same with and without."""
+    cell = MA.task_cell(0, MA.ManipConfig(), 0.0)
+    m, d = _standing(cell)
+    idx = cell.robot.idx
+    p = d.site_xpos[m.site("site_torso").id] + np.array([0.4, -0.45, -0.2])
+    plan = MA.TouchPlan(p[None], np.array([1.0]), ("right",), m.site("site_torso").id)
+    plain, fed = (MA.TaskController(cell.robot, plan, inertia=i) for i in (False, True))
+    state = BL.ArmState(1.0, np.zeros(2), np.zeros(3), np.zeros(3), 0, m, d)
+    M_arm = np.zeros((len(idx.qvel_arm),) * 2)
+    for j, dof in enumerate(idx.qvel_arm):  # the mass matrix's arm block, column by column
+        e, col = np.zeros(m.nv), np.zeros(m.nv)
+        e[dof] = 1.0
+        mujoco.mj_mulM(m, d, col, e)
+        M_arm[:, j] = col[idx.qvel_arm]
+    np.testing.assert_array_equal(plain.targets(state), fed.targets(state))  # the first command: no acceleration
+    peak = 0.0
+    for _ in range(50):  # at Gen3's speed toward the target, then slowing down onto it
+        v_before = fed.v_arm
+        a, b = plain.targets(state), fed.targets(state)
+        np.testing.assert_array_equal(plain.q_cmd, fed.q_cmd)
+        acc = (fed.v_arm - v_before) / C.CONTROL_DT
+        peak = max(peak, np.abs(acc).max())
+        np.testing.assert_allclose(b - a, M_arm @ acc / fed.kp, rtol=1e-9, atol=1e-12)
+    assert peak > 1.0  # rad/s^2: some steps accelerate
+
+
 def test_locked_is_the_plain_held_trial(policy, carry):
     cfg = MA.ManipConfig(task="carry", duration=2.0)
     mass = carry["locked"]["task"]["object_mass_kg"]

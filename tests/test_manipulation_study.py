@@ -37,7 +37,7 @@ def test_the_command_refuses_bad_input_and_repeats_itself():
         MS.ManipulationCommand(controllers=("ik",)).validated()
     with pytest.raises(ValueError, match="variant 'baseline'"):
         MS.ManipulationCommand(policies=("data/policies/baseline",)).validated()
-    with pytest.raises(ValueError, match="unknown task"):
+    with pytest.raises(ValueError, match="task .juggle. must be one of"):
         MA.ManipConfig(task="juggle").validated()
     cmd = MS.ManipulationCommand(seeds=2, tasks=("carry",), com_weights=(10.0,))
     assert CM.parse_command(MS.ManipulationCommand, cmd.command()) == cmd

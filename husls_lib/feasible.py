@@ -94,6 +94,23 @@ def gravity_ratio(robot, qpos) -> np.ndarray:
     return np.abs(data.qfrc_bias[idx.qvel_arm] / m.actuator_forcerange[idx.ctrl_arm, 1])
 
 
+def servo_modes(model, qpos, dofs, kp) -> np.ndarray:
+    """(n,) Hz, ascending: the natural frequencies of position servos of stiffness ``kp`` (n,) N m/rad
+    on joints ``dofs`` (n,) in ``qpos`` (nq,), the rest of the body held: sqrt(eig(M_dd^-1 K_p)) / 2 pi,
+    M_dd those joints' block of the mass matrix (armature included). A servo follows a command well
+    below its lowest mode and lags it by about 90 degrees at it (critically damped)."""
+    data = mujoco.MjData(model)
+    data.qpos[:] = qpos
+    mujoco.mj_forward(model, data)
+    dofs, M = np.asarray(dofs), np.zeros((len(dofs), len(dofs)))
+    for j, dof in enumerate(dofs):  # the block, column by column (M e_j)
+        e, col = np.zeros(model.nv), np.zeros(model.nv)
+        e[dof] = 1.0
+        mujoco.mj_mulM(model, data, col, e)
+        M[:, j] = col[dofs]
+    return np.sort(np.sqrt(np.linalg.eigvals(np.linalg.solve(M, np.diag(np.asarray(kp, float)))).real)) / (2 * np.pi)
+
+
 class Limiter:
     """The filter with its state, for step-by-step callers (the scenario runner, the viewer):
     ``reset(q)`` at the arms' current pose, then ``__call__(target)`` each control step."""

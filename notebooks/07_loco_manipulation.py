@@ -155,6 +155,8 @@ display(Markdown("| | " + " | ".join(rows) + " |\n|---|---|---|\n" + "\n".join(
 # would have to move against the trunk at that rate. The IK is re-solved once per 20 ms control step
 # from the measured trunk, and its servos follow with a lag, so it cancels none of it, even when the
 # filter lets the command accelerate at 50 rad/s² (the third bar; see "Why a touch misses" below).
+# The lag is the servos' own: the holding arm's position servos (K_p 500 / 100 N m/rad) have their
+# lowest modes inside the bob's band (`feasible.servo_modes`, the body held, at the carry's base pose).
 
 # %%
 BANDS = (0.0, 1.0, 4.0, 8.0, 25.1)  # Hz; 25 Hz is the control rate's Nyquist frequency
@@ -172,6 +174,14 @@ ax.set(ylabel="share of the power", title="the carried object's acceleration, by
 ax.legend(fontsize=8); plt.show()
 for c, (share, rms) in shake.items():
     print(f"{c}: {100 * share[1]:.0f} % of the power at 1-4 Hz; RMS per axis (x, y, z) {np.round(rms, 2)} m/s^2")
+
+# %%
+right = carry_robot.idx.qvel_arm[7:]  # the holding (right) arm's joints
+for m_obj in (0.5, 2.9):  # the object mass range's ends
+    r = MA.task_cell(0, cfg, m_obj).robot
+    q = r.stand_qpos(MA.CELL)
+    modes = FE.servo_modes(r.model, q, right, r.model.actuator_gainprm[r.idx.ctrl_arm[7:], 0])
+    print(f"object {m_obj:g} kg: the holding arm's servo modes {np.round(modes[:3], 2)} Hz (lowest three)")
 
 # %%
 rec = runs["ik"]
@@ -371,8 +381,9 @@ display(Markdown(MS.format_summary(table_study["summary"])))
 #
 # Raise the CoM task's weight and watch the object error and the GCSM of one trial move. Then try a
 # touch trial: the hand waits at the edge of its reach box until the target comes into reach. Last, let
-# the IK aim for the body 0.06 s ahead (`lead`, docs/results.md "Leading the body") and compare the
-# object's acceleration RMS with the carry rows above.
+# the IK aim for the body 0.06 s ahead (`lead`, docs/results.md "Leading the body"), then also give
+# the servos the torque of the commanded acceleration (`inertia`, "Computed torque" there), and compare
+# the object's acceleration RMS with the carry rows above.
 
 # %%
 for w in (1.0, 100.0):
@@ -385,6 +396,9 @@ lead_cfg = MA.ManipConfig(task="carry", controller="ik", duration=SECONDS, lead=
 lead_row = MA.trial_row(MA.run_task_trial(policy, 0, lead_cfg), carry_robot, lead_cfg, str(WALKER), 0)
 print(f"lead 0.06 s: object acceleration RMS {lead_row['object_acc_rms']:.2f} m/s^2 "
       f"(no lead {rows['ik']['object_acc_rms']:.2f}, locked {rows['locked']['object_acc_rms']:.2f})")
+fed_cfg = MA.ManipConfig(task="carry", controller="ik", duration=SECONDS, lead=0.06, inertia=True)
+fed_row = MA.trial_row(MA.run_task_trial(policy, 0, fed_cfg), carry_robot, fed_cfg, str(WALKER), 0)
+print(f"lead 0.06 s + inertia: object acceleration RMS {fed_row['object_acc_rms']:.2f} m/s^2")
 
 # %% [markdown]
 # ## Check
@@ -396,6 +410,7 @@ assert rows["ik"]["commanded_cm"] < 3.0 and rows["ik"]["object_err_cm"] < rows["
 assert not rows["ik"]["fell"] and frames.ndim == 4
 for share, rms in shake.values():  # the bob holds the largest share, and most of it is vertical
     assert share[1] == share.max() and rms[2] == rms.max()
+assert 1.0 < modes[0] < 4.0                                                    # the servos' lowest mode in the bob's band
 assert {r["controller"] for r in study["rows"]} == set(MA.CONTROLLERS) and len(study["summary"]) > 0
 assert len({r["policy"] for r in study["rows"]}) >= 3                           # several walkers
 assert {r["task"] for r in table_study["rows"]} == {"place", "place_upright", "pick"}

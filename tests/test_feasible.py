@@ -141,6 +141,23 @@ def test_acceleration_p95_is_the_worst_joints_on_known_paths():
     assert np.isnan(FE.acceleration_p95(qvel[:1]))
 
 
+def test_servo_modes_are_sqrt_k_over_i_on_a_known_pendulum():
+    """One hinge (rotor inertia 0.2 + armature 0.05 kg m^2): f = sqrt(K / I) / 2 pi; two hinges in a
+    chain: the eigenvalues of M^-1 K, lowest first, below the first joint's alone."""
+    import mujoco
+
+    xml = """<mujoco><worldbody><body><joint name="a" type="hinge" axis="0 0 1" armature="0.05"/>
+      <geom type="sphere" size="0.01" mass="0"/><inertial pos="0 0 0" mass="1" diaginertia="0.1 0.1 0.2"/>
+      <body pos="0.5 0 0"><joint name="b" type="hinge" axis="0 0 1"/>
+      <inertial pos="0 0 0" mass="2" diaginertia="0.01 0.01 0.01"/></body></body></worldbody></mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+    alone = FE.servo_modes(m, np.zeros(m.nq), [0], [400.0])
+    inertia = 0.2 + 0.05 + 2 * 0.5 ** 2 + 0.01  # the second body moves with the first when b is held
+    np.testing.assert_allclose(alone, [np.sqrt(400.0 / inertia) / (2 * np.pi)], rtol=1e-9)
+    both = FE.servo_modes(m, np.zeros(m.nq), [0, 1], [400.0, 50.0])
+    assert both.shape == (2,) and both[0] < alone[0] < both[1]
+
+
 def test_train_takes_the_filter_as_an_option():
     from husls_lib import train as T
     run = T.RunConfig(out="runs/x", arm_motion=0.5, feasible_arms=True)

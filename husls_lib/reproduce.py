@@ -101,7 +101,7 @@ class ReproduceConfig:
     no_replays: bool = CM.option(False, "skip the offline HTML replays (<out>/replays/<cell>.html of each cell's "
                                  "seed-0 trial, husls_lib.replay)")
     manipulation: bool = CM.option(False, "also the loco-manipulation studies (each shipped data/experiments/"
-                                   "manipulation_* from its recorded command, ~100 min on 2 cores) into "
+                                   "manipulation_* from its recorded command, ~2 h on 2 cores) into "
                                    "<out>/manipulation/<name> (publish each with `ship experiment`)")
 
     def validated(self) -> "ReproduceConfig":

@@ -255,3 +255,24 @@ def test_place_and_pick_run_beside_the_locked_path_with_their_metrics(policy, ta
     assert MA.task_rng(4, "pick").uniform() != MA.task_rng(4, "place").uniform()
     with pytest.raises(ValueError, match="'place', 'pick', 'place_upright'"):
         MA.ManipConfig(task="stack").validated()
+
+
+def test_the_quick_looks_stiffer_servos_keep_the_damping_ratio():
+    """tools/carry_quick_look.py --servo-scale s (docs/results.md "Stiffer servos"): K_p x s and
+    K_d x sqrt(s) on the arm servos only, so K_d / sqrt(K_p) (the damping ratio at fixed inertia) holds."""
+    import importlib.util
+
+    from husls_lib.paths import ROOT
+
+    spec = importlib.util.spec_from_file_location("carry_quick_look", ROOT / "tools" / "carry_quick_look.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    cfg = MA.ManipConfig(task="carry")
+    plain, stiff = MA.task_cell(0, cfg, 1.0), tool.stiffen(MA.task_cell(0, cfg, 1.0), 4.0)
+    act, legs = plain.robot.idx.ctrl_arm, np.setdiff1d(np.arange(plain.robot.model.nu), plain.robot.idx.ctrl_arm)
+    a, b = plain.robot.model, stiff.robot.model
+    np.testing.assert_allclose(b.actuator_gainprm[act, 0], 4 * a.actuator_gainprm[act, 0])
+    np.testing.assert_allclose(-b.actuator_biasprm[act, 1], b.actuator_gainprm[act, 0])  # still a position servo
+    np.testing.assert_allclose(b.actuator_biasprm[act, 2] / np.sqrt(b.actuator_gainprm[act, 0]),
+                               a.actuator_biasprm[act, 2] / np.sqrt(a.actuator_gainprm[act, 0]))
+    np.testing.assert_array_equal(b.actuator_gainprm[legs], a.actuator_gainprm[legs])

@@ -182,6 +182,25 @@ def test_docs_quote_the_shipped_studies():
             f"{hits(lead, 'ik_com')} ({hits(fast, 'ik_com')}) and `ik_thesis` {hits(lead, 'ik_thesis')} "
             f"({hits(fast, 'ik_thesis')})") in text
     assert not any(r["fell"] for r in lead) and all(r["lead"] == 0.06 for r in lead)
+    # computed torque: --inertia against the lead study, per walker (the walker's mean over seeds)
+    fed = MS.check_study(DATA_DIR / "experiments" / "manipulation_study_accel50_lead_inertia")["rows"]
+    walkers = sorted({r["policy"] for r in fed})
+    per = lambda rs, c, p, k: np.mean([r[k] for r in rs if (r["task"], r["controller"], r["policy"]) == ("carry", c, p)])  # noqa: E731
+    delta = {(c, k): [per(fed, c, p, k) - per(lead, c, p, k) for p in walkers]
+             for c in ("ik", "ik_com", "ik_thesis") for k in ("object_acc_rms", "object_err_cm")}
+    acc = [x for c in ("ik", "ik_com", "ik_thesis") for x in delta[(c, "object_acc_rms")]]
+    assert max(acc) < 0 and f"(by {-max(acc):.2f}–{-min(acc):.2f} m/s² per walker)" in text
+    assert max(delta[("ik", "object_err_cm")] + delta[("ik_com", "object_err_cm")]) < 0  # "on every walker"
+    assert min(delta[("ik_thesis", "object_err_cm")]) < 0 < max(delta[("ik_thesis", "object_err_cm")])  # "mixed"
+    for q in (f"`ik` moves from {mean(lead, 'carry', 'ik', 'object_acc_rms'):.2f} to {mean(fed, 'carry', 'ik', 'object_acc_rms'):.2f} m/s²",
+              f"falls for `ik` ({mean(lead, 'carry', 'ik', 'object_err_cm'):.2f} to {mean(fed, 'carry', 'ik', 'object_err_cm'):.2f} cm)",
+              f"(`ik` {mean(lead, 'carry', 'ik', 'tilt_p95_deg'):.3g}° to {mean(fed, 'carry', 'ik', 'tilt_p95_deg'):.3g}°)",
+              f"({mean(lead, 'carry', 'ik', 'speed_ratio_peak'):.3g} to {mean(fed, 'carry', 'ik', 'speed_ratio_peak'):.3g} ×",
+              f"`ik` touches {hits(fed, 'ik')} of 60 targets ({hits(lead, 'ik')} without it), `ik_com` {hits(fed, 'ik_com')} "
+              f"({hits(lead, 'ik_com')}) and `ik_thesis` {hits(fed, 'ik_thesis')} ({hits(lead, 'ik_thesis')})",
+              f"No walker falls ({sum(r['fell'] for r in fed)} of {len(fed)} trials)"):
+        assert q in text, q
+    assert all(r["inertia"] and r["lead"] == 0.06 for r in fed)
     # why a place falls: the hand's time on the table top against the falls, from the shipped rows
     placing = [r for r in fast_table if r["task"] == "place" and r["controller"] != "locked"]
     fell = [r for r in placing if r["fell"]]

@@ -544,7 +544,7 @@ def task_metrics(rec: dict, model, cfg: ManipConfig) -> dict:
     err = np.linalg.norm(p - rec["carry_target"][:len(p)], axis=1)
     up = rec["carry_rot0"].T @ np.array([0.0, 0.0, 1.0])  # the object's axis that was vertical at the grasp
     tilt = np.degrees(np.arccos(np.clip((R @ up)[:, 2], -1, 1)))
-    acc = np.diff(p, 2, axis=0) / C.CONTROL_DT ** 2
+    acc = M.acceleration(p, C.CONTROL_DT)
     return {"object_err_cm": 100 * float(np.median(err)), "object_err_p95_cm": 100 * float(np.percentile(err, 95)),
             "tilt_p95_deg": float(np.percentile(tilt, 95)),
             "object_acc_rms": float(np.sqrt(np.mean(np.sum(acc ** 2, axis=1)))) if len(acc) else np.nan}

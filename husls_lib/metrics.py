@@ -67,6 +67,12 @@ def detrend_linear(x: np.ndarray) -> np.ndarray:
     return signal.detrend(x, axis=0, type="linear") if len(x) > 1 else x - x
 
 
+def acceleration(path: np.ndarray, dt: float) -> np.ndarray:
+    """(T - 2, d) per s^2: the second difference of a sampled ``path`` (T, d), e.g. a carried object's
+    position (m) at the control rate ``dt`` (s): m/s^2."""
+    return np.diff(np.asarray(path, float), 2, axis=0) / dt ** 2
+
+
 def band_power(x: np.ndarray, dt: float, edges) -> np.ndarray:
     """(len(edges) - 1,): the share of the power of ``x`` (N,) or (N, d), each column's mean removed
     and the columns summed, in each frequency band [edges[i], edges[i + 1]) Hz (a periodogram; bands

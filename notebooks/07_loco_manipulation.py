@@ -164,7 +164,7 @@ fast_carry = MA.run_task_trial(policy, 0, MA.ManipConfig(task="carry", controlle
 shake = {}
 for c, rec in {**runs, "ik, 50 rad/s²": fast_carry}.items():
     pos = MA.frame_poses(carry_robot.model, rec["qpos"][rec["valid"]], body=MA.OBJECT_BODY)[MA.OBJECT_BODY]
-    acc = np.diff(pos, 2, axis=0)[25:] / C.CONTROL_DT ** 2  # m/s^2, from 0.5 s on
+    acc = M.acceleration(pos, C.CONTROL_DT)[25:]  # m/s^2, from 0.5 s on
     shake[c] = (M.band_power(acc, C.CONTROL_DT, BANDS), np.sqrt(np.mean(acc ** 2, axis=0)))
 fig, ax = plt.subplots(figsize=(6, 2.8))
 for k, (c, (share, _)) in enumerate(shake.items()):

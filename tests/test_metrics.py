@@ -160,6 +160,14 @@ def test_grf_pca_drops_flight_samples():
 
 
 
+def test_acceleration_is_exact_on_a_parabola():
+    """x = 1.5 t^2, y = 3 t (sampled at 50 Hz): the second difference gives 3 and 0 m/s^2 exactly, two samples fewer."""
+    t = np.arange(50) * 0.02
+    acc = M.acceleration(np.stack([1.5 * t ** 2, 3 * t], axis=1), 0.02)
+    assert acc.shape == (48, 2)
+    np.testing.assert_allclose(acc, np.tile([3.0, 0.0], (48, 1)), atol=1e-9)
+
+
 def test_band_power_splits_known_sines_by_their_power():
     """2 Hz at amplitude 1 and 6 Hz at 0.5 (whole cycles in 10 s at 50 Hz): power 1 : 0.25, so 0.8 and
     0.2 of it in the bands around them, none elsewhere; columns add; a constant is removed first."""

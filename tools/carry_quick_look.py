@@ -57,7 +57,7 @@ def main() -> None:
         robot = MA.task_cell(seed, cfg, rec["task"]["object_mass_kg"]).robot
         row = MA.trial_row(rec, robot, cfg, args.walker, seed)
         pos = MA.frame_poses(robot.model, rec["qpos"][rec["valid"]], body=MA.OBJECT_BODY)[MA.OBJECT_BODY]
-        share = M.band_power(np.diff(pos, 2, axis=0)[25:] / C.CONTROL_DT ** 2, C.CONTROL_DT, BANDS)
+        share = M.band_power(M.acceleration(pos, C.CONTROL_DT)[25:], C.CONTROL_DT, BANDS)  # from 0.5 s on
         rows.append([row[k] for k in KEYS])
         print(f"seed {seed}: " + ", ".join(f"{k} {row[k]:.3g}" for k in KEYS)
               + f"; power by band {np.round(share, 3).tolist()} ({BANDS} Hz)", flush=True)

@@ -155,8 +155,10 @@ display(Markdown("| | " + " | ".join(rows) + " |\n|---|---|---|\n" + "\n".join(
 # would have to move against the trunk at that rate. The IK is re-solved once per 20 ms control step
 # from the measured trunk, and its servos follow with a lag, so it cancels none of it, even when the
 # filter lets the command accelerate at 50 rad/s² (the third bar; see "Why a touch misses" below).
-# The lag is the servos' own: the holding arm's position servos (K_p 500 / 100 N m/rad) have their
-# lowest modes inside the bob's band (`feasible.servo_modes`, the body held, at the carry's base pose).
+# Part of the lag is the servos' own: the holding arm's position servos (K_p 500 / 100 N m/rad) have
+# their lowest modes inside the bob's band (`feasible.servo_modes`, the body held, at the carry's base
+# pose). Stiffer servos are not the fix, though: they pass on more of the trunk's faster shake
+# (docs/results.md, "Computed torque").
 
 # %%
 BANDS = (0.0, 1.0, 4.0, 8.0, 25.1)  # Hz; 25 Hz is the control rate's Nyquist frequency

@@ -81,22 +81,32 @@ class Target(NamedTuple):
 
 @dataclasses.dataclass
 class TouchPlan:
-    """World-fixed touch targets: ``points`` (k, 3) m, ``times`` (k,) s pass times, ``arms`` (k,)."""
+    """World-fixed touch targets: ``points`` (k, 3) m, ``times`` (k,) s pass times, ``arms`` (k,);
+    ``meet_x`` (k,) m, each target's heading-frame x offset at its pass time (intercept; None: track it)."""
 
     points: np.ndarray
     times: np.ndarray
     arms: tuple
     torso: int               # the torso site's id
+    meet_x: np.ndarray | None = None
 
     def reset(self, data) -> None:
         pass
 
     def targets(self, t: float, data) -> list[Target]:
         """The active targets, each clamped into the reach box around the torso (heading frame): the
-        hand waits at the box's edge nearest the target until the target enters the box, then meets it."""
-        lo, hi = TOUCH_WINDOW
-        return [Target(GRIP[arm], "site", in_reach(data, p, arm, self.torso), None)
-                for p, tk, arm in zip(self.points, self.times, self.arms) if tk + lo <= t <= tk + hi]
+        hand waits at the box's edge nearest the target until the target enters the box, then meets it.
+        Intercept (``meet_x``): the hand holds the target's x offset at its pass time and tracks its world
+        y and z, so the target comes to the hand; once it has, the hand follows it."""
+        (lo, hi), out, R = TOUCH_WINDOW, [], Q.rot_z(Q.heading(data.qpos))
+        for k, (p, tk, arm) in enumerate(zip(self.points, self.times, self.arms)):
+            if tk + lo <= t <= tk + hi:
+                pos = data.site_xpos[self.torso]
+                rel = R.T @ (p - pos)
+                if self.meet_x is not None:
+                    rel[0] = min(rel[0], self.meet_x[k])
+                out.append(Target(GRIP[arm], "site", in_reach(data, pos + R @ rel, arm, self.torso), None))
+        return out
 
 
 def in_reach(data, point: np.ndarray, arm: str, torso: int) -> np.ndarray:
@@ -108,16 +118,18 @@ def in_reach(data, point: np.ndarray, arm: str, torso: int) -> np.ndarray:
     return pos + R @ np.clip(R.T @ (point - pos), box[:, 0], box[:, 1])
 
 
-def draw_touch_plan(rng: np.random.Generator, locked: dict, duration: float, model, n: int = 3) -> TouchPlan:
+def draw_touch_plan(rng: np.random.Generator, locked: dict, duration: float, model, n: int = 3,
+                    intercept: bool = False) -> TouchPlan:
     """Targets beside the arms-locked trial's path ``locked`` (a :func:`scenarios.run_trial` record):
     pass times spread over the trial (k / (n + 1) of it, +-0.3 s), arms alternating from a random one,
-    heading-frame offsets from :data:`REACH_BOX` (y outward, on the arm's side)."""
+    heading-frame offsets from :data:`REACH_BOX` (y outward, on the arm's side); ``intercept``: the plan
+    meets each target at its drawn x offset (:class:`TouchPlan`; the same draws)."""
     valid = np.flatnonzero(locked["valid"])
     times = duration * np.arange(1, n + 1) / (n + 1) + rng.uniform(-0.3, 0.3, n)
     first = int(rng.integers(2))
     arms = tuple(("left", "right")[(first + k) % 2] for k in range(n))
     data, torso = mujoco.MjData(model), model.site("site_torso").id
-    points = []
+    points, meet_x = [], []
     for tk, arm in zip(times, arms):
         i = int(min(round(tk / C.CONTROL_DT), valid[-1]))
         data.qpos[:] = locked["qpos"][i]
@@ -125,7 +137,8 @@ def draw_touch_plan(rng: np.random.Generator, locked: dict, duration: float, mod
         off = np.array([rng.uniform(*REACH_BOX["x"]), (1 if arm == "left" else -1) * rng.uniform(*REACH_BOX["y"]),
                         rng.uniform(*REACH_BOX["z"])])
         points.append(data.site_xpos[torso] + Q.rot_z(Q.heading(locked["qpos"][i])) @ off)
-    return TouchPlan(np.array(points), times, arms, torso)
+        meet_x.append(off[0])
+    return TouchPlan(np.array(points), times, arms, torso, np.array(meet_x) if intercept else None)
 
 
 @dataclasses.dataclass
@@ -361,6 +374,8 @@ TASKS: dict[str, Task] = {
                  "a box taken from a table beside the path while walking past, and carried off it"),
     "place_upright": Task(functools.partial(draw_table_plan, pick=False, upright=True), True, True, True,
                           "place, the hand also turning the box upright at the table's heading", "place"),
+    "touch_intercept": Task(functools.partial(draw_touch_plan, intercept=True), False, False, True,
+                            "touch, the hand waiting on each target's line at its pass offset", "touch"),
 }
 
 
@@ -528,7 +543,7 @@ def task_metrics(rec: dict, model, cfg: ManipConfig) -> dict:
     the object's grasp-time up axis from vertical, ``object_acc_rms`` m/s^2); place and pick:
     :func:`table_metrics`."""
     qpos = rec["qpos"][rec["valid"]]
-    if cfg.task == "touch":
+    if (TASKS[cfg.task].draws_of or cfg.task) == "touch":
         closest, first = [], []
         for _, dist in touch_distances(rec, model):
             closest.append(float(dist.min()) if len(dist) else np.inf)

@@ -24,8 +24,14 @@ from husls_lib.push import PushConfig
 from husls_lib.robot import HELD_LOADS
 from husls_lib.provenance import git_revision, git_state, strict_json
 
-TASK_ERROR = {"touch": "touch_cm", "carry": "object_err_cm", "place": "place_err_cm", "place_upright": "place_err_cm",
-              "pick": "pick_cm"}  # each trade-off's x
+TASK_ERROR = {"touch": "touch_cm", "carry": "object_err_cm", "place": "place_err_cm", "pick": "pick_cm"}  # trade-off x
+
+
+def task_error(task: str) -> str:
+    """The metric that is ``task``'s error in the trade-off (a task that shares another's draws: that task's)."""
+    return TASK_ERROR[TASKS[task].draws_of or task]
+
+
 SUMMARY_METRICS = {  # metric -> (label, the task or tasks it belongs to, None: every task)
     "touched": ("touched within 3 cm (share)", "touch"), "touch_cm": ("closest approach (cm, median)", "touch"),
     "object_err_cm": ("object error (cm, median)", "carry"), "object_err_p95_cm": ("object error p95 (cm)", "carry"),
@@ -191,7 +197,7 @@ def format_summary(summary: list[dict]) -> str:
                 v = v[np.isfinite(v)]
                 vals.append("–" if not len(v) else f"{v.mean():.3g}" + (f" [{v.min():.3g}, {v.max():.3g}]" if len(v) > 1 else ""))
             lines.append(f"| {ctl} | {w:g} | " + " | ".join(vals) + " |")
-        vs = [r for r in mine if "vs_locked" in r and r["metric"] in (TASK_ERROR[task], "gcsm_mm", "grf_error_deg")]
+        vs = [r for r in mine if "vs_locked" in r and r["metric"] in (task_error(task), "gcsm_mm", "grf_error_deg")]
         if vs:
             lines += ["", f"Difference from `locked`, the walker as the unit (random effects, 95 % CI; with {k} walkers "
                       f"no exact test can give p below {vs[0]['vs_locked']['smallest_p_sign_flip']:.3g}):", "",
@@ -217,7 +223,7 @@ def tradeoff_figure(rows: list[dict]):
             pts = {}
             for r in rows:
                 if r["task"] == task and r["policy"] == pol:
-                    pts.setdefault((r["controller"], r["com_weight"]), []).append((r[TASK_ERROR[task]], r["gcsm_mm"]))
+                    pts.setdefault((r["controller"], r["com_weight"]), []).append((r[task_error(task)], r["gcsm_mm"]))
             col = f"C{j}"
             for (ctl, w), v in pts.items():
                 x, y = np.nanmean(np.array(v, float), axis=0)
@@ -225,7 +231,7 @@ def tradeoff_figure(rows: list[dict]):
             line = sorted(((w, *np.nanmean(np.array(v, float), axis=0)) for (c, w), v in pts.items() if c in ("ik", "ik_com")))
             if len(line) > 1:
                 ax.plot([p[1] for p in line], [p[2] for p in line], "-", color=col, lw=1, alpha=0.6)
-        ax.set(xlabel=f"task error: {SUMMARY_METRICS[TASK_ERROR[task]][0]}", ylabel="GCSM (mm, median)", title=task)
+        ax.set(xlabel=f"task error: {SUMMARY_METRICS[task_error(task)][0]}", ylabel="GCSM (mm, median)", title=task)
         ax.grid(alpha=0.3)
     from matplotlib.lines import Line2D
 

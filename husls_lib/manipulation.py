@@ -6,16 +6,12 @@ contacts, Gen3 torque limits on, every arm target through :mod:`husls_lib.feasib
 (25 kg by default; the 5.8 kg above the bare hardware in the backpack, ``held_load``, since a gripper that
 also held 2.9 kg would saturate Gen3's joint 1) plus the task's object (:func:`task_mass`):
 
-* ``touch``: three world-fixed targets beside the path, one arm each (alternating), each to be
-  touched (grip site within ``touch_radius``, 3 cm) while the robot walks past. A target is placed at
-  its pass time t_k beside the torso *of the same seed's arms-locked trial* (deterministic: the path
-  the walker takes when the arms do nothing), at a heading-frame offset drawn from :data:`REACH_BOX`
-  (every corner reached when standing; tests/test_manipulation.py). The arm tracks it over
-  :data:`TOUCH_WINDOW` around t_k and holds the base pose otherwise.
-* ``carry``: an object of 0.5-2.9 kg held in the right gripper the whole trial on a smooth world path
-  (the pelvis path low-passed without lag, an alpha-beta tracker with tau 1 s, at the grasp's
-  heading-frame offset and height, upright). Its mass and inertia join the gripper's load body from
-  t = 0 (this 2F-85 has no finger joints: a rigid grasp), so drops are not modelled.
+* ``touch``: three world-fixed targets beside the path, one arm each, each to be touched (grip site
+  within ``touch_radius``, 3 cm) while the robot walks past: placed at pass times t_k beside the torso
+  of the same seed's arms-locked trial, at offsets drawn from :data:`REACH_BOX` (:func:`draw_touch_plan`);
+  ``touch_intercept``: the same targets, the hand waiting where each will pass (:class:`TouchPlan`).
+* ``carry``: an object of 0.5-2.9 kg held in the right gripper on a smooth world path (:class:`CarryPlan`);
+  a rigid grasp from t = 0 (this 2F-85 has no finger joints), so drops are not modelled.
 * ``place`` / ``pick``: a box set down on, or taken from, a table beside the path, on the props
   model (:mod:`husls_lib.props`, a weld grasp with stated triggers; :class:`TablePlan`).
 
@@ -57,10 +53,9 @@ REACH_BOX = {"x": (0.20, 0.50), "y": (0.35, 0.55), "z": (-0.40, -0.10)}
 OBJECT_SIZE = C.BOX_SIZE   # m, the carried box's edge (its inertia is m a^2 / 6 about each axis)
 TOUCH_WINDOW = (-0.8, 0.4)  # s around a target's pass time during which its arm tracks it
 TRACK_TAU = 1.0            # s, the carry path's tracker time constant (velocity and position)
-# place / pick (TablePlan): m, heading-frame offset of the box's centre on the table from the torso
-# site (right side, -y): the table top stays below the arm at its base pose (the gripper reaches down
-# to z -0.29, the wrist to -0.28 at |y| 0.47-0.72) and beside the carried box (tests/test_props.py);
-# at z -0.40..-0.30 the walking arm's gripper still hit it in 3 of 6 arms-locked pick trials
+# place / pick (TablePlan): m, heading-frame offset of the box's centre on the table from the torso site (right
+# side, -y): the table top stays below the arm at its base pose (gripper down to z -0.29, wrist -0.28 at |y| 0.47-0.72)
+# and beside the carried box (tests/test_props.py); at z -0.40..-0.30 the walking gripper hit it in 3 of 6 locked picks
 TABLE_BOX = {"x": (0.20, 0.45), "y": (0.50, 0.55), "z": (-0.40, -0.36)}
 TABLE_TIME = (4.0, 7.0)    # s, the range of the pass time t_p (when the torso is beside the box)
 APPROACH = (-1.0, -0.4)    # s from t_p: to HOVER above the goal, then down onto it
@@ -98,15 +93,11 @@ class TouchPlan:
         hand waits at the box's edge nearest the target until the target enters the box, then meets it.
         Intercept (``meet_x``): the hand holds the target's x offset at its pass time and tracks its world
         y and z, so the target comes to the hand; once it has, the hand follows it."""
-        (lo, hi), out, R = TOUCH_WINDOW, [], Q.rot_z(Q.heading(data.qpos))
-        for k, (p, tk, arm) in enumerate(zip(self.points, self.times, self.arms)):
-            if tk + lo <= t <= tk + hi:
-                pos = data.site_xpos[self.torso]
-                rel = R.T @ (p - pos)
-                if self.meet_x is not None:
-                    rel[0] = min(rel[0], self.meet_x[k])
-                out.append(Target(GRIP[arm], "site", in_reach(data, pos + R @ rel, arm, self.torso), None))
-        return out
+        (lo, hi), pos, R = TOUCH_WINDOW, data.site_xpos[self.torso], Q.rot_z(Q.heading(data.qpos))
+        meet = [None] * len(self.times) if self.meet_x is None else self.meet_x
+        return [Target(GRIP[arm], "site", in_reach(data, p if x is None else pos + R @ np.minimum(
+            R.T @ (p - pos), [x, np.inf, np.inf]), arm, self.torso), None)
+                for p, tk, arm, x in zip(self.points, self.times, self.arms, meet) if tk + lo <= t <= tk + hi]
 
 
 def in_reach(data, point: np.ndarray, arm: str, torso: int) -> np.ndarray:
@@ -123,7 +114,8 @@ def draw_touch_plan(rng: np.random.Generator, locked: dict, duration: float, mod
     """Targets beside the arms-locked trial's path ``locked`` (a :func:`scenarios.run_trial` record):
     pass times spread over the trial (k / (n + 1) of it, +-0.3 s), arms alternating from a random one,
     heading-frame offsets from :data:`REACH_BOX` (y outward, on the arm's side); ``intercept``: the plan
-    meets each target at its drawn x offset (:class:`TouchPlan`; the same draws)."""
+    meets each target at its drawn x offset (:class:`TouchPlan`; the same draws). The locked trial is deterministic
+    (the path the walker takes when the arms do nothing); every corner of REACH_BOX is reached standing (tested)."""
     valid = np.flatnonzero(locked["valid"])
     times = duration * np.arange(1, n + 1) / (n + 1) + rng.uniform(-0.3, 0.3, n)
     first = int(rng.integers(2))
@@ -260,7 +252,7 @@ class TaskController:
     def __init__(self, robot, plan, ik: bool = True, com_weight: float = 0.0, thesis: bool = False,
                  bal: B.BalanceConfig = B.BalanceConfig(), posture_cost: float = 0.03, solver: str = "daqp",
                  feedforward: bool = True, lead: float = 0.0, inertia: bool = False):
-        import mink
+        import mink  # here, not at the top: importing mink takes seconds
 
         m, idx = robot.model, robot.idx
         self.robot, self.plan, self.ik, self.thesis, self.solver, self.feedforward = robot, plan, ik, thesis, solver, feedforward
@@ -465,34 +457,28 @@ def run_task_trial(policy, seed: int, cfg: ManipConfig = ManipConfig(), locked: 
     if task.beside_path and locked is None:  # the path the targets are placed beside: the locked trial's up to t_p
         still = (TablePlan(cell.robot.model, cfg.task == "pick", np.array([100.0, 100.0, 1.0]), 0.0, np.inf)
                  if task.props else TouchPlan(np.zeros((0, 3)), np.zeros(0), (), cell.robot.model.site("site_torso").id))
-        locked = _run(policy, seed, scfg, cell, TaskController(cell.robot, still, ik=False))
+        hook = task_hook(TaskController(cell.robot, still, ik=False))
+        locked = S.run_trial(CELL, policy, seed, scfg, built=cell, arm_hook=hook)
     plan = task.plan(rng, locked, cfg.duration, cell.robot.model)
     controller = TaskController(cell.robot, plan, ctl.ik, cfg.com_weight, ctl.thesis, lead=cfg.lead, inertia=cfg.inertia)
-    rec = _run(policy, seed, scfg, cell, controller)
-    rec["task"] = {"task": cfg.task, "object_mass_kg": mass, **(
-        {"points": plan.points.tolist(), "times": plan.times.tolist(), "arms": list(plan.arms)}
-        if isinstance(plan, TouchPlan) else {}), **({
-            "point": plan.point.tolist(), "psi": plan.psi, "time": plan.time, **plan.events}
-        if isinstance(plan, TablePlan) else {})}
+    rec = S.run_trial(CELL, policy, seed, scfg, built=cell, arm_hook=task_hook(controller))
+    drawn = ({"points": plan.points.tolist(), "times": plan.times.tolist(), "arms": list(plan.arms)}
+             if isinstance(plan, TouchPlan) else {"point": plan.point.tolist(), "psi": plan.psi, "time": plan.time,
+                                                   **plan.events} if isinstance(plan, TablePlan) else {})
+    rec["task"] = {"task": cfg.task, "object_mass_kg": mass, **drawn}
     if isinstance(plan, CarryPlan):
         rec["carry_target"], rec["carry_rot0"] = np.array(plan.log), plan.rot0
-    # commanded_err: m, the IK's own task error (nan: no target)
-    rec.update(ik_failures=controller.failures, commanded_err=np.array(controller.commanded))
+    rec.update(ik_failures=controller.failures, commanded_err=np.array(controller.commanded))  # m, the IK's own error
     return rec
 
 
 def task_hook(controller: TaskController) -> Callable:
-    """A scenario arm hook (``trial -> (n,) rad``) that runs ``controller`` on its plan (the plan
-    starts at the trial's first step)."""
+    """A scenario arm hook (``trial -> (n,) rad``) running ``controller`` on its plan (reset at the trial's first step)."""
     def hook(trial):
         if trial.i == 0:
             controller.plan.reset(trial.data)
         return controller.targets(BL.state_of(trial))
     return hook
-
-
-def _run(policy, seed: int, scfg: S.ScenarioConfig, cell: S.Cell, controller: TaskController) -> dict:
-    return S.run_trial(CELL, policy, seed, scfg, built=cell, arm_hook=task_hook(controller))
 
 
 def run_carry_push(policy, seed: int, cfg: ManipConfig, push) -> dict:

@@ -258,6 +258,58 @@ display(Markdown("| filter acceleration (rad/s²) | " + " | ".join(f"{a:g}" for 
                                                "arm_acc_p95", "arm_saturated_share"))))
 
 # %% [markdown]
+# ## Waiting on the target's line
+#
+# At 50 rad/s² the IK still chases each target back through the reach box at about the walking speed
+# (the target is world-fixed, the trunk walks past it), and the hand lags a goal that moves. A person
+# pressing a button while walking past it holds the hand where the button will pass and lets the walk
+# bring it. The task row `touch_intercept` (touch's draws, one change) does that: in the heading frame
+# the hand holds the x offset the target was drawn at (its offset at its pass time, `meet_x`) and tracks
+# the target's world y and z, so what is left to cancel is the trunk's sway and bob. Written out:
+
+# %%
+from husls_lib import quat as Q
+
+
+def intercept_goal(point, meet_x, data, torso):
+    """(3,) m: the hand's world goal for one touch target, before the reach-box clamp."""
+    R = Q.rot_z(Q.heading(data.qpos))
+    rel = R.T @ (point - data.site_xpos[torso])  # the target in the heading frame
+    rel[0] = min(rel[0], meet_x)                  # wait at its pass offset until it has come to the hand
+    return data.site_xpos[torso] + R @ rel
+
+
+intercept_cfg = MA.ManipConfig(task="touch_intercept", controller="ik", duration=SECONDS, arm_accel=50.0)
+chase_rec = rec  # the loop's last trial above: touch at 50 rad/s²
+rec_i = MA.run_task_trial(policy, 1, intercept_cfg, locked=locked_touch)
+touch_rows["intercept"] = MA.trial_row(rec_i, touch_robot, intercept_cfg, str(WALKER), 1)
+fig, ax = plt.subplots(figsize=(9, 3))
+for name, r in (("chase (touch)", chase_rec), ("wait on the line (touch_intercept)", rec_i)):
+    for k, (t, dist) in enumerate(MA.touch_distances(r, touch_robot.model)):
+        ax.plot(t, 100 * dist, color="C1" if r is chase_rec else "C2", label=name if k == 0 else None)
+ax.axhline(100 * touch_cfg.touch_radius, color="k", ls="--", lw=1, label="3 cm")
+ax.set(xlabel="time (s)", ylabel="cm", title="hand to its target, filter acceleration 50 rad/s²")
+ax.legend(fontsize=8); plt.show()
+display(Markdown("| | chase | wait on the line |\n|---|---|---|\n" + "\n".join(
+    f"| {MS.SUMMARY_METRICS[k][0]} | {touch_rows[50.0][k]:.3g} | {touch_rows['intercept'][k]:.3g} |"
+    for k in ("touched", "touch_cm", "commanded_cm", "speed_ratio_peak", "gcsm_mm"))))
+
+# the library's plan gives the goal written out above (check below)
+intercept_plan = MA.TASKS["touch_intercept"].plan(MA.task_rng(1, "touch_intercept"), locked_touch, SECONDS,
+                                                  touch_robot.model)
+probe = mujoco.MjData(touch_robot.model)
+t_probe = intercept_plan.times[-1] - 0.3  # inside the last target's window, before its pass time
+probe.qpos[:] = rec_i["qpos"][int(round(t_probe / C.CONTROL_DT))]
+mujoco.mj_kinematics(touch_robot.model, probe)
+lib_goal = intercept_plan.targets(t_probe, probe)[-1]  # the last target's (windows may overlap)
+own_goal = MA.in_reach(probe, intercept_goal(intercept_plan.points[-1], intercept_plan.meet_x[-1], probe,
+                                             intercept_plan.torso), intercept_plan.arms[-1], intercept_plan.torso)
+
+# %% [markdown]
+# Over four walkers and five seeds each (`data/experiments/manipulation_touch_intercept`, docs/results.md
+# "Waiting on the target's line"), this is the change that moves touch most.
+
+# %% [markdown]
 # Both studies at 50 rad/s² are shipped beside the ones at the default:
 # `data/experiments/manipulation_study_accel50` (touch, carry) and `manipulation_place_pick_accel50`.
 # docs/results.md, "The command's acceleration", compares them.
@@ -427,6 +479,8 @@ assert np.isfinite(table["pick"][1]["pick_cm"]) and 0.5 <= place_rec["task"]["ob
 for a, acc in command_acc.items():  # the command never changes speed faster than the filter allows
     assert acc <= a * (1 + 1e-6) + 1e-9, (a, acc)
 assert command_acc[50.0] > FE.ACCEL  # and the faster filter used what it was given
+assert np.allclose(lib_goal.pos, own_goal, atol=1e-12)                        # the intercept rule as written
+assert touch_rows["intercept"]["commanded_cm"] > 0 and 0 <= touch_rows["intercept"]["touched"] <= 1
 assert fall_row["late"] and fall_row["hand_table_s"] >= 0.5                    # the hand was on the table
 assert on_table[True] > on_table[False]                                        # and longer where they fell
 assert np.median(gap_told[on]) > 0.02 and fall_row["arm_saturated_share"] > 0.5  # its command above it

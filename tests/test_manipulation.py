@@ -199,6 +199,37 @@ def test_touch_targets_are_beside_the_locked_path_and_the_same_for_every_control
     assert 0 <= row["touched"] <= 1 and row["touch_cm"] > 0
 
 
+def test_touch_intercept_draws_touchs_targets_and_waits_on_each_targets_line(policy):
+    """``touch_intercept`` is ``touch`` with one change: the hand holds each target's pass offset in x
+    (the target comes to it) where ``touch`` clamps the target into the reach box and chases it."""
+    cell = MA.task_cell(0, MA.ManipConfig(), 0.0)
+    m, d = _standing(cell)
+    walk = np.repeat(d.qpos[None], 300, axis=0)
+    walk[:, 0] += 0.02 * np.arange(300)  # 1 m/s forward
+    locked = {"qpos": walk, "valid": np.ones(300, bool)}
+    a = MA.TASKS["touch"].plan(MA.task_rng(3, "touch"), locked, 6.0, m)
+    b = MA.TASKS["touch_intercept"].plan(MA.task_rng(3, "touch_intercept"), locked, 6.0, m)
+    assert np.array_equal(a.points, b.points) and np.array_equal(a.times, b.times) and a.arms == b.arms
+    assert a.meet_x is None and len(b.meet_x) == len(b.points)
+    torso_site = m.site("site_torso").id
+    for p, tk, x in zip(b.points, b.times, b.meet_x):  # meet_x is the target's offset at its pass time
+        dd = mujoco.MjData(m)
+        dd.qpos[:] = walk[int(round(tk / C.CONTROL_DT))]
+        mujoco.mj_kinematics(m, dd)
+        assert np.isclose((Q.rot_z(-Q.heading(dd.qpos)) @ (p - dd.site_xpos[torso_site]))[0], x)
+    torso, R = d.site_xpos[torso_site].copy(), Q.rot_z(Q.heading(d.qpos))
+    for ahead, chase, wait in ((0.45, 0.45, 0.30), (0.70, 0.50, 0.30), (0.25, 0.25, 0.25)):
+        p = torso + R @ np.array([ahead, 0.45, -0.2])
+        track = MA.TouchPlan(p[None], np.array([1.0]), ("left",), torso_site)
+        meet = MA.TouchPlan(p[None], np.array([1.0]), ("left",), torso_site, np.array([0.30]))
+        for plan, x in ((track, chase), (meet, wait)):
+            (target,) = plan.targets(1.0, d)
+            assert np.allclose(R.T @ (target.pos - torso), [x, 0.45, -0.2]), (ahead, x)
+    rec = MA.run_task_trial(policy, 3, MA.ManipConfig(task="touch_intercept", duration=2.0))
+    row = MA.trial_row(rec, cell.robot, MA.ManipConfig(task="touch_intercept", duration=2.0), WALKER, 3)
+    assert 0 <= row["touched"] <= 1 and row["touch_cm"] > 0
+
+
 def test_a_push_while_carrying_runs_the_task_controller(policy, monkeypatch):
     from husls_lib.push import PushConfig
 
@@ -276,3 +307,25 @@ def test_the_quick_looks_stiffer_servos_keep_the_damping_ratio():
     np.testing.assert_allclose(b.actuator_biasprm[act, 2] / np.sqrt(b.actuator_gainprm[act, 0]),
                                a.actuator_biasprm[act, 2] / np.sqrt(a.actuator_gainprm[act, 0]))
     np.testing.assert_array_equal(b.actuator_gainprm[legs], a.actuator_gainprm[legs])
+
+
+def test_the_touch_quick_look_measures_each_target_in_the_heading_frame():
+    """tools/touch_quick_look.py (docs/results.md "Waiting on the target's line"): a target 2 cm above
+    the still hand is missed by 2 cm straight down; the reach box's test and its widening."""
+    import importlib.util
+
+    from husls_lib.paths import ROOT
+
+    spec = importlib.util.spec_from_file_location("touch_quick_look", ROOT / "tools" / "touch_quick_look.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    cell = MA.task_cell(0, MA.ManipConfig(), 0.0)
+    m, d = _standing(cell)
+    hand = d.site_xpos[m.site(MA.GRIP["left"]).id]
+    rec = {"qpos": np.repeat(d.qpos[None], 50, axis=0), "valid": np.ones(50, bool),
+           "task": {"points": [(hand + [0.0, 0.0, 0.02]).tolist()], "times": [0.5], "arms": ["left"]}}
+    ((closest, line),) = tool.target_lines(rec, m)
+    assert np.isclose(closest, 0.02) and "error [0.0, 0.0, -2.0] cm" in line
+    corner = np.array([MA.REACH_BOX["x"][1], MA.REACH_BOX["y"][0], MA.REACH_BOX["z"][0]])
+    assert tool.in_box(corner, 1) and not tool.in_box(corner, -1) and not tool.in_box(corner + [0.01, 0, 0], 1)
+    assert tool.widened(0.1)["y"] == (MA.REACH_BOX["y"][0] - 0.1, MA.REACH_BOX["y"][1] + 0.1)

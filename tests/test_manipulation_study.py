@@ -70,6 +70,38 @@ def test_the_shipped_study_regenerates_from_its_rows(folder):
     assert all((DATA_DIR.parent / w / "run.json").is_file() for w in walkers)
 
 
+
+def test_docs_quote_the_touch_intercept_study():
+    """docs/results.md "Waiting on the target's line": the counts it quotes are the shipped rows', and
+    ``touch`` in that study is the computed-torque study's touch to 6 digits (the same code and settings)."""
+    from husls_lib.paths import DATA_DIR, ROOT
+
+    docs = (ROOT / "docs" / "results.md").read_text()
+    text = " ".join(docs.split("**Waiting on the target's line**")[1].split("\n## ")[0].split())
+    rows = MS.check_study(DATA_DIR / "experiments" / "manipulation_touch_intercept")["rows"]
+    fed = MS.check_study(DATA_DIR / "experiments" / "manipulation_study_accel50_lead_inertia")["rows"]
+    mine, before = [r for r in rows if r["task"] == "touch"], [r for r in fed if r["task"] == "touch"]
+    assert len(mine) == len(before) == 80 and all(a.keys() == b.keys() for a, b in zip(mine, before))
+    for a, b in zip(mine, before):  # the same trials; floats agree to ~1e-12 (another machine's BLAS)
+        assert all(np.isclose(a[k], b[k], rtol=1e-6, equal_nan=True) if isinstance(a[k], float) else a[k] == b[k] for k in a), a
+    hits = lambda task, c, p=None: round(sum(3 * r["touched"] for r in rows if (r["task"], r["controller"]) == (task, c)  # noqa: E731
+                                             and p in (None, r["policy"])))
+    assert (f"`ik` touches {hits('touch_intercept', 'ik')} of 60 targets ({hits('touch', 'ik')} chasing them), `ik_com` "
+            f"{hits('touch_intercept', 'ik_com')} ({hits('touch', 'ik_com')}) and `ik_thesis` "
+            f"{hits('touch_intercept', 'ik_thesis')} ({hits('touch', 'ik_thesis')})") in text
+    gain = [hits("touch_intercept", "ik", p) - hits("touch", "ik", p) for p in sorted({r["policy"] for r in rows})]
+    assert f"more on every walker ({min(gain)}–{max(gain)} targets each)" in text and min(gain) > 0
+    per = {(r["task"], r["policy"], r["seed"]): r["touched"] for r in rows if r["controller"] == "ik"}
+    pairs = [(per[("touch_intercept", p, k)], per[("touch", p, k)]) for (t, p, k) in per if t == "touch"]
+    assert (f"`ik` touches more in {sum(a > b for a, b in pairs)} of {len(pairs)} and fewer in "
+            f"{sum(a < b for a, b in pairs)}") in text
+    med = lambda task, k: np.mean([r[k] for r in rows if (r["task"], r["controller"]) == (task, "ik")])  # noqa: E731
+    assert f"from {med('touch', 'touch_cm'):.2f} to {med('touch_intercept', 'touch_cm'):.2f} cm" in text
+    assert f"from {med('touch', 'commanded_cm'):.2f} to {med('touch_intercept', 'commanded_cm'):.2f} cm" in text
+    assert f"({sum(r['fell'] for r in rows)} of {len(rows)} trials)" in text
+    missed = 60 - hits("touch_intercept", "ik")
+    assert f"Of the {missed} targets `ik` misses" in text
+
 def test_a_quick_look_or_an_edited_study_is_refused(tmp_path):
     import shutil
 

@@ -42,7 +42,6 @@ from husls_lib import metrics as M
 from husls_lib import props as PR
 from husls_lib import quat as Q
 from husls_lib import scenarios as S
-from husls_lib.push import run_push_trial
 from husls_lib.robot import HELD_LOADS
 
 CELL = "neutral"           # the scenario cell every task runs on (arms at the neutral base pose)
@@ -171,8 +170,9 @@ class TablePlan:
     45-degree cone (no lower than the hand's sideways distance from the goal beyond GRASP_RADIUS),
     and the weld lets go (place) or engages (pick) at the first step within GRASP_RADIUS, until LATEST
     (place then lets go where the box is; pick gives up); then RETREAT s HOVER above that point, and
-    the base pose. Every goal is clamped into the reach box (:func:`in_reach`). ``events``:
-    ``grasp_s`` / ``release_s`` (s or None), ``late`` (place let go at LATEST)."""
+    the base pose. ``on_contact`` (place): also let go as soon as the box or the hand touches the table
+    top (:func:`husls_lib.props.table_contact`). Every goal is clamped into the reach box (:func:`in_reach`).
+    ``events``: ``grasp_s`` / ``release_s`` (s or None), ``late`` (place let go at LATEST), ``contact``."""
 
     model: object
     pick: bool
@@ -180,6 +180,7 @@ class TablePlan:
     psi: float               # rad, the table's (and the upright box's) heading
     time: float              # s, the pass time t_p
     upright: bool = False    # place: also hold the box upright at psi (else its centre only, the hand as it is)
+    on_contact: bool = False  # place: let go when the box or the hand touches the table top
     events: dict = dataclasses.field(default_factory=dict)
 
     def reset(self, data) -> None:
@@ -191,7 +192,8 @@ class TablePlan:
         else:
             PR.set_box(m, data, data.xpos[m.body(C.PROP_GRASP_BODY).id], Q.rot_z(self.psi))
             PR.grasp(m, data)
-        self.events, self.done_at = {"grasp_s": None if self.pick else 0.0, "release_s": None, "late": False}, None
+        self.events, self.done_at = {"grasp_s": None if self.pick else 0.0, "release_s": None, "late": False,
+                                     **({"contact": False} if self.on_contact else {})}, None
 
     def _goal(self, data) -> Target:
         """The load body's target that puts the box at ``point`` upright (place) or the load body on it (pick)."""
@@ -214,22 +216,23 @@ class TablePlan:
             load, (box, _) = data.xpos[m.body(C.PROP_GRASP_BODY).id], PR.box_pose(m, data)
             gap = (load if self.pick else box) - (box if self.pick else self.point)
             near = np.linalg.norm(gap) <= GRASP_RADIUS
+            touch = self.on_contact and not near and PR.table_contact(m, data)
             # down a 45-degree cone onto the goal: as high above it as the hand is still away sideways
             hover = float(np.clip(np.linalg.norm(gap[:2]) - GRASP_RADIUS, 0.0, HOVER))
-            if near or dt > LATEST:
+            if near or touch or dt > LATEST:
                 if self.pick and near:
                     PR.grasp(m, data)
                     self.events["grasp_s"] = t
                 elif not self.pick:
                     PR.release(m, data)
-                    self.events.update(release_s=t, late=not near)
+                    self.events.update(release_s=t, late=not (near or touch), **({"contact": touch} if touch else {}))
                 self.done_at = (t, load.copy())
                 return self.targets(t, data)
         return [Target(goal.frame, goal.kind, in_reach(data, goal.pos + [0.0, 0.0, hover], "right", torso), goal.rot)]
 
 
 def draw_table_plan(rng: np.random.Generator, locked: dict, duration: float, model, pick: bool,
-                    upright: bool = False) -> TablePlan:
+                    upright: bool = False, on_contact: bool = False) -> TablePlan:
     """A place/pick plan beside the arms-locked trial's path ``locked``: the pass time from TABLE_TIME
     (clipped to the trial), the box's point at a heading-frame offset from TABLE_BOX (right side)."""
     valid = np.flatnonzero(locked["valid"])
@@ -240,7 +243,7 @@ def draw_table_plan(rng: np.random.Generator, locked: dict, duration: float, mod
     mujoco.mj_kinematics(model, data)
     psi = Q.heading(data.qpos)
     point = data.site_xpos[model.site("site_torso").id] + Q.rot_z(psi) @ off
-    return TablePlan(model, pick, point, psi, tp, upright)
+    return TablePlan(model, pick, point, psi, tp, upright, on_contact)
 
 
 # ----------------------------------------------------------------------- controller --
@@ -368,6 +371,8 @@ TASKS: dict[str, Task] = {
                           "place, the hand also turning the box upright at the table's heading", "place"),
     "touch_intercept": Task(functools.partial(draw_touch_plan, intercept=True), False, False, True,
                             "touch, the hand waiting on each target's line at its pass offset", "touch"),
+    "place_contact": Task(functools.partial(draw_table_plan, pick=False, on_contact=True), True, True, True,
+                          "place, letting go as soon as the box or the hand touches the table top", "place"),
 }
 
 
@@ -481,20 +486,6 @@ def task_hook(controller: TaskController) -> Callable:
     return hook
 
 
-def run_carry_push(policy, seed: int, cfg: ManipConfig, push) -> dict:
-    """One carry trial of ``cfg`` pushed at the pelvis (``push``: :class:`husls_lib.push.PushConfig`):
-    :func:`husls_lib.push.run_push_trial`'s outcome (survived, push_step, ...) and the object's mass."""
-    if cfg.validated().task != "carry":
-        raise ValueError(f"a push while carrying needs task 'carry', not {cfg.task!r}")
-    mass, ctl = float(task_rng(seed, cfg.task).uniform(*cfg.object_mass)), CONTROLLERS[cfg.controller]
-    cell = task_cell(seed, cfg, mass)
-    controller = TaskController(cell.robot, CarryPlan(cell.robot.model.body(OBJECT_BODY).id), ctl.ik, cfg.com_weight,
-                                ctl.thesis, lead=cfg.lead, inertia=cfg.inertia)
-    out = run_push_trial(CELL, policy, seed, push, cfg.scenario_config(seed, task_mass(cfg, mass)), built=cell,
-                         arm_hook=task_hook(controller))
-    return dict(out, object_mass_kg=mass)
-
-
 # --------------------------------------------------------------------------- metrics --
 def frame_poses(model, qpos: np.ndarray, sites=(), body: str | None = None) -> dict:
     """World positions {site: (T, 3) m} over recorded ``qpos`` (T, nq), and for ``body`` its
@@ -552,9 +543,10 @@ def task_metrics(rec: dict, model, cfg: ManipConfig) -> dict:
 
 
 def table_metrics(rec: dict, model, qpos: np.ndarray) -> dict:
-    """Place: ``placed`` (let go within GRASP_RADIUS of the spot, and at the end the box's centre
-    within 10 cm of it, flat and at rest on the table), ``place_err_cm`` (the box centre's horizontal
-    distance from its spot at the end), ``tilt_end_deg``, ``late`` (let go at LATEST), ``on_table``.
+    """Place: ``placed`` (let go before LATEST, within GRASP_RADIUS of the spot or on contact, and at the
+    end the box's centre within 10 cm of it, flat and at rest on the table), ``place_err_cm`` (the box
+    centre's horizontal distance from its spot at the end), ``tilt_end_deg``, ``late`` (let go at LATEST),
+    ``on_table``, ``contact`` (``place_contact``: let go on touching the table).
     Pick: ``picked`` (grasped, and at the end the box is off the table and 10 cm or more from where
     it lay), ``pick_cm`` (the load body's closest approach to the box centre from APPROACH[1] to
     LATEST; NaN if the trial ended before). Both: ``time_s`` (s from the pass time to letting go / grasping),
@@ -578,6 +570,7 @@ def table_metrics(rec: dict, model, qpos: np.ndarray) -> dict:
     err, let_go = float(np.linalg.norm((p_end - point)[:2])), info["release_s"]
     return {"placed": float(let_go is not None and not info["late"] and on and err <= 0.10), "place_err_cm": 100 * err,
             "tilt_end_deg": float(PR.tilt_deg(R_end)), "late": float(info["late"]), "on_table": float(on),
+            **({"contact": float(info["contact"])} if "contact" in info else {}),
             "time_s": let_go - tp if let_go is not None else np.nan, "hand_table_s": touching}
 
 

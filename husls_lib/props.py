@@ -102,6 +102,16 @@ def weld_pose(model) -> tuple[np.ndarray, np.ndarray]:
     return model.eq_data[e, 3:6].copy(), R.reshape(3, 3)
 
 
+def table_contact(model, data) -> bool:
+    """Whether the box or the holding hand (``C.PROP_HAND_GEOMS``) touches the table top now: a contact
+    of ``data`` within 1 mm (what a wrist force sensor would feel)."""
+    top, b = model.geom(C.PROP_TABLE_GEOM).id, model.body(C.PROP_BOX_BODY).id
+    mine = set(range(model.body_geomadr[b], model.body_geomadr[b] + model.body_geomnum[b]))
+    mine |= {model.geom(n).id for n in C.PROP_HAND_GEOMS}
+    return any(c.dist <= 1e-3 and top in (c.geom1, c.geom2) and (c.geom2 if c.geom1 == top else c.geom1) in mine
+               for c in data.contact[:data.ncon])
+
+
 def release(model, data) -> None:
     """Switch the grasp weld off."""
     data.eq_active[model.eq(C.PROP_GRASP).id] = 0

@@ -119,6 +119,27 @@ def test_the_plans_engage_and_let_go_on_their_triggers(robot):
     assert not PR.held(m, d) and place.events["late"]
 
 
+
+@pytest.mark.parametrize("on_contact", [False, True])
+def test_place_on_contact_lets_go_when_the_box_touches_the_table(robot, on_contact):
+    """``place_contact`` (TablePlan.on_contact): the held box resting on the table top lets go at once,
+    30 cm from its spot, not late; plain place holds on until the deadline. table_contact sees it."""
+    m, d = _standing(robot)
+    load = d.xpos[m.body(C.PROP_GRASP_BODY).id].copy()
+    place = MA.TablePlan(m, False, load + [0.2, -0.2, -0.1], 0.0, 1.0, on_contact=on_contact)
+    place.reset(d)
+    mujoco.mj_forward(m, d)
+    assert PR.held(m, d) and not PR.table_contact(m, d)  # the table under the spot, 30 cm away
+    box = PR.box_pose(m, d)[0]
+    PR.set_table(m, box - [0.0, 0.0, C.BOX_SIZE / 2 - 0.002], 0.0)  # now right under the held box (2 mm in)
+    mujoco.mj_forward(m, d)
+    assert PR.table_contact(m, d)
+    place.targets(1.0 + MA.APPROACH[1] + 0.02, d)
+    assert PR.held(m, d) != on_contact and place.events["late"] is False
+    assert place.events.get("contact", False) == on_contact
+    if on_contact:
+        assert np.isclose(place.events["release_s"], 1.0 + MA.APPROACH[1] + 0.02)
+
 def test_place_aims_the_box_centre_and_place_upright_also_turns_it_upright(robot):
     """``place`` asks for the box centre on its spot with the hand as it is (a position target whose
     offset is the weld's at the hand's current orientation); ``place_upright`` also asks for the box

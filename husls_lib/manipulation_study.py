@@ -264,7 +264,8 @@ STUDY_FILES = ("trials.json", "summary.md", "tradeoff.png", "tradeoff.pdf")  # w
 SHIPPED_STUDIES = ("manipulation_study", "manipulation_touch_grippers", "manipulation_place_pick", "manipulation_study_bare",
                    "manipulation_push_bare", "manipulation_study_accel50", "manipulation_place_pick_accel50",
                    "manipulation_push_25kg", "manipulation_push_25kg_accel50", "manipulation_study_accel50_lead",
-                   "manipulation_study_accel50_lead_inertia", "manipulation_touch_intercept")
+                   "manipulation_study_accel50_lead_inertia", "manipulation_touch_intercept",
+                   "manipulation_place_pick_accel50_lead", "manipulation_place_pick_accel50_lead_inertia")
 
 
 def check_study(folder) -> dict:

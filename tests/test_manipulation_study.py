@@ -106,6 +106,28 @@ def test_docs_quote_the_touch_intercept_study():
     missed = 60 - hits("touch_intercept", "ik")
     assert f"Of the {missed} targets `ik` misses" in text
 
+
+def test_docs_quote_the_lead_and_computed_torque_at_the_table():
+    """docs/results.md "The lead and the computed torque at the table": the sums it quotes are the three
+    shipped place/pick studies' rows (the task controllers, 60 trials per task)."""
+    from husls_lib.paths import DATA_DIR, ROOT
+
+    docs = (ROOT / "docs" / "results.md").read_text()
+    text = " ".join(docs.split("**The lead and the computed torque at the table**")[1].split("**Waiting")[0].split())
+    rows = [[r for r in MS.check_study(DATA_DIR / "experiments" / f)["rows"] if r["controller"] != "locked"]
+            for f in ("manipulation_place_pick_accel50", "manipulation_place_pick_accel50_lead",
+                      "manipulation_place_pick_accel50_lead_inertia")]
+    n = lambda rs, task, k: int(sum(r[k] for r in rs if r["task"] == task))  # noqa: E731
+    sums = lambda task, k: " / ".join(str(n(rs, task, k)) for rs in rows)  # noqa: E731
+    assert all(sum(r["task"] == "pick" for r in rs) == 60 for rs in rows)
+    assert (f"placed {sums('place', 'placed')} (falls {sums('place', 'fell')}); placed upright "
+            f"{sums('place_upright', 'placed')} (falls {sums('place_upright', 'fell')}); picked "
+            f"{sums('pick', 'picked')} (falls {sums('pick', 'fell')})") in text
+    ik_pick = [sum(r["picked"] for r in rs if (r["task"], r["controller"]) == ("pick", "ik")) for rs in rows]
+    assert f"`ik` picks {ik_pick[1]:.0f} of 20 ({ik_pick[0]:.0f} without it)" in text
+    cm = [np.mean([r["pick_cm"] for r in rs if (r["task"], r["controller"]) == ("pick", "ik")]) for rs in rows]
+    assert f"rises from {cm[0]:.2f} to {cm[1]:.2f} cm" in text
+
 def test_a_quick_look_or_an_edited_study_is_refused(tmp_path):
     import shutil
 

@@ -128,6 +128,32 @@ def test_docs_quote_the_lead_and_computed_torque_at_the_table():
     cm = [np.mean([r["pick_cm"] for r in rs if (r["task"], r["controller"]) == ("pick", "ik")]) for rs in rows]
     assert f"rises from {cm[0]:.2f} to {cm[1]:.2f} cm" in text
 
+
+def test_docs_quote_the_place_contact_study():
+    """docs/results.md "Letting go on contact": the counts it quotes are the shipped rows', and the
+    study's ``place`` rows are the lead-and-computed-torque study's place rows (the same code and settings)."""
+    from husls_lib.paths import DATA_DIR, ROOT
+
+    docs = (ROOT / "docs" / "results.md").read_text()
+    text = " ".join(docs.split("**Letting go on contact**")[1].split("**Waiting")[0].split())
+    rows = MS.check_study(DATA_DIR / "experiments" / "manipulation_place_contact")["rows"]
+    before = MS.check_study(DATA_DIR / "experiments" / "manipulation_place_pick_accel50_lead_inertia")["rows"]
+    assert [r["placed"] for r in rows if r["task"] == "place"] == [r["placed"] for r in before if r["task"] == "place"]
+    ctl = [r for r in rows if r["controller"] != "locked"]
+    n = lambda task, k, c=None: int(sum(r[k] for r in ctl if r["task"] == task and c in (None, r["controller"])))  # noqa: E731
+    assert (f"place {n('place_contact', 'placed')} of 60 boxes ({n('place', 'placed')} with place), `ik` "
+            f"{n('place_contact', 'placed', 'ik')} of 20 ({n('place', 'placed', 'ik')})") in text
+    key = lambda r: (r["policy"], r["seed"], r["controller"])  # noqa: E731
+    a = {key(r): r["placed"] for r in ctl if r["task"] == "place"}
+    b = {key(r): r["placed"] for r in ctl if r["task"] == "place_contact"}
+    pairs = [f"{sum(b[k] > a[k] for k in a if k[2] == c)} and {sum(b[k] < a[k] for k in a if k[2] == c)}"
+             for c in ("ik", "ik_com", "ik_thesis")]
+    assert f"`ik` places more in {pairs[0].replace(' and ', ' and fewer in ')}, `ik_com` {pairs[1]}, `ik_thesis` {pairs[2]}" in text
+    contact = [r for r in ctl if r["task"] == "place_contact" and r["contact"] == 1.0]
+    assert f"({len(contact)} of 60)" in text and f"in {int(sum(r['placed'] for r in contact))} of the {len(contact)}" in text
+    assert f"Falls: {n('place_contact', 'fell')} of 60 ({n('place', 'fell')} with place)" in text
+    assert n("place_contact", "fell", "ik_thesis") == 0
+
 def test_a_quick_look_or_an_edited_study_is_refused(tmp_path):
     import shutil
 

@@ -154,6 +154,24 @@ def test_docs_quote_the_place_contact_study():
     assert f"Falls: {n('place_contact', 'fell')} of 60 ({n('place', 'fell')} with place)" in text
     assert n("place_contact", "fell", "ik_thesis") == 0
 
+
+def test_docs_where_each_task_stands_is_the_shipped_rows():
+    """docs/results.md "Where each task stands": each task's best `ik` row, from the shipped study it names."""
+    from husls_lib.paths import DATA_DIR, ROOT
+
+    text = " ".join((ROOT / "docs" / "results.md").read_text().split("**Where each task stands**")[1].split("\n\n")[0].split())
+    ik = lambda f, task: [r for r in MS.check_study(DATA_DIR / "experiments" / f)["rows"]  # noqa: E731
+                          if (r["task"], r["controller"]) == (task, "ik")]
+    touch = ik("manipulation_touch_intercept", "touch_intercept")
+    assert f"**touch** {round(sum(3 * r['touched'] for r in touch))} of {3 * len(touch)} targets" in text
+    carry = MS.check_study(DATA_DIR / "experiments" / "manipulation_study_accel50_lead_inertia")["rows"]
+    acc = {c: np.mean([np.mean([r["object_acc_rms"] for r in carry if (r["task"], r["controller"], r["policy"]) == ("carry", c, p)])
+                       for p in sorted({r["policy"] for r in carry})]) for c in ("ik", "locked")}
+    assert f"RMS of {acc['ik']:.2f} m/s² against the locked arms' {acc['locked']:.2f}" in text
+    place = ik("manipulation_place_contact", "place_contact")
+    assert f"**place** {sum(r['placed'] for r in place):.0f} of 20 within 10 cm and flat, {sum(r['fell'] for r in place)} of 20 falling" in text
+    assert f"**pick** {sum(r['picked'] for r in ik('manipulation_place_pick_accel50', 'pick')):.0f} of 20" in text
+
 def test_a_quick_look_or_an_edited_study_is_refused(tmp_path):
     import shutil
 

@@ -53,6 +53,7 @@ from husls_lib import feasible as FE
 from husls_lib import manipulation as MA
 from husls_lib import manipulation_study as MS
 from husls_lib import metrics as M
+from husls_lib import quat as Q
 from husls_lib.fast import pick
 from husls_lib.paths import DATA_DIR
 from husls_lib.policy_files import load_any
@@ -268,9 +269,6 @@ display(Markdown("| filter acceleration (rad/s²) | " + " | ".join(f"{a:g}" for 
 # the target's world y and z, so what is left to cancel is the trunk's sway and bob. Written out:
 
 # %%
-from husls_lib import quat as Q
-
-
 def intercept_goal(point, meet_x, data, torso):
     """(3,) m: the hand's world goal for one touch target, before the reach-box clamp."""
     R = Q.rot_z(Q.heading(data.qpos))
@@ -307,7 +305,8 @@ own_goal = MA.in_reach(probe, intercept_goal(intercept_plan.points[-1], intercep
 
 # %% [markdown]
 # Over four walkers and five seeds each (`data/experiments/manipulation_touch_intercept`, docs/results.md
-# "Waiting on the target's line"), this is the change that moves touch most.
+# "Waiting on the target's line"), `ik` touches 37 of 60 targets waiting on their lines against 31
+# chasing them, still short of the 95 % goal: most misses are by less than 4 cm, the trunk's sway and bob.
 
 # %% [markdown]
 # Both studies at 50 rad/s² are shipped beside the ones at the default:

@@ -14,13 +14,13 @@ from pathlib import Path
 import numpy as np
 
 from husls_lib import commands as CM
-from husls_lib import manipulation as MA
 from husls_lib import feasible as FE
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
 from husls_lib import writes as W
-from husls_lib.manipulation import (CONTROLLERS, LEAD_MAX, TASKS, ManipConfig, run_task_trial,
-                                    task_cell, trial_row)
+from husls_lib.manipulation import (CELL, CONTROLLERS, LEAD_MAX, OBJECT_BODY, TASKS, CarryPlan, ManipConfig,
+                                    TaskController, run_task_trial, task_cell, task_hook, task_mass, task_rng,
+                                    trial_row)
 from husls_lib.push import PushConfig, run_push_trial
 from husls_lib.robot import HELD_LOADS
 from husls_lib.provenance import git_revision, git_state, strict_json
@@ -38,7 +38,8 @@ SUMMARY_METRICS = {  # metric -> (label, the task or tasks it belongs to, None: 
     "object_err_cm": ("object error (cm, median)", "carry"), "object_err_p95_cm": ("object error p95 (cm)", "carry"),
     "tilt_p95_deg": ("object tilt p95 (deg)", "carry"), "object_acc_rms": ("object acc. RMS (m/s^2)", "carry"),
     "placed": ("placed within 10 cm, flat (share)", "place"), "place_err_cm": ("box from its spot at the end (cm)", "place"),
-    "late": ("let go at the deadline (share)", "place"), "contact": ("let go on touching the table (share)", "place"), "tilt_end_deg": ("box tilt at the end (deg)", "place"),
+    "late": ("let go at the deadline (share)", "place"), "contact": ("let go on touching the table (share)", "place"),
+    "tilt_end_deg": ("box tilt at the end (deg)", "place"),
     "picked": ("picked and carried off (share)", "pick"), "pick_cm": ("hand's closest approach to the box (cm)", "pick"),
     "hand_table_s": ("hand on the table top (s)", ("place", "pick")),
     "commanded_cm": ("IK's own error (cm, median)", None), "gcsm_mm": ("GCSM (mm, median)", None),
@@ -91,12 +92,12 @@ def run_carry_push(policy, seed: int, cfg: ManipConfig, push) -> dict:
     :func:`husls_lib.push.run_push_trial`'s outcome (survived, push_step, ...) and the object's mass."""
     if cfg.validated().task != "carry":
         raise ValueError(f"a push while carrying needs task 'carry', not {cfg.task!r}")
-    mass, ctl = float(MA.task_rng(seed, cfg.task).uniform(*cfg.object_mass)), CONTROLLERS[cfg.controller]
+    mass, ctl = float(task_rng(seed, cfg.task).uniform(*cfg.object_mass)), CONTROLLERS[cfg.controller]
     cell = task_cell(seed, cfg, mass)
-    controller = MA.TaskController(cell.robot, MA.CarryPlan(cell.robot.model.body(MA.OBJECT_BODY).id), ctl.ik, cfg.com_weight,
-                                   ctl.thesis, lead=cfg.lead, inertia=cfg.inertia)
-    out = run_push_trial(MA.CELL, policy, seed, push, cfg.scenario_config(seed, MA.task_mass(cfg, mass)), built=cell,
-                         arm_hook=MA.task_hook(controller))
+    controller = TaskController(cell.robot, CarryPlan(cell.robot.model.body(OBJECT_BODY).id), ctl.ik, cfg.com_weight,
+                                ctl.thesis, lead=cfg.lead, inertia=cfg.inertia)
+    out = run_push_trial(CELL, policy, seed, push, cfg.scenario_config(seed, task_mass(cfg, mass)), built=cell,
+                         arm_hook=task_hook(controller))
     return dict(out, object_mass_kg=mass)
 
 

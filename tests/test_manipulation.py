@@ -9,7 +9,6 @@ import pytest
 from husls_lib import constants as C
 from husls_lib import feasible as FE
 from husls_lib import manipulation as MA
-from husls_lib import manipulation_study as MS
 from husls_lib import quat as Q
 from husls_lib import scenarios as S
 from husls_lib import balancers as BL
@@ -229,20 +228,6 @@ def test_touch_intercept_draws_touchs_targets_and_waits_on_each_targets_line(pol
     rec = MA.run_task_trial(policy, 3, MA.ManipConfig(task="touch_intercept", duration=2.0))
     row = MA.trial_row(rec, cell.robot, MA.ManipConfig(task="touch_intercept", duration=2.0), WALKER, 3)
     assert 0 <= row["touched"] <= 1 and row["touch_cm"] > 0
-
-
-def test_a_push_while_carrying_runs_the_task_controller(policy, monkeypatch):
-    from husls_lib.push import PushConfig
-
-    calls = []
-    real = MA.TaskController.targets
-    monkeypatch.setattr(MA.TaskController, "targets", lambda self, st: calls.append(st.time) or real(self, st))
-    cfg = MA.ManipConfig(task="carry", controller="ik", duration=1.0)
-    out = MS.run_carry_push(policy, 0, cfg, PushConfig(impulse=0.0, earliest=0.2))
-    assert out["survived"] and out["push_step"] >= 10 and len(calls) == 50
-    assert 0.5 <= out["object_mass_kg"] <= 2.9
-    with pytest.raises(ValueError, match="needs task 'carry'"):
-        MS.run_carry_push(policy, 0, MA.ManipConfig(task="touch"), PushConfig())
 
 
 @pytest.mark.parametrize("task", ["place", "pick"])

@@ -354,3 +354,20 @@ def test_the_default_command_is_the_shipped_study_and_reproduce_runs_it(monkeypa
         assert dataclasses.replace(c, out=parsed.out) == parsed
     assert {"--tasks place place_upright pick", "--push-impulses 40 60 80"} <= {x for c in ran for x in (
         "--tasks " + " ".join(c.tasks), "--push-impulses " + " ".join(f"{i:g}" for i in c.push_impulses))}
+
+
+def test_a_push_while_carrying_runs_the_task_controller(monkeypatch):
+    """run_carry_push (the push rows' trial): the task controller runs every control step of a pushed carry."""
+    from husls_lib.policy_files import load_any
+    from husls_lib.push import PushConfig
+
+    policy = load_any("data/experiments/envelope_seed0")
+    calls = []
+    real = MA.TaskController.targets
+    monkeypatch.setattr(MA.TaskController, "targets", lambda self, st: calls.append(st.time) or real(self, st))
+    cfg = MA.ManipConfig(task="carry", controller="ik", duration=1.0)
+    out = MS.run_carry_push(policy, 0, cfg, PushConfig(impulse=0.0, earliest=0.2))
+    assert out["survived"] and out["push_step"] >= 10 and len(calls) == 50
+    assert 0.5 <= out["object_mass_kg"] <= 2.9
+    with pytest.raises(ValueError, match="needs task 'carry'"):
+        MS.run_carry_push(policy, 0, MA.ManipConfig(task="touch"), PushConfig())

@@ -38,16 +38,14 @@ def target_lines(rec: dict, model) -> list[tuple[float, str]]:
     """Per target of a touch trial: (closest approach in m, the printed line)."""
     qpos, info = rec["qpos"][rec["valid"]], rec["task"]
     pos = MA.frame_poses(model, qpos, sites=tuple(MA.GRIP.values()) + ("site_torso",))
-    t = np.arange(len(qpos)) * C.CONTROL_DT + C.CONTROL_DT
     out = []
-    for p, tk, arm in zip(np.array(info["points"]), info["times"], info["arms"]):
-        idx = np.flatnonzero((t >= tk + MA.TOUCH_WINDOW[0]) & (t <= tk + MA.TOUCH_WINDOW[1]))
-        dist = np.linalg.norm(pos[MA.GRIP[arm]][idx] - p, axis=1)
+    for (tw, dist), p, tk, arm in zip(MA.touch_distances(rec, model), np.array(info["points"]), info["times"], info["arms"]):
+        idx = np.round(tw / C.CONTROL_DT).astype(int) - 1  # the window's recorded steps
         j = idx[np.argmin(dist)]
         R = Q.rot_z(Q.heading(qpos[j]))
         side = 1 if arm == "left" else -1
         share = np.mean([in_box(R.T @ (p - pos["site_torso"][i]), side) for i in idx])
-        out.append((float(dist.min()), f"{arm:5s} closest {100 * dist.min():5.1f} cm at {t[j] - tk:+.2f} s, error "
+        out.append((float(dist.min()), f"{arm:5s} closest {100 * dist.min():5.1f} cm at {tw[np.argmin(dist)] - tk:+.2f} s, error "
                     f"{np.round(100 * R.T @ (pos[MA.GRIP[arm]][j] - p), 1).tolist()} cm, target at "
                     f"{np.round(100 * R.T @ (p - pos['site_torso'][j])).tolist()} cm, in the box {share:.2f} of its window"))
     return out

@@ -276,9 +276,12 @@ def _evaluate(policy_dir: Path, variant: str, cfg: WB.EvalConfig, video: bool, p
     return result
 
 
-def bar_rows(policy, conditions: list, cfg: WB.EvalConfig, progress: bool = False, desc: str = "evaluating") -> tuple:
-    """Run ``conditions`` with ``policy`` (obs -> action); returns (one :func:`husls_lib.walking_bar.summarize` row per
-    condition, each with its ``physics``; the first condition's raw run, for the video)."""
+def bar_rows(policy, conditions: list, cfg: WB.EvalConfig, progress: bool = False, desc: str = "evaluating",
+             episodes: dict | None = None) -> tuple:
+    """Run ``conditions`` with ``policy`` (obs -> action), ``cfg.episodes`` each or ``episodes[condition]``;
+    returns (one :func:`husls_lib.walking_bar.summarize` row per condition, each with its ``physics``; the
+    first condition's raw run, for the video)."""
+    base, episodes = cfg, dict(episodes or {})
     rows, first = [], None
     bar = None
     if progress:
@@ -287,6 +290,7 @@ def bar_rows(policy, conditions: list, cfg: WB.EvalConfig, progress: bool = Fals
     for cond in (bar if bar is not None else conditions):
         if bar is not None:
             bar.set_postfix_str(cond)
+        cfg = dataclasses.replace(base, episodes=episodes[cond]) if cond in episodes else base
         for physics in (cfg.envelope_physics if cond in WB.ENVELOPE else (None,)):
             run = run_episodes(policy, cond, cfg, progress=progress, physics=physics or "training")
             first = run if first is None else first
@@ -385,16 +389,17 @@ def format_corner_bands(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def check_bar(policy_dir, cfg: WB.EvalConfig, progress: bool = False, conditions=None) -> dict:
+def check_bar(policy_dir, cfg: WB.EvalConfig, progress: bool = False, conditions=None,
+              episodes: dict | None = None) -> dict:
     """The walking bar of ``policy_dir`` (its newest listed checkpoint) on every condition of its
-    variant (or the subset ``conditions``), bar physics only (no cross-physics rows, no files
-    written): ``{"meets_bar": bool, "failing": [condition, ...], "rows": [...]}``. Training's
-    ``--bar-every`` check calls it."""
+    variant (or the subset ``conditions``; ``episodes[condition]`` episodes instead of ``cfg.episodes``),
+    bar physics only (no cross-physics rows, no files written): ``{"meets_bar": bool, "failing":
+    [condition, ...], "rows": [...]}``. Training's ``--bar-every`` check calls it."""
     cfg = cfg.validated()
     variant = PF.policy_variant(policy_dir)
     names = WB.bar_condition_names(variant, conditions, cfg)
     rows, _ = bar_rows(PF.load_policy(policy_dir), names, cfg, progress,
-                       desc=f"bar check {Path(policy_dir).name}")
+                       desc=f"bar check {Path(policy_dir).name}", episodes=episodes)
     failing = [r["condition"] for r in rows if not r["meets_bar"]]
     return {"meets_bar": not failing, "failing": failing, "rows": rows}
 

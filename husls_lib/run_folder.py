@@ -278,12 +278,14 @@ class BarCheck:
         if not self.due(step):
             return
         result = self.check(self.out, self.eval_cfg, progress=self.progress, conditions=self.conditions)
-        d = self.meta.data
+        d, n = self.meta.data, self.eval_cfg.episodes
+        more = {r["condition"]: r["episodes"] for r in result["rows"] if r.get("episodes", n) != n}
         wall = round(sum(s["wall_time_s"] for s in d["segments"][:-1]) + time.time() - self.meta.t0, 1)
         d["bar_checks"].append({"step": int(step), "wall_time_s": wall, "meets_bar": result["meets_bar"],
                                 "failing": result["failing"], "episodes": self.eval_cfg.episodes,
                                 "conditions": [r["condition"] for r in result["rows"]],
                                 "completed": {r["condition"]: r["completed"] for r in result["rows"]},
+                                **({"episodes_by_condition": more} if more else {}),
                                 "failed_criteria": {r["condition"]: [k for k, ok in r.get("pass", {}).items() if not ok]
                                                     for r in result["rows"] if not r["meets_bar"]}})
         self.last = step

@@ -129,17 +129,19 @@ RECIPES: dict[str, dict] = {
     # often, feasible arm motions (sines up to the all-joints corner, reaches), pushes up to 80 N s; the
     # sines at 0.2-1 Hz, where the feasible filter lets them reach their amplitude (above ~0.4 Hz Gen3's
     # speed cuts a 0.5 rad sine short: the bar's arm_gen3_feasible sweeps 0.5 rad at 0.2-0.39 Hz)
-    "envelope": dict(steps=16_000_000, layers=(512, 256, 128), max_root_deviation=1.0, root_weight=2.0,
+    # (amended 2026-12-25: the curriculum's 30 M cap, not 16 M, and push_lateral checked on 90 episodes,
+    # ~30 per mass tercile as in the full bar: on 30 two seeds stopped at a pass their full bar then failed)
+    "envelope": dict(steps=30_000_000, layers=(512, 256, 128), max_root_deviation=1.0, root_weight=2.0,
                      max_site_deviation=0.15, curriculum_stage=5, pose_weights=("static_reach=3", "neutral=2"),
                      heavy_share=0.4, arm_motion=0.5, arm_freq=(0.2, 1.0), arm_motion_from_stage=1, arm_motion_share=0.8,
                      arm_corner=0.5, arm_reach=0.3, feasible_arms=True, push_impulse=80.0,
-                     bar_every=2_000_000, bar_episodes=30),
+                     bar_every=2_000_000, bar_episodes=30, bar_more_episodes=("push_lateral=90",)),
 }
 
 SEED_FIELD = "{seed}"  # in --init-from: each seed's own warm start (e.g. data/policies/baseline_s{seed})
 
 
-def parse_pose_weights(items) -> tuple:
+def parse_pose_weights(items, what: str = "pose weight", example: str = "static_reach=3") -> tuple:
     """``("static_reach=3", "neutral=2")`` -> ``(("static_reach", 3.0), ("neutral", 2.0))``;
     ``ValueError`` naming a malformed item (names and weights are checked by the curriculum)."""
     out = []
@@ -150,9 +152,22 @@ def parse_pose_weights(items) -> tuple:
         except ValueError:
             weight = None
         if not sep or not name or weight is None:
-            raise ValueError(f"pose weight {item!r} must read NAME=WEIGHT, e.g. static_reach=3")
+            raise ValueError(f"{what} {item!r} must read NAME={what.split()[-1].upper()}, e.g. {example}")
         out.append((name, weight))
     return tuple(out)
+
+
+def parse_bar_more_episodes(items, variant: str = "sl") -> dict:
+    """``("push_lateral=90",)`` -> ``{"push_lateral": 90}``: episodes of those conditions in the
+    ``--bar-every`` checks; ``ValueError`` naming a malformed item, a count < 1 or a condition
+    the variant lacks."""
+    pairs = parse_pose_weights(items, "bar episodes", "push_lateral=90")
+    bad = [f"{n}={k:g}" for n, k in pairs if k != int(k) or k < 1]
+    if bad:
+        raise ValueError(f"bar_more_episodes {bad} must give an integer >= 1 episodes")
+    if pairs:
+        bar_condition_names(variant, [n for n, _ in pairs])
+    return {n: int(k) for n, k in pairs}
 
 
 def _opt(default, help: str, cli: bool = True, **argparse_kw):
@@ -209,6 +224,8 @@ class RunConfig:
     bar_every: int | None = _opt(None, "env steps between walking-bar checks after the last curriculum "
                                  "stage; stop at the first pass (--steps is then the cap; off)", metavar="STEPS")
     bar_episodes: int = _opt(10, "episodes per condition in those checks (evaluate's criteria)")
+    bar_more_episodes: tuple = _opt((), "CONDITION=N ...: N episodes of that condition in those checks instead "
+                                    "(envelope recipe: push_lateral=90, ~30 per SL-mass tercile)", metavar="CONDITION=N")
     bar_conditions: tuple | None = _opt(None, "the conditions those checks need (None: every condition of the "
                                         "variant, the envelope's included)", metavar="CONDITION")
     recipe: str | None = _opt(None, "a shipped recipe (train.RECIPES: curriculum, envelope): its options, "
@@ -297,6 +314,8 @@ class RunConfig:
              f"bar_conditions {list(self.bar_conditions or ())} have no effect without bar_every"),
             (int(self.bar_episodes) != self.bar_episodes or self.bar_episodes < 1,
              f"bar_episodes {self.bar_episodes!r} must be an integer >= 1"),
+            (bool(self.bar_more_episodes) and self.bar_every is None,
+             f"bar_more_episodes {list(self.bar_more_episodes)} have no effect without bar_every"),
             (held and self.variant != "sl", "curriculum_stage needs variant 'sl' (the baseline has no curriculum)"),
             (not moving and self.arm_motion_from_stage != default["arm_motion_from_stage"],
              f"arm_motion_from_stage {self.arm_motion_from_stage} has no effect without arm_motion"),
@@ -316,7 +335,8 @@ class RunConfig:
             (self.push_impulse is not None and not (np.isfinite(self.push_impulse) and 0 < self.push_impulse <= 500),
              f"push_impulse {self.push_impulse!r} N s must be in (0, 500]"),
         ) if broken]
-        checks = [lambda: CM.check_bounds(self), lambda: parse_pose_weights(self.pose_weights)]
+        checks = [lambda: CM.check_bounds(self), lambda: parse_pose_weights(self.pose_weights),
+                  lambda: parse_bar_more_episodes(self.bar_more_episodes, self.variant)]
         if self.bar_conditions is not None:
             checks.append(lambda: bar_condition_names(self.variant, self.bar_conditions))
         if held:
@@ -471,8 +491,10 @@ def _train_locked(run: RunConfig, cfg: TrainConfig, out: Path, t0: float, progre
     meta = RunMeta(out, t0, old_meta, run, cfg, env_cfg, boundaries, start_step)
     log = RunLog(out, t0, start_step, cfg.num_timesteps, env_cfg.curriculum, run.resume, progress,
                  run.tensorboard, f"PPO {run.variant}")
+    more = parse_bar_more_episodes(run.bar_more_episodes, run.variant)
+    check = functools.partial(EV.check_bar, episodes=more) if more else EV.check_bar
     bar = (None if run.bar_every is None else
-           BarCheck(out, run.bar_every, boundaries[-1] if boundaries else 0, run.bar_config(), meta, EV.check_bar,
+           BarCheck(out, run.bar_every, boundaries[-1] if boundaries else 0, run.bar_config(), meta, check,
                     progress, run.bar_conditions))
     ckpts = Checkpointer(out, net_config, boundaries, start_step, meta, after_save=bar)
 

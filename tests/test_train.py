@@ -482,6 +482,9 @@ def test_check_bar_reports_the_failing_conditions():
     res = EV.check_bar("data/policies/baseline", WB.EvalConfig(episodes=2, duration=0.5, cross_physics=()))
     assert [r["condition"] for r in res["rows"]] == ["baseline"]
     assert res["meets_bar"] == (not res["failing"]) and set(res["failing"]) <= {"baseline"}
+    more = EV.check_bar("data/policies/baseline", WB.EvalConfig(episodes=2, duration=0.5, cross_physics=()),
+                        episodes={"baseline": 3})
+    assert [r["episodes"] for r in res["rows"] + more["rows"]] == [2, 3]
     with pytest.raises(ValueError, match="bar_every"):
         T.RunConfig(out="runs/x", bar_every=0).validated()
 
@@ -499,6 +502,35 @@ def test_seed_runs_fill_each_seeds_own_warm_start(tmp_path):
     with pytest.raises(ValueError, match="names {seed}"):
         T.train(run, progress=False)
     assert not (tmp_path / "cur").exists()
+
+
+def test_bar_more_episodes_give_a_condition_more_episodes_in_the_checks(tmp_path, monkeypatch):
+    """--bar-more-episodes: that condition's check runs N episodes (a row of run.json says so), the
+    others bar_episodes; malformed items, counts < 1 and conditions the variant lacks are refused."""
+    from husls_lib import evaluate as EV
+
+    seen = []
+
+    def fake_check(policy_dir, cfg, progress=False, conditions=None, episodes=None):
+        seen.append(dict(episodes))
+        rows = [{"condition": c, "episodes": episodes.get(c, cfg.episodes), "completed": episodes.get(c, cfg.episodes),
+                 "meets_bar": True, "pass": {}} for c in ("baseline",)]
+        return {"meets_bar": True, "failing": [], "rows": rows}
+
+    monkeypatch.setattr(EV, "check_bar", fake_check)
+    run = T.RunConfig(preset="smoke", variant="baseline", out=str(tmp_path / "r"), steps=8_192, bar_every=2_048,
+                      bar_episodes=2, bar_more_episodes=("baseline=5",)).validated()
+    T.train(run, progress=False)
+    row = json.loads((tmp_path / "r" / "run.json").read_text())["bar_checks"][0]
+    assert seen == [{"baseline": 5}] and row["episodes"] == 2 and row["episodes_by_condition"] == {"baseline": 5}
+    assert T.RunConfig(out="x", recipe="envelope").bar_more_episodes == ("push_lateral=90",)
+    assert T.parse_bar_more_episodes(("push_lateral=90", "neutral=40")) == {"push_lateral": 90, "neutral": 40}
+    for items, says in ((("push_lateral",), "must read NAME=EPISODES"), (("push_lateral=0",), "integer >= 1"),
+                        (("push_lateral=2.5",), "integer >= 1"), (("flying=9",), "not conditions of a sl policy")):
+        with pytest.raises(ValueError, match=says):
+            T.parse_bar_more_episodes(items)
+    with pytest.raises(ValueError, match="have no effect without bar_every"):
+        T.RunConfig(out=str(tmp_path / "q"), bar_more_episodes=("push_lateral=90",)).validated()
 
 
 def test_a_recipe_fills_the_options_left_at_their_default_and_its_line_repeats_it(tmp_path):

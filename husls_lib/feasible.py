@@ -130,6 +130,22 @@ class Limiter:
         return self.q.copy()
 
 
+def speed_along(jac: np.ndarray, direction, speeds) -> float:
+    """m/s: the fastest a point whose velocity is ``jac`` (3, n) m/rad @ qdot can move along ``direction``
+    (3,) with every joint within ``speeds`` (n,) rad/s, nothing else moving (0 if it cannot move that way):
+
+        max s  s.t.  J qdot = s u / |u|,  |qdot_i| <= speeds_i              (a linear program)"""
+    from scipy.optimize import linprog
+
+    J, u, w = np.asarray(jac, float), np.asarray(direction, float), np.asarray(speeds, float)
+    if J.ndim != 2 or J.shape[0] != 3 or u.shape != (3,) or w.shape != (J.shape[1],) or not np.linalg.norm(u) > 0:
+        raise ValueError(f"jac {J.shape} must be (3, n), direction {u.shape} a nonzero (3,), speeds {w.shape} (n,)")
+    n = J.shape[1]
+    res = linprog(np.r_[np.zeros(n), -1.0], A_eq=np.hstack([J, -(u / np.linalg.norm(u))[:, None]]), b_eq=np.zeros(3),
+                  bounds=[(-v, v) for v in w] + [(0, None)], method="highs")
+    return float(res.x[-1]) if res.success else 0.0
+
+
 LIMIT_FIELDS = ("torque_ratio_peak", "torque_violation_steps", "speed_ratio_peak", "speed_violation_steps")
 
 

@@ -141,6 +141,23 @@ def test_acceleration_p95_is_the_worst_joints_on_known_paths():
     assert np.isnan(FE.acceleration_p95(qvel[:1]))
 
 
+def test_speed_along_is_the_joint_speed_lp_on_known_jacobians():
+    """feasible.speed_along: a decoupled arm moves along x at its x joint's limit, along the diagonal
+    at the slower joint's times sqrt 2, not at all along an axis no joint moves; doubling every
+    limit doubles it; a bad shape is refused by name."""
+    J, w = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]]), np.array([2.0, 3.0])
+    assert np.isclose(FE.speed_along(J, [1.0, 0.0, 0.0], w), 2.0)
+    assert np.isclose(FE.speed_along(J, [-1.0, -1.0, 0.0], w), 2.0 * np.sqrt(2.0))
+    assert FE.speed_along(J, [0.0, 0.0, 1.0], w) == 0.0
+    J2 = np.array([[0.5, 0.5], [0.0, 0.0], [0.0, 0.0]])  # two joints share x: each at its own limit
+    assert np.isclose(FE.speed_along(J2, [1.0, 0.0, 0.0], w), 0.5 * 2 + 0.5 * 3)
+    J2[2] = [0.2, -0.2]  # no z: the two must turn alike, the faster held to the slower's limit
+    assert np.isclose(FE.speed_along(J2, [1.0, 0.0, 0.0], w), 0.5 * 2 + 0.5 * 2)
+    assert np.isclose(FE.speed_along(J2, [1.0, 0.0, 0.0], 2 * w), 2 * FE.speed_along(J2, [1.0, 0.0, 0.0], w))
+    with pytest.raises(ValueError, match="must be"):
+        FE.speed_along(J, [0.0, 0.0, 0.0], w)
+
+
 def test_servo_modes_are_sqrt_k_over_i_on_a_known_pendulum():
     """One hinge (rotor inertia 0.2 + armature 0.05 kg m^2): f = sqrt(K / I) / 2 pi; two hinges in a
     chain: the eigenvalues of M^-1 K, lowest first, below the first joint's alone."""

@@ -295,6 +295,33 @@ def test_the_quick_looks_stiffer_servos_keep_the_damping_ratio():
     np.testing.assert_array_equal(b.actuator_gainprm[legs], a.actuator_gainprm[legs])
 
 
+def test_the_pick_quick_look_measures_the_closest_approach_in_the_heading_frame():
+    """tools/pick_quick_look.py (docs/results.md "Why picks miss"): a box 2 cm under the still hand is
+    missed by 2 cm with the hand above it, and the line says the trial's outcome."""
+    import importlib.util
+
+    from husls_lib.paths import ROOT
+
+    spec = importlib.util.spec_from_file_location("pick_quick_look", ROOT / "tools" / "pick_quick_look.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    cell = MA.task_cell(0, MA.ManipConfig(task="pick"), 1.0)
+    m, d = _standing(cell)
+    load = d.xpos[m.body(C.PROP_GRASP_BODY).id]
+    rec = {"qpos": np.repeat(d.qpos[None], 50, axis=0), "valid": np.ones(50, bool),
+           "task": {"point": (load - [0.0, 0.0, 0.02]).tolist(), "time": 0.5, "grasp_s": None}}
+    rec["qvel"] = np.zeros((50, m.nv))
+    picked, closest, err, share, line = tool.trial_line(rec, m)
+    assert not picked and np.isclose(closest, 0.02) and line.startswith("missed") and np.allclose(err, [0, 0, 0.02])
+    assert share == 0.0  # a body at rest asks nothing of the arm
+    right = np.array([m.jnt_dofadr[m.joint(f"sl_right_joint_{k}").id] for k in range(1, 8)])
+    qvel = np.zeros(m.nv)
+    qvel[0] = 1.0  # the pelvis moving forward at 1 m/s carries the hand at 1 m/s
+    need, can = tool.hold_still(m, d.qpos, qvel, right)
+    assert np.isclose(need, 1.0) and 0.3 < can < 3.0
+    assert "hand error [0.0, 0.0, 2.0] cm" in line, line
+
+
 def test_the_touch_quick_look_measures_each_target_in_the_heading_frame():
     """tools/touch_quick_look.py (docs/results.md "Waiting on the target's line"): a target 2 cm above
     the still hand is missed by 2 cm straight down; the reach box's test and its widening."""

@@ -129,8 +129,7 @@ RECIPES: dict[str, dict] = {
     # often, feasible arm motions (sines up to the all-joints corner, reaches), pushes up to 80 N s; the
     # sines at 0.2-1 Hz, where the feasible filter lets them reach their amplitude (above ~0.4 Hz Gen3's
     # speed cuts a 0.5 rad sine short: the bar's arm_gen3_feasible sweeps 0.5 rad at 0.2-0.39 Hz)
-    # (amended 2026-12-25: the curriculum's 30 M cap, not 16 M, and push_lateral checked on 90 episodes,
-    # ~30 per mass tercile as in the full bar: on 30 two seeds stopped at a pass their full bar then failed)
+    # (since 2026-12-25 the 30 M cap, and push_lateral checked on 90 episodes: docs/methods.md says why)
     "envelope": dict(steps=30_000_000, layers=(512, 256, 128), max_root_deviation=1.0, root_weight=2.0,
                      max_site_deviation=0.15, curriculum_stage=5, pose_weights=("static_reach=3", "neutral=2"),
                      heavy_share=0.4, arm_motion=0.5, arm_freq=(0.2, 1.0), arm_motion_from_stage=1, arm_motion_share=0.8,
@@ -141,7 +140,7 @@ RECIPES: dict[str, dict] = {
 SEED_FIELD = "{seed}"  # in --init-from: each seed's own warm start (e.g. data/policies/baseline_s{seed})
 
 
-def parse_pose_weights(items, what: str = "pose weight", example: str = "static_reach=3") -> tuple:
+def parse_pose_weights(items, what: str = "pose weight", form: str = "NAME=WEIGHT, e.g. static_reach=3") -> tuple:
     """``("static_reach=3", "neutral=2")`` -> ``(("static_reach", 3.0), ("neutral", 2.0))``;
     ``ValueError`` naming a malformed item (names and weights are checked by the curriculum)."""
     out = []
@@ -152,18 +151,16 @@ def parse_pose_weights(items, what: str = "pose weight", example: str = "static_
         except ValueError:
             weight = None
         if not sep or not name or weight is None:
-            raise ValueError(f"{what} {item!r} must read NAME={what.split()[-1].upper()}, e.g. {example}")
+            raise ValueError(f"{what} {item!r} must read {form}")
         out.append((name, weight))
     return tuple(out)
 
 
 def parse_bar_more_episodes(items, variant: str = "sl") -> dict:
-    """``("push_lateral=90",)`` -> ``{"push_lateral": 90}``: episodes of those conditions in the
-    ``--bar-every`` checks; ``ValueError`` naming a malformed item, a count < 1 or a condition
-    the variant lacks."""
-    pairs = parse_pose_weights(items, "bar episodes", "push_lateral=90")
-    bad = [f"{n}={k:g}" for n, k in pairs if k != int(k) or k < 1]
-    if bad:
+    """``("push_lateral=90",)`` -> ``{"push_lateral": 90}`` (those conditions' episodes in the ``--bar-every``
+    checks); ``ValueError`` naming a malformed item, a count < 1 or a condition the variant lacks."""
+    pairs = parse_pose_weights(items, "bar episodes", "NAME=EPISODES, e.g. push_lateral=90")
+    if bad := [f"{n}={k:g}" for n, k in pairs if k != int(k) or k < 1]:
         raise ValueError(f"bar_more_episodes {bad} must give an integer >= 1 episodes")
     if pairs:
         bar_condition_names(variant, [n for n, _ in pairs])

@@ -172,6 +172,38 @@ def test_docs_where_each_task_stands_is_the_shipped_rows():
     assert f"**place** {sum(r['placed'] for r in place):.0f} of 20 within 10 cm and flat, {sum(r['fell'] for r in place)} of 20 falling" in text
     assert f"**pick** {sum(r['picked'] for r in ik('manipulation_place_pick_accel50', 'pick')):.0f} of 20" in text
 
+def test_docs_quote_the_envelope_walkers_studies():
+    """docs/results.md "On the three envelope walkers" and "Where each task stands": the counts are the shipped
+    rows', on the three envelope walkers, and the envelope walker's trials are the earlier studies'."""
+    from husls_lib.paths import DATA_DIR, ROOT
+
+    docs = " ".join((ROOT / "docs" / "results.md").read_text().split())
+    rows = [r for f in ("manipulation_envelope_seeds", "manipulation_pick_envelope_seeds")
+            for r in MS.check_study(DATA_DIR / "experiments" / f)["rows"]]
+    assert {r["policy"] for r in rows} == {f"data/policies/{p}" for p in ("envelope", "envelope_s3", "envelope_s6")}
+    n = lambda task, k, c="ik": round(sum((3 if task == "touch_intercept" else 1) * r[k] for r in rows  # noqa: E731
+                                          if (r["task"], r["controller"]) == (task, c)))
+    rms = {c: np.mean([np.mean([r["object_acc_rms"] for r in rows if (r["task"], r["controller"], r["policy"]) == ("carry", c, p)])
+                       for p in sorted({r["policy"] for r in rows})]) for c in ("ik", "locked")}
+    assert (f"touch {n('touch_intercept', 'touched')} of 45, carry {rms['ik']:.2f} m/s² against {rms['locked']:.2f}, "
+            f"place {n('place_contact', 'placed')} of 15 with {n('place_contact', 'fell')} of 15 falling, "
+            f"pick {n('pick', 'picked')} of 15") in docs
+    assert f"**Touch:** {n('touch_intercept', 'touched')} of 45 targets within 3 cm (`ik_com` " \
+           f"{n('touch_intercept', 'touched', 'ik_com')}, `ik_thesis` {n('touch_intercept', 'touched', 'ik_thesis')})" in docs
+    assert f"{rms['ik'] / rms['locked']:.2f} of it (goal 0.5)" in docs
+    assert (f"**Place:** {n('place_contact', 'placed')} of 15 boxes placed (`ik_thesis` {n('place_contact', 'placed', 'ik_thesis')} "
+            f"too, `ik_com` {n('place_contact', 'placed', 'ik_com')}), falls {n('place_contact', 'fell')} of 15 (`ik_thesis` "
+            f"{n('place_contact', 'fell', 'ik_thesis')}, `ik_com` {n('place_contact', 'fell', 'ik_com')})") in docs
+    assert (f"**Pick:** {n('pick', 'picked')} of 15 (`ik_thesis` {n('pick', 'picked', 'ik_thesis')}, `ik_com` "
+            f"{n('pick', 'picked', 'ik_com')}); no falls") in docs and sum(r["fell"] for r in rows if r["task"] == "pick") == 0
+    earlier = {(r["task"], r["controller"], r["seed"]): r for f in ("manipulation_touch_intercept", "manipulation_place_contact",
+               "manipulation_study_accel50_lead_inertia", "manipulation_place_pick_accel50")
+               for r in MS.check_study(DATA_DIR / "experiments" / f)["rows"] if r["policy"] == "data/policies/envelope"}
+    mine = [r for r in rows if r["policy"] == "data/policies/envelope"]
+    assert len(mine) == 80 and all(np.isclose(r["gcsm_mm"], earlier[(r["task"], r["controller"], r["seed"])]["gcsm_mm"],
+                                              atol=1e-6) for r in mine)
+
+
 def test_a_quick_look_or_an_edited_study_is_refused(tmp_path):
     import shutil
 

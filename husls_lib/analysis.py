@@ -525,6 +525,26 @@ def threshold_value(entry: dict) -> float:
     return {"above": np.inf, "below": 0.0}.get(entry["censored"], entry["threshold"])
 
 
+def thresholds_over_policies(per_policy: list, controllers, reference: str = "off", level: float = 0.95) -> list[dict]:
+    """Push thresholds with the trained policy as the unit. ``per_policy``: one ``{controller: [seed_threshold
+    entries]}`` per policy (the same seeds). Per controller but ``reference``: each policy's I50 of the
+    reference, its Hodges-Lehmann effect of the paired differences on the seeds whose both brackets closed
+    (:func:`policy_effect_ci`, N s) and their :func:`random_effects` estimate over the policies."""
+    if len(per_policy) < 2:
+        raise ValueError(f"thresholds_over_policies needs >= 2 policies, got {len(per_policy)}")
+    rows = []
+    for name in [c for c in controllers if c != reference]:
+        per = [policy_effect_ci([a["threshold"] - b["threshold"] for a, b in zip(rec[name], rec[reference])
+                                 if a["censored"] is None and b["censored"] is None], level) for rec in per_policy]
+        pooled = random_effects([e["effect"] for e in per], [e["variance"] for e in per], level)
+        rows.append({"controller": name, "reference_i50": [float(np.median([threshold_value(e) for e in rec[reference]]))
+                                                           for rec in per_policy],
+                     "per_policy": [e["effect"] for e in per], "pairs": [e["n"] for e in per],
+                     **{k: pooled[k] for k in ("effect", "effect_low", "effect_high", "i2", "p_sign_flip",
+                                               "smallest_p_sign_flip", "policies")}})
+    return rows
+
+
 def threshold_rows(per_seed: dict, controllers, margin: float = EQUIVALENCE_MARGIN, reference: str = "off") -> list[dict]:
     """Per controller: the 50 % survival impulse (the median of the per-seed thresholds, with its
     exact order-statistic 95 % CI, censored seeds included at their bound) and, against ``off``,

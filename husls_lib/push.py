@@ -383,7 +383,9 @@ def protocol_commands(out, seeds: int = 20, trial_seconds: float = 6.0, policy=N
 def draw_figure(table_paths, out) -> dict:
     """The push_recovery figure (:func:`husls_lib.figures.push_recovery`) of ``push_table.json``
     files, one panel each, into ``out/push_recovery.png/.pdf``; of ``push_thresholds.json`` files,
-    the push_thresholds figure (:func:`husls_lib.figures.push_thresholds`) into ``out/push_thresholds.*``."""
+    the push_thresholds figure (:func:`husls_lib.figures.push_thresholds`) into ``out/push_thresholds.*``
+    and, when they come from two or more policies, the table over them (the policy as the unit,
+    :func:`husls_lib.report.threshold_policy_markdown`) into ``out/push_thresholds_policies.md``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -397,7 +399,8 @@ def draw_figure(table_paths, out) -> dict:
         rec = json.loads(t.read_text())
         if "directions" in rec:  # a push_thresholds.json
             check_thresholds(rec)
-            thresholds[f"{'/'.join(rec['directions'])}{' limits' if rec.get('hardware_limits') else ''}"] = rec
+            label = f"{'/'.join(rec['directions'])}{' limits' if rec.get('hardware_limits') else ''}"
+            thresholds.setdefault(rec["policy"], {})[label] = rec
             continue
         if "rows" not in rec:
             raise ValueError(f"{t} is not a push_table.json (no rows) or a push_thresholds.json (no directions)")
@@ -406,11 +409,18 @@ def draw_figure(table_paths, out) -> dict:
     if tables and thresholds:
         raise ValueError("figure: give push_table.json files or push_thresholds.json files, not both")
     out = P.check_output(out)
+    if len(thresholds) > 1:  # several policies: the table with the policy as the unit
+        if len({tuple(v) for v in thresholds.values()}) != 1:
+            raise ValueError(f"figure: the policies' push rows differ: { {p: list(v) for p, v in thresholds.items()} }")
+        W.write_text(out / "push_thresholds_policies.md", RE.threshold_policy_markdown(thresholds) + "\n")
+        print(RE.threshold_policy_markdown(thresholds), "\n->", out / "push_thresholds_policies.md")
     if thresholds:
-        paths = W.save_figure(F.push_thresholds(thresholds), out / "push_thresholds")
+        one = len(thresholds) == 1
+        panels = {(k if one else f"{Path(p).name} {k}"): r for p, rows in thresholds.items() for k, r in rows.items()}
+        paths = W.save_figure(F.push_thresholds(panels), out / "push_thresholds")
         plt.close("all")
         print("figure ->", ", ".join(map(str, paths)))
-        return {"figure": paths, "tables": thresholds}
+        return {"figure": paths, "tables": panels}
     paths = W.save_figure(F.push_recovery(tables), out / "push_recovery")
     plt.close("all")
     print("figure ->", ", ".join(map(str, paths)))

@@ -257,6 +257,29 @@ def threshold_markdown(records: dict) -> str:
     return "\n".join(lines)
 
 
+def threshold_policy_markdown(records: dict) -> str:
+    """The docs' table of push thresholds over trained policies: ``records`` {policy: {row name:
+    push_thresholds.json record}} (the same rows for each); one line per row x direction x controller
+    but off (each policy's I50 of off and its effect against off, the random-effects pooled effect with
+    its 95 % CI, I^2, the exact sign-flip p and the smallest p that many policies can give)."""
+    def signed(v):
+        return f"{v:+.1f}".replace("-", "−")
+
+    policies = list(records)
+    lines = ["| push | controller | off's I50 per walker (N s) | vs off per walker (N s) | pooled vs off (N s) [95 % CI] "
+             "| I² | sign-flip p (smallest possible) |", "|---|---|---|---|---|---|---|"]
+    for name, first in records[policies[0]].items():
+        for d in first["directions"]:
+            label = d + (", hardware limits" if first.get("hardware_limits") else "")
+            per = [records[p][name]["directions"][d]["per_seed"] for p in policies]
+            for r in A.thresholds_over_policies(per, first["controllers"]):
+                lines.append(f"| {label} | {r['controller']} | {' / '.join(f'{v:.1f}' for v in r['reference_i50'])} | "
+                             f"{' / '.join(signed(v) for v in r['per_policy'])} | {signed(r['effect'])} "
+                             f"[{signed(r['effect_low'])}, {signed(r['effect_high'])}] | {r['i2']:.2f} | "
+                             f"{r['p_sign_flip']:.2f} ({r['smallest_p_sign_flip']:.2f}) |")
+    return "\n".join(lines)
+
+
 def dropped_content(shipped_md, new_md) -> list[str]:
     """The sections (``## `` headings) and input files of the shipped ``results.md`` that a new one
     lacks ([] when nothing is shipped yet): publishing must never remove content."""

@@ -235,6 +235,25 @@ def test_the_threshold_search_brackets_a_known_threshold_and_censors_at_its_ends
         A.ThresholdSearch(tolerance=500.0).validated()
 
 
+def test_thresholds_over_policies_pool_each_policys_paired_effect():
+    """Three policies whose controller moves every seed's threshold by +2, +4, +6 N s: per-policy effects
+    2 / 4 / 6, pooled 4, all of one sign (sign-flip p 0.25, the smallest 3 policies can give); a censored
+    seed leaves its pair out; one policy is refused."""
+    rng = np.random.default_rng(5)
+    per = []
+    for shift in (2.0, 4.0, 6.0):
+        off = 80 + rng.normal(0, 10, 20)
+        per.append({"off": _per_seed(off), "qp": _per_seed(off + shift)})
+    per[0]["qp"][0] = dict(per[0]["qp"][0], censored="above", threshold=None, high=None)
+    (row,) = A.thresholds_over_policies(per, ["off", "qp"])
+    assert row["controller"] == "qp" and np.allclose(row["per_policy"], [2, 4, 6]) and row["pairs"] == [19, 20, 20]
+    assert row["effect"] == pytest.approx(4.0) and row["effect_low"] < 4.0 < row["effect_high"]
+    assert row["p_sign_flip"] == pytest.approx(0.25) == row["smallest_p_sign_flip"] and row["policies"] == 3
+    assert row["reference_i50"][1] == pytest.approx(np.median([e["threshold"] for e in per[1]["off"]]))
+    with pytest.raises(ValueError, match=">= 2 policies"):
+        A.thresholds_over_policies(per[:1], ["off", "qp"])
+
+
 def test_threshold_rows_give_the_median_the_paired_difference_and_the_equivalence_verdict():
     rng = np.random.default_rng(3)
     off = 80 + rng.normal(0, 10, 20)

@@ -158,3 +158,16 @@ def test_the_push_thresholds_figure_of_the_shipped_records(tmp_path):
     assert all(p.stat().st_size > 10_000 for p in out["figure"]) and len(out["tables"]) == 3
     with pytest.raises(ValueError, match="not both"):
         PU.draw_figure([files[0], P.DATA_DIR / "experiments" / "push_tables_curriculum" / "push_table_0.json"], tmp_path)
+    # the same records as if from a second policy: the table over policies is written, and rows must match
+    twins = []
+    for f in files:
+        rec = json.loads(f.read_text())
+        rec["policy"] = "data/policies/twin"
+        twins.append(tmp_path / f"twin_{f.name}")
+        twins[-1].write_text(json.dumps(rec))
+    both = PU.draw_figure(files + twins, tmp_path / "both")
+    table = (tmp_path / "both" / "push_thresholds_policies.md").read_text()
+    assert len(both["tables"]) == 6 and table.count("\n") == 2 + 3 * 3  # header, 3 rows x 3 controllers
+    assert "| y+ | thesis | " in table and "(0.50) |" in table  # two policies: the smallest sign-flip p is 0.5
+    with pytest.raises(ValueError, match="push rows differ"):
+        PU.draw_figure(files + twins[:1], tmp_path / "odd")

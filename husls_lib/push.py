@@ -380,6 +380,11 @@ def protocol_commands(out, seeds: int = 20, trial_seconds: float = 6.0, policy=N
             for name, (dirs, limits, imp) in PUSH_PROTOCOL.items()}
 
 
+def threshold_label(record: dict) -> str:
+    """A push_thresholds.json record's row name: its directions, and " limits" with hardware limits."""
+    return f"{'/'.join(record['directions'])}{' limits' if record.get('hardware_limits') else ''}"
+
+
 def draw_figure(table_paths, out) -> dict:
     """The push_recovery figure (:func:`husls_lib.figures.push_recovery`) of ``push_table.json``
     files, one panel each, into ``out/push_recovery.png/.pdf``; of ``push_thresholds.json`` files,
@@ -399,8 +404,7 @@ def draw_figure(table_paths, out) -> dict:
         rec = json.loads(t.read_text())
         if "directions" in rec:  # a push_thresholds.json
             check_thresholds(rec)
-            label = f"{'/'.join(rec['directions'])}{' limits' if rec.get('hardware_limits') else ''}"
-            thresholds.setdefault(rec["policy"], {})[label] = rec
+            thresholds.setdefault(rec["policy"], {})[threshold_label(rec)] = rec
             continue
         if "rows" not in rec:
             raise ValueError(f"{t} is not a push_table.json (no rows) or a push_thresholds.json (no directions)")

@@ -171,3 +171,23 @@ def test_the_push_thresholds_figure_of_the_shipped_records(tmp_path):
     assert "| y+ | thesis | " in table and "(0.50) |" in table  # two policies: the smallest sign-flip p is 0.5
     with pytest.raises(ValueError, match="push rows differ"):
         PU.draw_figure(files + twins[:1], tmp_path / "odd")
+
+
+def test_docs_quote_the_envelope_walkers_push_thresholds():
+    """docs/results.md "On the three envelope walkers": every line of the table over walkers is
+    report.threshold_policy_markdown of the shipped files (three walkers x the three protocol rows)."""
+    from husls_lib import report as RE
+
+    folder = P.DATA_DIR / "experiments" / "push_thresholds_envelope_seeds"
+    records = {}
+    for f in PU.threshold_files(folder).values():
+        rec = json.loads(f.read_text())
+        records.setdefault(rec["policy"], {})[PU.threshold_label(rec)] = rec
+    assert sorted(records) == [f"data/policies/{w}" for w in ("envelope", "envelope_s3", "envelope_s6")]
+    assert all(sorted(v) == sorted(PU.threshold_label({"directions": d, "hardware_limits": lim})
+                                   for d, lim, _ in PU.PUSH_PROTOCOL.values()) for v in records.values())
+    records = {p: dict(sorted(v.items(), key=lambda kv: ["y+", "y-", "y+ limits"].index(kv[0]))) for p, v in records.items()}
+    docs = (P.ROOT / "docs" / "results.md").read_text()
+    for line in RE.threshold_policy_markdown(records).splitlines():
+        assert line in docs, line
+

@@ -416,8 +416,9 @@ def draw_figure(table_paths, out) -> dict:
     if len(thresholds) > 1:  # several policies: the table with the policy as the unit
         if len({tuple(v) for v in thresholds.values()}) != 1:
             raise ValueError(f"figure: the policies' push rows differ: { {p: list(v) for p, v in thresholds.items()} }")
-        W.write_text(out / "push_thresholds_policies.md", RE.threshold_policy_markdown(thresholds) + "\n")
-        print(RE.threshold_policy_markdown(thresholds), "\n->", out / "push_thresholds_policies.md")
+        table = RE.threshold_policy_markdown(thresholds)
+        W.write_text(out / "push_thresholds_policies.md", table + "\n")
+        print(table, "\n->", out / "push_thresholds_policies.md")
     if thresholds:
         one = len(thresholds) == 1
         panels = {(k if one else f"{Path(p).name} {k}"): r for p, rows in thresholds.items() for k, r in rows.items()}

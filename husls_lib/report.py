@@ -232,27 +232,29 @@ def format_push_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def _f1(v) -> str:
+    return "—" if v is None else f"{v:.1f}"  # None: an open end (more than half the seeds censored)
+
+
+def _signed1(v) -> str:
+    return "—" if v is None else f"{v:+.1f}".replace("-", "−")
+
+
 def threshold_markdown(records: dict) -> str:
     """The docs' table of push_thresholds.json ``records`` ({row name: record}): one line per row x
     direction x controller (I50 N s with its CI, censored seeds, the paired difference to off, p, TOST p
     and verdict), every number formatted here from the record."""
-    def f(v):
-        return "—" if v is None else f"{v:.1f}"  # None: an open end (more than half the seeds censored)
-
-    def signed(v):
-        return "—" if v is None else f"{v:+.1f}".replace("-", "−")
-
     lines = ["| push | controller | I50 (N s) [95 % CI] | censored below / above | vs off (N s) [95 % CI] | p | "
              "p TOST (±{:g} N s) | verdict |".format(A.EQUIVALENCE_MARGIN), "|---|---|---|---|---|---|---|---|"]
     for name, rec in records.items():
         for d, table in rec["directions"].items():
             label = d + (", hardware limits" if rec.get("hardware_limits") else "")
             for r in table["rows"]:
-                vs = (f"{signed(r['diff_effect'])} [{signed(r['diff_low'])}, {signed(r['diff_high'])}] ({r['diff_n']} seeds)"
+                vs = (f"{_signed1(r['diff_effect'])} [{_signed1(r['diff_low'])}, {_signed1(r['diff_high'])}] ({r['diff_n']} seeds)"
                       if "diff_effect" in r else "")
                 p = f"{r['diff_p']:.2g}" if "diff_p" in r else ""
                 pt = f"{r['diff_p_tost']:.2g}" if "diff_p_tost" in r else ""
-                lines.append(f"| {label} | {r['controller']} | {f(r['i50'])} [{f(r['ci_low'])}, {f(r['ci_high'])}] | "
+                lines.append(f"| {label} | {r['controller']} | {_f1(r['i50'])} [{_f1(r['ci_low'])}, {_f1(r['ci_high'])}] | "
                              f"{r['censored_below']} / {r['censored_above']} | {vs} | {p} | {pt} | {r.get('verdict', '')} |")
     return "\n".join(lines)
 
@@ -262,9 +264,6 @@ def threshold_policy_markdown(records: dict) -> str:
     push_thresholds.json record}} (the same rows for each); one line per row x direction x controller
     but off (each policy's I50 of off and its effect against off, the random-effects pooled effect with
     its 95 % CI, I^2, the exact sign-flip p and the smallest p that many policies can give)."""
-    def signed(v):
-        return f"{v:+.1f}".replace("-", "−")
-
     policies = list(records)
     lines = ["| push | controller | off's I50 per walker (N s) | vs off per walker (N s) | pooled vs off (N s) [95 % CI] "
              "| I² | sign-flip p (smallest possible) |", "|---|---|---|---|---|---|---|"]
@@ -274,8 +273,8 @@ def threshold_policy_markdown(records: dict) -> str:
             per = [records[p][name]["directions"][d]["per_seed"] for p in policies]
             for r in A.thresholds_over_policies(per, first["controllers"]):
                 lines.append(f"| {label} | {r['controller']} | {' / '.join(f'{v:.1f}' for v in r['reference_i50'])} | "
-                             f"{' / '.join(signed(v) for v in r['per_policy'])} | {signed(r['effect'])} "
-                             f"[{signed(r['effect_low'])}, {signed(r['effect_high'])}] | {r['i2']:.2f} | "
+                             f"{' / '.join(_signed1(v) for v in r['per_policy'])} | {_signed1(r['effect'])} "
+                             f"[{_signed1(r['effect_low'])}, {_signed1(r['effect_high'])}] | {r['i2']:.2f} | "
                              f"{r['p_sign_flip']:.2f} ({r['smallest_p_sign_flip']:.2f}) |")
     return "\n".join(lines)
 

@@ -279,6 +279,26 @@ def threshold_policy_markdown(records: dict) -> str:
     return "\n".join(lines)
 
 
+# metric -> (column label, scale to the shown unit, decimals) of the arm-controller tables
+CONTROLLER_UNITS = {"gcsm": ("GCSM (mm)", 1000.0, 1), "grf_error": ("GRF orientation error (deg)", 1.0, 2),
+                    "dtw": ("DTW to the baseline", 1.0, 1)}
+
+
+def controller_walkers_markdown(rows: list[dict]) -> str:
+    """The docs' table of :func:`husls_lib.study.controller_effects_over_walkers` ``rows``: one line per
+    controller x metric (each walker's effect on - off, the pooled effect [95 % CI], I^2, the exact
+    sign-flip p and the smallest p that many walkers can give)."""
+    lines = ["| controller | metric | vs off per walker | pooled vs off [95 % CI] | I² | sign-flip p (smallest possible) |",
+             "|---|---|---|---|---|---|"]
+    for r in rows:
+        label, scale, k = CONTROLLER_UNITS[r["metric"]]
+        f = lambda v: f"{v * scale:+.{k}f}".replace("-", "−")  # noqa: E731
+        lines.append(f"| {r['controller']} | {label} | {' / '.join(f(v) for v in r['per_policy'].values())} | "
+                     f"{f(r['effect'])} [{f(r['effect_low'])}, {f(r['effect_high'])}] | {r['i2']:.2f} | "
+                     f"{r['p_sign_flip']:.2f} ({r['smallest_p_sign_flip']:.2f}) |")
+    return "\n".join(lines)
+
+
 def dropped_content(shipped_md, new_md) -> list[str]:
     """The sections (``## `` headings) and input files of the shipped ``results.md`` that a new one
     lacks ([] when nothing is shipped yet): publishing must never remove content."""

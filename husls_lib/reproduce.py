@@ -100,6 +100,11 @@ class ReproduceConfig:
                                    choices=[k for k in CONTROLLERS if k != "thesis"])
     no_replays: bool = CM.option(False, "skip the offline HTML replays (<out>/replays/<cell>.html of each cell's "
                                  "seed-0 trial, husls_lib.replay)")
+    walkers: tuple | None = CM.option(None, "instead of the study: on each of these laden walkers (policy folders, "
+                                      "e.g. the envelope seeds) the arm-controller table (--controllers, every arm "
+                                      "target through the feasibility filter) and, with --push, the push thresholds, "
+                                      "the walker as the unit (controllers_walkers.md, push_thresholds_policies.md)",
+                                      path=True)
     manipulation: bool = CM.option(False, "also the loco-manipulation studies (each shipped data/experiments/"
                                    "manipulation_* from its recorded command, ~2 h on 2 cores) into "
                                    "<out>/manipulation/<name> (publish each with `ship experiment`)")
@@ -117,6 +122,18 @@ class ReproduceConfig:
                 raise ValueError(f"policy_sets {list(self.policy_sets)}: the folder names must differ (they name the sets)")
             if self.scenarios:
                 raise ValueError("policy_sets runs every scenario cell; drop --scenarios")
+        if self.walkers:
+            names = [Path(f).name for f in self.walkers]
+            if len(self.walkers) < 2 or len(set(names)) != len(names):
+                raise ValueError(f"walkers {list(self.walkers)}: give >= 2 folders with different names (they name "
+                                 "the walkers; the table pools over them)")
+            if self.policy_sets or self.scenarios or self.manipulation:
+                raise ValueError("walkers runs the arm-controller table (and --push) alone; drop --policy-sets, "
+                                 "--scenarios and --manipulation")
+            for f in self.walkers:
+                if PF.policy_variant(f) != "sl":
+                    raise ValueError(f"walker {str(f)!r} was trained on variant {PF.policy_variant(f)!r}; the "
+                                     "arm-controller table needs a laden ('sl') policy")
         return self
 
     @property
@@ -237,9 +254,11 @@ def expected_settings(name: str, scfg) -> dict:
             "trial_scheme": scfg.trial_scheme}
 
 
-def _cell_result(name, path, stage, scfg, reuse, policies_dir, policies, progress, command, workers: int = 1) -> dict:
-    """One cell's results: ``path`` reused (``reuse``, settings and policy checked) or run and written to ``stage``."""
-    pol = policies_dir / S.get_scenario(name).policy
+def _cell_result(name, path, stage, scfg, reuse, policies_dir, policies, progress, command, workers: int = 1,
+                 policy=None) -> dict:
+    """One cell's results: ``path`` reused (``reuse``, settings and policy checked) or run and written to ``stage``;
+    by the policy folder ``policy`` (default: ``policies_dir/<the cell's policy>``)."""
+    pol = Path(policy) if policy is not None else policies_dir / S.get_scenario(name).policy
     if reuse and path.is_file():
         try:
             res = RC.load_results(path, cell=name)  # that cell's, arrays agreeing with its metadata
@@ -337,6 +356,73 @@ def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path
             plt.close(F.push_recovery(push_tables, stage / "push_recovery"))
             figs.append(figures_dir / "push_recovery.png")
     return {"tables": tables, "figures": figs, "results": results}
+
+
+WALKERS_JSON = "controllers_walkers.json"  # reproduce --walkers: what controllers_walkers.md is computed from
+WALKER_CELLS = ("neutral", "neutral_balanced")  # each walker's cells besides one per controller: off, the thesis law
+
+
+def reproduce_walkers(cfg: ReproduceConfig, progress: bool = True) -> dict:
+    """The arm-controller table over the laden walkers ``cfg.walkers`` (the walker as the unit): per walker W
+    its neutral (balancer off), neutral_balanced (the thesis law) and one balanced neutral cell per
+    ``cfg.controllers`` into ``<out>/<W>/``, every arm target through the feasibility filter; the baseline
+    (``data/policies/baseline``, DTW's reference) once into ``<out>/baseline.npz``; then
+    :func:`husls_lib.study.controller_effects_over_walkers` into ``<figures>/controllers_walkers.md`` and
+    ``.json`` (its per-trial values, inputs and walkers). With ``cfg.push`` each walker's push thresholds
+    (:func:`husls_lib.push.threshold_commands`, the commands data/experiments/push_thresholds_envelope_seeds
+    records) into ``<out>/push/<W>/<row>`` and the table over walkers into ``<figures>/push_thresholds_policies.md``.
+    Returns {"rows", "per_walker", "push"}."""
+    walkers = {Path(f).name: Path(f) for f in cfg.walkers}
+    results_dir, figures_dir = P.check_output(cfg.out), P.check_output(cfg.figures, flag="--figures")
+    scfg = S.ScenarioConfig(duration=cfg.duration, seeds=tuple(range(cfg.seeds)), trial_scheme=cfg.trial_scheme,
+                            feasible_arms=True)
+    command = ReproduceConfig(seeds=cfg.seeds, duration=cfg.duration, out=str(results_dir), walkers=cfg.walkers,
+                              controllers=cfg.controllers, trial_scheme=cfg.trial_scheme).command()
+    run = dict(reuse=cfg.reuse, policies_dir=P.POLICIES_DIR, policies={}, progress=progress, command=command,
+               workers=cfg.workers)
+    with contextlib.ExitStack() as locks:
+        for folder in dict.fromkeys([results_dir.resolve(), figures_dir.resolve()]):
+            locks.enter_context(W.folder_lock(folder))
+        return _reproduce_walkers(cfg, walkers, results_dir, figures_dir, scfg, command, run)
+
+
+def _reproduce_walkers(cfg, walkers, results_dir, figures_dir, scfg, command, run) -> dict:
+    """:func:`reproduce_walkers` once both folders are locked."""
+    with P.staged_writes(results_dir) as stage:
+        base = _cell_result("baseline", results_dir / "baseline.npz", stage, scfg, **run)
+    per, inputs = {}, {"baseline.npz": RE.input_digests([results_dir / "baseline.npz"])["baseline.npz"]}
+    for w, folder in walkers.items():
+        out = results_dir / w
+        cells = {"baseline": base}
+        with P.staged_writes(out) as stage:
+            for c in WALKER_CELLS:
+                cells[c] = _cell_result(c, out / f"{c}.npz", stage, scfg, policy=folder, **run)
+            for c in cfg.controllers:
+                cells[c] = _cell_result("neutral_balanced", out / controller_file(c), stage,
+                                        dataclasses.replace(scfg, controller=ArmControlConfig(c)), policy=folder, **run)
+        per[w] = ST.controller_metrics(cells, cfg.controllers)
+        inputs.update({f"{w}/{k}": v for k, v in RE.input_digests(
+            out / f for f in [f"{c}.npz" for c in WALKER_CELLS] + [controller_file(c) for c in cfg.controllers]).items()})
+    rows = ST.controller_effects_over_walkers(per, level=1 - cfg.alpha)
+    record = strict_json({"walkers": {w: {"path": P.repo_relative(f.resolve()), "checkpoint_sha256":
+                                          PF.checkpoint_digest(PF.listed_checkpoint(f)[0])} for w, f in walkers.items()},
+                          "per_walker": per, "rows": rows, "inputs": inputs, "seeds": cfg.seeds,
+                          "duration_s": cfg.duration, "feasible_arms": True, "alpha": cfg.alpha,
+                          "command": command, "git_revision": git_revision()})
+    W.write_json(figures_dir / WALKERS_JSON, record)
+    W.write_text(figures_dir / "controllers_walkers.md", RE.controller_walkers_markdown(rows) + "\n")
+    push = {}
+    if cfg.push:
+        for w, folder in walkers.items():
+            for row, pc in PU.threshold_commands(results_dir / "push" / w, cfg.push_seeds, cfg.push_seconds,
+                                                 folder).items():
+                path = Path(pc.out) / PU.THRESHOLDS_FILE
+                if not (cfg.reuse and path.is_file() and W.read_json(path).get("command") == pc.command()):
+                    print(f"push thresholds {w} {row}: {pc.command()}", flush=True)
+                    PU.run_command(pc)
+                push[(w, row)] = path
+        PU.draw_figure(list(push.values()), figures_dir)
+    return {"rows": rows, "per_walker": per, "push": push}
 
 
 def write_replays(results: dict, folder: Path, progress: bool = True) -> list[Path]:
@@ -469,6 +555,10 @@ def run_command(cmd: ReproduceConfig) -> dict:
     if cmd.policy_sets:
         out = reproduce_policy_sets(cmd, {Path(f).name: Path(f) for f in cmd.policy_sets})
         print(RE.format_seed_level(out["claims"]))
+        return out
+    if cmd.walkers:
+        out = reproduce_walkers(cmd)
+        print(RE.controller_walkers_markdown(out["rows"]))
         return out
     out = reproduce(cmd)
     print(RE.format_markdown(out["tables"]))

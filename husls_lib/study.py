@@ -407,6 +407,37 @@ def controller_effects(results: dict, controller_results: dict, dt: float = C.CO
             for name, on in cells.items() for metric in MASS_METRICS]
 
 
+def controller_metrics(cells: dict, controllers, dt: float = C.CONTROL_DT) -> dict:
+    """One walker's per-trial :data:`MASS_METRICS` of the cells the arm-controller table compares:
+    ``cells`` {"baseline", "neutral", "neutral_balanced" (the thesis law), controller: result};
+    returns {metric: {"off" | "thesis" | controller: [value per trial]}} (DTW against the same seed's
+    baseline; NaN where a trial has no value)."""
+    on = {"thesis": cells["neutral_balanced"], **{c: cells[c] for c in controllers}}
+    out = {}
+    for metric in MASS_METRICS:
+        pairs = {name: _metric_pair(metric, res, cells["neutral"], cells["baseline"], dt) for name, res in on.items()}
+        out[metric] = {"off": np.asarray(next(iter(pairs.values()))[1], float).tolist(),
+                       **{name: np.asarray(a, float).tolist() for name, (a, _) in pairs.items()}}
+    return out
+
+
+def controller_effects_over_walkers(per: dict, level: float = 0.95) -> list[dict]:
+    """The arm-controller table with the walker as the unit: ``per`` {walker: :func:`controller_metrics`}
+    (>= 2 walkers, the same seeds); per controller and metric each walker's paired effect on - off
+    (Hodges-Lehmann, exact CI) pooled by random effects (:func:`_pooled_test`: Hartung-Knapp CI, I^2,
+    prediction interval, exact sign-flip p and its floor). Exploratory: outside the claims' family."""
+    if len(per) < 2:
+        raise ValueError(f"the table over walkers needs >= 2 walkers, got {len(per)}: {sorted(per)}")
+    first = next(iter(per.values()))
+    rows = []
+    for name in [c for c in first[MASS_METRICS[0]] if c != "off"]:
+        for metric in MASS_METRICS:
+            diffs = {w: np.asarray(m[metric][name], float) - np.asarray(m[metric]["off"], float) for w, m in per.items()}
+            rows.append({"controller": name, "metric": metric, **_pooled_test(
+                {w: d[np.isfinite(d)] for w, d in diffs.items()}, level)})
+    return rows
+
+
 # ----------------------------------------------------------------- over trained policies --
 def _set_differences(sets: dict, metric: str, weights: dict) -> dict:
     """Per policy set, the per-trial contrast sum_c w_c x_c (trials paired by seed; NaN trials

@@ -1,6 +1,7 @@
 """husls_lib.reproduce: results table and figures from synthetic recordings; clear errors."""
 import dataclasses
 import json
+from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
@@ -404,3 +405,71 @@ def test_the_shipped_results_table_regenerates_from_the_shipped_files(tmp_path):
     for new, old in zip(rows[0][1:], rows[1][1:]):
         assert new[:3] == old[:3]
         np.testing.assert_allclose(np.array(new[3:], float), np.array(old[3:], float), rtol=1e-9, equal_nan=True)
+
+
+def _walker_metrics(shift, seed, trials=10):
+    """One walker's per-trial metrics: the controller ``qp`` sits ``shift`` below off (every metric)."""
+    rng = np.random.default_rng(seed)
+    off = {m: rng.normal(1.0, 0.1, trials) for m in ST.MASS_METRICS}
+    return {m: {"off": off[m].tolist(), "thesis": (off[m] + rng.normal(0, 0.01, trials)).tolist(),
+                "qp": (off[m] + shift + rng.normal(0, 0.01, trials)).tolist()} for m in ST.MASS_METRICS}
+
+
+def test_the_controller_table_over_walkers_takes_the_walker_as_the_unit():
+    """Each walker's effect is its own Hodges-Lehmann effect of on - off (paired by seed); three walkers
+    that agree in sign reach the sign-flip floor 0.25 and no lower; one walker is refused."""
+    per = {f"w{k}": _walker_metrics(s, k) for k, s in enumerate([-0.3, -0.2, -0.25])}
+    rows = {(r["controller"], r["metric"]): r for r in ST.controller_effects_over_walkers(per)}
+    assert sorted(rows) == sorted((c, m) for c in ("thesis", "qp") for m in ST.MASS_METRICS)
+    q = rows[("qp", "gcsm")]
+    want = [A.hodges_lehmann_paired(np.array(per[w]["gcsm"]["qp"]), np.array(per[w]["gcsm"]["off"]))[0] for w in per]
+    assert list(q["per_policy"].values()) == pytest.approx(want) and q["agree"] == 3
+    assert q["effect_high"] < 0 and q["p_sign_flip"] == pytest.approx(0.25) == q["smallest_p_sign_flip"]
+    text = RE.controller_walkers_markdown(list(rows.values()))
+    assert f"| qp | GCSM (mm) | {' / '.join(f'{v * 1000:+.1f}' for v in want).replace('-', '−')} |" in text
+    assert "| 0.25 (0.25) |" in text
+    with pytest.raises(ValueError, match="needs >= 2 walkers"):
+        ST.controller_effects_over_walkers({"w0": per["w0"]})
+
+
+def test_reproduce_walkers_runs_each_walker_and_repeats_the_shipped_push_commands(tmp_path, monkeypatch):
+    """reproduce --walkers: per walker off, the thesis law and each controller with feasible arms, the baseline
+    once; the record's rows recompute from its per-trial values; --push issues exactly the commands the shipped
+    envelope push study records (up to --out) and writes the table over walkers."""
+    from husls_lib import paths as P
+    from husls_lib import push as PU
+
+    shipped = P.ROOT / "data" / "experiments" / "push_thresholds_envelope_seeds"
+    issued = []
+
+    def fake_push(cmd):  # the shipped record of that walker and row stands in for the 6-14 min run
+        issued.append(cmd.command())
+        row = Path(cmd.out).name
+        rec = json.loads((shipped / f"push_thresholds_{Path(cmd.policy).name}_{row}.json").read_text())
+        Path(cmd.out).mkdir(parents=True)
+        (Path(cmd.out) / PU.THRESHOLDS_FILE).write_text(json.dumps({**rec, "command": cmd.command()}))
+
+    monkeypatch.setattr(PU, "run_command", fake_push)
+    walkers = (str(P.POLICIES_DIR / "envelope"), str(P.POLICIES_DIR / "envelope_s3"))
+    cfg = RP.ReproduceConfig(seeds=2, duration=1.0, controllers=("qp",), walkers=walkers, out=str(tmp_path / "r"),
+                             figures=str(tmp_path / "f"), workers=1, push=True, push_seeds=20).validated()
+    out = RP.reproduce_walkers(cfg, progress=False)
+    assert sorted(p.name for p in (tmp_path / "r" / "envelope_s3").iterdir()) == [
+        "neutral.npz", "neutral_balanced.npz", "neutral_balanced_qp.npz"]
+    meta = RC.load_results(tmp_path / "r" / "envelope" / "neutral_balanced_qp.npz")["meta"]
+    assert meta["feasible_arms"] and meta["controller"]["name"] == "qp" and meta["policy"] == "data/policies/envelope"
+    record = json.loads((tmp_path / "f" / RP.WALKERS_JSON).read_text())
+    assert strict_json(ST.controller_effects_over_walkers(record["per_walker"])) == record["rows"] == strict_json(out["rows"])
+    assert set(record["inputs"]) == {"baseline.npz"} | {f"{w}/{f}" for w in ("envelope", "envelope_s3") for f in
+                                                        ("neutral.npz", "neutral_balanced.npz", "neutral_balanced_qp.npz")}
+    recorded = {json.loads(f.read_text())["command"] for w in ("envelope", "envelope_s3")
+                for f in shipped.glob(f"push_thresholds_{w}_y*.json")}
+    strip = lambda c: c.split(" --out ")[0] + " " + c.split(" --out ")[1].split(" ", 1)[1]  # noqa: E731
+    assert {strip(c) for c in issued} == {strip(c) for c in recorded} and len(issued) == 6
+    assert "| y+ | momentum |" in (tmp_path / "f" / "push_thresholds_policies.md").read_text()
+    again = RP.reproduce_walkers(dataclasses.replace(cfg, reuse=True), progress=False)  # every file reused
+    assert again["rows"] == out["rows"] and len(issued) == 6
+    with pytest.raises(ValueError, match="give >= 2 folders"):
+        RP.ReproduceConfig(walkers=walkers[:1]).validated()
+    with pytest.raises(ValueError, match="needs a laden"):
+        RP.ReproduceConfig(walkers=(walkers[0], str(P.POLICIES_DIR / "baseline"))).validated()

@@ -425,6 +425,32 @@ def _reproduce_walkers(cfg, walkers, results_dir, figures_dir, scfg, command, ru
     return {"rows": rows, "per_walker": per, "push": push}
 
 
+WALKERS_MIN = 3  # walkers a shipped table over walkers pools (the prediction interval needs k >= 3)
+
+
+def walkers_files(folder) -> dict:
+    """``ship experiment``'s check of a ``reproduce --walkers`` table in ``folder``: {} without
+    :data:`WALKERS_JSON`; else its JSON and Markdown (name -> path), refused below the study's size
+    (>= study.DESIGN_TRIALS trials of >= 10 s, >= :data:`WALKERS_MIN` walkers) or unless the rows and the
+    table recompute from its per-trial values."""
+    src = Path(folder) / WALKERS_JSON
+    if not src.is_file():
+        return {}
+    record = W.read_json(src)
+    try:
+        per, rows, seeds, duration = record["per_walker"], record["rows"], record["seeds"], record["duration_s"]
+    except KeyError as err:
+        raise ValueError(f"{src} is not a table over walkers (missing {err})") from None
+    if seeds < ST.DESIGN_TRIALS or duration < 10.0 or len(per) < WALKERS_MIN:
+        raise ValueError(f"{src}: {seeds} trials of {duration:g} s on {len(per)} walkers is a quick look; a shipped "
+                         f"table has >= {ST.DESIGN_TRIALS} of >= 10 s on >= {WALKERS_MIN} walkers")
+    again = ST.controller_effects_over_walkers(per, level=1 - record["alpha"])
+    table = Path(folder) / "controllers_walkers.md"
+    if strict_json(again) != rows or table.read_text() != RE.controller_walkers_markdown(again) + "\n":
+        raise ValueError(f"{src}: its rows or {table.name} do not recompute from its per-trial values")
+    return {src.name: src, table.name: table}
+
+
 def write_replays(results: dict, folder: Path, progress: bool = True) -> list[Path]:
     """``<folder>/<cell>.html``: the offline replay (:mod:`husls_lib.replay`) of each cell's
     seed-0 trial (cells without seed 0 are skipped)."""

@@ -65,8 +65,9 @@ KEPT = ("evaluation.json", "README.md")  # an experiment folder keeps these when
 
 def experiment_publication(folder, name: str) -> W.Publication:
     """``ship experiment``: a folder of scenario results (``*.npz``, each self-consistent), a
-    loco-manipulation study (:func:`husls_lib.manipulation_study.check_study`) and / or push
-    thresholds (:func:`husls_lib.push.threshold_files`), with its JSON files ->
+    loco-manipulation study (:func:`husls_lib.manipulation_study.check_study`), push thresholds
+    (:func:`husls_lib.push.threshold_files`) and / or a table over walkers
+    (:func:`husls_lib.reproduce.walkers_files`), with its JSON files ->
     ``data/experiments/<name>``, swapped in whole (keeping :data:`KEPT` files the source lacks)."""
     folder = W.finished_source(folder, "results folder")
     dest = P.DATA_DIR / "experiments" / W.plain_name(name)
@@ -76,11 +77,11 @@ def experiment_publication(folder, name: str) -> W.Publication:
     study = MS.STUDY_FILES if (folder / "trials.json").is_file() else ()
     if study:
         MS.check_study(folder)
-    thresholds = PU.threshold_files(folder)
-    if not npz and not study and not thresholds:
-        raise ValueError(f"{folder} holds no scenario results (*.npz), no loco-manipulation study (trials.json) "
-                         f"and no push thresholds ({PU.THRESHOLDS_FILE})")
-    files = {f.name: f for f in [*npz, *sorted(folder.glob("*.json")), *(folder / s for s in study)]}
+    thresholds, walkers = PU.threshold_files(folder), R.walkers_files(folder)
+    if not npz and not study and not thresholds and not walkers:
+        raise ValueError(f"{folder} holds no scenario results (*.npz), no loco-manipulation study (trials.json), "
+                         f"no push thresholds ({PU.THRESHOLDS_FILE}) and no table over walkers ({R.WALKERS_JSON})")
+    files = {f.name: f for f in [*npz, *sorted(folder.glob("*.json")), *(folder / s for s in study), *walkers.values()]}
     files.update({k: dest / k for k in KEPT if k not in files and (dest / k).is_file()})
     return W.Publication(dest, files, whole=True)
 
@@ -118,8 +119,8 @@ KINDS = {
     "figure": Kind(F.figure_publication, f"one of {list(F.SHIPPED_FIGURES)} -> figures/", (
         ("stem", dict(type=Path, help="path without suffix (.png + .pdf)")),
         ("name", dict(choices=F.SHIPPED_FIGURES, help="the shipped figure it replaces")))),
-    "experiment": Kind(experiment_publication, "a folder of scenario results, a manipulation study or push "
-                       "thresholds (push --thresholds) -> data/experiments/NAME", (
+    "experiment": Kind(experiment_publication, "a folder of scenario results, a manipulation study, push "
+                       "thresholds (push --thresholds) or a table over walkers (reproduce --walkers) -> data/experiments/NAME", (
         ("folder", dict(type=Path, help="the folder of scenario results, study or push_thresholds*.json files")),
         ("name", dict(help="the experiment's folder name")))),
     "push": Kind(PU.push_publication, "push tables (push --controllers) -> data/experiments/NAME", (

@@ -469,6 +469,17 @@ def test_reproduce_walkers_runs_each_walker_and_repeats_the_shipped_push_command
     assert "| y+ | momentum |" in (tmp_path / "f" / "push_thresholds_policies.md").read_text()
     again = RP.reproduce_walkers(dataclasses.replace(cfg, reuse=True), progress=False)  # every file reused
     assert again["rows"] == out["rows"] and len(issued) == 6
+    with pytest.raises(ValueError, match="2 trials of 1 s on 2 walkers is a quick look"):
+        RP.walkers_files(tmp_path / "f")  # what `ship experiment` takes: full size, recomputing
+    big = {**record, "seeds": 30, "duration_s": 10.0, "per_walker": {**record["per_walker"], "c": record["per_walker"]["envelope"]}}
+    big["rows"] = strict_json(ST.controller_effects_over_walkers(big["per_walker"]))
+    (tmp_path / "f" / RP.WALKERS_JSON).write_text(json.dumps(big))
+    (tmp_path / "f" / "controllers_walkers.md").write_text(RE.controller_walkers_markdown(big["rows"]) + "\n")
+    assert sorted(RP.walkers_files(tmp_path / "f")) == [RP.WALKERS_JSON, "controllers_walkers.md"]
+    big["rows"][0]["effect"] += 1.0
+    (tmp_path / "f" / RP.WALKERS_JSON).write_text(json.dumps(big))
+    with pytest.raises(ValueError, match="do not recompute"):
+        RP.walkers_files(tmp_path / "f")
     with pytest.raises(ValueError, match="give >= 2 folders"):
         RP.ReproduceConfig(walkers=walkers[:1]).validated()
     with pytest.raises(ValueError, match="needs a laden"):

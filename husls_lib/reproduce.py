@@ -380,17 +380,18 @@ def reproduce_walkers(cfg: ReproduceConfig, progress: bool = True) -> dict:
                               controllers=cfg.controllers, trial_scheme=cfg.trial_scheme).command()
     run = dict(reuse=cfg.reuse, policies_dir=P.POLICIES_DIR, policies={}, progress=progress, command=command,
                workers=cfg.workers)
+    revision = git_revision()  # the code that runs, read before the first trial
     with contextlib.ExitStack() as locks:
         for folder in dict.fromkeys([results_dir.resolve(), figures_dir.resolve()]):
             locks.enter_context(W.folder_lock(folder))
-        return _reproduce_walkers(cfg, walkers, results_dir, figures_dir, scfg, command, run)
+        return _reproduce_walkers(cfg, walkers, results_dir, figures_dir, scfg, run, revision)
 
 
-def _reproduce_walkers(cfg, walkers, results_dir, figures_dir, scfg, command, run) -> dict:
+def _reproduce_walkers(cfg, walkers, results_dir, figures_dir, scfg, run, revision) -> dict:
     """:func:`reproduce_walkers` once both folders are locked."""
     with P.staged_writes(results_dir) as stage:
         base = _cell_result("baseline", results_dir / "baseline.npz", stage, scfg, **run)
-    per, inputs = {}, {"baseline.npz": RE.input_digests([results_dir / "baseline.npz"])["baseline.npz"]}
+    per, falls, inputs = {}, {}, {"baseline.npz": RE.input_digests([results_dir / "baseline.npz"])["baseline.npz"]}
     for w, folder in walkers.items():
         out = results_dir / w
         cells = {"baseline": base}
@@ -401,14 +402,15 @@ def _reproduce_walkers(cfg, walkers, results_dir, figures_dir, scfg, command, ru
                 cells[c] = _cell_result("neutral_balanced", out / controller_file(c), stage,
                                         dataclasses.replace(scfg, controller=ArmControlConfig(c)), policy=folder, **run)
         per[w] = ST.controller_metrics(cells, cfg.controllers)
+        falls[w] = {c: int(np.sum(r["fell"])) for c, r in cells.items() if c != "baseline"}
         inputs.update({f"{w}/{k}": v for k, v in RE.input_digests(
             out / f for f in [f"{c}.npz" for c in WALKER_CELLS] + [controller_file(c) for c in cfg.controllers]).items()})
     rows = ST.controller_effects_over_walkers(per, level=1 - cfg.alpha)
     record = strict_json({"walkers": {w: {"path": P.repo_relative(f.resolve()), "checkpoint_sha256":
                                           PF.checkpoint_digest(PF.listed_checkpoint(f)[0])} for w, f in walkers.items()},
-                          "per_walker": per, "rows": rows, "inputs": inputs, "seeds": cfg.seeds,
+                          "per_walker": per, "falls": falls, "rows": rows, "inputs": inputs, "seeds": cfg.seeds,
                           "duration_s": cfg.duration, "feasible_arms": True, "alpha": cfg.alpha,
-                          "command": command, "git_revision": git_revision()})
+                          "command": run["command"], "git_revision": revision})
     W.write_json(figures_dir / WALKERS_JSON, record)
     W.write_text(figures_dir / "controllers_walkers.md", RE.controller_walkers_markdown(rows) + "\n")
     push = {}

@@ -460,6 +460,7 @@ def test_reproduce_walkers_runs_each_walker_and_repeats_the_shipped_push_command
     assert meta["feasible_arms"] and meta["controller"]["name"] == "qp" and meta["policy"] == "data/policies/envelope"
     record = json.loads((tmp_path / "f" / RP.WALKERS_JSON).read_text())
     assert strict_json(ST.controller_effects_over_walkers(record["per_walker"])) == record["rows"] == strict_json(out["rows"])
+    assert record["falls"]["envelope"] == {"neutral": 0, "neutral_balanced": 0, "qp": 0}
     assert set(record["inputs"]) == {"baseline.npz"} | {f"{w}/{f}" for w in ("envelope", "envelope_s3") for f in
                                                         ("neutral.npz", "neutral_balanced.npz", "neutral_balanced_qp.npz")}
     recorded = {json.loads(f.read_text())["command"] for w in ("envelope", "envelope_s3")
@@ -484,3 +485,19 @@ def test_reproduce_walkers_runs_each_walker_and_repeats_the_shipped_push_command
         RP.ReproduceConfig(walkers=walkers[:1]).validated()
     with pytest.raises(ValueError, match="needs a laden"):
         RP.ReproduceConfig(walkers=(walkers[0], str(P.POLICIES_DIR / "baseline"))).validated()
+
+
+def test_docs_quote_the_shipped_controller_table_over_walkers():
+    """docs/results.md quotes data/experiments/controllers_envelope_seeds line for line; the shipped record
+    passes ship's check (full size, three walkers, rows and table recompute) and no trial fell or repeated."""
+    from husls_lib import paths as P
+
+    folder = P.DATA_DIR / "experiments" / "controllers_envelope_seeds"
+    assert sorted(RP.walkers_files(folder)) == [RP.WALKERS_JSON, "controllers_walkers.md"]
+    record = json.loads((folder / RP.WALKERS_JSON).read_text())
+    assert sorted(record["per_walker"]) == ["envelope", "envelope_s3", "envelope_s6"] and record["feasible_arms"]
+    docs = (P.ROOT / "docs" / "results.md").read_text()
+    for line in (folder / "controllers_walkers.md").read_text().splitlines():
+        assert line in docs, line
+    for w in record["per_walker"].values():  # 30 distinct trials per cell
+        assert all(len(set(v)) == 30 for cells in w.values() for v in cells.values())

@@ -360,6 +360,7 @@ def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path
 
 WALKERS_JSON = "controllers_walkers.json"  # reproduce --walkers: what controllers_walkers.md is computed from
 WALKER_CELLS = ("neutral", "neutral_balanced")  # each walker's cells besides one per controller: off, the thesis law
+WALKERS_MIN = 3  # walkers a shipped table over walkers pools (the prediction interval needs k >= 3)
 
 
 def reproduce_walkers(cfg: ReproduceConfig, progress: bool = True) -> dict:
@@ -368,10 +369,9 @@ def reproduce_walkers(cfg: ReproduceConfig, progress: bool = True) -> dict:
     ``cfg.controllers`` into ``<out>/<W>/``, every arm target through the feasibility filter; the baseline
     (``data/policies/baseline``, DTW's reference) once into ``<out>/baseline.npz``; then
     :func:`husls_lib.study.controller_effects_over_walkers` into ``<figures>/controllers_walkers.md`` and
-    ``.json`` (its per-trial values, inputs and walkers). With ``cfg.push`` each walker's push thresholds
-    (:func:`husls_lib.push.threshold_commands`, the commands data/experiments/push_thresholds_envelope_seeds
-    records) into ``<out>/push/<W>/<row>`` and the table over walkers into ``<figures>/push_thresholds_policies.md``.
-    Returns {"rows", "per_walker", "push"}."""
+    ``.json`` (per-trial values, falls, inputs, walkers). ``cfg.push``: each walker's push thresholds
+    (:func:`husls_lib.push.threshold_commands`) into ``<out>/push/<W>/<row>``, the table over walkers into
+    ``<figures>/push_thresholds_policies.md``. Returns {"rows", "per_walker", "push"}."""
     walkers = {Path(f).name: Path(f) for f in cfg.walkers}
     results_dir, figures_dir = P.check_output(cfg.out), P.check_output(cfg.figures, flag="--figures")
     scfg = S.ScenarioConfig(duration=cfg.duration, seeds=tuple(range(cfg.seeds)), trial_scheme=cfg.trial_scheme,
@@ -391,7 +391,7 @@ def _reproduce_walkers(cfg, walkers, results_dir, figures_dir, scfg, run, revisi
     """:func:`reproduce_walkers` once both folders are locked."""
     with P.staged_writes(results_dir) as stage:
         base = _cell_result("baseline", results_dir / "baseline.npz", stage, scfg, **run)
-    per, falls, inputs = {}, {}, {"baseline.npz": RE.input_digests([results_dir / "baseline.npz"])["baseline.npz"]}
+    per, falls, files = {}, {}, [results_dir / "baseline.npz"]
     for w, folder in walkers.items():
         out = results_dir / w
         cells = {"baseline": base}
@@ -403,8 +403,8 @@ def _reproduce_walkers(cfg, walkers, results_dir, figures_dir, scfg, run, revisi
                                         dataclasses.replace(scfg, controller=ArmControlConfig(c)), policy=folder, **run)
         per[w] = ST.controller_metrics(cells, cfg.controllers)
         falls[w] = {c: int(np.sum(r["fell"])) for c, r in cells.items() if c != "baseline"}
-        inputs.update({f"{w}/{k}": v for k, v in RE.input_digests(
-            out / f for f in [f"{c}.npz" for c in WALKER_CELLS] + [controller_file(c) for c in cfg.controllers]).items()})
+        files += [out / f for f in [f"{c}.npz" for c in WALKER_CELLS] + [controller_file(c) for c in cfg.controllers]]
+    inputs = {f.relative_to(results_dir).as_posix(): RE.input_digests([f])[f.name] for f in files}
     rows = ST.controller_effects_over_walkers(per, level=1 - cfg.alpha)
     record = strict_json({"walkers": {w: {"path": P.repo_relative(f.resolve()), "checkpoint_sha256":
                                           PF.checkpoint_digest(PF.listed_checkpoint(f)[0])} for w, f in walkers.items()},
@@ -425,9 +425,6 @@ def _reproduce_walkers(cfg, walkers, results_dir, figures_dir, scfg, run, revisi
                 push[(w, row)] = path
         PU.draw_figure(list(push.values()), figures_dir)
     return {"rows": rows, "per_walker": per, "push": push}
-
-
-WALKERS_MIN = 3  # walkers a shipped table over walkers pools (the prediction interval needs k >= 3)
 
 
 def walkers_files(folder) -> dict:

@@ -267,7 +267,8 @@ SHIPPED_STUDIES = ("manipulation_study", "manipulation_touch_grippers", "manipul
                    "manipulation_push_25kg", "manipulation_push_25kg_accel50", "manipulation_study_accel50_lead",
                    "manipulation_study_accel50_lead_inertia", "manipulation_touch_intercept",
                    "manipulation_place_pick_accel50_lead", "manipulation_place_pick_accel50_lead_inertia",
-                   "manipulation_place_contact", "manipulation_envelope_seeds", "manipulation_pick_envelope_seeds")
+                   "manipulation_place_contact", "manipulation_envelope_seeds", "manipulation_pick_envelope_seeds",
+                   "manipulation_envelope_full", "manipulation_pick_envelope_full")
 
 
 def check_study(folder) -> dict:

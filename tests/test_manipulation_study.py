@@ -403,3 +403,40 @@ def test_a_push_while_carrying_runs_the_task_controller(monkeypatch):
     assert 0.5 <= out["object_mass_kg"] <= 2.9
     with pytest.raises(ValueError, match="needs task 'carry'"):
         MS.run_carry_push(policy, 0, MA.ManipConfig(task="touch"), PushConfig())
+
+
+def test_docs_quote_the_full_size_studies():
+    """docs/results.md "At the issue's full size": the counts are the shipped rows' (34 seeds on each of the three
+    envelope walkers, locked and ik), and their seeds 0-4 are the 5-seed studies' trials to 1e-6."""
+    from husls_lib.paths import DATA_DIR, ROOT
+
+    docs = " ".join((ROOT / "docs" / "results.md").read_text().split())
+    load = lambda f: MS.check_study(DATA_DIR / "experiments" / f)["rows"]  # noqa: E731
+    rows = load("manipulation_envelope_full") + load("manipulation_pick_envelope_full")
+    pick = lambda task, c="ik": [r for r in rows if (r["task"], r["controller"]) == (task, c)]  # noqa: E731
+    assert all(len(pick(t, c)) == 102 for t in ("carry", "touch_intercept", "place_contact", "pick") for c in ("locked", "ik"))
+    n = lambda task, k, c="ik": round(sum((3 if task == "touch_intercept" else 1) * r[k] for r in pick(task, c)))  # noqa: E731
+    rms = {c: np.mean([np.mean([r["object_acc_rms"] for r in pick("carry", c) if r["policy"] == p])
+                       for p in sorted({r["policy"] for r in rows})]) for c in ("ik", "locked")}
+    assert (f"touch {n('touch_intercept', 'touched')} of 306, carry {rms['ik']:.2f} m/s² against {rms['locked']:.2f}, "
+            f"place {n('place_contact', 'placed')} of 102 with {n('place_contact', 'fell')} of 102 falling, "
+            f"pick {n('pick', 'picked')} of 102") in docs
+    assert f"**Touch:** {n('touch_intercept', 'touched')} of 306 targets" in docs
+    assert f"`locked` {n('touch_intercept', 'touched', 'locked')} of 306; no falls" in docs
+    assert f"{rms['ik']:.2f} m/s² against the locked arms' {rms['locked']:.2f}, {rms['ik'] / rms['locked']:.2f} of it" in docs
+    assert f"**Place:** {n('place_contact', 'placed')} of 102 boxes" in docs and f"{n('place_contact', 'fell')} of 102 falls" in docs
+    per = [round(sum(r["picked"] for r in pick("pick") if r["policy"] == f"data/policies/{w}")) for w in ("envelope", "envelope_s3", "envelope_s6")]
+    assert f"**Pick:** {n('pick', 'picked')} of 102 (19 %; the walkers {per[0]}, {per[1]} and {per[2]} of 34" in docs
+    over = {t: sum(r["speed_ratio_peak"] > 1.1 for r in pick(t)) for t in ("pick", "place_contact", "carry", "touch_intercept")}
+    assert (f"in {over['pick']} of 102 pick trials and {over['place_contact']} of 102 place trials with `ik`" in docs
+            and f"in {over['carry']} carry trials ({sum(r['speed_ratio_peak'] > 1.1 for r in pick('carry', 'locked'))} with "
+            f"the arms locked" in docs and f"and in {over['touch_intercept']} touch trials" in docs)
+    assert all(r["fell"] == 0 for t in ("carry", "touch_intercept", "pick") for r in pick(t))
+    earlier = {(r["policy"], r["task"], r["controller"], r["seed"]): r
+               for f in ("manipulation_envelope_seeds", "manipulation_pick_envelope_seeds") for r in load(f)}
+    same = [(r, earlier[(r["policy"], r["task"], r["controller"], r["seed"])]) for r in rows if r["seed"] < 5]
+    assert len(same) == 120
+    for a, b in same:
+        for k, v in a.items():
+            if isinstance(v, float) and np.isfinite(v):
+                assert b[k] == pytest.approx(v, abs=1e-6), (a["policy"], a["task"], a["seed"], k)

@@ -226,11 +226,38 @@ def format_summary(summary: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def _pooled_curve(ax, summary: list[dict], task: str, marks: dict) -> None:
+    """The trade-off over walkers (black): ``locked``'s mean over walkers, and each controller at it plus its
+    random-effects difference from ``locked`` (:func:`summarize`) with that difference's 95 % CI on both axes;
+    ``ik`` and the ``ik_com`` weights joined in weight order."""
+    at = {(r["controller"], r["com_weight"], r["metric"]): r for r in summary if r["task"] == task}
+    err = task_error(task)
+    if ("locked", 0.0, err) not in at or ("locked", 0.0, "gcsm_mm") not in at:
+        return
+    x0, y0 = (float(np.nanmean(list(at[("locked", 0.0, m)]["per_policy"].values()))) for m in (err, "gcsm_mm"))
+    ax.plot(x0, y0, "s", color="k", ms=9, mfc="none", label="all walkers (random effects, 95 % CI)")
+    curve = []
+    for ctl, w in sorted({k[:2] for k in at if k[0] != "locked"}, key=lambda k: (list(CONTROLLERS).index(k[0]), k[1])):
+        a, b = (at.get((ctl, w, m), {}).get("vs_locked") for m in (err, "gcsm_mm"))
+        if a is None or b is None:
+            continue
+        x, y = x0 + a["effect"], y0 + b["effect"]
+        ax.errorbar(x, y, xerr=[[a["effect"] - a["effect_low"]], [a["effect_high"] - a["effect"]]],
+                    yerr=[[b["effect"] - b["effect_low"]], [b["effect_high"] - b["effect"]]], fmt=marks.get(ctl, "x"),
+                    color="k", mfc="none", ms=8, capsize=3, lw=0.8)
+        if ctl in ("ik", "ik_com"):
+            curve.append((w, x, y))
+    if len(curve) > 1:
+        ax.plot([c[1] for c in sorted(curve)], [c[2] for c in sorted(curve)], "-", color="k", lw=1.5)
+
+
 def tradeoff_figure(rows: list[dict]):
     """The trade-off: task error (x) against GCSM (y), one panel per task, a marker per policy and
-    (controller, weight); the ``ik_com`` weights joined by a line per policy."""
+    (controller, weight); the ``ik_com`` weights joined by a line per policy; over walkers in black, with
+    the 95 % CIs of the differences from ``locked`` (:func:`_pooled_curve`)."""
     import matplotlib.pyplot as plt
 
+    summary = summarize(rows) if len({r["policy"] for r in rows}) >= 2 else []
     tasks = [t for t in TASKS if any(r["task"] == t for r in rows)]
     fig, axes = plt.subplots(1, len(tasks), figsize=(5.5 * len(tasks), 4.2), squeeze=False)
     marks = {"locked": "s", "ik": "o", "ik_com": "^", "ik_thesis": "D"}
@@ -247,6 +274,7 @@ def tradeoff_figure(rows: list[dict]):
             line = sorted(((w, *np.nanmean(np.array(v, float), axis=0)) for (c, w), v in pts.items() if c in ("ik", "ik_com")))
             if len(line) > 1:
                 ax.plot([p[1] for p in line], [p[2] for p in line], "-", color=col, lw=1, alpha=0.6)
+        _pooled_curve(ax, summary, task, marks)
         ax.set(xlabel=f"task error: {SUMMARY_METRICS[task_error(task)][0]}", ylabel="GCSM (mm, median)", title=task)
         ax.grid(alpha=0.3)
     from matplotlib.lines import Line2D

@@ -440,3 +440,31 @@ def test_docs_quote_the_full_size_studies():
         for k, v in a.items():
             if isinstance(v, float) and np.isfinite(v):
                 assert b[k] == pytest.approx(v, abs=1e-6), (a["policy"], a["task"], a["seed"], k)
+
+
+def test_the_tradeoff_figure_draws_the_curve_over_walkers_with_its_ci():
+    """Over walkers (black): locked's mean, and ik at it plus ik's random-effects difference from locked, with
+    that difference's CI as its error bars on both axes."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = _fake_rows()
+    fig = MS.tradeoff_figure(rows)
+    ax = fig.axes[0]
+    summary = {(r["controller"], r["metric"]): r for r in MS.summarize(rows)}
+    x0, y0 = (np.mean(list(summary[("locked", m)]["per_policy"].values())) for m in ("object_err_cm", "gcsm_mm"))
+    a, b = summary[("ik", "object_err_cm")]["vs_locked"], summary[("ik", "gcsm_mm")]["vs_locked"]
+    bars = [c for c in ax.containers if isinstance(c, matplotlib.container.ErrorbarContainer)]
+    assert len(bars) == 1
+    line, _, (xbar, ybar) = bars[0]
+    assert line.get_xdata()[0] == pytest.approx(x0 + a["effect"]) and line.get_ydata()[0] == pytest.approx(y0 + b["effect"])
+    xs = xbar.get_segments()[0][:, 0]
+    assert sorted(xs) == pytest.approx([x0 + a["effect_low"], x0 + a["effect_high"]])
+    ys = ybar.get_segments()[0][:, 1]
+    assert sorted(ys) == pytest.approx([y0 + b["effect_low"], y0 + b["effect_high"]])
+    plt.close(fig)
+    one = MS.tradeoff_figure([r for r in rows if r["policy"] == "a"])  # one walker: no curve over walkers
+    assert not one.axes[0].containers
+    plt.close(one)

@@ -227,21 +227,23 @@ def format_summary(summary: list[dict]) -> str:
 
 
 def _pooled_curve(ax, summary: list[dict], task: str, marks: dict) -> None:
-    """The trade-off over walkers (black): ``locked``'s mean over walkers, and each controller at it plus its
-    random-effects difference from ``locked`` (:func:`summarize`) with that difference's 95 % CI on both axes;
-    ``ik`` and the ``ik_com`` weights joined in weight order."""
+    """The trade-off over walkers (black): each (controller, weight) at its mean over walkers (the summary
+    table's), its bars the 95 % CI of its random-effects difference from ``locked`` (:func:`summarize`) on both
+    axes, placed about the point as about the difference's estimate; ``ik`` and the ``ik_com`` weights joined
+    in weight order."""
     at = {(r["controller"], r["com_weight"], r["metric"]): r for r in summary if r["task"] == task}
     err = task_error(task)
+    mean = lambda ctl, w, m: float(np.nanmean(list(at[(ctl, w, m)]["per_policy"].values())))  # noqa: E731
     if ("locked", 0.0, err) not in at or ("locked", 0.0, "gcsm_mm") not in at:
         return
-    x0, y0 = (float(np.nanmean(list(at[("locked", 0.0, m)]["per_policy"].values()))) for m in (err, "gcsm_mm"))
-    ax.plot(x0, y0, "s", color="k", ms=9, mfc="none", label="all walkers (random effects, 95 % CI)")
+    ax.plot(mean("locked", 0.0, err), mean("locked", 0.0, "gcsm_mm"), "s", color="k", ms=9, mfc="none",
+            label="mean over walkers; bars: 95 % CI of the difference from locked")
     curve = []
     for ctl, w in sorted({k[:2] for k in at if k[0] != "locked"}, key=lambda k: (list(CONTROLLERS).index(k[0]), k[1])):
         a, b = (at.get((ctl, w, m), {}).get("vs_locked") for m in (err, "gcsm_mm"))
         if a is None or b is None:
             continue
-        x, y = x0 + a["effect"], y0 + b["effect"]
+        x, y = mean(ctl, w, err), mean(ctl, w, "gcsm_mm")
         ax.errorbar(x, y, xerr=[[a["effect"] - a["effect_low"]], [a["effect_high"] - a["effect"]]],
                     yerr=[[b["effect"] - b["effect_low"]], [b["effect_high"] - b["effect"]]], fmt=marks.get(ctl, "x"),
                     color="k", mfc="none", ms=8, capsize=3, lw=0.8)

@@ -443,8 +443,8 @@ def test_docs_quote_the_full_size_studies():
 
 
 def test_the_tradeoff_figure_draws_the_curve_over_walkers_with_its_ci():
-    """Over walkers (black): locked's mean, and ik at it plus ik's random-effects difference from locked, with
-    that difference's CI as its error bars on both axes."""
+    """Over walkers (black): ik at its mean over walkers, its bars the CI of its random-effects difference from
+    locked on both axes (about the point as about the difference's estimate)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -454,16 +454,17 @@ def test_the_tradeoff_figure_draws_the_curve_over_walkers_with_its_ci():
     fig = MS.tradeoff_figure(rows)
     ax = fig.axes[0]
     summary = {(r["controller"], r["metric"]): r for r in MS.summarize(rows)}
-    x0, y0 = (np.mean(list(summary[("locked", m)]["per_policy"].values())) for m in ("object_err_cm", "gcsm_mm"))
+    x, y = (np.mean([np.mean([r[m] for r in rows if (r["policy"], r["controller"]) == (p, "ik")]) for p in "abc"])
+            for m in ("object_err_cm", "gcsm_mm"))
     a, b = summary[("ik", "object_err_cm")]["vs_locked"], summary[("ik", "gcsm_mm")]["vs_locked"]
     bars = [c for c in ax.containers if isinstance(c, matplotlib.container.ErrorbarContainer)]
     assert len(bars) == 1
     line, _, (xbar, ybar) = bars[0]
-    assert line.get_xdata()[0] == pytest.approx(x0 + a["effect"]) and line.get_ydata()[0] == pytest.approx(y0 + b["effect"])
+    assert line.get_xdata()[0] == pytest.approx(x) and line.get_ydata()[0] == pytest.approx(y)
     xs = xbar.get_segments()[0][:, 0]
-    assert sorted(xs) == pytest.approx([x0 + a["effect_low"], x0 + a["effect_high"]])
+    assert sorted(xs) == pytest.approx([x + a["effect_low"] - a["effect"], x + a["effect_high"] - a["effect"]])
     ys = ybar.get_segments()[0][:, 1]
-    assert sorted(ys) == pytest.approx([y0 + b["effect_low"], y0 + b["effect_high"]])
+    assert sorted(ys) == pytest.approx([y + b["effect_low"] - b["effect"], y + b["effect_high"] - b["effect"]])
     plt.close(fig)
     one = MS.tradeoff_figure([r for r in rows if r["policy"] == "a"])  # one walker: no curve over walkers
     assert not one.axes[0].containers

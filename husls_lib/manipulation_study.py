@@ -298,7 +298,7 @@ SHIPPED_STUDIES = ("manipulation_study", "manipulation_touch_grippers", "manipul
                    "manipulation_study_accel50_lead_inertia", "manipulation_touch_intercept",
                    "manipulation_place_pick_accel50_lead", "manipulation_place_pick_accel50_lead_inertia",
                    "manipulation_place_contact", "manipulation_envelope_seeds", "manipulation_pick_envelope_seeds",
-                   "manipulation_envelope_full", "manipulation_pick_envelope_full")
+                   "manipulation_envelope_full", "manipulation_pick_envelope_full", "manipulation_tradeoff_envelope_seeds")
 
 
 def check_study(folder) -> dict:

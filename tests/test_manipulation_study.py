@@ -469,3 +469,36 @@ def test_the_tradeoff_figure_draws_the_curve_over_walkers_with_its_ci():
     one = MS.tradeoff_figure([r for r in rows if r["policy"] == "a"])  # one walker: no curve over walkers
     assert not one.axes[0].containers
     plt.close(one)
+
+
+def test_docs_quote_the_tradeoff_on_the_envelope_walkers():
+    """docs/results.md "The trade-off on the three envelope walkers": the weights' task numbers are the shipped
+    summary's means over walkers, no unpushed trial fell, and the pushed pairs' Holm p are those quoted."""
+    from scipy import stats
+
+    from husls_lib import analysis as A
+    from husls_lib.paths import DATA_DIR, ROOT
+
+    docs = " ".join((ROOT / "docs" / "results.md").read_text().split())
+    rec = MS.check_study(DATA_DIR / "experiments" / "manipulation_tradeoff_envelope_seeds")
+    mean = {(r["task"], r["controller"], r["com_weight"], r["metric"]): np.mean([np.nan if v is None else v for v in
+                                                                                 r["per_policy"].values()])
+            for r in rec["summary"]}
+    err = [mean[("carry", "ik_com", w, "object_err_cm")] for w in (0.3, 1.0, 3.0, 10.0)]
+    assert (f"Carry's object error is {mean[('carry', 'ik', 0.0, 'object_err_cm')]:.2f} cm with `ik` and "
+            + " / ".join(f"{e:.2f}" for e in err) + " cm at w = 0.3 / 1 / 3 / 10") in docs
+    touch = [mean[("touch_intercept", "ik_com", w, "touched")] for w in (0.3, 1.0, 3.0, 10.0)]
+    assert (f"touch {mean[('touch_intercept', 'ik', 0.0, 'touched')]:.2f} of the targets with `ik` and "
+            + " / ".join(f"{t:.2f}" for t in touch)) in docs
+    assert sum(r["fell"] for r in rec["rows"]) == 0 and len(rec["rows"]) == 180 and "(0 of 180)" in docs
+    push = rec["push_rows"]
+    key = lambda r: (r["policy"], r["seed"], r["impulse"])  # noqa: E731
+    locked = {key(r): r["survived"] for r in push if r["controller"] == "locked"}
+    ps = []
+    for w in (0.0, 0.3, 1.0, 3.0, 10.0):
+        mine = [r for r in push if r["controller"] != "locked" and r["com_weight"] == w]
+        worse = sum(locked[key(r)] and not r["survived"] for r in mine)
+        better = sum(r["survived"] and not locked[key(r)] for r in mine)
+        ps.append(stats.binomtest(worse, worse + better).pvalue)
+    holm = A.holm(ps)
+    assert f"only w = 10 stays below 0.05 ({holm[4]:.2g}; w = 3 {holm[3]:.2g})" in docs and holm[4] < 0.05 <= min(holm[:4])

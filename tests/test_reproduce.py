@@ -489,14 +489,15 @@ def test_reproduce_walkers_runs_each_walker_and_repeats_the_shipped_push_command
 
 def test_docs_quote_the_shipped_controller_table_over_walkers():
     """docs/results.md quotes data/experiments/controllers_envelope_seeds line for line; the shipped record
-    passes ship's check (full size, three walkers, rows and table recompute) and no trial fell or repeated."""
+    passes ship's check (full size, four walkers, rows and table recompute) and no trial fell or repeated."""
     from husls_lib import paths as P
 
     folder = P.DATA_DIR / "experiments" / "controllers_envelope_seeds"
     assert sorted(RP.walkers_files(folder)) == [RP.WALKERS_JSON, "controllers_walkers.md"]
     record = json.loads((folder / RP.WALKERS_JSON).read_text())
-    assert sorted(record["per_walker"]) == ["envelope", "envelope_s3", "envelope_s6"] and record["feasible_arms"]
     docs = (P.ROOT / "docs" / "results.md").read_text()
+    assert sorted(record["per_walker"]) == ["envelope", "envelope_s1", "envelope_s3", "envelope_s6"] and record["feasible_arms"]
+    assert sum(n for w in record["falls"].values() for n in w.values()) == 0 and "(0 of 600;" in docs
     for line in (folder / "controllers_walkers.md").read_text().splitlines():
         assert line in docs, line
     for w in record["per_walker"].values():  # 30 distinct trials per cell

@@ -253,13 +253,17 @@ def _pooled_curve(ax, summary: list[dict], task: str, marks: dict) -> None:
         ax.plot([c[1] for c in sorted(curve)], [c[2] for c in sorted(curve)], "-", color="k", lw=1.5)
 
 
-def tradeoff_figure(rows: list[dict]):
+def tradeoff_figure(rows: list[dict], summary: list[dict] | None = None):
     """The trade-off: task error (x) against GCSM (y), one panel per task, a marker per policy and
     (controller, weight); the ``ik_com`` weights joined by a line per policy; over walkers in black, with
-    the 95 % CIs of the differences from ``locked`` (:func:`_pooled_curve`)."""
+    the 95 % CIs of the differences from ``locked`` (:func:`_pooled_curve`; ``summary``: the rows'
+    :func:`summarize`, computed when not given)."""
     import matplotlib.pyplot as plt
 
-    summary = summarize(rows) if len({r["policy"] for r in rows}) >= 2 else []
+    if len({r["policy"] for r in rows}) < 2:
+        summary = []
+    elif summary is None:
+        summary = summarize(rows)
     tasks = [t for t in TASKS if any(r["task"] == t for r in rows)]
     fig, axes = plt.subplots(1, len(tasks), figsize=(5.5 * len(tasks), 4.2), squeeze=False)
     marks = {"locked": "s", "ik": "o", "ik_com": "^", "ik_thesis": "D"}
@@ -405,7 +409,7 @@ def run_command(cmd: ManipulationCommand) -> dict:
                                                        "push_rows": push_rows}))
         W.write_text(out / "summary.md", f"<!-- {cmd.command()} -->\n\n" + format_summary(summary)
                      + "\n" + format_push(push_rows))
-        W.save_figure(tradeoff_figure(rows), out / "tradeoff")
+        W.save_figure(tradeoff_figure(rows, summary), out / "tradeoff")
     print(format_summary(summary) + "\n" + format_push(push_rows))
     print(f"-> {out / 'trials.json'}, {out / 'summary.md'}, {out / 'tradeoff.png'}")
     return {"rows": rows, "summary": summary, "push_rows": push_rows}

@@ -11,7 +11,8 @@ also held 2.9 kg would saturate Gen3's joint 1) plus the task's object (:func:`t
   of the same seed's arms-locked trial, at offsets drawn from :data:`REACH_BOX` (:func:`draw_touch_plan`);
   ``touch_intercept``: the same targets, the hand waiting where each will pass (:class:`TouchPlan`).
 * ``carry``: an object of 0.5-2.9 kg held in the right gripper on a smooth world path (:class:`CarryPlan`);
-  a rigid grasp from t = 0 (this 2F-85 has no finger joints), so drops are not modelled.
+  a rigid grasp from t = 0 (this 2F-85 has no finger joints), so drops are not modelled; ``carry_repeat``:
+  the target also learns the gait's bob, which repeats every cycle (repetitive control).
 * ``place`` / ``pick``: a box set down on, or taken from, a table beside the path, on the props
   model (:mod:`husls_lib.props`, a weld grasp with stated triggers; :class:`TablePlan`).
 
@@ -38,10 +39,10 @@ from husls_lib import balance as B
 from husls_lib import balancers as BL
 from husls_lib import constants as C
 from husls_lib import feasible as FE
-from husls_lib import metrics as M
 from husls_lib import props as PR
 from husls_lib import quat as Q
 from husls_lib import scenarios as S
+from husls_lib.reference import load_default
 from husls_lib.robot import HELD_LOADS
 
 CELL = "neutral"           # the scenario cell every task runs on (arms at the neutral base pose)
@@ -52,6 +53,8 @@ REACH_BOX = {"x": (0.20, 0.50), "y": (0.35, 0.55), "z": (-0.40, -0.10)}
 OBJECT_SIZE = C.BOX_SIZE   # m, the carried box's edge (its inertia is m a^2 / 6 about each axis)
 TOUCH_WINDOW = (-0.8, 0.4)  # s around a target's pass time during which its arm tracks it
 TRACK_TAU = 1.0            # s, the carry path's tracker time constant (velocity and position)
+# carry_repeat (CarryPlan.repeat), chosen on tuning seeds 100-102 of the three envelope walkers (docs/results.md)
+REPEAT_GAIN, REPEAT_DELAY, REPEAT_HARMONICS = 0.6, 6, 4  # learning gain; control steps command -> object; harmonics kept
 # place / pick (TablePlan): m, heading-frame offset of the box's centre on the table from the torso site (right
 # side, -y): the table top stays below the arm at its base pose (gripper down to z -0.29, wrist -0.28 at |y| 0.47-0.72)
 # and beside the carried box (tests/test_props.py); at z -0.40..-0.30 the walking gripper hit it in 3 of 6 locked picks
@@ -59,6 +62,7 @@ TABLE_BOX = {"x": (0.20, 0.45), "y": (0.50, 0.55), "z": (-0.40, -0.36)}
 TABLE_TIME = (4.0, 7.0)    # s, the range of the pass time t_p (when the torso is beside the box)
 APPROACH = (-1.0, -0.4)    # s from t_p: to HOVER above the goal, then down onto it
 HOVER = 0.08               # m above the goal on the way in and on the way out
+HOVER_HIGH = 0.20          # m, place_high's HOVER: the box clears the table's near edge despite the servos' sag
 LATEST = 0.3               # s after t_p: place lets go anyway, pick gives up
 RETREAT = 0.4              # s rising HOVER above where the box was let go or taken; then the base pose
 LEAD_MAX = 0.2             # s, the longest body prediction the IK accepts (ManipConfig.lead)
@@ -136,9 +140,12 @@ def draw_touch_plan(rng: np.random.Generator, locked: dict, duration: float, mod
 class CarryPlan:
     """The object's smooth world path: the pelvis's position and heading through a lag-free
     tracker (v_s' = (v - v_s) / tau, p_s' = v_s + (p - p_s) / tau, psi_s' = (psi - psi_s) / tau),
-    plus the grasp's heading-frame offset, at the grasp's orientation (turned with psi_s)."""
+    plus the grasp's heading-frame offset, at the grasp's orientation (turned with psi_s). ``repeat`` > 0
+    (``carry_repeat``): repetitive control against the gait's bob, which repeats every ``period`` steps."""
 
     body: int                # the object's body id
+    repeat: float = 0.0      # repetitive control's learning gain (0: off, the plain path)
+    period: int = 40         # control steps per gait cycle (the reference's frames at C.CONTROL_DT)
     state: tuple = ()
     log: list = dataclasses.field(default_factory=list)  # (T, 3) target positions, one per control step
 
@@ -147,7 +154,7 @@ class CarryPlan:
         p, obj = data.qpos[:3].copy(), data.xpos[self.body].copy()
         self.offset = Q.rot_z(-psi) @ (obj - p)
         self.rot0, self.psi0 = data.xmat[self.body].reshape(3, 3).copy(), psi
-        self.state, self.log = (p, data.qvel[:3].copy(), psi), []
+        self.state, self.log, self.memory = (p, data.qvel[:3].copy(), psi), [], np.zeros((self.period, 3))
 
     def targets(self, t: float, data) -> list[Target]:
         p_s, v_s, psi_s = self.state
@@ -156,8 +163,13 @@ class CarryPlan:
         p_s = p_s + dt * (v_s + (data.qpos[:3] - p_s) / tau)
         psi_s = psi_s + dt / tau * np.angle(np.exp(1j * (Q.heading(data.qpos) - psi_s)))
         self.state = (p_s, v_s, psi_s)
-        pos = p_s + Q.rot_z(psi_s) @ self.offset
+        R, i = Q.rot_z(psi_s), len(self.log)
+        pos = p_s + R @ self.offset
         self.log.append(pos)
+        if self.repeat > 0:  # u_(i-d) += k R^T (x_i - path_i), kept to its first harmonics; the target is path_i - R u_i
+            self.memory[(i - REPEAT_DELAY) % self.period] += self.repeat * R.T @ (data.xpos[self.body] - pos)
+            self.memory = np.fft.irfft(np.fft.rfft(self.memory, axis=0)[:REPEAT_HARMONICS + 1], n=self.period, axis=0)
+            pos = pos - R @ self.memory[i % self.period]
         return [Target(OBJECT_BODY, "body", pos, Q.rot_z(psi_s - self.psi0) @ self.rot0)]
 
 
@@ -166,10 +178,10 @@ class TablePlan:
     """Place (``pick=False``: the box starts welded in the right gripper, upright, and is set down
     at ``point`` on a table top beside the path) or pick (the box starts at rest at ``point`` on the
     table and is taken while walking past). Phases, in s from the pass time ``time``: before
-    APPROACH[0] the base pose; then HOVER above the goal; from APPROACH[1] down onto it along a
+    APPROACH[0] the base pose; then ``hover`` (HOVER unless set) above the goal; from APPROACH[1] down onto it along a
     45-degree cone (no lower than the hand's sideways distance from the goal beyond GRASP_RADIUS),
     and the weld lets go (place) or engages (pick) at the first step within GRASP_RADIUS, until LATEST
-    (place then lets go where the box is; pick gives up); then RETREAT s HOVER above that point, and
+    (place then lets go where the box is; pick gives up); then RETREAT s ``hover`` above that point, and
     the base pose. ``on_contact`` (place): also let go as soon as the box or the hand touches the table
     top (:func:`husls_lib.props.table_contact`). Every goal is clamped into the reach box (:func:`in_reach`).
     ``events``: ``grasp_s`` / ``release_s`` (s or None), ``late`` (place let go at LATEST), ``contact``."""
@@ -181,6 +193,7 @@ class TablePlan:
     time: float              # s, the pass time t_p
     upright: bool = False    # place: also hold the box upright at psi (else its centre only, the hand as it is)
     on_contact: bool = False  # place: let go when the box or the hand touches the table top
+    hover: float = HOVER     # m above the goal on the way in (the cone's cap) and on the way out
     events: dict = dataclasses.field(default_factory=dict)
 
     def reset(self, data) -> None:
@@ -207,18 +220,18 @@ class TablePlan:
     def targets(self, t: float, data) -> list[Target]:
         m, dt = self.model, t - self.time
         if self.done_at is not None:  # rising from where the box was let go or taken, then the base pose
-            up = Target(C.PROP_GRASP_BODY, "body", self.done_at[1] + [0.0, 0.0, HOVER], None)
+            up = Target(C.PROP_GRASP_BODY, "body", self.done_at[1] + [0.0, 0.0, self.hover], None)
             return [up] if t - self.done_at[0] <= RETREAT else []
         if dt < APPROACH[0]:
             return []
-        goal, torso, hover = self._goal(data), m.site("site_torso").id, HOVER
+        goal, torso, hover = self._goal(data), m.site("site_torso").id, self.hover
         if dt >= APPROACH[1]:
             load, (box, _) = data.xpos[m.body(C.PROP_GRASP_BODY).id], PR.box_pose(m, data)
             gap = (load if self.pick else box) - (box if self.pick else self.point)
             near = np.linalg.norm(gap) <= GRASP_RADIUS
             touch = self.on_contact and not near and PR.table_contact(m, data)
             # down a 45-degree cone onto the goal: as high above it as the hand is still away sideways
-            hover = float(np.clip(np.linalg.norm(gap[:2]) - GRASP_RADIUS, 0.0, HOVER))
+            hover = float(np.clip(np.linalg.norm(gap[:2]) - GRASP_RADIUS, 0.0, self.hover))
             if near or touch or dt > LATEST:
                 if self.pick and near:
                     PR.grasp(m, data)
@@ -232,7 +245,7 @@ class TablePlan:
 
 
 def draw_table_plan(rng: np.random.Generator, locked: dict, duration: float, model, pick: bool,
-                    upright: bool = False, on_contact: bool = False) -> TablePlan:
+                    upright: bool = False, on_contact: bool = False, hover: float = HOVER) -> TablePlan:
     """A place/pick plan beside the arms-locked trial's path ``locked``: the pass time from TABLE_TIME
     (clipped to the trial), the box's point at a heading-frame offset from TABLE_BOX (right side)."""
     valid = np.flatnonzero(locked["valid"])
@@ -243,7 +256,7 @@ def draw_table_plan(rng: np.random.Generator, locked: dict, duration: float, mod
     mujoco.mj_kinematics(model, data)
     psi = Q.heading(data.qpos)
     point = data.site_xpos[model.site("site_torso").id] + Q.rot_z(psi) @ off
-    return TablePlan(model, pick, point, psi, tp, upright, on_contact)
+    return TablePlan(model, pick, point, psi, tp, upright, on_contact, hover)
 
 
 # ----------------------------------------------------------------------- controller --
@@ -373,6 +386,11 @@ TASKS: dict[str, Task] = {
                             "touch, the hand waiting on each target's line at its pass offset", "touch"),
     "place_contact": Task(functools.partial(draw_table_plan, pick=False, on_contact=True), True, True, True,
                           "place, letting go as soon as the box or the hand touches the table top", "place"),
+    "carry_repeat": Task(lambda rng, locked, duration, model: CarryPlan(
+        model.body(OBJECT_BODY).id, REPEAT_GAIN, load_default().n_frames), True, False, False,
+        "carry, the target also against the gait's bob, learned from earlier cycles (repetitive control)", "carry"),
+    "place_high": Task(functools.partial(draw_table_plan, pick=False, on_contact=True, hover=HOVER_HIGH), True, True,
+                       True, f"place_contact, coming in and leaving {HOVER_HIGH:g} m above the spot (not {HOVER:g})", "place"),
 }
 
 
@@ -484,110 +502,3 @@ def task_hook(controller: TaskController) -> Callable:
             controller.plan.reset(trial.data)
         return controller.targets(BL.state_of(trial))
     return hook
-
-
-# --------------------------------------------------------------------------- metrics --
-def frame_poses(model, qpos: np.ndarray, sites=(), body: str | None = None) -> dict:
-    """World positions {site: (T, 3) m} over recorded ``qpos`` (T, nq), and for ``body`` its
-    position (T, 3) m and orientation ``body + ":R"`` (T, 3, 3)."""
-    data, b = mujoco.MjData(model), None if body is None else model.body(body).id
-    out = {name: np.zeros((len(qpos), 3)) for name in sites}
-    if body is not None:
-        out[body], out[body + ":R"] = np.zeros((len(qpos), 3)), np.zeros((len(qpos), 3, 3))
-    for i, q in enumerate(qpos):
-        data.qpos[:] = q
-        mujoco.mj_kinematics(model, data)
-        for name in sites:
-            out[name][i] = data.site_xpos[model.site(name).id]
-        if body is not None:
-            out[body][i], out[body + ":R"][i] = data.xpos[b], data.xmat[b].reshape(3, 3)
-    return out
-
-
-def touch_distances(rec: dict, model) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Per touch target of a trial: (the times (k,) s of its window's recorded steps, its arm's grip
-    distance (k,) m from it then)."""
-    qpos, info = rec["qpos"][rec["valid"]], rec["task"]
-    pos, t = frame_poses(model, qpos, sites=tuple(GRIP.values())), np.arange(len(qpos)) * C.CONTROL_DT + C.CONTROL_DT
-    sel = [(t >= tk + TOUCH_WINDOW[0]) & (t <= tk + TOUCH_WINDOW[1]) for tk in info["times"]]
-    return [(t[s], np.linalg.norm(pos[GRIP[arm]][s] - p, axis=1)) for s, p, arm in zip(sel, info["points"], info["arms"])]
-
-
-def task_metrics(rec: dict, model, cfg: ManipConfig) -> dict:
-    """Per-trial task numbers: touch (``touched`` share of targets within ``touch_radius``,
-    ``touch_cm`` median closest approach, ``time_to_touch_s`` mean from window start); carry
-    (``object_err_cm`` median / ``object_err_p95_cm`` from the smooth path, ``tilt_p95_deg`` of
-    the object's grasp-time up axis from vertical, ``object_acc_rms`` m/s^2); place and pick:
-    :func:`table_metrics`."""
-    qpos = rec["qpos"][rec["valid"]]
-    if (TASKS[cfg.task].draws_of or cfg.task) == "touch":
-        closest, first = [], []
-        for _, dist in touch_distances(rec, model):
-            closest.append(float(dist.min()) if len(dist) else np.inf)
-            hit = np.flatnonzero(dist <= cfg.touch_radius)
-            first.append(hit[0] * C.CONTROL_DT if len(hit) else np.nan)
-        closest = np.array(closest)
-        return {"touched": float(np.mean(closest <= cfg.touch_radius)), "touch_cm": 100 * float(np.median(closest)),
-                "time_to_touch_s": float(np.nanmean(first)) if np.isfinite(first).any() else np.nan}
-    if TASKS[cfg.task].props:
-        return table_metrics(rec, model, qpos)
-    pos = frame_poses(model, qpos, body=OBJECT_BODY)
-    p, R = pos[OBJECT_BODY], pos[OBJECT_BODY + ":R"]
-    err = np.linalg.norm(p - rec["carry_target"][:len(p)], axis=1)
-    up = rec["carry_rot0"].T @ np.array([0.0, 0.0, 1.0])  # the object's axis that was vertical at the grasp
-    tilt = np.degrees(np.arccos(np.clip((R @ up)[:, 2], -1, 1)))
-    acc = M.acceleration(p, C.CONTROL_DT)
-    return {"object_err_cm": 100 * float(np.median(err)), "object_err_p95_cm": 100 * float(np.percentile(err, 95)),
-            "tilt_p95_deg": float(np.percentile(tilt, 95)),
-            "object_acc_rms": float(np.sqrt(np.mean(np.sum(acc ** 2, axis=1)))) if len(acc) else np.nan}
-
-
-def table_metrics(rec: dict, model, qpos: np.ndarray) -> dict:
-    """Place: ``placed`` (let go before LATEST, within GRASP_RADIUS of the spot or on contact, and at the
-    end the box's centre within 10 cm of it, flat and at rest on the table), ``place_err_cm`` (the box
-    centre's horizontal distance from its spot at the end), ``tilt_end_deg``, ``late`` (let go at LATEST),
-    ``on_table``, ``contact`` (``place_contact``: let go on touching the table).
-    Pick: ``picked`` (grasped, and at the end the box is off the table and 10 cm or more from where
-    it lay), ``pick_cm`` (the load body's closest approach to the box centre from APPROACH[1] to
-    LATEST; NaN if the trial ended before). Both: ``time_s`` (s from the pass time to letting go / grasping),
-    ``hand_table_s`` (s the holding hand spent touching the table top, :func:`husls_lib.props.hand_gaps`)."""
-    info = rec["task"]
-    point, tp = np.array(info["point"]), info["time"]
-    table = PR.set_table_under(model, point, info["psi"])  # this trial's table
-    touching = C.CONTROL_DT * float(np.sum(PR.hand_gaps(model, qpos) <= 1e-3))
-    box = frame_poses(model, qpos, body=C.PROP_BOX_BODY)
-    p_end, R_end = box[C.PROP_BOX_BODY][-1], box[C.PROP_BOX_BODY + ":R"][-1]
-    on = PR.on_table(table, p_end, R_end)
-    moved = float(np.linalg.norm(p_end - point))
-    if info["task"] == "pick":
-        t = np.arange(len(qpos)) * C.CONTROL_DT + C.CONTROL_DT
-        sel = (t >= tp + APPROACH[1]) & (t <= tp + LATEST)
-        load = frame_poses(model, qpos[sel], body=C.PROP_GRASP_BODY)[C.PROP_GRASP_BODY]
-        grasped = info["grasp_s"] is not None
-        return {"picked": float(grasped and not on and moved >= 0.10),
-                "pick_cm": 100 * float(np.min(np.linalg.norm(load - point, axis=1))) if len(load) else np.nan,
-                "time_s": info["grasp_s"] - tp if grasped else np.nan, "on_table": float(on), "hand_table_s": touching}
-    err, let_go = float(np.linalg.norm((p_end - point)[:2])), info["release_s"]
-    return {"placed": float(let_go is not None and not info["late"] and on and err <= 0.10), "place_err_cm": 100 * err,
-            "tilt_end_deg": float(PR.tilt_deg(R_end)), "late": float(info["late"]), "on_table": float(on),
-            **({"contact": float(info["contact"])} if "contact" in info else {}),
-            "time_s": let_go - tp if let_go is not None else np.nan, "hand_table_s": touching}
-
-
-def trial_row(rec: dict, robot, cfg: ManipConfig, policy: str, seed: int) -> dict:
-    """One row of the study: the trial's settings, task metrics, balance metrics and limits."""
-    model = robot.model
-    return {"policy": policy, "seed": seed, "task": cfg.task, "controller": cfg.controller,
-            "com_weight": cfg.com_weight, "sl_mass_kg": cfg.sl_mass, "held_load": cfg.held_load,
-            **({"arm_accel": cfg.arm_accel} if cfg.arm_accel != FE.ACCEL else {}), **({"lead": cfg.lead} if cfg.lead else {}),
-            **({"inertia": True} if cfg.inertia else {}),
-            "object_mass_kg": rec["task"]["object_mass_kg"], **task_metrics(rec, model, cfg),
-            **M.trial_balance(rec, B.body_weight(model), C.CONTROL_DT), "speed_ratio_peak": float(np.max(rec["speed_ratio_peak"])),
-            "speed_violation_steps": int(np.sum(rec["speed_violation_steps"])),
-            "arm_torque_ratio_peak": float(np.max(rec["torque_ratio_peak"][robot.idx.ctrl_arm])),
-            "arm_saturated_share": float(np.max(rec["torque_violation_steps"][robot.idx.ctrl_arm])
-                                         / max(int(np.sum(rec["valid"])), 1)),
-            "arm_acc_p95": FE.acceleration_p95(rec["qvel"][rec["valid"]][:, robot.idx.qvel_arm]),
-            "commanded_cm": 100 * float(np.nanmedian(rec["commanded_err"])) if np.isfinite(
-                rec["commanded_err"]).any() else np.nan,
-            "ik_failures": int(rec["ik_failures"])}

@@ -18,9 +18,9 @@ from husls_lib import feasible as FE
 from husls_lib import paths as P
 from husls_lib import policy_files as PF
 from husls_lib import writes as W
-from husls_lib.manipulation import (CELL, CONTROLLERS, LEAD_MAX, OBJECT_BODY, TASKS, CarryPlan, ManipConfig,
-                                    TaskController, run_task_trial, task_cell, task_hook, task_mass, task_rng,
-                                    trial_row)
+from husls_lib.manipulation import (CELL, CONTROLLERS, LEAD_MAX, TASKS, ManipConfig,
+                                    TaskController, run_task_trial, task_cell, task_hook, task_mass, task_rng)
+from husls_lib.manipulation_metrics import trial_row
 from husls_lib.push import PushConfig, run_push_trial
 from husls_lib.robot import HELD_LOADS
 from husls_lib.provenance import git_revision, git_state, strict_json
@@ -87,47 +87,60 @@ def run_study(policies, tasks, settings, seeds, base: ManipConfig = ManipConfig(
     return rows
 
 
+def carries(task: str) -> bool:
+    """Whether ``task`` is carry or a row with carry's draws (``carry_repeat``): what a push while carrying can run."""
+    return (TASKS[task].draws_of or task) == "carry"
+
+
 def run_carry_push(policy, seed: int, cfg: ManipConfig, push) -> dict:
-    """One carry trial of ``cfg`` pushed at the pelvis (``push``: :class:`husls_lib.push.PushConfig`):
-    :func:`husls_lib.push.run_push_trial`'s outcome (survived, push_step, ...) and the object's mass."""
-    if cfg.validated().task != "carry":
-        raise ValueError(f"a push while carrying needs task 'carry', not {cfg.task!r}")
-    mass, ctl = float(task_rng(seed, cfg.task).uniform(*cfg.object_mass)), CONTROLLERS[cfg.controller]
+    """One carry trial of ``cfg`` (task carry or ``carry_repeat``) pushed at the pelvis (``push``:
+    :class:`husls_lib.push.PushConfig`): :func:`husls_lib.push.run_push_trial`'s outcome (survived,
+    push_step, ...) and the object's mass."""
+    if not carries(cfg.validated().task):
+        raise ValueError(f"a push while carrying needs task 'carry' or 'carry_repeat', not {cfg.task!r}")
+    rng, ctl = task_rng(seed, cfg.task), CONTROLLERS[cfg.controller]
+    mass = float(rng.uniform(*cfg.object_mass))
     cell = task_cell(seed, cfg, mass)
-    controller = TaskController(cell.robot, CarryPlan(cell.robot.model.body(OBJECT_BODY).id), ctl.ik, cfg.com_weight,
-                                ctl.thesis, lead=cfg.lead, inertia=cfg.inertia)
+    plan = TASKS[cfg.task].plan(rng, None, cfg.duration, cell.robot.model)  # a carry plan draws nothing more
+    controller = TaskController(cell.robot, plan, ctl.ik, cfg.com_weight, ctl.thesis, lead=cfg.lead, inertia=cfg.inertia)
     out = run_push_trial(CELL, policy, seed, push, cfg.scenario_config(seed, task_mass(cfg, mass)), built=cell,
                          arm_hook=task_hook(controller))
     return dict(out, object_mass_kg=mass)
 
 
 def run_push_rows(policies, settings, seeds, impulses, base: ManipConfig = ManipConfig(), seconds: float = 6.0,
-                  direction: str = "y+", progress: bool = True) -> list[dict]:
-    """Rows {policy, seed, controller, com_weight, impulse, survived, push_step, object_mass_kg}: a
-    carry trial of ``seconds`` pushed at the pelvis (0.2 s, in left single support, after 3 s) at
-    each impulse (N s), for every walker x (controller, weight) x seed."""
+                  direction: str = "y+", progress: bool = True, tasks=("carry",)) -> list[dict]:
+    """Rows {policy, seed, controller, com_weight, impulse, survived, push_step, object_mass_kg, task}: a
+    carry trial (each of ``tasks``: carry, ``carry_repeat``) of ``seconds`` pushed at the pelvis (0.2 s, in
+    left single support, after 3 s) at each impulse (N s), for every walker x task x (controller, weight) x seed."""
     from tqdm.auto import tqdm
 
-    bar = tqdm(total=len(policies) * len(settings) * len(seeds) * len(impulses), desc="carry pushes",
+    bar = tqdm(total=len(policies) * len(tasks) * len(settings) * len(seeds) * len(impulses), desc="carry pushes",
                unit="trial", disable=not progress)
     rows = []
     for pol_dir in policies:
         policy, name = PF.load_any(pol_dir), P.repo_relative(pol_dir)
-        for ctl, w in settings:
-            cfg = dataclasses.replace(base, task="carry", controller=ctl, com_weight=w, duration=seconds)
-            for imp in impulses:
-                for seed in seeds:
-                    r = run_carry_push(policy, seed, cfg, PushConfig(impulse=float(imp), direction=direction))
-                    rows.append({"policy": name, "seed": seed, "controller": ctl, "com_weight": w,
-                                 "impulse": float(imp), **{k: r[k] for k in ("survived", "push_step", "object_mass_kg")}})
-                    bar.update()
+        for task in tasks:
+            for ctl, w in settings:
+                cfg = dataclasses.replace(base, task=task, controller=ctl, com_weight=w, duration=seconds)
+                for imp in impulses:
+                    for seed in seeds:
+                        r = run_carry_push(policy, seed, cfg, PushConfig(impulse=float(imp), direction=direction))
+                        rows.append({"policy": name, "seed": seed, "controller": ctl, "com_weight": w, "impulse": float(imp),
+                                     **{k: r[k] for k in ("survived", "push_step", "object_mass_kg")}, "task": task})
+                        bar.update()
     bar.close()
     return rows
 
 
 def format_push(rows: list[dict]) -> str:
-    """Markdown: survivors per (controller, weight) and impulse, summed over walkers (each walker's
-    count beside it), and the discordant pairs against ``locked`` (same walker, seed, impulse)."""
+    """Markdown, per pushed task (a row without one: carry): survivors per (controller, weight) and impulse, summed
+    over walkers (each walker's count beside it), and the discordant pairs against ``locked`` (same walker, seed, impulse)."""
+    tasks = sorted({r.get("task", "carry") for r in rows}, key=list(TASKS).index)
+    return "\n".join(_format_push(task, [r for r in rows if r.get("task", "carry") == task]) for task in tasks)
+
+
+def _format_push(task: str, rows: list[dict]) -> str:
     from scipy import stats
 
     if not rows:
@@ -137,7 +150,7 @@ def format_push(rows: list[dict]) -> str:
     cells = sorted({(r["controller"], r["com_weight"]) for r in rows}, key=lambda k: (list(CONTROLLERS).index(k[0]), k[1]))
     key = lambda r: (r["policy"], r["seed"], r["impulse"])  # noqa: E731
     locked = {key(r): r["survived"] for r in rows if r["controller"] == "locked"}
-    lines = ["### carry, pushed (survivors of each impulse, all walkers [each walker]; pairs vs locked: "
+    lines = [f"### {task}, pushed (survivors of each impulse, all walkers [each walker]; pairs vs locked: "
              "locked survived and this fell / this survived and locked fell, exact McNemar p)", "",
              "| controller | w | " + " | ".join(f"{i:g} N s" for i in imps) + " | pairs vs locked |",
              "|---|---|" + "---|" * len(imps) + "---|"]
@@ -287,8 +300,9 @@ def tradeoff_figure(rows: list[dict], summary: list[dict] | None = None):
 
     handles = axes[0][0].get_legend_handles_labels()[0] + [
         Line2D([], [], ls="", marker=mk, color="0.4", label=c) for c, mk in marks.items()]
-    axes[0][0].legend(handles=handles, fontsize=8, title="walker (colour), controller (marker)", title_fontsize=8)
-    fig.tight_layout()
+    fig.tight_layout()  # the legend beside the last panel, clear of every panel's points
+    fig.legend(handles=handles, fontsize=8, title="walker (colour), controller (marker)", title_fontsize=8,
+               loc="center left", bbox_to_anchor=(1.0, 0.5))
     return fig
 
 
@@ -302,7 +316,10 @@ SHIPPED_STUDIES = ("manipulation_study", "manipulation_touch_grippers", "manipul
                    "manipulation_study_accel50_lead_inertia", "manipulation_touch_intercept",
                    "manipulation_place_pick_accel50_lead", "manipulation_place_pick_accel50_lead_inertia",
                    "manipulation_place_contact", "manipulation_envelope_seeds", "manipulation_pick_envelope_seeds",
-                   "manipulation_envelope_full", "manipulation_pick_envelope_full", "manipulation_tradeoff_envelope_seeds")
+                   "manipulation_envelope_full", "manipulation_pick_envelope_full", "manipulation_tradeoff_envelope_seeds",
+                   "manipulation_repeat_envelope_full", "manipulation_repeat_push_envelope_seeds",
+                   "manipulation_envelope_s1_full", "manipulation_pick_envelope_s1_full",
+                   "manipulation_place_high_envelope_full")
 
 
 def check_study(folder) -> dict:
@@ -353,8 +370,8 @@ class ManipulationCommand:
                             "every shipped study not named *_lead*)", low=0.0, high=LEAD_MAX)
     inertia: bool = CM.option(False, "the IK's servo feedforward also gives the commanded acceleration's torque "
                               "(M_arm a / K_p; every shipped study not named *_inertia)")
-    push_impulses: tuple = CM.option((), "N s: also push each carry trial sideways at these impulses (none: no pushes)",
-                                     type=float, low=0.0, high=300.0)
+    push_impulses: tuple = CM.option((), "N s: also push each carry (and carry_repeat) trial sideways at these impulses "
+                                     "(none: no pushes)", type=float, low=0.0, high=300.0)
     push_seeds: int = CM.option(10, "seeds per push level (0..N-1)", low=1, high=1000)
     out: str = CM.option(str(P.RUNS_DIR / "manipulation"), "output folder", path=True, always=True)
 
@@ -366,6 +383,9 @@ class ManipulationCommand:
         if "locked" not in self.controllers:
             raise ValueError("controllers must include 'locked' (the reference every difference is taken from)")
         study_settings(self.controllers, self.com_weights)
+        if self.push_impulses and not any(carries(t) for t in self.tasks):
+            raise ValueError(f"push_impulses {list(self.push_impulses)} push a carry trial: tasks {list(self.tasks)} "
+                             "must include 'carry' or 'carry_repeat'")
         for task in self.tasks:  # each task's own limits (an object in a gripper that holds a load)
             dataclasses.replace(self.base(), task=task).validated()
         return self
@@ -402,7 +422,8 @@ def run_command(cmd: ManipulationCommand) -> dict:
                          range(cmd.seeds), cmd.base())
         summary = summarize(rows)
         push_rows = run_push_rows(cmd.policies, study_settings(cmd.controllers, cmd.com_weights), range(cmd.push_seeds),
-                                  cmd.push_impulses, cmd.base()) if cmd.push_impulses else []
+                                  cmd.push_impulses, cmd.base(), tasks=[t for t in cmd.tasks if carries(t)]) \
+            if cmd.push_impulses else []
         meta = {"command": cmd.command(), **code, "wall_time_s": round(time.time() - t0, 1),
                 "policy_sha256": {P.repo_relative(p): PF.policy_digest(p) for p in cmd.policies}}
         W.write_json(out / "trials.json", strict_json({"meta": meta, "rows": rows, "summary": summary,

@@ -360,7 +360,7 @@ def _reproduce(cfg: ReproduceConfig, names, results_dir: Path, figures_dir: Path
 
 WALKERS_JSON = "controllers_walkers.json"  # reproduce --walkers: what controllers_walkers.md is computed from
 WALKER_CELLS = ("neutral", "neutral_balanced")  # each walker's cells besides one per controller: off, the thesis law
-WALKERS_MIN = 3  # walkers a shipped table over walkers pools (the prediction interval needs k >= 3)
+POOLED_MIN = 3  # trained policies a shipped table pools, walkers or policy pairs (the prediction interval needs k >= 3)
 
 
 def reproduce_walkers(cfg: ReproduceConfig, progress: bool = True) -> dict:
@@ -430,7 +430,7 @@ def _reproduce_walkers(cfg, walkers, results_dir, figures_dir, scfg, run, revisi
 def walkers_files(folder) -> dict:
     """``ship experiment``'s check of a ``reproduce --walkers`` table in ``folder``: {} without
     :data:`WALKERS_JSON`; else its JSON and Markdown (name -> path), refused below the study's size
-    (>= study.DESIGN_TRIALS trials of >= 10 s, >= :data:`WALKERS_MIN` walkers) or unless the rows and the
+    (>= study.DESIGN_TRIALS trials of >= 10 s, >= :data:`POOLED_MIN` walkers) or unless the rows and the
     table recompute from its per-trial values."""
     src = Path(folder) / WALKERS_JSON
     if not src.is_file():
@@ -440,9 +440,9 @@ def walkers_files(folder) -> dict:
         per, rows, seeds, duration = record["per_walker"], record["rows"], record["seeds"], record["duration_s"]
     except KeyError as err:
         raise ValueError(f"{src} is not a table over walkers (missing {err})") from None
-    if seeds < ST.DESIGN_TRIALS or duration < 10.0 or len(per) < WALKERS_MIN:
+    if seeds < ST.DESIGN_TRIALS or duration < 10.0 or len(per) < POOLED_MIN:
         raise ValueError(f"{src}: {seeds} trials of {duration:g} s on {len(per)} walkers is a quick look; a shipped "
-                         f"table has >= {ST.DESIGN_TRIALS} of >= 10 s on >= {WALKERS_MIN} walkers")
+                         f"table has >= {ST.DESIGN_TRIALS} of >= 10 s on >= {POOLED_MIN} walkers")
     again = ST.controller_effects_over_walkers(per, level=1 - record["alpha"])
     table = Path(folder) / "controllers_walkers.md"
     if strict_json(again) != rows or table.read_text() != RE.controller_walkers_markdown(again) + "\n":
@@ -528,13 +528,12 @@ def _refuse_copies(path, res: dict) -> None:
         raise ValueError(f"{path}: trials {copies} (by index) are identical copies; rerun with `--trial-scheme distinct`")
 
 
-SEED_SETS_MIN = 3  # policy pairs a shipped seed-level table pools at least (the prediction interval needs k >= 3),
-# and never fewer than the shipped table pools: a table only grows (issue 36 asks for >= 5)
+# a seed-level table pools >= POOLED_MIN policy pairs and no fewer than the shipped one: it only grows (issue 36: >= 5)
 
 
 def seeds_publication(results_dir, figures_dir) -> tuple[W.Publication, W.Publication]:
     """``ship seeds``: ``reproduce --policy-sets``' ``seed_level.json`` + ``seed_level.md`` ->
-    ``data/study`` and ``figures/``. Refused unless it ran at full size on >= :data:`SEED_SETS_MIN`
+    ``data/study`` and ``figures/``. Refused unless it ran at full size on >= :data:`POOLED_MIN`
     sets of distinct policies (and no fewer than the shipped table's), each set's result files under
     ``results_dir/<set>`` still have the recorded digests and hold no two identical trials, and the
     claims and the table recompute from its per-trial values."""
@@ -549,10 +548,10 @@ def seeds_publication(results_dir, figures_dir) -> tuple[W.Publication, W.Public
         raise ValueError(f"{src}: {record.get('seeds')} trials of {record.get('duration_s')} s is a quick look")
     digests = [tuple(sorted(v["checkpoint_sha256"] for v in s["policies"].values())) for s in sets.values()]
     shipped = P.RESULTS_DIR / SEED_LEVEL_JSON
-    need = max(SEED_SETS_MIN, len(W.read_json(shipped)["sets"]) if shipped.is_file() else 0)
+    need = max(POOLED_MIN, len(W.read_json(shipped)["sets"]) if shipped.is_file() else 0)
     if len(sets) < need or len(set(digests)) != len(digests):
         raise ValueError(f"{src}: {len(sets)} policy sets ({len(set(digests))} distinct); a shipped table "
-                         f"pools >= {need} independently trained pairs ({SEED_SETS_MIN}, and no fewer than "
+                         f"pools >= {need} independently trained pairs ({POOLED_MIN}, and no fewer than "
                          f"{shipped} pools)")
     for name, s in sets.items():
         folder = results_dir / name

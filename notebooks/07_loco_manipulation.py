@@ -51,6 +51,7 @@ from husls_lib import balancers as BL
 from husls_lib import constants as C
 from husls_lib import feasible as FE
 from husls_lib import manipulation as MA
+from husls_lib import manipulation_metrics as MM
 from husls_lib import manipulation_study as MS
 from husls_lib import metrics as M
 from husls_lib import quat as Q
@@ -133,7 +134,7 @@ carry_robot = MA.task_cell(0, cfg, mass).robot
 fig, ax = plt.subplots(1, 2, figsize=(11, 3.4))
 for c, rec in runs.items():
     v_ = rec["valid"]
-    pos = MA.frame_poses(carry_robot.model, rec["qpos"][v_], body=MA.OBJECT_BODY)[MA.OBJECT_BODY]
+    pos = MM.frame_poses(carry_robot.model, rec["qpos"][v_], body=MA.OBJECT_BODY)[MA.OBJECT_BODY]
     t = np.arange(len(pos)) * C.CONTROL_DT
     ax[0].plot(t, pos[:, 2], label=f"object, {c}")
     ax[1].plot(t, 100 * np.linalg.norm(pos - rec["carry_target"], axis=1), label=c)
@@ -143,7 +144,7 @@ ax[1].set(xlabel="time (s)", ylabel="cm", title="distance from the goal")
 for a in ax:
     a.legend(fontsize=8)
 plt.tight_layout(); plt.show()
-rows = {c: MA.trial_row(r, carry_robot, MA.ManipConfig(task="carry", controller=c), str(WALKER), 0) for c, r in runs.items()}
+rows = {c: MM.trial_row(r, carry_robot, MA.ManipConfig(task="carry", controller=c), str(WALKER), 0) for c, r in runs.items()}
 display(Markdown("| | " + " | ".join(rows) + " |\n|---|---|---|\n" + "\n".join(
     f"| {MS.SUMMARY_METRICS[k][0]} | " + " | ".join(f"{rows[c][k]:.3g}" for c in rows) + " |"
     for k in ("object_err_cm", "object_err_p95_cm", "tilt_p95_deg", "object_acc_rms", "commanded_cm", "gcsm_mm",
@@ -166,7 +167,7 @@ BANDS = (0.0, 1.0, 4.0, 8.0, 25.1)  # Hz; 25 Hz is the control rate's Nyquist fr
 fast_carry = MA.run_task_trial(policy, 0, MA.ManipConfig(task="carry", controller="ik", duration=SECONDS, arm_accel=50.0))
 shake = {}
 for c, rec in {**runs, "ik, 50 rad/s²": fast_carry}.items():
-    pos = MA.frame_poses(carry_robot.model, rec["qpos"][rec["valid"]], body=MA.OBJECT_BODY)[MA.OBJECT_BODY]
+    pos = MM.frame_poses(carry_robot.model, rec["qpos"][rec["valid"]], body=MA.OBJECT_BODY)[MA.OBJECT_BODY]
     acc = M.acceleration(pos, C.CONTROL_DT)[25:]  # m/s^2, from 0.5 s on
     shake[c] = (M.band_power(acc, C.CONTROL_DT, BANDS), np.sqrt(np.mean(acc ** 2, axis=0)))
 fig, ax = plt.subplots(figsize=(6, 2.8))
@@ -185,6 +186,68 @@ for m_obj in (0.5, 2.9):  # the object mass range's ends
     q = r.stand_qpos(MA.CELL)
     modes = FE.servo_modes(r.model, q, right, r.model.actuator_gainprm[r.idx.ctrl_arm[7:], 0])
     print(f"object {m_obj:g} kg: the holding arm's servo modes {np.round(modes[:3], 2)} Hz (lowest three)")
+
+# %% [markdown]
+# ## Learning the bob: repetitive control
+#
+# The bob repeats every gait cycle (0.8 s, the reference's 40 frames), so the target can learn it.
+# `carry_repeat` keeps a correction u_j for each control step j of the cycle (heading frame). At step i
+# it adds the object's error from its path, k Rᵀ (x_i − path_i), to the correction of the step d
+# earlier (the command's lag to the object), keeps u's first H harmonics, and aims the IK at
+# path_i − R u_(i mod n). Below it is written out by hand and fed the states of a recorded trial beside
+# the library's `CarryPlan`; then carry and `carry_repeat` run at the study's settings (50 rad/s², the
+# 0.06 s lead, the computed torque), and the object's acceleration RMS is shown cycle by cycle.
+# docs/results.md "Learning the bob" has the full-size study.
+
+# %%
+k_, d_, H_, n_ = MA.REPEAT_GAIN, MA.REPEAT_DELAY, MA.REPEAT_HARMONICS, MA.load_default().n_frames
+body = carry_robot.model.body(MA.OBJECT_BODY).id
+
+
+def learned_targets(states):
+    """By hand: the plain path (k = 0) and the learned correction on top of it, one target per state."""
+    path, u, out = MA.CarryPlan(body), np.zeros((n_, 3)), []
+    for i, data in enumerate(states):
+        if i == 0:
+            path.reset(data)
+        [p] = path.targets(i * C.CONTROL_DT, data)
+        R = Q.rot_z(path.state[2])
+        u[(i - d_) % n_] += k_ * R.T @ (data.xpos[body] - p.pos)        # learn from this step's error
+        u = np.fft.irfft(np.fft.rfft(u, axis=0)[:H_ + 1], n=n_, axis=0)  # keep the first H harmonics
+        out.append(p.pos - R @ u[i % n_])                                # aim against the learned bob
+    return np.array(out)
+
+
+def recorded_states(rec):
+    data = mujoco.MjData(carry_robot.model)
+    for q, v in zip(rec["qpos"][rec["valid"]], rec["qvel"][rec["valid"]]):
+        data.qpos[:], data.qvel[:] = q, v
+        mujoco.mj_kinematics(carry_robot.model, data)
+        yield data
+
+
+plan = MA.CarryPlan(body, k_, n_)
+lib_learned = []
+for i, data in enumerate(recorded_states(runs["ik"])):
+    if i == 0:
+        plan.reset(data)
+    lib_learned.append(plan.targets(i * C.CONTROL_DT, data)[0].pos)
+own_learned = learned_targets(recorded_states(runs["ik"]))
+print(f"by hand against the library: largest difference {np.abs(own_learned - np.array(lib_learned)).max():.1e} m")
+
+study_cfg = dict(controller="ik", duration=SECONDS, arm_accel=50.0, lead=0.06, inertia=True)
+learn = {t: MA.run_task_trial(policy, 0, MA.ManipConfig(task=t, **study_cfg)) for t in ("carry", "carry_repeat")}
+learn["locked"] = runs["locked"]
+fig, ax = plt.subplots(figsize=(6, 2.8))
+cycle_rms = {}
+for name, rec in learn.items():
+    pos = MM.frame_poses(carry_robot.model, rec["qpos"][rec["valid"]], body=MA.OBJECT_BODY)[MA.OBJECT_BODY]
+    acc = M.acceleration(pos, C.CONTROL_DT)
+    cycles = len(acc) // n_
+    cycle_rms[name] = np.sqrt(np.mean(np.sum(acc[:cycles * n_].reshape(cycles, n_, 3) ** 2, axis=2), axis=1))
+    ax.plot(np.arange(1, cycles + 1), cycle_rms[name], "o-", label=name)
+ax.set(xlabel="gait cycle", ylabel="m/s²", title="the carried object's acceleration RMS, cycle by cycle")
+ax.legend(fontsize=8); plt.show()
 
 # %%
 rec = runs["ik"]
@@ -245,10 +308,10 @@ fig, ax = plt.subplots(figsize=(9, 3))
 for a in (FE.ACCEL, 50.0):
     cfg_a = MA.ManipConfig(task="touch", controller="ik", duration=SECONDS, arm_accel=a)
     rec = MA.run_task_trial(policy, 1, cfg_a, locked=locked_touch)
-    for k, (t, dist) in enumerate(MA.touch_distances(rec, touch_robot.model)):  # one segment per target's window
+    for k, (t, dist) in enumerate(MM.touch_distances(rec, touch_robot.model)):  # one segment per target's window
         ax.plot(t, 100 * dist, color="C0" if a == FE.ACCEL else "C1",
                 label=f"filter acceleration {a:g} rad/s²" if k == 0 else None)
-    touch_rows[a] = MA.trial_row(rec, touch_robot, cfg_a, str(WALKER), 1)
+    touch_rows[a] = MM.trial_row(rec, touch_robot, cfg_a, str(WALKER), 1)
     command_acc[a] = np.abs(np.diff(rec["sl_target"][rec["valid"]], 2, axis=0)).max() / C.CONTROL_DT ** 2
 ax.axhline(100 * touch_cfg.touch_radius, color="k", ls="--", lw=1, label="3 cm")
 ax.set(xlabel="time (s)", ylabel="cm", title="hand to its target, while the target's window is open")
@@ -280,10 +343,10 @@ def intercept_goal(point, meet_x, data, torso):
 intercept_cfg = MA.ManipConfig(task="touch_intercept", controller="ik", duration=SECONDS, arm_accel=50.0)
 chase_rec = rec  # the loop's last trial above: touch at 50 rad/s²
 rec_i = MA.run_task_trial(policy, 1, intercept_cfg, locked=locked_touch)
-touch_rows["intercept"] = MA.trial_row(rec_i, touch_robot, intercept_cfg, str(WALKER), 1)
+touch_rows["intercept"] = MM.trial_row(rec_i, touch_robot, intercept_cfg, str(WALKER), 1)
 fig, ax = plt.subplots(figsize=(9, 3))
 for name, r in (("chase (touch)", chase_rec), ("wait on the line (touch_intercept)", rec_i)):
-    for k, (t, dist) in enumerate(MA.touch_distances(r, touch_robot.model)):
+    for k, (t, dist) in enumerate(MM.touch_distances(r, touch_robot.model)):
         ax.plot(t, 100 * dist, color="C1" if r is chase_rec else "C2", label=name if k == 0 else None)
 ax.axhline(100 * touch_cfg.touch_radius, color="k", ls="--", lw=1, label="3 cm")
 ax.set(xlabel="time (s)", ylabel="cm", title="hand to its target, filter acceleration 50 rad/s²")
@@ -336,8 +399,8 @@ for a, task in zip(ax, ("place", "pick")):
     info = rec["task"]
     table_robot = MA.task_cell(0, cfg_t, info["object_mass_kg"]).robot
     q = rec["qpos"][rec["valid"]]
-    box = MA.frame_poses(table_robot.model, q, body=C.PROP_BOX_BODY)[C.PROP_BOX_BODY]
-    hand = MA.frame_poses(table_robot.model, q, body=C.PROP_GRASP_BODY)[C.PROP_GRASP_BODY]
+    box = MM.frame_poses(table_robot.model, q, body=C.PROP_BOX_BODY)[C.PROP_BOX_BODY]
+    hand = MM.frame_poses(table_robot.model, q, body=C.PROP_GRASP_BODY)[C.PROP_GRASP_BODY]
     gap = np.linalg.norm((hand - box) if task == "pick" else (box - info["point"]), axis=1)
     t = np.arange(len(q)) * C.CONTROL_DT
     a.plot(t, 100 * gap)
@@ -345,7 +408,7 @@ for a, task in zip(ax, ("place", "pick")):
     a.axvspan(info["time"] + MA.APPROACH[1], info["time"] + MA.LATEST, color="C1", alpha=0.2, label="window")
     a.set(xlabel="time (s)", ylabel="cm", title=f"{task}: {'hand to box' if task == 'pick' else 'box to its spot'}")
     a.legend(fontsize=8)
-    table[task] = (rec, MA.trial_row(rec, table_robot, cfg_t, str(WALKER), 0))
+    table[task] = (rec, MM.trial_row(rec, table_robot, cfg_t, str(WALKER), 0))
 plt.tight_layout(); plt.show()
 for task, (rec, row) in table.items():
     keys = ("placed", "place_err_cm", "late") if task == "place" else ("picked", "pick_cm")
@@ -378,7 +441,7 @@ fall_policy = load_any(DATA_DIR / "policies" / "envelope")
 fall_locked = MA.run_task_trial(fall_policy, 3, dataclasses.replace(fall_cfg, controller="locked"))  # as the study
 fall = MA.run_task_trial(fall_policy, 3, fall_cfg, locked=fall_locked)
 fall_robot = MA.task_cell(3, fall_cfg, fall["task"]["object_mass_kg"]).robot
-fall_row = MA.trial_row(fall, fall_robot, fall_cfg, "data/policies/envelope", 3)
+fall_row = MM.trial_row(fall, fall_robot, fall_cfg, "data/policies/envelope", 3)
 PR.set_table_under(fall_robot.model, np.array(fall["task"]["point"]), fall["task"]["psi"])  # this trial's table
 real = fall["qpos"][fall["valid"]]
 told = real.copy()
@@ -441,16 +504,16 @@ display(Markdown(MS.format_summary(table_study["summary"])))
 # %%
 for w in (1.0, 100.0):
     r = MA.run_task_trial(policy, 0, MA.ManipConfig(task="carry", controller="ik_com", com_weight=w, duration=SECONDS))
-    row = MA.trial_row(r, carry_robot, MA.ManipConfig(task="carry", controller="ik_com", com_weight=w), str(WALKER), 0)
+    row = MM.trial_row(r, carry_robot, MA.ManipConfig(task="carry", controller="ik_com", com_weight=w), str(WALKER), 0)
     print(f"w = {w:g}: object error {row['object_err_cm']:.1f} cm, GCSM {row['gcsm_mm']:.1f} mm, fell {row['fell']}")
 touch = MA.run_task_trial(policy, 1, MA.ManipConfig(task="touch", controller="ik", duration=SECONDS))
 print("touch targets (world, m):", np.round(touch["task"]["points"], 2).tolist(), "arms", touch["task"]["arms"])
 lead_cfg = MA.ManipConfig(task="carry", controller="ik", duration=SECONDS, lead=0.06)
-lead_row = MA.trial_row(MA.run_task_trial(policy, 0, lead_cfg), carry_robot, lead_cfg, str(WALKER), 0)
+lead_row = MM.trial_row(MA.run_task_trial(policy, 0, lead_cfg), carry_robot, lead_cfg, str(WALKER), 0)
 print(f"lead 0.06 s: object acceleration RMS {lead_row['object_acc_rms']:.2f} m/s^2 "
       f"(no lead {rows['ik']['object_acc_rms']:.2f}, locked {rows['locked']['object_acc_rms']:.2f})")
 fed_cfg = MA.ManipConfig(task="carry", controller="ik", duration=SECONDS, lead=0.06, inertia=True)
-fed_row = MA.trial_row(MA.run_task_trial(policy, 0, fed_cfg), carry_robot, fed_cfg, str(WALKER), 0)
+fed_row = MM.trial_row(MA.run_task_trial(policy, 0, fed_cfg), carry_robot, fed_cfg, str(WALKER), 0)
 print(f"lead 0.06 s + inertia: object acceleration RMS {fed_row['object_acc_rms']:.2f} m/s^2")
 
 # %% [markdown]
@@ -458,6 +521,8 @@ print(f"lead 0.06 s + inertia: object acceleration RMS {fed_row['object_acc_rms'
 
 # %%
 assert np.allclose(by_hand, library, atol=1e-9)                                # by hand = library
+assert np.allclose(own_learned, lib_learned, rtol=0, atol=1e-12)               # the learned targets, by hand = library
+assert cycle_rms["carry_repeat"][-1] < cycle_rms["locked"][-1]                 # learning the bob steadies the object
 assert np.all(np.abs(v) <= FE.joint_speeds(2) * (1 + 1e-6))                    # within Gen3's speeds
 assert rows["ik"]["commanded_cm"] < 3.0 and rows["ik"]["object_err_cm"] < rows["locked"]["object_err_cm"]
 assert not rows["ik"]["fell"] and frames.ndim == 4

@@ -9,6 +9,8 @@ import pytest
 from husls_lib import constants as C
 from husls_lib import feasible as FE
 from husls_lib import manipulation as MA
+from husls_lib import manipulation_metrics as MM
+from husls_lib import props as PR
 from husls_lib import quat as Q
 from husls_lib import scenarios as S
 from husls_lib import balancers as BL
@@ -22,6 +24,18 @@ def policy():
     from husls_lib.policy_files import load_any
 
     return load_any(WALKER)
+
+
+def _tool(name: str):
+    """The module of ``tools/<name>.py`` (the quick looks are scripts, not package modules)."""
+    import importlib.util
+
+    from husls_lib.paths import ROOT
+
+    spec = importlib.util.spec_from_file_location(name, ROOT / "tools" / f"{name}.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    return tool
 
 
 def _standing(cell):
@@ -105,6 +119,54 @@ def test_ik_com_at_weight_zero_is_ik_bit_for_bit(policy, carry):
         MA.ManipConfig(controller="ik", com_weight=1.0).validated()
 
 
+def _walking_data(t: float, obj: np.ndarray):
+    """A stand-in for MjData: the pelvis at 1 m/s along x, heading 0, the object at ``obj``."""
+    from types import SimpleNamespace
+
+    qpos = np.r_[t, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0]
+    return SimpleNamespace(qpos=qpos, qvel=np.r_[1.0, 0.0, 0.0], xpos=obj[None], xmat=np.eye(3).reshape(1, 9))
+
+
+def test_repetitive_control_cancels_a_periodic_bob_through_a_delay_and_gain_zero_is_the_plain_path():
+    """A plant that places the object where the target was REPEAT_DELAY steps before, plus a bob that repeats
+    every gait cycle (two harmonics): the learned target cancels the bob to under 5 % within 15 cycles; at
+    gain 0 the targets are the plain path's, and the object keeps the whole bob."""
+    n, d = MA.load_default().n_frames, MA.REPEAT_DELAY
+    assert MA.load_default().dt == C.CONTROL_DT  # a reference frame per control step: the cycle is n steps
+    k = np.arange(15 * n)
+    bob = np.c_[0.02 * np.sin(2 * np.pi * k / n), np.zeros(len(k)), 0.03 * np.sin(4 * np.pi * k / n + 1.0)]
+    errs = {}
+    for gain in (0.0, MA.REPEAT_GAIN):
+        plan, plain = MA.CarryPlan(0, repeat=gain, period=n), MA.CarryPlan(0)
+        offset = np.array([0.3, -0.4, 0.1])
+        plan.reset(_walking_data(0.0, offset + [0.0, 0.0, 1.0]))
+        plain.reset(_walking_data(0.0, offset + [0.0, 0.0, 1.0]))
+        sent, obj, err = [], offset + [0.0, 0.0, 1.0], []
+        for i in k:
+            t = i * C.CONTROL_DT
+            data = _walking_data(t, obj)
+            [target] = plan.targets(t, data)
+            [path] = plain.targets(t, data)
+            err.append(obj - path.pos)
+            sent.append(target.pos)
+            if gain == 0:
+                np.testing.assert_array_equal(target.pos, path.pos)
+            obj = (sent[i + 1 - d] if i + 1 >= d else path.pos + [C.CONTROL_DT, 0.0, 0.0]) + bob[(i + 1) % len(k)]
+        errs[gain] = np.sqrt(np.mean(np.sum(np.array(err[-n:]) ** 2, axis=1)))
+    bob_rms = np.sqrt(np.mean(np.sum(bob ** 2, axis=1)))
+    assert errs[0.0] > 0.5 * bob_rms
+    assert errs[MA.REPEAT_GAIN] < 0.05 * bob_rms
+
+
+def test_carry_repeat_shares_carry_s_draws_and_with_the_arms_locked_is_carry(policy, carry):
+    assert MA.task_rng(4, "carry_repeat").uniform() == MA.task_rng(4, "carry").uniform()
+    rec = MA.run_task_trial(policy, 0, MA.ManipConfig(task="carry_repeat", duration=2.0, controller="locked"))
+    np.testing.assert_array_equal(rec["qpos"], carry["locked"]["qpos"])
+    ik = MA.run_task_trial(policy, 0, MA.ManipConfig(task="carry_repeat", duration=2.0))
+    assert not np.array_equal(ik["sl_target"], carry["ik"]["sl_target"])
+    np.testing.assert_array_equal(ik["sl_target"][:2], carry["ik"]["sl_target"][:2])  # no error learned yet
+
+
 def test_a_lead_of_zero_is_no_lead_and_a_lead_solves_for_the_body_ahead(policy, carry):
     """lead 0 is the shipped IK bit for bit (and writes no row field); a lead changes the command, is
     recorded in the row, and is refused outside 0..LEAD_MAX."""
@@ -114,8 +176,8 @@ def test_a_lead_of_zero_is_no_lead_and_a_lead_solves_for_the_body_ahead(policy, 
     rec = MA.run_task_trial(policy, 0, ahead)
     assert not np.array_equal(rec["sl_target"], carry["ik"]["sl_target"])
     cell = MA.task_cell(0, cfg, rec["task"]["object_mass_kg"])
-    assert MA.trial_row(rec, cell.robot, ahead, WALKER, 0)["lead"] == 0.06
-    assert "lead" not in MA.trial_row(carry["ik"], cell.robot, cfg, WALKER, 0)
+    assert MM.trial_row(rec, cell.robot, ahead, WALKER, 0)["lead"] == 0.06
+    assert "lead" not in MM.trial_row(carry["ik"], cell.robot, cfg, WALKER, 0)
     # the controller integrates the measured velocities: its configuration is the state lead s ahead
     ctl = MA.TaskController(cell.robot, MA.CarryPlan(cell.robot.model.body(MA.OBJECT_BODY).id), lead=0.05)
     assert ctl.lead == 0.05
@@ -170,7 +232,7 @@ def test_the_arm_command_is_feasible_from_the_first_step(carry):
 def test_the_ik_tracks_the_object_path_and_beats_the_locked_arms(policy, carry):
     cfg = MA.ManipConfig(task="carry", duration=2.0)
     cell = MA.task_cell(0, cfg, carry["ik"]["task"]["object_mass_kg"])
-    rows = {c: MA.trial_row(r, cell.robot, dataclasses.replace(cfg, controller=c), WALKER, 0) for c, r in carry.items()}
+    rows = {c: MM.trial_row(r, cell.robot, dataclasses.replace(cfg, controller=c), WALKER, 0) for c, r in carry.items()}
     assert 0.5 <= rows["ik"]["object_mass_kg"] <= 2.9 and rows["ik"]["object_mass_kg"] == rows["locked"]["object_mass_kg"]
     assert rows["ik"]["commanded_cm"] < 3.0      # the IK's own error: it solves what it is asked
     assert rows["ik"]["object_err_cm"] < rows["locked"]["object_err_cm"]
@@ -195,7 +257,7 @@ def test_touch_targets_are_beside_the_locked_path_and_the_same_for_every_control
         assert MA.REACH_BOX["x"][0] <= off[0] <= MA.REACH_BOX["x"][1]
         assert MA.REACH_BOX["y"][0] <= side * off[1] <= MA.REACH_BOX["y"][1]
         assert MA.REACH_BOX["z"][0] <= off[2] <= MA.REACH_BOX["z"][1]
-    row = MA.trial_row(a, cell.robot, cfg, WALKER, 3)
+    row = MM.trial_row(a, cell.robot, cfg, WALKER, 3)
     assert 0 <= row["touched"] <= 1 and row["touch_cm"] > 0
 
 
@@ -226,7 +288,7 @@ def test_touch_intercept_draws_touchs_targets_and_waits_on_each_targets_line(pol
             (target,) = plan.targets(1.0, d)
             assert np.allclose(R.T @ (target.pos - torso), [x, 0.45, -0.2]), (ahead, x)
     rec = MA.run_task_trial(policy, 3, MA.ManipConfig(task="touch_intercept", duration=2.0))
-    row = MA.trial_row(rec, cell.robot, MA.ManipConfig(task="touch_intercept", duration=2.0), WALKER, 3)
+    row = MM.trial_row(rec, cell.robot, MA.ManipConfig(task="touch_intercept", duration=2.0), WALKER, 3)
     assert 0 <= row["touched"] <= 1 and row["touch_cm"] > 0
 
 
@@ -249,7 +311,6 @@ def test_place_and_pick_run_beside_the_locked_path_with_their_metrics(policy, ta
     rng.uniform(*cfg.object_mass)
     np.testing.assert_allclose(MA.TASKS[task].plan(rng, locked, cfg.duration, m).point, info["point"], rtol=0,
                                atol=1e-9)  # round-off apart: the still trial's table stands elsewhere
-    from husls_lib import props as PR
 
     qa, _ = PR.box_adr(m)
     box0 = rec["qpos"][0, qa:qa + 3]
@@ -259,12 +320,12 @@ def test_place_and_pick_run_beside_the_locked_path_with_their_metrics(policy, ta
     hand = d.xpos[m.body(C.PROP_GRASP_BODY).id]
     if task == "pick":
         assert np.linalg.norm(box0 - info["point"]) < 0.01
-        ended = MA.table_metrics(rec, m, rec["qpos"][:50])  # a trial over (a fall) before the window: no distance
+        ended = MM.table_metrics(rec, m, rec["qpos"][:50])  # a trial over (a fall) before the window: no distance
         assert np.isnan(ended["pick_cm"]) and ended["picked"] == 0.0
         assert info["grasp_s"] is None or info["grasp_s"] >= 2.0 + MA.APPROACH[1]
     else:
         assert np.linalg.norm(box0 - hand) < 0.01 and info["grasp_s"] == 0.0 and info["release_s"] is not None
-    row = MA.trial_row(rec, cell.robot, cfg, WALKER, 1)
+    row = MM.trial_row(rec, cell.robot, cfg, WALKER, 1)
     keys = {"place": ("placed", "place_err_cm", "tilt_end_deg", "late"), "pick": ("picked", "pick_cm")}[task]
     assert all(k in row for k in keys) and row[keys[0]] in (0.0, 1.0) and np.isfinite(row[keys[1]])
     assert np.isfinite(row["gcsm_mm"]) and not row["fell"] and row["gcsm_mm"] < 40.0  # the box on the table is not in the CoM
@@ -277,13 +338,7 @@ def test_place_and_pick_run_beside_the_locked_path_with_their_metrics(policy, ta
 def test_the_quick_looks_stiffer_servos_keep_the_damping_ratio():
     """tools/carry_quick_look.py --servo-scale s (docs/results.md "Stiffer servos"): K_p x s and
     K_d x sqrt(s) on the arm servos only, so K_d / sqrt(K_p) (the damping ratio at fixed inertia) holds."""
-    import importlib.util
-
-    from husls_lib.paths import ROOT
-
-    spec = importlib.util.spec_from_file_location("carry_quick_look", ROOT / "tools" / "carry_quick_look.py")
-    tool = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(tool)
+    tool = _tool("carry_quick_look")
     cfg = MA.ManipConfig(task="carry")
     plain, stiff = MA.task_cell(0, cfg, 1.0), tool.stiffen(MA.task_cell(0, cfg, 1.0), 4.0)
     act, legs = plain.robot.idx.ctrl_arm, np.setdiff1d(np.arange(plain.robot.model.nu), plain.robot.idx.ctrl_arm)
@@ -298,13 +353,7 @@ def test_the_quick_looks_stiffer_servos_keep_the_damping_ratio():
 def test_the_pick_quick_look_measures_the_closest_approach_in_the_heading_frame():
     """tools/pick_quick_look.py (docs/results.md "Why picks miss"): a box 2 cm under the still hand is
     missed by 2 cm with the hand above it, and the line says the trial's outcome."""
-    import importlib.util
-
-    from husls_lib.paths import ROOT
-
-    spec = importlib.util.spec_from_file_location("pick_quick_look", ROOT / "tools" / "pick_quick_look.py")
-    tool = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(tool)
+    tool = _tool("pick_quick_look")
     cell = MA.task_cell(0, MA.ManipConfig(task="pick"), 1.0)
     m, d = _standing(cell)
     load = d.xpos[m.body(C.PROP_GRASP_BODY).id]
@@ -325,13 +374,7 @@ def test_the_pick_quick_look_measures_the_closest_approach_in_the_heading_frame(
 def test_the_touch_quick_look_measures_each_target_in_the_heading_frame():
     """tools/touch_quick_look.py (docs/results.md "Waiting on the target's line"): a target 2 cm above
     the still hand is missed by 2 cm straight down; the reach box's test and its widening."""
-    import importlib.util
-
-    from husls_lib.paths import ROOT
-
-    spec = importlib.util.spec_from_file_location("touch_quick_look", ROOT / "tools" / "touch_quick_look.py")
-    tool = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(tool)
+    tool = _tool("touch_quick_look")
     cell = MA.task_cell(0, MA.ManipConfig(), 0.0)
     m, d = _standing(cell)
     hand = d.site_xpos[m.site(MA.GRIP["left"]).id]
@@ -342,3 +385,28 @@ def test_the_touch_quick_look_measures_each_target_in_the_heading_frame():
     corner = np.array([MA.REACH_BOX["x"][1], MA.REACH_BOX["y"][0], MA.REACH_BOX["z"][0]])
     assert tool.in_box(corner, 1) and not tool.in_box(corner, -1) and not tool.in_box(corner + [0.01, 0, 0], 1)
     assert tool.widened(0.1)["y"] == (MA.REACH_BOX["y"][0] - 0.1, MA.REACH_BOX["y"][1] + 0.1)
+
+
+def test_the_place_quick_look_takes_the_lead_out_of_the_servo_lag():
+    """tools/place_quick_look.py (docs/results.md "Why place misses"): a load body that follows the IK's
+    solution 3 steps (0.06 s) late and 3 cm low lags by 0 along the path and 3 cm down at the study's lead,
+    by 6 cm back without it; the box's offset from its spot is read in the table's heading frame."""
+    tool = _tool("place_quick_look")
+    cell = MA.task_cell(0, MA.ManipConfig(task="place"), 1.0)
+    m, d = _standing(cell)
+    box = d.xpos[m.body(C.PROP_BOX_BODY).id]
+    psi = np.pi / 2  # the table's heading: its x is the world's y
+    rec = {"qpos": np.repeat(d.qpos[None], 50, axis=0), "valid": np.ones(50, bool),
+           "task": {"point": (box - [0.0, 0.10, 0.0]).tolist(), "psi": psi, "time": 0.5, "release_s": 0.6,
+                    "late": False, "contact": True}}
+    rec["qvel"] = np.zeros((50, m.nv))
+    rec["qvel"][:, 2] = 2.0 * 0.02 * np.arange(50)  # the pelvis rising at 2 m/s^2
+    rec["qvel"][:, PR.box_adr(m)[1]] = 0.5  # the box moving at 0.5 m/s
+    R = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # rot_z(psi)
+    cmd = [R @ [0.02 * k, 0.0, 1.0] for k in range(50)]
+    trace = [(0.02 * k, cmd[k], cmd[max(k - 3, 0)] + [0.0, 0.0, -0.03], 0.25) for k in range(50)]
+    n = tool.trial_numbers(rec, trace, 0.06, m)
+    assert n["how"] == "contact" and np.isclose(n["release"], 0.1) and np.allclose(n["box"], [10.0, 0.0, 0.0])
+    assert np.isclose(n["lag_x"], 0.0, atol=1e-9) and np.isclose(n["lag_z"], -3.0) and np.isclose(n["at_limit"], 0.25)
+    assert np.isclose(n["acc_z"], 2.0) and n["acc_x"] == 0.0 and np.isclose(n["speed"], 0.5)
+    assert np.isclose(tool.trial_numbers(rec, trace, 0.0, m)["lag_x"], -6.0)

@@ -66,7 +66,8 @@ def test_the_shipped_study_regenerates_from_its_rows(folder):
 
     shipped = MS.check_study(DATA_DIR / "experiments" / folder)
     walkers = {r["policy"] for r in shipped["rows"]}
-    assert len(walkers) >= (2 if folder.startswith("manipulation_push_") else 3)  # the push studies: 2 walkers
+    held_out = folder.endswith("_envelope_s1_full")  # one walker held out from tuning, read beside the three-walker studies
+    assert len(walkers) >= (1 if held_out else 2 if folder.startswith("manipulation_push_") else 3)  # the push studies: 2
     assert all((DATA_DIR.parent / w / "run.json").is_file() for w in walkers)
 
 
@@ -232,6 +233,10 @@ def test_the_push_table_counts_survivors_and_pairs_against_locked():
     assert "| locked | 0 | 8/8 [4, 4] | 4/8 [2, 2] |  |" in text
     assert "| ik | 0 | 8/8 [4, 4] | 8/8 [4, 4] | 0 / 4 (p 0.12) |" in text
     assert MS.format_push([]) == ""
+    both = MS.format_push([dict(r, task="carry") for r in rows] + [dict(r, task="carry_repeat", survived=True) for r in rows])
+    carry, learned = both.split("### carry_repeat, pushed")
+    assert carry == text + "\n" and carry.startswith("### carry, pushed")  # each task against its own locked trials
+    assert "| locked | 0 | 8/8 [4, 4] | 8/8 [4, 4] |  |" in learned
 
 
 def test_docs_quote_the_shipped_studies():
@@ -403,6 +408,10 @@ def test_a_push_while_carrying_runs_the_task_controller(monkeypatch):
     assert 0.5 <= out["object_mass_kg"] <= 2.9
     with pytest.raises(ValueError, match="needs task 'carry'"):
         MS.run_carry_push(policy, 0, MA.ManipConfig(task="touch"), PushConfig())
+    learned = MS.run_carry_push(policy, 0, dataclasses.replace(cfg, task="carry_repeat"), PushConfig(impulse=0.0, earliest=0.2))
+    assert learned["object_mass_kg"] == out["object_mass_kg"] and learned["survived"]  # carry's draws
+    with pytest.raises(ValueError, match="push_impulses \\[60.0\\] push a carry trial"):
+        MS.ManipulationCommand(tasks=("touch",), push_impulses=(60.0,)).validated()
 
 
 def test_docs_quote_the_full_size_studies():
@@ -465,6 +474,9 @@ def test_the_tradeoff_figure_draws_the_curve_over_walkers_with_its_ci():
     assert sorted(xs) == pytest.approx([x + a["effect_low"] - a["effect"], x + a["effect_high"] - a["effect"]])
     ys = ybar.get_segments()[0][:, 1]
     assert sorted(ys) == pytest.approx([y + b["effect_low"] - b["effect"], y + b["effect_high"] - b["effect"]])
+    fig.canvas.draw()  # the legend sits beside the panels, over none of them
+    legend = fig.legends[0].get_window_extent()
+    assert not any(a.get_legend() for a in fig.axes) and legend.x0 >= max(a.get_window_extent().x1 for a in fig.axes)
     plt.close(fig)
     one = MS.tradeoff_figure([r for r in rows if r["policy"] == "a"])  # one walker: no curve over walkers
     assert not one.axes[0].containers
@@ -502,3 +514,144 @@ def test_docs_quote_the_tradeoff_on_the_envelope_walkers():
         ps.append(stats.binomtest(worse, worse + better).pvalue)
     holm = A.holm(ps)
     assert f"only w = 10 stays below 0.05 ({holm[4]:.2g}; w = 3 {holm[3]:.2g})" in docs and holm[4] < 0.05 <= min(holm[:4])
+
+
+def test_docs_quote_learning_the_bob():
+    """docs/results.md "Learning the bob": carry_repeat steadies every one of the 102 full-size trials, the numbers
+    quoted are the shipped rows', and its carry rows are the full-size study's to the bit."""
+    from husls_lib.paths import DATA_DIR, ROOT
+
+    docs = " ".join((ROOT / "docs" / "results.md").read_text().split())
+    rows = MS.check_study(DATA_DIR / "experiments" / "manipulation_repeat_envelope_full")["rows"]
+    full = {(r["policy"], r["seed"], r["controller"]): r for r in MS.check_study(
+        DATA_DIR / "experiments" / "manipulation_envelope_full")["rows"] if r["task"] == "carry"}
+    by = {(r["policy"], r["seed"], r["task"], r["controller"]): r for r in rows}
+    assert len(rows) == 408 and sum(r["fell"] for r in rows) == 0 and "(0 of 408 trials)" in docs
+    assert all(by[(p, s, "carry", c)] == r for (p, s, c), r in full.items())
+    walkers = sorted({r["policy"] for r in rows})
+    mean = lambda task, c, k: np.mean([np.mean([by[(p, s, task, c)][k] for s in range(34)]) for p in walkers])  # noqa: E731
+    assert all(by[(p, s, "carry_repeat", "ik")]["object_acc_rms"] < by[(p, s, "carry", "ik")]["object_acc_rms"]
+               for p in walkers for s in range(34))
+    assert all(by[(p, s, "carry_repeat", "locked")] == dict(by[(p, s, "carry", "locked")], task="carry_repeat")
+               for p in walkers for s in range(34))
+    lo, a, b = (mean(t, c, "object_acc_rms") for t, c in (("carry", "locked"), ("carry", "ik"), ("carry_repeat", "ik")))
+    ratio = [np.mean([by[(p, s, "carry_repeat", "ik")]["object_acc_rms"] for s in range(34)])
+             / np.mean([by[(p, s, "carry", "locked")]["object_acc_rms"] for s in range(34)]) for p in walkers]
+    assert (f"falls on each of the 102 trials, from {a:.2f} to {b:.2f} m/s² (mean over walkers), {b / lo:.2f} of "
+            f"`locked`'s {lo:.2f} (the walkers " + " / ".join(f"{x:.2f}" for x in ratio) + ")") in docs
+    half = {t: sum(by[(p, s, t, "ik")]["object_acc_rms"] <= by[(p, s, "carry", "locked")]["object_acc_rms"] / 2
+                   for p in walkers for s in range(34)) for t in ("carry", "carry_repeat")}
+    assert (f"by {102 - half['carry_repeat']} of the 102 trials: one is at or below half of its `locked` pair (none "
+            f"without learning)") in docs and half == {"carry": 0, "carry_repeat": 1}
+    over = {t: sum(by[(p, s, t, "ik")]["speed_ratio_peak"] > 1.1 for p in walkers for s in range(34))
+            for t in ("carry", "carry_repeat")}
+    assert f"1.1× Gen3's in {over['carry_repeat']} of the 102 trials, against {over['carry']} without learning" in docs
+    assert (f"from {mean('carry', 'ik', 'object_err_cm'):.2f} to {mean('carry_repeat', 'ik', 'object_err_cm'):.2f} cm"
+            in docs)
+    sat = [round(100 * mean(t, "ik", "arm_saturated_share")) for t in ("carry", "carry_repeat")]
+    assert f"torque limit from {sat[0]} % to {sat[1]} %" in docs
+
+
+def test_docs_quote_learning_the_bob_pushed():
+    """docs/results.md "Learning the bob, pushed": survivors and trial pairs from the shipped push rows; its carry
+    pushes are the trade-off study's trials and its unpushed rows the full-size study's seeds 0-4, to the bit."""
+    from husls_lib.paths import DATA_DIR, ROOT
+
+    docs = " ".join((ROOT / "docs" / "results.md").read_text().split())
+    load = lambda f: MS.check_study(DATA_DIR / "experiments" / f)  # noqa: E731
+    rec = load("manipulation_repeat_push_envelope_seeds")
+    key = lambda r: (r["policy"], r["seed"], r["controller"], r["com_weight"], r["impulse"])  # noqa: E731
+    traded = {key(r): r for r in load("manipulation_tradeoff_envelope_seeds")["push_rows"]}
+    carry = [r for r in rec["push_rows"] if r["task"] == "carry"]
+    assert len(carry) == 180 and all({k: v for k, v in r.items() if k != "task"} == traded[key(r)] for r in carry)
+    full = {(r["policy"], r["seed"], r["task"], r["controller"]): r for r in load("manipulation_repeat_envelope_full")["rows"]}
+    assert len(rec["rows"]) == 60 and all(full[(r["policy"], r["seed"], r["task"], r["controller"])] == r for r in rec["rows"])
+    alive = {(t, c): [sum(r["survived"] for r in rec["push_rows"] if (r["task"], r["controller"], r["impulse"]) == (t, c, i))
+                      for i in (60.0, 80.0, 100.0)] for t in ("carry", "carry_repeat") for c in ("locked", "ik")}
+    fmt = lambda v: " / ".join(map(str, v))  # noqa: E731
+    assert (f"`ik` with learning survives {fmt(alive[('carry_repeat', 'ik')])} of 30, without it {fmt(alive[('carry', 'ik')])}, "
+            f"the locked arms {fmt(alive[('carry', 'locked')])}") in docs
+    assert alive[("carry_repeat", "locked")] == alive[("carry", "locked")]
+    ik = {t: {key(r): r["survived"] for r in rec["push_rows"] if (r["task"], r["controller"]) == (t, "ik")}
+          for t in ("carry", "carry_repeat")}
+    only = [sum(ik[a][k] and not ik[b][k] for k in ik[a]) for a, b in (("carry", "carry_repeat"), ("carry_repeat", "carry"))]
+    assert f"{only[0]} trials fall only with learning and {only[1]} only without" in docs
+
+
+def test_docs_quote_the_held_out_walker():
+    """docs/results.md "A fourth walker, held out": envelope_s1's counts beside the first three walkers', from the
+    shipped rows; its studies ran at the full-size studies' settings."""
+    from husls_lib.paths import DATA_DIR, ROOT
+
+    docs = " ".join((ROOT / "docs" / "results.md").read_text().split())
+    load = lambda f: MS.check_study(DATA_DIR / "experiments" / f)  # noqa: E731
+    mine = load("manipulation_envelope_s1_full")["rows"] + load("manipulation_pick_envelope_s1_full")["rows"]
+    three = (load("manipulation_envelope_full")["rows"] + load("manipulation_pick_envelope_full")["rows"]
+             + load("manipulation_repeat_envelope_full")["rows"])
+    for a, b in (("manipulation_envelope_s1_full", "manipulation_envelope_full"),
+                 ("manipulation_pick_envelope_s1_full", "manipulation_pick_envelope_full")):
+        ca, cb = (CM.parse_command(MS.ManipulationCommand, load(f)["meta"]["command"]) for f in (a, b))
+        assert ca.base() == cb.base() and ca.seeds == cb.seeds == 34 and ca.policies == ("data/policies/envelope_s1",)
+    assert {r["policy"] for r in mine} == {"data/policies/envelope_s1"} and sum(r["fell"] for r in mine) == 0
+    assert len(mine) == 340 and "No falls in its 340 trials" in docs
+    count = lambda rows, task, k, p=None: round(sum((3 if task == "touch_intercept" else 1) * r[k] for r in rows  # noqa: E731
+                                                    if (r["task"], r["controller"]) == (task, "ik") and p in (None, r["policy"])))
+    walkers = [f"data/policies/{w}" for w in ("envelope", "envelope_s3", "envelope_s6")]
+    per = lambda task, k: " / ".join(str(count(three, task, k, p)) for p in walkers)  # noqa: E731
+    assert (f"**Touch:** {count(mine, 'touch_intercept', 'touched')} of 102 targets within 3 cm (`locked` "
+            f"{round(sum(3 * r['touched'] for r in mine if (r['task'], r['controller']) == ('touch_intercept', 'locked')))}), "
+            f"against {per('touch_intercept', 'touched')}") in docs
+    assert f"**Place:** {count(mine, 'place_contact', 'placed')} of 34 within 10 cm and flat, against {per('place_contact', 'placed')}" in docs
+    assert f"**Pick:** {count(mine, 'pick', 'picked')} of 34, against {per('pick', 'picked')}" in docs
+    rms = {(t, c): np.mean([r["object_acc_rms"] for r in mine if (r["task"], r["controller"]) == (t, c)])
+           for t, c in (("carry", "locked"), ("carry", "ik"), ("carry_repeat", "ik"))}
+    assert (f"{rms[('carry', 'ik')]:.2f} m/s² against the locked arms' {rms[('carry', 'locked')]:.2f}, "
+            f"{rms[('carry', 'ik')] / rms[('carry', 'locked')]:.2f} of it; with `carry_repeat` {rms[('carry_repeat', 'ik')]:.2f}, "
+            f"{rms[('carry_repeat', 'ik')] / rms[('carry', 'locked')]:.2f}") in docs
+
+
+def test_docs_quote_the_place_high_study():
+    """docs/results.md "Coming in higher": place_high's counts per walker beside place_contact's, from the shipped
+    rows, at the full-size studies' settings; its locked rows are place_contact's (the plan's height unused)."""
+    from husls_lib.paths import DATA_DIR, ROOT
+
+    docs = " ".join((ROOT / "docs" / "results.md").read_text().split())
+    load = lambda f: MS.check_study(DATA_DIR / "experiments" / f)  # noqa: E731
+    high = load("manipulation_place_high_envelope_full")
+    old = load("manipulation_envelope_full")["rows"] + load("manipulation_envelope_s1_full")["rows"]
+    ca, cb = (CM.parse_command(MS.ManipulationCommand, c) for c in (high["meta"]["command"],
+                                                                 load("manipulation_envelope_full")["meta"]["command"]))
+    assert ca.base() == cb.base() and ca.seeds == 34 and ca.tasks == ("place_high",)
+    walkers = [f"data/policies/{w}" for w in ("envelope", "envelope_s3", "envelope_s6", "envelope_s1")]
+    assert list(ca.policies) == walkers
+    rows = {(r["task"], r["controller"], r["policy"], r["seed"]): r for r in high["rows"] + old}
+    placed = lambda task, p: round(sum(rows[(task, "ik", p, s)]["placed"] for s in range(34)))  # noqa: E731
+    per = lambda task: " / ".join(str(placed(task, p)) for p in walkers)  # noqa: E731
+    total = lambda task, ws=walkers: sum(placed(task, p) for p in ws)  # noqa: E731
+    assert (f"**Place:** {total('place_high')} of 136 boxes within 10 cm and flat ({100 * total('place_high') / 136:.0f} %; "
+            f"goal 90 %), against `place_contact`'s {total('place_contact')} of 136") in docs
+    assert f"{per('place_high')} of 34, against {per('place_contact')}" in docs
+    assert f"On the first three walkers it is {total('place_high', walkers[:3])} of 102" in docs
+    assert f"against {total('place_contact', walkers[:3])}. Three walkers gain and the held-out one loses" in docs
+    gain = [placed("place_high", p) - placed("place_contact", p) for p in walkers]
+    assert sum(g > 0 for g in gain[:3]) == 3 and f"held-out one loses {-gain[3]}" in docs
+    only = lambda a, b: sum(bool(rows[(a, "ik", p, s)]["placed"]) and not rows[(b, "ik", p, s)]["placed"]  # noqa: E731
+                            for p in walkers for s in range(34))
+    assert (f"{only('place_high', 'place_contact')} boxes are placed only when coming in higher and "
+            f"{only('place_contact', 'place_high')} only at 0.08 m") in docs
+    assert sum(r["fell"] for r in high["rows"]) == 0 and "**No falls** in its 136 trials" in docs
+    ik = [r for r in high["rows"] if r["controller"] == "ik"]
+    bins = ((0.5, 1.1), (1.1, 1.7), (1.7, 2.3), (2.3, 2.9))
+    share = [np.mean([r["placed"] for r in ik if lo <= r["object_mass_kg"] < hi]) for lo, hi in bins]
+    assert " / ".join(f"{x:.2f}" for x in share) in docs
+    miss = [r for r in ik if not r["placed"]]
+    touched = [r for r in miss if r["contact"]]
+    assert (f"{len(touched)} of its {len(miss)} misses let go on touching the table, and "
+            f"{sum(not r['on_table'] for r in touched)} of them end off it") in docs
+    for p in walkers:  # with the arms held the plan's height is never used: place_contact's locked trials
+        for s in range(34):
+            a, b = rows[("place_high", "locked", p, s)], rows[("place_contact", "locked", p, s)]
+            assert a.keys() == b.keys()
+            for k in a:
+                if k != "task":
+                    assert np.isclose(a[k], b[k], rtol=1e-9, atol=0) if isinstance(a[k], float) else a[k] == b[k], (p, s, k)

@@ -205,3 +205,28 @@ def test_hand_gaps_measure_the_holding_hand_against_the_table_top(robot):
     PR.set_table(m, grip - [0.0, 0.0, 0.28], 0.0)
     gaps = PR.hand_gaps(m, np.repeat(d.qpos[None], 2, axis=0))
     assert 0.0 < first < 0.25 and gaps.shape == (2,) and np.allclose(gaps - first, 0.03, atol=1e-3)
+
+
+def test_place_high_is_place_contact_with_a_higher_hover(robot):
+    """``place_high`` (TablePlan.hover = HOVER_HIGH) shares place's draws; its targets are place_contact's
+    with the approach's height and the cone's cap at HOVER_HIGH (into the reach box as ever), and with
+    hover = HOVER they are the same."""
+    assert MA.task_rng(3, "place_high").uniform() == MA.task_rng(3, "place_contact").uniform()
+    m, d = _standing(robot)
+    torso = m.site("site_torso").id
+    spot = d.site_xpos[torso] + [0.35, -0.45, -0.38]  # a table's height below the torso
+    goals = {}
+    for hover in (MA.HOVER, MA.HOVER_HIGH, None):
+        plan = MA.TablePlan(m, False, spot, 0.3, 1.0, on_contact=True, **({} if hover is None else {"hover": hover}))
+        plan.reset(d)
+        mujoco.mj_forward(m, d)
+        goal = plan._goal(d).pos
+        goals[hover] = [plan.targets(t, d)[0].pos for t in (1.0 + MA.APPROACH[0] + 0.02, 1.0 + MA.APPROACH[1] + 0.02)]
+    np.testing.assert_array_equal(goals[MA.HOVER], goals[None])  # the default is HOVER: place_contact unchanged
+    box, _ = PR.box_pose(m, d)
+    far = np.linalg.norm((box - spot)[:2]) - MA.GRASP_RADIUS  # the held box's sideways distance beyond the radius
+    for hover in (MA.HOVER, MA.HOVER_HIGH):
+        approach, cone = goals[hover]
+        np.testing.assert_allclose(approach, MA.in_reach(d, goal + [0.0, 0.0, hover], "right", torso))
+        np.testing.assert_allclose(cone, MA.in_reach(d, goal + [0.0, 0.0, min(far, hover)], "right", torso))
+    assert far > MA.HOVER and goals[MA.HOVER_HIGH][0][2] > goals[MA.HOVER][0][2] + 0.05  # the change is seen

@@ -174,8 +174,8 @@ def test_the_push_thresholds_figure_of_the_shipped_records(tmp_path):
 
 
 def test_docs_quote_the_envelope_walkers_push_thresholds():
-    """docs/results.md "On the three envelope walkers": every line of the table over walkers is
-    report.threshold_policy_markdown of the shipped files (three walkers x the three protocol rows)."""
+    """docs/results.md "On the four envelope walkers": every line of the table over walkers is
+    report.threshold_policy_markdown of the shipped files (four walkers x the three protocol rows)."""
     from husls_lib import report as RE
 
     folder = P.DATA_DIR / "experiments" / "push_thresholds_envelope_seeds"
@@ -183,7 +183,7 @@ def test_docs_quote_the_envelope_walkers_push_thresholds():
     for f in PU.threshold_files(folder).values():
         rec = json.loads(f.read_text())
         records.setdefault(rec["policy"], {})[PU.threshold_label(rec)] = rec
-    assert sorted(records) == [f"data/policies/{w}" for w in ("envelope", "envelope_s3", "envelope_s6")]
+    assert sorted(records) == [f"data/policies/{w}" for w in ("envelope", "envelope_s1", "envelope_s3", "envelope_s6")]
     assert all(sorted(v) == sorted(PU.threshold_label({"directions": d, "hardware_limits": lim})
                                    for d, lim, _ in PU.PUSH_PROTOCOL.values()) for v in records.values())
     records = {p: dict(sorted(v.items(), key=lambda kv: ["y+", "y-", "y+ limits"].index(kv[0]))) for p, v in records.items()}

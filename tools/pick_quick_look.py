@@ -20,6 +20,7 @@ import husls_lib  # noqa: F401  (headless rendering set-up first)
 from husls_lib import constants as C
 from husls_lib import feasible as FE
 from husls_lib import manipulation as MA
+from husls_lib import manipulation_metrics as MM
 from husls_lib import quat as Q
 from husls_lib.policy_files import load_any
 
@@ -48,7 +49,7 @@ def trial_line(rec: dict, model) -> tuple[bool, float, np.ndarray, float, str]:
     point, tp = np.array(info["point"]), info["time"]
     t = np.arange(len(qpos)) * C.CONTROL_DT + C.CONTROL_DT
     sel = np.flatnonzero((t >= tp + MA.APPROACH[1]) & (t <= tp + MA.LATEST))
-    pos = MA.frame_poses(model, qpos[sel], sites=("site_torso",), body=C.PROP_GRASP_BODY)
+    pos = MM.frame_poses(model, qpos[sel], sites=("site_torso",), body=C.PROP_GRASP_BODY)
     gap = pos[C.PROP_GRASP_BODY] - point
     j = int(np.argmin(np.linalg.norm(gap, axis=1)))
     R = Q.rot_z(Q.heading(qpos[sel[j]]))

@@ -20,6 +20,7 @@ import numpy as np
 import husls_lib  # noqa: F401  (headless rendering set-up first)
 from husls_lib import constants as C
 from husls_lib import manipulation as MA
+from husls_lib import manipulation_metrics as MM
 from husls_lib import quat as Q
 from husls_lib.policy_files import load_any
 
@@ -37,9 +38,9 @@ def in_box(off: np.ndarray, side: int) -> bool:
 def target_lines(rec: dict, model) -> list[tuple[float, str]]:
     """Per target of a touch trial: (closest approach in m, the printed line)."""
     qpos, info = rec["qpos"][rec["valid"]], rec["task"]
-    pos = MA.frame_poses(model, qpos, sites=tuple(MA.GRIP.values()) + ("site_torso",))
+    pos = MM.frame_poses(model, qpos, sites=tuple(MA.GRIP.values()) + ("site_torso",))
     out = []
-    for (tw, dist), p, tk, arm in zip(MA.touch_distances(rec, model), np.array(info["points"]), info["times"], info["arms"]):
+    for (tw, dist), p, tk, arm in zip(MM.touch_distances(rec, model), np.array(info["points"]), info["times"], info["arms"]):
         idx = np.round(tw / C.CONTROL_DT).astype(int) - 1  # the window's recorded steps
         j = idx[np.argmin(dist)]
         R = Q.rot_z(Q.heading(qpos[j]))

@@ -41,6 +41,7 @@ import mujoco
 import numpy as np
 
 from husls_lib import manipulation as MA
+from husls_lib import manipulation_metrics as MM
 from husls_lib.fast import pick
 from husls_lib.paths import DATA_DIR
 from husls_lib.policy_files import load_any
@@ -57,13 +58,13 @@ def task_trial(cfg, seed):
 
 
 def against_locked(cfg, seeds, **fixed):
-    """{"mine": rows, "locked": rows}: the study's rows (``MA.trial_row``) of ``cfg`` and of locked
+    """{"mine": rows, "locked": rows}: the study's rows (``MM.trial_row``) of ``cfg`` and of locked
     arms in the same settings, on the same seeds; ``fixed`` (task, SL mass) is set in both, and so
     are the trial length and Gen3's torque limits."""
     out = {}
     for name, c in (("mine", cfg), ("locked", dataclasses.replace(cfg, controller="locked", com_weight=0.0))):
         c = dataclasses.replace(c, duration=DURATION, hardware_limits=True, **fixed)
-        out[name] = [MA.trial_row(*task_trial(c, seed), c, "envelope_seed0", seed) for seed in seeds]
+        out[name] = [MM.trial_row(*task_trial(c, seed), c, "envelope_seed0", seed) for seed in seeds]
     return out
 
 
@@ -129,7 +130,7 @@ def object_error_cm(rec, model):
 
 # %%
 cfg_ = MA.ManipConfig(task="carry", controller="ik")
-want = MA.task_metrics(example, example_robot.model, cfg_)["object_err_cm"]
+want = MM.task_metrics(example, example_robot.model, cfg_)["object_err_cm"]
 assert abs(object_error_cm(example, example_robot.model) - want) < 1e-6, want
 
 # %%
@@ -138,7 +139,7 @@ hidden: true
 points: 1
 """ # END TEST CONFIG
 other, other_robot = task_trial(MA.ManipConfig(task="carry", controller="locked", duration=2.0, sl_mass=BARE), 11)
-want = MA.task_metrics(other, other_robot.model, MA.ManipConfig(task="carry"))["object_err_cm"]
+want = MM.task_metrics(other, other_robot.model, MA.ManipConfig(task="carry"))["object_err_cm"]
 assert abs(object_error_cm(other, other_robot.model) - want) < 1e-6, want
 
 # %% [markdown]

@@ -194,6 +194,7 @@ class TablePlan:
     upright: bool = False    # place: also hold the box upright at psi (else its centre only, the hand as it is)
     on_contact: bool = False  # place: let go when the box or the hand touches the table top
     hover: float = HOVER     # m above the goal on the way in (the cone's cap) and on the way out
+    level: bool = False      # place: also hold the box level (its face nearest to flat laid flat, its heading as it is)
     events: dict = dataclasses.field(default_factory=dict)
 
     def reset(self, data) -> None:
@@ -213,9 +214,12 @@ class TablePlan:
         if self.pick:
             return Target(C.PROP_GRASP_BODY, "body", self.point.copy(), None)
         rel_p, R_rel = PR.weld_pose(self.model)
+        R_now = data.xmat[self.model.body(C.PROP_GRASP_BODY).id].reshape(3, 3)
         R_load = (Q.rot_z(self.psi) @ R_rel.T if self.upright  # box upright at psi
-                  else data.xmat[self.model.body(C.PROP_GRASP_BODY).id].reshape(3, 3))
-        return Target(C.PROP_GRASP_BODY, "body", self.point - R_load @ rel_p, R_load if self.upright else None)
+                  else PR.levelled(R_now @ R_rel) @ R_rel.T if self.level  # box level, its heading as it is now
+                  else R_now)
+        return Target(C.PROP_GRASP_BODY, "body", self.point - R_load @ rel_p,
+                      R_load if self.upright or self.level else None)
 
     def targets(self, t: float, data) -> list[Target]:
         m, dt = self.model, t - self.time
@@ -245,7 +249,8 @@ class TablePlan:
 
 
 def draw_table_plan(rng: np.random.Generator, locked: dict, duration: float, model, pick: bool,
-                    upright: bool = False, on_contact: bool = False, hover: float = HOVER) -> TablePlan:
+                    upright: bool = False, on_contact: bool = False, hover: float = HOVER,
+                    level: bool = False) -> TablePlan:
     """A place/pick plan beside the arms-locked trial's path ``locked``: the pass time from TABLE_TIME
     (clipped to the trial), the box's point at a heading-frame offset from TABLE_BOX (right side)."""
     valid = np.flatnonzero(locked["valid"])
@@ -256,7 +261,7 @@ def draw_table_plan(rng: np.random.Generator, locked: dict, duration: float, mod
     mujoco.mj_kinematics(model, data)
     psi = Q.heading(data.qpos)
     point = data.site_xpos[model.site("site_torso").id] + Q.rot_z(psi) @ off
-    return TablePlan(model, pick, point, psi, tp, upright, on_contact, hover)
+    return TablePlan(model, pick, point, psi, tp, upright, on_contact, hover, level)
 
 
 # ----------------------------------------------------------------------- controller --
@@ -391,6 +396,8 @@ TASKS: dict[str, Task] = {
         "carry, the target also against the gait's bob, learned from earlier cycles (repetitive control)", "carry"),
     "place_high": Task(functools.partial(draw_table_plan, pick=False, on_contact=True, hover=HOVER_HIGH), True, True,
                        True, f"place_contact, coming in and leaving {HOVER_HIGH:g} m above the spot (not {HOVER:g})", "place"),
+    "place_level": Task(functools.partial(draw_table_plan, pick=False, on_contact=True, hover=HOVER_HIGH, level=True),
+                        True, True, True, "place_high, the hand also holding the box level (its heading free)", "place"),
 }
 
 

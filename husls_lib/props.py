@@ -135,6 +135,20 @@ def tilt_deg(R: np.ndarray) -> np.ndarray:
     return np.degrees(np.arccos(np.clip(up, -1.0, 1.0)))
 
 
+def levelled(R: np.ndarray) -> np.ndarray:
+    """(3, 3): the box orientation ``R`` (3, 3) turned by the least angle (its :func:`tilt_deg`) that
+    lays its face nearest to horizontal flat; its heading about vertical is kept."""
+    R = np.asarray(R, float)
+    k = int(np.argmax(np.abs(R[2])))
+    up = R[:, k] * np.sign(R[2, k])  # the box axis nearest to vertical, pointing up
+    axis, c = np.cross(up, [0.0, 0.0, 1.0]), float(up[2])
+    s = float(np.linalg.norm(axis))
+    if s < 1e-12:
+        return R.copy()
+    K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]]) / s
+    return (np.eye(3) + s * K + (1.0 - c) * K @ K) @ R  # Rodrigues: about up x z by arccos(up_z)
+
+
 def on_table(table: tuple, pos: np.ndarray, R: np.ndarray, tol: float = 0.01) -> bool:
     """The box (centre ``pos``, orientation ``R``) rests flat on the table top ``table`` (upper face
     centre (3,) m, heading rad; :func:`table_top`): its centre over the top, half an edge above it

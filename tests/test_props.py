@@ -230,3 +230,47 @@ def test_place_high_is_place_contact_with_a_higher_hover(robot):
         np.testing.assert_allclose(approach, MA.in_reach(d, goal + [0.0, 0.0, hover], "right", torso))
         np.testing.assert_allclose(cone, MA.in_reach(d, goal + [0.0, 0.0, min(far, hover)], "right", torso))
     assert far > MA.HOVER and goals[MA.HOVER_HIGH][0][2] > goals[MA.HOVER][0][2] + 0.05  # the change is seen
+
+
+def test_levelled_lays_the_nearest_face_flat_by_the_least_turn():
+    """levelled(R): tilt 0 afterwards, turned by exactly R's tilt (the least turn), its heading kept
+    (the up axis's turn has no vertical component); an already-level box is unchanged."""
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        R = _rot(rng)
+        L = PR.levelled(R)
+        turn = np.degrees(np.arccos(np.clip((np.trace(L @ R.T) - 1.0) / 2.0, -1.0, 1.0)))
+        np.testing.assert_allclose(L @ L.T, np.eye(3), atol=1e-12)
+        assert PR.tilt_deg(L) < 1e-4 and turn == pytest.approx(float(PR.tilt_deg(R)), abs=1e-4)  # arccos near 1: ~1e-6 deg
+    flat = Q.rot_z(0.7) @ np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])  # on its side, turned 0.7 rad
+    np.testing.assert_allclose(PR.levelled(flat), flat, atol=1e-12)
+
+
+def _rot(rng) -> np.ndarray:
+    """A random rotation (3, 3) within ~0.5 rad of the identity (Rodrigues)."""
+    v = rng.normal(size=3) * 0.5
+    th = np.linalg.norm(v)
+    K = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]]) / th
+    return np.eye(3) + np.sin(th) * K + (1 - np.cos(th)) * K @ K
+
+
+def test_place_level_is_place_high_holding_the_box_level(robot):
+    """``place_level`` shares place's draws; its plan's goal puts the box's centre on the spot as place_high's
+    does, with an orientation that lays the held box flat by the least turn from its pose now (place_high's
+    goal has none)."""
+    assert MA.task_rng(3, "place_level").uniform() == MA.task_rng(3, "place_high").uniform()
+    m, d = _standing(robot)
+    spot = d.site_xpos[m.site("site_torso").id] + [0.35, -0.45, -0.38]
+    for level in (False, True):
+        plan = MA.TablePlan(m, False, spot, 0.3, 1.0, on_contact=True, hover=MA.HOVER_HIGH, level=level)
+        plan.reset(d)
+        d.qpos[robot.idx.qpos_arm[-2]] += 0.5  # a right wrist joint turned: the held box now tilts
+        mujoco.mj_forward(m, d)
+        rel_p, R_rel = PR.weld_pose(m)  # set by the plan's grasp
+        goal, R_load = plan._goal(d), d.xmat[m.body(C.PROP_GRASP_BODY).id].reshape(3, 3)
+        rot = plan.targets(1.0 + MA.APPROACH[1] + 0.02, d)[0].rot  # the plan's target carries the goal's orientation
+        assert (goal.rot is None) != level and (rot is None if goal.rot is None else np.array_equal(rot, goal.rot))
+        np.testing.assert_allclose(goal.pos + (R_load if goal.rot is None else goal.rot) @ rel_p, spot, atol=1e-9)
+    R_now = R_load @ R_rel  # the held box's orientation now (the weld's)
+    assert PR.tilt_deg(goal.rot @ R_rel) < 1e-4 and PR.tilt_deg(R_now) > 1.0  # the change is seen
+    np.testing.assert_allclose(goal.rot @ R_rel, PR.levelled(R_now), atol=1e-6)

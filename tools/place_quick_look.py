@@ -63,6 +63,9 @@ class Traced(MA.TaskController):
         return out
 
 
+AFTER_S = (0.1, 0.3)  # s after the release: where the box is then (the line's "then")
+
+
 def trial_numbers(rec: dict, trace: list, lead: float, model) -> dict:
     """The line's numbers of one place trial (cm, s) from its record and :class:`Traced`'s log."""
     info, R = rec["task"], Q.rot_z(rec["task"]["psi"])
@@ -71,13 +74,21 @@ def trial_numbers(rec: dict, trace: list, lead: float, model) -> dict:
     lag = np.array([R.T @ (trace[k + shift][2] - trace[k][1]) for k in steps if k + shift < len(trace)]).reshape(-1, 3)
     qpos, qvel = rec["qpos"][rec["valid"]], rec["qvel"][rec["valid"]]
     i = len(qpos) - 1 if info["release_s"] is None else min(int(round(info["release_s"] / C.CONTROL_DT)) - 1, len(qpos) - 1)
-    box = MM.frame_poses(model, qpos[[i]], body=C.PROP_BOX_BODY)[C.PROP_BOX_BODY][0]
+    after = MM.frame_poses(model, qpos[i:], body=C.PROP_BOX_BODY)  # the box from the release on
+    box = after[C.PROP_BOX_BODY][0]
+    k = [min(int(round(s / C.CONTROL_DT)), len(qpos) - 1 - i) for s in AFTER_S]
+    off_at = 100 * (after[C.PROP_BOX_BODY][k] - np.array(info["point"])) @ R  # (len(AFTER_S), 3) cm, heading frame
+    below = np.flatnonzero(after[C.PROP_BOX_BODY][:, 2] < info["point"][2] - C.BOX_SIZE)  # its centre under the table top
     t = np.arange(1, len(qpos)) * C.CONTROL_DT + C.CONTROL_DT  # the pelvis's acceleration between records
     acc = np.diff(qvel[:, :3], axis=0) / C.CONTROL_DT
     acc = acc[(t >= tp - 1.0) & (t <= (info["release_s"] or tp + MA.LATEST))]
     return {"how": "contact" if info.get("contact") else "deadline" if info["late"] else "spot",
             "release": (info["release_s"] or np.nan) - tp, "box": 100 * R.T @ (box - np.array(info["point"])),
             "speed": float(np.linalg.norm(qvel[i, PR.box_adr(model)[1]:][:3])),
+            "vel": R.T @ qvel[i, PR.box_adr(model)[1]:][:3], "after": off_at,
+            "off_table_s": float(below[0] * C.CONTROL_DT) if len(below) else np.nan,
+            "tilt_release": float(PR.tilt_deg(after[C.PROP_BOX_BODY + ":R"][0])),
+            "tilt_after": float(PR.tilt_deg(after[C.PROP_BOX_BODY + ":R"][:k[-1] + 1]).max()),
             "lag_x": 100 * np.median(lag[:, 0]), "lag_z": 100 * np.median(lag[:, 2]), "lag_zmin": 100 * lag[:, 2].min(),
             "at_limit": float(np.mean([trace[k][3] for k in steps])),
             "acc_x": float(np.sqrt(np.mean(acc[:, 0] ** 2))), "acc_z": float(np.sqrt(np.mean(acc[:, 2] ** 2)))}
@@ -112,7 +123,9 @@ def main() -> None:
             ok = bool(row["placed"])
             lines[ok].append(n)
             print(f"seed {seed}: {'placed' if ok else 'missed':6s} {row['place_err_cm']:5.1f} cm from the spot, let go "
-                  f"({n['how']}) at {n['release']:+.2f} s {np.round(n['box'], 1).tolist()} cm moving {n['speed']:.2f} m/s; servo lag x "
+                  f"({n['how']}) at {n['release']:+.2f} s {np.round(n['box'], 1).tolist()} cm moving {n['speed']:.2f} m/s "
+                  f"{np.round(n['vel'], 2).tolist()}, then {np.round(n['after'][:, :2], 1).tolist()} cm, tilting from "
+                  f"{n['tilt_release']:.0f} up to {n['tilt_after']:.0f} deg, off the table at {n['off_table_s']:+.2f} s; servo lag x "
                   f"{n['lag_x']:+.1f} z {n['lag_z']:+.1f} (lowest {n['lag_zmin']:+.1f}) cm, IK's own "
                   f"{row['commanded_cm']:.1f} cm, at a torque limit {n['at_limit']:.2f} of the time, pelvis acceleration "
                   f"RMS x {n['acc_x']:.2f} z {n['acc_z']:.2f} m/s^2, object "

@@ -63,6 +63,8 @@ TABLE_TIME = (4.0, 7.0)    # s, the range of the pass time t_p (when the torso i
 APPROACH = (-1.0, -0.4)    # s from t_p: to HOVER above the goal, then down onto it
 HOVER = 0.08               # m above the goal on the way in and on the way out
 HOVER_HIGH = 0.20          # m, place_high's HOVER: the box clears the table's near edge despite the servos' sag
+DEEP_HALF = 0.15           # m, place_deep's table half-depth across the path (as built 0.08): the 10 cm target circle
+# with half a box beyond it (0.14 m) fits on the top both ways, as it does along the path (C.TABLE_HALF[0])
 LATEST = 0.3               # s after t_p: place lets go anyway, pick gives up
 RETREAT = 0.4              # s rising HOVER above where the box was let go or taken; then the base pose
 LEAD_MAX = 0.2             # s, the longest body prediction the IK accepts (ManipConfig.lead)
@@ -195,11 +197,12 @@ class TablePlan:
     on_contact: bool = False  # place: let go when the box or the hand touches the table top
     hover: float = HOVER     # m above the goal on the way in (the cone's cap) and on the way out
     level: bool = False      # place: also hold the box level (its face nearest to flat laid flat, its heading as it is)
+    half_depth: float = C.TABLE_HALF[1]  # m, the table top's half-depth across the path (as built unless set)
     events: dict = dataclasses.field(default_factory=dict)
 
     def reset(self, data) -> None:
         m = self.model
-        PR.set_table_under(m, self.point, self.psi)
+        PR.set_table_under(m, self.point, self.psi, self.half_depth)
         PR.release(m, data)
         if self.pick:
             PR.set_box(m, data, self.point, Q.rot_z(self.psi))
@@ -250,7 +253,7 @@ class TablePlan:
 
 def draw_table_plan(rng: np.random.Generator, locked: dict, duration: float, model, pick: bool,
                     upright: bool = False, on_contact: bool = False, hover: float = HOVER,
-                    level: bool = False) -> TablePlan:
+                    level: bool = False, half_depth: float = C.TABLE_HALF[1]) -> TablePlan:
     """A place/pick plan beside the arms-locked trial's path ``locked``: the pass time from TABLE_TIME
     (clipped to the trial), the box's point at a heading-frame offset from TABLE_BOX (right side)."""
     valid = np.flatnonzero(locked["valid"])
@@ -261,7 +264,7 @@ def draw_table_plan(rng: np.random.Generator, locked: dict, duration: float, mod
     mujoco.mj_kinematics(model, data)
     psi = Q.heading(data.qpos)
     point = data.site_xpos[model.site("site_torso").id] + Q.rot_z(psi) @ off
-    return TablePlan(model, pick, point, psi, tp, upright, on_contact, hover, level)
+    return TablePlan(model, pick, point, psi, tp, upright, on_contact, hover, level, half_depth)
 
 
 # ----------------------------------------------------------------------- controller --
@@ -398,6 +401,9 @@ TASKS: dict[str, Task] = {
                        True, f"place_contact, coming in and leaving {HOVER_HIGH:g} m above the spot (not {HOVER:g})", "place"),
     "place_level": Task(functools.partial(draw_table_plan, pick=False, on_contact=True, hover=HOVER_HIGH, level=True),
                         True, True, True, "place_high, the hand also holding the box level (its heading free)", "place"),
+    "place_deep": Task(functools.partial(draw_table_plan, pick=False, on_contact=True, hover=HOVER_HIGH, half_depth=DEEP_HALF),
+                       True, True, True, f"place_high on a table {2 * DEEP_HALF:g} m deep across the path (not "
+                       f"{2 * C.TABLE_HALF[1]:g}): the whole target circle on its top", "place"),
 }
 
 
@@ -494,7 +500,7 @@ def run_task_trial(policy, seed: int, cfg: ManipConfig = ManipConfig(), locked: 
     rec = S.run_trial(CELL, policy, seed, scfg, built=cell, arm_hook=task_hook(controller))
     drawn = ({"points": plan.points.tolist(), "times": plan.times.tolist(), "arms": list(plan.arms)}
              if isinstance(plan, TouchPlan) else {"point": plan.point.tolist(), "psi": plan.psi, "time": plan.time,
-                                                   **plan.events} if isinstance(plan, TablePlan) else {})
+                                                   "table_half_depth": plan.half_depth, **plan.events} if isinstance(plan, TablePlan) else {})
     rec["task"] = {"task": cfg.task, "object_mass_kg": mass, **drawn}
     if isinstance(plan, CarryPlan):
         rec["carry_target"], rec["carry_rot0"] = np.array(plan.log), plan.rot0

@@ -83,7 +83,7 @@ def table_metrics(rec: dict, model, qpos: np.ndarray) -> dict:
     ``hand_table_s`` (s the holding hand spent touching the table top, :func:`husls_lib.props.hand_gaps`)."""
     info = rec["task"]
     point, tp = np.array(info["point"]), info["time"]
-    table = PR.set_table_under(model, point, info["psi"])  # this trial's table
+    table = PR.set_table_under(model, point, info["psi"], info.get("table_half_depth", C.TABLE_HALF[1]))  # this trial's
     touching = C.CONTROL_DT * float(np.sum(PR.hand_gaps(model, qpos) <= 1e-3))
     box = frame_poses(model, qpos, body=C.PROP_BOX_BODY)
     p_end, R_end = box[C.PROP_BOX_BODY][-1], box[C.PROP_BOX_BODY + ":R"][-1]

@@ -31,26 +31,31 @@ def _quat(R: np.ndarray) -> np.ndarray:
     return q
 
 
-def set_table(model, top: np.ndarray, psi: float) -> None:
-    """Put the table top's upper face centre at ``top`` (3,) m, turned ``psi`` rad about z."""
-    b = model.body(C.PROP_TABLE_BODY).id
+def set_table(model, top: np.ndarray, psi: float, half_depth: float = C.TABLE_HALF[1]) -> None:
+    """Put the table top's upper face centre at ``top`` (3,) m, turned ``psi`` rad about z, its half-depth
+    across the path ``half_depth`` m (the model's geom, its bounding sphere and box with it; as built unless given)."""
+    b, g = model.body(C.PROP_TABLE_BODY).id, model.geom(C.PROP_TABLE_GEOM).id
     model.body_pos[b] = np.asarray(top, float) - [0.0, 0.0, C.TABLE_HALF[2]]
     model.body_quat[b] = [np.cos(psi / 2), 0.0, 0.0, np.sin(psi / 2)]
+    half = np.array([C.TABLE_HALF[0], half_depth, C.TABLE_HALF[2]])
+    model.geom_size[g], model.geom_aabb[g] = half, np.r_[0.0, 0.0, 0.0, half]  # the broad phase's bounds too
+    model.geom_rbound[g] = float(np.linalg.norm(half))
 
 
-def set_table_under(model, point: np.ndarray, psi: float) -> tuple[np.ndarray, float]:
+def set_table_under(model, point: np.ndarray, psi: float, half_depth: float = C.TABLE_HALF[1]) -> tuple:
     """Put the table top where a box resting on it has its centre at ``point`` (3,) m (the top half
-    a box edge under it), turned ``psi`` rad; returns (upper face centre, psi) for :func:`on_table`."""
-    top = np.asarray(point, float) - [0.0, 0.0, C.BOX_SIZE / 2]
-    set_table(model, top, psi)
-    return top, psi
+    a box edge under it), turned ``psi`` rad, ``half_depth`` m deep each side of it across the path;
+    returns :func:`table_top`'s (upper face centre, psi, half-extents) for :func:`on_table`."""
+    set_table(model, np.asarray(point, float) - [0.0, 0.0, C.BOX_SIZE / 2], psi, half_depth)
+    return table_top(model)
 
 
-def table_top(model) -> tuple[np.ndarray, float]:
-    """(upper face centre (3,) m, heading rad) of the table top."""
+def table_top(model) -> tuple[np.ndarray, float, np.ndarray]:
+    """(upper face centre (3,) m, heading rad, half-extents (3,) m: along the path, across, thickness) of the table top."""
     b = model.body(C.PROP_TABLE_BODY).id
     w, _, _, z = model.body_quat[b]
-    return model.body_pos[b] + [0.0, 0.0, C.TABLE_HALF[2]], float(2 * np.arctan2(z, w))
+    half = model.geom_size[model.geom(C.PROP_TABLE_GEOM).id].copy()
+    return model.body_pos[b] + [0.0, 0.0, half[2]], float(2 * np.arctan2(z, w)), half
 
 
 def hand_gaps(model, qpos: np.ndarray, reach: float = 0.5) -> np.ndarray:
@@ -151,10 +156,10 @@ def levelled(R: np.ndarray) -> np.ndarray:
 
 def on_table(table: tuple, pos: np.ndarray, R: np.ndarray, tol: float = 0.01) -> bool:
     """The box (centre ``pos``, orientation ``R``) rests flat on the table top ``table`` (upper face
-    centre (3,) m, heading rad; :func:`table_top`): its centre over the top, half an edge above it
+    centre (3,) m, heading rad, half-extents (3,) m; :func:`table_top`): its centre over the top, half an edge above it
     (within ``tol`` m) and a face within 10 deg of flat."""
     top, psi = np.asarray(table[0]), table[1]
     c, s = np.cos(psi), np.sin(psi)
     dx, dy = np.array([[c, s], [-s, c]]) @ (np.asarray(pos)[:2] - top[:2])
-    over = abs(dx) <= C.TABLE_HALF[0] and abs(dy) <= C.TABLE_HALF[1]
+    over = abs(dx) <= table[2][0] and abs(dy) <= table[2][1]
     return bool(over and abs(pos[2] - top[2] - C.BOX_SIZE / 2) <= tol and tilt_deg(R) <= 10.0)

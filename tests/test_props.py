@@ -7,6 +7,7 @@ import pytest
 from husls_lib import balance as B
 from husls_lib import constants as C
 from husls_lib import manipulation as MA
+from husls_lib import manipulation_metrics as MM
 from husls_lib import props as PR
 from husls_lib import quat as Q
 from husls_lib.robot import build_robot
@@ -171,19 +172,24 @@ def test_place_aims_the_box_centre_and_place_upright_also_turns_it_upright(robot
 def test_a_table_anywhere_in_its_box_clears_the_standing_robot_and_its_carried_box(robot, x, y, z):
     """Walking past a table at its base pose, no part of the robot touches it (a first version put the
     table top at the wrist's height: the locked arms hit it in 10 of 12 pick trials), nor does the box
-    the right gripper carries; the table top is inside the reach box."""
+    the right gripper carries, on the built top or place_deep's; the table top is inside the reach box."""
     assert MA.REACH_BOX["z"][0] <= z and MA.REACH_BOX["y"][0] <= y <= MA.REACH_BOX["y"][1]
+    for half in (C.TABLE_HALF[1], MA.DEEP_HALF):
+        _clears(robot, np.array([x, -y, z]), half)
+
+
+def _clears(robot, offset: np.ndarray, half_depth: float) -> None:
     m, d = _standing(robot)
     torso = d.site_xpos[m.site("site_torso").id]
-    point = torso + np.array([x, -y, z])
-    PR.set_table(m, point - [0.0, 0.0, C.BOX_SIZE / 2], 0.0)
+    x, point = offset[0], torso + offset
+    PR.set_table(m, point - [0.0, 0.0, C.BOX_SIZE / 2], 0.0, half_depth)
     PR.set_box(m, d, d.xpos[m.body(C.PROP_GRASP_BODY).id], np.eye(3))
     table = m.geom(C.PROP_TABLE_BODY).id
     for dx in np.linspace(-0.6, 0.6, 13):  # the torso passing the table along x
         d.qpos[0] = point[0] - x + dx
         mujoco.mj_forward(m, d)
         touching = [m.geom(c.geom[0] + c.geom[1] - table).name for c in d.contact[:d.ncon] if table in c.geom]
-        assert not touching, f"{touching} touch the table {dx:+.1f} m from the pass"
+        assert not touching, f"{touching} touch the {2 * half_depth:g} m deep table {dx:+.1f} m from the pass"
 
 
 def test_hand_gaps_measure_the_holding_hand_against_the_table_top(robot):
@@ -274,3 +280,54 @@ def test_place_level_is_place_high_holding_the_box_level(robot):
     R_now = R_load @ R_rel  # the held box's orientation now (the weld's)
     assert PR.tilt_deg(goal.rot @ R_rel) < 1e-4 and PR.tilt_deg(R_now) > 1.0  # the change is seen
     np.testing.assert_allclose(goal.rot @ R_rel, PR.levelled(R_now), atol=1e-6)
+
+
+def test_a_deeper_table_holds_a_box_the_built_one_drops(robot):
+    """set_table's half_depth widens the top across the path (its collision bounds with it): a box set down
+    0.11 m across from the centre falls off the built top (0.08 m) and rests on a 0.15 m one; table_top
+    reports the size and on_table judges by it; the next set_table without it restores the built top."""
+    m, d = _standing(robot)
+    PR.set_box_mass(m, 1.0)
+    top, psi = np.array([0.6, -0.9, 0.7]), 0.4
+    across = Q.rot_z(psi) @ [0.0, 0.11, 0.0]  # 0.11 m across the path from the top's centre
+    rest = {}
+    for half in (C.TABLE_HALF[1], MA.DEEP_HALF):
+        PR.set_table(m, top, psi, half)
+        assert PR.table_top(m)[2][1] == half and PR.table_top(m)[2][0] == C.TABLE_HALF[0]
+        PR.set_box(m, d, top + across + [0.0, 0.0, C.BOX_SIZE / 2 + 0.02], Q.rot_z(psi))
+        d.qvel[PR.box_adr(m)[1]:][:6] = 0.0
+        for _ in range(250):
+            mujoco.mj_step(m, d)
+        pos, R = PR.box_pose(m, d)
+        rest[half] = (PR.on_table(PR.table_top(m), pos, R), pos[2])
+    assert not rest[C.TABLE_HALF[1]][0] and rest[C.TABLE_HALF[1]][1] < top[2] - C.BOX_SIZE  # off the built top
+    assert rest[MA.DEEP_HALF][0] and abs(rest[MA.DEEP_HALF][1] - top[2] - C.BOX_SIZE / 2) < 0.01  # on the deep one
+    PR.set_table(m, top, psi)
+    assert PR.table_top(m)[2][1] == C.TABLE_HALF[1] and m.geom_rbound[m.geom(C.PROP_TABLE_GEOM).id] == pytest.approx(
+        float(np.linalg.norm(C.TABLE_HALF)))
+
+
+def test_place_deep_is_place_high_on_a_deeper_table(robot):
+    """``place_deep`` shares place's draws; its plan sets the deeper top under the spot; a place_high plan's
+    reset puts the built top back; table_metrics judges a box at rest 9 cm across from its spot by the recorded
+    depth (placed on the deep top, over the edge of the built one)."""
+    assert MA.task_rng(3, "place_deep").uniform() == MA.task_rng(3, "place_high").uniform()
+    m, d = _standing(robot)
+    spot = d.site_xpos[m.site("site_torso").id] + [0.35, -0.45, -0.38]
+    deep = MA.TablePlan(m, False, spot, 0.3, 1.0, on_contact=True, hover=MA.HOVER_HIGH, half_depth=MA.DEEP_HALF)
+    deep.reset(d)
+    assert PR.table_top(m)[2][1] == MA.DEEP_HALF and np.allclose(PR.table_top(m)[0], spot - [0, 0, C.BOX_SIZE / 2])
+    MA.TablePlan(m, False, spot, 0.3, 1.0, on_contact=True, hover=MA.HOVER_HIGH).reset(d)
+    assert PR.table_top(m)[2][1] == C.TABLE_HALF[1]
+    draw = MA.TASKS["place_deep"].plan.keywords
+    assert draw["half_depth"] == MA.DEEP_HALF and {k: v for k, v in draw.items() if k != "half_depth"} == \
+        MA.TASKS["place_high"].plan.keywords
+    box = spot + Q.rot_z(0.3) @ [0.0, 0.09, 0.0]
+    PR.set_box(m, d, box, Q.rot_z(0.3))
+    mujoco.mj_kinematics(m, d)
+    info = {"task": "place_deep", "point": spot.tolist(), "psi": 0.3, "time": 1.0, "release_s": 1.0, "late": False,
+            "contact": True}
+    judged = {half: MM.table_metrics({"task": {**info, **({} if half is None else {"table_half_depth": half})}},
+                                     m, d.qpos[None].copy()) for half in (None, MA.DEEP_HALF)}
+    assert judged[MA.DEEP_HALF]["placed"] == 1.0 and judged[None]["placed"] == 0.0  # None: a record from before
+    assert judged[MA.DEEP_HALF]["place_err_cm"] == pytest.approx(9.0) == judged[None]["place_err_cm"]

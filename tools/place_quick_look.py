@@ -14,7 +14,9 @@ thereby taken out), the IK's own error (median, cm), the share of arm-servo step
 pelvis's acceleration RMS (x, z; m/s^2; the world frame, from the recorded velocities).
 Then the medians of placed and missed trials. ``--box-weight``: a what-if, the servos' gravity feedforward also
 holds the welded box's weight (carry's object is in the arm's own body, so its weight is held already);
-``--hover m``: the plan comes in m above the spot (the choice of ``place_high``'s HOVER_HIGH). Writes nothing.
+``--hover m``: the plan comes in m above the spot (the choice of ``place_high``'s HOVER_HIGH); ``--table-depth m``:
+the table top is m deep across the path (as built 0.16 m, narrower than the 0.20 m target circle; ``place_deep``'s
+is 0.30 m). Writes nothing.
 """
 from __future__ import annotations
 
@@ -103,14 +105,20 @@ def main() -> None:
     ap.add_argument("--box-weight", action="store_true", help="what-if: the servos' feedforward also holds the box's weight")
     ap.add_argument("--hover", type=float, help="m, what-if: the task's plan comes in this high above the spot "
                     f"(TablePlan.hover; place_high's is {MA.HOVER_HIGH:g}, the others' {MA.HOVER:g})")
+    ap.add_argument("--table-depth", type=float, help="m, what-if: the table top's depth across the path, centred on "
+                    f"the spot as ever (as built {2 * C.TABLE_HALF[1]:g})")
     args = ap.parse_args()
     Traced.box_weight = args.box_weight
+    if args.table_depth is not None and not 0.1 <= args.table_depth <= 0.6:
+        raise SystemExit(f"--table-depth {args.table_depth!r} m must be in 0.1..0.6")
     tasks = MA.TASKS
-    if args.hover is not None:
-        if not 0.0 <= args.hover <= 0.3:
-            raise SystemExit(f"--hover {args.hover!r} m must be in 0..0.3")
+    if args.hover is not None and not 0.0 <= args.hover <= 0.3:
+        raise SystemExit(f"--hover {args.hover!r} m must be in 0..0.3")
+    what_if = {k: v for k, v in (("hover", args.hover), ("half_depth", args.table_depth and args.table_depth / 2))
+               if v is not None}
+    if what_if:
         task = tasks[args.task]
-        MA.TASKS = {**tasks, args.task: task._replace(plan=functools.partial(task.plan, hover=args.hover))}
+        MA.TASKS = {**tasks, args.task: task._replace(plan=functools.partial(task.plan, **what_if))}
     cfg = MA.ManipConfig(task=args.task, controller="ik", arm_accel=50.0, lead=args.lead, inertia=True).validated()
     policy, lines = load_any(args.walker), {True: [], False: []}
     MA.TaskController = Traced  # run_task_trial builds the controller it finds here

@@ -319,7 +319,7 @@ SHIPPED_STUDIES = ("manipulation_study", "manipulation_touch_grippers", "manipul
                    "manipulation_envelope_full", "manipulation_pick_envelope_full", "manipulation_tradeoff_envelope_seeds",
                    "manipulation_repeat_envelope_full", "manipulation_repeat_push_envelope_seeds",
                    "manipulation_envelope_s1_full", "manipulation_pick_envelope_s1_full",
-                   "manipulation_place_high_envelope_full")
+                   "manipulation_place_high_envelope_full", "manipulation_place_deep_envelope_full")
 
 
 def check_study(folder) -> dict:

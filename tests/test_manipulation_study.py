@@ -610,6 +610,21 @@ def test_docs_quote_the_held_out_walker():
             f"{rms[('carry_repeat', 'ik')] / rms[('carry', 'locked')]:.2f}") in docs
 
 
+def _place_contrast(docs: str, rows: dict, walkers: list, new: str, old: str):
+    """The checks two place rows' docs sections share: '**Place:** N of 136 ... against `old`'s M of 136', the
+    per-walker counts and the first three walkers' total; returns (placed(task, walker), only(a, b))."""
+    placed = lambda task, p: round(sum(rows[(task, "ik", p, s)]["placed"] for s in range(34)))  # noqa: E731
+    per = lambda task: " / ".join(str(placed(task, p)) for p in walkers)  # noqa: E731
+    total = lambda task, ws=walkers: sum(placed(task, p) for p in ws)  # noqa: E731
+    assert (f"**Place:** {total(new)} of 136 boxes within 10 cm and flat ({100 * total(new) / 136:.0f} %; "
+            f"goal 90 %), against `{old}`'s {total(old)} of 136") in docs
+    assert f"{per(new)} of 34, against {per(old)}" in docs
+    assert f"On the first three walkers it is {total(new, walkers[:3])} of 102" in docs
+    only = lambda a, b: sum(bool(rows[(a, "ik", p, s)]["placed"]) and not rows[(b, "ik", p, s)]["placed"]  # noqa: E731
+                            for p in walkers for s in range(34))
+    return placed, only, total
+
+
 def test_docs_quote_the_place_high_study():
     """docs/results.md "Coming in higher": place_high's counts per walker beside place_contact's, from the shipped
     rows, at the full-size studies' settings; its locked rows are place_contact's (the plan's height unused)."""
@@ -625,18 +640,10 @@ def test_docs_quote_the_place_high_study():
     walkers = [f"data/policies/{w}" for w in ("envelope", "envelope_s3", "envelope_s6", "envelope_s1")]
     assert list(ca.policies) == walkers
     rows = {(r["task"], r["controller"], r["policy"], r["seed"]): r for r in high["rows"] + old}
-    placed = lambda task, p: round(sum(rows[(task, "ik", p, s)]["placed"] for s in range(34)))  # noqa: E731
-    per = lambda task: " / ".join(str(placed(task, p)) for p in walkers)  # noqa: E731
-    total = lambda task, ws=walkers: sum(placed(task, p) for p in ws)  # noqa: E731
-    assert (f"**Place:** {total('place_high')} of 136 boxes within 10 cm and flat ({100 * total('place_high') / 136:.0f} %; "
-            f"goal 90 %), against `place_contact`'s {total('place_contact')} of 136") in docs
-    assert f"{per('place_high')} of 34, against {per('place_contact')}" in docs
-    assert f"On the first three walkers it is {total('place_high', walkers[:3])} of 102" in docs
+    placed, only, total = _place_contrast(docs, rows, walkers, "place_high", "place_contact")
     assert f"against {total('place_contact', walkers[:3])}. Three walkers gain and the held-out one loses" in docs
     gain = [placed("place_high", p) - placed("place_contact", p) for p in walkers]
     assert sum(g > 0 for g in gain[:3]) == 3 and f"held-out one loses {-gain[3]}" in docs
-    only = lambda a, b: sum(bool(rows[(a, "ik", p, s)]["placed"]) and not rows[(b, "ik", p, s)]["placed"]  # noqa: E731
-                            for p in walkers for s in range(34))
     assert (f"{only('place_high', 'place_contact')} boxes are placed only when coming in higher and "
             f"{only('place_contact', 'place_high')} only at 0.08 m") in docs
     assert sum(r["fell"] for r in high["rows"]) == 0 and "**No falls** in its 136 trials" in docs
@@ -655,3 +662,35 @@ def test_docs_quote_the_place_high_study():
             for k in a:
                 if k != "task":
                     assert np.isclose(a[k], b[k], rtol=1e-9, atol=0) if isinstance(a[k], float) else a[k] == b[k], (p, s, k)
+
+
+def test_docs_quote_the_place_deep_study():
+    """docs/results.md "A table as deep as the target": place_deep's counts per walker beside place_high's, the
+    discordant pairs, falls and misses from the shipped rows, at place_high's settings; the locked box's touches."""
+    from husls_lib.paths import DATA_DIR, ROOT
+
+    docs = " ".join((ROOT / "docs" / "results.md").read_text().split())
+    load = lambda f: MS.check_study(DATA_DIR / "experiments" / f)  # noqa: E731
+    deep, high = load("manipulation_place_deep_envelope_full"), load("manipulation_place_high_envelope_full")
+    ca, cb = (CM.parse_command(MS.ManipulationCommand, r["meta"]["command"]) for r in (deep, high))
+    assert ca.base() == cb.base() and ca.seeds == cb.seeds == 34 and ca.policies == cb.policies
+    assert ca.tasks == ("place_deep",) and cb.tasks == ("place_high",)
+    walkers = list(ca.policies)
+    rows = {(r["task"], r["controller"], r["policy"], r["seed"]): r for r in deep["rows"] + high["rows"]}
+    placed, only, _ = _place_contrast(docs, rows, walkers, "place_deep", "place_high")
+    assert all(placed("place_deep", p) > placed("place_high", p) for p in walkers) and "Every walker gains" in docs
+    assert only("place_high", "place_deep") == 0
+    assert f"{only('place_deep', 'place_high')} boxes are placed only on the deeper top and none only on the built one" in docs
+    assert sum(r["fell"] for r in deep["rows"]) == 0 and "**No falls** in its 136 trials." in docs
+    miss = [r for r in deep["rows"] if r["controller"] == "ik" and not r["placed"]]
+    near = sorted(r["place_err_cm"] for r in miss if r["on_table"])
+    slid = sorted(r["place_err_cm"] for r in miss if not r["on_table"] and not r["late"])
+    late = sorted(r["place_err_cm"] for r in miss if r["late"])
+    assert (f"{len(near)} of its {len(miss)} misses rest flat on the top {near[0]:.1f}–{near[-1]:.1f} cm from the spot"
+            in docs and all(r["tilt_end_deg"] < 10 for r in miss if r["on_table"]))
+    assert f"{len(slid)} slide off ({slid[0]:.0f}–{slid[-1]:.0f} cm), and {len(late)}, let go at the deadline" in docs
+    assert f"end {late[0]:.0f} and {late[1]:.0f} cm away" in docs
+    touches = {t: round(sum(r["contact"] for r in rows_ if r["controller"] == "locked"))
+               for t, rows_ in (("deep", deep["rows"]), ("high", high["rows"]))}
+    assert (f"the carried box now touches the top** in {touches['deep']} of the 136 trials" in docs
+            and f"{touches['high']} of 136 on the built top" in docs)
